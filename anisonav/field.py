@@ -1,0 +1,211 @@
+"""Compilation of a label raster and its legend into a compact per-cell field.
+
+The field keeps one small integer per cell (the index of the cell's unit) plus per-unit tables:
+tensors, anisotropy codes and passability.  Arc costs are derived from these on the fly by the
+search kernels, so nothing of size cells × neighbours is ever stored.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .io.ground import row_jacobians
+from .model.tensors import ANISOTROPY_CODES
+
+#: Anisotropy code of impassable cells in compiled fields.
+IMPASSABLE_CODE = 255
+NODATA_NAME = "nodata"
+
+
+@dataclass(frozen=True, eq=False)
+class Field:
+    """A label raster compiled against a legend.
+
+    Attributes
+    ----------
+    unit_index : (rows, cols) uint8 or uint16
+        Index of each cell's unit in ``names``; the last index is nodata when it is impassable.
+    names : tuple of str
+        Unit names, in legend order (plus ``'nodata'`` last when nodata is impassable).
+    matrices : (U, 2, 2) float64
+        Tensor ``A`` of each unit (zeros for impassable ones).
+    anisotropy : (U,) uint8
+        0 isotropic, 1 weak, 2 strong, 255 impassable.
+    passable : (U,) bool
+    present : (U,) bool
+        Whether any cell of the raster belongs to the unit.
+    jacobians : (C, 2, 2) float64
+        Ground Jacobians: ``(east, north) = J @ (dcol, drow)``, in metres.
+    row_class : (rows,) int32
+        Which Jacobian each row uses (one for projected rasters, one per row for geographic ones).
+    transform, crs :
+        The raster's affine transform (None if ungeoreferenced) and CRS (None if absent).
+    legend : anisonav.model.legend.Legend
+    """
+
+    unit_index: np.ndarray
+    names: tuple
+    matrices: np.ndarray
+    anisotropy: np.ndarray
+    passable: np.ndarray
+    present: np.ndarray
+    jacobians: np.ndarray
+    row_class: np.ndarray
+    transform: object
+    crs: object
+    legend: object
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.unit_index.shape
+
+    @property
+    def uniform(self) -> bool:
+        """True when all rows share one ground Jacobian (projected or ungeoreferenced)."""
+        return len(self.jacobians) == 1
+
+    def cell_xy(self, rows, cols) -> np.ndarray:
+        """Map coordinates of cell centres, (N, 2); pixel centres if ungeoreferenced."""
+        rows = np.asarray(rows, dtype=float) + 0.5
+        cols = np.asarray(cols, dtype=float) + 0.5
+        if self.transform is None:
+            return np.stack([cols, rows], axis=-1)
+        x, y = self.transform * (cols, rows)
+        return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
+
+    def check_cell(self, cell, what: str = "point") -> tuple[int, int]:
+        """Validate a (row, col) cell: inside the raster and passable, else :class:`InputError`."""
+        row, col = (int(v) for v in cell)
+        rows, cols = self.shape
+        if not (0 <= row < rows and 0 <= col < cols):
+            raise InputError(
+                f"{what} (col {col}, row {row}) is outside the raster ({cols} columns × {rows} rows)"
+            )
+        unit = int(self.unit_index[row, col])
+        if not self.passable[unit]:
+            raise InputError(f"{what} (col {col}, row {row}) lies in impassable {self.names[unit]!r}")
+        return row, col
+
+
+def _unit_tables(legend):
+    names, matrices, codes, passable = [], [], [], []
+    for unit in legend.units:
+        names.append(unit.name)
+        passable.append(not unit.impassable)
+        if unit.impassable:
+            matrices.append(np.zeros((2, 2)))
+            codes.append(IMPASSABLE_CODE)
+        else:
+            matrices.append(unit.matrix)
+            codes.append(ANISOTROPY_CODES[unit.anisotropy])
+    return names, matrices, codes, passable
+
+
+def _lookup_table(labels, values):
+    """Unit index per label value for small integer rasters (a table, not a per-cell search)."""
+    info = np.iinfo(labels.dtype)
+    table = np.full(int(info.max) - int(info.min) + 1, -1, dtype=np.int32)
+    inside = (values >= info.min) & (values <= info.max)
+    table[values[inside] - int(info.min)] = np.nonzero(inside)[0]
+    return table[labels.astype(np.int64, copy=False) - int(info.min)] if info.min < 0 else table[labels]
+
+
+def _search_lookup(labels, values):
+    order = np.argsort(values)
+    pos = np.clip(np.searchsorted(values[order], labels), 0, len(values) - 1)
+    index = order[pos].astype(np.int32)
+    index[values[order][pos] != labels] = -1
+    return index
+
+
+def _label_lookup(labels, legend, nodata_index, nodata_mask, source):
+    values = np.array([u.value for u in legend.units], dtype=np.int64)
+    small = np.issubdtype(labels.dtype, np.integer) and labels.dtype.itemsize <= 2
+    index = _lookup_table(labels, values) if small else _search_lookup(labels, values)
+    index[nodata_mask] = nodata_index
+    missing = index < 0
+    if missing.any():
+        absent = np.unique(labels[missing])
+        shown = ", ".join(str(v) for v in absent[:10]) + (" ..." if len(absent) > 10 else "")
+        raise InputError(
+            f"{source}: label value(s) {shown} have no unit in legend {legend.source}"
+        )
+    return index
+
+
+def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, source="raster"):
+    """Compile a label raster against a legend.
+
+    Parameters
+    ----------
+    labels : (rows, cols) array of int (or float with NaN nodata)
+        The label raster.
+    legend : anisonav.model.legend.Legend
+    transform : affine.Affine, optional
+        Pixel → map transform; None means north-up unit pixels (an ungeoreferenced image).
+    crs : rasterio.crs.CRS, optional
+        The raster's CRS; a geographic CRS scales each row to metres.
+    nodata : number, optional
+        The raster's nodata value; such cells take the legend's ``nodata`` rule.
+    source : str
+        Name of the raster in error messages.
+
+    Returns
+    -------
+    Field
+
+    Raises
+    ------
+    InputError
+        A label value with no unit, or a raster with no passable cell.
+
+    Examples
+    --------
+    >>> from anisonav.model.legend import parse_legend
+    >>> legend = parse_legend("units: [{value: 1, name: grass, anisotropy: isotropic, eigenvalue: 4}]")
+    >>> field = compile_field(np.ones((3, 4), int), legend)
+    >>> field.shape, field.names
+    ((3, 4), ('grass',))
+    """
+    labels = np.asarray(labels)
+    if labels.ndim != 2 or labels.size == 0:
+        raise InputError(f"{source}: expected a non-empty 2-D label raster, got shape {labels.shape}")
+    names, matrices, codes, passable = _unit_tables(legend)
+    nodata_mask = np.zeros(labels.shape, dtype=bool)
+    if nodata is not None:
+        nodata_mask = np.isnan(labels) if np.isnan(nodata) else labels == nodata
+    elif np.issubdtype(labels.dtype, np.floating):
+        nodata_mask = np.isnan(labels)
+    if nodata_mask.any() and np.issubdtype(labels.dtype, np.floating):
+        labels = np.where(nodata_mask, 0, labels)
+    if legend.nodata == "impassable":
+        nodata_index = len(names)
+        names.append(NODATA_NAME)
+        matrices.append(np.zeros((2, 2)))
+        codes.append(IMPASSABLE_CODE)
+        passable.append(False)
+    else:
+        nodata_index = names.index(legend.nodata)
+    index = _label_lookup(labels, legend, nodata_index, nodata_mask, source)
+    dtype = np.uint8 if len(names) <= 256 else np.uint16
+    unit_index = index.astype(dtype)
+    present = np.bincount(unit_index.ravel(), minlength=len(names)) > 0
+    passable = np.array(passable, dtype=bool)
+    if not (present & passable).any():
+        raise InputError(f"{source}: no passable cell (every cell is nodata or impassable)")
+    jacobians, row_class = row_jacobians(transform, crs, *labels.shape)
+    return Field(
+        unit_index=unit_index,
+        names=tuple(names),
+        matrices=np.array(matrices, dtype=float),
+        anisotropy=np.array(codes, dtype=np.uint8),
+        passable=passable,
+        present=present,
+        jacobians=jacobians,
+        row_class=row_class,
+        transform=transform,
+        crs=crs,
+        legend=legend,
+    )

@@ -1,0 +1,294 @@
+"""The planning API: choose an exact method for the map, run it, account for the paths.
+
+Method choice (DESIGN §1, "Negative costs"):
+
+1. Find the linear potential ``ℓ`` maximising the least reduced cost per metre ``m`` over the
+   directions of the stencil and the units present (:func:`~anisonav.model.loops.max_margin_potential`).
+2. ``m ≥ 0``: every reduced arc cost ``w − ⟨ℓ, g⟩`` is ≥ 0, exactly, under both arc-cost rules,
+   so Dijkstra (A* towards goals) on reduced costs is exact; ``⟨ℓ, X_goal − X_start⟩`` is
+   added back.
+3. ``m < 0``: no linear potential exists; a label-correcting search (Bellman–Ford with subtree
+   disassembly) on the same reduced costs finds the optimum or a loop of negative cost, which
+   is raised as :class:`~anisonav.errors.NegativeLoopError`.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import NegativeLoopError, UnreachableError
+from ..model.loops import max_margin_potential
+from .arcs import arc_cost, build_arc_tables, kernel_args, ORIGIN
+from .bellman import NO_LOOP, label_correcting
+from .dijkstra import dijkstra
+from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
+
+
+class Planner:
+    """A field prepared for searches with one neighbourhood, arc-cost rule and gains policy.
+
+    Building it tabulates arc costs and solves the potential LP once; every query reuses them.
+
+    Parameters
+    ----------
+    field : anisonav.field.Field
+    neighbourhood : {4, 8, 16, 32, 48}
+    edge_cost : {'segment', 'origin'}
+    gains : {'exact', 'clamp'}
+
+    Examples
+    --------
+    >>> from anisonav.model.legend import parse_legend
+    >>> from anisonav.field import compile_field
+    >>> legend = parse_legend("units: [{value: 1, name: grass, anisotropy: isotropic, eigenvalue: 4}]")
+    >>> planner = Planner(compile_field(np.ones((5, 5), int), legend), neighbourhood=8)
+    >>> round(planner.plan((0, 0), [(0, 4)]).paths[0].cost, 9)
+    8.0
+    """
+
+    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact"):
+        self.field = field
+        self.neighbourhood = int(neighbourhood)
+        self.edge_cost = edge_cost
+        self.gains = gains
+        self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains)
+        self._args = kernel_args(field, self.tables)
+        self.potential, self.margin = self._solve_potential()
+        self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
+        self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
+
+    # -- method choice -------------------------------------------------------------------
+    def _least_costs_per_length(self) -> np.ndarray:
+        """Least cost per metre over the units present, per (row class, offset)."""
+        usable = self.field.present & self.field.passable
+        per_length = self.tables.unit_costs_per_length()[:, usable, :].min(axis=1)
+        return np.maximum(per_length, 0.0) if self.tables.clamp else per_length
+
+    def _tolerance_per_metre(self) -> float:
+        return 1e-12 * max(1.0, float(np.abs(self._least).max()))
+
+    def _solve_potential(self):
+        self._least = self._least_costs_per_length()
+        if self.field.uniform:
+            ell, margin = max_margin_potential(self.tables.directions[0], self._least[0])
+            return np.asarray(ell, dtype=float), float(margin)
+        # Per-row geometry (geographic rasters): no exact linear potential; plain costs.
+        return np.zeros(2), float(self._least.min())
+
+    @property
+    def method(self) -> str:
+        return "dijkstra" if self.exact_dijkstra else "label-correcting"
+
+    # -- searches --------------------------------------------------------------------------
+    def _node(self, cell) -> int:
+        return cell[0] * self.field.shape[1] + cell[1]
+
+    def _search(self, start, goals):
+        rows, cols = self.field.shape
+        dist = np.full(rows * cols, np.inf)
+        parent = np.full(rows * cols, -1, dtype=np.int8)
+        if self.exact_dijkstra:
+            use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
+            hscale = max(self.margin, 0.0) * (1.0 - 1e-9) if use_heuristic else 0.0
+            jac = self.field.jacobians[0]
+            settled = dijkstra(*self._args, self._reduction, self._node(start),
+                               np.array([self._node(g) for g in goals], dtype=np.int64),
+                               hscale, jac, dist, parent)
+            method = "astar" if hscale > 0 else "dijkstra"
+        else:
+            u, k = label_correcting(*self._args, self._reduction, self._node(start),
+                                    self._arc_tolerance(), dist, parent)
+            if u != NO_LOOP:
+                raise self._loop_error(self._extract_loop(u, k, parent))
+            settled = int(np.isfinite(dist).sum())
+            method = "label-correcting"
+        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled
+
+    def _arc_tolerance(self) -> float:
+        scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
+        return 1e-12 * max(scale, 1e-300)
+
+    def _unreduce(self, dist, start):
+        """Add the potential back: ``D = D_reduced + ⟨ℓ, X − X_start⟩`` (in place)."""
+        if not self.potential.any():
+            return dist
+        jac = self.field.jacobians[0]
+        alpha, beta = self.potential @ jac  # per column step, per row step
+        rows, cols = dist.shape
+        dist += alpha * (np.arange(cols) - start[1])[None, :]
+        dist += beta * (np.arange(rows) - start[0])[:, None]
+        return dist
+
+    def cost_to_go(self, start) -> CostToGo:
+        """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
+        start = self.field.check_cell(start, "start")
+        t0 = time.perf_counter()
+        dist, parent, method, _ = self._search(start, [])
+        cost = self._unreduce(dist, start)
+        return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
+                        method=method, elapsed=time.perf_counter() - t0)
+
+    def plan(self, start, goals) -> PlanResult:
+        """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search."""
+        start = self.field.check_cell(start, "start")
+        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
+        t0 = time.perf_counter()
+        _, parent, method, settled = self._search(start, goals)
+        elapsed = time.perf_counter() - t0
+        unreachable = [g for g in goals if g != start and parent[g] < 0]
+        if unreachable:
+            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
+            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
+        paths = [self._path(start, goal, parent) for goal in goals]
+        notes = []
+        if self.tables.clamp and any(p.clamped_arcs for p in paths):
+            notes.append("gains clamped: negative arc costs were set to zero")
+        return PlanResult(
+            paths=paths, method=method, neighbourhood=self.neighbourhood,
+            edge_cost=self.edge_cost, gains=self.gains,
+            potential=tuple(self.potential.tolist()) if self.potential.any() else None,
+            elapsed=elapsed, settled=settled, notes=notes,
+        )
+
+    def find_negative_loop(self, start=None):
+        """A loop of negative cost reachable from ``start`` (anywhere if None), or None."""
+        if self.exact_dijkstra:
+            return None  # the potential proves every loop costs ≥ 0
+        rows, cols = self.field.shape
+        dist = np.full(rows * cols, np.inf)
+        parent = np.full(rows * cols, -1, dtype=np.int8)
+        node = -1 if start is None else self._node(self.field.check_cell(start, "start"))
+        u, k = label_correcting(*self._args, self._reduction, node, self._arc_tolerance(),
+                                dist, parent)
+        return None if u == NO_LOOP else self._extract_loop(u, k, parent)
+
+    # -- accounting ------------------------------------------------------------------------
+    def _trace(self, start, goal, parent):
+        cells = [goal]
+        offsets = self.tables.offsets
+        while cells[-1] != start:
+            r, c = cells[-1]
+            k = parent[r, c]
+            cells.append((r - int(offsets[k, 1]), c - int(offsets[k, 0])))
+        return cells[::-1]
+
+    def _arc_shares(self, row, col, k):
+        """[(unit, length, cost)] of one arc, before any clamping."""
+        t = self.tables
+        klass = self.field.row_class[row]
+        length = float(np.hypot(*t.ground[klass, k]))
+        if t.rule == ORIGIN:
+            unit = int(self.field.unit_index[row, col])
+            return [(unit, length, float(t.cost[klass, unit, k]))]
+        shares = []
+        for s in range(t.seg_ptr[k], t.seg_ptr[k + 1]):
+            unit = int(self.field.unit_index[row + t.seg_drow[s], col + t.seg_dcol[s]])
+            shares.append((unit, t.seg_frac[s] * length, t.seg_frac[s] * float(t.cost[klass, unit, k])))
+        return shares
+
+    def _account(self, cells):
+        index = {tuple(o): k for k, o in enumerate(self.tables.offsets.tolist())}
+        lengths = np.zeros(len(self.field.names))
+        costs = np.zeros(len(self.field.names))
+        clamped_gain, clamped_arcs = 0.0, 0
+        for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:]):
+            shares = self._arc_shares(r0, c0, index[(c1 - c0, r1 - r0)])
+            arc_total = sum(cost for _, _, cost in shares)
+            for unit, length, cost in shares:
+                lengths[unit] += length
+                costs[unit] += cost
+            if self.tables.clamp and arc_total < 0:
+                clamped_gain -= arc_total
+                clamped_arcs += 1
+        return lengths, costs, clamped_gain, clamped_arcs
+
+    def _path(self, start, goal, parent) -> Path:
+        cells = self._trace(start, goal, parent)
+        lengths, costs, clamped_gain, clamped_arcs = self._account(cells)
+        per_unit = {self.field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
+                    for u in np.nonzero(lengths > 0)[0]}
+        arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+        return Path(
+            start=start, goal=goal, cells=arr, xy=self.field.cell_xy(arr[:, 0], arr[:, 1]),
+            cost=float(costs.sum() + clamped_gain), length=float(lengths.sum()),
+            per_unit=per_unit, clamped_gain=clamped_gain, clamped_arcs=clamped_arcs,
+        )
+
+    def _extract_loop(self, u, k, parent) -> NegativeLoop:
+        cols = self.field.shape[1]
+        offsets = self.tables.offsets
+        flat_parent = parent.reshape(-1)
+        head = (u // cols + int(offsets[k, 1])) * cols + u % cols + int(offsets[k, 0])
+        nodes = [u]
+        while nodes[-1] != head:
+            p = int(flat_parent[nodes[-1]])
+            x = nodes[-1]
+            nodes.append((x // cols - int(offsets[p, 1])) * cols + x % cols - int(offsets[p, 0]))
+        nodes = nodes[::-1]  # head ... u, then the arc u -> head closes it
+        cells = [(n // cols, n % cols) for n in nodes]
+        closed = cells + [cells[0]]
+        total = 0.0
+        for (r0, c0), (r1, c1) in zip(closed[:-1], closed[1:]):
+            kk = self._offset_index(c1 - c0, r1 - r0)
+            total += arc_cost(*self._args, r0, c0, kk)
+        units = []
+        for r, c in cells:
+            name = self.field.names[int(self.field.unit_index[r, c])]
+            if name not in units:
+                units.append(name)
+        arr = np.array(cells, dtype=np.int64)
+        return NegativeLoop(cells=arr, xy=self.field.cell_xy(arr[:, 0], arr[:, 1]),
+                            units=units, cost=float(total))
+
+    def _offset_index(self, dcol, drow) -> int:
+        hits = np.nonzero((self.tables.offsets[:, 0] == dcol) & (self.tables.offsets[:, 1] == drow))[0]
+        return int(hits[0])
+
+    def _loop_error(self, loop: NegativeLoop) -> NegativeLoopError:
+        return NegativeLoopError(
+            f"the map holds {loop.describe()}: no least-cost path exists "
+            "(use --gains clamp to plan with gains set to zero)",
+            cells=[tuple(c) for c in loop.cells.tolist()], xy=[tuple(p) for p in loop.xy.tolist()],
+            units=loop.units, cost=loop.cost,
+        )
+
+
+def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+    """Least-cost paths from ``start`` to ``goals`` over a compiled field.
+
+    Parameters
+    ----------
+    field : anisonav.field.Field
+    start : (int, int)
+        ``(row, col)`` of the start cell.
+    goals : sequence of (int, int)
+        ``(row, col)`` cells; one search serves them all.
+    neighbourhood : {4, 8, 16, 32, 48}
+    edge_cost : {'segment', 'origin'}
+    gains : {'exact', 'clamp'}
+
+    Returns
+    -------
+    PlanResult
+
+    Raises
+    ------
+    InputError
+        A start or goal outside the raster or in an impassable cell.
+    UnreachableError
+        A goal no path reaches.
+    NegativeLoopError
+        The start reaches a loop of negative cost (only with ``gains='exact'``).
+    """
+    return Planner(field, neighbourhood, edge_cost, gains).plan(start, goals)
+
+
+def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+    """Accumulated cost from ``start`` to every cell (see :class:`CostToGo`)."""
+    return Planner(field, neighbourhood, edge_cost, gains).cost_to_go(start)
+
+
+def find_negative_loop(field, start=None, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+    """A loop of negative total cost in the map (reachable from ``start`` if given), or None."""
+    return Planner(field, neighbourhood, edge_cost, gains).find_negative_loop(start)

@@ -1,0 +1,167 @@
+"""Arc costs of the stencil graph, evaluated on the fly by compiled kernels.
+
+An arc goes from a cell centre P by one stencil offset to the centre Q.  Its cost is
+``|g| · F(ĝ)`` for the ground vector ``g`` of the offset and the cost per unit length ``F`` of
+
+* ``origin`` (the paper's rule): the unit at P;
+* ``segment`` (default): every unit the segment P→Q crosses, weighted by the fraction of the
+  segment inside its cell.  Fractions are the same in pixel and ground space (the transform is
+  linear), so they are tabulated once per offset.
+
+Per (row class, unit, offset) the table ``cost`` holds ``|g|·F(ĝ)``; nothing of size
+cells × neighbours is stored.  An arc starting, ending or (``segment``) passing in an impassable
+cell does not exist (``+inf``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..model.stencils import segment_cells, stencil
+from ..model.tensors import STRONG, WEAK, ISOTROPIC, cost_per_length
+
+SEGMENT, ORIGIN = 0, 1
+EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
+GAINS_POLICIES = ("exact", "clamp")
+_KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
+
+
+@dataclass(frozen=True, eq=False)
+class ArcTables:
+    """Everything a kernel needs to cost any arc of a field's stencil graph.
+
+    Attributes
+    ----------
+    offsets : (K, 2) int64
+        ``(dcol, drow)`` of each arc.
+    ground : (C, K, 2) float64
+        Ground vector (metres, east/north) of each offset, per row class.
+    cost : (C, U, K) float64
+        Cost of a whole arc inside one unit: ``|g|·F_unit(ĝ)`` (0 for impassable units).
+    seg_ptr, seg_dcol, seg_drow, seg_frac :
+        Cells crossed by each offset's segment, CSR-style: for offset k, entries
+        ``seg_ptr[k]:seg_ptr[k+1]``.
+    rule : int
+        ``SEGMENT`` or ``ORIGIN``.
+    clamp : bool
+        Negative arc costs are set to zero (``gains='clamp'``).
+    """
+
+    offsets: np.ndarray
+    ground: np.ndarray
+    cost: np.ndarray
+    seg_ptr: np.ndarray
+    seg_dcol: np.ndarray
+    seg_drow: np.ndarray
+    seg_frac: np.ndarray
+    rule: int
+    clamp: bool
+
+    @property
+    def directions(self) -> np.ndarray:
+        """Unit ground directions, (C, K, 2)."""
+        return self.ground / np.linalg.norm(self.ground, axis=-1, keepdims=True)
+
+    def unit_costs_per_length(self) -> np.ndarray:
+        """Cost per unit length of every unit along every offset, (C, U, K)."""
+        return self.cost / np.linalg.norm(self.ground, axis=-1)[:, None, :]
+
+
+def _segment_table(offsets):
+    ptr, dcol, drow, frac = [0], [], [], []
+    for dc, dr in offsets:
+        for cell_dc, cell_dr, f in segment_cells(int(dc), int(dr)):
+            dcol.append(cell_dc)
+            drow.append(cell_dr)
+            frac.append(f)
+        ptr.append(len(frac))
+    return (
+        np.array(ptr, dtype=np.int64),
+        np.array(dcol, dtype=np.int64),
+        np.array(drow, dtype=np.int64),
+        np.array(frac, dtype=np.float64),
+    )
+
+
+def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment", gains: str = "exact"):
+    """Tabulate the arc costs of ``field`` for a neighbourhood, arc-cost rule and gains policy.
+
+    Parameters
+    ----------
+    field : anisonav.field.Field
+    neighbourhood : {4, 8, 16, 32, 48}
+    edge_cost : {'segment', 'origin'}
+    gains : {'exact', 'clamp'}
+
+    Returns
+    -------
+    ArcTables
+    """
+    from ..errors import InputError
+
+    if edge_cost not in EDGE_COST_RULES:
+        raise InputError(f"edge cost rule must be one of {sorted(EDGE_COST_RULES)}, not {edge_cost!r}")
+    if gains not in GAINS_POLICIES:
+        raise InputError(f"gains policy must be one of {list(GAINS_POLICIES)}, not {gains!r}")
+    try:
+        offsets = stencil(neighbourhood)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    ground = np.einsum("cij,kj->cki", field.jacobians, offsets.astype(float))
+    length = np.linalg.norm(ground, axis=-1)
+    directions = ground / length[..., None]
+    n_units = len(field.names)
+    cost = np.zeros((len(ground), n_units, len(offsets)))
+    for u in range(n_units):
+        if field.passable[u]:
+            kind = _KIND_NAMES[int(field.anisotropy[u])]
+            cost[:, u, :] = length * cost_per_length(kind, field.matrices[u], directions)
+    seg_ptr, seg_dcol, seg_drow, seg_frac = _segment_table(offsets)
+    return ArcTables(
+        offsets=offsets,
+        ground=ground,
+        cost=cost,
+        seg_ptr=seg_ptr,
+        seg_dcol=seg_dcol,
+        seg_drow=seg_drow,
+        seg_frac=seg_frac,
+        rule=EDGE_COST_RULES[edge_cost],
+        clamp=gains == "clamp",
+    )
+
+
+@njit(cache=True, nogil=True)
+def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
+             seg_frac, rule, clamp, row, col, k):
+    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist."""
+    rows, cols = unit_index.shape
+    row2 = row + offsets[k, 1]
+    col2 = col + offsets[k, 0]
+    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+        return np.inf
+    klass = row_class[row]
+    if rule == ORIGIN:
+        if not passable[unit_index[row2, col2]]:
+            return np.inf
+        w = cost[klass, unit_index[row, col], k]
+    else:
+        w = 0.0
+        for s in range(seg_ptr[k], seg_ptr[k + 1]):
+            unit = unit_index[row + seg_drow[s], col + seg_dcol[s]]
+            if not passable[unit]:
+                return np.inf
+            w += seg_frac[s] * cost[klass, unit, k]
+    if clamp and w < 0.0:
+        return 0.0
+    return w
+
+
+def kernel_args(field, tables):
+    """The arrays :func:`arc_cost` takes, in order, after which come row, col, k."""
+    return (
+        field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
+        tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
+        tables.rule, tables.clamp,
+    )

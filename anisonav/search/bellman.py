@@ -1,0 +1,107 @@
+"""Label-correcting search for arcs of any sign, with negative-loop detection.
+
+Bellman–Ford–Moore with a FIFO queue and Tarjan's subtree disassembly (Cherkassky & Goldberg,
+*Negative-cycle detection algorithms*, 1996: "BFCT").  The shortest-path tree is kept as a
+threaded preorder list with depths.  When a cell ``v`` improves, its subtree is cut out of the
+tree (its labels are stale; its cells are dropped from the queue) and if the scanning cell ``u``
+lies in that subtree, the tree path ``v → … → u`` plus the arc ``u → v`` is a loop of negative
+cost: reported at once, in ``O(n)`` per disassembly amortised.
+
+Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the thread (next, prev) 8, depth 4,
+the FIFO 4 and two flags, about 27 bytes.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .arcs import arc_cost
+
+NO_LOOP = -1
+
+
+@njit(cache=True, nogil=True)
+def label_correcting(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                     seg_drow, seg_frac, rule, clamp, potential, start, tolerance, dist, parent):
+    """Shortest (reduced) distances from ``start``, or from every cell at once if ``start < 0``.
+
+    Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
+    ``u`` by offset ``k`` closes a negative loop whose other cells are ``u``'s tree ancestors up
+    to the arc's head (follow ``parent``).
+    """
+    rows, cols = unit_index.shape
+    n = rows * cols
+    root = n  # a virtual root: the start's parent, or the zero-cost source of every cell
+    nxt = np.empty(n + 1, dtype=np.int32)
+    prv = np.empty(n + 1, dtype=np.int32)
+    depth = np.zeros(n + 1, dtype=np.int32)
+    in_tree = np.zeros(n + 1, dtype=np.bool_)
+    queued = np.zeros(n, dtype=np.bool_)
+    queue = np.empty(n, dtype=np.int32)
+    head = 0
+    count = 0
+    in_tree[root] = True
+    # Thread the initial children of the root, in cell order.
+    last = root
+    for v in range(n):
+        if start >= 0 and v != start:
+            continue
+        if not passable[unit_index[v // cols, v % cols]]:
+            continue
+        dist[v] = 0.0
+        in_tree[v] = True
+        depth[v] = 1
+        nxt[last] = v
+        prv[v] = last
+        last = v
+        queue[(head + count) % n] = v
+        queued[v] = True
+        count += 1
+    nxt[last] = root
+    prv[root] = last
+    n_offsets = offsets.shape[0]
+    while count > 0:
+        u = queue[head]
+        head = (head + 1) % n
+        count -= 1
+        queued[u] = False
+        if not in_tree[u]:
+            continue  # cut out with a stale label; it comes back when it improves
+        row = u // cols
+        col = u % cols
+        du = dist[u]
+        klass = row_class[row]
+        for k in range(n_offsets):
+            w = arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                         seg_drow, seg_frac, rule, clamp, row, col, k)
+            if w == np.inf:
+                continue
+            w -= potential[klass, k]
+            v = (row + offsets[k, 1]) * cols + col + offsets[k, 0]
+            nd = du + w
+            if not nd < dist[v] - tolerance:
+                continue
+            dist[v] = nd
+            if in_tree[v]:
+                # Disassemble v's subtree; finding u inside means u -> v closes a negative loop.
+                x = nxt[v]
+                while depth[x] > depth[v]:
+                    if x == u:
+                        return u, k
+                    in_tree[x] = False
+                    x = nxt[x]
+                nxt[prv[v]] = x
+                prv[x] = prv[v]
+            parent[v] = k
+            depth[v] = depth[u] + 1
+            in_tree[v] = True
+            after = nxt[u]
+            nxt[v] = after
+            prv[after] = v
+            nxt[u] = v
+            prv[v] = u
+            if not queued[v]:
+                queue[(head + count) % n] = v
+                queued[v] = True
+                count += 1
+    return NO_LOOP, 0

@@ -1,0 +1,157 @@
+"""Dijkstra / A* on non-negative (reduced) arc costs, as one compiled kernel.
+
+Reduced costs ``w − π[k]`` come from the linear potential of :mod:`anisonav.model.loops`; they
+are ≥ 0 by construction, so Dijkstra is exact on them.  With goals, the search stops once all
+are settled and uses the admissible, consistent heuristic ``h(v) = m · min_goal |X_goal − X_v|``
+(``m`` the least reduced cost per metre).  Ties in the queue go to the lower cell index.
+
+Search state per cell: ``dist`` (8 bytes), ``parent`` (1 byte, the arriving offset) and the heap
+position (4 bytes); the heap itself holds only the frontier and grows on demand.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .arcs import arc_cost
+
+_UNSEEN, _CLOSED = -1, -2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _less(key, node, i, j):
+    return key[i] < key[j] or (key[i] == key[j] and node[i] < node[j])
+
+
+@njit(cache=True, nogil=True)
+def _swap(key, node, pos, i, j):
+    key[i], key[j] = key[j], key[i]
+    node[i], node[j] = node[j], node[i]
+    pos[node[i]] = i
+    pos[node[j]] = j
+
+
+@njit(cache=True, nogil=True)
+def _sift_up(key, node, pos, i):
+    while i > 0:
+        up = (i - 1) >> 1
+        if not _less(key, node, i, up):
+            break
+        _swap(key, node, pos, i, up)
+        i = up
+
+
+@njit(cache=True, nogil=True)
+def _sift_down(key, node, pos, i, size):
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        best = left
+        if left + 1 < size and _less(key, node, left + 1, left):
+            best = left + 1
+        if not _less(key, node, best, i):
+            break
+        _swap(key, node, pos, i, best)
+        i = best
+
+
+@njit(cache=True, nogil=True)
+def _heuristic(v, cols, jac, goal_xy, hscale):
+    if hscale <= 0.0:
+        return 0.0
+    col = v % cols
+    row = v // cols
+    x = jac[0, 0] * col + jac[0, 1] * row
+    y = jac[1, 0] * col + jac[1, 1] * row
+    best = np.inf
+    for g in range(goal_xy.shape[0]):
+        d = np.sqrt((goal_xy[g, 0] - x) ** 2 + (goal_xy[g, 1] - y) ** 2)
+        if d < best:
+            best = d
+    return hscale * best
+
+
+@njit(cache=True, nogil=True)
+def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
+             seg_frac, rule, clamp, potential, start, goals, hscale, jac, dist, parent):
+    """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
+
+    Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
+    """
+    rows, cols = unit_index.shape
+    n = rows * cols
+    pos = np.full(n, _UNSEEN, dtype=np.int32)
+    capacity = 1024
+    key = np.empty(capacity, dtype=np.float64)
+    node = np.empty(capacity, dtype=np.int64)
+    goal_xy = np.empty((goals.shape[0], 2))
+    remaining = 0
+    is_goal = np.zeros(goals.shape[0], dtype=np.bool_)
+    for g in range(goals.shape[0]):
+        gc = goals[g] % cols
+        gr = goals[g] // cols
+        goal_xy[g, 0] = jac[0, 0] * gc + jac[0, 1] * gr
+        goal_xy[g, 1] = jac[1, 0] * gc + jac[1, 1] * gr
+        remaining += 1
+    dist[start] = 0.0
+    key[0] = _heuristic(start, cols, jac, goal_xy, hscale)
+    node[0] = start
+    pos[start] = 0
+    size = 1
+    settled = 0
+    n_offsets = offsets.shape[0]
+    while size > 0:
+        u = node[0]
+        size -= 1
+        if size > 0:
+            key[0] = key[size]
+            node[0] = node[size]
+            pos[node[0]] = 0
+            _sift_down(key, node, pos, 0, size)
+        pos[u] = _CLOSED
+        settled += 1
+        if remaining > 0:
+            for g in range(goals.shape[0]):
+                if goals[g] == u and not is_goal[g]:
+                    is_goal[g] = True
+                    remaining -= 1
+            if remaining == 0:
+                break
+        row = u // cols
+        col = u % cols
+        du = dist[u]
+        klass = row_class[row]
+        for k in range(n_offsets):
+            w = arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                         seg_drow, seg_frac, rule, clamp, row, col, k)
+            if w == np.inf:
+                continue
+            w -= potential[klass, k]
+            if w < 0.0:
+                w = 0.0  # rounding only: the potential guarantees w ≥ -tiny
+            v = (row + offsets[k, 1]) * cols + col + offsets[k, 0]
+            if pos[v] == _CLOSED:
+                continue
+            nd = du + w
+            if nd < dist[v]:
+                dist[v] = nd
+                parent[v] = k
+                f = nd + _heuristic(v, cols, jac, goal_xy, hscale)
+                if pos[v] == _UNSEEN:
+                    if size == capacity:
+                        capacity *= 2
+                        key2 = np.empty(capacity, dtype=np.float64)
+                        node2 = np.empty(capacity, dtype=np.int64)
+                        key2[:size] = key[:size]
+                        node2[:size] = node[:size]
+                        key, node = key2, node2
+                    key[size] = f
+                    node[size] = v
+                    pos[v] = size
+                    size += 1
+                    _sift_up(key, node, pos, size - 1)
+                else:
+                    key[pos[v]] = f
+                    _sift_up(key, node, pos, pos[v])
+    return settled

@@ -1,0 +1,109 @@
+"""What a search returns: paths with their cost accounting, cost-to-go fields, loops."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dataclass_field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class UnitShare:
+    """Ground length (metres) and cost a path spends in one unit."""
+
+    length: float
+    cost: float
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A least-cost path from a start cell to a goal cell.
+
+    Attributes
+    ----------
+    start, goal : (int, int)
+        ``(row, col)`` cells.
+    cells : (N, 2) int64
+        ``(row, col)`` of every vertex, start first.
+    xy : (N, 2) float64
+        Cell centres in the raster's coordinates.
+    cost : float
+        Total cost: ``sum(per_unit costs) + clamped_gain``.
+    length : float
+        Ground length in metres: ``sum(per_unit lengths)``.
+    per_unit : dict of str to UnitShare
+        In legend order, only units the path spends length in.
+    clamped_gain : float
+        With ``gains='clamp'``, the gain removed by clamping negative arcs to zero (≥ 0).
+    clamped_arcs : int
+        How many of the path's arcs were clamped.
+    """
+
+    start: tuple
+    goal: tuple
+    cells: np.ndarray
+    xy: np.ndarray
+    cost: float
+    length: float
+    per_unit: dict
+    clamped_gain: float = 0.0
+    clamped_arcs: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Paths from one start to one or more goals, and how they were found.
+
+    ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
+    ``potential`` is not None) or ``'label-correcting'``.
+    """
+
+    paths: list
+    method: str
+    neighbourhood: int
+    edge_cost: str
+    gains: str
+    potential: tuple | None
+    elapsed: float
+    settled: int = 0
+    notes: list = dataclass_field(default_factory=list)
+
+
+@dataclass(frozen=True, eq=False)
+class CostToGo:
+    """Accumulated cost from a start to every cell, and the arc that reaches each.
+
+    Attributes
+    ----------
+    cost : (rows, cols) float64
+        ``+inf`` where unreachable.
+    direction : (rows, cols) int8
+        Index into ``offsets`` of the arc arriving at the cell; -1 at the start and where
+        unreachable.  The previous cell is ``(row - offsets[d, 1], col - offsets[d, 0])``.
+    offsets : (K, 2) int64
+        ``(dcol, drow)`` of the neighbourhood.
+    """
+
+    start: tuple
+    cost: np.ndarray
+    direction: np.ndarray
+    offsets: np.ndarray
+    method: str
+    elapsed: float
+
+
+@dataclass(frozen=True, eq=False)
+class NegativeLoop:
+    """A closed loop of negative total cost (cells in travel order, first not repeated)."""
+
+    cells: np.ndarray
+    xy: np.ndarray
+    units: list
+    cost: float
+
+    def describe(self) -> str:
+        first = self.xy[0]
+        return (
+            f"a loop of {len(self.cells)} cells with total cost {self.cost:.6g} through "
+            f"{', '.join(self.units)}, starting at cell (col {self.cells[0][1]}, row "
+            f"{self.cells[0][0]}), x={first[0]:.6g} y={first[1]:.6g}"
+        )
