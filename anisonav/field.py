@@ -72,7 +72,7 @@ class Field:
         cols = np.asarray(cols, dtype=float) + 0.5
         if self.transform is None:
             return np.stack([cols, rows], axis=-1)
-        x, y = self.transform * (cols, rows)
+        x, y = self.transform @ (cols, rows)
         return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
 
     def check_cell(self, cell, what: str = "point") -> tuple[int, int]:

@@ -59,7 +59,7 @@ def row_jacobians(transform, crs, height: int, width: int):
         return (linear * scale)[None], np.zeros(height, dtype=np.int32)
     # Latitude of each row at the raster's central column.
     rows = np.arange(height) + 0.5
-    _, lat = transform * (np.full(height, width / 2.0), rows)
+    _, lat = transform @ (np.full(height, width / 2.0), rows)
     per_lon, per_lat = metres_per_degree(np.asarray(lat))
     scale = np.zeros((height, 2, 2))
     scale[:, 0, 0] = per_lon

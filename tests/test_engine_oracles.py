@@ -1,0 +1,273 @@
+"""The planning engine against independent oracles (issue 3).
+
+The oracle graphs are built here from the *definitions* of the two arc-cost rules, with code of
+their own: ground vectors from the affine part, tensors from the paper's construction, the
+strong cost by the literal covering projection, and the segment rule by clipping the segment to
+every cell (Liang–Barsky), never through the engine's tables.
+"""
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from affine import Affine
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
+
+from anisonav import NegativeLoopError, Planner, compile_field, parse_legend
+
+# -- oracle geometry and costs ---------------------------------------------------------------
+
+
+def oracle_offsets(size):
+    if size == 4:
+        return [(1, 0), (0, -1), (-1, 0), (0, 1)]
+    radius = {8: 1, 16: 2, 32: 3, 48: 4}[size]
+    return [(m, n) for m in range(-radius, radius + 1) for n in range(-radius, radius + 1)
+            if (m, n) != (0, 0) and math.gcd(m, n) == 1]
+
+
+def oracle_matrix(kind, lam, azimuth):
+    phi = math.radians(90 - azimuth)
+    if kind == "isotropic":
+        return lam[0] * np.eye(2)
+    angle = phi if kind == "weak" else phi / 2
+    r = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    return r @ np.diag(lam) @ r.T
+
+
+def oracle_cost(kind, a, g):
+    """Cost of ground displacement g in a uniform unit: norm, or the skew-norm by halving θ."""
+    if kind == "strong":
+        rho = math.hypot(*g)
+        theta = math.atan2(g[1], g[0]) % (2 * math.pi)
+        h = np.array([rho * math.cos(theta / 2), rho * math.sin(theta / 2)])
+        f = h @ a @ h
+        return math.copysign(math.sqrt(abs(f)), f)
+    return math.sqrt(np.asarray(g) @ a @ np.asarray(g))
+
+
+def clip_fraction(p0, p1, cell):
+    """Fraction of segment p0→p1 (pixel coordinates, cell centres at integers) inside a cell."""
+    t0, t1 = Fraction(0), Fraction(1)
+    for axis in range(2):
+        lo, hi = Fraction(2 * cell[axis] - 1, 2), Fraction(2 * cell[axis] + 1, 2)
+        d = p1[axis] - p0[axis]
+        if d == 0:
+            if not lo <= p0[axis] <= hi:
+                return Fraction(0)
+            continue
+        a, b = (lo - p0[axis]) / d, (hi - p0[axis]) / d
+        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+    return max(Fraction(0), t1 - t0)
+
+
+def oracle_graph(units, labels, jac, size, rule):
+    """Explicit CSR graph of the stencil arcs, weights by the rule's definition."""
+    rows, cols = labels.shape
+    n = rows * cols
+    src, dst, wts = [], [], []
+    for r in range(rows):
+        for c in range(cols):
+            if units[labels[r, c]] is None:
+                continue
+            for dc, dr in oracle_offsets(size):
+                r2, c2 = r + dr, c + dc
+                if not (0 <= r2 < rows and 0 <= c2 < cols) or units[labels[r2, c2]] is None:
+                    continue
+                g = jac @ np.array([dc, dr], float)
+                if rule == "origin":
+                    kind, a = units[labels[r, c]]
+                    w = oracle_cost(kind, a, g)
+                else:
+                    w, blocked = 0.0, False
+                    for rr in range(min(r, r2), max(r, r2) + 1):
+                        for cc in range(min(c, c2), max(c, c2) + 1):
+                            frac = clip_fraction((c, r), (c2, r2), (cc, rr))
+                            if frac == 0:
+                                continue
+                            if units[labels[rr, cc]] is None:
+                                blocked = True
+                            else:
+                                kind, a = units[labels[rr, cc]]
+                                w += float(frac) * oracle_cost(kind, a, g)
+                    if blocked:
+                        continue
+                src.append(r * cols + c)
+                dst.append(r2 * cols + c2)
+                wts.append(w)
+    # scipy drops explicit zeros from sparse graphs: nudge them to a tiny positive weight.
+    wts = [w if w != 0 else 1e-300 for w in wts]
+    return csr_matrix((wts, (src, dst)), shape=(n, n))
+
+
+# -- random maps -----------------------------------------------------------------------------
+
+KINDS = ("isotropic", "weak", "strong")
+
+
+def random_legend(rng, flavour):
+    specs = []
+    for value in range(1, 5):
+        if value == 4:
+            specs.append((value, None))
+            continue
+        if flavour == "positive":
+            kind = KINDS[rng.integers(0, 3)]
+            lam = sorted(rng.uniform(0.5, 30, 2), reverse=True)
+        elif flavour == "one-gain":
+            kind = "strong" if value == 1 else KINDS[rng.integers(0, 2)]
+            big = rng.uniform(5, 40)
+            lam = [big, -rng.uniform(0.0, 0.6) * big] if value == 1 else list(rng.uniform(1, 30, 2))
+        else:  # "gains": several strong units with gains, often forming negative loops together
+            kind = "strong"
+            big = rng.uniform(5, 40)
+            lam = [big, -rng.uniform(0.1, 0.65) * big]
+        az = float(rng.uniform(0, 360))
+        specs.append((value, (kind, [float(x) for x in lam], az)))
+    return specs
+
+
+def legend_yaml(specs):
+    lines = ["units:"]
+    for value, spec in specs:
+        if spec is None:
+            lines.append(f"  - {{value: {value}, name: rock{value}, impassable: true}}")
+            continue
+        kind, lam, az = spec
+        if kind == "isotropic":
+            lines.append(f"  - {{value: {value}, name: u{value}, anisotropy: isotropic, eigenvalue: {lam[0]!r}}}")
+        else:
+            lines.append(f"  - {{value: {value}, name: u{value}, anisotropy: {kind}, "
+                         f"eigenvalues: [{lam[0]!r}, {lam[1]!r}], azimuth: {az!r}}}")
+    return "\n".join(lines)
+
+
+def oracle_units(specs):
+    table = {}
+    for value, spec in specs:
+        if spec is None:
+            table[value] = None
+        else:
+            kind, lam, az = spec
+            table[value] = (kind, oracle_matrix(kind, lam if kind != "isotropic" else [lam[0]] * 2, az))
+    return table
+
+
+TRANSFORMS = {
+    "square": Affine(10, 0, 500000, 0, -10, 4000000),
+    "non-square": Affine(2, 0, 0, 0, -3, 0),
+    "rotated": Affine(2 * math.cos(0.3), -2 * math.sin(0.3), 0, -2 * math.sin(0.3), -2 * math.cos(0.3), 0),
+}
+
+CASES = [
+    (seed, flavour, size, rule, tname)
+    for seed, (flavour, size, rule, tname) in enumerate(
+        [(f, s, r, t) for f in ("positive", "one-gain", "gains")
+         for s, r, t in ((8, "segment", "square"), (16, "origin", "non-square"),
+                         (32, "segment", "rotated"), (4, "origin", "square"),
+                         (48, "segment", "non-square"), (32, "origin", "square"))]
+    )
+]
+OUTCOMES = []
+
+
+@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
+def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
+    rng = np.random.default_rng(1000 + seed)
+    specs = random_legend(rng, flavour)
+    rows, cols = 7, 9
+    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
+    start = (3, 4)
+    labels[start] = 1
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule)
+    try:
+        expected = bellman_ford(graph, indices=start[0] * cols + start[1])
+    except NegativeCycleError:
+        with pytest.raises(NegativeLoopError) as info:
+            planner.cost_to_go(start)
+        loop = info.value
+        assert loop.cost < 0
+        cycle = [r * cols + c for r, c in loop.cells] + [loop.cells[0][0] * cols + loop.cells[0][1]]
+        dense = graph.toarray()
+        weights = [dense[a, b] for a, b in zip(cycle[:-1], cycle[1:])]
+        assert all(w != 0 for w in weights), "the reported loop uses arcs that do not exist"
+        assert sum(weights) == pytest.approx(loop.cost, rel=1e-9, abs=1e-9)
+        assert sum(weights) < 0
+        OUTCOMES.append("loop")
+        return
+    result = planner.cost_to_go(start)
+    got = result.cost.reshape(-1)
+    expected = np.where(np.isinf(expected), np.inf, expected)
+    assert np.array_equal(np.isinf(got), np.isinf(expected))
+    finite = np.isfinite(expected)
+    scale = np.abs(expected[finite]).max() + 1e-12
+    np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-9, atol=1e-9 * scale)
+    OUTCOMES.append(result.method)
+    # Point-to-point plans (A* / early exit / label-correcting) agree with the oracle too.
+    goals = [(r, c) for r, c in [(0, 0), (6, 8), (0, 8), (6, 0)] if np.isfinite(expected[r * cols + c])
+             and field.passable[field.unit_index[r, c]]]
+    if goals:
+        plan = planner.plan(start, goals)
+        for path in plan.paths:
+            want = expected[path.goal[0] * cols + path.goal[1]]
+            assert path.cost == pytest.approx(want, rel=1e-9, abs=1e-9 * scale)
+            shares = path.per_unit.values()
+            assert sum(s.cost for s in shares) + path.clamped_gain == pytest.approx(path.cost, rel=1e-12, abs=1e-12)
+            assert sum(s.length for s in shares) == pytest.approx(path.length, rel=1e-12)
+
+
+def two_slope_map(wall: bool):
+    """Two hill sides whose gains point opposite ways (north on the left, south on the right).
+
+    No linear potential serves both, so the engine must use label-correcting; with an
+    impassable wall between them no loop can mix the two and the optimum exists; without the
+    wall, climbing one and descending the other forms loops of negative cost.
+    """
+    specs = [(1, ("strong", [10.0, -6.0], 0.0)), (2, ("strong", [10.0, -6.0], 180.0)), (3, None)]
+    labels = np.ones((8, 10), np.uint8)
+    labels[:, 5:] = 2
+    if wall:
+        labels[:, 3:6] = 3  # three cells: even the origin rule's longest arcs cannot jump it
+    return specs, labels
+
+
+@pytest.mark.parametrize("size,rule", [(8, "segment"), (16, "origin"), (32, "segment")])
+def test_label_correcting_without_loop_matches_scipy(size, rule):
+    specs, labels = two_slope_map(wall=True)
+    field = compile_field(labels, parse_legend(legend_yaml(specs)))
+    graph = oracle_graph(oracle_units(specs), labels, np.array([[1.0, 0], [0, -1.0]]), size, rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule)
+    assert planner.method == "label-correcting"
+    for start in [(0, 1), (7, 8)]:
+        expected = bellman_ford(graph, indices=start[0] * 10 + start[1])
+        got = planner.cost_to_go(start).cost.reshape(-1)
+        assert np.array_equal(np.isinf(got), np.isinf(expected))
+        finite = np.isfinite(expected)
+        np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-9, atol=1e-9)
+        OUTCOMES.append("label-correcting")
+
+
+def test_side_by_side_opposite_gains_form_a_loop():
+    specs, labels = two_slope_map(wall=False)
+    field = compile_field(labels, parse_legend(legend_yaml(specs)))
+    graph = oracle_graph(oracle_units(specs), labels, np.array([[1.0, 0], [0, -1.0]]), 8, "segment")
+    with pytest.raises(NegativeCycleError):
+        bellman_ford(graph, indices=0)
+    with pytest.raises(NegativeLoopError) as info:
+        Planner(field, neighbourhood=8).plan((0, 0), [(7, 9)])
+    assert info.value.cost < 0
+    assert set(info.value.units) == {"u1", "u2"}
+    loop = Planner(field, neighbourhood=8).find_negative_loop()
+    assert loop is not None and loop.cost < 0
+
+
+def test_oracle_cases_cover_every_method():
+    """The random cases above exercise Dijkstra, label-correcting and loop reports."""
+    assert {"dijkstra", "label-correcting", "loop"} <= set(OUTCOMES), OUTCOMES
