@@ -271,3 +271,42 @@ def test_side_by_side_opposite_gains_form_a_loop():
 def test_oracle_cases_cover_every_method():
     """The random cases above exercise Dijkstra, label-correcting and loop reports."""
     assert {"dijkstra", "label-correcting", "loop"} <= set(OUTCOMES), OUTCOMES
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_clamped_gains_match_scipy_dijkstra_on_clamped_weights(seed):
+    from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
+
+    rng = np.random.default_rng(50 + seed)
+    specs = random_legend(rng, "gains")
+    labels = rng.choice([1, 2, 3, 4], size=(7, 9), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
+    labels[3, 4] = 1
+    field = compile_field(labels, parse_legend(legend_yaml(specs)))
+    graph = oracle_graph(oracle_units(specs), labels, np.array([[1.0, 0], [0, -1.0]]), 16, "segment")
+    negative = graph.data < 0
+    graph.data = np.where(negative, 1e-300, graph.data)  # clamped to zero (scipy drops explicit zeros)
+    expected = scipy_dijkstra(graph, indices=3 * 9 + 4)
+    planner = Planner(field, neighbourhood=16, gains="clamp")
+    assert planner.method == "dijkstra"
+    np.testing.assert_allclose(planner.cost_to_go((3, 4)).cost.reshape(-1), expected, rtol=1e-9, atol=1e-9)
+    goals = [(r, c) for r, c in [(0, 0), (6, 8), (0, 8)] if np.isfinite(expected[r * 9 + c])
+             and field.passable[field.unit_index[r, c]]]
+    for path in planner.plan((3, 4), goals).paths:
+        shares = sum(s.cost for s in path.per_unit.values())
+        assert path.clamped_gain >= 0
+        assert shares + path.clamped_gain == pytest.approx(path.cost, abs=1e-9)
+        assert path.cost == pytest.approx(expected[path.goal[0] * 9 + path.goal[1]], rel=1e-9, abs=1e-9)
+    assert negative.any()
+
+
+def test_same_input_same_path_and_ties_go_to_the_lower_cell_index():
+    """On a uniform 4-neighbour map every monotone staircase ties; the choice is fixed."""
+    legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 1}]")
+    field = compile_field(np.ones((12, 12), np.uint8), legend)
+    first = Planner(field, neighbourhood=4).plan((0, 0), [(11, 11)]).paths[0].cells
+    for _ in range(3):
+        again = Planner(field, neighbourhood=4).plan((0, 0), [(11, 11)]).paths[0].cells
+        assert np.array_equal(first, again)
+    # Dijkstra settles equal keys by cell index (row-major), and a cell keeps the first parent
+    # that reached it at its final cost: from (0, 0) the path first runs along row 0.
+    assert first[1].tolist() == [0, 1]
