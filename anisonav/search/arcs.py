@@ -132,18 +132,13 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     )
 
 
-@njit(cache=True, nogil=True)
-def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, rule, clamp, row, col, k):
-    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist."""
-    rows, cols = unit_index.shape
-    row2 = row + offsets[k, 1]
-    col2 = col + offsets[k, 0]
-    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
-        return np.inf
+@njit(cache=True, nogil=True, inline="always")
+def inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                    seg_drow, seg_frac, rule, clamp, row, col, k):
+    """:func:`arc_cost` for an arc whose head is known to be inside the raster."""
     klass = row_class[row]
     if rule == ORIGIN:
-        if not passable[unit_index[row2, col2]]:
+        if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
             return np.inf
         w = cost[klass, unit_index[row, col], k]
     else:
@@ -156,6 +151,19 @@ def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
     if clamp and w < 0.0:
         return 0.0
     return w
+
+
+@njit(cache=True, nogil=True)
+def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
+             seg_frac, rule, clamp, row, col, k):
+    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist."""
+    rows, cols = unit_index.shape
+    row2 = row + offsets[k, 1]
+    col2 = col + offsets[k, 0]
+    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+        return np.inf
+    return inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                           seg_drow, seg_frac, rule, clamp, row, col, k)
 
 
 def kernel_args(field, tables):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .arcs import arc_cost
+from .arcs import inside_arc_cost
 
 _UNSEEN, _CLOSED = -1, -2
 
@@ -123,16 +123,20 @@ def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
         du = dist[u]
         klass = row_class[row]
         for k in range(n_offsets):
-            w = arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                         seg_drow, seg_frac, rule, clamp, row, col, k)
+            row2 = row + offsets[k, 1]
+            col2 = col + offsets[k, 0]
+            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+                continue
+            v = row2 * cols + col2
+            if pos[v] == _CLOSED:
+                continue  # checked before costing the arc: most neighbours are settled
+            w = inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr,
+                                seg_dcol, seg_drow, seg_frac, rule, clamp, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]
             if w < 0.0:
                 w = 0.0  # rounding only: the potential guarantees w ≥ -tiny
-            v = (row + offsets[k, 1]) * cols + col + offsets[k, 0]
-            if pos[v] == _CLOSED:
-                continue
             nd = du + w
             if nd < dist[v]:
                 dist[v] = nd
