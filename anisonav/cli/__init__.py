@@ -1,0 +1,1 @@
+"""The ``anisonav`` command line: thin click commands over the Python API."""

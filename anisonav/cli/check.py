@@ -1,0 +1,235 @@
+"""``anisonav check``: legend and map diagnostics (units, label values, points, negative loops)."""
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ..errors import AnisonavError, InputError, LegendError, UnreachableError
+from . import options as opt
+from .plan import check_passable, compile_raster, loop_message, resolve_points
+
+#: The eight compass directions as (east, north) ground unit vectors.
+_H = 0.5 ** 0.5
+COMPASS = (
+    ("N", (0.0, 1.0)), ("NE", (_H, _H)), ("E", (1.0, 0.0)), ("SE", (_H, -_H)),
+    ("S", (0.0, -1.0)), ("SW", (-_H, -_H)), ("W", (-1.0, 0.0)), ("NW", (-_H, _H)),
+)
+
+
+def compass_costs(unit) -> dict:
+    """``{direction: cost per ground unit of length}`` of a passable unit in the 8 directions."""
+    from ..model.tensors import cost_per_length
+
+    dirs = np.array([v for _, v in COMPASS])
+    costs = cost_per_length(unit.anisotropy, unit.matrix, dirs)
+    return {name: float(c) for (name, _), c in zip(COMPASS, costs)}
+
+
+def stencil_directions(neighbourhood: int, jacobian=None) -> np.ndarray:
+    """Ground unit vectors of a stencil's offsets (north-up unit pixels by default)."""
+    from ..model.stencils import stencil
+
+    jac = np.array([[1.0, 0.0], [0.0, -1.0]]) if jacobian is None else np.asarray(jacobian)
+    ground = stencil(neighbourhood).astype(float) @ jac.T
+    return ground / np.hypot(ground[:, 0], ground[:, 1])[:, None]
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.6g}"
+
+
+#: Which exit code wins when several problems are found: bad input, then a loop, then unreachable.
+_PRIORITY = {0: 0, 1: 1, 3: 2, 4: 3, 2: 4}
+
+
+class _Report:
+    """The report on stdout; problems also decide the exit code and a summary line on stderr."""
+
+    def __init__(self):
+        self.exit_code = 0
+        self.problems = []
+
+    def line(self, text: str = "") -> None:
+        click.echo(text)
+
+    def problem(self, text: str, code: int) -> None:
+        click.echo(text)
+        self.problems.append(text.strip())
+        if _PRIORITY[code] > _PRIORITY[self.exit_code]:
+            self.exit_code = code
+
+    def finish(self):
+        if self.problems:
+            more = f" (and {len(self.problems) - 1} more, see the report)" if len(self.problems) > 1 else ""
+            click.echo(f"Error: {self.problems[0]}{more}", err=True)
+        raise click.exceptions.Exit(self.exit_code)
+
+
+@click.command("check", short_help="Legend and map diagnostics, negative loops included.")
+@opt.optional_raster_arg
+@opt.legend_opt
+@opt.start_opt
+@opt.goal_opt
+@opt.pixel_opt
+@opt.lonlat_opt
+@opt.neighbourhood_opt
+@opt.edge_cost_opt
+@opt.gains_opt
+def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains):
+    """Check a legend and, with RASTER, the map it describes.
+
+    \b
+    Reports, per unit: its matrix A, its cost per metre towards N, NE, E, SE, S, SW, W, NW
+    and its verdict; with RASTER: the label values present and their cell counts (a value with
+    no unit is an error), and whether the map holds a loop of negative cost, and where; with
+    --start/--goal: whether the points are usable and the goals reachable.
+
+    Exit codes as for `plan`: 2 a problem with the inputs, 4 a negative loop, 3 a goal that
+    cannot be reached, 0 all well.
+    """
+    from ..model.legend import load_legend
+
+    mode = opt.coord_mode(pixel, lonlat)
+    neighbourhood = int(neighbourhood)
+    if (start or goals) and raster is None:
+        raise click.UsageError("--start/--goal need a RASTER")
+    if goals and not start:
+        raise click.UsageError("--goal needs --start")
+    report = _Report()
+    try:
+        legend = load_legend(legend_path)
+    except LegendError as err:
+        report.line(f"legend {legend_path}: rejected")
+        for problem in err.problems:
+            report.problem(f"  rejected: {problem}", 2)
+        report.finish()
+
+    labels = None
+    jacobian = None
+    if raster is not None:
+        from ..io.raster import read_labels
+
+        labels = read_labels(raster)
+        from ..io.ground import row_jacobians
+
+        jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
+        jacobian = jacs[classes[len(classes) // 2]]
+
+    _report_units(report, legend, neighbourhood, jacobian, labels is None)
+    if labels is None:
+        report.finish()
+
+    field = _report_raster(report, labels, legend)
+    points_ok = field is not None
+    start_pt = goal_pts = None
+    if field is not None and (start or goals):
+        try:
+            start_pt, goal_pts = resolve_points(labels, start, goals, mode)
+            for point in (start_pt, *goal_pts):
+                check_passable(field, point)
+                unit = field.names[int(field.unit_index[point.cell])]
+                report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
+                            f"in {unit!r}")
+        except InputError as err:
+            report.problem(f"point: {err}", 2)
+            points_ok = False
+    if field is not None:
+        _report_loops(report, labels, field, neighbourhood, edge_cost, gains,
+                      start_pt if points_ok else None, goal_pts if points_ok else None)
+    report.line("verdict: " + ("ok" if report.exit_code == 0 else
+                               {2: "bad input", 3: "unreachable goal", 4: "negative loop"}
+                               .get(report.exit_code, "problem")))
+    report.finish()
+
+
+def _report_units(report, legend, neighbourhood, jacobian, alone):
+    from ..model.loops import stencil_loop_margin
+
+    nodata = legend.nodata
+    report.line(f"legend {legend.source}: {len(legend.units)} unit(s), nodata → {nodata}")
+    directions = stencil_directions(neighbourhood, jacobian)
+    for unit in legend.units:
+        report.line(f"unit {unit.name!r} (value {unit.value}, line {unit.line}):")
+        if unit.impassable:
+            report.line("  impassable")
+            report.line("  verdict: ok")
+            continue
+        lam = ", ".join(_fmt(v) for v in unit.eigenvalues)
+        az = f", azimuth {_fmt(unit.azimuth)}°" if unit.anisotropy != "isotropic" else ""
+        report.line(f"  {unit.anisotropy}, eigenvalues {lam}{az}")
+        a = unit.matrix
+        report.line(f"  A = [[{_fmt(a[0, 0])}, {_fmt(a[0, 1])}], [{_fmt(a[1, 0])}, {_fmt(a[1, 1])}]]")
+        costs = compass_costs(unit)
+        report.line("  cost per metre: " + "  ".join(f"{k} {_fmt(v)}" for k, v in costs.items()))
+        margin = stencil_loop_margin(unit.anisotropy, a, directions)
+        if margin < -1e-12:
+            text = (f"  verdict: rejected on the {neighbourhood}-neighbour stencil: loops of this "
+                    f"unit alone gain (margin {_fmt(margin)} per metre)")
+            if alone:
+                report.problem(text, 4)
+            else:
+                report.line(text.replace("rejected", "warning"))
+        else:
+            report.line(f"  verdict: ok (alone on the {neighbourhood}-neighbour stencil: "
+                        f"no gaining loop, margin {_fmt(margin)} per metre)")
+
+
+def _report_raster(report, labels, legend):
+    report.line(f"raster {labels.path}: {labels.describe()}")
+    nodata_mask = labels.nodata_mask
+    values, counts = np.unique(labels.labels[~nodata_mask], return_counts=True)
+    missing = []
+    for value, count in zip(values.tolist(), counts.tolist()):
+        unit = legend.unit_for_value(value)
+        if unit is None:
+            missing.append(value)
+            report.problem(f"  value {value}: {count} cells, NO UNIT in the legend", 2)
+        else:
+            report.line(f"  value {value}: {count} cells, {unit.name!r}")
+    if labels.nodata is not None:
+        report.line(f"  nodata ({labels.nodata}): {int(nodata_mask.sum())} cells → {legend.nodata}")
+    absent = [u.name for u in legend.units if u.value not in set(values.tolist())]
+    if absent:
+        report.line(f"  units with no cell: {', '.join(absent)}")
+    if missing:
+        return None
+    try:
+        return compile_raster(labels, legend)
+    except InputError as err:
+        report.problem(f"  {err}", 2)
+        return None
+
+
+def _report_loops(report, labels, field, neighbourhood, edge_cost, gains, start_pt, goal_pts):
+    from ..errors import NegativeLoopError
+    from ..search.api import Planner
+
+    planner = Planner(field, neighbourhood=neighbourhood, edge_cost=edge_cost, gains=gains)
+    what = f"negative loops ({neighbourhood} neighbours, {edge_cost}, gains {gains})"
+    ell = ", ".join(_fmt(v) for v in planner.potential)
+    if planner.exact_dijkstra:
+        report.line(f"{what}: none: the linear potential ℓ = ({ell}) leaves every arc cost ≥ 0 "
+                    f"(margin {_fmt(planner.margin)} per metre)")
+        loop = None
+    else:
+        scope = "reachable from --start" if start_pt is not None else "anywhere on the map"
+        loop = planner.find_negative_loop(start_pt.cell if start_pt is not None else None)
+        if loop is None:
+            report.line(f"{what}: none {scope} (no linear potential: margin "
+                        f"{_fmt(planner.margin)}; the label-correcting search is needed)")
+        else:
+            err = NegativeLoopError("", cells=[tuple(c) for c in loop.cells.tolist()],
+                                    xy=[tuple(p) for p in loop.xy.tolist()], units=loop.units,
+                                    cost=loop.cost)
+            report.problem(f"{what}: FOUND {scope}: {loop_message(labels, err)}", 4)
+    if loop is None and start_pt is not None and goal_pts:
+        try:
+            result = planner.plan(start_pt.cell, [g.cell for g in goal_pts])
+        except UnreachableError as err:
+            report.problem(f"goals: {err}", 3)
+        except AnisonavError as err:
+            report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
+        else:
+            for point, path in zip(goal_pts, result.paths):
+                report.line(f"{point.label}: reachable, cost {_fmt(path.cost)}, "
+                            f"length {_fmt(path.length)} ({result.method})")

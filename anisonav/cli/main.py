@@ -1,0 +1,142 @@
+"""The ``anisonav`` command group: the console script and the ``rio anisonav`` plugin.
+
+Errors are handled in one place (:func:`handle_errors`, applied to every command by the group):
+
+* :class:`~anisonav.errors.AnisonavError` → ``Error: <message>`` on stderr and its exit code
+  (2 bad input, 3 unreachable goal, 4 negative loop);
+* click's own usage errors → exit 2 (click's convention);
+* anything else → ``Error: <type>: <message>`` and exit 1; ``-v`` prints the traceback too.
+"""
+from __future__ import annotations
+
+import functools
+import logging
+import sys
+import traceback
+
+import click
+
+from ..errors import AnisonavError
+from .options import verbosity
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("anisonav")
+    except Exception:  # pragma: no cover - not installed
+        from .. import __version__
+
+        return __version__
+
+
+class CommandError(click.ClickException):
+    """A click exception carrying anisonav's exit code and a one-line-per-problem message."""
+
+    def __init__(self, message: str, exit_code: int = 1):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+def handle_errors(func):
+    """Turn anisonav's and unexpected exceptions into a clear ``Error:`` line and an exit code."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except (click.exceptions.Exit, click.Abort, click.ClickException):
+            raise
+        except AnisonavError as err:
+            if verbosity() > 1:
+                traceback.print_exc(file=sys.stderr)
+            message = str(err) or type(err).__name__
+            if getattr(err, "problems", None):  # a legend: one line per problem
+                message = "\n".join(err.problems)
+            raise CommandError(message, err.exit_code) from None
+        except BrokenPipeError:  # `anisonav plan ... | head`
+            sys.stderr.close()
+            raise click.exceptions.Exit(1) from None
+        except KeyboardInterrupt:
+            raise click.Abort() from None
+        except MemoryError:
+            raise CommandError("out of memory (try a smaller raster or --neighbourhood)", 1) from None
+        except Exception as err:  # noqa: BLE001 - the one place that catches everything
+            if verbosity() > 0:
+                traceback.print_exc(file=sys.stderr)
+                hint = ""
+            else:
+                hint = " (run with -v for the traceback)"
+            detail = str(err).splitlines()[0] if str(err) else ""
+            message = f"unexpected {type(err).__name__}" + (f": {detail}" if detail else "") + hint
+            raise CommandError(message, 1) from None
+
+    return wrapper
+
+
+class AnisonavGroup(click.Group):
+    """A group whose commands all run under :func:`handle_errors`."""
+
+    def add_command(self, cmd, name=None):
+        if cmd.callback is not None and not getattr(cmd.callback, "_anisonav_handled", False):
+            cmd.callback = handle_errors(cmd.callback)
+            cmd.callback._anisonav_handled = True
+        super().add_command(cmd, name)
+
+
+def _configure_logging(level: int) -> None:
+    py_level = logging.WARNING if level == 0 else logging.INFO if level == 1 else \
+        logging.DEBUG if level > 1 else logging.ERROR
+    logger = logging.getLogger("anisonav")
+    logger.setLevel(py_level)
+    if not logger.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("anisonav: %(message)s"))
+        logger.addHandler(handler)
+    # GDAL chatter through rasterio only when asked for (-vv).
+    logging.getLogger("rasterio").setLevel(logging.DEBUG if level > 1 else logging.CRITICAL)
+
+
+@click.group(cls=AnisonavGroup, name="anisonav", context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--verbose", "-v", count=True, help="More messages; -v shows tracebacks of bugs.")
+@click.option("--quiet", "-q", count=True, help="Fewer messages (no progress).")
+@click.version_option(_version(), "--version", "-V", prog_name="anisonav")
+@click.pass_context
+def cli(ctx, verbose, quiet):
+    """Least-cost paths over label rasters whose ground units have direction-dependent costs.
+
+    \b
+    Exit codes: 0 success, 2 bad input or usage, 3 a goal is unreachable,
+    4 the map holds a negative-cost loop (no least-cost path), 1 anything else.
+    """
+    parent = ctx.obj if isinstance(ctx.obj, dict) else {}
+    level = int(parent.get("verbosity", 0)) + verbose - quiet
+    ctx.obj = {**parent, "verbosity": level}
+    _configure_logging(level)
+
+
+def _register():
+    from .check import check
+    from .compile import compile_cmd
+    from .plan import plan
+
+    for command in (plan, check, compile_cmd):
+        cli.add_command(command)
+    import importlib.util
+
+    if importlib.util.find_spec(f"{__package__}.batch") is not None:  # `anisonav batch`
+        from .batch import batch  # type: ignore
+
+        cli.add_command(batch)
+
+
+_register()
+
+
+def main(argv=None):  # pragma: no cover - convenience for `python -m anisonav.cli.main`
+    return cli.main(args=argv, prog_name="anisonav")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

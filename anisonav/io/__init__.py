@@ -1,0 +1,1 @@
+"""Geo input/output: label rasters, points, GeoJSON, atomic files (and the ground geometry)."""
