@@ -43,6 +43,14 @@ class Field:
     transform, crs :
         The raster's affine transform (None if ungeoreferenced) and CRS (None if absent).
     legend : anisonav.model.legend.Legend
+    coefficients : (rows, cols, 6) float64 or None
+        Per-cell cost coefficients ``[w11, w12, w22, c, b1, b2]`` (weak part and strong closed
+        form) for terrain-derived fields whose orientation or eigenvalues vary from cell to cell
+        (see :mod:`anisonav.terrain`); None: every cell takes its unit's tensor.
+    heights : (rows, cols) float64 or None
+        Elevations (metres) for a potential-based descent gain.
+    descent_gain : float
+        ``k`` of the elevation term ``k·Δh`` added to every arc (gain ``k`` per metre of descent).
     """
 
     unit_index: np.ndarray
@@ -56,6 +64,9 @@ class Field:
     transform: object
     crs: object
     legend: object
+    coefficients: np.ndarray | None = None
+    heights: np.ndarray | None = None
+    descent_gain: float = 0.0
 
     @property
     def shape(self) -> tuple[int, int]:

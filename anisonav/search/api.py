@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
-from .arcs import arc_cost, build_arc_tables, kernel_args, ORIGIN
+from .arcs import ORIGIN, arc_cost, build_arc_tables, cell_cost_per_length, kernel_args, least_cell_costs
 from .bellman import NO_LOOP, label_correcting
 from .dijkstra import dijkstra
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
@@ -61,8 +61,13 @@ class Planner:
     # -- method choice -------------------------------------------------------------------
     def _least_costs_per_length(self) -> np.ndarray:
         """Least cost per metre over the units present, per (row class, offset)."""
-        usable = self.field.present & self.field.passable
-        per_length = self.tables.unit_costs_per_length()[:, usable, :].min(axis=1)
+        if self.field.coefficients is not None:
+            per_length = least_cell_costs(self.field.unit_index, self.field.passable,
+                                          self.field.row_class, self.field.coefficients,
+                                          self.tables.ground)
+        else:
+            usable = self.field.present & self.field.passable
+            per_length = self.tables.unit_costs_per_length()[:, usable, :].min(axis=1)
         return np.maximum(per_length, 0.0) if self.tables.clamp else per_length
 
     def _tolerance_per_metre(self) -> float:
@@ -110,7 +115,10 @@ class Planner:
         return 1e-12 * max(scale, 1e-300)
 
     def _unreduce(self, dist, start):
-        """Add the potential back: ``D = D_reduced + ⟨ℓ, X − X_start⟩`` (in place)."""
+        """Add the potentials back: ``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)``."""
+        if self.field.descent_gain:
+            heights = self.field.heights
+            dist += self.field.descent_gain * (heights - heights[start])
         if not self.potential.any():
             return dist
         jac = self.field.jacobians[0]
@@ -173,19 +181,26 @@ class Planner:
             cells.append((r - int(offsets[k, 1]), c - int(offsets[k, 0])))
         return cells[::-1]
 
+    def _cell_arc_cost(self, row, col, klass, k, length):
+        """Cost of offset k's whole arc if it ran inside cell (row, col) only."""
+        coefficients = self.field.coefficients
+        if coefficients is None:
+            return float(self.tables.cost[klass, int(self.field.unit_index[row, col]), k])
+        ux, uy = self.tables.ground[klass, k] / length
+        return length * cell_cost_per_length(coefficients, row, col, ux, uy)
+
     def _arc_shares(self, row, col, k):
         """[(unit, length, cost)] of one arc, before any clamping."""
         t = self.tables
         klass = self.field.row_class[row]
         length = float(np.hypot(*t.ground[klass, k]))
         if t.rule == ORIGIN:
-            unit = int(self.field.unit_index[row, col])
-            return [(unit, length, float(t.cost[klass, unit, k]))]
-        shares = []
-        for s in range(t.seg_ptr[k], t.seg_ptr[k + 1]):
-            unit = int(self.field.unit_index[row + t.seg_drow[s], col + t.seg_dcol[s]])
-            shares.append((unit, t.seg_frac[s] * length, t.seg_frac[s] * float(t.cost[klass, unit, k])))
-        return shares
+            cells = [(row, col, 1.0)]
+        else:
+            cells = [(row + t.seg_drow[s], col + t.seg_dcol[s], t.seg_frac[s])
+                     for s in range(t.seg_ptr[k], t.seg_ptr[k + 1])]
+        return [(int(self.field.unit_index[r, c]), f * length,
+                 f * self._cell_arc_cost(r, c, klass, k, length)) for r, c, f in cells]
 
     def _account(self, cells):
         index = {tuple(o): k for k, o in enumerate(self.tables.offsets.tolist())}
@@ -209,10 +224,15 @@ class Planner:
         per_unit = {self.field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
                     for u in np.nonzero(lengths > 0)[0]}
         arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
+        elevation = 0.0
+        if self.field.descent_gain:
+            heights = self.field.heights
+            elevation = float(self.field.descent_gain * (heights[goal] - heights[start]))
         return Path(
             start=start, goal=goal, cells=arr, xy=self.field.cell_xy(arr[:, 0], arr[:, 1]),
-            cost=float(costs.sum() + clamped_gain), length=float(lengths.sum()),
+            cost=float(costs.sum() + clamped_gain + elevation), length=float(lengths.sum()),
             per_unit=per_unit, clamped_gain=clamped_gain, clamped_arcs=clamped_arcs,
+            elevation_cost=elevation,
         )
 
     def _extract_loop(self, u, k, parent) -> NegativeLoop:

@@ -133,21 +133,51 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
 
 
 @njit(cache=True, nogil=True, inline="always")
+def cell_cost_per_length(coefficients, row, col, ux, uy):
+    """Cost per metre along unit vector (ux, uy) in a cell with per-cell coefficients.
+
+    ``[w11, w12, w22, c, b1, b2]``: the weak norm ``sqrt(uᵀWu)`` plus the strong closed form
+    ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7).
+    """
+    q = (coefficients[row, col, 0] * ux * ux + 2.0 * coefficients[row, col, 1] * ux * uy
+         + coefficients[row, col, 2] * uy * uy)
+    f = coefficients[row, col, 3] + coefficients[row, col, 4] * ux + coefficients[row, col, 5] * uy
+    weak = np.sqrt(q) if q > 0.0 else 0.0
+    strong = np.sqrt(f) if f >= 0.0 else -np.sqrt(-f)
+    return weak + strong
+
+
+@njit(cache=True, nogil=True, inline="always")
 def inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                    seg_drow, seg_frac, rule, clamp, row, col, k):
+                    seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k):
     """:func:`arc_cost` for an arc whose head is known to be inside the raster."""
     klass = row_class[row]
+    per_cell = coefficients.shape[0] > 1 or coefficients.shape[1] > 1
+    if per_cell:
+        gx = ground[klass, k, 0]
+        gy = ground[klass, k, 1]
+        length = np.sqrt(gx * gx + gy * gy)
+        ux = gx / length
+        uy = gy / length
     if rule == ORIGIN:
         if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
             return np.inf
-        w = cost[klass, unit_index[row, col], k]
+        if per_cell:
+            w = length * cell_cost_per_length(coefficients, row, col, ux, uy)
+        else:
+            w = cost[klass, unit_index[row, col], k]
     else:
         w = 0.0
         for s in range(seg_ptr[k], seg_ptr[k + 1]):
-            unit = unit_index[row + seg_drow[s], col + seg_dcol[s]]
+            r = row + seg_drow[s]
+            c = col + seg_dcol[s]
+            unit = unit_index[r, c]
             if not passable[unit]:
                 return np.inf
-            w += seg_frac[s] * cost[klass, unit, k]
+            if per_cell:
+                w += seg_frac[s] * length * cell_cost_per_length(coefficients, r, c, ux, uy)
+            else:
+                w += seg_frac[s] * cost[klass, unit, k]
     if clamp and w < 0.0:
         return 0.0
     return w
@@ -155,21 +185,49 @@ def inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg
 
 @njit(cache=True, nogil=True)
 def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, rule, clamp, row, col, k):
-    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist."""
+             seg_frac, rule, clamp, coefficients, ground, row, col, k):
+    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist.
+
+    Excludes the elevation term ``k·Δh`` of a descent gain, which telescopes along any path.
+    """
     rows, cols = unit_index.shape
     row2 = row + offsets[k, 1]
     col2 = col + offsets[k, 0]
     if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
         return np.inf
     return inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                           seg_drow, seg_frac, rule, clamp, row, col, k)
+                           seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k)
+
+
+@njit(cache=True, nogil=True)
+def least_cell_costs(unit_index, passable, row_class, coefficients, ground):
+    """Least cost per metre over all passable cells, per (row class, offset): (C, K)."""
+    rows, cols = unit_index.shape
+    n_class, n_offsets = ground.shape[0], ground.shape[1]
+    least = np.full((n_class, n_offsets), np.inf)
+    for row in range(rows):
+        klass = row_class[row]
+        for k in range(n_offsets):
+            gx = ground[klass, k, 0]
+            gy = ground[klass, k, 1]
+            length = np.sqrt(gx * gx + gy * gy)
+            for col in range(cols):
+                if passable[unit_index[row, col]]:
+                    f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+                    if f < least[klass, k]:
+                        least[klass, k] = f
+    return least
+
+
+#: Stand-in for "no per-cell coefficients": the kernels then use the per-unit table.
+NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
 def kernel_args(field, tables):
     """The arrays :func:`arc_cost` takes, in order, after which come row, col, k."""
+    coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
     return (
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.rule, tables.clamp,
+        tables.rule, tables.clamp, coefficients, tables.ground,
     )

@@ -22,7 +22,8 @@ NO_LOOP = -1
 
 @njit(cache=True, nogil=True)
 def label_correcting(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                     seg_drow, seg_frac, rule, clamp, potential, start, tolerance, dist, parent):
+                     seg_drow, seg_frac, rule, clamp, coefficients, ground, potential, start,
+                     tolerance, dist, parent):
     """Shortest (reduced) distances from ``start``, or from every cell at once if ``start < 0``.
 
     Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
@@ -73,7 +74,7 @@ def label_correcting(unit_index, passable, cost, row_class, offsets, seg_ptr, se
         klass = row_class[row]
         for k in range(n_offsets):
             w = arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                         seg_drow, seg_frac, rule, clamp, row, col, k)
+                         seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]

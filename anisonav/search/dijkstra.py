@@ -74,7 +74,8 @@ def _heuristic(v, cols, jac, goal_xy, hscale):
 
 @njit(cache=True, nogil=True)
 def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, rule, clamp, potential, start, goals, hscale, jac, dist, parent):
+             seg_frac, rule, clamp, coefficients, ground, potential, start, goals, hscale, jac,
+             dist, parent):
     """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
 
     Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
@@ -131,7 +132,8 @@ def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
             if pos[v] == _CLOSED:
                 continue  # checked before costing the arc: most neighbours are settled
             w = inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr,
-                                seg_dcol, seg_drow, seg_frac, rule, clamp, row, col, k)
+                                seg_dcol, seg_drow, seg_frac, rule, clamp, coefficients,
+                                ground, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]

@@ -27,7 +27,7 @@ class Path:
     xy : (N, 2) float64
         Cell centres in the raster's coordinates.
     cost : float
-        Total cost: ``sum(per_unit costs) + clamped_gain``.
+        Total cost: ``sum(per_unit costs) + clamped_gain + elevation_cost``.
     length : float
         Ground length in metres: ``sum(per_unit lengths)``.
     per_unit : dict of str to UnitShare
@@ -36,6 +36,8 @@ class Path:
         With ``gains='clamp'``, the gain removed by clamping negative arcs to zero (≥ 0).
     clamped_arcs : int
         How many of the path's arcs were clamped.
+    elevation_cost : float
+        ``k·(h_goal − h_start)`` of a potential-based descent gain (0 without one).
     """
 
     start: tuple
@@ -47,6 +49,7 @@ class Path:
     per_unit: dict
     clamped_gain: float = 0.0
     clamped_arcs: int = 0
+    elevation_cost: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
