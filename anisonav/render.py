@@ -311,6 +311,7 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
         for i, (r, c) in enumerate(goals):
             x, y = to_xy(r, c)
             ax.plot([x], [y], "s", mfc=PATH_COLOURS[i % len(PATH_COLOURS)], mec="black", ms=7)
+        ax.ticklabel_format(useOffset=False, style="plain")
         ax.set_xlabel("x" if rectilinear else "column")
         ax.set_ylabel("y" if rectilinear else "row")
         ax.set_title(title or "cost to go from the start")

@@ -87,8 +87,8 @@ def direction_bands(field, ctg):
     valid = d >= 0
     offsets = np.asarray(ctg.offsets, dtype=float)
     k = np.where(valid, d, 0).astype(np.int64)
-    back_dcol = np.where(valid, -offsets[k, 0], np.nan)
-    back_drow = np.where(valid, -offsets[k, 1], np.nan)
+    back_dcol = np.where(valid, -offsets[k, 0], np.nan) + 0.0  # no -0.0
+    back_drow = np.where(valid, -offsets[k, 1], np.nan) + 0.0
     jac = np.asarray(field.jacobians)[np.asarray(field.row_class)]  # (rows, 2, 2)
     east = jac[:, None, 0, 0] * back_dcol + jac[:, None, 0, 1] * back_drow
     north = jac[:, None, 1, 0] * back_dcol + jac[:, None, 1, 1] * back_drow
@@ -201,12 +201,10 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
         gains=gains, projected=projected, precision=precision, timings=timings)
     text = dumps(collection, indent=indent) + "\n"
 
-    _write_all(outputs, labels)
     if output and output != "-":
-        from ..io.atomic import write_text_atomic
-
-        write_text_atomic(output, text)
-    else:
+        outputs.append(("bytes", output, text.encode("utf-8")))
+    _write_all(outputs, labels)
+    if not output or output == "-":
         click.echo(text, nl=False)
     for i, path in enumerate(result.paths):
         opt.info(f"goal {i}: cost {path.cost:.6g}, length {path.length:.6g}")
@@ -219,15 +217,21 @@ def _norm(path):
 
 
 def _write_all(outputs, like):
-    from ..io.atomic import write_bytes_atomic
+    """All outputs or none: each goes to a temporary name; all are renamed once all are written."""
+    import contextlib
+
+    from ..io.atomic import atomic_output
     from ..io.raster import write_geotiff
 
-    for kind, path, payload in outputs:
-        if kind == "geotiff":
-            arrays, names, dtype = payload
-            write_geotiff(path, arrays, names, like=like, dtype=dtype, nodata=math.nan)
-        else:
-            write_bytes_atomic(path, payload)
+    with contextlib.ExitStack() as stack:
+        for kind, path, payload in outputs:
+            tmp = stack.enter_context(atomic_output(path))
+            if kind == "geotiff":
+                arrays, names, dtype = payload
+                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
+                              atomic=False)
+            else:
+                tmp.write_bytes(payload)
 
 
 def _loop_of(err):

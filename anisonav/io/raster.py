@@ -186,7 +186,8 @@ def _as_labels(band: np.ndarray, nodata, name: str):
     return labels, sentinel
 
 
-def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", nodata=None):
+def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", nodata=None,
+                  atomic: bool = True):
     """Write bands on ``like``'s grid (same size, transform and CRS) as a GeoTIFF, atomically.
 
     Parameters
@@ -200,6 +201,9 @@ def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", 
     dtype : str
         Output data type (one for all bands, as GeoTIFF requires).
     nodata : float or None
+    atomic : bool
+        Write to a temporary name and rename (the default); False writes ``path`` directly
+        (for a caller that manages its own temporary file).
     """
     import rasterio
 
@@ -224,9 +228,18 @@ def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", 
     )
     if like.height >= 256 and like.width >= 256:
         profile.update(tiled=True, blockxsize=256, blockysize=256)
+    if not atomic:
+        _write(path, stack, band_names, profile, dtype)
+        return
     with atomic_output(path, suffix=".tif") as tmp:
-        with rasterio.Env(GDAL_PAM_ENABLED="NO"):
-            with rasterio.open(tmp, "w", **profile) as dst:
-                dst.write(stack.astype(dtype, copy=False))
-                for i, name in enumerate(band_names, start=1):
-                    dst.set_band_description(i, name)
+        _write(tmp, stack, band_names, profile, dtype)
+
+
+def _write(path, stack, band_names, profile, dtype):
+    import rasterio
+
+    with rasterio.Env(GDAL_PAM_ENABLED="NO"):
+        with rasterio.open(path, "w", **profile) as dst:
+            dst.write(stack.astype(dtype, copy=False))
+            for i, name in enumerate(band_names, start=1):
+                dst.set_band_description(i, name)
