@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Generate the `hillside-gain` sample map: the paper's Fig. 4, the hillside of Fig. 3 with meadows [50, -1] (a slight gain going downhill).
+"""Generate the `hillside-gain` sample map.
+
+The paper's Fig. 4, the hillside of Fig. 3 with meadows [50, -1] (a slight gain going downhill).
 
 Writes hillside-gain.tif, legend.yaml and queries.yaml next to this file; deterministic (no randomness).
 Run it directly or through `python sample_maps/make_all.py`.
@@ -14,7 +16,12 @@ from _hillside import make  # noqa: E402
 
 
 def main() -> None:
-    make(HERE, "hillside-gain", "hillside-gain: a straight road climbing a hillside, gain downhill (paper Fig. 4)", meadow=(50, -1), zigzag=False, hairpins=False)
+    make(
+        HERE,
+        "hillside-gain",
+        "hillside-gain: a straight road climbing a hillside, gain downhill (paper Fig. 4)",
+        meadow=(50, -1), zigzag=False, hairpins=False,
+    )
 
 
 if __name__ == "__main__":
