@@ -110,6 +110,31 @@ indent_opt = click.option(
 )
 
 
+def _name_equals_path(ctx, param, values):
+    """``--raster NAME=PATH`` (repeatable) → ``{name: path}``; a name given twice is refused."""
+    rasters = {}
+    for value in values or ():
+        name, sep, path = value.partition("=")
+        name, path = name.strip(), path.strip()
+        if not sep or not name or not path:
+            raise click.BadParameter(f"{value!r}: expected NAME=PATH (a raster named under the "
+                                     "legend's 'rasters:')", ctx=ctx, param=param)
+        if name in rasters:
+            raise click.BadParameter(f"raster {name!r} is given twice", ctx=ctx, param=param)
+        rasters[name] = path
+    return rasters
+
+
+dem_opt = click.option(
+    "--dem", metavar="DEM.tif", type=click.Path(dir_okay=False),
+    help="The DEM (metres, the raster's grid) instead of the legend's 'terrain: dem'.",
+)
+aux_raster_opt = click.option(
+    "--raster", "aux_rasters", metavar="NAME=PATH", multiple=True, callback=_name_equals_path,
+    help="An auxiliary raster of the legend's 'rasters:' read from PATH instead; repeatable.",
+)
+
+
 def coord_mode(pixel: bool, lonlat: bool) -> str:
     """'map', 'pixel' or 'lonlat' from the two flags (which exclude each other)."""
     if pixel and lonlat:
