@@ -1,0 +1,183 @@
+"""Golden outputs: every sample query, rendered again, must match what ``tests/golden`` holds.
+
+Each case runs ``anisonav plan <map> --pixel --start … --goal … -o … --png …`` through click's
+CliRunner (``tests/golden/regenerate.py`` does the same to write the goldens) and checks
+
+* the overlay's **pixels**, decoded with imageio, exactly; then its **bytes** (a separate test,
+  so that a failure says which of the two differs: identical pixels with different bytes means
+  only the PNG encoder changed);
+* for a query that plans: the exit code 0 and the GeoJSON (every key, string and integer
+  exactly, every float — coordinates, cost, lengths, per-unit shares — to 1e-9 relative);
+* for a query that refuses (the zig-zag maps: a negative-cost loop): the exit code 4, the
+  ``Error:`` message, and the loop's cells, units and cost (to 1e-9 relative);
+* that the goldens cover every query of every sample map, and that the README gallery is built
+  from the current goldens.
+
+A deliberate change of what anisonav draws or computes: ``make golden``, then review the diff
+(``tests/golden/README.md``). On a pixel mismatch the fresh PNG and an old | new | diff image are
+written to pytest's temporary directory and their paths printed.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+_spec = importlib.util.spec_from_file_location("golden_regenerate", HERE / "golden" / "regenerate.py")
+golden = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = golden  # dataclasses look their module up
+_spec.loader.exec_module(golden)
+
+MANIFEST = golden.read_manifest()
+CASES = golden.manifest_cases(MANIFEST)
+PLANS = [c for c in CASES if not c.golden(".loop.json").is_file()]
+LOOPS = [c for c in CASES if c.golden(".loop.json").is_file()]
+HOW_TO_FIX = ("if the change is intended, run `make golden` and review the diff "
+              "(tests/golden/README.md)")
+
+
+def _ids(cases):
+    return [c.id for c in cases]
+
+
+@pytest.fixture(scope="module")
+def rendered():
+    """Run each case once per test module: {case id: Outcome}."""
+    cache = {}
+
+    def get(case):
+        if case.id not in cache:
+            cache[case.id] = golden.run_case(case)
+        return cache[case.id]
+
+    return get
+
+
+def _environment_note() -> str:
+    recorded = MANIFEST.get("environment", {})
+    now = golden.environment()
+    changed = {k: (recorded.get(k), v) for k, v in now.items() if recorded.get(k) != v}
+    if not changed:
+        return "same library versions as when the goldens were made"
+    return "library versions differ from the goldens': " + ", ".join(
+        f"{k} {a} → {b}" for k, (a, b) in changed.items())
+
+
+def test_goldens_cover_every_sample_query():
+    assert CASES, "tests/golden/manifest.json lists no case: run `make golden`"
+    expected = {c.id: c for c in golden.sample_cases()}
+    have = {c.id: c for c in CASES}
+    missing = sorted(set(expected) - set(have))
+    stale = sorted(set(have) - set(expected))
+    moved = sorted(k for k in set(expected) & set(have) if expected[k] != have[k])
+    assert not (missing or stale or moved), (
+        f"goldens out of step with sample_maps/*/queries.yaml: missing {missing}, stale {stale}, "
+        f"start/goal changed {moved}; run `make golden`")
+    for case in CASES:
+        assert case.golden(".png").is_file(), case.id
+        assert case.golden(".geojson").is_file() != case.golden(".loop.json").is_file(), case.id
+
+
+EXCLUDED_CASES = [c for c in golden.sample_cases(sorted(golden.EXCLUDED))
+                  if c.map in golden.sample_maps(include_excluded=True)][:1]
+
+
+@pytest.mark.parametrize("case", EXCLUDED_CASES, ids=_ids(EXCLUDED_CASES))
+def test_excluded_sample_maps_still_cannot_be_planned(case):
+    """A sample map without goldens must be one the command still cannot plan."""
+    from click.testing import CliRunner
+
+    from anisonav.cli.main import cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        result = CliRunner().invoke(cli, case.argv(f"{tmp}/out.geojson", f"{tmp}/out.png"))
+    assert result.exit_code not in (0, 4), (
+        f"`{case.command}` now exits {result.exit_code}: remove {case.map!r} from EXCLUDED in "
+        f"tests/golden/regenerate.py and run `make golden`")
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
+def test_overlay_pixels(case, rendered, tmp_path_factory):
+    out = rendered(case)
+    assert out.png is not None, f"{case.command}: no PNG written"
+    old_bytes = case.golden(".png").read_bytes()
+    old, new = golden.decode_png(old_bytes), golden.decode_png(out.png)
+    if old.shape == new.shape and np.array_equal(old, new):
+        return
+    where = tmp_path_factory.mktemp("golden-" + case.map)
+    (where / f"{case.query}.png").write_bytes(out.png)
+    (where / f"{case.query}.diff.png").write_bytes(golden.encode_png(golden.diff_image(old_bytes, out.png)))
+    problems = [p for p in golden.compare_png(old_bytes, out.png) if not p.startswith("bytes")]
+    pytest.fail(f"{case.id}: the overlay's pixels changed: {'; '.join(problems)}.\n"
+                f"  command: {case.command}\n  new PNG and old | new | diff: {where}\n"
+                f"  {_environment_note()}\n  {HOW_TO_FIX}")
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
+def test_overlay_bytes(case, rendered):
+    out = rendered(case)
+    old_bytes = case.golden(".png").read_bytes()
+    if out.png == old_bytes:
+        return
+    same_pixels = np.array_equal(golden.decode_png(old_bytes), golden.decode_png(out.png)) \
+        if out.png else False
+    what = ("the pixels are identical: only the PNG encoding differs (Pillow/zlib)" if same_pixels
+            else "the pixels differ too (see test_overlay_pixels)")
+    pytest.fail(f"{case.id}: the PNG bytes changed ({len(old_bytes)} → "
+                f"{len(out.png or b'')} bytes); {what}.\n  {_environment_note()}\n  {HOW_TO_FIX}")
+
+
+@pytest.mark.parametrize("case", PLANS, ids=_ids(PLANS))
+def test_geojson(case, rendered):
+    out = rendered(case)
+    assert out.exit_code == 0, f"{case.command}: exit {out.exit_code}: {out.message}"
+    old = json.loads(case.golden(".geojson").read_text(encoding="utf-8"))
+    new = json.loads(out.geojson)
+    problems = golden.compare_json(old, new)
+    assert not problems, (f"{case.id}: the GeoJSON changed ({len(problems)} difference(s)):\n  "
+                          + "\n  ".join(problems[:12]) + f"\n  {HOW_TO_FIX}")
+    # The cost of a path is what its per-unit shares add up to (no clamping by default).
+    for feature in new["features"]:
+        props = feature["properties"]
+        shares = sum(u["cost"] for u in props["units"].values()) + props["clamped_gain"]
+        assert props["cost"] == pytest.approx(shares, rel=1e-9, abs=1e-9)
+        assert props["length"] == pytest.approx(sum(u["length"] for u in props["units"].values()),
+                                                rel=1e-9)
+
+
+@pytest.mark.parametrize("case", LOOPS, ids=_ids(LOOPS))
+def test_negative_loop_report(case, rendered):
+    out = rendered(case)
+    expected = json.loads(case.golden(".loop.json").read_text(encoding="utf-8"))
+    assert out.exit_code == expected["exit_code"] == 4, f"{case.command}: {out.message}"
+    assert out.geojson is None, "no GeoJSON may be written when the command fails"
+    assert out.message == expected["message"], f"{case.id}: the Error: message changed; {HOW_TO_FIX}"
+    assert out.loop["cells"] == expected["loop"]["cells"]
+    assert out.loop["units"] == expected["loop"]["units"]
+    assert out.loop["cost"] == pytest.approx(expected["loop"]["cost"], rel=golden.REL_TOL)
+    assert out.loop["cost"] < 0
+    assert f"{out.loop['cost']:.6g}" in out.message
+
+
+def test_gallery_is_built_from_the_goldens():
+    for name, rgb in golden.gallery().items():
+        path = golden.GALLERY / name
+        assert path.is_file(), f"docs/gallery/{name} missing: run `make golden`"
+        assert np.array_equal(golden.decode_png(path.read_bytes()), rgb), \
+            f"docs/gallery/{name} is not the composite of the current goldens: run `make golden`"
+
+
+def test_readme_gallery_shows_the_images_and_the_loop_message():
+    readme = (golden.ROOT / "README.md").read_text(encoding="utf-8")
+    assert "## Gallery" in readme
+    for name in golden.gallery():
+        assert f"docs/gallery/{name}" in readme, f"README.md's gallery does not show {name}"
+    message = json.loads((golden.GOLDEN / "zigzag" / "a.loop.json").read_text(encoding="utf-8"))["message"]
+    assert message in readme, ("README.md's gallery quotes an outdated zig-zag loop message; "
+                               "copy it from tests/golden/zigzag/a.loop.json")
