@@ -19,7 +19,9 @@ import numpy as np
 
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
-from .arcs import ORIGIN, arc_cost, build_arc_tables, cell_cost_per_length, kernel_args, least_cell_costs
+from .arcs import (
+    ORIGIN, arc_cost, build_arc_tables, cell_cost_per_length, kernel_args, least_cell_costs,
+)
 from .bellman import NO_LOOP, label_correcting
 from .dijkstra import dijkstra
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
@@ -57,6 +59,9 @@ class Planner:
         self.potential, self.margin = self._solve_potential()
         self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
         self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
+        # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
+        length = np.linalg.norm(self.tables.ground, axis=-1)
+        self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
 
     # -- method choice -------------------------------------------------------------------
     def _least_costs_per_length(self) -> np.ndarray:
@@ -97,7 +102,7 @@ class Planner:
             use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
             hscale = max(self.margin, 0.0) * (1.0 - 1e-9) if use_heuristic else 0.0
             jac = self.field.jacobians[0]
-            settled = dijkstra(*self._args, self._reduction, self._node(start),
+            settled = dijkstra(*self._args, self._reduction, self._lower, self._node(start),
                                np.array([self._node(g) for g in goals], dtype=np.int64),
                                hscale, jac, dist, parent)
             method = "astar" if hscale > 0 else "dijkstra"

@@ -147,56 +147,90 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
     return weak + strong
 
 
+# Four specialised arc-cost functions, one per (rule, per-unit table | per-cell coefficients):
+# the kernels take one as an argument, so numba compiles a search per variant with no run-time
+# branching in the innermost loop (the branches cost more than the arithmetic).  All share one
+# signature; each assumes the arc's head is inside the raster.
+
 @njit(cache=True, nogil=True, inline="always")
-def inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                    seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k):
-    """:func:`arc_cost` for an arc whose head is known to be inside the raster."""
+def _segment_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                        seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
     klass = row_class[row]
-    per_cell = coefficients.shape[0] > 1 or coefficients.shape[1] > 1
-    if per_cell:
-        gx = ground[klass, k, 0]
-        gy = ground[klass, k, 1]
-        length = np.sqrt(gx * gx + gy * gy)
-        ux = gx / length
-        uy = gy / length
-    if rule == ORIGIN:
-        if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
+    w = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        unit = unit_index[row + seg_drow[s], col + seg_dcol[s]]
+        if not passable[unit]:
             return np.inf
-        if per_cell:
-            w = length * cell_cost_per_length(coefficients, row, col, ux, uy)
-        else:
-            w = cost[klass, unit_index[row, col], k]
-    else:
-        w = 0.0
-        for s in range(seg_ptr[k], seg_ptr[k + 1]):
-            r = row + seg_drow[s]
-            c = col + seg_dcol[s]
-            unit = unit_index[r, c]
-            if not passable[unit]:
-                return np.inf
-            if per_cell:
-                w += seg_frac[s] * length * cell_cost_per_length(coefficients, r, c, ux, uy)
-            else:
-                w += seg_frac[s] * cost[klass, unit, k]
-    if clamp and w < 0.0:
-        return 0.0
-    return w
+        w += seg_frac[s] * cost[klass, unit, k]
+    return 0.0 if clamp and w < 0.0 else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _origin_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
+        return np.inf
+    w = cost[row_class[row], unit_index[row, col], k]
+    return 0.0 if clamp and w < 0.0 else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _segment_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+    klass = row_class[row]
+    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+    length = np.sqrt(gx * gx + gy * gy)
+    w = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        r = row + seg_drow[s]
+        c = col + seg_dcol[s]
+        if not passable[unit_index[r, c]]:
+            return np.inf
+        w += seg_frac[s] * cell_cost_per_length(coefficients, r, c, gx / length, gy / length)
+    w *= length
+    return 0.0 if clamp and w < 0.0 else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _origin_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                      seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
+        return np.inf
+    klass = row_class[row]
+    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+    length = np.sqrt(gx * gx + gy * gy)
+    w = length * cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+    return 0.0 if clamp and w < 0.0 else w
+
+
+_ARC_COST_FUNCTIONS = {
+    (SEGMENT, False): _segment_table_cost,
+    (ORIGIN, False): _origin_table_cost,
+    (SEGMENT, True): _segment_cell_cost,
+    (ORIGIN, True): _origin_cell_cost,
+}
+
+
+def arc_cost_function(field, tables):
+    """The compiled arc-cost function for a field's representation and the tables' rule."""
+    return _ARC_COST_FUNCTIONS[(tables.rule, field.coefficients is not None)]
 
 
 @njit(cache=True, nogil=True)
-def arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, rule, clamp, coefficients, ground, row, col, k):
+def arc_cost(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+             seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
     """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist.
 
-    Excludes the elevation term ``k·Δh`` of a descent gain, which telescopes along any path.
+    ``inside_cost`` is one of the functions :func:`arc_cost_function` returns.  Excludes the
+    elevation term ``k·Δh`` of a descent gain, which telescopes along any path.
     """
     rows, cols = unit_index.shape
     row2 = row + offsets[k, 1]
     col2 = col + offsets[k, 0]
     if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
         return np.inf
-    return inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                           seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k)
+    return inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
 
 
 @njit(cache=True, nogil=True)
@@ -224,10 +258,11 @@ NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
 def kernel_args(field, tables):
-    """The arrays :func:`arc_cost` takes, in order, after which come row, col, k."""
+    """The arc-cost function and arrays :func:`arc_cost` takes, after which come row, col, k."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
     return (
+        arc_cost_function(field, tables),
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.rule, tables.clamp, coefficients, tables.ground,
+        tables.clamp, coefficients, tables.ground,
     )

@@ -15,15 +15,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .arcs import arc_cost
 
 NO_LOOP = -1
 
 
 @njit(cache=True, nogil=True)
-def label_correcting(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                     seg_drow, seg_frac, rule, clamp, coefficients, ground, potential, start,
-                     tolerance, dist, parent):
+def label_correcting(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr,
+                     seg_dcol, seg_drow, seg_frac, clamp, coefficients, ground, potential,
+                     start, tolerance, dist, parent):
     """Shortest (reduced) distances from ``start``, or from every cell at once if ``start < 0``.
 
     Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
@@ -73,12 +72,16 @@ def label_correcting(unit_index, passable, cost, row_class, offsets, seg_ptr, se
         du = dist[u]
         klass = row_class[row]
         for k in range(n_offsets):
-            w = arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                         seg_drow, seg_frac, rule, clamp, coefficients, ground, row, col, k)
+            row2 = row + offsets[k, 1]
+            col2 = col + offsets[k, 0]
+            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+                continue
+            w = inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                            seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]
-            v = (row + offsets[k, 1]) * cols + col + offsets[k, 0]
+            v = row2 * cols + col2
             nd = du + w
             if not nd < dist[v] - tolerance:
                 continue

@@ -13,50 +13,54 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .arcs import inside_arc_cost
 
 _UNSEEN, _CLOSED = -1, -2
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _less(key, node, i, j):
-    return key[i] < key[j] or (key[i] == key[j] and node[i] < node[j])
+def _before(fa, va, fb, vb):
+    """Queue order: smaller key first, then the lower cell index (the fixed tie-break rule)."""
+    return fa < fb or (fa == fb and va < vb)
 
 
-@njit(cache=True, nogil=True)
-def _swap(key, node, pos, i, j):
-    key[i], key[j] = key[j], key[i]
-    node[i], node[j] = node[j], node[i]
-    pos[node[i]] = i
-    pos[node[j]] = j
-
-
-@njit(cache=True, nogil=True)
-def _sift_up(key, node, pos, i):
+@njit(cache=True, nogil=True, inline="always")
+def _sift_up(key, node, pos, i, f, v):
+    """Place (f, v) at hole i or above, moving larger parents down (one write per level)."""
     while i > 0:
         up = (i - 1) >> 1
-        if not _less(key, node, i, up):
+        if not _before(f, v, key[up], node[up]):
             break
-        _swap(key, node, pos, i, up)
+        key[i] = key[up]
+        node[i] = node[up]
+        pos[node[i]] = i
         i = up
+    key[i] = f
+    node[i] = v
+    pos[v] = i
 
 
-@njit(cache=True, nogil=True)
-def _sift_down(key, node, pos, i, size):
+@njit(cache=True, nogil=True, inline="always")
+def _sift_down(key, node, pos, i, size, f, v):
+    """Place (f, v) at hole i or below, moving smaller children up."""
     while True:
         left = 2 * i + 1
         if left >= size:
             break
         best = left
-        if left + 1 < size and _less(key, node, left + 1, left):
+        if left + 1 < size and _before(key[left + 1], node[left + 1], key[left], node[left]):
             best = left + 1
-        if not _less(key, node, best, i):
+        if not _before(key[best], node[best], f, v):
             break
-        _swap(key, node, pos, i, best)
+        key[i] = key[best]
+        node[i] = node[best]
+        pos[node[i]] = i
         i = best
+    key[i] = f
+    node[i] = v
+    pos[v] = i
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _heuristic(v, cols, jac, goal_xy, hscale):
     if hscale <= 0.0:
         return 0.0
@@ -73,19 +77,21 @@ def _heuristic(v, cols, jac, goal_xy, hscale):
 
 
 @njit(cache=True, nogil=True)
-def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, rule, clamp, coefficients, ground, potential, start, goals, hscale, jac,
-             dist, parent):
+def dijkstra(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+             seg_drow, seg_frac, clamp, coefficients, ground, potential, lower, start, goals,
+             hscale, jac, dist, parent):
     """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
 
-    Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
+    ``lower[c, k]`` bounds every reduced cost of offset k from below: an arc that could not
+    improve its head even at that cost is skipped without being costed.  Returns the number of
+    settled cells.  ``goals`` empty: the whole reachable field.
     """
     rows, cols = unit_index.shape
     n = rows * cols
     pos = np.full(n, _UNSEEN, dtype=np.int32)
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
-    node = np.empty(capacity, dtype=np.int64)
+    node = np.empty(capacity, dtype=np.int32)
     goal_xy = np.empty((goals.shape[0], 2))
     remaining = 0
     is_goal = np.zeros(goals.shape[0], dtype=np.bool_)
@@ -96,20 +102,15 @@ def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
         goal_xy[g, 1] = jac[1, 0] * gc + jac[1, 1] * gr
         remaining += 1
     dist[start] = 0.0
-    key[0] = _heuristic(start, cols, jac, goal_xy, hscale)
-    node[0] = start
-    pos[start] = 0
+    _sift_up(key, node, pos, 0, _heuristic(start, cols, jac, goal_xy, hscale), start)
     size = 1
     settled = 0
     n_offsets = offsets.shape[0]
     while size > 0:
-        u = node[0]
+        u = np.int64(node[0])
         size -= 1
         if size > 0:
-            key[0] = key[size]
-            node[0] = node[size]
-            pos[node[0]] = 0
-            _sift_down(key, node, pos, 0, size)
+            _sift_down(key, node, pos, 0, size, key[size], node[size])
         pos[u] = _CLOSED
         settled += 1
         if remaining > 0:
@@ -129,11 +130,10 @@ def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
             if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
                 continue
             v = row2 * cols + col2
-            if pos[v] == _CLOSED:
-                continue  # checked before costing the arc: most neighbours are settled
-            w = inside_arc_cost(unit_index, passable, cost, row_class, offsets, seg_ptr,
-                                seg_dcol, seg_drow, seg_frac, rule, clamp, coefficients,
-                                ground, row, col, k)
+            if pos[v] == _CLOSED or not du + lower[klass, k] < dist[v]:
+                continue  # settled, or hopeless: decided before costing the arc
+            w = inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
+                            seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]
@@ -148,16 +148,12 @@ def dijkstra(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, 
                     if size == capacity:
                         capacity *= 2
                         key2 = np.empty(capacity, dtype=np.float64)
-                        node2 = np.empty(capacity, dtype=np.int64)
+                        node2 = np.empty(capacity, dtype=np.int32)
                         key2[:size] = key[:size]
                         node2[:size] = node[:size]
                         key, node = key2, node2
-                    key[size] = f
-                    node[size] = v
-                    pos[v] = size
                     size += 1
-                    _sift_up(key, node, pos, size - 1)
+                    _sift_up(key, node, pos, size - 1, f, v)
                 else:
-                    key[pos[v]] = f
-                    _sift_up(key, node, pos, pos[v])
+                    _sift_up(key, node, pos, pos[v], f, v)
     return settled
