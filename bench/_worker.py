@@ -1,0 +1,401 @@
+"""One benchmark measurement, run by ``bench/run.py`` in a subprocess of its own.
+
+``python bench/_worker.py JOB PARAMS_JSON`` prints one JSON line: times in seconds, memory in
+bytes.  Running each measurement in a fresh process keeps peaks separable and numba's
+compilation out of the other processes.
+
+Peak memory: before each timed call the process's RSS high-water mark is reset (Linux
+``/proc/self/clear_refs`` ← 5) and read back after it (``VmHWM``), so ``peak`` is the call's
+own peak RSS and ``delta`` = peak − RSS just before the call (what the call itself added).
+Freed heap memory is handed back to the OS first (glibc ``malloc_trim``), so that
+the RSS before the call holds no reusable free chunks.  Where the reset is not allowed, ``getrusage(RUSAGE_SELF).ru_maxrss`` is used (a process-wide
+high-water mark) and ``hwm_reset`` is false.
+"""
+from __future__ import annotations
+
+import gc
+import json
+import os
+import resource
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+
+# ----------------------------------------------------------------------------- memory
+def _status_kb(key: str) -> int | None:
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def rss_now() -> int:
+    kb = _status_kb("VmRSS")
+    return (kb or 0) * 1024
+
+
+def _reset_hwm() -> bool:
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _malloc_trim() -> None:
+    """Return freed heap memory to the OS so that RSS before a call holds no free chunks."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
+
+
+def process_peak() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+class Measure:
+    """``with Measure() as m: ...`` → ``m.seconds``, ``m.peak``, ``m.delta`` (bytes)."""
+
+    def __enter__(self):
+        gc.collect()
+        _malloc_trim()
+        self.before = rss_now()
+        self.hwm_reset = _reset_hwm()
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self.t0
+        hwm = _status_kb("VmHWM") if self.hwm_reset else None
+        self.peak = hwm * 1024 if hwm is not None else process_peak()
+        self.delta = max(0, self.peak - self.before)
+        return False
+
+    def record(self) -> dict:
+        return {"seconds": self.seconds, "peak": self.peak, "delta": self.delta,
+                "hwm_reset": self.hwm_reset}
+
+
+def best(records: list[dict]) -> dict:
+    """Fastest time, largest peak and delta over repeats, and every time."""
+    return {
+        "seconds": min(r["seconds"] for r in records),
+        "all_seconds": [r["seconds"] for r in records],
+        "peak": max(r["peak"] for r in records),
+        "delta": max(r["delta"] for r in records),
+        "hwm_reset": all(r["hwm_reset"] for r in records),
+    }
+
+
+# ----------------------------------------------------------------------------- set-up
+def _field(path, legend_kind):
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from _cases import LEGENDS
+
+    labels = np.load(path)
+    legend = parse_legend(LEGENDS[legend_kind], source=f"<bench {legend_kind}>")
+    return labels, legend, compile_field(labels, legend, source=os.path.basename(path))
+
+
+def _warm_up(labels, legend):
+    """Plan and cost-to-go on a small corner of the map: numba compiles or loads its cache."""
+    from anisonav.field import compile_field
+    from anisonav.search.api import Planner
+
+    m = min(40, labels.shape[0], labels.shape[1])
+    small = compile_field(np.ascontiguousarray(labels[:m, :m]), legend)
+    planner = Planner(small, 32)
+    t0 = time.perf_counter()
+    planner.plan((0, 0), [(m - 1, m - 1)])
+    planner.cost_to_go((0, 0))
+    return time.perf_counter() - t0
+
+
+# ----------------------------------------------------------------------------- jobs
+def job_anisonav(p):
+    """anisonav ``plan`` (point to point) or ``cost_to_go`` after a warm-up, best of repeats."""
+    from anisonav.search.api import Planner
+
+    t0 = time.perf_counter()
+    labels, legend, field = _field(p["map"], p["legend"])
+    t_field = time.perf_counter() - t0
+    warm = _warm_up(labels, legend)
+    del labels
+    t0 = time.perf_counter()
+    planner = Planner(field, 32, "segment", "exact")
+    t_planner = time.perf_counter() - t0
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    records, out = [], {}
+    for _ in range(p["repeats"]):
+        with Measure() as m:
+            if p["query"] == "plan":
+                result = planner.plan(start, [goal])
+            else:
+                result = planner.cost_to_go(start)
+        records.append(m.record())
+        if p["query"] == "plan":
+            path = result.paths[0]
+            out.update(cost=path.cost, settled=result.settled, method=result.method,
+                       length=path.length,
+                       per_unit={k: [v.length, v.cost] for k, v in path.per_unit.items()})
+        else:
+            out.update(cost=float(result.cost[goal]), method=result.method,
+                       settled=int(np.isfinite(result.cost).sum()))
+        del result
+    out.update(best(records))
+    out.update(field_seconds=t_field, planner_seconds=t_planner, warm_up_seconds=warm,
+               margin=planner.margin, potential=planner.potential.tolist(),
+               cells=int(field.unit_index.size), process_peak=process_peak())
+    return out
+
+
+def job_scipy(p):
+    """The explicit CSR graph (timed) and ``scipy.sparse.csgraph.dijkstra`` from the start."""
+    from scipy.sparse import csgraph
+
+    from anisonav.search.api import Planner
+    from _peers import csr_graph, potential_reduction, potential_shift
+
+    _, _, field = _field(p["map"], p["legend"])
+    planner = Planner(field, 32, "segment", "exact")
+    reduction = potential_reduction(planner) if p.get("reduced") else None
+    with Measure() as build:
+        graph = csr_graph(field, planner.tables, reduction)
+    cols = field.shape[1]
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    s_node, g_node = start[0] * cols + start[1], goal[0] * cols + goal[1]
+    records = []
+    for _ in range(p["repeats"]):
+        with Measure() as m:
+            dist = csgraph.dijkstra(graph, directed=True, indices=s_node)
+        records.append(m.record())
+        cost = float(dist[g_node])
+        del dist
+    shift = potential_shift(planner, start, goal) if reduction is not None else 0.0
+    return {"build": build.record(), "search": best(records), "cost": cost + shift,
+            "nnz": int(graph.nnz), "graph_bytes": int(graph.data.nbytes + graph.indices.nbytes
+                                                      + graph.indptr.nbytes),
+            "process_peak": process_peak()}
+
+
+def job_paired(p):
+    """The target ratios, robust to a shared machine's drifting load: in one process, the
+    queries (a), (b), (c) and scipy's dijkstra on the prebuilt graph of (a) are run in turn,
+    round after round, and each keeps its best time."""
+    from scipy.sparse import csgraph
+
+    from anisonav.search.api import Planner
+    from _peers import csr_graph
+
+    labels_a, legend_a, field_a = _field(p["a"]["map"], p["a"]["legend"])
+    labels_b, legend_b, field_b = _field(p["b"]["map"], p["b"]["legend"])
+    _warm_up(labels_a, legend_a)
+    _warm_up(labels_b, legend_b)
+    del labels_a, labels_b
+    planner_a = Planner(field_a, 32, "segment", "exact")
+    planner_b = Planner(field_b, 32, "segment", "exact")
+    graph = csr_graph(field_a, planner_a.tables)
+    a_s, a_g = tuple(p["a"]["start"]), tuple(p["a"]["goal"])
+    b_s, b_g = tuple(p["b"]["start"]), tuple(p["b"]["goal"])
+    s_node = a_s[0] * field_a.shape[1] + a_s[1]
+    calls = {
+        "a": lambda: planner_a.plan(a_s, [a_g]),
+        "b": lambda: planner_b.plan(b_s, [b_g]),
+        "c": lambda: planner_a.cost_to_go(a_s),
+        "scipy": lambda: csgraph.dijkstra(graph, directed=True, indices=s_node),
+    }
+    times = {name: [] for name in calls}
+    for _ in range(p["rounds"]):
+        for name, call in calls.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            result = call()
+            times[name].append(time.perf_counter() - t0)
+            del result
+    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"]}
+
+
+def job_scipy_negative(p):
+    """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
+    from scipy.sparse import csgraph
+
+    from anisonav.search.api import Planner
+    from _peers import csr_graph
+
+    labels, legend, field = _field(p["map"], p["legend"])
+    _warm_up(labels, legend)
+    planner = Planner(field, 32, "segment", "exact")
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    records = []
+    for _ in range(p["repeats"]):
+        with Measure() as m:
+            result = planner.plan(start, [goal])
+        records.append(m.record())
+    out = {"anisonav": best(records) | {"cost": result.paths[0].cost,
+                                        "method": result.method}}
+    with Measure() as build:
+        graph = csr_graph(field, planner.tables)
+    out["build"] = build.record()
+    out["min_weight"] = float(graph.data.min())
+    cols = field.shape[1]
+    s_node, g_node = start[0] * cols + start[1], goal[0] * cols + goal[1]
+    for name in ("bellman_ford", "johnson"):
+        with Measure() as m:
+            dist = getattr(csgraph, name)(graph, directed=True, indices=s_node)
+        out[name] = m.record() | {"cost": float(dist[g_node])}
+    out["process_peak"] = process_peak()
+    return out
+
+
+def job_mcp(p):
+    """``skimage.graph.MCP`` with the same 32 offsets on per-cell isotropic-equivalent costs."""
+    from skimage.graph import MCP
+
+    from anisonav.search.api import Planner
+    from _peers import isotropic_equivalent, mcp_offsets
+
+    _, _, field = _field(p["map"], p["legend"])
+    planner = Planner(field, 32, "segment", "exact")
+    costs = isotropic_equivalent(field, planner.tables)
+    offsets = mcp_offsets(planner.tables)
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    ends = [goal] if p["query"] == "plan" else None
+    records, inits = [], []
+    for _ in range(p["repeats"]):
+        with Measure() as m_init:
+            mcp = MCP(costs, offsets=offsets, fully_connected=True)
+        inits.append(m_init.record())
+        with Measure() as m:
+            cum, _ = mcp.find_costs([start], ends)
+        records.append(m.record())
+        reached = int(np.isfinite(cum).sum())
+        cost = float(cum[goal])
+        del mcp, cum
+    return {"init": best(inits), "search": best(records), "reached": reached,
+            "cost": cost, "process_peak": process_peak()}
+
+
+def job_compile(p):
+    """First calls in a fresh process: numba compilation (empty cache) or cache loading."""
+    t0 = time.perf_counter()
+    import anisonav.search.api  # noqa: F401  (numba, the kernels' modules)
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.search.api import Planner
+    from _cases import LEGENDS, make_map
+    t_import = time.perf_counter() - t0
+
+    labels = make_map("weak", 40)
+    field = compile_field(labels, parse_legend(LEGENDS["weak"]))
+    planner = Planner(field, 32)
+    times = {}
+    for name in ("first_plan", "second_plan"):
+        t0 = time.perf_counter()
+        planner.plan((0, 0), [(39, 39)])
+        times[name] = time.perf_counter() - t0
+    for name in ("first_cost_to_go", "second_cost_to_go"):
+        t0 = time.perf_counter()
+        planner.cost_to_go((0, 0))
+        times[name] = time.perf_counter() - t0
+    # The label-correcting kernel (maps with no linear potential); not used by the benchmark.
+    t0 = time.perf_counter()
+    _compile_bellman()
+    times["label_correcting"] = time.perf_counter() - t0
+    return {"import": t_import, **times,
+            "cache_dir": os.environ.get("NUMBA_CACHE_DIR", "(package __pycache__)")}
+
+
+ZIGZAG_LEGEND = """\
+units:
+  - {value: 1, name: meadow, anisotropy: strong, eigenvalues: [50, -1], azimuth: 0}
+  - {value: 2, name: road_ne, anisotropy: strong, eigenvalues: [5, -3], azimuth: 45}
+  - {value: 3, name: road_nw, anisotropy: strong, eigenvalues: [5, -3], azimuth: 315}
+"""
+
+
+def _compile_bellman():
+    """One label-correcting search (public API) on a 40 × 40 map with no linear potential."""
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.search.api import find_negative_loop
+
+    labels = np.ones((40, 40), dtype=np.uint8)
+    labels[:, 18:20] = 2
+    labels[:, 20:22] = 3
+    find_negative_loop(compile_field(labels, parse_legend(ZIGZAG_LEGEND)))
+
+
+def job_profile(p):
+    """Every arc cost once: through the engine's arc-cost function, and specialised."""
+    from anisonav.search.api import Planner
+    from anisonav.search.arcs import kernel_args
+    from _profile import engine_all_arcs_kernel, engine_function_name, specialised_all_arcs
+
+    labels, legend, field = _field(p["map"], p["legend"])
+    if getattr(field, "coefficients", None) is not None or not field.uniform:
+        raise ValueError("the profile assumes per-unit tables and one row class")
+    t = Planner(field, 32).tables
+    small = _field_small(labels, legend)
+    ts = Planner(small, 32).tables
+    args = kernel_args(field, t)
+    engine_all_arcs = engine_all_arcs_kernel(args)
+    engine_all_arcs(*kernel_args(small, ts))                       # compile
+    specialised_all_arcs(small.unit_index, small.passable, ts.cost, ts.offsets, ts.seg_ptr,
+                         ts.seg_dcol, ts.seg_drow, ts.seg_frac)
+    out = {}
+    for name, call in (
+        ("engine", lambda: engine_all_arcs(*args)),
+        ("specialised", lambda: specialised_all_arcs(field.unit_index, field.passable, t.cost,
+                                                     t.offsets, t.seg_ptr, t.seg_dcol,
+                                                     t.seg_drow, t.seg_frac)),
+    ):
+        times = []
+        for _ in range(p["repeats"]):
+            t0 = time.perf_counter()
+            total, count = call()
+            times.append(time.perf_counter() - t0)
+        out[name] = {"seconds": min(times), "total": total, "arcs": int(count)}
+    out["segment_entries"] = int(t.seg_ptr[-1])
+    out["engine_function"] = engine_function_name(args)
+    return out
+
+
+def _field_small(labels, legend):
+    from anisonav.field import compile_field
+
+    return compile_field(np.ascontiguousarray(labels[:40, :40]), legend)
+
+
+JOBS = {
+    "anisonav": job_anisonav,
+    "scipy": job_scipy,
+    "scipy-negative": job_scipy_negative,
+    "paired": job_paired,
+    "mcp": job_mcp,
+    "compile": job_compile,
+    "profile": job_profile,
+}
+
+
+def main(argv):
+    job, params = argv[1], json.loads(argv[2])
+    out = JOBS[job](params)
+    sys.stdout.write("\n" + json.dumps(out) + "\n")
+
+
+if __name__ == "__main__":
+    main(sys.argv)
