@@ -342,8 +342,8 @@ def _compile_bellman():
 def job_profile(p):
     """Every arc cost once: through the engine's arc-cost function, and specialised."""
     from anisonav.search.api import Planner
-    from anisonav.search.arcs import kernel_args
-    from _profile import engine_all_arcs_kernel, engine_function_name, specialised_all_arcs
+    from anisonav.search.arcs import kernel_arrays
+    from _profile import ENGINE_FUNCTION, engine_all_arcs, specialised_all_arcs
 
     labels, legend, field = _field(p["map"], p["legend"])
     if getattr(field, "coefficients", None) is not None or not field.uniform:
@@ -351,14 +351,13 @@ def job_profile(p):
     t = Planner(field, 32).tables
     small = _field_small(labels, legend)
     ts = Planner(small, 32).tables
-    args = kernel_args(field, t)
-    engine_all_arcs = engine_all_arcs_kernel(args)
-    engine_all_arcs(*kernel_args(small, ts))                       # compile
+    arrays = kernel_arrays(field, t)
+    engine_all_arcs(kernel_arrays(small, ts))                      # compile
     specialised_all_arcs(small.unit_index, small.passable, ts.cost, ts.offsets, ts.seg_ptr,
                          ts.seg_dcol, ts.seg_drow, ts.seg_frac)
     out = {}
     for name, call in (
-        ("engine", lambda: engine_all_arcs(*args)),
+        ("engine", lambda: engine_all_arcs(arrays)),
         ("specialised", lambda: specialised_all_arcs(field.unit_index, field.passable, t.cost,
                                                      t.offsets, t.seg_ptr, t.seg_dcol,
                                                      t.seg_drow, t.seg_frac)),
@@ -370,7 +369,7 @@ def job_profile(p):
             times.append(time.perf_counter() - t0)
         out[name] = {"seconds": min(times), "total": total, "arcs": int(count)}
     out["segment_entries"] = int(t.seg_ptr[-1])
-    out["engine_function"] = engine_function_name(args)
+    out["engine_function"] = ENGINE_FUNCTION
     return out
 
 

@@ -20,10 +20,10 @@ import numpy as np
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .arcs import (
-    ORIGIN, arc_cost, build_arc_tables, cell_cost_per_length, kernel_args, least_cell_costs,
+    ORIGIN, build_arc_tables, cell_cost_per_length, kernel_arrays, least_cell_costs, variant,
 )
-from .bellman import NO_LOOP, label_correcting
-from .dijkstra import dijkstra
+from .bellman import LABEL_CORRECTING, NO_LOOP
+from .dijkstra import DIJKSTRA
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
 
 
@@ -55,7 +55,9 @@ class Planner:
         self.edge_cost = edge_cost
         self.gains = gains
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains)
-        self._args = kernel_args(field, self.tables)
+        self._arrays = kernel_arrays(field, self.tables)
+        self._dijkstra = DIJKSTRA[variant(field, self.tables)]
+        self._label_correcting = LABEL_CORRECTING[variant(field, self.tables)]
         self.potential, self.margin = self._solve_potential()
         self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
         self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
@@ -102,13 +104,13 @@ class Planner:
             use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
             hscale = max(self.margin, 0.0) * (1.0 - 1e-9) if use_heuristic else 0.0
             jac = self.field.jacobians[0]
-            settled = dijkstra(*self._args, self._reduction, self._lower, self._node(start),
+            settled = self._dijkstra(self._arrays, self._reduction, self._lower, self._node(start),
                                np.array([self._node(g) for g in goals], dtype=np.int64),
                                hscale, jac, dist, parent)
             method = "astar" if hscale > 0 else "dijkstra"
         else:
-            u, k = label_correcting(*self._args, self._reduction, self._node(start),
-                                    self._arc_tolerance(), dist, parent)
+            u, k = self._label_correcting(self._arrays, self._reduction, self._node(start),
+                                          self._arc_tolerance(), dist, parent)
             if u != NO_LOOP:
                 raise self._loop_error(self._extract_loop(u, k, parent))
             settled = int(np.isfinite(dist).sum())
@@ -172,8 +174,8 @@ class Planner:
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
         node = -1 if start is None else self._node(self.field.check_cell(start, "start"))
-        u, k = label_correcting(*self._args, self._reduction, node, self._arc_tolerance(),
-                                dist, parent)
+        u, k = self._label_correcting(self._arrays, self._reduction, node,
+                                      self._arc_tolerance(), dist, parent)
         return None if u == NO_LOOP else self._extract_loop(u, k, parent)
 
     # -- accounting ------------------------------------------------------------------------
@@ -255,8 +257,9 @@ class Planner:
         closed = cells + [cells[0]]
         total = 0.0
         for (r0, c0), (r1, c1) in zip(closed[:-1], closed[1:]):
-            kk = self._offset_index(c1 - c0, r1 - r0)
-            total += arc_cost(*self._args, r0, c0, kk)
+            shares = self._arc_shares(r0, c0, self._offset_index(c1 - c0, r1 - r0))
+            arc = sum(cost for _, _, cost in shares)
+            total += max(arc, 0.0) if self.tables.clamp else arc
         units = []
         for r, c in cells:
             name = self.field.names[int(self.field.unit_index[r, c])]

@@ -147,14 +147,16 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
     return weak + strong
 
 
-# Four specialised arc-cost functions, one per (rule, per-unit table | per-cell coefficients):
-# the kernels take one as an argument, so numba compiles a search per variant with no run-time
-# branching in the innermost loop (the branches cost more than the arithmetic).  All share one
-# signature; each assumes the arc's head is inside the raster.
+# Four specialised arc-cost functions, one per (rule, per-unit table | per-cell coefficients).
+# Each search kernel is compiled once per variant (see ``variants``) so that the innermost loop
+# has no run-time branching, and each variant is a plain top-level function that numba caches.
+# They take ``arrays`` (the tuple :func:`kernel_arrays` returns) and assume the arc's head is
+# inside the raster.
 
 @njit(cache=True, nogil=True, inline="always")
-def _segment_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                        seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+def _segment_table_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
     klass = row_class[row]
     w = 0.0
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
@@ -166,8 +168,9 @@ def _segment_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr,
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _origin_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+def _origin_table_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
     if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
         return np.inf
     w = cost[row_class[row], unit_index[row, col], k]
@@ -175,8 +178,9 @@ def _origin_table_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, 
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _segment_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+def _segment_cell_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
     klass = row_class[row]
     gx, gy = ground[klass, k, 0], ground[klass, k, 1]
     length = np.sqrt(gx * gx + gy * gy)
@@ -192,8 +196,9 @@ def _segment_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, 
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _origin_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                      seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
+def _origin_cell_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
     if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
         return np.inf
     klass = row_class[row]
@@ -203,34 +208,9 @@ def _origin_cell_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, s
     return 0.0 if clamp and w < 0.0 else w
 
 
-_ARC_COST_FUNCTIONS = {
-    (SEGMENT, False): _segment_table_cost,
-    (ORIGIN, False): _origin_table_cost,
-    (SEGMENT, True): _segment_cell_cost,
-    (ORIGIN, True): _origin_cell_cost,
-}
-
-
-def arc_cost_function(field, tables):
-    """The compiled arc-cost function for a field's representation and the tables' rule."""
-    return _ARC_COST_FUNCTIONS[(tables.rule, field.coefficients is not None)]
-
-
-@njit(cache=True, nogil=True)
-def arc_cost(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-             seg_drow, seg_frac, clamp, coefficients, ground, row, col, k):
-    """Cost of the arc leaving cell (row, col) by offset k; +inf if it does not exist.
-
-    ``inside_cost`` is one of the functions :func:`arc_cost_function` returns.  Excludes the
-    elevation term ``k·Δh`` of a descent gain, which telescopes along any path.
-    """
-    rows, cols = unit_index.shape
-    row2 = row + offsets[k, 1]
-    col2 = col + offsets[k, 0]
-    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
-        return np.inf
-    return inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
+def variant(field, tables) -> tuple[int, bool]:
+    """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients)``."""
+    return tables.rule, field.coefficients is not None
 
 
 @njit(cache=True, nogil=True)
@@ -257,11 +237,10 @@ def least_cell_costs(unit_index, passable, row_class, coefficients, ground):
 NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
-def kernel_args(field, tables):
-    """The arc-cost function and arrays :func:`arc_cost` takes, after which come row, col, k."""
+def kernel_arrays(field, tables) -> tuple:
+    """The tuple of arrays every arc-cost function and search kernel takes first."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
     return (
-        arc_cost_function(field, tables),
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
         tables.clamp, coefficients, tables.ground,

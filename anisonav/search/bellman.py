@@ -15,20 +15,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .arcs import (
+    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
+    _segment_table_cost,
+)
+
 
 NO_LOOP = -1
 
 
-@njit(cache=True, nogil=True)
-def label_correcting(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr,
-                     seg_dcol, seg_drow, seg_frac, clamp, coefficients, ground, potential,
-                     start, tolerance, dist, parent):
+@njit(nogil=True, inline="always")
+def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, parent):
     """Shortest (reduced) distances from ``start``, or from every cell at once if ``start < 0``.
 
     Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
     ``u`` by offset ``k`` closes a negative loop whose other cells are ``u``'s tree ancestors up
     to the arc's head (follow ``parent``).
     """
+    unit_index, passable, row_class, offsets = arrays[0], arrays[1], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
     root = n  # a virtual root: the start's parent, or the zero-cost source of every cell
@@ -76,8 +80,7 @@ def label_correcting(inside_cost, unit_index, passable, cost, row_class, offsets
             col2 = col + offsets[k, 0]
             if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
                 continue
-            w = inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                            seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
+            w = inside_cost(arrays, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]
@@ -109,3 +112,34 @@ def label_correcting(inside_cost, unit_index, passable, cost, row_class, offsets
                 queued[v] = True
                 count += 1
     return NO_LOOP, 0
+
+
+# One cached kernel per arc-cost variant, as for Dijkstra.
+
+@njit(cache=True, nogil=True)
+def _lc_segment_table(arrays, potential, start, tolerance, dist, parent):
+    return _label_correcting(_segment_table_cost, arrays, potential, start, tolerance, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_table(arrays, potential, start, tolerance, dist, parent):
+    return _label_correcting(_origin_table_cost, arrays, potential, start, tolerance, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_cell(arrays, potential, start, tolerance, dist, parent):
+    return _label_correcting(_segment_cell_cost, arrays, potential, start, tolerance, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_cell(arrays, potential, start, tolerance, dist, parent):
+    return _label_correcting(_origin_cell_cost, arrays, potential, start, tolerance, dist, parent)
+
+
+#: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
+LABEL_CORRECTING = {
+    (SEGMENT, False): _lc_segment_table,
+    (ORIGIN, False): _lc_origin_table,
+    (SEGMENT, True): _lc_segment_cell,
+    (ORIGIN, True): _lc_origin_cell,
+}

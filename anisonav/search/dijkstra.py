@@ -13,6 +13,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .arcs import (
+    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
+    _segment_table_cost,
+)
+
 
 _UNSEEN, _CLOSED = -1, -2
 
@@ -76,16 +81,17 @@ def _heuristic(v, cols, jac, goal_xy, hscale):
     return hscale * best
 
 
-@njit(cache=True, nogil=True)
-def dijkstra(inside_cost, unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-             seg_drow, seg_frac, clamp, coefficients, ground, potential, lower, start, goals,
-             hscale, jac, dist, parent):
+@njit(nogil=True, inline="always")
+def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, dist, parent):
     """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
+
+    ``inside_cost(arrays, row, col, k)`` costs an arc whose head is inside the raster.
 
     ``lower[c, k]`` bounds every reduced cost of offset k from below: an arc that could not
     improve its head even at that cost is skipped without being costed.  Returns the number of
     settled cells.  ``goals`` empty: the whole reachable field.
     """
+    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
     pos = np.full(n, _UNSEEN, dtype=np.int32)
@@ -132,8 +138,7 @@ def dijkstra(inside_cost, unit_index, passable, cost, row_class, offsets, seg_pt
             v = row2 * cols + col2
             if pos[v] == _CLOSED or not du + lower[klass, k] < dist[v]:
                 continue  # settled, or hopeless: decided before costing the arc
-            w = inside_cost(unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol,
-                            seg_drow, seg_frac, clamp, coefficients, ground, row, col, k)
+            w = inside_cost(arrays, row, col, k)
             if w == np.inf:
                 continue
             w -= potential[klass, k]
@@ -157,3 +162,39 @@ def dijkstra(inside_cost, unit_index, passable, cost, row_class, offsets, seg_pt
                 else:
                     _sift_up(key, node, pos, pos[v], f, v)
     return settled
+
+
+# One cached kernel per arc-cost variant (a kernel taking the cost function as an argument
+# would be recompiled by every process: numba cannot cache such signatures).
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+    return _dijkstra(_segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+    return _dijkstra(_origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+    return _dijkstra(_segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+    return _dijkstra(_origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+                     dist, parent)
+
+
+#: The Dijkstra / A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
+DIJKSTRA = {
+    (SEGMENT, False): _dijkstra_segment_table,
+    (ORIGIN, False): _dijkstra_origin_table,
+    (SEGMENT, True): _dijkstra_segment_cell,
+    (ORIGIN, True): _dijkstra_origin_cell,
+}
