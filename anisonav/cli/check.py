@@ -154,6 +154,9 @@ def _report_units(report, legend, neighbourhood, jacobian, alone):
             report.line("  impassable")
             report.line("  verdict: ok")
             continue
+        if unit.per_cell:
+            _report_per_cell_unit(report, unit)
+            continue
         lam = ", ".join(_fmt(v) for v in unit.eigenvalues)
         az = f", azimuth {_fmt(unit.azimuth)}°" if unit.anisotropy != "isotropic" else ""
         report.line(f"  {unit.anisotropy}, eigenvalues {lam}{az}")
@@ -172,6 +175,23 @@ def _report_units(report, legend, neighbourhood, jacobian, alone):
         else:
             report.line(f"  verdict: ok (alone on the {neighbourhood}-neighbour stencil: "
                         f"no gaining loop, margin {_fmt(margin)} per metre)")
+
+
+def _report_per_cell_unit(report, unit):
+    """A unit whose tensors vary per cell (docs/legend.md): its parts; loops are checked on the map."""
+    for part in unit.parts:
+        lam = ", ".join(_fmt(v) for v in part.eigenvalues)
+        if part.slope_model is not None:
+            kind = getattr(part.slope_model, "name", "slope table")
+            lam = f"from the slope ({kind}; {lam} on flat ground)"
+        source = {"raster": f"from raster {part.raster!r}", None: f"{_fmt(part.azimuth)}°"}
+        az = "" if part.anisotropy == "isotropic" else \
+            f", azimuth {source.get(part.azimuth_from, part.azimuth_from)}"
+        report.line(f"  {part.anisotropy}{' part' if unit.anisotropy == 'mixed' else ''}, "
+                    f"eigenvalues {lam}{az}")
+    if unit.max_slope is not None:
+        report.line(f"  impassable above {_fmt(unit.max_slope)}° of slope")
+    report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
 
 
 def _report_raster(report, labels, legend):
