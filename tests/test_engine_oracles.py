@@ -203,6 +203,7 @@ def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
         OUTCOMES.append("loop")
         return
     result = planner.cost_to_go(start)
+    OUTCOMES.append("buckets" if planner.uses_buckets else result.method)
     got = result.cost.reshape(-1)
     expected = np.where(np.isinf(expected), np.inf, expected)
     assert np.array_equal(np.isinf(got), np.isinf(expected))
@@ -270,7 +271,7 @@ def test_side_by_side_opposite_gains_form_a_loop():
 
 def test_oracle_cases_cover_every_method():
     """The random cases above exercise Dijkstra, label-correcting and loop reports."""
-    assert {"dijkstra", "label-correcting", "loop"} <= set(OUTCOMES), OUTCOMES
+    assert {"dijkstra", "buckets", "label-correcting", "loop"} <= set(OUTCOMES), OUTCOMES
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -288,6 +289,7 @@ def test_clamped_gains_match_scipy_dijkstra_on_clamped_weights(seed):
     expected = scipy_dijkstra(graph, indices=3 * 9 + 4)
     planner = Planner(field, neighbourhood=16, gains="clamp")
     assert planner.method == "dijkstra"
+    OUTCOMES.append("buckets" if planner.uses_buckets else "dijkstra")
     np.testing.assert_allclose(planner.cost_to_go((3, 4)).cost.reshape(-1), expected, rtol=1e-9, atol=1e-9)
     goals = [(r, c) for r, c in [(0, 0), (6, 8), (0, 8)] if np.isfinite(expected[r * 9 + c])
              and field.passable[field.unit_index[r, c]]]

@@ -5,8 +5,9 @@ Method choice (DESIGN §1, "Negative costs"):
 1. Find the linear potential ``ℓ`` maximising the least reduced cost per metre ``m`` over the
    directions of the stencil and the units present (:func:`~anisonav.model.loops.max_margin_potential`).
 2. ``m ≥ 0``: every reduced arc cost ``w − ⟨ℓ, g⟩`` is ≥ 0, exactly, under both arc-cost rules,
-   so Dijkstra (A* towards goals) on reduced costs is exact; ``⟨ℓ, X_goal − X_start⟩`` is
-   added back.
+   so Dijkstra on reduced costs is exact; ``⟨ℓ, X_goal − X_start⟩`` is added back.  Towards
+   goals it runs as A* on a binary heap; for whole fields, when every reduced arc costs at least
+   some Δ > 0, on Dinitz's bucket queue (:mod:`~anisonav.search.buckets`), else on the heap.
 3. ``m < 0``: no linear potential exists; a label-correcting search (Bellman–Ford with subtree
    disassembly) on the same reduced costs finds the optimum or a loop of negative cost, which
    is raised as :class:`~anisonav.errors.NegativeLoopError`.
@@ -20,9 +21,10 @@ import numpy as np
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .arcs import (
-    ORIGIN, build_arc_tables, cell_cost_per_length, kernel_arrays, least_cell_costs, variant,
+    ORIGIN, build_arc_tables, cell_cost_per_length, cell_cost_range, kernel_arrays, variant,
 )
 from .bellman import LABEL_CORRECTING, NO_LOOP
+from .buckets import BUCKETS, MAX_RING
 from .dijkstra import DIJKSTRA
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
 
@@ -64,29 +66,46 @@ class Planner:
         # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
         length = np.linalg.norm(self.tables.ground, axis=-1)
         self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
+        self._bucket_width, self._ring = self._bucket_ring(length)
 
     # -- method choice -------------------------------------------------------------------
-    def _least_costs_per_length(self) -> np.ndarray:
-        """Least cost per metre over the units present, per (row class, offset)."""
+    def _cost_range_per_length(self):
+        """Least and greatest cost per metre over the cells present, per (row class, offset)."""
         if self.field.coefficients is not None:
-            per_length = least_cell_costs(self.field.unit_index, self.field.passable,
-                                          self.field.row_class, self.field.coefficients,
-                                          self.tables.ground)
+            least, greatest = cell_cost_range(self.field.unit_index, self.field.passable,
+                                              self.field.row_class, self.field.coefficients,
+                                              self.tables.ground)
         else:
             usable = self.field.present & self.field.passable
-            per_length = self.tables.unit_costs_per_length()[:, usable, :].min(axis=1)
-        return np.maximum(per_length, 0.0) if self.tables.clamp else per_length
+            per_length = self.tables.unit_costs_per_length()[:, usable, :]
+            least, greatest = per_length.min(axis=1), per_length.max(axis=1)
+        if self.tables.clamp:
+            least, greatest = np.maximum(least, 0.0), np.maximum(greatest, 0.0)
+        return least, greatest
 
     def _tolerance_per_metre(self) -> float:
         return 1e-12 * max(1.0, float(np.abs(self._least).max()))
 
     def _solve_potential(self):
-        self._least = self._least_costs_per_length()
+        self._least, self._greatest = self._cost_range_per_length()
         if self.field.uniform:
             ell, margin = max_margin_potential(self.tables.directions[0], self._least[0])
             return np.asarray(ell, dtype=float), float(margin)
         # Per-row geometry (geographic rasters): no exact linear potential; plain costs.
         return np.zeros(2), float(self._least.min())
+
+    def _bucket_ring(self, length):
+        """Width Δ ≤ every reduced arc cost, and ring size, of Dinitz's bucket queue (0: unusable)."""
+        width = float(self._lower.min()) * (1.0 - 1e-9)
+        greatest = float((length * self._greatest - self._reduction).max())
+        if not (width > 0.0 and np.isfinite(greatest)) or greatest / width + 2 > MAX_RING:
+            return 0.0, 0
+        return width, int(np.ceil(greatest / width)) + 2
+
+    @property
+    def uses_buckets(self) -> bool:
+        """Whether searches without an A* goal run on Dinitz's bucket queue (else a heap)."""
+        return self.exact_dijkstra and self._ring > 0
 
     @property
     def method(self) -> str:
@@ -100,13 +119,18 @@ class Planner:
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
-        if self.exact_dijkstra:
-            use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
-            hscale = max(self.margin, 0.0) * (1.0 - 1e-9) if use_heuristic else 0.0
-            jac = self.field.jacobians[0]
-            settled = self._dijkstra(self._arrays, self._reduction, self._lower, self._node(start),
-                               np.array([self._node(g) for g in goals], dtype=np.int64),
-                               hscale, jac, dist, parent)
+        goal_nodes = np.array([self._node(g) for g in goals], dtype=np.int64)
+        use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
+        if self.exact_dijkstra and not use_heuristic and self._ring:
+            settled = BUCKETS[variant(self.field, self.tables)](
+                self._arrays, self._reduction, self._lower, self._bucket_width, self._ring,
+                self._node(start), goal_nodes, dist, parent)
+            method = "dijkstra"
+        elif self.exact_dijkstra:
+            hscale = self.margin * (1.0 - 1e-9) if use_heuristic else 0.0
+            settled = self._dijkstra(self._arrays, self._reduction, self._lower,
+                                     self._node(start), goal_nodes, hscale,
+                                     self.field.jacobians[0], dist, parent)
             method = "astar" if hscale > 0 else "dijkstra"
         else:
             u, k = self._label_correcting(self._arrays, self._reduction, self._node(start),

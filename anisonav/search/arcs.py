@@ -214,11 +214,12 @@ def variant(field, tables) -> tuple[int, bool]:
 
 
 @njit(cache=True, nogil=True)
-def least_cell_costs(unit_index, passable, row_class, coefficients, ground):
-    """Least cost per metre over all passable cells, per (row class, offset): (C, K)."""
+def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
+    """Least and greatest cost per metre over all passable cells, per (row class, offset)."""
     rows, cols = unit_index.shape
     n_class, n_offsets = ground.shape[0], ground.shape[1]
     least = np.full((n_class, n_offsets), np.inf)
+    greatest = np.full((n_class, n_offsets), -np.inf)
     for row in range(rows):
         klass = row_class[row]
         for k in range(n_offsets):
@@ -228,9 +229,9 @@ def least_cell_costs(unit_index, passable, row_class, coefficients, ground):
             for col in range(cols):
                 if passable[unit_index[row, col]]:
                     f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
-                    if f < least[klass, k]:
-                        least[klass, k] = f
-    return least
+                    least[klass, k] = min(least[klass, k], f)
+                    greatest[klass, k] = max(greatest[klass, k], f)
+    return least, greatest
 
 
 #: Stand-in for "no per-cell coefficients": the kernels then use the per-unit table.

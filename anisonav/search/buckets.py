@@ -1,0 +1,152 @@
+"""Dinitz's bucket queue: exact Dijkstra without a heap when every arc costs at least Δ > 0.
+
+Buckets of width ``Δ ≤ min arc cost`` partition the tentative distances.  A cell in the lowest
+non-empty bucket is final, because any arc out of its bucket-mates adds at least Δ and so
+lands in a later bucket (Dinitz 1978; Dial's algorithm for real weights).  Cells of one bucket
+can therefore be settled in any fixed order: here first in, first out.  Inserting, moving and
+removing a cell are O(1) on doubly linked lists, against O(log n) sifts in a binary heap.
+
+The buckets live on a ring of ``B > max arc / Δ + 1`` slots, enough to hold every queued cell
+at once.  Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the links 8 and a state byte.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .arcs import (
+    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
+    _segment_table_cost,
+)
+
+_UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
+
+
+@njit(nogil=True, inline="always")
+def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, goals, dist, parent):
+    """Shortest reduced distances from ``start``; every reduced arc cost must be ≥ ``width``.
+
+    Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
+    """
+    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    rows, cols = unit_index.shape
+    n = rows * cols
+    state = np.zeros(n, dtype=np.uint8)
+    nxt = np.empty(n, dtype=np.int32)
+    prv = np.empty(n, dtype=np.int32)
+    head = np.full(ring, -1, dtype=np.int32)
+    tail = np.full(ring, -1, dtype=np.int32)
+    remaining = goals.shape[0]
+    dist[start] = 0.0
+    state[start] = _QUEUED
+    nxt[start] = -1
+    prv[start] = -1
+    head[0] = start
+    tail[0] = start
+    queued = 1
+    current = 0  # absolute index of the lowest bucket that may be non-empty
+    settled = 0
+    n_offsets = offsets.shape[0]
+    while queued > 0:
+        slot = current % ring
+        while head[slot] < 0:
+            current += 1
+            slot = current % ring
+        u = np.int64(head[slot])
+        head[slot] = nxt[u]
+        if nxt[u] >= 0:
+            prv[nxt[u]] = -1
+        else:
+            tail[slot] = -1
+        queued -= 1
+        state[u] = _SETTLED
+        settled += 1
+        if remaining > 0:
+            for g in range(goals.shape[0]):
+                if goals[g] == u:
+                    remaining -= 1
+            if remaining == 0:
+                break
+        row = u // cols
+        col = u % cols
+        du = dist[u]
+        klass = row_class[row]
+        for k in range(n_offsets):
+            row2 = row + offsets[k, 1]
+            col2 = col + offsets[k, 0]
+            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+                continue
+            v = row2 * cols + col2
+            if state[v] == _SETTLED or not du + lower[klass, k] < dist[v]:
+                continue
+            w = inside_cost(arrays, row, col, k)
+            if w == np.inf:
+                continue
+            w -= potential[klass, k]
+            if w < 0.0:
+                w = 0.0  # rounding only: the caller guarantees reduced costs ≥ width > 0
+            nd = du + w
+            if not nd < dist[v]:
+                continue
+            if state[v] == _QUEUED:  # unlink v from its old bucket
+                old = np.int64(dist[v] / width) % ring
+                if prv[v] >= 0:
+                    nxt[prv[v]] = nxt[v]
+                else:
+                    head[old] = nxt[v]
+                if nxt[v] >= 0:
+                    prv[nxt[v]] = prv[v]
+                else:
+                    tail[old] = prv[v]
+            else:
+                queued += 1
+                state[v] = _QUEUED
+            dist[v] = nd
+            parent[v] = k
+            slot = np.int64(nd / width) % ring
+            nxt[v] = -1
+            prv[v] = tail[slot]
+            if tail[slot] >= 0:
+                nxt[tail[slot]] = v
+            else:
+                head[slot] = v
+            tail[slot] = v
+    return settled
+
+
+# One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, dist, parent):
+    return _bucket_search(_segment_table_cost, arrays, potential, lower, width, ring, start,
+                          goals, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, dist, parent):
+    return _bucket_search(_origin_table_cost, arrays, potential, lower, width, ring, start,
+                          goals, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, dist, parent):
+    return _bucket_search(_segment_cell_cost, arrays, potential, lower, width, ring, start,
+                          goals, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, dist, parent):
+    return _bucket_search(_origin_cell_cost, arrays, potential, lower, width, ring, start,
+                          goals, dist, parent)
+
+
+#: The bucket-queue kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
+BUCKETS = {
+    (SEGMENT, False): _buckets_segment_table,
+    (ORIGIN, False): _buckets_origin_table,
+    (SEGMENT, True): _buckets_segment_cell,
+    (ORIGIN, True): _buckets_origin_cell,
+}
+
+#: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.
+MAX_RING = 1 << 16
