@@ -24,7 +24,7 @@ from .arcs import (
     ORIGIN, build_arc_tables, cell_cost_per_length, cell_cost_range, kernel_arrays, variant,
 )
 from .bellman import LABEL_CORRECTING, NO_LOOP
-from .buckets import BUCKETS, MAX_RING
+from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .dijkstra import DIJKSTRA
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
 
@@ -66,7 +66,10 @@ class Planner:
         # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
         length = np.linalg.norm(self.tables.ground, axis=-1)
         self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
-        self._bucket_width, self._ring = self._bucket_ring(length)
+        self._hscale = self.margin * (1.0 - 1e-9) if self.field.uniform and self.margin > 0 else 0.0
+        # (width, ring) of the bucket queue for plain Dijkstra and for A* with a heuristic share.
+        self._rings = {False: self._bucket_ring(length, 0.0),
+                       True: self._bucket_ring(length, HEURISTIC_SHARE * self._hscale)}
 
     # -- method choice -------------------------------------------------------------------
     def _cost_range_per_length(self):
@@ -94,18 +97,22 @@ class Planner:
         # Per-row geometry (geographic rasters): no exact linear potential; plain costs.
         return np.zeros(2), float(self._least.min())
 
-    def _bucket_ring(self, length):
-        """Width Δ ≤ every reduced arc cost, and ring size, of Dinitz's bucket queue (0: unusable)."""
-        width = float(self._lower.min()) * (1.0 - 1e-9)
-        greatest = float((length * self._greatest - self._reduction).max())
+    def _bucket_ring(self, length, hscale):
+        """Width Δ and ring size of Dinitz's bucket queue (0, 0: unusable).
+
+        Every arc raises a cell's key ``dist + hscale·|X_goal − X|`` by at least
+        ``lower − hscale·|g|`` (the triangle inequality) and at most ``greatest + hscale·|g|``.
+        """
+        width = float((self._lower - hscale * length).min()) * (1.0 - 1e-9)
+        greatest = float((length * self._greatest - self._reduction + hscale * length).max())
         if not (width > 0.0 and np.isfinite(greatest)) or greatest / width + 2 > MAX_RING:
             return 0.0, 0
         return width, int(np.ceil(greatest / width)) + 2
 
     @property
     def uses_buckets(self) -> bool:
-        """Whether searches without an A* goal run on Dinitz's bucket queue (else a heap)."""
-        return self.exact_dijkstra and self._ring > 0
+        """Whether whole-field searches run on Dinitz's bucket queue (else a binary heap)."""
+        return self.exact_dijkstra and self._rings[False][1] > 0
 
     @property
     def method(self) -> str:
@@ -120,18 +127,20 @@ class Planner:
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
         goal_nodes = np.array([self._node(g) for g in goals], dtype=np.int64)
-        use_heuristic = len(goals) > 0 and self.field.uniform and self.margin > 0
-        if self.exact_dijkstra and not use_heuristic and self._ring:
+        astar = len(goals) > 0 and self._hscale > 0
+        width, ring = self._rings[astar]
+        jac = self.field.jacobians[0]
+        if self.exact_dijkstra and ring:
+            hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
             settled = BUCKETS[variant(self.field, self.tables)](
-                self._arrays, self._reduction, self._lower, self._bucket_width, self._ring,
-                self._node(start), goal_nodes, dist, parent)
-            method = "dijkstra"
+                self._arrays, self._reduction, self._lower, width, ring, self._node(start),
+                goal_nodes, hscale, jac, dist, parent)
+            method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
-            hscale = self.margin * (1.0 - 1e-9) if use_heuristic else 0.0
+            hscale = self._hscale if astar else 0.0
             settled = self._dijkstra(self._arrays, self._reduction, self._lower,
-                                     self._node(start), goal_nodes, hscale,
-                                     self.field.jacobians[0], dist, parent)
-            method = "astar" if hscale > 0 else "dijkstra"
+                                     self._node(start), goal_nodes, hscale, jac, dist, parent)
+            method = "astar" if astar else "dijkstra"
         else:
             u, k = self._label_correcting(self._arrays, self._reduction, self._node(start),
                                           self._arc_tolerance(), dist, parent)

@@ -18,19 +18,24 @@ from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
     _segment_table_cost,
 )
+from .dijkstra import goal_positions, heuristic
 
 _UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
 
 
 @njit(nogil=True, inline="always")
-def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, goals, dist, parent):
-    """Shortest reduced distances from ``start``; every reduced arc cost must be ≥ ``width``.
+def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, goals, hscale, jac,
+                   dist, parent):
+    """Shortest reduced distances from ``start``, stopping once every goal is settled.
 
+    Cells are queued by ``dist + h``, ``h`` the A* heuristic of :mod:`.dijkstra` scaled by
+    ``hscale`` (0: plain Dijkstra); every arc must raise that key by at least ``width``.
     Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
     """
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
+    goal_xy = goal_positions(goals, cols, jac)
     state = np.zeros(n, dtype=np.uint8)
     nxt = np.empty(n, dtype=np.int32)
     prv = np.empty(n, dtype=np.int32)
@@ -41,10 +46,10 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
     state[start] = _QUEUED
     nxt[start] = -1
     prv[start] = -1
-    head[0] = start
-    tail[0] = start
-    queued = 1
-    current = 0  # absolute index of the lowest bucket that may be non-empty
+    current = np.int64(heuristic(start, cols, jac, goal_xy, hscale) / width)
+    head[current % ring] = start
+    tail[current % ring] = start
+    queued = 1  # ``current``: absolute index of the lowest bucket that may be non-empty
     settled = 0
     n_offsets = offsets.shape[0]
     while queued > 0:
@@ -88,8 +93,9 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
             nd = du + w
             if not nd < dist[v]:
                 continue
+            hv = heuristic(v, cols, jac, goal_xy, hscale)
             if state[v] == _QUEUED:  # unlink v from its old bucket
-                old = np.int64(dist[v] / width) % ring
+                old = np.int64((dist[v] + hv) / width) % ring
                 if prv[v] >= 0:
                     nxt[prv[v]] = nxt[v]
                 else:
@@ -103,7 +109,7 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
                 state[v] = _QUEUED
             dist[v] = nd
             parent[v] = k
-            slot = np.int64(nd / width) % ring
+            slot = np.int64((nd + hv) / width) % ring
             nxt[v] = -1
             prv[v] = tail[slot]
             if tail[slot] >= 0:
@@ -117,27 +123,31 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, dist, parent):
-    return _bucket_search(_segment_table_cost, arrays, potential, lower, width, ring, start,
-                          goals, dist, parent)
+def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
+                  parent):
+    return _bucket_search(_segment_table_cost, arrays, potential, lower, width, ring, start, goals,
+                          hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, dist, parent):
-    return _bucket_search(_origin_table_cost, arrays, potential, lower, width, ring, start,
-                          goals, dist, parent)
+def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
+                  parent):
+    return _bucket_search(_origin_table_cost, arrays, potential, lower, width, ring, start, goals,
+                          hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, dist, parent):
-    return _bucket_search(_segment_cell_cost, arrays, potential, lower, width, ring, start,
-                          goals, dist, parent)
+def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
+                  parent):
+    return _bucket_search(_segment_cell_cost, arrays, potential, lower, width, ring, start, goals,
+                          hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, dist, parent):
-    return _bucket_search(_origin_cell_cost, arrays, potential, lower, width, ring, start,
-                          goals, dist, parent)
+def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
+                  parent):
+    return _bucket_search(_origin_cell_cost, arrays, potential, lower, width, ring, start, goals,
+                          hscale, jac, dist, parent)
 
 
 #: The bucket-queue kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
@@ -150,3 +160,7 @@ BUCKETS = {
 
 #: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.
 MAX_RING = 1 << 16
+
+#: Share of the A* heuristic used with buckets: a full one could leave arcs that do not raise
+#: the key at all (Δ = 0); this share keeps Δ ≥ (1 − share) × the least reduced arc cost.
+HEURISTIC_SHARE = 0.9

@@ -66,7 +66,18 @@ def _sift_down(key, node, pos, i, size, f, v):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _heuristic(v, cols, jac, goal_xy, hscale):
+def goal_positions(goals, cols, jac):
+    """Ground positions ``J @ (col, row)`` of goal cells, for the heuristic."""
+    goal_xy = np.empty((goals.shape[0], 2))
+    for g in range(goals.shape[0]):
+        gc, gr = goals[g] % cols, goals[g] // cols
+        goal_xy[g, 0] = jac[0, 0] * gc + jac[0, 1] * gr
+        goal_xy[g, 1] = jac[1, 0] * gc + jac[1, 1] * gr
+    return goal_xy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def heuristic(v, cols, jac, goal_xy, hscale):
     if hscale <= 0.0:
         return 0.0
     col = v % cols
@@ -98,17 +109,11 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
     node = np.empty(capacity, dtype=np.int32)
-    goal_xy = np.empty((goals.shape[0], 2))
-    remaining = 0
+    goal_xy = goal_positions(goals, cols, jac)
+    remaining = goals.shape[0]
     is_goal = np.zeros(goals.shape[0], dtype=np.bool_)
-    for g in range(goals.shape[0]):
-        gc = goals[g] % cols
-        gr = goals[g] // cols
-        goal_xy[g, 0] = jac[0, 0] * gc + jac[0, 1] * gr
-        goal_xy[g, 1] = jac[1, 0] * gc + jac[1, 1] * gr
-        remaining += 1
     dist[start] = 0.0
-    _sift_up(key, node, pos, 0, _heuristic(start, cols, jac, goal_xy, hscale), start)
+    _sift_up(key, node, pos, 0, heuristic(start, cols, jac, goal_xy, hscale), start)
     size = 1
     settled = 0
     n_offsets = offsets.shape[0]
@@ -148,7 +153,7 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
             if nd < dist[v]:
                 dist[v] = nd
                 parent[v] = k
-                f = nd + _heuristic(v, cols, jac, goal_xy, hscale)
+                f = nd + heuristic(v, cols, jac, goal_xy, hscale)
                 if pos[v] == _UNSEEN:
                     if size == capacity:
                         capacity *= 2
