@@ -25,6 +25,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/batch_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py

@@ -14,9 +14,10 @@ from .errors import (  # noqa: E402
 from .field import Field, compile_field  # noqa: E402
 from .model.legend import Legend, Unit, load_legend, parse_legend  # noqa: E402
 from .search.api import Planner, cost_to_go, find_negative_loop, plan  # noqa: E402
+from . import batch  # noqa: E402 - a callable package: anisonav.batch(jobs, ...)
 
 __all__ = [
     "AnisonavError", "InputError", "LegendError", "NegativeLoopError", "UnreachableError",
     "Field", "compile_field", "Legend", "Unit", "load_legend", "parse_legend",
-    "Planner", "cost_to_go", "find_negative_loop", "plan", "__version__",
+    "Planner", "cost_to_go", "find_negative_loop", "plan", "batch", "__version__",
 ]

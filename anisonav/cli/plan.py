@@ -1,84 +1,30 @@
 """``anisonav plan``: least-cost paths from a start to one or more goals."""
 from __future__ import annotations
 
-import math
-
 import click
 import numpy as np
 
-from ..errors import InputError, NegativeLoopError
+from ..errors import NegativeLoopError
+# The steps of a query live in the library (anisonav.io.planning), shared with anisonav.batch;
+# check and compile import them from here.
+from ..io.planning import (  # noqa: F401
+    check_passable, compile_raster, geojson_text, loop_message, loop_png, overlay_png,
+    resolve_points, write_all as _write_all,
+)
 from . import options as opt
 
 
 # -- shared by the commands ------------------------------------------------------------------
 
+
 def load_inputs(raster_path, legend_path, need_raster=True):
     """The legend, then the raster (each error names its file)."""
-    from ..io.raster import read_labels
-    from ..model.legend import load_legend
+    from ..io import planning
 
-    legend = load_legend(legend_path)
-    raster = read_labels(raster_path) if raster_path is not None else None
+    legend, raster = planning.load_inputs(raster_path, legend_path)
     if raster is not None:
         opt.info(f"{raster.path}: {raster.describe()}")
     return legend, raster
-
-
-def compile_raster(raster, legend):
-    from ..field import compile_field
-
-    if raster.nodata is not None and raster.nodata_mask.all():
-        raise InputError(f"{raster.path}: every cell is nodata ({raster.nodata}); nothing to plan on")
-    return compile_field(raster.labels, legend, transform=raster.transform, crs=raster.crs,
-                         nodata=raster.nodata, source=raster.path)
-
-
-def resolve_points(raster, start, goals, mode):
-    from ..io.coords import resolve_point
-
-    start_pt = resolve_point(raster, start, mode, "--start") if start is not None else None
-    goal_pts = [resolve_point(raster, g, mode, "--goal") for g in goals]
-    return start_pt, goal_pts
-
-
-def check_passable(field, point) -> None:
-    """A start or goal in an impassable or nodata cell is bad input, named as the user gave it."""
-    from ..field import NODATA_NAME
-
-    row, col = point.cell
-    unit = int(field.unit_index[row, col])
-    if field.passable[unit]:
-        return
-    name = field.names[unit]
-    where = f"cell (col {col}, row {row})"
-    if name == NODATA_NAME and field.legend.unit_named(NODATA_NAME) is None:
-        raise InputError(f"{point.label} is in a nodata {where}, which the legend makes impassable")
-    raise InputError(f"{point.label} is in impassable unit {name!r}, {where}")
-
-
-def loop_message(raster, err: NegativeLoopError) -> str:
-    """Where a negative loop is: cost, units, cells, map (and lon/lat) coordinates, the way out."""
-    cells = [tuple(int(v) for v in c) for c in err.cells]
-    parts = [f"the map holds a closed loop of negative cost {err.cost:.6g}"]
-    if err.units:
-        parts.append(f"through {', '.join(err.units)}")
-    if cells:
-        rows = [r for r, _ in cells]
-        cols = [c for _, c in cells]
-        shown = " → ".join(f"{c},{r}" for r, c in cells[:6]) + (" → …" if len(cells) > 6 else "")
-        parts.append(f"over {len(cells)} cells (COL,ROW {shown}; cols {min(cols)}–{max(cols)}, "
-                     f"rows {min(rows)}–{max(rows)})")
-        if err.xy:
-            x, y = err.xy[0]
-            where = f"at x={x:.10g} y={y:.10g}"
-            if raster is not None and raster.crs is not None:
-                from ..io.coords import map_to_lonlat
-
-                lon, lat = map_to_lonlat(raster.crs, [x], [y])
-                where += f" (lon {lon[0]:.6f}, lat {lat[0]:.6f})"
-            parts.append(f"starting {where}")
-    return (" ".join(parts) + ": gains there are unbounded, so no least-cost path exists; "
-            "use --gains clamp to plan with negative arc costs set to zero")
 
 
 def direction_bands(field, ctg):
@@ -133,7 +79,6 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
       anisonav plan hill.tif --legend hill.yaml --pixel --start 10,70 --goal 70,10 \\
           -o path.geojson --png path.png
     """
-    from ..io.geojson import dumps, paths_collection
     from ..search.api import Planner
 
     mode = opt.coord_mode(pixel, lonlat)
@@ -158,12 +103,9 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
         result = planner.plan(start_pt.cell, [g.cell for g in goal_pts])
     except NegativeLoopError as err:
         if png:
-            from ..render import render_overlay, write_png
+            from ..render import write_png
 
-            write_png(png, render_overlay(
-                labels.labels, legend, (), [start_pt.cell], [g.cell for g in goal_pts],
-                loop=_loop_of(err), nodata=labels.nodata,
-                max_size=png_size, title="negative-cost loop: no least-cost path"))
+            write_png(png, loop_png(labels, legend, err, start_pt, goal_pts, png_size))
         _report_loop(labels, err)
         raise NegativeLoopError(loop_message(labels, err), cells=err.cells, xy=err.xy,
                                 units=err.units, cost=err.cost) from None
@@ -190,16 +132,12 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
                 ctg.cost, result.paths, [start_pt.cell], [g.cell for g in goal_pts],
                 transform=labels.transform, units_label="cost from the start")))
     if png:
-        from ..render import render_overlay
-
         opt.progress("rendering the overlay")
-        outputs.append(("bytes", png, render_overlay(
-            labels.labels, legend, result.paths, [start_pt.cell], [g.cell for g in goal_pts],
-            nodata=labels.nodata, max_size=png_size)))
-    collection = paths_collection(
-        result, labels, start_pt, goal_pts, neighbourhood=neighbourhood, edge_cost=edge_cost,
-        gains=gains, projected=projected, precision=precision, timings=timings)
-    text = dumps(collection, indent=indent) + "\n"
+        outputs.append(("bytes", png, overlay_png(labels, legend, result, start_pt, goal_pts,
+                                                  png_size)))
+    text = geojson_text(result, labels, start_pt, goal_pts, neighbourhood=neighbourhood,
+                        edge_cost=edge_cost, gains=gains, projected=projected,
+                        precision=precision, indent=indent, timings=timings)
 
     if output and output != "-":
         outputs.append(("bytes", output, text.encode("utf-8")))
@@ -214,32 +152,6 @@ def _norm(path):
     import os
 
     return os.path.normcase(os.path.abspath(path))
-
-
-def _write_all(outputs, like):
-    """All outputs or none: each goes to a temporary name; all are renamed once all are written."""
-    import contextlib
-
-    from ..io.atomic import atomic_output
-    from ..io.raster import write_geotiff
-
-    with contextlib.ExitStack() as stack:
-        for kind, path, payload in outputs:
-            tmp = stack.enter_context(atomic_output(path))
-            if kind == "geotiff":
-                arrays, names, dtype = payload
-                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
-                              atomic=False)
-            else:
-                tmp.write_bytes(payload)
-
-
-def _loop_of(err):
-    from ..search.results import NegativeLoop
-
-    cells = np.asarray(err.cells, dtype=np.int64).reshape(-1, 2)
-    xy = np.asarray(err.xy, dtype=float).reshape(-1, 2)
-    return NegativeLoop(cells=cells, xy=xy, units=list(err.units), cost=float(err.cost))
 
 
 def _report_loop(raster, err) -> None:

@@ -1,0 +1,489 @@
+"""Batch jobs: what to plan, read from a job file (CSV, JSON Lines or YAML) or made from a glob of
+rasters and a shared query file.
+
+A **job** is one ``anisonav plan`` call: a raster, a legend, a start, one or more goals, the
+options, and where to write the GeoJSON (and the PNG overlay).  A problem with one row (a missing
+column, a bad option value) does not stop the batch: that job is recorded as failed (exit code 2)
+with the message, and the others run.  Problems with the batch as a whole (an unreadable job file,
+an unknown column, two jobs with the same id or the same output) are :class:`InputError` before
+any work is done.
+
+Paths: ``raster`` and ``legend`` are relative to the directory of the file that names them (the
+job file, the query file); output names are relative to the output directory.
+"""
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import os
+import re
+from dataclasses import dataclass, field
+
+from ..errors import InputError
+from ..io.coords import MODES
+from ..model.stencils import NEIGHBOURHOODS
+
+__all__ = ["Job", "JobDefaults", "read_rows", "jobs_from_rows", "load_jobs", "jobs_for_rasters",
+           "check_jobs", "COLUMNS"]
+
+#: Recognised columns (keys), in documentation order; ``-`` in a header is read as ``_``.
+COLUMNS = (
+    "id", "raster", "legend", "start", "start_x", "start_y", "goal", "goals", "goal_x", "goal_y",
+    "coords", "neighbourhood", "edge_cost", "gains", "projected", "precision", "indent",
+    "png_size", "geojson", "png", "note",
+)
+_ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
+_NO_OUTPUT = ("-", "none")
+
+
+@dataclass(frozen=True)
+class JobDefaults:
+    """Options for the jobs that do not set them (the command line's options)."""
+
+    out_dir: str = "."
+    legend: str | None = None
+    coords: str = "map"
+    neighbourhood: int = 32
+    edge_cost: str = "segment"
+    gains: str = "exact"
+    projected: bool = False
+    precision: int = -1
+    indent: int | None = None
+    png: bool = False
+    png_size: int = 1600
+
+
+@dataclass(frozen=True)
+class Job:
+    """One query: ``anisonav plan RASTER --legend LEGEND --start START --goal GOAL ...``.
+
+    Paths are absolute.  ``error`` is set when the row could not be read; such a job fails with
+    exit code 2 without being run.
+    """
+
+    id: str
+    raster: str = ""
+    legend: str = ""
+    start: str = ""
+    goals: tuple = ()
+    coords: str = "map"
+    neighbourhood: int = 32
+    edge_cost: str = "segment"
+    gains: str = "exact"
+    projected: bool = False
+    precision: int = -1
+    indent: int | None = None
+    png_size: int = 1600
+    geojson: str | None = None
+    png: str | None = None
+    source: str = ""
+    error: str | None = None
+    fingerprint: str = field(default="", compare=False)
+
+    @property
+    def group_key(self) -> tuple:
+        """Jobs with the same key share one field and one prepared graph (a ``Planner``)."""
+        return (self.raster, self.legend, self.neighbourhood, self.edge_cost, self.gains)
+
+    @property
+    def outputs(self) -> list:
+        return [p for p in (self.geojson, self.png) if p]
+
+
+# -- reading files ---------------------------------------------------------------------------
+
+def _format_of(path: str, text: str) -> str:
+    ext = os.path.splitext(path)[1].lower()
+    if ext in (".csv", ".tsv", ".txt"):
+        return "tsv" if ext == ".tsv" else "csv"
+    if ext in (".jsonl", ".ndjson", ".json"):
+        return "json"
+    if ext in (".yaml", ".yml"):
+        return "yaml"
+    first = text.lstrip()[:1]
+    return "json" if first in ("{", "[") else "csv"
+
+
+def read_rows(path) -> list:
+    """``[(source, row dict or error message)]`` from a CSV, JSON Lines (or JSON array) or YAML
+    file; ``source`` is ``file:line`` (``file: item N`` for YAML).
+
+    CSV: a header row names the columns; lines starting with ``#`` and blank lines are skipped.
+    JSON Lines: one object per line (``#`` lines skipped).  YAML: a list of mappings, or a
+    mapping with a ``jobs:`` or ``queries:`` list (the sample maps' ``queries.yaml``).
+
+    Raises
+    ------
+    InputError
+        The file cannot be read, or it has an unknown column (a CSV header, checked up front
+        since it would fail every row).
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8-sig", newline="") as fh:
+            text = fh.read()
+    except OSError as err:
+        raise InputError(f"{name}: cannot read the job file: {err.strerror or err}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{name}: not a UTF-8 text file") from None
+    kind = _format_of(name, text)
+    if kind in ("csv", "tsv"):
+        return _csv_rows(name, text, "\t" if kind == "tsv" else ",")
+    if kind == "yaml":
+        return _yaml_rows(name, text)
+    return _json_rows(name, text)
+
+
+def _key(name: str) -> str:
+    key = str(name).strip().lower().replace("-", "_")
+    return _ALIASES.get(key, key)
+
+
+def _csv_rows(name, text, delimiter):
+    lines = text.splitlines(keepends=True)
+    numbered = [(i + 1, line) for i, line in enumerate(lines)
+                if line.strip() and not line.lstrip().startswith("#")]
+    if not numbered:
+        raise InputError(f"{name}: the job file is empty")
+    header_no, header_line = numbered[0]
+    header = [_key(h) for h in next(csv.reader([header_line], delimiter=delimiter))]
+    unknown = [h for h in header if h not in COLUMNS]
+    if unknown:
+        raise InputError(f"{name}:{header_no}: unknown column(s) {', '.join(map(repr, unknown))}; "
+                         f"known columns: {', '.join(COLUMNS)}")
+    if len(set(header)) != len(header):
+        raise InputError(f"{name}:{header_no}: a column is named twice")
+    rows = []
+    for number, line in numbered[1:]:
+        source = f"{name}:{number}"
+        try:
+            values = next(csv.reader([line], delimiter=delimiter))
+        except csv.Error as err:
+            rows.append((source, f"not a CSV row ({err})"))
+            continue
+        if len(values) > len(header):
+            rows.append((source, f"{len(values)} fields but the header names {len(header)} "
+                                 "columns (quote a value that holds a comma: \"X,Y\")"))
+            continue
+        rows.append((source, {k: v for k, v in zip(header, values) if v.strip() != ""}))
+    return rows
+
+
+def _json_rows(name, text):
+    stripped = text.lstrip()
+    if stripped.startswith("["):  # a JSON array of objects
+        try:
+            items = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise InputError(f"{name}:{err.lineno}: not valid JSON ({err.msg})") from None
+        return [(f"{name}: item {i + 1}", _mapping(item)) for i, item in enumerate(items)]
+    rows = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        source = f"{name}:{number}"
+        try:
+            rows.append((source, _mapping(json.loads(line))))
+        except json.JSONDecodeError as err:
+            rows.append((source, f"not a JSON object ({err.msg}, column {err.colno})"))
+    return rows
+
+
+def _yaml_rows(name, text):
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f":{mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{name}{where}: not valid YAML") from None
+    if isinstance(data, dict):
+        data = data.get("jobs", data.get("queries"))
+    if not isinstance(data, list):
+        raise InputError(f"{name}: expected a list of jobs (or a `jobs:` / `queries:` list)")
+    return [(f"{name}: item {i + 1}", _mapping(item)) for i, item in enumerate(data)]
+
+
+def _mapping(item):
+    if not isinstance(item, dict):
+        return f"expected an object with keys such as raster, start, goal, not {type(item).__name__}"
+    return {_key(k): v for k, v in item.items() if v is not None and v != ""}
+
+
+# -- rows to jobs ----------------------------------------------------------------------------
+
+class _RowError(Exception):
+    pass
+
+
+def _number_text(v) -> str:
+    if isinstance(v, bool):
+        raise _RowError(f"{v!r} is not a number")
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    return str(v).strip()
+
+
+def _point(value, what) -> str:
+    """``"X,Y"`` from ``"X,Y"`` or ``[X, Y]``."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise _RowError(f"{what} {value!r}: expected [X, Y]")
+        return ",".join(_number_text(v) for v in value)
+    if isinstance(value, str):
+        return value.strip()
+    raise _RowError(f"{what} {value!r}: expected \"X,Y\" or [X, Y]")
+
+
+def _points(value, what) -> list:
+    """Goals from ``"X,Y"``, ``"X,Y;X,Y"``, ``[X, Y]`` or a list of those."""
+    if isinstance(value, str):
+        return [p.strip() for p in value.split(";") if p.strip()]
+    if isinstance(value, (list, tuple)):
+        if len(value) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                   for v in value):
+            return [_point(value, what)]
+        return [_point(v, what) for v in value]
+    raise _RowError(f"{what} {value!r}: expected \"X,Y\", \"X,Y;X,Y\" or a list of points")
+
+
+def _xy_columns(row, prefix):
+    x, y = row.get(f"{prefix}_x"), row.get(f"{prefix}_y")
+    if x is None and y is None:
+        return None
+    if x is None or y is None:
+        raise _RowError(f"{prefix}_x and {prefix}_y go together")
+    return f"{_number_text(x)},{_number_text(y)}"
+
+
+def _choice(row, key, default, choices, cast=str):
+    value = row.get(key, default)
+    try:
+        value = cast(value.strip() if isinstance(value, str) else value)
+    except (TypeError, ValueError):
+        value = None
+    if value not in choices:
+        raise _RowError(f"{key} {row.get(key)!r}: expected one of "
+                        f"{', '.join(str(c) for c in choices)}")
+    return value
+
+
+def _integer(row, key, default, low=None, high=None, allow_none=False):
+    value = row.get(key)
+    if value is None:
+        return default
+    try:
+        if isinstance(value, bool) or (isinstance(value, float) and value != int(value)):
+            raise ValueError
+        number = int(str(value).strip()) if not isinstance(value, (int, float)) else int(value)
+    except (TypeError, ValueError):
+        raise _RowError(f"{key} {value!r}: expected a whole number") from None
+    if (low is not None and number < low) or (high is not None and number > high):
+        bounds = f"≥ {low}" if high is None else f"in {low}..{high}"
+        raise _RowError(f"{key} {value!r}: expected a number {bounds}")
+    return number
+
+
+def _boolean(row, key, default):
+    value = row.get(key)
+    if value is None:
+        return default
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    if text in ("1", "true", "yes", "y", "on"):
+        return True
+    if text in ("0", "false", "no", "n", "off"):
+        return False
+    raise _RowError(f"{key} {value!r}: expected true or false")
+
+
+def _resolve(base: str, path) -> str:
+    path = os.path.expanduser(str(path).strip())
+    if "://" in path or path.startswith("/vsi"):
+        return path
+    return os.path.abspath(os.path.join(base, path))
+
+
+def _output(row, key, default_name, out_dir):
+    value = row.get(key)
+    if value is None:
+        return os.path.abspath(os.path.join(out_dir, default_name)) if default_name else None
+    text = str(value).strip()
+    if text.lower() in _NO_OUTPUT:
+        return None
+    return os.path.abspath(os.path.join(out_dir, os.path.expanduser(text)))
+
+
+_SAFE = re.compile(r"[^A-Za-z0-9._+@=-]+")
+
+
+def _default_id(raster, number) -> str:
+    stem = os.path.splitext(os.path.basename(str(raster)))[0] if raster else "job"
+    return f"{_SAFE.sub('_', stem) or 'job'}-{number}"
+
+
+def _job(row, source, number, base, defaults, fixed=None) -> Job:
+    """A job from one row; a bad row gives a job carrying the error."""
+    fixed = fixed or {}
+    if isinstance(row, str):  # the reader could not parse the row
+        job_id = fixed["id"](str(number)) if "id" in fixed else _default_id(None, number)
+        return Job(id=job_id, source=source, error=row, raster=fixed.get("raster", ""))
+    raster_value = fixed.get("raster", row.get("raster"))
+    job_id = str(row.get("id", "")).strip() or _default_id(raster_value, number)
+    if "id" in fixed:
+        job_id = fixed["id"](job_id)
+    try:
+        unknown = sorted(k for k in row if k not in COLUMNS)
+        if unknown:
+            raise _RowError(f"unknown key(s) {', '.join(map(repr, unknown))}; known keys: "
+                            f"{', '.join(COLUMNS)}")
+        if raster_value is None:
+            raise _RowError("no raster")
+        raster = fixed.get("raster") or _resolve(base, raster_value)
+        if row.get("legend") is not None:
+            legend = _resolve(base, row["legend"])
+        elif defaults.legend is not None:
+            legend = os.path.abspath(defaults.legend)
+        else:
+            raise _RowError("no legend (give a legend column or --legend)")
+        start = _xy_columns(row, "start")
+        if start is not None and "start" in row:
+            raise _RowError("give start or start_x/start_y, not both")
+        start = start if start is not None else (_point(row["start"], "start")
+                                                 if "start" in row else None)
+        if not start:
+            raise _RowError("no start")
+        goals = []
+        for key in ("goal", "goals"):
+            if key in row:
+                goals += _points(row[key], key)
+        xy = _xy_columns(row, "goal")
+        if xy is not None:
+            goals.append(xy)
+        if not goals:
+            raise _RowError("no goal")
+        png_default = f"{job_id}.png" if defaults.png else None
+        job = Job(
+            id=job_id, raster=raster, legend=legend, start=start, goals=tuple(goals),
+            coords=_choice(row, "coords", defaults.coords, MODES),
+            neighbourhood=_choice(row, "neighbourhood", defaults.neighbourhood, NEIGHBOURHOODS,
+                                  int),
+            edge_cost=_choice(row, "edge_cost", defaults.edge_cost, ("segment", "origin")),
+            gains=_choice(row, "gains", defaults.gains, ("exact", "clamp")),
+            projected=_boolean(row, "projected", defaults.projected),
+            precision=_integer(row, "precision", defaults.precision, low=-1),
+            indent=_integer(row, "indent", defaults.indent, low=0),
+            png_size=_integer(row, "png_size", defaults.png_size, low=64, high=20000),
+            geojson=_output(row, "geojson", f"{job_id}.geojson", defaults.out_dir),
+            png=_output(row, "png", png_default, defaults.out_dir),
+            source=source,
+        )
+        if not job.outputs:
+            raise _RowError("no output (geojson and png are both '-')")
+        return job
+    except _RowError as err:
+        raster = fixed.get("raster") or (_resolve(base, raster_value) if raster_value else "")
+        return Job(id=job_id, raster=raster, source=source, error=str(err))
+
+
+def jobs_from_rows(rows, base=".", defaults: JobDefaults = JobDefaults()) -> list:
+    """Jobs from ``[(source, row)]`` (as :func:`read_rows` gives) or plain dicts (for scripts);
+    ``base`` is the directory relative raster and legend paths start from."""
+    jobs = []
+    for number, item in enumerate(rows, start=1):
+        if isinstance(item, tuple):
+            source, row = item
+        else:
+            source, row = f"job {number}", _mapping(item)
+        jobs.append(_job(row, source, number, base, defaults))
+    return jobs
+
+
+def load_jobs(path, defaults: JobDefaults = JobDefaults()) -> list:
+    """The jobs of a job file (see :func:`read_rows` for the formats)."""
+    rows = read_rows(path)
+    return jobs_from_rows(rows, os.path.dirname(os.path.abspath(os.fspath(path))), defaults)
+
+
+def _expand(patterns) -> list:
+    rasters = []
+    for pattern in patterns:
+        pattern = os.path.expanduser(os.fspath(pattern))
+        if glob.has_magic(pattern):
+            found = sorted(p for p in glob.glob(pattern, recursive=True) if not os.path.isdir(p))
+            if not found:
+                raise InputError(f"{pattern}: no raster matches")
+            rasters += found
+        else:
+            rasters.append(pattern)  # a missing file fails its jobs, not the batch
+    unique = list(dict.fromkeys(os.path.abspath(p) for p in rasters))
+    if not unique:
+        raise InputError("no raster given")
+    return unique
+
+
+def _names(rasters) -> dict:
+    """A short, distinct name per raster: its stem, or its path below the common directory."""
+    stems = [os.path.splitext(os.path.basename(p))[0] for p in rasters]
+    if len(set(stems)) == len(stems):
+        names = stems
+    else:
+        common = os.path.commonpath([os.path.dirname(p) for p in rasters])
+        names = [os.path.splitext(os.path.relpath(p, common))[0].replace(os.sep, "-")
+                 for p in rasters]
+    return {p: _SAFE.sub("_", n) for p, n in zip(rasters, names)}
+
+
+def jobs_for_rasters(patterns, queries, defaults: JobDefaults = JobDefaults()) -> list:
+    """Every query of the ``queries`` file on every raster ``patterns`` (paths or globs) match.
+
+    The job of query ``Q`` (its ``id``, else its number) on raster ``R`` is ``<R's stem>-<Q>``;
+    its outputs default to ``<job id>.geojson`` (and ``.png``).  The query file has the job
+    file's columns except ``raster``.
+    """
+    rows = read_rows(queries)
+    base = os.path.dirname(os.path.abspath(os.fspath(queries)))
+    for source, row in rows:
+        if isinstance(row, dict) and "raster" in row:
+            raise InputError(f"{source}: a query file has no raster column (the rasters are "
+                             "the command's arguments)")
+    rasters = _names(_expand(patterns))
+    jobs = []
+    for raster, name in rasters.items():
+        for number, (source, row) in enumerate(rows, start=1):
+            fixed = {"raster": raster,
+                     "id": lambda qid, name=name, number=number: f"{name}-{qid}"}
+            if isinstance(row, dict) and not str(row.get("id", "")).strip():
+                row = {**row, "id": str(number)}
+            job = _job(row, f"{source} on {raster}", number, base, defaults, fixed)
+            jobs.append(job)
+    return jobs
+
+
+def check_jobs(jobs, report=None) -> None:
+    """Refuse (before any work) two jobs with one id, two jobs writing one file, or a job
+    writing the report."""
+    seen = {}
+    dups = []
+    for job in jobs:
+        if job.id in seen:
+            dups.append(f"{job.id!r} ({seen[job.id]} and {job.source})")
+        seen.setdefault(job.id, job.source)
+    if dups:
+        raise InputError(f"job ids must be unique: {'; '.join(dups[:5])}"
+                         + (f" and {len(dups) - 5} more" if len(dups) > 5 else ""))
+    owners = {}
+    if report is not None and report != "-":
+        owners[os.path.normcase(os.path.abspath(report))] = "the report"
+    for job in jobs:
+        for path in job.outputs:
+            key = os.path.normcase(path)
+            if key in owners:
+                raise InputError(f"{path}: written by both {owners[key]} and job {job.id!r}")
+            owners[key] = f"job {job.id!r}"
+

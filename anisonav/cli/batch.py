@@ -1,0 +1,123 @@
+"""``anisonav batch``: many queries over many maps (a thin layer over :func:`anisonav.batch`)."""
+from __future__ import annotations
+
+import signal
+import threading
+
+import click
+
+from . import options as opt
+
+_SHARE = ("auto", "always", "never")
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as an interrupt: the jobs in hand finish and the report is written."""
+
+    signum = signal.SIGTERM
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+@click.command("batch", short_help="Many queries over many maps: a job file, or rasters + queries.")
+@click.argument("jobs", nargs=-1, required=True, metavar="JOBS | RASTER...")
+@click.option("--queries", "-Q", metavar="QUERIES", type=click.Path(dir_okay=False),
+              help="Run every query of this file (CSV, JSON Lines or YAML: the job file's columns "
+                   "but raster) on every RASTER; RASTER may be a glob pattern ('maps/*.tif').")
+@click.option("--legend", "-l", "legend_path", metavar="LEGEND.yaml",
+              type=click.Path(dir_okay=False),
+              help="The legend of the jobs that name none.")
+@click.option("--out-dir", "-o", default=".", show_default=True, metavar="DIR",
+              type=click.Path(file_okay=False),
+              help="Where output names (default <job id>.geojson) are relative to; created if "
+                   "needed.")
+@click.option("--report", metavar="REPORT", default=None,
+              help="The report, one line per job (default DIR/batch-report.csv; .jsonl for JSON "
+                   "Lines; '-' for stdout).")
+@click.option("--report-format", type=click.Choice(["csv", "jsonl"]), default=None,
+              help="The report's format, if not its extension's.")
+@click.option("--jobs", "-j", "workers", type=click.IntRange(min=0), default=None, metavar="N",
+              help="Worker processes (0: one per CPU). Default 1 (this process); with "
+                   "--scheduler local, one per CPU.")
+@click.option("--scheduler", metavar="ADDRESS|local", default=None,
+              help="Run on Dask: a scheduler address (tcp://host:8786) or 'local' for a "
+                   "LocalCluster of -j workers (needs anisonav[dask]).")
+@click.option("--resume", is_flag=True,
+              help="Skip the jobs whose outputs are complete from an earlier run.")
+@click.option("--share-searches", "share", type=click.Choice(_SHARE), default="auto",
+              show_default=True,
+              help="When jobs from one start share a search: 'auto' when the paths are the "
+                   "same bytes as separate searches, 'always', or 'never'.")
+@opt.pixel_opt
+@opt.lonlat_opt
+@opt.neighbourhood_opt
+@opt.edge_cost_opt
+@opt.gains_opt
+@click.option("--png", "png", is_flag=True,
+              help="Also write an overlay <job id>.png for the jobs without a png column.")
+@opt.png_size_opt
+@opt.projected_opt
+@opt.precision_opt
+@opt.indent_opt
+def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, scheduler, resume,
+          share, pixel, lonlat, neighbourhood, edge_cost, gains, png, png_size, projected,
+          precision, indent):
+    """Plan many queries over many maps: one line per `anisonav plan` call in the job file
+    JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
+
+    Each raster's field and graph are prepared once for all its queries; queries from one start
+    share a search. One job's failure is recorded in the report and the others go on; the
+    batch then exits with the failing jobs' code (2, 4, 3, 1 in that order of priority).
+    The options are the defaults of the jobs that do not set them.
+
+    \b
+    Examples:
+      anisonav batch jobs.csv -o out -j 4
+      anisonav batch 'maps/*.tif' --queries queries.csv --legend legend.yaml --pixel -o out
+      anisonav batch jobs.jsonl -o out --resume --scheduler tcp://10.0.0.5:8786
+    """
+    from ..batch import BatchInterrupted
+    from ..batch.runner import batch as run_batch
+    from .main import CommandError
+
+    mode = opt.coord_mode(pixel, lonlat)
+    if queries is None and len(jobs) != 1:
+        raise click.UsageError("give one job file, or rasters with --queries")
+    if workers is None:
+        workers = 0 if scheduler == "local" else 1
+    level = opt.verbosity()
+
+    def on_record(record):
+        if record.ok or level < 0:
+            return
+        click.echo(f"anisonav: job {record.job} failed (exit {record.exit_code}): "
+                   f"{record.error}", err=True)
+        if level > 0 and record.traceback:
+            click.echo(record.traceback.rstrip("\n"), err=True)
+
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
+    try:
+        result = run_batch(
+            list(jobs) if queries is not None else jobs[0], queries=queries,
+            legend=legend_path, out_dir=out_dir, report=report, report_format=report_format,
+            workers=workers, scheduler=scheduler, resume=resume, coords=mode,
+            neighbourhood=int(neighbourhood), edge_cost=edge_cost, gains=gains,
+            projected=projected, precision=precision, indent=indent, png=png,
+            png_size=png_size, share=share,
+            progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record)
+    except BatchInterrupted as err:
+        name = signal.Signals(err.signum).name
+        raise CommandError(f"interrupted ({name}): {err.result.summary()}; the finished jobs are "
+                           "kept: run again with --resume to do the rest",
+                           128 + int(err.signum)) from None
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
+    where = f"; report: {result.report}" if result.report and result.report != "-" else ""
+    if result.exit_code:
+        raise CommandError(f"{len(result.failed)} of {len(result.jobs)} jobs failed: "
+                           f"{result.summary()}{where}", result.exit_code)
+    opt.progress(result.summary() + where)
