@@ -980,3 +980,88 @@ def test_dem_override_for_a_legend_without_dem_is_refused(tmp_path):
         load_terrain_field(tmp_path / "map.tif", legend, dem="dem.tif")
     field = load_terrain_field(tmp_path / "map.tif", legend)
     assert field.coefficients is None
+
+
+# -- the command line and the sample map ---------------------------------------------------------
+
+SAMPLE = __import__("pathlib").Path(__file__).resolve().parents[1] / "sample_maps" / "jacksboro"
+
+
+def cli_run(*args):
+    from click.testing import CliRunner
+
+    from anisonav.cli.main import cli
+
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.mark.skipif(not (SAMPLE / "jacksboro.tif").exists(), reason="sample map not generated")
+def test_sample_map_plans_across_the_fault_with_and_without_the_cli(tmp_path):
+    legend = load_legend(SAMPLE / "legend.yaml")
+    field = load_terrain_field(SAMPLE / "jacksboro.tif", legend)
+    assert field.coefficients is not None and field.descent_gain == 8.0
+    assert len(field.jacobians) == field.shape[0]                     # geographic: per row
+    assert TOO_STEEP in field.names
+    queries = yaml.safe_load((SAMPLE / "queries.yaml").read_text("utf-8"))["queries"]
+    planner = Planner(field)
+    for query in queries:
+        (c0, r0), (c1, r1) = query["start"], query["goal"]
+        path = planner.plan((r0, c0), [(r1, c1)]).paths[0]
+        assert path.elevation_cost == pytest.approx(8.0 * (field.heights[r1, c1]
+                                                           - field.heights[r0, c0]))
+        if query["name"] == "plateau-valley":
+            expected = path.cost
+    out = tmp_path / "p.geojson"
+    result = cli_run("plan", SAMPLE / "jacksboro.tif", "--legend", SAMPLE / "legend.yaml",
+                     "--pixel", "--start", "60,120", "--goal", "360,250", "-o", out)
+    assert result.exit_code == 0, result.output
+    feature = __import__("json").loads(out.read_text())["features"][0]
+    assert feature["properties"]["cost"] == pytest.approx(expected, rel=1e-12)
+
+
+def test_cli_dem_and_raster_options(tmp_path):
+    transform = Affine(10, 0, 640000, 0, -10, 4930000)
+    labels = np.ones((8, 10), np.uint8)
+    labels[:, 5:] = 2
+    write_tif(tmp_path / "map.tif", labels, transform, nodata=255)
+    cols = np.arange(10, dtype=np.float32)[None, :] + np.zeros((8, 1), np.float32)
+    write_tif(tmp_path / "dem.tif", 3.0 * cols, transform)
+    write_tif(tmp_path / "steep.tif", 30.0 * cols, transform)
+    write_tif(tmp_path / "az.tif", np.full((8, 10), 90.0, np.float32), transform)
+    write_tif(tmp_path / "small.tif", np.zeros((4, 4), np.float32), transform)
+    (tmp_path / "legend.yaml").write_text(textwrap.dedent("""\
+        rasters: {furrows: az.tif}
+        terrain: {dem: dem.tif, gain_per_metre_of_descent: 1}
+        units:
+          - {value: 1, name: field, anisotropy: weak, eigenvalues: [1, 4],
+             azimuth: {raster: furrows}}
+          - {value: 2, name: hill, anisotropy: strong, eigenvalues: {function: tobler},
+             azimuth: uphill, max_slope: 45}
+        """), encoding="utf-8")
+    base = ["plan", tmp_path / "map.tif", "--legend", tmp_path / "legend.yaml", "--pixel",
+            "--start", "0,0", "--goal", "9,7", "-o"]
+
+    def cost(*extra):
+        out = tmp_path / "out.geojson"
+        result = cli_run(*base, out, *extra)
+        assert result.exit_code == 0, result.output
+        return __import__("json").loads(out.read_text())["features"][0]["properties"]["cost"]
+
+    plain = cost()
+    assert plain == pytest.approx(Planner(load_terrain_field(
+        tmp_path / "map.tif", load_legend(tmp_path / "legend.yaml"))).plan(
+        (0, 0), [(7, 9)]).paths[0].cost, rel=1e-12)
+    assert cost("--raster", f"furrows={tmp_path / 'az.tif'}") == plain
+    assert cost("--raster", f"furrows={tmp_path / 'dem.tif'}") != plain  # azimuths 0..27°
+    assert cost("--dem", tmp_path / "dem.tif") == plain
+    result = cli_run(*base, tmp_path / "x.geojson", "--dem", tmp_path / "steep.tif")  # 71.6°
+    assert result.exit_code == 2 and "in impassable unit 'too steep'" in result.output
+    for extra, words in (
+        (("--raster", "nope=a.tif"), "declares no raster 'nope'"),
+        (("--raster", "furrows"), "expected NAME=PATH"),
+        (("--raster", f"furrows={tmp_path / 'small.tif'}"), "must be on the same grid"),
+        (("--dem", tmp_path / "absent.tif"), "no such file (the DEM)"),
+    ):
+        result = cli_run(*base, tmp_path / "x.geojson", *extra)
+        assert result.exit_code == 2 and words in result.output, result.output
+    assert not (tmp_path / "x.geojson").exists()

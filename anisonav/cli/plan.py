@@ -66,9 +66,11 @@ def direction_bands(field, ctg):
 @opt.direction_raster_opt
 @opt.plot_opt
 @opt.timings_opt
+@opt.dem_opt
+@opt.aux_raster_opt
 def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains,
          output, png, png_size, projected, precision, indent, cost_raster, direction_raster, plot,
-         timings):
+         timings, dem, aux_rasters):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
     Writes a GeoJSON FeatureCollection (RFC 7946, one LineString per goal, WGS84 lon/lat unless
@@ -91,7 +93,7 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
     opt.progress("reading the legend and the raster")
     legend, labels = load_inputs(raster, legend_path)
     start_pt, goal_pts = resolve_points(labels, start, goals, mode)
-    field = compile_raster(labels, legend)
+    field = compile_raster(labels, legend, dem=dem, rasters=aux_rasters)
     for point in (start_pt, *goal_pts):
         check_passable(field, point)
 

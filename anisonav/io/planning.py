@@ -30,12 +30,20 @@ def load_inputs(raster_path, legend_path):
     return legend, raster
 
 
-def compile_raster(raster, legend):
-    """The field of ``raster`` under ``legend``; an all-nodata raster is bad input."""
+def compile_raster(raster, legend, *, dem=None, rasters=None):
+    """The field of ``raster`` under ``legend``; an all-nodata raster is bad input.
+
+    A legend with terrain features (issue 7) reads its DEM and auxiliary rasters (``dem`` and
+    ``rasters`` ``{name: path}`` override the legend's paths): see :mod:`anisonav.terrain`.
+    """
     from ..field import compile_field
 
     if raster.nodata is not None and raster.nodata_mask.all():
         raise InputError(f"{raster.path}: every cell is nodata ({raster.nodata}); nothing to plan on")
+    if legend.needs_terrain or dem is not None or rasters:
+        from ..terrain import field_of_raster
+
+        return field_of_raster(raster, legend, rasters=rasters, dem=dem)
     return compile_field(raster.labels, legend, transform=raster.transform, crs=raster.crs,
                          nodata=raster.nodata, source=raster.path)
 
