@@ -310,7 +310,7 @@ def test_path_feature_wgs84_and_projected(utm_raster):
     assert list(props) == [
         "goal_index", "cost", "length", "length_unit", "start", "start_mode", "start_cell",
         "start_xy", "goal", "goal_mode", "goal_cell", "goal_xy", "neighbourhood", "edge_cost",
-        "gains", "method", "raster_crs", "clamped_gain", "units"]
+        "gains", "method", "raster_crs", "clamped_gain", "elevation_cost", "units"]
     assert props["cost"] == 3.5 and props["length"] == 20.0 and props["length_unit"] == "metre"
     assert props["start_cell"] == [0, 0] and props["goal_cell"] == [3, 2]
     assert props["goal_xy"] == [500035.0, 4999975.0] and props["raster_crs"] == "EPSG:32632"

@@ -88,7 +88,8 @@ def path_feature(
     Properties, in this order: ``goal_index``, ``cost``, ``length``, ``length_unit``, ``start``
     (as given), ``start_mode``, ``start_cell`` (COL,ROW), ``start_xy`` (the cell centre in the
     raster's CRS), the same four for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
-    ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``), ``units``
+    ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
+    ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``units``
     (``{name: {length, cost}}``) and, only when given, ``elapsed`` (seconds).
     """
     xy = np.asarray(path.xy, dtype=float).reshape(-1, 2)
@@ -104,6 +105,7 @@ def path_feature(
             "method": None if method is None else str(method),
             "raster_crs": raster.crs.to_string() if raster.crs is not None else None,
             "clamped_gain": _num(getattr(path, "clamped_gain", 0.0) or 0.0),
+            "elevation_cost": _num(getattr(path, "elevation_cost", 0.0) or 0.0),
             "units": {
                 str(name): {"length": _num(share.length), "cost": _num(share.cost)}
                 for name, share in dict(getattr(path, "per_unit", {}) or {}).items()

@@ -95,22 +95,14 @@ class Case:
 #: Complete sample maps that ``anisonav plan`` cannot plan yet, with the reason. They get no
 #: golden; ``tests/test_golden.py`` checks that they still fail and asks to remove them from here
 #: (then ``make golden``) as soon as the command plans them.
-EXCLUDED = {
-    "jacksboro": "its terrain legend (DEM, per-cell azimuths, mixed units) is not read by "
-                 "`anisonav plan` yet: exit 1, \"unit 'wooded slopes' is mixed\"",
-}
-
-
-def sample_maps(include_excluded: bool = False) -> list:
+def sample_maps() -> list:
     """Folders of ``sample_maps`` that are complete: raster, legend, queries and README.
 
     (A map being added counts once its README is written, the last step of adding one.)
-    Maps of :data:`EXCLUDED` are left out unless ``include_excluded``.
     """
     return [d.name for d in sorted(SAMPLES.iterdir())
             if d.is_dir() and all((d / f).is_file() for f in
-                                  (f"{d.name}.tif", "legend.yaml", "queries.yaml", "README.md"))
-            and (include_excluded or d.name not in EXCLUDED)]
+                                  (f"{d.name}.tif", "legend.yaml", "queries.yaml", "README.md"))]
 
 
 def sample_cases(maps=None) -> list:
@@ -528,10 +520,6 @@ def main(argv=None) -> int:
     parser.add_argument("--diff", metavar="DIR",
                         help="with --check: write old | new | diff images of changed overlays")
     args = parser.parse_args(argv)
-    excluded = sorted(set(args.maps) & set(EXCLUDED))
-    if excluded:
-        parser.error("; ".join(f"{m} is excluded: {EXCLUDED[m]} (see EXCLUDED in {Path(__file__).name})"
-                               for m in excluded))
     unknown = sorted(set(args.maps) - set(sample_maps()))
     if unknown:
         parser.error(f"not a complete sample map: {', '.join(unknown)} (have {', '.join(sample_maps())})")
@@ -540,8 +528,6 @@ def main(argv=None) -> int:
         failures = check(maps, args.diff)
         print(f"{failures} difference(s)" if failures else "all goldens up to date")
         return 1 if failures else 0
-    for name in sorted(set(sample_maps(include_excluded=True)) - set(sample_maps())):
-        print(f"skipped {name}: {EXCLUDED[name]}")
     changed = regenerate(maps)
     for path in changed:
         print(f"changed {path.relative_to(ROOT)}")
