@@ -10,8 +10,9 @@ and pyyaml).  Validation, for each map:
 
 * ``legend.yaml`` parses, and loads with ``anisonav.model.legend.load_legend`` when anisonav is
   importable (from the repository checkout or an installed package);
-* every value in ``<map>.tif`` has a unit in the legend, the raster is EPSG:32632 with 10 m
-  north-up pixels, and nodata (255) does not occur;
+* every value in ``<map>.tif`` has a unit in the legend, the raster is on its expected grid
+  (the paper's maps: EPSG:32632 with 10 m north-up pixels; ``jacksboro``: the real DEM's 3″
+  WGS84 grid, EPSG:4326), and nodata (255) does not occur;
 * every query in ``queries.yaml`` lies inside the map on a passable unit.
 
 Exit status 0 when all is well, 1 otherwise (with one line per problem on stderr).
@@ -26,6 +27,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
+#: Maps on a geographic grid (EPSG code); the others are EPSG:32632 with 10 m pixels.
+GEOGRAPHIC_MAPS = {"jacksboro": 4326}
 
 
 def maps() -> list[str]:
@@ -77,10 +80,11 @@ def validate(name: str) -> list[str]:
 
     with rasterio.open(raster_path) as ds:
         labels = ds.read(1)
-        if ds.crs is None or ds.crs.to_epsg() != 32632:
-            problems.append(f"{raster_path}: CRS is {ds.crs}, not EPSG:32632")
+        epsg = GEOGRAPHIC_MAPS.get(name, 32632)
+        if ds.crs is None or ds.crs.to_epsg() != epsg:
+            problems.append(f"{raster_path}: CRS is {ds.crs}, not EPSG:{epsg}")
         t = ds.transform
-        if (t.a, t.b, t.d, t.e) != (10.0, 0.0, 0.0, -10.0):
+        if name not in GEOGRAPHIC_MAPS and (t.a, t.b, t.d, t.e) != (10.0, 0.0, 0.0, -10.0):
             problems.append(f"{raster_path}: pixels are not 10 m north-up: {t}")
         nodata = ds.nodata
     values = set(int(v) for v in np.unique(labels))
