@@ -348,6 +348,9 @@ def gallery(golden=GOLDEN) -> dict:
         # Figs. 5(b) and 6(b), well posed.
         "zigzag-hairpins-b.png": side_by_side([png("zigzag-hairpins", "b"),
                                                png("zigzag-gain-hairpins", "b")]),
+        # Real terrain (issue 7): down the fault line, then down off the plateau into the valley.
+        "jacksboro.png": side_by_side([png("jacksboro", "along-the-fault"),
+                                       png("jacksboro", "plateau-valley")]),
     }
     # Figs. 3(e), 3(f), 4(f): a 2× zoom on the box around both short paths.
     cells = [geo("hillside", q)[k] for q in ("e", "f") for k in ("start_cell", "goal_cell")]
