@@ -86,6 +86,31 @@ class Field:
         x, y = self.transform @ (cols, rows)
         return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
 
+    def tensor_bands(self) -> tuple[list, list]:
+        """Per-cell tensor bands ``(names, arrays)`` for ``anisonav compile`` (NaN: impassable).
+
+        Per-unit fields: ``g11, g12, g22`` (the unit's ``A`` in the east/north ground frame) and
+        ``anisotropy`` (0 isotropic, 1 weak, 2 strong, 255 impassable or nodata).  Fields with
+        per-cell coefficients (terrain legends) give the weak part ``W`` as ``g11, g12, g22``
+        and the strong part as ``s11, s12, s22`` (NaN where a cell has none of that part), and
+        code 3 for cells with both (mixed units).
+        """
+        passable = self.passable[self.unit_index]
+        if self.coefficients is None:
+            g = np.where(self.passable[:, None, None], self.matrices, np.nan)
+            arrays = [g[:, 0, 0][self.unit_index], g[:, 0, 1][self.unit_index],
+                      g[:, 1, 1][self.unit_index]]
+            code = self.anisotropy[self.unit_index].astype(float)
+            return ["g11", "g12", "g22", "anisotropy"], arrays + [code]
+        w11, w12, w22, c, b1, b2 = np.moveaxis(self.coefficients, -1, 0)
+        weak = passable & ((w11 != 0) | (w12 != 0) | (w22 != 0))
+        strong = passable & ((c != 0) | (b1 != 0) | (b2 != 0))
+        isotropic = weak & ~strong & (w12 == 0) & (w11 == w22)
+        code = np.select([weak & strong, strong, isotropic, weak], [3, 2, 0, 1], 255).astype(float)
+        arrays = [np.where(weak, v, np.nan) for v in (w11, w12, w22)]
+        arrays += [np.where(strong, v, np.nan) for v in (c + b1, b2, c - b1)]
+        return ["g11", "g12", "g22", "s11", "s12", "s22", "anisotropy"], arrays + [code]
+
     def check_cell(self, cell, what: str = "point") -> tuple[int, int]:
         """Validate a (row, col) cell: inside the raster and passable, else :class:`InputError`."""
         row, col = (int(v) for v in cell)

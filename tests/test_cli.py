@@ -578,15 +578,34 @@ def test_compile_bands(files):
 
 def test_compile_requires_output_and_cleans_up(files, monkeypatch):
     assert run("compile", files["raster"], "--legend", files["legend"]).exit_code == 2
-    import anisonav.cli.compile as mod
+    from anisonav.field import Field
 
     before = listing(files["dir"])
     # bands of the wrong shape: the GeoTIFF writer refuses them half-way
-    monkeypatch.setattr(mod, "field_bands", lambda field: [np.zeros((2, 2))] * 4)
+    monkeypatch.setattr(Field, "tensor_bands",
+                        lambda self: (["g11", "g12", "g22", "anisotropy"], [np.zeros((2, 2))] * 4))
     r = run("compile", files["raster"], "--legend", files["legend"], "-o",
             files["dir"] / "f.tif")
     assert r.exit_code == 1 and "Traceback" not in r.stderr
     assert listing(files["dir"]) == before
+
+
+def test_compile_terrain_field_writes_weak_and_strong_parts(tmp_path):
+    """A terrain legend (per-cell azimuths, mixed units) gives both parts per cell."""
+    root = Path(__file__).resolve().parents[1] / "sample_maps" / "jacksboro"
+    out = tmp_path / "field.tif"
+    r = run("compile", root / "jacksboro.tif", "--legend", root / "legend.yaml", "-o", out)
+    assert r.exit_code == 0, r.stderr
+    with rasterio.open(out) as src:
+        assert src.descriptions == ("g11", "g12", "g22", "s11", "s12", "s22", "anisotropy")
+        g11, g12, g22, s11, s12, s22, code = src.read()
+    mixed, strong = code == 3, code == 2
+    assert mixed.any() and strong.any()
+    assert np.isfinite(g11[mixed]).all() and np.isfinite(s11[mixed]).all()
+    assert np.isnan(g11[strong]).all() and np.isfinite(s22[strong]).all()
+    # the weak part of a mixed cell is positive definite: costs [0.3, 1.0] along the contour
+    det = g11[mixed] * g22[mixed] - g12[mixed] ** 2
+    assert (det > 0).all() and (g11[mixed] > 0).all()
 
 
 # -- real processes -----------------------------------------------------------------------------

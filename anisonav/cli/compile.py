@@ -4,28 +4,9 @@ from __future__ import annotations
 import math
 
 import click
-import numpy as np
 
 from . import options as opt
 from .plan import compile_raster, load_inputs
-
-BAND_NAMES = ("g11", "g12", "g22", "anisotropy")
-
-
-def field_bands(field):
-    """``[g11, g12, g22, anisotropy]`` per cell: the unit's tensor ``A`` in the (east, north)
-    ground frame (NaN where impassable) and its anisotropy code (0 isotropic, 1 weak, 2 strong,
-    255 impassable or nodata)."""
-    index = np.asarray(field.unit_index)
-    matrices = np.asarray(field.matrices, dtype=float)
-    passable = np.asarray(field.passable)
-    g = np.where(passable[:, None, None], matrices, np.nan)
-    g11 = g[:, 0, 0][index]
-    g12 = g[:, 0, 1][index]
-    g22 = g[:, 1, 1][index]
-    code = np.asarray(field.anisotropy, dtype=float)[index]
-    return [g11, g12, g22, code]
-
 
 @click.command("compile", short_help="The per-cell tensor field as a GeoTIFF.")
 @opt.raster_arg
@@ -39,12 +20,14 @@ def compile_cmd(raster, legend_path, output):
     Bands (float64, same grid and CRS as RASTER, NaN = nodata):
       1 g11, 2 g12, 3 g22  the unit's matrix A in the (east, north) ground frame
       4 anisotropy         0 isotropic, 1 weak, 2 strong, 255 impassable or nodata
+    With a terrain legend (per-cell orientations or eigenvalues, mixed units):
+      g11, g12, g22 the weak part, s11, s12, s22 the strong part, anisotropy (3: mixed)
     """
     legend, labels = load_inputs(raster, legend_path)
     field = compile_raster(labels, legend)
     from ..io.raster import write_geotiff
 
     opt.progress(f"writing {output}")
-    write_geotiff(output, field_bands(field), list(BAND_NAMES), like=labels, dtype="float64",
-                  nodata=math.nan)
-    opt.info(f"wrote {output}: {labels.width}×{labels.height}, bands {', '.join(BAND_NAMES)}")
+    names, bands = field.tensor_bands()
+    write_geotiff(output, bands, names, like=labels, dtype="float64", nodata=math.nan)
+    opt.info(f"wrote {output}: {labels.width}×{labels.height}, bands {', '.join(names)}")
