@@ -208,6 +208,29 @@ def _origin_cell_cost(arrays, row, col, k):
     return 0.0 if clamp and w < 0.0 else w
 
 
+@njit(cache=True, nogil=True, inline="always")
+def arc_head(offsets, rows, cols, row, col, k):
+    """Flat index of the cell that offset k leads to from (row, col); -1 outside the raster."""
+    row2 = row + offsets[k, 1]
+    col2 = col + offsets[k, 0]
+    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+        return -1
+    return row2 * cols + col2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def reduced_cost(inside_cost, arrays, potential, klass, row, col, k):
+    """``w − ⟨ℓ, g_k⟩`` of an arc inside the raster (+inf if it does not exist).
+
+    For Dijkstra the potential guarantees a result ≥ 0 up to rounding, which is clipped.
+    """
+    w = inside_cost(arrays, row, col, k)
+    if w == np.inf:
+        return w
+    w -= potential[klass, k]
+    return w if w > 0.0 else 0.0
+
+
 def variant(field, tables) -> tuple[int, bool]:
     """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients)``."""
     return tables.rule, field.coefficients is not None

@@ -17,7 +17,7 @@ from numba import njit
 
 from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost,
+    _segment_table_cost, arc_head,
 )
 
 
@@ -76,16 +76,13 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
         du = dist[u]
         klass = row_class[row]
         for k in range(n_offsets):
-            row2 = row + offsets[k, 1]
-            col2 = col + offsets[k, 0]
-            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+            v = arc_head(offsets, rows, cols, row, col, k)
+            if v < 0:
                 continue
             w = inside_cost(arrays, row, col, k)
             if w == np.inf:
                 continue
-            w -= potential[klass, k]
-            v = row2 * cols + col2
-            nd = du + w
+            nd = du + w - potential[klass, k]
             if not nd < dist[v] - tolerance:
                 continue
             dist[v] = nd

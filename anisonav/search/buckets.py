@@ -16,7 +16,7 @@ from numba import njit
 
 from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost,
+    _segment_table_cost, arc_head, reduced_cost,
 )
 from .dijkstra import goal_positions, heuristic
 
@@ -77,19 +77,12 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
         du = dist[u]
         klass = row_class[row]
         for k in range(n_offsets):
-            row2 = row + offsets[k, 1]
-            col2 = col + offsets[k, 0]
-            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
+            v = arc_head(offsets, rows, cols, row, col, k)
+            if v < 0 or state[v] == _SETTLED or not du + lower[klass, k] < dist[v]:
                 continue
-            v = row2 * cols + col2
-            if state[v] == _SETTLED or not du + lower[klass, k] < dist[v]:
-                continue
-            w = inside_cost(arrays, row, col, k)
+            w = reduced_cost(inside_cost, arrays, potential, klass, row, col, k)
             if w == np.inf:
                 continue
-            w -= potential[klass, k]
-            if w < 0.0:
-                w = 0.0  # rounding only: the caller guarantees reduced costs ≥ width > 0
             nd = du + w
             if not nd < dist[v]:
                 continue

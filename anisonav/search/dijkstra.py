@@ -15,7 +15,7 @@ from numba import njit
 
 from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost,
+    _segment_table_cost, arc_head, reduced_cost,
 )
 
 
@@ -136,19 +136,12 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
         du = dist[u]
         klass = row_class[row]
         for k in range(n_offsets):
-            row2 = row + offsets[k, 1]
-            col2 = col + offsets[k, 0]
-            if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
-                continue
-            v = row2 * cols + col2
-            if pos[v] == _CLOSED or not du + lower[klass, k] < dist[v]:
+            v = arc_head(offsets, rows, cols, row, col, k)
+            if v < 0 or pos[v] == _CLOSED or not du + lower[klass, k] < dist[v]:
                 continue  # settled, or hopeless: decided before costing the arc
-            w = inside_cost(arrays, row, col, k)
+            w = reduced_cost(inside_cost, arrays, potential, klass, row, col, k)
             if w == np.inf:
                 continue
-            w -= potential[klass, k]
-            if w < 0.0:
-                w = 0.0  # rounding only: the potential guarantees w ≥ -tiny
             nd = du + w
             if nd < dist[v]:
                 dist[v] = nd
