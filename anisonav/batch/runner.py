@@ -645,8 +645,7 @@ def _run_pool(groups, workers, share, record):
         why = (f"the worker process {_describe_exit(worker.proc.exitcode)} while running this "
                "job, twice (out of memory?)")
         for job in rest:
-            with _signals_deferred():
-                record(_failed(job, (1, why, "")))
+            record(_failed(job, (1, why, "")))
 
     def handle(worker, message):
         kind = message[0]
@@ -655,8 +654,7 @@ def _run_pool(groups, workers, share, record):
             failed_starts[0] = 0
         elif kind == "record":
             worker.reported.add(message[1].job)
-            with _signals_deferred():
-                record(message[1])
+            record(message[1])
         elif kind == "done":
             finish_unit(worker)
 
@@ -666,48 +664,56 @@ def _run_pool(groups, workers, share, record):
     try:
         while True:
             try:
+                # Signals wait while messages go through the pipes: a message cut in half by
+                # an interrupt would leave a pipe out of step, and the batch hanging.
                 if stopping is None:
-                    for worker in pool:
-                        if worker.ready and worker.unit is None:
-                            assign(worker)
+                    with _signals_deferred():
+                        for worker in pool:
+                            if worker.ready and worker.unit is None:
+                                assign(worker)
                     missing = min(workers, len(queue) + sum(w.unit is not None for w in pool))
                     while len(pool) < missing and failed_starts[0] < 3:
                         spawn()
                     if failed_starts[0] >= 3:
                         why = "could not start a worker process"
-                        for unit in queue.drain():
-                            for job in unit.jobs:
-                                record(_failed(job, (1, why, "")))
+                        with _signals_deferred():
+                            for unit in queue.drain():
+                                for job in unit.jobs:
+                                    record(_failed(job, (1, why, "")))
                 busy = [w for w in pool if w.unit is not None]
-                if not busy and (stopping is not None or not len(queue)) and all(w.ready for w in pool):
+                if (not busy and (stopping is not None or not len(queue))
+                        and all(w.ready for w in pool)):
                     break
                 waitables = {}
                 for worker in pool:
                     waitables[worker.conn] = worker
                     waitables[worker.proc.sentinel] = worker
-                for obj in wait(list(waitables), timeout=1.0):
-                    worker = waitables[obj]
-                    if worker not in pool:
-                        continue
-                    if obj is worker.conn:
-                        try:
-                            message = worker.conn.recv()
-                        except (EOFError, OSError):
-                            lost(worker, stopping)
+                ready = wait(list(waitables), timeout=1.0)
+                with _signals_deferred():
+                    for obj in ready:
+                        worker = waitables[obj]
+                        if worker not in pool:
                             continue
-                        handle(worker, message)
-                    else:
-                        lost(worker, stopping)
+                        if obj is worker.conn:
+                            try:
+                                message = worker.conn.recv()
+                            except (EOFError, OSError):
+                                lost(worker, stopping)
+                                continue
+                            handle(worker, message)
+                        else:
+                            lost(worker, stopping)
             except KeyboardInterrupt as err:
                 if stopping is not None:  # a second interrupt: stop now
                     for worker in pool:
                         worker.proc.terminate()
                     raise
                 stopping = err
-                for worker in pool:
-                    if worker.unit is not None:
-                        with contextlib.suppress(OSError):
-                            worker.conn.send(("stop",))
+                with _signals_deferred():
+                    for worker in pool:
+                        if worker.unit is not None:
+                            with contextlib.suppress(OSError):
+                                worker.conn.send(("stop",))
         if stopping is not None:
             raise stopping
     finally:
