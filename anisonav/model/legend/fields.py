@@ -1,0 +1,135 @@
+"""Converters of single values: (value node, loader) → Python value, or :class:`_Invalid`."""
+from __future__ import annotations
+
+import math
+import re
+
+import yaml
+
+from ..tensors import eigenvalue_from_cost
+from .keys import ANISOTROPIES
+from .yamlnodes import _construct, _describe, _Invalid, _suggest
+
+
+_HEX = re.compile(r"#(?:[0-9a-fA-F]{3}){1,2}")
+
+
+def _to_int(node, loader) -> int:
+    value = _construct(node, loader)
+    if type(value) is not int:
+        raise _Invalid(f"must be an integer, got {_describe(value)}")
+    return value
+
+
+def _to_text(node, loader) -> str:
+    value = _construct(node, loader)
+    if not isinstance(value, str) or not value.strip():
+        hint = " (quote it)" if isinstance(value, (bool, int, float)) else ""
+        raise _Invalid(f"must be a non-empty string, got {_describe(value)}{hint}")
+    return value
+
+
+def _to_bool(node, loader) -> bool:
+    value = _construct(node, loader)
+    if not isinstance(value, bool):
+        raise _Invalid(f"must be true or false, got {_describe(value)}")
+    return value
+
+
+def _to_anisotropy(node, loader) -> str:
+    value = _construct(node, loader)
+    if value not in ANISOTROPIES:
+        raise _Invalid(
+            f"must be one of {', '.join(ANISOTROPIES)}, got {_describe(value)}"
+            + _suggest(str(value).lower(), ANISOTROPIES)
+        )
+    return value
+
+
+def _to_number(node, loader) -> float:
+    value = _construct(node, loader)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _Invalid(f"must be a number, got {_describe(value)}{_number_hint(value)}", node)
+    if not math.isfinite(value):
+        raise _Invalid(f"must be a finite number, got {value}", node)
+    return float(value)
+
+
+def _number_hint(value) -> str:
+    """Why YAML turned what looks like a number into text (quotes, or PyYAML's exponents)."""
+    try:
+        float(value)
+    except (TypeError, ValueError):
+        return ""
+    return "; YAML reads it as text: do not quote numbers, and write exponents as 1.0e+3"
+
+
+def _to_non_negative(node, loader) -> float:
+    value = _to_number(node, loader)
+    if value < 0:
+        raise _Invalid(f"must be ≥ 0, got {value:g} (gains need anisotropy: strong)")
+    return value
+
+
+def _to_squared_cost(node, loader) -> float:
+    return _to_non_negative(node, loader) ** 2
+
+
+def _to_pair(node, loader) -> tuple[float, float]:
+    if not isinstance(node, yaml.SequenceNode):
+        raise _Invalid(f"must be a list of 2 numbers, got {_describe(_construct(node, loader))}")
+    if len(node.value) != 2:
+        raise _Invalid(f"must be a list of exactly 2 numbers, got {len(node.value)}")
+    pair, wrong = [], []
+    for position, item in enumerate(node.value, start=1):
+        try:
+            pair.append(_to_number(item, loader))
+        except _Invalid as err:
+            wrong.append((f"item {position} {err}", item))
+    if wrong:  # both items, if both are wrong, located at the first
+        raise _Invalid("; ".join(text for text, _ in wrong), wrong[0][1])
+    return tuple(pair)
+
+
+def _to_eigenvalues_from_costs(node, loader) -> tuple[float, float]:
+    return tuple(eigenvalue_from_cost(cost) for cost in _to_pair(node, loader))
+
+
+def _to_azimuth(node, loader) -> float:
+    azimuth = _to_number(node, loader) % 360.0
+    return 0.0 if azimuth == 360.0 else azimuth  # a tiny negative azimuth rounds up to 360
+
+
+def _to_max_slope(node, loader) -> float:
+    value = _to_number(node, loader)
+    if not 0 < value <= 90:
+        raise _Invalid(f"must be in (0, 90] degrees, got {value:g}", node)
+    return value
+
+
+def _to_gain(node, loader) -> float:
+    value = _to_number(node, loader)
+    if value < 0:
+        raise _Invalid(f"must be ≥ 0 (a gain of k per metre of descent), got {value:g}", node)
+    return value
+
+
+def _to_colour(node, loader) -> str:
+    import matplotlib.colors as mcolors
+
+    value = _construct(node, loader)
+    if value is None:
+        raise _Invalid("is empty; quote hex colours, as '#' starts a YAML comment: "
+                       "colour: \"#7f7f7f\"")
+    if not isinstance(value, str):
+        raise _Invalid(f"must be '#rrggbb', '#rgb' or a colour name, got {_describe(value)}")
+    text = value.strip()
+    if _HEX.fullmatch(text):
+        return mcolors.to_hex(text)
+    # Only names: matplotlib's other forms ('C0', '0.5', RGBA) depend on settings or lose alpha.
+    names = mcolors.get_named_colors_mapping()
+    key = text if text in names else text.lower()
+    if key not in names:
+        raise _Invalid(f"must be '#rrggbb', '#rgb' or a colour name, got {value!r}"
+                       + _suggest(key, names))
+    return mcolors.to_hex(names[key])

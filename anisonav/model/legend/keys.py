@@ -1,0 +1,30 @@
+"""The names of the legend format: its keywords and the keys allowed at each level."""
+from __future__ import annotations
+
+from ..tensors import ISOTROPIC, STRONG, WEAK
+
+
+IMPASSABLE = "impassable"
+MIXED = "mixed"
+ANISOTROPIES = (ISOTROPIC, WEAK, STRONG, MIXED)
+#: Azimuths derived from the DEM: the gradient's direction and its opposite.
+UPHILL, DOWNHILL = "uphill", "downhill"
+#: Slope functions known to ``eigenvalues: {function: NAME}``.
+SLOPE_FUNCTIONS = ("tobler",)
+
+# One shared NaN object: tuples compare items by identity first, so two impassable units parsed
+# from the same text compare (and hash) equal.
+_NAN = float("nan")
+_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "$schema")
+_UNIT_KEYS = (
+    "value", "name", "colour", "anisotropy", "eigenvalues", "eigenvalue", "costs", "cost",
+    "azimuth", "impassable", "description", "max_slope", "weak", "strong",
+)
+_ALIASES = {"color": "colour"}
+# The keys that describe a cost model, which an impassable unit must not have.
+_MODEL_KEYS = ("anisotropy", "eigenvalues", "eigenvalue", "costs", "cost", "azimuth",
+               "max_slope", "weak", "strong")
+_COMPONENT_KEYS = ("eigenvalues", "costs", "azimuth")  # of a mixed unit's weak:/strong: blocks
+_TERRAIN_KEYS = ("dem", "gain_per_metre_of_descent")
+_TABLE_KEYS = ("slope_table",)
+_FUNCTION_KEYS = ("function", "flat_cost")

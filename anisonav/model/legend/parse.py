@@ -1,0 +1,131 @@
+"""The whole legend: a file or text → :class:`Legend`, or every problem raised at once."""
+from __future__ import annotations
+
+import os
+
+import yaml
+
+from ...errors import InputError, LegendError
+from .keys import _TOP_KEYS, IMPASSABLE
+from .reader import _Env
+from .terrain import _read_rasters, _read_terrain
+from .types import Legend, Unit
+from .units import _read_unit
+from .yamlnodes import (
+    _compose, _construct, _describe, _fields, _Invalid, _pairs, _Problems, _safe_construct,
+    _suggest,
+)
+
+
+def load_legend(path) -> Legend:
+    """Read and validate a legend file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Raises
+    ------
+    InputError
+        The file cannot be read.
+    LegendError
+        The file is not a valid legend; every problem is listed.
+    """
+    source = os.fspath(path)
+    try:
+        with open(source, "rb") as handle:
+            data = handle.read()
+    except OSError as err:
+        raise InputError(f"{source}: cannot read the legend: {err.strerror or err}") from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        raise LegendError([
+            f"{source}:{line}: legend: not a UTF-8 text file (byte 0x{data[err.start]:02x} at "
+            f"offset {err.start}); a legend is a YAML text file"
+        ]) from None
+    return parse_legend(text, source)
+
+
+def parse_legend(text: str, source: str = "<string>") -> Legend:
+    """Validate legend YAML text.
+
+    Parameters
+    ----------
+    text : str
+        The YAML document.
+    source : str
+        Name used in the messages (a file path).
+
+    Raises
+    ------
+    LegendError
+        Every problem found, each ``source:line: unit: what is wrong``.
+    """
+    problems = _Problems(source)
+    root = _compose(text, problems)
+    legend = None if problems.items else _read_legend(root, problems)
+    problems.raise_if_any()
+    return legend
+
+
+def _read_legend(root, problems: _Problems) -> Legend | None:
+    loader = yaml.SafeLoader("")  # only its constructor is used: nodes → safe Python values
+    if root is None:
+        problems.add(1, "legend", "the legend is empty; it needs a 'units:' list")
+        return None
+    if not isinstance(root, yaml.MappingNode):
+        problems.add(root, "legend", "must be a mapping with a 'units:' list, got "
+                     f"{_describe(_safe_construct(root, loader))}")
+        return None
+    bad_merges = []
+    fields = _fields(_pairs(root, bad_merges), bad_merges, _TOP_KEYS, "legend", problems)
+    seen = {"value": {}, "name": {}}  # of every unit with a usable value / name, valid or not
+    rasters = _read_rasters(fields, problems, loader)
+    terrain, terrain_ok = _read_terrain(fields, problems, loader)
+    env = _Env(None if rasters is None else {ref.name: ref.line for ref in rasters},
+               (terrain is not None and terrain.dem is not None) if terrain_ok else None)
+    units = _read_units(fields, root, problems, loader, seen, env)
+    nodata = _read_nodata(fields, units is not None, seen, problems, loader)
+    if units is None or nodata is None or rasters is None or not terrain_ok:
+        return None
+    return Legend(tuple(units), nodata, problems.source, rasters, terrain)
+
+
+def _read_units(fields, root, problems: _Problems, loader, seen: dict,
+                env: _Env | None = None) -> list[Unit] | None:
+    if "units" not in fields:
+        problems.add(root, "legend", "missing 'units' (the list of ground units)")
+        return None
+    key_node, node = fields["units"]
+    if not isinstance(node, yaml.SequenceNode) or not node.value:
+        got = "an empty list" if isinstance(node, yaml.SequenceNode) else \
+            _describe(_safe_construct(node, loader))
+        problems.add(key_node, "legend", f"'units' must be a non-empty list of units, got {got}")
+        return None
+    units = [_read_unit(item, index, problems, loader, seen, env)
+             for index, item in enumerate(node.value, start=1)]
+    return [unit for unit in units if unit is not None]
+
+
+def _read_nodata(fields, have_units: bool, seen: dict, problems: _Problems, loader) -> str | None:
+    """The ``nodata`` unit name; checked against the names of ``seen`` units (valid or not)."""
+    if "nodata" not in fields:
+        return IMPASSABLE
+    key_node, node = fields["nodata"]
+    try:
+        value = _construct(node, loader)
+    except _Invalid as err:
+        problems.add(key_node, "legend", f"nodata {err}")
+        return None
+    names = seen["name"]
+    if value == IMPASSABLE or (isinstance(value, str) and value in names) or not have_units:
+        return value  # without units there is nothing to check the name against
+    if type(value) is int and value in seen["value"]:
+        hint = f" (did you mean {seen['value'][value][0]!r}, the unit with value {value}?)"
+    else:
+        hint = _suggest(value, list(names) + [IMPASSABLE])
+    problems.add(key_node, "legend",
+                 f"nodata must be 'impassable' or the name of a unit, got {_describe(value)}{hint}")
+    return None

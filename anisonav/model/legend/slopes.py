@@ -1,0 +1,125 @@
+"""Eigenvalues (or costs) that depend on the DEM slope: ``slope_table`` and ``function: tobler``."""
+from __future__ import annotations
+
+import yaml
+
+from .fields import (
+    _to_eigenvalues_from_costs, _to_non_negative, _to_number, _to_pair, _to_squared_cost,
+)
+from .keys import _FUNCTION_KEYS, _TABLE_KEYS, SLOPE_FUNCTIONS
+from .types import SlopeFunction, SlopeTable
+from .yamlnodes import (
+    _construct, _describe, _Invalid, _line, _mapping_keys, _safe_construct, _suggest, _unknown,
+)
+
+
+def _to_pair_or_model(node, loader):
+    """``eigenvalues:``: a pair, or a slope model (:class:`SlopeTable`, :class:`SlopeFunction`)."""
+    if isinstance(node, yaml.MappingNode):
+        return _to_slope_model(node, loader, of_costs=False, size=2)
+    return _to_pair(node, loader)
+
+
+def _to_costs_or_model(node, loader):
+    """``costs:``: a pair of costs (→ eigenvalues), or a slope model of costs."""
+    if isinstance(node, yaml.MappingNode):
+        return _to_slope_model(node, loader, of_costs=True, size=2)
+    return _to_eigenvalues_from_costs(node, loader)
+
+
+def _to_eigenvalue_or_table(node, loader):
+    """Isotropic ``eigenvalue:``: a number ≥ 0, or ``{slope_table: [[s°, λ], ...]}``."""
+    if isinstance(node, yaml.MappingNode):
+        return _to_slope_model(node, loader, of_costs=False, size=1)
+    return _to_non_negative(node, loader)
+
+
+def _to_cost_or_table(node, loader):
+    """Isotropic ``cost:``: a number ≥ 0 (→ λ = c²), or ``{slope_table: [[s°, c], ...]}``."""
+    if isinstance(node, yaml.MappingNode):
+        return _to_slope_model(node, loader, of_costs=True, size=1)
+    return _to_squared_cost(node, loader)
+
+
+def _model_forms(size: int) -> str:
+    if size == 1:
+        return "a number ≥ 0 or {slope_table: [[slope°, value], ...]}"
+    return ("a list of 2 numbers, {slope_table: [[slope°, [along, other]], ...]} or "
+            "{function: tobler}")
+
+
+def _to_slope_model(node, loader, of_costs: bool, size: int):
+    keys = _mapping_keys(node)
+    if "slope_table" in keys and "function" in keys:
+        raise _Invalid("give either 'slope_table' or 'function', not both", keys["function"][0])
+    if "slope_table" in keys:
+        problem = _unknown(keys, _TABLE_KEYS)
+        if problem is None:
+            return _to_slope_table(keys["slope_table"][1], loader, of_costs, size)
+    elif "function" in keys:
+        if size == 1:
+            raise _Invalid("{function: ...} is for strong units, whose costs differ uphill and "
+                           "downhill; an isotropic unit takes a number or {slope_table: ...}", node)
+        problem = _unknown(keys, _FUNCTION_KEYS)
+        if problem is None:
+            return _to_slope_function(keys, loader, node)
+    else:
+        problem = _unknown(keys, ("slope_table", "function")) or "no key"
+    raise _Invalid(f"must be {_model_forms(size)}, got a mapping with {problem}", node)
+
+
+def _to_slope_function(keys, loader, node) -> SlopeFunction:
+    function_node = keys["function"][1]
+    name = _construct(function_node, loader)
+    if name not in SLOPE_FUNCTIONS:
+        raise _Invalid(f"function must be one of {', '.join(SLOPE_FUNCTIONS)}, got "
+                       f"{_describe(name)}{_suggest(str(name).lower(), SLOPE_FUNCTIONS)}",
+                       function_node)
+    flat_cost = 1.0
+    if "flat_cost" in keys:
+        cost_node = keys["flat_cost"][1]
+        try:
+            flat_cost = _to_number(cost_node, loader)
+        except _Invalid as err:
+            raise _Invalid(f"flat_cost {err}", cost_node) from None
+        if flat_cost <= 0:
+            raise _Invalid(f"flat_cost must be > 0 (the cost per metre on flat ground), got "
+                           f"{flat_cost:g}", cost_node)
+    return SlopeFunction(name, flat_cost, _line(node))
+
+
+def _to_slope_table(node, loader, of_costs: bool, size: int) -> SlopeTable:
+    what = "λ" if size == 1 else "[along, other]"
+    if not isinstance(node, yaml.SequenceNode) or not node.value:
+        got = "an empty list" if isinstance(node, yaml.SequenceNode) else \
+            _describe(_safe_construct(node, loader))
+        raise _Invalid(f"slope_table must be a non-empty list of [slope°, {what}] entries, "
+                       f"got {got}", node)
+    slopes, values, lines, wrong = [], [], [], []
+    for position, item in enumerate(node.value, start=1):
+        try:
+            slope, value = _to_table_entry(item, loader, size, what)
+        except _Invalid as err:
+            wrong.append((f"slope_table entry {position}: {err}", err.node or item))
+            continue
+        if slopes and slope <= slopes[-1]:
+            wrong.append((f"slope_table entry {position}: slopes must increase strictly "
+                           f"({slopes[-1]:g}° then {slope:g}°)", item))
+        slopes.append(slope)
+        values.append(value)
+        lines.append(_line(item))
+    if wrong:
+        raise _Invalid("; ".join(text for text, _ in wrong), wrong[0][1])
+    return SlopeTable(tuple(slopes), tuple(values), of_costs, tuple(lines))
+
+
+def _to_table_entry(item, loader, size: int, what: str):
+    if not isinstance(item, yaml.SequenceNode) or len(item.value) != 2:
+        raise _Invalid(f"must be [slope°, {what}], got "
+                       f"{_describe(_safe_construct(item, loader))}", item)
+    slope = _to_number(item.value[0], loader)
+    if not 0 <= slope < 90:
+        raise _Invalid(f"slope must be in [0, 90) degrees, got {slope:g}", item.value[0])
+    if size == 1:
+        return slope, (_to_non_negative(item.value[1], loader),)
+    return slope, _to_pair(item.value[1], loader)
