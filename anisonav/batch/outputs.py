@@ -1,0 +1,120 @@
+"""A job's outputs: written atomically (all or none), then its completion marker; ``resume``.
+
+A job's fingerprint (its inputs, options, outputs and the anisonav version), where its marker
+goes, and :func:`completed_record`, which tells whether an earlier run's outputs are complete.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import threading
+import time
+
+from .jobs import Job
+from .report import JobRecord
+
+
+MARKER_SUFFIX = ".anisonav-batch.json"
+
+# Matplotlib is not thread-safe (Dask workers may run tasks in threads): one overlay at a time.
+_RENDER_LOCK = threading.Lock()
+
+
+def _stat(path):
+    try:
+        st = os.stat(path)
+    except (OSError, TypeError, ValueError):
+        return None
+    return (st.st_size, st.st_mtime_ns)
+
+
+def fingerprint(job: Job) -> str:
+    """A digest of everything a job's outputs depend on: inputs (paths, sizes, modification
+    times), points, options, output paths and the anisonav version."""
+    from .. import __version__
+
+    data = {k: getattr(job, k) for k in (
+        "raster", "legend", "start", "coords", "neighbourhood", "edge_cost", "gains",
+        "projected", "precision", "indent", "png_size", "geojson", "png")}
+    data.update(goals=list(job.goals), raster_stat=_stat(job.raster),
+                legend_stat=_stat(job.legend), version=__version__)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode("utf-8")).hexdigest()
+
+
+def marker_path(job: Job) -> str:
+    """Where the completion marker of ``job`` goes: beside its first output, hidden."""
+    directory, name = os.path.split(job.outputs[0])
+    return os.path.join(directory, f".{name}{MARKER_SUFFIX}")
+
+
+def _sha256_file(path):
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def completed_record(job: Job):
+    """The record of an earlier run of ``job`` if its outputs are complete, else None.
+
+    Complete: the marker exists and parses, its fingerprint is the job's, and every output the
+    job names exists with the SHA-256 the marker recorded.
+    """
+    if job.error is not None or not job.outputs:
+        return None
+    try:
+        with open(marker_path(job), encoding="utf-8") as fh:
+            marker = json.load(fh)
+        if marker.get("fingerprint") != (job.fingerprint or fingerprint(job)):
+            return None
+        digests = marker.get("outputs", {})
+        if sorted(digests) != sorted(job.outputs):
+            return None
+        for path in job.outputs:
+            if _sha256_file(path) != digests[path]:
+                return None
+        record = JobRecord.from_dict(marker["record"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    record.status = "skipped"
+    return record
+
+
+def _write_marker(job: Job, digests: dict, record: JobRecord) -> None:
+    from ..io.atomic import write_text_atomic
+
+    marker = {"job": job.id, "fingerprint": job.fingerprint or fingerprint(job),
+              "outputs": digests, "record": record.to_dict()}
+    write_text_atomic(marker_path(job), json.dumps(marker, indent=1, sort_keys=True) + "\n")
+
+
+def _write_job(prepared, entry, result, seconds, t1) -> JobRecord:
+    """Write a job's outputs (all or none), then its marker; its record."""
+    from ..io.planning import geojson_text, overlay_png, write_all
+
+    job = entry.job
+    outputs = []
+    if job.png:
+        with _RENDER_LOCK:
+            outputs.append(("bytes", job.png, overlay_png(
+                prepared.raster, prepared.legend, result, entry.start, entry.goals,
+                job.png_size)))
+    if job.geojson:
+        text = geojson_text(result, prepared.raster, entry.start, entry.goals,
+                            neighbourhood=job.neighbourhood, edge_cost=job.edge_cost,
+                            gains=job.gains, projected=job.projected, precision=job.precision,
+                            indent=job.indent)
+        outputs.append(("bytes", job.geojson, text.encode("utf-8")))
+    for _, path, _ in outputs:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+    write_all(outputs, prepared.raster)
+    record = JobRecord(
+        job=job.id, status="ok", exit_code=0, cost=[p.cost for p in result.paths],
+        length=[p.length for p in result.paths], method=result.method, raster=job.raster,
+        geojson=job.geojson or "", png=job.png or "",
+        time=seconds + time.perf_counter() - t1)
+    _write_marker(job, {path: hashlib.sha256(data).hexdigest() for _, path, data in outputs},
+                  record)
+    return record

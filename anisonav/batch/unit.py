@@ -1,0 +1,116 @@
+"""Running a unit on a prepared group: its searches, then each job's outputs or failure."""
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from dataclasses import dataclass, replace
+
+from ..errors import NegativeLoopError, UnreachableError
+from .failures import _failed, _failure
+from .groups import _bundles
+from .jobs import Job
+from .outputs import _RENDER_LOCK, _write_job
+from .prepare import Prepared
+from .signals import _signals_deferred
+
+
+@dataclass
+class _Entry:
+    job: Job
+    start: object
+    goals: list
+    seconds: float
+
+
+def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_stop=None) -> list:
+    """Run ``jobs`` (one group; usually one start) on a prepared group; each job's outputs are
+    written, its marker, then ``emit(record)`` is called, as soon as it finishes.
+
+    ``should_stop()``, checked between searches, ends the unit early; jobs not run are not
+    reported.  Returns the records.
+    """
+    from ..io.planning import check_passable, resolve_points
+
+    records = []
+
+    def done(record):
+        records.append(record)
+        if emit is not None:
+            emit(record)
+
+    if prepared.failure is not None:
+        for job in jobs:
+            done(_failed(job, prepared.failure))
+        return records
+    entries = []
+    for job in jobs:
+        t0 = time.perf_counter()
+        try:
+            start, goals = resolve_points(prepared.raster, job.start, job.goals, job.coords)
+            for point in (start, *goals):
+                check_passable(prepared.field, point)
+        except Exception as err:  # noqa: BLE001 - this job alone fails
+            done(_failed(job, _failure(err), time.perf_counter() - t0))
+            continue
+        entries.append(_Entry(job, start, goals, time.perf_counter() - t0))
+    for bundle in _bundles(prepared, entries, share):
+        if should_stop is not None and should_stop():
+            break
+        _run_bundle(prepared, bundle, done)
+    return records
+
+
+def _run_bundle(prepared, bundle, done):
+    planner = prepared.planner
+    start = bundle[0].start.cell
+    if len(bundle) == 1:
+        goals = [g.cell for g in bundle[0].goals]  # exactly what `anisonav plan` searches for
+    else:
+        goals = list(dict.fromkeys(g.cell for e in bundle for g in e.goals))
+    t0 = time.perf_counter()
+    try:
+        result = planner.plan(start, goals)
+    except UnreachableError as err:
+        if len(bundle) > 1:  # some jobs may reach all their goals: each as plan would run it
+            for e in bundle:
+                _run_bundle(prepared, [e], done)
+            return
+        _fail_all(prepared, bundle, err, time.perf_counter() - t0, done)
+        return
+    except Exception as err:  # noqa: BLE001 - a negative loop, or unexpected
+        _fail_all(prepared, bundle, err, time.perf_counter() - t0, done)
+        return
+    searched = time.perf_counter() - t0
+    by_goal = dict(zip(goals, result.paths))
+    for e in bundle:
+        t1 = time.perf_counter()
+        sub = result if len(bundle) == 1 else replace(
+            result, paths=[by_goal[g.cell] for g in e.goals])
+        try:
+            with _signals_deferred():
+                record = _write_job(prepared, e, sub, e.seconds + searched, t1)
+                done(record)
+        except Exception as err:  # noqa: BLE001
+            done(_failed(e.job, _failure(err), e.seconds + searched + time.perf_counter() - t1))
+
+
+def _fail_all(prepared, bundle, err, searched, done):
+    from ..io.planning import loop_message, loop_png
+
+    failure = _failure(err)
+    if isinstance(err, NegativeLoopError):
+        failure = (err.exit_code, loop_message(prepared.raster, err), "")
+    for e in bundle:
+        t1 = time.perf_counter()
+        if isinstance(err, NegativeLoopError) and e.job.png:
+            # As `anisonav plan --png`: the overlay shows where the loop is.
+            with contextlib.suppress(Exception):
+                from ..io.atomic import write_bytes_atomic
+
+                with _RENDER_LOCK:
+                    data = loop_png(prepared.raster, prepared.legend, err, e.start, e.goals,
+                                    e.job.png_size)
+                os.makedirs(os.path.dirname(e.job.png), exist_ok=True)
+                write_bytes_atomic(e.job.png, data)
+        done(_failed(e.job, failure, e.seconds + searched + time.perf_counter() - t1))
