@@ -608,6 +608,22 @@ def test_compile_terrain_field_writes_weak_and_strong_parts(tmp_path):
     assert (det > 0).all() and (g11[mixed] > 0).all()
 
 
+@pytest.mark.parametrize("command", ["check", "compile"])
+def test_check_and_compile_take_the_terrain_options(command, tmp_path):
+    root = Path(__file__).resolve().parents[1] / "sample_maps" / "jacksboro"
+    base = [command, root / "jacksboro.tif", "--legend", root / "legend.yaml"]
+    out = ["-o", tmp_path / "f.tif"] if command == "compile" else []
+    good = run(*base, *out, "--dem", root / "jacksboro-dem.tif",
+               "--raster", f"contour={root / 'contour.tif'}")
+    assert good.exit_code == 0, good.stderr
+    # a DEM on another grid is refused, naming the file (and compile writes nothing)
+    other = root.parent / "hillside" / "hillside.tif"
+    out = ["-o", tmp_path / "g.tif"] if command == "compile" else []
+    bad = run(*base, *out, "--dem", other)
+    assert bad.exit_code == 2 and "hillside.tif" in bad.stderr and "same grid" in bad.stderr
+    assert not (tmp_path / "g.tif").exists()
+
+
 # -- real processes -----------------------------------------------------------------------------
 
 def _script(*args, cwd):

@@ -75,7 +75,10 @@ class _Report:
 @opt.neighbourhood_opt
 @opt.edge_cost_opt
 @opt.gains_opt
-def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains):
+@opt.dem_opt
+@opt.aux_raster_opt
+def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains,
+          dem, aux_rasters):
     """Check a legend and, with RASTER, the map it describes.
 
     \b
@@ -119,7 +122,7 @@ def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_
     if labels is None:
         report.finish()
 
-    field = _report_raster(report, labels, legend)
+    field = _report_raster(report, labels, legend, dem=dem, rasters=aux_rasters)
     points_ok = field is not None
     start_pt = goal_pts = None
     if field is not None and (start or goals):
@@ -194,7 +197,7 @@ def _report_per_cell_unit(report, unit):
     report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
 
 
-def _report_raster(report, labels, legend):
+def _report_raster(report, labels, legend, *, dem=None, rasters=None):
     report.line(f"raster {labels.path}: {labels.describe()}")
     nodata_mask = labels.nodata_mask
     values, counts = np.unique(labels.labels[~nodata_mask], return_counts=True)
@@ -214,7 +217,7 @@ def _report_raster(report, labels, legend):
     if missing:
         return None
     try:
-        return compile_raster(labels, legend)
+        return compile_raster(labels, legend, dem=dem, rasters=rasters)
     except InputError as err:
         report.problem(f"  {err}", 2)
         return None

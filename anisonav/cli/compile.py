@@ -13,7 +13,9 @@ from .plan import compile_raster, load_inputs
 @opt.legend_opt
 @click.option("--output", "-o", required=True, metavar="FIELD.tif", callback=opt._exists_dir_of,
               help="The GeoTIFF to write (atomically).")
-def compile_cmd(raster, legend_path, output):
+@opt.dem_opt
+@opt.aux_raster_opt
+def compile_cmd(raster, legend_path, output, dem, aux_rasters):
     """Compile RASTER against the legend into a GeoTIFF of the per-cell tensor field.
 
     \b
@@ -24,7 +26,7 @@ def compile_cmd(raster, legend_path, output):
       g11, g12, g22 the weak part, s11, s12, s22 the strong part, anisotropy (3: mixed)
     """
     legend, labels = load_inputs(raster, legend_path)
-    field = compile_raster(labels, legend)
+    field = compile_raster(labels, legend, dem=dem, rasters=aux_rasters)
     from ..io.raster import write_geotiff
 
     opt.progress(f"writing {output}")
