@@ -135,6 +135,27 @@ def _png_bytes(rgb: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
+#: Corners the legend box may take, in order of preference, with their (row, col) fractions.
+_LEGEND_CORNERS = (("upper right", (0.0, 1.0)), ("upper left", (0.0, 0.0)),
+                   ("lower right", (1.0, 1.0)), ("lower left", (1.0, 0.0)))
+
+
+def _legend_corner(rows, cols, points, box=(0.35, 0.45)) -> str:
+    """The corner whose box (a share of the map) covers fewest drawn points; ties in fixed order.
+
+    Keeps the legend box off the paths, starts, goals and loop wherever the map allows it.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    best, best_count = _LEGEND_CORNERS[0][0], None
+    for name, (fr, fc) in _LEGEND_CORNERS:
+        near_r = np.abs(points[:, 0] - fr * rows) <= box[0] * rows
+        near_c = np.abs(points[:, 1] - fc * cols) <= box[1] * cols
+        count = int(np.count_nonzero(near_r & near_c))
+        if best_count is None or count < best_count:
+            best, best_count = name, count
+    return best
+
+
 def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nodata=None,
                    max_size: int = 1600, title: str | None = None) -> bytes:
     """The overlay PNG: terrain in legend colours, paths, start and goal markers, a legend box.
@@ -229,7 +250,12 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
                                   ls="none", label="goal" if len(goals) == 1 else "goals"))
         if handles:
             fontsize = 8 if min(out_rows, out_cols) >= 300 else 6
-            ax.legend(handles=handles, loc="upper right", fontsize=fontsize, framealpha=0.85,
+            drawn = [_cells_of(p) for p in paths] + [np.asarray(starts), np.asarray(goals)]
+            if loop is not None:
+                drawn.append(_cells_of(loop))
+            drawn = [d.reshape(-1, 2) for d in drawn if np.size(d)]
+            corner = _legend_corner(rows, cols, np.vstack(drawn) if drawn else np.zeros((0, 2)))
+            ax.legend(handles=handles, loc=corner, fontsize=fontsize, framealpha=0.85,
                       fancybox=False, edgecolor="#333333", borderpad=0.5, handlelength=1.6)
         if title:
             ax.text(0.01, 0.99, title, transform=ax.transAxes, ha="left", va="top", fontsize=8,

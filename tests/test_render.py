@@ -134,3 +134,15 @@ def test_cost_plot_deterministic():
 @pytest.mark.parametrize("cost", [np.full((5, 5), np.inf), np.zeros((5, 5)), np.ones((1, 7))])
 def test_cost_plot_degenerate_fields(cost):
     assert render_cost_plot(cost)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_legend_box_takes_the_corner_with_fewest_drawn_points():
+    from anisonav.render import _legend_corner
+
+    # points (row, col) near the top right of a 100 × 100 map: the box goes top left
+    assert _legend_corner(100, 100, [(5, 95), (10, 90), (50, 50)]) == "upper left"
+    # top right and top left taken: lower right
+    assert _legend_corner(100, 100, [(5, 95), (5, 5)]) == "lower right"
+    # nothing drawn, or every corner equally busy: the first preference, upper right
+    assert _legend_corner(100, 100, np.zeros((0, 2))) == "upper right"
+    assert _legend_corner(100, 100, [(5, 95), (5, 5), (95, 95), (95, 5)]) == "upper right"
