@@ -26,27 +26,13 @@ from anisonav.batch.report import FIELDS, batch_exit_code, JobRecord
 from anisonav.cli.main import cli
 from anisonav.errors import InputError
 
+from legends import DESIGN_LEGEND
+
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "sample_maps"
 ANISONAV = Path(sys.executable).parent / "anisonav"
 
-LEGEND = """\
-units:
-  - value: 1
-    name: road
-    colour: "#7f7f7f"
-    anisotropy: strong
-    eigenvalues: [5, -3]
-    azimuth: 45
-  - value: 2
-    name: orchard
-    anisotropy: isotropic
-    eigenvalue: 50
-  - value: 3
-    name: lake
-    impassable: true
-nodata: impassable
-"""
+LEGEND = DESIGN_LEGEND
 
 
 def write_raster(path, labels, nodata=255):

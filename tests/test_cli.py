@@ -18,28 +18,14 @@ from rasterio.transform import from_origin
 
 from anisonav.cli.main import cli
 
+from legends import DESIGN_LEGEND
+
 UTM = "EPSG:32632"
 ORIGIN = (500000.0, 5000000.0)
 BIN = Path(sys.executable).parent
 ANISONAV = BIN / "anisonav"
 
-LEGEND = """\
-units:
-  - value: 1
-    name: road
-    colour: "#7f7f7f"
-    anisotropy: strong
-    eigenvalues: [5, -3]
-    azimuth: 45
-  - value: 2
-    name: orchard
-    anisotropy: isotropic
-    eigenvalue: 50
-  - value: 3
-    name: lake
-    impassable: true
-nodata: impassable
-"""
+LEGEND = DESIGN_LEGEND
 
 # Two strong roads side by side: under the paper's origin rule a there-and-back move across
 # their boundary gains (each side's "east"/"west" is downhill), a negative loop.

@@ -13,27 +13,16 @@ from anisonav.render import (
     unit_colours,
 )
 
-LEGEND = parse_legend("""
-units:
-  - value: 1
-    name: road
-    colour: "#7f7f7f"
-    anisotropy: strong
-    eigenvalues: [5, -3]
-    azimuth: 45
-  - value: 2
-    name: orchard
-    anisotropy: isotropic
-    eigenvalue: 50
-  - value: 3
-    name: lake
-    impassable: true
+from legends import DESIGN_LEGEND
+
+# The DESIGN.md §2 legend plus a meadow.
+LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\
   - value: 4
     name: meadow
     anisotropy: isotropic
     eigenvalue: 4
 nodata: impassable
-""")
+"""))
 
 
 def labels():
