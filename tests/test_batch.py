@@ -695,3 +695,29 @@ def test_report_to_stdout_and_load_jobs(world):
     assert [j.id for j in loaded] == ["p1", "p2"] and loaded[0].error is not None  # no legend
     with pytest.raises(InputError):
         anisonav.batch(jobs, legend=world["legend"], share="sometimes")
+
+
+def test_dem_and_rasters_columns_give_the_bytes_of_plan_with_dem_and_raster(tmp_path):
+    """A terrain legend's DEM and auxiliary rasters from job columns, as plan --dem/--raster."""
+    root = SAMPLES / "jacksboro"
+    dem, contour = root / "jacksboro-dem.tif", root / "contour.tif"
+    jobs = tmp_path / "jobs.jsonl"
+    jobs.write_text(json.dumps({
+        "id": "j", "raster": str(root / "jacksboro.tif"), "legend": str(root / "legend.yaml"),
+        "coords": "pixel", "start": "150,20", "goal": "290,330", "dem": str(dem),
+        "rasters": {"contour": str(contour)}}) + "\n", encoding="utf-8")
+    result = anisonav.batch(jobs, out_dir=tmp_path / "out")
+    assert result.exit_code == 0, [r.error for r in result.records]
+    single = CliRunner().invoke(cli, [
+        "plan", str(root / "jacksboro.tif"), "--legend", str(root / "legend.yaml"), "--pixel",
+        "--start", "150,20", "--goal", "290,330", "--dem", str(dem),
+        "--raster", f"contour={contour}", "-o", str(tmp_path / "single.geojson")])
+    assert single.exit_code == 0, single.output
+    assert (tmp_path / "out" / "j.geojson").read_bytes() == (tmp_path / "single.geojson").read_bytes()
+    # a DEM on another grid fails that job alone, with exit code 2
+    bad = tmp_path / "bad.csv"
+    bad.write_text("id,raster,legend,coords,start,goal,dem\n"
+                   f"b,{root / 'jacksboro.tif'},{root / 'legend.yaml'},pixel,\"150,20\","
+                   f"\"290,330\",{SAMPLES / 'hillside' / 'hillside.tif'}\n", encoding="utf-8")
+    failed = anisonav.batch(bad, out_dir=tmp_path / "out2")
+    assert failed.exit_code == 2 and "same grid" in failed.records[0].error

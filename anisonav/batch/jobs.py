@@ -31,7 +31,7 @@ __all__ = ["Job", "JobDefaults", "read_rows", "jobs_from_rows", "load_jobs", "jo
 COLUMNS = (
     "id", "raster", "legend", "start", "start_x", "start_y", "goal", "goals", "goal_x", "goal_y",
     "coords", "neighbourhood", "edge_cost", "gains", "projected", "precision", "indent",
-    "png_size", "geojson", "png", "note",
+    "png_size", "geojson", "png", "note", "dem", "rasters",
 )
 _ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
 _NO_OUTPUT = ("-", "none")
@@ -52,6 +52,8 @@ class JobDefaults:
     indent: int | None = None
     png: bool = False
     png_size: int = 1600
+    dem: str | None = None
+    rasters: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -79,12 +81,19 @@ class Job:
     png: str | None = None
     source: str = ""
     error: str | None = None
+    dem: str | None = None
+    rasters: tuple = ()
     fingerprint: str = field(default="", compare=False)
 
     @property
     def group_key(self) -> tuple:
-        """Jobs with the same key share one field and one prepared graph (a ``Planner``)."""
-        return (self.raster, self.legend, self.neighbourhood, self.edge_cost, self.gains)
+        """Jobs with the same key share one field and one prepared graph (a ``Planner``).
+
+        Raster and legend come first (workers are chosen by them); a terrain legend's DEM and
+        auxiliary rasters (``--dem``, ``--raster``) come last.
+        """
+        return (self.raster, self.legend, self.neighbourhood, self.edge_cost, self.gains,
+                self.dem, self.rasters)
 
     @property
     def outputs(self) -> list:
@@ -302,6 +311,20 @@ def _boolean(row, key, default):
     raise _RowError(f"{key} {value!r}: expected true or false")
 
 
+def _named_rasters(value, base) -> tuple:
+    """``((name, path), ...)`` of a ``rasters`` cell: ``NAME=PATH`` pairs separated by ``;``
+    (CSV), or a mapping ``{name: path}`` (JSON Lines, YAML); relative paths start at ``base``."""
+    pairs = value.items() if isinstance(value, dict) else (
+        item.split("=", 1) for item in str(value).split(";") if item.strip())
+    out = []
+    for pair in pairs:
+        name, path = (list(pair) + [""])[:2]
+        if not str(name).strip() or not str(path).strip():
+            raise _RowError(f"rasters {value!r}: expected NAME=PATH pairs separated by ';'")
+        out.append((str(name).strip(), _resolve(base, path)))
+    return tuple(out)
+
+
 def _resolve(base: str, path) -> str:
     path = os.path.expanduser(str(path).strip())
     if "://" in path or path.startswith("/vsi"):
@@ -368,6 +391,8 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         if not goals:
             raise _RowError("no goal")
         png_default = f"{job_id}.png" if defaults.png else None
+        dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.dem
+        rasters = _named_rasters(row["rasters"], base) if row.get("rasters") else defaults.rasters
         job = Job(
             id=job_id, raster=raster, legend=legend, start=start, goals=tuple(goals),
             coords=_choice(row, "coords", defaults.coords, MODES),
@@ -381,7 +406,7 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
             png_size=_integer(row, "png_size", defaults.png_size, low=64, high=20000),
             geojson=_output(row, "geojson", f"{job_id}.geojson", defaults.out_dir),
             png=_output(row, "png", png_default, defaults.out_dir),
-            source=source,
+            source=source, dem=dem, rasters=rasters,
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")

@@ -36,9 +36,11 @@ def fingerprint(job: Job) -> str:
 
     data = {k: getattr(job, k) for k in (
         "raster", "legend", "start", "coords", "neighbourhood", "edge_cost", "gains",
-        "projected", "precision", "indent", "png_size", "geojson", "png")}
+        "projected", "precision", "indent", "png_size", "geojson", "png", "dem")}
     data.update(goals=list(job.goals), raster_stat=_stat(job.raster),
-                legend_stat=_stat(job.legend), version=__version__)
+                legend_stat=_stat(job.legend), version=__version__,
+                rasters=[list(r) + [_stat(r[1])] for r in job.rasters],
+                dem_stat=_stat(job.dem) if job.dem else None)
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode("utf-8")).hexdigest()
 
 

@@ -45,15 +45,17 @@ def _prepare(key, fields: dict | None = None) -> Prepared:
     from ..io.planning import compile_raster, load_inputs
     from ..search.api import Planner
 
-    raster_path, legend_path, neighbourhood, edge_cost, gains = key
+    raster_path, legend_path, neighbourhood, edge_cost, gains, dem, rasters = key
     t0 = time.perf_counter()
     try:
-        base = fields.get((raster_path, legend_path)) if fields is not None else None
+        inputs = (raster_path, legend_path, dem, rasters)
+        base = fields.get(inputs) if fields is not None else None
         if base is None:
             legend, raster = load_inputs(raster_path, legend_path)
-            base = (legend, raster, compile_raster(raster, legend))
+            base = (legend, raster, compile_raster(raster, legend, dem=dem,
+                                                   rasters=dict(rasters) or None))
             if fields is not None:
-                fields[(raster_path, legend_path)] = base
+                fields[inputs] = base
         legend, raster, fld = base
         planner = Planner(fld, neighbourhood=neighbourhood, edge_cost=edge_cost, gains=gains)
     except Exception as err:  # noqa: BLE001 - recorded for every job of the group
@@ -79,7 +81,7 @@ class PlannerCache:
         self.builds = 0
 
     def get(self, key) -> Prepared:
-        ident = (tuple(key), _stat(key[0]), _stat(key[1]))
+        ident = (tuple(key), _stat(key[0]), _stat(key[1]), key[5] and _stat(key[5]))
         with self._lock:
             key_lock = self._key_locks.setdefault(ident, threading.Lock())
         with key_lock:

@@ -80,7 +80,8 @@ def _check_choice(name, value, choices):
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
           workers=1, scheduler=None, resume=False, coords="map", neighbourhood=32,
           edge_cost="segment", gains="exact", projected=False, precision=-1, indent=None,
-          png=False, png_size=1600, share="auto", progress=None, on_record=None) -> BatchResult:
+          png=False, png_size=1600, share="auto", progress=None, on_record=None, dem=None,
+          rasters=None) -> BatchResult:
     """Plan many queries over many maps: ``anisonav batch`` as a function.
 
     Parameters
@@ -111,6 +112,9 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         Defaults for the jobs that do not set them, as the options of ``anisonav plan``.
     png : bool
         Also write an overlay ``<job id>.png`` for the jobs without a ``png`` column.
+    dem, rasters : path and dict of name to path, optional
+        For the jobs with no ``dem`` / ``rasters`` column: a terrain legend's DEM and auxiliary
+        rasters, instead of the legend's paths (``--dem``, ``--raster NAME=PATH``).
     share : {'auto', 'always', 'never'}
         When one search serves several jobs with the same start (module docstring).
     progress : bool, optional
@@ -153,7 +157,10 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     defaults = JobDefaults(out_dir=out_dir, legend=legend, coords=coords,
                            neighbourhood=int(neighbourhood), edge_cost=edge_cost, gains=gains,
                            projected=bool(projected), precision=int(precision), indent=indent,
-                           png=bool(png), png_size=int(png_size))
+                           png=bool(png), png_size=int(png_size),
+                           dem=os.path.abspath(os.fspath(dem)) if dem else None,
+                           rasters=tuple((str(k), os.path.abspath(os.fspath(v)))
+                                         for k, v in (rasters or {}).items()))
     job_list = _make_jobs(jobs, queries, defaults)
     if report is None:
         report = os.path.join(out_dir, "batch-report.csv")

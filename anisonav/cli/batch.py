@@ -61,9 +61,11 @@ def _on_sigterm(signum, frame):
 @opt.projected_opt
 @opt.precision_opt
 @opt.indent_opt
+@opt.dem_opt
+@opt.aux_raster_opt
 def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, scheduler, resume,
           share, pixel, lonlat, neighbourhood, edge_cost, gains, png, png_size, projected,
-          precision, indent):
+          precision, indent, dem, aux_rasters):
     """Plan many queries over many maps: one line per `anisonav plan` call in the job file
     JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
 
@@ -106,7 +108,7 @@ def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, s
             workers=workers, scheduler=scheduler, resume=resume, coords=mode,
             neighbourhood=int(neighbourhood), edge_cost=edge_cost, gains=gains,
             projected=projected, precision=precision, indent=indent, png=png,
-            png_size=png_size, share=share,
+            png_size=png_size, share=share, dem=dem, rasters=aux_rasters,
             progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record)
     except BatchInterrupted as err:
         name = signal.Signals(err.signum).name
