@@ -16,6 +16,8 @@ Pixel coordinates are ``(col, row)``, row growing southwards (``_common``).
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from _common import band, check_queries, grid, segment_distance, write_labels, write_queries, write_text
@@ -175,3 +177,30 @@ def make(mapdir, name: str, title: str, meadow, zigzag: bool = False, hairpins: 
     write_text(mapdir / "legend.yaml", legend_text(title, meadow, zigzag, hairpins))
     write_queries(mapdir / "queries.yaml", title, queries)
     return labels
+
+
+#: The hillside family of sample maps: title and geometry of each (the folder's name).
+VARIANTS = {
+    "hillside": ("hillside: a straight road climbing a hillside (paper Fig. 3)",
+        dict(meadow=(50, 3), zigzag=False, hairpins=False)),
+    "hillside-gain": ("hillside-gain: a straight road climbing a hillside, gain downhill "
+                      "(paper Fig. 4)",
+        dict(meadow=(50, -1), zigzag=False, hairpins=False)),
+    "zigzag": ("zigzag: a zig-zag road climbing a hillside, as in the paper (Fig. 5)",
+        dict(meadow=(50, 3), zigzag=True, hairpins=False)),
+    "zigzag-gain": ("zigzag-gain: a zig-zag road climbing a hillside, gain downhill, as in the "
+                    "paper (Fig. 6)",
+        dict(meadow=(50, -1), zigzag=True, hairpins=False)),
+    "zigzag-hairpins": ("zigzag-hairpins: the zig-zag of Fig. 5 with hairpin bends, well posed",
+        dict(meadow=(50, 3), zigzag=True, hairpins=True)),
+    "zigzag-gain-hairpins": ("zigzag-gain-hairpins: the zig-zag of Fig. 6 with hairpin bends, "
+                             "well posed",
+        dict(meadow=(50, -1), zigzag=True, hairpins=True)),
+}
+
+
+def main(mapdir) -> None:
+    """Generate the variant named by its folder, ``sample_maps/<name>/``."""
+    name = Path(mapdir).name
+    title, geometry = VARIANTS[name]
+    make(mapdir, name, title, **geometry)

@@ -9,20 +9,8 @@ Run it directly or through `python sample_maps/make_all.py`.
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
-
-from _hillside import make  # noqa: E402
-
-
-def main() -> None:
-    make(
-        HERE,
-        "hillside-gain",
-        "hillside-gain: a straight road climbing a hillside, gain downhill (paper Fig. 4)",
-        meadow=(50, -1), zigzag=False, hairpins=False,
-    )
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from _hillside import main  # noqa: E402
 
 if __name__ == "__main__":
-    main()
+    main(Path(__file__).resolve().parent)
