@@ -2,13 +2,14 @@
 
 Bellman–Ford–Moore with a FIFO queue and Tarjan's subtree disassembly (Cherkassky & Goldberg,
 *Negative-cycle detection algorithms*, 1996: "BFCT").  The shortest-path tree is kept as a
-threaded preorder list with depths.  When a cell ``v`` improves, its subtree is cut out of the
-tree (its labels are stale; its cells are dropped from the queue) and if the scanning cell ``u``
-lies in that subtree, the tree path ``v → … → u`` plus the arc ``u → v`` is a loop of negative
-cost: reported at once, in ``O(n)`` per disassembly amortised.
+threaded preorder list (a cell follows its parent, so a subtree is the run of cells after its
+root whose parents lie in it: no depths needed).  When a cell ``v`` improves, its subtree is cut
+out of the tree (its labels are stale; its cells are dropped from the queue) and if the scanning
+cell ``u`` lies in that subtree, the tree path ``v → … → u`` plus the arc ``u → v`` is a loop of
+negative cost: reported at once, in ``O(n)`` per disassembly amortised.
 
-Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the thread (next, prev) 8, depth 4,
-the FIFO 4 and two flags, about 27 bytes.
+Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the thread (next, prev) 8, the FIFO 4
+and two flags: 23 bytes.
 """
 from __future__ import annotations
 
@@ -22,6 +23,15 @@ from .arcs import (
 
 
 NO_LOOP = -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tree_parent(x, parent, offsets, cols, root):
+    """The tree parent of cell x: where its arriving arc starts, or the root for a top cell."""
+    k = parent[x]
+    if k < 0:
+        return root
+    return x - offsets[k, 1] * cols - offsets[k, 0]
 
 
 @njit(nogil=True, inline="always")
@@ -38,7 +48,6 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
     root = n  # a virtual root: the start's parent, or the zero-cost source of every cell
     nxt = np.empty(n + 1, dtype=np.int32)
     prv = np.empty(n + 1, dtype=np.int32)
-    depth = np.zeros(n + 1, dtype=np.int32)
     in_tree = np.zeros(n + 1, dtype=np.bool_)
     queued = np.zeros(n, dtype=np.bool_)
     queue = np.empty(n, dtype=np.int32)
@@ -54,7 +63,6 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
             continue
         dist[v] = 0.0
         in_tree[v] = True
-        depth[v] = 1
         nxt[last] = v
         prv[v] = last
         last = v
@@ -87,9 +95,11 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
                 continue
             dist[v] = nd
             if in_tree[v]:
-                # Disassemble v's subtree; finding u inside means u -> v closes a negative loop.
+                # Disassemble v's subtree (the run after v of cells whose parent is cut); finding
+                # u inside means u -> v closes a negative loop.
+                in_tree[v] = False
                 x = nxt[v]
-                while depth[x] > depth[v]:
+                while x != root and not in_tree[_tree_parent(x, parent, offsets, cols, root)]:
                     if x == u:
                         return u, k
                     in_tree[x] = False
@@ -97,7 +107,6 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
                 nxt[prv[v]] = x
                 prv[x] = prv[v]
             parent[v] = k
-            depth[v] = depth[u] + 1
             in_tree[v] = True
             after = nxt[u]
             nxt[v] = after
