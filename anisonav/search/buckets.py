@@ -18,7 +18,7 @@ from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
     _segment_table_cost, arc_head, reduced_cost,
 )
-from .dijkstra import goal_positions, heuristic
+from .dijkstra import goal_positions, goals_left, heuristic
 
 _UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
 
@@ -67,9 +67,7 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
         state[u] = _SETTLED
         settled += 1
         if remaining > 0:
-            for g in range(goals.shape[0]):
-                if goals[g] == u:
-                    remaining -= 1
+            remaining = goals_left(goals, u, remaining)
             if remaining == 0:
                 break
         row = u // cols

@@ -66,6 +66,15 @@ def _sift_down(key, node, pos, i, size, f, v):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def goals_left(goals, u, remaining):
+    """Goals still unsettled once cell u settles (each cell settles once, so counting is exact)."""
+    for g in range(goals.shape[0]):
+        if goals[g] == u:
+            remaining -= 1
+    return remaining
+
+
+@njit(cache=True, nogil=True, inline="always")
 def goal_positions(goals, cols, jac):
     """Ground positions ``J @ (col, row)`` of goal cells, for the heuristic."""
     goal_xy = np.empty((goals.shape[0], 2))
@@ -111,7 +120,6 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
     node = np.empty(capacity, dtype=np.int32)
     goal_xy = goal_positions(goals, cols, jac)
     remaining = goals.shape[0]
-    is_goal = np.zeros(goals.shape[0], dtype=np.bool_)
     dist[start] = 0.0
     _sift_up(key, node, pos, 0, heuristic(start, cols, jac, goal_xy, hscale), start)
     size = 1
@@ -125,10 +133,7 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
         pos[u] = _CLOSED
         settled += 1
         if remaining > 0:
-            for g in range(goals.shape[0]):
-                if goals[g] == u and not is_goal[g]:
-                    is_goal[g] = True
-                    remaining -= 1
+            remaining = goals_left(goals, u, remaining)
             if remaining == 0:
                 break
         row = u // cols
