@@ -37,21 +37,32 @@ class NegativeLoopError(AnisonavError):
 
     Attributes
     ----------
-    cells : list of (row, col)
-        The loop's cells, in travel order (the first is not repeated at the end).
-    xy : list of (x, y)
-        Their centres in the raster's coordinates.
-    units : list of str
-        Names of the units the loop runs through, in order of first visit.
-    cost : float
-        The loop's total cost (negative).
+    loop : anisonav.search.results.NegativeLoop
+        The loop (cells in travel order, the first not repeated at the end; their centres in
+        the raster's coordinates; the units it runs through, in order of first visit; its
+        total cost, negative).
+    cells, xy, units, cost :
+        The loop's, as lists of tuples and a float (None loop: empty, NaN).
     """
 
     exit_code = 4
 
-    def __init__(self, message, cells=(), xy=(), units=(), cost=float("nan")):
-        self.cells = list(cells)
-        self.xy = list(xy)
-        self.units = list(units)
-        self.cost = cost
+    def __init__(self, message, loop=None):
+        self.loop = loop
         super().__init__(message)
+
+    @property
+    def cells(self) -> list:
+        return [] if self.loop is None else [tuple(int(v) for v in c) for c in self.loop.cells]
+
+    @property
+    def xy(self) -> list:
+        return [] if self.loop is None else [tuple(float(v) for v in p) for p in self.loop.xy]
+
+    @property
+    def units(self) -> list:
+        return [] if self.loop is None else list(self.loop.units)
+
+    @property
+    def cost(self) -> float:
+        return float("nan") if self.loop is None else float(self.loop.cost)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .io.ground import row_jacobians
+from .model.geometry import cell_centres, row_jacobians
 from .model.tensors import ANISOTROPY_CODES
 
 #: Anisotropy code of impassable cells in compiled fields.
@@ -79,12 +79,7 @@ class Field:
 
     def cell_xy(self, rows, cols) -> np.ndarray:
         """Map coordinates of cell centres, (N, 2); pixel centres if ungeoreferenced."""
-        rows = np.asarray(rows, dtype=float) + 0.5
-        cols = np.asarray(cols, dtype=float) + 0.5
-        if self.transform is None:
-            return np.stack([cols, rows], axis=-1)
-        x, y = self.transform @ (cols, rows)
-        return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
+        return cell_centres(self.transform, rows, cols)
 
     def tensor_bands(self) -> tuple[list, list]:
         """Per-cell tensor bands ``(names, arrays)`` for ``anisonav compile`` (NaN: impassable).

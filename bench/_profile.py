@@ -1,7 +1,7 @@
 """A profile of the engine's Dijkstra kernel: how much of a search is arc-cost evaluation.
 
 For every cell it settles, the engine's Dijkstra tests the raster bounds and then costs the arc
-through the arc-cost function of its variant (here ``arcs._segment_table_cost``).  Here the same
+through the arc-cost function of its variant (here ``arcs.segment_table_cost``).  Here the same
 call is made for *every* arc of the map in a plain compiled loop with no queue, which isolates
 the arc-cost share of a search.
 
@@ -33,14 +33,14 @@ def engine_all_arcs(arrays):
                 col2 = col + offsets[k, 0]
                 if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
                     continue
-                w = _arcs._segment_table_cost(arrays, row, col, k)
+                w = _arcs.segment_table_cost(arrays, row, col, k)
                 if w != np.inf:
                     total += w
                     count += 1
     return total, count
 
 
-ENGINE_FUNCTION = "arcs._segment_table_cost"
+ENGINE_FUNCTION = "arcs.segment_table_cost"
 
 
 @njit(cache=True, inline="always")

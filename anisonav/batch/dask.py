@@ -5,9 +5,9 @@ import contextlib
 from dataclasses import dataclass
 
 from ..errors import InputError
-from .failures import _failed
+from .failures import failed
 from .prepare import PlannerCache
-from .signals import _signals_deferred
+from .signals import signals_deferred
 from .unit import run_unit
 
 
@@ -39,14 +39,14 @@ def _register_sizeof():
 
 def _dask_prepare(key):
     _register_sizeof()
-    return _Handle(tuple(key), _WORKER_CACHE.get(key).nbytes)
+    return _Handle(key, _WORKER_CACHE.get(key).nbytes)
 
 
 def _dask_unit(handle, jobs, share):
     return run_unit(_WORKER_CACHE.get(handle.key), jobs, share)
 
 
-def _run_dask(groups, scheduler, workers, share, record):
+def run_dask(groups, scheduler, workers, share, record):
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -81,8 +81,8 @@ def _run_dask(groups, scheduler, workers, share, record):
             except Exception as err:  # noqa: BLE001 - e.g. KilledWorker: this unit fails alone
                 detail = str(err).splitlines()[0] if str(err) else ""
                 why = f"the Dask task failed: {type(err).__name__}" + (f": {detail}" if detail else "")
-                records = [_failed(job, (1, why, "")) for job in unit.jobs]
-            with _signals_deferred():
+                records = [failed(job, (1, why, "")) for job in unit.jobs]
+            with signals_deferred():
                 for rec in records:
                     record(rec)
     except KeyboardInterrupt:

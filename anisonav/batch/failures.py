@@ -8,7 +8,7 @@ from .jobs import Job
 from .report import JobRecord, one_line
 
 
-def _failure(err: BaseException) -> tuple:
+def failure_of(err: BaseException) -> tuple:
     """``(exit code, one-line message, traceback)`` of an exception, as ``anisonav plan`` says it."""
     if isinstance(err, AnisonavError):
         message = "\n".join(err.problems) if getattr(err, "problems", None) else str(err)
@@ -20,7 +20,7 @@ def _failure(err: BaseException) -> tuple:
     return 1, message, "".join(traceback.format_exception(type(err), err, err.__traceback__))
 
 
-def _failed(job: Job, failure: tuple, seconds: float = 0.0) -> JobRecord:
+def failed(job: Job, failure: tuple, seconds: float = 0.0) -> JobRecord:
     code, message, tb = failure
     return JobRecord(job=job.id, status="failed", exit_code=int(code), time=seconds,
                      raster=job.raster, error=one_line(message), traceback=tb)

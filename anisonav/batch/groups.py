@@ -12,30 +12,32 @@ SHARE_MODES = ("auto", "always", "never")
 
 
 @dataclass
-class _Unit:
+class Unit:
+    """Jobs of one group from one start, run together; ``attempt`` 1 after a worker died."""
+
     key: tuple
     jobs: list
     attempt: int = 0
 
 
-def _units(jobs) -> "OrderedDict[tuple, list]":
+def units(jobs) -> "OrderedDict[tuple, list]":
     """Groups (in order of first appearance) → units: jobs with the same start text and kind."""
     groups = OrderedDict()
     for job in jobs:
         groups.setdefault(job.group_key, OrderedDict()).setdefault(
             (job.start, job.coords), []).append(job)
-    return OrderedDict((key, [_Unit(key, list(u)) for u in units.values()])
-                       for key, units in groups.items())
+    return OrderedDict((key, [Unit(key, list(u)) for u in by_start.values()])
+                       for key, by_start in groups.items())
 
 
-def _bundles(prepared, entries, share):
+def bundles(prepared, entries, share):
     """Entries that share one search: same start cell (and, unless the search is independent
     of its goals or ``share='always'``, the same goals)."""
     if share == "never" or not entries:
         return [[e] for e in entries]
-    merge = share == "always" or prepared.goal_independent(entries[0].start.cell)
-    bundles = OrderedDict()
+    merge = share == "always" or prepared.goal_independent
+    shared = OrderedDict()
     for e in entries:
         key = e.start.cell if merge else (e.start.cell, tuple(g.cell for g in e.goals))
-        bundles.setdefault(key, []).append(e)
-    return list(bundles.values())
+        shared.setdefault(key, []).append(e)
+    return list(shared.values())

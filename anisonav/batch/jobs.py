@@ -21,17 +21,22 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..io.coords import MODES
-from ..model.stencils import NEIGHBOURHOODS
+from ..query import GroupKey, OutputOptions, Points, Query, SearchOptions, TerrainInputs, options
 
 __all__ = ["Job", "JobDefaults", "read_rows", "jobs_from_rows", "load_jobs", "jobs_for_rasters",
            "check_jobs", "COLUMNS"]
 
-#: Recognised columns (keys), in documentation order; ``-`` in a header is read as ``_``.
+def _option_columns(*classes) -> tuple:
+    return tuple(name for cls in classes for name, (spec, _) in options(cls).items()
+                 if spec.column)
+
+
+#: Recognised columns (keys), in documentation order; ``-`` in a header is read as ``_``.  The
+#: option columns are the declared options of :mod:`anisonav.query`.
 COLUMNS = (
     "id", "raster", "legend", "start", "start_x", "start_y", "goal", "goals", "goal_x", "goal_y",
-    "coords", "neighbourhood", "edge_cost", "gains", "projected", "precision", "indent",
-    "png_size", "geojson", "png", "note", "dem", "rasters",
+    *_option_columns(Points, SearchOptions, OutputOptions), "geojson", "png", "note", "dem",
+    "rasters",
 )
 _ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
 _NO_OUTPUT = ("-", "none")
@@ -44,24 +49,19 @@ class JobDefaults:
     out_dir: str = "."
     legend: str | None = None
     coords: str = "map"
-    neighbourhood: int = 32
-    edge_cost: str = "segment"
-    gains: str = "exact"
-    projected: bool = False
-    precision: int = -1
-    indent: int | None = None
+    search: SearchOptions = SearchOptions()
+    output: OutputOptions = OutputOptions()
     png: bool = False
-    png_size: int = 1600
-    dem: str | None = None
-    rasters: tuple = ()
+    terrain: TerrainInputs = TerrainInputs()
 
 
 @dataclass(frozen=True)
 class Job:
     """One query: ``anisonav plan RASTER --legend LEGEND --start START --goal GOAL ...``.
 
-    Paths are absolute.  ``error`` is set when the row could not be read; such a job fails with
-    exit code 2 without being run.
+    Paths are absolute; ``output`` holds the GeoJSON and PNG paths (None: not written).
+    ``error`` is set when the row could not be read; such a job fails with exit code 2 without
+    being run.
     """
 
     id: str
@@ -70,30 +70,35 @@ class Job:
     start: str = ""
     goals: tuple = ()
     coords: str = "map"
-    neighbourhood: int = 32
-    edge_cost: str = "segment"
-    gains: str = "exact"
-    projected: bool = False
-    precision: int = -1
-    indent: int | None = None
-    png_size: int = 1600
-    geojson: str | None = None
-    png: str | None = None
+    search: SearchOptions = SearchOptions()
+    output: OutputOptions = OutputOptions()
+    terrain: TerrainInputs = TerrainInputs()
     source: str = ""
     error: str | None = None
-    dem: str | None = None
-    rasters: tuple = ()
     fingerprint: str = field(default="", compare=False)
 
     @property
-    def group_key(self) -> tuple:
-        """Jobs with the same key share one field and one prepared graph (a ``Planner``).
+    def points(self) -> Points:
+        return Points(self.start, self.goals, coords=self.coords)
 
-        Raster and legend come first (workers are chosen by them); a terrain legend's DEM and
-        auxiliary rasters (``--dem``, ``--raster``) come last.
-        """
-        return (self.raster, self.legend, self.neighbourhood, self.edge_cost, self.gains,
-                self.dem, self.rasters)
+    @property
+    def query(self) -> Query:
+        """The job as the query ``anisonav plan`` would run."""
+        return Query(self.raster, self.legend, self.points, self.search, self.terrain,
+                     self.output)
+
+    @property
+    def group_key(self) -> GroupKey:
+        """Jobs with the same key share one field and one prepared graph (a ``Planner``)."""
+        return GroupKey(self.raster, self.legend, self.search, self.terrain)
+
+    @property
+    def geojson(self) -> str | None:
+        return self.output.geojson
+
+    @property
+    def png(self) -> str | None:
+        return self.output.png
 
     @property
     def outputs(self) -> list:
@@ -269,48 +274,6 @@ def _xy_columns(row, prefix):
     return f"{_number_text(x)},{_number_text(y)}"
 
 
-def _choice(row, key, default, choices, cast=str):
-    value = row.get(key, default)
-    try:
-        value = cast(value.strip() if isinstance(value, str) else value)
-    except (TypeError, ValueError):
-        value = None
-    if value not in choices:
-        raise _RowError(f"{key} {row.get(key)!r}: expected one of "
-                        f"{', '.join(str(c) for c in choices)}")
-    return value
-
-
-def _integer(row, key, default, low=None, high=None, allow_none=False):
-    value = row.get(key)
-    if value is None:
-        return default
-    try:
-        if isinstance(value, bool) or (isinstance(value, float) and value != int(value)):
-            raise ValueError
-        number = int(str(value).strip()) if not isinstance(value, (int, float)) else int(value)
-    except (TypeError, ValueError):
-        raise _RowError(f"{key} {value!r}: expected a whole number") from None
-    if (low is not None and number < low) or (high is not None and number > high):
-        bounds = f"≥ {low}" if high is None else f"in {low}..{high}"
-        raise _RowError(f"{key} {value!r}: expected a number {bounds}")
-    return number
-
-
-def _boolean(row, key, default):
-    value = row.get(key)
-    if value is None:
-        return default
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in ("1", "true", "yes", "y", "on"):
-        return True
-    if text in ("0", "false", "no", "n", "off"):
-        return False
-    raise _RowError(f"{key} {value!r}: expected true or false")
-
-
 def _named_rasters(value, base) -> tuple:
     """``((name, path), ...)`` of a ``rasters`` cell: ``NAME=PATH`` pairs separated by ``;``
     (CSV), or a mapping ``{name: path}`` (JSON Lines, YAML); relative paths start at ``base``."""
@@ -391,27 +354,23 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         if not goals:
             raise _RowError("no goal")
         png_default = f"{job_id}.png" if defaults.png else None
-        dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.dem
-        rasters = _named_rasters(row["rasters"], base) if row.get("rasters") else defaults.rasters
+        dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.terrain.dem
+        rasters = (_named_rasters(row["rasters"], base) if row.get("rasters")
+                   else defaults.terrain.rasters)
+        coords = Points(coords=row.get("coords", defaults.coords)).coords
         job = Job(
             id=job_id, raster=raster, legend=legend, start=start, goals=tuple(goals),
-            coords=_choice(row, "coords", defaults.coords, MODES),
-            neighbourhood=_choice(row, "neighbourhood", defaults.neighbourhood, NEIGHBOURHOODS,
-                                  int),
-            edge_cost=_choice(row, "edge_cost", defaults.edge_cost, ("segment", "origin")),
-            gains=_choice(row, "gains", defaults.gains, ("exact", "clamp")),
-            projected=_boolean(row, "projected", defaults.projected),
-            precision=_integer(row, "precision", defaults.precision, low=-1),
-            indent=_integer(row, "indent", defaults.indent, low=0),
-            png_size=_integer(row, "png_size", defaults.png_size, low=64, high=20000),
-            geojson=_output(row, "geojson", f"{job_id}.geojson", defaults.out_dir),
-            png=_output(row, "png", png_default, defaults.out_dir),
-            source=source, dem=dem, rasters=rasters,
+            coords=coords, search=SearchOptions.from_mapping(row, defaults.search),
+            output=OutputOptions.from_mapping(
+                row, defaults.output,
+                geojson=_output(row, "geojson", f"{job_id}.geojson", defaults.out_dir),
+                png=_output(row, "png", png_default, defaults.out_dir)),
+            source=source, terrain=TerrainInputs(dem, rasters),
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
         return job
-    except _RowError as err:
+    except (_RowError, InputError) as err:
         raster = fixed.get("raster") or (_resolve(base, raster_value) if raster_value else "")
         return Job(id=job_id, raster=raster, source=source, error=str(err))
 

@@ -11,14 +11,14 @@ import signal
 import time
 from collections import Counter, OrderedDict, deque
 
-from .failures import _failed, _failure
-from .groups import _Unit
+from .failures import failed, failure_of
+from .groups import Unit
 from .prepare import PlannerCache
-from .signals import _sigint_ignored, _signals_deferred
+from .signals import sigint_ignored, signals_deferred
 from .unit import run_unit
 
 
-class _UnitQueue:
+class UnitQueue:
     """Units waiting for a worker; a worker gets more of the group it has prepared first, then a
     group nobody works on (one on the same raster first), then a share of the biggest one."""
 
@@ -41,7 +41,7 @@ class _UnitQueue:
             pick = last_key
         if pick is None:
             free = [k for k, _ in waiting if self.active[k] == 0]
-            same = [k for k in free if last_key is not None and k[:2] == last_key[:2]]
+            same = [k for k in free if last_key is not None and k[:2] == last_key[:2]]  # raster, legend
             pick = (same or free or [None])[0]
         if pick is None:
             key, queue = max(waiting, key=lambda kq: len(kq[1]))
@@ -73,13 +73,13 @@ def _guarded_unit(cache, key, jobs, share, emit, should_stop=None):
     try:
         run_unit(cache.get(key), jobs, share, emit=report, should_stop=should_stop)
     except Exception as err:  # noqa: BLE001
-        failure = _failure(err)
+        failure = failure_of(err)
         for job in jobs:
             if job.id not in reported:
-                report(_failed(job, failure))
+                report(failed(job, failure))
 
 
-def _run_serial(groups, share, record):
+def run_serial(groups, share, record):
     cache = PlannerCache(capacity=2)
     try:
         for key, units in groups.items():
@@ -142,12 +142,12 @@ def _describe_exit(code) -> str:
     return f"exited with code {code}"
 
 
-def _run_pool(groups, workers, share, record):
+def run_pool(groups, workers, share, record):
     import multiprocessing as mp
     from multiprocessing.connection import wait
 
     ctx = mp.get_context("spawn")  # no fork of a process that may hold threads or GDAL state
-    queue = _UnitQueue(groups)
+    queue = UnitQueue(groups)
     pool = []
     failed_starts = [0]
 
@@ -155,7 +155,7 @@ def _run_pool(groups, workers, share, record):
         parent_conn, child_conn = ctx.Pipe(duplex=True)
         proc = ctx.Process(target=_pool_worker, args=(child_conn, share), daemon=True,
                            name="anisonav-batch-worker")
-        with _sigint_ignored():  # inherited: a worker is never interrupted while it starts
+        with sigint_ignored():  # inherited: a worker is never interrupted while it starts
             proc.start()
         child_conn.close()
         pool.append(_Worker(proc, parent_conn))
@@ -192,12 +192,12 @@ def _run_pool(groups, workers, share, record):
         if not rest or stopping is not None:
             return
         if unit.attempt == 0:
-            queue.push_front(_Unit(unit.key, rest, attempt=1))
+            queue.push_front(Unit(unit.key, rest, attempt=1))
             return
         why = (f"the worker process {_describe_exit(worker.proc.exitcode)} while running this "
                "job, twice (out of memory?)")
         for job in rest:
-            record(_failed(job, (1, why, "")))
+            record(failed(job, (1, why, "")))
 
     def handle(worker, message):
         kind = message[0]
@@ -219,7 +219,7 @@ def _run_pool(groups, workers, share, record):
                 # Signals wait while messages go through the pipes: a message cut in half by
                 # an interrupt would leave a pipe out of step, and the batch hanging.
                 if stopping is None:
-                    with _signals_deferred():
+                    with signals_deferred():
                         for worker in pool:
                             if worker.ready and worker.unit is None:
                                 assign(worker)
@@ -228,10 +228,10 @@ def _run_pool(groups, workers, share, record):
                         spawn()
                     if failed_starts[0] >= 3:
                         why = "could not start a worker process"
-                        with _signals_deferred():
+                        with signals_deferred():
                             for unit in queue.drain():
                                 for job in unit.jobs:
-                                    record(_failed(job, (1, why, "")))
+                                    record(failed(job, (1, why, "")))
                 busy = [w for w in pool if w.unit is not None]
                 if (not busy and (stopping is not None or not len(queue))
                         and all(w.ready for w in pool)):
@@ -241,7 +241,7 @@ def _run_pool(groups, workers, share, record):
                     waitables[worker.conn] = worker
                     waitables[worker.proc.sentinel] = worker
                 ready = wait(list(waitables), timeout=1.0)
-                with _signals_deferred():
+                with signals_deferred():
                     for obj in ready:
                         worker = waitables[obj]
                         if worker not in pool:
@@ -261,7 +261,7 @@ def _run_pool(groups, workers, share, record):
                         worker.proc.terminate()
                     raise
                 stopping = err
-                with _signals_deferred():
+                with signals_deferred():
                     for worker in pool:
                         if worker.unit is not None:
                             with contextlib.suppress(OSError):

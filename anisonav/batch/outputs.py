@@ -8,20 +8,15 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import threading
 import time
 
 from .jobs import Job
 from .report import JobRecord
 
-
 MARKER_SUFFIX = ".anisonav-batch.json"
 
-# Matplotlib is not thread-safe (Dask workers may run tasks in threads): one overlay at a time.
-_RENDER_LOCK = threading.Lock()
 
-
-def _stat(path):
+def file_identity(path):
     try:
         st = os.stat(path)
     except (OSError, TypeError, ValueError):
@@ -34,13 +29,18 @@ def fingerprint(job: Job) -> str:
     times), points, options, output paths and the anisonav version."""
     from .. import __version__
 
-    data = {k: getattr(job, k) for k in (
-        "raster", "legend", "start", "coords", "neighbourhood", "edge_cost", "gains",
-        "projected", "precision", "indent", "png_size", "geojson", "png", "dem")}
-    data.update(goals=list(job.goals), raster_stat=_stat(job.raster),
-                legend_stat=_stat(job.legend), version=__version__,
-                rasters=[list(r) + [_stat(r[1])] for r in job.rasters],
-                dem_stat=_stat(job.dem) if job.dem else None)
+    from ..query import options
+
+    data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords")}
+    for part in (job.search, job.output):
+        data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
+                    if spec.column)
+    dem = job.terrain.dem
+    data.update(geojson=job.geojson, png=job.png, dem=dem, goals=list(job.goals),
+                raster_stat=file_identity(job.raster), legend_stat=file_identity(job.legend),
+                version=__version__,
+                rasters=[list(r) + [file_identity(r[1])] for r in job.terrain.rasters],
+                dem_stat=file_identity(dem) if dem else None)
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode("utf-8")).hexdigest()
 
 
@@ -92,31 +92,20 @@ def _write_marker(job: Job, digests: dict, record: JobRecord) -> None:
     write_text_atomic(marker_path(job), json.dumps(marker, indent=1, sort_keys=True) + "\n")
 
 
-def _write_job(prepared, entry, result, seconds, t1) -> JobRecord:
+def write_job(outcome, job: Job, seconds, t1) -> JobRecord:
     """Write a job's outputs (all or none), then its marker; its record."""
-    from ..io.planning import geojson_text, overlay_png, write_all
+    from .. import app
 
-    job = entry.job
-    outputs = []
-    if job.png:
-        with _RENDER_LOCK:
-            outputs.append(("bytes", job.png, overlay_png(
-                prepared.raster, prepared.legend, result, entry.start, entry.goals,
-                job.png_size)))
-    if job.geojson:
-        text = geojson_text(result, prepared.raster, entry.start, entry.goals,
-                            neighbourhood=job.neighbourhood, edge_cost=job.edge_cost,
-                            gains=job.gains, projected=job.projected, precision=job.precision,
-                            indent=job.indent)
-        outputs.append(("bytes", job.geojson, text.encode("utf-8")))
-    for _, path, _ in outputs:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-    write_all(outputs, prepared.raster)
+    items = app.outputs(outcome)
+    for item in items:
+        os.makedirs(os.path.dirname(item.path), exist_ok=True)
+    app.write(items, outcome.raster)
+    result = outcome.result
     record = JobRecord(
         job=job.id, status="ok", exit_code=0, cost=[p.cost for p in result.paths],
         length=[p.length for p in result.paths], method=result.method, raster=job.raster,
         geojson=job.geojson or "", png=job.png or "",
         time=seconds + time.perf_counter() - t1)
-    _write_marker(job, {path: hashlib.sha256(data).hexdigest() for _, path, data in outputs},
+    _write_marker(job, {item.path: hashlib.sha256(item.payload).hexdigest() for item in items},
                   record)
     return record

@@ -6,8 +6,8 @@ import time
 from collections import OrderedDict
 from dataclasses import dataclass
 
-from .failures import _failure
-from .outputs import _stat
+from .failures import failure_of
+from .outputs import file_identity
 
 
 @dataclass
@@ -20,7 +20,6 @@ class Prepared:
     planner: object = None
     failure: tuple | None = None
     seconds: float = 0.0
-    _independent: bool | None = None
 
     @property
     def nbytes(self) -> int:
@@ -28,40 +27,31 @@ class Prepared:
             return 1000
         return int(self.raster.labels.nbytes + self.field.unit_index.nbytes) + 1000
 
-    def goal_independent(self, start) -> bool:
+    @property
+    def goal_independent(self) -> bool:
         """Whether a search's paths are independent of its goals (no A* heuristic): then one
         search may serve the goals of several jobs with the bytes each would get alone."""
-        if self._independent is None:
-            planner = self.planner
-            # The label-correcting search covers the whole map whatever the goals; Dijkstra
-            # reports itself as 'dijkstra' (not 'astar') exactly when it runs without a
-            # heuristic. A search whose only goal is its start stops at once.
-            self._independent = (not planner.exact_dijkstra
-                                 or planner.plan(start, [start]).method == "dijkstra")
-        return self._independent
+        return not self.planner.uses_heuristic
 
 
-def _prepare(key, fields: dict | None = None) -> Prepared:
-    from ..io.planning import compile_raster, load_inputs
-    from ..search.api import Planner
+def prepare_group(key, fields=None) -> Prepared:
+    """A group's inputs read and compiled (or taken from ``fields``) and its graph prepared;
+    a failure is kept, for every job of the group."""
+    from .. import app
 
-    raster_path, legend_path, neighbourhood, edge_cost, gains, dem, rasters = key
     t0 = time.perf_counter()
     try:
-        inputs = (raster_path, legend_path, dem, rasters)
-        base = fields.get(inputs) if fields is not None else None
+        base = fields.get(key.inputs) if fields is not None else None
         if base is None:
-            legend, raster = load_inputs(raster_path, legend_path)
-            base = (legend, raster, compile_raster(raster, legend, dem=dem,
-                                                   rasters=dict(rasters) or None))
+            legend, raster = app.load_inputs(key.raster, key.legend)
+            base = (legend, raster, app.compile_raster(raster, legend, key.terrain))
             if fields is not None:
-                fields[inputs] = base
-        legend, raster, fld = base
-        planner = Planner(fld, neighbourhood=neighbourhood, edge_cost=edge_cost, gains=gains)
+                fields[key.inputs] = base
+        prepared = app.prepare(key, base=base)
     except Exception as err:  # noqa: BLE001 - recorded for every job of the group
-        return Prepared(failure=_failure(err), seconds=time.perf_counter() - t0)
-    return Prepared(legend=legend, raster=raster, field=fld, planner=planner,
-                    seconds=time.perf_counter() - t0)
+        return Prepared(failure=failure_of(err), seconds=time.perf_counter() - t0)
+    return Prepared(legend=prepared.legend, raster=prepared.raster, field=prepared.field,
+                    planner=prepared.planner, seconds=time.perf_counter() - t0)
 
 
 class PlannerCache:
@@ -81,7 +71,9 @@ class PlannerCache:
         self.builds = 0
 
     def get(self, key) -> Prepared:
-        ident = (tuple(key), _stat(key[0]), _stat(key[1]), key[5] and _stat(key[5]))
+        dem = key.terrain.dem
+        ident = (key, file_identity(key.raster), file_identity(key.legend),
+                 dem and file_identity(dem))
         with self._lock:
             key_lock = self._key_locks.setdefault(ident, threading.Lock())
         with key_lock:
@@ -90,7 +82,7 @@ class PlannerCache:
                     self._planners.move_to_end(ident)
                     return self._planners[ident]
             fields = _FieldView(self, ident)
-            prepared = _prepare(key, fields)
+            prepared = prepare_group(key, fields)
             with self._lock:
                 self.builds += 1
                 self._planners[ident] = prepared

@@ -5,7 +5,7 @@ import sys
 import time
 
 
-class _Progress:
+class Progress:
     """``[#####.....] 37/100 jobs, 2 failed, 0:12`` on stderr, redrawn at most ten times a second."""
 
     def __init__(self, total, enabled, stream=None):

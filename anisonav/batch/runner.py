@@ -45,19 +45,21 @@ import time
 from dataclasses import replace
 
 from ..errors import InputError
-from .dask import _run_dask
-from .groups import SHARE_MODES, _units
+from ..query import OutputOptions, Points, SearchOptions, TerrainInputs
+from ..query import options as declared
+from .dask import run_dask
+from .groups import SHARE_MODES, units
 from .jobs import Job, JobDefaults, check_jobs, jobs_for_rasters, jobs_from_rows, load_jobs
-from .local import _run_pool, _run_serial, _UnitQueue  # noqa: F401 - _UnitQueue: re-exported
+from .local import UnitQueue, run_pool, run_serial
 from .outputs import completed_record, fingerprint, marker_path  # noqa: F401 - re-exported
 from .prepare import PlannerCache  # noqa: F401 - re-exported
-from .progress import _Progress
+from .progress import Progress
 from .report import JobRecord, ReportWriter, batch_exit_code, one_line
 from .result import BatchInterrupted, BatchResult
 from .unit import run_unit  # noqa: F401 - re-exported
 
 __all__ = ["batch", "BatchResult", "BatchInterrupted", "run_unit", "PlannerCache", "fingerprint",
-           "marker_path", "completed_record", "SHARE_MODES"]
+           "marker_path", "completed_record", "SHARE_MODES", "UnitQueue"]
 
 
 def _make_jobs(jobs, queries, defaults) -> list:
@@ -77,11 +79,30 @@ def _check_choice(name, value, choices):
         raise InputError(f"{name} {value!r}: expected one of {', '.join(map(str, choices))}")
 
 
+#: The names of earlier releases, for scripts and tests.
+_UnitQueue, _units = UnitQueue, units
+
+
+def _defaults(out_dir, legend, png, dem, rasters, given) -> JobDefaults:
+    """The jobs' defaults from :func:`batch`'s keyword arguments: every declared option of
+    :class:`~anisonav.query.Points`, :class:`~anisonav.query.SearchOptions` and (the job
+    columns of) :class:`~anisonav.query.OutputOptions`, checked once."""
+    known = {name for cls in (Points, SearchOptions, OutputOptions)
+             for name, (spec, _) in declared(cls).items() if spec.column}
+    unknown = sorted(set(given) - known)
+    if unknown:
+        raise TypeError(f"batch() got an unexpected keyword argument {unknown[0]!r}")
+    return JobDefaults(
+        out_dir=out_dir, legend=legend, coords=Points.from_mapping(given).coords,
+        search=SearchOptions.from_mapping(given), output=OutputOptions.from_mapping(given),
+        png=bool(png), terrain=TerrainInputs(
+            os.path.abspath(os.fspath(dem)) if dem else None,
+            tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items())))
+
+
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
-          workers=1, scheduler=None, resume=False, coords="map", neighbourhood=32,
-          edge_cost="segment", gains="exact", projected=False, precision=-1, indent=None,
-          png=False, png_size=1600, share="auto", progress=None, on_record=None, dem=None,
-          rasters=None) -> BatchResult:
+          workers=1, scheduler=None, resume=False, png=False, share="auto", progress=None,
+          on_record=None, dem=None, rasters=None, **options) -> BatchResult:
     """Plan many queries over many maps: ``anisonav batch`` as a function.
 
     Parameters
@@ -108,8 +129,10 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         Run on Dask: a scheduler address, ``'local'`` (a LocalCluster), or a client.
     resume : bool
         Skip the jobs whose outputs are complete from an earlier run.
-    coords, neighbourhood, edge_cost, gains, projected, precision, indent, png_size
-        Defaults for the jobs that do not set them, as the options of ``anisonav plan``.
+    **options
+        ``coords``, ``neighbourhood``, ``edge_cost``, ``gains``, ``projected``, ``precision``,
+        ``indent``, ``png_size`` (every job column of :mod:`anisonav.query`'s options):
+        defaults for the jobs that do not set them, as the options of ``anisonav plan``.
     png : bool
         Also write an overlay ``<job id>.png`` for the jobs without a ``png`` column.
     dem, rasters : path and dict of name to path, optional
@@ -139,13 +162,6 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     With ``workers > 1`` the worker processes are started with ``spawn``: a script that calls
     ``batch()`` at import time must guard it with ``if __name__ == "__main__":``.
     """
-    from ..model.stencils import NEIGHBOURHOODS
-    from ..io.coords import MODES
-
-    _check_choice("coords", coords, MODES)
-    _check_choice("neighbourhood", int(neighbourhood), NEIGHBOURHOODS)
-    _check_choice("edge_cost", edge_cost, ("segment", "origin"))
-    _check_choice("gains", gains, ("exact", "clamp"))
     _check_choice("share", share, SHARE_MODES)
     if report_format is not None:
         _check_choice("report_format", report_format, ("csv", "jsonl"))
@@ -154,13 +170,7 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         raise InputError(f"workers {workers}: expected a number ≥ 0")
     t_start = time.perf_counter()
     out_dir = os.fspath(out_dir)
-    defaults = JobDefaults(out_dir=out_dir, legend=legend, coords=coords,
-                           neighbourhood=int(neighbourhood), edge_cost=edge_cost, gains=gains,
-                           projected=bool(projected), precision=int(precision), indent=indent,
-                           png=bool(png), png_size=int(png_size),
-                           dem=os.path.abspath(os.fspath(dem)) if dem else None,
-                           rasters=tuple((str(k), os.path.abspath(os.fspath(v)))
-                                         for k, v in (rasters or {}).items()))
+    defaults = _defaults(out_dir, legend, png, dem, rasters, options)
     job_list = _make_jobs(jobs, queries, defaults)
     if report is None:
         report = os.path.join(out_dir, "batch-report.csv")
@@ -174,7 +184,7 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         except ImportError:
             raise InputError("--scheduler needs Dask: pip install 'anisonav[dask]'") from None
     writer = ReportWriter(report, report_format) if report else None
-    bar = _Progress(len(job_list), sys.stderr.isatty() if progress is None else bool(progress))
+    bar = Progress(len(job_list), sys.stderr.isatty() if progress is None else bool(progress))
     records = {}
 
     def record(rec):
@@ -200,15 +210,15 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
                 record(done)
             else:
                 todo.append(job)
-        groups = _units(todo)
+        groups = units(todo)
         if not todo:
             pass
         elif scheduler is not None:
-            _run_dask(groups, scheduler, workers, share, record)
+            run_dask(groups, scheduler, workers, share, record)
         elif workers > 1 and sum(len(u) for u in groups.values()) > 1:
-            _run_pool(groups, workers, share, record)
+            run_pool(groups, workers, share, record)
         else:
-            _run_serial(groups, share, record)
+            run_serial(groups, share, record)
     except KeyboardInterrupt as err:
         interrupted = err
     except BaseException:

@@ -7,7 +7,7 @@ import threading
 
 
 @contextlib.contextmanager
-def _signals_deferred():
+def signals_deferred():
     """Hold SIGINT and SIGTERM back (main thread, POSIX) while a finished job is recorded, so
     that an interrupt cannot fall between its outputs, its marker and its report line."""
     usable = (hasattr(signal, "pthread_sigmask")
@@ -23,7 +23,7 @@ def _signals_deferred():
 
 
 @contextlib.contextmanager
-def _sigint_ignored():
+def sigint_ignored():
     if threading.current_thread() is not threading.main_thread():
         yield
         return

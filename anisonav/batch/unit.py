@@ -7,12 +7,12 @@ import time
 from dataclasses import dataclass, replace
 
 from ..errors import NegativeLoopError, UnreachableError
-from .failures import _failed, _failure
-from .groups import _bundles
+from .failures import failed, failure_of
+from .groups import bundles
 from .jobs import Job
-from .outputs import _RENDER_LOCK, _write_job
+from .outputs import write_job
 from .prepare import Prepared
-from .signals import _signals_deferred
+from .signals import signals_deferred
 
 
 @dataclass
@@ -30,7 +30,7 @@ def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_st
     ``should_stop()``, checked between searches, ends the unit early; jobs not run are not
     reported.  Returns the records.
     """
-    from ..io.planning import check_passable, resolve_points
+    from .. import app
 
     records = []
 
@@ -41,24 +41,29 @@ def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_st
 
     if prepared.failure is not None:
         for job in jobs:
-            done(_failed(job, prepared.failure))
+            done(failed(job, prepared.failure))
         return records
     entries = []
     for job in jobs:
         t0 = time.perf_counter()
         try:
-            start, goals = resolve_points(prepared.raster, job.start, job.goals, job.coords)
-            for point in (start, *goals):
-                check_passable(prepared.field, point)
+            start, goals = app.locate(prepared, job.points)
         except Exception as err:  # noqa: BLE001 - this job alone fails
-            done(_failed(job, _failure(err), time.perf_counter() - t0))
+            done(failed(job, failure_of(err), time.perf_counter() - t0))
             continue
         entries.append(_Entry(job, start, goals, time.perf_counter() - t0))
-    for bundle in _bundles(prepared, entries, share):
+    for bundle in bundles(prepared, entries, share):
         if should_stop is not None and should_stop():
             break
         _run_bundle(prepared, bundle, done)
     return records
+
+
+def _outcome(prepared, entry, **found):
+    from ..app import Outcome
+
+    return Outcome(entry.job.query, prepared.legend, prepared.raster, prepared.field,
+                   entry.start, entry.goals, **found)
 
 
 def _run_bundle(prepared, bundle, done):
@@ -88,29 +93,27 @@ def _run_bundle(prepared, bundle, done):
         sub = result if len(bundle) == 1 else replace(
             result, paths=[by_goal[g.cell] for g in e.goals])
         try:
-            with _signals_deferred():
-                record = _write_job(prepared, e, sub, e.seconds + searched, t1)
+            with signals_deferred():
+                record = write_job(_outcome(prepared, e, result=sub), e.job,
+                                   e.seconds + searched, t1)
                 done(record)
         except Exception as err:  # noqa: BLE001
-            done(_failed(e.job, _failure(err), e.seconds + searched + time.perf_counter() - t1))
+            done(failed(e.job, failure_of(err), e.seconds + searched + time.perf_counter() - t1))
 
 
 def _fail_all(prepared, bundle, err, searched, done):
-    from ..io.planning import loop_message, loop_png
+    from .. import app
 
-    failure = _failure(err)
-    if isinstance(err, NegativeLoopError):
-        failure = (err.exit_code, loop_message(prepared.raster, err), "")
+    failure = failure_of(err)
+    loop = err.loop if isinstance(err, NegativeLoopError) else None
+    if loop is not None:
+        failure = (err.exit_code, app.loop_message(prepared.raster, loop), "")
     for e in bundle:
         t1 = time.perf_counter()
-        if isinstance(err, NegativeLoopError) and e.job.png:
+        if loop is not None and e.job.png:
             # As `anisonav plan --png`: the overlay shows where the loop is.
             with contextlib.suppress(Exception):
-                from ..io.atomic import write_bytes_atomic
-
-                with _RENDER_LOCK:
-                    data = loop_png(prepared.raster, prepared.legend, err, e.start, e.goals,
-                                    e.job.png_size)
+                items = app.outputs(_outcome(prepared, e, loop=loop))
                 os.makedirs(os.path.dirname(e.job.png), exist_ok=True)
-                write_bytes_atomic(e.job.png, data)
-        done(_failed(e.job, failure, e.seconds + searched + time.perf_counter() - t1))
+                app.write(items, prepared.raster)
+        done(failed(e.job, failure, e.seconds + searched + time.perf_counter() - t1))

@@ -6,9 +6,9 @@ import threading
 
 import click
 
+from ..batch.groups import SHARE_MODES
 from . import options as opt
 
-_SHARE = ("auto", "always", "never")
 
 
 class _Terminated(KeyboardInterrupt):
@@ -46,26 +46,20 @@ def _on_sigterm(signum, frame):
                    "LocalCluster of -j workers (needs anisonav[dask]).")
 @click.option("--resume", is_flag=True,
               help="Skip the jobs whose outputs are complete from an earlier run.")
-@click.option("--share-searches", "share", type=click.Choice(_SHARE), default="auto",
+@click.option("--share-searches", "share", type=click.Choice(SHARE_MODES), default="auto",
               show_default=True,
               help="When jobs from one start share a search: 'auto' when the paths are the "
                    "same bytes as separate searches, 'always', or 'never'.")
 @opt.pixel_opt
 @opt.lonlat_opt
-@opt.neighbourhood_opt
-@opt.edge_cost_opt
-@opt.gains_opt
+@opt.search_options
 @click.option("--png", "png", is_flag=True,
               help="Also write an overlay <job id>.png for the jobs without a png column.")
-@opt.png_size_opt
-@opt.projected_opt
-@opt.precision_opt
-@opt.indent_opt
+@opt.output_options(columns_only=True)
 @opt.dem_opt
 @opt.aux_raster_opt
 def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, scheduler, resume,
-          share, pixel, lonlat, neighbourhood, edge_cost, gains, png, png_size, projected,
-          precision, indent, dem, aux_rasters):
+          share, pixel, lonlat, png, dem, aux_rasters, **options):
     """Plan many queries over many maps: one line per `anisonav plan` call in the job file
     JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
 
@@ -105,11 +99,9 @@ def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, s
         result = run_batch(
             list(jobs) if queries is not None else jobs[0], queries=queries,
             legend=legend_path, out_dir=out_dir, report=report, report_format=report_format,
-            workers=workers, scheduler=scheduler, resume=resume, coords=mode,
-            neighbourhood=int(neighbourhood), edge_cost=edge_cost, gains=gains,
-            projected=projected, precision=precision, indent=indent, png=png,
-            png_size=png_size, share=share, dem=dem, rasters=aux_rasters,
-            progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record)
+            workers=workers, scheduler=scheduler, resume=resume, coords=mode, png=png,
+            share=share, dem=dem, rasters=aux_rasters,
+            progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record, **options)
     except BatchInterrupted as err:
         name = signal.Signals(err.signum).name
         raise CommandError(f"interrupted ({name}): {err.result.summary()}; the finished jobs are "

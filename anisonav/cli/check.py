@@ -4,9 +4,9 @@ from __future__ import annotations
 import click
 import numpy as np
 
+from ..app import check_passable, compile_raster, locate_points, loop_message
 from ..errors import AnisonavError, InputError, LegendError, UnreachableError
 from . import options as opt
-from .plan import check_passable, compile_raster, loop_message, resolve_points
 
 #: The eight compass directions as (east, north) ground unit vectors.
 _H = 0.5 ** 0.5
@@ -72,13 +72,10 @@ class _Report:
 @opt.goal_opt
 @opt.pixel_opt
 @opt.lonlat_opt
-@opt.neighbourhood_opt
-@opt.edge_cost_opt
-@opt.gains_opt
+@opt.search_options
 @opt.dem_opt
 @opt.aux_raster_opt
-def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains,
-          dem, aux_rasters):
+def check(raster, legend_path, start, goals, pixel, lonlat, dem, aux_rasters, **options):
     """Check a legend and, with RASTER, the map it describes.
 
     \b
@@ -91,9 +88,10 @@ def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_
     cannot be reached, 0 all well.
     """
     from ..model.legend import load_legend
+    from ..query import Points, SearchOptions, TerrainInputs
 
-    mode = opt.coord_mode(pixel, lonlat)
-    neighbourhood = int(neighbourhood)
+    points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat))
+    search = SearchOptions.from_mapping(options)
     if (start or goals) and raster is None:
         raise click.UsageError("--start/--goal need a RASTER")
     if goals and not start:
@@ -113,21 +111,21 @@ def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_
         from ..io.raster import read_labels
 
         labels = read_labels(raster)
-        from ..io.ground import row_jacobians
+        from ..model.geometry import row_jacobians
 
         jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
         jacobian = jacs[classes[len(classes) // 2]]
 
-    _report_units(report, legend, neighbourhood, jacobian, labels is None)
+    _report_units(report, legend, search.neighbourhood, jacobian, labels is None)
     if labels is None:
         report.finish()
 
-    field = _report_raster(report, labels, legend, dem=dem, rasters=aux_rasters)
+    field = _report_raster(report, labels, legend, TerrainInputs(dem, aux_rasters))
     points_ok = field is not None
     start_pt = goal_pts = None
     if field is not None and (start or goals):
         try:
-            start_pt, goal_pts = resolve_points(labels, start, goals, mode)
+            start_pt, goal_pts = locate_points(labels, points)
             for point in (start_pt, *goal_pts):
                 check_passable(field, point)
                 unit = field.names[int(field.unit_index[point.cell])]
@@ -137,8 +135,8 @@ def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_
             report.problem(f"point: {err}", 2)
             points_ok = False
     if field is not None:
-        _report_loops(report, labels, field, neighbourhood, edge_cost, gains,
-                      start_pt if points_ok else None, goal_pts if points_ok else None)
+        _report_loops(report, labels, field, search, start_pt if points_ok else None,
+                      goal_pts if points_ok else None)
     report.line("verdict: " + ("ok" if report.exit_code == 0 else
                                {2: "bad input", 3: "unreachable goal", 4: "negative loop"}
                                .get(report.exit_code, "problem")))
@@ -197,7 +195,7 @@ def _report_per_cell_unit(report, unit):
     report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
 
 
-def _report_raster(report, labels, legend, *, dem=None, rasters=None):
+def _report_raster(report, labels, legend, terrain):
     report.line(f"raster {labels.path}: {labels.describe()}")
     nodata_mask = labels.nodata_mask
     values, counts = np.unique(labels.labels[~nodata_mask], return_counts=True)
@@ -217,18 +215,17 @@ def _report_raster(report, labels, legend, *, dem=None, rasters=None):
     if missing:
         return None
     try:
-        return compile_raster(labels, legend, dem=dem, rasters=rasters)
+        return compile_raster(labels, legend, terrain)
     except InputError as err:
         report.problem(f"  {err}", 2)
         return None
 
 
-def _report_loops(report, labels, field, neighbourhood, edge_cost, gains, start_pt, goal_pts):
-    from ..errors import NegativeLoopError
+def _report_loops(report, labels, field, search, start_pt, goal_pts):
     from ..search.api import Planner
 
-    planner = Planner(field, neighbourhood=neighbourhood, edge_cost=edge_cost, gains=gains)
-    what = f"negative loops ({neighbourhood} neighbours, {edge_cost}, gains {gains})"
+    planner = Planner(field, **search.planner_kwargs())
+    what = f"negative loops ({search.describe()})"
     ell = ", ".join(_fmt(v) for v in planner.potential)
     if planner.exact_dijkstra:
         report.line(f"{what}: none: the linear potential ℓ = ({ell}) leaves every arc cost ≥ 0 "
@@ -241,10 +238,7 @@ def _report_loops(report, labels, field, neighbourhood, edge_cost, gains, start_
             report.line(f"{what}: none {scope} (no linear potential: margin "
                         f"{_fmt(planner.margin)}; the label-correcting search is needed)")
         else:
-            err = NegativeLoopError("", cells=[tuple(c) for c in loop.cells.tolist()],
-                                    xy=[tuple(p) for p in loop.xy.tolist()], units=loop.units,
-                                    cost=loop.cost)
-            report.problem(f"{what}: FOUND {scope}: {loop_message(labels, err)}", 4)
+            report.problem(f"{what}: FOUND {scope}: {loop_message(labels, loop)}", 4)
     if loop is None and start_pt is not None and goal_pts:
         try:
             result = planner.plan(start_pt.cell, [g.cell for g in goal_pts])

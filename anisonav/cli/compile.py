@@ -6,7 +6,7 @@ import math
 import click
 
 from . import options as opt
-from .plan import compile_raster, load_inputs
+
 
 @click.command("compile", short_help="The per-cell tensor field as a GeoTIFF.")
 @opt.raster_arg
@@ -25,11 +25,12 @@ def compile_cmd(raster, legend_path, output, dem, aux_rasters):
     With a terrain legend (per-cell orientations or eigenvalues, mixed units):
       g11, g12, g22 the weak part, s11, s12, s22 the strong part, anisotropy (3: mixed)
     """
-    legend, labels = load_inputs(raster, legend_path)
-    field = compile_raster(labels, legend, dem=dem, rasters=aux_rasters)
+    from .. import app
     from ..io.raster import write_geotiff
+    from ..query import Query, TerrainInputs
 
+    query = Query(raster, legend_path, terrain=TerrainInputs(dem, aux_rasters))
+    labels, names, bands = app.tensor_field(query, opt.notify)
     opt.progress(f"writing {output}")
-    names, bands = field.tensor_bands()
     write_geotiff(output, bands, names, like=labels, dtype="float64", nodata=math.nan)
     opt.info(f"wrote {output}: {labels.width}×{labels.height}, bands {', '.join(names)}")

@@ -7,8 +7,6 @@ import sys
 
 import click
 
-from ..model.stencils import NEIGHBOURHOODS
-
 log = logging.getLogger("anisonav")
 
 
@@ -51,21 +49,58 @@ pixel_opt = click.option(
 lonlat_opt = click.option(
     "--lonlat", is_flag=True, help="Points are WGS84 LON,LAT in degrees."
 )
-neighbourhood_opt = click.option(
-    "--neighbourhood", "--neighborhood", "-n", "neighbourhood", default="32", show_default=True,
-    type=click.Choice([str(n) for n in NEIGHBOURHOODS]),
-    help="Moves per cell: 4, 8, 16, 32 (the paper's) or 48.",
-)
-edge_cost_opt = click.option(
-    "--edge-cost", default="segment", show_default=True,
-    type=click.Choice(["segment", "origin"]),
-    help="Arc cost: line integral along the segment, or the paper's tensor-at-origin rule.",
-)
-gains_opt = click.option(
-    "--gains", default="exact", show_default=True, type=click.Choice(["exact", "clamp"]),
-    help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
-         "'clamp' sets them to zero.",
-)
+
+
+def _click_option(name, spec, default):
+    """The click option of one declared option (:mod:`anisonav.query`)."""
+    kwargs = dict(default=default, help=spec.help, metavar=spec.metavar)
+    if spec.kind == "bool":
+        kwargs.update(is_flag=True)
+        kwargs.pop("metavar")
+    elif spec.kind == "choice":
+        kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
+        kwargs.pop("metavar")
+        kwargs["default"] = str(default)
+    else:
+        kwargs.update(type=click.IntRange(spec.low, spec.high))
+        if default is not None:
+            kwargs.update(show_default=True)
+    return click.option(*spec.flags, name, **kwargs)
+
+
+def options_of(cls, *names, columns_only=False):
+    """A decorator adding the command-line options of a value class of :mod:`anisonav.query`
+    (those named, or all; ``columns_only``: those batch job files have too).  The command
+    receives them under their field names; ``cls.from_mapping(kwargs)`` builds the object."""
+    from ..query import options
+
+    declared = [(name, spec, default) for name, (spec, default) in options(cls).items()
+                if spec.flags and (not names or name in names)
+                and (spec.column or not columns_only)]
+
+    def decorate(command):
+        for name, spec, default in reversed(declared):
+            command = _click_option(name, spec, default)(command)
+        return command
+
+    return decorate
+
+
+def search_options(command):
+    """``-n/--neighbourhood``, ``--edge-cost``, ``--gains``: every option of
+    :class:`~anisonav.query.SearchOptions`."""
+    from ..query import SearchOptions
+
+    return options_of(SearchOptions)(command)
+
+
+def output_options(*names, columns_only=False):
+    """Options of :class:`~anisonav.query.OutputOptions` (those named, or all)."""
+    from ..query import OutputOptions
+
+    return options_of(OutputOptions, *names, columns_only=columns_only)
+
+
 output_opt = click.option(
     "--output", "-o", metavar="PATH", callback=_exists_dir_of,
     help="Write the GeoJSON here (atomically) instead of stdout; '-' is stdout.",
@@ -73,18 +108,6 @@ output_opt = click.option(
 png_opt = click.option(
     "--png", metavar="OVERLAY.png", callback=_exists_dir_of,
     help="Write the overlay: terrain in legend colours, path(s), start and goal(s).",
-)
-png_size_opt = click.option(
-    "--png-size", default=1600, show_default=True, type=click.IntRange(64, 20000),
-    metavar="PIXELS", help="Longest side of the overlay; larger rasters are shrunk.",
-)
-projected_opt = click.option(
-    "--projected", is_flag=True,
-    help="GeoJSON positions in the raster's CRS instead of WGS84 lon/lat.",
-)
-precision_opt = click.option(
-    "--precision", default=-1, show_default=True, type=click.IntRange(min=-1), metavar="N",
-    help="Decimal places of GeoJSON coordinates; -1: full precision.",
 )
 cost_raster_opt = click.option(
     "--cost-raster", metavar="COST.tif", callback=_exists_dir_of,
@@ -98,15 +121,6 @@ direction_raster_opt = click.option(
 plot_opt = click.option(
     "--plot", metavar="PLOT.png", callback=_exists_dir_of,
     help="Write a matplotlib figure of the cost-to-go field with contours and the path(s).",
-)
-timings_opt = click.option(
-    "--timings", is_flag=True,
-    help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties and "
-         "report it on stderr; GeoJSON then differs between runs.",
-)
-indent_opt = click.option(
-    "--indent", default=None, type=click.IntRange(min=0), metavar="N",
-    help="Indent the GeoJSON by N spaces (default: compact, one line).",
 )
 
 
@@ -164,6 +178,11 @@ def info(message: str) -> None:
     """A note on stderr with -v only."""
     if verbosity() > 0:
         click.echo(f"anisonav: {message}", err=True)
+
+
+def notify(level: str, message: str) -> None:
+    """What the application layer reports: ``'progress'`` notes and ``'info'`` details."""
+    (progress if level == "progress" else info)(message)
 
 
 def _stderr_is_tty() -> bool:

@@ -10,7 +10,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_output", "write_bytes_atomic", "write_text_atomic"]
+__all__ = ["atomic_output", "write_bytes_atomic", "write_text_atomic", "write_all"]
 
 
 @contextlib.contextmanager
@@ -87,3 +87,24 @@ def write_text_atomic(path, text: str, encoding: str = "utf-8") -> None:
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding=encoding, newline="") as fh:
             fh.write(text)
+
+
+def write_all(outputs, like) -> None:
+    """All outputs or none: each goes to a temporary name; all are renamed once all are written.
+
+    ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes) or
+    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata).
+    """
+    import math
+
+    from .raster import write_geotiff
+
+    with contextlib.ExitStack() as stack:
+        for kind, path, payload in outputs:
+            tmp = stack.enter_context(atomic_output(path))
+            if kind == "geotiff":
+                arrays, names, dtype = payload
+                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
+                              atomic=False)
+            else:
+                tmp.write_bytes(payload)

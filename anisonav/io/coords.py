@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..model.geometry import apply
+from ..model.geometry import cell_centres as _centres
 
 __all__ = [
     "MODES",
@@ -32,14 +34,6 @@ __all__ = [
 
 MODES = ("map", "pixel", "lonlat")
 WGS84 = "EPSG:4326"
-
-
-def apply(transform, x, y):
-    """``transform`` applied to ``(x, y)`` (scalars or arrays), for every affine version."""
-    try:
-        return transform @ (x, y)
-    except TypeError:  # affine < 2.4
-        return transform * (x, y)
 
 
 def parse_xy(text: str, option: str = "point") -> tuple[float, float]:
@@ -115,15 +109,14 @@ def cell_of_map(transform, x: float, y: float) -> tuple[int, int]:
 
 def cell_centre(transform, row: int, col: int) -> tuple[float, float]:
     """Map coordinates of the centre of cell ``(row, col)``."""
-    x, y = apply(transform, col + 0.5, row + 0.5)
+    x, y = _centres(transform, [row], [col])[0]
     return float(x), float(y)
 
 
 def cell_centres(transform, cells) -> np.ndarray:
     """``(N, 2)`` map coordinates of the centres of ``(N, 2)`` ``(row, col)`` cells."""
     cells = np.asarray(cells, dtype=float).reshape(-1, 2)
-    xs, ys = apply(transform, cells[:, 1] + 0.5, cells[:, 0] + 0.5)
-    return np.column_stack([np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)])
+    return _centres(transform, cells[:, 0], cells[:, 1])
 
 
 def check_inside(raster, row: int, col: int, what: str) -> None:

@@ -25,7 +25,8 @@ from affine import Affine
 from ..errors import InputError
 from .atomic import atomic_output
 
-__all__ = ["LabelRaster", "read_labels", "write_geotiff", "ungeoreferenced_transform"]
+__all__ = ["LabelRaster", "RasterBand", "read_band", "read_labels", "write_geotiff",
+           "ungeoreferenced_transform"]
 
 
 def ungeoreferenced_transform(height: int) -> Affine:
@@ -90,14 +91,24 @@ def _display(path) -> str:
     return os.fspath(path)
 
 
-def read_labels(path) -> LabelRaster:
-    """Read a single-band label raster.
+@dataclass(frozen=True, eq=False)
+class RasterBand:
+    """Band 1 of a raster as read, and its geometry (see :func:`read_band`)."""
 
-    Raises
-    ------
-    InputError
-        Missing file, not a raster, more than one band, non-integer labels; the message is one
-        line naming the file.
+    values: np.ndarray
+    transform: Affine
+    crs: object
+    nodata: object
+    dtype: str
+    has_gcps: bool
+    georeferenced: bool
+
+
+def read_band(path, what: str | None = None) -> RasterBand:
+    """Read band 1 of a raster, with the messages of the file it is (one line naming it).
+
+    ``what`` None: a label raster, which must have exactly one band; else what the raster is
+    for the messages (``"DEM"``, ``"raster 'furrows'"``), read masked at its nodata.
     """
     import rasterio
     from rasterio.errors import NotGeoreferencedWarning, RasterioError
@@ -105,20 +116,20 @@ def read_labels(path) -> LabelRaster:
     name = _display(path)
     p = Path(name)
     if not p.exists() and "://" not in name and not name.startswith("/vsi"):
-        raise InputError(f"{name}: no such file")
-    if p.is_dir():
+        raise InputError(f"{name}: no such file" + (f" (the {what})" if what else ""))
+    if what is None and p.is_dir():
         raise InputError(f"{name}: is a directory, not a raster")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             with rasterio.open(name) as src:
                 count = src.count
-                if count != 1:
+                if what is None and count != 1:
                     raise InputError(
                         f"{name}: has {count} bands; a label raster has exactly one "
                         "(extract one with `gdal_translate -b 1`)"
                     )
-                band = src.read(1)
+                band = src.read(1, masked=what is not None)
                 transform = src.transform
                 crs = src.crs
                 nodata = src.nodata
@@ -128,27 +139,44 @@ def read_labels(path) -> LabelRaster:
             raise
         except (RasterioError, OSError, ValueError) as exc:
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if what is not None:
+                raise InputError(f"{name}: cannot read the {what} ({reason})") from None
             reason = reason.replace(f"'{name}' ", "").replace(f"{name}: ", "").rstrip(".")
             raise InputError(f"{name}: not a raster GDAL can read ({reason})") from None
     not_georef = any(issubclass(w.category, NotGeoreferencedWarning) for w in caught)
-    if has_gcps and crs is None:
+    georeferenced = not (not_georef or (crs is None and transform.is_identity))
+    return RasterBand(band, transform, crs, nodata, str(dtype), has_gcps, georeferenced)
+
+
+def read_labels(path) -> LabelRaster:
+    """Read a single-band label raster.
+
+    Raises
+    ------
+    InputError
+        Missing file, not a raster, more than one band, non-integer labels; the message is one
+        line naming the file.
+    """
+    name = _display(path)
+    raw = read_band(name)
+    band, transform, crs = raw.values, raw.transform, raw.crs
+    if raw.has_gcps and crs is None:
         # GCPs but no geotransform: georeference the image first.
         raise InputError(f"{name}: georeferenced by GCPs only; warp it first (`gdalwarp`)")
-    georeferenced = not (not_georef or (crs is None and transform.is_identity))
-    if not georeferenced:
+    if not raw.georeferenced:
         transform = ungeoreferenced_transform(band.shape[0])
         crs = None
     if band.size == 0:
         raise InputError(f"{name}: has no cells")
-    labels, nodata = _as_labels(band, nodata, name)
+    labels, nodata = _as_labels(band, raw.nodata, name)
     return LabelRaster(
         labels=labels,
         transform=transform,
         crs=crs,
         nodata=nodata,
         path=name,
-        georeferenced=georeferenced,
-        dtype=str(dtype),
+        georeferenced=raw.georeferenced,
+        dtype=raw.dtype,
     )
 
 

@@ -10,7 +10,10 @@ Method choice (DESIGN §1, "Negative costs"):
    some Δ > 0, on Dinitz's bucket queue (:mod:`~anisonav.search.buckets`), else on the heap.
 3. ``m < 0``: no linear potential exists; a label-correcting search (Bellman–Ford with subtree
    disassembly) on the same reduced costs finds the optimum or a loop of negative cost, which
-   is raised as :class:`~anisonav.errors.NegativeLoopError`.
+   is raised as :class:`~anisonav.errors.NegativeLoopError` carrying the
+   :class:`~anisonav.search.results.NegativeLoop`.
+
+Paths and loops are accounted for, unit by unit, in :mod:`~anisonav.search.accounting`.
 """
 from __future__ import annotations
 
@@ -20,13 +23,12 @@ import numpy as np
 
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
-from .arcs import (
-    ORIGIN, build_arc_tables, cell_cost_per_length, cell_cost_range, kernel_arrays, variant,
-)
+from .accounting import ACCOUNT, loop_of, path_of
+from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .dijkstra import DIJKSTRA
-from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
+from .results import CostToGo, NegativeLoop, PlanResult
 
 
 class Planner:
@@ -57,9 +59,11 @@ class Planner:
         self.edge_cost = edge_cost
         self.gains = gains
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains)
-        self._arrays = kernel_arrays(field, self.tables)
-        self._dijkstra = DIJKSTRA[variant(field, self.tables)]
-        self._label_correcting = LABEL_CORRECTING[variant(field, self.tables)]
+        self.arrays = kernel_arrays(field, self.tables)
+        kind = variant(field, self.tables)
+        self._dijkstra = DIJKSTRA[kind]
+        self._label_correcting = LABEL_CORRECTING[kind]
+        self.account_kernel = ACCOUNT[kind]
         self.potential, self.margin = self._solve_potential()
         self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
         self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
@@ -118,6 +122,13 @@ class Planner:
     def method(self) -> str:
         return "dijkstra" if self.exact_dijkstra else "label-correcting"
 
+    @property
+    def uses_heuristic(self) -> bool:
+        """Whether searches towards goals run as A* (aimed at the goals).  If not, a search's
+        parents do not depend on its goals: one search may serve any goals, and the
+        cost-to-go field of the same start (see :meth:`plan_and_cost_to_go`)."""
+        return self.exact_dijkstra and self._hscale > 0
+
     # -- searches --------------------------------------------------------------------------
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
@@ -133,19 +144,19 @@ class Planner:
         if self.exact_dijkstra and ring:
             hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
             settled = BUCKETS[variant(self.field, self.tables)](
-                self._arrays, self._reduction, self._lower, width, ring, self._node(start),
+                self.arrays, self._reduction, self._lower, width, ring, self._node(start),
                 goal_nodes, hscale, jac, dist, parent)
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
             hscale = self._hscale if astar else 0.0
-            settled = self._dijkstra(self._arrays, self._reduction, self._lower,
+            settled = self._dijkstra(self.arrays, self._reduction, self._lower,
                                      self._node(start), goal_nodes, hscale, jac, dist, parent)
             method = "astar" if astar else "dijkstra"
         else:
-            u, k = self._label_correcting(self._arrays, self._reduction, self._node(start),
+            u, k = self._label_correcting(self.arrays, self._reduction, self._node(start),
                                           self._arc_tolerance(), dist, parent)
             if u != NO_LOOP:
-                raise self._loop_error(self._extract_loop(u, k, parent))
+                raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
             method = "label-correcting"
         return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled
@@ -173,22 +184,44 @@ class Planner:
         start = self.field.check_cell(start, "start")
         t0 = time.perf_counter()
         dist, parent, method, _ = self._search(start, [])
+        return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
+
+    def _cost_to_go(self, start, dist, parent, method, elapsed) -> CostToGo:
         cost = self._unreduce(dist, start)
         return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
-                        method=method, elapsed=time.perf_counter() - t0)
+                        method=method, elapsed=elapsed)
 
     def plan(self, start, goals) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search."""
-        start = self.field.check_cell(start, "start")
-        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
+        start, goals = self._check_points(start, goals)
         t0 = time.perf_counter()
         _, parent, method, settled = self._search(start, goals)
+        return self._result(start, goals, parent, method, settled, time.perf_counter() - t0)
+
+    def plan_and_cost_to_go(self, start, goals) -> tuple[PlanResult, CostToGo]:
+        """:meth:`plan` and :meth:`cost_to_go` from one start: one whole-field search serves
+        both unless the plan runs as A* (:attr:`uses_heuristic`), whose paths would then differ
+        from :meth:`plan`'s among equal-cost alternatives."""
+        if self.uses_heuristic:
+            return self.plan(start, goals), self.cost_to_go(start)
+        start, goals = self._check_points(start, goals)
+        t0 = time.perf_counter()
+        dist, parent, method, settled = self._search(start, [])
         elapsed = time.perf_counter() - t0
+        result = self._result(start, goals, parent, method, settled, elapsed)
+        return result, self._cost_to_go(start, dist, parent, method, elapsed)
+
+    def _check_points(self, start, goals):
+        start = self.field.check_cell(start, "start")
+        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
+        return start, goals
+
+    def _result(self, start, goals, parent, method, settled, elapsed) -> PlanResult:
         unreachable = [g for g in goals if g != start and parent[g] < 0]
         if unreachable:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
             raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
-        paths = [self._path(start, goal, parent) for goal in goals]
+        paths = [path_of(self, start, goal, parent) for goal in goals]
         notes = []
         if self.tables.clamp and any(p.clamped_arcs for p in paths):
             notes.append("gains clamped: negative arc costs were set to zero")
@@ -196,7 +229,7 @@ class Planner:
             paths=paths, method=method, neighbourhood=self.neighbourhood,
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
-            elapsed=elapsed, settled=settled, notes=notes,
+            elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
         )
 
     def find_negative_loop(self, start=None):
@@ -207,112 +240,15 @@ class Planner:
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
         node = -1 if start is None else self._node(self.field.check_cell(start, "start"))
-        u, k = self._label_correcting(self._arrays, self._reduction, node,
+        u, k = self._label_correcting(self.arrays, self._reduction, node,
                                       self._arc_tolerance(), dist, parent)
-        return None if u == NO_LOOP else self._extract_loop(u, k, parent)
+        return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
-    # -- accounting ------------------------------------------------------------------------
-    def _trace(self, start, goal, parent):
-        cells = [goal]
-        offsets = self.tables.offsets
-        while cells[-1] != start:
-            r, c = cells[-1]
-            k = parent[r, c]
-            cells.append((r - int(offsets[k, 1]), c - int(offsets[k, 0])))
-        return cells[::-1]
 
-    def _cell_arc_cost(self, row, col, klass, k, length):
-        """Cost of offset k's whole arc if it ran inside cell (row, col) only."""
-        coefficients = self.field.coefficients
-        if coefficients is None:
-            return float(self.tables.cost[klass, int(self.field.unit_index[row, col]), k])
-        ux, uy = self.tables.ground[klass, k] / length
-        return length * cell_cost_per_length(coefficients, row, col, ux, uy)
-
-    def _arc_shares(self, row, col, k):
-        """[(unit, length, cost)] of one arc, before any clamping."""
-        t = self.tables
-        klass = self.field.row_class[row]
-        length = float(np.hypot(*t.ground[klass, k]))
-        if t.rule == ORIGIN:
-            cells = [(row, col, 1.0)]
-        else:
-            cells = [(row + t.seg_drow[s], col + t.seg_dcol[s], t.seg_frac[s])
-                     for s in range(t.seg_ptr[k], t.seg_ptr[k + 1])]
-        return [(int(self.field.unit_index[r, c]), f * length,
-                 f * self._cell_arc_cost(r, c, klass, k, length)) for r, c, f in cells]
-
-    def _account(self, cells):
-        index = {tuple(o): k for k, o in enumerate(self.tables.offsets.tolist())}
-        lengths = np.zeros(len(self.field.names))
-        costs = np.zeros(len(self.field.names))
-        clamped_gain, clamped_arcs = 0.0, 0
-        for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:]):
-            shares = self._arc_shares(r0, c0, index[(c1 - c0, r1 - r0)])
-            arc_total = sum(cost for _, _, cost in shares)
-            for unit, length, cost in shares:
-                lengths[unit] += length
-                costs[unit] += cost
-            if self.tables.clamp and arc_total < 0:
-                clamped_gain -= arc_total
-                clamped_arcs += 1
-        return lengths, costs, clamped_gain, clamped_arcs
-
-    def _path(self, start, goal, parent) -> Path:
-        cells = self._trace(start, goal, parent)
-        lengths, costs, clamped_gain, clamped_arcs = self._account(cells)
-        per_unit = {self.field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
-                    for u in np.nonzero(lengths > 0)[0]}
-        arr = np.array(cells, dtype=np.int64).reshape(-1, 2)
-        elevation = 0.0
-        if self.field.descent_gain:
-            heights = self.field.heights
-            elevation = float(self.field.descent_gain * (heights[goal] - heights[start]))
-        return Path(
-            start=start, goal=goal, cells=arr, xy=self.field.cell_xy(arr[:, 0], arr[:, 1]),
-            cost=float(costs.sum() + clamped_gain + elevation), length=float(lengths.sum()),
-            per_unit=per_unit, clamped_gain=clamped_gain, clamped_arcs=clamped_arcs,
-            elevation_cost=elevation,
-        )
-
-    def _extract_loop(self, u, k, parent) -> NegativeLoop:
-        cols = self.field.shape[1]
-        offsets = self.tables.offsets
-        flat_parent = parent.reshape(-1)
-        head = (u // cols + int(offsets[k, 1])) * cols + u % cols + int(offsets[k, 0])
-        nodes = [u]
-        while nodes[-1] != head:
-            p = int(flat_parent[nodes[-1]])
-            x = nodes[-1]
-            nodes.append((x // cols - int(offsets[p, 1])) * cols + x % cols - int(offsets[p, 0]))
-        nodes = nodes[::-1]  # head ... u, then the arc u -> head closes it
-        cells = [(n // cols, n % cols) for n in nodes]
-        closed = cells + [cells[0]]
-        total = 0.0
-        for (r0, c0), (r1, c1) in zip(closed[:-1], closed[1:]):
-            shares = self._arc_shares(r0, c0, self._offset_index(c1 - c0, r1 - r0))
-            arc = sum(cost for _, _, cost in shares)
-            total += max(arc, 0.0) if self.tables.clamp else arc
-        units = []
-        for r, c in cells:
-            name = self.field.names[int(self.field.unit_index[r, c])]
-            if name not in units:
-                units.append(name)
-        arr = np.array(cells, dtype=np.int64)
-        return NegativeLoop(cells=arr, xy=self.field.cell_xy(arr[:, 0], arr[:, 1]),
-                            units=units, cost=float(total))
-
-    def _offset_index(self, dcol, drow) -> int:
-        hits = np.nonzero((self.tables.offsets[:, 0] == dcol) & (self.tables.offsets[:, 1] == drow))[0]
-        return int(hits[0])
-
-    def _loop_error(self, loop: NegativeLoop) -> NegativeLoopError:
-        return NegativeLoopError(
-            f"the map holds {loop.describe()}: no least-cost path exists "
-            "(use --gains clamp to plan with gains set to zero)",
-            cells=[tuple(c) for c in loop.cells.tolist()], xy=[tuple(p) for p in loop.xy.tolist()],
-            units=loop.units, cost=loop.cost,
-        )
+def _loop_error(loop: NegativeLoop) -> NegativeLoopError:
+    return NegativeLoopError(
+        f"the map holds {loop.describe()}: no least-cost path exists (gains='clamp' plans "
+        "with negative arc costs set to zero)", loop)
 
 
 def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact"):

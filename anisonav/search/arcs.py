@@ -20,11 +20,8 @@ import numpy as np
 from numba import njit
 
 from ..model.stencils import segment_cells, stencil
-from ..model.tensors import STRONG, WEAK, ISOTROPIC, cost_per_length
-
-SEGMENT, ORIGIN = 0, 1
-EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
-GAINS_POLICIES = ("exact", "clamp")
+from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
+from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
 
@@ -147,40 +144,27 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
     return weak + strong
 
 
-# Four specialised arc-cost functions, one per (rule, per-unit table | per-cell coefficients).
-# Each search kernel is compiled once per variant (see ``variants``) so that the innermost loop
-# has no run-time branching, and each variant is a plain top-level function that numba caches.
+# Each arc-cost rule is written once (``segment_rule``, ``origin_rule``), for both ways of
+# pricing a cell (the per-unit table, or per-cell coefficients) and for both uses: a search
+# wants the arc's cost; accounting (:mod:`anisonav.search.accounting`) also wants the ground
+# length and cost each piece of the arc spends in its unit, added to ``shares``.  The flags are
+# constants at every call site, so the compiled code of each use has no run-time branching on
+# them; the four specialised arc-cost functions below bind them for the searches, and each
+# search kernel is compiled once per variant, as a plain top-level function that numba caches.
 # They take ``arrays`` (the tuple :func:`kernel_arrays` returns) and assume the arc's head is
 # inside the raster.
 
 @njit(cache=True, nogil=True, inline="always")
-def _segment_table_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
-    klass = row_class[row]
-    w = 0.0
-    for s in range(seg_ptr[k], seg_ptr[k + 1]):
-        unit = unit_index[row + seg_drow[s], col + seg_dcol[s]]
-        if not passable[unit]:
-            return np.inf
-        w += seg_frac[s] * cost[klass, unit, k]
-    return 0.0 if clamp and w < 0.0 else w
+def segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow, seg_frac,
+                 coefficients, ground, row, col, k, per_cell, accounting, shares):
+    """The ``segment`` rule: the line integral over the cells the segment crosses, each weighted
+    by the fraction of the segment inside it; +inf if it crosses an impassable cell.  Before
+    clamping.  ``accounting``: add each piece's ground length and cost to ``shares[2 * unit]``
+    and ``shares[2 * unit + 1]`` ((2U,) float64; a search passes ``seg_frac``, untouched).
 
-
-@njit(cache=True, nogil=True, inline="always")
-def _origin_table_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
-    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
-        return np.inf
-    w = cost[row_class[row], unit_index[row, col], k]
-    return 0.0 if clamp and w < 0.0 else w
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _segment_cell_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+    The arrays come one by one, not as the ``arrays`` tuple: numba's inlining of a function
+    that unpacks a tuple of arrays costs reference counting on every call.
+    """
     klass = row_class[row]
     gx, gy = ground[klass, k, 0], ground[klass, k, 1]
     length = np.sqrt(gx * gx + gy * gy)
@@ -188,23 +172,77 @@ def _segment_cell_cost(arrays, row, col, k):
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
         r = row + seg_drow[s]
         c = col + seg_dcol[s]
-        if not passable[unit_index[r, c]]:
+        unit = unit_index[r, c]
+        if not passable[unit]:
             return np.inf
-        w += seg_frac[s] * cell_cost_per_length(coefficients, r, c, gx / length, gy / length)
-    w *= length
+        if per_cell:  # per metre: the whole sum is scaled by the length below
+            part = seg_frac[s] * cell_cost_per_length(coefficients, r, c, gx / length,
+                                                      gy / length)
+        else:  # the table holds whole-arc costs
+            part = seg_frac[s] * cost[klass, unit, k]
+        if accounting:
+            shares[2 * unit] += seg_frac[s] * length
+            shares[2 * unit + 1] += part * length if per_cell else part
+        w += part
+    return w * length if per_cell else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row, col, k,
+                per_cell, accounting, shares):
+    """The paper's ``origin`` rule: the whole arc at the cost of the cell it starts from; +inf
+    if it ends in an impassable cell.  Before clamping; ``accounting`` as for
+    :func:`segment_rule`."""
+    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
+        return np.inf
+    klass = row_class[row]
+    unit = unit_index[row, col]
+    if per_cell:
+        gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+        length = np.sqrt(gx * gx + gy * gy)
+        w = length * cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+    else:
+        w = cost[klass, unit, k]
+    if accounting:
+        gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+        shares[2 * unit] += np.sqrt(gx * gx + gy * gy)
+        shares[2 * unit + 1] += w
+    return w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _origin_cell_cost(arrays, row, col, k):
+def origin_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
         clamp, coefficients, ground = arrays
-    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
-        return np.inf
-    klass = row_class[row]
-    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
-    length = np.sqrt(gx * gx + gy * gy)
-    w = length * cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return 0.0 if clamp and w < 0.0 else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return 0.0 if clamp and w < 0.0 else w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
 
 

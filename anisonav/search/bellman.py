@@ -17,8 +17,8 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost, arc_head,
+    ORIGIN, SEGMENT, origin_cell_cost, origin_table_cost, segment_cell_cost,
+    segment_table_cost, arc_head,
 )
 
 
@@ -124,22 +124,22 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
 
 @njit(cache=True, nogil=True)
 def _lc_segment_table(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(_segment_table_cost, arrays, potential, start, tolerance, dist, parent)
+    return _label_correcting(segment_table_cost, arrays, potential, start, tolerance, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _lc_origin_table(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(_origin_table_cost, arrays, potential, start, tolerance, dist, parent)
+    return _label_correcting(origin_table_cost, arrays, potential, start, tolerance, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _lc_segment_cell(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(_segment_cell_cost, arrays, potential, start, tolerance, dist, parent)
+    return _label_correcting(segment_cell_cost, arrays, potential, start, tolerance, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _lc_origin_cell(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(_origin_cell_cost, arrays, potential, start, tolerance, dist, parent)
+    return _label_correcting(origin_cell_cost, arrays, potential, start, tolerance, dist, parent)
 
 
 #: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.

@@ -15,8 +15,8 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost, arc_head, reduced_cost,
+    ORIGIN, SEGMENT, origin_cell_cost, origin_table_cost, segment_cell_cost,
+    segment_table_cost, arc_head, reduced_cost,
 )
 from .dijkstra import goal_positions, goals_left, heuristic
 
@@ -116,28 +116,28 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
 @njit(cache=True, nogil=True)
 def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
                   parent):
-    return _bucket_search(_segment_table_cost, arrays, potential, lower, width, ring, start, goals,
+    return _bucket_search(segment_table_cost, arrays, potential, lower, width, ring, start, goals,
                           hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
                   parent):
-    return _bucket_search(_origin_table_cost, arrays, potential, lower, width, ring, start, goals,
+    return _bucket_search(origin_table_cost, arrays, potential, lower, width, ring, start, goals,
                           hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
                   parent):
-    return _bucket_search(_segment_cell_cost, arrays, potential, lower, width, ring, start, goals,
+    return _bucket_search(segment_cell_cost, arrays, potential, lower, width, ring, start, goals,
                           hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
                   parent):
-    return _bucket_search(_origin_cell_cost, arrays, potential, lower, width, ring, start, goals,
+    return _bucket_search(origin_cell_cost, arrays, potential, lower, width, ring, start, goals,
                           hscale, jac, dist, parent)
 
 

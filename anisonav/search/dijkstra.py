@@ -14,8 +14,8 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost, arc_head, reduced_cost,
+    ORIGIN, SEGMENT, origin_cell_cost, origin_table_cost, segment_cell_cost,
+    segment_table_cost, arc_head, reduced_cost,
 )
 
 
@@ -172,25 +172,25 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
 
 @njit(cache=True, nogil=True)
 def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(_segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+    return _dijkstra(segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
                      dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(_origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+    return _dijkstra(origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
                      dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(_segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+    return _dijkstra(segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
                      dist, parent)
 
 
 @njit(cache=True, nogil=True)
 def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(_origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+    return _dijkstra(origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
                      dist, parent)
 
 

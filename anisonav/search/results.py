@@ -57,7 +57,8 @@ class PlanResult:
     """Paths from one start to one or more goals, and how they were found.
 
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
-    ``potential`` is not None) or ``'label-correcting'``.
+    ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
+    was aimed at the goals (A*): if not, its paths do not depend on which goals it was given.
     """
 
     paths: list
@@ -69,6 +70,7 @@ class PlanResult:
     elapsed: float
     settled: int = 0
     notes: list = dataclass_field(default_factory=list)
+    heuristic: bool = False
 
 
 @dataclass(frozen=True, eq=False)

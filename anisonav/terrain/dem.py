@@ -11,7 +11,7 @@ weighting the edge-adjacent ones twice::
 the cell's row, ``(east, north) = J @ (dcol, drow)``, the elevation change of a pixel step is
 ``∇z_ground · J d``, so ``(∂z/∂col, ∂z/∂row) = Jᵀ ∇z_ground`` and ``∇z_ground = J⁻ᵀ (∂z/∂col,
 ∂z/∂row)``: non-square, rotated and sheared pixels are exact, and geographic rasters use each
-row's metres per degree (:func:`anisonav.io.ground.row_jacobians`).
+row's metres per degree (:func:`anisonav.model.geometry.row_jacobians`).
 
 Edges: the raster is extended by one cell with linear extrapolation (``2·z_edge − z_inner``,
 as GDAL's ``-compute_edges``), so that planes keep their exact gradient up to the border; a
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io.ground import row_jacobians
+from ..model.geometry import row_jacobians
 
 
 def _extend(z: np.ndarray) -> np.ndarray:

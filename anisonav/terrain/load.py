@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import os
-import warnings
 
 import numpy as np
 
@@ -89,24 +88,12 @@ def read_on_grid(path, like, what: str) -> np.ndarray:
     what : str
         What the raster is, for the messages (``"DEM"``, ``"raster 'furrows'"``).
     """
-    import rasterio
-    from rasterio.errors import NotGeoreferencedWarning, RasterioError
+    from ..io.raster import read_band
 
-    if not os.path.exists(path) and "://" not in path and not path.startswith("/vsi"):
-        raise InputError(f"{path}: no such file (the {what})")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            with rasterio.open(path) as src:
-                band = src.read(1, masked=True)
-                transform, crs = src.transform, src.crs
-        except (RasterioError, OSError, ValueError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise InputError(f"{path}: cannot read the {what} ({reason})") from None
-    values = np.ma.filled(band.astype(float), np.nan)
-    georeferenced = not (any(issubclass(w.category, NotGeoreferencedWarning) for w in caught)
-                         or (crs is None and transform.is_identity))
-    _check_grid(path, what, values.shape, transform if georeferenced else None, crs, like)
+    band = read_band(path, what)
+    values = np.ma.filled(band.values.astype(float), np.nan)
+    transform = band.transform if band.georeferenced else None
+    _check_grid(path, what, values.shape, transform, band.crs, like)
     return values
 
 

@@ -1,0 +1,33 @@
+"""What the user is told about a negative loop: where it is, and the way out."""
+from __future__ import annotations
+
+__all__ = ["loop_message"]
+
+
+def loop_message(raster, loop) -> str:
+    """Where a negative loop is: cost, units, cells, map (and lon/lat) coordinates, the way out.
+
+    ``loop``: a :class:`~anisonav.search.results.NegativeLoop`; ``raster``: the
+    :class:`~anisonav.io.raster.LabelRaster` (for lon/lat), or None.
+    """
+    cells = [tuple(int(v) for v in c) for c in loop.cells]
+    parts = [f"the map holds a closed loop of negative cost {loop.cost:.6g}"]
+    if loop.units:
+        parts.append(f"through {', '.join(loop.units)}")
+    if cells:
+        rows = [r for r, _ in cells]
+        cols = [c for _, c in cells]
+        shown = " → ".join(f"{c},{r}" for r, c in cells[:6]) + (" → …" if len(cells) > 6 else "")
+        parts.append(f"over {len(cells)} cells (COL,ROW {shown}; cols {min(cols)}–{max(cols)}, "
+                     f"rows {min(rows)}–{max(rows)})")
+        if len(loop.xy):
+            x, y = (float(v) for v in loop.xy[0])
+            where = f"at x={x:.10g} y={y:.10g}"
+            if raster is not None and raster.crs is not None:
+                from ..io.coords import map_to_lonlat
+
+                lon, lat = map_to_lonlat(raster.crs, [x], [y])
+                where += f" (lon {lon[0]:.6f}, lat {lat[0]:.6f})"
+            parts.append(f"starting {where}")
+    return (" ".join(parts) + ": gains there are unbounded, so no least-cost path exists; "
+            "use --gains clamp to plan with negative arc costs set to zero")

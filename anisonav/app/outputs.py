@@ -1,0 +1,122 @@
+"""An outcome's outputs, as bytes or arrays, and writing them all or none.
+
+Everything is computed before anything is written: a failure leaves no partial output.
+"""
+from __future__ import annotations
+
+import threading
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png",
+           "direction_bands", "RENDER_LOCK"]
+
+#: Matplotlib is not thread-safe (Dask workers may run tasks in threads): one picture at a time.
+RENDER_LOCK = threading.Lock()
+
+
+class Output(NamedTuple):
+    """One output file: ``kind`` ``'bytes'`` (``payload``: bytes) or ``'geotiff'``
+    (``payload``: ``(arrays, band names, dtype)`` on the raster's grid)."""
+
+    kind: str
+    path: str
+    payload: object
+
+
+def _silent(level, message):
+    return None
+
+
+def geojson_text(outcome) -> str:
+    """The GeoJSON FeatureCollection of an outcome's paths, serialised, with a final newline."""
+    from ..io.geojson import dumps, paths_collection
+
+    query = outcome.query
+    out = query.output
+    collection = paths_collection(
+        outcome.result, outcome.raster, outcome.start, outcome.goals,
+        neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
+        gains=query.search.gains, projected=out.projected, precision=out.precision,
+        timings=out.timings)
+    return dumps(collection, indent=out.indent) + "\n"
+
+
+def overlay_png(outcome) -> bytes:
+    """The overlay PNG of an outcome: terrain, path(s) or the negative loop, start, goal(s)."""
+    from ..render import render_overlay
+
+    raster = outcome.raster
+    extra = {}
+    paths = ()
+    if outcome.loop is not None:
+        extra = dict(loop=outcome.loop, title="negative-cost loop: no least-cost path")
+    else:
+        paths = outcome.result.paths
+    with RENDER_LOCK:
+        return render_overlay(raster.labels, outcome.legend, paths, [outcome.start.cell],
+                              [g.cell for g in outcome.goals], nodata=raster.nodata,
+                              max_size=outcome.query.output.png_size, **extra)
+
+
+def loop_png(outcome) -> bytes:
+    """The overlay PNG of an outcome whose map holds a negative loop (see :func:`overlay_png`)."""
+    return overlay_png(outcome)
+
+
+def direction_bands(field, ctg):
+    """Back-direction bands: azimuth (° clockwise from grid north) and the pixel step back."""
+    d = np.asarray(ctg.direction)
+    valid = d >= 0
+    offsets = np.asarray(ctg.offsets, dtype=float)
+    k = np.where(valid, d, 0).astype(np.int64)
+    back_dcol = np.where(valid, -offsets[k, 0], np.nan) + 0.0  # no -0.0
+    back_drow = np.where(valid, -offsets[k, 1], np.nan) + 0.0
+    jac = np.asarray(field.jacobians)[np.asarray(field.row_class)]  # (rows, 2, 2)
+    east = jac[:, None, 0, 0] * back_dcol + jac[:, None, 0, 1] * back_drow
+    north = jac[:, None, 1, 0] * back_dcol + jac[:, None, 1, 1] * back_drow
+    azimuth = np.where(valid, np.degrees(np.arctan2(east, north)) % 360.0, np.nan)
+    return [azimuth, back_dcol, back_drow], ["back_azimuth", "back_dcol", "back_drow"]
+
+
+def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
+    """The :class:`Output` s an outcome's query asks for, in the order they are written.
+
+    A negative loop has only its overlay (showing where the loop is).  ``direction_bands``
+    encodes the back-directions (:func:`direction_bands` by default).
+    """
+    say = notify or _silent
+    out = outcome.query.output
+    if outcome.loop is not None:
+        return [Output("bytes", out.png, overlay_png(outcome))] if out.png else []
+    items = []
+    ctg = outcome.cost_to_go
+    if out.cost_raster:
+        cost = np.where(np.isfinite(ctg.cost), ctg.cost, np.nan)
+        items.append(Output("geotiff", out.cost_raster, ([cost], ["cost"], "float64")))
+    if out.direction_raster:
+        bands, names = direction_bands(outcome.field, ctg)
+        items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
+    if out.plot:
+        from ..render import render_cost_plot
+
+        with RENDER_LOCK:
+            items.append(Output("bytes", out.plot, render_cost_plot(
+                ctg.cost, outcome.result.paths, [outcome.start.cell],
+                [g.cell for g in outcome.goals], transform=outcome.raster.transform,
+                units_label="cost from the start")))
+    if out.png:
+        say("progress", "rendering the overlay")
+        items.append(Output("bytes", out.png, overlay_png(outcome)))
+    if out.geojson and out.geojson != "-":
+        items.append(Output("bytes", out.geojson, geojson_text(outcome).encode("utf-8")))
+    return items
+
+
+def write(items, like) -> None:
+    """All outputs or none (see :func:`anisonav.io.atomic.write_all`); ``like``: the raster
+    whose grid GeoTIFF outputs are on."""
+    from ..io.atomic import write_all
+
+    write_all(items, like)

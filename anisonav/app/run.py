@@ -1,0 +1,134 @@
+"""Running a query: its inputs prepared, its points checked, one search, an outcome."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import NegativeLoopError
+from .inputs import check_passable, compile_raster, load_inputs, locate_points
+from .messages import loop_message
+
+__all__ = ["Prepared", "Outcome", "prepare", "locate", "search", "plan", "tensor_field"]
+
+
+def _silent(level, message):
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """A raster's legend, raster and field, and the ``Planner`` of one set of search options."""
+
+    legend: object
+    raster: object
+    field: object
+    planner: object
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """What a query came to: paths, or the negative loop that prevents them.
+
+    Attributes
+    ----------
+    query : anisonav.query.Query
+    legend, raster, field :
+        Its inputs.
+    start, goals : anisonav.io.coords.Point
+        Its points, located.
+    result : anisonav.search.results.PlanResult or None
+        The paths (None when the map holds a negative loop).
+    loop : anisonav.search.results.NegativeLoop or None
+    cost_to_go : anisonav.search.results.CostToGo or None
+        When an output needs it.
+    """
+
+    query: object
+    legend: object
+    raster: object
+    field: object
+    start: object
+    goals: list
+    result: object = None
+    loop: object = None
+    cost_to_go: object = None
+
+    @property
+    def error(self) -> NegativeLoopError | None:
+        """The error a negative loop is reported as (exit 4), or None."""
+        if self.loop is None:
+            return None
+        return NegativeLoopError(loop_message(self.raster, self.loop), self.loop)
+
+
+def prepare(query, notify=None, base=None) -> Prepared:
+    """Read and compile a query's inputs and prepare its graph (``base``: the legend, raster
+    and field, if already at hand)."""
+    from ..search.api import Planner
+
+    say = notify or _silent
+    if base is None:
+        legend, raster = load_inputs(query.raster, query.legend)
+        base = legend, raster, compile_raster(raster, legend, query.terrain)
+    legend, raster, field = base
+    planner = Planner(field, **query.search.planner_kwargs())
+    say("info", f"method: {planner.method} (potential margin {planner.margin:.6g} per metre)")
+    return Prepared(legend, raster, field, planner)
+
+
+def locate(prepared, points):
+    """A query's points on a prepared raster: inside it and in passable cells."""
+    start, goals = locate_points(prepared.raster, points)
+    for point in (start, *goals):
+        check_passable(prepared.field, point)
+    return start, goals
+
+
+def search(query, prepared, start, goals) -> Outcome:
+    """One search from ``start`` to ``goals`` (and the cost-to-go field if an output needs it:
+    the same search when the method allows)."""
+    planner = prepared.planner
+    cells = [g.cell for g in goals]
+    ctg = None
+    try:
+        if query.output.wants_cost_to_go:
+            result, ctg = planner.plan_and_cost_to_go(start.cell, cells)
+        else:
+            result = planner.plan(start.cell, cells)
+    except NegativeLoopError as err:
+        return Outcome(query, prepared.legend, prepared.raster, prepared.field, start, goals,
+                       loop=err.loop)
+    return Outcome(query, prepared.legend, prepared.raster, prepared.field, start, goals,
+                   result=result, cost_to_go=ctg)
+
+
+def plan(query, notify=None) -> Outcome:
+    """Run a query: read the legend and raster, locate the points, compile the field, prepare
+    the graph and search.
+
+    ``notify(level, message)``, if given, hears of the progress (``'progress'``) and of details
+    (``'info'``).  Bad inputs raise :class:`~anisonav.errors.InputError`, an unreachable goal
+    :class:`~anisonav.errors.UnreachableError`; a negative loop is an outcome (its ``error``).
+    """
+    say = notify or _silent
+    say("progress", "reading the legend and the raster")
+    legend, raster = load_inputs(query.raster, query.legend)
+    say("info", f"{raster.path}: {raster.describe()}")
+    start, goals = locate_points(raster, query.points)  # before compiling: a typo fails fast
+    field = compile_raster(raster, legend, query.terrain)
+    for point in (start, *goals):
+        check_passable(field, point)
+    say("progress", f"preparing the {query.search.neighbourhood}-neighbour graph")
+    prepared = prepare(query, say, base=(legend, raster, field))
+    what = ", with the cost-to-go field" if query.output.wants_cost_to_go else ""
+    say("progress", f"searching {field.shape[1]}×{field.shape[0]} cells "
+                    f"({prepared.planner.method}{what})")
+    return search(query, prepared, start, goals)
+
+
+def tensor_field(query, notify=None):
+    """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster."""
+    legend, raster = load_inputs(query.raster, query.legend)
+    (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
+    field = compile_raster(raster, legend, query.terrain)
+    names, bands = field.tensor_bands()
+    return raster, names, bands

@@ -1,0 +1,100 @@
+"""Ground geometry: cell centres, and how a pixel offset becomes a ground vector in metres.
+
+For a projected CRS the affine transform's linear part ``[[a, b], [d, e]]`` maps ``(dcol, drow)``
+to ``(east, north)`` in CRS units (scaled to metres).  For a geographic CRS the same part gives
+degrees, turned into metres with the local scale of each row's latitude on the WGS84 ellipsoid.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["apply", "cell_centres", "metres_per_degree", "row_jacobians", "is_uniform"]
+
+_WGS84_A = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
+
+
+def apply(transform, x, y):
+    """``transform`` applied to ``(x, y)`` (scalars or arrays), for every affine version."""
+    try:
+        return transform @ (x, y)
+    except TypeError:  # affine < 2.4
+        return transform * (x, y)
+
+
+def cell_centres(transform, rows, cols) -> np.ndarray:
+    """``(N, 2)`` map coordinates of the centres of cells ``(rows[i], cols[i])``; pixel
+    coordinates ``(col + ½, row + ½)`` when ``transform`` is None (an array with no geometry).
+
+    Examples
+    --------
+    >>> from affine import Affine
+    >>> cell_centres(Affine(10, 0, 500000, 0, -10, 5000000), [0, 2], [0, 1]).tolist()
+    [[500005.0, 4999995.0], [500015.0, 4999975.0]]
+    """
+    rows = np.asarray(rows, dtype=float) + 0.5
+    cols = np.asarray(cols, dtype=float) + 0.5
+    if transform is None:
+        return np.stack([cols, rows], axis=-1)
+    x, y = apply(transform, cols, rows)
+    return np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
+
+
+def metres_per_degree(latitude_deg):
+    """Metres per degree of ``(longitude, latitude)`` at a latitude, on the WGS84 ellipsoid.
+
+    Examples
+    --------
+    >>> [round(float(v)) for v in metres_per_degree(0.0)]
+    [111319, 110574]
+    """
+    phi = np.deg2rad(latitude_deg)
+    w = np.sqrt(1.0 - _WGS84_E2 * np.sin(phi) ** 2)
+    per_lon = np.pi / 180.0 * _WGS84_A * np.cos(phi) / w
+    per_lat = np.pi / 180.0 * _WGS84_A * (1.0 - _WGS84_E2) / w**3
+    return per_lon, per_lat
+
+
+def _linear_part(transform) -> np.ndarray:
+    return np.array([[transform.a, transform.b], [transform.d, transform.e]], dtype=float)
+
+
+def row_jacobians(transform, crs, height: int, width: int):
+    """Ground Jacobians, ``(east, north) = J @ (dcol, drow)``, and the row → Jacobian map.
+
+    Parameters
+    ----------
+    transform : affine.Affine or None
+        Pixel → map transform; None for an ungeoreferenced raster (north-up, unit pixels).
+    crs : rasterio.crs.CRS or None
+    height, width : int
+        Raster size, used for the latitude of each row of a geographic raster.
+
+    Returns
+    -------
+    jacobians : (C, 2, 2) float64
+        One Jacobian for a projected raster; one per row for a geographic one.
+    row_class : (height,) int32
+        Index into ``jacobians`` of each row.
+    """
+    if transform is None:
+        return np.array([[[1.0, 0.0], [0.0, -1.0]]]), np.zeros(height, dtype=np.int32)
+    linear = _linear_part(transform)
+    if crs is None or not crs.is_geographic:
+        scale = 1.0
+        if crs is not None and crs.is_projected:
+            scale = float(crs.linear_units_factor[1])
+        return (linear * scale)[None], np.zeros(height, dtype=np.int32)
+    # Latitude of each row at the raster's central column.
+    rows = np.arange(height) + 0.5
+    _, lat = transform @ (np.full(height, width / 2.0), rows)
+    per_lon, per_lat = metres_per_degree(np.asarray(lat))
+    scale = np.zeros((height, 2, 2))
+    scale[:, 0, 0] = per_lon
+    scale[:, 1, 1] = per_lat
+    return scale @ linear, np.arange(height, dtype=np.int32)
+
+
+def is_uniform(jacobians) -> bool:
+    """True when every row shares one ground Jacobian (projected or ungeoreferenced rasters)."""
+    return len(jacobians) == 1

@@ -1,0 +1,305 @@
+"""A planning query as frozen value objects, validated and defaulted once.
+
+A :class:`Query` is what one ``anisonav plan`` call asks: a raster, a legend, the terrain
+inputs, the points and how to read them, the search options and the output options.  The
+command line, the batch job rows and keyword arguments all build the same objects, and every
+option is declared once, here, with its default, its choices and its help:
+
+* the command line's options come from these declarations (:func:`anisonav.cli.options.options_of`);
+* so do the batch job file's columns (:data:`anisonav.batch.jobs.COLUMNS`) and the keyword
+  arguments of :func:`anisonav.batch`;
+* the choices themselves come from the layers that own them (the search's rules and policies,
+  :mod:`anisonav.search.choices`; the point modes, :mod:`anisonav.io.coords`).
+
+Adding an option is one line: a field with :func:`option` in the right class.
+
+Examples
+--------
+>>> SearchOptions(neighbourhood="8").neighbourhood
+8
+>>> SearchOptions(gains="maybe")
+Traceback (most recent call last):
+...
+anisonav.errors.InputError: gains 'maybe': expected one of exact, clamp
+>>> OutputOptions.from_mapping({"precision": "3"}).precision
+3
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from .errors import InputError
+from .io.coords import MODES
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS
+
+__all__ = [
+    "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
+    "Query", "GroupKey",
+]
+
+_TRUE = ("1", "true", "yes", "y", "on")
+_FALSE = ("0", "false", "no", "n", "off")
+
+
+@dataclass(frozen=True)
+class Option:
+    """How one option is read, checked and offered (command line, job column, keyword).
+
+    Attributes
+    ----------
+    kind : {'choice', 'int', 'bool'}
+    choices : tuple
+        For ``'choice'``: the allowed values (after ``cast``).
+    cast : type
+        For ``'choice'``: how a text (a job column, a command-line choice) becomes a value.
+    low, high : int or None
+        For ``'int'``: the bounds, inclusive.
+    flags : tuple of str
+        The command-line spellings (``()``: no command-line option).
+    help, metavar : str
+        The command line's help text and metavar.
+    column : bool
+        Whether batch job files have a column (and :func:`anisonav.batch` a keyword) for it.
+    """
+
+    kind: str
+    choices: tuple = ()
+    cast: type = str
+    low: int | None = None
+    high: int | None = None
+    flags: tuple = ()
+    help: str = ""
+    metavar: str | None = None
+    column: bool = True
+
+    def parse(self, name: str, value):
+        """``value`` checked (and converted from text); :class:`InputError` naming ``name``."""
+        if self.kind == "choice":
+            return self._choice(name, value)
+        if self.kind == "int":
+            return self._integer(name, value)
+        return self._boolean(name, value)
+
+    def _choice(self, name, value):
+        try:
+            parsed = self.cast(value.strip() if isinstance(value, str) else value)
+        except (TypeError, ValueError):
+            parsed = None
+        if isinstance(value, bool) or parsed not in self.choices:
+            raise InputError(f"{name} {value!r}: expected one of "
+                             f"{', '.join(str(c) for c in self.choices)}")
+        return parsed
+
+    def _integer(self, name, value):
+        try:
+            if isinstance(value, bool) or (isinstance(value, float) and value != int(value)):
+                raise ValueError
+            number = int(str(value).strip()) if not isinstance(value, (int, float)) else int(value)
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"{name} {value!r}: expected a whole number") from None
+        if (self.low is not None and number < self.low) or (
+                self.high is not None and number > self.high):
+            bounds = f"≥ {self.low}" if self.high is None else f"in {self.low}..{self.high}"
+            raise InputError(f"{name} {value!r}: expected a number {bounds}")
+        return number
+
+    def _boolean(self, name, value):
+        if isinstance(value, bool):
+            return value
+        text = str(value).strip().lower()
+        if text in _TRUE:
+            return True
+        if text in _FALSE:
+            return False
+        raise InputError(f"{name} {value!r}: expected true or false")
+
+
+def option(default, kind: str, **spec):
+    """A dataclass field with an :class:`Option` (its default ``default``)."""
+    return field(default=default, metadata={"option": Option(kind, **spec)})
+
+
+def options(cls) -> dict:
+    """``{name: (Option, default)}`` of a value class's declared options, in field order."""
+    return {f.name: (f.metadata["option"], f.default) for f in dataclasses.fields(cls)
+            if "option" in f.metadata}
+
+
+class _Validated:
+    """Checks and converts every declared option once, when the object is made."""
+
+    def __post_init__(self):
+        for name, (spec, default) in options(type(self)).items():
+            value = getattr(self, name)
+            if value is None and default is None:
+                continue
+            object.__setattr__(self, name, spec.parse(name, value))
+
+    @classmethod
+    def from_mapping(cls, values, defaults=None, **fixed):
+        """The object of the declared options found in ``values`` (a job row, keyword
+        arguments, click's parameters; a None value counts as absent), the others taken from
+        ``defaults`` (an object of the class) or the declared defaults; ``fixed``: the fields
+        without an option."""
+        given = {}
+        for name in options(cls):
+            value = values.get(name)
+            if value is not None:
+                given[name] = value
+            elif defaults is not None:
+                given[name] = getattr(defaults, name)
+        return cls(**given, **fixed)
+
+    def replace(self, **changes):
+        """A copy with some fields changed (and checked)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Points(_Validated):
+    """The start and goals as given (``"X,Y"`` texts) and how to read them."""
+
+    start: str | None = None
+    goals: tuple = ()
+    coords: str = option("map", "choice", choices=MODES)
+
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "goals", tuple(self.goals))
+
+
+@dataclass(frozen=True)
+class SearchOptions(_Validated):
+    """How to search: the neighbourhood, the arc-cost rule and the gains policy.
+
+    ``Planner(field, **options.planner_kwargs())`` prepares a field for them.
+    """
+
+    neighbourhood: int = option(
+        32, "choice", choices=NEIGHBOURHOODS, cast=int,
+        flags=("--neighbourhood", "--neighborhood", "-n"),
+        help="Moves per cell: 4, 8, 16, 32 (the paper's) or 48.")
+    edge_cost: str = option(
+        "segment", "choice", choices=tuple(EDGE_COST_RULES), flags=("--edge-cost",),
+        help="Arc cost: line integral along the segment, or the paper's tensor-at-origin rule.")
+    gains: str = option(
+        "exact", "choice", choices=GAINS_POLICIES, flags=("--gains",),
+        help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
+             "'clamp' sets them to zero.")
+
+    def planner_kwargs(self) -> dict:
+        """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
+        return {name: getattr(self, name) for name in options(type(self))}
+
+    def describe(self) -> str:
+        """``32 neighbours, segment, gains exact``."""
+        return f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}"
+
+
+@dataclass(frozen=True)
+class OutputOptions(_Validated):
+    """What to write and how: output paths (None: not written; for ``geojson``: stdout on the
+    command line) and the GeoJSON and overlay options."""
+
+    projected: bool = option(
+        False, "bool", flags=("--projected",),
+        help="GeoJSON positions in the raster's CRS instead of WGS84 lon/lat.")
+    precision: int = option(
+        -1, "int", low=-1, flags=("--precision",), metavar="N",
+        help="Decimal places of GeoJSON coordinates; -1: full precision.")
+    indent: int | None = option(
+        None, "int", low=0, flags=("--indent",), metavar="N",
+        help="Indent the GeoJSON by N spaces (default: compact, one line).")
+    png_size: int = option(
+        1600, "int", low=64, high=20000, flags=("--png-size",), metavar="PIXELS",
+        help="Longest side of the overlay; larger rasters are shrunk.")
+    timings: bool = option(
+        False, "bool", flags=("--timings",), column=False,
+        help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
+             "and report it on stderr; GeoJSON then differs between runs.")
+    geojson: str | None = None
+    png: str | None = None
+    cost_raster: str | None = None
+    direction_raster: str | None = None
+    plot: str | None = None
+
+    @property
+    def wants_cost_to_go(self) -> bool:
+        """Whether an output needs the cost-to-go field of the start."""
+        return bool(self.cost_raster or self.direction_raster or self.plot)
+
+    @property
+    def paths(self) -> list:
+        """The output files named, in the order they are written."""
+        return [p for p in (self.cost_raster, self.direction_raster, self.plot, self.png,
+                            self.geojson) if p]
+
+
+@dataclass(frozen=True)
+class TerrainInputs(_Validated):
+    """A terrain legend's inputs given instead of the legend's paths: the DEM and auxiliary
+    rasters (``((name, path), ...)``, sorted as given)."""
+
+    dem: str | None = None
+    rasters: tuple = ()
+
+    def __post_init__(self):
+        rasters = self.rasters.items() if isinstance(self.rasters, dict) else self.rasters
+        object.__setattr__(self, "rasters", tuple((str(k), os.fspath(v)) for k, v in rasters))
+        if self.dem is not None:
+            object.__setattr__(self, "dem", os.fspath(self.dem))
+
+    @property
+    def raster_paths(self) -> dict:
+        return dict(self.rasters)
+
+    @property
+    def given(self) -> bool:
+        return self.dem is not None or bool(self.rasters)
+
+
+@dataclass(frozen=True)
+class Query:
+    """One planning query: everything ``anisonav plan`` is told.
+
+    Attributes
+    ----------
+    raster, legend : str
+        Paths of the label raster and the legend.
+    points : Points
+    search : SearchOptions
+    terrain : TerrainInputs
+    output : OutputOptions
+    """
+
+    raster: str | None
+    legend: str
+    points: Points = Points()
+    search: SearchOptions = SearchOptions()
+    terrain: TerrainInputs = TerrainInputs()
+    output: OutputOptions = OutputOptions()
+
+    @property
+    def group_key(self) -> "GroupKey":
+        """Queries with the same key share one field and one prepared graph."""
+        return GroupKey(self.raster, self.legend, self.search, self.terrain)
+
+
+class GroupKey(NamedTuple):
+    """What a field and its prepared graph (a ``Planner``) depend on.
+
+    Raster and legend come first: workers are chosen by them.
+    """
+
+    raster: str
+    legend: str
+    search: SearchOptions = SearchOptions()
+    terrain: TerrainInputs = TerrainInputs()
+
+    @property
+    def inputs(self) -> tuple:
+        """What the field alone depends on: raster, legend and terrain inputs."""
+        return (self.raster, self.legend, self.terrain)

@@ -1,0 +1,148 @@
+"""What a path or a loop found by a search costs, unit by unit, on the compiled arc costs.
+
+The searches return parents (the arc reaching each cell); here they become cells, and every arc
+of a path is priced again by the very rule the search used (``segment_rule`` or ``origin_rule``
+of :mod:`anisonav.search.arcs`: one implementation of each rule), this time keeping the ground
+length and cost each piece of the arc spends in its unit.  Tracing a path back is a Python loop over the path's cells, never
+over the raster.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .arcs import ORIGIN, SEGMENT, origin_rule, segment_rule
+from .results import NegativeLoop, Path, UnitShare
+
+__all__ = ["trace", "arc_indices", "account", "path_of", "loop_of"]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _account(segment, per_cell, arrays, cells, ks, n_units):
+    """Per-unit ``[length, cost]`` of the arcs ``cells[i] → ks[i]``, the gain clamping removed,
+    the number of clamped arcs, and the arcs' total cost after clamping."""
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground = arrays
+    shares = np.zeros(2 * n_units)
+    clamped_gain, clamped_arcs, total = 0.0, 0, 0.0
+    for i in range(ks.shape[0]):
+        row, col, k = cells[i, 0], cells[i, 1], ks[i]
+        if segment:
+            w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                             seg_frac, coefficients, ground, row, col, k, per_cell, True, shares)
+        else:
+            w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground,
+                            row, col, k, per_cell, True, shares)
+        if clamp and w < 0.0:
+            clamped_gain -= w
+            clamped_arcs += 1
+            w = 0.0
+        total += w
+    return shares.reshape(n_units, 2), clamped_gain, clamped_arcs, total
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_table(arrays, cells, ks, n_units):
+    return _account(True, False, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_table(arrays, cells, ks, n_units):
+    return _account(False, False, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_cell(arrays, cells, ks, n_units):
+    return _account(True, True, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_cell(arrays, cells, ks, n_units):
+    return _account(False, True, arrays, cells, ks, n_units)
+
+
+#: The accounting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
+ACCOUNT = {
+    (SEGMENT, False): _account_segment_table,
+    (ORIGIN, False): _account_origin_table,
+    (SEGMENT, True): _account_segment_cell,
+    (ORIGIN, True): _account_origin_cell,
+}
+
+
+def trace(parent, offsets, start, goal) -> np.ndarray:
+    """``(N, 2)`` cells from ``start`` to ``goal`` following the back-directions ``parent``."""
+    cells = [goal]
+    while cells[-1] != start:
+        r, c = cells[-1]
+        k = parent[r, c]
+        cells.append((r - int(offsets[k, 1]), c - int(offsets[k, 0])))
+    return np.array(cells[::-1], dtype=np.int64).reshape(-1, 2)
+
+
+def arc_indices(offsets, cells) -> np.ndarray:
+    """The stencil index of each step ``cells[i] → cells[i + 1]``."""
+    steps = np.diff(np.asarray(cells, dtype=np.int64), axis=0)  # (drow, dcol)
+    radius = int(np.abs(offsets).max())
+    side = 2 * radius + 1
+    table = np.full(side * side, -1, dtype=np.int64)
+    table[(offsets[:, 1] + radius) * side + offsets[:, 0] + radius] = np.arange(len(offsets))
+    ks = table[(steps[:, 0] + radius) * side + steps[:, 1] + radius]
+    if (ks < 0).any():
+        raise ValueError("consecutive cells that no arc of the stencil joins")
+    return ks
+
+
+def account(kernel, arrays, field, cells):
+    """``(shares (U, 2), clamped_gain, clamped_arcs, total)`` of the arcs along ``cells``."""
+    cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
+    ks = arc_indices(arrays[4], cells)
+    shares, gain, arcs, total = kernel(arrays, cells[:-1], ks, len(field.names))
+    return shares, float(gain), int(arcs), float(total)
+
+
+def path_of(planner, start, goal, parent) -> Path:
+    """The :class:`Path` from ``start`` to ``goal`` in a search's ``parent`` array, accounted."""
+    field = planner.field
+    cells = trace(parent, planner.tables.offsets, start, goal)
+    shares, clamped_gain, clamped_arcs, _ = account(planner.account_kernel, planner.arrays,
+                                                    field, cells)
+    lengths, costs = shares[:, 0], shares[:, 1]
+    per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
+                for u in np.nonzero(lengths > 0)[0]}
+    elevation = 0.0
+    if field.descent_gain:
+        heights = field.heights
+        elevation = float(field.descent_gain * (heights[goal] - heights[start]))
+    return Path(
+        start=start, goal=goal, cells=cells, xy=field.cell_xy(cells[:, 0], cells[:, 1]),
+        cost=float(costs.sum() + clamped_gain + elevation), length=float(lengths.sum()),
+        per_unit=per_unit, clamped_gain=clamped_gain, clamped_arcs=clamped_arcs,
+        elevation_cost=elevation,
+    )
+
+
+def loop_of(planner, u, k, parent) -> NegativeLoop:
+    """The loop a label-correcting search found: the arc ``u → u + offsets[k]`` closes the chain
+    of parents from its head back to ``u``."""
+    field = planner.field
+    cols = field.shape[1]
+    offsets = planner.tables.offsets
+    flat_parent = parent.reshape(-1)
+    head = (u // cols + int(offsets[k, 1])) * cols + u % cols + int(offsets[k, 0])
+    nodes = [u]
+    while nodes[-1] != head:
+        p = int(flat_parent[nodes[-1]])
+        x = nodes[-1]
+        nodes.append((x // cols - int(offsets[p, 1])) * cols + x % cols - int(offsets[p, 0]))
+    nodes = nodes[::-1]  # head ... u, then the arc u -> head closes it
+    cells = np.array([(n // cols, n % cols) for n in nodes], dtype=np.int64)
+    closed = np.concatenate([cells, cells[:1]])
+    _, _, _, total = account(planner.account_kernel, planner.arrays, field, closed)
+    units = []
+    for r, c in cells.tolist():
+        name = field.names[int(field.unit_index[r, c])]
+        if name not in units:
+            units.append(name)
+    return NegativeLoop(cells=cells, xy=field.cell_xy(cells[:, 0], cells[:, 1]), units=units,
+                        cost=total)
