@@ -20,17 +20,6 @@ from ..errors import AnisonavError
 from .options import verbosity
 
 
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("anisonav")
-    except Exception:  # pragma: no cover - not installed
-        from .. import __version__
-
-        return __version__
-
-
 class CommandError(click.ClickException):
     """A click exception carrying anisonav's exit code and a one-line-per-problem message."""
 
@@ -101,7 +90,7 @@ def _configure_logging(level: int) -> None:
 @click.group(cls=AnisonavGroup, name="anisonav", context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--verbose", "-v", count=True, help="More messages; -v shows tracebacks of bugs.")
 @click.option("--quiet", "-q", count=True, help="Fewer messages (no progress).")
-@click.version_option(_version(), "--version", "-V", prog_name="anisonav")
+@click.version_option(None, "--version", "-V", package_name="anisonav", prog_name="anisonav")
 @click.pass_context
 def cli(ctx, verbose, quiet):
     """Least-cost paths over label rasters whose ground units have direction-dependent costs.

@@ -115,8 +115,6 @@ def _to_gain(node, loader) -> float:
 
 
 def _to_colour(node, loader) -> str:
-    import matplotlib.colors as mcolors
-
     value = _construct(node, loader)
     if value is None:
         raise _Invalid("is empty; quote hex colours, as '#' starts a YAML comment: "
@@ -124,8 +122,11 @@ def _to_colour(node, loader) -> str:
     if not isinstance(value, str):
         raise _Invalid(f"must be '#rrggbb', '#rgb' or a colour name, got {_describe(value)}")
     text = value.strip()
-    if _HEX.fullmatch(text):
-        return mcolors.to_hex(text)
+    if _HEX.fullmatch(text):  # '#rgb' → '#rrggbb', lower case (as matplotlib's to_hex)
+        digits = text[1:].lower()
+        return "#" + ("".join(ch * 2 for ch in digits) if len(digits) == 3 else digits)
+    import matplotlib.colors as mcolors  # only for colour names: a slow import
+
     # Only names: matplotlib's other forms ('C0', '0.5', RGBA) depend on settings or lose alpha.
     names = mcolors.get_named_colors_mapping()
     key = text if text in names else text.lower()
