@@ -6,13 +6,23 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: demo test bench golden clean
 
+RUNTIME := $(VENV)/.installed-runtime
+
+# The runtime only (make demo) ...
+$(RUNTIME): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e .
+	touch $(RUNTIME)
+
+# ... and with the test extra (make test, bench, golden).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	touch $(STAMP) $(RUNTIME)
 
-demo: $(STAMP)
+demo: $(RUNTIME)
 	mkdir -p out
 	$(BIN)/anisonav plan sample_maps/hillside-gain/hillside-gain.tif \
 	    --legend sample_maps/hillside-gain/legend.yaml \
@@ -21,6 +31,7 @@ demo: $(STAMP)
 	@echo "wrote out/demo.geojson and out/demo.png"
 
 test: $(STAMP)
+	$(BIN)/ruff check anisonav tests bench
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)

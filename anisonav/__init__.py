@@ -12,7 +12,11 @@ from __future__ import annotations
 import importlib
 
 from .errors import (
-    AnisonavError, InputError, LegendError, NegativeLoopError, UnreachableError,
+    AnisonavError,
+    InputError,
+    LegendError,
+    NegativeLoopError,
+    UnreachableError,
 )
 
 #: Public name → the module that defines it.

@@ -198,7 +198,7 @@ def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, sour
     >>> legend = parse_legend("units: [{value: 1, name: grass, anisotropy: isotropic, eigenvalue: 4}]")
     >>> field = compile_field(np.ones((3, 4), int), legend)
     >>> field.shape, field.names
-    ((3, 4), ('grass',))
+    ((3, 4), ('grass', 'nodata'))
     """
     labels = np.asarray(labels)
     if labels.ndim != 2 or labels.size == 0:

@@ -186,8 +186,8 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
     import matplotlib
     import matplotlib.style
     from matplotlib import patheffects
-    from matplotlib.patches import Patch
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     labels = np.asarray(labels)
     rows, cols = labels.shape

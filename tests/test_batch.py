@@ -17,16 +17,16 @@ import numpy as np
 import pytest
 import rasterio
 from click.testing import CliRunner
+from conftest import write_raster as shared_write_raster
+from legends import DESIGN_LEGEND
 from rasterio.transform import from_origin
 
 import anisonav
 from anisonav.batch import runner
 from anisonav.batch.jobs import COLUMNS, load_jobs
-from anisonav.batch.report import FIELDS, batch_exit_code, JobRecord
+from anisonav.batch.report import FIELDS, JobRecord, batch_exit_code
 from anisonav.cli.main import cli
 from anisonav.errors import InputError
-
-from legends import DESIGN_LEGEND
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "sample_maps"
@@ -36,15 +36,8 @@ LEGEND = DESIGN_LEGEND
 
 
 def write_raster(path, labels, nodata=255):
-    labels = np.asarray(labels, dtype=np.uint8)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with rasterio.open(path, "w", driver="GTiff", height=labels.shape[0],
-                           width=labels.shape[1], count=1, dtype="uint8", crs="EPSG:32632",
-                           transform=from_origin(500000.0, 5000000.0, 10, 10),
-                           nodata=nodata) as dst:
-            dst.write(labels, 1)
-    return str(path)
+    """A uint8 label raster on 10 m UTM pixels (the shared helper with this file's nodata)."""
+    return shared_write_raster(path, np.asarray(labels, dtype=np.uint8), nodata=nodata)
 
 
 def labels(seed=0):
@@ -149,6 +142,7 @@ def assert_same_as_plan(world, rows, out):
 
 # -- job files and byte-identical outputs -------------------------------------------------------
 
+@pytest.mark.slow
 def test_csv_job_file_gives_plans_bytes(world):
     rows = good_rows(world)
     jobs = write_csv(world["dir"] / "jobs.csv", rows)
@@ -247,6 +241,7 @@ def test_rows_as_dicts_and_a_callable_package(world, monkeypatch):
 
 # -- one bad job fails alone ----------------------------------------------------------------
 
+@pytest.mark.slow
 def test_failing_jobs_among_good_ones(world):
     d = world["dir"]
     (d / "broken.tif").write_text("not a raster")
@@ -481,6 +476,7 @@ def output_names(rows):
     return [f"{r['id']}.geojson" for r in rows] + [r["png"] for r in rows if r.get("png")]
 
 
+@pytest.mark.slow
 def test_process_pool(world):
     rows = many_rows()
     jobs = write_csv(world["dir"] / "jobs.csv", rows)
@@ -505,6 +501,7 @@ def test_workers_prepare_each_group_once(world):
     assert queue.next_for(first.key).key[0] == "a" and queue.next_for(second.key).key[0] == "b"
 
 
+@pytest.mark.slow
 def test_dask_threaded_local_cluster(world):
     distributed = pytest.importorskip("distributed")
     rows = many_rows()
@@ -519,6 +516,7 @@ def test_dask_threaded_local_cluster(world):
     assert_same_dirs(ref, world["dir"] / "dask", output_names(rows))
 
 
+@pytest.mark.slow
 def test_dask_scheduler_local(world):
     pytest.importorskip("distributed")
     rows = many_rows(6) + [{"id": "bad", "raster": "maps/none.tif", "start": "2,2",
@@ -536,6 +534,7 @@ def test_dask_scheduler_local(world):
 
 # -- resume, interrupts, killed workers -------------------------------------------------------
 
+@pytest.mark.slow
 def test_resume_skips_complete_jobs_only(world):
     rows = many_rows(6) + [{"id": "bad", "raster": "maps/a.tif", "start": "2,2",
                             "goal": "37,30", "coords": "pixel"}]
@@ -620,6 +619,7 @@ def wait_for_lines(path, n, proc, timeout=120):
     (signal.SIGTERM, "2", False),  # `kill PID`: the workers finish their search
     (signal.SIGINT, "2", True),    # Ctrl-C in a terminal: the whole process group gets it
 ])
+@pytest.mark.slow
 def test_signal_loses_no_finished_result(world, sig, workers, group):
     jobs, rows = slow_world(world, 30)
     out = world["dir"] / "out"
@@ -646,6 +646,7 @@ def test_signal_loses_no_finished_result(world, sig, workers, group):
     assert sum(r.status == "skipped" for r in again.records) >= len(done)
 
 
+@pytest.mark.slow
 def test_killed_worker_costs_nothing_finished(world):
     psutil = pytest.importorskip("psutil")
     jobs, rows = slow_world(world, 30)
@@ -655,6 +656,7 @@ def test_killed_worker_costs_nothing_finished(world):
     report = out / "batch-report.csv"
     wait_for_lines(report, 2, proc)
     finished = set(report_rows(report))
+    written = {job: (out / f"{job}.geojson").stat().st_mtime_ns for job in finished}
     workers = [c for c in psutil.Process(proc.pid).children()
                if "spawn_main" in " ".join(c.cmdline())]
     assert workers
@@ -664,7 +666,8 @@ def test_killed_worker_costs_nothing_finished(world):
     report = report_rows(report)
     assert list(report) == [row["id"] for row in rows]
     assert all(v["status"] == "ok" for v in report.values())
-    assert finished <= set(report)
+    # the jobs finished before the kill are not run again: their outputs are the first ones
+    assert {job: (out / f"{job}.geojson").stat().st_mtime_ns for job in finished} == written
 
 
 # -- progress ----------------------------------------------------------------------------------
@@ -697,6 +700,7 @@ def test_report_to_stdout_and_load_jobs(world):
         anisonav.batch(jobs, legend=world["legend"], share="sometimes")
 
 
+@pytest.mark.slow
 def test_dem_and_rasters_columns_give_the_bytes_of_plan_with_dem_and_raster(tmp_path):
     """A terrain legend's DEM and auxiliary rasters from job columns, as plan --dem/--raster."""
     root = SAMPLES / "jacksboro"

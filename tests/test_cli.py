@@ -7,21 +7,18 @@ import math
 import os
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rasterio
 from click.testing import CliRunner
+from conftest import ORIGIN, UTM, write_raster  # noqa: F401 - shared helpers
+from legends import DESIGN_LEGEND
 from rasterio.transform import from_origin
 
 from anisonav.cli.main import cli
 
-from legends import DESIGN_LEGEND
-
-UTM = "EPSG:32632"
-ORIGIN = (500000.0, 5000000.0)
 BIN = Path(sys.executable).parent
 ANISONAV = BIN / "anisonav"
 
@@ -42,21 +39,6 @@ units:
     eigenvalues: [5, -3]
     azimuth: 315
 """
-
-
-def write_raster(path, labels, crs=UTM, transform=None, nodata=None, dtype=None):
-    labels = np.asarray(labels)
-    if transform is None:
-        transform = from_origin(*ORIGIN, 10, 10)
-    kwargs = dict(driver="GTiff", height=labels.shape[0], width=labels.shape[1], count=1,
-                  dtype=dtype or labels.dtype, crs=crs, transform=transform)
-    if nodata is not None:
-        kwargs["nodata"] = nodata
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with rasterio.open(path, "w", **kwargs) as dst:
-            dst.write(labels.astype(kwargs["dtype"]), 1)
-    return str(path)
 
 
 def map_labels():
@@ -395,13 +377,14 @@ def zigzag(tmp_path):
             "raster": write_raster(tmp_path / "zigzag.tif", labels)}
 
 
+@pytest.mark.slow
 def test_negative_loop_exit_4(zigzag):
     out = zigzag["dir"] / "path.geojson"
     png = zigzag["dir"] / "loop.png"
     r = run(*plan_args(zigzag, "--edge-cost", "origin", "-o", out, "--png", png,
                        goal=("28,28",)))
-    line = assert_one_error_line(r, 4, "negative cost", "road-ne", "road-nw", "COL,ROW",
-                                 "x=", "lon", "--gains clamp")
+    assert_one_error_line(r, 4, "negative cost", "road-ne", "road-nw", "COL,ROW",
+                          "x=", "lon", "--gains clamp")
     assert not out.exists()
     assert png.exists()  # the overlay shows where the loop is
     # clamping the gains plans anyway
@@ -425,7 +408,7 @@ def test_unexpected_error_exit_1(files, monkeypatch):
 
     monkeypatch.setattr(api.Planner, "plan", boom)
     r = run(*plan_args(files))
-    line = assert_one_error_line(r, 1, "unexpected RuntimeError: kaboom", "-v")
+    assert_one_error_line(r, 1, "unexpected RuntimeError: kaboom", "-v")
     r = run("-v", *plan_args(files))
     assert r.exit_code == 1 and "Traceback" in r.stderr and "kaboom" in r.stderr
 
@@ -618,6 +601,7 @@ def _script(*args, cwd):
 
 
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
+@pytest.mark.slow
 def test_subprocess_outputs_byte_identical_over_two_runs(files):
     d = files["dir"]
     digests = []
@@ -632,6 +616,7 @@ def test_subprocess_outputs_byte_identical_over_two_runs(files):
 
 
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
+@pytest.mark.slow
 def test_subprocess_exit_codes_and_stderr(files):
     d = files["dir"]
     cases = [
@@ -648,6 +633,7 @@ def test_subprocess_exit_codes_and_stderr(files):
 
 
 @pytest.mark.skipif(not (BIN / "rio").exists(), reason="rasterio's rio is not installed")
+@pytest.mark.slow
 def test_rio_plugin(files):
     r = subprocess.run([str(BIN / "rio"), "anisonav", *plan_args(files, "--precision", "6")],
                        capture_output=True, text=True, timeout=600)

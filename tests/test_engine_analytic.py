@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import milp, LinearConstraint, Bounds
+from scipy.optimize import Bounds, LinearConstraint, milp
 from skimage.graph import MCP_Geometric
 
 from anisonav import Planner, compile_field, parse_legend

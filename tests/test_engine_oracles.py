@@ -275,6 +275,7 @@ def test_oracle_cases_cover_every_method():
 
 
 @pytest.mark.parametrize("seed", range(4))
+@pytest.mark.slow
 def test_clamped_gains_match_scipy_dijkstra_on_clamped_weights(seed):
     from scipy.sparse.csgraph import dijkstra as scipy_dijkstra
 

@@ -10,43 +10,22 @@ import numpy as np
 import pytest
 import rasterio
 from affine import Affine
+from conftest import ORIGIN, UTM, write_raster  # noqa: F401 - shared helpers
 from rasterio.transform import from_origin
 
 from anisonav.errors import InputError
 from anisonav.io.atomic import atomic_output, write_text_atomic
 from anisonav.io.coords import (
-    cell_centre, cell_centres, cell_of_map, lonlat_to_map, map_to_lonlat, parse_xy,
+    cell_centre,
+    cell_centres,
+    cell_of_map,
+    lonlat_to_map,
+    map_to_lonlat,
+    parse_xy,
     resolve_point,
 )
 from anisonav.io.geojson import dumps, feature_collection, loop_feature, path_feature, positions
 from anisonav.io.raster import LabelRaster, read_labels, write_geotiff
-
-UTM = "EPSG:32632"
-ORIGIN = (500000.0, 5000000.0)
-
-
-def write_raster(path, labels, crs=UTM, transform=None, nodata=None, dtype=None, driver="GTiff",
-                 count=1):
-    labels = np.asarray(labels)
-    if transform is None and crs is not None:
-        transform = from_origin(*ORIGIN, 10, 10)
-    kwargs = dict(driver=driver, height=labels.shape[-2], width=labels.shape[-1], count=count,
-                  dtype=dtype or labels.dtype)
-    if crs is not None:
-        kwargs["crs"] = crs
-    if transform is not None:
-        kwargs["transform"] = transform
-    if nodata is not None:
-        kwargs["nodata"] = nodata
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with rasterio.open(path, "w", **kwargs) as dst:
-            if labels.ndim == 2:
-                for b in range(1, count + 1):
-                    dst.write(labels.astype(kwargs["dtype"]), b)
-            else:
-                dst.write(labels.astype(kwargs["dtype"]))
-    return str(path)
 
 
 def labels_3x4():

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from anisonav.errors import InputError, LegendError
-from anisonav.model.legend import Legend, Unit, legend_schema, load_legend, parse_legend
+from anisonav.model.legend import Unit, legend_schema, load_legend, parse_legend
 
 SOURCE = "legend.yaml"
 

@@ -6,14 +6,17 @@ import io
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from legends import DESIGN_LEGEND
 
 from anisonav.model.legend import parse_legend
 from anisonav.render import (
-    IMPASSABLE_COLOUR, NODATA_COLOURS, UNIT_PALETTE, render_cost_plot, render_overlay,
+    IMPASSABLE_COLOUR,
+    NODATA_COLOURS,
+    UNIT_PALETTE,
+    render_cost_plot,
+    render_overlay,
     unit_colours,
 )
-
-from legends import DESIGN_LEGEND
 
 # The DESIGN.md §2 legend plus a meadow.
 LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\

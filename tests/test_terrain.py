@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import yaml
 from affine import Affine
+from conftest import write_raster
 from rasterio.crs import CRS
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
@@ -25,14 +26,27 @@ from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
 from anisonav import InputError, LegendError, NegativeLoopError, Planner, compile_field
 from anisonav.io.ground import metres_per_degree
 from anisonav.model.legend import (
-    Component, SlopeFunction, SlopeTable, Unit, legend_schema, load_legend, parse_legend,
+    Component,
+    SlopeFunction,
+    SlopeTable,
+    Unit,
+    legend_schema,
+    load_legend,
+    parse_legend,
 )
 from anisonav.model.stencils import stencil
 from anisonav.model.tensors import cost_per_length, tensor
 from anisonav.search.arcs import cell_cost_per_length
 from anisonav.terrain import (
-    NO_ELEVATION, TOO_STEEP, compile_terrain_field, horn_derivatives, load_terrain_field,
-    slope_aspect, slope_eigenvalues, tobler_relative_cost, tobler_speed,
+    NO_ELEVATION,
+    TOO_STEEP,
+    compile_terrain_field,
+    horn_derivatives,
+    load_terrain_field,
+    slope_aspect,
+    slope_eigenvalues,
+    tobler_relative_cost,
+    tobler_speed,
 )
 
 SOURCE = "legend.yaml"
@@ -520,6 +534,7 @@ def many_units_legend(specs, per_cell: bool) -> str:
 
 @pytest.mark.parametrize("neighbourhood, edge_cost", [(8, "segment"), (32, "segment"),
                                                       (16, "origin")])
+@pytest.mark.slow
 def test_orientation_raster_equals_fixed_azimuths(neighbourhood, edge_cost):
     """Every cell a random one of 12 units (no exact ties between different paths)."""
     rng = np.random.default_rng(7)
@@ -572,6 +587,7 @@ def test_per_cell_azimuth_raster_against_scipy():
         assert_costs_match(got, expected)
 
 
+@pytest.mark.slow
 def test_per_cell_gains_against_scipy_loops_included():
     """Strong units with gains on random orientations: the same optimum, or both find a loop."""
     outcomes = set()
@@ -647,6 +663,7 @@ def test_mixed_cost_is_the_sum_of_its_two_parts():
             assert got == pytest.approx(float(expected), rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_mixed_units_against_scipy():
     rng = np.random.default_rng(5)
     shape = (10, 12)
@@ -705,6 +722,7 @@ def gain_map(seed, shape=(12, 14)):
 
 @pytest.mark.parametrize("seed, size, rule", [(21, 8, "segment"), (22, 16, "segment"),
                                               (23, 16, "origin")])
+@pytest.mark.slow
 def test_descent_gain_against_scipy_never_a_loop(seed, size, rule):
     labels, dem = gain_map(seed)
     transform = Affine(10, 0, 0, 0, -7, 0)
@@ -895,13 +913,7 @@ def test_rasters_must_be_given_and_on_the_grid():
 # -- files ---------------------------------------------------------------------------------------
 
 def write_tif(path, array, transform, crs="EPSG:32632", nodata=None):
-    import rasterio
-
-    array = np.asarray(array)
-    with rasterio.open(path, "w", driver="GTiff", width=array.shape[1], height=array.shape[0],
-                       count=1, dtype=array.dtype, crs=crs, transform=transform,
-                       nodata=nodata) as dst:
-        dst.write(array, 1)
+    write_raster(path, array, crs=crs, transform=transform, nodata=nodata)
 
 
 def test_load_terrain_field_reads_the_legends_rasters(tmp_path):
@@ -996,6 +1008,7 @@ def cli_run(*args):
 
 
 @pytest.mark.skipif(not (SAMPLE / "jacksboro.tif").exists(), reason="sample map not generated")
+@pytest.mark.slow
 def test_sample_map_plans_across_the_fault_with_and_without_the_cli(tmp_path):
     legend = load_legend(SAMPLE / "legend.yaml")
     field = load_terrain_field(SAMPLE / "jacksboro.tif", legend)

@@ -24,7 +24,13 @@ from __future__ import annotations
 from .inputs import check_passable, compile_raster, load_inputs, locate_points
 from .messages import loop_message
 from .outputs import (
-    Output, direction_bands, geojson_text, loop_png, outputs, overlay_png, write,
+    Output,
+    direction_bands,
+    geojson_text,
+    loop_png,
+    outputs,
+    overlay_png,
+    write,
 )
 from .run import Outcome, Prepared, locate, plan, prepare, search, tensor_field
 

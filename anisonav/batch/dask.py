@@ -10,7 +10,6 @@ from .prepare import PlannerCache
 from .signals import signals_deferred
 from .unit import run_unit
 
-
 _WORKER_CACHE = PlannerCache(capacity=3)
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass
 
-
 SHARE_MODES = ("auto", "always", "never")
 
 

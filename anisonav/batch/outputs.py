@@ -28,7 +28,6 @@ def fingerprint(job: Job) -> str:
     """A digest of everything a job's outputs depend on: inputs (paths, sizes, modification
     times), points, options, output paths and the anisonav version."""
     from .. import __version__
-
     from ..query import options
 
     data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords")}

@@ -10,7 +10,6 @@ from ..batch.groups import SHARE_MODES
 from . import options as opt
 
 
-
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, handled as an interrupt: the jobs in hand finish and the report is written."""
 

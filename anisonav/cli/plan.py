@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import click
 
-from . import options as opt
 from ..app.outputs import direction_bands  # noqa: F401 - the encoding plan writes
+from . import options as opt
 from .options import notify
 
 

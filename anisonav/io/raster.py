@@ -233,7 +233,6 @@ def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", 
         Write to a temporary name and rename (the default); False writes ``path`` directly
         (for a caller that manages its own temporary file).
     """
-    import rasterio
 
     stack = np.asarray(arrays)
     if stack.ndim == 2:

@@ -22,6 +22,7 @@ from numba import njit
 from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
+
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
 

@@ -17,10 +17,14 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, origin_cell_cost, origin_table_cost, segment_cell_cost,
-    segment_table_cost, arc_head,
+    ORIGIN,
+    SEGMENT,
+    arc_head,
+    origin_cell_cost,
+    origin_table_cost,
+    segment_cell_cost,
+    segment_table_cost,
 )
-
 
 NO_LOOP = -1
 

@@ -15,8 +15,14 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, origin_cell_cost, origin_table_cost, segment_cell_cost,
-    segment_table_cost, arc_head, reduced_cost,
+    ORIGIN,
+    SEGMENT,
+    arc_head,
+    origin_cell_cost,
+    origin_table_cost,
+    reduced_cost,
+    segment_cell_cost,
+    segment_table_cost,
 )
 from .dijkstra import goal_positions, goals_left, heuristic
 

@@ -1,7 +1,8 @@
 """What a search returns: paths with their cost accounting, cost-to-go fields, loops."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
 import numpy as np
 

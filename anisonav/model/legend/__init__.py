@@ -49,9 +49,18 @@ from __future__ import annotations
 
 from ...errors import InputError, LegendError
 from ..tensors import ISOTROPIC, STRONG, WEAK
-from .keys import (
-    _FUNCTION_KEYS, _TABLE_KEYS, _TERRAIN_KEYS, _TOP_KEYS, _UNIT_KEYS, ANISOTROPIES, DOWNHILL,
-    IMPASSABLE, MIXED, SLOPE_FUNCTIONS, UPHILL,
+from .keys import (  # noqa: F401 - the key sets are re-exported (tests read them)
+    _FUNCTION_KEYS,
+    _TABLE_KEYS,
+    _TERRAIN_KEYS,
+    _TOP_KEYS,
+    _UNIT_KEYS,
+    ANISOTROPIES,
+    DOWNHILL,
+    IMPASSABLE,
+    MIXED,
+    SLOPE_FUNCTIONS,
+    UPHILL,
 )
 from .parse import load_legend, parse_legend
 from .schema import legend_schema

@@ -10,7 +10,6 @@ from ..tensors import eigenvalue_from_cost
 from .keys import ANISOTROPIES
 from .yamlnodes import _construct, _describe, _Invalid, _suggest
 
-
 _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}){1,2}")
 
 

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 from ..tensors import ISOTROPIC, STRONG, WEAK
 
-
 IMPASSABLE = "impassable"
 MIXED = "mixed"
 ANISOTROPIES = (ISOTROPIC, WEAK, STRONG, MIXED)

@@ -12,7 +12,14 @@ from .terrain import _read_rasters, _read_terrain
 from .types import Legend, Unit
 from .units import _read_unit
 from .yamlnodes import (
-    _compose, _construct, _describe, _fields, _Invalid, _pairs, _Problems, _safe_construct,
+    _compose,
+    _construct,
+    _describe,
+    _fields,
+    _Invalid,
+    _pairs,
+    _Problems,
+    _safe_construct,
     _suggest,
 )
 

@@ -4,12 +4,23 @@ from __future__ import annotations
 import yaml
 
 from .fields import (
-    _to_eigenvalues_from_costs, _to_non_negative, _to_number, _to_pair, _to_squared_cost,
+    _to_eigenvalues_from_costs,
+    _to_non_negative,
+    _to_number,
+    _to_pair,
+    _to_squared_cost,
 )
 from .keys import _FUNCTION_KEYS, _TABLE_KEYS, SLOPE_FUNCTIONS
 from .types import SlopeFunction, SlopeTable
 from .yamlnodes import (
-    _construct, _describe, _Invalid, _line, _mapping_keys, _safe_construct, _suggest, _unknown,
+    _construct,
+    _describe,
+    _Invalid,
+    _line,
+    _mapping_keys,
+    _safe_construct,
+    _suggest,
+    _unknown,
 )
 
 

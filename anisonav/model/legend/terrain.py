@@ -7,7 +7,14 @@ from .fields import _to_gain, _to_text
 from .keys import _TERRAIN_KEYS
 from .types import RasterRef, Terrain
 from .yamlnodes import (
-    _describe, _fields, _Invalid, _key_text, _line, _pairs, _Problems, _safe_construct,
+    _describe,
+    _fields,
+    _Invalid,
+    _key_text,
+    _line,
+    _pairs,
+    _Problems,
+    _safe_construct,
 )
 
 

@@ -11,7 +11,10 @@ from .fields import _to_anisotropy, _to_bool, _to_colour, _to_int, _to_max_slope
 from .keys import _COMPONENT_KEYS, _MODEL_KEYS, _NAN, DOWNHILL, MIXED, UPHILL
 from .reader import _Env, _UnitReader
 from .slopes import (
-    _to_cost_or_table, _to_costs_or_model, _to_eigenvalue_or_table, _to_pair_or_model,
+    _to_cost_or_table,
+    _to_costs_or_model,
+    _to_eigenvalue_or_table,
+    _to_pair_or_model,
 )
 from .types import Component, SlopeFunction, SlopeTable, Unit, _pair_of
 from .yamlnodes import _describe, _line, _Problems, _safe_construct, _suggest

@@ -7,7 +7,6 @@ import yaml
 
 from ...errors import LegendError
 
-
 _MERGE = "tag:yaml.org,2002:merge"
 
 
