@@ -2,10 +2,17 @@
 
 The pool gives a worker more units of the group it has prepared first; a worker that dies costs
 only the jobs it had in hand, tried once more in a fresh process.
+
+Why not :mod:`concurrent.futures`: its process pool cannot send a unit to the worker that has
+its group prepared, and a worker that dies breaks the whole pool (every pending future fails),
+where a batch must lose only that worker's jobs and retry them in a fresh process.  So the pool
+is :class:`WorkerPool`: spawned processes, one duplex pipe each, and a loop on their pipes and
+sentinels.
 """
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import signal
 import time
@@ -62,20 +69,27 @@ class UnitQueue:
         return units
 
 
-def _guarded_unit(cache, key, jobs, share, emit, should_stop=None):
+class _Reported:
+    """An ``emit`` that remembers which jobs it has reported."""
+
+    def __init__(self, emit):
+        self.emit = emit
+        self.jobs = set()
+
+    def __call__(self, record):
+        self.jobs.add(record.job)
+        self.emit(record)
+
+
+def guarded_unit(cache, key, jobs, share, emit, should_stop=None):
     """:func:`run_unit` on the cached group; a bug fails the unit's unreported jobs, not more."""
-    reported = set()
-
-    def report(record):
-        reported.add(record.job)
-        emit(record)
-
+    report = _Reported(emit)
     try:
         run_unit(cache.get(key), jobs, share, emit=report, should_stop=should_stop)
     except Exception as err:  # noqa: BLE001
         failure = failure_of(err)
         for job in jobs:
-            if job.id not in reported:
+            if job.id not in report.jobs:
                 report(failed(job, failure))
 
 
@@ -84,13 +98,34 @@ def run_serial(groups, share, record):
     try:
         for key, units in groups.items():
             for unit in units:
-                _guarded_unit(cache, key, unit.jobs, share, record)
+                guarded_unit(cache, key, unit.jobs, share, record)
     finally:
         cache.clear()
 
 
+# -- the worker process ------------------------------------------------------------------------
+
 def _worker_sigterm(signum, frame):
     raise SystemExit(128 + signum)  # unwinds: temporary output files are removed
+
+
+class _StopRequest:
+    """``should_stop()`` of a busy worker: whether the parent has asked it to stop (the only
+    message a busy worker gets is "stop")."""
+
+    def __init__(self, conn):
+        self.conn = conn
+        self.stopped = False
+
+    def __call__(self) -> bool:
+        if not self.stopped and self.conn.poll():
+            self.conn.recv()
+            self.stopped = True
+        return self.stopped
+
+
+def _send_record(conn, record):
+    conn.send(("record", record))
 
 
 def _pool_worker(conn, share):
@@ -105,22 +140,18 @@ def _pool_worker(conn, share):
             if message[0] != "unit":
                 return
             _, key, jobs = message
-            stopped = []
-
-            def should_stop():
-                if not stopped and conn.poll():
-                    conn.recv()  # the only message a busy worker gets is "stop"
-                    stopped.append(True)
-                return bool(stopped)
-
-            _guarded_unit(cache, key, jobs, share, lambda r: conn.send(("record", r)),
-                          should_stop)
-            conn.send(("done", bool(stopped)))
+            stop = _StopRequest(conn)
+            guarded_unit(cache, key, jobs, share, functools.partial(_send_record, conn), stop)
+            conn.send(("done", stop.stopped))
     except (EOFError, OSError, KeyboardInterrupt):
         return
 
 
+# -- the parent's side -------------------------------------------------------------------------
+
 class _Worker:
+    """A worker process, its pipe, and the unit it has in hand."""
+
     def __init__(self, proc, conn):
         self.proc = proc
         self.conn = conn
@@ -142,26 +173,37 @@ def _describe_exit(code) -> str:
     return f"exited with code {code}"
 
 
-def run_pool(groups, workers, share, record):
-    import multiprocessing as mp
-    from multiprocessing.connection import wait
+class WorkerPool:
+    """Worker processes running the units of ``groups``; ``record`` hears of every job.
 
-    ctx = mp.get_context("spawn")  # no fork of a process that may hold threads or GDAL state
-    queue = UnitQueue(groups)
-    pool = []
-    failed_starts = [0]
+    :meth:`run` returns when every unit is done, or raises the first KeyboardInterrupt once the
+    workers have finished the jobs in hand (a second one stops them at once).
+    """
 
-    def spawn():
-        parent_conn, child_conn = ctx.Pipe(duplex=True)
-        proc = ctx.Process(target=_pool_worker, args=(child_conn, share), daemon=True,
-                           name="anisonav-batch-worker")
+    def __init__(self, groups, workers, share, record):
+        import multiprocessing as mp
+
+        self.ctx = mp.get_context("spawn")  # no fork of a process that may hold threads or GDAL state
+        self.queue = UnitQueue(groups)
+        self.workers = workers
+        self.share = share
+        self.record = record
+        self.pool = []
+        self.failed_starts = 0
+        self.stopping = None
+
+    # -- workers ------------------------------------------------------------------------------
+    def spawn(self):
+        parent_conn, child_conn = self.ctx.Pipe(duplex=True)
+        proc = self.ctx.Process(target=_pool_worker, args=(child_conn, self.share), daemon=True,
+                                name="anisonav-batch-worker")
         with sigint_ignored():  # inherited: a worker is never interrupted while it starts
             proc.start()
         child_conn.close()
-        pool.append(_Worker(proc, parent_conn))
+        self.pool.append(_Worker(proc, parent_conn))
 
-    def assign(worker):
-        unit = queue.next_for(worker.group)
+    def assign(self, worker):
+        unit = self.queue.next_for(worker.group)
         if unit is None:
             return
         worker.unit, worker.reported, worker.group = unit, set(), unit.key
@@ -170,110 +212,134 @@ def run_pool(groups, workers, share, record):
         except OSError:
             pass  # it died: its sentinel says so
 
-    def finish_unit(worker):
-        queue.release(worker.unit.key)
+    def finish_unit(self, worker):
+        self.queue.release(worker.unit.key)
         worker.unit = None
 
-    def lost(worker, stopping):
+    def lost(self, worker):
         """A worker died: keep what it reported, retry (once) or fail the jobs it had."""
         with contextlib.suppress(Exception):
             while worker.conn.poll():
-                handle(worker, worker.conn.recv())
+                self.handle(worker, worker.conn.recv())
         worker.proc.join(1.0)
-        pool.remove(worker)
+        self.pool.remove(worker)
         worker.conn.close()
         if not worker.ready:
-            failed_starts[0] += 1
+            self.failed_starts += 1
         unit = worker.unit
         if unit is None:
             return
-        finish_unit(worker)
+        self.finish_unit(worker)
         rest = [j for j in unit.jobs if j.id not in worker.reported]
-        if not rest or stopping is not None:
+        if not rest or self.stopping is not None:
             return
         if unit.attempt == 0:
-            queue.push_front(Unit(unit.key, rest, attempt=1))
+            self.queue.push_front(Unit(unit.key, rest, attempt=1))
             return
         why = (f"the worker process {_describe_exit(worker.proc.exitcode)} while running this "
                "job, twice (out of memory?)")
         for job in rest:
-            record(failed(job, (1, why, "")))
+            self.record(failed(job, (1, why, "")))
 
-    def handle(worker, message):
+    def handle(self, worker, message):
         kind = message[0]
         if kind == "ready":
             worker.ready = True
-            failed_starts[0] = 0
+            self.failed_starts = 0
         elif kind == "record":
             worker.reported.add(message[1].job)
-            record(message[1])
+            self.record(message[1])
         elif kind == "done":
-            finish_unit(worker)
+            self.finish_unit(worker)
 
-    for _ in range(min(workers, len(queue))):
-        spawn()
-    stopping = None
-    try:
-        while True:
-            try:
-                # Signals wait while messages go through the pipes: a message cut in half by
-                # an interrupt would leave a pipe out of step, and the batch hanging.
-                if stopping is None:
-                    with signals_deferred():
-                        for worker in pool:
-                            if worker.ready and worker.unit is None:
-                                assign(worker)
-                    missing = min(workers, len(queue) + sum(w.unit is not None for w in pool))
-                    while len(pool) < missing and failed_starts[0] < 3:
-                        spawn()
-                    if failed_starts[0] >= 3:
-                        why = "could not start a worker process"
-                        with signals_deferred():
-                            for unit in queue.drain():
-                                for job in unit.jobs:
-                                    record(failed(job, (1, why, "")))
-                busy = [w for w in pool if w.unit is not None]
-                if (not busy and (stopping is not None or not len(queue))
-                        and all(w.ready for w in pool)):
-                    break
-                waitables = {}
-                for worker in pool:
-                    waitables[worker.conn] = worker
-                    waitables[worker.proc.sentinel] = worker
-                ready = wait(list(waitables), timeout=1.0)
-                with signals_deferred():
-                    for obj in ready:
-                        worker = waitables[obj]
-                        if worker not in pool:
-                            continue
-                        if obj is worker.conn:
-                            try:
-                                message = worker.conn.recv()
-                            except (EOFError, OSError):
-                                lost(worker, stopping)
-                                continue
-                            handle(worker, message)
-                        else:
-                            lost(worker, stopping)
-            except KeyboardInterrupt as err:
-                if stopping is not None:  # a second interrupt: stop now
-                    for worker in pool:
-                        worker.proc.terminate()
-                    raise
-                stopping = err
-                with signals_deferred():
-                    for worker in pool:
-                        if worker.unit is not None:
-                            with contextlib.suppress(OSError):
-                                worker.conn.send(("stop",))
-        if stopping is not None:
-            raise stopping
-    finally:
-        for worker in pool:
+    # -- the loop -----------------------------------------------------------------------------
+    def run(self):
+        for _ in range(min(self.workers, len(self.queue))):
+            self.spawn()
+        try:
+            while True:
+                try:
+                    if not self.step():
+                        break
+                except KeyboardInterrupt as err:
+                    self.interrupted(err)
+            if self.stopping is not None:
+                raise self.stopping
+        finally:
+            self.close()
+
+    def step(self) -> bool:
+        """Hand out units, start missing workers, handle what the workers say; False when done.
+
+        Signals wait while messages go through the pipes: a message cut in half by an
+        interrupt would leave a pipe out of step, and the batch hanging.
+        """
+        from multiprocessing.connection import wait
+
+        if self.stopping is None:
+            self.top_up()
+        busy = [w for w in self.pool if w.unit is not None]
+        if (not busy and (self.stopping is not None or not len(self.queue))
+                and all(w.ready for w in self.pool)):
+            return False
+        waitables = {}
+        for worker in self.pool:
+            waitables[worker.conn] = worker
+            waitables[worker.proc.sentinel] = worker
+        ready = wait(list(waitables), timeout=1.0)
+        with signals_deferred():
+            for obj in ready:
+                worker = waitables[obj]
+                if worker not in self.pool:
+                    continue
+                if obj is worker.conn:
+                    try:
+                        message = worker.conn.recv()
+                    except (EOFError, OSError):
+                        self.lost(worker)
+                        continue
+                    self.handle(worker, message)
+                else:
+                    self.lost(worker)
+        return True
+
+    def top_up(self):
+        """Idle workers get units; workers are started while units wait (three failed starts
+        in a row fail the waiting jobs)."""
+        with signals_deferred():
+            for worker in self.pool:
+                if worker.ready and worker.unit is None:
+                    self.assign(worker)
+        missing = min(self.workers, len(self.queue) + sum(w.unit is not None for w in self.pool))
+        while len(self.pool) < missing and self.failed_starts < 3:
+            self.spawn()
+        if self.failed_starts >= 3:
+            why = "could not start a worker process"
+            with signals_deferred():
+                for unit in self.queue.drain():
+                    for job in unit.jobs:
+                        self.record(failed(job, (1, why, "")))
+
+    def interrupted(self, err):
+        """The first interrupt asks busy workers to stop after the job in hand; a second one
+        stops them now."""
+        if self.stopping is not None:
+            for worker in self.pool:
+                worker.proc.terminate()
+            raise err
+        self.stopping = err
+        with signals_deferred():
+            for worker in self.pool:
+                if worker.unit is not None:
+                    with contextlib.suppress(OSError):
+                        worker.conn.send(("stop",))
+
+    def close(self):
+        for worker in self.pool:
             with contextlib.suppress(OSError):
                 worker.conn.send(("exit",))
         deadline = time.monotonic() + 5.0
-        for worker in pool:
+        for worker in self.pool:
             worker.proc.join(max(0.0, deadline - time.monotonic()))
             if worker.proc.is_alive():
                 worker.proc.terminate()
@@ -281,3 +347,8 @@ def run_pool(groups, workers, share, record):
             if worker.proc.is_alive():
                 worker.proc.kill()
             worker.conn.close()
+
+
+def run_pool(groups, workers, share, record):
+    """Run the units of ``groups`` on ``workers`` worker processes (see :class:`WorkerPool`)."""
+    WorkerPool(groups, workers, share, record).run()
