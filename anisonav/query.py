@@ -37,8 +37,14 @@ from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
-    "Query", "GroupKey",
+    "Query", "GroupKey", "SHARE_MODES", "REPORT_FORMATS",
 ]
+
+#: When batch jobs from one start share a search (docs/batch.md): when the paths are the same
+#: bytes as separate searches ('auto'), always, or never.
+SHARE_MODES = ("auto", "always", "never")
+#: The batch report's formats.
+REPORT_FORMATS = ("csv", "jsonl")
 
 _TRUE = ("1", "true", "yes", "y", "on")
 _FALSE = ("0", "false", "no", "n", "off")

@@ -102,9 +102,10 @@ def best(records: list[dict]) -> dict:
 
 # ----------------------------------------------------------------------------- set-up
 def _field(path, legend_kind):
+    from _cases import LEGENDS
+
     from anisonav.field import compile_field
     from anisonav.model.legend import parse_legend
-    from _cases import LEGENDS
 
     labels = np.load(path)
     legend = parse_legend(LEGENDS[legend_kind], source=f"<bench {legend_kind}>")
@@ -165,10 +166,10 @@ def job_anisonav(p):
 
 def job_scipy(p):
     """The explicit CSR graph (timed) and ``scipy.sparse.csgraph.dijkstra`` from the start."""
+    from _peers import csr_graph, potential_reduction, potential_shift
     from scipy.sparse import csgraph
 
     from anisonav.search.api import Planner
-    from _peers import csr_graph, potential_reduction, potential_shift
 
     _, _, field = _field(p["map"], p["legend"])
     planner = Planner(field, 32, "segment", "exact")
@@ -196,10 +197,10 @@ def job_paired(p):
     """The target ratios, robust to a shared machine's drifting load: in one process, the
     queries (a), (b), (c) and scipy's dijkstra on the prebuilt graph of (a) are run in turn,
     round after round, and each keeps its best time."""
+    from _peers import csr_graph
     from scipy.sparse import csgraph
 
     from anisonav.search.api import Planner
-    from _peers import csr_graph
 
     labels_a, legend_a, field_a = _field(p["a"]["map"], p["a"]["legend"])
     labels_b, legend_b, field_b = _field(p["b"]["map"], p["b"]["legend"])
@@ -231,10 +232,10 @@ def job_paired(p):
 
 def job_scipy_negative(p):
     """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
+    from _peers import csr_graph
     from scipy.sparse import csgraph
 
     from anisonav.search.api import Planner
-    from _peers import csr_graph
 
     labels, legend, field = _field(p["map"], p["legend"])
     _warm_up(labels, legend)
@@ -263,10 +264,10 @@ def job_scipy_negative(p):
 
 def job_mcp(p):
     """``skimage.graph.MCP`` with the same 32 offsets on per-cell isotropic-equivalent costs."""
+    from _peers import isotropic_equivalent, mcp_offsets
     from skimage.graph import MCP
 
     from anisonav.search.api import Planner
-    from _peers import isotropic_equivalent, mcp_offsets
 
     _, _, field = _field(p["map"], p["legend"])
     planner = Planner(field, 32, "segment", "exact")
@@ -292,11 +293,12 @@ def job_mcp(p):
 def job_compile(p):
     """First calls in a fresh process: numba compilation (empty cache) or cache loading."""
     t0 = time.perf_counter()
+    from _cases import LEGENDS, make_map
+
     import anisonav.search.api  # noqa: F401  (numba, the kernels' modules)
     from anisonav.field import compile_field
     from anisonav.model.legend import parse_legend
     from anisonav.search.api import Planner
-    from _cases import LEGENDS, make_map
     t_import = time.perf_counter() - t0
 
     labels = make_map("weak", 40)
@@ -341,9 +343,10 @@ def _compile_bellman():
 
 def job_profile(p):
     """Every arc cost once: through the engine's arc-cost function, and specialised."""
+    from _profile import ENGINE_FUNCTION, engine_all_arcs, specialised_all_arcs
+
     from anisonav.search.api import Planner
     from anisonav.search.arcs import kernel_arrays
-    from _profile import ENGINE_FUNCTION, engine_all_arcs, specialised_all_arcs
 
     labels, legend, field = _field(p["map"], p["legend"])
     if getattr(field, "coefficients", None) is not None or not field.uniform:

@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from dataclasses import dataclass
 
-SHARE_MODES = ("auto", "always", "never")
+from ..query import SHARE_MODES  # noqa: F401 - re-exported
 
 
 @dataclass

@@ -33,6 +33,8 @@ import os
 import sys
 from dataclasses import asdict, dataclass, field
 
+from ..query import REPORT_FORMATS
+
 __all__ = ["JobRecord", "ReportWriter", "FIELDS", "batch_exit_code", "EXIT_PRIORITY"]
 
 FIELDS = ("job", "status", "exit_code", "cost", "length", "time", "method", "raster", "geojson",
@@ -120,7 +122,7 @@ class ReportWriter:
         if fmt is None:
             ext = os.path.splitext(self.path)[1].lower()
             fmt = "jsonl" if ext in (".jsonl", ".ndjson", ".json") else "csv"
-        if fmt not in ("csv", "jsonl"):
+        if fmt not in REPORT_FORMATS:
             raise ValueError(f"report format must be csv or jsonl, not {fmt!r}")
         self.fmt = fmt
         if self.path == "-":

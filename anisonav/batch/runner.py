@@ -45,7 +45,7 @@ import time
 from dataclasses import replace
 
 from ..errors import InputError
-from ..query import OutputOptions, Points, SearchOptions, TerrainInputs
+from ..query import REPORT_FORMATS, OutputOptions, Points, SearchOptions, TerrainInputs
 from ..query import options as declared
 from .dask import run_dask
 from .groups import SHARE_MODES, units
@@ -164,7 +164,7 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     """
     _check_choice("share", share, SHARE_MODES)
     if report_format is not None:
-        _check_choice("report_format", report_format, ("csv", "jsonl"))
+        _check_choice("report_format", report_format, REPORT_FORMATS)
     workers = (os.cpu_count() or 1) if int(workers) == 0 else int(workers)
     if workers < 0:
         raise InputError(f"workers {workers}: expected a number ≥ 0")

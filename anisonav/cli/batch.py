@@ -6,7 +6,7 @@ import threading
 
 import click
 
-from ..batch.groups import SHARE_MODES
+from ..query import REPORT_FORMATS, SHARE_MODES
 from . import options as opt
 
 
@@ -35,7 +35,7 @@ def _on_sigterm(signum, frame):
 @click.option("--report", metavar="REPORT", default=None,
               help="The report, one line per job (default DIR/batch-report.csv; .jsonl for JSON "
                    "Lines; '-' for stdout).")
-@click.option("--report-format", type=click.Choice(["csv", "jsonl"]), default=None,
+@click.option("--report-format", type=click.Choice(REPORT_FORMATS), default=None,
               help="The report's format, if not its extension's.")
 @click.option("--jobs", "-j", "workers", type=click.IntRange(min=0), default=None, metavar="N",
               help="Worker processes (0: one per CPU). Default 1 (this process); with "
