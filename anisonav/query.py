@@ -11,7 +11,16 @@ option is declared once, here, with its default, its choices and its help:
 * the choices themselves come from the layers that own them (the search's rules and policies,
   :mod:`anisonav.search.choices`; the point modes, :mod:`anisonav.io.coords`).
 
-Adding an option is one line: a field with :func:`option` in the right class.
+Adding an option is one line: a field with :func:`option` in the right class, e.g. in
+:class:`SearchOptions`::
+
+    refine: bool = option(False, "bool", flags=("--refine",), help="...")
+
+``anisonav plan``, ``check`` and ``batch`` then take ``--refine``, job files a ``refine``
+column, :func:`anisonav.batch` a ``refine=`` keyword; the option is part of the batch group
+key and of the resume fingerprint, and ``SearchOptions.planner_kwargs()`` passes it to
+:class:`~anisonav.search.api.Planner` (which must take it).  ``column=False`` keeps an option
+off job files (as ``--timings``).
 
 Examples
 --------
@@ -27,6 +36,7 @@ anisonav.errors.InputError: gains 'maybe': expected one of exact, clamp
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -56,13 +66,13 @@ class Option:
 
     Attributes
     ----------
-    kind : {'choice', 'int', 'bool'}
+    kind : {'choice', 'int', 'float', 'bool'}
     choices : tuple
         For ``'choice'``: the allowed values (after ``cast``).
     cast : type
         For ``'choice'``: how a text (a job column, a command-line choice) becomes a value.
-    low, high : int or None
-        For ``'int'``: the bounds, inclusive.
+    low, high : number or None
+        For ``'int'`` and ``'float'``: the bounds, inclusive.
     flags : tuple of str
         The command-line spellings (``()``: no command-line option).
     help, metavar : str
@@ -87,6 +97,8 @@ class Option:
             return self._choice(name, value)
         if self.kind == "int":
             return self._integer(name, value)
+        if self.kind == "float":
+            return self._float(name, value)
         return self._boolean(name, value)
 
     def _choice(self, name, value):
@@ -106,6 +118,21 @@ class Option:
             number = int(str(value).strip()) if not isinstance(value, (int, float)) else int(value)
         except (TypeError, ValueError, OverflowError):
             raise InputError(f"{name} {value!r}: expected a whole number") from None
+        if (self.low is not None and number < self.low) or (
+                self.high is not None and number > self.high):
+            bounds = f"≥ {self.low}" if self.high is None else f"in {self.low}..{self.high}"
+            raise InputError(f"{name} {value!r}: expected a number {bounds}")
+        return number
+
+    def _float(self, name, value):
+        try:
+            if isinstance(value, bool):
+                raise ValueError
+            number = float(value.strip() if isinstance(value, str) else value)
+            if not math.isfinite(number):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise InputError(f"{name} {value!r}: expected a number") from None
         if (self.low is not None and number < self.low) or (
                 self.high is not None and number > self.high):
             bounds = f"≥ {self.low}" if self.high is None else f"in {self.low}..{self.high}"

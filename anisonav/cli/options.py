@@ -62,7 +62,8 @@ def _click_option(name, spec, default):
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
     else:
-        kwargs.update(type=click.IntRange(spec.low, spec.high))
+        ranges = {"int": click.IntRange, "float": click.FloatRange}
+        kwargs.update(type=ranges[spec.kind](spec.low, spec.high))
         if default is not None:
             kwargs.update(show_default=True)
     return click.option(*spec.flags, name, **kwargs)
