@@ -32,44 +32,77 @@ def commands(tmp: str) -> dict:
     plan = [str(BIN / "anisonav"), "plan", str(SAMPLE / "hillside.tif"), "--legend",
             str(SAMPLE / "legend.yaml"), "--pixel", "--start", "10,70", "--goal", "70,10",
             "-o", os.path.join(tmp, "p.geojson")]
+    floor = ("import numpy, rasterio; from anisonav.search.arcs import cell_cost_per_length; "
+             "cell_cost_per_length(numpy.zeros((1, 1, 6)), 0, 0, 1.0, 0.0)")
     return {
         "baseline": [sys.executable, "-c", "import numpy, rasterio"],
+        "numba floor": [sys.executable, "-c", floor],
         "help": [str(BIN / "anisonav"), "--help"],
         "plan": plan,
         "plan --png": plan + ["--png", os.path.join(tmp, "p.png")],
     }
 
 
-def wall(argv) -> float:
+def timed(argv) -> tuple[float, float]:
+    """Wall time and CPU time (user + system, the process and its threads) of one run."""
     t0 = time.perf_counter()
-    subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t0
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{' '.join(argv)} failed")
+    return wall, usage.ru_utime + usage.ru_stime
 
 
 def measure(repeat: int) -> dict:
+    """``{name: (median wall, median CPU)}``."""
     with tempfile.TemporaryDirectory() as tmp:
         cmds = commands(tmp)
         for argv in cmds.values():
-            wall(argv)  # warm-up
+            timed(argv)  # warm-up
         times = {name: [] for name in cmds}
         for _ in range(repeat):
             for name, argv in cmds.items():
-                times[name].append(wall(argv))
-    return {name: statistics.median(t) for name, t in times.items()}
+                times[name].append(timed(argv))
+    return {name: tuple(statistics.median(v) for v in zip(*t)) for name, t in times.items()}
+
+
+def environment() -> str:
+    """Where it ran: the Python, whether scipy is installed (numba then imports scipy.linalg
+    on its first cached kernel), and the machine's load."""
+    import importlib.util
+
+    scipy = "with scipy" if importlib.util.find_spec("scipy") else "without scipy"
+    try:
+        load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    except OSError:  # pragma: no cover - no load average on this system
+        load = "unknown"
+    return f"`{sys.executable}` ({scipy}); {os.cpu_count()} CPUs, load average {load}"
 
 
 def report(medians: dict, repeat: int) -> str:
-    base = medians["baseline"]
+    base_wall, base_cpu = medians["baseline"]
     lines = ["# Start-up (`bench/startup.py`)", "",
              f"Medians of {repeat} whole-process runs, in seconds, and ratios to "
-             "`python -c \"import numpy, rasterio\"` measured in the same run.", "",
-             "| command | median (s) | ratio | target | |", "|---|---|---|---|---|",
-             f"| `python -c \"import numpy, rasterio\"` | {base:.3f} | 1.00 | | |"]
+             "`python -c \"import numpy, rasterio\"` measured in the same run; "
+             f"{environment()}.  The targets are on wall time; CPU time (user + system) is "
+             "shown too, as a busy machine stretches the compute-bound runs' wall time more "
+             "than the baseline's.", "",
+             "| command | wall (s) | ratio | CPU (s) | CPU ratio | target | wall | CPU |",
+             "|---|---|---|---|---|---|---|---|",
+             f"| `python -c \"import numpy, rasterio\"` | {base_wall:.3f} | 1.00 | "
+             f"{base_cpu:.3f} | 1.00 | | | |"]
+    wall, cpu = medians["numba floor"]
+    lines.append(f"| numba's floor: the baseline + `import numba` + one cached kernel call | "
+                 f"{wall:.3f} | {wall / base_wall:.2f} | {cpu:.3f} | {cpu / base_cpu:.2f} | "
+                 "| | |")
     for name, target in TARGETS.items():
-        ratio = medians[name] / base
-        verdict = "met" if ratio <= target else "MISSED"
+        wall, cpu = medians[name]
+        ratio, cpu_ratio = wall / base_wall, cpu / base_cpu
         shown = "anisonav --help" if name == "help" else f"anisonav {name} (hillside 120 × 120)"
-        lines.append(f"| `{shown}` | {medians[name]:.3f} | {ratio:.2f} | ≤ {target} | {verdict} |")
+        lines.append(f"| `{shown}` | {wall:.3f} | {ratio:.2f} | {cpu:.3f} | {cpu_ratio:.2f} | "
+                     f"≤ {target} | {'met' if ratio <= target else 'MISSED'} | "
+                     f"{'met' if cpu_ratio <= target else 'MISSED'} |")
     return "\n".join(lines) + "\n"
 
 
