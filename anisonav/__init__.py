@@ -8,6 +8,10 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from ._mplconfig import ensure_mpl_config  # noqa: E402
+
+ensure_mpl_config()  # before anything imports matplotlib
+
 from .errors import (  # noqa: E402
     AnisonavError, InputError, LegendError, NegativeLoopError, UnreachableError,
 )

@@ -114,6 +114,10 @@ def cli(ctx, verbose, quiet):
     level = int(parent.get("verbosity", 0)) + verbose - quiet
     ctx.obj = {**parent, "verbosity": level}
     _configure_logging(level)
+    from .._jit import CACHE_NOTE
+
+    if CACHE_NOTE and level > 0:
+        click.echo(f"anisonav: note: {CACHE_NOTE}", err=True)
 
 
 def _register():

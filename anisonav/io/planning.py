@@ -7,7 +7,6 @@ Keeping them in one place is what makes a batch job's outputs the same bytes as
 """
 from __future__ import annotations
 
-import contextlib
 import math
 
 import numpy as np
@@ -140,12 +139,12 @@ def write_all(outputs, like):
     ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes) or
     ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid).
     """
-    from .atomic import atomic_output
+    from .atomic import atomic_outputs
     from .raster import write_geotiff
 
-    with contextlib.ExitStack() as stack:
+    with atomic_outputs() as files:
         for kind, path, payload in outputs:
-            tmp = stack.enter_context(atomic_output(path))
+            tmp = files.path(path)
             if kind == "geotiff":
                 arrays, names, dtype = payload
                 write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from ..model.stencils import segment_cells, stencil
 from ..model.tensors import STRONG, WEAK, ISOTROPIC, cost_per_length

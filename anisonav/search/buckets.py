@@ -12,7 +12,7 @@ at once.  Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the links 8 and
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,

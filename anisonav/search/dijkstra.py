@@ -11,7 +11,7 @@ position (4 bytes); the heap itself holds only the frontier and grows on demand.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .._jit import njit
 
 from .arcs import (
     ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,

@@ -10,6 +10,11 @@ from ...errors import LegendError
 
 _MERGE = "tag:yaml.org,2002:merge"
 
+#: libyaml's parser where PyYAML was built with it (10–20× faster on large legends); nodes keep
+#: their line numbers.  Its error messages differ from the pure-Python parser's, so a document
+#: that fails is parsed again by the latter for the message (errors are the rare, small case).
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 class _Problems:
     """The problems found so far, kept with their line so that they are reported in file order."""
@@ -64,6 +69,10 @@ def _compose(text, problems: _Problems):
         problems.add(1, "legend", "not a text file (it holds binary data); a legend is YAML text")
         return None
     try:
+        return yaml.compose(text, Loader=_FAST_LOADER)
+    except yaml.YAMLError:
+        pass
+    try:  # the pure-Python parser's message names the offending character, libyaml's does not
         return yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as err:
         problems.add(*_yaml_problem(err, text))

@@ -1,0 +1,55 @@
+"""numba's ``njit`` for every kernel of anisonav: cached on disk when it can be, in memory when not.
+
+``cache=True`` makes numba store compiled kernels beside the source (``__pycache__``) or in
+``NUMBA_CACHE_DIR``, so a process does not compile them again.  A system-wide install, a
+read-only home or an unwritable ``NUMBA_CACHE_DIR`` leaves numba no place to write: it then
+refuses to decorate the function ("cannot cache function …: no locator available").  Here the
+kernel is compiled in memory instead (each process compiles what it runs, a few seconds) and
+:data:`CACHE_NOTE` says so; the command line prints it with ``-v``.
+
+Every module of anisonav takes ``njit`` from here, never from numba directly
+(``tests/test_jit.py`` checks it).
+"""
+from __future__ import annotations
+
+import numba
+
+__all__ = ["njit", "CACHE_NOTE"]
+
+#: Why kernels are compiled in memory, once one had to be (None while the cache works).
+CACHE_NOTE: str | None = None
+
+
+def njit(*args, **options):
+    """``numba.njit`` with ``cache=True`` falling back to in-memory compilation.
+
+    Takes what ``numba.njit`` takes, used the same ways (``@njit``, ``@njit(cache=True, ...)``).
+
+    Examples
+    --------
+    >>> @njit(cache=True)
+    ... def twice(x):
+    ...     return 2 * x
+    >>> twice(21)
+    42
+    """
+    if args and callable(args[0]) and len(args) == 1 and not options:
+        return _decorate(args[0], {})
+    if args:
+        raise TypeError("njit takes keyword options only (or a function)")
+    return lambda func: _decorate(func, options)
+
+
+def _decorate(func, options):
+    global CACHE_NOTE
+    if not options.get("cache"):
+        return numba.njit(**options)(func)
+    try:
+        return numba.njit(**options)(func)
+    except RuntimeError as err:
+        if "cannot cache" not in str(err):
+            raise
+    if CACHE_NOTE is None:
+        CACHE_NOTE = ("numba cannot write its cache (the package's folder and NUMBA_CACHE_DIR "
+                      "are not writable): compiling the kernels in memory, in every process")
+    return numba.njit(**{**options, "cache": False})(func)
