@@ -48,17 +48,26 @@ class _Report:
     def __init__(self):
         self.exit_code = 0
         self.problems = []
+        self._lines = []  # written in blocks: a 10,000-unit legend's report is 80,000 lines
 
     def line(self, text: str = "") -> None:
-        click.echo(text)
+        self._lines.append(text)
+        if len(self._lines) >= 1000:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._lines:
+            click.echo("\n".join(self._lines))
+            self._lines = []
 
     def problem(self, text: str, code: int) -> None:
-        click.echo(text)
+        self.line(text)
         self.problems.append(text.strip())
         if _PRIORITY[code] > _PRIORITY[self.exit_code]:
             self.exit_code = code
 
     def finish(self):
+        self.flush()
         if self.problems:
             more = f" (and {len(self.problems) - 1} more, see the report)" if len(self.problems) > 1 else ""
             click.echo(f"Error: {self.problems[0]}{more}", err=True)
@@ -99,58 +108,65 @@ def check(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_
     if goals and not start:
         raise click.UsageError("--goal needs --start")
     report = _Report()
-    try:
-        legend = load_legend(legend_path)
-    except LegendError as err:
-        report.line(f"legend {legend_path}: rejected")
-        for problem in err.problems:
-            report.problem(f"  rejected: {problem}", 2)
-        report.finish()
-
-    labels = None
-    jacobian = None
-    if raster is not None:
-        from ..io.raster import read_labels
-
-        labels = read_labels(raster)
-        from ..io.ground import row_jacobians
-
-        jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
-        jacobian = jacs[classes[len(classes) // 2]]
-
-    _report_units(report, legend, neighbourhood, jacobian, labels is None)
-    if labels is None:
-        report.finish()
-
-    field = _report_raster(report, labels, legend, dem=dem, rasters=aux_rasters)
-    points_ok = field is not None
-    start_pt = goal_pts = None
-    if field is not None and (start or goals):
+    try:  # what was found is printed even if an unexpected error ends the check
         try:
-            start_pt, goal_pts = resolve_points(labels, start, goals, mode)
-            for point in (start_pt, *goal_pts):
-                check_passable(field, point)
-                unit = field.names[int(field.unit_index[point.cell])]
-                report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
-                            f"in {unit!r}")
-        except InputError as err:
-            report.problem(f"point: {err}", 2)
-            points_ok = False
-    if field is not None:
-        _report_loops(report, labels, field, neighbourhood, edge_cost, gains,
-                      start_pt if points_ok else None, goal_pts if points_ok else None)
-    report.line("verdict: " + ("ok" if report.exit_code == 0 else
-                               {2: "bad input", 3: "unreachable goal", 4: "negative loop"}
-                               .get(report.exit_code, "problem")))
-    report.finish()
+            legend = load_legend(legend_path)
+        except LegendError as err:
+            report.line(f"legend {legend_path}: rejected")
+            for problem in err.problems:
+                report.problem(f"  rejected: {problem}", 2)
+            report.finish()
 
+        labels = None
+        jacobian = None
+        if raster is not None:
+            from ..io.raster import read_labels
+
+            labels = read_labels(raster)
+            from ..io.ground import row_jacobians
+
+            jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
+            jacobian = jacs[classes[len(classes) // 2]]
+
+        _report_units(report, legend, neighbourhood, jacobian, labels is None)
+        if labels is None:
+            report.finish()
+
+        field = _report_raster(report, labels, legend, dem=dem, rasters=aux_rasters)
+        points_ok = field is not None
+        start_pt = goal_pts = None
+        if field is not None and (start or goals):
+            try:
+                start_pt, goal_pts = resolve_points(labels, start, goals, mode)
+                for point in (start_pt, *goal_pts):
+                    check_passable(field, point)
+                    unit = field.names[int(field.unit_index[point.cell])]
+                    report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
+                                f"in {unit!r}")
+            except InputError as err:
+                report.problem(f"point: {err}", 2)
+                points_ok = False
+        if field is not None:
+            _report_loops(report, labels, field, neighbourhood, edge_cost, gains,
+                          start_pt if points_ok else None, goal_pts if points_ok else None)
+        report.line("verdict: " + ("ok" if report.exit_code == 0 else
+                                   {2: "bad input", 3: "unreachable goal", 4: "negative loop"}
+                                   .get(report.exit_code, "problem")))
+        report.finish()
+
+    finally:
+        report.flush()
 
 def _report_units(report, legend, neighbourhood, jacobian, alone):
-    from ..model.loops import stencil_loop_margin
+    from ..model.margins import unit_margins
+    from ..model.tensors import cost_per_length
 
     nodata = legend.nodata
     report.line(f"legend {legend.source}: {len(legend.units)} unit(s), nodata → {nodata}")
     directions = stencil_directions(neighbourhood, jacobian)
+    plain = [u for u in legend.units if not u.impassable and not u.per_cell]
+    margins = dict(zip((id(u) for u in plain), unit_margins(directions, [
+        cost_per_length(u.anisotropy, u.matrix, directions) for u in plain]))) if plain else {}
     for unit in legend.units:
         report.line(f"unit {unit.name!r} (value {unit.value}, line {unit.line}):")
         if unit.impassable:
@@ -167,7 +183,7 @@ def _report_units(report, legend, neighbourhood, jacobian, alone):
         report.line(f"  A = [[{_fmt(a[0, 0])}, {_fmt(a[0, 1])}], [{_fmt(a[1, 0])}, {_fmt(a[1, 1])}]]")
         costs = compass_costs(unit)
         report.line("  cost per metre: " + "  ".join(f"{k} {_fmt(v)}" for k, v in costs.items()))
-        margin = stencil_loop_margin(unit.anisotropy, a, directions)
+        margin = float(margins[id(unit)])
         if margin < -1e-12:
             text = (f"  verdict: rejected on the {neighbourhood}-neighbour stencil: loops of this "
                     f"unit alone gain (margin {_fmt(margin)} per metre)")
@@ -210,7 +226,7 @@ def _report_raster(report, labels, legend, *, dem=None, rasters=None):
         else:
             report.line(f"  value {value}: {count} cells, {unit.name!r}")
     if labels.nodata is not None:
-        report.line(f"  nodata ({labels.nodata}): {int(nodata_mask.sum())} cells → {legend.nodata}")
+        report.line(f"  nodata ({labels.nodata_description}): {int(nodata_mask.sum())} cells → {legend.nodata}")
     absent = [u.name for u in legend.units if u.value not in set(values.tolist())]
     if absent:
         report.line(f"  units with no cell: {', '.join(absent)}")

@@ -59,6 +59,12 @@ class LabelRaster:
     path: str = ""
     georeferenced: bool = True
     dtype: str = field(default="")
+    nodata_label: str = ""
+
+    @property
+    def nodata_description(self) -> str:
+        """How the file marks its nodata cells: ``-9999``, ``NaN``, ``-9999 and NaN``."""
+        return self.nodata_label or ("" if self.nodata is None else str(self.nodata))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -121,15 +127,20 @@ def read_labels(path) -> LabelRaster:
                 band = src.read(1)
                 transform = src.transform
                 crs = src.crs
-                nodata = src.nodata
+                nodata = src_nodata = src.nodata
                 dtype = src.dtypes[0]
                 has_gcps = bool(src.gcps[0]) if src.gcps else False
+                lossy = _lossy_compression(src)
+                if lossy:
+                    raise InputError(
+                        f"{name}: its cells are {lossy}-compressed, a lossy compression that "
+                        "alters label values (blending them at unit borders): they cannot be "
+                        "trusted as labels; save the labels without loss (GeoTIFF "
+                        "with `gdal_translate -co COMPRESS=DEFLATE`, or PNG)")
         except InputError:
             raise
         except (RasterioError, OSError, ValueError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            reason = reason.replace(f"'{name}' ", "").replace(f"{name}: ", "").rstrip(".")
-            raise InputError(f"{name}: not a raster GDAL can read ({reason})") from None
+            raise InputError(f"{name}: {_gdal_reason(exc, name)}") from None
     not_georef = any(issubclass(w.category, NotGeoreferencedWarning) for w in caught)
     if has_gcps and crs is None:
         # GCPs but no geotransform: georeference the image first.
@@ -142,6 +153,7 @@ def read_labels(path) -> LabelRaster:
         raise InputError(f"{name}: has no cells")
     labels, nodata = _as_labels(band, nodata, name)
     return LabelRaster(
+        nodata_label=_nodata_label(band, src_nodata),
         labels=labels,
         transform=transform,
         crs=crs,
@@ -150,6 +162,71 @@ def read_labels(path) -> LabelRaster:
         georeferenced=georeferenced,
         dtype=str(dtype),
     )
+
+
+#: Lossy codecs of GDAL (GTiff COMPRESS= and whole-file drivers); lossless variants are told
+#: apart by GDAL's COMPRESSION_REVERSIBILITY where it reports one.
+_LOSSY_CODECS = {"JPEG": "JPEG", "WEBP": "WebP", "JXL": "JPEG XL", "LERC": "LERC",
+                 "LERC_DEFLATE": "LERC", "LERC_ZSTD": "LERC", "JP2OPENJPEG": "JPEG 2000",
+                 "JPEG2000": "JPEG 2000", "JP2KAK": "JPEG 2000", "JP2ECW": "JPEG 2000",
+                 "ECW": "ECW", "MRSID": "MrSID"}
+
+
+def _lossy_compression(src) -> str | None:
+    """The name of the lossy codec the dataset's cells went through, or None."""
+    structure = {k.upper(): str(v).upper() for k, v in src.tags(ns="IMAGE_STRUCTURE").items()}
+    reversibility = structure.get("COMPRESSION_REVERSIBILITY", "")
+    if reversibility.startswith("LOSSLESS"):
+        return None
+    codec = structure.get("COMPRESSION", "")
+    if codec == "LERC" or codec.startswith("LERC"):  # lossless unless MAX_Z_ERROR > 0
+        error = structure.get("MAX_Z_ERROR", "0")
+        try:
+            return "LERC" if float(error) > 0 else None
+        except ValueError:
+            return None
+    if reversibility == "LOSSY":
+        return _LOSSY_CODECS.get(codec, codec or src.driver)
+    for key in (codec, str(src.driver).upper()):
+        if key in _LOSSY_CODECS and not key.startswith("LERC"):
+            return _LOSSY_CODECS[key]
+    return None
+
+
+def _gdal_reason(exc, name: str) -> str:
+    """What GDAL found wrong, from the innermost error of the chain ("See previous exception"
+    is not a reason): ``not a raster GDAL can read (…)`` or ``damaged: …``."""
+    messages, seen = [], set()
+    link = exc
+    while link is not None and len(messages) < 8:
+        text = (str(link).splitlines() or [""])[0].strip()
+        for prefix in (f"'{name}' ", f"{name}: ", f"{name}, ", f"{name}:", name):
+            text = text.replace(prefix, "")
+        text = text.strip(" .,:")
+        if text and "see previous exception" not in text.lower() and text not in seen:
+            seen.add(text)
+            messages.append(text)
+        link = link.__cause__ or link.__context__
+    if not messages:
+        messages = [type(exc).__name__]
+    messages = [m for m in messages if not any(m != other and m in other for other in messages)]
+    reason = "; ".join(reversed(messages))  # innermost (the cause) first
+    if any(word in str(exc).lower() for word in ("read failed", "ireadblock")) or \
+            any("ireadblock" in m.lower() or "decode" in m.lower() for m in messages):
+        return f"damaged or truncated: its cells cannot be decoded ({reason})"
+    return f"not a raster GDAL can read ({reason})"
+
+
+def _nodata_label(band: np.ndarray, nodata) -> str:
+    """``NaN`` (or ``V and NaN``) when NaN cells of a float band are nodata; else empty."""
+    if not np.issubdtype(band.dtype, np.floating):
+        return ""
+    nan_nodata = nodata is not None and not np.isfinite(nodata)
+    if nan_nodata:
+        return "NaN" if np.isnan(nodata) else f"{nodata:g}"
+    if not np.isnan(band).any():
+        return ""
+    return "NaN" if nodata is None else f"{nodata:g} and NaN"
 
 
 def _as_labels(band: np.ndarray, nodata, name: str):

@@ -21,6 +21,18 @@ def _to_int(node, loader) -> int:
     return value
 
 
+#: Label values are stored as 64-bit integers (any GDAL integer band fits).
+INT64_RANGE = (-(2**63), 2**63 - 1)
+
+
+def _to_label_value(node, loader) -> int:
+    value = _to_int(node, loader)
+    if not INT64_RANGE[0] <= value <= INT64_RANGE[1]:
+        raise _Invalid(f"{value} is out of range: label values must fit in a 64-bit integer "
+                       f"({INT64_RANGE[0]} … {INT64_RANGE[1]}), as raster bands hold them", node)
+    return value
+
+
 def _to_text(node, loader) -> str:
     value = _construct(node, loader)
     if not isinstance(value, str) or not value.strip():
@@ -111,6 +123,9 @@ def _to_gain(node, loader) -> float:
     value = _to_number(node, loader)
     if value < 0:
         raise _Invalid(f"must be ≥ 0 (a gain of k per metre of descent), got {value:g}", node)
+    if value > 1e6:
+        raise _Invalid(f"out of range: {value:g}; a gain must be at most 1e6 per metre of "
+                       "descent (costs are bounded by 1e6 per metre)", node)
     return value
 
 

@@ -7,7 +7,9 @@ import yaml
 
 from ..tensors import ISOTROPIC, STRONG, WEAK
 from .azimuths import _AzimuthSpec, _to_azimuth_spec
-from .fields import _to_anisotropy, _to_bool, _to_colour, _to_int, _to_max_slope, _to_text
+from .fields import (
+    _to_anisotropy, _to_bool, _to_colour, _to_label_value, _to_max_slope, _to_text,
+)
 from .keys import _COMPONENT_KEYS, _MODEL_KEYS, _NAN, DOWNHILL, MIXED, UPHILL
 from .reader import _Env, _UnitReader
 from .slopes import (
@@ -43,7 +45,7 @@ def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
         return None
     reader = _UnitReader(node, index, problems, loader, env)
     name = reader.require("name", _to_text)
-    value = reader.require("value", _to_int)
+    value = reader.require("value", _to_label_value)
     for key, given in (("value", value), ("name", name)):
         _check_unique(reader, key, given, seen[key])
     colour = reader.get("colour", _to_colour)
@@ -103,6 +105,7 @@ def _read_isotropic(reader: _UnitReader, kind: str) -> _Model:
     reader.refuse(("azimuth",), "makes no sense for an isotropic unit: remove it")
     key, lam = reader.one_of({"eigenvalue": _to_eigenvalue_or_table, "cost": _to_cost_or_table},
                              " (an isotropic unit needs 'eigenvalue: λ' or 'cost: c')")
+    _check_range(reader, key, lam)
     if isinstance(lam, SlopeTable):
         _need_dem(reader, reader.fields[key][0], f"{key} {{slope_table: ...}}")
         return _Model(kind, lam.flat_eigenvalues, 0.0, slope_model=lam)
@@ -115,6 +118,7 @@ def _read_anisotropic(reader: _UnitReader, kind: str) -> _Model:
     key, lam = reader.one_of({"eigenvalues": _to_pair_or_model, "costs": _to_costs_or_model},
                              f" (a {kind} unit needs 'eigenvalues: [along, other]' or "
                              "'costs: [along, other]')")
+    _check_range(reader, key, lam)
     spec = reader.require("azimuth", _to_azimuth_spec, " (degrees clockwise from grid north)")
     if spec is not None:
         _check_azimuth_source(reader, spec)
@@ -195,6 +199,39 @@ def _read_mixed(reader: _UnitReader, kind: str) -> _Model | None:
     if len(parts) != 2:
         return None
     return _Model(kind, (_NAN, _NAN), 0.0, components=tuple(parts))
+
+
+#: The largest eigenvalue magnitude (a cost of 10⁶ per metre).  Beyond it the arithmetic of the
+#: tensors loses the other eigenvalue (a rotation's rounding, 1e-16 · λ, outweighs it) and sums
+#: of costs lose the cheap units; ground that cannot be crossed is ``impassable: true``.
+MAX_EIGENVALUE = 1e12
+
+
+def _eigenvalues_given(lam) -> tuple:
+    if lam is None:
+        return ()
+    if isinstance(lam, SlopeTable):
+        return tuple(v for values in lam.values for v in _pair_of(values, lam.of_costs))
+    if isinstance(lam, SlopeFunction):
+        return lam.flat_eigenvalues
+    return tuple(lam) if isinstance(lam, tuple) else (lam,)
+
+
+def _check_range(reader: _UnitReader, key, lam) -> None:
+    """Eigenvalues (or costs) beyond :data:`MAX_EIGENVALUE` are legend errors at their line."""
+    import math
+
+    worst = max((abs(v) if math.isfinite(v) else math.inf for v in _eigenvalues_given(lam)),
+                default=0.0)
+    if worst <= MAX_EIGENVALUE:
+        return
+    if key in ("costs", "cost"):
+        what = f"{key} out of range: a cost of {math.sqrt(worst):.3g} per metre; costs must be " \
+               f"at most {math.sqrt(MAX_EIGENVALUE):g} per metre in magnitude"
+    else:
+        what = f"{key} out of range: {worst:.3g}; eigenvalues must be at most " \
+               f"{MAX_EIGENVALUE:g} in magnitude (a cost of {math.sqrt(MAX_EIGENVALUE):g} per metre)"
+    reader.problem(key, what + "; for ground that cannot be crossed, use 'impassable: true'")
 
 
 def _not_positive_definite(lam) -> str | None:
