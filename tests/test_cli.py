@@ -101,7 +101,13 @@ def assert_one_error_line(result, code, *fragments):
 
 
 def assert_rfc7946(doc, geographic=True):
-    assert doc["type"] == "FeatureCollection" and "crs" not in doc
+    """RFC 7946 for WGS84 output; projected output (outside RFC 7946) names its CRS as GDAL
+    reads it, the 2008 spec's ``crs`` member, at the top level only."""
+    assert doc["type"] == "FeatureCollection"
+    if geographic:
+        assert "crs" not in doc
+    else:
+        assert doc["crs"]["type"] == "name" and doc["crs"]["properties"]["name"]
     for f in doc["features"]:
         assert f["type"] == "Feature" and "crs" not in f and "crs" not in f["geometry"]
         assert f["geometry"]["type"] == "LineString"

@@ -308,7 +308,8 @@ def test_path_feature_wgs84_and_projected(utm_raster):
     assert_rfc7946(doc)
     props = f["properties"]
     assert list(props) == [
-        "goal_index", "cost", "length", "length_unit", "start", "start_mode", "start_cell",
+        "goal_index", "cost", "length", "ground_length", "length_unit", "start", "start_mode",
+        "start_cell",
         "start_xy", "goal", "goal_mode", "goal_cell", "goal_xy", "neighbourhood", "edge_cost",
         "gains", "method", "raster_crs", "clamped_gain", "elevation_cost", "units"]
     assert props["cost"] == 3.5 and props["length"] == 20.0 and props["length_unit"] == "metre"

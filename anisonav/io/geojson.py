@@ -1,9 +1,19 @@
-"""Paths as RFC 7946 GeoJSON: a FeatureCollection with one LineString Feature per goal.
+"""Paths as GeoJSON: a FeatureCollection with one LineString Feature per goal.
 
-* Positions are WGS84 ``[lon, lat]`` when the raster has a CRS (reprojected with
-  ``rasterio.warp.transform``); with ``projected=True`` they stay in the raster's CRS (RFC 7946
-  §4 allows this by prior arrangement; the CRS is named in the ``raster_crs`` property, never in a
-  ``crs`` member); an ungeoreferenced raster yields its own north-up unit-pixel ``x, y``.
+* With a CRS and without ``projected``, positions are WGS84 ``[lon, lat]`` (reprojected with
+  ``rasterio.warp.transform``) and the output is plain RFC 7946: no ``crs`` member.
+* With ``projected=True`` positions stay in the raster's CRS.  That is **outside RFC 7946**
+  (which knows WGS84 only), so the collection names the CRS the way GDAL, QGIS and most GIS read
+  it, the ``crs`` member of the 2008 GeoJSON specification:
+  ``{"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32632"}}`` (the CRS's WKT
+  when it has no EPSG code).
+* A raster without a CRS yields its own ``x, y`` (map units of its transform, or the north-up
+  unit pixels of an ungeoreferenced image): not RFC 7946 either; the ``crs`` member names a local
+  engineering CRS, so that a GIS does not take the numbers for longitudes and latitudes.
+* ``length`` is the path's length in the raster's grid (metres of the map plane for a projected
+  CRS, which differ from ground metres by the projection's scale factor; map units without a
+  CRS, see ``length_unit``); ``ground_length`` is the geodesic length on the WGS84 ellipsoid of
+  the same vertices (null without a CRS).  Costs are per grid length unit.
 * Every LineString has at least two positions: a path whose start is its goal repeats the point.
 * Output is deterministic: fixed key order, fixed separators, no running time unless asked for
   (``elapsed``, the ``--timings`` flag), so that two runs give the same bytes.
@@ -39,18 +49,96 @@ def _num(v, precision: int = -1):
 
 
 def _length_unit(raster) -> str:
-    # Costs and lengths are ground metres for any CRS (the engine scales feet, degrees, ...).
-    return "pixel" if raster.crs is None else "metre"
+    """``metre`` with a CRS (the engine scales feet and degrees to metres); without one, the
+    transform's ``map unit``, or ``pixel`` for an ungeoreferenced image."""
+    if raster.crs is not None:
+        return "metre"
+    return "map unit" if getattr(raster, "georeferenced", True) else "pixel"
 
 
-def positions(raster, xy, projected: bool = False, precision: int = -1) -> list[list[float]]:
-    """GeoJSON positions of map points ``xy`` ((N, 2), the raster's CRS)."""
+def crs_member(raster, projected: bool) -> dict | None:
+    """The ``crs`` member for positions that are not WGS84 (None for RFC 7946 output).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from rasterio.crs import CRS
+    >>> crs_member(SimpleNamespace(crs=CRS.from_epsg(32632)), projected=True)
+    {'type': 'name', 'properties': {'name': 'urn:ogc:def:crs:EPSG::32632'}}
+    >>> crs_member(SimpleNamespace(crs=CRS.from_epsg(32632)), projected=False) is None
+    True
+    """
+    crs = raster.crs
+    if crs is not None and not projected:
+        return None
+    if crs is None:
+        unit = "pixel" if not getattr(raster, "georeferenced", True) else "map unit"
+        name = (f'LOCAL_CS["no CRS: the raster grid\'s own x, y ({unit}s)",UNIT["{unit}",1],'
+                'AXIS["x",EAST],AXIS["y",NORTH]]')
+    else:
+        authority = crs.to_authority() if hasattr(crs, "to_authority") else None
+        name = (f"urn:ogc:def:crs:{authority[0]}::{authority[1]}" if authority
+                else crs.to_wkt())
+    return {"type": "name", "properties": {"name": name}}
+
+
+def _rounded(xs, ys, precision: int) -> list[list[float]]:
+    """Positions rounded to ``precision`` decimals (-1: none).
+
+    Rounding may make consecutive vertices equal: the repeats are dropped, so that the line
+    keeps only distinct vertices (a coarser line, as the precision asked).  A line whose distinct
+    vertices would all merge into one is refused: it would no longer say where the path goes.
+    """
+    out = [[_num(x, precision), _num(y, precision)] for x, y in zip(xs, ys)]
+    if precision is None or precision < 0 or len(out) < 2:
+        return out
+    kept = [out[0]] + [p for q, p in zip(out, out[1:]) if p != q]
+    distinct = len({(x, y) for x, y in zip(xs, ys)}) > 1
+    if len(kept) == 1 and distinct:
+        from ..errors import InputError
+
+        raise InputError(
+            f"--precision {precision} is too coarse: every position of the path rounds to "
+            f"{kept[0]}; use --precision {_needed_precision(xs, ys, precision)} or more "
+            "(-1 keeps full precision)")
+    return kept
+
+
+def _needed_precision(xs, ys, precision: int) -> int:
+    """The smallest number of decimals that keeps the first and last positions apart."""
+    for p in range(precision + 1, 16):
+        if (round(xs[0], p), round(ys[0], p)) != (round(xs[-1], p), round(ys[-1], p)):
+            return p
+    return 15
+
+
+def positions(raster, xy, projected: bool = False, precision: int = -1,
+              lonlat=None) -> list[list[float]]:
+    """GeoJSON positions of map points ``xy`` ((N, 2), the raster's CRS).
+
+    ``lonlat``: the points' WGS84 ``(lons, lats)`` if already known.  With ``precision ≥ 0``,
+    consecutive points that round to the same position are given once; a line all of whose
+    points would round to one position is refused (:class:`~anisonav.errors.InputError`
+    naming the precision needed).
+    """
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     if raster.crs is not None and not projected:
-        xs, ys = map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1])
+        xs, ys = lonlat if lonlat is not None else map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1])
     else:
         xs, ys = xy[:, 0], xy[:, 1]
-    return [[_num(x, precision), _num(y, precision)] for x, y in zip(xs, ys)]
+    return _rounded(list(map(float, xs)), list(map(float, ys)), precision)
+
+
+def ground_length(raster, xy, lonlat=None) -> float | None:
+    """Geodesic length (metres, WGS84 ellipsoid) of the polyline through map points ``xy``;
+    None without a CRS."""
+    from .geodesic import line_length
+
+    if raster.crs is None:
+        return None
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    lons, lats = lonlat if lonlat is not None else map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1])
+    return line_length(lons, lats)
 
 
 def _line(coords: list) -> dict:
@@ -85,7 +173,8 @@ def path_feature(
 ) -> dict:
     """One LineString Feature for an engine ``Path``.
 
-    Properties, in this order: ``goal_index``, ``cost``, ``length``, ``length_unit``, ``start``
+    Properties, in this order: ``goal_index``, ``cost``, ``length`` (in the grid),
+    ``ground_length`` (geodesic, WGS84 ellipsoid; null without a CRS), ``length_unit``, ``start``
     (as given), ``start_mode``, ``start_cell`` (COL,ROW), ``start_xy`` (the cell centre in the
     raster's CRS), the same four for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
     ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
@@ -93,7 +182,10 @@ def path_feature(
     (``{name: {length, cost}}``) and, only when given, ``elapsed`` (seconds).
     """
     xy = np.asarray(path.xy, dtype=float).reshape(-1, 2)
+    lonlat = map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1]) if raster.crs is not None else None
+    ground = ground_length(raster, xy, lonlat)
     props = {"goal_index": int(goal_index), "cost": _num(path.cost), "length": _num(path.length),
+             "ground_length": None if ground is None else _num(ground),
              "length_unit": _length_unit(raster)}
     props.update(_point_props("start", start, precision))
     props.update(_point_props("goal", goal, precision))
@@ -117,7 +209,7 @@ def path_feature(
     return {
         "type": "Feature",
         "properties": props,
-        "geometry": _line(positions(raster, xy, projected, precision)),
+        "geometry": _line(positions(raster, xy, projected, precision, lonlat)),
     }
 
 
@@ -146,9 +238,14 @@ def loop_feature(raster, cells, cost, units, xy=None, projected: bool = False,
     }
 
 
-def feature_collection(features) -> dict:
-    """An RFC 7946 FeatureCollection (no ``crs`` member, no foreign top-level members)."""
-    return {"type": "FeatureCollection", "features": list(features)}
+def feature_collection(features, crs: dict | None = None) -> dict:
+    """A FeatureCollection: RFC 7946 when ``crs`` is None, else with that ``crs`` member
+    (:func:`crs_member`: positions that are not WGS84)."""
+    collection = {"type": "FeatureCollection"}
+    if crs is not None:
+        collection["crs"] = crs
+    collection["features"] = list(features)
+    return collection
 
 
 def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, gains,
@@ -164,7 +261,7 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
         )
         for i, (path, goal) in enumerate(zip(result.paths, goals))
     ]
-    return feature_collection(features)
+    return feature_collection(features, crs_member(raster, projected))
 
 
 def dumps(obj, indent: int | None = None) -> str:
