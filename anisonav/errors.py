@@ -1,4 +1,4 @@
-"""Typed errors; each carries the exit code the command line reports (DESIGN §3)."""
+"""Typed errors; each carries the exit code the command line reports (docs/cli.md, "Exit codes")."""
 from __future__ import annotations
 
 

@@ -266,9 +266,43 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
     return _png_bytes(rgb)
 
 
+#: Formats of ``--plot``, by file suffix, and the metadata that would make two runs differ.
+PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+_PLOT_METADATA = {"png": {"Software": None},
+                  "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+                  "svg": {"Creator": None, "Date": None}}
+
+
+def plot_format(path) -> str:
+    """The figure format of ``--plot PATH``, from its suffix (``.png``, ``.pdf``, ``.svg``).
+
+    Raises
+    ------
+    InputError
+        Another suffix (the bytes would not be what the name says).
+
+    Examples
+    --------
+    >>> plot_format("cost.PDF")
+    'pdf'
+    """
+    import os
+
+    from .errors import InputError
+
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix not in PLOT_FORMATS:
+        raise InputError(f"--plot {path}: unknown figure format {suffix or '(no suffix)'!r}; "
+                         f"name it {', '.join('*' + s for s in PLOT_FORMATS)}")
+    return PLOT_FORMATS[suffix]
+
+
 def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=None,
-                     units_label: str = "cost", max_size: int = 800) -> bytes:
-    """A matplotlib figure of the cost-to-go field, its contours and the path(s), as PNG bytes.
+                     units_label: str = "cost", max_size: int = 800, fmt: str = "png") -> bytes:
+    """A matplotlib figure of the cost-to-go field, its contours and the path(s), as bytes.
+
+    ``fmt``: ``png`` (default), ``pdf`` or ``svg`` (:func:`plot_format`); the files carry no
+    date or software name, so two runs give the same bytes.
 
     Parameters
     ----------
@@ -342,7 +376,7 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
         ax.set_ylabel("y" if rectilinear else "row")
         ax.set_title(title or "cost to go from the start")
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", metadata={"Software": None}, dpi=100)
+        fig.savefig(buf, format=fmt, metadata=_PLOT_METADATA[fmt], dpi=100)
     return buf.getvalue()
 
 

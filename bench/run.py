@@ -272,7 +272,7 @@ def report(cfg, mach, vers, r) -> str:
                     "small per-unit tables); the build's peak is that of the vectorised "
                     "construction." if ok(sa) else "") + "  ")
     w("⁽²⁾ scipy's `dijkstra` is not valid with negative weights (it only warns). The graph "
-      "is the same one reduced by anisonav's linear potential ℓ (w − ⟨ℓ, g⟩ ≥ 0, DESIGN.md §1), "
+      "is the same one reduced by anisonav's linear potential ℓ (w − ⟨ℓ, g⟩ ≥ 0, docs/model.md §3), "
       "on which Dijkstra is exact; ⟨ℓ, X_goal − X_start⟩ is added back. It is the same "
       "algorithm anisonav runs, without A*.  ")
     w(f"⁽³⁾ On the raw (negative) weights scipy's `bellman_ford` and `johnson` are the valid "

@@ -1,6 +1,6 @@
 """Legend texts shared by the tests."""
 
-#: The example legend of DESIGN.md §2: a strong road, an isotropic orchard, an impassable lake.
+#: The example legend: a strong road, an isotropic orchard, an impassable lake.
 DESIGN_LEGEND = """\
 units:
   - value: 1

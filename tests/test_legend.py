@@ -1,4 +1,4 @@
-"""The YAML legend (DESIGN §2): parsing, normalisation, and one test per validation problem."""
+"""The YAML legend (docs/legend.md): parsing, normalisation, and one test per validation problem."""
 from __future__ import annotations
 
 import dataclasses
@@ -15,7 +15,7 @@ from anisonav.model.legend import Legend, Unit, legend_schema, load_legend, pars
 
 SOURCE = "legend.yaml"
 
-# DESIGN §2's example, plus a weak unit and units given by costs.  Line numbers matter below.
+# The example of docs/legend.md, plus a weak unit and units given by costs.  Line numbers matter below.
 VALID = """\
 units:
   - value: 1            # label value in the raster

@@ -1,4 +1,4 @@
-"""Acceptance tests of the negative-loop analysis (DESIGN §1 "Negative costs", issue 2 item 5),
+"""Acceptance tests of the negative-loop analysis (docs/model.md §3, issue 2 item 5),
 checked against brute-force linear programming with scipy."""
 from __future__ import annotations
 

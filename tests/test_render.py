@@ -15,7 +15,7 @@ from anisonav.render import (
 
 from legends import DESIGN_LEGEND
 
-# The DESIGN.md §2 legend plus a meadow.
+# The example legend plus a meadow.
 LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\
   - value: 4
     name: meadow

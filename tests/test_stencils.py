@@ -1,5 +1,5 @@
 """Acceptance tests of the neighbourhood stencils (paper §3, Fig. 1) and of the segment rule's
-cell traversal (DESIGN §1, "The graph")."""
+cell traversal (docs/model.md §2)."""
 from __future__ import annotations
 
 import math
@@ -194,7 +194,7 @@ class TestSegmentCells:
         assert np.allclose([f for *_, f in fwd], [f for *_, f in back], atol=1e-15)
 
     def test_eight_neighbours_isotropic_is_the_classic_average(self):
-        # DESIGN §1: for 8 neighbours and isotropic costs, segment = (c1 + c2)/2 × length.
+        # docs/model.md §2: for 8 neighbours and isotropic costs, segment = (c1 + c2)/2 × length.
         c1, c2 = 3.0, 7.0
         for dc, dr in stencil(8).tolist():
             cells = segment_cells(dc, dr)

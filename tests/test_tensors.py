@@ -1,7 +1,7 @@
 """Acceptance tests of the tensor model (issue 2, "Tests"): the paper's worked numbers, the
 quadrants of the covering projection, hypothesis properties, and ground geometry.
 
-Frames (DESIGN §1): vectors are ``(east, north)``; paper angles are counter-clockwise from east;
+Frames (docs/model.md §1): vectors are ``(east, north)``; paper angles are counter-clockwise from east;
 legend azimuths are degrees clockwise from north.
 """
 from __future__ import annotations
@@ -222,7 +222,7 @@ COMPASS = [(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range
 
 
 def _closed_form(a, u):
-    """DESIGN §1's closed form, computed here from the matrix entries, independently of the code."""
+    """docs/model.md §1's closed form, computed here from the matrix entries, independently of the code."""
     c = (a[0][0] + a[1][1]) / 2.0
     b1, b2 = (a[0][0] - a[1][1]) / 2.0, a[0][1]
     x = c + b1 * u[0] + b2 * u[1]

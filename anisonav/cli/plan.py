@@ -128,11 +128,12 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
             bands, names = direction_bands(field, ctg)
             outputs.append(("geotiff", direction_raster, (bands, names, "float32")))
         if plot:
-            from ..render import render_cost_plot
+            from ..render import plot_format, render_cost_plot
 
             outputs.append(("bytes", plot, render_cost_plot(
                 ctg.cost, result.paths, [start_pt.cell], [g.cell for g in goal_pts],
-                transform=labels.transform, units_label="cost from the start")))
+                transform=labels.transform, units_label="cost from the start",
+                fmt=plot_format(plot))))
     if png:
         opt.progress("rendering the overlay")
         outputs.append(("bytes", png, overlay_png(labels, legend, result, start_pt, goal_pts,

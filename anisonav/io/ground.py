@@ -1,4 +1,4 @@
-"""Ground geometry: how a pixel offset becomes a ground vector in metres (DESIGN §1).
+"""Ground geometry: how a pixel offset becomes a ground vector in metres (docs/model.md §1).
 
 For a projected CRS the affine transform's linear part ``[[a, b], [d, e]]`` maps ``(dcol, drow)``
 to ``(east, north)`` in CRS units (scaled to metres).  For a geographic CRS the same part gives

@@ -4,7 +4,7 @@ A closed loop's cost is a sum of arc costs whose displacements add up to zero.  
 function ``ℓ`` bounds every cost per unit length from below, ``F(u) ≥ ⟨ℓ, u⟩``, then every loop
 costs at least ``⟨ℓ, Σ displacements⟩ = 0``; conversely (LP duality) if no such ``ℓ`` exists
 some non-negative combination of directions sums to zero with negative cost: a gaining loop.
-The same ``ℓ`` is the potential that makes reduced arc costs non-negative (DESIGN §1).
+The same ``ℓ`` is the potential that makes reduced arc costs non-negative (docs/model.md §3).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tensors of the ground units and the costs they give to displacements (paper §2, DESIGN §1).
+"""Tensors of the ground units and the costs they give to displacements (paper §2; docs/model.md §1).
 
 Frames: vectors are ``(east, north)`` ground components; paper angles are counter-clockwise from
 east; legend azimuths are degrees clockwise from grid north.  ``math_angle = 90° − azimuth``.
@@ -35,7 +35,7 @@ def signed_sqrt(x):
 
 
 def eigenvalue_from_cost(cost: float) -> float:
-    """Eigenvalue of a per-length cost: ``sign(c)·c²`` (DESIGN §2, ``costs:``)."""
+    """Eigenvalue of a per-length cost: ``sign(c)·c²`` (docs/legend.md, ``costs:``)."""
     return float(np.sign(cost) * cost * cost)
 
 

@@ -1,6 +1,6 @@
 """The planning API: choose an exact method for the map, run it, account for the paths.
 
-Method choice (DESIGN §1, "Negative costs"):
+Method choice (docs/model.md §3–4):
 
 1. Find the linear potential ``ℓ`` maximising the least reduced cost per metre ``m`` over the
    directions of the stencil and the units present (:func:`~anisonav.model.loops.max_margin_potential`).

@@ -1,4 +1,4 @@
-"""The legend: YAML ground units → an immutable, validated :class:`Legend` (DESIGN §2).
+"""The legend: YAML ground units → an immutable, validated :class:`Legend` (docs/legend.md).
 
 A legend maps the label values of a raster to ground units::
 
