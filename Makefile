@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench golden clean
+.PHONY: demo test test-pythons bench golden clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,19 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# `make test` in a fresh venv for each Python that anisonav supports (requires-python), where the
+# interpreter exists (pyenv's shims or the system's); the others are reported as skipped.
+PYTHONS ?= python3.10 python3.11 python3.12 python3.13
+test-pythons:
+	@failed=""; ran=""; \
+	for py in $(PYTHONS); do \
+	  if ! $$py -c 'import sys' >/dev/null 2>&1; then echo "== $$py: not installed, skipped"; continue; fi; \
+	  echo "== $$py: fresh .venv-$$py, make test"; rm -rf .venv-$$py; \
+	  if $(MAKE) --no-print-directory test PYTHON=$$py VENV=.venv-$$py; then ran="$$ran $$py"; \
+	  else failed="$$failed $$py"; fi; \
+	done; \
+	echo "== passed:$${ran:- none}; failed:$${failed:- none}"; test -z "$$failed"
+
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
@@ -31,4 +44,4 @@ golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) .venv-python3.* out
