@@ -28,11 +28,16 @@ test: $(STAMP)
 PYTHONS ?= python3.10 python3.11 python3.12 python3.13
 test-pythons:
 	@failed=""; ran=""; \
-	for py in $(PYTHONS); do \
-	  if ! $$py -c 'import sys' >/dev/null 2>&1; then echo "== $$py: not installed, skipped"; continue; fi; \
-	  echo "== $$py: fresh .venv-$$py, make test"; rm -rf .venv-$$py; \
-	  if $(MAKE) --no-print-directory test PYTHON=$$py VENV=.venv-$$py; then ran="$$ran $$py"; \
-	  else failed="$$failed $$py"; fi; \
+	for name in $(PYTHONS); do \
+	  py=$$name; \
+	  if ! $$py -c 'import sys' >/dev/null 2>&1; then \
+	    py=$$(ls -d $${PYENV_ROOT:-$$HOME/.pyenv}/versions/$${name#python}.*/bin/$$name 2>/dev/null | tail -n 1); \
+	  fi; \
+	  if [ -z "$$py" ] || ! $$py -c 'import sys' >/dev/null 2>&1; then \
+	    echo "== $$name: not installed, skipped"; continue; fi; \
+	  echo "== $$name ($$py): fresh .venv-$$name, make test"; rm -rf .venv-$$name; \
+	  if $(MAKE) --no-print-directory test PYTHON=$$py VENV=.venv-$$name; then \
+	    ran="$$ran $$name"; else failed="$$failed $$name"; fi; \
 	done; \
 	echo "== passed:$${ran:- none}; failed:$${failed:- none}"; test -z "$$failed"
 

@@ -12,6 +12,8 @@ east; legend azimuths are degrees clockwise from grid north.  ``math_angle = 90�
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 ISOTROPIC, WEAK, STRONG = "isotropic", "weak", "strong"
@@ -36,7 +38,8 @@ def signed_sqrt(x):
 
 def eigenvalue_from_cost(cost: float) -> float:
     """Eigenvalue of a per-length cost: ``sign(c)·c²`` (docs/legend.md, ``costs:``)."""
-    return float(np.sign(cost) * cost * cost)
+    cost = float(cost)
+    return math.copysign(cost * cost, cost) if cost else 0.0  # beyond 1e154: inf, no warning
 
 
 def tensor(anisotropy: str, eigenvalues, azimuth_deg: float = 0.0) -> np.ndarray:
