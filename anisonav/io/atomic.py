@@ -35,7 +35,7 @@ from ..errors import AnisonavError, InputError
 
 __all__ = [
     "OutputError", "atomic_output", "atomic_outputs", "write_bytes_atomic", "write_text_atomic",
-    "output_kind", "remove_temporaries", "live_temporaries",
+    "output_kind", "remove_temporaries", "live_temporaries", "write_all",
 ]
 
 #: Sidecar files GDAL may create next to a raster it writes (PAM, overviews, masks).
@@ -309,3 +309,25 @@ def write_text_atomic(path, text: str, encoding: str = "utf-8") -> None:
     with atomic_output(path) as tmp:
         with open(tmp, "w", encoding=encoding, newline="") as fh:
             fh.write(text)
+
+
+def write_all(outputs, like) -> None:
+    """All outputs or none: each goes to a temporary name; all are renamed once all are written
+    (devices and FIFOs are given their bytes last).
+
+    ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes) or
+    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata).
+    """
+    import math
+
+    from .raster import write_geotiff
+
+    with atomic_outputs() as files:
+        for kind, path, payload in outputs:
+            tmp = files.path(path)
+            if kind == "geotiff":
+                arrays, names, dtype = payload
+                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
+                              atomic=False)
+            else:
+                tmp.write_bytes(payload)
