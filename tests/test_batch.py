@@ -330,7 +330,8 @@ def test_problems_with_the_batch_itself_stop_it_before_any_work(world):
         {"id": "x", "raster": "maps/a.tif", "start": "1,1", "goal": "2,2", "geojson": "o.json"},
         {"id": "y", "raster": "maps/a.tif", "start": "1,1", "goal": "3,3", "geojson": "o.json"}])
     r = run("batch", same_out, "-l", world["legend"], "-o", d / "out")
-    assert r.exit_code == 2 and "written by both" in r.stderr
+    assert r.exit_code == 2 and "job 'y' geojson" in r.stderr and "job 'x' geojson" in r.stderr
+    assert "are the same file" in r.stderr
     r = run("batch", d / "none.csv", "-o", d / "out")
     assert r.exit_code == 2 and "cannot read the job file" in r.stderr
     r = run("batch", dup, "--scheduler", "local", "--jobs", "-1")

@@ -22,14 +22,14 @@ Examples
 from __future__ import annotations
 
 from .inputs import check_passable, compile_raster, load_inputs, locate_points
-from .messages import loop_message
+from .messages import loop_message, summary
 from .outputs import (
     Output, direction_bands, geojson_text, loop_png, outputs, overlay_png, write,
 )
 from .run import Outcome, Prepared, locate, plan, prepare, search, tensor_field
 
 __all__ = [
-    "load_inputs", "compile_raster", "locate_points", "check_passable", "loop_message",
+    "load_inputs", "compile_raster", "locate_points", "check_passable", "loop_message", "summary",
     "Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "direction_bands",
     "Outcome", "Prepared", "plan", "prepare", "locate", "search", "tensor_field",
 ]

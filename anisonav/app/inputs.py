@@ -6,12 +6,18 @@ from ..errors import InputError
 __all__ = ["load_inputs", "compile_raster", "locate_points", "check_passable"]
 
 
-def load_inputs(raster_path, legend_path):
-    """The legend, then the raster (each error names its file); no raster if its path is None."""
+def load_inputs(raster_path, legend_path, check=None):
+    """The legend, then the raster (each error names its file); no raster if its path is None.
+
+    ``check(legend)``, if given, runs between the two (the outputs checked against the files the
+    legend names, before the raster is read).
+    """
     from ..io.raster import read_labels
     from ..model.legend import load_legend
 
     legend = load_legend(legend_path)
+    if check is not None:
+        check(legend)
     raster = read_labels(raster_path) if raster_path is not None else None
     return legend, raster
 

@@ -1,7 +1,7 @@
 """What the user is told about a negative loop: where it is, and the way out."""
 from __future__ import annotations
 
-__all__ = ["loop_message"]
+__all__ = ["loop_message", "summary"]
 
 
 def loop_message(raster, loop) -> str:
@@ -31,3 +31,25 @@ def loop_message(raster, loop) -> str:
             parts.append(f"starting {where}")
     return (" ".join(parts) + ": gains there are unbounded, so no least-cost path exists; "
             "use --gains clamp to plan with negative arc costs set to zero")
+
+
+def _units(raster) -> str:
+    if raster.crs is not None:
+        return " m"
+    return " map units" if getattr(raster, "georeferenced", True) else " pixels"
+
+
+def summary(outcome, seconds: float) -> str:
+    """The one line ``anisonav plan`` ends with on stderr: cost and length of each path, the
+    method and the time, e.g. ``1 path (astar, 0.21 s): cost 5351.95, length 1197 m``."""
+    from ..io.geojson import net_cost
+
+    result = outcome.result
+    unit = _units(outcome.raster)
+    parts = []
+    for i, path in enumerate(result.paths):
+        label = f"goal {i}: " if len(result.paths) > 1 else ""
+        parts.append(f"{label}cost {net_cost(path):.6g}, length {path.length:.6g}{unit}")
+    count = len(result.paths)
+    head = f"{count} path{'s' if count != 1 else ''} ({result.method}, {seconds:.2f} s)"
+    return head + ": " + "; ".join(parts)

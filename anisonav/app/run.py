@@ -60,6 +60,12 @@ class Outcome:
         return NegativeLoopError(loop_message(self.raster, self.loop), self.loop)
 
 
+def goal_method(planner) -> str:
+    """The method a search towards goals runs: ``astar``, ``dijkstra`` or ``label-correcting``
+    (the names of the GeoJSON's ``method``; ``Planner.method`` names the family)."""
+    return "astar" if planner.uses_heuristic else planner.method
+
+
 def prepare(query, notify=None, base=None) -> Prepared:
     """Read and compile a query's inputs and prepare its graph (``base``: the legend, raster
     and field, if already at hand)."""
@@ -71,7 +77,8 @@ def prepare(query, notify=None, base=None) -> Prepared:
         base = legend, raster, compile_raster(raster, legend, query.terrain)
     legend, raster, field = base
     planner = Planner(field, **query.search.planner_kwargs())
-    say("info", f"method: {planner.method} (potential margin {planner.margin:.6g} per metre)")
+    say("info", f"method: {goal_method(planner)} (potential margin {planner.margin:.6g} per "
+                "metre)")
     return Prepared(legend, raster, field, planner)
 
 
@@ -109,9 +116,13 @@ def plan(query, notify=None) -> Outcome:
     (``'info'``).  Bad inputs raise :class:`~anisonav.errors.InputError`, an unreachable goal
     :class:`~anisonav.errors.UnreachableError`; a negative loop is an outcome (its ``error``).
     """
+    from .guard import check_query
+
     say = notify or _silent
+    check_query(query)  # before any work: outputs that would destroy an input, unwritable ones
     say("progress", "reading the legend and the raster")
-    legend, raster = load_inputs(query.raster, query.legend)
+    legend, raster = load_inputs(query.raster, query.legend,
+                                 check=lambda legend: check_query(query, legend))
     say("info", f"{raster.path}: {raster.describe()}")
     start, goals = locate_points(raster, query.points)  # before compiling: a typo fails fast
     field = compile_raster(raster, legend, query.terrain)
@@ -121,13 +132,20 @@ def plan(query, notify=None) -> Outcome:
     prepared = prepare(query, say, base=(legend, raster, field))
     what = ", with the cost-to-go field" if query.output.wants_cost_to_go else ""
     say("progress", f"searching {field.shape[1]}×{field.shape[0]} cells "
-                    f"({prepared.planner.method}{what})")
+                    f"({goal_method(prepared.planner)}{what})")
     return search(query, prepared, start, goals)
 
 
-def tensor_field(query, notify=None):
-    """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster."""
-    legend, raster = load_inputs(query.raster, query.legend)
+def tensor_field(query, notify=None, output=None):
+    """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster
+    (``output``: where it will be written, checked first, as :func:`plan` checks its outputs)."""
+    from .guard import check_query
+
+    extra = [("-o", output)] if output else []
+    check_query(query, extra_outputs=extra)
+    legend, raster = load_inputs(query.raster, query.legend,
+                                 check=lambda legend: check_query(query, legend,
+                                                                  extra_outputs=extra))
     (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
     field = compile_raster(raster, legend, query.terrain)
     names, bands = field.tensor_bands()

@@ -449,9 +449,12 @@ def jobs_for_rasters(patterns, queries, defaults: JobDefaults = JobDefaults()) -
     return jobs
 
 
-def check_jobs(jobs, report=None) -> None:
-    """Refuse (before any work) two jobs with one id, two jobs writing one file, or a job
-    writing the report."""
+def check_jobs(jobs, report=None, sources=()) -> None:
+    """Refuse (before any work) two jobs with one id, and any output that would destroy a file:
+    one that is the same file (by identity: links and ``..`` included) as an input of any job
+    (raster, legend, DEM, auxiliary raster, or a DEM or raster its legend declares), as the job
+    or query file (``sources``: ``(label, path)`` pairs), as another output or the report; and outputs whose directory
+    cannot be created or written.  Every message names both paths."""
     seen = {}
     dups = []
     for job in jobs:
@@ -461,13 +464,83 @@ def check_jobs(jobs, report=None) -> None:
     if dups:
         raise InputError(f"job ids must be unique: {'; '.join(dups[:5])}"
                          + (f" and {len(dups) - 5} more" if len(dups) > 5 else ""))
+    from ..io.paths import check_writable, file_identity, writable_directory
+
+    identity = _cached(file_identity)
+    inputs = {}
+    for label, path in sources:  # ("the job file", path), ("the query file", path)
+        if path and identity(path) is not None:
+            inputs.setdefault(identity(path), (label, path))
+    legends = {}
+    for job in jobs:
+        for what, path in _job_inputs(job, legends):
+            ident = identity(path)
+            if ident is not None:
+                inputs.setdefault(ident, (f"job {job.id!r} {what}", path))
     owners = {}
     if report is not None and report != "-":
-        owners[os.path.normcase(os.path.abspath(report))] = "the report"
+        check_writable(report, "--report", create_dirs=True)
+        ident = identity(report)
+        if ident in inputs:
+            other, other_path = inputs[ident]
+            raise InputError(f"--report {report} is the same file as {other} {other_path}: "
+                             "refusing to overwrite an input")
+        owners[ident] = ("the report", report)
+    directories = set()
     for job in jobs:
-        for path in job.outputs:
-            key = os.path.normcase(path)
-            if key in owners:
-                raise InputError(f"{path}: written by both {owners[key]} and job {job.id!r}")
-            owners[key] = f"job {job.id!r}"
+        for what, path in (("geojson", job.geojson), ("png", job.png)):
+            if not path:
+                continue
+            ident = identity(path)
+            label = f"job {job.id!r} {what}"
+            if ident in inputs:
+                other, other_path = inputs[ident]
+                raise InputError(f"{label} {path} is the same file as {other} {other_path}: "
+                                 "refusing to overwrite an input")
+            if ident is not None and ident in owners:
+                other, other_path = owners[ident]
+                raise InputError(f"{label} {path} and {other} {other_path} are the same file: "
+                                 "give each output its own path")
+            owners[ident] = (label, path)
+            directory = os.path.dirname(os.path.abspath(path))
+            if directory not in directories:
+                directories.add(directory)
+                why = writable_directory(directory)
+                if why is not None:
+                    raise InputError(f"{label} {path}: {why}")
+
+
+def _cached(func):
+    memo = {}
+
+    def call(path):
+        if path not in memo:
+            memo[path] = func(path)
+        return memo[path]
+    return call
+
+
+def _job_inputs(job, legends: dict):
+    """``[(what, path)]`` a job reads: its raster, legend, DEM and auxiliary rasters, and those
+    its legend declares (each legend parsed once; one that does not parse fails its jobs later)."""
+    items = [("raster", job.raster), ("legend", job.legend)]
+    if job.terrain.dem:
+        items.append(("dem", job.terrain.dem))
+    items += [(f"raster {name!r}", path) for name, path in job.terrain.rasters]
+    if job.legend and job.error is None:
+        if job.legend not in legends:
+            from ..errors import AnisonavError
+            from ..model.legend import load_legend
+
+            try:
+                legends[job.legend] = load_legend(job.legend)
+            except AnisonavError:
+                legends[job.legend] = None
+        legend = legends[job.legend]
+        if legend is not None:
+            if legend.dem_path:
+                items.append(("legend's DEM", legend.dem_path))
+            items += [(f"legend's raster {name!r}", path)
+                      for name, path in legend.raster_paths.items()]
+    return [(what, path) for what, path in items if path]
 

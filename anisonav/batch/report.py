@@ -107,6 +107,46 @@ def one_line(message: str) -> str:
     return "; ".join(part.strip() for part in str(message).splitlines() if part.strip())
 
 
+class _WholeLines:
+    """A file appended to line by line, each line whole or not at all: a write that fails (a
+    full disk) is cut back to the end of the previous line, and raised as an
+    :class:`~anisonav.io.atomic.OutputError` naming the file."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        self.closed = False
+
+    def write(self, text: str) -> None:
+        data = memoryview(text.encode("utf-8"))
+        try:
+            start = os.lseek(self._fd, 0, os.SEEK_CUR)
+        except OSError:  # a FIFO or a device: nothing to cut back
+            start = None
+        try:
+            while data:
+                data = data[os.write(self._fd, data):]
+        except OSError as err:
+            if start is not None:
+                try:
+                    os.ftruncate(self._fd, start)
+                    os.lseek(self._fd, start, os.SEEK_SET)
+                except OSError:
+                    pass
+            from ..io.atomic import OutputError
+
+            raise OutputError(f"cannot write the report {self.path}: "
+                              f"{err.strerror or err}; its lines so far are whole") from None
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        if not self.closed:
+            os.close(self._fd)
+            self.closed = True
+
+
 class ReportWriter:
     """Stream records to ``path`` (``-``: stdout), one flushed line each; :meth:`finish` rewrites
     the file in job order, atomically.
@@ -128,7 +168,7 @@ class ReportWriter:
         else:
             directory = os.path.dirname(os.path.abspath(self.path))
             os.makedirs(directory, exist_ok=True)
-            self._fh = open(self.path, "w", encoding="utf-8", newline="")
+            self._fh = _WholeLines(self.path)
         self._fh.write(self._header())
         self._fh.flush()
 

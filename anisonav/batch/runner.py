@@ -174,7 +174,12 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     job_list = _make_jobs(jobs, queries, defaults)
     if report is None:
         report = os.path.join(out_dir, "batch-report.csv")
-    check_jobs(job_list, report or None)
+    sources = []
+    if queries is None and isinstance(jobs, (str, os.PathLike)):
+        sources.append(("the job file", os.fspath(jobs)))
+    if isinstance(queries, (str, os.PathLike)):
+        sources.append(("the query file", os.fspath(queries)))
+    check_jobs(job_list, report or None, sources)
     os.makedirs(out_dir, exist_ok=True)
     job_list = [replace(j, fingerprint=fingerprint(j)) if j.error is None else j for j in job_list]
 

@@ -5,6 +5,8 @@ Errors are handled in one place (:func:`handle_errors`, applied to every command
 * :class:`~anisonav.errors.AnisonavError` → ``Error: <message>`` on stderr and its exit code
   (2 bad input, 3 unreachable goal, 4 negative loop);
 * click's own usage errors → exit 2 (click's convention);
+* SIGINT, SIGTERM, SIGHUP → ``anisonav: interrupted (SIGTERM)``, no temporary file left, and
+  exit 130, 143, 129 (:mod:`anisonav.interrupts`);
 * anything else → ``Error: <type>: <message>`` and exit 1; ``-v`` prints the traceback too.
 """
 from __future__ import annotations
@@ -44,10 +46,20 @@ def handle_errors(func):
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        from ..interrupts import Interrupted, interrupts_raised
+
         try:
-            return func(*args, **kwargs)
+            with interrupts_raised():
+                return func(*args, **kwargs)
         except (click.exceptions.Exit, click.Abort, click.ClickException):
             raise
+        except KeyboardInterrupt as err:  # Interrupted, or a Ctrl-C before the handlers
+            from ..io.atomic import remove_temporaries
+
+            remove_temporaries()
+            signal_ = err if isinstance(err, Interrupted) else Interrupted()
+            click.echo(f"anisonav: interrupted ({signal_.name})", err=True)
+            raise click.exceptions.Exit(signal_.exit_code) from None
         except AnisonavError as err:
             if verbosity() > 1:
                 traceback.print_exc(file=sys.stderr)
@@ -58,8 +70,6 @@ def handle_errors(func):
         except BrokenPipeError:  # `anisonav plan ... | head`
             sys.stderr.close()
             raise click.exceptions.Exit(1) from None
-        except KeyboardInterrupt:
-            raise click.Abort() from None
         except MemoryError:
             raise CommandError("out of memory (try a smaller raster or --neighbourhood)", 1) from None
         except Exception as err:  # noqa: BLE001 - the one place that catches everything

@@ -11,9 +11,37 @@ log = logging.getLogger("anisonav")
 
 
 def _exists_dir_of(ctx, param, value):
-    """Fail fast (exit 2, before any work) when an output's directory does not exist."""
+    """Fail fast (exit 2, before any work) when an output's directory does not exist; ``-``
+    is standard output."""
     if value is None or value == "-":
         return value
+    return _existing_dir(ctx, param, value)
+
+
+def _file_output(ctx, param, value):
+    """An output that is a file only: ``-`` refused (standard output carries the GeoJSON), and
+    its directory must exist."""
+    if value == "-":
+        raise click.BadParameter("'-' (standard output) is for the GeoJSON (-o -) only; give "
+                                 "a file name", ctx=ctx, param=param)
+    return None if value is None else _existing_dir(ctx, param, value)
+
+
+def _plot_output(ctx, param, value):
+    """``--plot``: a file whose suffix says the format (``.png``, ``.pdf``, ``.svg``)."""
+    value = _file_output(ctx, param, value)
+    if value is not None:
+        from ..errors import InputError
+        from ..render import plot_format
+
+        try:
+            plot_format(value)
+        except InputError as err:
+            raise click.BadParameter(str(err).split(": ", 1)[1], ctx=ctx, param=param) from None
+    return value
+
+
+def _existing_dir(ctx, param, value):
     directory = os.path.dirname(os.path.abspath(value))
     if not os.path.isdir(directory):
         raise click.BadParameter(f"{value!r}: directory {directory} does not exist",
@@ -36,9 +64,24 @@ legend_opt = click.option(
     help="The legend: ground units of the raster's label values (YAML).",
 )
 
-start_opt = click.option(
-    "--start", "-s", metavar="X,Y", help="Start point (map coordinates unless --pixel/--lonlat)."
-)
+def _one_start(ctx, param, values):
+    """``--start`` once: a search has one start (several are refused, not silently dropped)."""
+    values = tuple(values or ())
+    if len(values) > 1:
+        raise click.BadParameter(
+            f"given {len(values)} times ({' and '.join(values)}); a search has one start: plan "
+            "from several starts with `anisonav batch` (one job per start)", ctx=ctx, param=param)
+    return values[0] if values else None
+
+
+def start_option(required: bool = False):
+    """The ``--start`` option (given at most once)."""
+    return click.option(
+        "--start", "-s", metavar="X,Y", multiple=True, required=required, callback=_one_start,
+        help="Start point (map coordinates unless --pixel/--lonlat); once.")
+
+
+start_opt = start_option()
 goal_opt = click.option(
     "--goal", "-g", "goals", metavar="X,Y", multiple=True,
     help="Goal point; repeat for several goals (one search, one Feature each).",
@@ -106,21 +149,22 @@ output_opt = click.option(
     help="Write the GeoJSON here (atomically) instead of stdout; '-' is stdout.",
 )
 png_opt = click.option(
-    "--png", metavar="OVERLAY.png", callback=_exists_dir_of,
+    "--png", metavar="OVERLAY.png", callback=_file_output,
     help="Write the overlay: terrain in legend colours, path(s), start and goal(s).",
 )
 cost_raster_opt = click.option(
-    "--cost-raster", metavar="COST.tif", callback=_exists_dir_of,
+    "--cost-raster", metavar="COST.tif", callback=_file_output,
     help="Write the accumulated cost from the start to every cell (GeoTIFF, float64, NaN "
          "where unreachable).",
 )
 direction_raster_opt = click.option(
-    "--direction-raster", metavar="DIR.tif", callback=_exists_dir_of,
+    "--direction-raster", metavar="DIR.tif", callback=_file_output,
     help="Write the back-direction of every cell (GeoTIFF: back_azimuth, back_dcol, back_drow).",
 )
 plot_opt = click.option(
-    "--plot", metavar="PLOT.png", callback=_exists_dir_of,
-    help="Write a matplotlib figure of the cost-to-go field with contours and the path(s).",
+    "--plot", metavar="PLOT.png|pdf|svg", callback=_plot_output,
+    help="Write a figure of the cost-to-go field with contours and the path(s); the suffix "
+         "chooses PNG, PDF or SVG.",
 )
 
 

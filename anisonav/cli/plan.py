@@ -1,6 +1,8 @@
 """``anisonav plan``: least-cost paths from a start to one or more goals."""
 from __future__ import annotations
 
+import time
+
 import click
 
 from . import options as opt
@@ -11,8 +13,7 @@ from .options import notify
 @click.command("plan", short_help="Least-cost path(s): GeoJSON, PNG overlay, cost rasters.")
 @opt.raster_arg
 @opt.legend_opt
-@click.option("--start", "-s", required=True, metavar="X,Y",
-              help="Start point (map coordinates unless --pixel/--lonlat).")
+@opt.start_option(required=True)
 @click.option("--goal", "-g", "goals", required=True, multiple=True, metavar="X,Y",
               help="Goal point; repeat for several goals (one search, one Feature each).")
 @opt.pixel_opt
@@ -42,10 +43,6 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_ras
     from .. import app
     from ..query import OutputOptions, Points, Query, SearchOptions, TerrainInputs
 
-    written = [p for p in (output if output != "-" else None, png, cost_raster, direction_raster,
-                           plot) if p]
-    if len(set(map(_norm, written))) != len(written):
-        raise click.UsageError("two outputs name the same file")
     query = Query(
         raster, legend_path,
         points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat)),
@@ -55,6 +52,7 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_ras
             options, geojson=output if output != "-" else None, png=png,
             cost_raster=cost_raster, direction_raster=direction_raster, plot=plot))
 
+    started = time.perf_counter()
     outcome = app.plan(query, notify)
     if outcome.loop is not None:
         app.write(app.outputs(outcome), outcome.raster)  # the overlay shows where the loop is
@@ -64,18 +62,12 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_ras
     for note in result.notes:
         opt.info(note)
     if query.output.timings:
-        click.echo(f"anisonav: search {result.method}: {result.elapsed:.6f} s", err=True)
+        click.echo(f"anisonav: search time ({result.method}): {result.elapsed:.6f} s", err=True)
     app.write(app.outputs(outcome, notify, direction_bands=direction_bands), outcome.raster)
     if not query.output.geojson:
         click.echo(app.geojson_text(outcome), nl=False)
-    for i, path in enumerate(result.paths):
-        opt.info(f"goal {i}: cost {path.cost:.6g}, length {path.length:.6g}")
-
-
-def _norm(path):
-    import os
-
-    return os.path.normcase(os.path.abspath(path))
+    if opt.verbosity() >= 0:
+        click.echo(f"anisonav: {app.summary(outcome, time.perf_counter() - started)}", err=True)
 
 
 def _report_loop(outcome) -> None:

@@ -48,6 +48,21 @@ def _num(v, precision: int = -1):
     return v
 
 
+def net_cost(path) -> float:
+    """A path's cost, with rounding noise shown as 0.
+
+    A path whose gains and charges cancel (a cost of exactly 0) comes out of a float sum as
+    ±1e-12 or so; a cost smaller than 10⁻¹¹ of the sum of the magnitudes it is made of (the
+    units' costs, the clamped gain, the elevation cost) is that noise, and is reported as 0.
+    """
+    cost = float(path.cost)
+    parts = [getattr(share, "cost", 0.0) for share in
+             dict(getattr(path, "per_unit", {}) or {}).values()]
+    parts += [getattr(path, "clamped_gain", 0.0) or 0.0, getattr(path, "elevation_cost", 0.0) or 0.0]
+    scale = sum(abs(float(v)) for v in parts if math.isfinite(float(v)))
+    return 0.0 if math.isfinite(cost) and abs(cost) <= 1e-11 * scale else cost
+
+
 def _length_unit(raster) -> str:
     """``metre`` with a CRS (the engine scales feet and degrees to metres); without one, the
     transform's ``map unit``, or ``pixel`` for an ungeoreferenced image."""
@@ -184,7 +199,8 @@ def path_feature(
     xy = np.asarray(path.xy, dtype=float).reshape(-1, 2)
     lonlat = map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1]) if raster.crs is not None else None
     ground = ground_length(raster, xy, lonlat)
-    props = {"goal_index": int(goal_index), "cost": _num(path.cost), "length": _num(path.length),
+    props = {"goal_index": int(goal_index), "cost": _num(net_cost(path)),
+             "length": _num(path.length),
              "ground_length": None if ground is None else _num(ground),
              "length_unit": _length_unit(raster)}
     props.update(_point_props("start", start, precision))

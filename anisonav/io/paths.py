@@ -41,8 +41,8 @@ def file_identity(path):
     """A hashable identity of the file ``path`` names, or None (not a local path).
 
     Existing files: ``('file', st_dev, st_ino)`` (links followed).  A path that does not exist
-    yet: ``('new', st_dev, st_ino of its directory, name)``; None when its directory does not
-    exist either, or for a URL or GDAL virtual path.
+    yet: ``('new', st_dev, st_ino of its directory, name)``; in a directory that does not exist
+    yet, ``('path', resolved path)``; None for a URL or GDAL virtual path.
     """
     name = os.fspath(path)
     if not name or name == STDOUT or "://" in name or name.startswith("/vsi"):
@@ -57,8 +57,8 @@ def file_identity(path):
     target = os.path.realpath(name)  # a dangling link names its target
     try:
         parent = os.stat(os.path.dirname(target) or ".")
-    except OSError:
-        return None
+    except OSError:  # its directory does not exist yet either (it will be made): the path
+        return ("path", os.path.normcase(target))
     return ("new", parent.st_dev, parent.st_ino, os.path.normcase(os.path.basename(target)))
 
 

@@ -1,0 +1,82 @@
+"""Before any work: a query's outputs checked against its inputs and each other, and for writing.
+
+``anisonav plan``, ``compile`` and every ``batch`` job call :func:`check_query` before they read
+a raster: an output that is the same file as the raster, the legend, the DEM, an auxiliary
+raster (given as an option or declared by the legend) or the job/query file, or as another
+output, is refused (exit 2, naming both paths); so is an output whose directory cannot be
+written.  See :mod:`anisonav.io.paths`.
+"""
+from __future__ import annotations
+
+import os
+
+from ..io.paths import STDOUT, check_outputs
+
+__all__ = ["query_inputs", "query_outputs", "check_query", "legend_inputs"]
+
+
+def query_inputs(query, legend=None) -> list:
+    """``[(label, path)]`` of what a query reads (``legend``: its loaded legend, for the DEM and
+    auxiliary rasters it declares)."""
+    items = [("RASTER", query.raster), ("--legend", query.legend)]
+    terrain = query.terrain
+    if terrain.dem:
+        items.append(("--dem", terrain.dem))
+    items += [(f"--raster {name}", path) for name, path in terrain.rasters]
+    if legend is not None:
+        items += legend_inputs(legend)
+    return [(label, path) for label, path in items if path]
+
+
+def legend_inputs(legend) -> list:
+    """The DEM and auxiliary rasters a legend declares, labelled as the legend names them."""
+    items = []
+    if legend.dem_path:
+        items.append((f"the DEM of {legend.source}", legend.dem_path))
+    items += [(f"raster {name!r} of {legend.source}", path)
+              for name, path in legend.raster_paths.items()]
+    return items
+
+
+def query_outputs(query, geojson_label: str = "-o") -> list:
+    """``[(label, path)]`` of the files a query writes, labelled by their options."""
+    out = query.output
+    items = [(geojson_label, out.geojson), ("--png", out.png), ("--cost-raster", out.cost_raster),
+             ("--direction-raster", out.direction_raster), ("--plot", out.plot)]
+    return [(label, path) for label, path in items if path and path != STDOUT]
+
+
+def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
+                create_dirs: bool = False, geojson_label: str = "-o") -> None:
+    """Refuse (``InputError``, exit 2) a query whose outputs would overwrite one of its inputs or
+    each other, or cannot be written (``create_dirs``: missing directories will be made).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from anisonav.query import OutputOptions, Query
+    >>> d = tempfile.mkdtemp()
+    >>> raster = os.path.join(d, "map.tif"); _ = open(raster, "wb").write(b"x")
+    >>> check_query(Query(raster, os.path.join(d, "l.yaml"),
+    ...                   output=OutputOptions(png=raster)))
+    Traceback (most recent call last):
+    ...
+    anisonav.errors.InputError: --png .../map.tif is the same file as RASTER .../map.tif: refusing to overwrite an input
+    """
+    from ..io.paths import check_writable
+
+    inputs = query_inputs(query, legend) + list(extra_inputs)
+    outputs = query_outputs(query, geojson_label) + list(extra_outputs)
+    check_outputs(inputs, outputs, writable=False)
+    for label, path in outputs:
+        check_writable(path, label, create_dirs=create_dirs)
+
+
+def check_paths(inputs, outputs, *, create_dirs: bool = False) -> None:
+    """:func:`anisonav.io.paths.check_outputs` and writability, for labelled paths."""
+    from ..io.paths import check_writable
+
+    check_outputs(inputs, outputs, writable=False)
+    for label, path in outputs:
+        if path and os.fspath(path) != STDOUT:
+            check_writable(path, label, create_dirs=create_dirs)
