@@ -1,7 +1,7 @@
 """Legend texts shared by the tests."""
 
 #: The example legend: a strong road, an isotropic orchard, an impassable lake.
-DESIGN_LEGEND = """\
+EXAMPLE_LEGEND = """\
 units:
   - value: 1
     name: road

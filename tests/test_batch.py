@@ -26,13 +26,13 @@ from anisonav.batch.report import FIELDS, batch_exit_code, JobRecord
 from anisonav.cli.main import cli
 from anisonav.errors import InputError
 
-from legends import DESIGN_LEGEND
+from legends import EXAMPLE_LEGEND
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "sample_maps"
 ANISONAV = Path(sys.executable).parent / "anisonav"
 
-LEGEND = DESIGN_LEGEND
+LEGEND = EXAMPLE_LEGEND
 
 
 def write_raster(path, labels, nodata=255):

@@ -18,14 +18,14 @@ from rasterio.transform import from_origin
 
 from anisonav.cli.main import cli
 
-from legends import DESIGN_LEGEND
+from legends import EXAMPLE_LEGEND
 
 UTM = "EPSG:32632"
 ORIGIN = (500000.0, 5000000.0)
 BIN = Path(sys.executable).parent
 ANISONAV = BIN / "anisonav"
 
-LEGEND = DESIGN_LEGEND
+LEGEND = EXAMPLE_LEGEND
 
 # Two strong roads side by side: under the paper's origin rule a there-and-back move across
 # their boundary gains (each side's "east"/"west" is downhill), a negative loop.
@@ -100,6 +100,14 @@ def assert_one_error_line(result, code, *fragments):
     return lines[0]
 
 
+def assert_summary_only(stderr, *fragments):
+    """stderr holds the one summary line ``plan`` ends with, and nothing else."""
+    lines = stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("anisonav: ") and " s): " in lines[0], stderr
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])
+
+
 def assert_rfc7946(doc, geographic=True):
     """RFC 7946 for WGS84 output; projected output (outside RFC 7946) names its CRS as GDAL
     reads it, the 2008 spec's ``crs`` member, at the top level only."""
@@ -149,7 +157,7 @@ def test_plan_geojson_on_stdout(files):
     assert math.isclose(sum(u["length"] for u in p["units"].values()), p["length"], rel_tol=1e-9)
     assert "elapsed" not in p
     assert 8.9 < f["geometry"]["coordinates"][0][0] < 9.1  # WGS84 lon near UTM 32's meridian
-    assert r.stderr == ""  # no progress when stderr is not a terminal
+    assert_summary_only(r.stderr, "1 path", "cost 2", "astar")  # no progress: not a terminal
 
 
 def test_plan_output_file_projected_precision_indent(files):
@@ -631,7 +639,8 @@ def test_subprocess_outputs_byte_identical_over_two_runs(files):
         r = _script(*plan_args(files, "-o", d / f"p{i}.geojson", "--png", d / f"o{i}.png",
                                goal=("48,38", "5,30")), cwd=d)
         assert r.returncode == 0, r.stderr
-        assert r.stdout == b"" and r.stderr == b""
+        assert r.stdout == b""
+        assert_summary_only(r.stderr.decode(), "2 paths", "goal 0: cost", "goal 1: cost")
         digests.append(tuple(hashlib.sha256((d / f"{kind}{i}.{ext}").read_bytes()).hexdigest()
                              for kind, ext in (("p", "geojson"), ("o", "png"))))
     assert digests[0] == digests[1]
@@ -683,7 +692,7 @@ def test_outputs_all_or_nothing(files, monkeypatch):
 def test_progress_only_on_a_terminal(files, monkeypatch):
     import anisonav.cli.options as options
 
-    assert run(*plan_args(files)).stderr == ""
+    assert_summary_only(run(*plan_args(files)).stderr)
     monkeypatch.setattr(options, "_stderr_is_tty", lambda: True)
     r = run(*plan_args(files))
     assert r.exit_code == 0 and "anisonav: searching" in r.stderr

@@ -13,10 +13,10 @@ from anisonav.render import (
     unit_colours,
 )
 
-from legends import DESIGN_LEGEND
+from legends import EXAMPLE_LEGEND
 
 # The example legend plus a meadow.
-LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\
+LEGEND = parse_legend(EXAMPLE_LEGEND.replace("nodata: impassable\n", """\
   - value: 4
     name: meadow
     anisotropy: isotropic

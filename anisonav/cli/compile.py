@@ -12,7 +12,7 @@ from . import options as opt
 @opt.raster_arg
 @opt.legend_opt
 @click.option("--output", "-o", required=True, metavar="FIELD.tif", callback=opt._exists_dir_of,
-              help="The GeoTIFF to write (atomically).")
+              help="The GeoTIFF to write (atomically); '-' writes it to standard output.")
 @opt.dem_opt
 @opt.aux_raster_opt
 def compile_cmd(raster, legend_path, output, dem, aux_rasters):
@@ -30,7 +30,15 @@ def compile_cmd(raster, legend_path, output, dem, aux_rasters):
     from ..query import Query, TerrainInputs
 
     query = Query(raster, legend_path, terrain=TerrainInputs(dem, aux_rasters))
-    labels, names, bands = app.tensor_field(query, opt.notify)
+    labels, names, bands = app.tensor_field(query, opt.notify,
+                                            output=None if output == "-" else output)
     opt.progress(f"writing {output}")
-    write_geotiff(output, bands, names, like=labels, dtype="float64", nodata=math.nan)
+    if output == "-":  # a GeoTIFF on stdout (`-o - > field.tif`, `| aws s3 cp - s3://…`)
+        from ..io.atomic import stdout_output
+
+        with stdout_output(".tif") as tmp:
+            write_geotiff(tmp, bands, names, like=labels, dtype="float64", nodata=math.nan,
+                          atomic=False)
+    else:
+        write_geotiff(output, bands, names, like=labels, dtype="float64", nodata=math.nan)
     opt.info(f"wrote {output}: {labels.width}×{labels.height}, bands {', '.join(names)}")

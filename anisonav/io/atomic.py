@@ -35,7 +35,7 @@ from ..errors import AnisonavError, InputError
 
 __all__ = [
     "OutputError", "atomic_output", "atomic_outputs", "write_bytes_atomic", "write_text_atomic",
-    "output_kind", "remove_temporaries", "live_temporaries", "write_all",
+    "output_kind", "remove_temporaries", "live_temporaries", "write_all", "stdout_output",
 ]
 
 #: Sidecar files GDAL may create next to a raster it writes (PAM, overviews, masks).
@@ -296,6 +296,44 @@ def atomic_output(path, suffix: str | None = None):
     """
     with atomic_outputs() as outputs:
         yield outputs.path(path, suffix)
+
+
+@contextlib.contextmanager
+def stdout_output(suffix: str = ""):
+    """Yield a temporary path whose bytes go to standard output when the block succeeds (for
+    writers that need a file, such as GDAL's); the file is removed either way."""
+    import sys
+
+    fd, name = tempfile.mkstemp(prefix=".anisonav-stdout.", suffix=f".tmp{suffix}")
+    _register(name)
+    os.close(fd)
+    os.unlink(name)
+    tmp = Path(name)
+    pending = types_namespace(path="-", tmp=tmp)
+    try:
+        yield tmp
+        if not tmp.exists():
+            raise RuntimeError("nothing was written to standard output")
+        out = sys.stdout.buffer
+        with open(tmp, "rb") as src:
+            shutil.copyfileobj(src, out, 1 << 20)
+        out.flush()
+    except Exception as err:
+        converted = _as_output_error(err, pending)
+        if converted is not None:
+            raise converted from None
+        raise
+    finally:
+        for leftover in (tmp, *(tmp.with_name(tmp.name + ext) for ext in _SIDECARS)):
+            with contextlib.suppress(OSError):
+                leftover.unlink()
+        _forget(name)
+
+
+def types_namespace(**values):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(**values)
 
 
 def write_bytes_atomic(path, data: bytes) -> None:

@@ -174,6 +174,33 @@ class Point:
         return self.cell[1], self.cell[0]
 
 
+def _inside(raster, row, col) -> bool:
+    h, w = raster.labels.shape
+    return 0 <= row < h and 0 <= col < w
+
+
+def _other_mode_hint(raster, x: float, y: float, mode: str) -> str:
+    """For a map point outside the raster: the flag under which the same numbers fall inside
+    (``--lonlat`` for numbers that look like degrees on a projected raster, ``--pixel`` for
+    whole numbers within the raster's columns and rows)."""
+    degrees = raster.crs is not None and not raster.crs.is_geographic and \
+        -180.0 <= x <= 180.0 and -90.0 <= y <= 90.0
+    if degrees:
+        try:
+            mx, my = lonlat_to_map(raster.crs, [x], [y])
+        except Exception:  # noqa: BLE001 - a hint only
+            mx = my = [float("nan")]
+        if np.isfinite(mx[0]) and np.isfinite(my[0]) and \
+                _inside(raster, *cell_of_map(raster.transform, float(mx[0]), float(my[0]))):
+            return "; as longitude, latitude it lies inside the raster: add --lonlat"
+    if x == int(x) and y == int(y) and _inside(raster, int(y), int(x)):
+        return "; as COL,ROW it is a cell of the raster: add --pixel"
+    if degrees:
+        return ("; if these numbers are longitude, latitude, add --lonlat (map coordinates are "
+                f"in {raster.crs.to_string()})")
+    return ""
+
+
 def resolve_point(raster, text: str, mode: str = "map", option: str = "point") -> Point:
     """Parse ``text`` in ``mode`` and find its cell in ``raster`` (which it must lie in).
 
@@ -202,7 +229,11 @@ def resolve_point(raster, text: str, mode: str = "map", option: str = "point") -
         if not (np.isfinite(mx[0]) and np.isfinite(my[0])):
             raise InputError(f"{what}: cannot be projected to {raster.crs.to_string()}")
         row, col = cell_of_map(raster.transform, float(mx[0]), float(my[0]))
-    check_inside(raster, row, col, what)
+    try:
+        check_inside(raster, row, col, what)
+    except InputError as err:
+        hint = _other_mode_hint(raster, x, y, mode) if mode == "map" else ""
+        raise InputError(f"{err}{hint}") from None
     return Point(
         option=option,
         text=str(text),

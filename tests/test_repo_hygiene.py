@@ -1,0 +1,60 @@
+"""The repository stands alone, and its kernels all compile through anisonav._jit (issue 12)."""
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def tracked_files():
+    try:
+        out = subprocess.run(["git", "ls-files"], cwd=REPO, capture_output=True, text=True,
+                             check=True).stdout.split()
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    return [REPO / name for name in out if (REPO / name).is_file()]
+
+
+def text_of(path):
+    try:
+        return path.read_text(encoding="utf-8")
+    except (UnicodeDecodeError, OSError):
+        return None  # binary (rasters, images)
+
+
+def test_no_reference_to_files_outside_the_repository():
+    pattern = re.compile(r"DESIGN\.md|DESIGN §|\.\./shared|/work/shared|shared/seeds")
+    offenders = []
+    for path in tracked_files():
+        text = text_of(path)
+        if text is None or path == Path(__file__):
+            continue
+        for number, line in enumerate(text.splitlines(), start=1):
+            if pattern.search(line):
+                offenders.append(f"{path.relative_to(REPO)}:{number}: {line.strip()[:80]}")
+    assert offenders == []
+
+
+def test_relative_links_in_the_docs_resolve():
+    broken = []
+    for path in tracked_files():
+        if path.suffix != ".md":
+            continue
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text_of(path) or ""):
+            if "://" in target or target.startswith("mailto:"):
+                continue
+            if not (path.parent / target).exists():
+                broken.append(f"{path.relative_to(REPO)} → {target}")
+    assert broken == []
+
+
+def test_kernels_take_njit_from_anisonav_jit():
+    """numba's own njit(cache=True) kills the process where no cache folder is writable."""
+    direct = re.compile(r"^\s*(from numba import .*\bn?jit\b|import numba\b)|numba\.n?jit\(", re.M)
+    offenders = [str(p.relative_to(REPO)) for p in (REPO / "anisonav").rglob("*.py")
+                 if p.name != "_jit.py" and direct.search(p.read_text(encoding="utf-8"))]
+    assert offenders == []
