@@ -44,6 +44,7 @@ test-pythons:
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
+	$(BIN)/python bench/legend_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py

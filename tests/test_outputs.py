@@ -253,3 +253,71 @@ def test_unwritable_directory_is_bad_input_for_an_unprivileged_user(shared_tmp):
     os.mkdir(writable)
     os.chmod(writable, 0o777)
     assert as_nobody(_check_writable_message, os.path.join(writable, "x.png")) == "accepted"
+
+
+# -- the batch report on a full disk -------------------------------------------------------------
+
+def _record(i, error=""):
+    from anisonav.batch.report import JobRecord
+
+    return JobRecord(job=f"job-{i}", status="failed" if error else "ok", exit_code=2 if error else 0,
+                     cost=[float(i)], length=[2.0 * i], error=error)
+
+
+def test_report_line_cut_by_a_full_disk_is_taken_back(tmp_path, monkeypatch):
+    import anisonav.batch.report as report
+
+    path = tmp_path / "report.csv"
+    writer = report.ReportWriter(path)
+    writer.write(_record(1))
+    real = os.write
+
+    def half_then_full(fd, data):
+        real(fd, bytes(data[: len(data) // 2]))
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(report.os, "write", half_then_full)
+    with pytest.raises(OutputError, match=r"cannot write the report .*report\.csv: No space left"):
+        writer.write(_record(2, error="x" * 200))
+    monkeypatch.setattr(report.os, "write", real)
+    writer.close()
+    lines = path.read_text().splitlines(keepends=True)
+    assert len(lines) == 2 and all(line.endswith("\n") for line in lines)
+    assert lines[1].startswith("job-1,ok,0,")
+
+
+@pytest.fixture()
+def tiny_disk(tmp_path):
+    """A 64 KiB tmpfs (root only; skipped elsewhere)."""
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    if os.geteuid() != 0 or subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
+            capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    yield mount
+    subprocess.run(["umount", str(mount)], check=False)
+
+
+def test_report_on_a_really_full_disk_keeps_whole_lines(tiny_disk):
+    import csv
+
+    from anisonav.batch.report import FIELDS, ReportWriter
+
+    writer = ReportWriter(tiny_disk / "report.csv")
+    with pytest.raises(OutputError):
+        for i in range(10000):
+            writer.write(_record(i, error="e" * (i % 500)))
+    writer.close()
+    text = (tiny_disk / "report.csv").read_text()
+    assert text.endswith("\n") and len(text) > 30000
+    rows = list(csv.reader(text.splitlines()))
+    assert rows[0] == list(FIELDS) and all(len(row) == len(FIELDS) for row in rows)
+
+
+def test_atomic_output_on_a_really_full_disk_keeps_the_old_file(tiny_disk):
+    old = tiny_disk / "out.bin"
+    old.write_bytes(b"old")
+    with pytest.raises(OutputError, match="No space left on device"):
+        write_bytes_atomic(old, b"x" * 200_000)
+    assert old.read_bytes() == b"old" and os.listdir(tiny_disk) == ["out.bin"]
