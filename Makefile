@@ -6,13 +6,23 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: demo test test-pythons bench golden clean
 
+RUNTIME := $(VENV)/.installed-runtime
+
+# The runtime only (make demo) ...
+$(RUNTIME): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e .
+	touch $(RUNTIME)
+
+# ... and with the test extra (make test, bench, golden).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	touch $(STAMP) $(RUNTIME)
 
-demo: $(STAMP)
+demo: $(RUNTIME)
 	mkdir -p out
 	$(BIN)/anisonav plan sample_maps/hillside-gain/hillside-gain.tif \
 	    --legend sample_maps/hillside-gain/legend.yaml \
@@ -21,6 +31,7 @@ demo: $(STAMP)
 	@echo "wrote out/demo.geojson and out/demo.png"
 
 test: $(STAMP)
+	$(BIN)/ruff check anisonav tests bench
 	$(BIN)/python -m pytest -q
 
 # `make test` in a fresh venv for each Python that anisonav supports (requires-python), where the
@@ -45,6 +56,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/legend_bench.py
+	$(BIN)/python bench/startup.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py

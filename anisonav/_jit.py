@@ -5,12 +5,15 @@
 read-only home or an unwritable ``NUMBA_CACHE_DIR`` leaves numba no place to write: it then
 refuses to decorate the function ("cannot cache function …: no locator available").  Here the
 kernel is compiled in memory instead (each process compiles what it runs, a few seconds) and
-:data:`CACHE_NOTE` says so; the command line prints it with ``-v``.
+:data:`CACHE_NOTE` says so, and the ``anisonav`` logger once (the command line shows it with
+``-v``).
 
 Every module of anisonav takes ``njit`` from here, never from numba directly
 (``tests/test_jit.py`` checks it).
 """
 from __future__ import annotations
+
+import logging
 
 import numba
 
@@ -52,4 +55,7 @@ def _decorate(func, options):
     if CACHE_NOTE is None:
         CACHE_NOTE = ("numba cannot write its cache (the package's folder and NUMBA_CACHE_DIR "
                       "are not writable): compiling the kernels in memory, in every process")
+        # Kernels are imported when a command first needs them, after the command line has
+        # set up logging: with -v this is the one note on stderr.
+        logging.getLogger("anisonav").info("note: %s", CACHE_NOTE)
     return numba.njit(**{**options, "cache": False})(func)

@@ -7,7 +7,6 @@ import yaml
 
 from ...errors import LegendError
 
-
 _MERGE = "tag:yaml.org,2002:merge"
 
 #: libyaml's parser where PyYAML was built with it (10–20× faster on large legends); nodes keep
