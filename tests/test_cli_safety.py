@@ -241,6 +241,7 @@ def _wait_for(predicate, seconds=120):
     return False
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129),
                                           (signal.SIGINT, 130)])
@@ -264,6 +265,7 @@ def test_signal_while_writing_leaves_no_temporary_file(world, tmp_path_factory, 
     assert sorted(p for p in os.listdir(d) if p.startswith(".")) == []
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
 @pytest.mark.parametrize("command", ["check", "compile"])
 def test_signals_in_check_and_compile(world, tmp_path_factory, command):
@@ -397,6 +399,7 @@ def readonly_package(tmp_path):
             os.chmod(root, 0o755)
 
 
+@pytest.mark.slow
 def test_numba_cache_not_writable_still_runs_with_one_note(world, readonly_package):
     import sysconfig
 

@@ -7,7 +7,6 @@ import errno
 import os
 import stat
 import subprocess
-import sys
 import threading
 
 import pytest
@@ -15,7 +14,11 @@ import pytest
 from anisonav.errors import InputError
 from anisonav.interrupts import Interrupted, interrupts_raised, signals_held
 from anisonav.io.atomic import (
-    OutputError, atomic_outputs, live_temporaries, output_kind, remove_temporaries,
+    OutputError,
+    atomic_outputs,
+    live_temporaries,
+    output_kind,
+    remove_temporaries,
     write_bytes_atomic,
 )
 from anisonav.io.paths import check_outputs, check_writable, file_identity, same_file

@@ -9,8 +9,8 @@ over the raster.
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from .arcs import ORIGIN, SEGMENT, origin_rule, segment_rule
 from .results import NegativeLoop, Path, UnitShare
 

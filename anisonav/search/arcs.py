@@ -17,8 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported

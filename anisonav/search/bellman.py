@@ -14,8 +14,8 @@ and two flags: 23 bytes.
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,

@@ -12,8 +12,8 @@ at once.  Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the links 8 and
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,

@@ -11,8 +11,8 @@ position (4 bytes); the heap itself holds only the frontier and grows on demand.
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,

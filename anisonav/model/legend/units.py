@@ -8,7 +8,12 @@ import yaml
 from ..tensors import ISOTROPIC, STRONG, WEAK
 from .azimuths import _AzimuthSpec, _to_azimuth_spec
 from .fields import (
-    _to_anisotropy, _to_bool, _to_colour, _to_label_value, _to_max_slope, _to_text,
+    _to_anisotropy,
+    _to_bool,
+    _to_colour,
+    _to_label_value,
+    _to_max_slope,
+    _to_text,
 )
 from .keys import _COMPONENT_KEYS, _MODEL_KEYS, _NAN, DOWNHILL, MIXED, UPHILL
 from .reader import _Env, _UnitReader
