@@ -42,7 +42,8 @@ def test_no_reference_to_files_outside_the_repository():
 def test_relative_links_in_the_docs_resolve():
     broken = []
     for path in tracked_files():
-        if path.suffix != ".md":
+        # The user documentation (bench/ links the results its scripts write).
+        if path.suffix != ".md" or path.relative_to(REPO).parts[0] == "bench":
             continue
         for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text_of(path) or ""):
             if "://" in target or target.startswith("mailto:"):
