@@ -477,3 +477,15 @@ def test_costs_that_cancel_are_reported_as_zero():
     assert net_cost(noisy) == 0.0
     real = NS(cost=1e-3, per_unit=shares, clamped_gain=0.0, elevation_cost=0.0)
     assert net_cost(real) == 1e-3
+
+
+def test_batch_job_writing_to_a_device_leaves_it_a_device_and_no_marker(world):
+    d = world["dir"]
+    null = mknod_char(d / "null", 1, 3)
+    jobs = d / "jobs.csv"
+    jobs.write_text("id,raster,start,goal,coords,geojson\n"
+                    f'a,map.tif,"1,1","38,28",pixel,{null}\n')
+    r = run("batch", jobs, "-l", world["legend"], "-o", d / "out")
+    assert r.exit_code == 0, r.stderr
+    assert stat.S_ISCHR(os.stat(null).st_mode)
+    assert not [p for p in os.listdir(d) if p.startswith(".")]  # no marker beside the device

@@ -83,8 +83,22 @@ def completed_record(job: Job):
     return record
 
 
+def _streams(job: Job) -> bool:
+    """Whether an output is a device or FIFO (written through): such a job leaves no marker
+    (none goes into /dev) and is run again by ``resume``."""
+    from ..io.atomic import output_kind
+
+    try:
+        return any(output_kind(path)[0] == "stream" for path in job.outputs)
+    except Exception:  # noqa: BLE001 - an output that cannot be written fails elsewhere
+        return True
+
+
 def _write_marker(job: Job, digests: dict, record: JobRecord) -> None:
     from ..io.atomic import write_text_atomic
+
+    if _streams(job):
+        return
 
     marker = {"job": job.id, "fingerprint": job.fingerprint or fingerprint(job),
               "outputs": digests, "record": record.to_dict()}
