@@ -32,8 +32,10 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_ras
          direction_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
-    Writes a GeoJSON FeatureCollection (RFC 7946, one LineString per goal, WGS84 lon/lat unless
-    --projected) to stdout or -o.
+    Writes a GeoJSON FeatureCollection (one LineString per goal: RFC 7946 in WGS84 lon/lat, or
+    with --projected in the raster's CRS, named in a 'crs' member as GDAL reads it) to stdout or
+    -o, and one summary line on stderr (not with -q). Outputs that are the same file as an
+    input are refused; devices and FIFOs are written through.
 
     \b
     Example:
