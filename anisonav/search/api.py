@@ -51,12 +51,13 @@ class Planner:
     8.0
     """
 
-    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact"):
+    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=False):
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
         self.gains = gains
-        self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains)
+        self.relax = bool(relax)
+        self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains, relax)
         self._arrays = kernel_arrays(field, self.tables)
         self._dijkstra = DIJKSTRA[variant(field, self.tables)]
         self._label_correcting = LABEL_CORRECTING[variant(field, self.tables)]

@@ -19,8 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..model.envelope import gap_table
 from ..model.stencils import segment_cells, stencil
-from ..model.tensors import STRONG, WEAK, ISOTROPIC, cost_per_length
+from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
+from .segments import model_arrays, relaxed_unit_costs
 
 SEGMENT, ORIGIN = 0, 1
 EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
@@ -47,6 +49,15 @@ class ArcTables:
         ``SEGMENT`` or ``ORIGIN``.
     clamp : bool
         Negative arc costs are set to zero (``gains='clamp'``).
+    relax : bool
+        Costs are those of each unit's convex envelope ``F**`` (:mod:`anisonav.model.envelope`);
+        fields with per-cell coefficients keep ``F``.
+    gap_ptr, gaps :
+        The envelope's gaps per unit (:func:`anisonav.model.envelope.gap_table`); empty unless
+        relaxed.
+    unrelaxed : tuple of str
+        Units present that keep ``F`` although relaxation was asked for (gaining loops on their
+        own, or per-cell coefficients).
     """
 
     offsets: np.ndarray
@@ -58,6 +69,10 @@ class ArcTables:
     seg_frac: np.ndarray
     rule: int
     clamp: bool
+    relax: bool = False
+    gap_ptr: np.ndarray | None = None
+    gaps: np.ndarray | None = None
+    unrelaxed: tuple = ()
 
     @property
     def directions(self) -> np.ndarray:
@@ -85,7 +100,8 @@ def _segment_table(offsets):
     )
 
 
-def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment", gains: str = "exact"):
+def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment", gains: str = "exact",
+                     relax: bool = False):
     """Tabulate the arc costs of ``field`` for a neighbourhood, arc-cost rule and gains policy.
 
     Parameters
@@ -94,6 +110,9 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    relax : bool
+        Cost arcs by each unit's convex envelope ``F**`` (switchbacks) instead of ``F``.  Fields
+        with per-cell coefficients (terrain legends) keep ``F``.
 
     Returns
     -------
@@ -119,6 +138,13 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
             kind = _KIND_NAMES[int(field.anisotropy[u])]
             cost[:, u, :] = length * cost_per_length(kind, field.matrices[u], directions)
     seg_ptr, seg_dcol, seg_drow, seg_frac = _segment_table(offsets)
+    gap_ptr = gaps = None
+    unrelaxed = ()
+    if relax and field.coefficients is None:
+        gap_ptr, gaps, unrelaxed = gap_table(field)
+        cost = relaxed_unit_costs(model_arrays(field, True, False, gap_ptr, gaps), ground)
+    elif relax:
+        unrelaxed = tuple(n for n, p, q in zip(field.names, field.passable, field.present) if p and q)
     return ArcTables(
         offsets=offsets,
         ground=ground,
@@ -129,6 +155,10 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
         seg_frac=seg_frac,
         rule=EDGE_COST_RULES[edge_cost],
         clamp=gains == "clamp",
+        relax=bool(relax) and field.coefficients is None,
+        gap_ptr=gap_ptr,
+        gaps=gaps,
+        unrelaxed=tuple(unrelaxed),
     )
 
 

@@ -14,6 +14,29 @@ class UnitShare:
     cost: float
 
 
+@dataclass(frozen=True)
+class Switchback:
+    """A stretch of a path where the relaxed cost ``F**`` is below ``F``: the vehicle zig-zags.
+
+    Attributes
+    ----------
+    first_vertex, last_vertex : int
+        The stretch is ``xy[first_vertex:last_vertex + 1]`` of its path.
+    azimuths : (float, float)
+        The two leg directions, degrees clockwise from grid north (as legend azimuths).
+    shares : (float, float)
+        The share of the stretch's driven length along each leg (they sum to 1).
+    saved : float
+        How much less the stretch costs than driving it straight.
+    """
+
+    first_vertex: int
+    last_vertex: int
+    azimuths: tuple
+    shares: tuple
+    saved: float
+
+
 @dataclass(frozen=True, eq=False)
 class Path:
     """A least-cost path from a start cell to a goal cell.
@@ -23,11 +46,12 @@ class Path:
     start, goal : (int, int)
         ``(row, col)`` cells.
     cells : (N, 2) int64
-        ``(row, col)`` of every vertex, start first.
-    xy : (N, 2) float64
-        Cell centres in the raster's coordinates.
+        ``(row, col)`` of every vertex of the graph path, start first.
+    xy : (M, 2) float64
+        The path's vertices in the raster's coordinates: the refined polyline's (only its
+        vertices), or the graph path's cell centres when not refined.
     cost : float
-        Total cost: ``sum(per_unit costs) + clamped_gain + elevation_cost``.
+        Total cost of the polyline ``xy``: ``sum(per_unit costs) + clamped_gain + elevation_cost``.
     length : float
         Ground length in metres: ``sum(per_unit lengths)``.
     per_unit : dict of str to UnitShare
@@ -38,6 +62,15 @@ class Path:
         How many of the path's arcs were clamped.
     elevation_cost : float
         ``k·(h_goal − h_start)`` of a potential-based descent gain (0 without one).
+    pixels : (M, 2) float64 or None
+        The vertices of ``xy`` in pixel coordinates ``(col, row)`` (cell ``(r, c)`` spans
+        ``[c, c + 1] × [r, r + 1]``), for drawing on the raster.
+    graph_cost : float or None
+        The cost of the stencil graph's path (``cells``); equal to ``cost`` when not refined.
+    switchbacks : tuple of Switchback
+        Stretches of ``xy`` where the relaxed cost zig-zags (empty unless relaxed).
+    refined : bool
+        Whether ``xy`` is the refined polyline.
     """
 
     start: tuple
@@ -50,6 +83,10 @@ class Path:
     clamped_gain: float = 0.0
     clamped_arcs: int = 0
     elevation_cost: float = 0.0
+    pixels: np.ndarray | None = None
+    graph_cost: float | None = None
+    switchbacks: tuple = ()
+    refined: bool = False
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,7 +19,7 @@ from numba import njit
 
 from ..model.stencils import segment_pieces
 
-#: Pieces shorter than this (pixels) are corner touches: no cost, never blocking.
+#: Pieces shorter than this (pixels) in impassable cells are corner touches: they do not block.
 TOUCH = 1e-9
 
 
@@ -29,16 +29,16 @@ TOUCH = 1e-9
 # jacobians, row_class, clamp.
 
 @njit(cache=True, nogil=True, inline="always")
-def coefficient_cost(w, ux, uy):
-    """``sqrt(uᵀWu) + s(c + ⟨b, u⟩)`` of six coefficients ``[w11, w12, w22, c, b1, b2]``."""
-    q = w[0] * ux * ux + 2.0 * w[1] * ux * uy + w[2] * uy * uy
-    f = w[3] + w[4] * ux + w[5] * uy
+def coefficient_cost(w, i, ux, uy):
+    """``sqrt(uᵀWu) + s(c + ⟨b, u⟩)`` of six coefficients ``w[i] = [w11, w12, w22, c, b1, b2]``."""
+    q = w[i, 0] * ux * ux + 2.0 * w[i, 1] * ux * uy + w[i, 2] * uy * uy
+    f = w[i, 3] + w[i, 4] * ux + w[i, 5] * uy
     weak = np.sqrt(q) if q > 0.0 else 0.0
     strong = np.sqrt(f) if f >= 0.0 else -np.sqrt(-f)
     return weak + strong
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def relaxed_cost(gap_ptr, gaps, unit, ux, uy, f):
     """``(F**, gap, a, b)`` of a unit along (ux, uy) given ``F``: the gap index (−1 if none) and
     the metres of each leg per metre of progress."""
@@ -55,7 +55,7 @@ def relaxed_cost(gap_ptr, gaps, unit, ux, uy, f):
     return f, -1, 0.0, 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def cell_cost(model, row, col, ux, uy):
     """``(F or F**, F, gap, a, b)`` of the cell along (ux, uy); ``+inf`` if impassable or outside."""
     unit_index, passable, unit_coefficients, cell_coefficients, per_cell, gap_ptr, gaps, \
@@ -67,16 +67,16 @@ def cell_cost(model, row, col, ux, uy):
     if not passable[unit]:
         return np.inf, np.inf, -1, 0.0, 0.0
     if per_cell:
-        f = coefficient_cost(cell_coefficients[row, col], ux, uy)
+        f = coefficient_cost(cell_coefficients[row], col, ux, uy)
         return f, f, -1, 0.0, 0.0
-    f = coefficient_cost(unit_coefficients[unit], ux, uy)
+    f = coefficient_cost(unit_coefficients, unit, ux, uy)
     if relax:
         g, gap, a, b = relaxed_cost(gap_ptr, gaps, unit, ux, uy, f)
         return g, f, gap, a, b
     return f, f, -1, 0.0, 0.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def ground_vector(model, x0, y0, x1, y1):
     """Ground vector (metres) of a segment, through the Jacobian of its start's row class."""
     jacobians, row_class = model[8], model[9]
@@ -88,17 +88,15 @@ def ground_vector(model, x0, y0, x1, y1):
 
 @njit(cache=True, nogil=True)
 def piece_cost(model, row, col, edge, ux, uy):
-    """``(F or F**, F, gap, a, b)`` of a piece; along an edge the cheaper cell beside it."""
-    best = cell_cost(model, row, col, ux, uy)
-    if edge == 1:
-        other = cell_cost(model, row, col - 1, ux, uy)
-        if other[0] < best[0]:
-            best = other
-    elif edge == 2:
-        other = cell_cost(model, row - 1, col, ux, uy)
-        if other[0] < best[0]:
-            best = other
-    return best
+    """``(F or F**, F, gap, a, b, row, col)`` of a piece and the cell that costs it: along an edge
+    the cheaper of the two cells beside it."""
+    f, plain, gap, a, b = cell_cost(model, row, col, ux, uy)
+    if edge != 0:
+        row2, col2 = (row, col - 1) if edge == 1 else (row - 1, col)
+        f2, plain2, gap2, a2, b2 = cell_cost(model, row2, col2, ux, uy)
+        if f2 < f:
+            return f2, plain2, gap2, a2, b2, row2, col2
+    return f, plain, gap, a, b, row, col
 
 
 @njit(cache=True, nogil=True)
@@ -117,15 +115,38 @@ def segment_cost(model, scratch, x0, y0, x1, y1):
     n = segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges)
     w = 0.0
     for p in range(n):
-        if fracs[p] * pixels < TOUCH:
-            continue
-        f = piece_cost(model, rows[p], cols[p], edges[p], ux, uy)[0]
+        f = cell_cost(model, rows[p], cols[p], ux, uy)[0]
+        if edges[p] == 1:
+            f = min(f, cell_cost(model, rows[p], cols[p] - 1, ux, uy)[0])
+        elif edges[p] == 2:
+            f = min(f, cell_cost(model, rows[p] - 1, cols[p], ux, uy)[0])
         if f == np.inf:
+            if fracs[p] * pixels < TOUCH:
+                continue  # a corner touched
             return np.inf
         w += fracs[p] * (length * f)
     if model[10] and w < 0.0:
         return 0.0
     return w
+
+
+@njit(cache=True, nogil=True)
+def relaxed_unit_costs(model, ground):
+    """``|g|·F**_u(ĝ)`` per (row class, unit, offset) of per-unit ground vectors (C, K, 2): the
+    arc tables of a relaxed field, by the same code that costs refined segments."""
+    unit_coefficients, passable, gap_ptr, gaps = model[2], model[1], model[5], model[6]
+    n_class, n_offsets = ground.shape[0], ground.shape[1]
+    out = np.zeros((n_class, len(passable), n_offsets))
+    for c in range(n_class):
+        for k in range(n_offsets):
+            gx, gy = ground[c, k, 0], ground[c, k, 1]
+            length = np.sqrt(gx * gx + gy * gy)
+            for u in range(len(passable)):
+                if passable[u]:
+                    f = coefficient_cost(unit_coefficients, u, gx / length, gy / length)
+                    out[c, u, k] = length * relaxed_cost(gap_ptr, gaps, u, gx / length,
+                                                         gy / length, f)[0]
+    return out
 
 
 def scratch_for(shape) -> tuple:

@@ -1,0 +1,101 @@
+"""Refined paths: the graph path turned into a polyline, accounted for exactly, switchbacks found.
+
+:func:`refine_path` takes a graph :class:`~anisonav.search.results.Path` (cells, graph cost) and
+returns the refined one: ``xy`` and ``pixels`` hold only the polyline's vertices; ``cost``,
+``length`` and ``per_unit`` are the polyline's under the segment rule (the code that costs the
+search's arcs), with ``F**`` when the tables are relaxed; ``graph_cost`` keeps the graph's cost;
+``switchbacks`` lists the stretches driven as zig-zags.  A descent gain ``k·Δh`` telescopes, so
+``elevation_cost`` is unchanged; with ``gains='clamp'`` each segment's negative cost is set to 0.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .refine import account_polyline, refine_polyline
+from .results import Switchback, UnitShare
+from .segments import model_arrays, scratch_for
+
+#: A refined path may cost more than the graph path by rounding only (relative).
+ROUNDING = 1e-12
+
+
+class Refiner:
+    """The segment kernels' arrays for one field and arc tables, reused for every path."""
+
+    def __init__(self, field, tables):
+        self.field = field
+        self.tables = tables
+        self.model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps)
+        self.scratch = scratch_for(field.shape)
+
+    def polyline(self, cells) -> tuple[np.ndarray, np.ndarray]:
+        """Refined vertices ``(x, y)`` (pixel coordinates, cell centres on integers)."""
+        cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+        return refine_polyline(self.model, self.scratch, cells[:, 1], cells[:, 0])
+
+    def account(self, x, y):
+        """``(lengths, costs, segment costs, switchbacks)`` of a polyline."""
+        lengths, costs, segment, saved, gap, leg1, leg2 = account_polyline(
+            self.model, self.scratch, np.ascontiguousarray(x), np.ascontiguousarray(y),
+            len(self.field.names))
+        return lengths, costs, segment, self._switchbacks(saved, gap, leg1, leg2)
+
+    def _switchbacks(self, saved, gap, leg1, leg2) -> tuple:
+        stretches = []
+        s = 0
+        while s < len(gap):
+            if gap[s] < 0:
+                s += 1
+                continue
+            e = s
+            while e + 1 < len(gap) and gap[e + 1] == gap[s]:
+                e += 1
+            a, b = float(leg1[s:e + 1].sum()), float(leg2[s:e + 1].sum())
+            g = self.tables.gaps[gap[s]]
+            stretches.append(Switchback(
+                first_vertex=s, last_vertex=e + 1,
+                azimuths=(_azimuth(g[0], g[1]), _azimuth(g[2], g[3])),
+                shares=(a / (a + b), b / (a + b)), saved=float(saved[s:e + 1].sum())))
+            s = e + 1
+        return tuple(stretches)
+
+
+def _azimuth(ux, uy) -> float:
+    """Degrees clockwise from grid north of a ground (east, north) direction."""
+    return float((90.0 - np.degrees(np.arctan2(uy, ux))) % 360.0)
+
+
+def refine_path(refiner: Refiner, path):
+    """The refined version of a graph path (see the module docstring).
+
+    Never costlier than the graph path: should rounding make it so, the graph path is kept.
+    """
+    field = refiner.field
+    if len(path.cells) < 2:
+        return replace(path, graph_cost=path.cost, refined=True, pixels=_pixels(path.cells))
+    x, y = refiner.polyline(path.cells)
+    lengths, costs, segment, switchbacks = refiner.account(x, y)
+    clamped = np.minimum(segment, 0.0) if refiner.tables.clamp else np.zeros_like(segment)
+    cost = float(costs.sum() - clamped.sum() + path.elevation_cost)
+    if not cost <= path.cost + ROUNDING * max(abs(path.cost), 1.0):
+        return replace(path, graph_cost=path.cost, pixels=_pixels(path.cells))
+    per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
+                for u in np.nonzero(lengths > 0)[0]}
+    return replace(
+        path, xy=field.cell_xy(y, x), pixels=np.stack([x + 0.5, y + 0.5], axis=-1), cost=cost,
+        length=float(lengths.sum()), per_unit=per_unit, clamped_gain=float(-clamped.sum()),
+        clamped_arcs=int((clamped < 0).sum()), graph_cost=path.cost, switchbacks=switchbacks,
+        refined=True,
+    )
+
+
+def _pixels(cells) -> np.ndarray:
+    cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+    return np.stack([cells[:, 1] + 0.5, cells[:, 0] + 0.5], axis=-1)
+
+
+def graph_path(path):
+    """A graph path with the fields refinement adds filled in (``--no-refine``)."""
+    return replace(path, graph_cost=path.cost, pixels=_pixels(path.cells))
