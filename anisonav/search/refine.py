@@ -130,6 +130,14 @@ def _visit(model, scratch, px, py, a, i, b, step):
     current = _pair_cost(model, scratch, px[a], py[a], px[i], py[i], px[b], py[b])
     start = current
     x, y = px[i], py[i]
+    # the corners of its cell first: a path wraps round the corner of an impassable cell, which
+    # moves of one vertex at a time along x or y cannot reach when its neighbour is blocked too
+    cx, cy = np.floor(x + 0.5), np.floor(y + 0.5)
+    for sx in (-0.5, 0.5):
+        for sy in (-0.5, 0.5):
+            w = _pair_cost(model, scratch, px[a], py[a], cx + sx, cy + sy, px[b], py[b])
+            if w < current:
+                x, y, current = cx + sx, cy + sy, w
     x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
                                  1.0, 0.0, current, step)
     x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
