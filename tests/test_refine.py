@@ -16,13 +16,12 @@ from anisonav.model.envelope import leg_lengths
 from anisonav.model.legend import parse_legend
 from anisonav.model.stencils import segment_cells, stencil
 from anisonav.search.api import Planner
-from anisonav.search.polyline import Refiner, refine_path
 
 
 def refined(planner, start, goal):
     """(graph path, refined path) of one query."""
-    graph = planner.plan(start, [goal]).paths[0]
-    return graph, refine_path(Refiner(planner.field, planner.tables), graph)
+    graph = planner.plan(start, [goal], refine=False).paths[0]
+    return graph, planner.plan(start, [goal]).paths[0]
 
 
 def one_unit(text, shape=(120, 120), transform=None):
@@ -57,7 +56,7 @@ def test_uniform_map_refines_to_the_straight_line(unit, transform, offset):
     field = one_unit(unit, transform=transform)
     start = (60 - offset[0] // 2, 60 - offset[1] // 2)
     goal = (start[0] + offset[0], start[1] + offset[1])
-    graph, path = refined(Planner(field, 32), start, goal)
+    graph, path = refined(Planner(field, 32, relax=False), start, goal)
     a = field.matrices[0]
     d = field.jacobians[0] @ np.array([offset[1], offset[0]], float)
     exact = float(np.sqrt(d @ a @ d))
@@ -86,7 +85,7 @@ def test_refraction_obeys_snell(start, goal, vertical):
     if not vertical:  # the same map turned: the boundary is a row edge
         labels, start, goal = labels.T.copy(), start[::-1], goal[::-1]
     field = compile_field(labels, parse_legend(TWO_REGIONS))
-    graph, path = refined(Planner(field, 32), start, goal)
+    graph, path = refined(Planner(field, 32, relax=False), start, goal)
     # in pixel coordinates along / across the boundary line at 99.5 (+0.5 for pixels)
     s = np.array([start[1], start[0]], float)
     g = np.array([goal[1], goal[0]], float)
@@ -124,7 +123,7 @@ def test_wall_with_a_one_cell_gap():
     labels[45, 30] = 1
     field = compile_field(labels, parse_legend(WALL))
     start, goal = (10, 5), (12, 55)
-    graph, path = refined(Planner(field, 32), start, goal)
+    graph, path = refined(Planner(field, 32, relax=False), start, goal)
     crossed = crossed_cells(path.pixels)
     assert not any(labels[r, c] == 2 for r, c in crossed)
     # it passes the wall's column in the gap (along its upper edge, touching the corners)
@@ -147,8 +146,8 @@ def test_switchback_on_a_non_convex_unit():
     """Eigenvalues (5, −1), uphill north: heading WSW lies in a gap of the envelope."""
     field = one_unit("anisotropy: strong, eigenvalues: [5, -1], azimuth: 0")
     start, goal = (30, 100), (70, 10)
-    plain = Planner(field, 32)
-    planner = Planner(field, 32, relax=True)
+    plain = Planner(field, 32, relax=False)
+    planner = Planner(field, 32)
     graph, path = refined(planner, start, goal)
     _, unrelaxed = refined(plain, start, goal)
     d = np.array([goal[1] - start[1], start[0] - goal[0]], float)
@@ -199,6 +198,31 @@ def graph_cost_by_hand(field, tables, cells):
     return total
 
 
+def csgraph_cost(field, tables, start, goal):
+    """Least graph cost by scipy's Johnson on the stencil graph the test builds itself."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import johnson
+
+    rows, cols = field.shape
+    passable = field.passable[field.unit_index]
+    r, c = np.mgrid[0:rows, 0:cols]
+    tails, heads, weights = [], [], []
+    for k, (dc, dr) in enumerate(stencil(32).tolist()):
+        w = np.zeros((rows, cols))
+        ok = (r + dr >= 0) & (r + dr < rows) & (c + dc >= 0) & (c + dc < cols)
+        for pc, pr, frac in segment_cells(dc, dr):
+            rr, cc = np.clip(r + pr, 0, rows - 1), np.clip(c + pc, 0, cols - 1)
+            ok &= passable[rr, cc]
+            w += frac * tables.cost[0, field.unit_index[rr, cc], k]
+        tails.append((r * cols + c)[ok])
+        heads.append(((r + dr) * cols + c + dc)[ok])
+        weights.append(w[ok])
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(tails), np.concatenate(heads))),
+                       shape=(rows * cols, rows * cols)).tocsr()
+    dist = johnson(graph, indices=start[0] * cols + start[1])
+    return float(dist[goal[0] * cols + goal[1]])
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2 ** 31), st.booleans(), st.sampled_from(["exact", "clamp"]))
 def test_random_maps(seed, relax, gains):
@@ -210,6 +234,7 @@ def test_random_maps(seed, relax, gains):
     labels[0, 0] = labels[-1, -1] = 1
     field = compile_field(labels, parse_legend(RANDOM))
     planner = Planner(field, 32, gains=gains, relax=relax)
+    legacy = Planner(field, 32, gains=gains, relax=False, refine=False)
     try:
         graph, path = refined(planner, (0, 0), (n - 1, n - 1))
     except Exception as exc:  # an unreachable corner: nothing to refine
@@ -224,3 +249,13 @@ def test_random_maps(seed, relax, gains):
         # the graph path as today: its cost by hand from the tables, under the segment rule
         by_hand = graph_cost_by_hand(field, planner.tables, graph.cells.tolist())
         assert graph.cost == pytest.approx(by_hand, rel=1e-12, abs=1e-9)
+    if not relax:
+        # refine=False and relax=False is today's planner: the same path, cells for vertices
+        today = legacy.plan((0, 0), [(n - 1, n - 1)]).paths[0]
+        np.testing.assert_array_equal(today.cells, graph.cells)
+        np.testing.assert_array_equal(today.xy, field.cell_xy(graph.cells[:, 0], graph.cells[:, 1]))
+        assert today.cost == graph.cost and today.graph_cost == graph.cost
+        assert today.switchbacks == () and not today.refined
+        if gains == "exact":
+            assert today.cost == pytest.approx(
+                csgraph_cost(field, legacy.tables, (0, 0), (n - 1, n - 1)), rel=1e-9, abs=1e-9)

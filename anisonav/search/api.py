@@ -26,6 +26,7 @@ from .arcs import (
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .dijkstra import DIJKSTRA
+from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
 
 
@@ -40,6 +41,11 @@ class Planner:
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    relax : bool
+        Search with each unit's convex envelope ``F**`` (switchbacks where it is below ``F``).
+    refine : bool
+        Refine planned paths into polylines of the continuous domain (the default of
+        :meth:`plan`).
 
     Examples
     --------
@@ -51,13 +57,16 @@ class Planner:
     8.0
     """
 
-    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=False):
+    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
+                 refine=True):
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
         self.gains = gains
         self.relax = bool(relax)
+        self.refine = bool(refine)
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains, relax)
+        self._refiner = None
         self._arrays = kernel_arrays(field, self.tables)
         self._dijkstra = DIJKSTRA[variant(field, self.tables)]
         self._label_correcting = LABEL_CORRECTING[variant(field, self.tables)]
@@ -178,8 +187,13 @@ class Planner:
         return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
                         method=method, elapsed=time.perf_counter() - t0)
 
-    def plan(self, start, goals) -> PlanResult:
-        """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search."""
+    def plan(self, start, goals, refine=None) -> PlanResult:
+        """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
+
+        ``refine`` (default: the planner's) turns each graph path into a polyline of the
+        continuous domain (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
+        """
+        refine = self.refine if refine is None else bool(refine)
         start = self.field.check_cell(start, "start")
         goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
         t0 = time.perf_counter()
@@ -193,12 +207,27 @@ class Planner:
         notes = []
         if self.tables.clamp and any(p.clamped_arcs for p in paths):
             notes.append("gains clamped: negative arc costs were set to zero")
+        if refine and self.tables.rule == ORIGIN:
+            notes.append("paths not refined: refinement costs segments by the segment rule")
+        elif refine:
+            t1 = time.perf_counter()
+            paths = [refine_path(self._polyline_refiner(), p) for p in paths]
+            elapsed += time.perf_counter() - t1
+        else:
+            paths = [graph_path(p) for p in paths]
+        if self.tables.unrelaxed:
+            notes.append("costs not relaxed (F kept) in " + ", ".join(self.tables.unrelaxed))
         return PlanResult(
             paths=paths, method=method, neighbourhood=self.neighbourhood,
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
             elapsed=elapsed, settled=settled, notes=notes,
         )
+
+    def _polyline_refiner(self):
+        if self._refiner is None:
+            self._refiner = Refiner(self.field, self.tables)
+        return self._refiner
 
     def find_negative_loop(self, start=None):
         """A loop of negative cost reachable from ``start`` (anywhere if None), or None."""
@@ -316,7 +345,8 @@ class Planner:
         )
 
 
-def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact",
+         relax=True, refine=True):
     """Least-cost paths from ``start`` to ``goals`` over a compiled field.
 
     Parameters
@@ -329,6 +359,10 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    relax : bool
+        Search with each unit's convex envelope ``F**``.
+    refine : bool
+        Refine the paths into polylines of the continuous domain.
 
     Returns
     -------
@@ -343,14 +377,15 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
     NegativeLoopError
         The start reaches a loop of negative cost (only with ``gains='exact'``).
     """
-    return Planner(field, neighbourhood, edge_cost, gains).plan(start, goals)
+    return Planner(field, neighbourhood, edge_cost, gains, relax, refine).plan(start, goals)
 
 
-def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact", relax=True):
     """Accumulated cost from ``start`` to every cell (see :class:`CostToGo`)."""
-    return Planner(field, neighbourhood, edge_cost, gains).cost_to_go(start)
+    return Planner(field, neighbourhood, edge_cost, gains, relax).cost_to_go(start)
 
 
-def find_negative_loop(field, start=None, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+def find_negative_loop(field, start=None, *, neighbourhood=32, edge_cost="segment", gains="exact",
+                       relax=True):
     """A loop of negative total cost in the map (reachable from ``start`` if given), or None."""
-    return Planner(field, neighbourhood, edge_cost, gains).find_negative_loop(start)
+    return Planner(field, neighbourhood, edge_cost, gains, relax).find_negative_loop(start)
