@@ -41,6 +41,8 @@ PATH_COLOURS = (
     "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#000000",
 )
 LOOP_COLOUR = "#ff00ff"
+#: Switchbacks: the stretches a path drives as a zig-zag, dashed over the path.
+SWITCHBACK_COLOUR = "#ffd400"
 ENLARGE_TO = 800
 
 
@@ -241,10 +243,10 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
             ax.plot(line[:, 0], line[:, 1], color=colour, lw=lw, zorder=5,
                     path_effects=halo, solid_capstyle="round", solid_joinstyle="round")
             for sb in getattr(path, "switchbacks", ()) or ():
-                # a zig-zag between two legs: the stretch dotted over in white
+                # a zig-zag between two legs: the stretch dashed over in yellow
                 stretch = line[sb.first_vertex:sb.last_vertex + 1]
-                ax.plot(stretch[:, 0], stretch[:, 1], color="white", lw=lw * 0.6, zorder=5.5,
-                        ls=(0, (1, 1.5)), solid_capstyle="butt")
+                ax.plot(stretch[:, 0], stretch[:, 1], color=SWITCHBACK_COLOUR, lw=lw * 0.7,
+                        zorder=5.5, ls=(0, (2, 1.5)), solid_capstyle="butt")
                 switchbacks = True
             label = "path" if len(paths) == 1 else f"path to goal {i}"
             cost = getattr(path, "cost", None)
@@ -252,7 +254,7 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
                 label += f" (cost {cost:.4g})"
             handles.append(Line2D([], [], color=colour, lw=lw, label=label))
         if switchbacks:
-            handles.append(Line2D([], [], color="white", lw=lw * 0.6, ls=(0, (1, 1.5)),
+            handles.append(Line2D([], [], color=SWITCHBACK_COLOUR, lw=lw * 0.7, ls=(0, (2, 1.5)),
                                   path_effects=[patheffects.withStroke(linewidth=lw,
                                                                        foreground=PATH_COLOURS[0])],
                                   label="switchbacks (zig-zag)"))

@@ -150,7 +150,9 @@ def job_anisonav(p):
         if p["query"] == "plan":
             path = result.paths[0]
             out.update(cost=path.cost, settled=result.settled, method=result.method,
-                       length=path.length,
+                       length=path.length, graph_cost=path.graph_cost,
+                       graph_vertices=len(path.cells), vertices=len(path.xy),
+                       switchbacks=len(path.switchbacks),
                        per_unit={k: [v.length, v.cost] for k, v in path.per_unit.items()})
         else:
             out.update(cost=float(result.cost[goal]), method=result.method,
@@ -214,7 +216,9 @@ def job_paired(p):
     s_node = a_s[0] * field_a.shape[1] + a_s[1]
     calls = {
         "a": lambda: planner_a.plan(a_s, [a_g]),
+        "a_graph": lambda: planner_a.plan(a_s, [a_g], refine=False),
         "b": lambda: planner_b.plan(b_s, [b_g]),
+        "b_graph": lambda: planner_b.plan(b_s, [b_g], refine=False),
         "c": lambda: planner_a.cost_to_go(a_s),
         "scipy": lambda: csgraph.dijkstra(graph, directed=True, indices=s_node),
     }

@@ -295,19 +295,30 @@ def report(cfg, mach, vers, r) -> str:
     w("")
     w("| row | anisonav cost | peer | peer cost | relative difference |")
     w("|---|---:|---|---:|---:|")
+    def graph(rec):
+        return rec.get("graph_cost", rec["cost"])
+
     if ok(a) and ok(sa):
-        w(f"| (a) | {a['cost']:.9g} | scipy dijkstra | {sa['cost']:.9g} | {rel(a['cost'], sa['cost'])} |")
+        w(f"| (a) graph path | {graph(a):.9g} | scipy dijkstra | {sa['cost']:.9g} | "
+          f"{rel(graph(a), sa['cost'])} |")
     if ok(c) and ok(sa):
         w(f"| (c) at the goal of (a) | {c['cost']:.9g} | scipy dijkstra | {sa['cost']:.9g} | "
           f"{rel(c['cost'], sa['cost'])} |")
     if ok(b) and ok(sb):
-        w(f"| (b) | {b['cost']:.9g} | scipy dijkstra on reduced costs + ⟨ℓ, ΔX⟩ | "
-          f"{sb['cost']:.9g} | {rel(b['cost'], sb['cost'])} |")
+        w(f"| (b) graph path | {graph(b):.9g} | scipy dijkstra on reduced costs + ⟨ℓ, ΔX⟩ | "
+          f"{sb['cost']:.9g} | {rel(graph(b), sb['cost'])} |")
     if ok(sn):
         an = sn["anisonav"]["cost"]
         for name in ("bellman_ford", "johnson"):
             w(f"| (b′) | {an:.9g} | scipy {name} | {sn[name]['cost']:.9g} | "
               f"{rel(an, sn[name]['cost'])} |")
+    w("")
+    for key, rec in (("a", a), ("b", b)):
+        if ok(rec) and "graph_cost" in rec:
+            w(f"Refined path ({key}): cost {rec['cost']:.6g} against the graph path's "
+              f"{rec['graph_cost']:.6g} ({rel(rec['cost'], rec['graph_cost'])}), "
+              f"{rec['vertices']} vertices instead of {rec['graph_vertices']}, "
+              f"{rec['switchbacks']} switchback stretch(es).  ")
     w("")
     if ok(b):
         shares = ", ".join(f"{k} {v[0]:.0f} m costing {v[1]:.0f}" for k, v in b["per_unit"].items())
@@ -343,6 +354,12 @@ def report(cfg, mach, vers, r) -> str:
     w(f"| (a) / (c) | {_num(p_ac)}{times[1]} | < 1 | {verdict(p_ac, 1.0)} | {_num(r_ac)} |")
     w(f"| (b) / (a) | {_num(p_ba)}{times[2]} | ≤ 1.5 | {verdict(p_ba, 1.5, less_equal=True)} | "
       f"{_num(r_ba)} |")
+    if ok(pr) and "a_graph" in pb:
+        for q in ("a", "b"):
+            ratio = pb[q] / pb[f"{q}_graph"]
+            w(f"| ({q}) refined / ({q}) graph path (refinement's share, issue 10) | {_num(ratio)} "
+              f"({fs(pb[q])} s / {fs(pb[f'{q}_graph'])} s) | ≤ 1.2 | "
+              f"{verdict(ratio, 1.2, less_equal=True)} | |")
     if large is not None:
         pk = large.get("process_peak") if ok(large) else None
         w(f"| (L) {big}² plan, whole-process peak RSS | "

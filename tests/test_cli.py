@@ -235,7 +235,9 @@ def test_png_cost_direction_rasters_and_plot(files):
         assert src.descriptions == ("cost",) and src.crs.to_epsg() == 32632
         assert src.transform == from_origin(*ORIGIN, 10, 10)
         cost = src.read(1)
-    assert cost[2, 2] == 0 and math.isclose(cost[38, 48], path["cost"], rel_tol=1e-9)
+    # the cost-to-go field is the graph's; the refined path is never costlier
+    assert cost[2, 2] == 0 and math.isclose(cost[38, 48], path["graph_cost"], rel_tol=1e-9)
+    assert path["cost"] <= path["graph_cost"] * (1 + 1e-12)
     assert np.isnan(cost[30, 37])     # the pocket inside the lake is unreachable
     assert np.isnan(cost[26, 31])     # lake
     with rasterio.open(d / "dir.tif") as src:

@@ -5,11 +5,15 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import milp, LinearConstraint, Bounds
+from scipy.optimize import Bounds, LinearConstraint, milp
 from skimage.graph import MCP_Geometric
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.model.stencils import stencil
+
+#: These tests check the stencil graph itself (anisonav 0.1's model): no convex relaxation,
+#: no refinement (docs/continuum.md; tests/test_refine.py covers those).
+GRAPH = dict(relax=False, refine=False)
 
 
 def isotropic_legend(costs):
@@ -27,7 +31,7 @@ def test_isotropic_8_neighbours_segment_rule_equals_mcp_geometric():
     mcp = MCP_Geometric(per_cell, fully_connected=True)
     expected, _ = mcp.find_costs([start])
     field = compile_field(labels, isotropic_legend(costs))
-    got = Planner(field, neighbourhood=8, edge_cost="segment").cost_to_go(start).cost
+    got = Planner(field, neighbourhood=8, edge_cost="segment", **GRAPH).cost_to_go(start).cost
     np.testing.assert_allclose(got, expected, rtol=1e-9)
 
 
@@ -54,7 +58,7 @@ def cheapest_combination(offsets, weights, delta):
 @pytest.mark.parametrize("size", [8, 16, 32])
 def test_uniform_map_cost_is_the_cheapest_stencil_combination(spec, size):
     field = uniform_field(spec)
-    planner = Planner(field, neighbourhood=size)
+    planner = Planner(field, neighbourhood=size, **GRAPH)
     offsets = planner.tables.offsets
     weights = planner.tables.cost[0, 0]
     start = (20, 20)
@@ -68,7 +72,7 @@ def test_uniform_map_cost_is_the_cheapest_stencil_combination(spec, size):
 def test_weights_used_by_the_integer_program_are_the_tensor_costs():
     """Guard the previous test's premise: the table entry of an offset is |g|·F(ĝ) of the unit."""
     field = uniform_field("anisotropy: strong, eigenvalues: [5.0, -3.0], azimuth: 45")
-    planner = Planner(field, neighbourhood=8)
+    planner = Planner(field, neighbourhood=8, **GRAPH)
     k = [tuple(o) for o in planner.tables.offsets.tolist()].index((1, -1))  # north-east: uphill
     assert planner.tables.cost[0, 0, k] == pytest.approx(math.sqrt(2) * math.sqrt(5), rel=1e-12)
 
@@ -88,7 +92,7 @@ def test_stencil_angular_error_of_32_neighbours_is_1_3_percent():
 
 def test_uniform_isotropic_32_is_within_the_angular_error_of_euclidean():
     field = uniform_field("anisotropy: isotropic, cost: 3.0", size=81)
-    ctg = Planner(field, neighbourhood=32).cost_to_go((40, 40))
+    ctg = Planner(field, neighbourhood=32, **GRAPH).cost_to_go((40, 40))
     rows, cols = np.mgrid[0:81, 0:81]
     euclid = 3.0 * np.hypot(rows - 40, cols - 40)
     ratio = ctg.cost[euclid > 0] / euclid[euclid > 0]
@@ -117,15 +121,15 @@ def road_share(path):
 
 def test_ascent_rides_the_road():
     field = hillside("[50, 3]")
-    result = Planner(field).plan((72, 4), [(4, 72)])
+    result = Planner(field, **GRAPH).plan((72, 4), [(4, 72)])
     assert result.method in ("astar", "dijkstra")
     assert road_share(result.paths[0]) > 0.9
 
 
 def test_with_meadow_gains_descent_costs_less_and_uses_less_road():
     start, goal = (5, 40), (75, 40)  # straight down-slope, the road crossing between them
-    without = Planner(hillside("[50, 3]")).plan(start, [goal]).paths[0]
-    planner = Planner(hillside("[50, -1]"))
+    without = Planner(hillside("[50, 3]"), **GRAPH).plan(start, [goal]).paths[0]
+    planner = Planner(hillside("[50, -1]"), **GRAPH)
     assert planner.potential is not None and planner.margin >= 0  # Fig. 4 admits a potential
     with_gain = planner.plan(start, [goal]).paths[0]
     assert with_gain.cost < without.cost

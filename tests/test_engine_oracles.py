@@ -20,6 +20,10 @@ from anisonav import NegativeLoopError, Planner, compile_field, parse_legend
 
 # -- oracle geometry and costs ---------------------------------------------------------------
 
+#: These tests check the stencil graph itself (anisonav 0.1's model): no convex relaxation,
+#: no refinement (docs/continuum.md; tests/test_refine.py covers those).
+GRAPH = dict(relax=False, refine=False)
+
 
 def oracle_offsets(size):
     if size == 4:
@@ -186,7 +190,7 @@ def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
     field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
     jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
     graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
-    planner = Planner(field, neighbourhood=size, edge_cost=rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
     try:
         expected = bellman_ford(graph, indices=start[0] * cols + start[1])
     except NegativeCycleError:
@@ -244,7 +248,7 @@ def test_label_correcting_without_loop_matches_scipy(size, rule):
     specs, labels = two_slope_map(wall=True)
     field = compile_field(labels, parse_legend(legend_yaml(specs)))
     graph = oracle_graph(oracle_units(specs), labels, np.array([[1.0, 0], [0, -1.0]]), size, rule)
-    planner = Planner(field, neighbourhood=size, edge_cost=rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
     assert planner.method == "label-correcting"
     for start in [(0, 1), (7, 8)]:
         expected = bellman_ford(graph, indices=start[0] * 10 + start[1])
@@ -262,10 +266,10 @@ def test_side_by_side_opposite_gains_form_a_loop():
     with pytest.raises(NegativeCycleError):
         bellman_ford(graph, indices=0)
     with pytest.raises(NegativeLoopError) as info:
-        Planner(field, neighbourhood=8).plan((0, 0), [(7, 9)])
+        Planner(field, neighbourhood=8, **GRAPH).plan((0, 0), [(7, 9)])
     assert info.value.cost < 0
     assert set(info.value.units) == {"u1", "u2"}
-    loop = Planner(field, neighbourhood=8).find_negative_loop()
+    loop = Planner(field, neighbourhood=8, **GRAPH).find_negative_loop()
     assert loop is not None and loop.cost < 0
 
 
@@ -287,7 +291,7 @@ def test_clamped_gains_match_scipy_dijkstra_on_clamped_weights(seed):
     negative = graph.data < 0
     graph.data = np.where(negative, 1e-300, graph.data)  # clamped to zero (scipy drops explicit zeros)
     expected = scipy_dijkstra(graph, indices=3 * 9 + 4)
-    planner = Planner(field, neighbourhood=16, gains="clamp")
+    planner = Planner(field, neighbourhood=16, gains="clamp", **GRAPH)
     assert planner.method == "dijkstra"
     OUTCOMES.append("buckets" if planner.uses_buckets else "dijkstra")
     np.testing.assert_allclose(planner.cost_to_go((3, 4)).cost.reshape(-1), expected, rtol=1e-9, atol=1e-9)
@@ -305,9 +309,9 @@ def test_same_input_same_path_and_ties_go_to_the_lower_cell_index():
     """On a uniform 4-neighbour map every monotone staircase ties; the choice is fixed."""
     legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 1}]")
     field = compile_field(np.ones((12, 12), np.uint8), legend)
-    first = Planner(field, neighbourhood=4).plan((0, 0), [(11, 11)]).paths[0].cells
+    first = Planner(field, neighbourhood=4, **GRAPH).plan((0, 0), [(11, 11)]).paths[0].cells
     for _ in range(3):
-        again = Planner(field, neighbourhood=4).plan((0, 0), [(11, 11)]).paths[0].cells
+        again = Planner(field, neighbourhood=4, **GRAPH).plan((0, 0), [(11, 11)]).paths[0].cells
         assert np.array_equal(first, again)
     # Dijkstra settles equal keys by cell index (row-major), and a cell keeps the first parent
     # that reached it at its final cost: from (0, 0) the path first runs along row 0.

@@ -310,11 +310,13 @@ def test_path_feature_wgs84_and_projected(utm_raster):
     assert list(props) == [
         "goal_index", "cost", "length", "length_unit", "start", "start_mode", "start_cell",
         "start_xy", "goal", "goal_mode", "goal_cell", "goal_xy", "neighbourhood", "edge_cost",
-        "gains", "method", "raster_crs", "clamped_gain", "elevation_cost", "units"]
+        "gains", "method", "raster_crs", "clamped_gain", "elevation_cost", "units", "relax",
+        "refine", "graph_cost", "switchbacks"]
     assert props["cost"] == 3.5 and props["length"] == 20.0 and props["length_unit"] == "metre"
     assert props["start_cell"] == [0, 0] and props["goal_cell"] == [3, 2]
     assert props["goal_xy"] == [500035.0, 4999975.0] and props["raster_crs"] == "EPSG:32632"
     assert props["units"] == {"road": {"length": 20.0, "cost": 3.5}}
+    assert props["graph_cost"] == 3.5 and props["switchbacks"] == [] and not props["refine"]
     assert "elapsed" not in props
     lon, lat = map_to_lonlat(r.crs, path.xy[:, 0], path.xy[:, 1])
     assert f["geometry"]["coordinates"] == [[a, b] for a, b in zip(lon.tolist(), lat.tolist())]

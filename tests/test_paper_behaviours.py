@@ -30,6 +30,10 @@ from anisonav.model.tensors import cost_per_length, displacement_cost, tensor
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
 NORTH, SOUTH = (0, -1), (0, 1)  # (dcol, drow) pixel steps on these north-up maps
 
+#: These tests check the stencil graph itself (anisonav 0.1's model): no convex relaxation,
+#: no refinement (docs/continuum.md; tests/test_refine.py covers those).
+GRAPH = dict(relax=False, refine=False)
+
 
 # -- the sample maps ------------------------------------------------------------------------------
 
@@ -51,7 +55,7 @@ class Sample:
 
     @functools.cached_property
     def planner(self):
-        return anisonav.Planner(self.field)
+        return anisonav.Planner(self.field, **GRAPH)
 
     def plan(self, query, planner=None):
         start, goal = self.queries[query]
@@ -259,7 +263,7 @@ def test_countryside_without_the_bridge_the_path_wades_the_drain_at_a_higher_cos
     labels[rows] = drain
     field = anisonav.compile_field(labels, s.legend, transform=s.raster.transform, crs=s.raster.crs)
     start, goal = s.queries["S2-G2"]
-    wade = anisonav.Planner(field).plan(start, [goal]).paths[0]
+    wade = anisonav.Planner(field, **GRAPH).plan(start, [goal]).paths[0]
     assert "drain" in wade.per_unit
     assert wade.cost > 1.2 * path("countryside", "S2-G2").cost
 
@@ -432,12 +436,12 @@ def test_the_papers_dijkstra_is_wrong_with_negative_costs():
     optimum by far; on the zig-zag as built it returns a finite cost where none exists."""
     s = sample("hillside")
     start, goal = s.queries["b"]
-    exact = s.plan("b", anisonav.Planner(s.field, edge_cost="origin"))
+    exact = s.plan("b", anisonav.Planner(s.field, edge_cost="origin", **GRAPH))
     assert exact.cost == pytest.approx(cells_cost(s, exact.cells.tolist(), rule="origin"), rel=1e-9)
     assert textbook_dijkstra(s, start, goal) > exact.cost + 100.0
     z = sample("zigzag")
     with pytest.raises(anisonav.NegativeLoopError):
-        z.plan("a", anisonav.Planner(z.field, edge_cost="origin"))
+        z.plan("a", anisonav.Planner(z.field, edge_cost="origin", **GRAPH))
     assert math.isfinite(textbook_dijkstra(z, *z.queries["a"]))
 
 
@@ -474,14 +478,14 @@ def test_zigzag_as_built_holds_a_real_negative_loop(name, query):
 @pytest.mark.parametrize("rule", ["segment", "origin"])
 def test_zigzag_loops_exist_with_every_neighbourhood_and_both_rules(neighbourhood, rule):
     s = sample("zigzag")
-    loop = anisonav.find_negative_loop(s.field, neighbourhood=neighbourhood, edge_cost=rule)
+    loop = anisonav.find_negative_loop(s.field, neighbourhood=neighbourhood, edge_cost=rule, relax=False)
     assert loop is not None
     check_loop(s, loop.cells, loop.cost, rule=rule, neighbourhood=neighbourhood)
 
 
 def test_zigzag_with_clamped_gains_plans():
     s = sample("zigzag")
-    planner = anisonav.Planner(s.field, gains="clamp")
+    planner = anisonav.Planner(s.field, gains="clamp", **GRAPH)
     ascent, descent = s.plan("a", planner), s.plan("b", planner)
     assert ascent.cost > 0 and descent.cost >= 0
     assert descent.clamped_gain > 0
@@ -490,7 +494,7 @@ def test_zigzag_with_clamped_gains_plans():
 @pytest.mark.parametrize("name", ["zigzag-hairpins", "zigzag-gain-hairpins"])
 def test_the_hairpin_variants_are_well_posed_and_plan(name):
     s = sample(name)
-    assert anisonav.find_negative_loop(s.field) is None
+    assert anisonav.find_negative_loop(s.field, relax=False) is None
     assert s.planner.method == "label-correcting"  # no single linear potential fits both legs
     up = path(name, "a")
     assert {"road-ne", "road-nw", "hairpin"} <= set(up.per_unit)

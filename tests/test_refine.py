@@ -3,17 +3,21 @@ uniform maps (sqrt(dᵀAd)), refraction (Snell's law), a wall with a one-cell ga
 path round the gap's corners), switchbacks (a brute-force envelope), and random maps."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import affine
 import numpy as np
 import pytest
+import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 from test_envelope import brute_envelope
 
 from anisonav.field import compile_field
+from anisonav.io.raster import read_labels
 from anisonav.model.envelope import leg_lengths
-from anisonav.model.legend import parse_legend
+from anisonav.model.legend import load_legend, parse_legend
 from anisonav.model.stencils import segment_cells, stencil
 from anisonav.search.api import Planner
 
@@ -259,3 +263,29 @@ def test_random_maps(seed, relax, gains):
         if gains == "exact":
             assert today.cost == pytest.approx(
                 csgraph_cost(field, legacy.tables, (0, 0), (n - 1, n - 1)), rel=1e-9, abs=1e-9)
+
+
+def test_hillside_descent_switchbacks_down_the_road():
+    """Sample hillside, descent (b), defaults: the road (eigenvalues 5, −3, uphill NE) is driven
+    as a zig-zag symmetric about its downhill direction (SW, azimuth 225°), at the half-angle α
+    minimising F(π − α)/cos α (the cost per metre of progress of a symmetric zig-zag)."""
+    root = Path(__file__).parent.parent / "sample_maps" / "hillside"
+    raster = read_labels(str(root / "hillside.tif"))
+    field = compile_field(raster.labels, load_legend(str(root / "legend.yaml")),
+                          transform=raster.transform, crs=raster.crs, nodata=raster.nodata)
+    queries = {q["name"]: q for q in yaml.safe_load((root / "queries.yaml").read_text())["queries"]}
+    (sc, sr), (gc, gr) = queries["b"]["start"], queries["b"]["goal"]
+    graph, path = refined(Planner(field, 32), (sr, sc), (gr, gc))
+    assert path.cost <= graph.cost
+    road = max(path.switchbacks, key=lambda sb: sb.saved)
+
+    def f(psi):  # the road in its own frame: s(1 + 4 cos ψ)
+        x = 1.0 + 4.0 * np.cos(psi)
+        return np.sign(x) * np.sqrt(abs(x))
+
+    best = minimize_scalar(lambda a: f(np.pi - a) / np.cos(a), bounds=(0.01, 1.5),
+                           method="bounded", options={"xatol": 1e-10})
+    alpha = np.degrees(best.x)
+    legs = sorted(((a - 225.0 + 180.0) % 360.0) - 180.0 for a in road.azimuths)
+    assert legs == pytest.approx([-alpha, alpha], abs=0.01)
+    assert road.saved > 0 and sum(road.shares) == pytest.approx(1.0)
