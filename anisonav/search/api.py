@@ -27,8 +27,8 @@ from .accounting import ACCOUNT, loop_of, path_of
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
-from .dijkstra import DIJKSTRA
 from .choices import ORIGIN
+from .dijkstra import DIJKSTRA
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
 

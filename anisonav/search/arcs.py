@@ -24,6 +24,7 @@ from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
+
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
 
