@@ -4,9 +4,9 @@ The stencil graph's optimum carries the stencil's angular error and comes back a
 Refinement turns it into a polyline whose exact segment-rule cost (:mod:`.segments`) is never
 higher, in two compiled steps:
 
-1. **Shortcuts** (string pulling): from each kept vertex, the farthest later vertex (looking a
-   few vertices past a failure) that a straight segment reaches at no more than the cost of the
-   path between them, through no impassable cell.
+1. **Shortcuts** (string pulling): from each kept vertex, the farthest later vertex (doubling,
+   then bisecting) that a straight segment reaches at no more than the cost of the path between
+   them, through no impassable cell.
 2. **Relaxation**: every vertex in turn moves along the two cell-edge directions (x, then y) to
    the minimum of the cost of its two segments (a golden-section line search within a cell of
    where it is), the cells crossed re-derived at every trial; a vertex whose removal does not
@@ -27,13 +27,14 @@ from numba import njit
 from ..model.stencils import segment_pieces
 from .segments import ground_vector, piece_cost, segment_cost
 
-#: Vertices looked at past one a shortcut fails to reach.
-LOOKAHEAD = 4
 #: Relaxation stops when a sweep lowers the cost by less than this share of it.
 RELATIVE_DECREASE = 1e-9
-#: Largest and least half-width (pixels) of a vertex's line search; the search's final bracket
-#: as a share of its half-width, and at least.
-STEP, MIN_STEP, LINE_SHRINK, LINE_TOLERANCE = 1.0, 1e-5, 1e-4, 1e-10
+#: Half-width (pixels) of a vertex's first line search, its greatest and least (it follows the
+#: vertex's last moves); the search's final bracket as a share of its half-width, and at least.
+STEP, MAX_STEP, MIN_STEP, LINE_SHRINK, LINE_TOLERANCE = 1.0, 64.0, 1e-5, 1e-4, 1e-10
+#: Coarser line searches (a bracket of this share of the half-width) until a sweep lowers the
+#: cost by less than ``COARSE_UNTIL`` of it.
+COARSE_SHRINK, COARSE_UNTIL = 1e-2, 1e-6
 MAX_SWEEPS = 100
 #: Relative rounding slack when a straight segment replaces vertices in a line (equal costs).
 TIE = 1e-13
@@ -42,27 +43,51 @@ _GOLDEN = 0.6180339887498949
 
 @njit(cache=True, nogil=True)
 def _shortcut(model, scratch, px, py):
-    """Indices of the vertices string pulling keeps (first and last always)."""
+    """Indices of the vertices string pulling keeps (first and last always).
+
+    From each kept vertex the reach doubles while the straight segment costs no more than the
+    path it replaces (prefix sums of the path's segments), then a bisection finds the last such
+    vertex: ``O(L log N)`` per kept vertex instead of ``O(L·N)``.
+    """
     n = len(px)
+    along = np.zeros(n)
+    for j in range(1, n):
+        along[j] = along[j - 1] + segment_cost(model, scratch, px[j - 1], py[j - 1], px[j], py[j])
     keep = np.zeros(n, dtype=np.bool_)
     keep[0] = True
     keep[n - 1] = True
     i = 0
     while i < n - 1:
-        best = i + 1
-        along = segment_cost(model, scratch, px[i], py[i], px[i + 1], py[i + 1])
-        j, misses = i + 1, 0
-        while j < n - 1 and misses < LOOKAHEAD:
-            j += 1
-            along += segment_cost(model, scratch, px[j - 1], py[j - 1], px[j], py[j])
-            direct = segment_cost(model, scratch, px[i], py[i], px[j], py[j])
-            if direct <= along + TIE * abs(along):
-                best, misses = j, 0
+        good, step = i + 1, 1
+        bad = n
+        while True:
+            j = min(i + 2 * step, n - 1)
+            if j <= good:
+                break
+            if _reaches(model, scratch, px, py, along, i, j):
+                good, step = j, 2 * step
+                if j == n - 1:
+                    break
             else:
-                misses += 1
-        keep[best] = True
-        i = best
+                bad = j
+                break
+        while bad - good > 1:
+            mid = (good + bad) // 2
+            if _reaches(model, scratch, px, py, along, i, mid):
+                good = mid
+            else:
+                bad = mid
+        keep[good] = True
+        i = good
     return np.nonzero(keep)[0]
+
+
+@njit(cache=True, nogil=True)
+def _reaches(model, scratch, px, py, along, i, j):
+    """Whether a straight segment from vertex i to vertex j costs no more than the path."""
+    direct = segment_cost(model, scratch, px[i], py[i], px[j], py[j])
+    path = along[j] - along[i]
+    return direct <= path + TIE * abs(path)
 
 
 @njit(cache=True, nogil=True)
@@ -72,11 +97,11 @@ def _pair_cost(model, scratch, ax, ay, x, y, bx, by):
 
 
 @njit(cache=True, nogil=True)
-def _line_search(model, scratch, ax, ay, x, y, bx, by, ex, ey, current, step):
+def _line_search(model, scratch, ax, ay, x, y, bx, by, ex, ey, current, step, shrink):
     """Best point ``(x, y) + s·(ex, ey)``, ``|s| ≤ step``, and its cost (the current one if none
-    is cheaper).  Golden section down to a bracket of ``step·LINE_SHRINK``."""
+    is cheaper).  Golden section down to a bracket of ``step·shrink``."""
     lo, hi = -step, step
-    tolerance = max(step * LINE_SHRINK, LINE_TOLERANCE)
+    tolerance = max(step * shrink, LINE_TOLERANCE)
     s1 = hi - _GOLDEN * (hi - lo)
     s2 = lo + _GOLDEN * (hi - lo)
     f1 = _pair_cost(model, scratch, ax, ay, x + s1 * ex, y + s1 * ey, bx, by)
@@ -121,7 +146,19 @@ def _on_line(v):
 
 
 @njit(cache=True, nogil=True)
-def _visit(model, scratch, px, py, a, i, b, step):
+def _near_impassable(model, row, col):
+    """Whether a cell or one of its eight neighbours is impassable (or outside the raster)."""
+    unit_index, passable = model[0], model[1]
+    rows, cols = unit_index.shape
+    for r in range(row - 1, row + 2):
+        for c in range(col - 1, col + 2):
+            if r < 0 or r >= rows or c < 0 or c >= cols or not passable[unit_index[r, c]]:
+                return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _visit(model, scratch, px, py, a, i, b, step, shrink):
     """Move vertex i (neighbours a, b) to the least cost of its two segments; its decrease.
 
     Line searches along x (the horizontal cell edges), y (the vertical ones) and the resulting
@@ -133,21 +170,22 @@ def _visit(model, scratch, px, py, a, i, b, step):
     # the corners of its cell first: a path wraps round the corner of an impassable cell, which
     # moves of one vertex at a time along x or y cannot reach when its neighbour is blocked too
     cx, cy = np.floor(x + 0.5), np.floor(y + 0.5)
-    for sx in (-0.5, 0.5):
-        for sy in (-0.5, 0.5):
-            w = _pair_cost(model, scratch, px[a], py[a], cx + sx, cy + sy, px[b], py[b])
-            if w < current:
-                x, y, current = cx + sx, cy + sy, w
+    if _near_impassable(model, int(cy), int(cx)):
+        for sx in (-0.5, 0.5):
+            for sy in (-0.5, 0.5):
+                w = _pair_cost(model, scratch, px[a], py[a], cx + sx, cy + sy, px[b], py[b])
+                if w < current:
+                    x, y, current = cx + sx, cy + sy, w
     x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
-                                 1.0, 0.0, current, step)
+                                 1.0, 0.0, current, step, shrink)
     x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
-                                 0.0, 1.0, current, step)
+                                 0.0, 1.0, current, step, shrink)
     # then along the resulting move: a valley not along the axes is followed too
     mx, my = x - px[i], y - py[i]
     norm = np.sqrt(mx * mx + my * my)
     if mx != 0.0 and my != 0.0:
         x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
-                                     mx / norm, my / norm, current, step)
+                                     mx / norm, my / norm, current, step, shrink)
     px[i], py[i] = x, y
     return start - current, current
 
@@ -157,7 +195,8 @@ def _relax(model, scratch, px, py, sweeps):
     """Relax the vertices of a polyline in place; returns the indices of the vertices kept.
 
     Each vertex searches within its own ``step`` (one cell at first), which follows the size of
-    its last moves; a vertex is visited again only while it or a neighbour still gains.
+    its last moves (a vertex travelling far speeds up); a vertex is visited again only while it
+    or a neighbour still gains.
     """
     n = len(px)
     nxt = np.arange(1, n + 1)
@@ -166,6 +205,8 @@ def _relax(model, scratch, px, py, sweeps):
     moved = np.zeros(n, dtype=np.bool_)
     step = np.full(n, STEP)
     sweep = 0
+    # coarse line searches while sweeps still gain much, fine ones to converge
+    shrink = COARSE_SHRINK
     for sweep in range(MAX_SWEEPS):
         before, scale = _total(model, scratch, px, py, nxt)
         # a vertex gaining less than this is settled
@@ -176,9 +217,9 @@ def _relax(model, scratch, px, py, sweeps):
             a, b = prv[i], nxt[i]
             if active[i] or active[a] or active[b]:
                 x, y = px[i], py[i]
-                gain, current = _visit(model, scratch, px, py, a, i, b, step[i])
+                gain, current = _visit(model, scratch, px, py, a, i, b, step[i], shrink)
                 move = max(abs(px[i] - x), abs(py[i] - y))
-                step[i] = min(STEP, max(4.0 * move, step[i] * 0.5, MIN_STEP))
+                step[i] = min(MAX_STEP, max(4.0 * move, step[i] * 0.5, MIN_STEP))
                 if gain > settled:
                     moved[i] = True
                 # a vertex that no longer pays for itself goes
@@ -189,7 +230,12 @@ def _relax(model, scratch, px, py, sweeps):
             i = nxt[i]
         after, _ = _total(model, scratch, px, py, nxt)
         active[:] = moved
-        if not moved.any() or before - after <= RELATIVE_DECREASE * max(scale, 1e-300):
+        decrease = before - after
+        if shrink == COARSE_SHRINK and decrease <= COARSE_UNTIL * max(scale, 1e-300):
+            shrink = LINE_SHRINK
+            active[:] = True
+            continue
+        if not moved.any() or decrease <= RELATIVE_DECREASE * max(scale, 1e-300):
             break
     sweeps[0] = sweep + 1
     out = [0]
