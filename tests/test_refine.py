@@ -289,3 +289,28 @@ def test_hillside_descent_switchbacks_down_the_road():
     legs = sorted(((a - 225.0 + 180.0) % 360.0) - 180.0 for a in road.azimuths)
     assert legs == pytest.approx([-alpha, alpha], abs=0.01)
     assert road.saved > 0 and sum(road.shares) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("gains", ["exact", "clamp"])
+def test_terrain_field_with_descent_gain(gains):
+    """Per-cell coefficients (Tobler slopes, a mixed unit) and a descent gain k·Δh: the refined
+    path keeps F there, is never costlier, and its elevation term telescopes (start and goal)."""
+    from test_terrain import GAIN, gain_map, legend_of
+
+    from anisonav.terrain import compile_terrain_field
+
+    labels, dem = gain_map(31, shape=(30, 34))
+    field = compile_terrain_field(labels, legend_of(GAIN), dem=dem,
+                                  transform=affine.Affine(10, 0, 0, 0, -7, 0))
+    planner = Planner(field, 32, gains=gains)
+    assert planner.tables.unrelaxed  # terrain fields keep F (docs/continuum.md)
+    start, goal = (0, 0), (29, 33)
+    assert labels[start] != 4 and labels[goal] != 4
+    graph, path = refined(planner, start, goal)
+    assert path.cost <= graph.cost + 1e-12 * abs(graph.cost)
+    assert path.elevation_cost == graph.elevation_cost == pytest.approx(
+        12.0 * (dem[goal] - dem[start]))
+    shares = sum(s.cost for s in path.per_unit.values())
+    assert path.cost == pytest.approx(shares + path.clamped_gain + path.elevation_cost, rel=1e-12)
+    assert not any(labels[r, c] == 4 for r, c in crossed_cells(path.pixels))
+    assert path.clamped_gain >= 0 and (gains == "clamp" or path.clamped_gain == 0)
