@@ -538,7 +538,9 @@ def test_orientation_raster_equals_fixed_azimuths(neighbourhood, edge_cost):
     goals = [(29, 36), (0, 36), (17, 4)]
     results = []
     for field in (fixed, per_cell):
-        planner = Planner(field, neighbourhood=neighbourhood, edge_cost=edge_cost)
+        # the graph engines agree (terrain fields keep F: compared without relaxation)
+        planner = Planner(field, neighbourhood=neighbourhood, edge_cost=edge_cost,
+                          relax=False, refine=False)
         results.append((planner.method, planner.cost_to_go((0, 0)).cost,
                         planner.plan((0, 0), goals).paths))
     (m1, c1, p1), (m2, c2, p2) = results
