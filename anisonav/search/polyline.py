@@ -19,6 +19,8 @@ from .segments import model_arrays, scratch_for
 
 #: A refined path may cost more than the graph path by rounding only (relative).
 ROUNDING = 1e-12
+#: Switchbacks saving less than this per metre driven are not reported.
+NEGLIGIBLE = 1e-3
 
 
 class Refiner:
@@ -54,10 +56,14 @@ class Refiner:
                 e += 1
             a, b = float(leg1[s:e + 1].sum()), float(leg2[s:e + 1].sum())
             g = self.tables.gaps[gap[s]]
+            saving = float(saved[s:e + 1].sum())
+            if saving <= NEGLIGIBLE * (a + b):  # a zig-zag that saves nothing worth driving
+                s = e + 1
+                continue
             stretches.append(Switchback(
                 first_vertex=s, last_vertex=e + 1,
                 azimuths=(_azimuth(g[0], g[1]), _azimuth(g[2], g[3])),
-                shares=(a / (a + b), b / (a + b)), saved=float(saved[s:e + 1].sum())))
+                shares=(a / (a + b), b / (a + b)), saved=saving))
             s = e + 1
         return tuple(stretches)
 
