@@ -26,7 +26,7 @@ def test_values_are_converted_and_checked_once():
     search = SearchOptions(neighbourhood="16", edge_cost=" origin ", gains="clamp")
     assert (search.neighbourhood, search.edge_cost, search.gains) == (16, "origin", "clamp")
     assert search.planner_kwargs() == {"neighbourhood": 16, "edge_cost": "origin",
-                                       "gains": "clamp"}
+                                       "gains": "clamp", "relax": True, "refine": True}
     with pytest.raises(dataclasses.FrozenInstanceError):
         search.gains = "exact"
     with pytest.raises(InputError, match=r"neighbourhood 7: expected one of 4, 8, 16, 32, 48"):
@@ -68,11 +68,12 @@ def test_every_declared_option_is_an_option_a_column_and_a_keyword():
         for name, (spec, _) in options(cls).items():
             if spec.column:
                 assert name in COLUMNS
+            flag = spec.flags[0].split("/")[0]  # "--relax/--no-relax": click shows "--relax / …"
             for cmd in commands:
                 if spec.column or cmd == "plan":
-                    assert spec.flags[0] in helps[cmd], (name, cmd)
+                    assert flag in helps[cmd], (name, cmd)
                 else:
-                    assert spec.flags[0] not in helps[cmd], (name, cmd)
+                    assert flag not in helps[cmd], (name, cmd)
     assert "coords" in COLUMNS  # Points' option: --pixel/--lonlat on the command line
     with pytest.raises(TypeError, match="unexpected keyword argument 'neighborhood'"):
         anisonav.batch([], neighborhood=8)
