@@ -32,6 +32,9 @@ RELATIVE_DECREASE = 1e-9
 #: Half-width (pixels) of a vertex's first line search, its greatest and least (it follows the
 #: vertex's last moves); the search's final bracket as a share of its half-width, and at least.
 STEP, MAX_STEP, MIN_STEP, LINE_SHRINK, LINE_TOLERANCE = 1.0, 64.0, 1e-5, 1e-4, 1e-10
+#: The search along a vertex's resulting move runs when both its components exceed this share
+#: of the half-width (a real diagonal valley, not rounding).
+DIAGONAL = 0.05
 #: Coarser line searches (a bracket of this share of the half-width) until a sweep lowers the
 #: cost by less than ``COARSE_UNTIL`` of it.
 COARSE_SHRINK, COARSE_UNTIL = 1e-2, 1e-6
@@ -183,7 +186,7 @@ def _visit(model, scratch, px, py, a, i, b, step, shrink):
     # then along the resulting move: a valley not along the axes is followed too
     mx, my = x - px[i], y - py[i]
     norm = np.sqrt(mx * mx + my * my)
-    if mx != 0.0 and my != 0.0:
+    if abs(mx) > DIAGONAL * step and abs(my) > DIAGONAL * step:
         x, y, current = _line_search(model, scratch, px[a], py[a], x, y, px[b], py[b],
                                      mx / norm, my / norm, current, step, shrink)
     px[i], py[i] = x, y
