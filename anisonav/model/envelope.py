@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+
 from .._jit import njit
 
 #: Directions sampled on the circle for the envelope.

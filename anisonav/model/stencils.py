@@ -11,6 +11,7 @@ from functools import lru_cache
 from math import atan2, gcd, pi
 
 import numpy as np
+
 from .._jit import njit
 
 NEIGHBOURHOODS = (4, 8, 16, 32, 48)

@@ -22,8 +22,8 @@ path's length times the (few) sweeps.
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from ..model.stencils import segment_pieces
 from .segments import ground_vector, piece_cost, segment_cost
 

@@ -15,8 +15,8 @@ or outside the raster, makes the segment impassable (``+inf``); touching a corne
 from __future__ import annotations
 
 import numpy as np
-from .._jit import njit
 
+from .._jit import njit
 from ..model.stencils import segment_pieces
 
 #: Pieces shorter than this (pixels) in impassable cells are corner touches: they do not block.
