@@ -95,6 +95,10 @@ def _configure_logging(level: int) -> None:
         logger.addHandler(handler)
     # GDAL chatter through rasterio only when asked for (-vv).
     logging.getLogger("rasterio").setLevel(logging.DEBUG if level > 1 else logging.CRITICAL)
+    # A kernel compiled before logging was set up (at import) logged its cache note to nobody.
+    jit = sys.modules.get("anisonav._jit")
+    if jit is not None and jit.CACHE_NOTE is not None:
+        logger.info("note: %s", jit.CACHE_NOTE)
 
 
 @click.group(cls=AnisonavGroup, name="anisonav", context_settings={"help_option_names": ["-h", "--help"]})

@@ -2,7 +2,7 @@
 
 The paper's 32 neighbours are the primitive integer vectors ``(m, n)`` with
 ``max(|m|, |n|) <= 3``; radius 1, 2, 3 and 4 give 8, 16, 32 and 48 offsets, and 4 is the
-von Neumann neighbourhood.  :func:`segment_pieces` walks the cells any straight segment
+von Neumann neighbourhood.  :func:`~anisonav.model.traversal.segment_pieces` walks the cells any straight segment
 crosses; the stencil's arcs and refined paths are costed by it alike.
 """
 from __future__ import annotations
@@ -11,8 +11,6 @@ from functools import lru_cache
 from math import atan2, gcd, pi
 
 import numpy as np
-
-from .._jit import njit
 
 NEIGHBOURHOODS = (4, 8, 16, 32, 48)
 _RADIUS = {8: 1, 16: 2, 32: 3, 48: 4}
@@ -66,63 +64,13 @@ def stencil(size: int = 32) -> np.ndarray:
     return np.array(_offsets(int(size)), dtype=np.int64)
 
 
-@njit(cache=True, nogil=True)
-def segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges):
-    """Cells crossed by the segment (x0, y0) → (x1, y1), in order, with their length fractions.
-
-    Fills ``cols``, ``rows``, ``fracs`` and ``edges`` (1: the piece runs along the vertical cell
-    edge on the cell's west side, 2: along the horizontal edge on its north side, 0: inside)
-    and returns how many pieces there are.  Consecutive pieces in one cell are merged.
-    The buffers need ``|Δx| + |Δy| + 3`` entries.
-    """
-    dx, dy = x1 - x0, y1 - y0
-    # next crossing of each family of lines, as the integer k of the line k + 1/2
-    if dx > 0.0:
-        kx, sx = np.floor(x0 - 0.5) + 1.0, 1.0
-    elif dx < 0.0:
-        kx, sx = np.ceil(x0 - 0.5) - 1.0, -1.0
-    else:
-        kx, sx = 0.0, 0.0
-    if dy > 0.0:
-        ky, sy = np.floor(y0 - 0.5) + 1.0, 1.0
-    elif dy < 0.0:
-        ky, sy = np.ceil(y0 - 0.5) - 1.0, -1.0
-    else:
-        ky, sy = 0.0, 0.0
-    on_x = dx == 0.0 and (x0 + 0.5) == np.floor(x0 + 0.5)
-    on_y = dy == 0.0 and (y0 + 0.5) == np.floor(y0 + 0.5)
-    edge = 1 if on_x else (2 if on_y else 0)
-    n = 0
-    t0 = 0.0
-    while True:
-        tx = (kx + 0.5 - x0) / dx if sx != 0.0 else 2.0
-        ty = (ky + 0.5 - y0) / dy if sy != 0.0 else 2.0
-        t1 = min(tx, ty, 1.0)
-        if t1 > t0:
-            mid = 0.5 * (t0 + t1)
-            col = int(np.floor(x0 + mid * dx + 0.5))
-            row = int(np.floor(y0 + mid * dy + 0.5))
-            if n > 0 and cols[n - 1] == col and rows[n - 1] == row:
-                fracs[n - 1] += t1 - t0
-            else:
-                cols[n], rows[n], fracs[n], edges[n] = col, row, t1 - t0, edge
-                n += 1
-            t0 = t1
-        if t1 >= 1.0:
-            return n
-        if tx <= t1:
-            kx += sx
-        if ty <= t1:
-            ky += sy
-
-
 def segment_cells(dcol: int, drow: int) -> list[tuple[int, int, float]]:
     """Cells crossed by the straight segment between two cell centres, with the fraction of length.
 
     Cells are unit squares centred on integer coordinates; the segment runs from the centre of
     cell ``(0, 0)`` to the centre of cell ``(dcol, drow)``.  A cell the segment only touches at a
     corner has zero length inside it and is not listed.  The same compiled traversal
-    (:func:`segment_pieces`) costs any segment of a refined path.
+    (:func:`~anisonav.model.traversal.segment_pieces`) costs any segment of a refined path.
 
     Returns
     -------
@@ -139,5 +87,7 @@ def segment_cells(dcol: int, drow: int) -> list[tuple[int, int, float]]:
     size = abs(dcol) + abs(drow) + 3
     cols, rows = np.empty(size, np.int64), np.empty(size, np.int64)
     fracs, edges = np.empty(size), np.empty(size, np.int64)
+    from .traversal import segment_pieces  # numba only when a table is built
+
     n = segment_pieces(0.0, 0.0, float(dcol), float(drow), cols, rows, fracs, edges)
     return [(int(cols[i]), int(rows[i]), float(fracs[i])) for i in range(n)]

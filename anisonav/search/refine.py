@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit
-from ..model.stencils import segment_pieces
+from ..model.traversal import segment_pieces
 from .segments import ground_vector, piece_cost, segment_cost
 
 #: Relaxation stops when a sweep lowers the cost by less than this share of it.

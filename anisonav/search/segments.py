@@ -1,6 +1,6 @@
 """The segment rule for any straight segment: the cells it crosses and its exact cost.
 
-One compiled traversal (:func:`anisonav.model.stencils.segment_pieces`) serves everything that
+One compiled traversal (:func:`anisonav.model.traversal.segment_pieces`) serves everything that
 costs a segment: the stencil's arc tables, the refinement of paths and the accounting of refined
 polylines (:mod:`anisonav.search.refine`).
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit
-from ..model.stencils import segment_pieces
+from ..model.traversal import segment_pieces
 
 #: Pieces shorter than this (pixels) in impassable cells are corner touches: they do not block.
 TOUCH = 1e-9
