@@ -206,7 +206,8 @@ class Points(_Validated):
 
 @dataclass(frozen=True)
 class SearchOptions(_Validated):
-    """How to search: the neighbourhood, the arc-cost rule and the gains policy.
+    """How to search: the neighbourhood, the arc-cost rule, the gains policy, the convex
+    relaxation and the refinement of paths.
 
     ``Planner(field, **options.planner_kwargs())`` prepares a field for them.
     """
@@ -223,13 +224,24 @@ class SearchOptions(_Validated):
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
 
+    relax: bool = option(
+        True, "bool", flags=("--relax/--no-relax",),
+        help="Search with each unit's convex envelope F** (switchbacks where a zig-zag is "
+             "cheaper than the straight line); --no-relax keeps F.")
+    refine: bool = option(
+        True, "bool", flags=("--refine/--no-refine",),
+        help="Refine the graph path into a polyline of the continuous domain (never costlier); "
+             "--no-refine gives the graph path.")
+
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
         return {name: getattr(self, name) for name in options(type(self))}
 
     def describe(self) -> str:
-        """``32 neighbours, segment, gains exact``."""
-        return f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}"
+        """``32 neighbours, segment, gains exact, relaxed, refined``."""
+        return (f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}, "
+                f"{'relaxed' if self.relax else 'not relaxed'}, "
+                f"{'refined' if self.refine else 'not refined'}")
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,8 @@ PATH_COLOURS = (
     "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#000000",
 )
 LOOP_COLOUR = "#ff00ff"
+#: Switchbacks: the stretches a path drives as a zig-zag, dashed over the path.
+SWITCHBACK_COLOUR = "#ffd400"
 ENLARGE_TO = 800
 
 
@@ -81,6 +83,16 @@ def _sample_index(n_out: int, n_in: int) -> np.ndarray:
 def _cells_of(item) -> np.ndarray:
     cells = getattr(item, "cells", item)
     return np.asarray(cells, dtype=float).reshape(-1, 2)
+
+
+def _polyline_of(item) -> np.ndarray:
+    """A path's vertices in pixel coordinates ``(col, row)`` (cell centres at +0.5): the
+    refined polyline's ``pixels`` when the path has them, else its cells' centres."""
+    pixels = getattr(item, "pixels", None)
+    if pixels is not None:
+        return np.asarray(pixels, dtype=float).reshape(-1, 2)
+    cells = _cells_of(item)
+    return np.stack([cells[:, 1] + 0.5, cells[:, 0] + 0.5], axis=-1)
 
 
 def _terrain(labels, legend, nodata, out_rows, out_cols):
@@ -222,18 +234,30 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
                 cost = getattr(loop, "cost", None)
                 text = "negative loop" + (f" (cost {cost:.4g})" if cost is not None else "")
                 handles.append(Line2D([], [], color=LOOP_COLOUR, lw=lw, ls=(0, (4, 2)), label=text))
+        switchbacks = False
         for i, path in enumerate(paths):
-            cells = _cells_of(path)
-            if not len(cells):
+            line = _polyline_of(path)
+            if not len(line):
                 continue
             colour = PATH_COLOURS[i % len(PATH_COLOURS)]
-            ax.plot(cells[:, 1] + 0.5, cells[:, 0] + 0.5, color=colour, lw=lw, zorder=5,
+            ax.plot(line[:, 0], line[:, 1], color=colour, lw=lw, zorder=5,
                     path_effects=halo, solid_capstyle="round", solid_joinstyle="round")
+            for sb in getattr(path, "switchbacks", ()) or ():
+                # a zig-zag between two legs: the stretch dashed over in yellow
+                stretch = line[sb.first_vertex:sb.last_vertex + 1]
+                ax.plot(stretch[:, 0], stretch[:, 1], color=SWITCHBACK_COLOUR, lw=lw * 0.7,
+                        zorder=5.5, ls=(0, (2, 1.5)), solid_capstyle="butt")
+                switchbacks = True
             label = "path" if len(paths) == 1 else f"path to goal {i}"
             cost = getattr(path, "cost", None)
             if cost is not None:
                 label += f" (cost {cost:.4g})"
             handles.append(Line2D([], [], color=colour, lw=lw, label=label))
+        if switchbacks:
+            handles.append(Line2D([], [], color=SWITCHBACK_COLOUR, lw=lw * 0.7, ls=(0, (2, 1.5)),
+                                  path_effects=[patheffects.withStroke(linewidth=lw,
+                                                                       foreground=PATH_COLOURS[0])],
+                                  label="switchbacks (zig-zag)"))
         ms = 9.0
         for r, c in starts:
             ax.plot([c + 0.5], [r + 0.5], marker="o", ms=ms, mfc="white", mec="black", mew=1.5,
@@ -361,9 +385,9 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
             cs = ax.contour(X, Y, filled, levels=levels, colors="white", linewidths=0.6)
             ax.clabel(cs, fontsize=6, fmt="%.4g")
         for i, path in enumerate(paths):
-            cells = _cells_of(path)
-            if len(cells):
-                x, y = to_xy(cells[:, 0], cells[:, 1])
+            line = _polyline_of(path)
+            if len(line):
+                x, y = to_xy(line[:, 1] - 0.5, line[:, 0] - 0.5)
                 ax.plot(x, y, color=PATH_COLOURS[i % len(PATH_COLOURS)], lw=2)
         for r, c in starts:
             x, y = to_xy(r, c)

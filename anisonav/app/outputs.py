@@ -39,7 +39,7 @@ def geojson_text(outcome) -> str:
         outcome.result, outcome.raster, outcome.start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=out.projected, precision=out.precision,
-        timings=out.timings)
+        timings=out.timings, relax=query.search.relax)
     return dumps(collection, indent=out.indent) + "\n"
 
 

@@ -185,6 +185,7 @@ def path_feature(
     elapsed: float | None = None,
     projected: bool = False,
     precision: int = -1,
+    relax: bool = False,
 ) -> dict:
     """One LineString Feature for an engine ``Path``.
 
@@ -194,7 +195,12 @@ def path_feature(
     raster's CRS), the same four for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
     ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
     ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``units``
-    (``{name: {length, cost}}``) and, only when given, ``elapsed`` (seconds).
+    (``{name: {length, cost}}``), ``relax`` and ``refine`` (whether costs are the convex
+    envelope's and the geometry the refined polyline), ``graph_cost`` (the stencil graph path's
+    cost; ``cost``, ``length`` and ``units`` are those of the geometry), ``switchbacks`` (per
+    stretch: its first and last ``vertices`` in the geometry, the two leg ``azimuths`` in
+    degrees clockwise from grid north, the ``shares`` of the length driven along each and the
+    cost ``saved`` against driving straight) and, only when given, ``elapsed`` (seconds).
     """
     xy = np.asarray(path.xy, dtype=float).reshape(-1, 2)
     lonlat = map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1]) if raster.crs is not None else None
@@ -218,6 +224,16 @@ def path_feature(
                 str(name): {"length": _num(share.length), "cost": _num(share.cost)}
                 for name, share in dict(getattr(path, "per_unit", {}) or {}).items()
             },
+            "relax": bool(relax),
+            "refine": bool(getattr(path, "refined", False)),
+            "graph_cost": _num(path.cost if getattr(path, "graph_cost", None) is None
+                               else path.graph_cost),
+            "switchbacks": [
+                {"vertices": [int(sb.first_vertex), int(sb.last_vertex)],
+                 "azimuths": [_num(a) for a in sb.azimuths],
+                 "shares": [_num(v) for v in sb.shares], "saved": _num(sb.saved)}
+                for sb in getattr(path, "switchbacks", ()) or ()
+            ],
         }
     )
     if elapsed is not None:
@@ -265,7 +281,7 @@ def feature_collection(features, crs: dict | None = None) -> dict:
 
 
 def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, gains,
-                     projected=False, precision=-1, timings=False) -> dict:
+                     projected=False, precision=-1, timings=False, relax=False) -> dict:
     """The FeatureCollection of a ``plan()`` result: one Feature per goal, in the goals' order."""
     method = getattr(result, "method", None)
     elapsed = getattr(result, "elapsed", None) if timings else None
@@ -273,7 +289,7 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
         path_feature(
             path, raster, start, goal, goal_index=i, neighbourhood=neighbourhood,
             edge_cost=edge_cost, gains=gains, method=method, elapsed=elapsed,
-            projected=projected, precision=precision,
+            projected=projected, precision=precision, relax=relax,
         )
         for i, (path, goal) in enumerate(zip(result.paths, goals))
     ]
