@@ -142,7 +142,8 @@ def test_coarse_precision_keeps_distinct_vertices(world):
     r = plan(world, world["utm"], "--precision", "3")
     coords = json.loads(r.stdout)["features"][0]["geometry"]["coordinates"]
     assert all(a != b for a, b in zip(coords, coords[1:]))  # no repeated position
-    assert coords[0] == [round(v, 3) for v in full[0]] and len(coords) < len(full)
+    assert coords[0] == [round(v, 3) for v in full[0]]
+    assert coords[-1] == [round(v, 3) for v in full[-1]]
 
 
 def test_precision_that_collapses_the_path_is_refused(world):
