@@ -99,13 +99,13 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
         bands, names = direction_bands(outcome.field, ctg)
         items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
     if out.plot:
-        from ..render import render_cost_plot
+        from ..render import plot_format, render_cost_plot
 
         with RENDER_LOCK:
             items.append(Output("bytes", out.plot, render_cost_plot(
                 ctg.cost, outcome.result.paths, [outcome.start.cell],
                 [g.cell for g in outcome.goals], transform=outcome.raster.transform,
-                units_label="cost from the start")))
+                units_label="cost from the start", fmt=plot_format(out.plot))))
     if out.png:
         say("progress", "rendering the overlay")
         items.append(Output("bytes", out.png, overlay_png(outcome)))

@@ -11,7 +11,8 @@ from functools import lru_cache
 from math import atan2, gcd, pi
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 NEIGHBOURHOODS = (4, 8, 16, 32, 48)
 _RADIUS = {8: 1, 16: 2, 32: 3, 48: 4}

@@ -1,4 +1,4 @@
-"""Tensors of the ground units and the costs they give to displacements (paper §2, DESIGN §1).
+"""Tensors of the ground units and the costs they give to displacements (paper §2; docs/model.md §1).
 
 Frames: vectors are ``(east, north)`` ground components; paper angles are counter-clockwise from
 east; legend azimuths are degrees clockwise from grid north.  ``math_angle = 90° − azimuth``.
@@ -11,6 +11,8 @@ east; legend azimuths are degrees clockwise from grid north.  ``math_angle = 90�
   ``b = ((a11 − a22)/2, a12)`` and ``s(x) = sign(x)·sqrt|x|``.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -35,8 +37,9 @@ def signed_sqrt(x):
 
 
 def eigenvalue_from_cost(cost: float) -> float:
-    """Eigenvalue of a per-length cost: ``sign(c)·c²`` (DESIGN §2, ``costs:``)."""
-    return float(np.sign(cost) * cost * cost)
+    """Eigenvalue of a per-length cost: ``sign(c)·c²`` (docs/legend.md, ``costs:``)."""
+    cost = float(cost)
+    return math.copysign(cost * cost, cost) if cost else 0.0  # beyond 1e154: inf, no warning
 
 
 def tensor(anisotropy: str, eigenvalues, azimuth_deg: float = 0.0) -> np.ndarray:
