@@ -1,0 +1,107 @@
+"""The cost-to-go figure (``plan --plot``): matplotlib, Agg backend, default style.
+
+Unlike the overlay this picture is matplotlib's: its pixels follow matplotlib's version.
+"""
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from .scene import PATH_COLOURS
+
+__all__ = ["render_cost_plot"]
+
+
+def _figure(width_px: int, height_px: int, layout=None):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_px / 100.0, height_px / 100.0), dpi=100, layout=layout)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _cells_of(item) -> np.ndarray:
+    cells = getattr(item, "cells", item)
+    return np.asarray(cells, dtype=float).reshape(-1, 2)
+
+
+def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=None,
+                     units_label: str = "cost", max_size: int = 800) -> bytes:
+    """A matplotlib figure of the cost-to-go field, its contours and the path(s), as PNG bytes.
+
+    Parameters
+    ----------
+    cost : (rows, cols) float array
+        Accumulated cost from the start; ``inf`` (unreachable) is left blank.
+    paths, starts, goals : as for :func:`render_overlay`.
+    transform : affine.Affine, optional
+        When north-up, the axes are labelled in map coordinates; otherwise column and row.
+    """
+    import matplotlib
+    import matplotlib.style
+    from matplotlib.ticker import MaxNLocator
+
+    cost = np.asarray(cost, dtype=float)
+    rows, cols = cost.shape
+    step = max(1, int(np.ceil(max(rows, cols) / max_size)))
+    small = cost[::step, ::step]
+    finite = np.isfinite(small)
+    rectilinear = transform is not None and transform.b == 0 and transform.d == 0
+    if rectilinear:
+        from ..io.coords import apply
+
+        x0, y0 = apply(transform, 0, 0)
+        x1, y1 = apply(transform, cols, rows)
+
+        def to_xy(r, c):
+            return apply(transform, np.asarray(c, dtype=float) + 0.5, np.asarray(r, dtype=float) + 0.5)
+
+        extent = (x0, x1, y1, y0)
+    else:
+        def to_xy(r, c):
+            return np.asarray(c) + 0.5, np.asarray(r) + 0.5
+
+        extent = (0, cols, rows, 0)
+
+    with matplotlib.style.context("default"), matplotlib.rc_context({"svg.hashsalt": "anisonav"}):
+        aspect = rows / cols if cols else 1.0
+        width = 7.0
+        fig = _figure(int(width * 100), int(max(3.0, min(12.0, width * aspect * 0.9 + 1.0)) * 100),
+                      layout="constrained")
+        ax = fig.add_subplot(1, 1, 1)
+        masked = np.ma.masked_invalid(small)
+        im = ax.imshow(masked, cmap="viridis", interpolation="nearest", extent=extent,
+                       origin="upper", aspect="equal")
+        fig.colorbar(im, ax=ax, label=units_label, shrink=0.85)
+        if finite.sum() >= 4 and np.ptp(small[finite]) > 0 and min(small.shape) >= 2:
+            levels = MaxNLocator(nbins=12).tick_values(small[finite].min(), small[finite].max())
+            rr = (np.arange(small.shape[0]) * step + 0.5 * step)
+            cc = (np.arange(small.shape[1]) * step + 0.5 * step)
+            if rectilinear:
+                X = transform.c + transform.a * cc
+                Y = transform.f + transform.e * rr
+            else:
+                X, Y = cc, rr
+            filled = np.where(finite, small, np.nan)
+            cs = ax.contour(X, Y, filled, levels=levels, colors="white", linewidths=0.6)
+            ax.clabel(cs, fontsize=6, fmt="%.4g")
+        for i, path in enumerate(paths):
+            cells = _cells_of(path)
+            if len(cells):
+                x, y = to_xy(cells[:, 0], cells[:, 1])
+                ax.plot(x, y, color=PATH_COLOURS[i % len(PATH_COLOURS)], lw=2)
+        for r, c in starts:
+            x, y = to_xy(r, c)
+            ax.plot([x], [y], "o", mfc="white", mec="black", ms=8)
+        for i, (r, c) in enumerate(goals):
+            x, y = to_xy(r, c)
+            ax.plot([x], [y], "s", mfc=PATH_COLOURS[i % len(PATH_COLOURS)], mec="black", ms=7)
+        ax.ticklabel_format(useOffset=False, style="plain")
+        ax.set_xlabel("x" if rectilinear else "column")
+        ax.set_ylabel("y" if rectilinear else "row")
+        ax.set_title(title or "cost to go from the start")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", metadata={"Software": None}, dpi=100)
+    return buf.getvalue()
