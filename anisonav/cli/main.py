@@ -118,10 +118,11 @@ def cli(ctx, verbose, quiet):
 
 def _register():
     from .check import check
+    from .compare import compare
     from .compile import compile_cmd
     from .plan import plan
 
-    for command in (plan, check, compile_cmd):
+    for command in (plan, check, compile_cmd, compare):
         cli.add_command(command)
     import importlib.util
 

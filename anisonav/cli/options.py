@@ -76,7 +76,20 @@ png_opt = click.option(
 )
 png_size_opt = click.option(
     "--png-size", default=1600, show_default=True, type=click.IntRange(64, 20000),
-    metavar="PIXELS", help="Longest side of the overlay; larger rasters are shrunk.",
+    metavar="PIXELS", help="Longest side of the overlay's map: larger rasters are shrunk, "
+                           "smaller ones enlarged (nearest cell).",
+)
+arrows_opt = click.option(
+    "--arrows", is_flag=True,
+    help="Overlays: draw each unit's cheapest direction of travel as arrows (anisotropy).",
+)
+hillshade_opt = click.option(
+    "--hillshade/--no-hillshade", default=None,
+    help="Overlays: shade the DEM's relief under the unit colours [default: on with a DEM].",
+)
+overlay_tif_opt = click.option(
+    "--overlay-tif", "overlay_tif_path", metavar="OUT.tif", callback=_exists_dir_of,
+    help="Write the overlay (no text) as an RGBA GeoTIFF on the raster's grid and CRS.",
 )
 projected_opt = click.option(
     "--projected", is_flag=True,

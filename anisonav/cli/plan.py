@@ -9,7 +9,7 @@ from ..errors import NegativeLoopError
 # check and compile import them from here.
 from ..io.planning import (  # noqa: F401
     check_passable, compile_raster, geojson_text, loop_message, loop_png, overlay_png,
-    resolve_points, write_all as _write_all,
+    overlay_tif, resolve_points, write_all as _write_all,
 )
 from . import options as opt
 
@@ -59,6 +59,9 @@ def direction_bands(field, ctg):
 @opt.output_opt
 @opt.png_opt
 @opt.png_size_opt
+@opt.arrows_opt
+@opt.hillshade_opt
+@opt.overlay_tif_opt
 @opt.projected_opt
 @opt.precision_opt
 @opt.indent_opt
@@ -69,8 +72,8 @@ def direction_bands(field, ctg):
 @opt.dem_opt
 @opt.aux_raster_opt
 def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_cost, gains,
-         output, png, png_size, projected, precision, indent, cost_raster, direction_raster, plot,
-         timings, dem, aux_rasters):
+         output, png, png_size, arrows, hillshade, overlay_tif_path, projected, precision, indent,
+         cost_raster, direction_raster, plot, timings, dem, aux_rasters):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
     Writes a GeoJSON FeatureCollection (RFC 7946, one LineString per goal, WGS84 lon/lat unless
@@ -86,7 +89,7 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
     mode = opt.coord_mode(pixel, lonlat)
     neighbourhood = int(neighbourhood)
     written = [p for p in (output if output != "-" else None, png, cost_raster, direction_raster,
-                           plot) if p]
+                           plot, overlay_tif_path) if p]
     if len(set(map(_norm, written))) != len(written):
         raise click.UsageError("two outputs name the same file")
 
@@ -104,10 +107,15 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
     try:
         result = planner.plan(start_pt.cell, [g.cell for g in goal_pts])
     except NegativeLoopError as err:
+        style = dict(field=field, arrows=arrows, hillshade=hillshade)
+        pictures = []
         if png:
-            from ..render import write_png
-
-            write_png(png, loop_png(labels, legend, err, start_pt, goal_pts, png_size))
+            pictures.append(("bytes", png, loop_png(labels, legend, err, start_pt, goal_pts,
+                                                    png_size, **style)))
+        if overlay_tif_path:
+            pictures.append(("bytes", overlay_tif_path, overlay_tif(
+                labels, legend, (), start_pt, goal_pts, png_size, loop=err, **style)))
+        _write_all(pictures, labels)
         _report_loop(labels, err)
         raise NegativeLoopError(loop_message(labels, err), cells=err.cells, xy=err.xy,
                                 units=err.units, cost=err.cost) from None
@@ -136,7 +144,12 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, neighbourhood, edge_c
     if png:
         opt.progress("rendering the overlay")
         outputs.append(("bytes", png, overlay_png(labels, legend, result, start_pt, goal_pts,
-                                                  png_size)))
+                                                  png_size, field=field, arrows=arrows,
+                                                  hillshade=hillshade)))
+    if overlay_tif_path:
+        outputs.append(("bytes", overlay_tif_path, overlay_tif(
+            labels, legend, result.paths, start_pt, goal_pts, png_size, field=field,
+            arrows=arrows, hillshade=hillshade)))
     text = geojson_text(result, labels, start_pt, goal_pts, neighbourhood=neighbourhood,
                         edge_cost=edge_cost, gains=gains, projected=projected,
                         precision=precision, indent=indent, timings=timings)

@@ -16,7 +16,7 @@ from ..errors import InputError, NegativeLoopError
 
 __all__ = [
     "load_inputs", "compile_raster", "resolve_points", "check_passable", "loop_message",
-    "loop_of", "geojson_text", "overlay_png", "loop_png", "write_all",
+    "loop_of", "geojson_text", "overlay_png", "loop_png", "overlay_tif", "write_all",
 ]
 
 
@@ -117,21 +117,46 @@ def geojson_text(result, raster, start, goals, *, neighbourhood, edge_cost, gain
     return dumps(collection, indent=indent) + "\n"
 
 
-def overlay_png(raster, legend, result, start, goals, max_size=1600) -> bytes:
+def _overlay_geometry(raster) -> dict:
+    """What the overlays need of the raster besides its labels: grid, CRS, nodata, name."""
+    import os
+
+    return dict(nodata=raster.nodata, transform=raster.transform, crs=raster.crs,
+                name=os.path.basename(raster.path) if raster.path else None)
+
+
+def overlay_png(raster, legend, result, start, goals, max_size=1600, *, field=None,
+                arrows=False, hillshade=None) -> bytes:
     """The overlay PNG of a result: terrain, path(s), the start and the goal(s)."""
     from ..render import render_overlay
 
     return render_overlay(raster.labels, legend, result.paths, [start.cell],
-                          [g.cell for g in goals], nodata=raster.nodata, max_size=max_size)
+                          [g.cell for g in goals], max_size=max_size, field=field,
+                          arrows=arrows, hillshade=hillshade, **_overlay_geometry(raster))
 
 
-def loop_png(raster, legend, err, start, goals, max_size=1600) -> bytes:
+def loop_png(raster, legend, err, start, goals, max_size=1600, *, field=None, arrows=False,
+             hillshade=None) -> bytes:
     """The overlay PNG of a map that holds a negative loop: the loop, the start and the goal(s)."""
     from ..render import render_overlay
 
     return render_overlay(raster.labels, legend, (), [start.cell], [g.cell for g in goals],
-                          loop=loop_of(err), nodata=raster.nodata, max_size=max_size,
-                          title="negative-cost loop: no least-cost path")
+                          loop=loop_of(err), max_size=max_size,
+                          title="negative-cost loop: no least-cost path", field=field,
+                          arrows=arrows, hillshade=hillshade, **_overlay_geometry(raster))
+
+
+def overlay_tif(raster, legend, paths, start, goals, max_size=1600, *, loop=None, field=None,
+                arrows=False, hillshade=None) -> bytes:
+    """The overlay as an RGBA GeoTIFF on the raster's grid and CRS (bytes of the file)."""
+    from ..render import overlay_geotiff
+
+    geometry = _overlay_geometry(raster)
+    del geometry["name"]
+    return overlay_geotiff(raster.labels, legend, paths, [start.cell], [g.cell for g in goals],
+                           loop=loop_of(loop) if loop is not None else None,
+                           max_size=max_size, field=field, arrows=arrows, hillshade=hillshade,
+                           **geometry)
 
 
 def write_all(outputs, like):
