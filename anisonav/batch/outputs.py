@@ -102,7 +102,7 @@ def _write_job(prepared, entry, result, seconds, t1) -> JobRecord:
         with _RENDER_LOCK:
             outputs.append(("bytes", job.png, overlay_png(
                 prepared.raster, prepared.legend, result, entry.start, entry.goals,
-                job.png_size)))
+                job.png_size, field=prepared.field)))
     if job.geojson:
         text = geojson_text(result, prepared.raster, entry.start, entry.goals,
                             neighbourhood=job.neighbourhood, edge_cost=job.edge_cost,

@@ -110,7 +110,7 @@ def _fail_all(prepared, bundle, err, searched, done):
 
                 with _RENDER_LOCK:
                     data = loop_png(prepared.raster, prepared.legend, err, e.start, e.goals,
-                                    e.job.png_size)
+                                    e.job.png_size, field=prepared.field)
                 os.makedirs(os.path.dirname(e.job.png), exist_ok=True)
                 write_bytes_atomic(e.job.png, data)
         done(_failed(e.job, failure, e.seconds + searched + time.perf_counter() - t1))

@@ -54,13 +54,16 @@ def read_image(path) -> np.ndarray:
     """Decoded pixels of an image file as ``(h, w, 4)`` RGBA int32; :class:`InputError` if it
     cannot be read."""
     import os
+    import warnings
 
     import imageio.v3 as iio
 
     if not os.path.isfile(path):
         raise InputError(f"{path}: no such file")
     try:
-        image = np.asarray(iio.imread(path))
+        with warnings.catch_warnings():  # imageio's plugin search warns on files it can't read
+            warnings.simplefilter("ignore")
+            image = np.asarray(iio.imread(path))
     except Exception as err:  # noqa: BLE001 - any decoder failure is bad input
         detail = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise InputError(f"{path}: not an image that can be read ({detail})") from None
