@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench golden clean
+.PHONY: demo test bench golden test-overlay-versions clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,5 +30,36 @@ bench: $(STAMP)
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
 
+# The overlay's pixels must not depend on the versions of matplotlib, Pillow or numpy: the
+# golden, render and compare tests in two venvs, the oldest supported versions on the oldest
+# Python and the newest on the newest (pyenv's interpreters are found when pyenv is there).
+PY_OLDEST ?= python3.10
+PY_NEWEST ?= python3.13
+OLDEST_PINS := numpy==1.24.4 matplotlib==3.7.0 pillow==9.4.0 numba==0.58.1 rasterio==1.3.9 \
+               imageio==2.28.0 click==8.2.0 pyyaml==6.0.1 scipy==1.11.4 scikit-image==0.22.0
+PYENV_ALL := $(shell pyenv versions --bare 2>/dev/null | paste -sd: -)
+OVERLAY_TESTS := tests/test_golden.py tests/test_render.py tests/test_compare.py
+
+.venv-oldest/.installed: pyproject.toml
+	PYENV_VERSION=$(PYENV_ALL) $(PY_OLDEST) -m venv .venv-oldest
+	.venv-oldest/bin/python -m pip install --quiet $(OLDEST_PINS) -e '.[test]'
+	touch $@
+
+.venv-newest/.installed: pyproject.toml
+	PYENV_VERSION=$(PYENV_ALL) $(PY_NEWEST) -m venv .venv-newest
+	.venv-newest/bin/python -m pip install --quiet --upgrade pip
+	.venv-newest/bin/python -m pip install --quiet --upgrade -e '.[test]' matplotlib pillow numpy
+	touch $@
+
+test-overlay-versions: .venv-oldest/.installed .venv-newest/.installed
+	@for venv in .venv-oldest .venv-newest; do \
+	    $$venv/bin/python -c "import sys, numpy, matplotlib, PIL, numba, zlib; \
+	print('$$venv: Python', sys.version.split()[0], '| numpy', numpy.__version__, \
+	'| matplotlib', matplotlib.__version__, '| Pillow', PIL.__version__, '| numba', \
+	numba.__version__, '| zlib', zlib.ZLIB_RUNTIME_VERSION)"; \
+	    $$venv/bin/python -m pytest -q -p no:cacheprovider $(OVERLAY_TESTS) || exit 1; \
+	done
+	@echo "overlay pixels identical to the goldens with both sets of versions"
+
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) .venv-oldest .venv-newest out

@@ -228,7 +228,10 @@ def test_png_cost_direction_rasters_and_plot(files):
     assert r.exit_code == 0, r.stderr
     import imageio.v3 as iio
 
-    assert iio.imread(d / "o.png").shape[:2] == (320, 400)
+    from anisonav.render.overlay import title_strip_height
+
+    # the map, 400 × 320 pixels (50 × 40 cells of 8), under the title strip
+    assert iio.imread(d / "o.png").shape[:2] == (title_strip_height() + 320, 400)
     assert iio.imread(d / "plot.png").ndim == 3
     path = json.loads(r.stdout)["features"][0]["properties"]
     with rasterio.open(d / "c.tif") as src:

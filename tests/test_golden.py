@@ -3,9 +3,11 @@
 Each case runs ``anisonav plan <map> --pixel --start … --goal … -o … --png …`` through click's
 CliRunner (``tests/golden/regenerate.py`` does the same to write the goldens) and checks
 
-* the overlay's **pixels**, decoded with imageio, exactly; then its **bytes** (a separate test,
+* the overlay's **pixels**, decoded with imageio, exactly: anisonav draws them itself, so they
+  are the same on every platform and with every supported matplotlib, Pillow and numpy
+  (``make test-overlay-versions`` runs this in two venvs); then its **bytes** (a separate test,
   so that a failure says which of the two differs: identical pixels with different bytes means
-  only the PNG encoder changed);
+  only zlib changed);
 * for a query that plans: the exit code 0 and the GeoJSON (every key, string and integer
   exactly, every float — coordinates, cost, lengths, per-unit shares — to 1e-9 relative);
 * for a query that refuses (the zig-zag maps: a negative-cost loop): the exit code 4, the
@@ -109,7 +111,7 @@ def test_overlay_bytes(case, rendered):
         return
     same_pixels = np.array_equal(golden.decode_png(old_bytes), golden.decode_png(out.png)) \
         if out.png else False
-    what = ("the pixels are identical: only the PNG encoding differs (Pillow/zlib)" if same_pixels
+    what = ("the pixels are identical: only the PNG encoding differs (zlib)" if same_pixels
             else "the pixels differ too (see test_overlay_pixels)")
     pytest.fail(f"{case.id}: the PNG bytes changed ({len(old_bytes)} → "
                 f"{len(out.png or b'')} bytes); {what}.\n  {_environment_note()}\n  {HOW_TO_FIX}")

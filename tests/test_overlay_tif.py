@@ -14,10 +14,9 @@ import pytest
 import rasterio
 from affine import Affine
 from click.testing import CliRunner
+from test_cli import LEGEND, map_labels, write_raster
 
 from anisonav.cli.main import cli
-
-from test_cli import LEGEND, map_labels, write_raster
 
 GDALINFO = shutil.which("gdalinfo")
 

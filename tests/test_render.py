@@ -14,17 +14,25 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 from affine import Affine
+from legends import DESIGN_LEGEND
 
 from anisonav.model.legend import parse_legend
 from anisonav.render import (
-    IMPASSABLE_COLOUR, NODATA_COLOURS, PATH_COLOURS, PSEUDO_COLOURS, SWITCHBACK_COLOUR,
-    UNIT_PALETTE, encode_png, format_number, overlay_image, render_cost_plot, render_overlay,
+    IMPASSABLE_COLOUR,
+    NODATA_COLOURS,
+    PATH_COLOURS,
+    PSEUDO_COLOURS,
+    SWITCHBACK_COLOUR,
+    UNIT_PALETTE,
+    encode_png,
+    format_number,
+    overlay_image,
+    render_cost_plot,
+    render_overlay,
     unit_colours,
 )
 from anisonav.render.overlay import build_scene, map_geometry
 from anisonav.render.scene import paint
-
-from legends import DESIGN_LEGEND
 
 # The DESIGN.md §2 legend plus a meadow.
 LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\

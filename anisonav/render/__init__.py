@@ -18,7 +18,11 @@ from .overlay import _legend_corner, overlay_image, render_overlay  # noqa: F401
 from .png import encode_png
 from .scene import LOOP_COLOUR, PATH_COLOURS, SWITCHBACK_COLOUR
 from .terrain import (
-    IMPASSABLE_COLOUR, NODATA_COLOURS, PSEUDO_COLOURS, UNIT_PALETTE, UNKNOWN_COLOUR,
+    IMPASSABLE_COLOUR,
+    NODATA_COLOURS,
+    PSEUDO_COLOURS,
+    UNIT_PALETTE,
+    UNKNOWN_COLOUR,
     unit_colours,
 )
 

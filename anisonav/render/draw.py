@@ -133,14 +133,23 @@ def blend(canvas: np.ndarray, coverage: np.ndarray, colour, opacity: float = 1.0
     The weight is quantised to ``a`` in 0..255 and each channel becomes
     ``(old·(255 − a) + new·a + 127) // 255``: integers only, the same everywhere.
     """
-    alpha = np.floor(np.clip(coverage, 0.0, 1.0) * (255.0 * opacity) + 0.5).astype(np.int32)
-    rows, cols = np.nonzero(alpha)
-    if not len(rows):
-        return
-    a = alpha[rows, cols][:, None]
-    old = canvas[rows, cols].astype(np.int32)
-    new = np.asarray(colour, dtype=np.int32)[None, :]
-    canvas[rows, cols] = ((old * (255 - a) + new * a + 127) // 255).astype(np.uint8)
+    _blend(canvas, np.asarray(coverage, dtype=np.float64), np.asarray(colour, dtype=np.int64),
+           255.0 * float(opacity))
+
+
+@numba.njit(cache=True)
+def _blend(canvas, coverage, colour, scale):
+    h, w = coverage.shape
+    for i in range(h):
+        for j in range(w):
+            c = coverage[i, j]
+            if c <= 0.0:
+                continue
+            a = int(np.floor(min(c, 1.0) * scale + 0.5))
+            if a == 0:
+                continue
+            for ch in range(3):
+                canvas[i, j, ch] = (canvas[i, j, ch] * (255 - a) + colour[ch] * a + 127) // 255
 
 
 def _window(shape, xs, ys, reach):

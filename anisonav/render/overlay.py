@@ -12,10 +12,19 @@ import numpy as np
 from .draw import add_polygon, add_stroke, blend, hex_rgb
 from .numbers import format_number
 from .scene import (
-    HALO_WIDTH, LOOP_COLOUR, PATH_COLOURS, PATH_WIDTH, SWITCHBACK_COLOUR, SWITCHBACK_WIDTH,
-    Geometry, Line, Scene, goal_marker, paint, start_marker,
+    LOOP_COLOUR,
+    PATH_COLOURS,
+    PATH_WIDTH,
+    SWITCHBACK_COLOUR,
+    SWITCHBACK_WIDTH,
+    Geometry,
+    Line,
+    Scene,
+    goal_marker,
+    paint,
+    start_marker,
 )
-from .terrain import NODATA_COLOURS, classes_of, hillshade as relief_of
+from .terrain import NODATA_COLOURS, classes_of
 from .text import BOLD, font
 
 __all__ = ["render_overlay", "overlay_image", "build_scene", "map_geometry"]
@@ -54,14 +63,14 @@ def build_scene(labels, legend, paths=(), starts=(), goals=(), loop=None, nodata
         inv = ~transform
         inverse = ((inv.a, inv.b, inv.c), (inv.d, inv.e, inv.f))
     heights = getattr(field, "heights", None)
-    relief = None
-    if heights is not None and hillshade is not False:
-        relief = relief_of(heights, field.jacobians, field.row_class)
+    shade = heights is not None and hillshade is not False
     if arrows and field is None:
         from ..field import compile_field
 
         field = compile_field(labels, legend, transform=transform, nodata=nodata)
-    scene = Scene(classes=classes, relief=relief, field=field, arrows=bool(arrows))
+    scene = Scene(classes=classes, field=field, arrows=bool(arrows))
+    if shade:
+        scene.heights, scene.jacobians, scene.row_class = heights, field.jacobians, field.row_class
     for i, path in enumerate(paths):
         points, from_xy = _cell_points(path, inverse)
         if not len(points):
@@ -332,6 +341,11 @@ def overlay_image(labels, legend, paths=(), starts=(), goals=(), loop=None, noda
     return _compose(picture, box, text, scene, geo)
 
 
+def title_strip_height() -> int:
+    """Rows of the title strip above the map."""
+    return font(BOLD).line_height + 10
+
+
 def _compose(picture, box, text, scene, geo):
     """The map with the legend box in its emptiest corner when it fits (else beside or below
     the map), under a title strip."""
@@ -357,7 +371,7 @@ def _compose(picture, box, text, scene, geo):
         body = np.full((max(h, bh + 2 * margin), w + bw + 2 * margin, 3), 255, dtype=np.uint8)
         body[:h, :w] = picture
         body[margin:margin + bh, w + margin:w + margin + bw] = box
-    strip_h = bold.line_height + 10
+    strip_h = title_strip_height()
     width = max(body.shape[1], bold.width(text) + 2 * margin)
     out = np.full((strip_h + body.shape[0], width, 3), 255, dtype=np.uint8)
     out[strip_h:, :body.shape[1]] = body

@@ -9,8 +9,10 @@ raster's own grid) are the same scene through two maps.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
+import numba
 import numpy as np
 
 from .draw import dashes, fill, hex_rgb, stroke
@@ -41,7 +43,9 @@ class Line:
 @dataclass
 class Scene:
     classes: object                       # terrain.Classes
-    relief: np.ndarray | None = None      # (rows, cols) factor, 1 = flat
+    heights: np.ndarray | None = None     # (rows, cols) for the hillshade, with the field's
+    jacobians: np.ndarray | None = None   # ground Jacobians and row classes
+    row_class: np.ndarray | None = None
     field: object = None                  # for arrows
     arrows: bool = False
     lines: list = dataclass_field(default_factory=list)
@@ -129,25 +133,67 @@ def _terrain(scene, geo, outside, transparent_nodata):
         c, r = geo.cells_of_pixels(px + 0.5, py + 0.5)
     ci, ri = np.floor(c).astype(np.int64), np.floor(r).astype(np.int64)
     inside = (ci >= 0) & (ci < cols) & (ri >= 0) & (ri < rows)
-    ci, ri = np.clip(ci, 0, cols - 1), np.clip(ri, 0, rows - 1)
-    k = cls.index[ri, ci]
-    lut = np.array([hex_rgb(x.colour) for x in cls.classes], dtype=np.int32)
-    rgb = lut[k]
-    if scene.relief is not None:
-        factor = np.floor(scene.relief[ri, ci] * 1024.0 + 0.5).astype(np.int64)  # 10-bit
-        shaded = (rgb * (358 + 666 * factor // 1024)[..., None] + 512) // 1024
-        rgb = np.minimum(shaded, 255)
-    hatched = np.array([x.hatched for x in cls.classes])[k]
-    stripe = hatched & (((px + py) % 8) < 2)
-    rgb[stripe] = rgb[stripe] * 2 // 5
-    nodata = np.array([x.nodata for x in cls.classes])[k]
-    checker = ((px // 8 + py // 8) % 2).astype(bool)
-    rgb[nodata & checker] = hex_rgb("#bdbdbd")
-    rgb[nodata & ~checker] = hex_rgb("#f0f0f0")
-    rgb[~inside] = outside
-    if transparent_nodata:
-        inside &= ~nodata
-    return rgb.astype(np.uint8), inside
+    shape = (geo.height, geo.width)
+    ci = np.broadcast_to(np.clip(ci, 0, cols - 1), shape)
+    ri = np.broadcast_to(np.clip(ri, 0, rows - 1), shape)
+    inside = np.broadcast_to(inside, shape)
+    lut = np.array([hex_rgb(x.colour) for x in cls.classes], dtype=np.int64)
+    hatched = np.array([x.hatched for x in cls.classes], dtype=np.bool_)
+    nodata = np.array([x.nodata for x in cls.classes], dtype=np.bool_)
+    shaded, step, factor = _relief(scene, geo)
+    out = np.empty(shape + (3,), dtype=np.uint8)
+    mask = np.empty(shape, dtype=np.bool_)
+    _paint_cells(out, mask, np.asarray(cls.index), ri, ci, inside, lut, hatched, nodata, factor,
+                 shaded, step, np.asarray(outside, dtype=np.int64), bool(transparent_nodata))
+    return out, mask
+
+
+def _relief(scene, geo):
+    """``(shaded, step, factor)``: the hillshade as a 10-bit factor (1024 on flat ground) on
+    every ``step``-th cell, ``step`` the cells per canvas pixel (a shrunk map is shaded at the
+    resolution it is shown, as a GIS does, and a 10,000² DEM costs no 10,000² temporaries)."""
+    from .terrain import hillshade
+
+    if scene.heights is None:
+        return False, 1, np.zeros((1, 1), dtype=np.int64)
+    step = max(1, int(np.floor(1.0 / geo.pixels_per_cell)))
+    jac = np.asarray(scene.jacobians, dtype=float) * step
+    relief = hillshade(np.asarray(scene.heights)[::step, ::step], jac,
+                       np.asarray(scene.row_class)[::step])
+    return True, step, np.floor(relief * 1024.0 + 0.5).astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _paint_cells(out, mask, index, ri, ci, inside, lut, hatched, nodata, factor, shaded, step,
+                 outside, transparent_nodata):
+    """Per pixel: the cell's class colour, times the relief, darkened on hatch stripes (8-pixel
+    period), the checkerboard on nodata, ``outside`` off the raster; integers only."""
+    h, w = mask.shape
+    for i in range(h):
+        for j in range(w):
+            if not inside[i, j]:
+                for ch in range(3):
+                    out[i, j, ch] = outside[ch]
+                mask[i, j] = False
+                continue
+            r, c = ri[i, j], ci[i, j]
+            k = index[r, c]
+            mask[i, j] = not (transparent_nodata and nodata[k])
+            if nodata[k]:
+                v = 0xBD if ((j // 8 + i // 8) % 2) == 1 else 0xF0
+                out[i, j, 0] = v
+                out[i, j, 1] = v
+                out[i, j, 2] = v
+                continue
+            stripe = hatched[k] and ((i + j) % 8) < 2
+            for ch in range(3):
+                v = lut[k, ch]
+                if shaded:
+                    f = factor[r // step, c // step]
+                    v = min((v * (358 + 666 * f // 1024) + 512) // 1024, 255)
+                if stripe:
+                    v = v * 2 // 5
+                out[i, j, ch] = v
 
 
 def _arrows(canvas, scene, geo):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 __all__ = ["UNIT_PALETTE", "IMPASSABLE_COLOUR", "NODATA_COLOURS", "UNKNOWN_COLOUR",
@@ -72,24 +73,47 @@ def classes_of(labels, legend, nodata=None, field=None) -> Classes:
             else:
                 extra.append(Class(f"{name} (impassable)", PSEUDO_COLOURS.get(
                     name.rstrip("*"), PSEUDO_DEFAULT), hatched=True, unit=i))
-        index = np.asarray(field.unit_index, dtype=np.int32)
+        index = np.asarray(field.unit_index)
         classes = tuple(units + extra)
     else:
-        labels = np.asarray(labels)
-        index = np.full(labels.shape, len(units) + 1, dtype=np.int32)  # unknown
-        for i, unit in enumerate(legend.units):
-            index[labels == unit.value] = i
-        if nodata is not None:
-            missing = labels == nodata
-            if legend.nodata == "impassable":
-                index[missing] = len(units)
-            else:
-                index[missing] = next(i for i, u in enumerate(legend.units)
-                                      if u.name == legend.nodata)
         classes = tuple(units + [Class("nodata", NODATA_COLOURS[0], nodata=True),
                                  Class("no unit", UNKNOWN_COLOUR)])
-    present = np.bincount(index.ravel(), minlength=len(classes)) > 0
-    return Classes(index, classes, present)
+        index = _label_classes(np.asarray(labels), legend, nodata)
+    return Classes(index, classes, _present(index, len(classes)))
+
+
+def _label_classes(labels, legend, nodata) -> np.ndarray:
+    """The class of each label: the unit's index, nodata, or "no unit" (one pass when the
+    labels are small integers)."""
+    n = len(legend.units)
+    values = {u.value: i for i, u in enumerate(legend.units)}
+    if nodata is not None:
+        values[nodata] = n if legend.nodata == "impassable" else next(
+            i for i, u in enumerate(legend.units) if u.name == legend.nodata)
+    dtype = np.uint8 if n + 2 <= 256 else np.uint16
+    if labels.dtype.kind in "ui" and labels.size and 0 <= labels.min() and labels.max() < 65536:
+        lut = np.full(int(labels.max()) + 1, n + 1, dtype=dtype)
+        for value, k in values.items():
+            if 0 <= value < len(lut):
+                lut[value] = k
+        return lut[labels]
+    index = np.full(labels.shape, n + 1, dtype=dtype)
+    for value, k in values.items():
+        index[labels == value] = k
+    return index
+
+
+@numba.njit(cache=True)
+def _count(index, k):
+    seen = np.zeros(k, dtype=np.bool_)
+    for v in index.ravel():
+        seen[v] = True
+    return seen
+
+
+def _present(index, k) -> np.ndarray:
+    """Which of the ``k`` classes occur (no copy of the raster)."""
+    return _count(np.ascontiguousarray(index), k)
 
 
 #: Light from the north-west (azimuth 315°), 45° above the horizon, as GIS hillshades do:

@@ -16,8 +16,8 @@ and stores under ``tests/golden/<map>/``:
   cells as ``[col, row]``) as the Python API reports it;
 
 then ``tests/golden/manifest.json`` (every case, its command, exit code and the sha256 of its
-files, plus the versions of the libraries that draw and encode the pictures) and the gallery
-composites under ``docs/gallery/``, built from the golden PNGs with numpy only.
+files, plus the versions of the libraries that compute and encode) and the gallery composites
+under ``docs/gallery/``, built from the golden PNGs with numpy only.
 
 Usage::
 
@@ -220,7 +220,7 @@ def compare_png(old: bytes, new: bytes) -> list:
                             f"{cols.min()}–{cols.max()}, y {rows.min()}–{rows.max()}")
     if old != new:
         what = "bytes differ" if problems else \
-            "bytes differ although the pixels are identical (the PNG encoding changed: Pillow/zlib)"
+            "bytes differ although the pixels are identical (the PNG encoding changed: zlib)"
         problems.append(f"{what}: {len(old)} → {len(new)} bytes")
     return problems
 
@@ -379,23 +379,25 @@ def gallery(golden=GOLDEN) -> dict:
 
 
 def encode_png(rgb: np.ndarray) -> bytes:
-    """PNG bytes of an RGB array, deterministic (Pillow via imageio: no time or text chunks)."""
-    import imageio.v3 as iio
+    """PNG bytes of an RGB array, with anisonav's own writer (fixed settings, no chunks but
+    IHDR, IDAT, IEND): the same bytes for the same zlib."""
+    from anisonav.render.png import encode_png as encode
 
-    return iio.imwrite("<bytes>", np.ascontiguousarray(rgb, dtype=np.uint8), extension=".png",
-                       plugin="pillow", compress_level=9)
+    return encode(np.ascontiguousarray(rgb, dtype=np.uint8))
 
 
 # -- the manifest --------------------------------------------------------------------------------
 
 def environment() -> dict:
-    """Versions of what draws, encodes and projects (golden bytes may change with them)."""
+    """Versions of what computes, encodes and projects.
+
+    The overlay's pixels depend on anisonav alone (it draws them itself, with its own font),
+    its bytes on zlib too; the GeoJSON's last digits may follow numpy, rasterio and PROJ.
+    """
     import zlib
 
-    import matplotlib
-    import PIL
+    import numba
     import rasterio
-    from matplotlib import ft2font
 
     import anisonav
 
@@ -403,9 +405,7 @@ def environment() -> dict:
         "python": ".".join(map(str, sys.version_info[:3])),
         "anisonav": anisonav.__version__,
         "numpy": np.__version__,
-        "matplotlib": matplotlib.__version__,
-        "freetype": getattr(ft2font, "__freetype_version__", "?"),
-        "pillow": PIL.__version__,
+        "numba": numba.__version__,
         "zlib": zlib.ZLIB_RUNTIME_VERSION,
         "rasterio": rasterio.__version__,
         "gdal": getattr(rasterio, "__gdal_version__", "?"),
