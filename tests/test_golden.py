@@ -104,6 +104,24 @@ def test_overlay_pixels(case, rendered, tmp_path_factory):
 
 
 @pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
+def test_overlay_pixels_from_the_golden_paths(case):
+    """The renderer alone: the golden path (or loop) drawn again gives the golden pixels.
+
+    ``test_overlay_pixels`` also depends on the search finding the same path; this one holds
+    even where a dependency's last-bit arithmetic breaks a tie between equal-cost paths
+    differently (``make test-overlay-versions`` runs it with the oldest and newest versions).
+    """
+    old = golden.decode_png(case.golden(".png").read_bytes())
+    new = golden.decode_png(golden.render_from_golden(case))
+    if old.shape == new.shape and np.array_equal(old, new):
+        return
+    problems = golden.compare_png(case.golden(".png").read_bytes(), golden.render_from_golden(case))
+    pytest.fail(f"{case.id}: the golden path drawn again gives other pixels: "
+                f"{'; '.join(p for p in problems if not p.startswith('bytes'))}.\n"
+                f"  {_environment_note()}\n  {HOW_TO_FIX}")
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids(CASES))
 def test_overlay_bytes(case, rendered):
     out = rendered(case)
     old_bytes = case.golden(".png").read_bytes()

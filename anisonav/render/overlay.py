@@ -131,14 +131,14 @@ def _entries(scene: Scene, paths, loop):
         cost = getattr(paths[i], "cost", None) if i < len(paths) else None
         if cost is not None:
             label += f": cost {format_number(cost)}"
-        out.append(("line", line.colour, label))
+        out.append(("line+goal" if i < len(scene.goals) else "line", line.colour, label))
     if any(line.stretches for line in scene.lines):
         out.append(("switchback", scene.lines[0].colour, "switchback"))
     if scene.arrows:
         out.append(("arrow", "#1a1a1a", "cheapest direction"))
     if scene.starts:
         out.append(("start", "#ffffff", "start"))
-    if len(scene.goals) == 1:
+    if len(scene.goals) == 1 and not scene.lines:
         out.append(("goal", scene.goals[0][1], "goal"))
     elif scene.goals and not scene.lines:
         out += [("goal", colour, f"goal {i + 1}") for i, (_, colour) in enumerate(scene.goals)]
@@ -166,6 +166,10 @@ def _swatch(canvas, x, y, kind, colour):
         canvas[y + SWATCH_H - 1, x:x + SWATCH_W] = BOX_EDGE
         canvas[y:y + SWATCH_H, x] = BOX_EDGE
         canvas[y:y + SWATCH_H, x + SWATCH_W - 1] = BOX_EDGE
+    elif kind == "line+goal":
+        blend(canvas, add_stroke(np.zeros(shape), [x + 2.0, x + SWATCH_W - 8.0], [cy, cy],
+                                 PATH_WIDTH), rgb)
+        goal_marker(canvas, x + SWATCH_W - 5.0, cy, colour, half=4.0)
     elif kind in ("line", "switchback", "dash"):
         xs, ys = [x + 3.0, x + SWATCH_W - 3.0], [cy, cy]
         if kind == "switchback":

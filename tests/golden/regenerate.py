@@ -162,6 +162,49 @@ def run_case(case: Case) -> Outcome:
     return out
 
 
+def render_from_golden(case: Case) -> bytes:
+    """The case's overlay drawn from its *golden* path (or loop), not from a new search.
+
+    As ``anisonav plan`` draws it (``io.planning.overlay_png`` / ``loop_png``, the same field,
+    name and size), but with the path read back from the golden GeoJSON (lon/lat projected to
+    the raster's CRS) or the loop from the golden ``.loop.json``: a check of the renderer alone,
+    which must give the golden pixels whatever the versions of numpy, numba, matplotlib or
+    Pillow, even where they move a tie-broken path.
+    """
+    from types import SimpleNamespace
+
+    import anisonav
+    from anisonav.errors import NegativeLoopError
+    from anisonav.io import planning
+    from anisonav.io.coords import lonlat_to_map
+    from anisonav.io.raster import read_labels
+    from anisonav.terrain.load import field_of_raster
+
+    raster = read_labels(str(ROOT / case.raster))
+    legend = anisonav.load_legend(str(ROOT / case.legend))
+    field = field_of_raster(raster, legend)
+    start = SimpleNamespace(cell=(case.start[1], case.start[0]))
+    goal = SimpleNamespace(cell=(case.goal[1], case.goal[0]))
+    if case.golden(".loop.json").is_file():
+        loop = json.loads(case.golden(".loop.json").read_text(encoding="utf-8"))["loop"]
+        cells = [(r, c) for c, r in loop["cells"]]
+        xy = [field.cell_xy(r, c).tolist() for r, c in cells]
+        err = NegativeLoopError("", cells=cells, xy=xy, units=loop["units"], cost=loop["cost"])
+        return planning.loop_png(raster, legend, err, start, [goal], field=field)
+    doc = json.loads(case.golden(".geojson").read_text(encoding="utf-8"))
+    paths = []
+    for feature in doc["features"]:
+        lonlat = np.asarray(feature["geometry"]["coordinates"], dtype=float)
+        if raster.crs is not None:
+            xy = np.stack(lonlat_to_map(raster.crs, lonlat[:, 0], lonlat[:, 1]), axis=1)
+        else:
+            xy = lonlat
+        paths.append(SimpleNamespace(xy=xy, cells=np.zeros((0, 2)),
+                                     cost=feature["properties"]["cost"]))
+    return planning.overlay_png(raster, legend, SimpleNamespace(paths=paths), start, [goal],
+                                field=field)
+
+
 def loop_of(case: Case) -> dict:
     """The negative loop the API reports for the case (the CLI's search, at full precision)."""
     import anisonav
@@ -318,8 +361,19 @@ def zoom(image: np.ndarray, box, factor: int) -> np.ndarray:
     return np.repeat(np.repeat(crop, factor, axis=0), factor, axis=1)
 
 
+def map_part(image, shape):
+    """The map of an overlay (below its title strip) and its pixels per cell (north-up samples,
+    enlarged by a whole factor)."""
+    from anisonav.render.overlay import title_strip_height
+
+    top = title_strip_height()
+    scale = (image.shape[0] - top) // shape[0]
+    return image[top:top + scale * shape[0], :scale * shape[1]], scale
+
+
 def _cell_box(image, shape, cols, rows, margin):
-    """Pixel box of the cells cols × rows (inclusive ranges) of a raster of ``shape``, + margin."""
+    """Pixel box of the cells cols × rows (inclusive ranges) of a raster of ``shape``, + margin,
+    in the map part of the overlay."""
     scale = image.shape[0] // shape[0]
     return ((min(cols) - margin) * scale, (min(rows) - margin) * scale,
             (max(cols) + 1 + margin) * scale, (max(rows) + 1 + margin) * scale), scale
@@ -356,25 +410,26 @@ def gallery(golden=GOLDEN) -> dict:
     cells = [geo("hillside", q)[k] for q in ("e", "f") for k in ("start_cell", "goal_cell")]
     panels = []
     for map_name, query in (("hillside", "e"), ("hillside", "f"), ("hillside-gain", "f")):
-        image = png(map_name, query)
+        image, _ = map_part(png(map_name, query), _raster_shape(map_name))
         box, _ = _cell_box(image, _raster_shape(map_name), [c for c, _ in cells],
                            [r for _, r in cells], margin=4)
         panels.append(zoom(image, box, 2))
     images["hillside-ef.png"] = side_by_side(panels)
     # Fig. 5 as built: the loop overlay, and a zoom on the loop to the same height.
-    image = png("zigzag", "a")
+    full = png("zigzag", "a")
     loop = json.loads((golden / "zigzag" / "a.loop.json").read_text(encoding="utf-8"))["loop"]
     cols = [c for c, _ in loop["cells"]]
     rows = [r for _, r in loop["cells"]]
     shape = _raster_shape("zigzag")
-    factor = image.shape[0] // shape[0]  # overlay pixels per cell; the zoom enlarges as much
-    side = image.shape[0] // factor        # so that it shows rows/factor cells at full height
-    cx = (min(cols) + max(cols) + 1) * factor // 2
-    cy = (min(rows) + max(rows) + 1) * factor // 2
+    image, scale = map_part(full, shape)  # the map, ``scale`` pixels per cell
+    factor = 8                            # the zoom enlarges 8×, to the map's height:
+    side = image.shape[0] // factor       # it shows rows/8 cells
+    cx = (min(cols) + max(cols) + 1) * scale // 2
+    cy = (min(rows) + max(rows) + 1) * scale // 2
     x0 = min(max(0, cx - side // 2), image.shape[1] - side)
     y0 = min(max(0, cy - side // 2), image.shape[0] - side)
     images["zigzag-loop.png"] = side_by_side(
-        [image, zoom(image, (x0, y0, x0 + side, y0 + side), factor)])
+        [full, zoom(image, (x0, y0, x0 + side, y0 + side), factor)])
     return images
 
 
