@@ -174,10 +174,11 @@ def render_from_golden(case: Case) -> bytes:
     from types import SimpleNamespace
 
     import anisonav
-    from anisonav.errors import NegativeLoopError
-    from anisonav.io import planning
+    from anisonav import app
     from anisonav.io.coords import lonlat_to_map
     from anisonav.io.raster import read_labels
+    from anisonav.query import Query
+    from anisonav.search.results import NegativeLoop
     from anisonav.terrain.load import field_of_raster
 
     raster = read_labels(str(ROOT / case.raster))
@@ -185,12 +186,14 @@ def render_from_golden(case: Case) -> bytes:
     field = field_of_raster(raster, legend)
     start = SimpleNamespace(cell=(case.start[1], case.start[0]))
     goal = SimpleNamespace(cell=(case.goal[1], case.goal[0]))
+    outcome = dict(query=Query(str(ROOT / case.raster), str(ROOT / case.legend)), legend=legend,
+                   raster=raster, field=field, start=start, goals=[goal])
     if case.golden(".loop.json").is_file():
         loop = json.loads(case.golden(".loop.json").read_text(encoding="utf-8"))["loop"]
-        cells = [(r, c) for c, r in loop["cells"]]
-        xy = [field.cell_xy(r, c).tolist() for r, c in cells]
-        err = NegativeLoopError("", cells=cells, xy=xy, units=loop["units"], cost=loop["cost"])
-        return planning.loop_png(raster, legend, err, start, [goal], field=field)
+        cells = np.array([(r, c) for c, r in loop["cells"]], dtype=np.int64)
+        xy = field.cell_xy(cells[:, 0], cells[:, 1])
+        return app.overlay_png(app.Outcome(**outcome, loop=NegativeLoop(
+            cells=cells, xy=xy, units=list(loop["units"]), cost=float(loop["cost"]))))
     doc = json.loads(case.golden(".geojson").read_text(encoding="utf-8"))
     paths = []
     for feature in doc["features"]:
@@ -201,8 +204,7 @@ def render_from_golden(case: Case) -> bytes:
             xy = lonlat
         paths.append(SimpleNamespace(xy=xy, cells=np.zeros((0, 2)),
                                      cost=feature["properties"]["cost"]))
-    return planning.overlay_png(raster, legend, SimpleNamespace(paths=paths), start, [goal],
-                                field=field)
+    return app.overlay_png(app.Outcome(**outcome, result=SimpleNamespace(paths=paths)))
 
 
 def loop_of(case: Case) -> dict:
