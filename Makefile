@@ -27,6 +27,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/startup.py
+	$(BIN)/python bench/overlay_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
