@@ -211,7 +211,7 @@ def ground_per_pixel(geo: Geometry, transform, crs, rows: int):
     per_map_unit = np.hypot(geo.m[0][0], geo.m[0][1]) / np.hypot(transform.a, transform.d)
     metres = 1.0
     if crs.is_geographic:
-        from ..io.ground import metres_per_degree
+        from ..model.geometry import metres_per_degree
 
         latitude = transform.f + transform.e * rows / 2.0 + transform.d * 0.0
         metres = float(metres_per_degree(latitude)[0])

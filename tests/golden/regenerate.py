@@ -165,7 +165,7 @@ def run_case(case: Case) -> Outcome:
 def render_from_golden(case: Case) -> bytes:
     """The case's overlay drawn from its *golden* path (or loop), not from a new search.
 
-    As ``anisonav plan`` draws it (``io.planning.overlay_png`` / ``loop_png``, the same field,
+    As ``anisonav plan`` draws it (``app.overlay_png`` of an ``Outcome``, the same field,
     name and size), but with the path read back from the golden GeoJSON (lon/lat projected to
     the raster's CRS) or the loop from the golden ``.loop.json``: a check of the renderer alone,
     which must give the golden pixels whatever the versions of numpy, numba, matplotlib or
