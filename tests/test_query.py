@@ -68,11 +68,12 @@ def test_every_declared_option_is_an_option_a_column_and_a_keyword():
         for name, (spec, _) in options(cls).items():
             if spec.column:
                 assert name in COLUMNS
+            flag = spec.flags[0].split("/")[0]  # "--x/--no-x": click shows "--x / --no-x"
             for cmd in commands:
                 if spec.column or cmd == "plan":
-                    assert spec.flags[0] in helps[cmd], (name, cmd)
+                    assert flag in helps[cmd], (name, cmd)
                 else:
-                    assert spec.flags[0] not in helps[cmd], (name, cmd)
+                    assert flag not in helps[cmd], (name, cmd)
     assert "coords" in COLUMNS  # Points' option: --pixel/--lonlat on the command line
     with pytest.raises(TypeError, match="unexpected keyword argument 'neighborhood'"):
         anisonav.batch([], neighborhood=8)
