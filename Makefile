@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench golden test-overlay-versions clean
+.PHONY: demo test test-pythons bench golden test-overlay-versions clean
 
 RUNTIME := $(VENV)/.installed-runtime
 
@@ -34,9 +34,28 @@ test: $(STAMP)
 	$(BIN)/ruff check anisonav tests bench
 	$(BIN)/python -m pytest -q
 
+# `make test` in a fresh venv for each Python that anisonav supports (requires-python), where the
+# interpreter exists (pyenv's shims or the system's); the others are reported as skipped.
+PYTHONS ?= python3.10 python3.11 python3.12 python3.13
+test-pythons:
+	@failed=""; ran=""; \
+	for name in $(PYTHONS); do \
+	  py=$$name; \
+	  if ! $$py -c 'import sys' >/dev/null 2>&1; then \
+	    py=$$(ls -d $${PYENV_ROOT:-$$HOME/.pyenv}/versions/$${name#python}.*/bin/$$name 2>/dev/null | tail -n 1); \
+	  fi; \
+	  if [ -z "$$py" ] || ! $$py -c 'import sys' >/dev/null 2>&1; then \
+	    echo "== $$name: not installed, skipped"; continue; fi; \
+	  echo "== $$name ($$py): fresh .venv-$$name, make test"; rm -rf .venv-$$name; \
+	  if $(MAKE) --no-print-directory test PYTHON=$$py VENV=.venv-$$name; then \
+	    ran="$$ran $$name"; else failed="$$failed $$name"; fi; \
+	done; \
+	echo "== passed:$${ran:- none}; failed:$${failed:- none}"; test -z "$$failed"
+
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
+	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/startup.py
 	$(BIN)/python bench/overlay_bench.py
 
@@ -83,4 +102,4 @@ test-overlay-versions: .venv-oldest/.installed .venv-newest/.installed
 	done
 
 clean:
-	rm -rf $(VENV) .venv-oldest .venv-newest out
+	rm -rf $(VENV) .venv-python3.* .venv-oldest .venv-newest out

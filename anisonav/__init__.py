@@ -11,7 +11,11 @@ from __future__ import annotations
 
 import importlib
 
-from .errors import (
+from ._mplconfig import ensure_mpl_config  # noqa: E402
+
+ensure_mpl_config()  # before anything imports matplotlib
+
+from .errors import (  # noqa: E402
     AnisonavError,
     InputError,
     LegendError,

@@ -14,7 +14,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 from affine import Affine
-from legends import DESIGN_LEGEND
+from legends import EXAMPLE_LEGEND
 
 from anisonav.model.legend import parse_legend
 from anisonav.render import (
@@ -34,8 +34,8 @@ from anisonav.render import (
 from anisonav.render.overlay import build_scene, map_geometry
 from anisonav.render.scene import paint
 
-# The DESIGN.md §2 legend plus a meadow.
-LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\
+# The example legend plus a meadow.
+LEGEND = parse_legend(EXAMPLE_LEGEND.replace("nodata: impassable\n", """\
   - value: 4
     name: meadow
     anisotropy: isotropic

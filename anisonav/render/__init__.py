@@ -11,7 +11,7 @@
 """
 from __future__ import annotations
 
-from .costplot import render_cost_plot
+from .costplot import PLOT_FORMATS, plot_format, render_cost_plot
 from .geotiff import overlay_geotiff, overlay_rgba
 from .numbers import format_number
 from .overlay import _legend_corner, overlay_image, render_overlay  # noqa: F401
@@ -30,7 +30,7 @@ __all__ = [
     "UNIT_PALETTE", "PATH_COLOURS", "IMPASSABLE_COLOUR", "NODATA_COLOURS", "UNKNOWN_COLOUR",
     "PSEUDO_COLOURS", "LOOP_COLOUR", "SWITCHBACK_COLOUR", "unit_colours", "render_overlay",
     "overlay_image", "overlay_geotiff", "overlay_rgba", "render_cost_plot", "encode_png",
-    "format_number", "write_png",
+    "format_number", "write_png", "plot_format", "PLOT_FORMATS",
 ]
 
 

@@ -10,7 +10,37 @@ import numpy as np
 
 from .scene import PATH_COLOURS
 
-__all__ = ["render_cost_plot"]
+__all__ = ["render_cost_plot", "plot_format", "PLOT_FORMATS"]
+
+#: Formats of ``--plot``, by file suffix, and the metadata that would make two runs differ.
+PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+_PLOT_METADATA = {"png": {"Software": None},
+                  "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+                  "svg": {"Creator": None, "Date": None}}
+
+
+def plot_format(path) -> str:
+    """The figure format of ``--plot PATH``, from its suffix (``.png``, ``.pdf``, ``.svg``).
+
+    Raises
+    ------
+    InputError
+        Another suffix (the bytes would not be what the name says).
+
+    Examples
+    --------
+    >>> plot_format("cost.PDF")
+    'pdf'
+    """
+    import os
+
+    from ..errors import InputError
+
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix not in PLOT_FORMATS:
+        raise InputError(f"--plot {path}: unknown figure format {suffix or '(no suffix)'!r}; "
+                         f"name it {', '.join('*' + s for s in PLOT_FORMATS)}")
+    return PLOT_FORMATS[suffix]
 
 
 def _figure(width_px: int, height_px: int, layout=None):
@@ -27,9 +57,22 @@ def _cells_of(item) -> np.ndarray:
     return np.asarray(cells, dtype=float).reshape(-1, 2)
 
 
+def _polyline_of(item) -> np.ndarray:
+    """A path's vertices in pixel coordinates ``(col, row)`` (cell centres at +0.5): the
+    refined polyline's ``pixels`` when the path has them, else its cells' centres."""
+    pixels = getattr(item, "pixels", None)
+    if pixels is not None:
+        return np.asarray(pixels, dtype=float).reshape(-1, 2)
+    cells = _cells_of(item)
+    return np.stack([cells[:, 1] + 0.5, cells[:, 0] + 0.5], axis=-1)
+
+
 def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=None,
-                     units_label: str = "cost", max_size: int = 800) -> bytes:
-    """A matplotlib figure of the cost-to-go field, its contours and the path(s), as PNG bytes.
+                     units_label: str = "cost", max_size: int = 800, fmt: str = "png") -> bytes:
+    """A matplotlib figure of the cost-to-go field, its contours and the path(s), as bytes.
+
+    ``fmt``: ``png`` (default), ``pdf`` or ``svg`` (:func:`plot_format`); the files carry no
+    date or software name, so two runs give the same bytes.
 
     Parameters
     ----------
@@ -88,9 +131,9 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
             cs = ax.contour(X, Y, filled, levels=levels, colors="white", linewidths=0.6)
             ax.clabel(cs, fontsize=6, fmt="%.4g")
         for i, path in enumerate(paths):
-            cells = _cells_of(path)
-            if len(cells):
-                x, y = to_xy(cells[:, 0], cells[:, 1])
+            line = _polyline_of(path)
+            if len(line):
+                x, y = to_xy(line[:, 1] - 0.5, line[:, 0] - 0.5)
                 ax.plot(x, y, color=PATH_COLOURS[i % len(PATH_COLOURS)], lw=2)
         for r, c in starts:
             x, y = to_xy(r, c)
@@ -103,5 +146,5 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
         ax.set_ylabel("y" if rectilinear else "row")
         ax.set_title(title or "cost to go from the start")
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", metadata={"Software": None}, dpi=100)
+        fig.savefig(buf, format=fmt, metadata=_PLOT_METADATA[fmt], dpi=100)
     return buf.getvalue()

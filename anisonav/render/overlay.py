@@ -42,8 +42,13 @@ def _affine(transform, rows):
 
 
 def _cell_points(item, inverse):
-    """``(col, row)`` points of a path or loop: its map polyline ``xy`` through the inverse
-    transform when known, else the centres of its ``cells`` (``(row, col)``)."""
+    """``(col, row)`` points of a path or loop, and whether they are its polyline: its
+    ``pixels`` (the refined polyline in cell coordinates) when it has them, else its map
+    polyline ``xy`` through the inverse transform when known, else the centres of its
+    ``cells`` (``(row, col)``)."""
+    pixels = getattr(item, "pixels", None)
+    if pixels is not None and np.size(pixels):
+        return np.asarray(pixels, dtype=float).reshape(-1, 2), True
     xy = getattr(item, "xy", None)
     if inverse is not None and xy is not None and np.size(xy):
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
