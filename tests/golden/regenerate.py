@@ -202,7 +202,10 @@ def render_from_golden(case: Case) -> bytes:
             xy = np.stack(lonlat_to_map(raster.crs, lonlat[:, 0], lonlat[:, 1]), axis=1)
         else:
             xy = lonlat
-        paths.append(SimpleNamespace(xy=xy, cells=np.zeros((0, 2)),
+        switchbacks = tuple(
+            SimpleNamespace(first_vertex=sb["vertices"][0], last_vertex=sb["vertices"][1])
+            for sb in feature["properties"].get("switchbacks", ()))
+        paths.append(SimpleNamespace(xy=xy, cells=np.zeros((0, 2)), switchbacks=switchbacks,
                                      cost=feature["properties"]["cost"]))
     return app.overlay_png(app.Outcome(**outcome, result=SimpleNamespace(paths=paths)))
 
