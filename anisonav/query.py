@@ -260,13 +260,22 @@ class OutputOptions(_Validated):
         help="Indent the GeoJSON by N spaces (default: compact, one line).")
     png_size: int = option(
         1600, "int", low=64, high=20000, flags=("--png-size",), metavar="PIXELS",
-        help="Longest side of the overlay; larger rasters are shrunk.")
+        help="Longest side of the overlay's map: larger rasters are shrunk, smaller ones "
+             "enlarged (nearest cell).")
+    arrows: bool = option(
+        False, "bool", flags=("--arrows",),
+        help="Overlays: draw each unit's cheapest direction of travel as arrows.")
+    hillshade: bool | None = option(
+        None, "bool", flags=("--hillshade/--no-hillshade",),
+        help="Overlays: shade the DEM's relief under the unit colours (default: on when the "
+             "legend uses a DEM).")
     timings: bool = option(
         False, "bool", flags=("--timings",), column=False,
         help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
              "and report it on stderr; GeoJSON then differs between runs.")
     geojson: str | None = None
     png: str | None = None
+    overlay_tif: str | None = None
     cost_raster: str | None = None
     direction_raster: str | None = None
     plot: str | None = None
@@ -280,7 +289,7 @@ class OutputOptions(_Validated):
     def paths(self) -> list:
         """The output files named, in the order they are written."""
         return [p for p in (self.cost_raster, self.direction_raster, self.plot, self.png,
-                            self.geojson) if p]
+                            self.overlay_tif, self.geojson) if p]
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,8 @@ and stores under ``tests/golden/<map>/``:
   cells as ``[col, row]``) as the Python API reports it;
 
 then ``tests/golden/manifest.json`` (every case, its command, exit code and the sha256 of its
-files, plus the versions of the libraries that draw and encode the pictures) and the gallery
-composites under ``docs/gallery/``, built from the golden PNGs with numpy only.
+files, plus the versions of the libraries that compute and encode) and the gallery composites
+under ``docs/gallery/``, built from the golden PNGs with numpy only.
 
 Usage::
 
@@ -162,6 +162,54 @@ def run_case(case: Case) -> Outcome:
     return out
 
 
+def render_from_golden(case: Case) -> bytes:
+    """The case's overlay drawn from its *golden* path (or loop), not from a new search.
+
+    As ``anisonav plan`` draws it (``app.overlay_png`` of an ``Outcome``, the same field,
+    name and size), but with the path read back from the golden GeoJSON (lon/lat projected to
+    the raster's CRS) or the loop from the golden ``.loop.json``: a check of the renderer alone,
+    which must give the golden pixels whatever the versions of numpy, numba, matplotlib or
+    Pillow, even where they move a tie-broken path.
+    """
+    from types import SimpleNamespace
+
+    import anisonav
+    from anisonav import app
+    from anisonav.io.coords import lonlat_to_map
+    from anisonav.io.raster import read_labels
+    from anisonav.query import Query
+    from anisonav.search.results import NegativeLoop
+    from anisonav.terrain.load import field_of_raster
+
+    raster = read_labels(str(ROOT / case.raster))
+    legend = anisonav.load_legend(str(ROOT / case.legend))
+    field = field_of_raster(raster, legend)
+    start = SimpleNamespace(cell=(case.start[1], case.start[0]))
+    goal = SimpleNamespace(cell=(case.goal[1], case.goal[0]))
+    outcome = dict(query=Query(str(ROOT / case.raster), str(ROOT / case.legend)), legend=legend,
+                   raster=raster, field=field, start=start, goals=[goal])
+    if case.golden(".loop.json").is_file():
+        loop = json.loads(case.golden(".loop.json").read_text(encoding="utf-8"))["loop"]
+        cells = np.array([(r, c) for c, r in loop["cells"]], dtype=np.int64)
+        xy = field.cell_xy(cells[:, 0], cells[:, 1])
+        return app.overlay_png(app.Outcome(**outcome, loop=NegativeLoop(
+            cells=cells, xy=xy, units=list(loop["units"]), cost=float(loop["cost"]))))
+    doc = json.loads(case.golden(".geojson").read_text(encoding="utf-8"))
+    paths = []
+    for feature in doc["features"]:
+        lonlat = np.asarray(feature["geometry"]["coordinates"], dtype=float)
+        if raster.crs is not None:
+            xy = np.stack(lonlat_to_map(raster.crs, lonlat[:, 0], lonlat[:, 1]), axis=1)
+        else:
+            xy = lonlat
+        switchbacks = tuple(
+            SimpleNamespace(first_vertex=sb["vertices"][0], last_vertex=sb["vertices"][1])
+            for sb in feature["properties"].get("switchbacks", ()))
+        paths.append(SimpleNamespace(xy=xy, cells=np.zeros((0, 2)), switchbacks=switchbacks,
+                                     cost=feature["properties"]["cost"]))
+    return app.overlay_png(app.Outcome(**outcome, result=SimpleNamespace(paths=paths)))
+
+
 def loop_of(case: Case) -> dict:
     """The negative loop the API reports for the case (the CLI's search, at full precision)."""
     import anisonav
@@ -220,7 +268,7 @@ def compare_png(old: bytes, new: bytes) -> list:
                             f"{cols.min()}–{cols.max()}, y {rows.min()}–{rows.max()}")
     if old != new:
         what = "bytes differ" if problems else \
-            "bytes differ although the pixels are identical (the PNG encoding changed: Pillow/zlib)"
+            "bytes differ although the pixels are identical (the PNG encoding changed: zlib)"
         problems.append(f"{what}: {len(old)} → {len(new)} bytes")
     return problems
 
@@ -318,8 +366,19 @@ def zoom(image: np.ndarray, box, factor: int) -> np.ndarray:
     return np.repeat(np.repeat(crop, factor, axis=0), factor, axis=1)
 
 
+def map_part(image, shape):
+    """The map of an overlay (below its title strip) and its pixels per cell (north-up samples,
+    enlarged by a whole factor)."""
+    from anisonav.render.overlay import title_strip_height
+
+    top = title_strip_height()
+    scale = (image.shape[0] - top) // shape[0]
+    return image[top:top + scale * shape[0], :scale * shape[1]], scale
+
+
 def _cell_box(image, shape, cols, rows, margin):
-    """Pixel box of the cells cols × rows (inclusive ranges) of a raster of ``shape``, + margin."""
+    """Pixel box of the cells cols × rows (inclusive ranges) of a raster of ``shape``, + margin,
+    in the map part of the overlay."""
     scale = image.shape[0] // shape[0]
     return ((min(cols) - margin) * scale, (min(rows) - margin) * scale,
             (max(cols) + 1 + margin) * scale, (max(rows) + 1 + margin) * scale), scale
@@ -356,46 +415,49 @@ def gallery(golden=GOLDEN) -> dict:
     cells = [geo("hillside", q)[k] for q in ("e", "f") for k in ("start_cell", "goal_cell")]
     panels = []
     for map_name, query in (("hillside", "e"), ("hillside", "f"), ("hillside-gain", "f")):
-        image = png(map_name, query)
+        image, _ = map_part(png(map_name, query), _raster_shape(map_name))
         box, _ = _cell_box(image, _raster_shape(map_name), [c for c, _ in cells],
                            [r for _, r in cells], margin=4)
         panels.append(zoom(image, box, 2))
     images["hillside-ef.png"] = side_by_side(panels)
     # Fig. 5 as built: the loop overlay, and a zoom on the loop to the same height.
-    image = png("zigzag", "a")
+    full = png("zigzag", "a")
     loop = json.loads((golden / "zigzag" / "a.loop.json").read_text(encoding="utf-8"))["loop"]
     cols = [c for c, _ in loop["cells"]]
     rows = [r for _, r in loop["cells"]]
     shape = _raster_shape("zigzag")
-    factor = image.shape[0] // shape[0]  # overlay pixels per cell; the zoom enlarges as much
-    side = image.shape[0] // factor        # so that it shows rows/factor cells at full height
-    cx = (min(cols) + max(cols) + 1) * factor // 2
-    cy = (min(rows) + max(rows) + 1) * factor // 2
+    image, scale = map_part(full, shape)  # the map, ``scale`` pixels per cell
+    factor = 8                            # the zoom enlarges 8×, to the map's height:
+    side = image.shape[0] // factor       # it shows rows/8 cells
+    cx = (min(cols) + max(cols) + 1) * scale // 2
+    cy = (min(rows) + max(rows) + 1) * scale // 2
     x0 = min(max(0, cx - side // 2), image.shape[1] - side)
     y0 = min(max(0, cy - side // 2), image.shape[0] - side)
     images["zigzag-loop.png"] = side_by_side(
-        [image, zoom(image, (x0, y0, x0 + side, y0 + side), factor)])
+        [full, zoom(image, (x0, y0, x0 + side, y0 + side), factor)])
     return images
 
 
 def encode_png(rgb: np.ndarray) -> bytes:
-    """PNG bytes of an RGB array, deterministic (Pillow via imageio: no time or text chunks)."""
-    import imageio.v3 as iio
+    """PNG bytes of an RGB array, with anisonav's own writer (fixed settings, no chunks but
+    IHDR, IDAT, IEND): the same bytes for the same zlib."""
+    from anisonav.render.png import encode_png as encode
 
-    return iio.imwrite("<bytes>", np.ascontiguousarray(rgb, dtype=np.uint8), extension=".png",
-                       plugin="pillow", compress_level=9)
+    return encode(np.ascontiguousarray(rgb, dtype=np.uint8))
 
 
 # -- the manifest --------------------------------------------------------------------------------
 
 def environment() -> dict:
-    """Versions of what draws, encodes and projects (golden bytes may change with them)."""
+    """Versions of what computes, encodes and projects.
+
+    The overlay's pixels depend on anisonav alone (it draws them itself, with its own font),
+    its bytes on zlib too; the GeoJSON's last digits may follow numpy, rasterio and PROJ.
+    """
     import zlib
 
-    import matplotlib
-    import PIL
+    import numba
     import rasterio
-    from matplotlib import ft2font
 
     import anisonav
 
@@ -403,9 +465,7 @@ def environment() -> dict:
         "python": ".".join(map(str, sys.version_info[:3])),
         "anisonav": anisonav.__version__,
         "numpy": np.__version__,
-        "matplotlib": matplotlib.__version__,
-        "freetype": getattr(ft2font, "__freetype_version__", "?"),
-        "pillow": PIL.__version__,
+        "numba": numba.__version__,
         "zlib": zlib.ZLIB_RUNTIME_VERSION,
         "rasterio": rasterio.__version__,
         "gdal": getattr(rasterio, "__gdal_version__", "?"),
