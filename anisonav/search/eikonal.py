@@ -1,0 +1,623 @@
+"""A semi-Lagrangian eikonal solver: cost-to-go fields that converge to the continuum.
+
+The graph's cost-to-go (:mod:`.dijkstra`, :mod:`.buckets`) only moves along the stencil's
+offsets, so its error is the stencil's angular error and does not shrink with the cell size.
+This solver lets a path leave a cell towards *any* point of the stencil polygon (the polygon
+through the offsets sorted by angle): the value at a cell ``y`` is
+
+    u(y) = min over edges (b, a), t ∈ [0, 1] of  (1 − t)·u(y + b) + t·u(y + a) + C(y + p_t → y),
+    p_t = b + t·(a − b),
+
+the linearly interpolated value at the edge point plus the cost of the straight move from it
+(Tsitsiklis 1995; Falcone & Ferretti 2013).  ``C`` is the cost per metre ``F`` of the cells the
+move crosses, weighted like the graph's ``segment`` rule (the fractions of the edge's two
+offsets' segments, interpolated in ``t``), so interfaces sit on cell boundaries as in the graph.
+Costs are reduced by the same linear potential ``ℓ`` as the graph's Dijkstra
+(``C − ⟨ℓ, d⟩ ≥ 0``), which keeps gains (negative costs) in a monotone scheme.
+
+The fixed point is found in Dijkstra order on a binary heap.  A cell is final when popped if
+the stencil is *causal* for the metric: for every edge and every direction ``p`` in its cone,
+``⟨∇C(p), a⟩ ≥ 0`` and ``⟨∇C(p), b⟩ ≥ 0`` (for a Riemannian ``F = |·|_M``: ``aᵀMb ≥ 0``; the
+16-neighbour polygon is causal up to eigenvalue ratio 17.9, the 32-neighbour one up to 38).
+Where it is not, popped cells are reopened when a later update lowers them (a label-correcting
+pass, Bornemann & Rasch 2006), which reaches the same fixed point.
+
+Around the start, cells within ``source_radius`` cells get the exact cost of the straight
+segment (its line integral over the cells crossed): the scheme's largest errors are at the point
+source's singularity (Zhao 2005; Fomel, Luo & Zhao 2009 factor it out for the same reason).
+
+Search state per cell: ``dist`` 8 bytes, heap position 4, the upwind edge 1 and its parameter
+``t`` 4 (float32) — 17 bytes, against 13 (heap) and 18 (bucket queue) for the graph.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import atan2
+
+import numpy as np
+from numba import njit
+
+from ..model.stencils import segment_cells, stencil
+from ..model.tensors import strong_coefficients
+from .dijkstra import _sift_down, _sift_up
+
+#: Stencils the solver accepts (primitive offsets of radius 2 and 3) and its default.
+EIKONAL_STENCILS = (16, 32)
+DEFAULT_STENCIL = 16
+#: Cells within this radius of the start take the exact straight-segment cost.
+DEFAULT_SOURCE_RADIUS = 4.0
+
+#: ``edge`` codes besides an edge index: no upwind point (the start, unreachable cells) and
+#: "straight from the start" (the source patch).
+NO_EDGE, FROM_START = -1, -2
+
+_UNSEEN, _CLOSED = -1, -2
+
+
+@dataclass(frozen=True, eq=False)
+class EikonalTables:
+    """The stencil polygon and cost coefficients the kernel needs.
+
+    Attributes
+    ----------
+    offsets : (K, 2) int64
+        ``(dcol, drow)`` sorted by angle; edge ``e`` joins ``offsets[e]`` (t = 0) and
+        ``offsets[(e + 1) % K]`` (t = 1).
+    seg_ptr, seg_dcol, seg_drow, seg_frac :
+        Cells crossed by each offset's segment and their length fractions (CSR, as in
+        :mod:`.arcs`).
+    tri_ptr, tri_dcol, tri_drow :
+        Cells whose interior meets each edge's triangle ``(0, b, a)``: all must be passable
+        for a move through the triangle (no corner cutting).
+    unit_coefficients : (U, 6) float64
+        ``[w11, w12, w22, c, b1, b2]`` of each unit (see
+        :func:`anisonav.search.arcs.cell_cost_per_length`); per-cell fields use their own.
+    """
+
+    offsets: np.ndarray
+    seg_ptr: np.ndarray
+    seg_dcol: np.ndarray
+    seg_drow: np.ndarray
+    seg_frac: np.ndarray
+    tri_ptr: np.ndarray
+    tri_dcol: np.ndarray
+    tri_drow: np.ndarray
+    unit_coefficients: np.ndarray
+
+
+def polygon_offsets(size: int) -> np.ndarray:
+    """The stencil's offsets sorted by angle (counter-clockwise in pixel space)."""
+    offsets = stencil(size)
+    order = sorted(range(len(offsets)), key=lambda k: atan2(offsets[k, 1], offsets[k, 0]))
+    return offsets[order]
+
+
+def _triangle_cells(b, a, samples: int = 120):
+    """Cells whose open square meets the open triangle (0, b, a), by dense interior sampling."""
+    s = (np.arange(samples) + 0.5) / samples
+    u, v = np.meshgrid(s, s)
+    inside = u + v < 1.0
+    u, v = u[inside], v[inside]
+    x = u * b[0] + v * a[0]
+    y = u * b[1] + v * a[1]
+    cells = set(zip(np.floor(x + 0.5).astype(int).tolist(), np.floor(y + 0.5).astype(int).tolist()))
+    return sorted(cells)
+
+
+def unit_coefficients(field) -> np.ndarray:
+    """The six cost coefficients of each unit of a per-unit field (zeros if impassable)."""
+    out = np.zeros((len(field.names), 6))
+    for u, code in enumerate(field.anisotropy):
+        a = field.matrices[u]
+        if code == 2:
+            out[u, 3:] = strong_coefficients(a)
+        elif code != 255:
+            out[u, :3] = a[0, 0], a[0, 1], a[1, 1]
+    return out
+
+
+def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
+    """Tabulate the stencil polygon of ``size`` neighbours and the field's unit coefficients."""
+    if size not in EIKONAL_STENCILS:
+        raise ValueError(f"the eikonal solver's stencil must be one of {EIKONAL_STENCILS}, not {size}")
+    offsets = polygon_offsets(size)
+    ptr, dcol, drow, frac = [0], [], [], []
+    for dc, dr in offsets:
+        for cdc, cdr, f in segment_cells(int(dc), int(dr)):
+            dcol.append(cdc)
+            drow.append(cdr)
+            frac.append(f)
+        ptr.append(len(frac))
+    tptr, tdcol, tdrow = [0], [], []
+    for e in range(len(offsets)):
+        for cdc, cdr in _triangle_cells(offsets[e], offsets[(e + 1) % len(offsets)]):
+            tdcol.append(cdc)
+            tdrow.append(cdr)
+        tptr.append(len(tdcol))
+    i64 = np.int64
+    return EikonalTables(
+        offsets=offsets, seg_ptr=np.array(ptr, i64), seg_dcol=np.array(dcol, i64),
+        seg_drow=np.array(drow, i64), seg_frac=np.array(frac, float),
+        tri_ptr=np.array(tptr, i64), tri_dcol=np.array(tdcol, i64), tri_drow=np.array(tdrow, i64),
+        unit_coefficients=unit_coefficients(field),
+    )
+
+
+# ----------------------------------------------------------------------------- cost model
+@njit(cache=True, nogil=True, inline="always")
+def cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy):
+    """Cost ``F(d)`` of the ground displacement ``d`` and its gradient, for coefficients
+    ``[w11, w12, w22, c, b1, b2]``.
+
+    ``F(d) = sqrt(dᵀWd) + s(c|d|² + |d|⟨b, d⟩)`` (1-homogeneous; the per-metre form of
+    :func:`anisonav.search.arcs.cell_cost_per_length` times the length).  Scalars only: array
+    views in the innermost loop cost numba reference-count updates.
+    """
+    f = 0.0
+    gx = 0.0
+    gy = 0.0
+    wx = w11 * dx + w12 * dy
+    wy = w12 * dx + w22 * dy
+    q = dx * wx + dy * wy
+    if q > 0.0:
+        r = np.sqrt(q)
+        f += r
+        gx += wx / r
+        gy += wy / r
+    if c != 0.0 or b1 != 0.0 or b2 != 0.0:
+        n = np.sqrt(dx * dx + dy * dy)
+        bd = b1 * dx + b2 * dy
+        s = c * n * n + n * bd
+        if s != 0.0:
+            r = np.sqrt(abs(s))
+            f += r if s > 0.0 else -r
+            gx += (2.0 * c * dx + bd * dx / n + n * b1) / (2.0 * r)
+            gy += (2.0 * c * dy + bd * dy / n + n * b2) / (2.0 * r)
+    return f, gx, gy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cell_cost(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
+    """``cost_and_gradient`` with the coefficients of cell (r, c)."""
+    if per_cell:
+        return cost_and_gradient(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
+                                 cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy)
+    u = unit_index[r, c]
+    return cost_and_gradient(unit_co[u, 0], unit_co[u, 1], unit_co[u, 2], unit_co[u, 3],
+                             unit_co[u, 4], unit_co[u, 5], dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, ka, kb, row, col):
+    """The unit of every cell the segments of offsets ka and kb cross, or −1 if they differ."""
+    if per_cell:
+        return -1
+    first = unit_index[row, col]
+    for s in range(seg_ptr[ka], seg_ptr[ka + 1]):
+        if unit_index[row + seg_drow[s], col + seg_dcol[s]] != first:
+            return -1
+    for s in range(seg_ptr[kb], seg_ptr[kb + 1]):
+        if unit_index[row + seg_drow[s], col + seg_dcol[s]] != first:
+            return -1
+    return first
+
+
+@njit(cache=True, nogil=True, inline="always")
+def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t):
+    """Reduced cost of the move from ``y + p_t`` to ``y = (row, col)`` and its ``t``-derivative.
+
+    ``p_t = b + t(a − b)`` for ``b = offsets[e]``, ``a = offsets[ea]``.  The cost per metre is
+    the fraction-weighted mix of the cells the two offsets' segments cross (weights
+    interpolated in ``t``), or ``unit``'s when all those cells are of that unit (≥ 0); the
+    reduction is ``−⟨ℓ, d⟩`` (ground potential ``(lx, ly)``).
+    """
+    bx, by = offsets[e, 0], offsets[e, 1]
+    ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
+    px, py = bx + t * ex, by + t * ey
+    # travel vector d = −J p and its derivative g = −J e
+    dx = -(j00 * px + j01 * py)
+    dy = -(j10 * px + j11 * py)
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    if unit >= 0:
+        total, fx, fy = cost_and_gradient(unit_co[unit, 0], unit_co[unit, 1], unit_co[unit, 2],
+                                          unit_co[unit, 3], unit_co[unit, 4], unit_co[unit, 5],
+                                          dx, dy)
+        slope = fx * gx + fy * gy
+    else:
+        total = 0.0
+        slope = 0.0
+        for s in range(seg_ptr[ea], seg_ptr[ea + 1]):
+            f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
+            total += t * seg_frac[s] * f
+            slope += seg_frac[s] * (f + t * (fx * gx + fy * gy))
+        for s in range(seg_ptr[e], seg_ptr[e + 1]):
+            f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
+            total += (1.0 - t) * seg_frac[s] * f
+            slope += seg_frac[s] * (-f + (1.0 - t) * (fx * gx + fy * gy))
+    return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua):
+    """Closed-form minimum over t of a triangle inside one weak unit: (value, t) or (inf, −1).
+
+    ``f(t) = u_b + tδ + sqrt(At² + 2Bt + C) − ⟨ℓ, d_t⟩`` is convex; its stationary point
+    solves a quadratic.  Endpoint minima are the vertex updates, handled elsewhere.
+    """
+    w11, w12, w22 = unit_co[unit, 0], unit_co[unit, 1], unit_co[unit, 2]
+    # M = Jᵀ W J in pixel space
+    m00 = j00 * (w11 * j00 + w12 * j10) + j10 * (w12 * j00 + w22 * j10)
+    m01 = j00 * (w11 * j01 + w12 * j11) + j10 * (w12 * j01 + w22 * j11)
+    m11 = j01 * (w11 * j01 + w12 * j11) + j11 * (w12 * j01 + w22 * j11)
+    bx, by = float(offsets[e, 0]), float(offsets[e, 1])
+    ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
+    a2 = ex * (m00 * ex + m01 * ey) + ey * (m01 * ex + m11 * ey)
+    b1 = bx * (m00 * ex + m01 * ey) + by * (m01 * ex + m11 * ey)
+    c0 = bx * (m00 * bx + m01 * by) + by * (m01 * bx + m11 * by)
+    # −⟨ℓ, d⟩ = ⟨Jᵀℓ, p⟩: ℓ in pixel space
+    qx = lx * j00 + ly * j10
+    qy = lx * j01 + ly * j11
+    s = -(ua - ub + qx * ex + qy * ey)
+    if a2 <= 0.0 or s * s >= a2:
+        return np.inf, -1.0
+    disc = a2 * c0 - b1 * b1
+    if disc < 0.0:
+        disc = 0.0
+    t = (-b1 + s * np.sqrt(disc / (a2 - s * s))) / a2
+    if not (0.0 < t < 1.0):
+        return np.inf, -1.0
+    q = a2 * t * t + 2.0 * b1 * t + c0
+    value = (ub + t * (ua - ub) + np.sqrt(q if q > 0.0 else 0.0)
+             + qx * (bx + t * ex) + qy * (by + t * ey))
+    return value, t
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
+    """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
+
+    ``(inf, −1)`` when the minimum is at an end (a vertex update).  Convex units give a
+    convex ``f`` in one unit; its stationary point is found in closed form for weak units,
+    else by regula falsi (Illinois variant) on ``f'``, bracketed by the end slopes.
+    """
+    unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, e, ea, row, col)
+    if unit >= 0 and unit_co[unit, 3] == 0.0 and unit_co[unit, 4] == 0.0 and unit_co[unit, 5] == 0.0:
+        return _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua)
+    du = ua - ub
+    c0, s0 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 0.0)
+    flo = du + s0
+    if flo >= 0.0:
+        return np.inf, -1.0
+    c1, s1 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 1.0)
+    fhi = du + s1
+    if fhi <= 0.0:
+        return np.inf, -1.0
+    lo, hi = 0.0, 1.0
+    side = 0
+    t = 0.5
+    c = c0
+    scale = 1e-13 * (abs(s0) + abs(s1) + abs(du))
+    for _ in range(60):
+        t = hi - fhi * (hi - lo) / (fhi - flo)
+        if not (lo < t < hi):
+            t = 0.5 * (lo + hi)
+        c, s = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                         seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t)
+        fp = du + s
+        if fp < 0.0:
+            lo, flo = t, fp
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi, fhi = t, fp
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if hi - lo < 1e-9 or abs(fp) <= scale:
+            break
+    return ub + t * du + c, t
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cells_passable(unit_index, passable, ptr, dcol, drow, k, row, col):
+    for s in range(ptr[k], ptr[k + 1]):
+        if not passable[unit_index[row + drow[s], col + dcol[s]]]:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def straight_cost(unit_index, passable, unit_co, cell_co, per_cell, jac, ell, r0, c0, r1, c1):
+    """Reduced cost of the straight segment between two cell centres (+inf through impassable).
+
+    The exact line integral of the per-cell cost: the segment is cut where it crosses cell
+    boundaries and each piece costs its cell's ``F`` of the whole displacement times its share.
+    """
+    pc, pr = float(c1 - c0), float(r1 - r0)
+    dx = jac[0, 0] * pc + jac[0, 1] * pr
+    dy = jac[1, 0] * pc + jac[1, 1] * pr
+    cuts = np.empty(2 * (abs(c1 - c0) + abs(r1 - r0)) + 4)
+    n = 0
+    cuts[n] = 0.0
+    n += 1
+    cuts[n] = 1.0
+    n += 1
+    for delta in (c1 - c0, r1 - r0):
+        if delta != 0:
+            for m in range(-abs(delta), abs(delta) + 1):
+                tc = (m + 0.5) / delta
+                if 0.0 < tc < 1.0:
+                    cuts[n] = tc
+                    n += 1
+    cuts = np.sort(cuts[:n])
+    total = 0.0
+    for i in range(n - 1):
+        share = cuts[i + 1] - cuts[i]
+        if share <= 0.0:
+            continue
+        mid = 0.5 * (cuts[i] + cuts[i + 1])
+        r = int(np.floor(r0 + mid * pr + 0.5))
+        c = int(np.floor(c0 + mid * pc + 0.5))
+        if not passable[unit_index[r, c]]:
+            return np.inf
+        f, _, _ = _cell_cost(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy)
+        total += share * f
+    return total - (ell[0] * dx + ell[1] * dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push(key, node, pos, size, v, f):
+    """Insert v (unseen or reopened) or decrease its key; returns the (key, node, size)."""
+    if pos[v] >= 0:
+        _sift_up(key, node, pos, pos[v], f, v)
+        return key, node, size
+    if size == key.shape[0]:
+        key2 = np.empty(2 * size, dtype=np.float64)
+        node2 = np.empty(2 * size, dtype=np.int32)
+        key2[:size] = key[:size]
+        node2[:size] = node[:size]
+        key, node = key2, node2
+    _sift_up(key, node, pos, size, f, v)
+    return key, node, size + 1
+
+
+@njit(cache=True, nogil=True)
+def interior_cells(unit_index, passable, radius):
+    """1 where every cell within ``radius`` (Chebyshev) has the cell's own passable unit.
+
+    Such cells take the kernel's fast path: moves through any stencil triangle stay in one
+    unit, so no passability or mixing check is needed and costs come from per-unit tables.
+    """
+    rows, cols = unit_index.shape
+    out = np.zeros((rows, cols), dtype=np.uint8)
+    for r in range(radius, rows - radius):
+        for c in range(radius, cols - radius):
+            u = unit_index[r, c]
+            if not passable[u]:
+                continue
+            ok = True
+            for dr in range(-radius, radius + 1):
+                for dc in range(-radius, radius + 1):
+                    if unit_index[r + dr, c + dc] != u:
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if ok:
+                out[r, c] = 1
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _weak_table(wt, klass, u, e, ub, ua):
+    """The closed form of :func:`_weak_uniform` from tabulated ``(A, B, C, ⟨ℓ̃, e⟩, ⟨ℓ̃, b⟩)``."""
+    a2, b1, c0, lin_e, lin_b = wt[klass, u, e, 0], wt[klass, u, e, 1], wt[klass, u, e, 2], \
+        wt[klass, u, e, 3], wt[klass, u, e, 4]
+    s = -(ua - ub + lin_e)
+    if s * s >= a2:
+        return np.inf, -1.0
+    disc = a2 * c0 - b1 * b1
+    if disc < 0.0:
+        disc = 0.0
+    t = (-b1 + s * np.sqrt(disc / (a2 - s * s))) / a2
+    if not (0.0 < t < 1.0):
+        return np.inf, -1.0
+    q = a2 * t * t + 2.0 * b1 * t + c0
+    return ub + t * (ua - ub) + np.sqrt(q if q > 0.0 else 0.0) + lin_b + t * lin_e, t
+
+
+def weak_tables(field, tables, potential):
+    """Per (row class, unit, offset) the reduced vertex cost, and per edge the weak closed form.
+
+    ``vertex[c, u, k]``: reduced cost of the whole move by offset k inside unit u;
+    ``weak[c, u, e] = (A, B, C, ⟨ℓ̃, a − b⟩, ⟨ℓ̃, b⟩)`` of :func:`_weak_uniform` (NaN for units
+    with a strong part, which use the iterative solve).
+    """
+    offsets = tables.offsets.astype(float)
+    co = tables.unit_coefficients
+    n_class, n_units, k_out = len(field.jacobians), len(field.names), len(offsets)
+    vertex = np.zeros((n_class, n_units, k_out))
+    weak = np.full((n_class, n_units, k_out, 5), np.nan)
+    ell = np.asarray(potential, float)
+    nxt = (np.arange(k_out) + 1) % k_out
+    for klass, jac in enumerate(field.jacobians):
+        ground = offsets @ jac.T                       # J p, (K, 2)
+        lin = ground @ ell                             # ⟨ℓ, J p⟩ = −⟨ℓ, d⟩
+        for u in range(n_units):
+            w11, w12, w22, c, b1, b2 = co[u]
+            d = -ground
+            q = w11 * d[:, 0] ** 2 + 2 * w12 * d[:, 0] * d[:, 1] + w22 * d[:, 1] ** 2
+            n = np.linalg.norm(d, axis=1)
+            f = np.sqrt(np.maximum(q, 0.0))
+            sk = c * n * n + n * (b1 * d[:, 0] + b2 * d[:, 1])
+            f = f + np.sign(sk) * np.sqrt(np.abs(sk))
+            vertex[klass, u] = f + lin
+            if c == 0 and b1 == 0 and b2 == 0:
+                m = jac.T @ np.array([[w11, w12], [w12, w22]]) @ jac
+                bvec, evec = offsets, offsets[nxt] - offsets
+                weak[klass, u, :, 0] = np.einsum("ki,ij,kj->k", evec, m, evec)
+                weak[klass, u, :, 1] = np.einsum("ki,ij,kj->k", bvec, m, evec)
+                weak[klass, u, :, 2] = np.einsum("ki,ij,kj->k", bvec, m, bvec)
+                weak[klass, u, :, 3] = lin[nxt] - lin
+                weak[klass, u, :, 4] = lin
+    return vertex, weak
+
+
+@njit(cache=True, nogil=True)
+def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell,
+                   offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow,
+                   interior, vertex, weak, reopen, start, radius, goals, dist, edge, tpar):
+    """Fill ``dist`` (reduced cost-to-go), ``edge`` and ``tpar`` (upwind point) from ``start``.
+
+    Returns ``(popped, reopened)``.  ``goals`` non-empty and ``reopen`` false: stops once every
+    goal is final.
+    """
+    rows, cols = unit_index.shape
+    n = rows * cols
+    k_out = offsets.shape[0]
+    lx, ly = ell[0], ell[1]
+    pos = np.full(n, _UNSEEN, dtype=np.int32)
+    key = np.empty(1024, dtype=np.float64)
+    node = np.empty(1024, dtype=np.int32)
+    size = 0
+    r0, c0 = start // cols, start % cols
+    jac0 = jacs[row_class[r0]]
+    rad = int(np.floor(radius))
+    for r in range(max(0, r0 - rad), min(rows, r0 + rad + 1)):
+        for c in range(max(0, c0 - rad), min(cols, c0 + rad + 1)):
+            if (r - r0) ** 2 + (c - c0) ** 2 > radius * radius or not passable[unit_index[r, c]]:
+                continue
+            v = r * cols + c
+            value = 0.0 if v == start else straight_cost(
+                unit_index, passable, unit_co, cell_co, per_cell, jac0, ell, r0, c0, r, c)
+            if value < np.inf:
+                dist[v] = value
+                edge[v] = NO_EDGE if v == start else FROM_START
+                key, node, size = _push(key, node, pos, size, v, value)
+    remaining = goals.shape[0] if not reopen else 0
+    popped = 0
+    reopened = 0
+    while size > 0:
+        x = np.int64(node[0])
+        size -= 1
+        if size > 0:
+            _sift_down(key, node, pos, 0, size, key[size], node[size])
+        pos[x] = _CLOSED
+        popped += 1
+        if remaining > 0:
+            for g in range(goals.shape[0]):
+                if goals[g] == x:
+                    remaining -= 1
+            if remaining == 0:
+                break
+        ux = dist[x]
+        rx, cx = x // cols, x % cols
+        for k in range(k_out):
+            ry = rx - offsets[k, 1]
+            cy = cx - offsets[k, 0]
+            if ry < 0 or ry >= rows or cy < 0 or cy >= cols:
+                continue
+            y = ry * cols + cy
+            if (pos[y] == _CLOSED and not reopen) or not passable[unit_index[ry, cy]]:
+                continue
+            klass = row_class[ry]
+            j00, j01 = jacs[klass, 0, 0], jacs[klass, 0, 1]
+            j10, j11 = jacs[klass, 1, 0], jacs[klass, 1, 1]
+            best = dist[y]
+            best_e = -1
+            best_t = 0.0
+            fast = interior[ry, cy] != 0
+            uy = unit_index[ry, cy]
+            if fast:
+                w = ux + vertex[klass, uy, k]
+                if w < best:
+                    best, best_e, best_t = w, k, 0.0
+            elif _cells_passable(unit_index, passable, seg_ptr, seg_dcol, seg_drow, k, ry, cy):
+                unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, k, k,
+                                     ry, cy)
+                c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
+                                 seg_dcol, seg_drow, seg_frac, j00, j01, j10, j11, lx, ly,
+                                 ry, cy, k, (k + 1) % k_out, unit, 0.0)
+                if ux + c < best:
+                    best, best_e, best_t = ux + c, k, 0.0
+            for side in range(2):
+                # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − 1)
+                e = k if side == 0 else (k - 1) % k_out
+                other = (k + 1) % k_out if side == 0 else e
+                rz = ry + offsets[other, 1]
+                cz = cy + offsets[other, 0]
+                if rz < 0 or rz >= rows or cz < 0 or cz >= cols:
+                    continue
+                z = rz * cols + cz
+                if pos[z] != _CLOSED or min(ux, dist[z]) >= best:
+                    continue
+                ub, ua = (ux, dist[z]) if side == 0 else (dist[z], ux)
+                if fast and not np.isnan(weak[klass, uy, e, 0]):
+                    value, t = _weak_table(weak, klass, uy, e, ub, ua)
+                else:
+                    if not fast and not (
+                            _cells_passable(unit_index, passable, tri_ptr, tri_dcol, tri_drow, e,
+                                            ry, cy)
+                            and _cells_passable(unit_index, passable, seg_ptr, seg_dcol,
+                                                seg_drow, other, ry, cy)):
+                        continue
+                    value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
+                                         seg_ptr, seg_dcol, seg_drow, seg_frac, j00, j01, j10,
+                                         j11, lx, ly, ry, cy, e, (e + 1) % k_out, ub, ua)
+                if value < best:
+                    best, best_e, best_t = value, e, t
+            if best_e < 0:
+                continue
+            if reopen and dist[y] < np.inf and not best < dist[y] - 1e-12 * (abs(dist[y]) + 1.0):
+                continue
+            dist[y] = best
+            edge[y] = best_e
+            tpar[y] = best_t
+            if pos[y] == _CLOSED:
+                reopened += 1
+                pos[y] = _UNSEEN
+            key, node, size = _push(key, node, pos, size, y, best)
+    return popped, reopened
+
+
+#: Stand-in for "no per-cell coefficients".
+_NO_CELLS = np.zeros((1, 1, 6))
+
+
+def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=False,
+          radius=DEFAULT_SOURCE_RADIUS, goals=(), interior=None, vertex=None, weak=None):
+    """Run the kernel from ``start`` (row, col): ``(dist, edge, t, popped, reopened)``.
+
+    ``dist`` is the cost-to-go reduced by ``potential`` (``D − ⟨ℓ, X − X_start⟩``), +inf where
+    unreachable; ``edge`` and ``t`` give each cell's upwind point (see :data:`NO_EDGE`,
+    :data:`FROM_START`).
+    """
+    rows, cols = field.shape
+    dist = np.full(rows * cols, np.inf)
+    edge = np.full(rows * cols, NO_EDGE, dtype=np.int8)
+    tpar = np.zeros(rows * cols, dtype=np.float32)
+    per_cell = field.coefficients is not None
+    cell_co = field.coefficients if per_cell else _NO_CELLS
+    t = tables
+    if interior is None:
+        interior = np.zeros((1, 1), np.uint8) if per_cell else interior_cells(
+            field.unit_index, field.passable, int(np.abs(t.offsets).max()))
+    if vertex is None:
+        vertex, weak = weak_tables(field, t, potential)
+    goal_nodes = np.array([r * cols + c for r, c in goals], dtype=np.int64)
+    popped, reopened = eikonal_kernel(
+        field.unit_index, field.passable, t.unit_coefficients, cell_co, per_cell,
+        field.row_class, field.jacobians, np.asarray(potential, dtype=float), t.offsets,
+        t.seg_ptr, t.seg_dcol, t.seg_drow, t.seg_frac, t.tri_ptr, t.tri_dcol, t.tri_drow,
+        interior, vertex, weak, bool(reopen), int(start[0]) * cols + int(start[1]), float(radius), goal_nodes,
+        dist, edge, tpar)
+    shape = (rows, cols)
+    return dist.reshape(shape), edge.reshape(shape), tpar.reshape(shape), int(popped), int(reopened)
