@@ -373,20 +373,24 @@ def straight_cost(unit_index, passable, unit_co, cell_co, per_cell, jac, ell, r0
     return total - (ell[0] * dx + ell[1] * dy)
 
 
+@njit(cache=True, nogil=True)
+def _grow(key, node, size):
+    """The heap's arrays with twice the room (called only when full)."""
+    key2 = np.empty(2 * size, dtype=np.float64)
+    node2 = np.empty(2 * size, dtype=np.int32)
+    key2[:size] = key[:size]
+    node2[:size] = node[:size]
+    return key2, node2
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _push(key, node, pos, size, v, f):
-    """Insert v (unseen or reopened) or decrease its key; returns the (key, node, size)."""
+    """Insert v (unseen or reopened) or decrease its key (room assured); returns the size."""
     if pos[v] >= 0:
         _sift_up(key, node, pos, pos[v], f, v)
-        return key, node, size
-    if size == key.shape[0]:
-        key2 = np.empty(2 * size, dtype=np.float64)
-        node2 = np.empty(2 * size, dtype=np.int32)
-        key2[:size] = key[:size]
-        node2[:size] = node[:size]
-        key, node = key2, node2
+        return size
     _sift_up(key, node, pos, size, f, v)
-    return key, node, size + 1
+    return size + 1
 
 
 @njit(cache=True, nogil=True)
@@ -419,9 +423,13 @@ def interior_cells(unit_index, passable, radius):
 @njit(cache=True, nogil=True, inline="always")
 def _weak_table(wt, klass, u, e, ub, ua):
     """The closed form of :func:`_weak_uniform` from tabulated ``(A, B, C, ⟨ℓ̃, e⟩, ⟨ℓ̃, b⟩)``."""
+    du = ua - ub
+    # the end slopes f'(0) = du + s0, f'(1) = du + s1 decide first (no root to take)
+    if du + wt[klass, u, e, 5] >= 0.0 or du + wt[klass, u, e, 6] <= 0.0:
+        return np.inf, -1.0
     a2, b1, c0, lin_e, lin_b = wt[klass, u, e, 0], wt[klass, u, e, 1], wt[klass, u, e, 2], \
         wt[klass, u, e, 3], wt[klass, u, e, 4]
-    s = -(ua - ub + lin_e)
+    s = -(du + lin_e)
     if s * s >= a2:
         return np.inf, -1.0
     disc = a2 * c0 - b1 * b1
@@ -438,14 +446,15 @@ def weak_tables(field, tables, potential):
     """Per (row class, unit, offset) the reduced vertex cost, and per edge the weak closed form.
 
     ``vertex[c, u, k]``: reduced cost of the whole move by offset k inside unit u;
-    ``weak[c, u, e] = (A, B, C, ⟨ℓ̃, a − b⟩, ⟨ℓ̃, b⟩)`` of :func:`_weak_uniform` (NaN for units
-    with a strong part, which use the iterative solve).
+    ``weak[c, u, e] = (A, B, C, ⟨ℓ̃, a − b⟩, ⟨ℓ̃, b⟩, s0, s1)`` of :func:`_weak_uniform`, ``s0``
+    and ``s1`` the slopes of the move cost at t = 0 and 1 (NaN for units with a strong part,
+    which use the iterative solve).
     """
     offsets = tables.offsets.astype(float)
     co = tables.unit_coefficients
     n_class, n_units, k_out = len(field.jacobians), len(field.names), len(offsets)
     vertex = np.zeros((n_class, n_units, k_out))
-    weak = np.full((n_class, n_units, k_out, 5), np.nan)
+    weak = np.full((n_class, n_units, k_out, 7), np.nan)
     ell = np.asarray(potential, float)
     nxt = (np.arange(k_out) + 1) % k_out
     for klass, jac in enumerate(field.jacobians):
@@ -468,6 +477,11 @@ def weak_tables(field, tables, potential):
                 weak[klass, u, :, 2] = np.einsum("ki,ij,kj->k", bvec, m, bvec)
                 weak[klass, u, :, 3] = lin[nxt] - lin
                 weak[klass, u, :, 4] = lin
+                a2, b1, c0 = weak[klass, u, :, 0], weak[klass, u, :, 1], weak[klass, u, :, 2]
+                with np.errstate(divide="ignore", invalid="ignore"):  # zero-cost units
+                    weak[klass, u, :, 5] = b1 / np.sqrt(c0) + weak[klass, u, :, 3]
+                    weak[klass, u, :, 6] = ((a2 + b1) / np.sqrt(a2 + 2 * b1 + c0)
+                                            + weak[klass, u, :, 3])
     return vertex, weak
 
 
@@ -501,7 +515,9 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             if value < np.inf:
                 dist[v] = value
                 edge[v] = NO_EDGE if v == start else FROM_START
-                key, node, size = _push(key, node, pos, size, v, value)
+                if size == key.shape[0]:
+                    key, node = _grow(key, node, size)
+                size = _push(key, node, pos, size, v, value)
     remaining = goals.shape[0] if not reopen else 0
     popped = 0
     reopened = 0
@@ -584,7 +600,9 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             if pos[y] == _CLOSED:
                 reopened += 1
                 pos[y] = _UNSEEN
-            key, node, size = _push(key, node, pos, size, y, best)
+            if size == key.shape[0]:
+                key, node = _grow(key, node, size)
+            size = _push(key, node, pos, size, y, best)
     return popped, reopened
 
 

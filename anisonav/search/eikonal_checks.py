@@ -1,0 +1,97 @@
+"""What the eikonal solver must know about a field before it runs: convexity and causality.
+
+* **Convexity.** The scheme minimises over the stencil polygon's edges; it converges to the
+  continuum optimum when the cost per metre ``F`` is convex (its unit ball is convex).  A weak
+  part ``sqrt(uᵀWu)`` is convex iff ``W`` is positive semi-definite; a strong part
+  ``s(c + ⟨b, u⟩)`` is convex iff ``c ≥ |b|`` (both eigenvalues ≥ 0); with a negative
+  eigenvalue the skew-norm has a square-root kink where it changes sign and is not convex.
+  Sums of convex parts (mixed units) are convex.
+* **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
+  least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
+  each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``
+  (Sethian & Vladimirsky 2003; Mirebeau 2014).  Costs mixed along a move are convex
+  combinations, so checking every unit (or cell) alone suffices.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .eikonal import cost_and_gradient
+
+#: Points per edge at which causality is checked (ends included).
+CAUSALITY_SAMPLES = 5
+
+
+@njit(cache=True, nogil=True)
+def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
+    """Whether coefficients ``co`` (6,) satisfy the causality condition on every edge."""
+    k_out = offsets.shape[0]
+    for e in range(k_out):
+        ea = (e + 1) % k_out
+        bx, by = float(offsets[e, 0]), float(offsets[e, 1])
+        ax, ay = float(offsets[ea, 0]), float(offsets[ea, 1])
+        for i in range(samples):
+            t = i / (samples - 1.0)
+            px, py = bx + t * (ax - bx), by + t * (ay - by)
+            dx = -(j00 * px + j01 * py)
+            dy = -(j10 * px + j11 * py)
+            f, fx, fy = cost_and_gradient(co[0], co[1], co[2], co[3], co[4], co[5], dx, dy)
+            # ∇_p G = −Jᵀ∇F(d) + Jᵀℓ
+            gx = -(j00 * fx + j10 * fy) + (j00 * lx + j10 * ly)
+            gy = -(j01 * fx + j11 * fy) + (j01 * lx + j11 * ly)
+            tol = -1e-12 * (abs(f) + 1.0)
+            if gx * ax + gy * ay < tol or gx * bx + gy * by < tol:
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples):
+    rows, cols = unit_index.shape
+    for r in range(rows):
+        j = jacs[row_class[r]]
+        for c in range(cols):
+            if passable[unit_index[r, c]] and not _causal(
+                    cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1], ell[0], ell[1], offsets,
+                    samples):
+                return False
+    return True
+
+
+def is_causal(field, tables, potential) -> bool:
+    """Whether Dijkstra order is exact for the field on the tables' polygon (no reopening)."""
+    ell = np.asarray(potential, dtype=float)
+    if field.coefficients is not None:
+        return bool(_cells_causal(field.unit_index, field.passable, field.coefficients,
+                                  field.row_class, field.jacobians, ell, tables.offsets,
+                                  CAUSALITY_SAMPLES))
+    usable = np.nonzero(field.present & field.passable)[0]
+    for jac in np.unique(field.jacobians, axis=0):
+        for u in usable:
+            if not _causal(tables.unit_coefficients[u], jac[0, 0], jac[0, 1], jac[1, 0],
+                           jac[1, 1], ell[0], ell[1], tables.offsets, CAUSALITY_SAMPLES):
+                return False
+    return True
+
+
+def _nonconvex(co) -> np.ndarray:
+    """Rows of coefficients ``(..., 6)`` whose cost per metre is not convex."""
+    w11, w12, w22, c, b1, b2 = np.moveaxis(np.asarray(co, dtype=float), -1, 0)
+    weak_bad = (w11 < 0) | (w22 < 0) | (w11 * w22 - w12 * w12 < -1e-12 * (w11 * w11 + w22 * w22))
+    strong_bad = np.hypot(b1, b2) > c * (1 + 1e-12) + 1e-300
+    return weak_bad | strong_bad
+
+
+def nonconvex_units(field, tables) -> list[str]:
+    """Names of the units present whose cost per metre is not convex somewhere."""
+    usable = field.present & field.passable
+    if field.coefficients is None:
+        bad = _nonconvex(tables.unit_coefficients) & usable
+        return [field.names[u] for u in np.nonzero(bad)[0]]
+    found = set()
+    for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
+        index = field.unit_index[r:r + 256]
+        bad = _nonconvex(field.coefficients[r:r + 256]) & field.passable[index]
+        found.update(np.unique(index[bad]).tolist())
+    return [field.names[u] for u in sorted(found)]

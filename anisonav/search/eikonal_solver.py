@@ -1,0 +1,178 @@
+"""The eikonal solver prepared for a field: potential, checks, tables; fields and paths.
+
+:class:`EikonalSolver` is what ``Planner(..., solver='eikonal')`` uses.  Preparing it
+
+1. checks that every unit present has a convex cost per metre (:mod:`.eikonal_checks`); a
+   non-convex one (a strong unit with a negative eigenvalue, or a mixed unit with one) makes
+   the solver unusable for the field (``reason``), and the planner falls back to the graph;
+2. finds a linear potential ``ℓ`` with ``F(u) ≥ ⟨ℓ, u⟩`` over 48 directions (the graph's LP;
+   zero on geographic rasters, whose rows have different Jacobians): the solver runs on the
+   reduced costs ``F − ⟨ℓ, ·⟩`` and adds ``⟨ℓ, X − X_start⟩`` back.  Without one (gains that
+   loop) it is unusable too: the graph's label-correcting search decides;
+3. decides whether Dijkstra order is exact (causality) or cells must be reopened;
+4. tabulates the polygon, the interior cells and the weak closed forms.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..model.loops import max_margin_potential
+from ..model.stencils import stencil
+from .arcs import cell_cost_range
+from .eikonal import (
+    DEFAULT_SOURCE_RADIUS, DEFAULT_STENCIL, FROM_START, build_eikonal_tables, interior_cells,
+    solve, weak_tables,
+)
+from .eikonal_checks import is_causal, nonconvex_units
+from .eikonal_paths import STEP, polyline_cost, simplify, trace
+from .results import CostToGo, Path, UnitShare
+
+#: Directions of the potential LP (the 48-neighbour stencil's).
+_POTENTIAL_STENCIL = 48
+
+
+class EikonalSolver:
+    """A field prepared for eikonal cost-to-go fields and paths.
+
+    Parameters
+    ----------
+    field : anisonav.field.Field
+    stencil_size : {16, 32}
+        The polygon's neighbourhood; 16 is causal up to an eigenvalue ratio of 17.9, 32 up to
+        38 and more accurate, at twice the work.
+    source_radius : float
+        Cells within this radius of the start take the exact straight-segment cost.
+
+    Attributes
+    ----------
+    reason : str or None
+        Why the solver cannot serve this field (the planner then uses the graph), else None.
+    potential : (2,) ndarray
+    reopen : bool
+        Whether the stencil is not causal somewhere, so that cells may be reopened.
+    """
+
+    def __init__(self, field, stencil_size=DEFAULT_STENCIL, source_radius=DEFAULT_SOURCE_RADIUS):
+        self.field = field
+        self.stencil_size = int(stencil_size)
+        self.source_radius = float(source_radius)
+        self.tables = build_eikonal_tables(field, self.stencil_size)
+        self.reason = None
+        self.potential = np.zeros(2)
+        self.margin = 0.0
+        self.reopen = False
+        bad = nonconvex_units(field, self.tables)
+        if bad:
+            self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a negative "
+                           "eigenvalue); the eikonal solver needs convex costs")
+            return
+        self.potential, self.margin = self._solve_potential()
+        if self.margin < -1e-12:
+            self.reason = ("no linear potential makes the reduced costs non-negative (gains "
+                           "may form loops)")
+            return
+        self.reopen = not is_causal(field, self.tables, self.potential)
+        per_cell = field.coefficients is not None
+        radius = int(np.abs(self.tables.offsets).max())
+        self._interior = (np.zeros((1, 1), np.uint8) if per_cell
+                          else interior_cells(field.unit_index, field.passable, radius))
+        self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
+
+    @property
+    def usable(self) -> bool:
+        return self.reason is None
+
+    def _solve_potential(self):
+        field = self.field
+        offsets = stencil(_POTENTIAL_STENCIL).astype(float)
+        ground = np.einsum("cij,kj->cki", field.jacobians, offsets)
+        if field.coefficients is not None:
+            least, _ = cell_cost_range(field.unit_index, field.passable, field.row_class,
+                                       field.coefficients, ground)
+        else:
+            usable = np.nonzero(field.present & field.passable)[0]
+            unit_cells = self.tables.unit_coefficients[usable][:, None, None, :]  # (u, 1, 1, 6)
+            per_unit = [cell_cost_range(np.zeros((1, 1), np.uint8), np.ones(1, bool),
+                                        np.zeros(1, np.int32), unit_cells[i], ground)[0]
+                        for i in range(len(usable))]
+            least = np.min(per_unit, axis=0)
+        if not field.uniform:
+            return np.zeros(2), float(least.min())
+        directions = ground[0] / np.linalg.norm(ground[0], axis=-1, keepdims=True)
+        ell, margin = max_margin_potential(directions, least[0])
+        return np.asarray(ell, dtype=float), float(margin)
+
+    # -- fields ------------------------------------------------------------------------------
+    def solve(self, start, goals=()):
+        """Reduced field from ``start``: ``(dist, edge, t, popped, reopened)``."""
+        return solve(self.field, self.tables, start, potential=self.potential,
+                     reopen=self.reopen, radius=self.source_radius, goals=goals,
+                     interior=self._interior, vertex=self._vertex, weak=self._weak)
+
+    def unreduce(self, dist, start):
+        """``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)`` (in place)."""
+        field = self.field
+        if field.descent_gain:
+            dist += field.descent_gain * (field.heights - field.heights[start])
+        if self.potential.any():
+            alpha, beta = self.potential @ field.jacobians[0]
+            rows, cols = dist.shape
+            dist += alpha * (np.arange(cols) - start[1])[None, :]
+            dist += beta * (np.arange(rows) - start[0])[:, None]
+        return dist
+
+    def directions(self, edge, tpar, start):
+        """Index into the polygon offsets of the vertex nearest to each cell's arriving move."""
+        offsets = self.tables.offsets
+        k_out = len(offsets)
+        nearest = np.where(tpar < 0.5, edge, (edge.astype(np.int64) + 1) % k_out)
+        direction = np.where(edge >= 0, (nearest + k_out // 2) % k_out, -1).astype(np.int8)
+        patch = np.nonzero(edge == FROM_START)
+        if patch[0].size:
+            angle = np.arctan2(patch[0] - start[0], patch[1] - start[1])
+            vertex = np.arctan2(offsets[:, 1], offsets[:, 0])
+            gap = np.abs(np.angle(np.exp(1j * (angle[:, None] - vertex[None, :]))))
+            direction[patch] = np.argmin(gap, axis=1)
+        return direction
+
+    def cost_to_go(self, start) -> CostToGo:
+        """Accumulated cost from ``start`` (row, col) to every cell."""
+        t0 = time.perf_counter()
+        dist, edge, tpar, _, _ = self.solve(start)
+        cost = self.unreduce(dist, start)
+        return CostToGo(start=start, cost=cost, direction=self.directions(edge, tpar, start),
+                        offsets=self.tables.offsets, method="eikonal",
+                        elapsed=time.perf_counter() - t0)
+
+    # -- paths -------------------------------------------------------------------------------
+    def trace(self, dist, edge, tpar, start, goal):
+        """The back-tracked polyline ``(N, 2)`` (row, col) from start to goal, or None."""
+        field = self.field
+        rows, cols = field.shape
+        max_steps = int(8 * (rows + cols) / STEP) + 64
+        points, ok = trace(dist, edge, tpar, self.tables.offsets, field.unit_index,
+                           field.passable, start[0], start[1], goal[0], goal[1], STEP, max_steps)
+        if not ok:
+            return None
+        return simplify(points[::-1].copy(), field.unit_index, field.passable)
+
+    def path(self, points, start, goal) -> Path:
+        """A :class:`Path` along ``points``, costed by its exact line integral."""
+        field = self.field
+        per_cell = field.coefficients is not None
+        cell_co = field.coefficients if per_cell else np.zeros((1, 1, 6))
+        lengths, costs = polyline_cost(points, field.unit_index, self.tables.unit_coefficients,
+                                       cell_co, per_cell, field.row_class, field.jacobians,
+                                       len(field.names))
+        per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
+                    for u in np.nonzero(lengths > 0)[0]}
+        elevation = 0.0
+        if field.descent_gain:
+            elevation = float(field.descent_gain * (field.heights[goal] - field.heights[start]))
+        cells = np.floor(points + 0.5).astype(np.int64)
+        xy = field.cell_xy(points[:, 0], points[:, 1])
+        return Path(start=start, goal=goal, cells=cells, xy=xy,
+                    cost=float(costs.sum() + elevation), length=float(lengths.sum()),
+                    per_unit=per_unit, elevation_cost=elevation)
