@@ -277,6 +277,48 @@ def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub,
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua, flo, fhi):
+    """Least ``f(t)`` over an edge inside one unit given the end slopes ``flo < 0 < fhi``.
+
+    Regula falsi (Illinois) on ``f'``; ``(value, t)``.
+    """
+    w11, w12, w22 = unit_co[u, 0], unit_co[u, 1], unit_co[u, 2]
+    c, b1, b2 = unit_co[u, 3], unit_co[u, 4], unit_co[u, 5]
+    bx, by = offsets[e, 0], offsets[e, 1]
+    ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    lin = lx * gx + ly * gy
+    du = ua - ub
+    lo, hi = 0.0, 1.0
+    # secant steps on f' from the last two iterates, kept inside the bracket [lo, hi]
+    t0, f0, t1, f1 = 0.0, flo, 1.0, fhi
+    t = 0.5
+    f = 0.0
+    scale = 1e-9 * (abs(flo) + abs(fhi))
+    for _ in range(40):
+        t = t1 - f1 * (t1 - t0) / (f1 - f0) if f1 != f0 else 0.5 * (lo + hi)
+        if not (lo < t < hi):
+            t = 0.5 * (lo + hi)
+        px, py = bx + t * ex, by + t * ey
+        dx = -(j00 * px + j01 * py)
+        dy = -(j10 * px + j11 * py)
+        f, fx, fy = cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy)
+        fp = du + fx * gx + fy * gy - lin
+        if fp < 0.0:
+            lo = t
+        else:
+            hi = t
+        t0, f0, t1, f1 = t1, f1, t, fp
+        if abs(fp) <= scale or hi - lo < 1e-12:
+            break
+    px, py = bx + t * ex, by + t * ey
+    dx = -(j00 * px + j01 * py)
+    dy = -(j10 * px + j11 * py)
+    return ub + t * du + f - (lx * dx + ly * dy), t
+
+
+@njit(cache=True, nogil=True)
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
               seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
@@ -303,7 +345,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     side = 0
     t = 0.5
     c = c0
-    scale = 1e-13 * (abs(s0) + abs(s1) + abs(du))
+    scale = 1e-9 * (abs(s0) + abs(s1) + abs(du))
     for _ in range(60):
         t = hi - fhi * (hi - lo) / (fhi - flo)
         if not (lo < t < hi):
@@ -442,13 +484,21 @@ def _weak_table(wt, klass, u, e, ub, ua):
     return ub + t * (ua - ub) + np.sqrt(q if q > 0.0 else 0.0) + lin_b + t * lin_e, t
 
 
+def _uniform_slope(co, jac, ell, b, e, t):
+    """``dC/dt`` of the reduced move cost inside one unit at ``t`` (``p = b + t·e``)."""
+    p = b + t * e
+    d, g = -(jac @ p), -(jac @ e)
+    _, fx, fy = cost_and_gradient(*co, d[0], d[1])
+    return fx * g[0] + fy * g[1] - float(ell @ g)
+
+
 def weak_tables(field, tables, potential):
     """Per (row class, unit, offset) the reduced vertex cost, and per edge the weak closed form.
 
     ``vertex[c, u, k]``: reduced cost of the whole move by offset k inside unit u;
-    ``weak[c, u, e] = (A, B, C, ⟨ℓ̃, a − b⟩, ⟨ℓ̃, b⟩, s0, s1)`` of :func:`_weak_uniform`, ``s0``
-    and ``s1`` the slopes of the move cost at t = 0 and 1 (NaN for units with a strong part,
-    which use the iterative solve).
+    ``weak[c, u, e] = (A, B, C, ⟨ℓ̃, a − b⟩, ⟨ℓ̃, b⟩, s0, s1)`` of :func:`_weak_uniform` (the
+    first five NaN for units with a strong part, which use the iterative solve), ``s0`` and
+    ``s1`` the slopes of the move cost at t = 0 and 1, for every unit.
     """
     offsets = tables.offsets.astype(float)
     co = tables.unit_coefficients
@@ -469,39 +519,80 @@ def weak_tables(field, tables, potential):
             sk = c * n * n + n * (b1 * d[:, 0] + b2 * d[:, 1])
             f = f + np.sign(sk) * np.sqrt(np.abs(sk))
             vertex[klass, u] = f + lin
+            evec = offsets[nxt] - offsets
+            for e in range(k_out):  # end slopes of the move cost, for every unit
+                for col, t in ((5, 0.0), (6, 1.0)):
+                    weak[klass, u, e, col] = _uniform_slope(co[u], jac, ell, offsets[e], evec[e], t)
             if c == 0 and b1 == 0 and b2 == 0:
                 m = jac.T @ np.array([[w11, w12], [w12, w22]]) @ jac
-                bvec, evec = offsets, offsets[nxt] - offsets
+                bvec = offsets
                 weak[klass, u, :, 0] = np.einsum("ki,ij,kj->k", evec, m, evec)
                 weak[klass, u, :, 1] = np.einsum("ki,ij,kj->k", bvec, m, evec)
                 weak[klass, u, :, 2] = np.einsum("ki,ij,kj->k", bvec, m, bvec)
                 weak[klass, u, :, 3] = lin[nxt] - lin
                 weak[klass, u, :, 4] = lin
-                a2, b1, c0 = weak[klass, u, :, 0], weak[klass, u, :, 1], weak[klass, u, :, 2]
-                with np.errstate(divide="ignore", invalid="ignore"):  # zero-cost units
-                    weak[klass, u, :, 5] = b1 / np.sqrt(c0) + weak[klass, u, :, 3]
-                    weak[klass, u, :, 6] = ((a2 + b1) / np.sqrt(a2 + 2 * b1 + c0)
-                                            + weak[klass, u, :, 3])
     return vertex, weak
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bucket_unlink(head, tail, nxt, prv, slot, v):
+    s = slot[v]
+    if prv[v] >= 0:
+        nxt[prv[v]] = nxt[v]
+    else:
+        head[s] = nxt[v]
+    if nxt[v] >= 0:
+        prv[nxt[v]] = prv[v]
+    else:
+        tail[s] = prv[v]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _bucket_append(head, tail, nxt, prv, slot, v, s):
+    slot[v] = s
+    nxt[v] = -1
+    prv[v] = tail[s]
+    if tail[s] >= 0:
+        nxt[tail[s]] = v
+    else:
+        head[s] = v
+    tail[s] = v
 
 
 @njit(cache=True, nogil=True)
 def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell,
                    offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow,
-                   interior, vertex, weak, reopen, start, radius, goals, dist, edge, tpar):
+                   interior, vertex, weak, reopen, width, ring, start, radius, goals,
+                   dist, edge, tpar):
     """Fill ``dist`` (reduced cost-to-go), ``edge`` and ``tpar`` (upwind point) from ``start``.
 
-    Returns ``(popped, reopened)``.  ``goals`` non-empty and ``reopen`` false: stops once every
-    goal is final.
+    The queue is Dinitz's bucket queue of ``ring`` buckets of ``width`` when ``width > 0``
+    (every update then raises a value by at least ``width``: the causality margin), else a
+    binary heap.  Closed cells are re-examined where the stencil may not be causal: everywhere
+    with ``reopen``, else only at cells whose moves mix units (per-unit fields).  Returns
+    ``(popped, reopened)``.  With ``goals`` (and not ``reopen``) it stops once every goal is
+    popped.
     """
     rows, cols = unit_index.shape
     n = rows * cols
     k_out = offsets.shape[0]
     lx, ly = ell[0], ell[1]
-    pos = np.full(n, _UNSEEN, dtype=np.int32)
-    key = np.empty(1024, dtype=np.float64)
-    node = np.empty(1024, dtype=np.int32)
+    buckets = width > 0.0
+    state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
+    if buckets:
+        nxt = np.empty(n, dtype=np.int32)
+        prv = np.empty(n, dtype=np.int32)
+        slot = np.empty(n, dtype=np.int32)
+        head = np.full(ring, -1, dtype=np.int32)
+        tail = np.full(ring, -1, dtype=np.int32)
+        pos = np.empty(1, dtype=np.int32)
+    else:
+        nxt = prv = slot = head = tail = np.empty(1, dtype=np.int32)
+        pos = np.full(n, _UNSEEN, dtype=np.int32)
+    key = np.empty(1 if buckets else 1024, dtype=np.float64)
+    node = np.empty(1 if buckets else 1024, dtype=np.int32)
     size = 0
+    current = np.int64(0)  # absolute index of the lowest bucket that may be non-empty
     r0, c0 = start // cols, start % cols
     jac0 = jacs[row_class[r0]]
     rad = int(np.floor(radius))
@@ -515,18 +606,33 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             if value < np.inf:
                 dist[v] = value
                 edge[v] = NO_EDGE if v == start else FROM_START
-                if size == key.shape[0]:
-                    key, node = _grow(key, node, size)
-                size = _push(key, node, pos, size, v, value)
+                state[v] = 1
+                if buckets:
+                    _bucket_append(head, tail, nxt, prv, slot, v, np.int64(value / width) % ring)
+                    size += 1
+                else:
+                    if size == key.shape[0]:
+                        key, node = _grow(key, node, size)
+                    size = _push(key, node, pos, size, v, value)
     remaining = goals.shape[0] if not reopen else 0
     popped = 0
     reopened = 0
     while size > 0:
-        x = np.int64(node[0])
-        size -= 1
-        if size > 0:
-            _sift_down(key, node, pos, 0, size, key[size], node[size])
-        pos[x] = _CLOSED
+        if buckets:
+            sl = current % ring
+            while head[sl] < 0:
+                current += 1
+                sl = current % ring
+            x = np.int64(head[sl])
+            _bucket_unlink(head, tail, nxt, prv, slot, x)
+            size -= 1
+        else:
+            x = np.int64(node[0])
+            size -= 1
+            if size > 0:
+                _sift_down(key, node, pos, 0, size, key[size], node[size])
+            pos[x] = _CLOSED
+        state[x] = 2
         popped += 1
         if remaining > 0:
             for g in range(goals.shape[0]):
@@ -542,16 +648,16 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             if ry < 0 or ry >= rows or cy < 0 or cy >= cols:
                 continue
             y = ry * cols + cy
-            if (pos[y] == _CLOSED and not reopen) or not passable[unit_index[ry, cy]]:
+            fast = interior[ry, cy] != 0
+            if state[y] == 2 and not (reopen or not (fast or per_cell)):
+                continue
+            uy = unit_index[ry, cy]
+            if not passable[uy]:
                 continue
             klass = row_class[ry]
-            j00, j01 = jacs[klass, 0, 0], jacs[klass, 0, 1]
-            j10, j11 = jacs[klass, 1, 0], jacs[klass, 1, 1]
             best = dist[y]
             best_e = -1
             best_t = 0.0
-            fast = interior[ry, cy] != 0
-            uy = unit_index[ry, cy]
             if fast:
                 w = ux + vertex[klass, uy, k]
                 if w < best:
@@ -560,8 +666,9 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                 unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, k, k,
                                      ry, cy)
                 c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
-                                 seg_dcol, seg_drow, seg_frac, j00, j01, j10, j11, lx, ly,
-                                 ry, cy, k, (k + 1) % k_out, unit, 0.0)
+                                 seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
+                                 jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
+                                 ly, ry, cy, k, (k + 1) % k_out, unit, 0.0)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
@@ -573,11 +680,19 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                 if rz < 0 or rz >= rows or cz < 0 or cz >= cols:
                     continue
                 z = rz * cols + cz
-                if pos[z] != _CLOSED or min(ux, dist[z]) >= best:
+                if state[z] != 2 or min(ux, dist[z]) >= best:
                     continue
                 ub, ua = (ux, dist[z]) if side == 0 else (dist[z], ux)
                 if fast and not np.isnan(weak[klass, uy, e, 0]):
                     value, t = _weak_table(weak, klass, uy, e, ub, ua)
+                elif fast:
+                    flo = ua - ub + weak[klass, uy, e, 5]
+                    fhi = ua - ub + weak[klass, uy, e, 6]
+                    if flo >= 0.0 or fhi <= 0.0:
+                        continue
+                    value, t = _uniform_solve(unit_co, uy, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                                              jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
+                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
                 else:
                     if not fast and not (
                             _cells_passable(unit_index, passable, tri_ptr, tri_dcol, tri_drow, e,
@@ -586,23 +701,37 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                                                 seg_drow, other, ry, cy)):
                         continue
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
-                                         seg_ptr, seg_dcol, seg_drow, seg_frac, j00, j01, j10,
-                                         j11, lx, ly, ry, cy, e, (e + 1) % k_out, ub, ua)
+                                         seg_ptr, seg_dcol, seg_drow, seg_frac,
+                                         jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],
+                                         jacs[klass, 1, 1], lx, ly, ry, cy, e, (e + 1) % k_out,
+                                         ub, ua)
                 if value < best:
                     best, best_e, best_t = value, e, t
             if best_e < 0:
                 continue
-            if reopen and dist[y] < np.inf and not best < dist[y] - 1e-12 * (abs(dist[y]) + 1.0):
-                continue
+            if state[y] != 0 and not best < dist[y] - 1e-12 * (abs(dist[y]) + 1.0):
+                continue  # no real improvement: rounding must not reopen cells forever
             dist[y] = best
             edge[y] = best_e
             tpar[y] = best_t
-            if pos[y] == _CLOSED:
+            if buckets:
+                b = max(np.int64(best / width), current) % ring
+                if state[y] == 1:
+                    if slot[y] != b:  # in the same bucket it may stay where it is
+                        _bucket_unlink(head, tail, nxt, prv, slot, y)
+                        _bucket_append(head, tail, nxt, prv, slot, y, b)
+                else:
+                    size += 1
+                    _bucket_append(head, tail, nxt, prv, slot, y, b)
+            else:
+                if state[y] == 2:
+                    pos[y] = _UNSEEN
+                if size == key.shape[0]:
+                    key, node = _grow(key, node, size)
+                size = _push(key, node, pos, size, y, best)
+            if state[y] == 2:
                 reopened += 1
-                pos[y] = _UNSEEN
-            if size == key.shape[0]:
-                key, node = _grow(key, node, size)
-            size = _push(key, node, pos, size, y, best)
+            state[y] = 1
     return popped, reopened
 
 
@@ -611,7 +740,8 @@ _NO_CELLS = np.zeros((1, 1, 6))
 
 
 def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=False,
-          radius=DEFAULT_SOURCE_RADIUS, goals=(), interior=None, vertex=None, weak=None):
+          radius=DEFAULT_SOURCE_RADIUS, goals=(), interior=None, vertex=None, weak=None,
+          width=0.0, ring=0):
     """Run the kernel from ``start`` (row, col): ``(dist, edge, t, popped, reopened)``.
 
     ``dist`` is the cost-to-go reduced by ``potential`` (``D − ⟨ℓ, X − X_start⟩``), +inf where
@@ -635,7 +765,7 @@ def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=F
         field.unit_index, field.passable, t.unit_coefficients, cell_co, per_cell,
         field.row_class, field.jacobians, np.asarray(potential, dtype=float), t.offsets,
         t.seg_ptr, t.seg_dcol, t.seg_drow, t.seg_frac, t.tri_ptr, t.tri_dcol, t.tri_drow,
-        interior, vertex, weak, bool(reopen), int(start[0]) * cols + int(start[1]), float(radius), goal_nodes,
+        interior, vertex, weak, bool(reopen), float(width), int(ring), int(start[0]) * cols + int(start[1]), float(radius), goal_nodes,
         dist, edge, tpar)
     shape = (rows, cols)
     return dist.reshape(shape), edge.reshape(shape), tpar.reshape(shape), int(popped), int(reopened)

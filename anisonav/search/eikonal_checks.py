@@ -25,8 +25,12 @@ CAUSALITY_SAMPLES = 5
 
 @njit(cache=True, nogil=True)
 def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
-    """Whether coefficients ``co`` (6,) satisfy the causality condition on every edge."""
+    """The least ``⟨∇G(p), a⟩``, ``⟨∇G(p), b⟩`` over the edges' sample points, for ``co`` (6,).
+
+    ≥ 0: causal; it is also the least rise of an update over the values it interpolates.
+    """
     k_out = offsets.shape[0]
+    least = np.inf
     for e in range(k_out):
         ea = (e + 1) % k_out
         bx, by = float(offsets[e, 0]), float(offsets[e, 1])
@@ -40,39 +44,41 @@ def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
             # ∇_p G = −Jᵀ∇F(d) + Jᵀℓ
             gx = -(j00 * fx + j10 * fy) + (j00 * lx + j10 * ly)
             gy = -(j01 * fx + j11 * fy) + (j01 * lx + j11 * ly)
-            tol = -1e-12 * (abs(f) + 1.0)
-            if gx * ax + gy * ay < tol or gx * bx + gy * by < tol:
-                return False
-    return True
+            least = min(least, gx * ax + gy * ay, gx * bx + gy * by)
+    return least
 
 
 @njit(cache=True, nogil=True)
 def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples):
     rows, cols = unit_index.shape
+    least = np.inf
     for r in range(rows):
         j = jacs[row_class[r]]
         for c in range(cols):
-            if passable[unit_index[r, c]] and not _causal(
-                    cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1], ell[0], ell[1], offsets,
-                    samples):
-                return False
-    return True
+            if passable[unit_index[r, c]]:
+                least = min(least, _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1],
+                                           ell[0], ell[1], offsets, samples))
+    return least
 
 
-def is_causal(field, tables, potential) -> bool:
-    """Whether Dijkstra order is exact for the field on the tables' polygon (no reopening)."""
+def causality_margin(field, tables, potential) -> float:
+    """The least rise of an update over the values it interpolates (< 0: not causal).
+
+    Over every unit present (or cell, for per-cell fields), edge and sample point.
+    """
     ell = np.asarray(potential, dtype=float)
     if field.coefficients is not None:
-        return bool(_cells_causal(field.unit_index, field.passable, field.coefficients,
-                                  field.row_class, field.jacobians, ell, tables.offsets,
-                                  CAUSALITY_SAMPLES))
+        return float(_cells_causal(field.unit_index, field.passable, field.coefficients,
+                                   field.row_class, field.jacobians, ell, tables.offsets,
+                                   CAUSALITY_SAMPLES))
     usable = np.nonzero(field.present & field.passable)[0]
+    least = np.inf
     for jac in np.unique(field.jacobians, axis=0):
         for u in usable:
-            if not _causal(tables.unit_coefficients[u], jac[0, 0], jac[0, 1], jac[1, 0],
-                           jac[1, 1], ell[0], ell[1], tables.offsets, CAUSALITY_SAMPLES):
-                return False
-    return True
+            least = min(least, _causal(tables.unit_coefficients[u], jac[0, 0], jac[0, 1],
+                                       jac[1, 0], jac[1, 1], ell[0], ell[1], tables.offsets,
+                                       CAUSALITY_SAMPLES))
+    return float(least)
 
 
 def _nonconvex(co) -> np.ndarray:

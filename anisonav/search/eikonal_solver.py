@@ -21,11 +21,12 @@ import numpy as np
 from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
 from .arcs import cell_cost_range
+from .buckets import MAX_RING
 from .eikonal import (
     DEFAULT_SOURCE_RADIUS, DEFAULT_STENCIL, FROM_START, build_eikonal_tables, interior_cells,
     solve, weak_tables,
 )
-from .eikonal_checks import is_causal, nonconvex_units
+from .eikonal_checks import causality_margin, nonconvex_units
 from .eikonal_paths import STEP, polyline_cost, simplify, trace
 from .results import CostToGo, Path, UnitShare
 
@@ -73,12 +74,42 @@ class EikonalSolver:
             self.reason = ("no linear potential makes the reduced costs non-negative (gains "
                            "may form loops)")
             return
-        self.reopen = not is_causal(field, self.tables, self.potential)
+        self.causality = causality_margin(field, self.tables, self.potential)
+        scale = max(float(np.abs(self.tables.unit_coefficients).max()), 1e-300)
+        self.reopen = self.causality < -1e-12 * scale
         per_cell = field.coefficients is not None
         radius = int(np.abs(self.tables.offsets).max())
         self._interior = (np.zeros((1, 1), np.uint8) if per_cell
                           else interior_cells(field.unit_index, field.passable, radius))
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
+        self.width, self.ring = self._buckets()
+
+    def _buckets(self):
+        """Bucket width and ring (0, 0: use the heap).
+
+        The width is half the causality margin (sampled, hence the safety factor); the ring
+        must hold the spread of queued values: the dearest move, or the source patch.
+        """
+        if self.reopen or not self.causality > 0:
+            return 0.0, 0
+        width = 0.5 * self.causality
+        if self.field.coefficients is None:
+            usable = self.field.present & self.field.passable
+            dearest = float(self._vertex[:, usable, :].max())
+        else:
+            ground = np.einsum("cij,kj->cki", self.field.jacobians, self.tables.offsets.astype(float))
+            _, greatest = cell_cost_range(self.field.unit_index, self.field.passable,
+                                          self.field.row_class, self.field.coefficients, ground)
+            lin = ground @ self.potential
+            dearest = float((np.linalg.norm(ground, axis=-1) * greatest + lin).max())
+        spread = dearest * (self.source_radius + 2.0)
+        if not np.isfinite(spread) or spread / width + 2 > MAX_RING:
+            return 0.0, 0
+        return width, int(np.ceil(spread / width)) + 2
+
+    @property
+    def uses_buckets(self) -> bool:
+        return self.width > 0
 
     @property
     def usable(self) -> bool:
@@ -109,7 +140,8 @@ class EikonalSolver:
         """Reduced field from ``start``: ``(dist, edge, t, popped, reopened)``."""
         return solve(self.field, self.tables, start, potential=self.potential,
                      reopen=self.reopen, radius=self.source_radius, goals=goals,
-                     interior=self._interior, vertex=self._vertex, weak=self._weak)
+                     interior=self._interior, vertex=self._vertex, weak=self._weak,
+                     width=self.width, ring=self.ring)
 
     def unreduce(self, dist, start):
         """``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)`` (in place)."""
