@@ -33,7 +33,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS, SOLVERS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -173,7 +173,7 @@ class Points(_Validated):
 
 @dataclass(frozen=True)
 class SearchOptions(_Validated):
-    """How to search: the neighbourhood, the arc-cost rule and the gains policy.
+    """How to search: the neighbourhood, the arc-cost rule, the gains policy and the solver.
 
     ``Planner(field, **options.planner_kwargs())`` prepares a field for them.
     """
@@ -189,14 +189,19 @@ class SearchOptions(_Validated):
         "exact", "choice", choices=GAINS_POLICIES, flags=("--gains",),
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
+    solver: str = option(
+        "graph", "choice", choices=SOLVERS, flags=("--solver",),
+        help="Cost-to-go and paths: 'graph' searches the stencil graph exactly; 'eikonal' "
+             "solves the continuum (converges as cells shrink; convex costs, else the graph).")
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
         return {name: getattr(self, name) for name in options(type(self))}
 
     def describe(self) -> str:
-        """``32 neighbours, segment, gains exact``."""
-        return f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}"
+        """``32 neighbours, segment, gains exact`` (``, eikonal solver`` when chosen)."""
+        solver = ", eikonal solver" if self.solver == "eikonal" else ""
+        return f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}{solver}"
 
 
 @dataclass(frozen=True)

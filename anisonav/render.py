@@ -79,7 +79,8 @@ def _sample_index(n_out: int, n_in: int) -> np.ndarray:
 
 
 def _cells_of(item) -> np.ndarray:
-    cells = getattr(item, "cells", item)
+    points = getattr(item, "points", None)  # off-centre vertices (eikonal paths)
+    cells = points if points is not None else getattr(item, "cells", item)
     return np.asarray(cells, dtype=float).reshape(-1, 2)
 
 

@@ -42,6 +42,12 @@ class Planner:
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    solver : {'graph', 'eikonal'}
+        ``'eikonal'``: cost-to-go fields and paths from the eikonal solver
+        (:mod:`~anisonav.search.eikonal_solver`), which converge to the continuum optimum as
+        cells shrink; where it cannot serve the field (non-convex costs, gains without a
+        linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
+        results say so in their ``notes``.  Loop detection is always the graph's.
 
     Examples
     --------
@@ -53,11 +59,14 @@ class Planner:
     8.0
     """
 
-    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact"):
+    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact",
+                 solver="graph"):
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
         self.gains = gains
+        self.solver = solver
+        self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains)
         self.arrays = kernel_arrays(field, self.tables)
         kind = variant(field, self.tables)
@@ -120,6 +129,8 @@ class Planner:
 
     @property
     def method(self) -> str:
+        if self.eikonal is not None:
+            return "eikonal"
         return "dijkstra" if self.exact_dijkstra else "label-correcting"
 
     @property
@@ -182,6 +193,8 @@ class Planner:
     def cost_to_go(self, start) -> CostToGo:
         """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
         start = self.field.check_cell(start, "start")
+        if self.eikonal is not None:
+            return self.eikonal.cost_to_go(start)
         t0 = time.perf_counter()
         dist, parent, method, _ = self._search(start, [])
         return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
@@ -194,14 +207,22 @@ class Planner:
     def plan(self, start, goals) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search."""
         start, goals = self._check_points(start, goals)
+        if self.eikonal is not None:
+            return self._eikonal_plan(start, goals)[0]
         t0 = time.perf_counter()
         _, parent, method, settled = self._search(start, goals)
-        return self._result(start, goals, parent, method, settled, time.perf_counter() - t0)
+        result = self._result(start, goals, parent, method, settled, time.perf_counter() - t0)
+        if self.solver_note:
+            result.notes.append(self.solver_note)
+        return result
 
     def plan_and_cost_to_go(self, start, goals) -> tuple[PlanResult, CostToGo]:
         """:meth:`plan` and :meth:`cost_to_go` from one start: one whole-field search serves
         both unless the plan runs as A* (:attr:`uses_heuristic`), whose paths would then differ
         from :meth:`plan`'s among equal-cost alternatives."""
+        if self.eikonal is not None:
+            start, goals = self._check_points(start, goals)
+            return self._eikonal_plan(start, goals, whole_field=True)
         if self.uses_heuristic:
             return self.plan(start, goals), self.cost_to_go(start)
         start, goals = self._check_points(start, goals)
@@ -209,7 +230,41 @@ class Planner:
         dist, parent, method, settled = self._search(start, [])
         elapsed = time.perf_counter() - t0
         result = self._result(start, goals, parent, method, settled, elapsed)
+        if self.solver_note:
+            result.notes.append(self.solver_note)
         return result, self._cost_to_go(start, dist, parent, method, elapsed)
+
+    def _eikonal_plan(self, start, goals, whole_field=False):
+        """Paths (and the field, if ``whole_field``) from the eikonal solver.
+
+        A goal whose back-tracking fails gets the graph's path, with a note.
+        """
+        t0 = time.perf_counter()
+        paths, dist, edge, tpar, popped = self.eikonal.plan(start, goals, whole_field)
+        elapsed = time.perf_counter() - t0
+        unreachable = [g for g, p in zip(goals, paths) if p is None and not np.isfinite(dist[g])]
+        if unreachable:
+            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
+            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
+        notes = []
+        if any(p is None for p in paths):
+            _, parent, _, _ = self._search(start, [])
+            paths = [p if p is not None else path_of(self, start, g, parent)
+                     for g, p in zip(goals, paths)]
+            notes.append("eikonal back-tracking failed for some goal: the graph's path is given")
+        result = PlanResult(
+            paths=paths, method="eikonal", neighbourhood=self.eikonal.stencil_size,
+            edge_cost=self.edge_cost, gains=self.gains,
+            potential=tuple(self.eikonal.potential.tolist()) if self.eikonal.potential.any() else None,
+            elapsed=elapsed, settled=popped, notes=notes, heuristic=False,
+        )
+        ctg = None
+        if whole_field:
+            ctg = CostToGo(start=start, cost=self.eikonal.unreduce(dist, start),
+                           direction=self.eikonal.directions(edge, tpar, start),
+                           offsets=self.eikonal.tables.offsets, method="eikonal",
+                           elapsed=elapsed)
+        return result, ctg
 
     def _check_points(self, start, goals):
         start = self.field.check_cell(start, "start")
@@ -245,13 +300,34 @@ class Planner:
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 
+def _eikonal_solver(field, solver, gains):
+    """``(EikonalSolver or None, note or None)`` for a planner's ``solver`` option."""
+    from ..errors import InputError
+    from .choices import SOLVERS
+
+    if solver not in SOLVERS:
+        raise InputError(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")
+    if solver != "eikonal":
+        return None, None
+    from .eikonal_solver import EikonalSolver
+
+    eikonal = EikonalSolver(field)
+    reason = eikonal.reason
+    if reason is None and gains == "clamp" and eikonal.negative:
+        reason = "gains='clamp' sets negative arc costs to zero, which only the graph does"
+    if reason is None:
+        return eikonal, None
+    return None, f"eikonal solver not used: {reason}; the graph's search ran instead"
+
+
 def _loop_error(loop: NegativeLoop) -> NegativeLoopError:
     return NegativeLoopError(
         f"the map holds {loop.describe()}: no least-cost path exists (gains='clamp' plans "
         "with negative arc costs set to zero)", loop)
 
 
-def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact",
+         solver="graph"):
     """Least-cost paths from ``start`` to ``goals`` over a compiled field.
 
     Parameters
@@ -264,6 +340,7 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    solver : {'graph', 'eikonal'}
 
     Returns
     -------
@@ -278,12 +355,13 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
     NegativeLoopError
         The start reaches a loop of negative cost (only with ``gains='exact'``).
     """
-    return Planner(field, neighbourhood, edge_cost, gains).plan(start, goals)
+    return Planner(field, neighbourhood, edge_cost, gains, solver).plan(start, goals)
 
 
-def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact"):
+def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact",
+               solver="graph"):
     """Accumulated cost from ``start`` to every cell (see :class:`CostToGo`)."""
-    return Planner(field, neighbourhood, edge_cost, gains).cost_to_go(start)
+    return Planner(field, neighbourhood, edge_cost, gains, solver).cost_to_go(start)
 
 
 def find_negative_loop(field, start=None, *, neighbourhood=32, edge_cost="segment", gains="exact"):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from ..model.stencils import NEIGHBOURHOODS
 
-__all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES"]
+__all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES", "SOLVERS"]
 
 #: Arc-cost rules: the line integral along the segment (default), or the paper's tensor at the
 #: arc's origin; the values are the codes the compiled kernels take.
@@ -16,3 +16,7 @@ EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
 
 #: Negative arc costs: kept ('exact', maps with negative loops are refused) or set to zero.
 GAINS_POLICIES = ("exact", "clamp")
+
+#: How cost-to-go fields and paths are computed: the stencil graph's exact search (default), or
+#: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal`).
+SOLVERS = ("graph", "eikonal")

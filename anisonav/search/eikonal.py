@@ -45,7 +45,7 @@ from .dijkstra import _sift_down, _sift_up
 EIKONAL_STENCILS = (16, 32)
 DEFAULT_STENCIL = 16
 #: Cells within this radius of the start take the exact straight-segment cost.
-DEFAULT_SOURCE_RADIUS = 4.0
+DEFAULT_SOURCE_RADIUS = 10.0
 
 #: ``edge`` codes besides an edge index: no upwind point (the start, unreachable cells) and
 #: "straight from the start" (the source patch).

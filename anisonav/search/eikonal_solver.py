@@ -23,7 +23,7 @@ from ..model.stencils import stencil
 from .arcs import cell_cost_range
 from .buckets import MAX_RING
 from .eikonal import (
-    DEFAULT_SOURCE_RADIUS, DEFAULT_STENCIL, FROM_START, build_eikonal_tables, interior_cells,
+    DEFAULT_SOURCE_RADIUS, EIKONAL_STENCILS, FROM_START, build_eikonal_tables, interior_cells,
     solve, weak_tables,
 )
 from .eikonal_checks import causality_margin, nonconvex_units
@@ -40,9 +40,10 @@ class EikonalSolver:
     Parameters
     ----------
     field : anisonav.field.Field
-    stencil_size : {16, 32}
+    stencil_size : {16, 32} or None
         The polygon's neighbourhood; 16 is causal up to an eigenvalue ratio of 17.9, 32 up to
-        38 and more accurate, at twice the work.
+        38 and more accurate, at twice the work.  None: 16 if it is causal for the field, else
+        32.
     source_radius : float
         Cells within this radius of the start take the exact straight-segment cost.
 
@@ -53,36 +54,48 @@ class EikonalSolver:
     potential : (2,) ndarray
     reopen : bool
         Whether the stencil is not causal somewhere, so that cells may be reopened.
+    negative : bool
+        Whether some cost per metre is negative (gains).
     """
 
-    def __init__(self, field, stencil_size=DEFAULT_STENCIL, source_radius=DEFAULT_SOURCE_RADIUS):
+    def __init__(self, field, stencil_size=None, source_radius=DEFAULT_SOURCE_RADIUS):
         self.field = field
-        self.stencil_size = int(stencil_size)
         self.source_radius = float(source_radius)
-        self.tables = build_eikonal_tables(field, self.stencil_size)
         self.reason = None
         self.potential = np.zeros(2)
         self.margin = 0.0
         self.reopen = False
-        bad = nonconvex_units(field, self.tables)
-        if bad:
-            self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a negative "
-                           "eigenvalue); the eikonal solver needs convex costs")
+        self.width, self.ring = 0.0, 0
+        sizes = EIKONAL_STENCILS if stencil_size is None else (int(stencil_size),)
+        self._prepare(sizes[0])
+        if self.reason is not None:
             return
-        self.potential, self.margin = self._solve_potential()
+        self.potential, self.margin, self.negative = self._solve_potential()
         if self.margin < -1e-12:
             self.reason = ("no linear potential makes the reduced costs non-negative (gains "
                            "may form loops)")
             return
-        self.causality = causality_margin(field, self.tables, self.potential)
-        scale = max(float(np.abs(self.tables.unit_coefficients).max()), 1e-300)
-        self.reopen = self.causality < -1e-12 * scale
+        for size in sizes:  # the smallest causal stencil, else the largest with reopening
+            self._prepare(size)
+            self.causality = causality_margin(field, self.tables, self.potential)
+            scale = max(float(np.abs(self.tables.unit_coefficients).max()), 1e-300)
+            self.reopen = self.causality < -1e-12 * scale
+            if not self.reopen:
+                break
         per_cell = field.coefficients is not None
         radius = int(np.abs(self.tables.offsets).max())
         self._interior = (np.zeros((1, 1), np.uint8) if per_cell
                           else interior_cells(field.unit_index, field.passable, radius))
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
         self.width, self.ring = self._buckets()
+
+    def _prepare(self, size):
+        self.stencil_size = size
+        self.tables = build_eikonal_tables(self.field, size)
+        bad = nonconvex_units(self.field, self.tables)
+        if bad:
+            self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a "
+                           "negative eigenvalue); the eikonal solver needs convex costs")
 
     def _buckets(self):
         """Bucket width and ring (0, 0: use the heap).
@@ -129,11 +142,12 @@ class EikonalSolver:
                                         np.zeros(1, np.int32), unit_cells[i], ground)[0]
                         for i in range(len(usable))]
             least = np.min(per_unit, axis=0)
+        negative = bool(least.min() < 0)
         if not field.uniform:
-            return np.zeros(2), float(least.min())
+            return np.zeros(2), float(least.min()), negative
         directions = ground[0] / np.linalg.norm(ground[0], axis=-1, keepdims=True)
         ell, margin = max_margin_potential(directions, least[0])
-        return np.asarray(ell, dtype=float), float(margin)
+        return np.asarray(ell, dtype=float), float(margin), negative
 
     # -- fields ------------------------------------------------------------------------------
     def solve(self, start, goals=()):
@@ -207,4 +221,23 @@ class EikonalSolver:
         xy = field.cell_xy(points[:, 0], points[:, 1])
         return Path(start=start, goal=goal, cells=cells, xy=xy,
                     cost=float(costs.sum() + elevation), length=float(lengths.sum()),
-                    per_unit=per_unit, elevation_cost=elevation)
+                    per_unit=per_unit, elevation_cost=elevation, points=points)
+
+    def plan(self, start, goals, whole_field=False):
+        """Solve from ``start`` (to the goals only, unless ``whole_field``) and trace paths.
+
+        Returns ``(paths, dist, edge, t, popped)``: ``paths[i]`` is None where the goal is
+        unreachable or its back-tracking failed; ``dist`` is reduced (see :meth:`unreduce`).
+        """
+        dist, edge, tpar, popped, _ = self.solve(start, () if whole_field else goals)
+        paths = []
+        for goal in goals:
+            if not np.isfinite(dist[goal]):
+                paths.append(None)
+                continue
+            if goal == start:
+                points = np.array([start, start], dtype=float)
+            else:
+                points = self.trace(dist, edge, tpar, start, goal)
+            paths.append(None if points is None else self.path(points, start, goal))
+        return paths, dist, edge, tpar, popped

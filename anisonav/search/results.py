@@ -38,6 +38,9 @@ class Path:
         How many of the path's arcs were clamped.
     elevation_cost : float
         ``k·(h_goal − h_start)`` of a potential-based descent gain (0 without one).
+    points : (N, 2) float64 or None
+        ``(row, col)`` of every vertex in pixel units when the path does not run through cell
+        centres (the eikonal solver's paths; ``cells`` then holds the cells they lie in).
     """
 
     start: tuple
@@ -50,6 +53,7 @@ class Path:
     clamped_gain: float = 0.0
     clamped_arcs: int = 0
     elevation_cost: float = 0.0
+    points: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
