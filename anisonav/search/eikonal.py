@@ -648,7 +648,7 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             if ry < 0 or ry >= rows or cy < 0 or cy >= cols:
                 continue
             y = ry * cols + cy
-            fast = interior[ry, cy] != 0
+            fast = not per_cell and interior[ry, cy] != 0  # (per-cell: a 1×1 stand-in)
             if state[y] == 2 and not (reopen or not (fast or per_cell)):
                 continue
             uy = unit_index[ry, cy]

@@ -23,8 +23,13 @@ from ..model.stencils import stencil
 from .arcs import cell_cost_range
 from .buckets import MAX_RING
 from .eikonal import (
-    DEFAULT_SOURCE_RADIUS, EIKONAL_STENCILS, FROM_START, build_eikonal_tables, interior_cells,
-    solve, weak_tables,
+    DEFAULT_SOURCE_RADIUS,
+    EIKONAL_STENCILS,
+    FROM_START,
+    build_eikonal_tables,
+    interior_cells,
+    solve,
+    weak_tables,
 )
 from .eikonal_checks import causality_margin, nonconvex_units
 from .eikonal_paths import STEP, polyline_cost, simplify, trace
