@@ -577,6 +577,14 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     n = rows * cols
     k_out = offsets.shape[0]
     lx, ly = ell[0], ell[1]
+    all_passable = True  # then no move needs a passability check
+    for u in range(unit_index.shape[0]):
+        for v in range(unit_index.shape[1]):
+            if not passable[unit_index[u, v]]:
+                all_passable = False
+                break
+        if not all_passable:
+            break
     buckets = width > 0.0
     state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
     if buckets:
@@ -662,13 +670,17 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                 w = ux + vertex[klass, uy, k]
                 if w < best:
                     best, best_e, best_t = w, k, 0.0
-            elif _cells_passable(unit_index, passable, seg_ptr, seg_dcol, seg_drow, k, ry, cy):
+            elif (all_passable or _cells_passable(unit_index, passable, seg_ptr, seg_dcol,
+                                                  seg_drow, k, ry, cy)):
                 unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, k, k,
                                      ry, cy)
-                c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
-                                 seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
-                                 jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
-                                 ly, ry, cy, k, (k + 1) % k_out, unit, 0.0)
+                if unit >= 0:
+                    c = vertex[klass, unit, k]
+                else:
+                    c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
+                                     seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
+                                     jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
+                                     ly, ry, cy, k, (k + 1) % k_out, unit, 0.0)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
@@ -683,23 +695,27 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                 if state[z] != 2 or min(ux, dist[z]) >= best:
                     continue
                 ub, ua = (ux, dist[z]) if side == 0 else (dist[z], ux)
-                if fast and not np.isnan(weak[klass, uy, e, 0]):
-                    value, t = _weak_table(weak, klass, uy, e, ub, ua)
-                elif fast:
-                    flo = ua - ub + weak[klass, uy, e, 5]
-                    fhi = ua - ub + weak[klass, uy, e, 6]
-                    if flo >= 0.0 or fhi <= 0.0:
-                        continue
-                    value, t = _uniform_solve(unit_co, uy, jacs[klass, 0, 0], jacs[klass, 0, 1],
-                                              jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
-                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
-                else:
-                    if not fast and not (
+                unit = uy
+                if not fast:
+                    if not all_passable and not (
                             _cells_passable(unit_index, passable, tri_ptr, tri_dcol, tri_drow, e,
                                             ry, cy)
                             and _cells_passable(unit_index, passable, seg_ptr, seg_dcol,
                                                 seg_drow, other, ry, cy)):
                         continue
+                    unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, e,
+                                         (e + 1) % k_out, ry, cy)
+                if unit >= 0 and not np.isnan(weak[klass, unit, e, 0]):
+                    value, t = _weak_table(weak, klass, unit, e, ub, ua)
+                elif unit >= 0:
+                    flo = ua - ub + weak[klass, unit, e, 5]
+                    fhi = ua - ub + weak[klass, unit, e, 6]
+                    if flo >= 0.0 or fhi <= 0.0:
+                        continue
+                    value, t = _uniform_solve(unit_co, unit, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                                              jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
+                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
+                else:
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
                                          seg_ptr, seg_dcol, seg_drow, seg_frac,
                                          jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],

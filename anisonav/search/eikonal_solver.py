@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
 from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
@@ -34,6 +35,36 @@ from .eikonal import (
 from .eikonal_checks import causality_margin, nonconvex_units
 from .eikonal_paths import STEP, polyline_cost, simplify, trace
 from .results import CostToGo, Path, UnitShare
+
+
+@njit(cache=True, nogil=True)
+def arriving_directions(edge, tpar, offsets, start_r, start_c):
+    """Per cell, the polygon vertex nearest to the move that reaches it (−1: none), in one pass.
+
+    The move from the upwind point ``y + p`` arrives along ``−p``; the polygon is symmetric, so
+    the vertex opposite the nearer end of the edge is the nearest to ``−p``.  Source-patch cells
+    take the vertex nearest to their direction from the start.
+    """
+    rows, cols = edge.shape
+    k_out = offsets.shape[0]
+    out = np.full((rows, cols), -1, dtype=np.int8)
+    for r in range(rows):
+        for c in range(cols):
+            e = edge[r, c]
+            if e >= 0:
+                near = e if tpar[r, c] < 0.5 else (e + 1) % k_out
+                out[r, c] = (near + k_out // 2) % k_out
+            elif e == FROM_START:
+                best, angle = -1, np.arctan2(r - start_r, c - start_c)
+                gap = np.inf
+                for k in range(k_out):
+                    d = abs((angle - np.arctan2(offsets[k, 1], offsets[k, 0]) + np.pi)
+                            % (2 * np.pi) - np.pi)
+                    if d < gap:
+                        best, gap = k, d
+                out[r, c] = best
+    return out
+
 
 #: Directions of the potential LP (the 48-neighbour stencil's).
 _POTENTIAL_STENCIL = 48
@@ -176,17 +207,7 @@ class EikonalSolver:
 
     def directions(self, edge, tpar, start):
         """Index into the polygon offsets of the vertex nearest to each cell's arriving move."""
-        offsets = self.tables.offsets
-        k_out = len(offsets)
-        nearest = np.where(tpar < 0.5, edge, (edge.astype(np.int64) + 1) % k_out)
-        direction = np.where(edge >= 0, (nearest + k_out // 2) % k_out, -1).astype(np.int8)
-        patch = np.nonzero(edge == FROM_START)
-        if patch[0].size:
-            angle = np.arctan2(patch[0] - start[0], patch[1] - start[1])
-            vertex = np.arctan2(offsets[:, 1], offsets[:, 0])
-            gap = np.abs(np.angle(np.exp(1j * (angle[:, None] - vertex[None, :]))))
-            direction[patch] = np.argmin(gap, axis=1)
-        return direction
+        return arriving_directions(edge, tpar, self.tables.offsets, start[0], start[1])
 
     def cost_to_go(self, start) -> CostToGo:
         """Accumulated cost from ``start`` (row, col) to every cell."""
