@@ -26,6 +26,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/batch_bench.py
+	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/startup.py
 
 golden: $(STAMP)

@@ -138,6 +138,8 @@ class Planner:
         """Whether searches towards goals run as A* (aimed at the goals).  If not, a search's
         parents do not depend on its goals: one search may serve any goals, and the
         cost-to-go field of the same start (see :meth:`plan_and_cost_to_go`)."""
+        if self.eikonal is not None:
+            return False  # the eikonal solver always solves the whole field
         return self.exact_dijkstra and self._hscale > 0
 
     # -- searches --------------------------------------------------------------------------
@@ -208,7 +210,7 @@ class Planner:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search."""
         start, goals = self._check_points(start, goals)
         if self.eikonal is not None:
-            return self._eikonal_plan(start, goals)[0]
+            return self._eikonal_plan(start, goals, whole_field=True)[0]
         t0 = time.perf_counter()
         _, parent, method, settled = self._search(start, goals)
         result = self._result(start, goals, parent, method, settled, time.perf_counter() - t0)

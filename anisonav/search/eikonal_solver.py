@@ -252,6 +252,10 @@ class EikonalSolver:
     def plan(self, start, goals, whole_field=False):
         """Solve from ``start`` (to the goals only, unless ``whole_field``) and trace paths.
 
+        The planner always asks for the whole field: back-tracking interpolates between cells
+        around the path, some of which a search stopped at the goals would leave unfinished, so
+        paths would depend on which goals were asked for.
+
         Returns ``(paths, dist, edge, t, popped)``: ``paths[i]`` is None where the goal is
         unreachable or its back-tracking failed; ``dist`` is reduced (see :meth:`unreduce`).
         """
