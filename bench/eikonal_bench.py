@@ -161,14 +161,17 @@ def timing_maps(size):
             "weak/isotropic blobs (bench map (a))": weak}
 
 
-def best_of(fn, repeats=3):
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def paired(fns, repeats=3):
+    """Best time of each function, run in turns (a shared machine's load hits all alike)."""
+    for fn in fns:
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    best = [np.inf] * len(fns)
+    for _ in range(repeats):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best
 
 
 def time_rows(size):
@@ -179,11 +182,12 @@ def time_rows(size):
         start = (size // 2, size // 2)
         eik = Planner(field, solver="eikonal")
         graph = Planner(field, neighbourhood=32)
-        te = best_of(lambda: eik.cost_to_go(start))
-        tg = best_of(lambda: graph.cost_to_go(start))
-        tf = None
+        fns = [lambda: eik.cost_to_go(start), lambda: graph.cost_to_go(start)]
         if name == "isotropic uniform" and _skfmm() is not None:
-            tf = best_of(lambda: fmm_field(np.ones(field.shape), start, 1))
+            fns.append(lambda: fmm_field(np.ones(field.shape), start, 1))
+        times = paired(fns)
+        te, tg = times[:2]
+        tf = times[2] if len(times) > 2 else None
         rows.append((name, te, tg, tf, eik.eikonal.stencil_size, eik.eikonal.uses_buckets))
     return rows
 
@@ -250,7 +254,7 @@ def report(args) -> str:
                          + f" | {order(errs, sizes):.2f} |")
         targets[title] = errors["eikonal"]
     lines += ["", "### Time and memory against the graph's cost-to-go", "",
-              f"{big}² cells, whole field from the middle; best of 3 (s). Graph: 32 neighbours, "
+              f"{big}² cells, whole field from the middle; best of 3 runs taken in turns (s). Graph: 32 neighbours, "
               "bucket queue. scikit-fmm: first order, isotropic only.", "",
               "| map | eikonal | graph 32 | ratio | scikit-fmm | eikonal stencil, queue |",
               "|---|---:|---:|---:|---:|---|"]

@@ -226,16 +226,27 @@ def test_descent_gain_on_a_hill_side_against_the_graph():
     assert np.median(rel[mask]) < 0
 
 
-def test_non_convex_units_fall_back_to_the_graph_with_a_note():
+def test_units_without_a_finite_envelope_fall_back_to_the_graph_with_a_note():
+    """A strong unit that gains on a loop of its own has no convex envelope: the graph decides."""
+    legend = parse_legend("units: [{value: 1, name: slide, anisotropy: strong, "
+                          "eigenvalues: [1, -0.9], azimuth: 45}]")
+    field = compile_field(np.ones((12, 12), np.uint8), legend)
+    planner = Planner(field, solver="eikonal")
+    assert planner.eikonal is None and planner.method == "label-correcting"
+    assert "eikonal solver not used" in planner.solver_note and "slide" in planner.solver_note
+    with pytest.raises(NegativeLoopError):
+        planner.plan((6, 6), [(2, 3)])
+
+
+def test_gains_clamp_with_negative_costs_falls_back_to_the_graph():
     legend = parse_legend("units: [{value: 1, name: road, anisotropy: strong, "
                           "eigenvalues: [5, -3], azimuth: 45}]")
     field = compile_field(np.ones((20, 20), np.uint8), legend)
-    planner = Planner(field, solver="eikonal")
-    assert planner.eikonal is None and planner.method == "dijkstra"
+    planner = Planner(field, gains="clamp", solver="eikonal")
+    assert planner.eikonal is None
     result = planner.plan((10, 10), [(2, 3)])
-    assert any("eikonal solver not used" in n and "road" in n for n in result.notes)
-    graph = Planner(field).plan((10, 10), [(2, 3)])
-    assert result.paths[0].cost == graph.paths[0].cost
+    assert any("clamp" in n for n in result.notes)
+    assert result.paths[0].cost == Planner(field, gains="clamp").plan((10, 10), [(2, 3)]).paths[0].cost
 
 
 def test_loops_are_still_found_by_the_graph():
@@ -273,3 +284,26 @@ def test_cli_solver_eikonal_raster_and_geojson_agree(tmp_path):
     assert props["cost"] < graph_cost["cost"]          # the continuum path is cheaper
     again = subprocess.run(cmd, capture_output=True, text=True)
     assert again.returncode == 0 and json.loads(out.read_text())["features"][0]["properties"] == props
+
+
+def test_strong_units_with_gains_use_their_convex_envelope():
+    """The hill side (strong units with negative eigenvalues): F** makes them convex; the field is
+    below the graph's (its zig-zags are restricted to the stencil), the path is a real path
+    costed with F** and within 1 % of the reduced cost of the field."""
+    import anisonav
+    from anisonav.io.raster import read_labels
+
+    sample = ROOT / "sample_maps" / "hillside"
+    raster = read_labels(str(sample / "hillside.tif"))
+    field = compile_field(raster.labels, anisonav.load_legend(str(sample / "legend.yaml")),
+                          transform=raster.transform, crs=raster.crs, nodata=raster.nodata)
+    planner = Planner(field, solver="eikonal")
+    assert planner.method == "eikonal" and planner.eikonal.relaxed == ["road"]
+    for start, goal in (((10, 70), (70, 10)), ((70, 10), (10, 70))):
+        result, ctg = planner.plan_and_cost_to_go(start, [goal])
+        graph = Planner(field).plan_and_cost_to_go(start, [goal])
+        assert ctg.cost[goal] < graph[1].cost[goal]
+        assert any("F**" in n for n in result.notes)
+        reduced = planner.eikonal.solve(start)[0][goal]  # the field before the potential
+        assert abs(result.paths[0].cost - ctg.cost[goal]) <= 0.01 * abs(reduced)
+        assert result.paths[0].cost <= graph[0].paths[0].cost + 1e-9

@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .accounting import ACCOUNT, loop_of, path_of
+from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
@@ -249,11 +250,35 @@ class Planner:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
             raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
         notes = []
-        if any(p is None for p in paths):
+        if self.eikonal.relaxed:
+            notes.append(f"eikonal solver: unit(s) {', '.join(self.eikonal.relaxed)} cost their "
+                         "convex envelope F** (the optimum zig-zags finer than a cell)")
+        # A back-tracked path dearer than the field beyond the solver's accuracy (thin features
+        # the bilinear interpolation of directions blurs: a road a few cells wide) is compared
+        # with the graph's path, costed like it; the cheaper real path is given.
+        reduced = [float(dist[g]) for g in goals]
+        field_cost = self.eikonal.unreduce(dist, start) if whole_field else None  # in place
+        suspect = [i for i, (g, p) in enumerate(zip(goals, paths))
+                   if p is None or (field_cost is not None and not self._agrees(
+                       p.cost, field_cost[g], reduced[i]))]
+        if suspect:
             _, parent, _, _ = self._search(start, [])
-            paths = [p if p is not None else path_of(self, start, g, parent)
-                     for g, p in zip(goals, paths)]
-            notes.append("eikonal back-tracking failed for some goal: the graph's path is given")
+            for i in suspect:
+                goal = goals[i]
+                points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
+                nearest = None if points is None else self.eikonal.path(points, start, goal)
+                cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
+                graph = self.eikonal.path(cells, start, goal)
+                options = [(p, why) for p, why in (
+                    (paths[i], None),
+                    (nearest, "the back-tracking along each cell's own upwind direction"),
+                    (graph, "the graph's path, costed alike")) if p is not None]
+                best, why = min(options, key=lambda o: o[0].cost)
+                paths[i] = best
+                if why is not None:
+                    notes.append(f"goal {i + 1}: the back-tracked path was dearer than the field "
+                                 f"by more than its accuracy; {why} is given (cost "
+                                 f"{best.cost:.6g}, field {field_cost[goal]:.6g})")
         result = PlanResult(
             paths=paths, method="eikonal", neighbourhood=self.eikonal.stencil_size,
             edge_cost=self.edge_cost, gains=self.gains,
@@ -262,11 +287,17 @@ class Planner:
         )
         ctg = None
         if whole_field:
-            ctg = CostToGo(start=start, cost=self.eikonal.unreduce(dist, start),
+            ctg = CostToGo(start=start, cost=field_cost,
                            direction=self.eikonal.directions(edge, tpar, start),
                            offsets=self.eikonal.tables.offsets, method="eikonal",
                            elapsed=elapsed)
         return result, ctg
+
+    @staticmethod
+    def _agrees(path_cost, field_cost, reduced):
+        """Whether a path's cost is within the solver's accuracy (0.5 % of the reduced,
+        non-negative, cost) of the field's value at its goal."""
+        return path_cost <= field_cost + 5e-3 * abs(reduced) + 1e-9 * (abs(field_cost) + 1.0)
 
     def _check_points(self, start, goals):
         start = self.field.check_cell(start, "start")

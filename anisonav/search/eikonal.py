@@ -69,9 +69,10 @@ class EikonalTables:
     tri_ptr, tri_dcol, tri_drow :
         Cells whose interior meets each edge's triangle ``(0, b, a)``: all must be passable
         for a move through the triangle (no corner cutting).
-    unit_coefficients : (U, 6) float64
+    unit_coefficients : (U, UNIT_WIDTH) float64
         ``[w11, w12, w22, c, b1, b2]`` of each unit (see
-        :func:`anisonav.search.arcs.cell_cost_per_length`); per-cell fields use their own.
+        :func:`anisonav.search.arcs.cell_cost_per_length`) and its convex envelope's gaps
+        (:func:`unit_coefficients`); per-cell fields use their own six.
     """
 
     offsets: np.ndarray
@@ -104,15 +105,40 @@ def _triangle_cells(b, a, samples: int = 120):
     return sorted(cells)
 
 
+#: Per-unit coefficient rows: the six of the cost, then the convex envelope's gaps
+#: ``[count, (u1x, u1y, u2x, u2y, gx, gy) × MAX_GAPS]`` (see :func:`_unit_cost`).
+MAX_GAPS = 4
+UNIT_WIDTH = 7 + 6 * MAX_GAPS
+
+
 def unit_coefficients(field) -> np.ndarray:
-    """The six cost coefficients of each unit of a per-unit field (zeros if impassable)."""
-    out = np.zeros((len(field.names), 6))
+    """Cost coefficients of each unit of a per-unit field (zeros if impassable), ``(U, 31)``.
+
+    Columns 0–5 are ``[w11, w12, w22, c, b1, b2]``; then the gaps of the unit's convex envelope
+    ``F**`` (:func:`anisonav.model.envelope.gap_table`): in a gap's cone between the leg
+    directions ``u1`` and ``u2``, ``F** `` is the linear ``⟨g, d⟩`` with ``⟨g, u_i⟩ = F(u_i)`` (the
+    cost of a switchback between the legs), so strong units with a negative eigenvalue become
+    convex.  Units that admit gaining loops on their own keep ``F`` (and stay non-convex).
+    """
+    from ..model.envelope import gap_table
+
+    out = np.zeros((len(field.names), UNIT_WIDTH))
     for u, code in enumerate(field.anisotropy):
         a = field.matrices[u]
         if code == 2:
-            out[u, 3:] = strong_coefficients(a)
+            out[u, 3:6] = strong_coefficients(a)
         elif code != 255:
             out[u, :3] = a[0, 0], a[0, 1], a[1, 1]
+    if (field.anisotropy == 2).any():
+        ptr, gaps, _ = gap_table(field)
+        for u in range(len(field.names)):
+            rows = gaps[ptr[u]:ptr[u + 1]]
+            if len(rows) > MAX_GAPS:
+                continue  # not expected (a strong unit has at most 3); it keeps F
+            out[u, 6] = len(rows)
+            for i, (u1x, u1y, u2x, u2y, f1, f2) in enumerate(rows):
+                g = np.linalg.solve(np.array([[u1x, u1y], [u2x, u2y]]), np.array([f1, f2]))
+                out[u, 7 + 6 * i:13 + 6 * i] = u1x, u1y, u2x, u2y, g[0], g[1]
     return out
 
 
@@ -177,14 +203,31 @@ def cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _unit_cost(unit_co, u, dx, dy):
+    """``F**(d)`` of unit u and its gradient: linear in a gap of the envelope, else ``F``."""
+    for i in range(int(unit_co[u, 6])):
+        o = 7 + 6 * i
+        if (unit_co[u, o] * dy - unit_co[u, o + 1] * dx > 0.0
+                and dx * unit_co[u, o + 3] - dy * unit_co[u, o + 2] > 0.0):
+            gx, gy = unit_co[u, o + 4], unit_co[u, o + 5]
+            return gx * dx + gy * dy, gx, gy
+    return cost_and_gradient(unit_co[u, 0], unit_co[u, 1], unit_co[u, 2], unit_co[u, 3],
+                             unit_co[u, 4], unit_co[u, 5], dx, dy)
+
+
+@njit(cache=True, nogil=True)
+def unit_cost(unit_co, u, dx, dy):
+    """:func:`_unit_cost`, callable from Python (tables, checks)."""
+    return _unit_cost(unit_co, u, dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _cell_cost(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
-    """``cost_and_gradient`` with the coefficients of cell (r, c)."""
+    """``cost_and_gradient`` with the coefficients of cell (r, c) (per unit: ``F**``)."""
     if per_cell:
         return cost_and_gradient(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
                                  cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy)
-    u = unit_index[r, c]
-    return cost_and_gradient(unit_co[u, 0], unit_co[u, 1], unit_co[u, 2], unit_co[u, 3],
-                             unit_co[u, 4], unit_co[u, 5], dx, dy)
+    return _unit_cost(unit_co, unit_index[r, c], dx, dy)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -221,9 +264,7 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     if unit >= 0:
-        total, fx, fy = cost_and_gradient(unit_co[unit, 0], unit_co[unit, 1], unit_co[unit, 2],
-                                          unit_co[unit, 3], unit_co[unit, 4], unit_co[unit, 5],
-                                          dx, dy)
+        total, fx, fy = _unit_cost(unit_co, unit, dx, dy)
         slope = fx * gx + fy * gy
     else:
         total = 0.0
@@ -282,8 +323,6 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
 
     Regula falsi (Illinois) on ``f'``; ``(value, t)``.
     """
-    w11, w12, w22 = unit_co[u, 0], unit_co[u, 1], unit_co[u, 2]
-    c, b1, b2 = unit_co[u, 3], unit_co[u, 4], unit_co[u, 5]
     bx, by = offsets[e, 0], offsets[e, 1]
     ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
     gx = -(j00 * ex + j01 * ey)
@@ -303,7 +342,7 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
         px, py = bx + t * ex, by + t * ey
         dx = -(j00 * px + j01 * py)
         dy = -(j10 * px + j11 * py)
-        f, fx, fy = cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy)
+        f, fx, fy = _unit_cost(unit_co, u, dx, dy)
         fp = du + fx * gx + fy * gy - lin
         if fp < 0.0:
             lo = t
@@ -484,11 +523,11 @@ def _weak_table(wt, klass, u, e, ub, ua):
     return ub + t * (ua - ub) + np.sqrt(q if q > 0.0 else 0.0) + lin_b + t * lin_e, t
 
 
-def _uniform_slope(co, jac, ell, b, e, t):
+def _uniform_slope(unit_co, u, jac, ell, b, e, t):
     """``dC/dt`` of the reduced move cost inside one unit at ``t`` (``p = b + t·e``)."""
     p = b + t * e
     d, g = -(jac @ p), -(jac @ e)
-    _, fx, fy = cost_and_gradient(*co, d[0], d[1])
+    _, fx, fy = unit_cost(unit_co, u, float(d[0]), float(d[1]))
     return fx * g[0] + fy * g[1] - float(ell @ g)
 
 
@@ -511,19 +550,15 @@ def weak_tables(field, tables, potential):
         ground = offsets @ jac.T                       # J p, (K, 2)
         lin = ground @ ell                             # ⟨ℓ, J p⟩ = −⟨ℓ, d⟩
         for u in range(n_units):
-            w11, w12, w22, c, b1, b2 = co[u]
+            w11, w12, w22, c, b1, b2 = co[u, :6]
             d = -ground
-            q = w11 * d[:, 0] ** 2 + 2 * w12 * d[:, 0] * d[:, 1] + w22 * d[:, 1] ** 2
-            n = np.linalg.norm(d, axis=1)
-            f = np.sqrt(np.maximum(q, 0.0))
-            sk = c * n * n + n * (b1 * d[:, 0] + b2 * d[:, 1])
-            f = f + np.sign(sk) * np.sqrt(np.abs(sk))
+            f = np.array([unit_cost(co, u, float(x), float(y))[0] for x, y in d])
             vertex[klass, u] = f + lin
             evec = offsets[nxt] - offsets
             for e in range(k_out):  # end slopes of the move cost, for every unit
                 for col, t in ((5, 0.0), (6, 1.0)):
-                    weak[klass, u, e, col] = _uniform_slope(co[u], jac, ell, offsets[e], evec[e], t)
-            if c == 0 and b1 == 0 and b2 == 0:
+                    weak[klass, u, e, col] = _uniform_slope(co, u, jac, ell, offsets[e], evec[e], t)
+            if c == 0 and b1 == 0 and b2 == 0 and co[u, 6] == 0:
                 m = jac.T @ np.array([[w11, w12], [w12, w22]]) @ jac
                 bvec = offsets
                 weak[klass, u, :, 0] = np.einsum("ki,ij,kj->k", evec, m, evec)

@@ -5,7 +5,9 @@
   part ``sqrt(uᵀWu)`` is convex iff ``W`` is positive semi-definite; a strong part
   ``s(c + ⟨b, u⟩)`` is convex iff ``c ≥ |b|`` (both eigenvalues ≥ 0); with a negative
   eigenvalue the skew-norm has a square-root kink where it changes sign and is not convex.
-  Sums of convex parts (mixed units) are convex.
+  Sums of convex parts (mixed units) are convex.  A per-unit strong unit with a negative
+  eigenvalue is replaced by its convex envelope ``F**`` (:func:`anisonav.search.eikonal.unit_coefficients`)
+  unless it admits gaining loops on its own; per-cell (terrain) fields are not relaxed.
 * **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
   least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
   each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``
@@ -17,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .eikonal import cost_and_gradient
+from .eikonal import UNIT_WIDTH, _unit_cost, cost_and_gradient
 
 #: Points per edge at which causality is checked (ends included).
 CAUSALITY_SAMPLES = 5
@@ -40,7 +42,10 @@ def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
             px, py = bx + t * (ax - bx), by + t * (ay - by)
             dx = -(j00 * px + j01 * py)
             dy = -(j10 * px + j11 * py)
-            f, fx, fy = cost_and_gradient(co[0], co[1], co[2], co[3], co[4], co[5], dx, dy)
+            if co.shape[0] >= UNIT_WIDTH:  # a unit's row: its convex envelope
+                f, fx, fy = _unit_cost(co.reshape(1, co.shape[0]), 0, dx, dy)
+            else:
+                f, fx, fy = cost_and_gradient(co[0], co[1], co[2], co[3], co[4], co[5], dx, dy)
             # ∇_p G = −Jᵀ∇F(d) + Jᵀℓ
             gx = -(j00 * fx + j10 * fy) + (j00 * lx + j10 * ly)
             gy = -(j01 * fx + j11 * fy) + (j01 * lx + j11 * ly)
@@ -82,10 +87,14 @@ def causality_margin(field, tables, potential) -> float:
 
 
 def _nonconvex(co) -> np.ndarray:
-    """Rows of coefficients ``(..., 6)`` whose cost per metre is not convex."""
-    w11, w12, w22, c, b1, b2 = np.moveaxis(np.asarray(co, dtype=float), -1, 0)
+    """Rows of coefficients ``(..., 6)`` (or unit rows with envelope gaps, which are convex)
+    whose cost per metre is not convex."""
+    co = np.asarray(co, dtype=float)
+    w11, w12, w22, c, b1, b2 = np.moveaxis(co[..., :6], -1, 0)
     weak_bad = (w11 < 0) | (w22 < 0) | (w11 * w22 - w12 * w12 < -1e-12 * (w11 * w11 + w22 * w22))
     strong_bad = np.hypot(b1, b2) > c * (1 + 1e-12) + 1e-300
+    if co.shape[-1] > 6:
+        strong_bad &= co[..., 6] == 0  # relaxed to its convex envelope
     return weak_bad | strong_bad
 
 

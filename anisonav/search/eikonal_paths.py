@@ -83,8 +83,12 @@ def _upwind(dist, edge, tpar, offsets, start_r, start_c, r, c):
 
 @njit(cache=True, nogil=True)
 def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goal_r, goal_c,
-          step, max_steps):
-    """Back-track from the goal to the start: ``(points (N, 2) as (row, col), ok)``."""
+          step, max_steps, nearest):
+    """Back-track from the goal to the start: ``(points (N, 2) as (row, col), ok)``.
+
+    ``nearest``: follow the upwind direction of the cell containing the point instead of the
+    bilinear blend of the four around it (sharper in features a few cells wide).
+    """
     rows, cols = unit_index.shape
     pts = np.empty((max_steps + 4, 2))
     pts[0, 0], pts[0, 1] = goal_r, goal_c
@@ -108,6 +112,8 @@ def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goa
                 if r < 0 or r >= rows or c < 0 or c >= cols:
                     continue
                 w = (fr if i else 1.0 - fr) * (fc if j else 1.0 - fc)
+                if nearest:
+                    w = 1.0 if (r == yr and c == yc) else 0.0
                 if w <= 0.0:
                     continue
                 ur, uc = _upwind(dist, edge, tpar, offsets, start_r, start_c, r, c)

@@ -92,6 +92,10 @@ class EikonalSolver:
         Whether the stencil is not causal somewhere, so that cells may be reopened.
     negative : bool
         Whether some cost per metre is negative (gains).
+    relaxed : list of str
+        Units present whose cost is replaced by its convex envelope ``F**`` (strong units with
+        a negative eigenvalue): their optimum zig-zags finer than any cell, and the solver's
+        costs are those of the limit.
     """
 
     def __init__(self, field, stencil_size=None, source_radius=DEFAULT_SOURCE_RADIUS):
@@ -128,6 +132,8 @@ class EikonalSolver:
     def _prepare(self, size):
         self.stencil_size = size
         self.tables = build_eikonal_tables(self.field, size)
+        relaxed = (self.tables.unit_coefficients[:, 6] > 0) & self.field.present
+        self.relaxed = [self.field.names[u] for u in np.nonzero(relaxed)[0]]
         bad = nonconvex_units(self.field, self.tables)
         if bad:
             self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a "
@@ -173,7 +179,8 @@ class EikonalSolver:
                                        field.coefficients, ground)
         else:
             usable = np.nonzero(field.present & field.passable)[0]
-            unit_cells = self.tables.unit_coefficients[usable][:, None, None, :]  # (u, 1, 1, 6)
+            unit_cells = np.ascontiguousarray(  # (u, 1, 1, 6)
+                self.tables.unit_coefficients[usable][:, None, None, :6])
             per_unit = [cell_cost_range(np.zeros((1, 1), np.uint8), np.ones(1, bool),
                                         np.zeros(1, np.int32), unit_cells[i], ground)[0]
                         for i in range(len(usable))]
@@ -219,13 +226,14 @@ class EikonalSolver:
                         elapsed=time.perf_counter() - t0)
 
     # -- paths -------------------------------------------------------------------------------
-    def trace(self, dist, edge, tpar, start, goal):
+    def trace(self, dist, edge, tpar, start, goal, nearest=False):
         """The back-tracked polyline ``(N, 2)`` (row, col) from start to goal, or None."""
         field = self.field
         rows, cols = field.shape
         max_steps = int(8 * (rows + cols) / STEP) + 64
         points, ok = trace(dist, edge, tpar, self.tables.offsets, field.unit_index,
-                           field.passable, start[0], start[1], goal[0], goal[1], STEP, max_steps)
+                           field.passable, start[0], start[1], goal[0], goal[1], STEP, max_steps,
+                           bool(nearest))
         if not ok:
             return None
         return simplify(points[::-1].copy(), field.unit_index, field.passable)
