@@ -226,16 +226,26 @@ def test_descent_gain_on_a_hill_side_against_the_graph():
     assert np.median(rel[mask]) < 0
 
 
-def test_units_without_a_finite_envelope_fall_back_to_the_graph_with_a_note():
-    """A strong unit that gains on a loop of its own has no convex envelope: the graph decides."""
-    legend = parse_legend("units: [{value: 1, name: slide, anisotropy: strong, "
-                          "eigenvalues: [1, -0.9], azimuth: 45}]")
-    field = compile_field(np.ones((12, 12), np.uint8), legend)
+def test_non_convex_per_cell_fields_fall_back_to_the_graph_with_a_note():
+    """Per-cell (terrain) fields are not relaxed: a strong unit with a negative eigenvalue there
+    keeps its non-convex cost, and the graph decides."""
+    from anisonav.terrain import compile_terrain_field
+
+    legend = parse_legend(
+        "terrain: {dem: dem.tif}\n"
+        "units:\n"
+        "  - {value: 1, name: hill, anisotropy: strong, eigenvalues: {function: tobler}, "
+        "azimuth: uphill}\n"
+        "  - {value: 2, name: road, anisotropy: strong, eigenvalues: [5, -3], azimuth: 45}\n")
+    labels = np.ones((20, 20), np.uint8)
+    labels[:, 8:11] = 2
+    dem = 0.1 * np.mgrid[0:20, 0:20][0].astype(float)
+    field = compile_terrain_field(labels, legend, dem=dem)
+    assert field.coefficients is not None
     planner = Planner(field, solver="eikonal")
-    assert planner.eikonal is None and planner.method == "label-correcting"
-    assert "eikonal solver not used" in planner.solver_note and "slide" in planner.solver_note
-    with pytest.raises(NegativeLoopError):
-        planner.plan((6, 6), [(2, 3)])
+    assert planner.eikonal is None and planner.method in ("dijkstra", "label-correcting")
+    assert "eikonal solver not used" in planner.solver_note and "road" in planner.solver_note
+    assert planner.method == Planner(field).method
 
 
 def test_gains_clamp_with_negative_costs_falls_back_to_the_graph():
