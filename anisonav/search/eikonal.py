@@ -717,7 +717,7 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                     c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
                                      seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
                                      jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
-                                     ly, ry, cy, k, (k + 1) % k_out, unit, 0.0)
+                                     ly, ry, cy, k, k, unit, 0.0)  # (k, k): y + next may be outside
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
