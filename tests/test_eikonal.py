@@ -317,3 +317,27 @@ def test_strong_units_with_gains_use_their_convex_envelope():
         reduced = planner.eikonal.solve(start)[0][goal]  # the field before the potential
         assert abs(result.paths[0].cost - ctg.cost[goal]) <= 0.01 * abs(reduced)
         assert result.paths[0].cost <= graph[0].paths[0].cost + 1e-9
+
+
+def test_geographic_terrain_sample_with_the_eikonal_solver(tmp_path):
+    """jacksboro: a geographic raster (a Jacobian per row), per-cell terrain costs, impassable
+    steep cells and a descent gain; the field is below the 32-neighbour graph's at the goal and
+    the path stays on passable cells."""
+    import anisonav
+    from anisonav.terrain import load_terrain_field
+
+    sample = ROOT / "sample_maps" / "jacksboro"
+    field = load_terrain_field(str(sample / "jacksboro.tif"),
+                               anisonav.load_legend(str(sample / "legend.yaml")))
+    assert not field.uniform and field.coefficients is not None
+    planner = Planner(field, solver="eikonal")
+    assert planner.method == "eikonal" and planner.eikonal.stencil_size == 32
+    start, goal = (120, 60), (250, 360)
+    result, ctg = planner.plan_and_cost_to_go(start, [goal])
+    graph = Planner(field).plan(start, [goal]).paths[0]
+    assert ctg.cost[goal] < graph.cost
+    path = result.paths[0]
+    assert path.cost <= graph.cost + 1e-6 * abs(graph.cost)
+    cells = np.floor(np.asarray(path.points if path.points is not None else path.cells,
+                                float) + 0.5).astype(int)
+    assert field.passable[field.unit_index[cells[:, 0], cells[:, 1]]].all()

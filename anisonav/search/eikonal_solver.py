@@ -79,7 +79,7 @@ class EikonalSolver:
     stencil_size : {16, 32} or None
         The polygon's neighbourhood; 16 is causal up to an eigenvalue ratio of 17.9, 32 up to
         38 and more accurate, at twice the work.  None: 16 if it is causal for the field, else
-        32.
+        32; always 32 for per-cell (terrain) fields.
     source_radius : float
         Cells within this radius of the start take the exact straight-segment cost.
 
@@ -107,6 +107,11 @@ class EikonalSolver:
         self.reopen = False
         self.width, self.ring = 0.0, 0
         sizes = EIKONAL_STENCILS if stencil_size is None else (int(stencil_size),)
+        if stencil_size is None and field.coefficients is not None:
+            # terrain fields vary from cell to cell: the longer moves of the 32-neighbour
+            # polygon interpolate less often along a path (jacksboro: 1.2 % above the 48-graph
+            # with 16, 1.2 % below with 32)
+            sizes = (32,)
         self._prepare(sizes[0])
         if self.reason is not None:
             return
