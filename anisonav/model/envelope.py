@@ -36,7 +36,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18

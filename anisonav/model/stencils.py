@@ -2,7 +2,8 @@
 
 The paper's 32 neighbours are the primitive integer vectors ``(m, n)`` with
 ``max(|m|, |n|) <= 3``; radius 1, 2, 3 and 4 give 8, 16, 32 and 48 offsets, and 4 is the
-von Neumann neighbourhood.
+von Neumann neighbourhood.  :func:`~anisonav.model.traversal.segment_pieces` walks the cells any straight segment
+crosses; the stencil's arcs and refined paths are costed by it alike.
 """
 from __future__ import annotations
 
@@ -68,7 +69,8 @@ def segment_cells(dcol: int, drow: int) -> list[tuple[int, int, float]]:
 
     Cells are unit squares centred on integer coordinates; the segment runs from the centre of
     cell ``(0, 0)`` to the centre of cell ``(dcol, drow)``.  A cell the segment only touches at a
-    corner has zero length inside it and is not listed.
+    corner has zero length inside it and is not listed.  The same compiled traversal
+    (:func:`~anisonav.model.traversal.segment_pieces`) costs any segment of a refined path.
 
     Returns
     -------
@@ -82,20 +84,10 @@ def segment_cells(dcol: int, drow: int) -> list[tuple[int, int, float]]:
     >>> [round(f, 4) for *_, f in segment_cells(2, 1)]
     [0.25, 0.25, 0.25, 0.25]
     """
-    cuts = {0.0, 1.0}
-    for delta in (dcol, drow):
-        if delta:
-            for k in range(-abs(delta), abs(delta) + 1):
-                t = (k + 0.5) / delta
-                if 0.0 < t < 1.0:
-                    cuts.add(t)
-    cuts = sorted(cuts)
-    crossed = []
-    for t0, t1 in zip(cuts[:-1], cuts[1:]):
-        mid = 0.5 * (t0 + t1)
-        cell = (int(np.floor(mid * dcol + 0.5)), int(np.floor(mid * drow + 0.5)))
-        if crossed and crossed[-1][:2] == cell:
-            crossed[-1] = (*cell, crossed[-1][2] + (t1 - t0))
-        else:
-            crossed.append((*cell, t1 - t0))
-    return crossed
+    size = abs(dcol) + abs(drow) + 3
+    cols, rows = np.empty(size, np.int64), np.empty(size, np.int64)
+    fracs, edges = np.empty(size), np.empty(size, np.int64)
+    from .traversal import segment_pieces  # numba only when a table is built
+
+    n = segment_pieces(0.0, 0.0, float(dcol), float(drow), cols, rows, fracs, edges)
+    return [(int(cols[i]), int(rows[i]), float(fracs[i])) for i in range(n)]

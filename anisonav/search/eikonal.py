@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from math import atan2
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..model.stencils import segment_cells, stencil
 from ..model.tensors import strong_coefficients
 from .dijkstra import _sift_down, _sift_up

@@ -17,8 +17,8 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from .eikonal import UNIT_WIDTH, _unit_cost, cost_and_gradient
 
 #: Points per edge at which causality is checked (ends included).

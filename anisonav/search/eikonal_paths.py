@@ -16,8 +16,8 @@ agrees with the field's value at the goal to the solver's accuracy.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from .eikonal import FROM_START, NO_EDGE, _cell_cost
 
 #: Back-tracking step, in cells.

@@ -17,8 +17,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
 from .arcs import cell_cost_range
@@ -260,7 +260,8 @@ class EikonalSolver:
         xy = field.cell_xy(points[:, 0], points[:, 1])
         return Path(start=start, goal=goal, cells=cells, xy=xy,
                     cost=float(costs.sum() + elevation), length=float(lengths.sum()),
-                    per_unit=per_unit, elevation_cost=elevation, points=points)
+                    per_unit=per_unit, elevation_cost=elevation, points=points,
+                    pixels=points[:, ::-1] + 0.5)
 
     def plan(self, start, goals, whole_field=False):
         """Solve from ``start`` (to the goals only, unless ``whole_field``) and trace paths.
