@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS, SOLVERS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -207,7 +207,7 @@ class Points(_Validated):
 @dataclass(frozen=True)
 class SearchOptions(_Validated):
     """How to search: the neighbourhood, the arc-cost rule, the gains policy, the convex
-    relaxation and the refinement of paths.
+    relaxation and the refinement of paths, and the solver.
 
     ``Planner(field, **options.planner_kwargs())`` prepares a field for them.
     """
@@ -223,7 +223,6 @@ class SearchOptions(_Validated):
         "exact", "choice", choices=GAINS_POLICIES, flags=("--gains",),
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
-
     relax: bool = option(
         True, "bool", flags=("--relax/--no-relax",),
         help="Search with each unit's convex envelope F** (switchbacks where a zig-zag is "
@@ -232,16 +231,22 @@ class SearchOptions(_Validated):
         True, "bool", flags=("--refine/--no-refine",),
         help="Refine the graph path into a polyline of the continuous domain (never costlier); "
              "--no-refine gives the graph path.")
+    solver: str = option(
+        "graph", "choice", choices=SOLVERS, flags=("--solver",),
+        help="Cost-to-go and paths: 'graph' searches the stencil graph exactly; 'eikonal' "
+             "solves the continuum (converges as cells shrink; convex costs, else the graph).")
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
         return {name: getattr(self, name) for name in options(type(self))}
 
     def describe(self) -> str:
-        """``32 neighbours, segment, gains exact, relaxed, refined``."""
+        """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when
+        chosen)."""
+        solver = ", eikonal solver" if self.solver == "eikonal" else ""
         return (f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}, "
                 f"{'relaxed' if self.relax else 'not relaxed'}, "
-                f"{'refined' if self.refine else 'not refined'}")
+                f"{'refined' if self.refine else 'not refined'}{solver}")
 
 
 @dataclass(frozen=True)

@@ -72,6 +72,9 @@ class Path:
         Stretches of ``xy`` where the relaxed cost zig-zags (empty unless relaxed).
     refined : bool
         Whether ``xy`` is the refined polyline.
+    points : (N, 2) float64 or None
+        ``(row, col)`` of every vertex in pixel units when the path does not run through cell
+        centres (the eikonal solver's paths; ``cells`` then holds the cells they lie in).
     """
 
     start: tuple
@@ -88,6 +91,7 @@ class Path:
     graph_cost: float | None = None
     switchbacks: tuple = ()
     refined: bool = False
+    points: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,112 @@
+"""What the eikonal solver must know about a field before it runs: convexity and causality.
+
+* **Convexity.** The scheme minimises over the stencil polygon's edges; it converges to the
+  continuum optimum when the cost per metre ``F`` is convex (its unit ball is convex).  A weak
+  part ``sqrt(uᵀWu)`` is convex iff ``W`` is positive semi-definite; a strong part
+  ``s(c + ⟨b, u⟩)`` is convex iff ``c ≥ |b|`` (both eigenvalues ≥ 0); with a negative
+  eigenvalue the skew-norm has a square-root kink where it changes sign and is not convex.
+  Sums of convex parts (mixed units) are convex.  A per-unit strong unit with a negative
+  eigenvalue is replaced by its convex envelope ``F**`` (:func:`anisonav.search.eikonal.unit_coefficients`)
+  unless it admits gaining loops on its own; per-cell (terrain) fields are not relaxed.
+* **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
+  least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
+  each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``
+  (Sethian & Vladimirsky 2003; Mirebeau 2014).  Costs mixed along a move are convex
+  combinations, so checking every unit (or cell) alone suffices.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import njit
+from .eikonal import UNIT_WIDTH, _unit_cost, cost_and_gradient
+
+#: Points per edge at which causality is checked (ends included).
+CAUSALITY_SAMPLES = 5
+
+
+@njit(cache=True, nogil=True)
+def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
+    """The least ``⟨∇G(p), a⟩``, ``⟨∇G(p), b⟩`` over the edges' sample points, for ``co`` (6,).
+
+    ≥ 0: causal; it is also the least rise of an update over the values it interpolates.
+    """
+    k_out = offsets.shape[0]
+    least = np.inf
+    for e in range(k_out):
+        ea = (e + 1) % k_out
+        bx, by = float(offsets[e, 0]), float(offsets[e, 1])
+        ax, ay = float(offsets[ea, 0]), float(offsets[ea, 1])
+        for i in range(samples):
+            t = i / (samples - 1.0)
+            px, py = bx + t * (ax - bx), by + t * (ay - by)
+            dx = -(j00 * px + j01 * py)
+            dy = -(j10 * px + j11 * py)
+            if co.shape[0] >= UNIT_WIDTH:  # a unit's row: its convex envelope
+                f, fx, fy = _unit_cost(co.reshape(1, co.shape[0]), 0, dx, dy)
+            else:
+                f, fx, fy = cost_and_gradient(co[0], co[1], co[2], co[3], co[4], co[5], dx, dy)
+            # ∇_p G = −Jᵀ∇F(d) + Jᵀℓ
+            gx = -(j00 * fx + j10 * fy) + (j00 * lx + j10 * ly)
+            gy = -(j01 * fx + j11 * fy) + (j01 * lx + j11 * ly)
+            least = min(least, gx * ax + gy * ay, gx * bx + gy * by)
+    return least
+
+
+@njit(cache=True, nogil=True)
+def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples):
+    rows, cols = unit_index.shape
+    least = np.inf
+    for r in range(rows):
+        j = jacs[row_class[r]]
+        for c in range(cols):
+            if passable[unit_index[r, c]]:
+                least = min(least, _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1],
+                                           ell[0], ell[1], offsets, samples))
+    return least
+
+
+def causality_margin(field, tables, potential) -> float:
+    """The least rise of an update over the values it interpolates (< 0: not causal).
+
+    Over every unit present (or cell, for per-cell fields), edge and sample point.
+    """
+    ell = np.asarray(potential, dtype=float)
+    if field.coefficients is not None:
+        return float(_cells_causal(field.unit_index, field.passable, field.coefficients,
+                                   field.row_class, field.jacobians, ell, tables.offsets,
+                                   CAUSALITY_SAMPLES))
+    usable = np.nonzero(field.present & field.passable)[0]
+    least = np.inf
+    for jac in np.unique(field.jacobians, axis=0):
+        for u in usable:
+            least = min(least, _causal(tables.unit_coefficients[u], jac[0, 0], jac[0, 1],
+                                       jac[1, 0], jac[1, 1], ell[0], ell[1], tables.offsets,
+                                       CAUSALITY_SAMPLES))
+    return float(least)
+
+
+def _nonconvex(co) -> np.ndarray:
+    """Rows of coefficients ``(..., 6)`` (or unit rows with envelope gaps, which are convex)
+    whose cost per metre is not convex."""
+    co = np.asarray(co, dtype=float)
+    w11, w12, w22, c, b1, b2 = np.moveaxis(co[..., :6], -1, 0)
+    weak_bad = (w11 < 0) | (w22 < 0) | (w11 * w22 - w12 * w12 < -1e-12 * (w11 * w11 + w22 * w22))
+    strong_bad = np.hypot(b1, b2) > c * (1 + 1e-12) + 1e-300
+    if co.shape[-1] > 6:
+        strong_bad &= co[..., 6] == 0  # relaxed to its convex envelope
+    return weak_bad | strong_bad
+
+
+def nonconvex_units(field, tables) -> list[str]:
+    """Names of the units present whose cost per metre is not convex somewhere."""
+    usable = field.present & field.passable
+    if field.coefficients is None:
+        bad = _nonconvex(tables.unit_coefficients) & usable
+        return [field.names[u] for u in np.nonzero(bad)[0]]
+    found = set()
+    for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
+        index = field.unit_index[r:r + 256]
+        bad = _nonconvex(field.coefficients[r:r + 256]) & field.passable[index]
+        found.update(np.unique(index[bad]).tolist())
+    return [field.names[u] for u in sorted(found)]
