@@ -18,15 +18,20 @@ import time
 
 import numpy as np
 
-from ..errors import NegativeLoopError, UnreachableError
+from ..errors import InputError, NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .arcs import (
     ORIGIN, build_arc_tables, cell_cost_per_length, cell_cost_range, kernel_arrays, variant,
 )
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
+from .corridor import bounded_search
 from .dijkstra import DIJKSTRA
 from .results import CostToGo, NegativeLoop, Path, PlanResult, UnitShare
+
+
+#: A* heuristics of point-to-point plans (see :class:`Planner`).
+HEURISTICS = ("coarse", "margin")
 
 
 class Planner:
@@ -40,6 +45,14 @@ class Planner:
     neighbourhood : {4, 8, 16, 32, 48}
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
+    heuristic : {'coarse', 'margin'}
+        A* heuristic of point-to-point plans on reduced costs: ``'coarse'`` (default) the coarse
+        lower bounds of :mod:`~anisonav.search.coarse`, ``'margin'`` the least reduced cost per
+        metre times the distance.  Both are exact; with several paths of the optimal cost they
+        may return different ones.
+    corridor : bool
+        With the coarse heuristic, first find an upper bound and search only the blocks an
+        optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
 
     Examples
     --------
@@ -51,7 +64,12 @@ class Planner:
     8.0
     """
 
-    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact"):
+    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact",
+                 heuristic="coarse", corridor=False):
+        if heuristic not in HEURISTICS:
+            raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
+        self.heuristic = heuristic
+        self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
@@ -123,6 +141,12 @@ class Planner:
         return cell[0] * self.field.shape[1] + cell[1]
 
     def _search(self, start, goals):
+        if goals and self.exact_dijkstra and self.heuristic == "coarse":
+            dist, parent, stats = bounded_search(
+                self.field, self.tables, self._arrays, self.potential, self._reduction,
+                self._lower, variant(self.field, self.tables), start, goals,
+                corridor=self.corridor)
+            return dist, parent, "astar", stats.settled, stats
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
@@ -148,7 +172,7 @@ class Planner:
                 raise self._loop_error(self._extract_loop(u, k, parent))
             settled = int(np.isfinite(dist).sum())
             method = "label-correcting"
-        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled
+        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None
 
     def _arc_tolerance(self) -> float:
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
@@ -172,7 +196,7 @@ class Planner:
         """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
         start = self.field.check_cell(start, "start")
         t0 = time.perf_counter()
-        dist, parent, method, _ = self._search(start, [])
+        dist, parent, method, _, _ = self._search(start, [])
         cost = self._unreduce(dist, start)
         return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
                         method=method, elapsed=time.perf_counter() - t0)
@@ -182,7 +206,7 @@ class Planner:
         start = self.field.check_cell(start, "start")
         goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
         t0 = time.perf_counter()
-        _, parent, method, settled = self._search(start, goals)
+        _, parent, method, settled, stats = self._search(start, goals)
         elapsed = time.perf_counter() - t0
         unreachable = [g for g in goals if g != start and parent[g] < 0]
         if unreachable:
@@ -196,7 +220,7 @@ class Planner:
             paths=paths, method=method, neighbourhood=self.neighbourhood,
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
-            elapsed=elapsed, settled=settled, notes=notes,
+            elapsed=elapsed, settled=settled, notes=notes, stats=stats,
         )
 
     def find_negative_loop(self, start=None):

@@ -57,7 +57,9 @@ class PlanResult:
     """Paths from one start to one or more goals, and how they were found.
 
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
-    ``potential`` is not None) or ``'label-correcting'``.
+    ``potential`` is not None) or ``'label-correcting'``.  ``settled`` counts the cells the
+    search closed; ``stats`` (a :class:`~anisonav.search.corridor.SearchStats`, None for the
+    other searches) says how much of the map an A* with coarse bounds touched.
     """
 
     paths: list
@@ -69,6 +71,7 @@ class PlanResult:
     elapsed: float
     settled: int = 0
     notes: list = dataclass_field(default_factory=list)
+    stats: object = None
 
 
 @dataclass(frozen=True, eq=False)

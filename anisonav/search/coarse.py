@@ -1,0 +1,655 @@
+"""Coarse lower bounds: a consistent A* heuristic from a search on blocks of k × k cells.
+
+Rates
+-----
+Every reduced arc cost ``w − ⟨ℓ, g⟩`` is at least ``|g| · r`` for ``r`` the least *reduced cost
+per metre* ``F(u) − ⟨ℓ, u⟩`` over the stencil directions ``u`` of the cells the arc is costed
+by.  Under the ``segment`` rule an arc's cost is the sum of its pieces in the cells it crosses,
+so the piece inside a block ``B`` costs at least ``ρ_B × its length``, ``ρ_B`` the least rate of
+the block's passable cells.  Under the ``origin`` rule, and with clamped gains (where the sum is
+clipped at zero), an arc is costed as a whole: ``ρ_B`` is then taken over the block grown by the
+stencil radius + 1, which holds every cell that costs an arc passing through ``B``.
+
+The bound
+---------
+*Portals* are points on the lines between blocks, every ``p`` cells (block corners included);
+``s`` is the ground length of ``p`` cells.  Values ``Φ`` on the portals, linearly interpolated
+along the lines between them, give a function ``φ`` on every block boundary, extended into each
+block ``B`` by
+
+    h(v) = min( min_goal∈B ρ_B · |X_v − X_g|,  min_{y ∈ ∂B} φ(y) + ρ_B · |X_v − y| ).
+
+``h`` is ``ρ_B``-Lipschitz inside every block; if moreover ``φ`` is ``ρ_B``-Lipschitz on ``∂B``
+(and ``φ(y) ≤ ρ_B·|y − X_g|`` for goals in ``B``), then ``h = φ`` on block boundaries, ``h`` is
+continuous, and along any fine arc ``h(u) − h(v)`` is at most the sum of ``ρ_B ×`` the arc's
+length in each block it crosses, i.e. at most the arc's reduced cost: ``h`` is a *consistent*
+A* heuristic with ``h(goal) = 0``, hence a lower bound of the cost-to-go, and A* with it closes
+each cell once and is exact.  ``h(v) = +inf`` proves no goal can be reached from ``v``.
+
+``Φ`` is a shortest distance (Dijkstra from the goals) in the portal graph whose arcs make it
+so.  Between portals of one block: ``ρ_B · |P − Q|`` on the same side (linear interpolation
+along one line keeps the slopes); on different sides ``ρ_B · dist(I_P, I_Q)``, ``I_P`` the piece
+of the side between ``P``'s two neighbouring portals, since a point interpolated between
+portals lies in the interval of each portal it mixes; from a goal to the portals of its block
+``ρ_B · dist(X_g, I_P)``.  The graph is symmetric, so the same construction from the start
+bounds the cost from the start.  What the intervals give away is at most about ``2s·ρ_B`` per
+block a path crosses between adjacent sides (``s`` the ground length of ``p`` cells), and
+second-order between opposite sides.
+
+Geometry: distances are measured in ground metres through the raster's Jacobian (one for
+projected rasters); geographic rasters (one Jacobian per row) use pixel distances times the
+smallest singular value over all rows, which no ground length falls below.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .arcs import ORIGIN, cell_cost_per_length
+from .dijkstra import _sift_down, _sift_up
+
+#: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
+SAFETY = 1.0 - 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class CoarseGrid:
+    """Blocks of ``k × k`` cells, their least reduced rates and the portals between them.
+
+    Attributes
+    ----------
+    k, p : int
+        Block size and portal length, in cells.
+    shape : (int, int)
+        Cells (rows, cols) of the grid (the field or window it was built on).
+    rho : (block rows, block cols) float64
+        Least reduced cost per metre of the cells that cost arcs inside each block (+inf: none).
+    metric : (2, 2) float64
+        Pixel (col, row) → ground metres used for distances.
+    points : (N, 2) float64
+        Ground position of every portal (see :func:`block_portals` for their numbering).
+    delta : float
+        Ground length of the portal spacing ``p``, metres (for reports).
+    """
+
+    k: int
+    p: int
+    shape: tuple
+    rho: np.ndarray
+    metric: np.ndarray
+    points: np.ndarray
+    delta: float
+
+    @property
+    def blocks(self) -> tuple[int, int]:
+        return self.rho.shape
+
+    def portals(self) -> np.ndarray:
+        """:func:`portal_table` of the grid (computed on each call; kernels keep their own)."""
+        return portal_table(self.rho.shape[0], self.rho.shape[1], self.shape[0], self.shape[1],
+                            self.k, self.p)
+
+    @property
+    def slots(self) -> int:
+        """Portal intervals per block side (``k / p``)."""
+        return self.k // self.p
+
+
+def choose_block(shape, radius: int) -> tuple[int, int]:
+    """Block size ``k`` and portal length ``p`` for a grid: about 64 cells, never below 2·radius+2.
+
+    Larger blocks make the coarse search cheaper and the bound looser; 64 keeps the coarse
+    graph (≈ 2·cells/(k·p) portals) two to three orders of magnitude below the fine one.
+    """
+    rows, cols = shape
+    k = 64 if max(rows, cols) >= 2048 else 32 if max(rows, cols) >= 256 else 16
+    k = max(k, 2 * radius + 2)
+    return int(k), int(max(k // 16, 1))
+
+
+def cell_rates(field, tables, potential) -> np.ndarray | None:
+    """Least reduced cost per metre of each unit, (U,) — or None for per-cell coefficient fields.
+
+    ``F(u_k) − ⟨ℓ, u_k⟩`` minimised over the stencil directions (and row classes); with clamped
+    gains ``F`` is first clipped at zero, as the arcs are.
+    """
+    if field.coefficients is not None:
+        return None
+    length = np.linalg.norm(tables.ground, axis=-1)  # (C, K)
+    per_length = tables.cost / length[:, None, :]  # (C, U, K)
+    if tables.clamp:
+        per_length = np.maximum(per_length, 0.0)
+    reduced = per_length - (tables.ground @ potential / length)[:, None, :]
+    rates = reduced.min(axis=(0, 2))
+    rates[~field.passable] = np.inf
+    return rates
+
+
+@njit(cache=True, nogil=True)
+def _coefficient_rates(unit_index, passable, coefficients, row_class, ground, potential, clamp):
+    """Per-cell least reduced rate of a per-cell coefficient field (+inf: impassable)."""
+    rows, cols = unit_index.shape
+    out = np.full((rows, cols), np.inf)
+    n_class, n_offsets = ground.shape[0], ground.shape[1]
+    for row in range(rows):
+        for col in range(cols):
+            if not passable[unit_index[row, col]]:
+                continue
+            best = np.inf
+            for c in range(n_class):
+                for k in range(n_offsets):
+                    gx, gy = ground[c, k, 0], ground[c, k, 1]
+                    length = np.sqrt(gx * gx + gy * gy)
+                    f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+                    if clamp and f < 0.0:
+                        f = 0.0
+                    f -= (potential[0] * gx + potential[1] * gy) / length
+                    if f < best:
+                        best = f
+            out[row, col] = best
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _block_min_units(unit_index, rates, k, grow):
+    """Least unit rate over each block grown by ``grow`` cells on every side."""
+    rows, cols = unit_index.shape
+    nbr, nbc = -(-rows // k), -(-cols // k)
+    out = np.full((nbr, nbc), np.inf)
+    for bi in range(nbr):
+        r0, r1 = max(bi * k - grow, 0), min((bi + 1) * k + grow, rows)
+        for bj in range(nbc):
+            c0, c1 = max(bj * k - grow, 0), min((bj + 1) * k + grow, cols)
+            best = np.inf
+            for r in range(r0, r1):
+                for c in range(c0, c1):
+                    v = rates[unit_index[r, c]]
+                    if v < best:
+                        best = v
+            out[bi, bj] = best
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _block_min_cells(values, k, grow):
+    rows, cols = values.shape
+    nbr, nbc = -(-rows // k), -(-cols // k)
+    out = np.full((nbr, nbc), np.inf)
+    for bi in range(nbr):
+        r0, r1 = max(bi * k - grow, 0), min((bi + 1) * k + grow, rows)
+        for bj in range(nbc):
+            c0, c1 = max(bj * k - grow, 0), min((bj + 1) * k + grow, cols)
+            out[bi, bj] = values[r0:r1, c0:c1].min() if r1 > r0 and c1 > c0 else np.inf
+    return out
+
+
+def block_rates(field, tables, potential, k: int) -> np.ndarray:
+    """``ρ_B`` of every block (see the module docstring), shrunk by :data:`SAFETY`."""
+    radius = int(np.abs(tables.offsets).max())
+    whole_arc = tables.rule == ORIGIN or tables.clamp
+    grow = radius + 1 if whole_arc else 0
+    rates = cell_rates(field, tables, potential)
+    if rates is None:
+        per_cell = _coefficient_rates(field.unit_index, field.passable, field.coefficients,
+                                      field.row_class, tables.ground, np.asarray(potential, float),
+                                      bool(tables.clamp))
+        rho = _block_min_cells(per_cell, k, grow)
+    else:
+        rho = _block_min_units(field.unit_index, rates, k, grow)
+    # A negative rate can only come from rounding when the potential is exact (margin ≥ 0).
+    return np.where(np.isfinite(rho), np.maximum(rho, 0.0) * SAFETY, np.inf)
+
+
+def distance_metric(field) -> np.ndarray:
+    """Pixel (col, row) → ground matrix for lower-bound distances (see the module docstring)."""
+    if field.uniform:
+        return np.array(field.jacobians[0], dtype=float)
+    sigma = min(float(np.linalg.svd(j, compute_uv=False).min()) for j in field.jacobians)
+    return np.eye(2) * sigma
+
+
+# -- kernels on the portal graph ---------------------------------------------------------------
+
+def build_grid(field, tables, potential, k: int | None = None, p: int | None = None) -> CoarseGrid:
+    """The coarse grid of a field (or a window's field) for given arc tables and potential.
+
+    Examples
+    --------
+    >>> from anisonav.model.legend import parse_legend
+    >>> from anisonav.field import compile_field
+    >>> from anisonav.search.arcs import build_arc_tables
+    >>> legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
+    >>> field = compile_field(np.ones((40, 40), int), legend)
+    >>> grid = build_grid(field, build_arc_tables(field, 8), np.zeros(2), k=16)
+    >>> grid.blocks, float(grid.rho[0, 0].round(6))
+    ((3, 3), 2.0)
+    """
+    radius = int(np.abs(tables.offsets).max())
+    k = int(k or choose_block(field.shape, radius)[0])
+    p = int(p or max(k // 16, 1))
+    if k <= radius or k % p:
+        raise ValueError(f"block size {k} must exceed the stencil radius {radius} and be a "
+                         f"multiple of the portal spacing {p}")
+    metric = distance_metric(field)
+    rho = block_rates(field, tables, potential, k)
+    delta = float(np.linalg.svd(metric, compute_uv=False).max()) * p
+    points = portal_points(field.shape[0], field.shape[1], k, p) @ metric.T
+    return CoarseGrid(k=k, p=p, shape=tuple(field.shape), rho=rho, metric=metric,
+                      points=np.ascontiguousarray(points), delta=delta)
+
+
+# -- the portal graph ---------------------------------------------------------------------------
+# Portals lie on the vertical lines x = J·k (J = 1 .. nbc−1) at y = t·p (t = 0 .. ny, the last
+# clipped to the raster), then on the horizontal lines y = I·k (I = 1 .. nbr−1) at x = t·p,
+# except where that point is a corner already numbered on a vertical line.
+
+@njit(cache=True, nogil=True, inline="always")
+def _counts(rows, cols, k, p):
+    nbr, nbc = -(-rows // k), -(-cols // k)
+    ny, nx = -(-rows // p), -(-cols // p)
+    return nbr, nbc, ny, nx, max(nbc - 1, 0) * (ny + 1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _vertical_id(line, t, ny):
+    return (line - 1) * (ny + 1) + t
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _horizontal_id(line, t, rows, cols, k, p):
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
+    x = t * p
+    if x % k == 0 and 1 <= x // k <= nbc - 1:
+        return _vertical_id(x // k, line * k // p, ny)
+    return n_vertical + (line - 1) * (nx + 1) + t
+
+
+@njit(cache=True, nogil=True)
+def portal_points(rows, cols, k, p):
+    """Pixel (x = col, y = row) positions of all portals, (N, 2); unused ids are NaN."""
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
+    n = n_vertical + max(nbr - 1, 0) * (nx + 1)
+    out = np.full((n, 2), np.nan)
+    for line in range(1, nbc):
+        for t in range(ny + 1):
+            q = _vertical_id(line, t, ny)
+            out[q, 0] = line * k
+            out[q, 1] = min(t * p, rows)
+    for line in range(1, nbr):
+        for t in range(nx + 1):
+            q = _horizontal_id(line, t, rows, cols, k, p)
+            out[q, 0] = min(t * p, cols)
+            out[q, 1] = line * k
+    return out
+
+
+@njit(cache=True, nogil=True)
+def block_portals(bi, bj, rows, cols, k, p, out):
+    """Fill ``out`` (length 4·(k/p + 1)) with the portals on block (bi, bj)'s sides; -1: none.
+
+    Corners appear twice (harmless: the searches take minima).
+    """
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
+    slots = k // p
+    i = 0
+    for t in range(slots + 1):
+        ty = min(bi * slots + t, ny)
+        tx = min(bj * slots + t, nx)
+        out[i] = _vertical_id(bj, ty, ny) if bj >= 1 else -1
+        out[i + 1] = _vertical_id(bj + 1, ty, ny) if bj + 1 <= nbc - 1 else -1
+        out[i + 2] = _horizontal_id(bi, tx, rows, cols, k, p) if bi >= 1 else -1
+        out[i + 3] = _horizontal_id(bi + 1, tx, rows, cols, k, p) if bi + 1 <= nbr - 1 else -1
+        i += 4
+    return out
+
+
+@njit(cache=True, nogil=True)
+def portal_table(nbr, nbc, rows, cols, k, p):
+    """:func:`block_portals` of every block, (block rows, block cols, 4·(k/p + 1)) int64."""
+    out = np.empty((nbr, nbc, 4 * (k // p + 1)), dtype=np.int64)
+    for bi in range(nbr):
+        for bj in range(nbc):
+            block_portals(bi, bj, rows, cols, k, p, out[bi, bj])
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def cell_point(metric, row, col):
+    """Ground position of a cell centre under ``metric``."""
+    x, y = col + 0.5, row + 0.5
+    return metric[0, 0] * x + metric[0, 1] * y, metric[1, 0] * x + metric[1, 1] * y
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push(key, node, pos, size, d, q):
+    if pos[q] == -1:
+        _sift_up(key, node, pos, size, d, q)
+        return size + 1
+    _sift_up(key, node, pos, pos[q], d, q)
+    return size
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _point_segment(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    den = dx * dx + dy * dy
+    t = ((px - ax) * dx + (py - ay) * dy) / den if den > 0.0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    ex, ey = ax + t * dx - px, ay + t * dy - py
+    return np.sqrt(ex * ex + ey * ey)
+
+
+@njit(cache=True, nogil=True)
+def block_arc_lengths(height, width, k, p, metric):
+    """Lengths (metres) of the portal-graph arcs of a block, (E, E) for its E = 4·(k/p + 1)
+    entries ``4·t + side`` (sides left, right, top, bottom; ``t`` along the side).
+
+    Same side: the distance between the two portals.  Different sides: the least distance
+    between the portals' *intervals* (the side between each one's neighbours), so that values
+    interpolated linearly between portals stay ``ρ``-Lipschitz across the block (see the
+    module docstring).
+    """
+    slots = k // p
+    n = 4 * (slots + 1)
+    g = np.empty((n, 2))
+    for t in range(slots + 1):
+        along_y, along_x = float(min(t * p, height)), float(min(t * p, width))
+        for side in range(4):
+            x = 0.0 if side == 0 else float(width) if side == 1 else along_x
+            y = along_y if side < 2 else 0.0 if side == 2 else float(height)
+            g[4 * t + side, 0] = metric[0, 0] * x + metric[0, 1] * y
+            g[4 * t + side, 1] = metric[1, 0] * x + metric[1, 1] * y
+    out = np.empty((n, n))
+    for e1 in range(n):
+        t1, s1 = e1 // 4, e1 % 4
+        a1, b1 = 4 * max(t1 - 1, 0) + s1, 4 * min(t1 + 1, slots) + s1
+        for e2 in range(n):
+            t2, s2 = e2 // 4, e2 % 4
+            if s1 == s2:
+                out[e1, e2] = np.sqrt((g[e1, 0] - g[e2, 0]) ** 2 + (g[e1, 1] - g[e2, 1]) ** 2)
+                continue
+            a2, b2 = 4 * max(t2 - 1, 0) + s2, 4 * min(t2 + 1, slots) + s2
+            # Perpendicular or parallel sides of one block meet at most at an end point.
+            d = _point_segment(g[a1, 0], g[a1, 1], g[a2, 0], g[a2, 1], g[b2, 0], g[b2, 1])
+            d = min(d, _point_segment(g[b1, 0], g[b1, 1], g[a2, 0], g[a2, 1], g[b2, 0], g[b2, 1]))
+            d = min(d, _point_segment(g[a2, 0], g[a2, 1], g[a1, 0], g[a1, 1], g[b1, 0], g[b1, 1]))
+            d = min(d, _point_segment(g[b2, 0], g[b2, 1], g[a1, 0], g[a1, 1], g[b1, 0], g[b1, 1]))
+            out[e1, e2] = d
+    return out
+
+
+@njit(cache=True, nogil=True)
+def arc_length_tables(rows, cols, k, p, metric):
+    """:func:`block_arc_lengths` for full blocks and the partial ones of the last block row and
+    column, (4, E, E): index ``2·(last partial row) + (last partial column)``."""
+    h_last = rows - (-(-rows // k) - 1) * k
+    w_last = cols - (-(-cols // k) - 1) * k
+    n = 4 * (k // p + 1)
+    out = np.empty((4, n, n))
+    out[0] = block_arc_lengths(k, k, k, p, metric)
+    out[1] = block_arc_lengths(k, w_last, k, p, metric)
+    out[2] = block_arc_lengths(h_last, k, k, p, metric)
+    out[3] = block_arc_lengths(h_last, w_last, k, p, metric)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def portal_distances(rho, points, metric, delta, k, p, rows, cols, source_rows, source_cols):
+    """``Φ``: distances in the portal graph from the source cells to every portal (+inf: none)."""
+    nbr, nbc = rho.shape
+    n = points.shape[0]
+    phi = np.full(n, np.inf)
+    pos = np.full(n, -1, dtype=np.int32)
+    key = np.empty(max(n, 1), dtype=np.float64)
+    node = np.empty(max(n, 1), dtype=np.int32)
+    ids = portal_table(nbr, nbc, rows, cols, k, p)
+    lengths = arc_length_tables(rows, cols, k, p, metric)
+    slots = k // p
+    size = 0
+    for s in range(source_rows.shape[0]):
+        bi, bj = source_rows[s] // k, source_cols[s] // k
+        rate = rho[bi, bj]
+        if not rate < np.inf:
+            continue
+        px, py = cell_point(metric, source_rows[s], source_cols[s])
+        for e in range(ids.shape[2]):
+            q = ids[bi, bj, e]
+            if q < 0:
+                continue
+            t, side = e // 4, e % 4
+            a, b = ids[bi, bj, 4 * max(t - 1, 0) + side], ids[bi, bj, 4 * min(t + 1, slots) + side]
+            d = rate * _point_segment(px, py, points[a, 0], points[a, 1], points[b, 0], points[b, 1])
+            if d < phi[q]:
+                phi[q] = d
+                size = _push(key, node, pos, size, d, q)
+    while size > 0:
+        u = np.int64(node[0])
+        size -= 1
+        if size > 0:
+            _sift_down(key, node, pos, 0, size, key[size], node[size])
+        pos[u] = -2
+        du = phi[u]
+        ux, uy = portal_xy(u, rows, cols, k, p)
+        # The blocks u lies on: two on a side, four at a corner.
+        for bi in range(max((uy - 1) // k, 0), min(uy // k, nbr - 1) + 1):
+            for bj in range(max((ux - 1) // k, 0), min(ux // k, nbc - 1) + 1):
+                rate = rho[bi, bj]
+                if not rate < np.inf:
+                    continue
+                table = lengths[2 * int(bi == nbr - 1) + int(bj == nbc - 1)]
+                for eu in range(ids.shape[2]):
+                    if ids[bi, bj, eu] != u:
+                        continue
+                    for ev in range(ids.shape[2]):
+                        v = ids[bi, bj, ev]
+                        if v < 0 or pos[v] == -2:
+                            continue
+                        nd = du + rate * table[eu, ev]
+                        if nd < phi[v]:
+                            phi[v] = nd
+                            size = _push(key, node, pos, size, nd, v)
+    return phi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def portal_xy(q, rows, cols, k, p):
+    """Integer pixel position of portal q."""
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
+    if q < n_vertical:
+        return (q // (ny + 1) + 1) * k, min((q % (ny + 1)) * p, rows)
+    r = q - n_vertical
+    return min((r % (nx + 1)) * p, cols), (r // (nx + 1) + 1) * k
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _segment_minimum(fa, fb, length, along, across, rate):
+    """``min over t ∈ [0, 1] of fa + t·(fb − fa) + rate·|(along − t·length, across)|``.
+
+    Convex in ``t``: the stationary point in closed form, clipped to the segment, and the ends.
+    """
+    best = min(fa + rate * np.sqrt(along * along + across * across),
+               fb + rate * np.sqrt((along - length) ** 2 + across * across))
+    if length > 0.0 and rate > 0.0:
+        beta = (fb - fa) / (rate * length)
+        if abs(beta) < 1.0:
+            t = (along - beta * across / np.sqrt(1.0 - beta * beta)) / length
+            t = min(max(t, 0.0), 1.0)
+            d = along - t * length
+            best = min(best, fa + t * (fb - fa) + rate * np.sqrt(d * d + across * across))
+    return best
+
+
+@njit(cache=True, nogil=True)
+def side_minima(rho, k, p, rows, cols, phi):
+    """Least ``Φ`` on each side of each block, (block rows, block cols, 4): left, right, top,
+    bottom (+inf: no side there, or unreachable) — lets :func:`cell_bound` skip whole sides."""
+    nbr, nbc = rho.shape
+    out = np.full((nbr, nbc, 4), np.inf)
+    ids = np.empty(4 * (k // p + 1), dtype=np.int64)
+    for bi in range(nbr):
+        for bj in range(nbc):
+            block_portals(bi, bj, rows, cols, k, p, ids)
+            for i in range(ids.shape[0]):
+                q = ids[i]
+                if q >= 0:
+                    out[bi, bj, i % 4] = min(out[bi, bj, i % 4], phi[q])
+    return out
+
+
+@njit(cache=True, nogil=True)
+def cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+               source_cols, ids, row, col):
+    """``h`` of cell (row, col) (module docstring); ``ids``: :func:`portal_table`.
+
+    ``sides``: :func:`side_minima`.  A side, then a segment of it, is skipped when its least
+    ``Φ`` plus the rate times the distance to its line cannot beat the best bound so far.
+    """
+    bi, bj = row // k, col // k
+    rate = rho[bi, bj]
+    if not rate < np.inf:
+        return np.inf
+    px, py = cell_point(metric, row, col)
+    best = np.inf
+    for s in range(source_rows.shape[0]):
+        if source_rows[s] // k == bi and source_cols[s] // k == bj:
+            sx, sy = cell_point(metric, source_rows[s], source_cols[s])
+            best = min(best, rate * np.sqrt((sx - px) ** 2 + (sy - py) ** 2))
+    slots = k // p
+    # Sides in order of their least Φ: the best bound comes early, the rest is mostly skipped.
+    m0, m1, m2, m3 = sides[bi, bj, 0], sides[bi, bj, 1], sides[bi, bj, 2], sides[bi, bj, 3]
+    for o in range(4):
+        side, low = 0, m0
+        if m1 < low:
+            side, low = 1, m1
+        if m2 < low:
+            side, low = 2, m2
+        if m3 < low:
+            side, low = 3, m3
+        if not low < best:
+            break
+        if side == 0:
+            m0 = np.inf
+        elif side == 1:
+            m1 = np.inf
+        elif side == 2:
+            m2 = np.inf
+        else:
+            m3 = np.inf
+        first = ids[bi, bj, side]
+        if first < 0:
+            continue
+        last = ids[bi, bj, 4 * slots + side]
+        ex, ey = points[last, 0] - points[first, 0], points[last, 1] - points[first, 1]
+        span = np.sqrt(ex * ex + ey * ey)
+        if span == 0.0:
+            continue
+        ux, uy = ex / span, ey / span
+        rx, ry = px - points[first, 0], py - points[first, 1]
+        along = rx * ux + ry * uy
+        across = abs(rx * uy - ry * ux)
+        if not sides[bi, bj, side] + rate * across < best:
+            continue
+        for t in range(slots):
+            a, b = ids[bi, bj, 4 * t + side], ids[bi, bj, 4 * t + 4 + side]
+            fa, fb = phi[a], phi[b]
+            lo = min(fa, fb)
+            if not lo + rate * across < best:
+                continue
+            a0 = (points[a, 0] - points[first, 0]) * ux + (points[a, 1] - points[first, 1]) * uy
+            a1 = (points[b, 0] - points[first, 0]) * ux + (points[b, 1] - points[first, 1]) * uy
+            gap = max(a0 - along, along - a1, 0.0)
+            if not lo + rate * np.sqrt(gap * gap + across * across) < best:
+                continue
+            best = min(best, _segment_minimum(fa, fb, a1 - a0, along - a0, across, rate))
+    return best
+
+
+@njit(cache=True, nogil=True)
+def field_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+                source_cols):
+    """``h`` of every cell, (rows, cols) — for tests and small maps."""
+    out = np.empty((rows, cols))
+    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, p)
+    for r in range(rows):
+        for c in range(cols):
+            out[r, c] = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides,
+                                   source_rows, source_cols, ids, r, c)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def block_through(rho, k, p, rows, cols, phi_a, phi_b):
+    """Per block: a lower bound on ``h_a(x) + h_b(x)`` over its cells x (the corridor test).
+
+    ``min_P (Φ_a(P) + Φ_b(P))`` over the block's portals: ``h_a(x) + h_b(x) ≥ φ_a(y) + ρ_B|y − y'| +
+    φ_b(y') ≥ φ_a(y) + φ_b(y)`` (``φ_b`` is ``ρ_B``-Lipschitz on ``∂B``), and the sum of two
+    functions linear between portals is least at a portal.  Blocks holding a source of either
+    bound must not be judged by it.
+    """
+    nbr, nbc = rho.shape
+    out = np.full((nbr, nbc), np.inf)
+    ids = np.empty(4 * (k // p + 1), dtype=np.int64)
+    for bi in range(nbr):
+        for bj in range(nbc):
+            if not rho[bi, bj] < np.inf:
+                continue
+            block_portals(bi, bj, rows, cols, k, p, ids)
+            best = np.inf
+            for i in range(ids.shape[0]):
+                q = ids[i]
+                if q >= 0:
+                    best = min(best, phi_a[q] + phi_b[q])
+            out[bi, bj] = best
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class CoarseBound:
+    """Coarse distances ``Φ`` from a set of source cells, and the per-cell bound ``h`` they give.
+
+    Examples
+    --------
+    >>> from anisonav.model.legend import parse_legend
+    >>> from anisonav.field import compile_field
+    >>> from anisonav.search.arcs import build_arc_tables
+    >>> legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
+    >>> field = compile_field(np.ones((40, 40), int), legend)
+    >>> grid = build_grid(field, build_arc_tables(field, 8), np.zeros(2), k=16)
+    >>> bound = coarse_bound(grid, [(0, 0)])
+    >>> 0.9 * 2.0 * 39 < bound.at(0, 39) <= 2.0 * 39
+    True
+    """
+
+    grid: CoarseGrid
+    sources: np.ndarray  # (S, 2) int64 rows, cols
+    phi: np.ndarray
+    sides: np.ndarray  # side_minima
+
+    def args(self) -> tuple:
+        """The arguments :func:`cell_bound` takes before ``ids, row, col`` (for kernels)."""
+        g = self.grid
+        return (g.rho, g.points, g.metric, g.delta, g.k, g.p, g.shape[0], g.shape[1], self.phi,
+                self.sides, self.sources[:, 0].copy(), self.sources[:, 1].copy())
+
+    def at(self, row: int, col: int) -> float:
+        return float(cell_bound(*self.args(), self.grid.portals(), int(row), int(col)))
+
+    def field(self) -> np.ndarray:
+        """``h`` of every cell of the grid (small maps: one bound per cell)."""
+        return field_bound(*self.args())
+
+    def through(self, other: "CoarseBound") -> np.ndarray:
+        """Per block, a lower bound of ``h_self + h_other`` over its cells (see :func:`block_through`)."""
+        g = self.grid
+        return block_through(g.rho, g.k, g.p, g.shape[0], g.shape[1], self.phi, other.phi)
+
+
+def coarse_bound(grid: CoarseGrid, sources) -> CoarseBound:
+    """Run the coarse search from ``sources`` (grid-local (row, col) cells)."""
+    src = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
+    phi = portal_distances(grid.rho, grid.points, grid.metric, grid.delta, grid.k, grid.p,
+                           grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy())
+    sides = side_minima(grid.rho, grid.k, grid.p, grid.shape[0], grid.shape[1], phi)
+    return CoarseBound(grid=grid, sources=src, phi=phi, sides=sides)
