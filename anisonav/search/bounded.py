@@ -19,8 +19,14 @@ import numpy as np
 from numba import njit
 
 from .arcs import (
-    ORIGIN, SEGMENT, _origin_cell_cost, _origin_table_cost, _segment_cell_cost,
-    _segment_table_cost, arc_head, reduced_cost,
+    ORIGIN,
+    SEGMENT,
+    _origin_cell_cost,
+    _origin_table_cost,
+    _segment_cell_cost,
+    _segment_table_cost,
+    arc_head,
+    reduced_cost,
 )
 from .coarse import cell_bound, portal_table
 from .dijkstra import _sift_down, _sift_up, goals_left

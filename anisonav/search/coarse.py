@@ -653,3 +653,29 @@ def coarse_bound(grid: CoarseGrid, sources) -> CoarseBound:
                            grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy())
     sides = side_minima(grid.rho, grid.k, grid.p, grid.shape[0], grid.shape[1], phi)
     return CoarseBound(grid=grid, sources=src, phi=phi, sides=sides)
+
+
+@njit(cache=True, nogil=True)
+def _band_minimum(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+                  source_cols, ids, width, top, bottom, left, right):
+    best = np.inf
+    for r in range(rows):
+        near_row = (top and r < width) or (bottom and r >= rows - width)
+        for c in range(cols):
+            if near_row or (left and c < width) or (right and c >= cols - width):
+                h = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides,
+                               source_rows, source_cols, ids, r, c)
+                if h < best:
+                    best = h
+    return best
+
+
+def band_minimum(bound: CoarseBound, width: int, edges) -> float:
+    """Least ``h`` over the cells within ``width`` of the grid's open edges.
+
+    ``edges``: ``(top, bottom, left, right)`` flags, True where the world goes on beyond the
+    grid (a window inside a larger raster).  +inf when no edge is open.
+    """
+    top, bottom, left, right = (bool(e) for e in edges)
+    return float(_band_minimum(*bound.args(), bound.grid.portals(), int(width), top, bottom,
+                               left, right))

@@ -1,0 +1,181 @@
+"""Coarse lower bounds and bounded A* (issue 16) against independent oracles.
+
+The oracle graphs are the explicit CSR graphs of ``test_engine_oracles`` (arc costs from the
+definitions, built by the tests) and of ``test_terrain`` (per-cell costs); scipy's
+``dijkstra``/``bellman_ford`` solve them.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from affine import Affine
+from scipy.sparse.csgraph import bellman_ford, dijkstra
+from test_engine_oracles import TRANSFORMS, legend_yaml, oracle_graph, oracle_units
+from test_terrain import MIXED, blocky_labels, legend_of, smooth_dem, tobler_tensor
+from test_terrain import oracle_graph as terrain_graph
+
+from anisonav import Planner, compile_field, parse_legend
+from anisonav.model.tensors import cost_per_length, tensor
+from anisonav.search.coarse import build_grid, coarse_bound
+from anisonav.terrain import compile_terrain_field
+
+
+def road_map(rng, shape, spacing, rock=0.04):
+    """Labels 1 (a cheap road grid), 2 and 3 (dear parcels), 4 (rock)."""
+    labels = rng.choice([2, 3], size=shape).astype(np.uint8)
+    blocks = rng.choice([2, 3], size=(shape[0] // 5 + 1, shape[1] // 5 + 1))
+    labels[:] = np.kron(blocks, np.ones((5, 5), np.uint8))[: shape[0], : shape[1]]
+    off_r, off_c = rng.integers(0, spacing, 2)
+    labels[off_r::spacing, :] = 1
+    labels[:, off_c::spacing] = 1
+    labels[(rng.random(shape) < rock) & (labels != 1)] = 4
+    return labels
+
+
+def road_specs(rng, gain=False):
+    road = ("strong", [2.0, -0.5], float(rng.uniform(0, 360))) if gain else ("isotropic", [1.0], 0.0)
+    return [(1, road),
+            (2, ("weak", sorted(rng.uniform(4, 25, 2).tolist(), reverse=True),
+                 float(rng.uniform(0, 360)))),
+            (3, ("isotropic", [float(rng.uniform(6, 20))], 0.0)),
+            (4, None)]
+
+
+def free_cells(labels, rng, n):
+    rows, cols = np.nonzero(labels != 4)
+    pick = rng.choice(len(rows), n, replace=False)
+    return [(int(rows[i]), int(cols[i])) for i in pick]
+
+
+CASES = [(seed, size, rule, tname, gain)
+         for seed, (size, rule, tname, gain) in enumerate([
+             (8, "segment", "square", False), (16, "origin", "non-square", False),
+             (32, "segment", "rotated", False), (32, "segment", "square", True),
+             (48, "segment", "non-square", False), (16, "segment", "square", True),
+             (32, "origin", "square", True), (4, "origin", "rotated", False)])]
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
+def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
+    """Random road maps: the coarse-bounded A* (with and without corridor) finds scipy's optimum."""
+    rng = np.random.default_rng(1600 + seed)
+    shape = (26, 31)
+    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
+    specs = road_specs(rng, gain)
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    start, *goals = free_cells(labels, rng, 4)
+    solve = bellman_ford if gain else dijkstra
+    expected = solve(graph, indices=start[0] * shape[1] + start[1])
+    for corridor in (False, True):
+        planner = Planner(field, neighbourhood=size, edge_cost=rule, corridor=corridor)
+        assert planner.exact_dijkstra
+        reachable = [g for g in goals if np.isfinite(expected[g[0] * shape[1] + g[1]])]
+        result = planner.plan(start, reachable)
+        assert result.method == "astar" and result.stats is not None
+        assert result.stats.block <= 16  # several blocks even on this small map
+        for goal, path in zip(reachable, result.paths):
+            assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9,
+                                              abs=1e-9)
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES[:6])
+def test_coarse_bound_is_a_consistent_lower_bound(seed, size, rule, tname, gain):
+    """Cell by cell: h ≤ the reduced cost-to-go (scipy on the reversed oracle graph), and
+    h(u) ≤ w_reduced(u, v) + h(v) on every arc of the oracle graph."""
+    rng = np.random.default_rng(1700 + seed)
+    shape = (23, 29)
+    labels = road_map(rng, shape, spacing=7)
+    specs = road_specs(rng, gain)
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    goals = free_cells(labels, rng, 2)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule)
+    ell = planner.potential
+    rows, cols = np.mgrid[0:shape[0], 0:shape[1]]
+    xy = np.stack([cols.ravel(), rows.ravel()], -1) @ jac.T  # ground positions
+    solve = bellman_ford if gain else dijkstra
+    to_goal = np.min([solve(graph.T.tocsr(), indices=g[0] * shape[1] + g[1]) for g in goals],
+                     axis=0)
+    for k in (4, 8, 16):
+        if k <= np.abs(planner.tables.offsets).max():
+            continue
+        grid = build_grid(field, planner.tables, ell, k=k, p=max(k // 4, 1))
+        h = coarse_bound(grid, goals).field().ravel()
+        # Reduced cost-to-go to the nearest goal: D(v → g) − ⟨ℓ, X_g − X_v⟩, least over goals.
+        reduced = np.min([solve(graph.T.tocsr(), indices=g[0] * shape[1] + g[1])
+                          - (xy[g[0] * shape[1] + g[1]] - xy) @ ell for g in goals], axis=0)
+        finite = np.isfinite(to_goal)
+        scale = max(1.0, float(np.abs(reduced[finite]).max()))
+        assert np.all(h[finite] <= reduced[finite] + 1e-9 * scale)
+        if not gain:  # a bound with some bite (with gains the road's reduced rate is small)
+            assert h[finite].mean() > 0.3 * reduced[finite].mean()
+        coo = graph.tocoo()
+        w_red = coo.data - np.einsum("ij,j->i", xy[coo.col] - xy[coo.row], ell)
+        ok = np.isfinite(h[coo.row]) & np.isfinite(h[coo.col])
+        assert np.all(h[coo.row][ok] <= w_red[ok] + h[coo.col][ok] + 1e-9 * scale)
+
+
+def test_bounded_plans_on_terrain_fields_match_scipy():
+    """Per-cell coefficients (a DEM, mixed weak + strong units, Tobler): the same optimum."""
+    rng = np.random.default_rng(16)
+    shape = (24, 27)
+    dem = smooth_dem(rng, shape)
+    labels = blocky_labels(rng, shape, block=3, values=(1, 2), rock=0.05)
+    labels[labels == 4] = 3
+    transform = Affine(6, 0, 0, 0, -9, 0)
+    jac = np.array([[6.0, 0.0], [0.0, -9.0]])
+    legend = MIXED.replace("[9, -3]", "[9, 2]")  # no gain: a potential exists
+    field = compile_terrain_field(labels, legend_of(legend), transform=transform, dem=dem)
+    from anisonav.terrain.dem import slope_aspect
+
+    slope, uphill = slope_aspect(dem, transform)
+    weak = tensor("weak", (1.5, 6), 20)
+
+    def cost(r, c, u):
+        if labels[r, c] == 1:
+            return float(cost_per_length("weak", weak, u)
+                         + cost_per_length("strong", tensor("strong", (9, 2), uphill[r, c]), u))
+        return float(cost_per_length("strong", tobler_tensor(slope[r, c], uphill[r, c]), u))
+
+    graph = terrain_graph(cost, labels != 3, jac, 16, "segment")
+    start, *goals = free_cells(np.where(labels == 3, 4, labels), rng, 3)
+    planner = Planner(field, neighbourhood=16)
+    assert planner.exact_dijkstra
+    expected = bellman_ford(graph, indices=start[0] * shape[1] + start[1])
+    result = planner.plan(start, goals)
+    assert result.stats is not None
+    for goal, path in zip(goals, result.paths):
+        assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9)
+
+
+def test_coarse_and_margin_heuristics_agree_and_coarse_settles_less():
+    """A road grid, corner to corner: the same optimal cost, far fewer cells closed."""
+    rng = np.random.default_rng(3)
+    shape = (240, 250)
+    labels = np.full(shape, 2, np.uint8)
+    labels[5::80, :] = 1
+    labels[:, 7::80] = 1
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, ("weak", [16.0, 9.0], 30.0)),
+             (3, ("isotropic", [9.0], 0.0)), (4, None)]
+    labels[(rng.random(shape) < 0.02) & (labels != 1)] = 4
+    field = compile_field(labels, parse_legend(legend_yaml(specs)))
+    start, goal = (5, 7), (165, 247)
+    coarse = Planner(field, 32).plan(start, [goal])
+    margin = Planner(field, 32, heuristic="margin").plan(start, [goal])
+    assert coarse.paths[0].cost == pytest.approx(margin.paths[0].cost, rel=1e-9)
+    assert coarse.settled < 0.5 * margin.settled
+    assert 0 < coarse.stats.share < 0.5
+
+
+def test_heuristic_must_be_known():
+    field = compile_field(np.ones((4, 4), int), parse_legend(
+        "units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 1}]"))
+    from anisonav import InputError
+
+    with pytest.raises(InputError, match="heuristic"):
+        Planner(field, 8, heuristic="best")
