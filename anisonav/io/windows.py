@@ -240,6 +240,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         The legend admits no potential (windowed plans need one; plan the whole raster).
     """
     from ..field import compile_field
+    from ..search.accounting import path_of
     from ..search.api import Planner
     from ..search.arcs import kernel_arrays, variant
     from ..search.coarse import band_minimum, build_grid, coarse_bound
@@ -313,7 +314,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         offset = np.array([window.row0, window.col0])
         paths = []
         for goal, gl in zip(goals, g_local):
-            p = local._path(s_local, gl, parent)
+            p = path_of(local, s_local, gl, parent)
             paths.append(dataclasses.replace(p, start=start, goal=goal, cells=p.cells + offset))
         from ..search.results import PlanResult
 

@@ -57,9 +57,11 @@ class PlanResult:
     """Paths from one start to one or more goals, and how they were found.
 
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
-    ``potential`` is not None) or ``'label-correcting'``.  ``settled`` counts the cells the
-    search closed; ``stats`` (a :class:`~anisonav.search.corridor.SearchStats`, None for the
-    other searches) says how much of the map an A* with coarse bounds touched.
+    ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
+    was aimed at the goals (A*): if not, its paths do not depend on which goals it was given.
+    ``settled`` counts the cells the search closed; ``stats`` (a
+    :class:`~anisonav.search.corridor.SearchStats`, None for the other searches) says how much
+    of the map an A* with coarse bounds touched.
     """
 
     paths: list
@@ -71,6 +73,7 @@ class PlanResult:
     elapsed: float
     settled: int = 0
     notes: list = dataclass_field(default_factory=list)
+    heuristic: bool = False
     stats: object = None
 
 
