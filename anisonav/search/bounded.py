@@ -21,12 +21,12 @@ from numba import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,
-    _origin_cell_cost,
-    _origin_table_cost,
-    _segment_cell_cost,
-    _segment_table_cost,
     arc_head,
+    origin_cell_cost,
+    origin_table_cost,
     reduced_cost,
+    segment_cell_cost,
+    segment_table_cost,
 )
 from .coarse import cell_bound, portal_table
 from .dijkstra import _sift_down, _sift_up, goals_left
@@ -119,7 +119,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
 @njit(cache=True, nogil=True)
 def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
                            delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(_segment_table_cost, arrays, potential, lower, start, goals, weight, rho,
+    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho,
                     points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
@@ -127,7 +127,7 @@ def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, 
 @njit(cache=True, nogil=True)
 def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
                           delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(_origin_table_cost, arrays, potential, lower, start, goals, weight, rho,
+    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho,
                     points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
@@ -135,7 +135,7 @@ def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, p
 @njit(cache=True, nogil=True)
 def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
                           delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(_segment_cell_cost, arrays, potential, lower, start, goals, weight, rho,
+    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho,
                     points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
@@ -143,7 +143,7 @@ def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, p
 @njit(cache=True, nogil=True)
 def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
                          delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(_origin_cell_cost, arrays, potential, lower, start, goals, weight, rho,
+    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho,
                     points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
