@@ -21,7 +21,6 @@ from numba import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,
-    arc_head,
     origin_cell_cost,
     origin_table_cost,
     reduced_cost,
@@ -35,12 +34,12 @@ _UNSEEN, _CLOSED = -1, -2
 
 
 @njit(nogil=True, inline="always")
-def _bound(hcache, v, cols, rho, points, metric, delta, k, p, rows, phi, sides, src_rows, src_cols,
-           ids):
+def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, p, rows, phi, sides, src_rows,
+           src_cols, ids):
     h = hcache[v]
     if np.isnan(h):
         h = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, src_rows,
-                       src_cols, ids, v // cols, v % cols)
+                       src_cols, ids, r, c)
         hcache[v] = h
     return h
 
@@ -59,7 +58,9 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
     ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, p)
     remaining = goals.shape[0]
     dist[start] = 0.0
-    h0 = _bound(hcache, start, cols, rho, points, metric, delta, k, p, rows, phi, sides,
+    block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
+    block_col = (np.arange(cols) // k).astype(np.int32)
+    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k, p, rows, phi, sides,
                 src_rows, src_cols, ids)
     if not h0 < np.inf:
         return 0
@@ -82,17 +83,21 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
         du = dist[u]
         klass = row_class[row]
         for kk in range(n_offsets):
-            v = arc_head(offsets, rows, cols, row, col, kk)
-            if v < 0 or pos[v] == _CLOSED or not du + lower[klass, kk] < dist[v]:
+            r2 = row + offsets[kk, 1]
+            c2 = col + offsets[kk, 0]
+            if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
                 continue
-            if not allowed[(v // cols) // k, (v % cols) // k]:
+            v = r2 * cols + c2
+            if pos[v] == _CLOSED or not du + lower[klass, kk] < dist[v]:
+                continue
+            if not allowed[block_row[r2], block_col[c2]]:
                 continue
             w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
             if w == np.inf:
                 continue
             nd = du + w
             if nd < dist[v]:
-                h = _bound(hcache, v, cols, rho, points, metric, delta, k, p, rows, phi,
+                h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, p, rows, phi,
                            sides, src_rows, src_cols, ids)
                 if not h < np.inf:
                     continue  # proven to reach no goal

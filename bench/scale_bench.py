@@ -1,0 +1,271 @@
+"""Point-to-point search at scale (issue 16): coarse bounds vs the margin heuristic.
+
+Usage::
+
+    .venv/bin/python bench/scale_bench.py              # both rows, rewrites the section of RESULTS.md
+    .venv/bin/python bench/scale_bench.py --size 4000 --big 20000 --no-write   # a smaller run
+
+Rows:
+
+* **(S1)** a 10,000² road-grid map in memory, corner to corner: today's A* (heuristic
+  ``margin``) and the coarse-bounded A* (``coarse``), each in a subprocess of its own (time,
+  peak RSS, share of cells closed), same optimal cost required.
+* **(S2)** a 50,000² tiled, deflate-compressed GeoTIFF written here window by window, two
+  points 2,000 cells apart: :func:`anisonav.io.windows.plan_windowed` (time, peak RSS, cells
+  read and closed).  Today's search would read the whole raster (2.5·10⁹ cells, 13 bytes each in
+  the search alone): it does not fit; it is run instead on the final window with the margin
+  heuristic, to check the cost.
+
+The map: parcels of 200 × 200 cells of three dear units (two weak fields, a forest), small
+lakes (impassable), and 4-cell roads every 1,000 cells (cost 1 per metre against 2–4).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+RESULTS = os.path.join(HERE, "RESULTS.md")
+BEGIN, END = "<!-- scale:begin -->", "<!-- scale:end -->"
+
+LEGEND = """\
+units:
+  - {value: 1, name: road, anisotropy: isotropic, eigenvalue: 1}
+  - {value: 2, name: wheat, anisotropy: weak, eigenvalues: [9, 4], azimuth: 30}
+  - {value: 3, name: vines, anisotropy: weak, eigenvalues: [16, 6.25], azimuth: 120}
+  - {value: 4, name: forest, anisotropy: isotropic, eigenvalue: 9}
+  - {value: 5, name: lake, impassable: true}
+"""
+PARCEL, ROAD_EVERY, ROAD_WIDTH, ROAD_OFFSET = 200, 1000, 4, 500
+
+
+def labels(row0, row1, col0, col1):
+    """The map's labels on rows row0:row1, columns col0:col1 (any window: no global array)."""
+    rows = np.arange(row0, row1)
+    cols = np.arange(col0, col1)
+    pr, pc = rows // PARCEL, cols // PARCEL
+    h = (pr[:, None] * 7919 + pc[None, :] * 104729 + 12345) % 1009
+    out = (2 + h % 3).astype(np.uint8)
+    lake = (h % 23 == 0)[:, :] & ((rows[:, None] % PARCEL) > 40) & ((cols[None, :] % PARCEL) > 40)
+    out[lake] = 5
+    road_r = (rows - ROAD_OFFSET) % ROAD_EVERY < ROAD_WIDTH
+    road_c = (cols - ROAD_OFFSET) % ROAD_EVERY < ROAD_WIDTH
+    out[road_r, :] = 1
+    out[:, road_c] = 1
+    return out
+
+
+def peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# ----------------------------------------------------------------------------- jobs
+def job_memory(params):
+    """S1: plan corner to corner on the in-memory map with one heuristic."""
+    from anisonav import Planner, compile_field, parse_legend
+
+    n = params["size"]
+    legend = parse_legend(LEGEND)
+    field = compile_field(labels(0, n, 0, n), legend)
+    start, goal = (2, 2), (n - 3, n - 3)
+    warm = compile_field(labels(0, 300, 0, 300), legend)
+    Planner(warm, 32, heuristic=params["heuristic"]).plan((2, 2), [(297, 297)])  # compile
+    planner = Planner(field, 32, heuristic=params["heuristic"])
+    before = peak_mb()
+    t0 = time.perf_counter()
+    result = planner.plan(start, [goal])
+    seconds = time.perf_counter() - t0
+    stats = result.stats
+    return {"seconds": seconds, "cost": result.paths[0].cost, "settled": result.settled,
+            "cells": n * n, "peak_mb": peak_mb(), "before_mb": before,
+            "stages": stats.elapsed if stats else None, "block": stats.block if stats else None}
+
+
+def write_tiff(path, n, tile=512, strip=4096):
+    import rasterio
+    from affine import Affine
+
+    profile = dict(driver="GTiff", width=n, height=n, count=1, dtype="uint8", tiled=True,
+                   blockxsize=tile, blockysize=tile, compress="deflate", crs="EPSG:32632",
+                   transform=Affine(10, 0, 400000, 0, -10, 5200000), BIGTIFF="YES")
+    from rasterio.windows import Window
+
+    with rasterio.open(path, "w", **profile) as dst:
+        for r0 in range(0, n, strip):
+            r1 = min(r0 + strip, n)
+            dst.write(labels(r0, r1, 0, n)[None], window=Window(0, r0, n, r1 - r0))
+
+
+def job_windowed(params):
+    """S2: a windowed plan on the big GeoTIFF."""
+    from anisonav import Planner, parse_legend
+    from anisonav.io.windows import WindowedRaster, plan_windowed
+    from anisonav.field import compile_field
+
+    legend = parse_legend(LEGEND)
+    start, goal = tuple(params["start"]), tuple(params["goal"])
+    warm = compile_field(labels(0, 300, 0, 300), legend)
+    Planner(warm, 32).plan((2, 2), [(297, 297)])  # compile outside the timing
+    before = peak_mb()
+    t0 = time.perf_counter()
+    out = plan_windowed(params["path"], legend, start, [goal], max_memory=int(1.5e9))
+    seconds = time.perf_counter() - t0
+    peak = peak_mb()
+    w = out.window
+    with WindowedRaster(params["path"]) as raster:
+        field = compile_field(raster.read(w), legend, transform=raster.window_transform(w),
+                              crs=raster.crs)
+    margin = Planner(field, 32, heuristic="margin").plan(
+        (start[0] - w.row0, start[1] - w.col0), [(goal[0] - w.row0, goal[1] - w.col0)])
+    return {"seconds": seconds, "cost": out.result.paths[0].cost, "peak_mb": peak,
+            "before_mb": before, "settled": out.result.settled, "window": list(w.shape),
+            "windows": out.windows, "cells_read": out.cells_read, "certified": out.certified,
+            "margin_cost": margin.paths[0].cost, "margin_settled": margin.settled,
+            "margin_seconds": margin.elapsed}
+
+
+JOBS = {"memory": job_memory, "windowed": job_windowed}
+
+
+def run(job, params):
+    env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    t0 = time.perf_counter()
+    print(f"  {job} {params} ...", end="", file=sys.stderr, flush=True)
+    proc = subprocess.run([sys.executable, __file__, "--job", job, json.dumps(params)],
+                          capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr[-3000:])
+        return {"error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
+    print(f" {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def rel(a, b):
+    return abs(a - b) / max(abs(a), abs(b), 1e-300)
+
+
+def report(n, big, s_margin, s_coarse, s_win, load, when, tiff):
+    lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
+             "",
+             "Road-grid map (parcels of 200² cells of two weak fields [9, 4] and [16, 6.25] and a "
+             "forest (9), lakes, 4-cell roads (1) every 1,000 cells), 32 neighbours, `segment`. "
+             f"Load average at start / end: {load[0]} / {load[1]} — the machine was shared with "
+             "other jobs, so times are under load. Each row is one subprocess; peak RSS of the "
+             "whole process.", "",
+             "| row | query | search | seconds | peak RSS | cells closed | cost |",
+             "|---|---|---|---:|---:|---:|---:|"]
+
+    def row(tag, query, name, rec, cells):
+        if "error" in rec:
+            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | |")
+            return
+        lines.append(f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | "
+                     f"{rec['peak_mb'] / 1e3:.2f} GB | {rec['settled'] / cells:.1%} | "
+                     f"{rec['cost']:.6f} |")
+
+    q1 = f"{n:,}², corner to corner"
+    row("(S1)", q1, "today: A*, margin heuristic", s_margin, n * n)
+    row("(S1)", q1, "A*, coarse bounds (k = "
+        f"{s_coarse.get('block', '?')})", s_coarse, n * n)
+    if "error" not in s_win:
+        wr, wc = s_win["window"]
+        lines.append(
+            f"| (S2) | {big:,}² tiled GeoTIFF ({tiff}), 2 points 2,000 cells apart | windowed "
+            f"A*, coarse bounds | {s_win['seconds']:.2f} | {s_win['peak_mb'] / 1e3:.2f} GB | "
+            f"{s_win['settled'] / (wr * wc):.1%} of the {wc:,} × {wr:,} window "
+            f"({s_win['settled'] / big ** 2:.4%} of the raster) | {s_win['cost']:.6f} |")
+        lines.append(
+            f"| (S2) | the same | today: whole raster read, A* margin | does not fit: "
+            f"{big ** 2 * 14 / 1e9:.0f} GB for field + search | | | |")
+    else:
+        lines.append(f"| (S2) | {big:,}² | windowed | failed: {s_win['error']} | | | |")
+    lines += ["", "| check | value | target | |", "|---|---:|---:|---|"]
+    if "error" not in s_coarse and "error" not in s_margin:
+        lines.append(f"| (S1) coarse / today, time | {s_coarse['seconds'] / s_margin['seconds']:.2f}"
+                     " | | |")
+        lines.append(f"| (S1) coarse, time | {s_coarse['seconds']:.1f} s | ≤ 15 s | "
+                     f"{'**met**' if s_coarse['seconds'] <= 15 else 'not met'} |")
+        share = s_coarse['settled'] / n ** 2
+        lines.append(f"| (S1) coarse, cells closed | {share:.1%} | ≤ 30 % | "
+                     f"{'**met**' if share <= 0.3 else 'not met'} |")
+        d = rel(s_coarse['cost'], s_margin['cost'])
+        lines.append(f"| (S1) cost, relative difference to today's | {d:.1e} | ≤ 1e-9 | "
+                     f"{'**met**' if d <= 1e-9 else 'not met'} |")
+        if s_coarse.get("stages"):
+            st = s_coarse["stages"]
+            lines.append(f"| (S1) coarse stages: coarse bounds / fine search | "
+                         f"{st['coarse']:.2f} s / {st['search']:.2f} s | | |")
+    if "error" not in s_win:
+        lines.append(f"| (S2) windowed, time | {s_win['seconds']:.2f} s | ≤ 5 s | "
+                     f"{'**met**' if s_win['seconds'] <= 5 else 'not met'} |")
+        lines.append(f"| (S2) windowed, peak RSS | {s_win['peak_mb'] / 1e3:.2f} GB | ≤ 1.5 GB | "
+                     f"{'**met**' if s_win['peak_mb'] <= 1500 else 'not met'} |")
+        d = rel(s_win['cost'], s_win['margin_cost'])
+        lines.append(f"| (S2) cost vs today's search on the final window | {d:.1e} | ≤ 1e-9 | "
+                     f"{'**met**' if d <= 1e-9 else 'not met'} |")
+        lines.append(f"| (S2) windows searched / label cells read | {s_win['windows']} / "
+                     f"{s_win['cells_read']:,} | | certified: {s_win['certified']} |")
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def write_section(text, path=RESULTS):
+    old = open(path).read() if os.path.exists(path) else ""
+    if BEGIN in old and END in old:
+        new = old[:old.index(BEGIN)] + text + old[old.index(END) + len(END):]
+    else:
+        new = old.rstrip("\n") + "\n\n" + text + "\n"
+    with open(path, "w") as fh:
+        fh.write(new)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--job", nargs=2, metavar=("NAME", "PARAMS"))
+    ap.add_argument("--size", type=int, default=10000)
+    ap.add_argument("--big", type=int, default=50000)
+    ap.add_argument("--tiff", default=None, help="Where to write the big GeoTIFF (default: "
+                    "a temporary directory; it is removed afterwards).")
+    ap.add_argument("--no-write", action="store_true", help="Print, do not update RESULTS.md.")
+    args = ap.parse_args(argv)
+    if args.job:
+        print(json.dumps(JOBS[args.job[0]](json.loads(args.job[1]))))
+        return
+    import datetime
+    import tempfile
+
+    load0 = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    s_coarse = run("memory", {"size": args.size, "heuristic": "coarse"})
+    s_margin = run("memory", {"size": args.size, "heuristic": "margin"})
+    tmp = tempfile.mkdtemp(prefix="anisonav-scale-")
+    path = args.tiff or os.path.join(tmp, "big.tif")
+    t0 = time.perf_counter()
+    if not os.path.exists(path):
+        write_tiff(path, args.big)
+    made = time.perf_counter() - t0
+    size = os.path.getsize(path)
+    c = args.big // 2
+    s_win = run("windowed", {"path": path, "start": [c - 700, c - 700],
+                             "goal": [c + 714, c + 714]})
+    if not args.tiff:
+        os.remove(path)
+        os.rmdir(tmp)
+    load1 = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate, written by windows in {made:.0f} s"
+    text = report(args.size, args.big, s_margin, s_coarse, s_win, (load0, load1), when, tiff)
+    print(text)
+    if not args.no_write:
+        write_section(text)
+
+
+if __name__ == "__main__":
+    main()
