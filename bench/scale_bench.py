@@ -39,9 +39,9 @@ BEGIN, END = "<!-- scale:begin -->", "<!-- scale:end -->"
 LEGEND = """\
 units:
   - {value: 1, name: road, anisotropy: isotropic, eigenvalue: 1}
-  - {value: 2, name: wheat, anisotropy: weak, eigenvalues: [9, 4], azimuth: 30}
-  - {value: 3, name: vines, anisotropy: weak, eigenvalues: [16, 6.25], azimuth: 120}
-  - {value: 4, name: forest, anisotropy: isotropic, eigenvalue: 9}
+  - {value: 2, name: meadow, anisotropy: isotropic, eigenvalue: 9}
+  - {value: 3, name: vines, anisotropy: weak, eigenvalues: [16, 9], azimuth: 120}
+  - {value: 4, name: forest, anisotropy: isotropic, eigenvalue: 16}
   - {value: 5, name: lake, impassable: true}
 """
 PARCEL, ROAD_EVERY, ROAD_WIDTH, ROAD_OFFSET = 200, 1000, 4, 500

@@ -10,7 +10,7 @@ its edge and, after its last return, leave a cell ``y`` of the same band, so it 
 
 (coarse bounds of the window, on reduced costs, which are ≥ 0 outside as well: the potential is
 solved over every passable unit of the legend, present in the window or not).  When that
-certificate does not exceed the cost found, the window grows (twice the margin) and the search
+certificate does not exceed the cost found, the window grows (the margin by half) and the search
 runs again; a window that would need more than ``max_memory`` raises
 :class:`MemoryLimitError` before reading it.
 
@@ -28,9 +28,11 @@ import numpy as np
 
 from ..errors import AnisonavError, InputError, UnreachableError
 
-#: Bytes per cell of a windowed search: labels (≤ 8), unit index 1, A* state 21 (distance 8,
-#: parent 1, heap position 4, cached bound 8), accounting copies 9.
-BYTES_PER_CELL = 40
+#: Bytes per cell of a windowed search besides the labels: unit index 1, A* state 21 (distance
+#: 8, parent 1, heap position 4, cached bound 8), the label lookup's transient 4 + slack.
+BYTES_PER_CELL = 30
+#: How much the margin grows when the certificate fails.
+GROWTH = 1.5
 #: Default share of the machine's memory a windowed search may use.
 MEMORY_SHARE = 0.5
 
@@ -304,7 +306,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             if exit_start + exit_goal >= found:
                 certified = True
                 break
-            margin *= 2
+            margin = int(margin * GROWTH) + 1
         unreachable = [g for g, gl in zip(goals, g_local) if g != start and parent[gl] < 0]
         if unreachable:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)

@@ -34,11 +34,11 @@ _UNSEEN, _CLOSED = -1, -2
 
 
 @njit(nogil=True, inline="always")
-def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, p, rows, phi, sides, src_rows,
+def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, along, rows, phi, sides, src_rows,
            src_cols, ids):
     h = hcache[v]
     if np.isnan(h):
-        h = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, src_rows,
+        h = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, src_rows,
                        src_cols, ids, r, c)
         hcache[v] = h
     return h
@@ -46,7 +46,7 @@ def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, p, rows, phi, s
 
 @njit(nogil=True, inline="always")
 def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-             delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+             delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
     """A* from ``start`` until every goal is closed; returns the number of closed cells."""
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
@@ -55,12 +55,13 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
     node = np.empty(capacity, dtype=np.int32)
-    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, p)
+    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
     remaining = goals.shape[0]
     dist[start] = 0.0
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
-    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k, p, rows, phi, sides,
+    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k,
+                along, rows, phi, sides,
                 src_rows, src_cols, ids)
     if not h0 < np.inf:
         return 0
@@ -97,7 +98,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
                 continue
             nd = du + w
             if nd < dist[v]:
-                h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, p, rows, phi,
+                h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
                            sides, src_rows, src_cols, ids)
                 if not h < np.inf:
                     continue  # proven to reach no goal
@@ -123,33 +124,33 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                           delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+                           delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
     return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                          delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+                          delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
     return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                          delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+                          delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
     return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                         delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+                         delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
     return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, p, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
                     hcache)
 
 
@@ -171,7 +172,7 @@ def run_bounded(kernel, arrays, reduction, lower, start_node, goal_nodes, bound,
     hcache = np.full(rows * cols, np.nan)
     g = bound.grid
     settled = kernel(arrays, reduction, lower, int(start_node), goal_nodes, float(weight), g.rho,
-                     g.points, g.metric, g.delta, g.k, g.p, bound.phi, bound.sides,
+                     g.points, g.metric, g.delta, g.k, g.along, bound.phi, bound.sides,
                      bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist,
                      parent, hcache)
     return dist, parent, int(settled)

@@ -61,7 +61,9 @@ class CoarseGrid:
     Attributes
     ----------
     k, p : int
-        Block size and portal length, in cells.
+        Block size and portal spacing (in the middle of a side), in cells.
+    along : (slots + 1,) float64
+        Positions of the portals along a side (:func:`portal_positions`).
     shape : (int, int)
         Cells (rows, cols) of the grid (the field or window it was built on).
     rho : (block rows, block cols) float64
@@ -76,6 +78,7 @@ class CoarseGrid:
 
     k: int
     p: int
+    along: np.ndarray
     shape: tuple
     rho: np.ndarray
     metric: np.ndarray
@@ -89,12 +92,12 @@ class CoarseGrid:
     def portals(self) -> np.ndarray:
         """:func:`portal_table` of the grid (computed on each call; kernels keep their own)."""
         return portal_table(self.rho.shape[0], self.rho.shape[1], self.shape[0], self.shape[1],
-                            self.k, self.p)
+                            self.k, self.along)
 
     @property
     def slots(self) -> int:
-        """Portal intervals per block side (``k / p``)."""
-        return self.k // self.p
+        """Portal intervals per block side."""
+        return len(self.along) - 1
 
 
 def choose_block(shape, radius: int) -> tuple[int, int]:
@@ -229,26 +232,41 @@ def build_grid(field, tables, potential, k: int | None = None, p: int | None = N
     radius = int(np.abs(tables.offsets).max())
     k = int(k or choose_block(field.shape, radius)[0])
     p = int(p or max(k // 16, 1))
-    if k <= radius or k % p:
-        raise ValueError(f"block size {k} must exceed the stencil radius {radius} and be a "
-                         f"multiple of the portal spacing {p}")
+    if k <= radius:
+        raise ValueError(f"block size {k} must exceed the stencil radius {radius}")
     metric = distance_metric(field)
     rho = block_rates(field, tables, potential, k)
     delta = float(np.linalg.svd(metric, compute_uv=False).max()) * p
-    points = portal_points(field.shape[0], field.shape[1], k, p) @ metric.T
-    return CoarseGrid(k=k, p=p, shape=tuple(field.shape), rho=rho, metric=metric,
+    along = portal_positions(k, p)
+    points = portal_points(field.shape[0], field.shape[1], k, along) @ metric.T
+    return CoarseGrid(k=k, p=p, along=along, shape=tuple(field.shape), rho=rho, metric=metric,
                       points=np.ascontiguousarray(points), delta=delta)
 
 
 # -- the portal graph ---------------------------------------------------------------------------
-# Portals lie on the vertical lines x = J·k (J = 1 .. nbc−1) at y = t·p (t = 0 .. ny, the last
-# clipped to the raster), then on the horizontal lines y = I·k (I = 1 .. nbr−1) at x = t·p,
-# except where that point is a corner already numbered on a vertical line.
+# Along every side of a block the portals sit at ``along[t]`` (t = 0 .. slots; 0 and k are the
+# corners; see :func:`portal_positions`).  They are numbered on the vertical lines x = J·k (J = 1 .. nbc−1),
+# index ``bi·slots + t`` down the line (clipped to the raster), then on the horizontal lines
+# y = I·k (I = 1 .. nbr−1), index ``bj·slots + t`` along it, except the corners already numbered
+# on a vertical line.
+
+def portal_positions(k: int, p: int) -> np.ndarray:
+    """Positions of the portals along a block side, in cells: every ``p`` (the last may be
+    closer when ``p`` does not divide ``k``).
+
+    Examples
+    --------
+    >>> portal_positions(16, 4).tolist()
+    [0.0, 4.0, 8.0, 12.0, 16.0]
+    """
+    return np.unique(np.append(np.arange(0.0, k, p), float(k)))
+
 
 @njit(cache=True, nogil=True, inline="always")
-def _counts(rows, cols, k, p):
+def _counts(rows, cols, k, along):
     nbr, nbc = -(-rows // k), -(-cols // k)
-    ny, nx = -(-rows // p), -(-cols // p)
+    slots = along.shape[0] - 1
+    ny, nx = nbr * slots, nbc * slots
     return nbr, nbc, ny, nx, max(nbc - 1, 0) * (ny + 1)
 
 
@@ -258,61 +276,85 @@ def _vertical_id(line, t, ny):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _horizontal_id(line, t, rows, cols, k, p):
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
-    x = t * p
-    if x % k == 0 and 1 <= x // k <= nbc - 1:
-        return _vertical_id(x // k, line * k // p, ny)
+def _horizontal_id(line, t, rows, cols, k, along):
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    slots = along.shape[0] - 1
+    if t % slots == 0 and 1 <= t // slots <= nbc - 1:
+        return _vertical_id(t // slots, line * slots, ny)
     return n_vertical + (line - 1) * (nx + 1) + t
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _position(t, k, along, limit):
+    slots = along.shape[0] - 1
+    return min((t // slots) * k + along[t % slots], float(limit))
+
+
 @njit(cache=True, nogil=True)
-def portal_points(rows, cols, k, p):
+def portal_points(rows, cols, k, along):
     """Pixel (x = col, y = row) positions of all portals, (N, 2); unused ids are NaN."""
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
     n = n_vertical + max(nbr - 1, 0) * (nx + 1)
     out = np.full((n, 2), np.nan)
     for line in range(1, nbc):
         for t in range(ny + 1):
             q = _vertical_id(line, t, ny)
             out[q, 0] = line * k
-            out[q, 1] = min(t * p, rows)
+            out[q, 1] = _position(t, k, along, rows)
     for line in range(1, nbr):
         for t in range(nx + 1):
-            q = _horizontal_id(line, t, rows, cols, k, p)
-            out[q, 0] = min(t * p, cols)
+            q = _horizontal_id(line, t, rows, cols, k, along)
+            out[q, 0] = _position(t, k, along, cols)
             out[q, 1] = line * k
     return out
 
 
 @njit(cache=True, nogil=True)
-def block_portals(bi, bj, rows, cols, k, p, out):
-    """Fill ``out`` (length 4·(k/p + 1)) with the portals on block (bi, bj)'s sides; -1: none.
+def block_portals(bi, bj, rows, cols, k, along, out):
+    """Fill ``out`` (length 4·(slots + 1)) with the portals on block (bi, bj)'s sides: entry
+    ``4·t + side`` (sides left, right, top, bottom); -1 where the side is the raster's edge.
 
-    Corners appear twice (harmless: the searches take minima).
+    Corners appear on two sides (harmless: the searches take minima).
     """
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
-    slots = k // p
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    slots = along.shape[0] - 1
     i = 0
     for t in range(slots + 1):
-        ty = min(bi * slots + t, ny)
-        tx = min(bj * slots + t, nx)
+        ty = bi * slots + t
+        tx = bj * slots + t
         out[i] = _vertical_id(bj, ty, ny) if bj >= 1 else -1
         out[i + 1] = _vertical_id(bj + 1, ty, ny) if bj + 1 <= nbc - 1 else -1
-        out[i + 2] = _horizontal_id(bi, tx, rows, cols, k, p) if bi >= 1 else -1
-        out[i + 3] = _horizontal_id(bi + 1, tx, rows, cols, k, p) if bi + 1 <= nbr - 1 else -1
+        out[i + 2] = _horizontal_id(bi, tx, rows, cols, k, along) if bi >= 1 else -1
+        out[i + 3] = _horizontal_id(bi + 1, tx, rows, cols, k, along) if bi + 1 <= nbr - 1 else -1
         i += 4
     return out
 
 
 @njit(cache=True, nogil=True)
-def portal_table(nbr, nbc, rows, cols, k, p):
-    """:func:`block_portals` of every block, (block rows, block cols, 4·(k/p + 1)) int64."""
-    out = np.empty((nbr, nbc, 4 * (k // p + 1)), dtype=np.int64)
+def portal_table(nbr, nbc, rows, cols, k, along):
+    """:func:`block_portals` of every block, (block rows, block cols, 4·(slots + 1)) int64."""
+    out = np.empty((nbr, nbc, 4 * along.shape[0]), dtype=np.int64)
     for bi in range(nbr):
         for bj in range(nbc):
-            block_portals(bi, bj, rows, cols, k, p, out[bi, bj])
+            block_portals(bi, bj, rows, cols, k, along, out[bi, bj])
     return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _portal_blocks(q, rows, cols, k, along):
+    """``(bi0, bi1, bj0, bj1)``: the ranges of blocks portal q lies on (2 on a side, 4 at a corner)."""
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    slots = along.shape[0] - 1
+    if q < n_vertical:
+        line, t = q // (ny + 1) + 1, q % (ny + 1)
+        bi = min(t // slots, nbr - 1)
+        bi0 = bi - 1 if t % slots == 0 and bi >= 1 and t // slots <= nbr - 1 else bi
+        return bi0, bi, line - 1, line
+    r = q - n_vertical
+    line, t = r // (nx + 1) + 1, r % (nx + 1)
+    bj = min(t // slots, nbc - 1)
+    bj0 = bj - 1 if t % slots == 0 and bj >= 1 and t // slots <= nbc - 1 else bj
+    return line - 1, line, bj0, bj
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -342,8 +384,8 @@ def _point_segment(px, py, ax, ay, bx, by):
 
 
 @njit(cache=True, nogil=True)
-def block_arc_lengths(height, width, k, p, metric):
-    """Lengths (metres) of the portal-graph arcs of a block, (E, E) for its E = 4·(k/p + 1)
+def block_arc_lengths(height, width, along, metric):
+    """Lengths (metres) of the portal-graph arcs of a block, (E, E) for its E = 4·(slots + 1)
     entries ``4·t + side`` (sides left, right, top, bottom; ``t`` along the side).
 
     Same side: the distance between the two portals.  Different sides: the least distance
@@ -351,11 +393,11 @@ def block_arc_lengths(height, width, k, p, metric):
     interpolated linearly between portals stay ``ρ``-Lipschitz across the block (see the
     module docstring).
     """
-    slots = k // p
+    slots = along.shape[0] - 1
     n = 4 * (slots + 1)
     g = np.empty((n, 2))
     for t in range(slots + 1):
-        along_y, along_x = float(min(t * p, height)), float(min(t * p, width))
+        along_y, along_x = min(along[t], float(height)), min(along[t], float(width))
         for side in range(4):
             x = 0.0 if side == 0 else float(width) if side == 1 else along_x
             y = along_y if side < 2 else 0.0 if side == 2 else float(height)
@@ -381,22 +423,22 @@ def block_arc_lengths(height, width, k, p, metric):
 
 
 @njit(cache=True, nogil=True)
-def arc_length_tables(rows, cols, k, p, metric):
+def arc_length_tables(rows, cols, k, along, metric):
     """:func:`block_arc_lengths` for full blocks and the partial ones of the last block row and
     column, (4, E, E): index ``2·(last partial row) + (last partial column)``."""
     h_last = rows - (-(-rows // k) - 1) * k
     w_last = cols - (-(-cols // k) - 1) * k
-    n = 4 * (k // p + 1)
+    n = 4 * along.shape[0]
     out = np.empty((4, n, n))
-    out[0] = block_arc_lengths(k, k, k, p, metric)
-    out[1] = block_arc_lengths(k, w_last, k, p, metric)
-    out[2] = block_arc_lengths(h_last, k, k, p, metric)
-    out[3] = block_arc_lengths(h_last, w_last, k, p, metric)
+    out[0] = block_arc_lengths(k, k, along, metric)
+    out[1] = block_arc_lengths(k, w_last, along, metric)
+    out[2] = block_arc_lengths(h_last, k, along, metric)
+    out[3] = block_arc_lengths(h_last, w_last, along, metric)
     return out
 
 
 @njit(cache=True, nogil=True)
-def portal_distances(rho, points, metric, delta, k, p, rows, cols, source_rows, source_cols):
+def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_rows, source_cols):
     """``Φ``: distances in the portal graph from the source cells to every portal (+inf: none)."""
     nbr, nbc = rho.shape
     n = points.shape[0]
@@ -404,9 +446,9 @@ def portal_distances(rho, points, metric, delta, k, p, rows, cols, source_rows, 
     pos = np.full(n, -1, dtype=np.int32)
     key = np.empty(max(n, 1), dtype=np.float64)
     node = np.empty(max(n, 1), dtype=np.int32)
-    ids = portal_table(nbr, nbc, rows, cols, k, p)
-    lengths = arc_length_tables(rows, cols, k, p, metric)
-    slots = k // p
+    ids = portal_table(nbr, nbc, rows, cols, k, along)
+    lengths = arc_length_tables(rows, cols, k, along, metric)
+    slots = along.shape[0] - 1
     size = 0
     for s in range(source_rows.shape[0]):
         bi, bj = source_rows[s] // k, source_cols[s] // k
@@ -431,10 +473,9 @@ def portal_distances(rho, points, metric, delta, k, p, rows, cols, source_rows, 
             _sift_down(key, node, pos, 0, size, key[size], node[size])
         pos[u] = -2
         du = phi[u]
-        ux, uy = portal_xy(u, rows, cols, k, p)
-        # The blocks u lies on: two on a side, four at a corner.
-        for bi in range(max((uy - 1) // k, 0), min(uy // k, nbr - 1) + 1):
-            for bj in range(max((ux - 1) // k, 0), min(ux // k, nbc - 1) + 1):
+        bi0, bi1, bj0, bj1 = _portal_blocks(u, rows, cols, k, along)
+        for bi in range(bi0, bi1 + 1):
+            for bj in range(bj0, bj1 + 1):
                 rate = rho[bi, bj]
                 if not rate < np.inf:
                     continue
@@ -451,16 +492,6 @@ def portal_distances(rho, points, metric, delta, k, p, rows, cols, source_rows, 
                             phi[v] = nd
                             size = _push(key, node, pos, size, nd, v)
     return phi
-
-
-@njit(cache=True, nogil=True, inline="always")
-def portal_xy(q, rows, cols, k, p):
-    """Integer pixel position of portal q."""
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, p)
-    if q < n_vertical:
-        return (q // (ny + 1) + 1) * k, min((q % (ny + 1)) * p, rows)
-    r = q - n_vertical
-    return min((r % (nx + 1)) * p, cols), (r // (nx + 1) + 1) * k
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -482,15 +513,15 @@ def _segment_minimum(fa, fb, length, along, across, rate):
 
 
 @njit(cache=True, nogil=True)
-def side_minima(rho, k, p, rows, cols, phi):
+def side_minima(rho, k, along, rows, cols, phi):
     """Least ``Φ`` on each side of each block, (block rows, block cols, 4): left, right, top,
     bottom (+inf: no side there, or unreachable) — lets :func:`cell_bound` skip whole sides."""
     nbr, nbc = rho.shape
     out = np.full((nbr, nbc, 4), np.inf)
-    ids = np.empty(4 * (k // p + 1), dtype=np.int64)
+    ids = np.empty(4 * along.shape[0], dtype=np.int64)
     for bi in range(nbr):
         for bj in range(nbc):
-            block_portals(bi, bj, rows, cols, k, p, ids)
+            block_portals(bi, bj, rows, cols, k, along, ids)
             for i in range(ids.shape[0]):
                 q = ids[i]
                 if q >= 0:
@@ -499,7 +530,7 @@ def side_minima(rho, k, p, rows, cols, phi):
 
 
 @njit(cache=True, nogil=True)
-def cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
                source_cols, ids, row, col):
     """``h`` of cell (row, col) (module docstring); ``ids``: :func:`portal_table`.
 
@@ -516,7 +547,7 @@ def cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_
         if source_rows[s] // k == bi and source_cols[s] // k == bj:
             sx, sy = cell_point(metric, source_rows[s], source_cols[s])
             best = min(best, rate * np.sqrt((sx - px) ** 2 + (sy - py) ** 2))
-    slots = k // p
+    slots = along.shape[0] - 1
     # Sides in order of their least Φ: the best bound comes early, the rest is mostly skipped.
     m0, m1, m2, m3 = sides[bi, bj, 0], sides[bi, bj, 1], sides[bi, bj, 2], sides[bi, bj, 3]
     for o in range(4):
@@ -567,20 +598,20 @@ def cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_
 
 
 @njit(cache=True, nogil=True)
-def field_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+def field_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
                 source_cols):
     """``h`` of every cell, (rows, cols) — for tests and small maps."""
     out = np.empty((rows, cols))
-    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, p)
+    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
     for r in range(rows):
         for c in range(cols):
-            out[r, c] = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides,
+            out[r, c] = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides,
                                    source_rows, source_cols, ids, r, c)
     return out
 
 
 @njit(cache=True, nogil=True)
-def block_through(rho, k, p, rows, cols, phi_a, phi_b):
+def block_through(rho, k, along, rows, cols, phi_a, phi_b):
     """Per block: a lower bound on ``h_a(x) + h_b(x)`` over its cells x (the corridor test).
 
     ``min_P (Φ_a(P) + Φ_b(P))`` over the block's portals: ``h_a(x) + h_b(x) ≥ φ_a(y) + ρ_B|y − y'| +
@@ -590,12 +621,12 @@ def block_through(rho, k, p, rows, cols, phi_a, phi_b):
     """
     nbr, nbc = rho.shape
     out = np.full((nbr, nbc), np.inf)
-    ids = np.empty(4 * (k // p + 1), dtype=np.int64)
+    ids = np.empty(4 * along.shape[0], dtype=np.int64)
     for bi in range(nbr):
         for bj in range(nbc):
             if not rho[bi, bj] < np.inf:
                 continue
-            block_portals(bi, bj, rows, cols, k, p, ids)
+            block_portals(bi, bj, rows, cols, k, along, ids)
             best = np.inf
             for i in range(ids.shape[0]):
                 q = ids[i]
@@ -630,7 +661,7 @@ class CoarseBound:
     def args(self) -> tuple:
         """The arguments :func:`cell_bound` takes before ``ids, row, col`` (for kernels)."""
         g = self.grid
-        return (g.rho, g.points, g.metric, g.delta, g.k, g.p, g.shape[0], g.shape[1], self.phi,
+        return (g.rho, g.points, g.metric, g.delta, g.k, g.along, g.shape[0], g.shape[1], self.phi,
                 self.sides, self.sources[:, 0].copy(), self.sources[:, 1].copy())
 
     def at(self, row: int, col: int) -> float:
@@ -643,27 +674,27 @@ class CoarseBound:
     def through(self, other: "CoarseBound") -> np.ndarray:
         """Per block, a lower bound of ``h_self + h_other`` over its cells (see :func:`block_through`)."""
         g = self.grid
-        return block_through(g.rho, g.k, g.p, g.shape[0], g.shape[1], self.phi, other.phi)
+        return block_through(g.rho, g.k, g.along, g.shape[0], g.shape[1], self.phi, other.phi)
 
 
 def coarse_bound(grid: CoarseGrid, sources) -> CoarseBound:
     """Run the coarse search from ``sources`` (grid-local (row, col) cells)."""
     src = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
-    phi = portal_distances(grid.rho, grid.points, grid.metric, grid.delta, grid.k, grid.p,
+    phi = portal_distances(grid.rho, grid.points, grid.metric, grid.delta, grid.k, grid.along,
                            grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy())
-    sides = side_minima(grid.rho, grid.k, grid.p, grid.shape[0], grid.shape[1], phi)
+    sides = side_minima(grid.rho, grid.k, grid.along, grid.shape[0], grid.shape[1], phi)
     return CoarseBound(grid=grid, sources=src, phi=phi, sides=sides)
 
 
 @njit(cache=True, nogil=True)
-def _band_minimum(rho, points, metric, delta, k, p, rows, cols, phi, sides, source_rows,
+def _band_minimum(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
                   source_cols, ids, width, top, bottom, left, right):
     best = np.inf
     for r in range(rows):
         near_row = (top and r < width) or (bottom and r >= rows - width)
         for c in range(cols):
             if near_row or (left and c < width) or (right and c >= cols - width):
-                h = cell_bound(rho, points, metric, delta, k, p, rows, cols, phi, sides,
+                h = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides,
                                source_rows, source_cols, ids, r, c)
                 if h < best:
                     best = h
