@@ -33,7 +33,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -81,7 +81,21 @@ class Option:
             return self._choice(name, value)
         if self.kind == "int":
             return self._integer(name, value)
+        if self.kind == "size":
+            return self._size(name, value)
         return self._boolean(name, value)
+
+    def _size(self, name, value):
+        """Bytes: a number, or one with a K, M, G or T suffix (powers of 1000): ``1.5G``."""
+        text = str(value).strip().upper().removesuffix("B")
+        scale = {"K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}.get(text[-1:], 1.0)
+        try:
+            number = float(text[:-1] if scale != 1.0 else text) * scale
+        except ValueError:
+            number = -1.0
+        if isinstance(value, bool) or not number > 0 or number != number:
+            raise InputError(f"{name} {value!r}: expected a size in bytes such as 1.5G or 800M")
+        return int(number)
 
     def _choice(self, name, value):
         try:
@@ -189,10 +203,18 @@ class SearchOptions(_Validated):
         "exact", "choice", choices=GAINS_POLICIES, flags=("--gains",),
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
+    heuristic: str = option(
+        "coarse", "choice", choices=HEURISTICS, flags=("--heuristic",),
+        help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
+             "or the potential 'margin' times the distance; both exact.")
+    #: Bytes the search may hold (None: half the machine's memory); a larger raster is planned
+    #: on a window of it (:mod:`anisonav.io.windows`).  Only ``anisonav plan`` offers it.
+    max_memory: int | None = option(None, "size", column=False)
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
-        return {name: getattr(self, name) for name in options(type(self))}
+        return {name: getattr(self, name) for name in options(type(self))
+                if name != "max_memory"}
 
     def describe(self) -> str:
         """``32 neighbours, segment, gains exact``."""

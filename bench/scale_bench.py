@@ -54,7 +54,9 @@ def labels(row0, row1, col0, col1):
     pr, pc = rows // PARCEL, cols // PARCEL
     h = (pr[:, None] * 7919 + pc[None, :] * 104729 + 12345) % 1009
     out = (2 + h % 3).astype(np.uint8)
-    lake = (h % 23 == 0)[:, :] & ((rows[:, None] % PARCEL) > 40) & ((cols[None, :] % PARCEL) > 40)
+    inner_r = np.abs(rows % PARCEL - PARCEL / 2) < PARCEL / 2 - 40
+    inner_c = np.abs(cols % PARCEL - PARCEL / 2) < PARCEL / 2 - 40
+    lake = (h % 23 == 0) & inner_r[:, None] & inner_c[None, :]
     out[lake] = 5
     road_r = (rows - ROAD_OFFSET) % ROAD_EVERY < ROAD_WIDTH
     road_c = (cols - ROAD_OFFSET) % ROAD_EVERY < ROAD_WIDTH
@@ -107,8 +109,8 @@ def write_tiff(path, n, tile=512, strip=4096):
 def job_windowed(params):
     """S2: a windowed plan on the big GeoTIFF."""
     from anisonav import Planner, parse_legend
-    from anisonav.io.windows import WindowedRaster, plan_windowed
     from anisonav.field import compile_field
+    from anisonav.io.windows import WindowedRaster, plan_windowed
 
     legend = parse_legend(LEGEND)
     start, goal = tuple(params["start"]), tuple(params["goal"])

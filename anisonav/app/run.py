@@ -105,11 +105,16 @@ def plan(query, notify=None) -> Outcome:
     """Run a query: read the legend and raster, locate the points, compile the field, prepare
     the graph and search.
 
-    ``notify(level, message)``, if given, hears of the progress (``'progress'``) and of details
+    A raster larger than the query's ``max_memory`` allows is planned on a window of it
+    (:mod:`.windowed`).  ``notify(level, message)``, if given, hears of the progress (``'progress'``) and of details
     (``'info'``).  Bad inputs raise :class:`~anisonav.errors.InputError`, an unreachable goal
     :class:`~anisonav.errors.UnreachableError`; a negative loop is an outcome (its ``error``).
     """
     say = notify or _silent
+    from .windowed import plan_windowed_query, too_large
+
+    if too_large(query):
+        return plan_windowed_query(query, say)
     say("progress", "reading the legend and the raster")
     legend, raster = load_inputs(query.raster, query.legend)
     say("info", f"{raster.path}: {raster.describe()}")

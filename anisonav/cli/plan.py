@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import click
 
-from . import options as opt
 from ..app.outputs import direction_bands  # noqa: F401 - the encoding plan writes
+from . import options as opt
 from .options import notify
 
 
@@ -27,6 +27,11 @@ from .options import notify
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
+@click.option("--max-memory", "max_memory", metavar="SIZE",
+              help="Memory the search may hold, e.g. 1.5G or 800M (default: half the "
+                   "machine's).  A larger raster is planned on a window of it, read from the "
+                   "file (tiled GeoTIFF, COG, VRT) and grown until it provably holds the "
+                   "optimum; then only the GeoJSON is written.")
 def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_raster,
          direction_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.

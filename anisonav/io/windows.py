@@ -41,6 +41,10 @@ class MemoryLimitError(AnisonavError):
     """The window a plan needs would not fit in the memory allowed (exit 1)."""
 
 
+def _size(n: float) -> str:
+    return f"{n / 1e9:.2f} GB" if n >= 1e9 else f"{n / 1e6:.1f} MB"
+
+
 def machine_memory() -> int:
     """Physical memory of the machine in bytes (0 if unknown)."""
     try:
@@ -248,7 +252,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
     from ..search.coarse import band_minimum, build_grid, coarse_bound
     from ..search.corridor import bounded_search
 
-    if getattr(legend, "terrain", None) or getattr(legend, "rasters", None):
+    if legend.needs_terrain:
         raise InputError("windowed reading supports legends without terrain inputs (DEM, "
                          "rasters) only; plan without --max-memory")
     max_memory = int(default_max_memory() if max_memory is None else max_memory)
@@ -278,8 +282,8 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             if need > max_memory:
                 raise MemoryLimitError(
                     f"{raster.path}: the plan needs a window of {window.shape[1]} × "
-                    f"{window.shape[0]} cells (about {need / 1e9:.2f} GB), more than the "
-                    f"{max_memory / 1e9:.2f} GB allowed (--max-memory)")
+                    f"{window.shape[0]} cells (about {_size(need)}), more than the "
+                    f"{_size(max_memory)} allowed (--max-memory)")
             windows += 1
             labels = raster.read(window)
             field = compile_field(labels, legend, transform=raster.window_transform(window),

@@ -27,13 +27,10 @@ from .accounting import ACCOUNT, loop_of, path_of
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
+from .choices import HEURISTICS
 from .corridor import bounded_search
 from .dijkstra import DIJKSTRA
 from .results import CostToGo, NegativeLoop, PlanResult
-
-
-#: A* heuristics of point-to-point plans (see :class:`Planner`).
-HEURISTICS = ("coarse", "margin")
 
 
 class Planner:

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from ..model.stencils import NEIGHBOURHOODS
 
-__all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES"]
+__all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES",
+           "HEURISTICS"]
 
 #: Arc-cost rules: the line integral along the segment (default), or the paper's tensor at the
 #: arc's origin; the values are the codes the compiled kernels take.
@@ -16,3 +17,6 @@ EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
 
 #: Negative arc costs: kept ('exact', maps with negative loops are refused) or set to zero.
 GAINS_POLICIES = ("exact", "clamp")
+
+#: A* heuristics of point-to-point plans: coarse lower bounds (default) or the potential margin.
+HEURISTICS = ("coarse", "margin")

@@ -1,0 +1,100 @@
+"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.io.windows`).
+
+:func:`too_large` decides from the raster's header alone: the whole-raster plan would hold
+about :data:`WHOLE_BYTES_PER_CELL` bytes per cell plus the labels; above the query's
+``max_memory`` (default: half the machine's memory) :func:`plan_windowed_query` plans on a
+window instead.  Only the GeoJSON can be written then: overlays and cost rasters need the
+whole raster.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["RasterInfo", "too_large", "plan_windowed_query", "WHOLE_BYTES_PER_CELL"]
+
+#: Bytes per cell of a whole-raster plan besides the labels: unit index 1, the label lookup's
+#: index 4, A* with coarse bounds 21 and the reshaped copies.
+WHOLE_BYTES_PER_CELL = 30
+
+
+@dataclass(frozen=True, eq=False)
+class RasterInfo:
+    """What the outputs need of a raster read by windows: its grid, not its labels (``labels``
+    is a zero-byte stand-in of the right shape)."""
+
+    labels: np.ndarray
+    transform: object
+    crs: object
+    nodata: object
+    path: str
+    georeferenced: bool
+
+    @property
+    def shape(self):
+        return tuple(self.labels.shape)
+
+    def describe(self) -> str:
+        crs = self.crs.to_string() if self.crs is not None else "no CRS (north-up unit pixels)"
+        t = self.transform
+        rows, cols = self.shape
+        return f"{cols}×{rows} cells, {crs}, pixel {abs(t.a):g}×{abs(t.e):g} (read by windows)"
+
+
+def _limit(query) -> int:
+    from ..io.windows import default_max_memory
+
+    return query.search.max_memory or default_max_memory()
+
+
+def too_large(query) -> bool:
+    """Whether the query's raster would not fit in its ``max_memory`` as a whole."""
+    import rasterio
+    from rasterio.errors import RasterioError
+
+    if query.raster is None:
+        return False
+    try:
+        with rasterio.open(query.raster) as src:
+            cells = src.width * src.height
+            itemsize = np.dtype(src.dtypes[0]).itemsize
+    except (RasterioError, OSError, TypeError):
+        return False  # the normal reading reports the problem
+    return cells * (WHOLE_BYTES_PER_CELL + itemsize) > _limit(query)
+
+
+def plan_windowed_query(query, notify):
+    """Run a query on a window of its raster; an :class:`~anisonav.app.run.Outcome`."""
+    from ..io.windows import WindowedRaster, plan_windowed
+    from ..model.legend import load_legend
+    from .inputs import locate_points
+    from .run import Outcome
+
+    legend = load_legend(query.legend)
+    out = query.output
+    limit = _limit(query)
+    if out.png or out.wants_cost_to_go:
+        raise InputError(f"{query.raster}: too large for --max-memory {limit / 1e9:.2f} GB as a "
+                         "whole; it is planned on a window, which writes the GeoJSON only "
+                         "(drop --png, --cost-raster, --direction-raster and --plot)")
+    if legend.needs_terrain or query.terrain.given:
+        raise InputError(f"{query.raster}: too large for --max-memory {limit / 1e9:.2f} GB as a "
+                         "whole, and windowed reading does not take terrain inputs yet")
+    with WindowedRaster(query.raster) as raster:
+        info = RasterInfo(labels=np.broadcast_to(np.zeros((), np.uint8), raster.shape),
+                          transform=raster.transform, crs=raster.crs, nodata=raster.nodata,
+                          path=raster.path, georeferenced=raster.georeferenced)
+    notify("info", f"{info.path}: {info.describe()}")
+    start, goals = locate_points(info, query.points)
+    notify("progress", "planning on a window of the raster")
+    s = query.search
+    windowed = plan_windowed(query.raster, legend, start.cell, [g.cell for g in goals],
+                             neighbourhood=s.neighbourhood, edge_cost=s.edge_cost,
+                             gains=s.gains, max_memory=limit)
+    w = windowed.window
+    notify("info", f"window rows {w.row0}–{w.row1}, cols {w.col0}–{w.col1} after "
+                   f"{windowed.windows} search(es); {windowed.cells_read} label cells read")
+    return Outcome(query, legend, info, None, start, goals, result=windowed.result)
