@@ -1,0 +1,135 @@
+"""Windowed reading and planning (issue 16): the same results as reading the whole raster."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+from affine import Affine
+
+from anisonav import Planner, compile_field, parse_legend
+from anisonav.io.raster import read_labels
+from anisonav.io.windows import MemoryLimitError, Window, WindowedRaster, plan_windowed
+
+LEGEND = """\
+units:
+  - {value: 1, name: road, anisotropy: isotropic, eigenvalue: 1}
+  - {value: 2, name: field, anisotropy: weak, eigenvalues: [9, 4], azimuth: 30}
+  - {value: 3, name: scrub, anisotropy: isotropic, eigenvalue: 6.25}
+  - {value: 9, name: wall, impassable: true}
+"""
+TRANSFORM = Affine(5, 0, 600000, 0, -5, 5000000)
+
+
+def road_map(shape, seed=7):
+    rng = np.random.default_rng(seed)
+    parcels = rng.choice([2, 3], size=(shape[0] // 16 + 1, shape[1] // 16 + 1))
+    labels = np.kron(parcels, np.ones((16, 16), np.uint8))[: shape[0], : shape[1]].astype(np.uint8)
+    labels[7::61, :] = 1
+    labels[:, 11::53] = 1
+    return labels
+
+
+def write(path, labels, tiled=True):
+    profile = dict(driver="GTiff", width=labels.shape[1], height=labels.shape[0], count=1,
+                   dtype=labels.dtype, transform=TRANSFORM, crs="EPSG:32632", compress="deflate")
+    if tiled:
+        profile.update(tiled=True, blockxsize=64, blockysize=64)
+    with rasterio.open(path, "w", **profile) as dst:
+        dst.write(labels[None])
+    return path
+
+
+@pytest.mark.parametrize("tiled", [True, False])
+def test_windowed_reads_equal_in_memory_reads(tmp_path, tiled):
+    labels = road_map((150, 170))
+    path = write(tmp_path / "map.tif", labels, tiled)
+    whole = read_labels(path)
+    with WindowedRaster(path) as raster:
+        assert raster.shape == whole.shape
+        for w in (Window(0, 150, 0, 170), Window(13, 77, 40, 169), Window(149, 150, 0, 1)):
+            assert np.array_equal(raster.read(w), whole.labels[w.row0:w.row1, w.col0:w.col1])
+            t = raster.window_transform(w)
+            assert t * (0, 0) == whole.transform * (w.col0, w.row0)
+
+
+def test_windowed_reads_from_a_vrt(tmp_path):
+    labels = road_map((90, 100))
+    tif = write(tmp_path / "map.tif", labels)
+    vrt = tmp_path / "map.vrt"
+    subprocess.run([sys.executable, "-c", (
+        "import rasterio; from rasterio.vrt import WarpedVRT; from rasterio.shutil import copy\n"
+        f"src = rasterio.open({str(tif)!r})\n"
+        f"copy(WarpedVRT(src), {str(vrt)!r}, driver='VRT')")], check=True)
+    with WindowedRaster(vrt) as raster:
+        assert np.array_equal(raster.read(Window(10, 60, 20, 90)), labels[10:60, 20:90])
+
+
+def plan_both(path, labels, start, goals, **kwargs):
+    legend = parse_legend(LEGEND)
+    out = plan_windowed(path, legend, start, goals, **kwargs)
+    field = compile_field(labels, legend, transform=TRANSFORM, crs=rasterio.crs.CRS.from_epsg(32632))
+    full = Planner(field, 32, heuristic="margin").plan(start, goals)
+    return out, full
+
+
+def test_windowed_plan_matches_the_whole_raster(tmp_path):
+    labels = road_map((300, 320))
+    path = write(tmp_path / "map.tif", labels)
+    start, goals = (140, 150), [(170, 190), (120, 175)]
+    out, full = plan_both(path, labels, start, goals, margin=30)
+    assert out.window.cells < labels.size  # a true window
+    assert out.certified
+    for a, b in zip(out.result.paths, full.paths):
+        assert a.cost == pytest.approx(b.cost, rel=1e-9)
+        assert a.cells[0].tolist() == list(start) and a.cells[-1].tolist() == list(b.goal)
+        np.testing.assert_allclose(a.xy, b.xy)  # map coordinates of the whole raster
+
+
+def test_a_corridor_that_must_grow_around_a_long_wall(tmp_path):
+    """The straight way is walled off: the first windows cannot hold the optimum; the
+    certificate makes the window grow until the detour around the wall's end fits."""
+    labels = road_map((260, 300))
+    labels[130, :285] = 9  # a wall with a gap at its east end only
+    path = write(tmp_path / "map.tif", labels)
+    start, goal = (115, 60), (145, 70)
+    out, full = plan_both(path, labels, start, [goal], margin=10)
+    assert out.windows > 1
+    assert out.result.paths[0].cost == pytest.approx(full.paths[0].cost, rel=1e-9)
+    assert out.result.paths[0].cells[:, 1].max() >= 285  # it went round the end of the wall
+
+
+def test_a_window_beyond_the_memory_limit_is_refused(tmp_path):
+    labels = road_map((200, 200))
+    path = write(tmp_path / "map.tif", labels)
+    with pytest.raises(MemoryLimitError, match="--max-memory"):
+        plan_windowed(path, parse_legend(LEGEND), (10, 10), [(190, 190)], max_memory=10_000)
+
+
+def test_cli_plans_a_large_raster_on_a_window(tmp_path):
+    """``--max-memory`` below the whole raster: the same GeoJSON cost as the whole-raster plan;
+    too little for the window: a one-line error and exit 1."""
+    labels = road_map((300, 320))
+    path = write(tmp_path / "map.tif", labels)
+    legend = tmp_path / "legend.yaml"
+    legend.write_text(LEGEND)
+    exe = str(Path(sys.executable).with_name("anisonav"))
+    base = [exe, "plan", str(path), "--legend", str(legend), "--pixel", "--start", "150,140",
+            "--goal", "190,170"]
+    whole = subprocess.run(base, capture_output=True, text=True, check=True)
+    small = subprocess.run(base + ["--max-memory", "1.5M"], capture_output=True, text=True,
+                           check=True)
+    cost = [json.loads(p.stdout)["features"][0]["properties"]["cost"] for p in (whole, small)]
+    assert cost[0] == pytest.approx(cost[1], rel=1e-9)
+    tiny = subprocess.run(base + ["--max-memory", "20K"], capture_output=True, text=True)
+    assert tiny.returncode == 1 and "--max-memory" in tiny.stderr
+    assert "Traceback" not in tiny.stderr and len(tiny.stderr.strip().splitlines()) == 1
+    png = subprocess.run(base + ["--max-memory", "1.5M", "--png", str(tmp_path / "o.png")],
+                         capture_output=True, text=True)
+    assert png.returncode == 2 and "--png" in png.stderr
+    bad = subprocess.run(base + ["--max-memory", "lots"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "max_memory" in bad.stderr
