@@ -52,7 +52,10 @@ def labels(row0, row1, col0, col1):
     rows = np.arange(row0, row1)
     cols = np.arange(col0, col1)
     pr, pc = rows // PARCEL, cols // PARCEL
-    h = (pr[:, None] * 7919 + pc[None, :] * 104729 + 12345) % 1009
+    ur, ir = np.unique(pr, return_inverse=True)
+    uc, ic = np.unique(pc, return_inverse=True)
+    hp = ((ur[:, None] * 7919 + uc[None, :] * 104729 + 12345) % 1009).astype(np.uint16)
+    h = hp[ir][:, ic]  # per parcel, expanded: 2 bytes a cell
     out = (2 + h % 3).astype(np.uint8)
     inner_r = np.abs(rows % PARCEL - PARCEL / 2) < PARCEL / 2 - 40
     inner_c = np.abs(cols % PARCEL - PARCEL / 2) < PARCEL / 2 - 40
@@ -91,7 +94,7 @@ def job_memory(params):
             "stages": stats.elapsed if stats else None, "block": stats.block if stats else None}
 
 
-def write_tiff(path, n, tile=512, strip=4096):
+def write_tiff(path, n, tile=512, strip=1024):
     import rasterio
     from affine import Affine
 
