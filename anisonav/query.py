@@ -240,9 +240,12 @@ class SearchOptions(_Validated):
         "coarse", "choice", choices=HEURISTICS, flags=("--heuristic",),
         help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
              "or the potential 'margin' times the distance; both exact.")
-    #: Bytes the search may hold (None: half the machine's memory); a larger raster is planned
-    #: on a window of it (:mod:`anisonav.io.windows`).  Only ``anisonav plan`` offers it.
-    max_memory: int | None = option(None, "size", column=False)
+    max_memory: int | None = option(
+        None, "size", flags=("--max-memory",), column=False, metavar="SIZE",
+        help="Memory the search may hold, e.g. 1.5G or 800M (default: half the machine's). "
+             "A larger raster is planned on a window of it, read from the file (tiled "
+             "GeoTIFF, COG, VRT) and grown until it provably holds the optimum; then only "
+             "the GeoJSON is written.")
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""

@@ -26,7 +26,10 @@ def test_values_are_converted_and_checked_once():
     search = SearchOptions(neighbourhood="16", edge_cost=" origin ", gains="clamp")
     assert (search.neighbourhood, search.edge_cost, search.gains) == (16, "origin", "clamp")
     assert search.planner_kwargs() == {"neighbourhood": 16, "edge_cost": "origin",
-                                       "gains": "clamp"}
+                                       "gains": "clamp", "heuristic": "coarse"}
+    assert SearchOptions(max_memory="1.5G").max_memory == 1_500_000_000
+    with pytest.raises(InputError, match="max_memory 'lots': expected a size"):
+        SearchOptions(max_memory="lots")
     with pytest.raises(dataclasses.FrozenInstanceError):
         search.gains = "exact"
     with pytest.raises(InputError, match=r"neighbourhood 7: expected one of 4, 8, 16, 32, 48"):

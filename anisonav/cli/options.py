@@ -61,6 +61,8 @@ def _click_option(name, spec, default):
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
+    elif spec.kind == "size":  # "1.5G": checked by the option itself
+        kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
         kwargs.update(type=ranges[spec.kind](spec.low, spec.high))
@@ -88,8 +90,16 @@ def options_of(cls, *names, columns_only=False):
 
 
 def search_options(command):
-    """``-n/--neighbourhood``, ``--edge-cost``, ``--gains``: every option of
-    :class:`~anisonav.query.SearchOptions`."""
+    """``-n/--neighbourhood``, ``--edge-cost``, ``--gains``, ``--heuristic``: the options of
+    :class:`~anisonav.query.SearchOptions` that job files have too."""
+    from ..query import SearchOptions
+
+    return options_of(SearchOptions, columns_only=True)(command)
+
+
+def plan_search_options(command):
+    """Every option of :class:`~anisonav.query.SearchOptions` (``anisonav plan``: with
+    ``--max-memory``)."""
     from ..query import SearchOptions
 
     return options_of(SearchOptions)(command)

@@ -17,7 +17,7 @@ from .options import notify
               help="Goal point; repeat for several goals (one search, one Feature each).")
 @opt.pixel_opt
 @opt.lonlat_opt
-@opt.search_options
+@opt.plan_search_options
 @opt.output_opt
 @opt.png_opt
 @opt.output_options("png_size", "projected", "precision", "indent")
@@ -27,11 +27,6 @@ from .options import notify
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
-@click.option("--max-memory", "max_memory", metavar="SIZE",
-              help="Memory the search may hold, e.g. 1.5G or 800M (default: half the "
-                   "machine's).  A larger raster is planned on a window of it, read from the "
-                   "file (tiled GeoTIFF, COG, VRT) and grown until it provably holds the "
-                   "optimum; then only the GeoJSON is written.")
 def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_raster,
          direction_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
