@@ -36,6 +36,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/scale_bench.py
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/startup.py
 

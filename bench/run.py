@@ -102,6 +102,21 @@ def _load() -> str:
         return "?"
 
 
+def _keep_scale_section(path, text):
+    """Carry over the section ``bench/scale_bench.py`` writes (between its markers)."""
+    from scale_bench import BEGIN, END
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            old = fh.read()
+    except OSError:
+        return text
+    if BEGIN not in old or END not in old:
+        return text
+    section = old[old.index(BEGIN):old.index(END) + len(END)]
+    return text.rstrip("\n") + "\n\n" + section + "\n"
+
+
 # ----------------------------------------------------------------------------- running jobs
 def run_job(job: str, params: dict, label: str, env_extra: dict | None = None,
             timeout: float = 1800) -> dict:
@@ -522,6 +537,7 @@ def main(argv=None):
     print(text)
     if cfg["output"]:
         tmp_out = cfg["output"] + ".tmp"
+        text = _keep_scale_section(cfg["output"], text)
         with open(tmp_out, "w", encoding="utf-8") as fh:
             fh.write(text)
         os.replace(tmp_out, cfg["output"])
