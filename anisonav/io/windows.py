@@ -291,11 +291,15 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             s_local = field.check_cell(window.local(start), "start")
             g_local = [field.check_cell(window.local(g), f"goal {i + 1}")
                        for i, g in enumerate(goals)]
-            tables = probe.tables
+            # Projected rasters share one Jacobian: the probe's tables and potential serve every
+            # window.  Geographic ones have a Jacobian per row (and no potential, ℓ = 0): the
+            # window's own tables.
+            source = probe if field.uniform else Planner(field, neighbourhood, edge_cost, gains)
+            tables = source.tables
             arrays = kernel_arrays(field, tables)
             t0 = time.perf_counter()
             dist, parent, stats = bounded_search(
-                field, tables, arrays, probe.potential, probe._reduction, probe._lower,
+                field, tables, arrays, source.potential, source._reduction, source._lower,
                 variant(field, tables), s_local, g_local, corridor=corridor)
             elapsed = time.perf_counter() - t0
             whole = window.shape == raster.shape
@@ -303,7 +307,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             if whole:
                 certified = False
                 break
-            grid = build_grid(field, tables, probe.potential, k=stats.block)
+            grid = build_grid(field, tables, source.potential, k=stats.block)
             edges = (window.row0 > 0, window.row1 < rows, window.col0 > 0, window.col1 < cols)
             exit_start = band_minimum(coarse_bound(grid, [s_local]), radius, edges)
             exit_goal = band_minimum(coarse_bound(grid, g_local), radius, edges)
