@@ -425,8 +425,9 @@ def test_one_planner_per_group_and_shared_searches(world, monkeypatch, tmp_path)
 
 
 def test_dijkstra_without_heuristic_shares_searches(world, monkeypatch):
-    # A geographic raster has no single ground metric, hence no A* heuristic: Dijkstra settles
-    # cells in an order the goals do not change, so one search serves several jobs' goals.
+    # A geographic raster has no single ground metric, hence no margin heuristic: without the
+    # coarse bounds (heuristic 'margin') Dijkstra settles cells in an order the goals do not
+    # change, so one search serves several jobs' goals.
     d = world["dir"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -440,14 +441,14 @@ def test_dijkstra_without_heuristic_shares_searches(world, monkeypatch):
             for i, g in enumerate(["48,38", "40,5", "5,37", "20,20"])]
     jobs = write_csv(d / "geo.csv", rows)
     calls = count_calls(monkeypatch)
-    result = anisonav.batch(jobs, legend=str(legend), out_dir=d / "out")
+    result = anisonav.batch(jobs, legend=str(legend), out_dir=d / "out", heuristic="margin")
     assert result.exit_code == 0 and {r.method for r in result.records} == {"dijkstra"}
     searches = [goals for _, goals in calls["plan"] if goals != [(2, 2)]]
     assert [len(g) for g in searches] == [4]
     monkeypatch.undo()
     for row in rows:
         geojson, _ = plan_outputs(d, str(d / "geo.tif"), str(legend), "2,2", [row["goal"]],
-                                  "--pixel")
+                                  "--pixel", "--heuristic", "margin")
         assert (d / "out" / f"{row['id']}.geojson").read_bytes() == geojson
 
 
