@@ -16,8 +16,8 @@ Rows:
   the search alone): it does not fit; it is run instead on the final window with the margin
   heuristic, to check the cost.
 
-The map: parcels of 200 × 200 cells of three dear units (two weak fields, a forest), small
-lakes (impassable), and 4-cell roads every 1,000 cells (cost 1 per metre against 2–4).
+The map: parcels of 200 × 200 cells of three dear units (a meadow, weak vines, a forest), small
+lakes (impassable), and 4-cell roads every 1,000 cells (cost 1 per metre against 3–4).
 """
 from __future__ import annotations
 
@@ -160,8 +160,9 @@ def rel(a, b):
 def report(n, big, s_margin, s_coarse, s_win, load, when, tiff):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
-             "Road-grid map (parcels of 200² cells of two weak fields [9, 4] and [16, 6.25] and a "
-             "forest (9), lakes, 4-cell roads (1) every 1,000 cells), 32 neighbours, `segment`. "
+             "Road-grid map (parcels of 200² cells of a meadow (3 per metre), weak vines "
+             "[16, 9] (3–4) and a forest (4), lakes, 4-cell roads (1) every 1,000 cells), "
+             "32 neighbours, `segment`. "
              f"Load average at start / end: {load[0]} / {load[1]} — the machine was shared with "
              "other jobs, so times are under load. Each row is one subprocess; peak RSS of the "
              "whole process.", "",
