@@ -1,7 +1,7 @@
 """Legend texts shared by the tests."""
 
-#: The example legend of DESIGN.md §2: a strong road, an isotropic orchard, an impassable lake.
-DESIGN_LEGEND = """\
+#: The example legend: a strong road, an isotropic orchard, an impassable lake.
+EXAMPLE_LEGEND = """\
 units:
   - value: 1
     name: road

@@ -6,7 +6,7 @@ import io
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from legends import DESIGN_LEGEND
+from legends import EXAMPLE_LEGEND
 
 from anisonav.model.legend import parse_legend
 from anisonav.render import (
@@ -18,8 +18,8 @@ from anisonav.render import (
     unit_colours,
 )
 
-# The DESIGN.md §2 legend plus a meadow.
-LEGEND = parse_legend(DESIGN_LEGEND.replace("nodata: impassable\n", """\
+# The example legend plus a meadow.
+LEGEND = parse_legend(EXAMPLE_LEGEND.replace("nodata: impassable\n", """\
   - value: 4
     name: meadow
     anisotropy: isotropic

@@ -93,7 +93,7 @@ def plan_windowed_query(query, notify):
     s = query.search
     windowed = plan_windowed(query.raster, legend, start.cell, [g.cell for g in goals],
                              neighbourhood=s.neighbourhood, edge_cost=s.edge_cost,
-                             gains=s.gains, max_memory=limit)
+                             gains=s.gains, relax=s.relax, refine=s.refine, max_memory=limit)
     w = windowed.window
     notify("info", f"window rows {w.row0}–{w.row1}, cols {w.col0}–{w.col1} after "
                    f"{windowed.windows} search(es); {windowed.cells_read} label cells read")

@@ -197,18 +197,19 @@ class WindowedResult:
     certified: bool
 
 
-def _probe_planner(legend, transform, crs, shape, neighbourhood, edge_cost, gains):
+def _probe_planner(legend, transform, crs, shape, neighbourhood, edge_cost, gains, relax):
     """A Planner whose potential covers every passable unit of the legend (a 1-row field)."""
     from ..field import compile_field
     from ..search.api import Planner
 
     values = np.array([[u.value for u in legend.units]], dtype=np.int64)
     return Planner(compile_field(values, legend, transform=transform, crs=crs),
-                   neighbourhood, edge_cost, gains, heuristic="coarse")
+                   neighbourhood, edge_cost, gains, relax=relax, refine=False)
 
 
 def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="segment",
-                  gains="exact", max_memory=None, margin=None, corridor=False):
+                  gains="exact", relax=True, refine=True, max_memory=None, margin=None,
+                  corridor=False):
     """Least-cost paths from ``start`` to ``goals`` reading only a window of the raster.
 
     Parameters
@@ -219,7 +220,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         Without terrain inputs.
     start, goals : (row, col) and list of (row, col)
         Cells of the whole raster.
-    neighbourhood, edge_cost, gains :
+    neighbourhood, edge_cost, gains, relax, refine :
         As for :class:`~anisonav.search.api.Planner`.
     max_memory : int, optional
         Bytes a window may take (:data:`BYTES_PER_CELL` per cell); default
@@ -246,7 +247,6 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         The legend admits no potential (windowed plans need one; plan the whole raster).
     """
     from ..field import compile_field
-    from ..search.accounting import path_of
     from ..search.api import Planner
     from ..search.arcs import kernel_arrays, variant
     from ..search.coarse import band_minimum, build_grid, coarse_bound
@@ -266,7 +266,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
                 raise InputError(f"{what} (col {c}, row {r}) is outside the raster ({cols} "
                                  f"columns × {rows} rows)")
         probe = _probe_planner(legend, raster.transform, raster.crs, raster.shape,
-                               neighbourhood, edge_cost, gains)
+                               neighbourhood, edge_cost, gains, relax)
         if not probe.exact_dijkstra:
             raise InputError("windowed plans need a legend whose units admit a linear "
                              "potential (no gains that could loop); plan the whole raster")
@@ -294,7 +294,8 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             # Projected rasters share one Jacobian: the probe's tables and potential serve every
             # window.  Geographic ones have a Jacobian per row (and no potential, ℓ = 0): the
             # window's own tables.
-            source = probe if field.uniform else Planner(field, neighbourhood, edge_cost, gains)
+            source = probe if field.uniform else Planner(field, neighbourhood, edge_cost, gains,
+                                                         relax=relax, refine=False)
             tables = source.tables
             arrays = kernel_arrays(field, tables)
             t0 = time.perf_counter()
@@ -320,19 +321,18 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
             raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}",
                                    unreachable)
-        local = Planner(field, neighbourhood, edge_cost, gains)
+        # Accounting (and refinement) on the window's field; then cells in the whole raster.
+        local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
+        local_result = local._result(s_local, g_local, parent, "astar", stats.settled, elapsed,
+                                     None, stats)
         offset = np.array([window.row0, window.col0])
-        paths = []
-        for goal, gl in zip(goals, g_local):
-            p = path_of(local, s_local, gl, parent)
-            paths.append(dataclasses.replace(p, start=start, goal=goal, cells=p.cells + offset))
-        from ..search.results import PlanResult
-
-        result = PlanResult(
-            paths=paths, method="astar", neighbourhood=int(neighbourhood), edge_cost=edge_cost,
-            gains=gains, potential=tuple(probe.potential.tolist()) if probe.potential.any()
-            else None, elapsed=elapsed, settled=stats.settled, stats=stats,
-            notes=([] if not (tables.clamp and any(p.clamped_arcs for p in paths))
-                   else ["gains clamped: negative arc costs were set to zero"]))
+        shift = np.array([window.col0, window.row0], dtype=float)
+        paths = [dataclasses.replace(
+            p, start=start, goal=goal, cells=p.cells + offset,
+            pixels=None if p.pixels is None else p.pixels + shift)
+            for p, goal in zip(local_result.paths, goals)]
+        result = dataclasses.replace(
+            local_result, paths=paths,
+            potential=tuple(probe.potential.tolist()) if probe.potential.any() else None)
         return WindowedResult(result=result, window=window, windows=windows,
                               cells_read=raster.cells_read, certified=certified)
