@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, NEIGHBOURHOODS, SOLVERS
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS, SOLVERS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -99,7 +99,21 @@ class Option:
             return self._integer(name, value)
         if self.kind == "float":
             return self._float(name, value)
+        if self.kind == "size":
+            return self._size(name, value)
         return self._boolean(name, value)
+
+    def _size(self, name, value):
+        """Bytes: a number, or one with a K, M, G or T suffix (powers of 1000): ``1.5G``."""
+        text = str(value).strip().upper().removesuffix("B")
+        scale = {"K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}.get(text[-1:], 1.0)
+        try:
+            number = float(text[:-1] if scale != 1.0 else text) * scale
+        except ValueError:
+            number = -1.0
+        if isinstance(value, bool) or not number > 0 or number != number:
+            raise InputError(f"{name} {value!r}: expected a size in bytes such as 1.5G or 800M")
+        return int(number)
 
     def _choice(self, name, value):
         try:
@@ -223,6 +237,17 @@ class SearchOptions(_Validated):
         "exact", "choice", choices=GAINS_POLICIES, flags=("--gains",),
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
+    heuristic: str = option(
+        "coarse", "choice", choices=HEURISTICS, flags=("--heuristic",),
+        help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
+             "or the potential 'margin' times the distance; both exact.")
+    max_memory: int | None = option(
+        None, "size", flags=("--max-memory",), column=False, metavar="SIZE",
+        help="Memory the search may hold, e.g. 1.5G or 800M (default: half the machine's). "
+             "A larger raster is planned on a window of it, read from the file (tiled "
+             "GeoTIFF, COG, VRT) and grown until it provably holds the optimum; then only "
+             "the GeoJSON is written.")
+
     relax: bool = option(
         True, "bool", flags=("--relax/--no-relax",),
         help="Search with each unit's convex envelope F** (switchbacks where a zig-zag is "
@@ -238,7 +263,8 @@ class SearchOptions(_Validated):
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
-        return {name: getattr(self, name) for name in options(type(self))}
+        return {name: getattr(self, name) for name in options(type(self))
+                if name != "max_memory"}
 
     def describe(self) -> str:
         """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when

@@ -18,7 +18,7 @@ from .options import notify
               help="Goal point; repeat for several goals (one search, one Feature each).")
 @opt.pixel_opt
 @opt.lonlat_opt
-@opt.search_options
+@opt.plan_search_options
 @opt.output_opt
 @opt.png_opt
 @opt.output_options("png_size", "arrows", "hillshade")

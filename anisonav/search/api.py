@@ -21,14 +21,15 @@ import time
 
 import numpy as np
 
-from ..errors import NegativeLoopError, UnreachableError
+from ..errors import InputError, NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .accounting import ACCOUNT, loop_of, path_of
 from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
-from .choices import ORIGIN
+from .choices import HEURISTICS, ORIGIN
+from .corridor import bounded_search
 from .dijkstra import DIJKSTRA
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
@@ -56,6 +57,14 @@ class Planner:
         cells shrink; where it cannot serve the field (non-convex costs, gains without a
         linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
         results say so in their ``notes``.  Loop detection is always the graph's.
+    heuristic : {'coarse', 'margin'}
+        A* heuristic of point-to-point plans on reduced costs: ``'coarse'`` (default) the coarse
+        lower bounds of :mod:`~anisonav.search.coarse`, ``'margin'`` the least reduced cost per
+        metre times the distance.  Both are exact; with several paths of the optimal cost they
+        may return different ones.
+    corridor : bool
+        With the coarse heuristic, first find an upper bound and search only the blocks an
+        optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
 
     Examples
     --------
@@ -68,7 +77,11 @@ class Planner:
     """
 
     def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True, solver="graph"):
+                 refine=True, solver="graph", heuristic="coarse", corridor=False):
+        if heuristic not in HEURISTICS:
+            raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
+        self.heuristic = heuristic
+        self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
@@ -151,13 +164,19 @@ class Planner:
         cost-to-go field of the same start (see :meth:`plan_and_cost_to_go`)."""
         if self.eikonal is not None:
             return False  # the eikonal solver always solves the whole field
-        return self.exact_dijkstra and self._hscale > 0
+        return self.exact_dijkstra and (self.heuristic == "coarse" or self._hscale > 0)
 
     # -- searches --------------------------------------------------------------------------
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
 
     def _search(self, start, goals):
+        if goals and self.exact_dijkstra and self.heuristic == "coarse":
+            dist, parent, stats = bounded_search(
+                self.field, self.tables, self.arrays, self.potential, self._reduction,
+                self._lower, variant(self.field, self.tables), start, goals,
+                corridor=self.corridor)
+            return dist, parent, "astar", stats.settled, stats
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
@@ -183,7 +202,7 @@ class Planner:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
             method = "label-correcting"
-        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled
+        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None
 
     def _arc_tolerance(self) -> float:
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
@@ -209,7 +228,7 @@ class Planner:
         if self.eikonal is not None:
             return self.eikonal.cost_to_go(start)
         t0 = time.perf_counter()
-        dist, parent, method, _ = self._search(start, [])
+        dist, parent, method, _, _ = self._search(start, [])
         return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
 
     def _cost_to_go(self, start, dist, parent, method, elapsed) -> CostToGo:
@@ -227,9 +246,9 @@ class Planner:
         if self.eikonal is not None:
             return self._eikonal_plan(start, goals, whole_field=True)[0]
         t0 = time.perf_counter()
-        _, parent, method, settled = self._search(start, goals)
+        _, parent, method, settled, stats = self._search(start, goals)
         result = self._result(start, goals, parent, method, settled, time.perf_counter() - t0,
-                              refine)
+                              refine, stats)
         if self.solver_note:
             result.notes.append(self.solver_note)
         return result
@@ -245,7 +264,7 @@ class Planner:
             return self.plan(start, goals, refine), self.cost_to_go(start)
         start, goals = self._check_points(start, goals)
         t0 = time.perf_counter()
-        dist, parent, method, settled = self._search(start, [])
+        dist, parent, method, settled, _ = self._search(start, [])
         elapsed = time.perf_counter() - t0
         result = self._result(start, goals, parent, method, settled, elapsed, refine)
         if self.solver_note:
@@ -277,7 +296,7 @@ class Planner:
                    if p is None or (field_cost is not None and not self._agrees(
                        p.cost, field_cost[g], reduced[i]))]
         if suspect:
-            _, parent, _, _ = self._search(start, [])
+            _, parent, _, _, _ = self._search(start, [])
             for i in suspect:
                 goal = goals[i]
                 points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
@@ -319,7 +338,8 @@ class Planner:
         goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
         return start, goals
 
-    def _result(self, start, goals, parent, method, settled, elapsed, refine=None) -> PlanResult:
+    def _result(self, start, goals, parent, method, settled, elapsed, refine=None,
+                stats=None) -> PlanResult:
         refine = self.refine if refine is None else bool(refine)
         unreachable = [g for g in goals if g != start and parent[g] < 0]
         if unreachable:
@@ -344,6 +364,7 @@ class Planner:
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
             elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
+            stats=stats,
         )
 
     def _polyline_refiner(self):

@@ -101,6 +101,9 @@ class PlanResult:
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
     ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
     was aimed at the goals (A*): if not, its paths do not depend on which goals it was given.
+    ``settled`` counts the cells the search closed; ``stats`` (a
+    :class:`~anisonav.search.corridor.SearchStats`, None for the other searches) says how much
+    of the map an A* with coarse bounds touched.
     """
 
     paths: list
@@ -113,6 +116,7 @@ class PlanResult:
     settled: int = 0
     notes: list = dataclass_field(default_factory=list)
     heuristic: bool = False
+    stats: object = None
 
 
 @dataclass(frozen=True, eq=False)
