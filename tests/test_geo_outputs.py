@@ -138,8 +138,10 @@ def test_gdal_reads_the_crs(world, case, expected):
 # -- coarse precision ------------------------------------------------------------------------
 
 def test_coarse_precision_keeps_distinct_vertices(world):
-    full = json.loads(plan(world, world["utm"]).stdout)["features"][0]["geometry"]["coordinates"]
-    r = plan(world, world["utm"], "--precision", "3")
+    # the graph path, cell by cell: neighbouring cell centres round to the same position
+    full = json.loads(plan(world, world["utm"], "--no-refine").stdout)["features"][0][
+        "geometry"]["coordinates"]
+    r = plan(world, world["utm"], "--precision", "3", "--no-refine")
     coords = json.loads(r.stdout)["features"][0]["geometry"]["coordinates"]
     assert all(a != b for a, b in zip(coords, coords[1:]))  # no repeated position
     assert coords[0] == [round(v, 3) for v in full[0]] and len(coords) < len(full)
