@@ -10,9 +10,10 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png",
-           "direction_bands", "RENDER_LOCK"]
+           "overlay_tif", "direction_bands", "RENDER_LOCK"]
 
-#: Matplotlib is not thread-safe (Dask workers may run tasks in threads): one picture at a time.
+#: Matplotlib is not thread-safe (Dask workers may run tasks in threads): one cost plot at a
+#: time. The overlays are anisonav's own drawing and need no lock.
 RENDER_LOCK = threading.Lock()
 
 
@@ -43,21 +44,42 @@ def geojson_text(outcome) -> str:
     return dumps(collection, indent=out.indent) + "\n"
 
 
-def overlay_png(outcome) -> bytes:
-    """The overlay PNG of an outcome: terrain, path(s) or the negative loop, start, goal(s)."""
-    from ..render import render_overlay
-
-    raster = outcome.raster
-    extra = {}
+def _overlay_args(outcome) -> tuple:
+    """What both overlays draw: ``(args, keyword args)`` of the renderers."""
+    raster, out = outcome.raster, outcome.query.output
+    extra = dict(nodata=raster.nodata, max_size=out.png_size, transform=raster.transform,
+                 field=outcome.field, arrows=out.arrows, hillshade=out.hillshade)
     paths = ()
     if outcome.loop is not None:
-        extra = dict(loop=outcome.loop, title="negative-cost loop: no least-cost path")
+        extra.update(loop=outcome.loop)
     else:
         paths = outcome.result.paths
-    with RENDER_LOCK:
-        return render_overlay(raster.labels, outcome.legend, paths, [outcome.start.cell],
-                              [g.cell for g in outcome.goals], nodata=raster.nodata,
-                              max_size=outcome.query.output.png_size, **extra)
+    args = (raster.labels, outcome.legend, paths, [outcome.start.cell],
+            [g.cell for g in outcome.goals])
+    return args, extra
+
+
+def overlay_png(outcome) -> bytes:
+    """The overlay PNG of an outcome: terrain, path(s) or the negative loop, start, goal(s),
+    a title naming the raster, a legend with a scale bar and a north arrow."""
+    import os
+
+    from ..render import render_overlay
+
+    args, extra = _overlay_args(outcome)
+    if outcome.loop is not None:
+        extra.update(title="negative-cost loop: no least-cost path")
+    path = outcome.raster.path
+    return render_overlay(*args, crs=outcome.raster.crs,
+                          name=os.path.basename(path) if path else None, **extra)
+
+
+def overlay_tif(outcome) -> bytes:
+    """The overlay as an RGBA GeoTIFF on the raster's grid and CRS, without text (bytes)."""
+    from ..render import overlay_geotiff
+
+    args, extra = _overlay_args(outcome)
+    return overlay_geotiff(*args, crs=outcome.raster.crs, **extra)
 
 
 def loop_png(outcome) -> bytes:
@@ -88,8 +110,9 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     """
     say = notify or _silent
     out = outcome.query.output
-    if outcome.loop is not None:
-        return [Output("bytes", out.png, overlay_png(outcome))] if out.png else []
+    if outcome.loop is not None:  # the overlays only, showing where the loop is
+        return ([Output("bytes", out.png, overlay_png(outcome))] if out.png else []) + (
+            [Output("bytes", out.overlay_tif, overlay_tif(outcome))] if out.overlay_tif else [])
     items = []
     ctg = outcome.cost_to_go
     if out.cost_raster:
@@ -109,6 +132,8 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     if out.png:
         say("progress", "rendering the overlay")
         items.append(Output("bytes", out.png, overlay_png(outcome)))
+    if out.overlay_tif:
+        items.append(Output("bytes", out.overlay_tif, overlay_tif(outcome)))
     if out.geojson and out.geojson != "-":
         items.append(Output("bytes", out.geojson, geojson_text(outcome).encode("utf-8")))
     return items

@@ -100,10 +100,14 @@ def _click_option(name, spec, default):
     if spec.kind == "bool":
         kwargs.update(is_flag=True)
         kwargs.pop("metavar")
+        if "/" in spec.flags[0]:  # --x/--no-x with no default: None unless given
+            kwargs.update(default=None)
     elif spec.kind == "choice":
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
+    elif spec.kind == "size":  # "1.5G": checked by the option itself
+        kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
         kwargs.update(type=ranges[spec.kind](spec.low, spec.high))
@@ -131,8 +135,16 @@ def options_of(cls, *names, columns_only=False):
 
 
 def search_options(command):
-    """``-n/--neighbourhood``, ``--edge-cost``, ``--gains``: every option of
-    :class:`~anisonav.query.SearchOptions`."""
+    """``-n/--neighbourhood``, ``--edge-cost``, ``--gains``, ``--heuristic``: the options of
+    :class:`~anisonav.query.SearchOptions` that job files have too."""
+    from ..query import SearchOptions
+
+    return options_of(SearchOptions, columns_only=True)(command)
+
+
+def plan_search_options(command):
+    """Every option of :class:`~anisonav.query.SearchOptions` (``anisonav plan``: with
+    ``--max-memory``)."""
     from ..query import SearchOptions
 
     return options_of(SearchOptions)(command)
@@ -152,6 +164,10 @@ output_opt = click.option(
 png_opt = click.option(
     "--png", metavar="OVERLAY.png", callback=_file_output,
     help="Write the overlay: terrain in legend colours, path(s), start and goal(s).",
+)
+overlay_tif_opt = click.option(
+    "--overlay-tif", "overlay_tif", metavar="OUT.tif", callback=_exists_dir_of,
+    help="Write the overlay (no text) as an RGBA GeoTIFF on the raster's grid and CRS.",
 )
 cost_raster_opt = click.option(
     "--cost-raster", metavar="COST.tif", callback=_file_output,

@@ -72,6 +72,9 @@ class Path:
         Stretches of ``xy`` where the relaxed cost zig-zags (empty unless relaxed).
     refined : bool
         Whether ``xy`` is the refined polyline.
+    points : (N, 2) float64 or None
+        ``(row, col)`` of every vertex in pixel units when the path does not run through cell
+        centres (the eikonal solver's paths; ``cells`` then holds the cells they lie in).
     """
 
     start: tuple
@@ -88,6 +91,7 @@ class Path:
     graph_cost: float | None = None
     switchbacks: tuple = ()
     refined: bool = False
+    points: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +101,9 @@ class PlanResult:
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
     ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
     was aimed at the goals (A*): if not, its paths do not depend on which goals it was given.
+    ``settled`` counts the cells the search closed; ``stats`` (a
+    :class:`~anisonav.search.corridor.SearchStats`, None for the other searches) says how much
+    of the map an A* with coarse bounds touched.
     """
 
     paths: list
@@ -109,6 +116,7 @@ class PlanResult:
     settled: int = 0
     notes: list = dataclass_field(default_factory=list)
     heuristic: bool = False
+    stats: object = None
 
 
 @dataclass(frozen=True, eq=False)
