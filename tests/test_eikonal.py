@@ -122,7 +122,7 @@ def test_refraction_converges_at_first_order(where):
         path = result.paths[0].cost
         assert path == pytest.approx(ctg.cost[goal], rel=2e-3)
         assert path >= exact * (1 - 1e-12)
-        graph = Planner(field, neighbourhood=32).plan(start, [goal]).paths[0].cost
+        graph = Planner(field, neighbourhood=32).plan(start, [goal], refine=False).paths[0].cost
         assert path <= graph
     assert errors[800] <= 1e-3
     order = np.log2(errors[100] / errors[800]) / 3
@@ -148,7 +148,7 @@ def test_paths_round_a_wall_stay_passable_and_match_the_field(size):
     assert (labels[cells[:, 0], cells[:, 1]] != 3).all()
     assert np.array_equal(p[0], start) and np.array_equal(p[-1], goal)
     # the graph's path is a real path too: the solver's is not dearer beyond its accuracy
-    graph = Planner(field, neighbourhood=32).plan(start, [goal]).paths[0]
+    graph = Planner(field, neighbourhood=32).plan(start, [goal], refine=False).paths[0]
     assert path.cost <= graph.cost * (1 + 0.01)
 
 
@@ -287,19 +287,20 @@ def test_cli_solver_eikonal_raster_and_geojson_agree(tmp_path):
     with rasterio.open(raster) as src:
         at_goal = float(src.read(1)[66, 72])
     assert props["cost"] == pytest.approx(at_goal, rel=0.005)
-    graph = subprocess.run(cmd[:-6] + ["-o", str(tmp_path / "g.geojson")], capture_output=True,
-                           text=True)
+    graph = subprocess.run(cmd[:-6] + ["--no-refine", "-o", str(tmp_path / "g.geojson")],
+                           capture_output=True, text=True)
     assert graph.returncode == 0
     graph_cost = json.loads((tmp_path / "g.geojson").read_text())["features"][0]["properties"]
-    assert props["cost"] < graph_cost["cost"]          # the continuum path is cheaper
+    assert props["cost"] < graph_cost["cost"]          # cheaper than the stencil graph's path
     again = subprocess.run(cmd, capture_output=True, text=True)
     assert again.returncode == 0 and json.loads(out.read_text())["features"][0]["properties"] == props
 
 
 def test_strong_units_with_gains_use_their_convex_envelope():
     """The hill side (strong units with negative eigenvalues): F** makes them convex; the field is
-    below the graph's (its zig-zags are restricted to the stencil), the path is a real path
-    costed with F** and within 1 % of the reduced cost of the field."""
+    below the unrelaxed graph's (whose zig-zags use stencil moves) and agrees with the relaxed
+    graph's; the path is a real path costed with F**, within 1 % of the reduced cost of the
+    field."""
     import anisonav
     from anisonav.io.raster import read_labels
 
@@ -311,12 +312,15 @@ def test_strong_units_with_gains_use_their_convex_envelope():
     assert planner.method == "eikonal" and planner.eikonal.relaxed == ["road"]
     for start, goal in (((10, 70), (70, 10)), ((70, 10), (10, 70))):
         result, ctg = planner.plan_and_cost_to_go(start, [goal])
-        graph = Planner(field).plan_and_cost_to_go(start, [goal])
-        assert ctg.cost[goal] < graph[1].cost[goal]
-        assert any("F**" in n for n in result.notes)
+        graph = Planner(field).plan_and_cost_to_go(start, [goal], refine=False)
         reduced = planner.eikonal.solve(start)[0][goal]  # the field before the potential
+        # the graph relaxed to F** too (its switchbacks are exact): the same to the accuracy
+        assert ctg.cost[goal] <= graph[1].cost[goal] + 2e-3 * abs(reduced)
+        unrelaxed = Planner(field, relax=False).cost_to_go(start).cost[goal]
+        assert ctg.cost[goal] < unrelaxed
+        assert any("F**" in n for n in result.notes)
         assert abs(result.paths[0].cost - ctg.cost[goal]) <= 0.01 * abs(reduced)
-        assert result.paths[0].cost <= graph[0].paths[0].cost + 1e-9
+        assert result.paths[0].cost <= graph[0].paths[0].cost + 1e-6 * abs(reduced)
 
 
 def test_geographic_terrain_sample_with_the_eikonal_solver(tmp_path):
@@ -334,7 +338,7 @@ def test_geographic_terrain_sample_with_the_eikonal_solver(tmp_path):
     assert planner.method == "eikonal" and planner.eikonal.stencil_size == 32
     start, goal = (120, 60), (250, 360)
     result, ctg = planner.plan_and_cost_to_go(start, [goal])
-    graph = Planner(field).plan(start, [goal]).paths[0]
+    graph = Planner(field).plan(start, [goal], refine=False).paths[0]
     assert ctg.cost[goal] < graph.cost
     path = result.paths[0]
     assert path.cost <= graph.cost + 1e-5 * abs(graph.cost)  # (the graph path costed alike)
