@@ -13,7 +13,7 @@ length     the path's ground length, likewise
 time       seconds spent on the job: resolving its points, its search (a search shared by
            several jobs counts in each of them) and writing its outputs; reading the raster and
            preparing the graph, shared by all the jobs on a raster, are not included
-method     the search that ran: ``astar``, ``dijkstra`` or ``label-correcting``
+method     the search that ran: ``astar``, ``dijkstra``, ``label-correcting`` or ``eikonal``
 raster     the raster's path
 geojson    the GeoJSON written (empty if none)
 png        the overlay written (empty if none)
