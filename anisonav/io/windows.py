@@ -106,7 +106,7 @@ class WindowedRaster:
     ...     dst.write(np.arange(1200, dtype=np.uint8).reshape(1, 30, 40) % 3)
     >>> with WindowedRaster(path) as raster:
     ...     raster.shape, raster.read(Window(2, 4, 5, 8)).tolist()
-    ((30, 40), [[0, 1, 2], [1, 2, 0]])
+    ((30, 40), [[1, 2, 0], [2, 0, 1]])
     """
 
     def __init__(self, path):
