@@ -16,8 +16,8 @@ Search state per cell: ``dist`` 8 bytes, ``parent`` 1, heap position 4, cached b
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from .arcs import (
     ORIGIN,
     SEGMENT,

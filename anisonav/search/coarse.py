@@ -45,8 +45,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from .arcs import ORIGIN, cell_cost_per_length
 from .dijkstra import _sift_down, _sift_up
 
