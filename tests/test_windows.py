@@ -71,9 +71,9 @@ def test_windowed_reads_from_a_vrt(tmp_path):
 
 def plan_both(path, labels, start, goals, **kwargs):
     legend = parse_legend(LEGEND)
-    out = plan_windowed(path, legend, start, goals, **kwargs)
+    out = plan_windowed(path, legend, start, goals, refine=False, **kwargs)
     field = compile_field(labels, legend, transform=TRANSFORM, crs=rasterio.crs.CRS.from_epsg(32632))
-    full = Planner(field, 32, heuristic="margin").plan(start, goals)
+    full = Planner(field, 32, heuristic="margin", refine=False).plan(start, goals)
     return out, full
 
 
@@ -119,7 +119,7 @@ def test_cli_plans_a_large_raster_on_a_window(tmp_path):
     legend.write_text(LEGEND)
     exe = str(Path(sys.executable).with_name("anisonav"))
     base = [exe, "plan", str(path), "--legend", str(legend), "--pixel", "--start", "150,140",
-            "--goal", "190,170"]
+            "--goal", "190,170", "--no-refine"]
     whole = subprocess.run(base, capture_output=True, text=True, check=True)
     small = subprocess.run(base + ["--max-memory", "1.5M"], capture_output=True, text=True,
                            check=True)
