@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-pythons bench golden clean
+.PHONY: demo test test-pythons bench golden test-overlay-versions clean
 
 RUNTIME := $(VENV)/.installed-runtime
 
@@ -56,11 +56,52 @@ bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/scale_bench.py
 	$(BIN)/python bench/batch_bench.py
+	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/startup.py
+	$(BIN)/python bench/overlay_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
 
+# The overlay's pixels must not depend on the versions of matplotlib, Pillow or numpy: the
+# golden, render and compare tests in two venvs, the oldest supported versions on the oldest
+# Python and the newest on the newest (pyenv's interpreters are found when pyenv is there).
+PY_OLDEST ?= python3.10
+PY_NEWEST ?= python3.13
+OLDEST_PINS := numpy==1.24.4 matplotlib==3.7.0 pillow==9.4.0 numba==0.58.1 rasterio==1.3.9 \
+               imageio==2.28.0 click==8.2.0 pyyaml==6.0.1 scipy==1.11.4 scikit-image==0.22.0
+PYENV_ALL := $(shell pyenv versions --bare 2>/dev/null | paste -sd: -)
+OVERLAY_TESTS := tests/test_golden.py tests/test_render.py tests/test_compare.py
+
+.venv-oldest/.installed: pyproject.toml
+	PYENV_VERSION=$(PYENV_ALL) $(PY_OLDEST) -m venv .venv-oldest
+	.venv-oldest/bin/python -m pip install --quiet $(OLDEST_PINS) -e '.[test]'
+	touch $@
+
+.venv-newest/.installed: pyproject.toml
+	PYENV_VERSION=$(PYENV_ALL) $(PY_NEWEST) -m venv .venv-newest
+	.venv-newest/bin/python -m pip install --quiet --upgrade pip
+	.venv-newest/bin/python -m pip install --quiet --upgrade -e '.[test]' matplotlib pillow numpy
+	touch $@
+
+test-overlay-versions: .venv-oldest/.installed .venv-newest/.installed
+	@for venv in .venv-oldest .venv-newest; do \
+	    $$venv/bin/python -c "import sys, numpy, matplotlib, PIL, numba, zlib; \
+	print('$$venv: Python', sys.version.split()[0], '| numpy', numpy.__version__, \
+	'| matplotlib', matplotlib.__version__, '| Pillow', PIL.__version__, '| numba', \
+	numba.__version__, '| zlib', zlib.ZLIB_RUNTIME_VERSION)"; \
+	    $$venv/bin/python -m pytest -q -p no:cacheprovider -W ignore $(OVERLAY_TESTS) \
+	        -k "from_the_golden_paths or test_render or test_compare" || exit 1; \
+	done
+	@echo "the renderer gives the golden pixels with both sets of versions"
+	@# The whole golden suite too, for information: it also needs the search to find the same
+	@# paths, which last-bit arithmetic may break between tied paths of equal cost.
+	@for venv in .venv-oldest .venv-newest; do \
+	    echo "$$venv: the whole golden suite (paths and GeoJSON too):"; \
+	    $$venv/bin/python -m pytest -q -p no:cacheprovider -W ignore tests/test_golden.py \
+	        | grep -E "^FAILED|passed|failed" | sed 's/ - .*//' || true; \
+	done
+
 clean:
-	rm -rf $(VENV) .venv-python3.* out
+	rm -rf $(VENV) .venv-python3.* .venv-oldest .venv-newest out

@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS
+from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS, SOLVERS
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -221,7 +221,7 @@ class Points(_Validated):
 @dataclass(frozen=True)
 class SearchOptions(_Validated):
     """How to search: the neighbourhood, the arc-cost rule, the gains policy, the convex
-    relaxation and the refinement of paths.
+    relaxation and the refinement of paths, and the solver.
 
     ``Planner(field, **options.planner_kwargs())`` prepares a field for them.
     """
@@ -256,6 +256,10 @@ class SearchOptions(_Validated):
         True, "bool", flags=("--refine/--no-refine",),
         help="Refine the graph path into a polyline of the continuous domain (never costlier); "
              "--no-refine gives the graph path.")
+    solver: str = option(
+        "graph", "choice", choices=SOLVERS, flags=("--solver",),
+        help="Cost-to-go and paths: 'graph' searches the stencil graph exactly; 'eikonal' "
+             "solves the continuum (converges as cells shrink; convex costs, else the graph).")
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
@@ -263,10 +267,12 @@ class SearchOptions(_Validated):
                 if name != "max_memory"}
 
     def describe(self) -> str:
-        """``32 neighbours, segment, gains exact, relaxed, refined``."""
+        """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when
+        chosen)."""
+        solver = ", eikonal solver" if self.solver == "eikonal" else ""
         return (f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}, "
                 f"{'relaxed' if self.relax else 'not relaxed'}, "
-                f"{'refined' if self.refine else 'not refined'}")
+                f"{'refined' if self.refine else 'not refined'}{solver}")
 
 
 @dataclass(frozen=True)
@@ -285,13 +291,22 @@ class OutputOptions(_Validated):
         help="Indent the GeoJSON by N spaces (default: compact, one line).")
     png_size: int = option(
         1600, "int", low=64, high=20000, flags=("--png-size",), metavar="PIXELS",
-        help="Longest side of the overlay; larger rasters are shrunk.")
+        help="Longest side of the overlay's map: larger rasters are shrunk, smaller ones "
+             "enlarged (nearest cell).")
+    arrows: bool = option(
+        False, "bool", flags=("--arrows",),
+        help="Overlays: draw each unit's cheapest direction of travel as arrows.")
+    hillshade: bool | None = option(
+        None, "bool", flags=("--hillshade/--no-hillshade",),
+        help="Overlays: shade the DEM's relief under the unit colours (default: on when the "
+             "legend uses a DEM).")
     timings: bool = option(
         False, "bool", flags=("--timings",), column=False,
         help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
              "and report it on stderr; GeoJSON then differs between runs.")
     geojson: str | None = None
     png: str | None = None
+    overlay_tif: str | None = None
     cost_raster: str | None = None
     direction_raster: str | None = None
     plot: str | None = None
@@ -305,7 +320,7 @@ class OutputOptions(_Validated):
     def paths(self) -> list:
         """The output files named, in the order they are written."""
         return [p for p in (self.cost_raster, self.direction_raster, self.plot, self.png,
-                            self.geojson) if p]
+                            self.overlay_tif, self.geojson) if p]
 
 
 @dataclass(frozen=True)

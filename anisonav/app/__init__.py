@@ -30,12 +30,14 @@ from .outputs import (
     loop_png,
     outputs,
     overlay_png,
+    overlay_tif,
     write,
 )
 from .run import Outcome, Prepared, locate, plan, prepare, search, tensor_field
 
 __all__ = [
     "load_inputs", "compile_raster", "locate_points", "check_passable", "loop_message", "summary",
-    "Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "direction_bands",
+    "Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "overlay_tif",
+    "direction_bands",
     "Outcome", "Prepared", "plan", "prepare", "locate", "search", "tensor_field",
 ]

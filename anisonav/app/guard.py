@@ -41,7 +41,8 @@ def legend_inputs(legend) -> list:
 def query_outputs(query, geojson_label: str = "-o") -> list:
     """``[(label, path)]`` of the files a query writes, labelled by their options."""
     out = query.output
-    items = [(geojson_label, out.geojson), ("--png", out.png), ("--cost-raster", out.cost_raster),
+    items = [(geojson_label, out.geojson), ("--png", out.png), ("--overlay-tif", out.overlay_tif),
+             ("--cost-raster", out.cost_raster),
              ("--direction-raster", out.direction_raster), ("--plot", out.plot)]
     return [(label, path) for label, path in items if path and path != STDOUT]
 

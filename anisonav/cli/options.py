@@ -100,6 +100,8 @@ def _click_option(name, spec, default):
     if spec.kind == "bool":
         kwargs.update(is_flag=True)
         kwargs.pop("metavar")
+        if "/" in spec.flags[0]:  # --x/--no-x with no default: None unless given
+            kwargs.update(default=None)
     elif spec.kind == "choice":
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
@@ -162,6 +164,10 @@ output_opt = click.option(
 png_opt = click.option(
     "--png", metavar="OVERLAY.png", callback=_file_output,
     help="Write the overlay: terrain in legend colours, path(s), start and goal(s).",
+)
+overlay_tif_opt = click.option(
+    "--overlay-tif", "overlay_tif", metavar="OUT.tif", callback=_exists_dir_of,
+    help="Write the overlay (no text) as an RGBA GeoTIFF on the raster's grid and CRS.",
 )
 cost_raster_opt = click.option(
     "--cost-raster", metavar="COST.tif", callback=_file_output,

@@ -21,14 +21,16 @@ from .options import notify
 @opt.plan_search_options
 @opt.output_opt
 @opt.png_opt
-@opt.output_options("png_size", "projected", "precision", "indent")
+@opt.output_options("png_size", "arrows", "hillshade")
+@opt.overlay_tif_opt
+@opt.output_options("projected", "precision", "indent")
 @opt.cost_raster_opt
 @opt.direction_raster_opt
 @opt.plot_opt
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
-def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_raster,
+def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_tif, cost_raster,
          direction_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
@@ -51,7 +53,7 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, cost_ras
         search=SearchOptions.from_mapping(options),
         terrain=TerrainInputs(dem, aux_rasters),
         output=OutputOptions.from_mapping(
-            options, geojson=output if output != "-" else None, png=png,
+            options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster, plot=plot))
 
     started = time.perf_counter()

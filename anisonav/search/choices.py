@@ -8,7 +8,7 @@ from __future__ import annotations
 from ..model.stencils import NEIGHBOURHOODS
 
 __all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES",
-           "HEURISTICS"]
+           "HEURISTICS", "SOLVERS"]
 
 #: Arc-cost rules: the line integral along the segment (default), or the paper's tensor at the
 #: arc's origin; the values are the codes the compiled kernels take.
@@ -17,6 +17,10 @@ EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
 
 #: Negative arc costs: kept ('exact', maps with negative loops are refused) or set to zero.
 GAINS_POLICIES = ("exact", "clamp")
+
+#: How cost-to-go fields and paths are computed: the stencil graph's exact search (default), or
+#: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal`).
+SOLVERS = ("graph", "eikonal")
 
 #: A* heuristics of point-to-point plans: coarse lower bounds (default) or the potential margin.
 HEURISTICS = ("coarse", "margin")
