@@ -238,7 +238,7 @@ class SearchOptions(_Validated):
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
     heuristic: str = option(
-        "coarse", "choice", choices=HEURISTICS, flags=("--heuristic",),
+        "margin", "choice", choices=HEURISTICS, flags=("--heuristic",),
         help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
              "or the potential 'margin' times the distance; both exact.")
     max_memory: int | None = option(

@@ -71,7 +71,7 @@ def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
     expected = solve(graph, indices=start[0] * shape[1] + start[1])
     for corridor in (False, True):
         planner = Planner(field, neighbourhood=size, edge_cost=rule, corridor=corridor,
-                          relax=False, refine=False)  # the oracle's graph: F itself
+                          heuristic="coarse", relax=False, refine=False)  # the oracle's graph: F itself
         assert planner.exact_dijkstra
         reachable = [g for g in goals if np.isfinite(expected[g[0] * shape[1] + g[1]])]
         result = planner.plan(start, reachable)
@@ -145,7 +145,7 @@ def test_bounded_plans_on_terrain_fields_match_scipy():
 
     graph = terrain_graph(cost, labels != 3, jac, 16, "segment")
     start, *goals = free_cells(np.where(labels == 3, 4, labels), rng, 3)
-    planner = Planner(field, neighbourhood=16, relax=False, refine=False)
+    planner = Planner(field, neighbourhood=16, heuristic="coarse", relax=False, refine=False)
     assert planner.exact_dijkstra
     expected = bellman_ford(graph, indices=start[0] * shape[1] + start[1])
     result = planner.plan(start, goals)
@@ -166,7 +166,7 @@ def test_coarse_and_margin_heuristics_agree_and_coarse_settles_less():
     labels[(rng.random(shape) < 0.02) & (labels != 1)] = 4
     field = compile_field(labels, parse_legend(legend_yaml(specs)))
     start, goal = (5, 7), (165, 247)
-    coarse = Planner(field, 32, refine=False).plan(start, [goal])
+    coarse = Planner(field, 32, heuristic="coarse", refine=False).plan(start, [goal])
     margin = Planner(field, 32, heuristic="margin", refine=False).plan(start, [goal])
     assert coarse.paths[0].cost == pytest.approx(margin.paths[0].cost, rel=1e-9)
     assert coarse.settled < 0.8 * margin.settled  # 0.68 when written: block rates blur the roads

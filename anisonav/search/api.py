@@ -58,10 +58,11 @@ class Planner:
         linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
         results say so in their ``notes``.  Loop detection is always the graph's.
     heuristic : {'coarse', 'margin'}
-        A* heuristic of point-to-point plans on reduced costs: ``'coarse'`` (default) the coarse
-        lower bounds of :mod:`~anisonav.search.coarse`, ``'margin'`` the least reduced cost per
-        metre times the distance.  Both are exact; with several paths of the optimal cost they
-        may return different ones.
+        A* heuristic of point-to-point plans on reduced costs: ``'margin'`` (default) the least
+        reduced cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
+        :mod:`~anisonav.search.coarse` (fewer cells closed on maps with cheap corridors, but so
+        far slower per cell: see bench/RESULTS.md).  Both are exact; with several paths of the
+        optimal cost they may return different ones.
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an
         optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
@@ -77,7 +78,7 @@ class Planner:
     """
 
     def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True, solver="graph", heuristic="coarse", corridor=False):
+                 refine=True, solver="graph", heuristic="margin", corridor=False):
         if heuristic not in HEURISTICS:
             raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
         self.heuristic = heuristic
