@@ -11,8 +11,9 @@ Coordinates are canvas pixels: ``x`` to the right, ``y`` down, pixel ``(i, j)`` 
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from .._jit import njit
 
 __all__ = ["snap", "add_stroke", "add_polygon", "stroke_coverage", "polygon_coverage", "blend",
            "hex_rgb", "dashes", "stroke", "fill"]
@@ -40,7 +41,7 @@ def snap(values) -> np.ndarray:
     return np.round(np.asarray(values, dtype=np.float64) * SNAP) / SNAP
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _stroke(cov, xs, ys, half_width):
     """Max-combine the coverage of a round-capped, round-joined polyline of ``half_width``."""
     h, w = cov.shape
@@ -72,7 +73,7 @@ def _stroke(cov, xs, ys, half_width):
                     cov[i, j] = c
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _polygon(cov, xs, ys, samples):
     """Even-odd fill of a closed polygon, ``samples × samples`` points per pixel."""
     h, w = cov.shape
@@ -137,7 +138,7 @@ def blend(canvas: np.ndarray, coverage: np.ndarray, colour, opacity: float = 1.0
            255.0 * float(opacity))
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _blend(canvas, coverage, colour, scale):
     h, w = coverage.shape
     for i in range(h):

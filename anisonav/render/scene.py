@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 
-import numba
 import numpy as np
 
+from .._jit import njit
 from .draw import dashes, fill, hex_rgb, stroke
 
 __all__ = ["PATH_COLOURS", "LOOP_COLOUR", "SWITCHBACK_COLOUR", "Scene", "Geometry", "paint"]
@@ -163,7 +163,7 @@ def _relief(scene, geo):
     return True, step, np.floor(relief * 1024.0 + 0.5).astype(np.int64)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _paint_cells(out, mask, index, ri, ci, inside, lut, hatched, nodata, factor, shaded, step,
                  outside, transparent_nodata):
     """Per pixel: the cell's class colour, times the relief, darkened on hatch stripes (8-pixel

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from .._jit import njit
 
 __all__ = ["UNIT_PALETTE", "IMPASSABLE_COLOUR", "NODATA_COLOURS", "UNKNOWN_COLOUR",
            "PSEUDO_COLOURS", "unit_colours", "Classes", "classes_of", "hillshade",
@@ -103,7 +104,7 @@ def _label_classes(labels, legend, nodata) -> np.ndarray:
     return index
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _count(index, k):
     seen = np.zeros(k, dtype=np.bool_)
     for v in index.ravel():
