@@ -54,7 +54,9 @@ test-pythons:
 
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/scale_bench.py
 	$(BIN)/python bench/batch_bench.py
+	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/startup.py
 	$(BIN)/python bench/overlay_bench.py

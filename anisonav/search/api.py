@@ -21,13 +21,15 @@ import time
 
 import numpy as np
 
-from ..errors import NegativeLoopError, UnreachableError
+from ..errors import InputError, NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
 from .accounting import ACCOUNT, loop_of, path_of
+from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
-from .choices import ORIGIN
+from .choices import HEURISTICS, ORIGIN
+from .corridor import bounded_search
 from .dijkstra import DIJKSTRA
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
@@ -49,6 +51,20 @@ class Planner:
     refine : bool
         Refine planned paths into polylines of the continuous domain (the default of
         :meth:`plan`).
+    solver : {'graph', 'eikonal'}
+        ``'eikonal'``: cost-to-go fields and paths from the eikonal solver
+        (:mod:`~anisonav.search.eikonal_solver`), which converge to the continuum optimum as
+        cells shrink; where it cannot serve the field (non-convex costs, gains without a
+        linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
+        results say so in their ``notes``.  Loop detection is always the graph's.
+    heuristic : {'coarse', 'margin'}
+        A* heuristic of point-to-point plans on reduced costs: ``'coarse'`` (default) the coarse
+        lower bounds of :mod:`~anisonav.search.coarse`, ``'margin'`` the least reduced cost per
+        metre times the distance.  Both are exact; with several paths of the optimal cost they
+        may return different ones.
+    corridor : bool
+        With the coarse heuristic, first find an upper bound and search only the blocks an
+        optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
 
     Examples
     --------
@@ -61,7 +77,11 @@ class Planner:
     """
 
     def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True):
+                 refine=True, solver="graph", heuristic="coarse", corridor=False):
+        if heuristic not in HEURISTICS:
+            raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
+        self.heuristic = heuristic
+        self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = int(neighbourhood)
         self.edge_cost = edge_cost
@@ -70,6 +90,8 @@ class Planner:
         self.refine = bool(refine)
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains, relax)
         self._refiner = None
+        self.solver = solver
+        self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
         self.arrays = kernel_arrays(field, self.tables)
         kind = variant(field, self.tables)
         self._dijkstra = DIJKSTRA[kind]
@@ -131,6 +153,8 @@ class Planner:
 
     @property
     def method(self) -> str:
+        if self.eikonal is not None:
+            return "eikonal"
         return "dijkstra" if self.exact_dijkstra else "label-correcting"
 
     @property
@@ -138,13 +162,21 @@ class Planner:
         """Whether searches towards goals run as A* (aimed at the goals).  If not, a search's
         parents do not depend on its goals: one search may serve any goals, and the
         cost-to-go field of the same start (see :meth:`plan_and_cost_to_go`)."""
-        return self.exact_dijkstra and self._hscale > 0
+        if self.eikonal is not None:
+            return False  # the eikonal solver always solves the whole field
+        return self.exact_dijkstra and (self.heuristic == "coarse" or self._hscale > 0)
 
     # -- searches --------------------------------------------------------------------------
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
 
     def _search(self, start, goals):
+        if goals and self.exact_dijkstra and self.heuristic == "coarse":
+            dist, parent, stats = bounded_search(
+                self.field, self.tables, self.arrays, self.potential, self._reduction,
+                self._lower, variant(self.field, self.tables), start, goals,
+                corridor=self.corridor)
+            return dist, parent, "astar", stats.settled, stats
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
@@ -170,7 +202,7 @@ class Planner:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
             method = "label-correcting"
-        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled
+        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None
 
     def _arc_tolerance(self) -> float:
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
@@ -193,8 +225,10 @@ class Planner:
     def cost_to_go(self, start) -> CostToGo:
         """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
         start = self.field.check_cell(start, "start")
+        if self.eikonal is not None:
+            return self.eikonal.cost_to_go(start)
         t0 = time.perf_counter()
-        dist, parent, method, _ = self._search(start, [])
+        dist, parent, method, _, _ = self._search(start, [])
         return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
 
     def _cost_to_go(self, start, dist, parent, method, elapsed) -> CostToGo:
@@ -209,30 +243,103 @@ class Planner:
         continuous domain (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
         """
         start, goals = self._check_points(start, goals)
+        if self.eikonal is not None:
+            return self._eikonal_plan(start, goals, whole_field=True)[0]
         t0 = time.perf_counter()
-        _, parent, method, settled = self._search(start, goals)
-        return self._result(start, goals, parent, method, settled, time.perf_counter() - t0,
-                            refine)
+        _, parent, method, settled, stats = self._search(start, goals)
+        result = self._result(start, goals, parent, method, settled, time.perf_counter() - t0,
+                              refine, stats)
+        if self.solver_note:
+            result.notes.append(self.solver_note)
+        return result
 
     def plan_and_cost_to_go(self, start, goals, refine=None) -> tuple[PlanResult, CostToGo]:
         """:meth:`plan` and :meth:`cost_to_go` from one start: one whole-field search serves
         both unless the plan runs as A* (:attr:`uses_heuristic`), whose paths would then differ
         from :meth:`plan`'s among equal-cost alternatives."""
+        if self.eikonal is not None:
+            start, goals = self._check_points(start, goals)
+            return self._eikonal_plan(start, goals, whole_field=True)
         if self.uses_heuristic:
             return self.plan(start, goals, refine), self.cost_to_go(start)
         start, goals = self._check_points(start, goals)
         t0 = time.perf_counter()
-        dist, parent, method, settled = self._search(start, [])
+        dist, parent, method, settled, _ = self._search(start, [])
         elapsed = time.perf_counter() - t0
         result = self._result(start, goals, parent, method, settled, elapsed, refine)
+        if self.solver_note:
+            result.notes.append(self.solver_note)
         return result, self._cost_to_go(start, dist, parent, method, elapsed)
+
+    def _eikonal_plan(self, start, goals, whole_field=False):
+        """Paths (and the field, if ``whole_field``) from the eikonal solver.
+
+        A goal whose back-tracking fails gets the graph's path, with a note.
+        """
+        t0 = time.perf_counter()
+        paths, dist, edge, tpar, popped = self.eikonal.plan(start, goals, whole_field)
+        elapsed = time.perf_counter() - t0
+        unreachable = [g for g, p in zip(goals, paths) if p is None and not np.isfinite(dist[g])]
+        if unreachable:
+            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
+            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
+        notes = []
+        if self.eikonal.relaxed:
+            notes.append(f"eikonal solver: unit(s) {', '.join(self.eikonal.relaxed)} cost their "
+                         "convex envelope F** (the optimum zig-zags finer than a cell)")
+        # A back-tracked path dearer than the field beyond the solver's accuracy (thin features
+        # the bilinear interpolation of directions blurs: a road a few cells wide) is compared
+        # with the graph's path, costed like it; the cheaper real path is given.
+        reduced = [float(dist[g]) for g in goals]
+        field_cost = self.eikonal.unreduce(dist, start) if whole_field else None  # in place
+        suspect = [i for i, (g, p) in enumerate(zip(goals, paths))
+                   if p is None or (field_cost is not None and not self._agrees(
+                       p.cost, field_cost[g], reduced[i]))]
+        if suspect:
+            _, parent, _, _, _ = self._search(start, [])
+            for i in suspect:
+                goal = goals[i]
+                points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
+                nearest = None if points is None else self.eikonal.path(points, start, goal)
+                cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
+                graph = self.eikonal.path(cells, start, goal)
+                options = [(p, why) for p, why in (
+                    (paths[i], None),
+                    (nearest, "the back-tracking along each cell's own upwind direction"),
+                    (graph, "the graph's path, costed alike")) if p is not None]
+                best, why = min(options, key=lambda o: o[0].cost)
+                paths[i] = best
+                if why is not None:
+                    notes.append(f"goal {i + 1}: the back-tracked path was dearer than the field "
+                                 f"by more than its accuracy; {why} is given (cost "
+                                 f"{best.cost:.6g}, field {field_cost[goal]:.6g})")
+        result = PlanResult(
+            paths=paths, method="eikonal", neighbourhood=self.eikonal.stencil_size,
+            edge_cost=self.edge_cost, gains=self.gains,
+            potential=tuple(self.eikonal.potential.tolist()) if self.eikonal.potential.any() else None,
+            elapsed=elapsed, settled=popped, notes=notes, heuristic=False,
+        )
+        ctg = None
+        if whole_field:
+            ctg = CostToGo(start=start, cost=field_cost,
+                           direction=self.eikonal.directions(edge, tpar, start),
+                           offsets=self.eikonal.tables.offsets, method="eikonal",
+                           elapsed=elapsed)
+        return result, ctg
+
+    @staticmethod
+    def _agrees(path_cost, field_cost, reduced):
+        """Whether a path's cost is within the solver's accuracy (0.5 % of the reduced,
+        non-negative, cost) of the field's value at its goal."""
+        return path_cost <= field_cost + 5e-3 * abs(reduced) + 1e-9 * (abs(field_cost) + 1.0)
 
     def _check_points(self, start, goals):
         start = self.field.check_cell(start, "start")
         goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
         return start, goals
 
-    def _result(self, start, goals, parent, method, settled, elapsed, refine=None) -> PlanResult:
+    def _result(self, start, goals, parent, method, settled, elapsed, refine=None,
+                stats=None) -> PlanResult:
         refine = self.refine if refine is None else bool(refine)
         unreachable = [g for g in goals if g != start and parent[g] < 0]
         if unreachable:
@@ -257,6 +364,7 @@ class Planner:
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
             elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
+            stats=stats,
         )
 
     def _polyline_refiner(self):
@@ -277,6 +385,26 @@ class Planner:
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 
+def _eikonal_solver(field, solver, gains):
+    """``(EikonalSolver or None, note or None)`` for a planner's ``solver`` option."""
+    from ..errors import InputError
+    from .choices import SOLVERS
+
+    if solver not in SOLVERS:
+        raise InputError(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")
+    if solver != "eikonal":
+        return None, None
+    from .eikonal_solver import EikonalSolver
+
+    eikonal = EikonalSolver(field)
+    reason = eikonal.reason
+    if reason is None and gains == "clamp" and eikonal.negative:
+        reason = "gains='clamp' sets negative arc costs to zero, which only the graph does"
+    if reason is None:
+        return eikonal, None
+    return None, f"eikonal solver not used: {reason}; the graph's search ran instead"
+
+
 def _loop_error(loop: NegativeLoop) -> NegativeLoopError:
     return NegativeLoopError(
         f"the map holds {loop.describe()}: no least-cost path exists (gains='clamp' plans "
@@ -284,7 +412,7 @@ def _loop_error(loop: NegativeLoop) -> NegativeLoopError:
 
 
 def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="exact",
-         relax=True, refine=True):
+         relax=True, refine=True, solver="graph"):
     """Least-cost paths from ``start`` to ``goals`` over a compiled field.
 
     Parameters
@@ -301,6 +429,7 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
         Search with each unit's convex envelope ``F**``.
     refine : bool
         Refine the paths into polylines of the continuous domain.
+    solver : {'graph', 'eikonal'}
 
     Returns
     -------
@@ -315,12 +444,13 @@ def plan(field, start, goals, *, neighbourhood=32, edge_cost="segment", gains="e
     NegativeLoopError
         The start reaches a loop of negative cost (only with ``gains='exact'``).
     """
-    return Planner(field, neighbourhood, edge_cost, gains, relax, refine).plan(start, goals)
+    return Planner(field, neighbourhood, edge_cost, gains, relax, refine, solver).plan(start, goals)
 
 
-def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact", relax=True):
+def cost_to_go(field, start, *, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
+               solver="graph"):
     """Accumulated cost from ``start`` to every cell (see :class:`CostToGo`)."""
-    return Planner(field, neighbourhood, edge_cost, gains, relax).cost_to_go(start)
+    return Planner(field, neighbourhood, edge_cost, gains, relax, solver=solver).cost_to_go(start)
 
 
 def find_negative_loop(field, start=None, *, neighbourhood=32, edge_cost="segment", gains="exact",
