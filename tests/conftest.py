@@ -5,6 +5,7 @@ this directory on ``sys.path``, as for ``legends.py``).
 """
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 
@@ -50,3 +51,28 @@ def write_raster(path, labels, crs=UTM, transform=None, nodata=None, dtype=None,
 def samples() -> Path:
     """The bundled sample maps (``sample_maps/``)."""
     return SAMPLES
+
+
+def as_nobody(func, *args):
+    """``func(*args)`` in a forked child running as the unprivileged user ``nobody`` (root
+    bypasses permissions); its return value (a string) comes back through a pipe."""
+    if os.geteuid() != 0:
+        return func(*args)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: drop privileges, run, report, never return into pytest
+        try:
+            os.close(read)
+            os.setgroups([])
+            os.setgid(65534)
+            os.setuid(65534)
+            out = str(func(*args))
+        except BaseException as err:  # noqa: BLE001 - reported to the parent
+            out = f"child raised {type(err).__name__}: {err}"
+        os.write(write, out.encode())
+        os._exit(0)
+    os.close(write)
+    with os.fdopen(read) as fh:
+        out = fh.read()
+    os.waitpid(pid, 0)
+    return out

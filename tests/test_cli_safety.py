@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 import rasterio
 from click.testing import CliRunner
+from conftest import as_nobody
 from rasterio.transform import from_origin
 
 from anisonav.cli.main import cli
@@ -295,30 +296,6 @@ def test_signals_in_check_and_compile(world, tmp_path_factory, command):
 
 # -- an unprivileged user: unwritable folders ----------------------------------------------------
 
-def _as_nobody(func, *args):
-    """``func(*args)`` (returning a string) in a forked child running as ``nobody``."""
-    if os.geteuid() != 0:
-        return func(*args)
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:
-        try:
-            os.close(read)
-            os.setgroups([])
-            os.setgid(65534)
-            os.setuid(65534)
-            out = str(func(*args))
-        except BaseException as err:  # noqa: BLE001 - reported to the parent
-            out = f"child raised {type(err).__name__}: {err}"
-        os.write(write, out.encode())
-        os._exit(0)
-    os.close(write)
-    with os.fdopen(read) as fh:
-        out = fh.read()
-    os.waitpid(pid, 0)
-    return out
-
-
 @pytest.fixture()
 def open_world(world):
     """``world`` in a folder the unprivileged user can read (pytest's are 0700)."""
@@ -351,7 +328,7 @@ def _cli(args):
 
 def test_unwritable_output_folder_is_exit_2_before_the_search(open_world):
     out = open_world["locked"] / "p.geojson"
-    code, err, searches = json.loads(_as_nobody(_cli, plan_args(open_world, "-o", out)))
+    code, err, searches = json.loads(as_nobody(_cli, plan_args(open_world, "-o", out)))
     assert code == 2, err
     assert err.strip() == (f"Error: -o {out}: no permission to create files in "
                            f"{open_world['locked']}")
@@ -359,10 +336,10 @@ def test_unwritable_output_folder_is_exit_2_before_the_search(open_world):
     fine = open_world["dir"] / "fine"
     fine.mkdir()
     os.chmod(fine, 0o777)
-    code, err, searches = json.loads(_as_nobody(_cli, plan_args(open_world, "-o",
+    code, err, searches = json.loads(as_nobody(_cli, plan_args(open_world, "-o",
                                                                   fine / "p.geojson")))
     assert code == 0 and searches == 1, err  # the same child can search where it may write
-    code, err, _ = json.loads(_as_nobody(_cli, ["compile", open_world["raster"], "-l",
+    code, err, _ = json.loads(as_nobody(_cli, ["compile", open_world["raster"], "-l",
                                                 open_world["legend"], "-o", out]))
     assert code == 2 and "no permission to create files in" in err
 

@@ -10,6 +10,7 @@ import subprocess
 import threading
 
 import pytest
+from conftest import as_nobody
 
 from anisonav.errors import InputError
 from anisonav.interrupts import Interrupted, interrupts_raised, signals_held
@@ -198,31 +199,6 @@ def test_check_writable_refuses_missing_and_directory(tmp_path):
     with pytest.raises(InputError, match="is a directory"):
         check_writable(tmp_path, "--png")
     check_writable(tmp_path / "no" / "x.geojson", "batch", create_dirs=True)
-
-
-def as_nobody(func, *args):
-    """``func(*args)`` in a forked child running as the unprivileged user ``nobody`` (root
-    bypasses permissions); its return value (a string) comes back through a pipe."""
-    if os.geteuid() != 0:
-        return func(*args)
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: drop privileges, run, report, never return into pytest
-        try:
-            os.close(read)
-            os.setgroups([])
-            os.setgid(65534)
-            os.setuid(65534)
-            out = str(func(*args))
-        except BaseException as err:  # noqa: BLE001 - reported to the parent
-            out = f"child raised {type(err).__name__}: {err}"
-        os.write(write, out.encode())
-        os._exit(0)
-    os.close(write)
-    with os.fdopen(read) as fh:
-        out = fh.read()
-    os.waitpid(pid, 0)
-    return out
 
 
 @pytest.fixture()
