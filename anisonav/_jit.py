@@ -14,10 +14,35 @@ Every module of anisonav takes ``njit`` from here, never from numba directly
 from __future__ import annotations
 
 import logging
+import sys
 
 import numba
 
+from . import _startup
+
 __all__ = ["njit", "CACHE_NOTE"]
+
+
+def _load_numpy_support_without_blas() -> None:
+    """Import numba's numpy support while ``scipy.linalg`` is hidden, so its BLAS probe fails fast.
+
+    numba probes BLAS (for ``np.dot`` and ``np.linalg`` in compiled code) by importing
+    ``scipy.linalg.cython_blas`` when it loads its numpy support, before the first kernel runs.
+    A ``None`` entry in ``sys.modules`` makes that import fail at once; the entry is removed
+    afterwards, so scipy imports normally later in the process.
+    """
+    name = "scipy.linalg.cython_blas"
+    if name in sys.modules or "numba.np.arraymath" in sys.modules:
+        return
+    sys.modules[name] = None
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        del sys.modules[name]
+
+
+if _startup.COMMAND_LINE:
+    _load_numpy_support_without_blas()
 
 #: Why kernels are compiled in memory, once one had to be (None while the cache works).
 CACHE_NOTE: str | None = None

@@ -135,3 +135,19 @@ units:
     assert (relaxed.cost[0, 0] < plain.cost[0, 0] - 1e-6).any()
     np.testing.assert_allclose(relaxed.cost[0, 1], plain.cost[0, 1], rtol=1e-12)  # weak: convex
     assert relaxed.unrelaxed == ()
+
+
+def _gap_key(gaps):
+    return None if gaps is None else sorted(
+        (g.first % (2 * np.pi), g.second - g.first, g.costs, g.saving) for g in gaps)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.1, 60.0), st.floats(-1.2, 1.0), st.booleans())
+def test_sparse_hull_equals_the_full_scan(along, share, near_zero):
+    """The coarse ring plus dense windows finds exactly the gaps of the hull over all 2^18
+    directions (the full scan, ``coarse = samples``), gaining units (None) included."""
+    opposite = along * (share * 0.05 if near_zero else share)
+    c, r = 0.5 * (along + opposite), 0.5 * (along - opposite)
+    samples = 1 << 16  # the full scan's cost grows with it; the argument does not
+    assert _gap_key(strong_gaps(c, r, samples)) == _gap_key(strong_gaps(c, r, samples, samples))

@@ -75,13 +75,43 @@ def handle_errors(func):
 
 
 class AnisonavGroup(click.Group):
-    """A group whose commands all run under :func:`handle_errors`."""
+    """A group whose commands all run under :func:`handle_errors`, imported when first used.
+
+    A command's module is imported only when the command runs (or help lists it), so
+    ``anisonav plan`` does not load what ``check`` or ``batch`` need.
+    """
+
+    #: name → (module under anisonav.cli, attribute)
+    LAZY = {"plan": ("plan", "plan"), "check": ("check", "check"),
+            "compile": ("compile", "compile_cmd"), "compare": ("compare", "compare"),
+            "batch": ("batch", "batch")}
+
+    def list_commands(self, ctx):
+        names = set(super().list_commands(ctx)) | {n for n in self.LAZY if _available(n)}
+        return sorted(names)
+
+    def get_command(self, ctx, name):
+        if name not in self.commands and name in self.LAZY and _available(name):
+            module, attr = self.LAZY[name]
+            import importlib
+
+            self.add_command(getattr(importlib.import_module(f"{__package__}.{module}"), attr))
+        return super().get_command(ctx, name)
 
     def add_command(self, cmd, name=None):
         if cmd.callback is not None and not getattr(cmd.callback, "_anisonav_handled", False):
             cmd.callback = handle_errors(cmd.callback)
             cmd.callback._anisonav_handled = True
         super().add_command(cmd, name)
+
+
+def _available(name: str) -> bool:
+    """``batch`` needs the batch extra's modules; every other command is always there."""
+    if name != "batch":
+        return True
+    import importlib.util
+
+    return importlib.util.find_spec(f"{__package__}.batch") is not None
 
 
 def _configure_logging(level: int) -> None:
@@ -113,29 +143,13 @@ def cli(ctx, verbose, quiet):
     Exit codes: 0 success, 2 bad input or usage, 3 a goal is unreachable,
     4 the map holds a negative-cost loop (no least-cost path), 1 anything else.
     """
+    from .. import _startup
+
+    _startup.COMMAND_LINE = True
     parent = ctx.obj if isinstance(ctx.obj, dict) else {}
     level = int(parent.get("verbosity", 0)) + verbose - quiet
     ctx.obj = {**parent, "verbosity": level}
     _configure_logging(level)
-
-
-def _register():
-    from .check import check
-    from .compare import compare
-    from .compile import compile_cmd
-    from .plan import plan
-
-    for command in (plan, check, compile_cmd, compare):
-        cli.add_command(command)
-    import importlib.util
-
-    if importlib.util.find_spec(f"{__package__}.batch") is not None:  # `anisonav batch`
-        from .batch import batch  # type: ignore
-
-        cli.add_command(batch)
-
-
-_register()
 
 
 def main(argv=None):  # pragma: no cover - convenience for `python -m anisonav.cli.main`

@@ -41,6 +41,8 @@ from .._jit import njit
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
+#: Directions of the envelope's first, coarse pass.
+COARSE = 1 << 12
 #: A gap whose largest saving per metre is below this share of the unit's cost scale is noise.
 GAP_TOLERANCE = 1e-9
 
@@ -125,7 +127,7 @@ def _hull_vertices(px, py):
 
 
 @lru_cache(maxsize=256)
-def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
+def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE) -> tuple | None:
     """The gaps of a strong unit's envelope in its own frame, or None if it admits gaining loops.
 
     Parameters
@@ -133,11 +135,24 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
     c, r : float
         ``F(ψ) = s(c + r·cos ψ)``: ``c = (λ_along + λ_opposite)/2``, ``r = (λ_along − λ_opposite)/2``
         (``r ≥ 0`` when ``λ_along ≥ λ_opposite``; a negative ``r`` is the same unit turned by π).
+    samples : int
+        Directions on the circle; the contact angles are exact to one of them.
+    coarse : int
+        Directions of the first, coarse pass (``coarse = samples`` scans every direction).
 
     Returns
     -------
     tuple of Gap or None
         Empty for convex costs.
+
+    Notes
+    -----
+    The hull is taken over a subset of the ``samples`` directions: a coarse ring plus every
+    direction near a coarse contact, a cusp (``c + r·cos ψ = 0``) or a coarse direction where
+    ``F + F'' < 0`` (where the cost is locally non-convex; every gap contains such directions),
+    widened until each contact found has its fine neighbours in the subset.  A hull edge of all
+    the samples whose ends are in the subset is an edge of the subset's hull, so the gaps equal
+    those of the full scan (``coarse = samples``) at a small fraction of its cost.
 
     Examples
     --------
@@ -147,36 +162,115 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
     >>> [(round(float(np.degrees(g.first)), 1), round(float(np.degrees(g.second)), 1)) for g in gaps]
     [(104.9, 166.8), (193.2, 255.1)]
     """
-    psi = np.arange(samples) * (2.0 * np.pi / samples)
-    cost = strong_cost(c, r, psi)
-    scale = max(float(np.abs(cost).max()), 1e-300)
-    # The potential only has to make G > 0: found on a coarse sample, checked on all.
-    coarse = psi[:: max(1, samples // 4096)]
-    t, margin = _axis_potential(c, r, coarse, strong_cost(c, r, coarse))
-    margin = float((cost - t * np.cos(psi)).min())
-    if not margin > 1e-9 * scale:
-        t, margin = _axis_potential(c, r, psi, cost)
-    if not margin > 1e-9 * scale:
-        return None
-    g = cost - t * np.cos(psi)
-    vertices = _hull_vertices(np.cos(psi) / g, np.sin(psi) / g)
-    gaps = []
-    for i, j in zip(vertices, np.roll(vertices, -1)):
-        if (j - i) % samples <= 1:
-            continue
-        gap = _gap(psi, cost, int(i), int(j), samples)
-        if gap.saving > GAP_TOLERANCE * scale:
-            gaps.append(gap)
-    return tuple(gaps)
+    step = 2.0 * np.pi / samples
+    stride = max(1, samples // coarse)
+    ring = np.arange(0, samples, stride)
+    scale = max(float(np.abs(strong_cost(c, r, np.array([0.0, np.pi]))).max()), 1e-300)
+    # The potential only has to make G > 0: found on a coarse ring, checked where it is used.
+    potential_ring = np.arange(0, samples, max(1, samples // COARSE)) * step
+    t, _ = _axis_potential(c, r, potential_ring, strong_cost(c, r, potential_ring))
+    chosen = np.zeros(samples, dtype=np.bool_)
+    chosen[ring] = True
+    if stride > 1:
+        chosen[_suspects(c, r, samples)] = True
+        chosen |= _dilate(chosen & ~_ring_mask(samples, stride), 3 * stride)
+    while True:
+        index = np.flatnonzero(chosen)
+        psi = index * step
+        cost = strong_cost(c, r, psi)
+        g = cost - t * np.cos(psi)
+        if not float(g.min()) > 1e-9 * scale:
+            t, margin = _axis_potential(c, r, psi, cost)
+            if not margin > 1e-9 * scale:
+                return None  # no potential on these directions, so none on all of them
+            if stride > 1:
+                return strong_gaps(c, r, samples, samples)
+            g = cost - t * np.cos(psi)
+        vertices = _hull_vertices(np.cos(psi) / g, np.sin(psi) / g)
+        following = np.roll(vertices, -1)
+        skips = (following - vertices) % len(index) > 1
+        first, second = index[vertices[skips]], index[following[skips]]
+        if stride == 1:
+            break
+        before = int(np.count_nonzero(chosen))
+        chosen |= _dilate(_ends(samples, first, second), 3 * stride)
+        for i, j in zip(first.tolist(), second.tolist()):
+            chosen |= _beyond_chord(c, r, i, j, samples)
+        if int(np.count_nonzero(chosen)) == before:
+            break
+    order = np.argsort(first, kind="stable")
+    pairs = zip(first[order].tolist(), second[order].tolist())
+    gaps = [_gap(c, r, i, j, samples) for i, j in pairs]
+    return tuple(gap for gap in gaps if gap.saving > GAP_TOLERANCE * scale)
 
 
-def _gap(psi, cost, i, j, samples) -> Gap:
-    first = float(psi[i])
-    second = float(psi[i]) + ((j - i) % samples) * (2.0 * np.pi / samples)
-    inside = (np.arange(i + 1, i + (j - i) % samples) % samples)
-    envelope = chord_cost(first, second, cost[i], cost[j], psi[inside])
-    saving = float((cost[inside] - envelope).max())
-    return Gap(first, second, (float(cost[i]), float(cost[j])), saving)
+def _ends(samples: int, first, second) -> np.ndarray:
+    """A mask of the samples ``first`` and ``second``."""
+    mask = np.zeros(samples, dtype=np.bool_)
+    mask[first] = True
+    mask[second] = True
+    return mask
+
+
+def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``mask`` widened by ``radius`` samples on either side, on the circle."""
+    padded = np.concatenate([mask[-radius:], mask, mask[:radius]]).astype(np.int32)
+    window = np.cumsum(np.concatenate([[0], padded]))
+    return (window[2 * radius + 1:] - window[:-2 * radius - 1]) > 0
+
+
+def _ring_mask(samples: int, stride: int) -> np.ndarray:
+    mask = np.zeros(samples, dtype=np.bool_)
+    mask[::stride] = True
+    return mask
+
+
+def _beyond_chord(c: float, r: float, i: int, j: int, samples: int) -> np.ndarray:
+    """A mask of the samples between ``i`` and ``j`` whose points lie beyond the chord ``i–j``.
+
+    Such a sample is cheaper than the switchback between ``i`` and ``j``: the true hull has a
+    vertex there, so it must be among the directions the hull is taken over.
+    """
+    step = 2.0 * np.pi / samples
+    width = (j - i) % samples
+    index = np.arange(i + 1, i + width) % samples
+    mask = np.zeros(samples, dtype=np.bool_)
+    if width > 1:
+        ends = strong_cost(c, r, np.array([i * step, j * step]))
+        chord = chord_cost(i * step, i * step + width * step, ends[0], ends[1], index * step)
+        mask[index[strong_cost(c, r, index * step) < chord]] = True
+    return mask
+
+
+def _suspects(c: float, r: float, samples: int) -> np.ndarray:
+    """Sample indices that bound the directions where ``F + F'' < 0`` (every gap holds some).
+
+    With ``x = c + r·cos ψ``, ``y = cos ψ``: ``F + F'' = q(y)/(4·x^{3/2})`` where ``x > 0`` and
+    ``−q(y)/(4·|x|^{3/2})`` where ``x < 0``, ``q(y) = 3r²y² + 6cry + 4c² − r²``.  So the cost is
+    non-convex between a cusp (``x = 0``) and the upper root of ``q`` on the side where
+    ``x > 0``, and beyond the lower root (around ``ψ = π``) on the side where ``x < 0``: these
+    angles, and ``π``, are the suspects; none when both eigenvalues are positive.
+    """
+    if r == 0.0 or abs(c) >= abs(r):
+        return np.empty(0, dtype=np.int64)
+    ys = [-c / r, -1.0]
+    disc = 36.0 * c * c * r * r - 12.0 * r * r * (4.0 * c * c - r * r)
+    if disc >= 0.0:
+        ys += [(-6.0 * c * r + sign * np.sqrt(disc)) / (6.0 * r * r) for sign in (-1.0, 1.0)]
+    angles = [a for y in ys if -1.0 <= y <= 1.0 for a in (np.arccos(y), 2.0 * np.pi - np.arccos(y))]
+    return np.unique(np.round(np.array(angles) * samples / (2.0 * np.pi)).astype(np.int64) % samples)
+
+
+def _gap(c: float, r: float, i: int, j: int, samples: int) -> Gap:
+    """The gap between contact samples ``i`` and ``j``, its saving taken over every sample."""
+    step = 2.0 * np.pi / samples
+    width = (j - i) % samples
+    first = i * step
+    inside = (np.arange(i + 1, i + width) % samples) * step
+    cost_first, cost_second = strong_cost(c, r, np.array([i * step, j * step]))
+    envelope = chord_cost(first, first + width * step, cost_first, cost_second, inside)
+    saving = float((strong_cost(c, r, inside) - envelope).max()) if width > 1 else 0.0
+    return Gap(first, first + width * step, (float(cost_first), float(cost_second)), saving)
 
 
 def leg_lengths(first: float, second: float, angle) -> tuple[np.ndarray, np.ndarray]:

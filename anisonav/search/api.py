@@ -29,7 +29,6 @@ from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .choices import HEURISTICS, ORIGIN
-from .corridor import bounded_search
 from .dijkstra import DIJKSTRA
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
@@ -173,6 +172,8 @@ class Planner:
 
     def _search(self, start, goals):
         if goals and self.exact_dijkstra and self.heuristic == "coarse":
+            from .corridor import bounded_search  # loaded only by the coarse heuristic
+
             dist, parent, stats = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self._reduction,
                 self._lower, variant(self.field, self.tables), start, goals,
