@@ -326,7 +326,13 @@ def _cli(args):
     return json.dumps([r.exit_code, r.stderr, len(searched)])
 
 
-def test_unwritable_output_folder_is_exit_2_before_the_search(open_world):
+def test_unwritable_output_folder_is_exit_2_before_the_search(open_world, tmp_path):
+    # The same commands once as root first, so the children (which cannot read root's Python
+    # installation) find every module already imported.
+    for args in (plan_args(open_world, "-o", tmp_path / "p.geojson"),
+                 ["compile", open_world["raster"], "-l", open_world["legend"], "-o",
+                  tmp_path / "c.tif"]):
+        assert json.loads(_cli(args))[0] == 0
     out = open_world["locked"] / "p.geojson"
     code, err, searches = json.loads(as_nobody(_cli, plan_args(open_world, "-o", out)))
     assert code == 2, err
