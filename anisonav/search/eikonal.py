@@ -357,7 +357,7 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
     return ub + t * du + f - (lx * dx + ly * dy), t
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
               seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
@@ -608,12 +608,10 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     may be slightly non-causal too; re-examining them there changed no measured result in the
     refraction benchmark and cost 60 % more time on maps of many units, so they are not.)
     Returns ``(popped, reopened)``.  With ``goals`` (and not ``reopen``) it stops once every goal is
-    popped.
+    popped.  The marching itself is :func:`_march`, compiled without reference counting.
     """
     rows, cols = unit_index.shape
     n = rows * cols
-    k_out = offsets.shape[0]
-    lx, ly = ell[0], ell[1]
     all_passable = True  # then no move needs a passability check
     for u in range(unit_index.shape[0]):
         for v in range(unit_index.shape[1]):
@@ -637,7 +635,6 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     key = np.empty(1 if buckets else 1024, dtype=np.float64)
     node = np.empty(1 if buckets else 1024, dtype=np.int32)
     size = 0
-    current = np.int64(0)  # absolute index of the lowest bucket that may be non-empty
     r0, c0 = start // cols, start % cols
     jac0 = jacs[row_class[r0]]
     rad = int(np.floor(radius))
@@ -659,10 +656,43 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                     if size == key.shape[0]:
                         key, node = _grow(key, node, size)
                     size = _push(key, node, pos, size, v, value)
-    remaining = goals.shape[0] if not reopen else 0
-    popped = 0
-    reopened = 0
+    # [size, current bucket, popped, reopened, goals remaining]
+    counters = np.array([size, 0, 0, 0, goals.shape[0] if not reopen else 0], dtype=np.int64)
+    while _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
+                 seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior,
+                 vertex, weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state,
+                 nxt, prv, slot, head, tail, pos, key, node, counters):
+        key, node = _grow(key, node, int(counters[0]))  # the heap is full: room, and go on
+    return counters[2], counters[3]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
+           seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior, vertex,
+           weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state, nxt, prv,
+           slot, head, tail, pos, key, node, counters):
+    """The marching loop of :func:`eikonal_kernel`: pop, update the neighbours, until done.
+
+    Compiled without numba's reference counting (``_nrt=False``): every array is allocated by
+    the caller, and the atomic reference-count updates that array arguments of the inlined
+    helpers otherwise cost in the innermost loops took half the time on maps of many units.
+    Returns True when the heap has no room for another pop's updates (the caller grows it and
+    calls again: the state between pops is all in the arrays and ``counters``), else False.
+    """
+    rows, cols = unit_index.shape
+    k_out = offsets.shape[0]
+    lx, ly = ell[0], ell[1]
+    buckets = width > 0.0
+    size = counters[0]
+    current = counters[1]  # absolute index of the lowest bucket that may be non-empty
+    popped = counters[2]
+    reopened = counters[3]
+    remaining = counters[4]
+    grow = False
     while size > 0:
+        if not buckets and size + k_out > key.shape[0]:
+            grow = True
+            break
         if buckets:
             sl = current % ring
             while head[sl] < 0:
@@ -779,13 +809,16 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             else:
                 if state[y] == 2:
                     pos[y] = _UNSEEN
-                if size == key.shape[0]:
-                    key, node = _grow(key, node, size)
                 size = _push(key, node, pos, size, y, best)
             if state[y] == 2:
                 reopened += 1
             state[y] = 1
-    return popped, reopened
+    counters[0] = size
+    counters[1] = current
+    counters[2] = popped
+    counters[3] = reopened
+    counters[4] = remaining
+    return grow
 
 
 #: Stand-in for "no per-cell coefficients".
