@@ -318,6 +318,19 @@ def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub,
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _tangent_bound(f0, s0, f1, s1):
+    """A lower bound of a convex ``f`` on [0, 1] from its end values and slopes ``s0 < 0 < s1``.
+
+    ``f`` lies above both end tangents, so above their crossing; an edge whose bound is not
+    below the best update so far needs no minimisation (about half of them on a strong unit).
+    (Moves that mix cells have weights linear in ``t`` times convex costs: not convex, no bound.)
+    """
+    t = (f1 - s1 - f0) / (s0 - s1)
+    t = min(max(t, 0.0), 1.0)
+    return f0 + s0 * t
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua, flo, fhi):
     """Least ``f(t)`` over an edge inside one unit given the end slopes ``flo < 0 < fhi``.
 
@@ -779,6 +792,9 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     fhi = ua - ub + weak[klass, unit, e, 6]
                     if flo >= 0.0 or fhi <= 0.0:
                         continue
+                    if _tangent_bound(ub + vertex[klass, unit, e], flo,
+                                      ua + vertex[klass, unit, (e + 1) % k_out], fhi) >= best:
+                        continue  # no point of the edge can beat the best update so far
                     value, t = _uniform_solve(unit_co, unit, jacs[klass, 0, 0], jacs[klass, 0, 1],
                                               jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
                                               offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
