@@ -203,6 +203,38 @@ def cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def cost_only(w11, w12, w22, c, b1, b2, dx, dy):
+    """``F(d)`` of :func:`cost_and_gradient` without the gradient (the same arithmetic)."""
+    f = 0.0
+    q = dx * (w11 * dx + w12 * dy) + dy * (w12 * dx + w22 * dy)
+    if q > 0.0:
+        f += np.sqrt(q)
+    if c != 0.0 or b1 != 0.0 or b2 != 0.0:
+        n = np.sqrt(dx * dx + dy * dy)
+        s = c * n * n + n * (b1 * dx + b2 * dy)
+        if s != 0.0:
+            r = np.sqrt(abs(s))
+            f += r if s > 0.0 else -r
+    return f
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cell_cost_only(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
+    """``F**`` (per unit) or ``F`` (per cell) of cell (r, c), without the gradient."""
+    if per_cell:
+        return cost_only(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
+                         cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy)
+    u = unit_index[r, c]
+    for i in range(int(unit_co[u, 6])):
+        o = 7 + 6 * i
+        if (unit_co[u, o] * dy - unit_co[u, o + 1] * dx > 0.0
+                and dx * unit_co[u, o + 3] - dy * unit_co[u, o + 2] > 0.0):
+            return unit_co[u, o + 4] * dx + unit_co[u, o + 5] * dy
+    return cost_only(unit_co[u, 0], unit_co[u, 1], unit_co[u, 2], unit_co[u, 3],
+                     unit_co[u, 4], unit_co[u, 5], dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _unit_cost(unit_co, u, dx, dy):
     """``F**(d)`` of unit u and its gradient: linear in a gap of the envelope, else ``F``."""
     for i in range(int(unit_co[u, 6])):
@@ -283,6 +315,49 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
 
 
 @njit(cache=True, nogil=True, inline="always")
+def vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+                seg_frac, j00, j01, j10, j11, lx, ly, row, col, k):
+    """Reduced cost of the whole move by offset ``k`` to (row, col): ``move_cost`` at a vertex."""
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    total = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        total += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+    return total - (lx * dx + ly * dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+             seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
+    """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
+
+    There the other end's segment has weight 0: it enters the slope by its costs alone, so
+    its gradients are not computed (the same sums as ``move_cost``, less work).
+    """
+    bx, by = offsets[e, 0], offsets[e, 1]
+    ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
+    px, py = (bx + ex, by + ey) if at_a else (bx, by)
+    dx = -(j00 * px + j01 * py)
+    dy = -(j10 * px + j11 * py)
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    near, far = (ea, e) if at_a else (e, ea)
+    total = 0.0
+    slope = 0.0
+    for s in range(seg_ptr[near], seg_ptr[near + 1]):
+        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        total += seg_frac[s] * f
+        slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
+    for s in range(seg_ptr[far], seg_ptr[far + 1]):
+        f = _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                            row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        slope += seg_frac[s] * (-f if at_a else f)
+    return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua):
     """Closed-form minimum over t of a triangle inside one weak unit: (value, t) or (inf, −1).
 
@@ -347,7 +422,7 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
     t0, f0, t1, f1 = 0.0, flo, 1.0, fhi
     t = 0.5
     f = 0.0
-    scale = 1e-9 * (abs(flo) + abs(fhi))
+    scale = 1e-5 * (abs(flo) + abs(fhi))
     for _ in range(40):
         t = t1 - f1 * (t1 - t0) / (f1 - f0) if f1 != f0 else 0.5 * (lo + hi)
         if not (lo < t < hi):
@@ -375,21 +450,20 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
               seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
 
-    ``(inf, −1)`` when the minimum is at an end (a vertex update).  Convex units give a
-    convex ``f`` in one unit; its stationary point is found in closed form for weak units,
-    else by regula falsi (Illinois variant) on ``f'``, bracketed by the end slopes.
+    ``(inf, −1)`` when the minimum is at an end (a vertex update).  For moves that cross cells
+    of more than one unit, or per-cell fields (the kernel solves moves inside one unit itself):
+    the stationary point is found by regula falsi (Illinois variant) on ``f'``, bracketed by
+    the end slopes.
     """
-    unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, e, ea, row, col)
-    if unit >= 0 and unit_co[unit, 3] == 0.0 and unit_co[unit, 4] == 0.0 and unit_co[unit, 5] == 0.0:
-        return _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua)
+    unit = -1
     du = ua - ub
-    c0, s0 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 0.0)
+    c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                      seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, False)
     flo = du + s0
     if flo >= 0.0:
         return np.inf, -1.0
-    c1, s1 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 1.0)
+    c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                      seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, True)
     fhi = du + s1
     if fhi <= 0.0:
         return np.inf, -1.0
@@ -757,10 +831,10 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                 if unit >= 0:
                     c = vertex[klass, unit, k]
                 else:
-                    c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
-                                     seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
-                                     jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
-                                     ly, ry, cy, k, k, unit, 0.0)  # (k, k): y + next may be outside
+                    c = vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
+                                    seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
+                                    jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
+                                    ly, ry, cy, k)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
