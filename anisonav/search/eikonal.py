@@ -328,6 +328,25 @@ def vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dc
 
 
 @njit(cache=True, nogil=True, inline="always")
+def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                    seg_drow, seg_frac, j00, j01, j10, j11, row, col, k):
+    """``(C, ∇C)`` of the move by offset ``k`` to (row, col), unreduced: what both edges at the
+    vertex ``k`` need of its own segment (computed once for the two)."""
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    total = 0.0
+    gx = 0.0
+    gy = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        total += seg_frac[s] * f
+        gx += seg_frac[s] * fx
+        gy += seg_frac[s] * fy
+    return total, gx, gy
+
+
+@njit(cache=True, nogil=True, inline="always")
 def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
     """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
@@ -447,8 +466,12 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
 
 @njit(cache=True, nogil=True, inline="always")
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
+              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua, side, vk, gkx, gky):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
+
+    The popped cell is the edge's ``t = 0`` end (``side`` 0) or ``t = 1`` end (1); ``vk`` and
+    ``(gkx, gky)`` are its own segment's cost and gradient (:func:`vertex_gradient`), so only
+    the other segment's costs are needed at that end, which is tested first.
 
     ``(inf, −1)`` when the minimum is at an end (a vertex update).  For moves that cross cells
     of more than one unit, or per-cell fields (the kernel solves moves inside one unit itself):
@@ -457,16 +480,39 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     """
     unit = -1
     du = ua - ub
-    c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                      seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, False)
-    flo = du + s0
-    if flo >= 0.0:
-        return np.inf, -1.0
-    c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                      seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, True)
-    fhi = du + s1
-    if fhi <= 0.0:
-        return np.inf, -1.0
+    # the popped cell's end: its vertex k, the other segment's costs there
+    k, far = (e, ea) if side == 0 else (ea, e)
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    ex, ey = offsets[ea, 0] - offsets[e, 0], offsets[ea, 1] - offsets[e, 1]
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    other = 0.0
+    for s in range(seg_ptr[far], seg_ptr[far + 1]):
+        other += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+    ck = vk - (lx * dx + ly * dy)
+    along = gkx * gx + gky * gy - (lx * gx + ly * gy)
+    if side == 0:
+        c0, s0 = ck, other - vk + along
+        flo = du + s0
+        if flo >= 0.0:
+            return np.inf, -1.0
+        c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, True)
+        fhi = du + s1
+        if fhi <= 0.0:
+            return np.inf, -1.0
+    else:
+        s1 = vk - other + along
+        fhi = du + s1
+        if fhi <= 0.0:
+            return np.inf, -1.0
+        c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, False)
+        flo = du + s0
+        if flo >= 0.0:
+            return np.inf, -1.0
     lo, hi = 0.0, 1.0
     side = 0
     t = 0.5
@@ -837,6 +883,8 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                     ly, ry, cy, k)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
+            have_vk = False  # the cost and gradient of y's move by offset k, once computed
+            vk = gkx = gky = 0.0
             for side in range(2):
                 # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − 1)
                 e = k if side == 0 else (k - 1) % k_out
@@ -873,11 +921,17 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                               jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
                                               offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
                 else:
+                    if not have_vk:
+                        vk, gkx, gky = vertex_gradient(
+                            unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                            seg_drow, seg_frac, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                            jacs[klass, 1, 0], jacs[klass, 1, 1], ry, cy, k)
+                        have_vk = True
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
                                          seg_ptr, seg_dcol, seg_drow, seg_frac,
                                          jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],
                                          jacs[klass, 1, 1], lx, ly, ry, cy, e, (e + 1) % k_out,
-                                         ub, ua)
+                                         ub, ua, side, vk, gkx, gky)
                 if value < best:
                     best, best_e, best_t = value, e, t
             if best_e < 0:
