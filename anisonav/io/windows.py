@@ -1,18 +1,31 @@
 """Label rasters read by windows: point-to-point plans on rasters larger than memory.
 
-A tiled GeoTIFF, COG or VRT is opened with rasterio and only a window around the start and the
-goals is read (whole tiles at a time, by GDAL).  :func:`plan_windowed` plans inside the window
-with the coarse-bounded A* (:mod:`anisonav.search.corridor`) and then *proves* the window was
-large enough: a path that leaves it must first reach a cell ``x`` within the stencil radius of
+A tiled GeoTIFF, COG or VRT is opened with rasterio and only windows around the start and the
+goals are read (whole tiles at a time, by GDAL).  :func:`plan_windowed` plans in two steps:
+
+1. **An upper bound.**  A first window, the points' bounding box grown by a margin, is read and
+   a quick feasible path found in it by weighted A* (:mod:`anisonav.search.corridor`): its
+   reduced cost ``U_i`` to each goal bounds the optimum of the *whole raster* from above.
+2. **The ellipse window.**  No path of reduced cost ``≤ U_i`` leaves the ellipse
+   ``|X − X_s| + |X − X_g| ≤ U_i / m`` (``m`` the least reduced cost per metre of the legend's
+   units; :mod:`anisonav.search.ellipse`).  The bounding box of the ellipses is read (or cut
+   from the first window when it lies inside) and the exact coarse-bounded A* runs there,
+   restricted to the corridor of blocks whose bound ``h_start + h_goal`` does not exceed
+   ``U``.  Its optimum is the whole raster's: the ellipse *is* the certificate, known before
+   the labels are read, so the window never has to grow.
+
+When the ellipse window would exceed ``max_memory`` (a cheap unit far below the others makes
+``m`` small), or the raster is geographic (one Jacobian per row), the plan falls back to growing
+windows: a path that leaves a window must first reach a cell ``x`` within the stencil radius of
 its edge and, after its last return, leave a cell ``y`` of the same band, so it costs at least
 
     min_band h_start(x) + min_band h_goal(y)
 
 (coarse bounds of the window, on reduced costs, which are ≥ 0 outside as well: the potential is
-solved over every passable unit of the legend, present in the window or not).  When that
-certificate does not exceed the cost found, the window grows (the margin by half) and the search
-runs again; a window that would need more than ``max_memory`` raises
-:class:`MemoryLimitError` before reading it.
+solved over every passable unit of the legend, present in the window or not).  When that bound
+does not exceed the cost found, the window grows (the margin by half) and the search runs again;
+a window that would need more than ``max_memory`` raises :class:`MemoryLimitError` before
+reading it.
 
 Legends with terrain inputs (DEM, auxiliary rasters) are not read by windows yet.
 """
@@ -182,12 +195,20 @@ class WindowedResult:
     window : Window
         The final window.
     windows : int
-        How many windows were searched (1 + the number of times it grew).
+        How many windows were read and searched (the first one, then the ellipse or the grown
+        ones).
     cells_read : int
         Label cells read from the file, over all windows.
     certified : bool
-        True when the certificate proved the window's optimum global (False only when the
+        True when a certificate proved the window's optimum global (False only when the
         window is the whole raster, which needs no proof).
+    certificate : str
+        ``'ellipse'``, ``'band'`` (the grown windows' coarse bound) or ``'whole raster'``.
+    upper_bound : float
+        The largest reduced cost of the first window's feasible paths (+inf if none).
+    elapsed : dict
+        Seconds spent reading and compiling labels (``read``), in the upper-bound pass
+        (``upper``) and in the exact search (``search``, coarse bounds included).
     """
 
     result: object
@@ -195,6 +216,9 @@ class WindowedResult:
     windows: int
     cells_read: int
     certified: bool
+    certificate: str = ""
+    upper_bound: float = float("inf")
+    elapsed: dict = dataclasses.field(default_factory=dict)
 
 
 def _probe_planner(legend, transform, crs, shape, neighbourhood, edge_cost, gains, relax):
@@ -207,10 +231,93 @@ def _probe_planner(legend, transform, crs, shape, neighbourhood, edge_cost, gain
                    neighbourhood, edge_cost, gains, relax=relax, refine=False)
 
 
+class _Session:
+    """One windowed plan's state: the raster, the probe's tables, the points, the clock."""
+
+    def __init__(self, raster, legend, probe, start, goals, options, max_memory):
+        self.raster, self.legend, self.probe = raster, legend, probe
+        self.start, self.goals = start, goals
+        self.options = options  # neighbourhood, edge_cost, gains, relax
+        self.max_memory = max_memory
+        self.windows = 0
+        self.elapsed = {"read": 0.0, "upper": 0.0, "search": 0.0}
+
+    def fits(self, window) -> bool:
+        return window.cells * (BYTES_PER_CELL + self.raster.itemsize) <= self.max_memory
+
+    def refuse(self, window):
+        need = window.cells * (BYTES_PER_CELL + self.raster.itemsize)
+        raise MemoryLimitError(
+            f"{self.raster.path}: the plan needs a window of {window.shape[1]} × "
+            f"{window.shape[0]} cells (about {_size(need)}), more than the "
+            f"{_size(self.max_memory)} allowed (--max-memory)")
+
+    def load(self, window, labels=None):
+        """Read (or take) a window's labels; ``(field, source planner, start, goals)`` local."""
+        from ..field import compile_field
+        from ..search.api import Planner
+
+        if not self.fits(window):
+            self.refuse(window)
+        t0 = time.perf_counter()
+        self.windows += 1
+        raster = self.raster
+        if labels is None:
+            labels = raster.read(window)
+        field = compile_field(labels, self.legend, transform=raster.window_transform(window),
+                              crs=raster.crs, nodata=raster.nodata, source=raster.path)
+        s_local = field.check_cell(window.local(self.start), "start")
+        g_local = [field.check_cell(window.local(g), f"goal {i + 1}")
+                   for i, g in enumerate(self.goals)]
+        # Projected rasters share one Jacobian: the probe's tables and potential serve every
+        # window.  Geographic ones have a Jacobian per row (and no potential, ℓ = 0): the
+        # window's own tables.
+        source = self.probe if field.uniform else Planner(field, *self.options, refine=False)
+        self.elapsed["read"] += time.perf_counter() - t0
+        return labels, field, source, s_local, g_local
+
+    def search(self, field, source, s_local, g_local, *, corridor, upper=None, weighted=False):
+        """The exact search (or, ``weighted``, only the upper-bound pass) on a window."""
+        from ..search.arcs import kernel_arrays, variant
+        from ..search.bounded import run_bounded
+        from ..search.coarse import build_grid, coarse_bound
+        from ..search.corridor import UPPER_WEIGHT, bounded_search
+
+        arrays = kernel_arrays(field, source.tables)
+        key = variant(field, source.tables)
+        t0 = time.perf_counter()
+        if weighted:
+            cols = field.shape[1]
+            grid = build_grid(field, source.tables, source.potential)
+            back = coarse_bound(grid, g_local)
+            goal_nodes = np.array([g[0] * cols + g[1] for g in g_local], dtype=np.int64)
+            dist, _, settled = run_bounded(key, arrays, source._reduction, source._lower,
+                                           s_local[0] * cols + s_local[1], goal_nodes, back,
+                                           np.isfinite(grid.rho), weight=UPPER_WEIGHT)
+            self.elapsed["upper"] += time.perf_counter() - t0
+            return [float(dist[n]) for n in goal_nodes], settled
+        out = bounded_search(field, source.tables, arrays, source.potential, source._reduction,
+                             source._lower, key, s_local, g_local, corridor=corridor,
+                             greatest=source._top, upper=upper)
+        self.elapsed["search"] += time.perf_counter() - t0
+        return out
+
+
+def _cut(labels, outer, inner):
+    """The labels of window ``inner`` from those of ``outer``, which holds it."""
+    return labels[inner.row0 - outer.row0:inner.row1 - outer.row0,
+                  inner.col0 - outer.col0:inner.col1 - outer.col0]
+
+
+def _inside(inner, outer) -> bool:
+    return (outer.row0 <= inner.row0 and inner.row1 <= outer.row1
+            and outer.col0 <= inner.col0 and inner.col1 <= outer.col1)
+
+
 def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="segment",
                   gains="exact", relax=True, refine=True, max_memory=None, margin=None,
-                  corridor=False):
-    """Least-cost paths from ``start`` to ``goals`` reading only a window of the raster.
+                  corridor=True, ellipse=True):
+    """Least-cost paths from ``start`` to ``goals`` reading only windows of the raster.
 
     Parameters
     ----------
@@ -226,10 +333,14 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         Bytes a window may take (:data:`BYTES_PER_CELL` per cell); default
         :func:`default_max_memory`.
     margin : int, optional
-        First margin around the bounding box of the points, in cells (default: half its larger
-        side, at least 64).
+        Margin of the first window around the bounding box of the points, in cells (default:
+        a quarter of its larger side, at least 64).
     corridor : bool
-        Restrict the fine search to the corridor (see :mod:`anisonav.search.corridor`).
+        Restrict the exact search to the corridor of the upper bound
+        (:mod:`anisonav.search.corridor`).
+    ellipse : bool
+        Plan on the ellipse window of the first window's upper bound (module docstring);
+        False: grow windows until the band certificate holds (slower; for comparison).
 
     Returns
     -------
@@ -246,11 +357,8 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
     NegativeLoopError / InputError
         The legend admits no potential (windowed plans need one; plan the whole raster).
     """
-    from ..field import compile_field
     from ..search.api import Planner
-    from ..search.arcs import kernel_arrays, variant
-    from ..search.coarse import band_minimum, build_grid, coarse_bound
-    from ..search.corridor import bounded_search
+    from ..search.ellipse import ellipse_window, least_rate
 
     if legend.needs_terrain:
         raise InputError("windowed reading supports legends without terrain inputs (DEM, "
@@ -258,6 +366,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
     max_memory = int(default_max_memory() if max_memory is None else max_memory)
     goals = [tuple(int(v) for v in g) for g in goals]
     start = tuple(int(v) for v in start)
+    options = (neighbourhood, edge_cost, gains, relax)
     with WindowedRaster(path) as raster:
         rows, cols = raster.shape
         for what, (r, c) in [("start", start)] + [(f"goal {i + 1}", g) for i, g in
@@ -265,57 +374,23 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             if not (0 <= r < rows and 0 <= c < cols):
                 raise InputError(f"{what} (col {c}, row {r}) is outside the raster ({cols} "
                                  f"columns × {rows} rows)")
-        probe = _probe_planner(legend, raster.transform, raster.crs, raster.shape,
-                               neighbourhood, edge_cost, gains, relax)
+        probe = _probe_planner(legend, raster.transform, raster.crs, raster.shape, *options)
         if not probe.exact_dijkstra:
             raise InputError("windowed plans need a legend whose units admit a linear "
                              "potential (no gains that could loop); plan the whole raster")
+        session = _Session(raster, legend, probe, start, goals, options, max_memory)
         points = [start, *goals]
         span = max(max(p[0] for p in points) - min(p[0] for p in points),
                    max(p[1] for p in points) - min(p[1] for p in points))
-        margin = int(margin if margin is not None else max(64, span // 2))
-        radius = int(np.abs(probe.tables.offsets).max())
-        windows = 0
-        while True:
-            window = Window.around(points, margin, raster.shape)
-            need = window.cells * (BYTES_PER_CELL + raster.itemsize)
-            if need > max_memory:
-                raise MemoryLimitError(
-                    f"{raster.path}: the plan needs a window of {window.shape[1]} × "
-                    f"{window.shape[0]} cells (about {_size(need)}), more than the "
-                    f"{_size(max_memory)} allowed (--max-memory)")
-            windows += 1
-            labels = raster.read(window)
-            field = compile_field(labels, legend, transform=raster.window_transform(window),
-                                  crs=raster.crs, nodata=raster.nodata, source=raster.path)
-            s_local = field.check_cell(window.local(start), "start")
-            g_local = [field.check_cell(window.local(g), f"goal {i + 1}")
-                       for i, g in enumerate(goals)]
-            # Projected rasters share one Jacobian: the probe's tables and potential serve every
-            # window.  Geographic ones have a Jacobian per row (and no potential, ℓ = 0): the
-            # window's own tables.
-            source = probe if field.uniform else Planner(field, neighbourhood, edge_cost, gains,
-                                                         relax=relax, refine=False)
-            tables = source.tables
-            arrays = kernel_arrays(field, tables)
-            t0 = time.perf_counter()
-            dist, parent, stats = bounded_search(
-                field, tables, arrays, source.potential, source._reduction, source._lower,
-                variant(field, tables), s_local, g_local, corridor=corridor)
-            elapsed = time.perf_counter() - t0
-            whole = window.shape == raster.shape
-            found = max(float(dist[g]) for g in g_local)
-            if whole:
-                certified = False
-                break
-            grid = build_grid(field, tables, source.potential, k=stats.block)
-            edges = (window.row0 > 0, window.row1 < rows, window.col0 > 0, window.col1 < cols)
-            exit_start = band_minimum(coarse_bound(grid, [s_local]), radius, edges)
-            exit_goal = band_minimum(coarse_bound(grid, g_local), radius, edges)
-            if exit_start + exit_goal >= found:
-                certified = True
-                break
-            margin = int(margin * GROWTH) + 1
+        margin = int(margin if margin is not None else max(64, span // 4))
+        found = None
+        geographic = raster.crs is not None and raster.crs.is_geographic  # a Jacobian per row
+        if ellipse and not geographic:
+            found = _plan_in_ellipse(session, points, margin, corridor, ellipse_window,
+                                     least_rate(probe.field, probe.tables, probe.potential))
+        if found is None:
+            found = _plan_by_growing(session, points, margin, corridor)
+        window, field, s_local, g_local, parent, stats, certificate, upper = found
         unreachable = [g for g, gl in zip(goals, g_local) if g != start and parent[gl] < 0]
         if unreachable:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
@@ -323,8 +398,8 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
                                    unreachable)
         # Accounting (and refinement) on the window's field; then cells in the whole raster.
         local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
-        local_result = local._result(s_local, g_local, parent, "astar", stats.settled, elapsed,
-                                     None, stats)
+        local_result = local._result(s_local, g_local, parent, "astar", stats.settled,
+                                     sum(session.elapsed.values()), None, stats)
         offset = np.array([window.row0, window.col0])
         shift = np.array([window.col0, window.row0], dtype=float)
         paths = [dataclasses.replace(
@@ -334,5 +409,68 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         result = dataclasses.replace(
             local_result, paths=paths,
             potential=tuple(probe.potential.tolist()) if probe.potential.any() else None)
-        return WindowedResult(result=result, window=window, windows=windows,
-                              cells_read=raster.cells_read, certified=certified)
+        return WindowedResult(result=result, window=window, windows=session.windows,
+                              cells_read=raster.cells_read,
+                              certified=certificate != "whole raster", certificate=certificate,
+                              upper_bound=upper, elapsed=dict(session.elapsed))
+
+
+def _plan_in_ellipse(session, points, margin, corridor, ellipse_window, rate):
+    """Steps 1 and 2 of the module docstring; None when the ellipse window cannot be used."""
+    raster = session.raster
+    shape = raster.shape
+    window = Window.around(points, margin, shape)
+    while True:  # a first window holding a path to every goal
+        if not session.fits(window):
+            return None
+        labels, field, source, s_local, g_local = session.load(window)
+        uppers, _ = session.search(field, source, s_local, g_local, corridor=False,
+                                   weighted=True)
+        if all(np.isfinite(uppers)):
+            break
+        if window.shape == shape:  # some goal is unreachable: the exact search says which
+            dist, parent, stats = session.search(field, source, s_local, g_local,
+                                                 corridor=False)
+            return window, field, s_local, g_local, parent, stats, "whole raster", np.inf
+        margin *= 2
+        window = Window.around(points, margin, shape)
+    box = ellipse_window(session.start, session.goals, uppers, rate,
+                         session.probe.field.jacobians[0], shape)
+    if box is None:  # unreachable within the whole raster, or a unit of zero cost
+        return None
+    final = Window(*box)
+    if not session.fits(final):
+        return None
+    if _inside(final, window):
+        labels, field, source, s_local, g_local = session.load(final, _cut(labels, window, final))
+    else:
+        del labels, field
+        labels, field, source, s_local, g_local = session.load(final)
+    upper = max(uppers)
+    dist, parent, stats = session.search(field, source, s_local, g_local, corridor=corridor,
+                                         upper=upper)
+    return final, field, s_local, g_local, parent, stats, "ellipse", upper
+
+
+def _plan_by_growing(session, points, margin, corridor):
+    """Grow windows until the band certificate (module docstring) holds."""
+    from ..search.coarse import band_minimum, build_grid, coarse_bound
+
+    raster = session.raster
+    rows, cols = raster.shape
+    radius = int(np.abs(session.probe.tables.offsets).max())
+    while True:
+        window = Window.around(points, margin, raster.shape)
+        _, field, source, s_local, g_local = session.load(window)
+        dist, parent, stats = session.search(field, source, s_local, g_local,
+                                             corridor=corridor)
+        if window.shape == raster.shape:
+            return window, field, s_local, g_local, parent, stats, "whole raster", np.inf
+        found = max(float(dist[g]) for g in g_local)
+        grid = build_grid(field, source.tables, source.potential, k=stats.block)
+        edges = (window.row0 > 0, window.row1 < rows, window.col0 > 0, window.col1 < cols)
+        exit_start = band_minimum(coarse_bound(grid, [s_local]), radius, edges)
+        exit_goal = band_minimum(coarse_bound(grid, g_local), radius, edges)
+        if exit_start + exit_goal >= found:
+            return window, field, s_local, g_local, parent, stats, "band", np.inf
+        margin = int(margin * GROWTH) + 1

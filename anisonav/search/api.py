@@ -103,6 +103,8 @@ class Planner:
         # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
         length = np.linalg.norm(self.tables.ground, axis=-1)
         self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
+        # Greatest reduced cost of each offset's arcs: sizes the coarse search's bucket queue.
+        self._top = length * self._greatest - self._reduction
         self._hscale = self.margin * (1.0 - 1e-9) if self.field.uniform and self.margin > 0 else 0.0
         # (width, ring) of the bucket queue for plain Dijkstra and for A* with a heuristic share.
         self._rings = {False: self._bucket_ring(length, 0.0),
@@ -177,7 +179,7 @@ class Planner:
             dist, parent, stats = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self._reduction,
                 self._lower, variant(self.field, self.tables), start, goals,
-                corridor=self.corridor)
+                corridor=self.corridor, greatest=self._top)
             return dist, parent, "astar", stats.settled, stats
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)

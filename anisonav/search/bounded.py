@@ -120,6 +120,111 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
     return settled
 
 
+@njit(nogil=True, inline="always")
+def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, start, goals, rho,
+                     points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed,
+                     dist, parent, hcache):
+    """Exact A* on Dinitz's bucket queue with ``share`` × the coarse bound as heuristic.
+
+    Keys ``dist + share·h``.  ``h`` is consistent and, by the same argument, ``|h(u) − h(v)|``
+    is at most an arc's reduced cost ``w``, so every arc raises a key by at least
+    ``(1 − share)·w ≥ width`` and at most ``(1 + share)·w``: cells of the lowest bucket are
+    final (see :mod:`.buckets`), settled first in, first out.  Returns the number of closed cells.
+    """
+    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    rows, cols = unit_index.shape
+    n = rows * cols
+    state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
+    nxt = np.empty(n, dtype=np.int32)
+    prv = np.empty(n, dtype=np.int32)
+    head = np.full(ring, -1, dtype=np.int32)
+    tail = np.full(ring, -1, dtype=np.int32)
+    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
+    block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
+    block_col = (np.arange(cols) // k).astype(np.int32)
+    remaining = goals.shape[0]
+    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k,
+                along, rows, phi, sides, src_rows, src_cols, ids)
+    if not h0 < np.inf:
+        return 0
+    dist[start] = 0.0
+    state[start] = 1
+    nxt[start] = -1
+    prv[start] = -1
+    current = np.int64(share * h0 / width)
+    head[current % ring] = start
+    tail[current % ring] = start
+    queued = 1
+    settled = 0
+    n_offsets = offsets.shape[0]
+    while queued > 0:
+        slot = current % ring
+        while head[slot] < 0:
+            current += 1
+            slot = current % ring
+        u = np.int64(head[slot])
+        head[slot] = nxt[u]
+        if nxt[u] >= 0:
+            prv[nxt[u]] = -1
+        else:
+            tail[slot] = -1
+        queued -= 1
+        state[u] = 2
+        settled += 1
+        remaining = goals_left(goals, u, remaining)
+        if remaining == 0:
+            break
+        row = u // cols
+        col = u % cols
+        du = dist[u]
+        klass = row_class[row]
+        for kk in range(n_offsets):
+            r2 = row + offsets[kk, 1]
+            c2 = col + offsets[kk, 0]
+            if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
+                continue
+            v = r2 * cols + c2
+            if state[v] == 2 or not du + lower[klass, kk] < dist[v]:
+                continue
+            if not allowed[block_row[r2], block_col[c2]]:
+                continue
+            w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
+            if w == np.inf:
+                continue
+            nd = du + w
+            if not nd < dist[v]:
+                continue
+            hv = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
+                        sides, src_rows, src_cols, ids)
+            if not hv < np.inf:
+                continue  # proven to reach no goal
+            hv *= share
+            if state[v] == 1:  # unlink v from its old bucket
+                old = np.int64((dist[v] + hv) / width) % ring
+                if prv[v] >= 0:
+                    nxt[prv[v]] = nxt[v]
+                else:
+                    head[old] = nxt[v]
+                if nxt[v] >= 0:
+                    prv[nxt[v]] = prv[v]
+                else:
+                    tail[old] = prv[v]
+            else:
+                queued += 1
+                state[v] = 1
+            dist[v] = nd
+            parent[v] = kk
+            slot = np.int64((nd + hv) / width) % ring
+            nxt[v] = -1
+            prv[v] = tail[slot]
+            if tail[slot] >= 0:
+                nxt[tail[slot]] = v
+            else:
+                head[slot] = v
+            tail[slot] = v
+    return settled
+
+
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
@@ -163,16 +268,91 @@ BOUNDED = {
 }
 
 
-def run_bounded(kernel, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
-                weight=1.0):
-    """Run a :data:`BOUNDED` kernel; returns ``(dist, parent, settled)`` as flat arrays."""
+@njit(cache=True, nogil=True)
+def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
+                           metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
+                           parent, hcache):
+    return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, points, metric, delta, k, along, phi, sides,
+                            src_rows, src_cols, allowed, dist, parent, hcache)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
+                          metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
+                          parent, hcache):
+    return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, points, metric, delta, k, along, phi, sides,
+                            src_rows, src_cols, allowed, dist, parent, hcache)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
+                          metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
+                          parent, hcache):
+    return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, points, metric, delta, k, along, phi, sides,
+                            src_rows, src_cols, allowed, dist, parent, hcache)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
+                         metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
+                         parent, hcache):
+    return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, points, metric, delta, k, along, phi, sides,
+                            src_rows, src_cols, allowed, dist, parent, hcache)
+
+
+#: The bucket-queue variant of :data:`BOUNDED` (exact searches with a shared heuristic).
+BOUNDED_BUCKETS = {
+    (SEGMENT, False): _buckets_segment_table,
+    (ORIGIN, False): _buckets_origin_table,
+    (SEGMENT, True): _buckets_segment_cell,
+    (ORIGIN, True): _buckets_origin_cell,
+}
+
+
+#: Share of the coarse bound in the bucket-queue search's keys: the rest keeps every arc raising
+#: a key by ≥ (1 − share) × the least reduced arc cost (the buckets' width).  Close to 1 loses
+#: little of the bound's pruning; the ring grows as 1 / (1 − share) (a few hundred slots here).
+BUCKET_SHARE = 0.98
+
+
+def bucket_queue(lower, greatest, share=BUCKET_SHARE):
+    """``(width, ring)`` of the bucket queue for the coarse heuristic, or None (heap instead).
+
+    ``lower`` and ``greatest``: the least and greatest reduced cost of each offset's arcs.
+    """
+    from .buckets import MAX_RING
+
+    width = (1.0 - share) * float(np.min(lower)) * (1.0 - 1e-9)
+    top = (1.0 + share) * float(np.max(greatest))
+    if not (width > 0.0 and np.isfinite(top)) or top / width + 2 > MAX_RING:
+        return None
+    return width, int(np.ceil(top / width)) + 2
+
+
+def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
+                weight=1.0, queue=None, share=BUCKET_SHARE):
+    """Run the bounded search; returns ``(dist, parent, settled)`` as flat arrays.
+
+    ``queue``: ``(width, ring)`` of :func:`bucket_queue` for the exact bucket-queue search
+    (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).
+    """
     rows, cols = bound.grid.shape
     dist = np.full(rows * cols, np.inf)
     parent = np.full(rows * cols, -1, dtype=np.int8)
     hcache = np.full(rows * cols, np.nan)
     g = bound.grid
-    settled = kernel(arrays, reduction, lower, int(start_node), goal_nodes, float(weight), g.rho,
-                     g.points, g.metric, g.delta, g.k, g.along, bound.phi, bound.sides,
-                     bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist,
-                     parent, hcache)
+    common = (g.rho, g.points, g.metric, g.delta, g.k, g.along, bound.phi, bound.sides,
+              bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist, parent,
+              hcache)
+    if queue is not None and weight == 1.0:
+        width, ring = queue
+        settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width), int(ring),
+                                               float(share), int(start_node), goal_nodes, *common)
+    else:
+        settled = BOUNDED[variant_key](arrays, reduction, lower, int(start_node), goal_nodes,
+                                       float(weight), *common)
     return dist, parent, int(settled)

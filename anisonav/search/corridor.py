@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bounded import BOUNDED, run_bounded
+from .bounded import bucket_queue, run_bounded
 from .coarse import build_grid, coarse_bound
 
 #: Weight of the heuristic in the upper-bound pass (weighted A*: cost ≤ weight × optimum).
@@ -47,6 +47,8 @@ class SearchStats:
         Reduced cost of the upper-bound path (+inf without a corridor).
     elapsed : dict
         Seconds spent in each stage: ``coarse``, ``upper``, ``search``.
+    queue : str
+        ``'buckets'`` or ``'heap'``: the exact search's priority queue.
     """
 
     cells: int
@@ -56,6 +58,7 @@ class SearchStats:
     block: int
     upper_bound: float
     elapsed: dict
+    queue: str = "heap"
 
     @property
     def share(self) -> float:
@@ -64,7 +67,7 @@ class SearchStats:
 
 
 def bounded_search(field, tables, arrays, potential, reduction, lower, variant_key, start, goals,
-                   *, corridor=False, k=None):
+                   *, corridor=False, k=None, greatest=None, upper=None, grid=None):
     """Exact point-to-point search with the coarse heuristic (and optionally a corridor).
 
     Parameters
@@ -80,9 +83,18 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     start : (int, int)
     goals : list of (int, int)
     corridor : bool
-        Compute an upper bound and restrict the exact search to the corridor.
+        Restrict the exact search to the corridor of an upper bound (computed by weighted A*
+        unless ``upper`` is given).
     k : int, optional
         Block size (default: :func:`~anisonav.search.coarse.choose_block`).
+    greatest : (C, K) float64, optional
+        The greatest reduced cost of each offset's arcs: the exact search then runs on a bucket
+        queue (:func:`~anisonav.search.bounded.bucket_queue`) when it can, else on a binary heap.
+    upper : float, optional
+        A known upper bound of the reduced cost to every goal (a corridor then needs no pass of
+        its own).
+    grid : CoarseGrid, optional
+        The coarse grid of ``field`` when the caller has built it already.
 
     Returns
     -------
@@ -91,32 +103,42 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     stats : SearchStats
     """
     rows, cols = field.shape
-    kernel = BOUNDED[variant_key]
     t0 = time.perf_counter()
-    grid = build_grid(field, tables, potential, k=k)
+    if grid is None:
+        grid = build_grid(field, tables, potential, k=k)
     back = coarse_bound(grid, goals)
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
     t1 = time.perf_counter()
-    upper, upper_settled = np.inf, 0
+    upper = np.inf if upper is None else float(upper)
+    upper_settled = 0
     if corridor:
         forward = coarse_bound(grid, [start])
-        dist, _, upper_settled = run_bounded(kernel, arrays, reduction, lower, start_node,
-                                             goal_nodes, back, allowed, weight=UPPER_WEIGHT)
-        upper = float(dist[goal_nodes].max())
+        if not np.isfinite(upper):
+            dist, _, upper_settled = run_bounded(variant_key, arrays, reduction, lower,
+                                                 start_node, goal_nodes, back, allowed,
+                                                 weight=UPPER_WEIGHT)
+            upper = float(dist[goal_nodes].max())
         if np.isfinite(upper):
-            through = forward.through(back)
-            allowed = allowed & (through <= upper * (1.0 + SLACK) + 1e-12)
+            allowed = allowed & corridor_blocks(forward, back, upper)
             for r, c in [start, *goals]:
                 allowed[r // grid.k, c // grid.k] = True
     t2 = time.perf_counter()
-    dist, parent, settled = run_bounded(kernel, arrays, reduction, lower, start_node, goal_nodes,
-                                        back, allowed)
+    queue = None if greatest is None else bucket_queue(lower, greatest)
+    dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
+                                        goal_nodes, back, allowed, queue=queue)
     t3 = time.perf_counter()
     stats = SearchStats(
         cells=rows * cols, settled=settled, upper_settled=upper_settled,
         corridor=float(allowed.mean()) if corridor else 1.0, block=grid.k, upper_bound=upper,
         elapsed={"coarse": t1 - t0, "upper": t2 - t1, "search": t3 - t2},
+        queue="buckets" if queue is not None else "heap",
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats
+
+
+def corridor_blocks(forward, back, upper):
+    """Blocks whose bound of ``h_start + h_goal`` does not exceed ``upper`` (with a slack against
+    rounding); any path of reduced cost ≤ ``upper`` stays inside them."""
+    return forward.through(back) <= upper * (1.0 + SLACK) + 1e-12
