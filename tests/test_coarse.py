@@ -180,3 +180,67 @@ def test_heuristic_must_be_known():
 
     with pytest.raises(InputError, match="heuristic"):
         Planner(field, 8, heuristic="best")
+
+
+def _boundary_samples(grid, bound, bi, bj, steps=6):
+    """Points of block (bi, bj)'s boundary (ground metres) and ``φ`` there: the portals' ``Φ``
+    interpolated linearly along each side, as the bound defines it."""
+    from anisonav.search.coarse import block_portals
+
+    slots = grid.slots
+    ids = np.empty(4 * (slots + 1), dtype=np.int64)
+    block_portals(bi, bj, grid.shape[0], grid.shape[1], grid.k, grid.along, ids)
+    points, values = [], []
+    for side in range(4):
+        for t in range(slots):
+            a, b = ids[4 * t + side], ids[4 * t + 4 + side]
+            if a < 0 or b < 0:
+                continue
+            for w in np.linspace(0.0, 1.0, steps):
+                points.append((1 - w) * grid.points[a] + w * grid.points[b])
+                values.append((1 - w) * bound.phi[a] + w * bound.phi[b])
+    return np.array(points), np.array(values)
+
+
+@pytest.mark.parametrize("metric", ["square", "non-square", "rotated", "sheared"])
+def test_boundary_values_are_lipschitz_on_every_block(metric):
+    """The property the bound rests on (module docstring): ``φ`` is ``ρ_B``-Lipschitz on the
+    boundary of every block, checked on points along every side, for sources anywhere (the
+    corner rule and the separating-direction rule for the arcs between sides)."""
+    from affine import Affine as A
+
+    transforms = dict(TRANSFORMS, sheared=A(3, 1.2, 0, 0.4, -2, 0))
+    rng = np.random.default_rng(5)
+    labels = road_map(rng, (70, 90), spacing=9)
+    specs = road_specs(rng)
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transforms[metric])
+    planner = Planner(field, 16, relax=False, refine=False)
+    grid = build_grid(field, planner.tables, planner.potential, k=16, p=4)
+    for goals in ([(3, 4)], [(40, 50), (69, 2)], [(16, 32)]):  # the last on a block corner
+        bound = coarse_bound(grid, goals)
+        for bi in range(grid.blocks[0]):
+            for bj in range(grid.blocks[1]):
+                rate = grid.rho[bi, bj]
+                if not np.isfinite(rate):
+                    continue
+                xy, phi = _boundary_samples(grid, bound, bi, bj)
+                ok = np.isfinite(phi)
+                xy, phi = xy[ok], phi[ok]
+                gap = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+                rise = phi[None, :] - phi[:, None]
+                assert np.all(rise <= rate * gap + 1e-9 * (1 + np.abs(phi).max()))
+
+
+def test_coarse_bound_is_tight_along_block_lines():
+    """On a uniform field the bound along a straight line on a block boundary loses only what
+    the goal's own block gives away (one portal spacing), not 2p/k per block as intervals
+    meeting at corners did."""
+    legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 1}]")
+    field = compile_field(np.ones((192, 768), int), legend)
+    planner = Planner(field, 32, refine=False)
+    grid = build_grid(field, planner.tables, planner.potential, k=64, p=4)
+    for row in (31, 64):
+        bound = coarse_bound(grid, [(row, 0)])
+        for col in (256, 512, 700):
+            exact = float(col)  # straight along the row at cost 1 per pixel
+            assert exact - 4.5 <= bound.at(row, col) <= exact

@@ -28,13 +28,32 @@ each cell once and is exact.  ``h(v) = +inf`` proves no goal can be reached from
 
 ``Φ`` is a shortest distance (Dijkstra from the goals) in the portal graph whose arcs make it
 so.  Between portals of one block: ``ρ_B · |P − Q|`` on the same side (linear interpolation
-along one line keeps the slopes); on different sides ``ρ_B · dist(I_P, I_Q)``, ``I_P`` the piece
-of the side between ``P``'s two neighbouring portals, since a point interpolated between
-portals lies in the interval of each portal it mixes; from a goal to the portals of its block
-``ρ_B · dist(X_g, I_P)``.  The graph is symmetric, so the same construction from the start
-bounds the cost from the start.  What the intervals give away is at most about ``2s·ρ_B`` per
-block a path crosses between adjacent sides (``s`` the ground length of ``p`` cells), and
-second-order between opposite sides.
+along one line keeps the slopes).  On different sides, for ``y`` on a segment ``[P, P']``
+between neighbouring portals and ``y'`` on ``[Q, Q']``, ``φ(y') − φ(y)`` is a mix (weights
+``a_i b_j``, summing to one) of the four differences ``Φ(Q_j) − Φ(P_i)``, each at most ``ρ_B``
+times its arc length.  For any unit vector ``n``, ``|y' − y| ≥ n·(y' − y)``, and ``n·(y' − y)``
+is the same mix of the four ``n·(Q_j − P_i)``: arc lengths ``≤ n·(Q_j − P_i)`` make
+``φ(y') − φ(y) ≤ ρ_B |y − y'|`` on the pair of segments.  ``n`` is taken from the segments'
+nearest points to each other (so every ``n·(Q_j − P_i)`` is at least their distance), and the
+arc between ``P`` and ``Q`` is ``ρ_B`` times the least such value over the (up to four) pairs of
+segments the two portals end; from a goal to the portals of its block ``ρ_B · dist(X_g, I_P)``, ``I_P``
+the two segments ``P`` ends.
+
+*Corners.*  Two segments that meet at a block corner ``C`` are 0 apart, which would let the
+coarse path hop around every corner for nothing (a bound 1 − 2p/k of the true cost along
+block lines).  There ``φ(y') − φ(y) = u·a + β·b`` exactly, with ``a = Φ(C) − Φ(P)``,
+``b = Φ(Q) − Φ(C)``, ``y = C + u(P − C)``, ``y' = C + β(Q − C)``; it is at most
+``ρ|y − y'|`` for all ``u, β ∈ [0, 1]`` (and so is its negative) whenever ``|a| ≤ ρ|P − C|``,
+``|b| ≤ ρ|Q − C|`` and ``|a + b| ≤ ρ·L`` with
+
+    L = min(|P − C| − |Q − C| cos θ,  |Q − C| − |P − C| cos θ)
+
+(``θ`` the corner's angle; checked at the two vertices of that polygon of ``(a, b)``, along
+rays ``(u, β)``, where ``|uV₁ + βV₂| − u|V₁|`` decreases to ``−|V₂| cos θ``).  The corner
+pair's arcs are therefore ``|P − C|``, ``|Q − C|`` and ``L`` (``min(|P − C|, |Q − C|)`` for square
+pixels); a sharper corner (``L < 0``) keeps 0.  What the segments give away is then about
+``2s·ρ_B`` per block a path *cuts* between adjacent sides (``s`` the ground length of ``p``
+cells), second-order between opposite sides, and nothing along a block line.
 
 Geometry: distances are measured in ground metres through the raster's Jacobian (one for
 projected rasters); geographic rasters (one Jacobian per row) use pixel distances times the
@@ -383,15 +402,102 @@ def _point_segment(px, py, ax, ay, bx, by):
     return np.sqrt(ex * ex + ey * ey)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _nearest_on_segment(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    den = dx * dx + dy * dy
+    t = ((px - ax) * dx + (py - ay) * dy) / den if den > 0.0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    return ax + t * dx, ay + t * dy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _separating_direction(g, a1, b1, a2, b2):
+    """Unit vector from the nearest point of segment [g[a1], g[b1]] to the nearest point of
+    [g[a2], g[b2]] (segments of different sides meet at most at an end point), and their
+    distance (0: touching; the direction is then meaningless)."""
+    best, nx, ny = np.inf, 0.0, 0.0
+    for which in range(4):
+        if which < 2:
+            px, py = (g[a1, 0], g[a1, 1]) if which == 0 else (g[b1, 0], g[b1, 1])
+            qx, qy = _nearest_on_segment(px, py, g[a2, 0], g[a2, 1], g[b2, 0], g[b2, 1])
+        else:
+            qx, qy = (g[a2, 0], g[a2, 1]) if which == 2 else (g[b2, 0], g[b2, 1])
+            px, py = _nearest_on_segment(qx, qy, g[a1, 0], g[a1, 1], g[b1, 0], g[b1, 1])
+        d = np.sqrt((qx - px) ** 2 + (qy - py) ** 2)
+        if d < best:
+            best = d
+            if d > 0.0:
+                nx, ny = (qx - px) / d, (qy - py) / d
+    return nx, ny, best
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _corner_of(side, t, slots):
+    """The block corner entry ``4·t + side`` lies on (0 top-left, 1 top-right, 2 bottom-left,
+    3 bottom-right), or -1 when it is no corner."""
+    if t != 0 and t != slots:
+        return -1
+    end = int(t == slots)
+    if side == 0:
+        return 2 * end
+    if side == 1:
+        return 1 + 2 * end
+    if side == 2:
+        return end
+    return 2 + end
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pair_bound(g, e1, t1, s1, n1, e2, t2, s2, n2, slots):
+    """Largest arc length between entries e1 and e2 (sides s1 ≠ s2) that keeps ``φ``
+    ``ρ``-Lipschitz on the segment pair [t1, n1] × [t2, n2] (module docstring, *corners*)."""
+    a1, b1 = 4 * min(t1, n1) + s1, 4 * max(t1, n1) + s1
+    a2, b2 = 4 * min(t2, n2) + s2, 4 * max(t2, n2) + s2
+    c1 = _corner_of(s1, n1, slots) if _corner_of(s1, n1, slots) >= 0 else _corner_of(s1, t1, slots)
+    c2 = _corner_of(s2, n2, slots) if _corner_of(s2, n2, slots) >= 0 else _corner_of(s2, t2, slots)
+    if c1 < 0 or c1 != c2:
+        # |y' − y| ≥ n·(y' − y) for the unit n separating the segments: an affine function of
+        # the interpolation weights, which the mix of n·(Q∘ − P∘) equals.
+        nx, ny, d = _separating_direction(g, a1, b1, a2, b2)
+        if not d > 0.0:
+            return 0.0
+        return max(nx * (g[e2, 0] - g[e1, 0]) + ny * (g[e2, 1] - g[e1, 1]), 0.0)
+    # The two segments share the corner C: each one's other end is P (side s1) and Q (s2).
+    corner1 = n1 if _corner_of(s1, n1, slots) == c1 else t1
+    corner2 = n2 if _corner_of(s2, n2, slots) == c2 else t2
+    cx, cy = g[4 * corner1 + s1, 0], g[4 * corner1 + s1, 1]
+    other1 = t1 + n1 - corner1
+    other2 = t2 + n2 - corner2
+    px, py = g[4 * other1 + s1, 0] - cx, g[4 * other1 + s1, 1] - cy
+    qx, qy = g[4 * other2 + s2, 0] - cx, g[4 * other2 + s2, 1] - cy
+    lp, lq = np.sqrt(px * px + py * py), np.sqrt(qx * qx + qy * qy)
+    if lp == 0.0 or lq == 0.0:
+        return 0.0
+    cos = (px * qx + py * qy) / (lp * lq)
+    through = min(lp - lq * cos, lq - lp * cos)  # P to Q: the corner analysis
+    if through < 0.0:
+        return 0.0  # too sharp a corner for it: the plain segment distance (0)
+    at_corner1, at_corner2 = t1 == corner1, t2 == corner2
+    if at_corner1 and at_corner2:
+        return 0.0
+    if at_corner2:
+        return lp
+    if at_corner1:
+        return lq
+    return through
+
+
 @njit(cache=True, nogil=True)
 def block_arc_lengths(height, width, along, metric):
     """Lengths (metres) of the portal-graph arcs of a block, (E, E) for its E = 4·(slots + 1)
     entries ``4·t + side`` (sides left, right, top, bottom; ``t`` along the side).
 
-    Same side: the distance between the two portals.  Different sides: the least distance
-    between the portals' *intervals* (the side between each one's neighbours), so that values
-    interpolated linearly between portals stay ``ρ``-Lipschitz across the block (see the
-    module docstring).
+    Same side: the distance between the two portals.  Different sides: the least, over the
+    pairs of segments (between neighbouring portals) the two portals end, of the least
+    distance between the segments — or, for the two segments meeting at a block corner, the
+    corner rule of the module docstring — so that values interpolated linearly between
+    portals stay ``ρ``-Lipschitz across the block.
     """
     slots = along.shape[0] - 1
     n = 4 * (slots + 1)
@@ -406,19 +512,20 @@ def block_arc_lengths(height, width, along, metric):
     out = np.empty((n, n))
     for e1 in range(n):
         t1, s1 = e1 // 4, e1 % 4
-        a1, b1 = 4 * max(t1 - 1, 0) + s1, 4 * min(t1 + 1, slots) + s1
         for e2 in range(n):
             t2, s2 = e2 // 4, e2 % 4
             if s1 == s2:
                 out[e1, e2] = np.sqrt((g[e1, 0] - g[e2, 0]) ** 2 + (g[e1, 1] - g[e2, 1]) ** 2)
                 continue
-            a2, b2 = 4 * max(t2 - 1, 0) + s2, 4 * min(t2 + 1, slots) + s2
-            # Perpendicular or parallel sides of one block meet at most at an end point.
-            d = _point_segment(g[a1, 0], g[a1, 1], g[a2, 0], g[a2, 1], g[b2, 0], g[b2, 1])
-            d = min(d, _point_segment(g[b1, 0], g[b1, 1], g[a2, 0], g[a2, 1], g[b2, 0], g[b2, 1]))
-            d = min(d, _point_segment(g[a2, 0], g[a2, 1], g[a1, 0], g[a1, 1], g[b1, 0], g[b1, 1]))
-            d = min(d, _point_segment(g[b2, 0], g[b2, 1], g[a1, 0], g[a1, 1], g[b1, 0], g[b1, 1]))
-            out[e1, e2] = d
+            best = np.inf
+            for n1 in (t1 - 1, t1 + 1):
+                if n1 < 0 or n1 > slots:
+                    continue
+                for n2 in (t2 - 1, t2 + 1):
+                    if n2 < 0 or n2 > slots:
+                        continue
+                    best = min(best, _pair_bound(g, e1, t1, s1, n1, e2, t2, s2, n2, slots))
+            out[e1, e2] = best
     return out
 
 
