@@ -109,32 +109,49 @@ def write_tiff(path, n, tile=512, strip=1024):
             dst.write(labels(r0, r1, 0, n)[None], window=Window(0, r0, n, r1 - r0))
 
 
+def warm_windowed(legend, tmp):
+    """Compile (or load) every kernel a windowed plan runs, outside the timing: a small plan."""
+    from anisonav.io.windows import plan_windowed
+
+    path = os.path.join(tmp, "warm.tif")
+    write_tiff(path, 1200, tile=256, strip=1200)
+    for ellipse in (True, False):
+        plan_windowed(path, legend, (450, 450), [(800, 780)], ellipse=ellipse)
+
+
 def job_windowed(params):
-    """S2: a windowed plan on the big GeoTIFF."""
+    """S2: a windowed plan on the big GeoTIFF (``ellipse`` False: growing windows, as before)."""
+    import tempfile
+
     from anisonav import Planner, parse_legend
     from anisonav.field import compile_field
     from anisonav.io.windows import WindowedRaster, plan_windowed
 
     legend = parse_legend(LEGEND)
     start, goal = tuple(params["start"]), tuple(params["goal"])
-    warm = compile_field(labels(0, 300, 0, 300), legend)
-    Planner(warm, 32).plan((2, 2), [(297, 297)])  # compile outside the timing
+    with tempfile.TemporaryDirectory(prefix="anisonav-warm-") as tmp:
+        warm_windowed(legend, tmp)
     before = peak_mb()
     t0 = time.perf_counter()
-    out = plan_windowed(params["path"], legend, start, [goal], max_memory=int(1.5e9))
+    out = plan_windowed(params["path"], legend, start, [goal], max_memory=int(1.5e9),
+                        ellipse=params.get("ellipse", True))
     seconds = time.perf_counter() - t0
     peak = peak_mb()
     w = out.window
-    with WindowedRaster(params["path"]) as raster:
-        field = compile_field(raster.read(w), legend, transform=raster.window_transform(w),
-                              crs=raster.crs)
-    margin = Planner(field, 32, heuristic="margin").plan(
-        (start[0] - w.row0, start[1] - w.col0), [(goal[0] - w.row0, goal[1] - w.col0)])
-    return {"seconds": seconds, "cost": out.result.paths[0].cost, "peak_mb": peak,
-            "before_mb": before, "settled": out.result.settled, "window": list(w.shape),
-            "windows": out.windows, "cells_read": out.cells_read, "certified": out.certified,
-            "margin_cost": margin.paths[0].cost, "margin_settled": margin.settled,
-            "margin_seconds": margin.elapsed}
+    rec = {"seconds": seconds, "cost": out.result.paths[0].cost, "peak_mb": peak,
+           "before_mb": before, "settled": out.result.settled, "window": list(w.shape),
+           "windows": out.windows, "cells_read": out.cells_read, "certified": out.certified,
+           "certificate": out.certificate, "elapsed": out.elapsed,
+           "corridor": out.result.stats.corridor if out.result.stats else None}
+    if params.get("check", True):
+        with WindowedRaster(params["path"]) as raster:
+            field = compile_field(raster.read(w), legend, transform=raster.window_transform(w),
+                                  crs=raster.crs)
+        margin = Planner(field, 32, heuristic="margin").plan(
+            (start[0] - w.row0, start[1] - w.col0), [(goal[0] - w.row0, goal[1] - w.col0)])
+        rec.update(margin_cost=margin.paths[0].cost, margin_settled=margin.settled,
+                   margin_seconds=margin.elapsed)
+    return rec
 
 
 JOBS = {"memory": job_memory, "windowed": job_windowed}
@@ -157,15 +174,16 @@ def rel(a, b):
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def report(n, big, s_margin, s_coarse, s_win, load, when, tiff):
+def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
              "Road-grid map (parcels of 200² cells of a meadow (3 per metre), weak vines "
              "[16, 9] (3–4) and a forest (4), lakes, 4-cell roads (1) every 1,000 cells), "
              "32 neighbours, `segment`. "
-             f"Load average at start / end: {load[0]} / {load[1]} — the machine was shared with "
-             "other jobs, so times are under load. Each row is one subprocess; peak RSS of the "
-             "whole process.", "",
+             f"Load average (1, 5, 15 min) at start / end: {load[0]} / {load[1]} on 2 cores, "
+             "shared with other sessions: wall times are inflated accordingly, ratios within "
+             "the run are what counts. Each row is one subprocess (kernels compiled or loaded "
+             "from numba's cache before the timing); peak RSS of the whole process.", "",
              "| row | query | search | seconds | peak RSS | cells closed | cost |",
              "|---|---|---|---:|---:|---:|---:|"]
 
@@ -177,26 +195,31 @@ def report(n, big, s_margin, s_coarse, s_win, load, when, tiff):
                      f"{rec['peak_mb'] / 1e3:.2f} GB | {rec['settled'] / cells:.1%} | "
                      f"{rec['cost']:.6f} |")
 
+    def win_row(tag, query, name, rec):
+        if "error" in rec:
+            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | |")
+            return
+        wr, wc = rec["window"]
+        lines.append(
+            f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | {rec['peak_mb'] / 1e3:.2f} GB"
+            f" | {rec['settled'] / (wr * wc):.1%} of the {wc:,} × {wr:,} window "
+            f"({rec['settled'] / big ** 2:.4%} of the raster) | {rec['cost']:.6f} |")
+
     q1 = f"{n:,}², corner to corner"
-    row("(S1)", q1, "today: A*, margin heuristic", s_margin, n * n)
+    row("(S1)", q1, "today: A*, margin heuristic (bucket queue)", s_margin, n * n)
     row("(S1)", q1, "A*, coarse bounds (k = "
-        f"{s_coarse.get('block', '?')})", s_coarse, n * n)
-    if "error" not in s_win:
-        wr, wc = s_win["window"]
-        lines.append(
-            f"| (S2) | {big:,}² tiled GeoTIFF ({tiff}), 2 points 2,000 cells apart | windowed "
-            f"A*, coarse bounds | {s_win['seconds']:.2f} | {s_win['peak_mb'] / 1e3:.2f} GB | "
-            f"{s_win['settled'] / (wr * wc):.1%} of the {wc:,} × {wr:,} window "
-            f"({s_win['settled'] / big ** 2:.4%} of the raster) | {s_win['cost']:.6f} |")
-        lines.append(
-            f"| (S2) | the same | today: whole raster read, A* margin | does not fit: "
-            f"{big ** 2 * 14 / 1e9:.0f} GB for field + search | | | |")
-    else:
-        lines.append(f"| (S2) | {big:,}² | windowed | failed: {s_win['error']} | | | |")
+        f"{s_coarse.get('block', '?')}, bucket queue)", s_coarse, n * n)
+    q2 = f"{big:,}² tiled GeoTIFF ({tiff}), 2 points 2,000 cells apart"
+    win_row("(S2)", q2, "windowed: first window's upper bound, then the ellipse window", s_win)
+    win_row("(S2)", "the same", "windowed: growing windows (band certificate), as before",
+            s_grow)
+    lines.append(f"| (S2) | the same | today: whole raster read, A* margin | does not fit: "
+                 f"{big ** 2 * 14 / 1e9:.0f} GB for field + search | | | |")
     lines += ["", "| check | value | target | |", "|---|---:|---:|---|"]
     if "error" not in s_coarse and "error" not in s_margin:
         lines.append(f"| (S1) coarse / today, time | {s_coarse['seconds'] / s_margin['seconds']:.2f}"
-                     " | | |")
+                     " | < 1 | " + ("**met**" if s_coarse['seconds'] < s_margin['seconds']
+                                     else "not met") + " |")
         lines.append(f"| (S1) coarse, time | {s_coarse['seconds']:.1f} s | ≤ 15 s | "
                      f"{'**met**' if s_coarse['seconds'] <= 15 else 'not met'} |")
         share = s_coarse['settled'] / n ** 2
@@ -217,8 +240,21 @@ def report(n, big, s_margin, s_coarse, s_win, load, when, tiff):
         d = rel(s_win['cost'], s_win['margin_cost'])
         lines.append(f"| (S2) cost vs today's search on the final window | {d:.1e} | ≤ 1e-9 | "
                      f"{'**met**' if d <= 1e-9 else 'not met'} |")
-        lines.append(f"| (S2) windows searched / label cells read | {s_win['windows']} / "
-                     f"{s_win['cells_read']:,} | | certified: {s_win['certified']} |")
+        if "error" not in s_grow:
+            d = rel(s_win['cost'], s_grow['cost'])
+            lines.append(f"| (S2) cost, ellipse vs growing windows | {d:.1e} | ≤ 1e-9 | "
+                         f"{'**met**' if d <= 1e-9 else 'not met'} |")
+            lines.append(f"| (S2) time, ellipse / growing windows | "
+                         f"{s_win['seconds'] / s_grow['seconds']:.2f} | | |")
+        el = s_win["elapsed"]
+        lines.append(f"| (S2) stages: read + compile / upper bound / exact search | "
+                     f"{el['read']:.2f} s / {el['upper']:.2f} s / {el['search']:.2f} s | | |")
+        lines.append(f"| (S2) windows read / label cells read | {s_win['windows']} / "
+                     f"{s_win['cells_read']:,} | | certificate: {s_win['certificate']} |")
+        if "error" not in s_grow:
+            lines.append(f"| (S2) growing windows: windows / label cells read | "
+                         f"{s_grow['windows']} / {s_grow['cells_read']:,} | | certificate: "
+                         f"{s_grow['certificate']} |")
     lines += ["", END]
     return "\n".join(lines)
 
@@ -239,7 +275,8 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=10000)
     ap.add_argument("--big", type=int, default=50000)
     ap.add_argument("--tiff", default=None, help="Where to write the big GeoTIFF (default: "
-                    "a temporary directory; it is removed afterwards).")
+                    "a temporary directory; it is removed afterwards).  An existing file is "
+                    "reused (writing 50,000² takes minutes), and kept.")
     ap.add_argument("--no-write", action="store_true", help="Print, do not update RESULTS.md.")
     args = ap.parse_args(argv)
     if args.job:
@@ -259,15 +296,18 @@ def main(argv=None):
     made = time.perf_counter() - t0
     size = os.path.getsize(path)
     c = args.big // 2
-    s_win = run("windowed", {"path": path, "start": [c - 700, c - 700],
-                             "goal": [c + 714, c + 714]})
+    points = {"path": path, "start": [c - 700, c - 700], "goal": [c + 714, c + 714]}
+    s_win = run("windowed", points)
+    s_grow = run("windowed", dict(points, ellipse=False, check=False))
     if not args.tiff:
         os.remove(path)
-        os.rmdir(tmp)
+    os.rmdir(tmp)
     load1 = " ".join(f"{x:.2f}" for x in os.getloadavg())
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate, written by windows in {made:.0f} s"
-    text = report(args.size, args.big, s_margin, s_coarse, s_win, (load0, load1), when, tiff)
+    tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate" + (
+        f", written by windows in {made:.0f} s" if made > 1 else "")
+    text = report(args.size, args.big, s_margin, s_coarse, s_win, s_grow, (load0, load1), when,
+                  tiff)
     print(text)
     if not args.no_write:
         write_section(text)
