@@ -89,7 +89,8 @@ def job_memory(params):
     result = planner.plan(start, [goal])
     seconds = time.perf_counter() - t0
     stats = result.stats
-    return {"seconds": seconds, "cost": result.paths[0].cost, "settled": result.settled,
+    return {"seconds": seconds, "cost": result.paths[0].cost,
+            "graph_cost": result.paths[0].graph_cost, "settled": result.settled,
             "cells": n * n, "peak_mb": peak_mb(), "before_mb": before,
             "stages": stats.elapsed if stats else None, "block": stats.block if stats else None}
 
@@ -138,7 +139,8 @@ def job_windowed(params):
     seconds = time.perf_counter() - t0
     peak = peak_mb()
     w = out.window
-    rec = {"seconds": seconds, "cost": out.result.paths[0].cost, "peak_mb": peak,
+    rec = {"seconds": seconds, "cost": out.result.paths[0].cost,
+           "graph_cost": out.result.paths[0].graph_cost, "peak_mb": peak,
            "before_mb": before, "settled": out.result.settled, "window": list(w.shape),
            "windows": out.windows, "cells_read": out.cells_read, "certified": out.certified,
            "certificate": out.certificate, "elapsed": out.elapsed,
@@ -149,7 +151,7 @@ def job_windowed(params):
                                   crs=raster.crs)
         margin = Planner(field, 32, heuristic="margin").plan(
             (start[0] - w.row0, start[1] - w.col0), [(goal[0] - w.row0, goal[1] - w.col0)])
-        rec.update(margin_cost=margin.paths[0].cost, margin_settled=margin.settled,
+        rec.update(margin_cost=margin.paths[0].graph_cost, margin_settled=margin.settled,
                    margin_seconds=margin.elapsed)
     return rec
 
@@ -182,7 +184,9 @@ def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
              "32 neighbours, `segment`. "
              f"Load average (1, 5, 15 min) at start / end: {load[0]} / {load[1]} on 2 cores, "
              "shared with other sessions: wall times are inflated accordingly, ratios within "
-             "the run are what counts. Each row is one subprocess (kernels compiled or loaded "
+             "the run are what counts. Costs are the refined paths' (which may differ by 1e-5 "
+             "where several graph paths tie, as they do on a road grid); exactness is checked "
+             "on the graph costs. Each row is one subprocess (kernels compiled or loaded "
              "from numba's cache before the timing); peak RSS of the whole process.", "",
              "| row | query | search | seconds | peak RSS | cells closed | cost |",
              "|---|---|---|---:|---:|---:|---:|"]
@@ -225,8 +229,8 @@ def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
         share = s_coarse['settled'] / n ** 2
         lines.append(f"| (S1) coarse, cells closed | {share:.1%} | ≤ 30 % | "
                      f"{'**met**' if share <= 0.3 else 'not met'} |")
-        d = rel(s_coarse['cost'], s_margin['cost'])
-        lines.append(f"| (S1) cost, relative difference to today's | {d:.1e} | ≤ 1e-9 | "
+        d = rel(s_coarse['graph_cost'], s_margin['graph_cost'])
+        lines.append(f"| (S1) graph cost, relative difference to today's | {d:.1e} | ≤ 1e-9 | "
                      f"{'**met**' if d <= 1e-9 else 'not met'} |")
         if s_coarse.get("stages"):
             st = s_coarse["stages"]
@@ -237,12 +241,12 @@ def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
                      f"{'**met**' if s_win['seconds'] <= 5 else 'not met'} |")
         lines.append(f"| (S2) windowed, peak RSS | {s_win['peak_mb'] / 1e3:.2f} GB | ≤ 1.5 GB | "
                      f"{'**met**' if s_win['peak_mb'] <= 1500 else 'not met'} |")
-        d = rel(s_win['cost'], s_win['margin_cost'])
-        lines.append(f"| (S2) cost vs today's search on the final window | {d:.1e} | ≤ 1e-9 | "
+        d = rel(s_win['graph_cost'], s_win['margin_cost'])
+        lines.append(f"| (S2) graph cost vs today's search on the final window | {d:.1e} | ≤ 1e-9 | "
                      f"{'**met**' if d <= 1e-9 else 'not met'} |")
         if "error" not in s_grow:
-            d = rel(s_win['cost'], s_grow['cost'])
-            lines.append(f"| (S2) cost, ellipse vs growing windows | {d:.1e} | ≤ 1e-9 | "
+            d = rel(s_win['graph_cost'], s_grow['graph_cost'])
+            lines.append(f"| (S2) graph cost, ellipse vs growing windows | {d:.1e} | ≤ 1e-9 | "
                          f"{'**met**' if d <= 1e-9 else 'not met'} |")
             lines.append(f"| (S2) time, ellipse / growing windows | "
                          f"{s_win['seconds'] / s_grow['seconds']:.2f} | | |")

@@ -16,7 +16,9 @@ from test_terrain import oracle_graph as terrain_graph
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.model.tensors import cost_per_length, tensor
+from anisonav.search.arcs import variant
 from anisonav.search.coarse import build_grid, coarse_bound
+from anisonav.search.corridor import bounded_search
 from anisonav.terrain import compile_terrain_field
 
 
@@ -77,9 +79,18 @@ def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
         result = planner.plan(start, reachable)
         assert result.method == "astar" and result.stats is not None
         assert result.stats.block <= 16  # several blocks even on this small map
+        assert result.stats.queue == "buckets"
         for goal, path in zip(reachable, result.paths):
             assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9,
                                               abs=1e-9)
+        # The binary heap with the whole bound (the fallback when buckets would not fit) agrees.
+        dist, _, stats = bounded_search(
+            field, planner.tables, planner.arrays, planner.potential, planner._reduction,
+            planner._lower, variant(field, planner.tables), start, reachable, corridor=corridor)
+        assert stats.queue == "heap"
+        on_bucket = planner._search(start, reachable)[0]
+        for goal in reachable:
+            assert dist[goal] == pytest.approx(on_bucket[goal], rel=1e-12, abs=1e-12)
 
 
 @pytest.mark.parametrize("seed,size,rule,tname,gain", CASES[:6])

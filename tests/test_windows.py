@@ -77,30 +77,67 @@ def plan_both(path, labels, start, goals, **kwargs):
     return out, full
 
 
-def test_windowed_plan_matches_the_whole_raster(tmp_path):
+@pytest.mark.parametrize("ellipse", [True, False])
+def test_windowed_plan_matches_the_whole_raster(tmp_path, ellipse):
     labels = road_map((300, 320))
     path = write(tmp_path / "map.tif", labels)
     start, goals = (140, 150), [(170, 190), (120, 175)]
-    out, full = plan_both(path, labels, start, goals, margin=30)
+    out, full = plan_both(path, labels, start, goals, margin=30, ellipse=ellipse)
     assert out.window.cells < labels.size  # a true window
-    assert out.certified
+    assert out.certified and out.certificate == ("ellipse" if ellipse else "band")
     for a, b in zip(out.result.paths, full.paths):
         assert a.cost == pytest.approx(b.cost, rel=1e-9)
         assert a.cells[0].tolist() == list(start) and a.cells[-1].tolist() == list(b.goal)
         np.testing.assert_allclose(a.xy, b.xy)  # map coordinates of the whole raster
 
 
+@pytest.mark.parametrize("transform", [TRANSFORM, Affine(2, 0, 0, 0, -3, 0),
+                                       Affine.rotation(25) * Affine.scale(4, -4)])
+def test_no_path_within_its_bound_leaves_the_ellipse_window(transform):
+    """The certificate itself: every cell on some path of reduced cost ≤ U (cost from the start
+    plus cost to the goal ≤ U, whole-raster searches) lies in ``ellipse_window``'s box, for U
+    the optimum and beyond; and without the wall the box is a true window."""
+    from anisonav.search.ellipse import ellipse_window, least_rate
+
+    labels = road_map((160, 170), seed=3)
+    labels[60:64, 20:150] = 9
+    field = compile_field(labels, parse_legend(LEGEND), transform=transform)
+    planner = Planner(field, 16, refine=False)
+    assert not planner.potential.any()  # symmetric costs: the cost to the goal is a search from it
+    rate = least_rate(field, planner.tables, planner.potential)
+    assert 0 < rate <= planner.margin
+    start, goal = (40, 45), (100, 120)
+    from_start = planner._search(start, [])[0]
+    to_goal = planner._search(goal, [])[0]
+    best = from_start[goal]
+    for factor in (1.0, 1.3, 2.0):
+        upper = best * factor
+        row0, row1, col0, col1 = ellipse_window(start, [goal], [upper], rate,
+                                                field.jacobians[0], field.shape)
+        rows, cols = np.nonzero(from_start + to_goal <= upper)
+        assert rows.min() >= row0 and rows.max() < row1
+        assert cols.min() >= col0 and cols.max() < col1
+    # Without the wall the optimum hugs the straight line: a box well inside the raster.
+    free = compile_field(road_map((160, 170), seed=3), parse_legend(LEGEND), transform=transform)
+    best = Planner(free, 16, refine=False).plan(start, [goal]).paths[0].graph_cost
+    row0, row1, col0, col1 = ellipse_window(start, [goal], [best], rate, free.jacobians[0],
+                                            free.shape)
+    assert (row1 - row0) * (col1 - col0) < 0.8 * labels.size  # 0.70 when written
+
+
 def test_a_corridor_that_must_grow_around_a_long_wall(tmp_path):
-    """The straight way is walled off: the first windows cannot hold the optimum; the
-    certificate makes the window grow until the detour around the wall's end fits."""
+    """The straight way is walled off: the first window holds no path (it doubles until one
+    fits), then the ellipse of that path's cost holds the detour round the wall's end; growing
+    windows get there by their certificate."""
     labels = road_map((260, 300))
     labels[130, :285] = 9  # a wall with a gap at its east end only
     path = write(tmp_path / "map.tif", labels)
     start, goal = (115, 60), (145, 70)
-    out, full = plan_both(path, labels, start, [goal], margin=10)
-    assert out.windows > 1
-    assert out.result.paths[0].cost == pytest.approx(full.paths[0].cost, rel=1e-9)
-    assert out.result.paths[0].cells[:, 1].max() >= 285  # it went round the end of the wall
+    for ellipse in (True, False):
+        out, full = plan_both(path, labels, start, [goal], margin=10, ellipse=ellipse)
+        assert out.windows > 1
+        assert out.result.paths[0].cost == pytest.approx(full.paths[0].cost, rel=1e-9)
+        assert out.result.paths[0].cells[:, 1].max() >= 285  # it went round the end of the wall
 
 
 def test_a_window_beyond_the_memory_limit_is_refused(tmp_path):

@@ -41,8 +41,9 @@ import numpy as np
 
 from ..errors import AnisonavError, InputError, UnreachableError
 
-#: Bytes per cell of a windowed search besides the labels: unit index 1, A* state 21 (distance
-#: 8, parent 1, heap position 4, cached bound 8), the label lookup's transient 4 + slack.
+#: Bytes per cell of a windowed search besides the labels: unit index 1 and the exact search's
+#: state 26 on the bucket queue (distance 8, parent 1, cached bound 8, links 8, state 1; 21 on
+#: the heap), or, before it, the label lookup's transient 4 + slack.
 BYTES_PER_CELL = 30
 #: How much the margin grows when the certificate fails.
 GROWTH = 1.5

@@ -313,31 +313,42 @@ BOUNDED_BUCKETS = {
 }
 
 
-#: Share of the coarse bound in the bucket-queue search's keys: the rest keeps every arc raising
-#: a key by ≥ (1 − share) × the least reduced arc cost (the buckets' width).  Close to 1 loses
-#: little of the bound's pruning; the ring grows as 1 / (1 − share) (a few hundred slots here).
-BUCKET_SHARE = 0.98
+#: Least and greatest share of the coarse bound kept out of the bucket-queue search's keys.
+#: The keys are ``dist + (1 − ε)·h``; every arc then raises a key by at least ``ε`` × the least
+#: reduced arc cost (the buckets' width).  What ``ε`` gives away grows with ``h``: cells up to
+#: ``ε·h / (2 × the dear rate)`` off an optimal road are closed too, 73 cells for ε = 0.02 on a
+#: 10,000² road grid, 4 for ε = 0.001.  The ring grows as 1 / ε: ``ε`` is the least that keeps it
+#: within :data:`~anisonav.search.buckets.MAX_RING`, and beyond ``MAX_EPSILON`` the heap serves.
+MIN_EPSILON, MAX_EPSILON = 1e-3, 0.05
 
 
-def bucket_queue(lower, greatest, share=BUCKET_SHARE):
-    """``(width, ring)`` of the bucket queue for the coarse heuristic, or None (heap instead).
+def bucket_queue(lower, greatest):
+    """``(width, ring, share)`` of the bucket queue for the coarse heuristic, or None (heap).
 
     ``lower`` and ``greatest``: the least and greatest reduced cost of each offset's arcs.
+    Every arc raises a key ``dist + share·h`` by at least ``(1 − share)·w ≥ width`` and at most
+    ``(1 + share)·w`` (:func:`_bounded_buckets`), so ``ring > (1 + share)·max w / width + 1``
+    slots hold every queued cell.
     """
     from .buckets import MAX_RING
 
-    width = (1.0 - share) * float(np.min(lower)) * (1.0 - 1e-9)
-    top = (1.0 + share) * float(np.max(greatest))
-    if not (width > 0.0 and np.isfinite(top)) or top / width + 2 > MAX_RING:
+    least, top = float(np.min(lower)), float(np.max(greatest))
+    if not (least > 0.0 and np.isfinite(top)):
         return None
-    return width, int(np.ceil(top / width)) + 2
+    epsilon = max(MIN_EPSILON, 2.0 * top / (least * (MAX_RING - 4)))
+    if epsilon > MAX_EPSILON:
+        return None
+    share = 1.0 - epsilon
+    width = epsilon * least * (1.0 - 1e-9)
+    ring = int(np.ceil((1.0 + share) * top / width)) + 2
+    return (width, ring, share) if ring <= MAX_RING else None
 
 
 def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
-                weight=1.0, queue=None, share=BUCKET_SHARE):
+                weight=1.0, queue=None):
     """Run the bounded search; returns ``(dist, parent, settled)`` as flat arrays.
 
-    ``queue``: ``(width, ring)`` of :func:`bucket_queue` for the exact bucket-queue search
+    ``queue``: ``(width, ring, share)`` of :func:`bucket_queue` for the exact bucket-queue search
     (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).
     """
     rows, cols = bound.grid.shape
@@ -349,7 +360,7 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
               bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist, parent,
               hcache)
     if queue is not None and weight == 1.0:
-        width, ring = queue
+        width, ring, share = queue
         settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width), int(ring),
                                                float(share), int(start_node), goal_nodes, *common)
     else:

@@ -120,13 +120,16 @@ class CoarseGrid:
 
 
 def choose_block(shape, radius: int) -> tuple[int, int]:
-    """Block size ``k`` and portal length ``p`` for a grid: about 64 cells, never below 2·radius+2.
+    """Block size ``k`` and portal length ``p`` for a grid: 32 cells (16 on small maps), never
+    below 2·radius+2.
 
-    Larger blocks make the coarse search cheaper and the bound looser; 64 keeps the coarse
-    graph (≈ 2·cells/(k·p) portals) two to three orders of magnitude below the fine one.
+    Larger blocks make the coarse search cheaper and the bound looser (block rates blur cheap
+    roads to the block's width): on a 4,000² road grid, corner to corner, k = 32 closes 23 % of
+    the cells against 30 % for k = 64, in less time; the coarse graph (≈ 2·cells/(k·p)
+    portals) stays two orders of magnitude below the fine one.
     """
     rows, cols = shape
-    k = 64 if max(rows, cols) >= 2048 else 32 if max(rows, cols) >= 256 else 16
+    k = 32 if max(rows, cols) >= 256 else 16
     k = max(k, 2 * radius + 2)
     return int(k), int(max(k // 16, 1))
 
