@@ -59,8 +59,8 @@ class Planner:
     heuristic : {'coarse', 'margin'}
         A* heuristic of point-to-point plans on reduced costs: ``'margin'`` (default) the least
         reduced cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
-        :mod:`~anisonav.search.coarse` (fewer cells closed on maps with cheap corridors, but so
-        far slower per cell: see bench/RESULTS.md).  Both are exact; with several paths of the
+        :mod:`~anisonav.search.coarse` (far fewer cells closed on maps with cheap corridors,
+        and faster there: see bench/RESULTS.md).  Both are exact; with several paths of the
         optimal cost they may return different ones.
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an

@@ -1,6 +1,10 @@
 """A* on reduced costs with the coarse heuristic of :mod:`.coarse`, inside a corridor of blocks.
 
-The kernel is the binary-heap search of :mod:`.dijkstra` with two changes: the heuristic is the
+Two kernels.  The exact search runs on Dinitz's bucket queue (:func:`_bounded_buckets`, keys
+``dist + (1 − ε)·h``; see :func:`bucket_queue`), as the margin A* does; the binary heap below
+serves weighted A* and maps whose arc costs spread too widely for a ring of buckets.
+
+The heap kernel is the binary-heap search of :mod:`.dijkstra` with two changes: the heuristic is the
 coarse bound ``h`` (computed once per cell, on first sight, and kept), and cells of blocks outside
 the corridor — or whose bound is +inf, which proves they reach no goal — are never queued.
 ``weight > 1`` turns it into weighted A* (``g + weight·h``): not exact, but a quick feasible path
@@ -11,7 +15,9 @@ distance and the result is exact (see :mod:`.coarse`).  Ties: the heap orders eq
 index, as the plain search does, but the keys differ from its keys, so where several paths share
 the optimal cost this search may return another one of them than the plain A*.
 
-Search state per cell: ``dist`` 8 bytes, ``parent`` 1, heap position 4, cached bound 8.
+Search state per cell: ``dist`` 8 bytes, ``parent`` 1, cached bound 8, and heap position 4
+(heap) or the bucket links 8 and a state byte (buckets).  Bucket ties are settled first in,
+first out, so the paths returned among equal-cost ones may differ from the heap's.
 """
 from __future__ import annotations
 
