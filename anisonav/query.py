@@ -43,6 +43,7 @@ from typing import NamedTuple
 
 from .errors import InputError
 from .io.coords import MODES
+from .io.directions import DIRECTION_FORMATS
 from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS, SOLVERS
 
 __all__ = [
@@ -260,6 +261,10 @@ class SearchOptions(_Validated):
         "graph", "choice", choices=SOLVERS, flags=("--solver",),
         help="Cost-to-go and paths: 'graph' searches the stencil graph exactly; 'eikonal' "
              "solves the continuum (converges as cells shrink; convex costs, else the graph).")
+    max_cost: float | None = option(
+        None, "float", low=0, flags=("--max-cost",), metavar="C",
+        help="Search no further than cost C (as r.cost max_cost=): cells dearer than C are "
+             "nodata in the cost and direction rasters, goals beyond it unreachable (exit 3).")
 
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
@@ -270,9 +275,10 @@ class SearchOptions(_Validated):
         """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when
         chosen)."""
         solver = ", eikonal solver" if self.solver == "eikonal" else ""
+        cap = f", max cost {self.max_cost:g}" if self.max_cost is not None else ""
         return (f"{self.neighbourhood} neighbours, {self.edge_cost}, gains {self.gains}, "
                 f"{'relaxed' if self.relax else 'not relaxed'}, "
-                f"{'refined' if self.refine else 'not refined'}{solver}")
+                f"{'refined' if self.refine else 'not refined'}{solver}{cap}")
 
 
 @dataclass(frozen=True)
@@ -304,6 +310,11 @@ class OutputOptions(_Validated):
         False, "bool", flags=("--timings",), column=False,
         help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
              "and report it on stderr; GeoJSON then differs between runs.")
+    direction_format: str = option(
+        "anisonav", "choice", choices=DIRECTION_FORMATS, flags=("--direction-format",),
+        help="--direction-raster's encoding: 'anisonav' (back_azimuth, back_dcol, back_drow) or "
+             "'grass' (one band as r.cost outdir= writes it, which r.path follows; 4, 8 or 16 "
+             "neighbours).")
     geojson: str | None = None
     png: str | None = None
     overlay_tif: str | None = None
@@ -326,12 +337,17 @@ class OutputOptions(_Validated):
 @dataclass(frozen=True)
 class TerrainInputs(_Validated):
     """A terrain legend's inputs given instead of the legend's paths: the DEM and auxiliary
-    rasters (``((name, path), ...)``, sorted as given)."""
+    rasters (``((name, path), ...)``, sorted as given); or that the raster is a cost surface."""
 
     dem: str | None = None
     rasters: tuple = ()
+    cost_surface: bool = option(
+        False, "bool", flags=("--cost-surface",),
+        help="The raster holds costs per metre (a friction map, as r.cost's input): every cell "
+             "isotropic at its own cost, nodata impassable; no --legend.")
 
     def __post_init__(self):
+        super().__post_init__()
         rasters = self.rasters.items() if isinstance(self.rasters, dict) else self.rasters
         object.__setattr__(self, "rasters", tuple((str(k), os.fspath(v)) for k, v in rasters))
         if self.dem is not None:
@@ -343,6 +359,7 @@ class TerrainInputs(_Validated):
 
     @property
     def given(self) -> bool:
+        """Whether a DEM or auxiliary raster is given (overriding the legend's)."""
         return self.dem is not None or bool(self.rasters)
 
 

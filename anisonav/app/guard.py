@@ -64,8 +64,12 @@ def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
     ...
     anisonav.errors.InputError: --png .../map.tif is the same file as RASTER .../map.tif: refusing to overwrite an input
     """
+    from ..io.directions import check_direction_format
     from ..io.paths import check_writable
 
+    if query.output.direction_raster:
+        check_direction_format(query.output.direction_format, query.search.neighbourhood,
+                               query.search.solver)
     inputs = query_inputs(query, legend) + list(extra_inputs)
     outputs = query_outputs(query, geojson_label) + list(extra_outputs)
     check_outputs(inputs, outputs, writable=False)

@@ -6,15 +6,26 @@ from ..errors import InputError
 __all__ = ["load_inputs", "compile_raster", "locate_points", "check_passable"]
 
 
-def load_inputs(raster_path, legend_path, check=None):
+def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
     """The legend, then the raster (each error names its file); no raster if its path is None.
 
     ``check(legend)``, if given, runs between the two (the outputs checked against the files the
-    legend names, before the raster is read).
+    legend names, before the raster is read).  ``cost_surface``: the raster holds costs per
+    metre and there is no legend file (:mod:`anisonav.terrain.surface`).
     """
     from ..io.raster import read_labels
     from ..model.legend import load_legend
 
+    if cost_surface:
+        from ..terrain.surface import cost_surface_legend, read_cost_surface
+
+        if legend_path is not None:
+            raise InputError("--cost-surface reads the costs from the raster itself: give no "
+                             "--legend")
+        legend = cost_surface_legend(raster_path or "<cost surface>")
+        if check is not None:
+            check(legend)
+        return legend, (read_cost_surface(raster_path) if raster_path is not None else None)
     legend = load_legend(legend_path)
     if check is not None:
         check(legend)
@@ -30,7 +41,10 @@ def compile_raster(raster, legend, terrain=None):
     :mod:`anisonav.terrain`.
     """
     from ..field import compile_field
+    from ..terrain.surface import CostSurface, surface_field
 
+    if isinstance(raster, CostSurface):
+        return surface_field(raster)
     if raster.nodata is not None and raster.nodata_mask.all():
         raise InputError(f"{raster.path}: every cell is nodata ({raster.nodata}); nothing to plan on")
     if legend.needs_terrain or (terrain is not None and terrain.given):
@@ -44,13 +58,39 @@ def compile_raster(raster, legend, terrain=None):
 
 def locate_points(raster, points):
     """``(start Point or None, [goal Points])`` of a :class:`~anisonav.query.Points` on
-    ``raster``: parsed and checked to lie inside it (messages name the option and the value)."""
+    ``raster``: parsed and checked to lie inside it (messages name the option and the value).
+
+    A point that names a file of points (vector or CSV, :func:`anisonav.io.vector.read_points`)
+    stands for the points it holds: every one a goal; the start must be a single point."""
     from ..io.coords import resolve_point
 
-    start = (resolve_point(raster, points.start, points.coords, "--start")
-             if points.start is not None else None)
-    goals = [resolve_point(raster, g, points.coords, "--goal") for g in points.goals]
+    start = None
+    if points.start is not None:
+        found = point_texts(raster, points.start, points.coords, "--start")
+        if len(found) > 1:
+            raise InputError(f"--start {points.start}: holds {len(found)} points; a search has "
+                             "one start (keep one, or plan from each with `anisonav batch`)")
+        start = resolve_point(raster, *found[0])
+    goals = [resolve_point(raster, *item) for g in points.goals
+             for item in point_texts(raster, g, points.coords, "--goal")]
     return start, goals
+
+
+def point_texts(raster, text, mode, option) -> list:
+    """``[(text, mode, option)]`` of a point option's value: itself (``X,Y``), or one per point
+    of the file it names.  A vector file's points are reprojected to the raster's CRS and read
+    as map coordinates; a CSV file's are read in ``mode``, as the command line's."""
+    import os
+
+    from ..io.vector import is_point_file, read_points
+
+    if not is_point_file(text):
+        return [(text, mode, option)]
+    tabular = os.path.splitext(text)[1].lower() in (".csv", ".txt")
+    found = read_points(text, crs=None if tabular else raster.crs)
+    mode = mode if tabular else "map"
+    return [(f"{x!r},{y!r}", mode, f"{option} {text} point {i}")
+            for i, (x, y) in enumerate(found, start=1)]
 
 
 def check_passable(field, point) -> None:

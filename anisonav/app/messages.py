@@ -52,4 +52,9 @@ def summary(outcome, seconds: float) -> str:
         parts.append(f"{label}cost {net_cost(path):.6g}, length {path.length:.6g}{unit}")
     count = len(result.paths)
     head = f"{count} path{'s' if count != 1 else ''} ({result.method}, {seconds:.2f} s)"
+    if not count and outcome.cost_to_go is not None:
+        import numpy as np
+
+        reached = int(np.isfinite(outcome.cost_to_go.cost).sum())
+        return f"cost field from the start ({result.method}, {seconds:.2f} s): {reached} cells reached"
     return head + ": " + "; ".join(parts)

@@ -118,7 +118,12 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     if out.cost_raster:
         cost = np.where(np.isfinite(ctg.cost), ctg.cost, np.nan)
         items.append(Output("geotiff", out.cost_raster, ([cost], ["cost"], "float64")))
-    if out.direction_raster:
+    if out.direction_raster and out.direction_format == "grass":
+        from ..io.directions import grass_direction_band
+
+        items.append(Output("geotiff", out.direction_raster,
+                            ([grass_direction_band(ctg)], ["direction"], "float32")))
+    elif out.direction_raster:
         bands, names = direction_bands(outcome.field, ctg)
         items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
     if out.plot:
@@ -135,8 +140,30 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     if out.overlay_tif:
         items.append(Output("bytes", out.overlay_tif, overlay_tif(outcome)))
     if out.geojson and out.geojson != "-":
-        items.append(Output("bytes", out.geojson, geojson_text(outcome).encode("utf-8")))
+        items.append(geojson_output(outcome))
     return items
+
+
+def geojson_output(outcome) -> Output:
+    """The paths' file: GeoJSON bytes, or a vector file (GeoPackage, FlatGeobuf, shapefile) when
+    the extension says so (:mod:`anisonav.io.vector`), in the raster's CRS."""
+    from ..io.vector import vector_driver
+
+    out = outcome.query.output
+    driver = vector_driver(out.geojson)
+    if driver is None:
+        return Output("bytes", out.geojson, geojson_text(outcome).encode("utf-8"))
+    from ..io.geojson import paths_collection
+
+    query = outcome.query
+    collection = paths_collection(
+        outcome.result, outcome.raster, outcome.start, outcome.goals,
+        neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
+        gains=query.search.gains, projected=True, precision=-1, timings=out.timings,
+        relax=query.search.relax)
+    crs = outcome.raster.crs
+    return Output("vector", out.geojson,
+                  (collection["features"], crs.to_wkt() if crs is not None else None, driver))
 
 
 def write(items, like) -> None:

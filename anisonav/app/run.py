@@ -73,7 +73,8 @@ def prepare(query, notify=None, base=None) -> Prepared:
 
     say = notify or _silent
     if base is None:
-        legend, raster = load_inputs(query.raster, query.legend)
+        legend, raster = load_inputs(query.raster, query.legend,
+                                     cost_surface=query.terrain.cost_surface)
         base = legend, raster, compile_raster(raster, legend, query.terrain)
     legend, raster, field = base
     planner = Planner(field, **query.search.planner_kwargs())
@@ -127,7 +128,8 @@ def plan(query, notify=None) -> Outcome:
         return plan_windowed_query(query, say)
     say("progress", "reading the legend and the raster")
     legend, raster = load_inputs(query.raster, query.legend,
-                                 check=lambda legend: check_query(query, legend))
+                                 check=lambda legend: check_query(query, legend),
+                                 cost_surface=query.terrain.cost_surface)
     say("info", f"{raster.path}: {raster.describe()}")
     start, goals = locate_points(raster, query.points)  # before compiling: a typo fails fast
     field = compile_raster(raster, legend, query.terrain)
@@ -150,7 +152,8 @@ def tensor_field(query, notify=None, output=None):
     check_query(query, extra_outputs=extra)
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend,
-                                                                  extra_outputs=extra))
+                                                                  extra_outputs=extra),
+                                 cost_surface=query.terrain.cost_surface)
     (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
     field = compile_raster(raster, legend, query.terrain)
     names, bands = field.tensor_bands()

@@ -55,8 +55,8 @@ def too_large(query) -> bool:
     import rasterio
     from rasterio.errors import RasterioError
 
-    if query.raster is None:
-        return False
+    if query.raster is None or query.terrain.cost_surface:
+        return False  # cost surfaces are planned whole (their costs are read, not labels)
     try:
         with rasterio.open(query.raster) as src:
             cells = src.width * src.height

@@ -43,7 +43,8 @@ def prepare_group(key, fields=None) -> Prepared:
     try:
         base = fields.get(key.inputs) if fields is not None else None
         if base is None:
-            legend, raster = app.load_inputs(key.raster, key.legend)
+            legend, raster = app.load_inputs(key.raster, key.legend,
+                                               cost_surface=key.terrain.cost_surface)
             base = (legend, raster, app.compile_raster(raster, legend, key.terrain))
             if fields is not None:
                 fields[key.inputs] = base

@@ -64,6 +64,13 @@ legend_opt = click.option(
     help="The legend: ground units of the raster's label values (YAML).",
 )
 
+optional_legend_opt = click.option(
+    "--legend", "-l", "legend_path", metavar="LEGEND.yaml", type=click.Path(dir_okay=False),
+    help="The legend: ground units of the raster's label values (YAML); not with "
+         "--cost-surface.",
+)
+
+
 def _one_start(ctx, param, values):
     """``--start`` once: a search has one start (several are refused, not silently dropped)."""
     values = tuple(values or ())
@@ -77,8 +84,10 @@ def _one_start(ctx, param, values):
 def start_option(required: bool = False):
     """The ``--start`` option (given at most once)."""
     return click.option(
-        "--start", "-s", metavar="X,Y", multiple=True, required=required, callback=_one_start,
-        help="Start point (map coordinates unless --pixel/--lonlat); once.")
+        "--start", "-s", metavar="X,Y|FILE", multiple=True, required=required,
+        callback=_one_start,
+        help="Start point (map coordinates unless --pixel/--lonlat), or a vector/CSV file "
+             "holding one point; once.")
 
 
 start_opt = start_option()
@@ -148,6 +157,13 @@ def plan_search_options(command):
     from ..query import SearchOptions
 
     return options_of(SearchOptions)(command)
+
+
+def terrain_options(*names):
+    """Options of :class:`~anisonav.query.TerrainInputs` (those named, or all)."""
+    from ..query import TerrainInputs
+
+    return options_of(TerrainInputs, *names)
 
 
 def output_options(*names, columns_only=False):

@@ -12,10 +12,13 @@ from .options import notify
 
 @click.command("plan", short_help="Least-cost path(s): GeoJSON, PNG overlay, cost rasters.")
 @opt.raster_arg
-@opt.legend_opt
+@opt.optional_legend_opt
+@opt.terrain_options("cost_surface")
 @opt.start_option(required=True)
-@click.option("--goal", "-g", "goals", required=True, multiple=True, metavar="X,Y",
-              help="Goal point; repeat for several goals (one search, one Feature each).")
+@click.option("--goal", "-g", "goals", multiple=True, metavar="X,Y|FILE",
+              help="Goal point, or a vector/CSV file of goal points; repeat for several goals "
+                   "(one search, one Feature each). Optional with --cost-raster, "
+                   "--direction-raster or --plot.")
 @opt.pixel_opt
 @opt.lonlat_opt
 @opt.plan_search_options
@@ -26,6 +29,7 @@ from .options import notify
 @opt.output_options("projected", "precision", "indent")
 @opt.cost_raster_opt
 @opt.direction_raster_opt
+@opt.output_options("direction_format")
 @opt.plot_opt
 @opt.output_options("timings")
 @opt.dem_opt
@@ -36,8 +40,10 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
 
     Writes a GeoJSON FeatureCollection (one LineString per goal: RFC 7946 in WGS84 lon/lat, or
     with --projected in the raster's CRS, named in a 'crs' member as GDAL reads it) to stdout or
-    -o, and one summary line on stderr (not with -q). Outputs that are the same file as an
-    input are refused; devices and FIFOs are written through.
+    -o (a .gpkg, .fgb or .shp file instead, in the raster's CRS), and one summary line on
+    stderr (not with -q). Outputs that are the same file as an input are refused; devices and
+    FIFOs are written through. With --cost-surface, RASTER holds costs per metre and no
+    legend is given.
 
     \b
     Example:
@@ -47,11 +53,12 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
     from .. import app
     from ..query import OutputOptions, Points, Query, SearchOptions, TerrainInputs
 
+    _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot)
     query = Query(
         raster, legend_path,
         points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat)),
         search=SearchOptions.from_mapping(options),
-        terrain=TerrainInputs(dem, aux_rasters),
+        terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster, plot=plot))
@@ -68,10 +75,24 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
     if query.output.timings:
         click.echo(f"anisonav: search time ({result.method}): {result.elapsed:.6f} s", err=True)
     app.write(app.outputs(outcome, notify, direction_bands=direction_bands), outcome.raster)
-    if not query.output.geojson:
+    if not query.output.geojson and query.points.goals:
         click.echo(app.geojson_text(outcome), nl=False)
     if opt.verbosity() >= 0:
         click.echo(f"anisonav: {app.summary(outcome, time.perf_counter() - started)}", err=True)
+
+
+def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot):
+    """A legend unless --cost-surface (and not with it); goals unless a field is written."""
+    surface = bool(options.get("cost_surface"))
+    if legend_path is None and not surface:
+        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
+                               "raster holds costs per metre).")
+    if legend_path is not None and surface:
+        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
+                               "--legend.")
+    if not goals and not (cost_raster or direction_raster or plot):
+        raise click.UsageError("Missing option '--goal' / '-g' (it may be left out when "
+                               "--cost-raster, --direction-raster or --plot is given).")
 
 
 def _report_loop(outcome) -> None:

@@ -353,8 +353,10 @@ def write_all(outputs, like) -> None:
     """All outputs or none: each goes to a temporary name; all are renamed once all are written
     (devices and FIFOs are given their bytes last).
 
-    ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes) or
-    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata).
+    ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes),
+    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata) or
+    ``'vector'`` (payload: ``(GeoJSON features, CRS WKT, OGR driver)``, see
+    :func:`anisonav.io.vector.write_paths`; a shapefile's sidecar files are outputs too).
     """
     import math
 
@@ -367,5 +369,27 @@ def write_all(outputs, like) -> None:
                 arrays, names, dtype = payload
                 write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
                               atomic=False)
+            elif kind == "vector":
+                _write_vector(files, path, tmp, payload)
             else:
                 tmp.write_bytes(payload)
+
+
+def _write_vector(files, path, tmp, payload) -> None:
+    """A vector output (:func:`anisonav.io.vector.write_paths`) at ``tmp``; the files GDAL
+    writes beside it (a shapefile's ``.shx``, ``.dbf``, …) become outputs of their own."""
+    import warnings
+
+    from .vector import SHAPEFILE_SIDECARS, write_paths
+
+    features, crs_wkt, driver = payload
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # shapefiles' 10-character names
+        write_paths(tmp, features, crs_wkt, driver)
+    if driver != "ESRI Shapefile":
+        return
+    stem = os.path.splitext(os.fspath(path))[0]
+    for ext in SHAPEFILE_SIDECARS:
+        written = tmp.with_suffix(ext)
+        if written.exists():
+            os.replace(written, files.path(stem + ext, suffix=ext))

@@ -66,6 +66,10 @@ class Planner:
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an
         optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
+    max_cost : float, optional
+        Costs beyond it are not searched (as GRASS ``r.cost max_cost=``): cost-to-go fields are
+        ``inf`` (no direction) where the cost exceeds it, and a goal beyond it is unreachable.
+        Dijkstra and the bucket queue stop there, which saves the rest of the search.
 
     Examples
     --------
@@ -78,7 +82,10 @@ class Planner:
     """
 
     def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True, solver="graph", heuristic="margin", corridor=False):
+                 refine=True, solver="graph", heuristic="margin", corridor=False, max_cost=None):
+        if max_cost is not None and not float(max_cost) >= 0:
+            raise InputError(f"max_cost {max_cost!r}: expected a number ≥ 0")
+        self.max_cost = None if max_cost is None else float(max_cost)
         if heuristic not in HEURISTICS:
             raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
         self.heuristic = heuristic
@@ -171,6 +178,23 @@ class Planner:
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
 
+    def _limit(self, start) -> float:
+        """The bound on reduced keys beyond which no cell costs at most ``max_cost``:
+        ``max_cost − min_v φ(v)``, ``φ`` the potential added back by :meth:`_unreduce`."""
+        if self.max_cost is None:
+            return np.inf
+        rows, cols = self.field.shape
+        least = 0.0
+        if self.potential.any():
+            alpha, beta = self.potential @ self.field.jacobians[0]
+            least += min(alpha * -start[1], alpha * (cols - 1 - start[1]))
+            least += min(beta * -start[0], beta * (rows - 1 - start[0]))
+        if self.field.descent_gain:
+            heights = self.field.heights
+            least += self.field.descent_gain * (float(heights.min()) - float(heights[start]))
+        limit = self.max_cost - least
+        return limit + 1e-9 * max(abs(limit), abs(self.max_cost), 1.0)  # rounding: keep C itself
+
     def _search(self, start, goals):
         if goals and self.exact_dijkstra and self.heuristic == "coarse":
             dist, parent, stats = bounded_search(
@@ -189,12 +213,13 @@ class Planner:
             hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
             settled = BUCKETS[variant(self.field, self.tables)](
                 self.arrays, self._reduction, self._lower, width, ring, self._node(start),
-                goal_nodes, hscale, jac, dist, parent)
+                goal_nodes, hscale, jac, dist, parent, self._limit(start))
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
             hscale = self._hscale if astar else 0.0
             settled = self._dijkstra(self.arrays, self._reduction, self._lower,
-                                     self._node(start), goal_nodes, hscale, jac, dist, parent)
+                                     self._node(start), goal_nodes, hscale, jac, dist, parent,
+                                     self._limit(start))
             method = "astar" if astar else "dijkstra"
         else:
             u, k = self._label_correcting(self.arrays, self._reduction, self._node(start),
@@ -227,15 +252,28 @@ class Planner:
         """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
         start = self.field.check_cell(start, "start")
         if self.eikonal is not None:
-            return self.eikonal.cost_to_go(start)
+            return self._capped(self.eikonal.cost_to_go(start))
         t0 = time.perf_counter()
         dist, parent, method, _, _ = self._search(start, [])
         return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
 
     def _cost_to_go(self, start, dist, parent, method, elapsed) -> CostToGo:
         cost = self._unreduce(dist, start)
-        return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
-                        method=method, elapsed=elapsed)
+        return self._capped(CostToGo(start=start, cost=cost, direction=parent,
+                                     offsets=self.tables.offsets, method=method, elapsed=elapsed))
+
+    def _capped(self, ctg: CostToGo) -> CostToGo:
+        """``ctg`` with the cells dearer than ``max_cost`` unreached (cost ``inf``, no direction)."""
+        if self.max_cost is None:
+            return ctg
+        beyond = ~(ctg.cost <= self.max_cost)
+        beyond[ctg.start] = False
+        if not beyond.any():
+            return ctg
+        from dataclasses import replace
+
+        direction = np.where(beyond, -1, ctg.direction).astype(ctg.direction.dtype)
+        return replace(ctg, cost=np.where(beyond, np.inf, ctg.cost), direction=direction)
 
     def plan(self, start, goals, refine=None) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
@@ -261,7 +299,7 @@ class Planner:
         if self.eikonal is not None:
             start, goals = self._check_points(start, goals)
             return self._eikonal_plan(start, goals, whole_field=True)
-        if self.uses_heuristic:
+        if self.uses_heuristic and len(goals):
             return self.plan(start, goals, refine), self.cost_to_go(start)
         start, goals = self._check_points(start, goals)
         t0 = time.perf_counter()
@@ -314,6 +352,7 @@ class Planner:
                     notes.append(f"goal {i + 1}: the back-tracked path was dearer than the field "
                                  f"by more than its accuracy; {why} is given (cost "
                                  f"{best.cost:.6g}, field {field_cost[goal]:.6g})")
+        self._check_max_cost(goals, paths)
         result = PlanResult(
             paths=paths, method="eikonal", neighbourhood=self.eikonal.stencil_size,
             edge_cost=self.edge_cost, gains=self.gains,
@@ -322,10 +361,10 @@ class Planner:
         )
         ctg = None
         if whole_field:
-            ctg = CostToGo(start=start, cost=field_cost,
-                           direction=self.eikonal.directions(edge, tpar, start),
-                           offsets=self.eikonal.tables.offsets, method="eikonal",
-                           elapsed=elapsed)
+            ctg = self._capped(CostToGo(start=start, cost=field_cost,
+                                        direction=self.eikonal.directions(edge, tpar, start),
+                                        offsets=self.eikonal.tables.offsets, method="eikonal",
+                                        elapsed=elapsed))
         return result, ctg
 
     @staticmethod
@@ -345,8 +384,11 @@ class Planner:
         unreachable = [g for g in goals if g != start and parent[g] < 0]
         if unreachable:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
-            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
+            within = "" if self.max_cost is None else f" within max_cost {self.max_cost:g}"
+            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}{within}",
+                                   unreachable)
         paths = [path_of(self, start, goal, parent) for goal in goals]
+        self._check_max_cost(goals, paths)
         notes = []
         if self.tables.clamp and any(p.clamped_arcs for p in paths):
             notes.append("gains clamped: negative arc costs were set to zero")
@@ -367,6 +409,16 @@ class Planner:
             elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
             stats=stats,
         )
+
+    def _check_max_cost(self, goals, paths) -> None:
+        """Goals whose least cost (the graph path's) exceeds ``max_cost`` are unreachable."""
+        if self.max_cost is None:
+            return
+        beyond = [g for g, p in zip(goals, paths) if not p.cost <= self.max_cost]
+        if beyond:
+            shown = ", ".join(f"(col {c}, row {r})" for r, c in beyond)
+            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown} within "
+                                   f"max_cost {self.max_cost:g}", beyond)
 
     def _polyline_refiner(self):
         if self._refiner is None:

@@ -31,8 +31,9 @@ _UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
 
 @njit(nogil=True, inline="always")
 def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, goals, hscale, jac,
-                   dist, parent):
-    """Shortest reduced distances from ``start``, stopping once every goal is settled.
+                   dist, parent, limit):
+    """Shortest reduced distances from ``start``, stopping once every goal is settled, or once
+    the lowest non-empty bucket starts above ``limit`` (every key ≤ ``limit`` settled).
 
     Cells are queued by ``dist + h``, ``h`` the A* heuristic of :mod:`.dijkstra` scaled by
     ``hscale`` (0: plain Dijkstra); every arc must raise that key by at least ``width``.
@@ -63,6 +64,8 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
         while head[slot] < 0:
             current += 1
             slot = current % ring
+        if current * width > limit:
+            break
         u = np.int64(head[slot])
         head[slot] = nxt[u]
         if nxt[u] >= 0:
@@ -121,30 +124,30 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
+                  parent, limit=np.inf):
     return _bucket_search(segment_table_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+                          hscale, jac, dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
+                  parent, limit=np.inf):
     return _bucket_search(origin_table_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+                          hscale, jac, dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
+                  parent, limit=np.inf):
     return _bucket_search(segment_cell_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+                          hscale, jac, dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
+                  parent, limit=np.inf):
     return _bucket_search(origin_cell_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+                          hscale, jac, dist, parent, limit)
 
 
 #: The bucket-queue kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.

@@ -107,8 +107,12 @@ def heuristic(v, cols, jac, goal_xy, hscale):
 
 
 @njit(nogil=True, inline="always")
-def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, dist, parent,
+              limit):
     """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
+
+    The search stops when the least key in the queue exceeds ``limit`` (``inf``: never): every
+    cell whose key is at most ``limit`` is then settled, the others are not final.
 
     ``inside_cost(arrays, row, col, k)`` costs an arc whose head is inside the raster.
 
@@ -131,6 +135,8 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
     settled = 0
     n_offsets = offsets.shape[0]
     while size > 0:
+        if key[0] > limit:
+            break
         u = np.int64(node[0])
         size -= 1
         if size > 0:
@@ -176,27 +182,31 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
 # would be recompiled by every process: numba cannot cache such signatures).
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
+                     limit=np.inf):
     return _dijkstra(segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+                     dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
+                     limit=np.inf):
     return _dijkstra(origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+                     dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
+                     limit=np.inf):
     return _dijkstra(segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+                     dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
+def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
+                     limit=np.inf):
     return _dijkstra(origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+                     dist, parent, limit)
 
 
 #: The Dijkstra / A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.

@@ -22,7 +22,13 @@ from ..errors import InputError
 from ..field import IMPASSABLE_CODE, compile_field
 from ..model.legend import MIXED, STRONG, Legend
 from ..model.loops import unit_admits_negative_loop
-from .costs import component_coefficients, part_azimuths, part_eigenvalues, strong_loop_cells
+from .costs import (
+    component_coefficients,
+    part_azimuths,
+    part_eigenvalues,
+    raster_value_problems,
+    strong_loop_cells,
+)
 from .dem import ground_gradient, slope_and_uphill
 
 #: Names of the impassable pseudo-units that terrain compilation may add.
@@ -100,10 +106,18 @@ def _checked_rasters(legend, base, rasters: dict, source: str) -> dict:
             continue
         for name in unit.rasters_used:
             if name not in rasters:
-                raise InputError(f"{source}: unit {unit.name!r} takes its azimuth from raster "
-                                 f"{name!r}, which was not given")
+                raise InputError(f"{source}: unit {unit.name!r} takes its "
+                                 f"{_raster_use(unit, name)} from raster {name!r}, which was "
+                                 "not given")
             out[name] = _on_grid(rasters[name], base.shape, f"raster {name!r}", source)
     return out
+
+
+def _raster_use(unit, name: str) -> str:
+    uses = [what for part in unit.parts for what, names in (
+        ("azimuth", (part.raster,)), ("costs", part.values.rasters if part.values else ()))
+        if name in names]
+    return " and ".join(dict.fromkeys(uses))
 
 
 def _on_grid(array, shape, what: str, source: str) -> np.ndarray:
@@ -164,7 +178,10 @@ def _coefficients(legend, base, slope, uphill, rasters, blocked, source) -> np.n
 
 def _part_coefficients(unit, part, rows, cols, slope, uphill, rasters, source) -> np.ndarray:
     cell_slope = slope[rows, cols] if slope is not None else np.zeros(len(rows))
-    lam = part_eigenvalues(part, cell_slope)
+    if part.values is not None:
+        lam = _raster_eigenvalues(unit, part, rows, cols, rasters, source)
+    else:
+        lam = part_eigenvalues(part, cell_slope)
     if part.anisotropy == STRONG and part.slope_model is not None:
         _check_strong_cells(unit, lam, rows, cols, cell_slope, source)
     values = None
@@ -173,6 +190,32 @@ def _part_coefficients(unit, part, rows, cols, slope, uphill, rasters, source) -
         _check_values(unit, part.raster, values, rows, cols, source)
     cell_uphill = uphill[rows, cols] if uphill is not None else np.zeros(len(rows))
     return component_coefficients(part.anisotropy, lam, part_azimuths(part, cell_uphill, values))
+
+
+def _raster_eigenvalues(unit, part, rows, cols, rasters, source) -> np.ndarray:
+    """Eigenvalues ``(N, 2)`` of a component whose values come from rasters, checked per cell
+    as the legend checks fixed ones (finite, in range, the unit's shape)."""
+    values = part.values
+    columns = []
+    for item in values.items:
+        if isinstance(item, str):
+            column = rasters[item][rows, cols]
+            _check_values(unit, item, column, rows, cols, source, what="costs")
+        else:
+            column = np.full(len(rows), float(item))
+        columns.append(np.sign(column) * column * column if values.of_costs else column)
+    lam = np.stack(columns * 2 if len(columns) == 1 else columns, axis=-1)
+    bad, reason = raster_value_problems(part.anisotropy, lam)
+    if bad.any():
+        k = int(np.nonzero(bad)[0][0])
+        shown = ", ".join(f"{rasters[i][rows[k], cols[k]]:.6g}" if isinstance(i, str) else
+                          f"{i:g}" for i in values.items)
+        kind = "costs" if values.of_costs else "eigenvalues"
+        raise InputError(
+            f"{source}: unit {unit.name!r} at cell (col {cols[k]}, row {rows[k]}): {kind} "
+            f"({shown}) from raster(s) {', '.join(map(repr, values.rasters))} {reason} "
+            f"({int(bad.sum())} such cell(s))")
+    return lam
 
 
 def _check_strong_cells(unit, lam, rows, cols, slope, source) -> None:
@@ -188,12 +231,12 @@ def _check_strong_cells(unit, lam, rows, cols, slope, source) -> None:
         f"closed loops of negative cost: {reason} ({len(bad)} such cell(s))")
 
 
-def _check_values(unit, name, values, rows, cols, source) -> None:
+def _check_values(unit, name, values, rows, cols, source, what="azimuth") -> None:
     missing = np.nonzero(~np.isfinite(values))[0]
     if len(missing):
         k = int(missing[0])
         raise InputError(f"{source}: raster {name!r} has no value at cell (col {cols[k]}, row "
-                         f"{rows[k]}) of unit {unit.name!r}, which takes its azimuth from it "
+                         f"{rows[k]}) of unit {unit.name!r}, which takes its {what} from it "
                          f"({len(missing)} such cell(s))")
 
 

@@ -127,6 +127,26 @@ def component_coefficients(kind: str, lam: np.ndarray, azimuth_deg: np.ndarray) 
     return out
 
 
+#: The largest eigenvalue magnitude a cell may take (a cost of 10⁶ per metre), as in legends.
+MAX_EIGENVALUE = 1e12
+
+
+def raster_value_problems(kind: str, lam: np.ndarray) -> tuple[np.ndarray, str]:
+    """``(bad rows, reason)`` of per-cell eigenvalue pairs ``(N, 2)`` of a component of ``kind``,
+    checked as the legend checks fixed ones: isotropic ``λ ≥ 0``, weak both ``> 0``, strong
+    without gaining loops; all at most :data:`MAX_EIGENVALUE` in magnitude."""
+    big = np.abs(lam).max(axis=1) > MAX_EIGENVALUE
+    if big.any():
+        return big, (f"are out of range: eigenvalues must be at most {MAX_EIGENVALUE:g} in "
+                     "magnitude (costs 1e6 per metre); use nodata for cells that cannot be "
+                     "crossed")
+    if kind == STRONG:
+        return strong_loop_cells(lam), "let the unit alone run closed loops of negative cost"
+    if kind == "weak":
+        return (lam <= 0).any(axis=1), "are not both > 0: a weak unit must be positive definite"
+    return (lam < 0).any(axis=1), "must be ≥ 0"
+
+
 def strong_loop_cells(lam: np.ndarray) -> np.ndarray:
     """Which rows of strong eigenvalue pairs ``(N, 2)`` let a uniform unit alone gain on a loop.
 

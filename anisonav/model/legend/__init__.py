@@ -64,11 +64,20 @@ from .keys import (  # noqa: F401 - the key sets are re-exported (tests read the
 )
 from .parse import load_legend, parse_legend
 from .schema import legend_schema
-from .types import Component, Legend, RasterRef, SlopeFunction, SlopeTable, Terrain, Unit
+from .types import (
+    Component,
+    Legend,
+    RasterRef,
+    RasterValues,
+    SlopeFunction,
+    SlopeTable,
+    Terrain,
+    Unit,
+)
 
 __all__ = [
     "ANISOTROPIES", "DOWNHILL", "IMPASSABLE", "ISOTROPIC", "MIXED", "SLOPE_FUNCTIONS", "STRONG",
     "UPHILL", "WEAK", "Component", "InputError", "Legend", "LegendError", "RasterRef",
-    "SlopeFunction", "SlopeTable", "Terrain", "Unit", "legend_schema", "load_legend",
-    "parse_legend",
+    "RasterValues", "SlopeFunction", "SlopeTable", "Terrain", "Unit", "legend_schema",
+    "load_legend", "parse_legend",
 ]

@@ -11,7 +11,7 @@ from .fields import (
     _to_squared_cost,
 )
 from .keys import _FUNCTION_KEYS, _TABLE_KEYS, SLOPE_FUNCTIONS
-from .types import SlopeFunction, SlopeTable
+from .types import RasterValues, SlopeFunction, SlopeTable
 from .yamlnodes import (
     _construct,
     _describe,
@@ -25,31 +25,88 @@ from .yamlnodes import (
 
 
 def _to_pair_or_model(node, loader):
-    """``eigenvalues:``: a pair, or a slope model (:class:`SlopeTable`, :class:`SlopeFunction`)."""
+    """``eigenvalues:``: a pair, a slope model (:class:`SlopeTable`, :class:`SlopeFunction`),
+    or a pair with raster entries (:class:`RasterValues`)."""
     if isinstance(node, yaml.MappingNode):
+        _refuse_single_raster(node)
         return _to_slope_model(node, loader, of_costs=False, size=2)
+    if _has_raster_item(node):
+        return _to_raster_pair(node, loader, of_costs=False)
     return _to_pair(node, loader)
 
 
 def _to_costs_or_model(node, loader):
-    """``costs:``: a pair of costs (→ eigenvalues), or a slope model of costs."""
+    """``costs:``: a pair of costs (→ eigenvalues), a slope model of costs, or a pair with
+    raster entries."""
     if isinstance(node, yaml.MappingNode):
+        _refuse_single_raster(node)
         return _to_slope_model(node, loader, of_costs=True, size=2)
+    if _has_raster_item(node):
+        return _to_raster_pair(node, loader, of_costs=True)
     return _to_eigenvalues_from_costs(node, loader)
 
 
 def _to_eigenvalue_or_table(node, loader):
-    """Isotropic ``eigenvalue:``: a number ≥ 0, or ``{slope_table: [[s°, λ], ...]}``."""
+    """Isotropic ``eigenvalue:``: a number ≥ 0, ``{slope_table: [[s°, λ], ...]}`` or
+    ``{raster: NAME}``."""
+    if _is_raster_ref(node):
+        return RasterValues((_to_raster_ref(node, loader),), False, _line(node))
     if isinstance(node, yaml.MappingNode):
         return _to_slope_model(node, loader, of_costs=False, size=1)
     return _to_non_negative(node, loader)
 
 
 def _to_cost_or_table(node, loader):
-    """Isotropic ``cost:``: a number ≥ 0 (→ λ = c²), or ``{slope_table: [[s°, c], ...]}``."""
+    """Isotropic ``cost:``: a number ≥ 0 (→ λ = c²), ``{slope_table: [[s°, c], ...]}`` or
+    ``{raster: NAME}`` (costs per metre, per cell)."""
+    if _is_raster_ref(node):
+        return RasterValues((_to_raster_ref(node, loader),), True, _line(node))
     if isinstance(node, yaml.MappingNode):
         return _to_slope_model(node, loader, of_costs=True, size=1)
     return _to_squared_cost(node, loader)
+
+
+# -- values per cell from rasters ------------------------------------------------------------
+
+def _is_raster_ref(node) -> bool:
+    return isinstance(node, yaml.MappingNode) and "raster" in _mapping_keys(node)
+
+
+def _has_raster_item(node) -> bool:
+    return isinstance(node, yaml.SequenceNode) and any(_is_raster_ref(i) for i in node.value)
+
+
+def _refuse_single_raster(node) -> None:
+    if "raster" in _mapping_keys(node):
+        raise _Invalid("must be two values for a weak or strong unit: [{raster: ALONG}, "
+                       "{raster: OTHER}] (an entry may be a number)", node)
+
+
+def _to_raster_ref(node, loader) -> str:
+    """The NAME of ``{raster: NAME}``."""
+    keys = _mapping_keys(node)
+    problem = _unknown(keys, ("raster",))
+    if problem:
+        raise _Invalid(f"must be {{raster: NAME}}; this mapping has {problem}", node)
+    value = _construct(keys["raster"][1], loader)
+    if not isinstance(value, str) or not value.strip():
+        raise _Invalid(f"raster must be a non-empty string, got {_describe(value)}",
+                       keys["raster"][1])
+    return value
+
+
+def _to_raster_pair(node, loader, of_costs: bool) -> RasterValues:
+    """``[{raster: A}, {raster: B}]``, an entry possibly a number (an eigenvalue, or a cost)."""
+    if len(node.value) != 2:
+        raise _Invalid(f"must be a list of exactly 2 entries, got {len(node.value)}", node)
+    items = []
+    for position, item in enumerate(node.value, start=1):
+        try:
+            items.append(_to_raster_ref(item, loader) if _is_raster_ref(item)
+                         else _to_number(item, loader))
+        except _Invalid as err:
+            raise _Invalid(f"item {position} {err}", err.node or item) from None
+    return RasterValues(tuple(items), of_costs, _line(node))
 
 
 def _model_forms(size: int) -> str:

@@ -65,6 +65,40 @@ class SlopeFunction:
 
 
 @dataclass(frozen=True)
+class RasterValues:
+    """Eigenvalues (or costs) read per cell from auxiliary rasters: ``cost: {raster: NAME}``,
+    ``costs: [{raster: A}, {raster: B}]`` (an entry may also be a number).
+
+    Attributes
+    ----------
+    items : tuple
+        One entry per value (one for isotropic units, ``(along, other)`` for weak and strong
+        ones): a raster name (str) or a fixed number (float, already an eigenvalue when
+        ``of_costs`` is False, a cost per metre otherwise).
+    of_costs : bool
+        The rasters hold costs per metre (``cost:``/``costs:``), turned into eigenvalues
+        ``sign(c)·c²``; else eigenvalues.
+    line : int
+    """
+
+    items: tuple
+    of_costs: bool = False
+    line: int = 0
+
+    @property
+    def rasters(self) -> tuple[str, ...]:
+        """The raster names, in order, each once."""
+        return tuple(dict.fromkeys(item for item in self.items if isinstance(item, str)))
+
+    @property
+    def flat_eigenvalues(self) -> tuple[float, float]:
+        """Stand-in eigenvalues for the per-unit tables (1 for each raster entry)."""
+        lam = tuple(1.0 if isinstance(v, str) else (eigenvalue_from_cost(v) if self.of_costs
+                                                     else float(v)) for v in self.items)
+        return lam * 2 if len(lam) == 1 else lam
+
+
+@dataclass(frozen=True)
 class Component:
     """One tensor of a unit: its anisotropy, eigenvalues and orientation, fixed or per cell.
 
@@ -84,6 +118,8 @@ class Component:
         Name of the azimuth raster (``azimuth_from == 'raster'``).
     slope_model : SlopeTable, SlopeFunction or None
         Slope-dependent eigenvalues; None: the fixed ``eigenvalues``.
+    values : RasterValues or None
+        Eigenvalues (or costs) read per cell from rasters; None: fixed or slope-dependent.
     """
 
     anisotropy: str
@@ -92,11 +128,20 @@ class Component:
     azimuth_from: str | None = None
     raster: str | None = None
     slope_model: SlopeTable | SlopeFunction | None = None
+    values: RasterValues | None = None
 
     @property
     def varies(self) -> bool:
         """Whether the tensor may differ from cell to cell."""
-        return self.azimuth_from is not None or self.slope_model is not None
+        return (self.azimuth_from is not None or self.slope_model is not None
+                or self.values is not None)
+
+    @property
+    def rasters_used(self) -> tuple[str, ...]:
+        """The auxiliary rasters the component reads (azimuth, then values)."""
+        names = (self.raster,) if self.raster is not None else ()
+        names += self.values.rasters if self.values is not None else ()
+        return tuple(dict.fromkeys(names))
 
     @property
     def uses_dem(self) -> bool:
@@ -141,6 +186,8 @@ class Unit:
         Cells of the unit steeper than this (degrees) are impassable.
     components : tuple of Component
         ``(weak, strong)`` of a mixed unit; empty otherwise (see :attr:`parts`).
+    values : RasterValues or None
+        Eigenvalues (or costs) per cell from rasters (``cost: {raster: NAME}``).
     """
 
     value: int
@@ -156,6 +203,7 @@ class Unit:
     slope_model: SlopeTable | SlopeFunction | None = None
     max_slope: float | None = None
     components: tuple[Component, ...] = ()
+    values: RasterValues | None = None
 
     @property
     def matrix(self) -> np.ndarray:
@@ -185,7 +233,7 @@ class Unit:
         if self.components:
             return self.components
         return (Component(self.anisotropy, self.eigenvalues, self.azimuth, self.azimuth_from,
-                          self.raster, self.slope_model),)
+                          self.raster, self.slope_model, self.values),)
 
     @property
     def per_cell(self) -> bool:
@@ -200,7 +248,7 @@ class Unit:
     @property
     def rasters_used(self) -> tuple[str, ...]:
         """Names of the auxiliary rasters the unit reads."""
-        return tuple(part.raster for part in self.parts if part.raster is not None)
+        return tuple(dict.fromkeys(name for part in self.parts for name in part.rasters_used))
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from .slopes import (
     _to_eigenvalue_or_table,
     _to_pair_or_model,
 )
-from .types import Component, SlopeFunction, SlopeTable, Unit, _pair_of
+from .types import Component, RasterValues, SlopeFunction, SlopeTable, Unit, _pair_of
 from .yamlnodes import _describe, _line, _Problems, _safe_construct, _suggest
 
 
@@ -38,6 +38,7 @@ class _Model(NamedTuple):
     slope_model: object = None
     max_slope: float | None = None
     components: tuple = ()
+    values: RasterValues | None = None
 
 
 def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
@@ -70,7 +71,7 @@ def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
         return None
     return Unit(value, name, model.kind, model.eigenvalues, model.azimuth, impassable, colour,
                 _line(node), model.azimuth_from, model.raster, model.slope_model,
-                model.max_slope, model.components)
+                model.max_slope, model.components, model.values)
 
 
 def _check_unique(reader: _UnitReader, key: str, given, seen: dict) -> None:
@@ -114,6 +115,9 @@ def _read_isotropic(reader: _UnitReader, kind: str) -> _Model:
     key, lam = reader.one_of({"eigenvalue": _to_eigenvalue_or_table, "cost": _to_cost_or_table},
                              " (an isotropic unit needs 'eigenvalue: λ' or 'cost: c')")
     _check_range(reader, key, lam)
+    if isinstance(lam, RasterValues):
+        _check_value_rasters(reader, key, lam)
+        return _Model(kind, lam.flat_eigenvalues, 0.0, values=lam)
     if isinstance(lam, SlopeTable):
         _need_dem(reader, reader.fields[key][0], f"{key} {{slope_table: ...}}")
         return _Model(kind, lam.flat_eigenvalues, 0.0, slope_model=lam)
@@ -130,8 +134,11 @@ def _read_anisotropic(reader: _UnitReader, kind: str) -> _Model:
     spec = reader.require("azimuth", _to_azimuth_spec, " (degrees clockwise from grid north)")
     if spec is not None:
         _check_azimuth_source(reader, spec)
-    slope_model = None
-    if isinstance(lam, (SlopeTable, SlopeFunction)):
+    slope_model = values = None
+    if isinstance(lam, RasterValues):
+        _check_value_rasters(reader, key, lam)
+        values, lam = lam, lam.flat_eigenvalues
+    elif isinstance(lam, (SlopeTable, SlopeFunction)):
         slope_model = lam
         _check_slope_model(reader, key, kind, lam, spec)
         lam = lam.flat_eigenvalues
@@ -142,7 +149,24 @@ def _read_anisotropic(reader: _UnitReader, kind: str) -> _Model:
             reader.problem(key, f"eigenvalues{origin} ({lam[0]:g}, {lam[1]:g}) {reason}")
     if spec is None:
         return _Model(kind, lam, None)
-    return _Model(kind, lam, spec.azimuth, spec.source, spec.raster, slope_model)
+    return _Model(kind, lam, spec.azimuth, spec.source, spec.raster, slope_model,
+                  values=values)
+
+
+def _check_value_rasters(reader: _UnitReader, key: str, values: RasterValues) -> None:
+    """Every raster of ``{raster: NAME}`` values must be declared under ``rasters:``."""
+    declared = reader.env.rasters
+    if declared is None:
+        return
+    for name in values.rasters:
+        if name in declared:
+            continue
+        if declared:
+            hint = _suggest(name, declared) or f" (declared: {', '.join(declared)})"
+        else:
+            hint = " (the legend has no 'rasters:' block; add 'rasters: {NAME: PATH}')"
+        reader.problem(key, f"{key} names raster {name!r}, which 'rasters:' does not "
+                       f"declare{hint}")
 
 
 def _check_azimuth_source(reader: _UnitReader, spec: _AzimuthSpec) -> None:
@@ -203,7 +227,7 @@ def _read_mixed(reader: _UnitReader, kind: str) -> _Model | None:
                           allowed=_COMPONENT_KEYS, who=f"{reader.who}: {block}")
         model = _read_anisotropic(sub, block)
         parts.append(Component(block, model.eigenvalues, model.azimuth, model.azimuth_from,
-                               model.raster, model.slope_model))
+                               model.raster, model.slope_model, model.values))
     if len(parts) != 2:
         return None
     return _Model(kind, (_NAN, _NAN), 0.0, components=tuple(parts))
@@ -222,6 +246,8 @@ def _eigenvalues_given(lam) -> tuple:
         return tuple(v for values in lam.values for v in _pair_of(values, lam.of_costs))
     if isinstance(lam, SlopeFunction):
         return lam.flat_eigenvalues
+    if isinstance(lam, RasterValues):
+        return tuple(v for v in lam.flat_eigenvalues)
     return tuple(lam) if isinstance(lam, tuple) else (lam,)
 
 

@@ -1,0 +1,132 @@
+"""Cost surfaces: a raster of costs per metre used as it is (``anisonav plan --cost-surface``).
+
+A friction map (GRASS ``r.cost``'s input, ArcGIS's cost raster) holds in each cell the cost of
+crossing one metre of it, the same in every direction.  It needs no legend: it is read as a
+label raster whose every data cell belongs to one isotropic unit, ``cost surface``, whose cost
+per metre comes from the raster itself (``cost: {raster: cost}`` in legend terms), so it is
+compiled and searched along the same path as any unit with per-cell costs
+(:func:`anisonav.terrain.compile_terrain_field`).  Nodata cells are impassable; a data cell
+whose cost is not a positive finite number is an error naming the file and the cell.
+
+Examples
+--------
+>>> import numpy as np
+>>> field = cost_surface_field(np.array([[1.0, 2.0], [np.nan, 4.0]]), nodata=np.nan)
+>>> field.names, field.coefficients[0, 1, :3].tolist()
+(('cost surface', 'nodata'), [4.0, 0.0, 4.0])
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..io.raster import LabelRaster
+from ..model.legend import ISOTROPIC, Legend, RasterRef, RasterValues, Unit
+
+__all__ = ["COST_SURFACE", "CostSurface", "cost_surface_legend", "read_cost_surface",
+           "cost_surface_field"]
+
+#: The name of the one unit of a cost surface, and of its raster.
+COST_SURFACE = "cost surface"
+_RASTER = "cost"
+#: The largest cost per metre (as the legends' ``cost:``).
+MAX_COST = 1e6
+
+
+@dataclass(frozen=True, eq=False)
+class CostSurface(LabelRaster):
+    """A cost surface read as a label raster: ``labels`` 1 where the cell has a cost, 0 at
+    nodata (``nodata`` 0); ``costs`` the costs per metre (NaN at nodata)."""
+
+    costs: np.ndarray | None = None
+
+
+def cost_surface_legend(source: str = "<cost surface>") -> Legend:
+    """The legend of a cost surface: one isotropic unit whose cost per metre is the raster's."""
+    unit = Unit(1, COST_SURFACE, ISOTROPIC, (1.0, 1.0), 0.0, False, "#c8c8c8", 0,
+                values=RasterValues((_RASTER,), of_costs=True))
+    import os
+
+    path = source if source.startswith("<") else os.path.abspath(source)
+    return Legend((unit,), source=source, rasters=(RasterRef(_RASTER, path, 0),))
+
+
+def _check_costs(costs, data, path, transform) -> None:
+    """Every data cell must hold a positive, finite cost of at most :data:`MAX_COST`."""
+    bad = data & ~((costs > 0) & (costs <= MAX_COST))  # NaN fails both comparisons
+    if not bad.any():
+        return
+    rows, cols = np.nonzero(bad)
+    row, col = int(rows[0]), int(cols[0])
+    x, y = transform * (col + 0.5, row + 0.5)
+    value = costs[row, col]
+    why = ("costs per metre must be > 0 (give cells that cannot be crossed the nodata value)"
+           if not value > 0 or value != value else f"costs must be at most {MAX_COST:g} per metre")
+    raise InputError(f"{path}: cost {value:g} at cell (col {col}, row {row}), x={x:.10g} "
+                     f"y={y:.10g}: {why} ({len(rows)} such cell(s))")
+
+
+def read_cost_surface(path) -> CostSurface:
+    """Read band 1 of a raster as costs per metre.
+
+    Raises
+    ------
+    InputError
+        Unreadable file, no data cell, or a data cell whose cost is not a positive finite
+        number (the message names the file, the cell and its map coordinates).
+    """
+    from ..io.raster import read_band, ungeoreferenced_transform
+
+    band = read_band(path, "cost surface")
+    values = np.ma.getdata(band.values).astype(np.float64)
+    data = ~np.ma.getmaskarray(band.values)
+    if band.nodata is not None and np.isnan(band.nodata):
+        data &= ~np.isnan(values)
+    transform, crs = band.transform, band.crs
+    if not band.georeferenced:
+        transform, crs = ungeoreferenced_transform(values.shape[0]), None
+    if values.size == 0 or not data.any():
+        raise InputError(f"{path}: every cell is nodata; nothing to plan on")
+    _check_costs(values, data, path, transform)
+    return CostSurface(labels=data.astype(np.uint8), transform=transform, crs=crs, nodata=0,
+                       path=str(path), georeferenced=band.georeferenced, dtype=band.dtype,
+                       costs=np.where(data, values, np.nan))
+
+
+def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="cost surface"):
+    """The field of an array of costs per metre (``nodata`` and NaN cells impassable).
+
+    The same field as a label raster with one isotropic unit ``cost: {raster: cost}``.
+    """
+    from .compile import compile_terrain_field
+
+    costs = np.asarray(costs, dtype=np.float64)
+    if nodata is None:
+        data = np.ones(costs.shape, dtype=bool)  # without nodata, NaN is an error below
+    else:
+        data = ~np.isnan(costs) if np.isnan(nodata) else costs != nodata
+    if not data.any():
+        raise InputError(f"{source}: every cell is nodata; nothing to plan on")
+    _check_costs(costs, data, source, transform if transform is not None else _pixels(costs))
+    labels = data.astype(np.uint8)
+    return compile_terrain_field(labels, cost_surface_legend(source), transform=transform,
+                                 crs=crs, nodata=0, rasters={_RASTER: np.where(data, costs, 0.0)},
+                                 source=source)
+
+
+def surface_field(raster: CostSurface):
+    """The field of a :class:`CostSurface` read by :func:`read_cost_surface`."""
+    from .compile import compile_terrain_field
+
+    legend = cost_surface_legend(raster.path)
+    return compile_terrain_field(
+        raster.labels, legend, transform=raster.transform, crs=raster.crs, nodata=0,
+        rasters={_RASTER: np.where(raster.labels == 1, raster.costs, 0.0)}, source=raster.path)
+
+
+def _pixels(costs):
+    from ..io.raster import ungeoreferenced_transform
+
+    return ungeoreferenced_transform(costs.shape[0])
