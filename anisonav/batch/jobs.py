@@ -35,8 +35,8 @@ def _option_columns(*classes) -> tuple:
 #: option columns are the declared options of :mod:`anisonav.query`.
 COLUMNS = (
     "id", "raster", "legend", "start", "start_x", "start_y", "goal", "goals", "goal_x", "goal_y",
-    *_option_columns(Points, SearchOptions, OutputOptions), "geojson", "png", "note", "dem",
-    "rasters",
+    *_option_columns(Points, SearchOptions, OutputOptions), "geojson", "png", "cost_raster",
+    "direction_raster", "note", "dem", "rasters",
 )
 _ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
 _NO_OUTPUT = ("-", "none")
@@ -102,7 +102,17 @@ class Job:
 
     @property
     def outputs(self) -> list:
-        return [p for p in (self.geojson, self.png) if p]
+        """The files the job writes (its completion marker goes beside the first)."""
+        return [p for p in (self.geojson, self.png, self.output.cost_raster,
+                            self.output.direction_raster) if p]
+
+    @property
+    def labelled_outputs(self) -> list:
+        """``[(column, path)]`` of the files the job writes."""
+        return [(what, path) for what, path in (
+            ("geojson", self.geojson), ("png", self.png),
+            ("cost_raster", self.output.cost_raster),
+            ("direction_raster", self.output.direction_raster)) if path]
 
 
 # -- reading files ---------------------------------------------------------------------------
@@ -351,8 +361,11 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         xy = _xy_columns(row, "goal")
         if xy is not None:
             goals.append(xy)
-        if not goals:
-            raise _RowError("no goal")
+        cost_raster = _output(row, "cost_raster", None, defaults.out_dir)
+        direction_raster = _output(row, "direction_raster", None, defaults.out_dir)
+        if not goals and not (cost_raster or direction_raster):
+            raise _RowError("no goal (a job without goals writes a cost_raster or "
+                            "direction_raster)")
         png_default = f"{job_id}.png" if defaults.png else None
         dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.terrain.dem
         rasters = (_named_rasters(row["rasters"], base) if row.get("rasters")
@@ -363,12 +376,19 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
             coords=coords, search=SearchOptions.from_mapping(row, defaults.search),
             output=OutputOptions.from_mapping(
                 row, defaults.output,
-                geojson=_output(row, "geojson", f"{job_id}.geojson", defaults.out_dir),
-                png=_output(row, "png", png_default, defaults.out_dir)),
+                geojson=_output(row, "geojson", f"{job_id}.geojson" if goals else None,
+                                defaults.out_dir),
+                png=_output(row, "png", png_default, defaults.out_dir),
+                cost_raster=cost_raster, direction_raster=direction_raster),
             source=source, terrain=TerrainInputs(dem, rasters),
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
+        if direction_raster:
+            from ..io.directions import check_direction_format
+
+            check_direction_format(job.output.direction_format, job.search.neighbourhood,
+                                   job.search.solver)
         return job
     except (_RowError, InputError) as err:
         raster = fixed.get("raster") or (_resolve(base, raster_value) if raster_value else "")
@@ -488,9 +508,7 @@ def check_jobs(jobs, report=None, sources=()) -> None:
         owners[ident] = ("the report", report)
     directories = set()
     for job in jobs:
-        for what, path in (("geojson", job.geojson), ("png", job.png)):
-            if not path:
-                continue
+        for what, path in job.labelled_outputs:
             ident = identity(path)
             label = f"job {job.id!r} {what}"
             if ident in inputs:

@@ -36,6 +36,7 @@ def fingerprint(job: Job) -> str:
                     if spec.column)
     dem = job.terrain.dem
     data.update(geojson=job.geojson, png=job.png, dem=dem, goals=list(job.goals),
+                cost_raster=job.output.cost_raster, direction_raster=job.output.direction_raster,
                 raster_stat=file_identity(job.raster), legend_stat=file_identity(job.legend),
                 version=__version__,
                 rasters=[list(r) + [file_identity(r[1])] for r in job.terrain.rasters],
@@ -105,6 +106,16 @@ def _write_marker(job: Job, digests: dict, record: JobRecord) -> None:
     write_text_atomic(marker_path(job), json.dumps(marker, indent=1, sort_keys=True) + "\n")
 
 
+def _digest(item) -> str:
+    """SHA-256 of an output as written: its bytes, or the file a writer made (GeoTIFF)."""
+    if item.kind == "bytes":
+        return hashlib.sha256(item.payload).hexdigest()
+    try:
+        return _sha256_file(item.path)
+    except OSError:  # a device or FIFO: no marker is written for such a job
+        return ""
+
+
 def write_job(outcome, job: Job, seconds, t1) -> JobRecord:
     """Write a job's outputs (all or none), then its marker; its record."""
     from .. import app
@@ -119,6 +130,6 @@ def write_job(outcome, job: Job, seconds, t1) -> JobRecord:
         length=[p.length for p in result.paths], method=result.method, raster=job.raster,
         geojson=job.geojson or "", png=job.png or "",
         time=seconds + time.perf_counter() - t1)
-    _write_marker(job, {item.path: hashlib.sha256(item.payload).hexdigest() for item in items},
+    _write_marker(job, {item.path: _digest(item) for item in items if item.path in job.outputs},
                   record)
     return record

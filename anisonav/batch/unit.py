@@ -74,8 +74,13 @@ def _run_bundle(prepared, bundle, done):
     else:
         goals = list(dict.fromkeys(g.cell for e in bundle for g in e.goals))
     t0 = time.perf_counter()
+    wants_field = any(e.job.output.wants_cost_to_go for e in bundle)
+    ctg = None
     try:
-        result = planner.plan(start, goals)
+        if wants_field:  # as `anisonav plan --cost-raster`: the same search when it can be
+            result, ctg = planner.plan_and_cost_to_go(start, goals)
+        else:
+            result = planner.plan(start, goals)
     except UnreachableError as err:
         if len(bundle) > 1:  # some jobs may reach all their goals: each as plan would run it
             for e in bundle:
@@ -94,7 +99,8 @@ def _run_bundle(prepared, bundle, done):
             result, paths=[by_goal[g.cell] for g in e.goals])
         try:
             with signals_deferred():
-                record = write_job(_outcome(prepared, e, result=sub), e.job,
+                field = ctg if e.job.output.wants_cost_to_go else None
+                record = write_job(_outcome(prepared, e, result=sub, cost_to_go=field), e.job,
                                    e.seconds + searched, t1)
                 done(record)
         except Exception as err:  # noqa: BLE001

@@ -8,7 +8,8 @@ the ground) and ``back_dcol``, ``back_drow`` (the pixel step to the cell the pat
 path comes from** (towards the start), in degrees counter-clockwise from east on the grid, with
 GRASS's nominal values: multiples of 45 for the 8 neighbours (east is 360, not 0: ``r.path``
 stops at cells whose direction is ≤ 0) and 22.5 + 45·k for the knight's moves of 16 neighbours
-(``r.cost -k``); 0 at the start, nodata (NaN) where no path arrives.  GRASS has no code for
+(``r.cost -k``); nodata (NaN, GRASS's null) at the start and where no path arrives, where
+``r.path`` stops.  GRASS has no code for
 the longer moves of 32 or 48 neighbours, so the format needs ``--neighbourhood`` 4, 8 or 16.
 
 Examples
@@ -54,7 +55,7 @@ def grass_degrees(back_steps) -> np.ndarray:
 
 def grass_direction_band(ctg) -> np.ndarray:
     """The ``r.cost outdir=`` band of a :class:`~anisonav.search.results.CostToGo` (float32
-    values: degrees, 0 at the start, NaN where unreachable)."""
+    degrees; NaN, GRASS's null, at the start and where no path arrives)."""
     direction = np.asarray(ctg.direction)
     offsets = np.asarray(ctg.offsets)
     try:
@@ -65,7 +66,6 @@ def grass_direction_band(ctg) -> np.ndarray:
                          "or 16") from None
     valid = direction >= 0
     band = np.where(valid, codes[np.where(valid, direction, 0)], np.nan)
-    band[tuple(ctg.start)] = 0.0
     return band.astype(np.float32)
 
 
