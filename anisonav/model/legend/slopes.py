@@ -102,7 +102,7 @@ def _to_raster_pair(node, loader, of_costs: bool) -> RasterValues:
     items = []
     for position, item in enumerate(node.value, start=1):
         try:
-            items.append(_to_raster_ref(item, loader) if _is_raster_ref(item)
+            items.append(_to_raster_ref(item, loader) if isinstance(item, yaml.MappingNode)
                          else _to_number(item, loader))
         except _Invalid as err:
             raise _Invalid(f"item {position} {err}", err.node or item) from None
