@@ -35,6 +35,13 @@ nodata: impassable
 
 LEGENDS = {"weak": WEAK_LEGEND, "hill": HILL_LEGEND}
 
+#: Costs per metre of the weak map's labels 1..5 (index 0 unused) for the per-cell row: the
+#: fixed-unit field is PERCELL_LEGEND, the per-cell one the cost surface ``PERCELL_COSTS[labels]``.
+PERCELL_COSTS = (0.0, 1.0, 2.0, 1.5, 3.0, 0.7)
+PERCELL_LEGEND = "units:\n" + "".join(
+    f"  - {{value: {v}, name: u{v}, anisotropy: isotropic, cost: {c}}}\n"
+    for v, c in enumerate(PERCELL_COSTS) if v)
+
 
 def weak_map(size: int, seed: int = SEED) -> np.ndarray:
     """Smooth random blobs of units 1..5: per unit a smoothed white noise, the largest wins."""

@@ -234,6 +234,87 @@ def job_paired(p):
     return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"]}
 
 
+def _per_cell_weak(labels):
+    """Row (a)'s weak field, and the same costs given per cell (weak units' costs from rasters)."""
+    import re
+
+    from _cases import WEAK_LEGEND
+
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.terrain import compile_terrain_field
+
+    legend = parse_legend(WEAK_LEGEND)
+    rasters = {}
+    text = "rasters: {%s}\n" % ", ".join(f"a{u.value}: a{u.value}.tif" for u in legend.units)
+    for line in WEAK_LEGEND.splitlines():
+        match = re.search(r"value: (\d+).*anisotropy: weak, eigenvalues: \[(\S+), (\S+)\]", line)
+        if match:
+            value, along, across = match.groups()
+            rasters[f"a{value}"] = np.full(labels.shape, float(along))
+            line = line.replace(f"eigenvalues: [{along}, {across}]",
+                                f"eigenvalues: [{{raster: a{value}}}, {across}]")
+        text += line + "\n"
+    per_cell = parse_legend(text)
+    return compile_field(labels, legend), compile_terrain_field(labels, per_cell, rasters=rasters)
+
+
+def job_percell(p):
+    """Per-cell costs against fixed units, side by side (issue 14): one map, two fields with
+    the same costs — an isotropic legend (one cost per unit: the per-unit table) and the cost
+    surface of those costs (``--cost-surface``: per-cell coefficients) — whose cost-to-go
+    field and corner-to-corner plan run in turn, round after round, best time of each."""
+    from _cases import PERCELL_COSTS, PERCELL_LEGEND
+
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.search.api import Planner
+    from anisonav.terrain.surface import cost_surface_field
+
+    labels = np.load(p["map"])
+    legend = parse_legend(PERCELL_LEGEND, source="<bench per-cell>")
+    fixed = compile_field(labels, legend)
+    t0 = time.perf_counter()
+    costs = np.asarray(PERCELL_COSTS, dtype=float)[labels]
+    surface = cost_surface_field(costs)
+    t_surface = time.perf_counter() - t0
+    m = min(40, labels.shape[0])
+    for small in (compile_field(np.ascontiguousarray(labels[:m, :m]), legend),
+                  cost_surface_field(np.ascontiguousarray(costs[:m, :m]))):
+        warm = Planner(small, 32)
+        warm.plan((0, 0), [(m - 1, m - 1)])
+        warm.cost_to_go((0, 0))
+    # the weak map of row (a) with its fixed units, and with each weak unit's costs from a
+    # raster holding them (the same costs; the general per-cell path: six coefficients a cell)
+    weak = _per_cell_weak(labels)
+    del labels, costs
+    planners = {"fixed": Planner(fixed, 32), "percell": Planner(surface, 32),
+                "weakfixed": Planner(weak[0], 32), "weakcell": Planner(weak[1], 32)}
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    queries = {"ctg": lambda pl: pl.cost_to_go(start),
+               "graph": lambda pl: pl.plan(start, [goal], refine=False),
+               "plan": lambda pl: pl.plan(start, [goal])}
+    calls = {f"{q}_{kind}": (lambda q=q, pl=pl: queries[q](pl))
+             for q in queries for kind, pl in planners.items()
+             if q == "ctg" or not kind.startswith("weak")}
+    times = {name: [] for name in calls}
+    costs_out = {}
+    for _ in range(p["rounds"]):
+        for name, call in calls.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            result = call()
+            times[name].append(time.perf_counter() - t0)
+            costs_out[name] = (float(result.cost[goal]) if name.startswith("ctg")
+                               else float(result.paths[0].graph_cost))
+            del result
+    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"],
+            "cost": costs_out, "surface_seconds": t_surface,
+            "coefficient_bytes": int(surface.coefficients.nbytes),
+            "methods": {k: pl.method for k, pl in planners.items()},
+            "buckets": {k: pl.uses_buckets for k, pl in planners.items()}}
+
+
 def job_scipy_negative(p):
     """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
     from _peers import csr_graph
@@ -391,6 +472,7 @@ JOBS = {
     "scipy": job_scipy,
     "scipy-negative": job_scipy_negative,
     "paired": job_paired,
+    "percell": job_percell,
     "mcp": job_mcp,
     "compile": job_compile,
     "profile": job_profile,

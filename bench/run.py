@@ -384,6 +384,8 @@ def report(cfg, mach, vers, r) -> str:
           f"{_num(c['seconds'] / mc['search']['seconds'])} |")
     w("")
 
+    percell_section(w, r.get("percell"))
+
     # ---------------------------------------------------------------- set-up and compile
     w("## Set-up and compile time")
     w("")
@@ -463,6 +465,41 @@ def report(cfg, mach, vers, r) -> str:
     return "\n".join(L) + "\n"
 
 
+def percell_section(w, pc) -> None:
+    """Per-cell costs (``--cost-surface``, ``cost: {raster: NAME}``) against fixed units."""
+    w("## Per-cell costs against fixed units (issue 14)")
+    w("")
+    if not ok(pc):
+        w(f"not measured ({(pc or {}).get('error', 'skipped')})")
+        w("")
+        return
+    best, cost = pc["best"], pc["cost"]
+    w(f"Map (a)'s labels with one isotropic cost per unit (`bench/_cases.py` PERCELL_COSTS): "
+      "the fixed-unit field (a legend; the per-unit arc table) against the cost surface of the "
+      "same costs (`--cost-surface`: per-cell coefficients, "
+      f"{pc['coefficient_bytes'] / 1e6:.0f} MB, compiled in {fs(pc['surface_seconds'])} s), "
+      f"in one process, {pc['rounds']} interleaved rounds, best time of each; 32 neighbours, "
+      "segment rule.")
+    w("")
+    w("| query | fixed units | per-cell costs | ratio | target | | same cost |")
+    w("|---|---:|---:|---:|---:|---|---|")
+    rows = (("ctg", "percell", "cost-to-go, whole field"),
+            ("graph", "percell", "corner to corner plan, graph path"),
+            ("plan", "percell", "corner to corner plan, refined"),
+            ("ctg", "weakcell", "map (a)'s weak units, costs from rasters: cost-to-go"))
+    for q, kind, label in rows:
+        base = "weakfixed" if kind == "weakcell" else "fixed"
+        f, c = best[f"{q}_{base}"], best[f"{q}_{kind}"]
+        same = abs(cost[f"{q}_{base}"] - cost[f"{q}_{kind}"]) <= 1e-9 * abs(cost[f"{q}_{base}"])
+        w(f"| {label} | {fs(f)} s | {fs(c)} s | {c / f:.2f} | ≤ 1.5 | "
+          f"{verdict(c / f, 1.5, less_equal=True)} | {'yes' if same else 'NO'} |")
+    w("")
+    w("Isotropic per-cell fields (friction maps, `cost: {raster: NAME}` on isotropic units) "
+      "search on one cost per cell (8 bytes, no square root); anisotropic ones on six "
+      "coefficients a cell (the last row). Same cost: the graph costs agree to 1e-9.")
+    w("")
+
+
 def _num(x) -> str:
     return "—" if x is None else f"{x:.2f}"
 
@@ -536,6 +573,9 @@ def main(argv=None):
             f"(b') scipy bellman_ford + johnson, {neg}²")
         r["paired"] = run_job("paired", {"a": A, "b": B, "rounds": cfg["rounds"]},
                               f"target ratios, {cfg['rounds']} interleaved rounds in one process")
+        r["percell"] = run_job("percell", A | {"rounds": cfg["rounds"]},
+                               f"per-cell costs vs fixed units, {cfg['rounds']} interleaved "
+                               "rounds in one process")
         r["mcp_a"] = run_job("mcp", A | {"query": "plan"}, "(a) skimage MCP")
         r["mcp_b"] = run_job("mcp", B | {"query": "plan"}, "(b) skimage MCP")
         r["mcp_c"] = run_job("mcp", A | {"query": "ctg"}, "(c) skimage MCP")

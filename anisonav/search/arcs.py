@@ -166,12 +166,18 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
 
     ``[w11, w12, w22, c, b1, b2]``: the weak norm ``sqrt(uᵀWu)`` plus the strong closed form
     ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7).
+    Coefficients of one value per cell are isotropic costs per metre
+    (:func:`isotropic_costs`): the cost is that value, in every direction.
     """
+    if coefficients.shape[2] == 1:  # a friction map: one load, no root
+        return coefficients[row, col, 0]
     q = (coefficients[row, col, 0] * ux * ux + 2.0 * coefficients[row, col, 1] * ux * uy
          + coefficients[row, col, 2] * uy * uy)
     f = coefficients[row, col, 3] + coefficients[row, col, 4] * ux + coefficients[row, col, 5] * uy
     weak = np.sqrt(q) if q > 0.0 else 0.0
-    strong = np.sqrt(f) if f >= 0.0 else -np.sqrt(-f)
+    if f == 0.0:  # no strong part (friction maps, weak units): spare the second root
+        return weak
+    strong = np.sqrt(f) if f > 0.0 else -np.sqrt(-f)
     return weak + strong
 
 
@@ -199,6 +205,7 @@ def segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_d
     klass = row_class[row]
     gx, gy = ground[klass, k, 0], ground[klass, k, 1]
     length = np.sqrt(gx * gx + gy * gy)
+    ux, uy = gx / length, gy / length
     w = 0.0
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
         r = row + seg_drow[s]
@@ -207,8 +214,7 @@ def segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_d
         if not passable[unit]:
             return np.inf
         if per_cell:  # per metre: the whole sum is scaled by the length below
-            part = seg_frac[s] * cell_cost_per_length(coefficients, r, c, gx / length,
-                                                      gy / length)
+            part = seg_frac[s] * cell_cost_per_length(coefficients, r, c, ux, uy)
         else:  # the table holds whole-arc costs
             part = seg_frac[s] * cost[klass, unit, k]
         if accounting:
@@ -330,9 +336,41 @@ def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
 NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
+@njit(cache=True, nogil=True)
+def _isotropic_costs(coefficients, passable_cells, out):
+    """Fill ``out[r, c, 0]`` with each passable cell's cost per metre ``sqrt(w11)``; False as
+    soon as a passable cell is not isotropic (``w12``, ``c``, ``b`` zero, ``w11 = w22``)."""
+    rows, cols = passable_cells.shape
+    for r in range(rows):
+        for c in range(cols):
+            if not passable_cells[r, c]:
+                out[r, c, 0] = 0.0
+                continue
+            w = coefficients[r, c]
+            if w[1] != 0.0 or w[3] != 0.0 or w[4] != 0.0 or w[5] != 0.0 or w[0] != w[2]:
+                return False
+            out[r, c, 0] = np.sqrt(w[0])
+    return True
+
+
+def isotropic_costs(field):
+    """The cost per metre of every cell, ``(rows, cols, 1)``, when every passable cell of a
+    field with per-cell coefficients is isotropic (friction maps, ``cost: {raster: NAME}``);
+    else None.  The search kernels then read one value per crossed cell instead of six, and
+    take no square roots: 8 bytes per cell beside the coefficients' 48."""
+    if field.coefficients is None:
+        return None
+    out = np.empty(field.shape + (1,))
+    ok = _isotropic_costs(field.coefficients, field.passable[field.unit_index], out)
+    return out if ok else None
+
+
 def kernel_arrays(field, tables) -> tuple:
     """The tuple of arrays every arc-cost function and search kernel takes first."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
+    costs = isotropic_costs(field)
+    if costs is not None:
+        coefficients = costs
     return (
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
