@@ -342,7 +342,7 @@ class TerrainInputs(_Validated):
     dem: str | None = None
     rasters: tuple = ()
     cost_surface: bool = option(
-        False, "bool", flags=("--cost-surface",),
+        False, "bool", flags=("--cost-surface",), column=False,
         help="The raster holds costs per metre (a friction map, as r.cost's input): every cell "
              "isotropic at its own cost, nodata impassable; no --legend.")
 

@@ -199,3 +199,18 @@ def test_read_points(tmp_path):
         read_points(line)
     with pytest.raises(InputError, match="no such file"):
         read_points(tmp_path / "missing.csv")
+
+
+def test_a_point_file_is_an_input_and_a_missing_one_is_named(tmp_path, terrain):
+    raster, legend = terrain
+    goals = tmp_path / "goals.csv"
+    goals.write_text("%r,%r\n" % GOALS[0])
+    done = run("plan", raster, "--legend", legend, "--start", xy(START), "--goal", goals,
+               "-o", goals)
+    assert done.returncode == 2
+    assert f"-o {goals} is the same file as --goal {goals}" in done.stderr
+    assert goals.read_text() == "%r,%r\n" % GOALS[0]
+    done = run("plan", raster, "--legend", legend, "--start", xy(START), "--goal",
+               tmp_path / "typo.csv")
+    assert done.returncode == 2
+    assert "--goal" in done.stderr and "typo.csv: no such file (a file of points)" in done.stderr

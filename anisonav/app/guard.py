@@ -23,9 +23,18 @@ def query_inputs(query, legend=None) -> list:
     if terrain.dem:
         items.append(("--dem", terrain.dem))
     items += [(f"--raster {name}", path) for name, path in terrain.rasters]
+    items += point_files(query.points)
     if legend is not None:
         items += legend_inputs(legend)
     return [(label, path) for label, path in items if path]
+
+
+def point_files(points) -> list:
+    """The files of points a query reads (``--start FILE``, ``--goal FILE``)."""
+    from ..io.vector import is_point_file
+
+    named = [("--start", points.start)] + [("--goal", g) for g in points.goals]
+    return [(label, text) for label, text in named if text and is_point_file(text)]
 
 
 def legend_inputs(legend) -> list:

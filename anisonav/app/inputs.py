@@ -82,9 +82,11 @@ def point_texts(raster, text, mode, option) -> list:
     as map coordinates; a CSV file's are read in ``mode``, as the command line's."""
     import os
 
-    from ..io.vector import is_point_file, read_points
+    from ..io.vector import POINT_FILE_SUFFIXES, is_point_file, read_points
 
     if not is_point_file(text):
+        if os.path.splitext(str(text))[1].lower() in POINT_FILE_SUFFIXES:
+            raise InputError(f"{option} {text}: no such file (a file of points)")
         return [(text, mode, option)]
     tabular = os.path.splitext(text)[1].lower() in (".csv", ".txt")
     found = read_points(text, crs=None if tabular else raster.crs)
