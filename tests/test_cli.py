@@ -688,3 +688,21 @@ def test_progress_only_on_a_terminal(files, monkeypatch):
     r = run(*plan_args(files))
     assert r.exit_code == 0 and "anisonav: searching" in r.stderr
     assert run("-q", *plan_args(files)).stderr == ""
+
+
+def test_the_command_skips_numbas_blas_probe_and_leaves_scipy_usable(tmp_path):
+    """The plan runs without importing scipy.linalg (numba's BLAS probe, 0.15 s of start-up),
+    and scipy.linalg still imports afterwards in the same process."""
+    pytest.importorskip("scipy.linalg")
+    hill = Path(__file__).resolve().parents[1] / "sample_maps" / "hillside"
+    code = (
+        "import sys\n"
+        "from anisonav.cli.main import cli\n"
+        f"args = ['plan', {str(hill / 'hillside.tif')!r}, '--legend', {str(hill / 'legend.yaml')!r},"
+        f" '--pixel', '--start', '10,70', '--goal', '70,10', '-o', {str(tmp_path / 'p.geojson')!r}]\n"
+        "cli.main(args, standalone_mode=False)\n"
+        "print('scipy.linalg' in sys.modules)\n"
+        "import scipy.linalg, numpy\n"
+        "print(float(scipy.linalg.det(numpy.eye(2))))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "1.0"], out.stderr
