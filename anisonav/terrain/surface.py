@@ -100,7 +100,6 @@ def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="
 
     The same field as a label raster with one isotropic unit ``cost: {raster: cost}``.
     """
-    from .compile import compile_terrain_field
 
     costs = np.asarray(costs, dtype=np.float64)
     if nodata is None:
@@ -110,20 +109,31 @@ def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="
     if not data.any():
         raise InputError(f"{source}: every cell is nodata; nothing to plan on")
     _check_costs(costs, data, source, transform if transform is not None else _pixels(costs))
-    labels = data.astype(np.uint8)
-    return compile_terrain_field(labels, cost_surface_legend(source), transform=transform,
-                                 crs=crs, nodata=0, rasters={_RASTER: np.where(data, costs, 0.0)},
-                                 source=source)
+    return _field(data.astype(np.uint8), costs, transform, crs, source)
 
 
 def surface_field(raster: CostSurface):
     """The field of a :class:`CostSurface` read by :func:`read_cost_surface`."""
-    from .compile import compile_terrain_field
+    return _field(raster.labels, raster.costs, raster.transform, raster.crs, raster.path)
 
-    legend = cost_surface_legend(raster.path)
-    return compile_terrain_field(
-        raster.labels, legend, transform=raster.transform, crs=raster.crs, nodata=0,
-        rasters={_RASTER: np.where(raster.labels == 1, raster.costs, 0.0)}, source=raster.path)
+
+def _field(labels, costs, transform, crs, source):
+    """What :func:`~anisonav.terrain.compile_terrain_field` makes of the cost-surface legend
+    (the same arrays: ``W = c²·I`` per data cell), without its per-unit index arrays and
+    temporaries: 48 bytes a cell, the coefficients themselves."""
+    from dataclasses import replace
+
+    from ..field import compile_field
+
+    field = compile_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
+                          nodata=0, source=source)
+    coefficients = np.zeros(labels.shape + (6,))
+    data = labels == 1
+    squared = np.where(data, costs, 0.0)
+    squared *= squared
+    coefficients[..., 0] = squared
+    coefficients[..., 2] = squared
+    return replace(field, coefficients=coefficients)
 
 
 def _pixels(costs):
