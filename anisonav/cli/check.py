@@ -201,11 +201,17 @@ def _report_per_cell_unit(report, unit):
         if part.slope_model is not None:
             kind = getattr(part.slope_model, "name", "slope table")
             lam = f"from the slope ({kind}; {lam} on flat ground)"
+        if part.values is not None:  # per cell from rasters: name them, not the stand-ins
+            what = "costs" if part.values.of_costs else "eigenvalues"
+            lam = f"{what} " + ", ".join(f"from raster {v!r}" if isinstance(v, str) else _fmt(v)
+                                         for v in part.values.items)
+        else:
+            lam = f"eigenvalues {lam}"
         source = {"raster": f"from raster {part.raster!r}", None: f"{_fmt(part.azimuth)}°"}
         az = "" if part.anisotropy == "isotropic" else \
             f", azimuth {source.get(part.azimuth_from, part.azimuth_from)}"
         report.line(f"  {part.anisotropy}{' part' if unit.anisotropy == 'mixed' else ''}, "
-                    f"eigenvalues {lam}{az}")
+                    f"{lam}{az}")
     if unit.max_slope is not None:
         report.line(f"  impassable above {_fmt(unit.max_slope)}° of slope")
     report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
