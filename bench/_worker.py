@@ -315,6 +315,63 @@ def job_percell(p):
             "buckets": {k: pl.uses_buckets for k, pl in planners.items()}}
 
 
+def job_grass(p):
+    """GRASS ``r.cost -k`` (16 neighbours, where ``grass`` is installed) on the cost surface of
+    the per-cell row, against anisonav's cost-to-go with ``--cost-surface -n 16``: the module's
+    own time (r.in.gdal and r.out.gdal excluded), the whole command's, and the largest relative
+    difference of the fields (r.cost charges per cell width: anisonav's / the cell size)."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    import rasterio
+    from _cases import PERCELL_COSTS
+    from rasterio.transform import from_origin
+
+    from anisonav.search.api import Planner
+    from anisonav.terrain.surface import cost_surface_field
+
+    grass = shutil.which("grass")
+    if grass is None:
+        return {"skipped": "grass is not installed"}
+    costs = np.asarray(PERCELL_COSTS, dtype=float)[np.load(p["map"])]
+    rows, cols = costs.shape
+    start = tuple(p["start"])
+    transform = from_origin(500000.0, 5000000.0, 1.0, 1.0)
+    with tempfile.TemporaryDirectory(prefix="anisonav-grass-") as tmp:
+        tif = os.path.join(tmp, "friction.tif")
+        with rasterio.open(tif, "w", driver="GTiff", width=cols, height=rows, count=1,
+                           dtype="float64", crs="EPSG:32632", transform=transform) as dst:
+            dst.write(costs, 1)
+        x, y = transform * (start[1] + 0.5, start[0] + 0.5)
+        script = os.path.join(tmp, "run.sh")
+        with open(script, "w") as fh:
+            fh.write("set -e\nr.in.gdal -o input=friction.tif output=f --quiet\n"
+                     "g.region raster=f\nt0=$(date +%s.%N)\n"
+                     f"r.cost -k input=f output=c start_coordinates={x},{y} --quiet\n"
+                     "t1=$(date +%s.%N)\necho \"$t0 $t1\" > times.txt\n"
+                     "r.out.gdal -c input=c output=c.tif format=GTiff type=Float64 --quiet\n")
+        t0 = time.perf_counter()
+        done = subprocess.run([grass, "--tmp-location", "EPSG:32632", "--exec", "bash", script],
+                              cwd=tmp, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if done.returncode != 0:
+            return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "grass"}
+        with open(os.path.join(tmp, "times.txt")) as fh:
+            a, b = (float(v) for v in fh.read().split())
+        with rasterio.open(os.path.join(tmp, "c.tif")) as src:
+            theirs = src.read(1)
+    planner = Planner(cost_surface_field(costs, transform=transform), 16)  # 1 m, projected
+    planner.cost_to_go((0, 0))  # numba's cache loaded
+    times = []
+    for _ in range(p["repeats"]):
+        t0 = time.perf_counter()
+        ours = planner.cost_to_go(start).cost
+        times.append(time.perf_counter() - t0)
+    rel = float(np.max(np.abs(ours - theirs) / np.maximum(np.abs(theirs), 1e-300)))
+    return {"r_cost": b - a, "grass_wall": wall, "anisonav": min(times), "max_rel": rel}
+
+
 def job_scipy_negative(p):
     """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
     from _peers import csr_graph
@@ -473,6 +530,7 @@ JOBS = {
     "scipy-negative": job_scipy_negative,
     "paired": job_paired,
     "percell": job_percell,
+    "grass": job_grass,
     "mcp": job_mcp,
     "compile": job_compile,
     "profile": job_profile,

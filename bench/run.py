@@ -384,7 +384,7 @@ def report(cfg, mach, vers, r) -> str:
           f"{_num(c['seconds'] / mc['search']['seconds'])} |")
     w("")
 
-    percell_section(w, r.get("percell"))
+    percell_section(w, r.get("percell"), r)
 
     # ---------------------------------------------------------------- set-up and compile
     w("## Set-up and compile time")
@@ -465,7 +465,7 @@ def report(cfg, mach, vers, r) -> str:
     return "\n".join(L) + "\n"
 
 
-def percell_section(w, pc) -> None:
+def percell_section(w, pc, r=None) -> None:
     """Per-cell costs (``--cost-surface``, ``cost: {raster: NAME}``) against fixed units."""
     w("## Per-cell costs against fixed units (issue 14)")
     w("")
@@ -494,6 +494,17 @@ def percell_section(w, pc) -> None:
         w(f"| {label} | {fs(f)} s | {fs(c)} s | {c / f:.2f} | ≤ 1.5 | "
           f"{verdict(c / f, 1.5, less_equal=True)} | {'yes' if same else 'NO'} |")
     w("")
+    gr = r.get("grass") if r is not None else None
+    if ok(gr) and "skipped" not in gr:
+        w(f"GRASS `r.cost -k` on the same cost surface (1 m cells, 16 neighbours): the module "
+          f"{fs(gr['r_cost'])} s (the whole `grass --exec` with import and export "
+          f"{fs(gr['grass_wall'])} s); anisonav's cost-to-go `-n 16` {fs(gr['anisonav'])} s, "
+          f"r.cost / anisonav {gr['r_cost'] / gr['anisonav']:.2f}; largest relative difference of the "
+          f"fields {gr['max_rel']:.1e}.")
+        w("")
+    elif gr is not None:
+        w(f"GRASS row: {gr.get('skipped') or gr.get('error')}.")
+        w("")
     w("Isotropic per-cell fields (friction maps, `cost: {raster: NAME}` on isotropic units) "
       "search on one cost per cell (8 bytes, no square root); anisotropic ones on six "
       "coefficients a cell (the last row). Same cost: the graph costs agree to 1e-9.")
@@ -576,6 +587,7 @@ def main(argv=None):
         r["percell"] = run_job("percell", A | {"rounds": cfg["rounds"]},
                                f"per-cell costs vs fixed units, {cfg['rounds']} interleaved "
                                "rounds in one process")
+        r["grass"] = run_job("grass", A, "GRASS r.cost -k on the cost surface (if installed)")
         r["mcp_a"] = run_job("mcp", A | {"query": "plan"}, "(a) skimage MCP")
         r["mcp_b"] = run_job("mcp", B | {"query": "plan"}, "(b) skimage MCP")
         r["mcp_c"] = run_job("mcp", A | {"query": "ctg"}, "(c) skimage MCP")
