@@ -499,8 +499,8 @@ def percell_section(w, pc, r=None) -> None:
         w(f"GRASS `r.cost -k` on the same cost surface (1 m cells, 16 neighbours): the module "
           f"{fs(gr['r_cost'])} s (the whole `grass --exec` with import and export "
           f"{fs(gr['grass_wall'])} s); anisonav's cost-to-go `-n 16` {fs(gr['anisonav'])} s, "
-          f"r.cost / anisonav {gr['r_cost'] / gr['anisonav']:.2f}; largest relative difference of the "
-          f"fields {gr['max_rel']:.1e}.")
+          f"r.cost / anisonav {gr['r_cost'] / gr['anisonav']:.2f}; largest relative "
+          f"difference of the fields {gr['max_rel']:.1e}.")
         w("")
     elif gr is not None:
         w(f"GRASS row: {gr.get('skipped') or gr.get('error')}.")
