@@ -234,6 +234,144 @@ def job_paired(p):
     return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"]}
 
 
+def _per_cell_weak(labels):
+    """Row (a)'s weak field, and the same costs given per cell (weak units' costs from rasters)."""
+    import re
+
+    from _cases import WEAK_LEGEND
+
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.terrain import compile_terrain_field
+
+    legend = parse_legend(WEAK_LEGEND)
+    rasters = {}
+    text = "rasters: {%s}\n" % ", ".join(f"a{u.value}: a{u.value}.tif" for u in legend.units)
+    for line in WEAK_LEGEND.splitlines():
+        match = re.search(r"value: (\d+).*anisotropy: weak, eigenvalues: \[(\S+), (\S+)\]", line)
+        if match:
+            value, along, across = match.groups()
+            rasters[f"a{value}"] = np.full(labels.shape, float(along))
+            line = line.replace(f"eigenvalues: [{along}, {across}]",
+                                f"eigenvalues: [{{raster: a{value}}}, {across}]")
+        text += line + "\n"
+    per_cell = parse_legend(text)
+    return compile_field(labels, legend), compile_terrain_field(labels, per_cell, rasters=rasters)
+
+
+def job_percell(p):
+    """Per-cell costs against fixed units, side by side (issue 14): one map, two fields with
+    the same costs — an isotropic legend (one cost per unit: the per-unit table) and the cost
+    surface of those costs (``--cost-surface``: per-cell coefficients) — whose cost-to-go
+    field and corner-to-corner plan run in turn, round after round, best time of each."""
+    from _cases import PERCELL_COSTS, PERCELL_LEGEND
+
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.search.api import Planner
+    from anisonav.terrain.surface import cost_surface_field
+
+    labels = np.load(p["map"])
+    legend = parse_legend(PERCELL_LEGEND, source="<bench per-cell>")
+    fixed = compile_field(labels, legend)
+    t0 = time.perf_counter()
+    costs = np.asarray(PERCELL_COSTS, dtype=float)[labels]
+    surface = cost_surface_field(costs)
+    t_surface = time.perf_counter() - t0
+    m = min(40, labels.shape[0])
+    for small in (compile_field(np.ascontiguousarray(labels[:m, :m]), legend),
+                  cost_surface_field(np.ascontiguousarray(costs[:m, :m]))):
+        warm = Planner(small, 32)
+        warm.plan((0, 0), [(m - 1, m - 1)])
+        warm.cost_to_go((0, 0))
+    # the weak map of row (a) with its fixed units, and with each weak unit's costs from a
+    # raster holding them (the same costs; the general per-cell path: six coefficients a cell)
+    weak = _per_cell_weak(labels)
+    del labels, costs
+    planners = {"fixed": Planner(fixed, 32), "percell": Planner(surface, 32),
+                "weakfixed": Planner(weak[0], 32), "weakcell": Planner(weak[1], 32)}
+    start, goal = tuple(p["start"]), tuple(p["goal"])
+    queries = {"ctg": lambda pl: pl.cost_to_go(start),
+               "graph": lambda pl: pl.plan(start, [goal], refine=False),
+               "plan": lambda pl: pl.plan(start, [goal])}
+    calls = {f"{q}_{kind}": (lambda q=q, pl=pl: queries[q](pl))
+             for q in queries for kind, pl in planners.items()
+             if q == "ctg" or not kind.startswith("weak")}
+    times = {name: [] for name in calls}
+    costs_out = {}
+    for _ in range(p["rounds"]):
+        for name, call in calls.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            result = call()
+            times[name].append(time.perf_counter() - t0)
+            costs_out[name] = (float(result.cost[goal]) if name.startswith("ctg")
+                               else float(result.paths[0].graph_cost))
+            del result
+    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"],
+            "cost": costs_out, "surface_seconds": t_surface,
+            "coefficient_bytes": int(surface.coefficients.nbytes),
+            "methods": {k: pl.method for k, pl in planners.items()},
+            "buckets": {k: pl.uses_buckets for k, pl in planners.items()}}
+
+
+def job_grass(p):
+    """GRASS ``r.cost -k`` (16 neighbours, where ``grass`` is installed) on the cost surface of
+    the per-cell row, against anisonav's cost-to-go with ``--cost-surface -n 16``: the module's
+    own time (r.in.gdal and r.out.gdal excluded), the whole command's, and the largest relative
+    difference of the fields (r.cost charges per cell width: anisonav's / the cell size)."""
+    import shutil
+    import subprocess
+    import tempfile
+
+    import rasterio
+    from _cases import PERCELL_COSTS
+    from rasterio.transform import from_origin
+
+    from anisonav.search.api import Planner
+    from anisonav.terrain.surface import cost_surface_field
+
+    grass = shutil.which("grass")
+    if grass is None:
+        return {"skipped": "grass is not installed"}
+    costs = np.asarray(PERCELL_COSTS, dtype=float)[np.load(p["map"])]
+    rows, cols = costs.shape
+    start = tuple(p["start"])
+    transform = from_origin(500000.0, 5000000.0, 1.0, 1.0)
+    with tempfile.TemporaryDirectory(prefix="anisonav-grass-") as tmp:
+        tif = os.path.join(tmp, "friction.tif")
+        with rasterio.open(tif, "w", driver="GTiff", width=cols, height=rows, count=1,
+                           dtype="float64", crs="EPSG:32632", transform=transform) as dst:
+            dst.write(costs, 1)
+        x, y = transform * (start[1] + 0.5, start[0] + 0.5)
+        script = os.path.join(tmp, "run.sh")
+        with open(script, "w") as fh:
+            fh.write("set -e\nr.in.gdal -o input=friction.tif output=f --quiet\n"
+                     "g.region raster=f\nt0=$(date +%s.%N)\n"
+                     f"r.cost -k input=f output=c start_coordinates={x},{y} --quiet\n"
+                     "t1=$(date +%s.%N)\necho \"$t0 $t1\" > times.txt\n"
+                     "r.out.gdal -c input=c output=c.tif format=GTiff type=Float64 --quiet\n")
+        t0 = time.perf_counter()
+        done = subprocess.run([grass, "--tmp-location", "EPSG:32632", "--exec", "bash", script],
+                              cwd=tmp, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if done.returncode != 0:
+            return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "grass"}
+        with open(os.path.join(tmp, "times.txt")) as fh:
+            a, b = (float(v) for v in fh.read().split())
+        with rasterio.open(os.path.join(tmp, "c.tif")) as src:
+            theirs = src.read(1)
+    planner = Planner(cost_surface_field(costs, transform=transform), 16)  # 1 m, projected
+    planner.cost_to_go((0, 0))  # numba's cache loaded
+    times = []
+    for _ in range(p["repeats"]):
+        t0 = time.perf_counter()
+        ours = planner.cost_to_go(start).cost
+        times.append(time.perf_counter() - t0)
+    rel = float(np.max(np.abs(ours - theirs) / np.maximum(np.abs(theirs), 1e-300)))
+    return {"r_cost": b - a, "grass_wall": wall, "anisonav": min(times), "max_rel": rel}
+
+
 def job_scipy_negative(p):
     """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
     from _peers import csr_graph
@@ -391,6 +529,8 @@ JOBS = {
     "scipy": job_scipy,
     "scipy-negative": job_scipy_negative,
     "paired": job_paired,
+    "percell": job_percell,
+    "grass": job_grass,
     "mcp": job_mcp,
     "compile": job_compile,
     "profile": job_profile,
