@@ -26,7 +26,9 @@ CACHE_NOTE: str | None = None
 def njit(*args, **options):
     """``numba.njit`` with ``cache=True`` falling back to in-memory compilation.
 
-    Takes what ``numba.njit`` takes, used the same ways (``@njit``, ``@njit(cache=True, ...)``).
+    Takes what ``numba.njit`` takes, used the same ways (``@njit``, ``@njit(cache=True, ...)``),
+    and ``refcounts=False`` for a small kernel called millions of times that allocates nothing
+    (see :data:`REFCOUNTS_OFF`).
 
     Examples
     --------
@@ -43,8 +45,29 @@ def njit(*args, **options):
     return lambda func: _decorate(func, options)
 
 
+def _refcount_options() -> dict:
+    """numba's option compiling a kernel without reference counting, if this numba has it."""
+    try:
+        from numba.core.options import DefaultOptions
+    except ImportError:  # pragma: no cover - a numba that moved it: count references
+        return {}
+    return {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
+
+
+#: What ``refcounts=False`` passes to numba.  numba counts references to every array a kernel
+#: binds (tuple unpacking, arguments), with an atomic operation each, and its pruning pass
+#: leaves them in a kernel with several exits: for the segment kernels of the refinement,
+#: called once per trial move, that doubled the cost of a short segment.  A kernel that
+#: allocates no array needs no counting; numba refuses to compile one that does.
+REFCOUNTS_OFF = _refcount_options()
+
+
 def _decorate(func, options):
     global CACHE_NOTE
+    if options.get("refcounts", True) is False:
+        options = {**{k: v for k, v in options.items() if k != "refcounts"}, **REFCOUNTS_OFF}
+    else:
+        options = {k: v for k, v in options.items() if k != "refcounts"}
     if not options.get("cache"):
         return numba.njit(**options)(func)
     try:

@@ -14,7 +14,7 @@ from .._jit import njit
 __all__ = ["segment_pieces"]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges):
     """Cells crossed by the segment (x0, y0) → (x1, y1), in order, with their length fractions.
 
@@ -42,9 +42,10 @@ def segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges):
     edge = 1 if on_x else (2 if on_y else 0)
     n = 0
     t0 = 0.0
+    # each crossing's parameter is computed once, when its line becomes the next one
+    tx = (kx + 0.5 - x0) / dx if sx != 0.0 else 2.0
+    ty = (ky + 0.5 - y0) / dy if sy != 0.0 else 2.0
     while True:
-        tx = (kx + 0.5 - x0) / dx if sx != 0.0 else 2.0
-        ty = (ky + 0.5 - y0) / dy if sy != 0.0 else 2.0
         t1 = min(tx, ty, 1.0)
         if t1 > t0:
             mid = 0.5 * (t0 + t1)
@@ -60,5 +61,7 @@ def segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges):
             return n
         if tx <= t1:
             kx += sx
+            tx = (kx + 0.5 - x0) / dx
         if ty <= t1:
             ky += sy
+            ty = (ky + 0.5 - y0) / dy

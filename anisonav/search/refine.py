@@ -85,7 +85,7 @@ def _shortcut(model, scratch, px, py):
     return np.nonzero(keep)[0]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _reaches(model, scratch, px, py, along, i, j):
     """Whether a straight segment from vertex i to vertex j costs no more than the path."""
     direct = segment_cost(model, scratch, px[i], py[i], px[j], py[j])
@@ -93,13 +93,13 @@ def _reaches(model, scratch, px, py, along, i, j):
     return direct <= path + TIE * abs(path)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _pair_cost(model, scratch, ax, ay, x, y, bx, by):
     return (segment_cost(model, scratch, ax, ay, x, y)
             + segment_cost(model, scratch, x, y, bx, by))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _line_search(model, scratch, ax, ay, x, y, bx, by, ex, ey, current, step, shrink):
     """Best point ``(x, y) + s·(ex, ey)``, ``|s| ≤ step``, and its cost (the current one if none
     is cheaper).  Golden section down to a bracket of ``step·shrink``."""
@@ -130,7 +130,7 @@ def _line_search(model, scratch, ax, ay, x, y, bx, by, ex, ey, current, step, sh
     return x + best_s * ex, y + best_s * ey, best_f
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _total(model, scratch, px, py, nxt):
     n = len(px)
     w, scale = 0.0, 0.0
@@ -143,12 +143,12 @@ def _total(model, scratch, px, py, nxt):
     return w, scale
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _on_line(v):
     return v + 0.5 == np.floor(v + 0.5)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _near_impassable(model, row, col):
     """Whether a cell or one of its eight neighbours is impassable (or outside the raster)."""
     unit_index, passable = model[0], model[1]
@@ -160,7 +160,7 @@ def _near_impassable(model, row, col):
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def _visit(model, scratch, px, py, a, i, b, step, shrink):
     """Move vertex i (neighbours a, b) to the least cost of its two segments; its decrease.
 
@@ -283,7 +283,7 @@ def _with_crossings(model, scratch, px, py):
     return np.array(ox), np.array(oy)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def polyline_cost(model, scratch, px, py):
     """Total cost of a polyline (segment by segment, as the refinement sees it)."""
     w = 0.0

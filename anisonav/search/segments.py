@@ -86,7 +86,7 @@ def ground_vector(model, x0, y0, x1, y1):
     return j[0, 0] * dx + j[0, 1] * dy, j[1, 0] * dx + j[1, 1] * dy
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def piece_cost(model, row, col, edge, ux, uy):
     """``(F or F**, F, gap, a, b, row, col)`` of a piece and the cell that costs it: along an edge
     the cheaper of the two cells beside it."""
@@ -99,7 +99,7 @@ def piece_cost(model, row, col, edge, ux, uy):
     return f, plain, gap, a, b, row, col
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def segment_cost(model, scratch, x0, y0, x1, y1):
     """Cost of the straight segment (x0, y0) → (x1, y1) under the segment rule (+inf: blocked).
 
@@ -114,12 +114,24 @@ def segment_cost(model, scratch, x0, y0, x1, y1):
     pixels = np.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
     n = segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges)
     w = 0.0
+    # the cost per metre depends on the cell only through its unit (per-unit fields): the
+    # last unit's is reused, runs of cells of one unit being the rule
+    unit_index, per_cell = model[0], model[4]
+    last_unit, last_f = -1, 0.0
     for p in range(n):
-        f = cell_cost(model, rows[p], cols[p], ux, uy)[0]
-        if edges[p] == 1:
-            f = min(f, cell_cost(model, rows[p], cols[p] - 1, ux, uy)[0])
-        elif edges[p] == 2:
-            f = min(f, cell_cost(model, rows[p] - 1, cols[p], ux, uy)[0])
+        row, col = rows[p], cols[p]
+        if per_cell or edges[p] != 0 or not (0 <= row < unit_index.shape[0]
+                                             and 0 <= col < unit_index.shape[1]):
+            f = cell_cost(model, row, col, ux, uy)[0]
+            if edges[p] == 1:
+                f = min(f, cell_cost(model, row, col - 1, ux, uy)[0])
+            elif edges[p] == 2:
+                f = min(f, cell_cost(model, row - 1, col, ux, uy)[0])
+        else:
+            unit = unit_index[row, col]
+            if unit != last_unit:
+                last_unit, last_f = unit, cell_cost(model, row, col, ux, uy)[0]
+            f = last_f
         if f == np.inf:
             if fracs[p] * pixels < TOUCH:
                 continue  # a corner touched
