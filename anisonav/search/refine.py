@@ -210,8 +210,10 @@ def _relax(model, scratch, px, py, sweeps):
     sweep = 0
     # coarse line searches while sweeps still gain much, fine ones to converge
     shrink = COARSE_SHRINK
+    after, after_scale = _total(model, scratch, px, py, nxt)
     for sweep in range(MAX_SWEEPS):
-        before, scale = _total(model, scratch, px, py, nxt)
+        # the polyline as the last sweep left it
+        before, scale = after, after_scale
         # a vertex gaining less than this is settled
         settled = RELATIVE_DECREASE * max(scale, 1e-300) / n
         moved[:] = False
@@ -231,7 +233,7 @@ def _relax(model, scratch, px, py, sweeps):
                     nxt[a], prv[b] = b, a
                     moved[a] = moved[b] = True
             i = nxt[i]
-        after, _ = _total(model, scratch, px, py, nxt)
+        after, after_scale = _total(model, scratch, px, py, nxt)
         active[:] = moved
         decrease = before - after
         if shrink == COARSE_SHRINK and decrease <= COARSE_UNTIL * max(scale, 1e-300):

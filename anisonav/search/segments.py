@@ -111,7 +111,6 @@ def segment_cost(model, scratch, x0, y0, x1, y1):
     if length == 0.0:
         return 0.0
     ux, uy = gx / length, gy / length
-    pixels = np.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2)
     n = segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges)
     w = 0.0
     # the cost per metre depends on the cell only through its unit (per-unit fields): the
@@ -133,7 +132,7 @@ def segment_cost(model, scratch, x0, y0, x1, y1):
                 last_unit, last_f = unit, cell_cost(model, row, col, ux, uy)[0]
             f = last_f
         if f == np.inf:
-            if fracs[p] * pixels < TOUCH:
+            if fracs[p] * np.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2) < TOUCH:
                 continue  # a corner touched
             return np.inf
         w += fracs[p] * (length * f)
