@@ -17,6 +17,7 @@ import gc
 import json
 import os
 import resource
+import statistics
 import sys
 import time
 
@@ -216,22 +217,34 @@ def job_paired(p):
     b_s, b_g = tuple(p["b"]["start"]), tuple(p["b"]["goal"])
     s_node = a_s[0] * field_a.shape[1] + a_s[1]
     calls = {
-        "a": lambda: planner_a.plan(a_s, [a_g]),
         "a_graph": lambda: planner_a.plan(a_s, [a_g], refine=False),
-        "b": lambda: planner_b.plan(b_s, [b_g]),
+        "a": lambda: planner_a.plan(a_s, [a_g]),
         "b_graph": lambda: planner_b.plan(b_s, [b_g], refine=False),
+        "b": lambda: planner_b.plan(b_s, [b_g]),
         "c": lambda: planner_a.cost_to_go(a_s),
         "scipy": lambda: csgraph.dijkstra(graph, directed=True, indices=s_node),
     }
     times = {name: [] for name in calls}
+    cpu = {name: [] for name in calls}
+    load_start = os.getloadavg()
     for _ in range(p["rounds"]):
         for name, call in calls.items():
             gc.collect()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             result = call()
             times[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
             del result
-    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"]}
+    # refinement's share, each round's refined plan over the graph plan run just before it
+    # (the load of that moment hits both): medians over the rounds, wall and CPU time
+    share = {q: {"wall": statistics.median(r / g for r, g in zip(times[q], times[f"{q}_graph"])),
+                 "cpu": statistics.median(r / g for r, g in zip(cpu[q], cpu[f"{q}_graph"])),
+                 "refined": statistics.median(times[q]),
+                 "graph": statistics.median(times[f"{q}_graph"])}
+             for q in ("a", "b")}
+    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "cpu": cpu,
+            "rounds": p["rounds"], "refine_share": share,
+            "load": [load_start, os.getloadavg()]}
 
 
 def job_scipy_negative(p):

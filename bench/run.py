@@ -102,8 +102,13 @@ def _load() -> str:
         return "?"
 
 
+#: The last line of this script's part of RESULTS.md: what follows it, the other scripts wrote.
+LAST_LINE = "Total benchmark wall time:"
+
+
 def _keep_scale_section(path, text):
-    """Carry over the section ``bench/scale_bench.py`` writes (between its markers)."""
+    """Carry over the sections the other benchmark scripts wrote after this script's part
+    (the legend check, ``bench/scale_bench.py`` between its markers, the eikonal solver)."""
     from scale_bench import BEGIN, END
 
     try:
@@ -111,6 +116,9 @@ def _keep_scale_section(path, text):
             old = fh.read()
     except OSError:
         return text
+    if LAST_LINE in old:
+        rest = old[old.index(LAST_LINE):].split("\n", 1)[1].strip("\n")
+        return text.rstrip("\n") + ("\n\n" + rest + "\n" if rest else "\n")
     if BEGIN not in old or END not in old:
         return text
     section = old[old.index(BEGIN):old.index(END) + len(END)]
@@ -351,7 +359,14 @@ def report(cfg, mach, vers, r) -> str:
         w(f"Ratios from the **paired run**: one process runs (a), (b), (c) and scipy's "
           f"`dijkstra` (prebuilt graph of (a)) in turn, {pr['rounds']} rounds, best time of "
           "each, so that a shared machine's changing load hits all four alike. The last "
-          "column gives the same ratio from the separate processes of the table above.")
+          "column gives the same ratio from the separate processes of the table above. "
+          "Refinement's rows pair each refined plan with the `refine=False` plan of the same "
+          "query run just before it in the same round.")
+        if "load" in pr:
+            w("")
+            w("Load average (1, 5, 15 min) during the paired run: at its start "
+              f"{' '.join(f'{x:.2f}' for x in pr['load'][0])}, at its end "
+              f"{' '.join(f'{x:.2f}' for x in pr['load'][1])} (2 cores).")
     w("")
     w("| ratio | value | target | | separate processes |")
     w("|---|---:|---:|---|---:|")
@@ -369,12 +384,14 @@ def report(cfg, mach, vers, r) -> str:
     w(f"| (a) / (c) | {_num(p_ac)}{times[1]} | < 1 | {verdict(p_ac, 1.0)} | {_num(r_ac)} |")
     w(f"| (b) / (a) | {_num(p_ba)}{times[2]} | ≤ 1.5 | {verdict(p_ba, 1.5, less_equal=True)} | "
       f"{_num(r_ba)} |")
-    if ok(pr) and "a_graph" in pb:
+    if ok(pr) and "refine_share" in pr:
         for q in ("a", "b"):
-            ratio = pb[q] / pb[f"{q}_graph"]
-            w(f"| ({q}) refined / ({q}) graph path (refinement's share, issue 10) | {_num(ratio)} "
-              f"({fs(pb[q])} s / {fs(pb[f'{q}_graph'])} s) | ≤ 1.2 | "
-              f"{verdict(ratio, 1.2, less_equal=True)} | |")
+            sh = pr["refine_share"][q]
+            w(f"| ({q}) refined / ({q}) graph path (refinement's share, issue 10): median over "
+              f"the rounds of refined ÷ the graph plan just before | {_num(sh['wall'])} "
+              f"(medians {fs(sh['refined'])} s / {fs(sh['graph'])} s; CPU time "
+              f"{_num(sh['cpu'])}; best {fs(pb[q])} s / {fs(pb[f'{q}_graph'])} s) | ≤ 1.2 | "
+              f"{verdict(sh['wall'], 1.2, less_equal=True)} | |")
     if large is not None:
         pk = large.get("process_peak") if ok(large) else None
         w(f"| (L) {big}² plan, whole-process peak RSS | "
@@ -459,7 +476,7 @@ def report(cfg, mach, vers, r) -> str:
     else:
         w(f"not measured ({(prof or {}).get('error', 'skipped')})")
     w("")
-    w(f"Total benchmark wall time: {cfg['wall']:.0f} s.")
+    w(f"{LAST_LINE} {cfg['wall']:.0f} s.")
     return "\n".join(L) + "\n"
 
 
