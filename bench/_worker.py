@@ -204,6 +204,7 @@ def job_paired(p):
     from scipy.sparse import csgraph
 
     from anisonav.search.api import Planner
+    from anisonav.search.polyline import Refiner, refine_path
 
     labels_a, legend_a, field_a = _field(p["a"]["map"], p["a"]["legend"])
     labels_b, legend_b, field_b = _field(p["b"]["map"], p["b"]["legend"])
@@ -216,11 +217,17 @@ def job_paired(p):
     a_s, a_g = tuple(p["a"]["start"]), tuple(p["a"]["goal"])
     b_s, b_g = tuple(p["b"]["start"]), tuple(p["b"]["goal"])
     s_node = a_s[0] * field_a.shape[1] + a_s[1]
+    # refinement on its own: the refined polyline of each query's graph path, as plan() does it
+    graph_paths = {"a": planner_a.plan(a_s, [a_g], refine=False).paths[0],
+                   "b": planner_b.plan(b_s, [b_g], refine=False).paths[0]}
+    refiners = {"a": Refiner(field_a, planner_a.tables), "b": Refiner(field_b, planner_b.tables)}
     calls = {
         "a_graph": lambda: planner_a.plan(a_s, [a_g], refine=False),
         "a": lambda: planner_a.plan(a_s, [a_g]),
         "b_graph": lambda: planner_b.plan(b_s, [b_g], refine=False),
         "b": lambda: planner_b.plan(b_s, [b_g]),
+        "a_refine": lambda: refine_path(refiners["a"], graph_paths["a"]),
+        "b_refine": lambda: refine_path(refiners["b"], graph_paths["b"]),
         "c": lambda: planner_a.cost_to_go(a_s),
         "scipy": lambda: csgraph.dijkstra(graph, directed=True, indices=s_node),
     }
@@ -240,7 +247,9 @@ def job_paired(p):
     share = {q: {"wall": statistics.median(r / g for r, g in zip(times[q], times[f"{q}_graph"])),
                  "cpu": statistics.median(r / g for r, g in zip(cpu[q], cpu[f"{q}_graph"])),
                  "refined": statistics.median(times[q]),
-                 "graph": statistics.median(times[f"{q}_graph"])}
+                 "graph": statistics.median(times[f"{q}_graph"]),
+                 "alone_cpu": statistics.median(cpu[f"{q}_refine"]),
+                 "graph_cpu": statistics.median(cpu[f"{q}_graph"])}
              for q in ("a", "b")}
     return {"best": {k: min(v) for k, v in times.items()}, "all": times, "cpu": cpu,
             "rounds": p["rounds"], "refine_share": share,

@@ -392,6 +392,13 @@ def report(cfg, mach, vers, r) -> str:
               f"(medians {fs(sh['refined'])} s / {fs(sh['graph'])} s; CPU time "
               f"{_num(sh['cpu'])}; best {fs(pb[q])} s / {fs(pb[f'{q}_graph'])} s) | ≤ 1.2 | "
               f"{verdict(sh['wall'], 1.2, less_equal=True)} | |")
+        for q in ("a", "b"):
+            sh = pr["refine_share"][q]
+            if "alone_cpu" in sh:
+                ratio = 1.0 + sh["alone_cpu"] / sh["graph_cpu"]
+                w(f"| ({q}) 1 + refinement alone / ({q}) graph path, CPU time (medians) | "
+                  f"{_num(ratio)} ({fs(sh['alone_cpu'])} s / {fs(sh['graph_cpu'])} s) | ≤ 1.2 | "
+                  f"{verdict(ratio, 1.2, less_equal=True)} | |")
     if large is not None:
         pk = large.get("process_peak") if ok(large) else None
         w(f"| (L) {big}² plan, whole-process peak RSS | "
