@@ -314,3 +314,83 @@ def test_terrain_field_with_descent_gain(gains):
     assert path.cost == pytest.approx(shares + path.clamped_gain + path.elevation_cost, rel=1e-12)
     assert not any(labels[r, c] == 4 for r, c in crossed_cells(path.pixels))
     assert path.clamped_gain >= 0 and (gains == "clamp" or path.clamped_gain == 0)
+
+
+# -- the refcount-free segment kernel ----------------------------------------------------------
+def test_refcount_free_segment_kernel_costs_as_the_counted_one():
+    """The segment kernel runs without reference counting (anisonav._jit, refcounts=False) and
+    prices a run of cells of one unit once: compiled the ordinary way, the same Python function
+    gives the same costs bit for bit, and the rule written out cell by cell the same costs, on
+    random segments of a map with four units, an impassable wall and the raster's edge."""
+    import numba
+
+    from anisonav.model.traversal import segment_pieces
+    from anisonav.search.segments import cell_cost, model_arrays, scratch_for, segment_cost
+
+    legend = parse_legend("""\
+units:
+  - {value: 1, name: a, anisotropy: isotropic, eigenvalue: 1}
+  - {value: 2, name: b, anisotropy: weak, eigenvalues: [1, 9], azimuth: 30}
+  - {value: 3, name: c, anisotropy: strong, eigenvalues: [5, -1], azimuth: 60}
+  - {value: 4, name: d, anisotropy: isotropic, eigenvalue: 4}
+  - {value: 5, name: wall, impassable: true}
+""")
+    rng = np.random.default_rng(7)
+    labels = rng.integers(1, 6, (40, 50))
+    labels[labels == 5] = rng.integers(1, 5, (labels == 5).sum())  # few walls
+    labels[10:30, 25] = 5
+    field = compile_field(labels, legend)
+    planner = Planner(field, 32)
+    tables = planner.tables
+    model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps)
+    scratch = scratch_for(field.shape)
+    counted = numba.njit(segment_cost.py_func)
+    cols, rows, fracs, edges = scratch
+
+    def cell_by_cell(x0, y0, x1, y1):
+        """The segment rule written out in Python, each piece priced by its own cell(s)."""
+        g = field.jacobians[field.row_class[min(max(int(np.floor(y0 + 0.5)), 0),
+                                                len(field.row_class) - 1)]] @ [x1 - x0, y1 - y0]
+        length = np.sqrt(g[0] * g[0] + g[1] * g[1])
+        if length == 0.0:
+            return 0.0
+        ux, uy = g[0] / length, g[1] / length
+        w = 0.0
+        for p in range(segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges)):
+            f = cell_cost(model, rows[p], cols[p], ux, uy)[0]
+            if edges[p]:
+                beside = (rows[p], cols[p] - 1) if edges[p] == 1 else (rows[p] - 1, cols[p])
+                f = min(f, cell_cost(model, *beside, ux, uy)[0])
+            if f == np.inf:
+                if fracs[p] * np.hypot(x1 - x0, y1 - y0) < 1e-9:
+                    continue
+                return np.inf
+            w += fracs[p] * (length * f)
+        return w
+    # inside the raster's extent (the scratch buffers' size), edges and outside cells touched
+    ends = np.column_stack([rng.uniform(-0.5, 49.5, 400), rng.uniform(-0.5, 39.5, 400),
+                            rng.uniform(-0.5, 49.5, 400), rng.uniform(-0.5, 39.5, 400)])
+    ends[::4, 2] = ends[::4, 0]                            # vertical segments
+    ends[1::4, 3] = np.floor(ends[1::4, 1]) + 0.5          # along horizontal cell edges
+    ends[1::4, 1] = ends[1::4, 3]
+    for x0, y0, x1, y1 in ends:
+        a = segment_cost(model, scratch, x0, y0, x1, y1)
+        b = counted(model, scratch, x0, y0, x1, y1)
+        assert a == b, (x0, y0, x1, y1)
+        assert a == pytest.approx(cell_by_cell(x0, y0, x1, y1), rel=1e-12), (x0, y0, x1, y1)
+
+
+def test_refcount_free_kernels_may_not_allocate():
+    """Where numba can compile without reference counting, it refuses a kernel that allocates
+    (whose arrays would leak or be freed under it); elsewhere ``refcounts=False`` is a no-op."""
+    from anisonav._jit import REFCOUNTS_OFF, njit
+
+    @njit(refcounts=False)
+    def allocates(n):
+        return np.zeros(n).sum()
+
+    if REFCOUNTS_OFF:
+        with pytest.raises(Exception, match="zeros"):
+            allocates(3)
+    else:
+        assert allocates(3) == 0.0
