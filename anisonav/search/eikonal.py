@@ -203,6 +203,38 @@ def cost_and_gradient(w11, w12, w22, c, b1, b2, dx, dy):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def cost_only(w11, w12, w22, c, b1, b2, dx, dy):
+    """``F(d)`` of :func:`cost_and_gradient` without the gradient (the same arithmetic)."""
+    f = 0.0
+    q = dx * (w11 * dx + w12 * dy) + dy * (w12 * dx + w22 * dy)
+    if q > 0.0:
+        f += np.sqrt(q)
+    if c != 0.0 or b1 != 0.0 or b2 != 0.0:
+        n = np.sqrt(dx * dx + dy * dy)
+        s = c * n * n + n * (b1 * dx + b2 * dy)
+        if s != 0.0:
+            r = np.sqrt(abs(s))
+            f += r if s > 0.0 else -r
+    return f
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cell_cost_only(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
+    """``F**`` (per unit) or ``F`` (per cell) of cell (r, c), without the gradient."""
+    if per_cell:
+        return cost_only(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
+                         cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy)
+    u = unit_index[r, c]
+    for i in range(int(unit_co[u, 6])):
+        o = 7 + 6 * i
+        if (unit_co[u, o] * dy - unit_co[u, o + 1] * dx > 0.0
+                and dx * unit_co[u, o + 3] - dy * unit_co[u, o + 2] > 0.0):
+            return unit_co[u, o + 4] * dx + unit_co[u, o + 5] * dy
+    return cost_only(unit_co[u, 0], unit_co[u, 1], unit_co[u, 2], unit_co[u, 3],
+                     unit_co[u, 4], unit_co[u, 5], dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _unit_cost(unit_co, u, dx, dy):
     """``F**(d)`` of unit u and its gradient: linear in a gap of the envelope, else ``F``."""
     for i in range(int(unit_co[u, 6])):
@@ -283,6 +315,68 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
 
 
 @njit(cache=True, nogil=True, inline="always")
+def vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+                seg_frac, j00, j01, j10, j11, lx, ly, row, col, k):
+    """Reduced cost of the whole move by offset ``k`` to (row, col): ``move_cost`` at a vertex."""
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    total = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        total += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+    return total - (lx * dx + ly * dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                    seg_drow, seg_frac, j00, j01, j10, j11, row, col, k):
+    """``(C, ∇C)`` of the move by offset ``k`` to (row, col), unreduced: what both edges at the
+    vertex ``k`` need of its own segment (computed once for the two)."""
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    total = 0.0
+    gx = 0.0
+    gy = 0.0
+    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        total += seg_frac[s] * f
+        gx += seg_frac[s] * fx
+        gy += seg_frac[s] * fy
+    return total, gx, gy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
+             seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
+    """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
+
+    There the other end's segment has weight 0: it enters the slope by its costs alone, so
+    its gradients are not computed (the same sums as ``move_cost``, less work).
+    """
+    bx, by = offsets[e, 0], offsets[e, 1]
+    ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
+    px, py = (bx + ex, by + ey) if at_a else (bx, by)
+    dx = -(j00 * px + j01 * py)
+    dy = -(j10 * px + j11 * py)
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    near, far = (ea, e) if at_a else (e, ea)
+    total = 0.0
+    slope = 0.0
+    for s in range(seg_ptr[near], seg_ptr[near + 1]):
+        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        total += seg_frac[s] * f
+        slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
+    for s in range(seg_ptr[far], seg_ptr[far + 1]):
+        f = _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                            row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        slope += seg_frac[s] * (-f if at_a else f)
+    return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua):
     """Closed-form minimum over t of a triangle inside one weak unit: (value, t) or (inf, −1).
 
@@ -318,6 +412,19 @@ def _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub,
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _tangent_bound(f0, s0, f1, s1):
+    """A lower bound of a convex ``f`` on [0, 1] from its end values and slopes ``s0 < 0 < s1``.
+
+    ``f`` lies above both end tangents, so above their crossing; an edge whose bound is not
+    below the best update so far needs no minimisation (about half of them on a strong unit).
+    (Moves that mix cells have weights linear in ``t`` times convex costs: not convex, no bound.)
+    """
+    t = (f1 - s1 - f0) / (s0 - s1)
+    t = min(max(t, 0.0), 1.0)
+    return f0 + s0 * t
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua, flo, fhi):
     """Least ``f(t)`` over an edge inside one unit given the end slopes ``flo < 0 < fhi``.
 
@@ -334,7 +441,7 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
     t0, f0, t1, f1 = 0.0, flo, 1.0, fhi
     t = 0.5
     f = 0.0
-    scale = 1e-9 * (abs(flo) + abs(fhi))
+    scale = 1e-5 * (abs(flo) + abs(fhi))
     for _ in range(40):
         t = t1 - f1 * (t1 - t0) / (f1 - f0) if f1 != f0 else 0.5 * (lo + hi)
         if not (lo < t < hi):
@@ -357,29 +464,55 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
     return ub + t * du + f - (lx * dx + ly * dy), t
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua):
+              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua, side, vk, gkx, gky):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
 
-    ``(inf, −1)`` when the minimum is at an end (a vertex update).  Convex units give a
-    convex ``f`` in one unit; its stationary point is found in closed form for weak units,
-    else by regula falsi (Illinois variant) on ``f'``, bracketed by the end slopes.
+    The popped cell is the edge's ``t = 0`` end (``side`` 0) or ``t = 1`` end (1); ``vk`` and
+    ``(gkx, gky)`` are its own segment's cost and gradient (:func:`vertex_gradient`), so only
+    the other segment's costs are needed at that end, which is tested first.
+
+    ``(inf, −1)`` when the minimum is at an end (a vertex update).  For moves that cross cells
+    of more than one unit, or per-cell fields (the kernel solves moves inside one unit itself):
+    the stationary point is found by regula falsi (Illinois variant) on ``f'``, bracketed by
+    the end slopes.
     """
-    unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, e, ea, row, col)
-    if unit >= 0 and unit_co[unit, 3] == 0.0 and unit_co[unit, 4] == 0.0 and unit_co[unit, 5] == 0.0:
-        return _weak_uniform(unit_co, unit, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua)
+    unit = -1
     du = ua - ub
-    c0, s0 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 0.0)
-    flo = du + s0
-    if flo >= 0.0:
-        return np.inf, -1.0
-    c1, s1 = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                       seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, 1.0)
-    fhi = du + s1
-    if fhi <= 0.0:
-        return np.inf, -1.0
+    # the popped cell's end: its vertex k, the other segment's costs there
+    k, far = (e, ea) if side == 0 else (ea, e)
+    dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
+    dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    ex, ey = offsets[ea, 0] - offsets[e, 0], offsets[ea, 1] - offsets[e, 1]
+    gx = -(j00 * ex + j01 * ey)
+    gy = -(j10 * ex + j11 * ey)
+    other = 0.0
+    for s in range(seg_ptr[far], seg_ptr[far + 1]):
+        other += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+                                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+    ck = vk - (lx * dx + ly * dy)
+    along = gkx * gx + gky * gy - (lx * gx + ly * gy)
+    if side == 0:
+        c0, s0 = ck, other - vk + along
+        flo = du + s0
+        if flo >= 0.0:
+            return np.inf, -1.0
+        c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, True)
+        fhi = du + s1
+        if fhi <= 0.0:
+            return np.inf, -1.0
+    else:
+        s1 = vk - other + along
+        fhi = du + s1
+        if fhi <= 0.0:
+            return np.inf, -1.0
+        c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, False)
+        flo = du + s0
+        if flo >= 0.0:
+            return np.inf, -1.0
     lo, hi = 0.0, 1.0
     side = 0
     t = 0.5
@@ -608,12 +741,10 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     may be slightly non-causal too; re-examining them there changed no measured result in the
     refraction benchmark and cost 60 % more time on maps of many units, so they are not.)
     Returns ``(popped, reopened)``.  With ``goals`` (and not ``reopen``) it stops once every goal is
-    popped.
+    popped.  The marching itself is :func:`_march`, compiled without reference counting.
     """
     rows, cols = unit_index.shape
     n = rows * cols
-    k_out = offsets.shape[0]
-    lx, ly = ell[0], ell[1]
     all_passable = True  # then no move needs a passability check
     for u in range(unit_index.shape[0]):
         for v in range(unit_index.shape[1]):
@@ -637,7 +768,6 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     key = np.empty(1 if buckets else 1024, dtype=np.float64)
     node = np.empty(1 if buckets else 1024, dtype=np.int32)
     size = 0
-    current = np.int64(0)  # absolute index of the lowest bucket that may be non-empty
     r0, c0 = start // cols, start % cols
     jac0 = jacs[row_class[r0]]
     rad = int(np.floor(radius))
@@ -659,10 +789,43 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                     if size == key.shape[0]:
                         key, node = _grow(key, node, size)
                     size = _push(key, node, pos, size, v, value)
-    remaining = goals.shape[0] if not reopen else 0
-    popped = 0
-    reopened = 0
+    # [size, current bucket, popped, reopened, goals remaining]
+    counters = np.array([size, 0, 0, 0, goals.shape[0] if not reopen else 0], dtype=np.int64)
+    while _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
+                 seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior,
+                 vertex, weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state,
+                 nxt, prv, slot, head, tail, pos, key, node, counters):
+        key, node = _grow(key, node, int(counters[0]))  # the heap is full: room, and go on
+    return counters[2], counters[3]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
+           seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior, vertex,
+           weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state, nxt, prv,
+           slot, head, tail, pos, key, node, counters):
+    """The marching loop of :func:`eikonal_kernel`: pop, update the neighbours, until done.
+
+    Compiled without numba's reference counting (``_nrt=False``): every array is allocated by
+    the caller, and the atomic reference-count updates that array arguments of the inlined
+    helpers otherwise cost in the innermost loops took half the time on maps of many units.
+    Returns True when the heap has no room for another pop's updates (the caller grows it and
+    calls again: the state between pops is all in the arrays and ``counters``), else False.
+    """
+    rows, cols = unit_index.shape
+    k_out = offsets.shape[0]
+    lx, ly = ell[0], ell[1]
+    buckets = width > 0.0
+    size = counters[0]
+    current = counters[1]  # absolute index of the lowest bucket that may be non-empty
+    popped = counters[2]
+    reopened = counters[3]
+    remaining = counters[4]
+    grow = False
     while size > 0:
+        if not buckets and size + k_out > key.shape[0]:
+            grow = True
+            break
         if buckets:
             sl = current % ring
             while head[sl] < 0:
@@ -714,12 +877,14 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                 if unit >= 0:
                     c = vertex[klass, unit, k]
                 else:
-                    c, _ = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
-                                     seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
-                                     jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
-                                     ly, ry, cy, k, k, unit, 0.0)  # (k, k): y + next may be outside
+                    c = vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
+                                    seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
+                                    jacs[klass, 0, 1], jacs[klass, 1, 0], jacs[klass, 1, 1], lx,
+                                    ly, ry, cy, k)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
+            have_vk = False  # the cost and gradient of y's move by offset k, once computed
+            vk = gkx = gky = 0.0
             for side in range(2):
                 # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − 1)
                 e = k if side == 0 else (k - 1) % k_out
@@ -749,15 +914,24 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
                     fhi = ua - ub + weak[klass, unit, e, 6]
                     if flo >= 0.0 or fhi <= 0.0:
                         continue
+                    if _tangent_bound(ub + vertex[klass, unit, e], flo,
+                                      ua + vertex[klass, unit, (e + 1) % k_out], fhi) >= best:
+                        continue  # no point of the edge can beat the best update so far
                     value, t = _uniform_solve(unit_co, unit, jacs[klass, 0, 0], jacs[klass, 0, 1],
                                               jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
                                               offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
                 else:
+                    if not have_vk:
+                        vk, gkx, gky = vertex_gradient(
+                            unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                            seg_drow, seg_frac, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                            jacs[klass, 1, 0], jacs[klass, 1, 1], ry, cy, k)
+                        have_vk = True
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
                                          seg_ptr, seg_dcol, seg_drow, seg_frac,
                                          jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],
                                          jacs[klass, 1, 1], lx, ly, ry, cy, e, (e + 1) % k_out,
-                                         ub, ua)
+                                         ub, ua, side, vk, gkx, gky)
                 if value < best:
                     best, best_e, best_t = value, e, t
             if best_e < 0:
@@ -779,13 +953,16 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
             else:
                 if state[y] == 2:
                     pos[y] = _UNSEEN
-                if size == key.shape[0]:
-                    key, node = _grow(key, node, size)
                 size = _push(key, node, pos, size, y, best)
             if state[y] == 2:
                 reopened += 1
             state[y] = 1
-    return popped, reopened
+    counters[0] = size
+    counters[1] = current
+    counters[2] = popped
+    counters[3] = reopened
+    counters[4] = remaining
+    return grow
 
 
 #: Stand-in for "no per-cell coefficients".
