@@ -144,11 +144,6 @@ def _total(model, scratch, px, py, nxt):
 
 
 @njit(cache=True, nogil=True, refcounts=False)
-def _on_line(v):
-    return v + 0.5 == np.floor(v + 0.5)
-
-
-@njit(cache=True, nogil=True, refcounts=False)
 def _near_impassable(model, row, col):
     """Whether a cell or one of its eight neighbours is impassable (or outside the raster)."""
     unit_index, passable = model[0], model[1]
