@@ -32,7 +32,9 @@ def commands(tmp: str) -> dict:
     plan = [str(BIN / "anisonav"), "plan", str(SAMPLE / "hillside.tif"), "--legend",
             str(SAMPLE / "legend.yaml"), "--pixel", "--start", "10,70", "--goal", "70,10",
             "-o", os.path.join(tmp, "p.geojson")]
-    floor = ("import numpy, rasterio; from anisonav.search.arcs import cell_cost_per_length; "
+    # numba as the command loads it: without its BLAS probe (anisonav/_startup.py)
+    floor = ("import numpy, rasterio; import anisonav._startup as s; s.COMMAND_LINE = True; "
+             "from anisonav.search.arcs import cell_cost_per_length; "
              "cell_cost_per_length(numpy.zeros((1, 1, 6)), 0, 0, 1.0, 0.0)")
     return {
         "baseline": [sys.executable, "-c", "import numpy, rasterio"],
@@ -93,7 +95,8 @@ def report(medians: dict, repeat: int) -> str:
              f"| `python -c \"import numpy, rasterio\"` | {base_wall:.3f} | 1.00 | "
              f"{base_cpu:.3f} | 1.00 | | | |"]
     wall, cpu = medians["numba floor"]
-    lines.append(f"| numba's floor: the baseline + `import numba` + one cached kernel call | "
+    lines.append(f"| numba's floor: the baseline + `import numba` (as the command loads it) + "
+                 "one cached kernel call | "
                  f"{wall:.3f} | {wall / base_wall:.2f} | {cpu:.3f} | {cpu / base_cpu:.2f} | "
                  "| | |")
     for name, target in TARGETS.items():
