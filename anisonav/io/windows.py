@@ -323,7 +323,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
                                    unreachable)
         # Accounting (and refinement) on the window's field; then cells in the whole raster.
         local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
-        local_result = local._result(s_local, g_local, parent, "astar", stats.settled, elapsed,
+        local_result = local._result([s_local], g_local, parent, "astar", stats.settled, elapsed,
                                      None, stats)
         offset = np.array([window.row0, window.col0])
         shift = np.array([window.col0, window.row0], dtype=float)

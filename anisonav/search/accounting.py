@@ -13,67 +13,109 @@ import numpy as np
 from .._jit import njit
 from .arcs import ORIGIN, SEGMENT, origin_rule, segment_rule
 from .results import NegativeLoop, Path, UnitShare
+from .slopes import slope_terms
 
 __all__ = ["trace", "arc_indices", "account", "path_of", "loop_of"]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _account(segment, per_cell, arrays, cells, ks, n_units):
+def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
     """Per-unit ``[length, cost]`` of the arcs ``cells[i] → ks[i]``, the gain clamping removed,
-    the number of clamped arcs, and the arcs' total cost after clamping."""
+    the number of clamped arcs, the arcs' total cost after clamping, and the part of it the
+    arc-slope model adds (its ``t`` terms; the units' shares carry its factor ``m``)."""
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, params = arrays
     shares = np.zeros(2 * n_units)
-    clamped_gain, clamped_arcs, total = 0.0, 0, 0.0
+    arc_shares = np.zeros(2 * n_units)
+    clamped_gain, clamped_arcs, total, slope_total = 0.0, 0, 0.0, 0.0
     for i in range(ks.shape[0]):
         row, col, k = cells[i, 0], cells[i, 1], ks[i]
+        into = arc_shares if slope else shares
+        if slope:
+            arc_shares[:] = 0.0
         if segment:
             w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                             seg_frac, coefficients, ground, row, col, k, per_cell, True, shares)
+                             seg_frac, coefficients, ground, row, col, k, per_cell, True, into)
         else:
             w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground,
-                            row, col, k, per_cell, True, shares)
+                            row, col, k, per_cell, True, into)
+        if slope:
+            klass = row_class[row]
+            gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+            m, t = slope_terms(heights, params, row, col, offsets[k, 1], offsets[k, 0],
+                               np.sqrt(gx * gx + gy * gy))
+            for j in range(n_units):
+                shares[2 * j] += arc_shares[2 * j]
+                shares[2 * j + 1] += m * arc_shares[2 * j + 1]
+            w = m * w + t
+            slope_total += t
         if clamp and w < 0.0:
             clamped_gain -= w
             clamped_arcs += 1
             w = 0.0
         total += w
-    return shares.reshape(n_units, 2), clamped_gain, clamped_arcs, total
+    return shares.reshape(n_units, 2), clamped_gain, clamped_arcs, total, slope_total
 
 
 @njit(cache=True, nogil=True)
 def _account_segment_table(arrays, cells, ks, n_units):
-    return _account(True, False, arrays, cells, ks, n_units)
+    return _account(True, False, False, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_origin_table(arrays, cells, ks, n_units):
-    return _account(False, False, arrays, cells, ks, n_units)
+    return _account(False, False, False, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_segment_cell(arrays, cells, ks, n_units):
-    return _account(True, True, arrays, cells, ks, n_units)
+    return _account(True, True, False, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_origin_cell(arrays, cells, ks, n_units):
-    return _account(False, True, arrays, cells, ks, n_units)
+    return _account(False, True, False, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_table_slope(arrays, cells, ks, n_units):
+    return _account(True, False, True, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_table_slope(arrays, cells, ks, n_units):
+    return _account(False, False, True, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_cell_slope(arrays, cells, ks, n_units):
+    return _account(True, True, True, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_cell_slope(arrays, cells, ks, n_units):
+    return _account(False, True, True, arrays, cells, ks, n_units)
 
 
 #: The accounting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 ACCOUNT = {
-    (SEGMENT, False): _account_segment_table,
-    (ORIGIN, False): _account_origin_table,
-    (SEGMENT, True): _account_segment_cell,
-    (ORIGIN, True): _account_origin_cell,
+    (SEGMENT, False, False): _account_segment_table,
+    (ORIGIN, False, False): _account_origin_table,
+    (SEGMENT, True, False): _account_segment_cell,
+    (ORIGIN, True, False): _account_origin_cell,
+    (SEGMENT, False, True): _account_segment_table_slope,
+    (ORIGIN, False, True): _account_origin_table_slope,
+    (SEGMENT, True, True): _account_segment_cell_slope,
+    (ORIGIN, True, True): _account_origin_cell_slope,
 }
 
 
 def trace(parent, offsets, start, goal) -> np.ndarray:
-    """``(N, 2)`` cells from ``start`` to ``goal`` following the back-directions ``parent``."""
+    """``(N, 2)`` cells from ``start`` to ``goal`` following the back-directions ``parent``
+    (``start`` None: back to the first cell without a parent, the start of a search from
+    several starts that reached the goal)."""
     cells = [goal]
-    while cells[-1] != start:
+    while (cells[-1] != start) if start is not None else parent[cells[-1]] >= 0:
         r, c = cells[-1]
         k = parent[r, c]
         cells.append((r - int(offsets[k, 1]), c - int(offsets[k, 0])))
@@ -94,19 +136,22 @@ def arc_indices(offsets, cells) -> np.ndarray:
 
 
 def account(kernel, arrays, field, cells):
-    """``(shares (U, 2), clamped_gain, clamped_arcs, total)`` of the arcs along ``cells``."""
+    """``(shares (U, 2), clamped_gain, clamped_arcs, total, slope_cost)`` of the arcs along
+    ``cells`` (``slope_cost``: the arc-slope model's own terms, 0 without one)."""
     cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
     ks = arc_indices(arrays[4], cells)
-    shares, gain, arcs, total = kernel(arrays, cells[:-1], ks, len(field.names))
-    return shares, float(gain), int(arcs), float(total)
+    shares, gain, arcs, total, slope = kernel(arrays, cells[:-1], ks, len(field.names))
+    return shares, float(gain), int(arcs), float(total), float(slope)
 
 
 def path_of(planner, start, goal, parent) -> Path:
-    """The :class:`Path` from ``start`` to ``goal`` in a search's ``parent`` array, accounted."""
+    """The :class:`Path` from ``start`` to ``goal`` in a search's ``parent`` array, accounted
+    (``start`` None: from whichever start of a multi-source search reached the goal)."""
     field = planner.field
     cells = trace(parent, planner.tables.offsets, start, goal)
-    shares, clamped_gain, clamped_arcs, _ = account(planner.account_kernel, planner.arrays,
-                                                    field, cells)
+    start = tuple(int(v) for v in cells[0])
+    shares, clamped_gain, clamped_arcs, _, slope_cost = account(
+        planner.account_kernel, planner.arrays, field, cells)
     lengths, costs = shares[:, 0], shares[:, 1]
     per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
                 for u in np.nonzero(lengths > 0)[0]}
@@ -116,9 +161,9 @@ def path_of(planner, start, goal, parent) -> Path:
         elevation = float(field.descent_gain * (heights[goal] - heights[start]))
     return Path(
         start=start, goal=goal, cells=cells, xy=field.cell_xy(cells[:, 0], cells[:, 1]),
-        cost=float(costs.sum() + clamped_gain + elevation), length=float(lengths.sum()),
-        per_unit=per_unit, clamped_gain=clamped_gain, clamped_arcs=clamped_arcs,
-        elevation_cost=elevation,
+        cost=float(costs.sum() + clamped_gain + elevation + slope_cost),
+        length=float(lengths.sum()), per_unit=per_unit, clamped_gain=clamped_gain,
+        clamped_arcs=clamped_arcs, elevation_cost=elevation, slope_cost=slope_cost,
     )
 
 
@@ -138,7 +183,7 @@ def loop_of(planner, u, k, parent) -> NegativeLoop:
     nodes = nodes[::-1]  # head ... u, then the arc u -> head closes it
     cells = np.array([(n // cols, n % cols) for n in nodes], dtype=np.int64)
     closed = np.concatenate([cells, cells[:1]])
-    _, _, _, total = account(planner.account_kernel, planner.arrays, field, closed)
+    _, _, _, total, _ = account(planner.account_kernel, planner.arrays, field, closed)
     units = []
     for r, c in cells.tolist():
         name = field.names[int(field.unit_index[r, c])]

@@ -89,21 +89,42 @@ class Planner:
         self.gains = gains
         self.relax = bool(relax)
         self.refine = bool(refine)
-        self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains, relax)
+        self.slope_model = _slope_model(field)
+        self.notes = []  # said with every result
+        if self.slope_model is not None and self.relax:
+            self.notes.append("costs not relaxed: the arc-slope model costs whole arcs between "
+                              "cell centres")
+        self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains,
+                                       relax and self.slope_model is None)
         self._refiner = None
         self.solver = solver
-        self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
-        self.arrays = kernel_arrays(field, self.tables)
-        kind = variant(field, self.tables)
+        self.slope = None
+        if self.slope_model is not None:
+            from .slopes import prepare_slope_arcs
+
+            self.slope = prepare_slope_arcs(self.slope_model, field, self.tables)
+            _eikonal_solver(field, solver, gains)  # the choice is checked all the same
+            self.eikonal, self.solver_note = None, (
+                "eikonal solver not used: the arc-slope model is the graph's; the graph's "
+                "search ran instead" if solver == "eikonal" else None)
+        else:
+            self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
+        self.arrays = kernel_arrays(field, self.tables, self.slope)
+        kind = variant(field, self.tables, self.slope)
+        self._variant = kind
         self._dijkstra = DIJKSTRA[kind]
         self._label_correcting = LABEL_CORRECTING[kind]
         self.account_kernel = ACCOUNT[kind]
         self.potential, self.margin = self._solve_potential()
-        self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
-        self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
-        # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
         length = np.linalg.norm(self.tables.ground, axis=-1)
-        self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
+        if self.slope is None:
+            self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
+            self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
+            # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
+            self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
+            self._greatest_arc = length * self._greatest - self._reduction
+        else:
+            self._prepare_slope(length)
         self._hscale = self.margin * (1.0 - 1e-9) if self.field.uniform and self.margin > 0 else 0.0
         # (width, ring) of the bucket queue for plain Dijkstra and for A* with a heuristic share.
         self._rings = {False: self._bucket_ring(length, 0.0),
@@ -135,6 +156,35 @@ class Planner:
         # Per-row geometry (geographic rasters): no exact linear potential; plain costs.
         return np.zeros(2), float(self._least.min())
 
+    def _prepare_slope(self, length):
+        """Potential, bounds and method with an arc-slope model (:mod:`.slopes`): the units'
+        reduced costs scaled by ``λ`` plus the model's reduced part (additive models), or the
+        units' costs times the vertical factor (no potential)."""
+        slope, tol = self.slope, self._tolerance_per_metre()
+        least = self._least
+        if slope.scale is None or self.tables.clamp or slope.scale == 0.0:
+            self.potential = np.zeros(2)
+        if slope.scale is None:  # vertical factor: m·w ≥ 0 iff every unit costs ≥ 0
+            self.exact_dijkstra = bool(least.min() >= -tol) or self.tables.clamp
+            tensor_low = np.maximum(length * least, 0.0)
+            self._lower = slope.lower * tensor_low
+            self._greatest_arc = slope.greatest * np.maximum(length * self._greatest, 0.0)
+        else:
+            lam = slope.scale
+            self.potential = lam * self.potential
+            self.exact_dijkstra = slope.exact and (
+                lam == 0.0 or self.tables.clamp or self.margin >= -tol)
+            self._reduction = self.tables.ground @ self.potential
+            tensor_low = np.maximum(lam * length * least - self._reduction, 0.0)
+            self._lower = tensor_low + np.maximum(slope.lower, 0.0)
+            self._greatest_arc = (lam * length * self._greatest - self._reduction
+                                  + slope.greatest)
+        self._reduction = self.tables.ground @ self.potential
+        if self.tables.clamp:
+            self._lower = np.zeros_like(self._lower)  # a clamped arc may cost 0
+        self._lower = self._lower * (1.0 - 1e-12)
+        self.margin = float((self._lower / length).min()) if self.exact_dijkstra else -np.inf
+
     def _bucket_ring(self, length, hscale):
         """Width Δ and ring size of Dinitz's bucket queue (0, 0: unusable).
 
@@ -142,7 +192,7 @@ class Planner:
         ``lower − hscale·|g|`` (the triangle inequality) and at most ``greatest + hscale·|g|``.
         """
         width = float((self._lower - hscale * length).min()) * (1.0 - 1e-9)
-        greatest = float((length * self._greatest - self._reduction + hscale * length).max())
+        greatest = float((self._greatest_arc + hscale * length).max())
         if not (width > 0.0 and np.isfinite(greatest)) or greatest / width + 2 > MAX_RING:
             return 0.0, 0
         return width, int(np.ceil(greatest / width)) + 2
@@ -171,49 +221,85 @@ class Planner:
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
 
-    def _search(self, start, goals):
-        if goals and self.exact_dijkstra and self.heuristic == "coarse":
+    def _search(self, starts, goals):
+        """One search from the ``starts`` (distinct cells; several: a multi-source search, every
+        start at cost 0) towards ``goals`` (none: the whole field)."""
+        seeds, shift = self._seeds(starts)
+        if (goals and self.exact_dijkstra and self.heuristic == "coarse" and len(starts) == 1
+                and self.slope is None):
             dist, parent, stats = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self._reduction,
-                self._lower, variant(self.field, self.tables), start, goals,
-                corridor=self.corridor)
-            return dist, parent, "astar", stats.settled, stats
+                self._lower, self._variant, starts[0], goals, corridor=self.corridor)
+            return dist, parent, "astar", stats.settled, stats, shift
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
         goal_nodes = np.array([self._node(g) for g in goals], dtype=np.int64)
+        start_nodes = np.array([self._node(c) for c in starts], dtype=np.int64)
         astar = len(goals) > 0 and self._hscale > 0
         width, ring = self._rings[astar]
         jac = self.field.jacobians[0]
         if self.exact_dijkstra and ring:
             hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
-            settled = BUCKETS[variant(self.field, self.tables)](
-                self.arrays, self._reduction, self._lower, width, ring, self._node(start),
+            settled = BUCKETS[self._variant](
+                self.arrays, self._reduction, self._lower, width, ring, start_nodes, seeds,
                 goal_nodes, hscale, jac, dist, parent)
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
             hscale = self._hscale if astar else 0.0
-            settled = self._dijkstra(self.arrays, self._reduction, self._lower,
-                                     self._node(start), goal_nodes, hscale, jac, dist, parent)
+            settled = self._dijkstra(self.arrays, self._reduction, self._lower, start_nodes,
+                                     seeds, goal_nodes, hscale, jac, dist, parent)
             method = "astar" if astar else "dijkstra"
         else:
-            u, k = self._label_correcting(self.arrays, self._reduction, self._node(start),
+            u, k = self._label_correcting(self.arrays, self._reduction, start_nodes, seeds,
                                           self._arc_tolerance(), dist, parent)
             if u != NO_LOOP:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
             method = "label-correcting"
-        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None
+        return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None, shift
+
+    def _height_gain(self) -> float:
+        """``k + α``: the descent gain and the search's height potential, per metre of rise."""
+        alpha = self.slope.alpha if self.slope is not None else 0.0
+        return float(self.field.descent_gain) + alpha
+
+    def _seeds(self, starts):
+        """The starts' reduced costs (each start costs 0: less the potentials taken off the
+        search, relative to the first start), shifted by their least, and that shift."""
+        if len(starts) == 1:
+            return np.zeros(1), 0.0
+        cells = np.asarray(starts, dtype=np.int64)
+        drow = (cells[:, 0] - cells[0, 0]).astype(float)
+        dcol = (cells[:, 1] - cells[0, 1]).astype(float)
+        value = np.zeros(len(cells))
+        if self.potential.any():
+            alpha, beta = self.potential @ self.field.jacobians[0]
+            value += alpha * dcol + beta * drow
+        gain = self._height_gain()
+        if gain:
+            heights = self.field.heights
+            value += gain * (heights[cells[:, 0], cells[:, 1]] - heights[tuple(cells[0])])
+        seeds = -value
+        shift = float(seeds.min())
+        return seeds - shift, shift
 
     def _arc_tolerance(self) -> float:
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
         return 1e-12 * max(scale, 1e-300)
 
-    def _unreduce(self, dist, start):
-        """Add the potentials back: ``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)``."""
+    def _unreduce(self, dist, start, shift=0.0):
+        """Add the potentials back: ``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)``
+        (``+ α·(h − h_start)`` with an arc-slope model's height potential, ``+ shift`` of the
+        seeds of several starts, ``start`` the first)."""
+        if shift:
+            dist += shift
         if self.field.descent_gain:
             heights = self.field.heights
             dist += self.field.descent_gain * (heights - heights[start])
+        if self.slope is not None and self.slope.alpha:
+            heights = self.field.heights
+            dist += self.slope.alpha * (heights - heights[start])
         if not self.potential.any():
             return dist
         jac = self.field.jacobians[0]
@@ -223,54 +309,67 @@ class Planner:
         dist += beta * (np.arange(rows) - start[0])[:, None]
         return dist
 
-    def cost_to_go(self, start) -> CostToGo:
-        """Accumulated cost from ``start`` (row, col) to every cell, with back-directions."""
-        start = self.field.check_cell(start, "start")
-        if self.eikonal is not None:
-            return self.eikonal.cost_to_go(start)
+    def cost_to_go(self, start=None, *, starts=None) -> CostToGo:
+        """Accumulated cost from ``start`` (row, col) to every cell, with back-directions.
+
+        ``starts``: several start cells instead, the least cost from any of them (a
+        multi-source search); ``CostToGo.allocation`` says which start each cell is nearest.
+        """
+        starts = self._check_starts(start, starts)
+        if self.eikonal is not None and len(starts) == 1:
+            return self.eikonal.cost_to_go(starts[0])
         t0 = time.perf_counter()
-        dist, parent, method, _, _ = self._search(start, [])
-        return self._cost_to_go(start, dist, parent, method, time.perf_counter() - t0)
+        dist, parent, method, _, _, shift = self._search(starts, [])
+        return self._cost_to_go(starts, dist, parent, method, time.perf_counter() - t0, shift)
 
-    def _cost_to_go(self, start, dist, parent, method, elapsed) -> CostToGo:
-        cost = self._unreduce(dist, start)
-        return CostToGo(start=start, cost=cost, direction=parent, offsets=self.tables.offsets,
-                        method=method, elapsed=elapsed)
+    def _cost_to_go(self, starts, dist, parent, method, elapsed, shift=0.0) -> CostToGo:
+        cost = self._unreduce(dist, starts[0], shift)
+        return CostToGo(start=starts[0], cost=cost, direction=parent, offsets=self.tables.offsets,
+                        method=method, elapsed=elapsed, starts=tuple(starts))
 
-    def plan(self, start, goals, refine=None) -> PlanResult:
+    def plan(self, start=None, goals=(), refine=None, *, starts=None) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
 
-        ``refine`` (default: the planner's) turns each graph path into a polyline of the
-        continuous domain (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
+        ``starts``: several start cells instead of ``start``: each goal's path comes from its
+        nearest start (``Path.start``), in one multi-source search.  ``refine`` (default: the
+        planner's) turns each graph path into a polyline of the continuous domain
+        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
         """
-        start, goals = self._check_points(start, goals)
-        if self.eikonal is not None:
-            return self._eikonal_plan(start, goals, whole_field=True)[0]
+        starts, goals = self._check_points(start, goals, starts)
+        if self.eikonal is not None and len(starts) == 1:
+            return self._eikonal_plan(starts[0], goals, whole_field=True)[0]
         t0 = time.perf_counter()
-        _, parent, method, settled, stats = self._search(start, goals)
-        result = self._result(start, goals, parent, method, settled, time.perf_counter() - t0,
+        _, parent, method, settled, stats, _ = self._search(starts, goals)
+        result = self._result(starts, goals, parent, method, settled, time.perf_counter() - t0,
                               refine, stats)
-        if self.solver_note:
-            result.notes.append(self.solver_note)
+        self._add_notes(result, starts)
         return result
 
-    def plan_and_cost_to_go(self, start, goals, refine=None) -> tuple[PlanResult, CostToGo]:
-        """:meth:`plan` and :meth:`cost_to_go` from one start: one whole-field search serves
-        both unless the plan runs as A* (:attr:`uses_heuristic`), whose paths would then differ
-        from :meth:`plan`'s among equal-cost alternatives."""
-        if self.eikonal is not None:
-            start, goals = self._check_points(start, goals)
-            return self._eikonal_plan(start, goals, whole_field=True)
-        if self.uses_heuristic:
-            return self.plan(start, goals, refine), self.cost_to_go(start)
-        start, goals = self._check_points(start, goals)
-        t0 = time.perf_counter()
-        dist, parent, method, settled, _ = self._search(start, [])
-        elapsed = time.perf_counter() - t0
-        result = self._result(start, goals, parent, method, settled, elapsed, refine)
+    def _add_notes(self, result, starts):
+        result.notes.extend(self.notes)
+        if self.eikonal is not None and len(starts) > 1:
+            result.notes.append("eikonal solver not used: it takes one start; the graph's "
+                                "search ran from the several starts instead")
         if self.solver_note:
             result.notes.append(self.solver_note)
-        return result, self._cost_to_go(start, dist, parent, method, elapsed)
+
+    def plan_and_cost_to_go(self, start=None, goals=(), refine=None, *,
+                            starts=None) -> tuple[PlanResult, CostToGo]:
+        """:meth:`plan` and :meth:`cost_to_go` from one start (or several ``starts``): one
+        whole-field search serves both unless the plan runs as A* (:attr:`uses_heuristic`),
+        whose paths would then differ from :meth:`plan`'s among equal-cost alternatives."""
+        starts, goals = self._check_points(start, goals, starts)
+        if self.eikonal is not None and len(starts) == 1:
+            return self._eikonal_plan(starts[0], goals, whole_field=True)
+        if self.uses_heuristic:
+            return (self.plan(goals=goals, refine=refine, starts=starts),
+                    self.cost_to_go(starts=starts))
+        t0 = time.perf_counter()
+        dist, parent, method, settled, _, shift = self._search(starts, [])
+        elapsed = time.perf_counter() - t0
+        result = self._result(starts, goals, parent, method, settled, elapsed, refine)
+        self._add_notes(result, starts)
+        return result, self._cost_to_go(starts, dist, parent, method, elapsed, shift)
 
     def _eikonal_plan(self, start, goals, whole_field=False):
         """Paths (and the field, if ``whole_field``) from the eikonal solver.
@@ -297,7 +396,7 @@ class Planner:
                    if p is None or (field_cost is not None and not self._agrees(
                        p.cost, field_cost[g], reduced[i]))]
         if suspect:
-            _, parent, _, _, _ = self._search(start, [])
+            _, parent, _, _, _, _ = self._search([start], [])
             for i in suspect:
                 goal = goals[i]
                 points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
@@ -334,23 +433,48 @@ class Planner:
         non-negative, cost) of the field's value at its goal."""
         return path_cost <= field_cost + 5e-3 * abs(reduced) + 1e-9 * (abs(field_cost) + 1.0)
 
-    def _check_points(self, start, goals):
-        start = self.field.check_cell(start, "start")
-        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
-        return start, goals
+    def _check_starts(self, start, starts):
+        """The start cells, checked, duplicates dropped (first kept): one of ``start`` and
+        ``starts`` is given."""
+        if (start is None) == (starts is None):
+            raise InputError("give either one start or a list of starts, not both"
+                             if start is not None else "no start given")
+        if start is not None:
+            return [self.field.check_cell(start, "start")]
+        cells = []
+        for i, cell in enumerate(starts):
+            cell = self.field.check_cell(cell, f"start {i + 1}")
+            if cell not in cells:
+                cells.append(cell)
+        if not cells:
+            raise InputError("no start given (an empty list of starts)")
+        return cells
 
-    def _result(self, start, goals, parent, method, settled, elapsed, refine=None,
+    def _check_points(self, start, goals, starts=None):
+        starts = self._check_starts(start, starts)
+        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
+        return starts, goals
+
+    def _result(self, starts, goals, parent, method, settled, elapsed, refine=None,
                 stats=None) -> PlanResult:
         refine = self.refine if refine is None else bool(refine)
-        unreachable = [g for g in goals if g != start and parent[g] < 0]
+        unreachable = [g for g in goals if g not in starts and parent[g] < 0]
         if unreachable:
             shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
-            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
-        paths = [path_of(self, start, goal, parent) for goal in goals]
+            which = "the start" if len(starts) == 1 else "any start"
+            raise UnreachableError(f"no path from {which} reaches goal cell(s) {shown}",
+                                   unreachable)
+        origin = starts[0] if len(starts) == 1 else None  # None: each goal's nearest start
+        paths = [path_of(self, origin, goal, parent) for goal in goals]
         notes = []
         if self.tables.clamp and any(p.clamped_arcs for p in paths):
             notes.append("gains clamped: negative arc costs were set to zero")
-        if refine and self.tables.rule == ORIGIN:
+        if refine and self.slope is not None:
+            notes.append("paths not refined: the arc-slope model costs arcs between cell "
+                         "centres")
+            paths = [graph_path(p) for p in paths]
+            refine = False
+        elif refine and self.tables.rule == ORIGIN:
             notes.append("paths not refined: refinement costs segments by the segment rule")
         elif refine:
             t1 = time.perf_counter()
@@ -365,7 +489,7 @@ class Planner:
             edge_cost=self.edge_cost, gains=self.gains,
             potential=tuple(self.potential.tolist()) if self.potential.any() else None,
             elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
-            stats=stats,
+            stats=stats, starts=tuple(starts),
         )
 
     def _polyline_refiner(self):
@@ -380,8 +504,10 @@ class Planner:
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
-        node = -1 if start is None else self._node(self.field.check_cell(start, "start"))
-        u, k = self._label_correcting(self.arrays, self._reduction, node,
+        nodes = np.zeros(0 if start is None else 1, dtype=np.int64)
+        if start is not None:
+            nodes[0] = self._node(self.field.check_cell(start, "start"))
+        u, k = self._label_correcting(self.arrays, self._reduction, nodes, np.zeros(len(nodes)),
                                       self._arc_tolerance(), dist, parent)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
@@ -404,6 +530,16 @@ def _eikonal_solver(field, solver, gains):
     if reason is None:
         return eikonal, None
     return None, f"eikonal solver not used: {reason}; the graph's search ran instead"
+
+
+def _slope_model(field):
+    """The legend's arc-slope model (:class:`~anisonav.model.legend.ArcSlopeModel`) or None;
+    :class:`InputError` when it has no DEM to work on."""
+    model = getattr(field.legend, "slope_model", None)
+    if model is not None and field.heights is None:
+        raise InputError(f"legend {field.legend.source}: the slope_model needs the DEM "
+                         "(terrain: dem, or --dem)")
+    return model
 
 
 def _loop_error(loop: NegativeLoop) -> NegativeLoopError:

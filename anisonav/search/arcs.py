@@ -24,6 +24,7 @@ from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
+from .slopes import NO_HEIGHTS, NO_PARAMS, slope_arc
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
@@ -244,7 +245,7 @@ def origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, gr
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -253,7 +254,7 @@ def segment_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -262,7 +263,7 @@ def origin_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -271,10 +272,73 @@ def segment_cell_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
+
+
+# With an arc-slope model (:mod:`anisonav.search.slopes`) the rule's cost ``w`` becomes
+# ``m·w + t`` from the heights of the arc's ends, clamped, less the height potential ``α·Δh``.
+
+@njit(cache=True, nogil=True, inline="always")
+def _arc_length(ground, row_class, row, k):
+    klass = row_class[row]
+    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+    return np.sqrt(gx * gx + gy * gy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_slope_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
+                     _arc_length(ground, row_class, row, k), clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_slope_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
+                     _arc_length(ground, row_class, row, k), clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_slope_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
+                     _arc_length(ground, row_class, row, k), clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_slope_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
+                     _arc_length(ground, row_class, row, k), clamp, True)
+
+
+#: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
+INSIDE_COSTS = {
+    (SEGMENT, False, False): segment_table_cost,
+    (ORIGIN, False, False): origin_table_cost,
+    (SEGMENT, True, False): segment_cell_cost,
+    (ORIGIN, True, False): origin_cell_cost,
+    (SEGMENT, False, True): segment_table_slope_cost,
+    (ORIGIN, False, True): origin_table_slope_cost,
+    (SEGMENT, True, True): segment_cell_slope_cost,
+    (ORIGIN, True, True): origin_cell_slope_cost,
+}
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -300,9 +364,10 @@ def reduced_cost(inside_cost, arrays, potential, klass, row, col, k):
     return w if w > 0.0 else 0.0
 
 
-def variant(field, tables) -> tuple[int, bool]:
-    """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients)``."""
-    return tables.rule, field.coefficients is not None
+def variant(field, tables, slope=None) -> tuple[int, bool, bool]:
+    """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients,
+    arc-slope model)``."""
+    return tables.rule, field.coefficients is not None, slope is not None
 
 
 @njit(cache=True, nogil=True)
@@ -330,11 +395,13 @@ def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
 NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
-def kernel_arrays(field, tables) -> tuple:
-    """The tuple of arrays every arc-cost function and search kernel takes first."""
+def kernel_arrays(field, tables, slope=None) -> tuple:
+    """The tuple of arrays every arc-cost function and search kernel takes first (``slope``:
+    the prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
+    heights, params = (NO_HEIGHTS, NO_PARAMS) if slope is None else (slope.heights, slope.params)
     return (
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.clamp, coefficients, tables.ground,
+        tables.clamp, coefficients, tables.ground, heights, params,
     )

@@ -21,9 +21,13 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
+    origin_cell_slope_cost,
     origin_table_cost,
+    origin_table_slope_cost,
     segment_cell_cost,
+    segment_cell_slope_cost,
     segment_table_cost,
+    segment_table_slope_cost,
 )
 
 NO_LOOP = -1
@@ -39,8 +43,9 @@ def _tree_parent(x, parent, offsets, cols, root):
 
 
 @njit(nogil=True, inline="always")
-def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, parent):
-    """Shortest (reduced) distances from ``start``, or from every cell at once if ``start < 0``.
+def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, dist, parent):
+    """Shortest (reduced) distances from the ``starts`` (distinct cells, start ``i`` seeded with
+    ``seeds[i]``), or from every cell at once (each at 0) if ``starts`` is empty.
 
     Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
     ``u`` by offset ``k`` closes a negative loop whose other cells are ``u``'s tree ancestors up
@@ -58,14 +63,14 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
     head = 0
     count = 0
     in_tree[root] = True
-    # Thread the initial children of the root, in cell order.
+    # Thread the initial children of the root: the starts in their order, or every cell.
     last = root
-    for v in range(n):
-        if start >= 0 and v != start:
-            continue
+    every = starts.shape[0] == 0
+    for i in range(n if every else starts.shape[0]):
+        v = i if every else np.int64(starts[i])
         if not passable[unit_index[v // cols, v % cols]]:
             continue
-        dist[v] = 0.0
+        dist[v] = 0.0 if every else seeds[i]
         in_tree[v] = True
         nxt[last] = v
         prv[v] = last
@@ -127,29 +132,61 @@ def _label_correcting(inside_cost, arrays, potential, start, tolerance, dist, pa
 # One cached kernel per arc-cost variant, as for Dijkstra.
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(segment_table_cost, arrays, potential, start, tolerance, dist, parent)
+def _lc_segment_table(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_table_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(origin_table_cost, arrays, potential, start, tolerance, dist, parent)
+def _lc_origin_table(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_table_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(segment_cell_cost, arrays, potential, start, tolerance, dist, parent)
+def _lc_segment_cell(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_cell_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell(arrays, potential, start, tolerance, dist, parent):
-    return _label_correcting(origin_cell_cost, arrays, potential, start, tolerance, dist, parent)
+def _lc_origin_cell(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_cell_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_table_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_table_slope_cost, arrays, potential, starts, seeds, tolerance,
+                             dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_table_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_table_slope_cost, arrays, potential, starts, seeds, tolerance,
+                             dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_cell_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_cell_slope_cost, arrays, potential, starts, seeds, tolerance,
+                             dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_cell_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_cell_slope_cost, arrays, potential, starts, seeds, tolerance,
+                             dist, parent)
 
 
 #: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 LABEL_CORRECTING = {
-    (SEGMENT, False): _lc_segment_table,
-    (ORIGIN, False): _lc_origin_table,
-    (SEGMENT, True): _lc_segment_cell,
-    (ORIGIN, True): _lc_origin_cell,
+    (SEGMENT, False, False): _lc_segment_table,
+    (ORIGIN, False, False): _lc_origin_table,
+    (SEGMENT, True, False): _lc_segment_cell,
+    (ORIGIN, True, False): _lc_origin_cell,
+    (SEGMENT, False, True): _lc_segment_table_slope,
+    (ORIGIN, False, True): _lc_origin_table_slope,
+    (SEGMENT, True, True): _lc_segment_cell_slope,
+    (ORIGIN, True, True): _lc_origin_cell_slope,
 }

@@ -156,10 +156,10 @@ def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, po
 
 #: The bounded A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 BOUNDED = {
-    (SEGMENT, False): _bounded_segment_table,
-    (ORIGIN, False): _bounded_origin_table,
-    (SEGMENT, True): _bounded_segment_cell,
-    (ORIGIN, True): _bounded_origin_cell,
+    (SEGMENT, False, False): _bounded_segment_table,
+    (ORIGIN, False, False): _bounded_origin_table,
+    (SEGMENT, True, False): _bounded_segment_cell,
+    (ORIGIN, True, False): _bounded_origin_cell,
 }
 
 

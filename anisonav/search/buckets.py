@@ -19,23 +19,70 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
+    origin_cell_slope_cost,
     origin_table_cost,
+    origin_table_slope_cost,
     reduced_cost,
     segment_cell_cost,
+    segment_cell_slope_cost,
     segment_table_cost,
+    segment_table_slope_cost,
 )
 from .dijkstra import goal_positions, goals_left, heuristic
 
 _UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _queue_starts(starts, seeds, start_keys, order, pending, queued, current, width, ring, dist,
+                  parent, state, nxt, prv, head, tail):
+    """Queue the pending starts whose bucket lies within the ring above ``current`` (a start
+    already reached at no more than its seed is left as it is); ``(pending, queued)``."""
+    while pending < starts.shape[0]:
+        i = order[pending]
+        bucket = np.int64(start_keys[i] / width)
+        if bucket >= current + ring:
+            break
+        pending += 1
+        v = np.int64(starts[i])
+        if state[v] == _SETTLED or not seeds[i] < dist[v]:
+            continue
+        if state[v] == _QUEUED:
+            old = np.int64((dist[v] + start_keys[i] - seeds[i]) / width) % ring
+            if prv[v] >= 0:
+                nxt[prv[v]] = nxt[v]
+            else:
+                head[old] = nxt[v]
+            if nxt[v] >= 0:
+                prv[nxt[v]] = prv[v]
+            else:
+                tail[old] = prv[v]
+        else:
+            queued += 1
+            state[v] = _QUEUED
+        dist[v] = seeds[i]
+        parent[v] = -1
+        slot = bucket % ring
+        nxt[v] = -1
+        prv[v] = tail[slot]
+        if tail[slot] >= 0:
+            nxt[tail[slot]] = v
+        else:
+            head[slot] = v
+        tail[slot] = v
+    return pending, queued
+
+
 @njit(nogil=True, inline="always")
-def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, goals, hscale, jac,
-                   dist, parent):
-    """Shortest reduced distances from ``start``, stopping once every goal is settled.
+def _bucket_search(inside_cost, arrays, potential, lower, width, ring, starts, seeds, goals,
+                   hscale, jac, dist, parent):
+    """Shortest reduced distances from the ``starts`` (each seeded with ``seeds[i]``), stopping
+    once every goal is settled.
 
     Cells are queued by ``dist + h``, ``h`` the A* heuristic of :mod:`.dijkstra` scaled by
     ``hscale`` (0: plain Dijkstra); every arc must raise that key by at least ``width``.
+    Starts are queued lazily, in the order of their keys, once their bucket is within the ring
+    (the seeds of several starts may lie further apart than the ring spans).
     Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
     """
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
@@ -48,21 +95,33 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
     head = np.full(ring, -1, dtype=np.int32)
     tail = np.full(ring, -1, dtype=np.int32)
     remaining = goals.shape[0]
-    dist[start] = 0.0
-    state[start] = _QUEUED
-    nxt[start] = -1
-    prv[start] = -1
-    current = np.int64(heuristic(start, cols, jac, goal_xy, hscale) / width)
-    head[current % ring] = start
-    tail[current % ring] = start
-    queued = 1  # ``current``: absolute index of the lowest bucket that may be non-empty
+    n_starts = starts.shape[0]
+    start_keys = np.empty(n_starts)
+    for i in range(n_starts):
+        start_keys[i] = seeds[i] + heuristic(np.int64(starts[i]), cols, jac, goal_xy, hscale)
+    order = np.argsort(start_keys, kind="mergesort")
+    pending = 0  # starts order[:pending] are queued (or were dominated)
+    current = np.int64(start_keys[order[0]] / width)
+    queued = 0  # ``current``: absolute index of the lowest bucket that may be non-empty
+    pending, queued = _queue_starts(starts, seeds, start_keys, order, pending, queued, current,
+                                    width, ring, dist, parent, state, nxt, prv, head, tail)
     settled = 0
     n_offsets = offsets.shape[0]
-    while queued > 0:
+    while queued > 0 or pending < n_starts:
+        if queued == 0:  # the next start lies beyond the ring: jump to it
+            current = max(current, np.int64(start_keys[order[pending]] / width))
+            pending, queued = _queue_starts(starts, seeds, start_keys, order, pending, queued,
+                                            current, width, ring, dist, parent, state, nxt, prv,
+                                            head, tail)
+            continue
         slot = current % ring
         while head[slot] < 0:
             current += 1
             slot = current % ring
+            if pending < n_starts:
+                pending, queued = _queue_starts(starts, seeds, start_keys, order, pending,
+                                                queued, current, width, ring, dist, parent,
+                                                state, nxt, prv, head, tail)
         u = np.int64(head[slot])
         head[slot] = nxt[u]
         if nxt[u] >= 0:
@@ -120,39 +179,71 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, start, go
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
-    return _bucket_search(segment_table_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+def _buckets_segment_table(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+                  jac, dist, parent):
+    return _bucket_search(segment_table_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_table(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
-    return _bucket_search(origin_table_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+def _buckets_origin_table(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+                  jac, dist, parent):
+    return _bucket_search(origin_table_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
-    return _bucket_search(segment_cell_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+def _buckets_segment_cell(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+                  jac, dist, parent):
+    return _bucket_search(segment_cell_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_cell(arrays, potential, lower, width, ring, start, goals, hscale, jac, dist,
-                  parent):
-    return _bucket_search(origin_cell_cost, arrays, potential, lower, width, ring, start, goals,
-                          hscale, jac, dist, parent)
+def _buckets_origin_cell(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+                  jac, dist, parent):
+    return _bucket_search(origin_cell_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_table_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
+                  hscale, jac, dist, parent):
+    return _bucket_search(segment_table_slope_cost, arrays, potential, lower, width, ring, starts,
+                          seeds, goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_table_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
+                  hscale, jac, dist, parent):
+    return _bucket_search(origin_table_slope_cost, arrays, potential, lower, width, ring, starts,
+                          seeds, goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
+                  hscale, jac, dist, parent):
+    return _bucket_search(segment_cell_slope_cost, arrays, potential, lower, width, ring, starts,
+                          seeds, goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
+                  hscale, jac, dist, parent):
+    return _bucket_search(origin_cell_slope_cost, arrays, potential, lower, width, ring, starts,
+                          seeds, goals, hscale, jac, dist, parent)
 
 
 #: The bucket-queue kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 BUCKETS = {
-    (SEGMENT, False): _buckets_segment_table,
-    (ORIGIN, False): _buckets_origin_table,
-    (SEGMENT, True): _buckets_segment_cell,
-    (ORIGIN, True): _buckets_origin_cell,
+    (SEGMENT, False, False): _buckets_segment_table,
+    (ORIGIN, False, False): _buckets_origin_table,
+    (SEGMENT, True, False): _buckets_segment_cell,
+    (ORIGIN, True, False): _buckets_origin_cell,
+    (SEGMENT, False, True): _buckets_segment_table_slope,
+    (ORIGIN, False, True): _buckets_origin_table_slope,
+    (SEGMENT, True, True): _buckets_segment_cell_slope,
+    (ORIGIN, True, True): _buckets_origin_cell_slope,
 }
 
 #: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.

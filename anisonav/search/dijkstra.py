@@ -18,10 +18,14 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
+    origin_cell_slope_cost,
     origin_table_cost,
+    origin_table_slope_cost,
     reduced_cost,
     segment_cell_cost,
+    segment_cell_slope_cost,
     segment_table_cost,
+    segment_table_slope_cost,
 )
 
 _UNSEEN, _CLOSED = -1, -2
@@ -107,8 +111,12 @@ def heuristic(v, cols, jac, goal_xy, hscale):
 
 
 @njit(nogil=True, inline="always")
-def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
+def _dijkstra(inside_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+              parent):
+    """Shortest reduced distances from the ``starts`` into ``dist``; arriving offsets into
+    ``parent``.  Start ``i`` is seeded with the reduced distance ``seeds[i]`` (a multi-source
+    search: 0 for a single start; the potential's value at each start otherwise), its parent
+    left at -1.
 
     ``inside_cost(arrays, row, col, k)`` costs an arc whose head is inside the raster.
 
@@ -125,9 +133,25 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
     node = np.empty(capacity, dtype=np.int32)
     goal_xy = goal_positions(goals, cols, jac)
     remaining = goals.shape[0]
-    dist[start] = 0.0
-    _sift_up(key, node, pos, 0, heuristic(start, cols, jac, goal_xy, hscale), start)
-    size = 1
+    size = 0
+    for i in range(starts.shape[0]):  # every start seeded at its own (reduced) cost
+        s = np.int64(starts[i])
+        if not seeds[i] < dist[s]:
+            continue
+        dist[s] = seeds[i]
+        f = seeds[i] + heuristic(s, cols, jac, goal_xy, hscale)
+        if pos[s] == _UNSEEN:
+            if size == capacity:
+                capacity *= 2
+                key2 = np.empty(capacity, dtype=np.float64)
+                node2 = np.empty(capacity, dtype=np.int32)
+                key2[:size] = key[:size]
+                node2[:size] = node[:size]
+                key, node = key2, node2
+            size += 1
+            _sift_up(key, node, pos, size - 1, f, s)
+        else:
+            _sift_up(key, node, pos, pos[s], f, s)
     settled = 0
     n_offsets = offsets.shape[0]
     while size > 0:
@@ -176,33 +200,69 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
 # would be recompiled by every process: numba cannot cache such signatures).
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+def _dijkstra_segment_table(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(segment_table_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+def _dijkstra_origin_table(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(origin_table_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+def _dijkstra_segment_cell(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(segment_cell_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent):
-    return _dijkstra(origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
-                     dist, parent)
+def _dijkstra_origin_cell(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(origin_cell_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_table_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(segment_table_slope_cost, arrays, potential, lower, starts, seeds, goals,
+                     hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(origin_table_slope_cost, arrays, potential, lower, starts, seeds, goals,
+                     hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(segment_cell_slope_cost, arrays, potential, lower, starts, seeds, goals,
+                     hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent):
+    return _dijkstra(origin_cell_slope_cost, arrays, potential, lower, starts, seeds, goals,
+                     hscale, jac, dist, parent)
 
 
 #: The Dijkstra / A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 DIJKSTRA = {
-    (SEGMENT, False): _dijkstra_segment_table,
-    (ORIGIN, False): _dijkstra_origin_table,
-    (SEGMENT, True): _dijkstra_segment_cell,
-    (ORIGIN, True): _dijkstra_origin_cell,
+    (SEGMENT, False, False): _dijkstra_segment_table,
+    (ORIGIN, False, False): _dijkstra_origin_table,
+    (SEGMENT, True, False): _dijkstra_segment_cell,
+    (ORIGIN, True, False): _dijkstra_origin_cell,
+    (SEGMENT, False, True): _dijkstra_segment_table_slope,
+    (ORIGIN, False, True): _dijkstra_origin_table_slope,
+    (SEGMENT, True, True): _dijkstra_segment_cell_slope,
+    (ORIGIN, True, True): _dijkstra_origin_cell_slope,
 }

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
+from functools import cached_property
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class Path:
         The path's vertices in the raster's coordinates: the refined polyline's (only its
         vertices), or the graph path's cell centres when not refined.
     cost : float
-        Total cost of the polyline ``xy``: ``sum(per_unit costs) + clamped_gain + elevation_cost``.
+        Total cost of the polyline ``xy``: ``sum(per_unit costs) + clamped_gain + elevation_cost + slope_cost``.
     length : float
         Ground length in metres: ``sum(per_unit lengths)``.
     per_unit : dict of str to UnitShare
@@ -63,6 +64,10 @@ class Path:
         How many of the path's arcs were clamped.
     elevation_cost : float
         ``k·(h_goal − h_start)`` of a potential-based descent gain (0 without one).
+    slope_cost : float
+        What an arc-slope model (a legend's ``slope_model:``) adds on its own: r.walk's or
+        Tobler's walking time (0 without one; the units' shares carry its factor on their
+        costs).
     pixels : (M, 2) float64 or None
         The vertices of ``xy`` in pixel coordinates ``(col, row)`` (cell ``(r, c)`` spans
         ``[c, c + 1] × [r, r + 1]``), for drawing on the raster.
@@ -92,11 +97,13 @@ class Path:
     switchbacks: tuple = ()
     refined: bool = False
     points: np.ndarray | None = None
+    slope_cost: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
 class PlanResult:
-    """Paths from one start to one or more goals, and how they were found.
+    """Paths from one start (or the nearest of several, ``starts``) to one or more goals, and
+    how they were found.
 
     ``method`` is ``'astar'``, ``'dijkstra'`` (both on potential-reduced costs when
     ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
@@ -117,6 +124,7 @@ class PlanResult:
     notes: list = dataclass_field(default_factory=list)
     heuristic: bool = False
     stats: object = None
+    starts: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,6 +140,9 @@ class CostToGo:
         unreachable.  The previous cell is ``(row - offsets[d, 1], col - offsets[d, 0])``.
     offsets : (K, 2) int64
         ``(dcol, drow)`` of the neighbourhood.
+    starts : tuple of (int, int)
+        Every start of a multi-source search (``start`` is the first); ``(start,)`` or empty
+        for one.
     """
 
     start: tuple
@@ -140,6 +151,18 @@ class CostToGo:
     offsets: np.ndarray
     method: str
     elapsed: float
+    starts: tuple = ()
+
+    @cached_property
+    def allocation(self) -> np.ndarray:
+        """``(rows, cols)`` int32: the index in :attr:`starts` of each cell's nearest start
+        (its least-cost path's), -1 where unreached (:mod:`anisonav.search.allocation`)."""
+        starts = self.starts or (self.start,)
+        if len(starts) == 1:
+            return np.where(np.isfinite(self.cost), 0, -1).astype(np.int32)
+        from .allocation import allocate
+
+        return allocate(self.direction, self.offsets, starts)
 
 
 @dataclass(frozen=True, eq=False)

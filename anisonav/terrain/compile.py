@@ -120,8 +120,8 @@ def _terrain(legend, base, dem, source):
         return None, None, None
     if dem is None:
         raise InputError(f"{source}: legend {legend.source} needs a DEM (uphill/downhill "
-                         "azimuths, slope-dependent costs, max_slope or a descent gain), and "
-                         "none was given")
+                         "azimuths, slope-dependent costs, max_slope, a descent gain or a "
+                         "slope_model), and none was given")
     dem = _on_grid(dem, base.shape, "DEM", source)
     slope, uphill = slope_and_uphill(*ground_gradient(dem, base.jacobians, base.row_class))
     return slope, uphill, dem
@@ -133,7 +133,7 @@ def _blocked_cells(legend, base, slope, dem) -> dict:
         return {}
     steep = np.zeros(base.shape, dtype=bool)
     no_elevation = np.zeros(base.shape, dtype=bool)
-    needs_all = legend.descent_gain > 0
+    needs_all = legend.descent_gain > 0 or legend.slope_model is not None
     for i, unit in enumerate(legend.units):
         if unit.impassable or not base.present[i] or not (needs_all or unit.uses_dem):
             continue

@@ -70,7 +70,8 @@ def _raster_paths(legend, overrides: dict) -> dict:
 def _dem_path(legend, override):
     if override is not None and not legend.needs_dem:
         raise InputError(f"--dem: legend {legend.source} uses no DEM (no uphill/downhill "
-                         "azimuth, slope-dependent cost, max_slope or descent gain)")
+                         "azimuth, slope-dependent cost, max_slope, descent gain or "
+                         "slope_model)")
     if not legend.needs_dem:
         return None
     return os.fspath(override) if override is not None else legend.dem_path

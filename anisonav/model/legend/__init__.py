@@ -43,7 +43,7 @@ The package, one idea a module: :mod:`.keys` (the format's keywords), :mod:`.typ
 dataclasses), :mod:`.yamlnodes` (composing, line numbers, problems), :mod:`.fields` (converters of
 single values), :mod:`.azimuths` and :mod:`.slopes` (the terrain forms of a unit's values),
 :mod:`.reader` and :mod:`.units` (reading one unit), :mod:`.terrain` (the ``rasters:`` and
-``terrain:`` keys), :mod:`.parse` (the whole legend) and :mod:`.schema` (the JSON Schema).
+``terrain:`` keys), :mod:`.arcslope` (the ``slope_model:`` key), :mod:`.parse` (the whole legend) and :mod:`.schema` (the JSON Schema).
 """
 from __future__ import annotations
 
@@ -64,10 +64,19 @@ from .keys import (  # noqa: F401 - the key sets are re-exported (tests read the
 )
 from .parse import load_legend, parse_legend
 from .schema import legend_schema
-from .types import Component, Legend, RasterRef, SlopeFunction, SlopeTable, Terrain, Unit
+from .types import (
+    ArcSlopeModel,
+    Component,
+    Legend,
+    RasterRef,
+    SlopeFunction,
+    SlopeTable,
+    Terrain,
+    Unit,
+)
 
 __all__ = [
-    "ANISOTROPIES", "DOWNHILL", "IMPASSABLE", "ISOTROPIC", "MIXED", "SLOPE_FUNCTIONS", "STRONG",
+    "ANISOTROPIES", "ArcSlopeModel", "DOWNHILL", "IMPASSABLE", "ISOTROPIC", "MIXED", "SLOPE_FUNCTIONS", "STRONG",
     "UPHILL", "WEAK", "Component", "InputError", "Legend", "LegendError", "RasterRef",
     "SlopeFunction", "SlopeTable", "Terrain", "Unit", "legend_schema", "load_legend",
     "parse_legend",

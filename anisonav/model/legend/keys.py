@@ -14,7 +14,7 @@ SLOPE_FUNCTIONS = ("tobler",)
 # One shared NaN object: tuples compare items by identity first, so two impassable units parsed
 # from the same text compare (and hash) equal.
 _NAN = float("nan")
-_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "$schema")
+_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "slope_model", "$schema")
 _UNIT_KEYS = (
     "value", "name", "colour", "anisotropy", "eigenvalues", "eigenvalue", "costs", "cost",
     "azimuth", "impassable", "description", "max_slope", "weak", "strong",
@@ -25,5 +25,8 @@ _MODEL_KEYS = ("anisotropy", "eigenvalues", "eigenvalue", "costs", "cost", "azim
                "max_slope", "weak", "strong")
 _COMPONENT_KEYS = ("eigenvalues", "costs", "azimuth")  # of a mixed unit's weak:/strong: blocks
 _TERRAIN_KEYS = ("dem", "gain_per_metre_of_descent")
+#: Arc-slope cost models of ``slope_model: {model: NAME}`` and the keys of that block.
+ARC_SLOPE_MODELS = ("r.walk", "tobler", "vertical_factor")
+_SLOPE_MODEL_KEYS = ("model", "walk_coeff", "slope_factor", "lambda", "table", "surface_distance")
 _TABLE_KEYS = ("slope_table",)
 _FUNCTION_KEYS = ("function", "flat_cost")

@@ -6,6 +6,7 @@ import os
 import yaml
 
 from ...errors import InputError, LegendError
+from .arcslope import _read_slope_model
 from .keys import _TOP_KEYS, IMPASSABLE
 from .reader import _Env
 from .terrain import _read_rasters, _read_terrain
@@ -93,11 +94,12 @@ def _read_legend(root, problems: _Problems) -> Legend | None:
     terrain, terrain_ok = _read_terrain(fields, problems, loader)
     env = _Env(None if rasters is None else {ref.name: ref.line for ref in rasters},
                (terrain is not None and terrain.dem is not None) if terrain_ok else None)
+    slope_model, slope_ok = _read_slope_model(fields, problems, loader)
     units = _read_units(fields, root, problems, loader, seen, env)
     nodata = _read_nodata(fields, units is not None, seen, problems, loader)
-    if units is None or nodata is None or rasters is None or not terrain_ok:
+    if units is None or nodata is None or rasters is None or not terrain_ok or not slope_ok:
         return None
-    return Legend(tuple(units), nodata, problems.source, rasters, terrain)
+    return Legend(tuple(units), nodata, problems.source, rasters, terrain, slope_model)
 
 
 def _read_units(fields, root, problems: _Problems, loader, seen: dict,

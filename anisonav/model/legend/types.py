@@ -232,6 +232,43 @@ class Terrain:
 
 
 @dataclass(frozen=True)
+class ArcSlopeModel:
+    """The ``slope_model:`` block: an arc's cost from the height difference of its ends.
+
+    An arc of horizontal length ``L`` climbing ``Δh`` (``g = Δh/L``) over units costing ``w``
+    (their tensors, by the segment or origin rule) costs (:mod:`anisonav.search.slopes`):
+
+    * ``'r.walk'``: ``a·L + b·Δh`` (``g ≥ 0``), ``+ c·Δh`` (``slope_factor ≤ g < 0``),
+      ``+ d·Δh`` (``g < slope_factor``), ``+ λ·w`` — GRASS r.walk, seconds;
+    * ``'tobler'``: ``L / v(g)`` seconds, ``v = 6·exp(−3.5·|g + 0.05|)`` km/h, ``+ λ·w``;
+    * ``'vertical_factor'``: ``VF(atan g)·w`` (ArcGIS's table: linear interpolation in degrees;
+      no arc outside the table or where a factor is negative), times ``sqrt(1 + g²)`` with
+      ``surface_distance``.
+
+    Attributes
+    ----------
+    kind : {'r.walk', 'tobler', 'vertical_factor'}
+    walk_coeff : (a, b, c, d)
+    slope_factor : float
+    lam : float
+        ``λ``, the weight of the units' costs.
+    angles, factors : tuple of float
+        The vertical-factor table.
+    surface_distance : bool
+    line : int
+    """
+
+    kind: str
+    walk_coeff: tuple = (0.72, 6.0, 1.9998, -1.9998)
+    slope_factor: float = -0.2125
+    lam: float = 1.0
+    angles: tuple = ()
+    factors: tuple = ()
+    surface_distance: bool = False
+    line: int = 0
+
+
+@dataclass(frozen=True)
 class Legend:
     """A validated legend: the ground units of a label raster.
 
@@ -247,6 +284,8 @@ class Legend:
         Auxiliary rasters (``rasters:``), in file order.
     terrain : Terrain or None
         The ``terrain:`` block.
+    slope_model : ArcSlopeModel or None
+        The ``slope_model:`` block (arc costs from the DEM's height differences).
     """
 
     units: tuple[Unit, ...]
@@ -254,6 +293,7 @@ class Legend:
     source: str = "<string>"
     rasters: tuple[RasterRef, ...] = ()
     terrain: Terrain | None = None
+    slope_model: ArcSlopeModel | None = None
 
     def resolve(self, path: str) -> str:
         """A path of the legend, relative to the legend file's folder (the current one for text)."""
@@ -281,7 +321,8 @@ class Legend:
     @property
     def needs_dem(self) -> bool:
         """Whether compiling a map needs the DEM."""
-        return self.descent_gain > 0 or any(unit.uses_dem for unit in self.units)
+        return (self.descent_gain > 0 or self.slope_model is not None
+                or any(unit.uses_dem for unit in self.units))
 
     @property
     def needs_terrain(self) -> bool:

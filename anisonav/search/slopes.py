@@ -1,0 +1,262 @@
+"""Arc-slope cost models: the cost of an arc from the elevation difference of its two ends.
+
+A legend's ``slope_model:`` (:class:`anisonav.model.legend.ArcSlopeModel`) turns the arc cost
+``w`` of the units' tensors (the ``segment`` or ``origin`` rule) into ``m·w + t`` for the arc's
+horizontal length ``L`` and height difference ``Δh = h_Q − h_P`` (cell centres, DEM):
+
+* ``r.walk`` (GRASS's model, Aitken/Langmuir): ``t = a·L + b·Δh`` uphill (``Δh/L ≥ 0``),
+  ``+ c·Δh`` on moderate descents (``slope_factor ≤ Δh/L < 0``), ``+ d·Δh`` on steep ones
+  (``Δh/L < slope_factor``); ``m = λ`` (the units' costs are r.walk's friction: their segment
+  rule averages the cells an arc crosses exactly as r.walk averages its friction map);
+* ``tobler``: ``t = L / v`` seconds for Tobler's speed ``v = 6·exp(−3.5·|Δh/L + 0.05|)`` km/h,
+  ``m = λ``;
+* ``vertical_factor`` (ArcGIS's table): ``t = 0``, ``m = VF(θ)`` linearly interpolated in a table
+  of the vertical relative moving angle ``θ = atan(Δh/L)`` (degrees), infinite (no arc) outside
+  the table or where a factor is negative, times ``sqrt(1 + (Δh/L)²)`` with
+  ``surface_distance``.
+
+Searches run on reduced costs.  For the additive models a height potential ``α·h`` is taken
+off every arc, ``α`` chosen so that ``t − α·Δh ≥ 0`` over every arc of the map (the least and
+greatest ``Δh`` of each stencil offset are measured on the DEM); with the units' linear
+potential scaled by ``λ`` every reduced arc is then ≥ 0 and Dijkstra is exact.  Where no such
+``α`` exists (r.walk with ``b < d``, say, or gains in the units), the label-correcting search
+runs and reports a negative loop if there is one.  ``vertical_factor`` is exact with Dijkstra
+when every unit's cost is ≥ 0 (factors are ≥ 0), else label-correcting.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._jit import njit
+
+#: Model codes of ``params[0]`` (0: no model).
+NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
+_CODES = {"r.walk": RWALK, "tobler": TOBLER, "vertical_factor": VERTICAL_FACTOR}
+#: Seconds per metre at Tobler's peak speed (6 km/h), and its decay and offset.
+TOBLER_SECONDS_PER_METRE, TOBLER_DECAY, TOBLER_OFFSET = 3.6 / 6.0, 3.5, 0.05
+#: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, angles[n], factors[n].
+_HEAD = 10
+
+#: Stand-ins for "no model": the kernels then never read them.
+NO_HEIGHTS = np.zeros((1, 1))
+NO_PARAMS = np.zeros(_HEAD)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _table_factor(params, angle):
+    """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors."""
+    n = np.int64(params[9])
+    angles = params[_HEAD:_HEAD + n]
+    factors = params[_HEAD + n:_HEAD + 2 * n]
+    if not (angle >= angles[0] and angle <= angles[n - 1]):
+        return np.inf
+    i = 0
+    while i < n - 2 and angle > angles[i + 1]:
+        i += 1
+    span = angles[i + 1] - angles[i]
+    t = (angle - angles[i]) / span if span > 0.0 else 0.0
+    f0, f1 = factors[i], factors[i + 1]
+    if f0 < 0.0 or f1 < 0.0:
+        return np.inf
+    return f0 + t * (f1 - f0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def slope_terms(heights, params, row, col, drow, dcol, length):
+    """``(m, t)`` of the arc from (row, col) by (drow, dcol) of horizontal length ``length``:
+    its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc)."""
+    dh = heights[row + drow, col + dcol] - heights[row, col]
+    model = np.int64(params[0])
+    g = dh / length
+    if model == RWALK:
+        if g >= 0.0:
+            t = dh * params[2]
+        elif g < params[5]:
+            t = dh * params[4]
+        else:
+            t = dh * params[3]
+        return params[6], t + length * params[1]
+    if model == TOBLER:
+        return params[6], length * TOBLER_SECONDS_PER_METRE * np.exp(
+            TOBLER_DECAY * abs(g + TOBLER_OFFSET))
+    factor = _table_factor(params, np.degrees(np.arctan(g)))
+    if params[8] != 0.0:
+        factor *= np.sqrt(1.0 + g * g)
+    return factor, 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def slope_arc(w, heights, params, row, col, drow, dcol, length, clamp, reduce):
+    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if ``clamp``, then
+    less ``α·Δh`` if ``reduce`` (the search's height potential)."""
+    if w == np.inf:
+        return w
+    m, t = slope_terms(heights, params, row, col, drow, dcol, length)
+    if m == np.inf:
+        return m
+    total = m * w + t
+    if clamp and total < 0.0:
+        total = 0.0
+    if reduce and params[7] != 0.0:
+        total -= params[7] * (heights[row + drow, col + dcol] - heights[row, col])
+    return total
+
+
+# -- the model's parameters and bounds, in Python ----------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class SlopeArcs:
+    """A slope model prepared for one field and stencil.
+
+    Attributes
+    ----------
+    params : (P,) float64
+        What the kernels read (layout in ``_HEAD``'s comment).
+    heights : (rows, cols) float64
+    scale : float or None
+        ``λ`` of the additive models (the units' costs are scaled by it); None for
+        ``vertical_factor``.
+    alpha : float
+        The height potential's ``α`` (0 if none is used).
+    lower, greatest : (C, K) float64
+        Bounds of the model's own part ``t − α·Δh`` of every arc of each offset (additive
+        models), or of the factor ``m`` (``vertical_factor``), over the map.
+    exact : bool
+        Whether that part is ≥ 0 on every arc (additive) / every factor finite-or-inf ≥ 0.
+    """
+
+    params: np.ndarray
+    heights: np.ndarray
+    scale: float | None
+    alpha: float
+    lower: np.ndarray
+    greatest: np.ndarray
+    exact: bool
+    kind: str
+
+
+def height_ranges(heights, passable_cells, offsets):
+    """Least and greatest ``Δh`` of each offset's arcs between passable cells, (K,) each
+    (0, 0 for an offset with no such arc)."""
+    rows, cols = heights.shape
+    low = np.zeros(len(offsets))
+    high = np.zeros(len(offsets))
+    for k, (dc, dr) in enumerate(np.asarray(offsets, dtype=np.int64)):
+        r0, r1 = max(0, -dr), min(rows, rows - dr)
+        c0, c1 = max(0, -dc), min(cols, cols - dc)
+        if r0 >= r1 or c0 >= c1:
+            continue
+        tail = heights[r0:r1, c0:c1]
+        head = heights[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+        ok = passable_cells[r0:r1, c0:c1] & passable_cells[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+        if ok.any():
+            dh = (head - tail)[ok]
+            low[k], high[k] = float(dh.min()), float(dh.max())
+    return low, high
+
+
+def _rwalk_per_metre(model, alpha, g):
+    """r.walk's reduced time per metre ``(t − α·Δh)/L`` at gradients ``g`` (an array)."""
+    a, b, c, d = model.walk_coeff
+    s = model.slope_factor
+    rate = np.where(g >= 0.0, b, np.where(g < s, d, c))
+    return a + (rate - alpha) * g
+
+
+def _rwalk_candidates(model, lo, hi):
+    """Gradients where r.walk's reduced time per metre may be least or greatest on [lo, hi]:
+    the ends, 0 and both sides of ``slope_factor``."""
+    s = model.slope_factor
+    points = [lo, hi, 0.0, s, np.nextafter(s, -np.inf)]
+    return np.array([p for p in points if lo <= p <= hi] or [lo, hi])
+
+
+def _additive_bounds(model, alpha, glow, ghigh):
+    """Least and greatest reduced time per metre over each (class, offset)'s gradient range."""
+    lower = np.empty(glow.shape)
+    greatest = np.empty(glow.shape)
+    for idx in np.ndindex(glow.shape):
+        lo, hi = float(glow[idx]), float(ghigh[idx])
+        if model.kind == "r.walk":
+            values = _rwalk_per_metre(model, alpha, _rwalk_candidates(model, lo, hi))
+        else:  # Tobler: convex, least at the peak's gradient (clamped into the range)
+            g = np.array([lo, hi, min(max(-TOBLER_OFFSET, lo), hi)])
+            values = (TOBLER_SECONDS_PER_METRE * np.exp(TOBLER_DECAY * np.abs(g + TOBLER_OFFSET))
+                      - alpha * g)
+        lower[idx], greatest[idx] = values.min(), values.max()
+    return lower, greatest
+
+
+def _best_alpha(model, glow, ghigh, clamp: bool) -> float:
+    """The height potential's ``α`` that keeps r.walk's reduced times ≥ 0 with the largest
+    margin over the map's gradients (0 for Tobler, with ``clamp``, or when none does)."""
+    if model.kind != "r.walk" or clamp:
+        return 0.0
+    a, b, c, d = model.walk_coeff
+    candidates = sorted({0.0, b, c, d, max(min(c, b), d)})
+    best, best_margin = 0.0, -np.inf
+    for alpha in candidates:
+        margin = _additive_bounds(model, alpha, glow, ghigh)[0].min()
+        if margin > best_margin + 1e-15:
+            best, best_margin = alpha, margin
+    return best
+
+
+def _factor_bounds(model, glow, ghigh):
+    """Least and greatest vertical factor (with the surface-distance factor) per range."""
+    angles = np.asarray(model.angles, dtype=float)
+    factors = np.asarray(model.factors, dtype=float)
+    lower = np.empty(glow.shape)
+    greatest = np.empty(glow.shape)
+    for idx in np.ndindex(glow.shape):
+        lo, hi = np.degrees(np.arctan([glow[idx], ghigh[idx]]))
+        inside = angles[(angles > lo) & (angles < hi)]
+        theta = np.concatenate([[lo, hi], inside])
+        f = np.interp(theta, angles, factors)
+        f = np.where((theta < angles[0]) | (theta > angles[-1]), np.inf, f)
+        finite = f[np.isfinite(f) & (f >= 0)]
+        low = float(finite.min()) if finite.size else np.inf
+        high = float(finite.max()) if finite.size else 0.0
+        if model.surface_distance:
+            high *= float(np.sqrt(1.0 + max(glow[idx] ** 2, ghigh[idx] ** 2)))
+        lower[idx], greatest[idx] = max(low, 0.0), high
+    return lower, greatest
+
+
+def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
+    """The kernels' parameters and the bounds of a slope model on ``field``.
+
+    Parameters
+    ----------
+    model : anisonav.model.legend.ArcSlopeModel
+    field : anisonav.field.Field
+        With ``heights`` (the DEM).
+    tables : anisonav.search.arcs.ArcTables
+    """
+    heights = np.ascontiguousarray(field.heights, dtype=np.float64)
+    passable_cells = field.passable[field.unit_index]
+    dh_low, dh_high = height_ranges(heights, passable_cells, tables.offsets)
+    length = np.linalg.norm(tables.ground, axis=-1)  # (C, K)
+    glow, ghigh = dh_low[None, :] / length, dh_high[None, :] / length
+    code = _CODES[model.kind]
+    head = np.zeros(_HEAD)
+    head[0] = code
+    if model.kind == "vertical_factor":
+        lower, greatest = _factor_bounds(model, glow, ghigh)
+        head[9] = len(model.angles)
+        head[8] = 1.0 if model.surface_distance else 0.0
+        params = np.concatenate([head, np.asarray(model.angles, float),
+                                 np.asarray(model.factors, float)])
+        return SlopeArcs(params, heights, None, 0.0, lower, greatest, True, model.kind)
+    if model.kind == "r.walk":
+        head[1:5] = model.walk_coeff
+        head[5] = model.slope_factor
+    head[6] = model.lam
+    alpha = _best_alpha(model, glow, ghigh, tables.clamp)
+    head[7] = alpha
+    per_metre_low, per_metre_high = _additive_bounds(model, alpha, glow, ghigh)
+    lower, greatest = per_metre_low * length, per_metre_high * length
+    exact = bool(lower.min() >= 0.0) or tables.clamp
+    return SlopeArcs(head, heights, float(model.lam), alpha, lower, greatest, exact, model.kind)
