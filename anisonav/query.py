@@ -207,15 +207,33 @@ class _Validated:
 
 @dataclass(frozen=True)
 class Points(_Validated):
-    """The start and goals as given (``"X,Y"`` texts) and how to read them."""
+    """The start(s) and goals as given (``"X,Y"`` texts) and how to read them.
 
-    start: str | None = None
+    ``start`` is one text or a tuple of several (a multi-source search: each goal is reached
+    from its nearest start); ``starts_file`` a file of start points (GeoJSON or CSV,
+    :mod:`anisonav.io.points`), read after them.
+    """
+
+    start: str | tuple | None = None
     goals: tuple = ()
     coords: str = option("map", "choice", choices=MODES)
+    starts_file: str | None = None
 
     def __post_init__(self):
         super().__post_init__()
         object.__setattr__(self, "goals", tuple(self.goals))
+        if isinstance(self.start, (list, tuple)):
+            start = tuple(self.start)
+            object.__setattr__(self, "start", start[0] if len(start) == 1 else (start or None))
+        if self.starts_file is not None:
+            object.__setattr__(self, "starts_file", os.fspath(self.starts_file))
+
+    @property
+    def starts(self) -> tuple:
+        """The start texts given (not those of ``starts_file``), in order."""
+        if self.start is None:
+            return ()
+        return self.start if isinstance(self.start, tuple) else (self.start,)
 
 
 @dataclass(frozen=True)
@@ -310,17 +328,19 @@ class OutputOptions(_Validated):
     cost_raster: str | None = None
     direction_raster: str | None = None
     plot: str | None = None
+    allocation_raster: str | None = None
 
     @property
     def wants_cost_to_go(self) -> bool:
-        """Whether an output needs the cost-to-go field of the start."""
-        return bool(self.cost_raster or self.direction_raster or self.plot)
+        """Whether an output needs the cost-to-go field of the start(s)."""
+        return bool(self.cost_raster or self.direction_raster or self.plot
+                    or self.allocation_raster)
 
     @property
     def paths(self) -> list:
         """The output files named, in the order they are written."""
-        return [p for p in (self.cost_raster, self.direction_raster, self.plot, self.png,
-                            self.overlay_tif, self.geojson) if p]
+        return [p for p in (self.cost_raster, self.direction_raster, self.allocation_raster,
+                            self.plot, self.png, self.overlay_tif, self.geojson) if p]
 
 
 @dataclass(frozen=True)

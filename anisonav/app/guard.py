@@ -23,6 +23,7 @@ def query_inputs(query, legend=None) -> list:
     if terrain.dem:
         items.append(("--dem", terrain.dem))
     items += [(f"--raster {name}", path) for name, path in terrain.rasters]
+    items.append(("--starts", query.points.starts_file))
     if legend is not None:
         items += legend_inputs(legend)
     return [(label, path) for label, path in items if path]
@@ -43,7 +44,8 @@ def query_outputs(query, geojson_label: str = "-o") -> list:
     out = query.output
     items = [(geojson_label, out.geojson), ("--png", out.png), ("--overlay-tif", out.overlay_tif),
              ("--cost-raster", out.cost_raster),
-             ("--direction-raster", out.direction_raster), ("--plot", out.plot)]
+             ("--direction-raster", out.direction_raster),
+             ("--allocation-raster", out.allocation_raster), ("--plot", out.plot)]
     return [(label, path) for label, path in items if path and path != STDOUT]
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ..errors import InputError
 
-__all__ = ["load_inputs", "compile_raster", "locate_points", "check_passable"]
+__all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "check_passable"]
 
 
 def load_inputs(raster_path, legend_path, check=None):
@@ -44,13 +44,28 @@ def compile_raster(raster, legend, terrain=None):
 
 def locate_points(raster, points):
     """``(start Point or None, [goal Points])`` of a :class:`~anisonav.query.Points` on
-    ``raster``: parsed and checked to lie inside it (messages name the option and the value)."""
+    ``raster``: parsed and checked to lie inside it (messages name the option and the value).
+    With several starts, the first (:func:`locate_starts` gives them all)."""
     from ..io.coords import resolve_point
 
-    start = (resolve_point(raster, points.start, points.coords, "--start")
-             if points.start is not None else None)
+    starts = locate_starts(raster, points)
     goals = [resolve_point(raster, g, points.coords, "--goal") for g in points.goals]
-    return start, goals
+    return (starts[0] if starts else None), goals
+
+
+def locate_starts(raster, points) -> list:
+    """Every start Point: the ``--start`` ones, then those of ``--starts FILE``
+    (:mod:`anisonav.io.points`; a file's lon/lat points are read as such)."""
+    from ..io.coords import resolve_point
+
+    starts = [resolve_point(raster, s, points.coords, "--start") for s in points.starts]
+    if points.starts_file is not None:
+        from ..io.points import read_points
+
+        for p in read_points(points.starts_file):
+            mode = "lonlat" if p.lonlat else points.coords
+            starts.append(resolve_point(raster, f"{p.x!r},{p.y!r}", mode, f"--starts {p.where}"))
+    return starts
 
 
 def check_passable(field, point) -> None:

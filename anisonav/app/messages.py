@@ -47,8 +47,11 @@ def summary(outcome, seconds: float) -> str:
     result = outcome.result
     unit = _units(outcome.raster)
     parts = []
+    several = len(outcome.all_starts) > 1
     for i, path in enumerate(result.paths):
         label = f"goal {i}: " if len(result.paths) > 1 else ""
+        if several:
+            label += f"from start {outcome.start_of(path)[0]}, "
         parts.append(f"{label}cost {net_cost(path):.6g}, length {path.length:.6g}{unit}")
     count = len(result.paths)
     head = f"{count} path{'s' if count != 1 else ''} ({result.method}, {seconds:.2f} s)"

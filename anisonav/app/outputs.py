@@ -12,6 +12,9 @@ import numpy as np
 __all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png",
            "overlay_tif", "direction_bands", "RENDER_LOCK"]
 
+#: Nodata of the allocation raster (cells no start reaches).
+ALLOCATION_NODATA = -1
+
 #: Matplotlib is not thread-safe (Dask workers may run tasks in threads): one cost plot at a
 #: time. The overlays are anisonav's own drawing and need no lock.
 RENDER_LOCK = threading.Lock()
@@ -36,8 +39,10 @@ def geojson_text(outcome) -> str:
 
     query = outcome.query
     out = query.output
+    starts = outcome.all_starts
+    start = outcome.start if len(starts) <= 1 else [outcome.start_of(p) for p in outcome.result.paths]
     collection = paths_collection(
-        outcome.result, outcome.raster, outcome.start, outcome.goals,
+        outcome.result, outcome.raster, start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=out.projected, precision=out.precision,
         timings=out.timings, relax=query.search.relax)
@@ -54,7 +59,7 @@ def _overlay_args(outcome) -> tuple:
         extra.update(loop=outcome.loop)
     else:
         paths = outcome.result.paths
-    args = (raster.labels, outcome.legend, paths, [outcome.start.cell],
+    args = (raster.labels, outcome.legend, paths, [s.cell for s in outcome.all_starts],
             [g.cell for g in outcome.goals])
     return args, extra
 
@@ -121,12 +126,15 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     if out.direction_raster:
         bands, names = direction_bands(outcome.field, ctg)
         items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
+    if out.allocation_raster:
+        items.append(Output("geotiff", out.allocation_raster, (
+            [ctg.allocation], ["nearest_start"], "int32", ALLOCATION_NODATA)))
     if out.plot:
         from ..render import plot_format, render_cost_plot
 
         with RENDER_LOCK:
             items.append(Output("bytes", out.plot, render_cost_plot(
-                ctg.cost, outcome.result.paths, [outcome.start.cell],
+                ctg.cost, outcome.result.paths, [s.cell for s in outcome.all_starts],
                 [g.cell for g in outcome.goals], transform=outcome.raster.transform,
                 units_label="cost from the start", fmt=plot_format(out.plot))))
     if out.png:

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import NegativeLoopError
-from .inputs import check_passable, compile_raster, load_inputs, locate_points
+from ..errors import InputError, NegativeLoopError
+from .inputs import check_passable, compile_raster, load_inputs, locate_points, locate_starts
 from .messages import loop_message
 
 __all__ = ["Prepared", "Outcome", "prepare", "locate", "search", "plan", "tensor_field"]
@@ -40,6 +40,8 @@ class Outcome:
     loop : anisonav.search.results.NegativeLoop or None
     cost_to_go : anisonav.search.results.CostToGo or None
         When an output needs it.
+    starts : tuple of anisonav.io.coords.Point
+        Every start of a search from several (``start`` is the first); empty for one.
     """
 
     query: object
@@ -51,6 +53,19 @@ class Outcome:
     result: object = None
     loop: object = None
     cost_to_go: object = None
+    starts: tuple = ()
+
+    @property
+    def all_starts(self) -> tuple:
+        """The start Points: ``starts``, or ``(start,)``."""
+        return tuple(self.starts) or ((self.start,) if self.start is not None else ())
+
+    def start_of(self, path):
+        """``(index, Point)`` of the start a path comes from (its nearest)."""
+        for i, point in enumerate(self.all_starts):
+            if tuple(point.cell) == tuple(path.start):
+                return i, point
+        return 0, self.start
 
     @property
     def error(self) -> NegativeLoopError | None:
@@ -90,22 +105,24 @@ def locate(prepared, points):
     return start, goals
 
 
-def search(query, prepared, start, goals) -> Outcome:
-    """One search from ``start`` to ``goals`` (and the cost-to-go field if an output needs it:
-    the same search when the method allows)."""
+def search(query, prepared, start, goals, starts=()) -> Outcome:
+    """One search from ``start`` (or from each of several ``starts``: the least cost from any,
+    each goal's path from its nearest) to ``goals`` (and the cost-to-go field if an output
+    needs it: the same search when the method allows)."""
     planner = prepared.planner
     cells = [g.cell for g in goals]
+    starts = tuple(starts) if len(starts) > 1 else ()
+    where = dict(starts=[s.cell for s in starts]) if starts else dict(start=start.cell)
     ctg = None
+    common = (query, prepared.legend, prepared.raster, prepared.field, start, goals)
     try:
         if query.output.wants_cost_to_go:
-            result, ctg = planner.plan_and_cost_to_go(start.cell, cells)
+            result, ctg = planner.plan_and_cost_to_go(goals=cells, **where)
         else:
-            result = planner.plan(start.cell, cells)
+            result = planner.plan(goals=cells, **where)
     except NegativeLoopError as err:
-        return Outcome(query, prepared.legend, prepared.raster, prepared.field, start, goals,
-                       loop=err.loop)
-    return Outcome(query, prepared.legend, prepared.raster, prepared.field, start, goals,
-                   result=result, cost_to_go=ctg)
+        return Outcome(*common, loop=err.loop, starts=starts)
+    return Outcome(*common, result=result, cost_to_go=ctg, starts=starts)
 
 
 def plan(query, notify=None) -> Outcome:
@@ -129,16 +146,19 @@ def plan(query, notify=None) -> Outcome:
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend))
     say("info", f"{raster.path}: {raster.describe()}")
-    start, goals = locate_points(raster, query.points)  # before compiling: a typo fails fast
+    starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
+    _, goals = locate_points(raster, query.points)
+    if not starts:
+        raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
     field = compile_raster(raster, legend, query.terrain)
-    for point in (start, *goals):
+    for point in (*starts, *goals):
         check_passable(field, point)
     say("progress", f"preparing the {query.search.neighbourhood}-neighbour graph")
     prepared = prepare(query, say, base=(legend, raster, field))
     what = ", with the cost-to-go field" if query.output.wants_cost_to_go else ""
     say("progress", f"searching {field.shape[1]}×{field.shape[0]} cells "
                     f"({goal_method(prepared.planner)}{what})")
-    return search(query, prepared, start, goals)
+    return search(query, prepared, starts[0], goals, starts)
 
 
 def tensor_field(query, notify=None, output=None):

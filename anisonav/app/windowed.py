@@ -80,6 +80,9 @@ def plan_windowed_query(query, notify):
         raise InputError(f"{query.raster}: too large for --max-memory {limit / 1e9:.2f} GB as a "
                          "whole; it is planned on a window, which writes the GeoJSON only "
                          "(drop --png, --cost-raster, --direction-raster and --plot)")
+    if len(query.points.starts) > 1 or query.points.starts_file is not None:
+        raise InputError(f"{query.raster}: too large for --max-memory {limit / 1e9:.2f} GB as a "
+                         "whole, and windowed reading plans from one start only")
     if legend.needs_terrain or query.terrain.given:
         raise InputError(f"{query.raster}: too large for --max-memory {limit / 1e9:.2f} GB as a "
                          "whole, and windowed reading does not take terrain inputs yet")

@@ -82,6 +82,19 @@ def start_option(required: bool = False):
 
 
 start_opt = start_option()
+starts_opt = click.option(
+    "--start", "-s", "start", metavar="X,Y", multiple=True,
+    help="Start point (map coordinates unless --pixel/--lonlat); repeat for several starts: "
+         "the least cost from any of them (one search), each goal's path from its nearest.")
+starts_file_opt = click.option(
+    "--starts", "starts_file", metavar="FILE", type=click.Path(dir_okay=False),
+    help="Start points from a file, after any --start: GeoJSON (Point/MultiPoint; WGS84 "
+         "lon/lat unless it has a 'crs' member) or CSV with a header (x,y columns read like "
+         "--start; lon,lat columns as WGS84).")
+allocation_raster_opt = click.option(
+    "--allocation-raster", metavar="NEAREST.tif", callback=_file_output,
+    help="Write the index (0 = the first start) of the start each cell is nearest to, by "
+         "cost (GeoTIFF, int32, -1 where unreached): r.cost's nearest=.")
 goal_opt = click.option(
     "--goal", "-g", "goals", metavar="X,Y", multiple=True,
     help="Goal point; repeat for several goals (one search, one Feature each).",

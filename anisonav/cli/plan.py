@@ -13,7 +13,8 @@ from .options import notify
 @click.command("plan", short_help="Least-cost path(s): GeoJSON, PNG overlay, cost rasters.")
 @opt.raster_arg
 @opt.legend_opt
-@opt.start_option(required=True)
+@opt.starts_opt
+@opt.starts_file_opt
 @click.option("--goal", "-g", "goals", required=True, multiple=True, metavar="X,Y",
               help="Goal point; repeat for several goals (one search, one Feature each).")
 @opt.pixel_opt
@@ -26,13 +27,18 @@ from .options import notify
 @opt.output_options("projected", "precision", "indent")
 @opt.cost_raster_opt
 @opt.direction_raster_opt
+@opt.allocation_raster_opt
 @opt.plot_opt
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
-def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_tif, cost_raster,
-         direction_raster, plot, dem, aux_rasters, **options):
+def plan(raster, legend_path, start, starts_file, goals, pixel, lonlat, output, png, overlay_tif,
+         cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
+
+    With several starts (--start repeated, --starts FILE) one search gives the least cost from
+    any of them; each goal's path comes from its nearest start (its GeoJSON properties say
+    which: start_index), and --allocation-raster writes which start each cell is nearest to.
 
     Writes a GeoJSON FeatureCollection (one LineString per goal: RFC 7946 in WGS84 lon/lat, or
     with --projected in the raster's CRS, named in a 'crs' member as GDAL reads it) to stdout or
@@ -47,14 +53,18 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
     from .. import app
     from ..query import OutputOptions, Points, Query, SearchOptions, TerrainInputs
 
+    if not start and starts_file is None:
+        raise click.UsageError("give a start: --start X,Y (repeatable) or --starts FILE")
     query = Query(
         raster, legend_path,
-        points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat)),
+        points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat),
+                      starts_file=starts_file),
         search=SearchOptions.from_mapping(options),
         terrain=TerrainInputs(dem, aux_rasters),
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
-            cost_raster=cost_raster, direction_raster=direction_raster, plot=plot))
+            cost_raster=cost_raster, direction_raster=direction_raster,
+            allocation_raster=allocation_raster, plot=plot))
 
     started = time.perf_counter()
     outcome = app.plan(query, notify)

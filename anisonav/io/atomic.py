@@ -354,7 +354,8 @@ def write_all(outputs, like) -> None:
     (devices and FIFOs are given their bytes last).
 
     ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes) or
-    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata).
+    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata, or
+    ``(arrays, band names, dtype, nodata)``).
     """
     import math
 
@@ -364,8 +365,8 @@ def write_all(outputs, like) -> None:
         for kind, path, payload in outputs:
             tmp = files.path(path)
             if kind == "geotiff":
-                arrays, names, dtype = payload
-                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
-                              atomic=False)
+                arrays, names, dtype, *nodata = payload  # nodata: NaN unless given (integers)
+                write_geotiff(tmp, arrays, names, like=like, dtype=dtype,
+                              nodata=nodata[0] if nodata else math.nan, atomic=False)
             else:
                 tmp.write_bytes(payload)

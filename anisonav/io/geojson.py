@@ -58,7 +58,8 @@ def net_cost(path) -> float:
     cost = float(path.cost)
     parts = [getattr(share, "cost", 0.0) for share in
              dict(getattr(path, "per_unit", {}) or {}).values()]
-    parts += [getattr(path, "clamped_gain", 0.0) or 0.0, getattr(path, "elevation_cost", 0.0) or 0.0]
+    parts += [getattr(path, "clamped_gain", 0.0) or 0.0, getattr(path, "elevation_cost", 0.0) or 0.0,
+              getattr(path, "slope_cost", 0.0) or 0.0]
     scale = sum(abs(float(v)) for v in parts if math.isfinite(float(v)))
     return 0.0 if math.isfinite(cost) and abs(cost) <= 1e-11 * scale else cost
 
@@ -186,15 +187,18 @@ def path_feature(
     projected: bool = False,
     precision: int = -1,
     relax: bool = False,
+    start_index: int | None = None,
 ) -> dict:
     """One LineString Feature for an engine ``Path``.
 
     Properties, in this order: ``goal_index``, ``cost``, ``length`` (in the grid),
     ``ground_length`` (geodesic, WGS84 ellipsoid; null without a CRS), ``length_unit``, ``start``
-    (as given), ``start_mode``, ``start_cell`` (COL,ROW), ``start_xy`` (the cell centre in the
+    (as given; preceded by ``start_index``, its index among the starts, when there are
+    several), ``start_mode``, ``start_cell`` (COL,ROW), ``start_xy`` (the cell centre in the
     raster's CRS), the same four for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
     ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
-    ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``units``
+    ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``slope_cost``
+    (an arc-slope model's own terms, when it has one), ``units``
     (``{name: {length, cost}}``), ``relax`` and ``refine`` (whether costs are the convex
     envelope's and the geometry the refined polyline), ``graph_cost`` (the stencil graph path's
     cost; ``cost``, ``length`` and ``units`` are those of the geometry), ``switchbacks`` (per
@@ -209,6 +213,8 @@ def path_feature(
              "length": _num(path.length),
              "ground_length": None if ground is None else _num(ground),
              "length_unit": _length_unit(raster)}
+    if start_index is not None:  # several starts: which one the path comes from
+        props["start_index"] = int(start_index)
     props.update(_point_props("start", start, precision))
     props.update(_point_props("goal", goal, precision))
     props.update(
@@ -220,6 +226,7 @@ def path_feature(
             "raster_crs": raster.crs.to_string() if raster.crs is not None else None,
             "clamped_gain": _num(getattr(path, "clamped_gain", 0.0) or 0.0),
             "elevation_cost": _num(getattr(path, "elevation_cost", 0.0) or 0.0),
+            **({"slope_cost": _num(path.slope_cost)} if getattr(path, "slope_cost", 0.0) else {}),
             "units": {
                 str(name): {"length": _num(share.length), "cost": _num(share.cost)}
                 for name, share in dict(getattr(path, "per_unit", {}) or {}).items()
@@ -285,14 +292,15 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
     """The FeatureCollection of a ``plan()`` result: one Feature per goal, in the goals' order."""
     method = getattr(result, "method", None)
     elapsed = getattr(result, "elapsed", None) if timings else None
-    features = [
-        path_feature(
-            path, raster, start, goal, goal_index=i, neighbourhood=neighbourhood,
+    features = []
+    for i, (path, goal) in enumerate(zip(result.paths, goals)):
+        # One start Point, or per path ``(index, Point)`` of its nearest start (several).
+        index, point = start[i] if isinstance(start, list) else (None, start)
+        features.append(path_feature(
+            path, raster, point, goal, goal_index=i, neighbourhood=neighbourhood,
             edge_cost=edge_cost, gains=gains, method=method, elapsed=elapsed,
-            projected=projected, precision=precision, relax=relax,
-        )
-        for i, (path, goal) in enumerate(zip(result.paths, goals))
-    ]
+            projected=projected, precision=precision, relax=relax, start_index=index,
+        ))
     return feature_collection(features, crs_member(raster, projected))
 
 
