@@ -82,3 +82,45 @@ def descent_query(size: int):
     start = (int(round(0.08 * (size - 1))), int(round(0.66 * (size - 1))))
     goal = (int(round(0.92 * (size - 1))), int(round(0.30 * (size - 1))))
     return start, goal
+
+
+# -- arc-slope models (issue 14) ---------------------------------------------------------------
+
+#: The weak map's five labels as isotropic frictions (seconds per metre, r.walk's sense); the
+#: fixed-unit search of the arc-slope rows.
+FRICTION_LEGEND = """\
+units:
+  - {value: 1, name: grass, anisotropy: isotropic, cost: 0.2}
+  - {value: 2, name: scrub, anisotropy: isotropic, cost: 1.0}
+  - {value: 3, name: heath, anisotropy: isotropic, cost: 0.5}
+  - {value: 4, name: bog, anisotropy: isotropic, cost: 2.0}
+  - {value: 5, name: wood, anisotropy: isotropic, cost: 0.8}
+nodata: impassable
+"""
+
+#: ``slope_model:`` blocks timed against the fixed-unit search (the DEM is given as an array).
+SLOPE_MODELS = {
+    "r.walk": "{model: r.walk}",
+    "tobler": "{model: tobler}",
+    "vertical_factor": "{model: vertical_factor, table: [[-45, 2.5], [-10, 0.8], [0, 1], "
+                       "[20, 2], [45, 4]]}",
+}
+CELL_METRES = 10.0       # the arc-slope rows' pixel size
+RELIEF_METRES = 150.0    # standard deviation of the smooth DEM
+
+
+def dem_map(size: int, seed: int = SEED + 1) -> np.ndarray:
+    """A smooth random DEM (metres) on the benchmark grid: slopes of a few to ~30 degrees."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    noise = rng.standard_normal((size, size))
+    dem = ndimage.gaussian_filter(noise, 3 * BLOB_SIGMA, mode="reflect")
+    return (dem - dem.mean()) / dem.std() * RELIEF_METRES
+
+
+def spread_starts(size: int, count: int = 10):
+    """``count`` start cells spread over the map (the multi-source row)."""
+    ring = np.linspace(0.1, 0.9, count)
+    return [(int(round(a * (size - 1))), int(round(b * (size - 1))))
+            for a, b in zip(ring, ring[::-1] if count > 1 else ring)]

@@ -234,6 +234,54 @@ def job_paired(p):
     return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"]}
 
 
+def job_arcslope(p):
+    """Arc-slope models (issue 14) against today's fixed-unit search, side by side: in one
+    process, cost-to-go fields over the same labels (isotropic frictions) with and without a
+    ``slope_model:`` (r.walk, Tobler, vertical factor; the DEM of ``_cases.dem_map``), and from
+    ten starts at once, round after round, each keeping its best time."""
+    from _cases import CELL_METRES, FRICTION_LEGEND, SLOPE_MODELS, dem_map, spread_starts
+    from affine import Affine
+
+    from anisonav.field import compile_field
+    from anisonav.model.legend import parse_legend
+    from anisonav.search.api import Planner
+    from anisonav.terrain.compile import compile_terrain_field
+
+    labels = np.load(p["map"])
+    size = labels.shape[0]
+    dem = dem_map(size)
+    transform = Affine(CELL_METRES, 0, 0, 0, -CELL_METRES, 0)
+    base = compile_field(labels, parse_legend(FRICTION_LEGEND), transform=transform)
+    fields = {"fixed": base}
+    for name, block in SLOPE_MODELS.items():
+        legend = parse_legend(f"slope_model: {block}\n" + FRICTION_LEGEND)
+        fields[name] = compile_terrain_field(labels, legend, dem=dem, transform=transform)
+    n = p["neighbourhood"]
+    planners = {k: Planner(f, n, refine=False) for k, f in fields.items()}
+    start = (0, 0)
+    starts = spread_starts(size)
+    m = min(40, size)  # warm-up: numba loads (or compiles) every kernel used below
+    for k, f in fields.items():
+        small = compile_terrain_field(np.ascontiguousarray(labels[:m, :m]), f.legend,
+                                      dem=np.ascontiguousarray(dem[:m, :m]), transform=transform)
+        Planner(small, n, refine=False).cost_to_go((0, 0))
+        Planner(small, n, refine=False).cost_to_go(starts=[(0, 0), (m - 1, m - 1)])
+    calls = {k: (lambda pl=pl: pl.cost_to_go(start)) for k, pl in planners.items()}
+    calls["fixed_10_starts"] = lambda: planners["fixed"].cost_to_go(starts=starts)
+    calls["r.walk_10_starts"] = lambda: planners["r.walk"].cost_to_go(starts=starts)
+    times = {name: [] for name in calls}
+    for _ in range(p["rounds"]):
+        for name, call in calls.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            result = call()
+            times[name].append(time.perf_counter() - t0)
+            del result
+    methods = {k: ("buckets" if pl.uses_buckets else pl.method) for k, pl in planners.items()}
+    return {"best": {k: min(v) for k, v in times.items()}, "all": times, "rounds": p["rounds"],
+            "neighbourhood": n, "methods": methods, "size": size}
+
+
 def job_scipy_negative(p):
     """Negative weights, raw costs: scipy's ``bellman_ford`` and ``johnson`` vs anisonav."""
     from _peers import csr_graph
@@ -391,6 +439,7 @@ JOBS = {
     "scipy": job_scipy,
     "scipy-negative": job_scipy_negative,
     "paired": job_paired,
+    "arcslope": job_arcslope,
     "mcp": job_mcp,
     "compile": job_compile,
     "profile": job_profile,

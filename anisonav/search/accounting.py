@@ -24,7 +24,7 @@ def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
     the number of clamped arcs, the arcs' total cost after clamping, and the part of it the
     arc-slope model adds (its ``t`` terms; the units' shares carry its factor ``m``)."""
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, params = arrays
+        clamp, coefficients, ground, heights, params, lengths = arrays
     shares = np.zeros(2 * n_units)
     arc_shares = np.zeros(2 * n_units)
     clamped_gain, clamped_arcs, total, slope_total = 0.0, 0, 0.0, 0.0
@@ -40,10 +40,9 @@ def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
             w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground,
                             row, col, k, per_cell, True, into)
         if slope:
+            dh = heights[row + offsets[k, 1], col + offsets[k, 0]] - heights[row, col]
             klass = row_class[row]
-            gx, gy = ground[klass, k, 0], ground[klass, k, 1]
-            m, t = slope_terms(heights, params, row, col, offsets[k, 1], offsets[k, 0],
-                               np.sqrt(gx * gx + gy * gy))
+            m, t = slope_terms(params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
             for j in range(n_units):
                 shares[2 * j] += arc_shares[2 * j]
                 shares[2 * j + 1] += m * arc_shares[2 * j + 1]

@@ -24,7 +24,7 @@ from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
-from .slopes import NO_HEIGHTS, NO_PARAMS, slope_arc
+from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS, slope_arc
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
@@ -245,7 +245,7 @@ def origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, gr
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -254,7 +254,7 @@ def segment_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -263,7 +263,7 @@ def origin_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -272,7 +272,7 @@ def segment_cell_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -282,50 +282,43 @@ def origin_cell_cost(arrays, row, col, k):
 # ``m·w + t`` from the heights of the arc's ends, clamped, less the height potential ``α·Δh``.
 
 @njit(cache=True, nogil=True, inline="always")
-def _arc_length(ground, row_class, row, k):
-    klass = row_class[row]
-    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
-    return np.sqrt(gx * gx + gy * gy)
-
-
-@njit(cache=True, nogil=True, inline="always")
 def segment_table_slope_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
-                     _arc_length(ground, row_class, row, k), clamp, True)
+    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_slope_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, False, False, seg_frac)
-    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
-                     _arc_length(ground, row_class, row, k), clamp, True)
+    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_slope_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
-                     _arc_length(ground, row_class, row, k), clamp, True)
+    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_slope_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, True, False, seg_frac)
-    return slope_arc(w, heights, slope, row, col, offsets[k, 1], offsets[k, 0],
-                     _arc_length(ground, row_class, row, k), clamp, True)
+    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
 
 
 #: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
@@ -399,9 +392,10 @@ def kernel_arrays(field, tables, slope=None) -> tuple:
     """The tuple of arrays every arc-cost function and search kernel takes first (``slope``:
     the prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
-    heights, params = (NO_HEIGHTS, NO_PARAMS) if slope is None else (slope.heights, slope.params)
+    heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
+                                else (slope.heights, slope.params, slope.lengths))
     return (
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.clamp, coefficients, tables.ground, heights, params,
+        tables.clamp, coefficients, tables.ground, heights, params, lengths,
     )

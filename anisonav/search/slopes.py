@@ -36,41 +36,47 @@ NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
 _CODES = {"r.walk": RWALK, "tobler": TOBLER, "vertical_factor": VERTICAL_FACTOR}
 #: Seconds per metre at Tobler's peak speed (6 km/h), and its decay and offset.
 TOBLER_SECONDS_PER_METRE, TOBLER_DECAY, TOBLER_OFFSET = 3.6 / 6.0, 3.5, 0.05
-#: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, angles[n], factors[n].
+#: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, then angles[n],
+#: factors[n].
 _HEAD = 10
 
 #: Stand-ins for "no model": the kernels then never read them.
 NO_HEIGHTS = np.zeros((1, 1))
 NO_PARAMS = np.zeros(_HEAD)
+NO_LENGTHS = np.ones((1, 1, 2))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _table_factor(params, angle):
-    """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors."""
+    """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors.
+
+    Plain indexing into ``params``: a slice (an array view) would cost reference counting on
+    every arc.
+    """
     n = np.int64(params[9])
-    angles = params[_HEAD:_HEAD + n]
-    factors = params[_HEAD + n:_HEAD + 2 * n]
-    if not (angle >= angles[0] and angle <= angles[n - 1]):
+    if not (angle >= params[_HEAD] and angle <= params[_HEAD + n - 1]):
         return np.inf
     i = 0
-    while i < n - 2 and angle > angles[i + 1]:
+    while i < n - 2 and angle > params[_HEAD + i + 1]:
         i += 1
-    span = angles[i + 1] - angles[i]
-    t = (angle - angles[i]) / span if span > 0.0 else 0.0
-    f0, f1 = factors[i], factors[i + 1]
+    a0, a1 = params[_HEAD + i], params[_HEAD + i + 1]
+    f0, f1 = params[_HEAD + n + i], params[_HEAD + n + i + 1]
     if f0 < 0.0 or f1 < 0.0:
         return np.inf
+    span = a1 - a0
+    t = (angle - a0) / span if span > 0.0 else 0.0
     return f0 + t * (f1 - f0)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_terms(heights, params, row, col, drow, dcol, length):
-    """``(m, t)`` of the arc from (row, col) by (drow, dcol) of horizontal length ``length``:
-    its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc)."""
-    dh = heights[row + drow, col + dcol] - heights[row, col]
+def slope_terms(params, dh, length, inverse):
+    """``(m, t)`` of an arc of horizontal length ``length`` (``inverse`` = 1/length) climbing
+    ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc)."""
     model = np.int64(params[0])
-    g = dh / length
     if model == RWALK:
+        # Langmuir's rate of the arc's gradient class, chosen without a jump (r.walk's tests:
+        # Δh/L ≥ 0 uphill, Δh/L < slope_factor steep, moderate between).
+        g = dh * inverse
         if g >= 0.0:
             t = dh * params[2]
         elif g < params[5]:
@@ -78,6 +84,7 @@ def slope_terms(heights, params, row, col, drow, dcol, length):
         else:
             t = dh * params[3]
         return params[6], t + length * params[1]
+    g = dh * inverse
     if model == TOBLER:
         return params[6], length * TOBLER_SECONDS_PER_METRE * np.exp(
             TOBLER_DECAY * abs(g + TOBLER_OFFSET))
@@ -88,19 +95,20 @@ def slope_terms(heights, params, row, col, drow, dcol, length):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_arc(w, heights, params, row, col, drow, dcol, length, clamp, reduce):
+def slope_arc(w, heights, params, lengths, row, col, drow, dcol, klass, k, clamp, reduce):
     """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if ``clamp``, then
     less ``α·Δh`` if ``reduce`` (the search's height potential)."""
     if w == np.inf:
         return w
-    m, t = slope_terms(heights, params, row, col, drow, dcol, length)
+    dh = heights[row + drow, col + dcol] - heights[row, col]
+    m, t = slope_terms(params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
     if m == np.inf:
         return m
     total = m * w + t
     if clamp and total < 0.0:
         total = 0.0
-    if reduce and params[7] != 0.0:
-        total -= params[7] * (heights[row + drow, col + dcol] - heights[row, col])
+    if reduce:
+        total -= params[7] * dh
     return total
 
 
@@ -115,6 +123,9 @@ class SlopeArcs:
     params : (P,) float64
         What the kernels read (layout in ``_HEAD``'s comment).
     heights : (rows, cols) float64
+    lengths : (C, K, 2) float64
+        Each offset's horizontal length ``L`` and ``1/L`` per row class (no square root nor
+        division per arc).
     scale : float or None
         ``λ`` of the additive models (the units' costs are scaled by it); None for
         ``vertical_factor``.
@@ -129,6 +140,7 @@ class SlopeArcs:
 
     params: np.ndarray
     heights: np.ndarray
+    lengths: np.ndarray
     scale: float | None
     alpha: float
     lower: np.ndarray
@@ -195,7 +207,9 @@ def _best_alpha(model, glow, ghigh, clamp: bool) -> float:
     if model.kind != "r.walk" or clamp:
         return 0.0
     a, b, c, d = model.walk_coeff
-    candidates = sorted({0.0, b, c, d, max(min(c, b), d)})
+    if _additive_bounds(model, 0.0, glow, ghigh)[0].min() >= 0.0:
+        return 0.0  # no potential needed: the search then settles cells in true cost order
+    candidates = sorted({b, c, d, max(min(c, b), d)})
     best, best_margin = 0.0, -np.inf
     for alpha in candidates:
         margin = _additive_bounds(model, alpha, glow, ghigh)[0].min()
@@ -243,13 +257,14 @@ def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
     code = _CODES[model.kind]
     head = np.zeros(_HEAD)
     head[0] = code
+    lengths = np.ascontiguousarray(np.stack([length, 1.0 / length], axis=-1))
     if model.kind == "vertical_factor":
         lower, greatest = _factor_bounds(model, glow, ghigh)
         head[9] = len(model.angles)
         head[8] = 1.0 if model.surface_distance else 0.0
         params = np.concatenate([head, np.asarray(model.angles, float),
                                  np.asarray(model.factors, float)])
-        return SlopeArcs(params, heights, None, 0.0, lower, greatest, True, model.kind)
+        return SlopeArcs(params, heights, lengths, None, 0.0, lower, greatest, True, model.kind)
     if model.kind == "r.walk":
         head[1:5] = model.walk_coeff
         head[5] = model.slope_factor
@@ -259,4 +274,5 @@ def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
     per_metre_low, per_metre_high = _additive_bounds(model, alpha, glow, ghigh)
     lower, greatest = per_metre_low * length, per_metre_high * length
     exact = bool(lower.min() >= 0.0) or tables.clamp
-    return SlopeArcs(head, heights, float(model.lam), alpha, lower, greatest, exact, model.kind)
+    return SlopeArcs(head, heights, lengths, float(model.lam), alpha, lower, greatest, exact,
+                     model.kind)
