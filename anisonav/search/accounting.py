@@ -13,13 +13,14 @@ import numpy as np
 from .._jit import njit
 from .arcs import ORIGIN, SEGMENT, origin_rule, segment_rule
 from .results import NegativeLoop, Path, UnitShare
-from .slopes import slope_terms
+from .slopes import RWALK, TOBLER, VERTICAL_FACTOR, slope_terms
 
 __all__ = ["trace", "arc_indices", "account", "path_of", "loop_of"]
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
+    # ``slope``: the arc-slope model's code (a constant; 0: none).
     """Per-unit ``[length, cost]`` of the arcs ``cells[i] → ks[i]``, the gain clamping removed,
     the number of clamped arcs, the arcs' total cost after clamping, and the part of it the
     arc-slope model adds (its ``t`` terms; the units' shares carry its factor ``m``)."""
@@ -42,7 +43,7 @@ def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
         if slope:
             dh = heights[row + offsets[k, 1], col + offsets[k, 0]] - heights[row, col]
             klass = row_class[row]
-            m, t = slope_terms(params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
+            m, t = slope_terms(slope, params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
             for j in range(n_units):
                 shares[2 * j] += arc_shares[2 * j]
                 shares[2 * j + 1] += m * arc_shares[2 * j + 1]
@@ -58,54 +59,102 @@ def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
 
 @njit(cache=True, nogil=True)
 def _account_segment_table(arrays, cells, ks, n_units):
-    return _account(True, False, False, arrays, cells, ks, n_units)
+    return _account(True, False, 0, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_origin_table(arrays, cells, ks, n_units):
-    return _account(False, False, False, arrays, cells, ks, n_units)
+    return _account(False, False, 0, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_segment_cell(arrays, cells, ks, n_units):
-    return _account(True, True, False, arrays, cells, ks, n_units)
+    return _account(True, True, 0, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
 def _account_origin_cell(arrays, cells, ks, n_units):
-    return _account(False, True, False, arrays, cells, ks, n_units)
+    return _account(False, True, 0, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
-def _account_segment_table_slope(arrays, cells, ks, n_units):
-    return _account(True, False, True, arrays, cells, ks, n_units)
+def _account_segment_table_rwalk(arrays, cells, ks, n_units):
+    return _account(True, False, RWALK, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
-def _account_origin_table_slope(arrays, cells, ks, n_units):
-    return _account(False, False, True, arrays, cells, ks, n_units)
+def _account_segment_table_tobler(arrays, cells, ks, n_units):
+    return _account(True, False, TOBLER, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
-def _account_segment_cell_slope(arrays, cells, ks, n_units):
-    return _account(True, True, True, arrays, cells, ks, n_units)
+def _account_segment_table_vf(arrays, cells, ks, n_units):
+    return _account(True, False, VERTICAL_FACTOR, arrays, cells, ks, n_units)
 
 
 @njit(cache=True, nogil=True)
-def _account_origin_cell_slope(arrays, cells, ks, n_units):
-    return _account(False, True, True, arrays, cells, ks, n_units)
+def _account_origin_table_rwalk(arrays, cells, ks, n_units):
+    return _account(False, False, RWALK, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_table_tobler(arrays, cells, ks, n_units):
+    return _account(False, False, TOBLER, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_table_vf(arrays, cells, ks, n_units):
+    return _account(False, False, VERTICAL_FACTOR, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_cell_rwalk(arrays, cells, ks, n_units):
+    return _account(True, True, RWALK, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_cell_tobler(arrays, cells, ks, n_units):
+    return _account(True, True, TOBLER, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_segment_cell_vf(arrays, cells, ks, n_units):
+    return _account(True, True, VERTICAL_FACTOR, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_cell_rwalk(arrays, cells, ks, n_units):
+    return _account(False, True, RWALK, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_cell_tobler(arrays, cells, ks, n_units):
+    return _account(False, True, TOBLER, arrays, cells, ks, n_units)
+
+
+@njit(cache=True, nogil=True)
+def _account_origin_cell_vf(arrays, cells, ks, n_units):
+    return _account(False, True, VERTICAL_FACTOR, arrays, cells, ks, n_units)
 
 
 #: The accounting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 ACCOUNT = {
-    (SEGMENT, False, False): _account_segment_table,
-    (ORIGIN, False, False): _account_origin_table,
-    (SEGMENT, True, False): _account_segment_cell,
-    (ORIGIN, True, False): _account_origin_cell,
-    (SEGMENT, False, True): _account_segment_table_slope,
-    (ORIGIN, False, True): _account_origin_table_slope,
-    (SEGMENT, True, True): _account_segment_cell_slope,
-    (ORIGIN, True, True): _account_origin_cell_slope,
+    (SEGMENT, False, 0): _account_segment_table,
+    (ORIGIN, False, 0): _account_origin_table,
+    (SEGMENT, True, 0): _account_segment_cell,
+    (ORIGIN, True, 0): _account_origin_cell,
+    (SEGMENT, False, RWALK): _account_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _account_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _account_segment_table_vf,
+    (ORIGIN, False, RWALK): _account_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _account_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _account_origin_table_vf,
+    (SEGMENT, True, RWALK): _account_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _account_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _account_segment_cell_vf,
+    (ORIGIN, True, RWALK): _account_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _account_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _account_origin_cell_vf,
 }
 
 

@@ -24,7 +24,7 @@ from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
-from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS, slope_arc
+from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS, RWALK, TOBLER, VERTICAL_FACTOR, slope_arc
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
@@ -282,55 +282,143 @@ def origin_cell_cost(arrays, row, col, k):
 # ``m·w + t`` from the heights of the arc's ends, clamped, less the height potential ``α·Δh``.
 
 @njit(cache=True, nogil=True, inline="always")
-def segment_table_slope_cost(arrays, row, col, k):
+def segment_table_rwalk_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
         clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
                      row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def origin_table_slope_cost(arrays, row, col, k):
+def segment_table_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_rwalk_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
         clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, False, False, seg_frac)
-    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
                      row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def segment_cell_slope_cost(arrays, row, col, k):
+def origin_table_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_rwalk_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
         clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
                      row_class[row], k, clamp, True)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def origin_cell_slope_cost(arrays, row, col, k):
+def segment_cell_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_rwalk_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
         clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, True, False, seg_frac)
-    return slope_arc(w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
                      row_class[row], k, clamp, True)
 
 
 #: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
 INSIDE_COSTS = {
-    (SEGMENT, False, False): segment_table_cost,
-    (ORIGIN, False, False): origin_table_cost,
-    (SEGMENT, True, False): segment_cell_cost,
-    (ORIGIN, True, False): origin_cell_cost,
-    (SEGMENT, False, True): segment_table_slope_cost,
-    (ORIGIN, False, True): origin_table_slope_cost,
-    (SEGMENT, True, True): segment_cell_slope_cost,
-    (ORIGIN, True, True): origin_cell_slope_cost,
+    (SEGMENT, False, 0): segment_table_cost,
+    (ORIGIN, False, 0): origin_table_cost,
+    (SEGMENT, True, 0): segment_cell_cost,
+    (ORIGIN, True, 0): origin_cell_cost,
+    (SEGMENT, False, RWALK): segment_table_rwalk_cost,
+    (SEGMENT, False, TOBLER): segment_table_tobler_cost,
+    (SEGMENT, False, VERTICAL_FACTOR): segment_table_vf_cost,
+    (SEGMENT, True, RWALK): segment_cell_rwalk_cost,
+    (SEGMENT, True, TOBLER): segment_cell_tobler_cost,
+    (SEGMENT, True, VERTICAL_FACTOR): segment_cell_vf_cost,
+    (ORIGIN, False, RWALK): origin_table_rwalk_cost,
+    (ORIGIN, False, TOBLER): origin_table_tobler_cost,
+    (ORIGIN, False, VERTICAL_FACTOR): origin_table_vf_cost,
+    (ORIGIN, True, RWALK): origin_cell_rwalk_cost,
+    (ORIGIN, True, TOBLER): origin_cell_tobler_cost,
+    (ORIGIN, True, VERTICAL_FACTOR): origin_cell_vf_cost,
 }
 
 
@@ -357,10 +445,10 @@ def reduced_cost(inside_cost, arrays, potential, klass, row, col, k):
     return w if w > 0.0 else 0.0
 
 
-def variant(field, tables, slope=None) -> tuple[int, bool, bool]:
+def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients,
-    arc-slope model)``."""
-    return tables.rule, field.coefficients is not None, slope is not None
+    arc-slope model code)`` (0: no model; :mod:`anisonav.search.slopes`)."""
+    return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
 @njit(cache=True, nogil=True)

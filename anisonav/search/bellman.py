@@ -21,14 +21,23 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
-    origin_cell_slope_cost,
+    origin_cell_rwalk_cost,
+    origin_cell_tobler_cost,
+    origin_cell_vf_cost,
     origin_table_cost,
-    origin_table_slope_cost,
+    origin_table_rwalk_cost,
+    origin_table_tobler_cost,
+    origin_table_vf_cost,
     segment_cell_cost,
-    segment_cell_slope_cost,
+    segment_cell_rwalk_cost,
+    segment_cell_tobler_cost,
+    segment_cell_vf_cost,
     segment_table_cost,
-    segment_table_slope_cost,
+    segment_table_rwalk_cost,
+    segment_table_tobler_cost,
+    segment_table_vf_cost,
 )
+from .slopes import RWALK, TOBLER, VERTICAL_FACTOR
 
 NO_LOOP = -1
 
@@ -156,37 +165,93 @@ def _lc_origin_cell(arrays, potential, starts, seeds, tolerance, dist, parent):
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
-    return _label_correcting(segment_table_slope_cost, arrays, potential, starts, seeds, tolerance,
-                             dist, parent)
+def _lc_segment_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_table_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
-    return _label_correcting(origin_table_slope_cost, arrays, potential, starts, seeds, tolerance,
-                             dist, parent)
+def _lc_segment_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_table_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
-    return _label_correcting(segment_cell_slope_cost, arrays, potential, starts, seeds, tolerance,
-                             dist, parent)
+def _lc_segment_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_table_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell_slope(arrays, potential, starts, seeds, tolerance, dist, parent):
-    return _label_correcting(origin_cell_slope_cost, arrays, potential, starts, seeds, tolerance,
-                             dist, parent)
+def _lc_origin_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_table_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_table_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_table_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_cell_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_cell_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_segment_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(segment_cell_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_cell_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_cell_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
+
+
+@njit(cache=True, nogil=True)
+def _lc_origin_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+    return _label_correcting(origin_cell_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
+                             parent)
 
 
 #: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 LABEL_CORRECTING = {
-    (SEGMENT, False, False): _lc_segment_table,
-    (ORIGIN, False, False): _lc_origin_table,
-    (SEGMENT, True, False): _lc_segment_cell,
-    (ORIGIN, True, False): _lc_origin_cell,
-    (SEGMENT, False, True): _lc_segment_table_slope,
-    (ORIGIN, False, True): _lc_origin_table_slope,
-    (SEGMENT, True, True): _lc_segment_cell_slope,
-    (ORIGIN, True, True): _lc_origin_cell_slope,
+    (SEGMENT, False, 0): _lc_segment_table,
+    (ORIGIN, False, 0): _lc_origin_table,
+    (SEGMENT, True, 0): _lc_segment_cell,
+    (ORIGIN, True, 0): _lc_origin_cell,
+    (SEGMENT, False, RWALK): _lc_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _lc_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _lc_segment_table_vf,
+    (ORIGIN, False, RWALK): _lc_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _lc_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _lc_origin_table_vf,
+    (SEGMENT, True, RWALK): _lc_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _lc_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _lc_segment_cell_vf,
+    (ORIGIN, True, RWALK): _lc_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _lc_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _lc_origin_cell_vf,
 }

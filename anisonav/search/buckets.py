@@ -19,16 +19,25 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
-    origin_cell_slope_cost,
+    origin_cell_rwalk_cost,
+    origin_cell_tobler_cost,
+    origin_cell_vf_cost,
     origin_table_cost,
-    origin_table_slope_cost,
+    origin_table_rwalk_cost,
+    origin_table_tobler_cost,
+    origin_table_vf_cost,
     reduced_cost,
     segment_cell_cost,
-    segment_cell_slope_cost,
+    segment_cell_rwalk_cost,
+    segment_cell_tobler_cost,
+    segment_cell_vf_cost,
     segment_table_cost,
-    segment_table_slope_cost,
+    segment_table_rwalk_cost,
+    segment_table_tobler_cost,
+    segment_table_vf_cost,
 )
 from .dijkstra import goal_positions, goals_left, heuristic
+from .slopes import RWALK, TOBLER, VERTICAL_FACTOR
 
 _UNSEEN, _QUEUED, _SETTLED = 0, 1, 2
 
@@ -207,43 +216,107 @@ def _buckets_origin_cell(arrays, potential, lower, width, ring, starts, seeds, g
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_table_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
-                  hscale, jac, dist, parent):
-    return _bucket_search(segment_table_slope_cost, arrays, potential, lower, width, ring, starts,
-                          seeds, goals, hscale, jac, dist, parent)
+def _buckets_segment_table_rwalk(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_table_rwalk_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_table_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
-                  hscale, jac, dist, parent):
-    return _bucket_search(origin_table_slope_cost, arrays, potential, lower, width, ring, starts,
-                          seeds, goals, hscale, jac, dist, parent)
+def _buckets_segment_table_tobler(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_table_tobler_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_cell_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
-                  hscale, jac, dist, parent):
-    return _bucket_search(segment_cell_slope_cost, arrays, potential, lower, width, ring, starts,
-                          seeds, goals, hscale, jac, dist, parent)
+def _buckets_segment_table_vf(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_table_vf_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_cell_slope(arrays, potential, lower, width, ring, starts, seeds, goals,
-                  hscale, jac, dist, parent):
-    return _bucket_search(origin_cell_slope_cost, arrays, potential, lower, width, ring, starts,
-                          seeds, goals, hscale, jac, dist, parent)
+def _buckets_origin_table_rwalk(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_table_rwalk_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_table_tobler(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_table_tobler_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_table_vf(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_table_vf_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell_rwalk(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_cell_rwalk_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell_tobler(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_cell_tobler_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_segment_cell_vf(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(segment_cell_vf_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell_rwalk(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_cell_rwalk_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell_tobler(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_cell_tobler_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _buckets_origin_cell_vf(arrays, potential, lower, width, ring, starts, seeds, goals, hscale,
+        jac, dist, parent):
+    return _bucket_search(origin_cell_vf_cost, arrays, potential, lower, width, ring, starts, seeds,
+                          goals, hscale, jac, dist, parent)
 
 
 #: The bucket-queue kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 BUCKETS = {
-    (SEGMENT, False, False): _buckets_segment_table,
-    (ORIGIN, False, False): _buckets_origin_table,
-    (SEGMENT, True, False): _buckets_segment_cell,
-    (ORIGIN, True, False): _buckets_origin_cell,
-    (SEGMENT, False, True): _buckets_segment_table_slope,
-    (ORIGIN, False, True): _buckets_origin_table_slope,
-    (SEGMENT, True, True): _buckets_segment_cell_slope,
-    (ORIGIN, True, True): _buckets_origin_cell_slope,
+    (SEGMENT, False, 0): _buckets_segment_table,
+    (ORIGIN, False, 0): _buckets_origin_table,
+    (SEGMENT, True, 0): _buckets_segment_cell,
+    (ORIGIN, True, 0): _buckets_origin_cell,
+    (SEGMENT, False, RWALK): _buckets_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _buckets_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _buckets_segment_table_vf,
+    (ORIGIN, False, RWALK): _buckets_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _buckets_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _buckets_origin_table_vf,
+    (SEGMENT, True, RWALK): _buckets_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _buckets_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _buckets_segment_cell_vf,
+    (ORIGIN, True, RWALK): _buckets_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _buckets_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _buckets_origin_cell_vf,
 }
 
 #: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.

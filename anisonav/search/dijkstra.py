@@ -18,15 +18,24 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
-    origin_cell_slope_cost,
+    origin_cell_rwalk_cost,
+    origin_cell_tobler_cost,
+    origin_cell_vf_cost,
     origin_table_cost,
-    origin_table_slope_cost,
+    origin_table_rwalk_cost,
+    origin_table_tobler_cost,
+    origin_table_vf_cost,
     reduced_cost,
     segment_cell_cost,
-    segment_cell_slope_cost,
+    segment_cell_rwalk_cost,
+    segment_cell_tobler_cost,
+    segment_cell_vf_cost,
     segment_table_cost,
-    segment_table_slope_cost,
+    segment_table_rwalk_cost,
+    segment_table_tobler_cost,
+    segment_table_vf_cost,
 )
+from .slopes import RWALK, TOBLER, VERTICAL_FACTOR
 
 _UNSEEN, _CLOSED = -1, -2
 
@@ -228,41 +237,105 @@ def _dijkstra_origin_cell(arrays, potential, lower, starts, seeds, goals, hscale
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_table_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
-                  parent):
-    return _dijkstra(segment_table_slope_cost, arrays, potential, lower, starts, seeds, goals,
-                     hscale, jac, dist, parent)
+def _dijkstra_segment_table_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_table_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_table_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
-                  parent):
-    return _dijkstra(origin_table_slope_cost, arrays, potential, lower, starts, seeds, goals,
-                     hscale, jac, dist, parent)
+def _dijkstra_segment_table_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_table_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_cell_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
-                  parent):
-    return _dijkstra(segment_cell_slope_cost, arrays, potential, lower, starts, seeds, goals,
-                     hscale, jac, dist, parent)
+def _dijkstra_segment_table_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_table_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_cell_slope(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
-                  parent):
-    return _dijkstra(origin_cell_slope_cost, arrays, potential, lower, starts, seeds, goals,
-                     hscale, jac, dist, parent)
+def _dijkstra_origin_table_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_table_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_table_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_table_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_cell_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_cell_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(segment_cell_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_cell_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_cell_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent):
+    return _dijkstra(origin_cell_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent)
 
 
 #: The Dijkstra / A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 DIJKSTRA = {
-    (SEGMENT, False, False): _dijkstra_segment_table,
-    (ORIGIN, False, False): _dijkstra_origin_table,
-    (SEGMENT, True, False): _dijkstra_segment_cell,
-    (ORIGIN, True, False): _dijkstra_origin_cell,
-    (SEGMENT, False, True): _dijkstra_segment_table_slope,
-    (ORIGIN, False, True): _dijkstra_origin_table_slope,
-    (SEGMENT, True, True): _dijkstra_segment_cell_slope,
-    (ORIGIN, True, True): _dijkstra_origin_cell_slope,
+    (SEGMENT, False, 0): _dijkstra_segment_table,
+    (ORIGIN, False, 0): _dijkstra_origin_table,
+    (SEGMENT, True, 0): _dijkstra_segment_cell,
+    (ORIGIN, True, 0): _dijkstra_origin_cell,
+    (SEGMENT, False, RWALK): _dijkstra_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _dijkstra_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _dijkstra_segment_table_vf,
+    (ORIGIN, False, RWALK): _dijkstra_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _dijkstra_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _dijkstra_origin_table_vf,
+    (SEGMENT, True, RWALK): _dijkstra_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _dijkstra_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _dijkstra_segment_cell_vf,
+    (ORIGIN, True, RWALK): _dijkstra_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _dijkstra_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _dijkstra_origin_cell_vf,
 }

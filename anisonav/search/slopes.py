@@ -31,9 +31,10 @@ import numpy as np
 
 from .._jit import njit
 
-#: Model codes of ``params[0]`` (0: no model).
+#: Model codes (``params[0]``, and the third item of a kernel variant; 0: no model).
 NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
 _CODES = {"r.walk": RWALK, "tobler": TOBLER, "vertical_factor": VERTICAL_FACTOR}
+MODELS = (RWALK, TOBLER, VERTICAL_FACTOR)
 #: Seconds per metre at Tobler's peak speed (6 km/h), and its decay and offset.
 TOBLER_SECONDS_PER_METRE, TOBLER_DECAY, TOBLER_OFFSET = 3.6 / 6.0, 3.5, 0.05
 #: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, then angles[n],
@@ -69,21 +70,23 @@ def _table_factor(params, angle):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_terms(params, dh, length, inverse):
+def slope_terms(model, params, dh, length, inverse):
     """``(m, t)`` of an arc of horizontal length ``length`` (``inverse`` = 1/length) climbing
-    ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc)."""
-    model = np.int64(params[0])
+    ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc).
+
+    ``model`` is a constant at every call site (each model has kernels of its own): a run-time
+    test of the model costs the search kernels about half their speed (measured on 1000²
+    maps), though each model's terms take a few nanoseconds.
+    """
     if model == RWALK:
-        # Langmuir's rate of the arc's gradient class, chosen without a jump (r.walk's tests:
-        # Δh/L ≥ 0 uphill, Δh/L < slope_factor steep, moderate between).
-        g = dh * inverse
-        if g >= 0.0:
-            t = dh * params[2]
-        elif g < params[5]:
-            t = dh * params[4]
-        else:
-            t = dh * params[3]
-        return params[6], t + length * params[1]
+        # Langmuir's rate for the arc's gradient class (r.walk: Δh/L ≥ 0 uphill, Δh/L <
+        # slope_factor steep, moderate between), selected without jumps.
+        rate = params[3]
+        if dh < params[5] * length:
+            rate = params[4]
+        if dh >= 0.0:
+            rate = params[2]
+        return params[6], length * params[1] + rate * dh
     g = dh * inverse
     if model == TOBLER:
         return params[6], length * TOBLER_SECONDS_PER_METRE * np.exp(
@@ -95,14 +98,15 @@ def slope_terms(params, dh, length, inverse):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_arc(w, heights, params, lengths, row, col, drow, dcol, klass, k, clamp, reduce):
+def slope_arc(model, w, heights, params, lengths, row, col, drow, dcol, klass, k, clamp,
+              reduce):
     """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if ``clamp``, then
-    less ``α·Δh`` if ``reduce`` (the search's height potential)."""
+    less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant."""
     if w == np.inf:
         return w
     dh = heights[row + drow, col + dcol] - heights[row, col]
-    m, t = slope_terms(params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
-    if m == np.inf:
+    m, t = slope_terms(model, params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
+    if model == VERTICAL_FACTOR and m == np.inf:
         return m
     total = m * w + t
     if clamp and total < 0.0:
@@ -147,6 +151,11 @@ class SlopeArcs:
     greatest: np.ndarray
     exact: bool
     kind: str
+
+    @property
+    def code(self) -> int:
+        """The model's code (:data:`RWALK`, :data:`TOBLER`, :data:`VERTICAL_FACTOR`)."""
+        return _CODES[self.kind]
 
 
 def height_ranges(heights, passable_cells, offsets):
