@@ -414,10 +414,13 @@ def test_numba_cache_not_writable_still_runs_with_one_note(world, readonly_packa
 
 # -- the small ones ------------------------------------------------------------------------------
 
-def test_repeated_start_is_an_error(world):
+def test_repeated_start_plans_from_several_or_is_refused_by_check(world):
+    """``plan`` takes several starts (issue 14: one multi-source search, never the last one
+    silently); ``check`` checks one start and refuses more."""
     r = run("plan", world["raster"], "-l", world["legend"], "--pixel", "--start", "1,1",
             "--start", "2,2", "--goal", "38,28")
-    assert r.exit_code == 2 and "given 2 times (1,1 and 2,2)" in r.stderr
+    assert r.exit_code == 0, r.stderr
+    assert '"start_index"' in r.stdout and "from start" in r.stderr
     r = run("check", world["raster"], "-l", world["legend"], "--pixel", "-s", "1,1", "-s", "2,2")
     assert r.exit_code == 2 and "given 2 times" in r.stderr
 

@@ -251,3 +251,19 @@ def test_cli_bad_starts_file_one_line_exit_2_no_output(tmp_path, samples, conten
     assert message in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert "Traceback" not in run.stderr
     assert not (tmp_path / "out.geojson").exists()
+
+
+def test_cli_allocation_numbers_starts_as_given_duplicates_included(tmp_path, samples):
+    import rasterio
+
+    run = _cli(["plan", str(samples / "hillside" / "hillside.tif"), "--legend",
+                str(samples / "hillside" / "legend.yaml"), "--pixel", "-n", "8",
+                "--start", "10,70", "--start", "70,70", "--start", "10,70", "--start", "40,10",
+                "--goal", "40,12", "--allocation-raster", "a.tif", "-o", "p.geojson"], tmp_path)
+    assert run.returncode == 0, run.stderr
+    with rasterio.open(tmp_path / "a.tif") as src:
+        allocation = src.read(1)
+    assert set(np.unique(allocation)) == {0, 1, 3}  # the repeated start keeps its first index
+    assert allocation[70, 10] == 0 and allocation[70, 70] == 1 and allocation[10, 40] == 3
+    props = json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]
+    assert props["start_index"] == 3

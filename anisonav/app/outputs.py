@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png",
+__all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "allocation",
            "overlay_tif", "direction_bands", "RENDER_LOCK"]
 
 #: Nodata of the allocation raster (cells no start reaches).
@@ -107,6 +107,17 @@ def direction_bands(field, ctg):
     return [azimuth, back_dcol, back_drow], ["back_azimuth", "back_dcol", "back_drow"]
 
 
+def allocation(outcome) -> np.ndarray:
+    """The index of each cell's nearest start in the order the starts were given (the search
+    numbers the distinct start cells), -1 where none reaches it."""
+    ctg = outcome.cost_to_go
+    given = [tuple(p.cell) for p in outcome.all_starts]
+    searched = list(ctg.starts) or [ctg.start]
+    lookup = np.array([given.index(tuple(cell)) for cell in searched] + [ALLOCATION_NODATA],
+                      dtype=np.int32)
+    return lookup[ctg.allocation]  # -1 indexes the appended nodata
+
+
 def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     """The :class:`Output` s an outcome's query asks for, in the order they are written.
 
@@ -128,7 +139,7 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
         items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
     if out.allocation_raster:
         items.append(Output("geotiff", out.allocation_raster, (
-            [ctg.allocation], ["nearest_start"], "int32", ALLOCATION_NODATA)))
+            [allocation(outcome)], ["nearest_start"], "int32", ALLOCATION_NODATA)))
     if out.plot:
         from ..render import plot_format, render_cost_plot
 
