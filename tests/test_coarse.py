@@ -88,7 +88,7 @@ def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
             field, planner.tables, planner.arrays, planner.potential, planner._reduction,
             planner._lower, variant(field, planner.tables), start, reachable, corridor=corridor)
         assert stats.queue == "heap"
-        on_bucket = planner._search(start, reachable)[0]
+        on_bucket = planner._search([start], reachable)[0]
         for goal in reachable:
             assert dist[goal] == pytest.approx(on_bucket[goal], rel=1e-12, abs=1e-12)
 

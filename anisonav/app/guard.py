@@ -24,6 +24,7 @@ def query_inputs(query, legend=None) -> list:
         items.append(("--dem", terrain.dem))
     items += [(f"--raster {name}", path) for name, path in terrain.rasters]
     items += point_files(query.points)
+    items.append(("--starts", query.points.starts_file))
     if legend is not None:
         items += legend_inputs(legend)
     return [(label, path) for label, path in items if path]
@@ -33,7 +34,7 @@ def point_files(points) -> list:
     """The files of points a query reads (``--start FILE``, ``--goal FILE``)."""
     from ..io.vector import is_point_file
 
-    named = [("--start", points.start)] + [("--goal", g) for g in points.goals]
+    named = [("--start", s) for s in points.starts] + [("--goal", g) for g in points.goals]
     return [(label, text) for label, text in named if text and is_point_file(text)]
 
 
@@ -52,7 +53,8 @@ def query_outputs(query, geojson_label: str = "-o") -> list:
     out = query.output
     items = [(geojson_label, out.geojson), ("--png", out.png), ("--overlay-tif", out.overlay_tif),
              ("--cost-raster", out.cost_raster),
-             ("--direction-raster", out.direction_raster), ("--plot", out.plot)]
+             ("--direction-raster", out.direction_raster),
+             ("--allocation-raster", out.allocation_raster), ("--plot", out.plot)]
     return [(label, path) for label, path in items if path and path != STDOUT]
 
 

@@ -354,9 +354,10 @@ def write_all(outputs, like) -> None:
     (devices and FIFOs are given their bytes last).
 
     ``outputs``: ``(kind, path, payload)`` with kind ``'bytes'`` (payload: bytes),
-    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata) or
-    ``'vector'`` (payload: ``(GeoJSON features, CRS WKT, OGR driver)``, see
-    :func:`anisonav.io.vector.write_paths`; a shapefile's sidecar files are outputs too).
+    ``'geotiff'`` (payload: ``(arrays, band names, dtype)``, on ``like``'s grid, NaN nodata, or
+    ``(arrays, band names, dtype, nodata)``) or ``'vector'`` (payload: ``(GeoJSON features,
+    CRS WKT, OGR driver)``, see :func:`anisonav.io.vector.write_paths`; a shapefile's sidecar
+    files are outputs too).
     """
     import math
 
@@ -366,9 +367,9 @@ def write_all(outputs, like) -> None:
         for kind, path, payload in outputs:
             tmp = files.path(path)
             if kind == "geotiff":
-                arrays, names, dtype = payload
-                write_geotiff(tmp, arrays, names, like=like, dtype=dtype, nodata=math.nan,
-                              atomic=False)
+                arrays, names, dtype, *nodata = payload  # nodata: NaN unless given (integers)
+                write_geotiff(tmp, arrays, names, like=like, dtype=dtype,
+                              nodata=nodata[0] if nodata else math.nan, atomic=False)
             elif kind == "vector":
                 _write_vector(files, path, tmp, payload)
             else:

@@ -299,7 +299,7 @@ class _Session:
             return [float(dist[n]) for n in goal_nodes], settled
         out = bounded_search(field, source.tables, arrays, source.potential, source._reduction,
                              source._lower, key, s_local, g_local, corridor=corridor,
-                             greatest=source._top, upper=upper)
+                             greatest=source._greatest_arc, upper=upper)
         self.elapsed["search"] += time.perf_counter() - t0
         return out
 
@@ -399,7 +399,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
                                    unreachable)
         # Accounting (and refinement) on the window's field; then cells in the whole raster.
         local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
-        local_result = local._result(s_local, g_local, parent, "astar", stats.settled,
+        local_result = local._result([s_local], g_local, parent, "astar", stats.settled,
                                      sum(session.elapsed.values()), None, stats)
         offset = np.array([window.row0, window.col0])
         shift = np.array([window.col0, window.row0], dtype=float)
