@@ -206,8 +206,8 @@ def test_max_cost_stops_the_search_early():
     full = Planner(field, 8, **GRAPH)
     capped = Planner(field, 8, max_cost=40.0, **GRAPH)
     cost = full.cost_to_go(start).cost
-    _, _, _, settled_all, _ = full._search(start, [])
-    _, _, _, settled, _ = capped._search(start, [])
+    settled_all = full._search([start], [])[3]
+    settled = capped._search([start], [])[3]
     assert settled_all == costs.size
     # the capped search settles the cells within the cap and at most those of one more bucket
     width = capped._rings[False][0] if capped.uses_buckets else 0.0

@@ -162,14 +162,20 @@ def test_goals_and_start_from_files(tmp_path, terrain):
         "features"]] == [f["geometry"] for f in theirs]
 
 
-def test_several_starts_in_a_file_are_refused(tmp_path, terrain):
+def test_several_starts_in_a_file_are_several_starts(tmp_path, terrain):
+    """A --start file of several points is a multi-source search: the same paths as --start
+    given once per point, in the file's order (each goal's from its nearest start)."""
     raster, legend = terrain
-    starts = write_points(tmp_path / "starts.fgb", [START, GOALS[0]])
+    starts = write_points(tmp_path / "starts.gpkg", [START, GOALS[0]])
     done = run("plan", raster, "--legend", legend, "--start", starts, "--goal", xy(GOALS[1]),
                "-o", tmp_path / "p.geojson")
-    assert done.returncode == 2
-    assert f"--start {starts}: holds 2 points; a search has one start" in done.stderr
-    assert not (tmp_path / "p.geojson").exists()
+    assert done.returncode == 0, done.stderr
+    given = run("plan", raster, "--legend", legend, "--start", xy(START), "--start",
+                xy(GOALS[0]), "--goal", xy(GOALS[1]), "-o", tmp_path / "q.geojson")
+    assert given.returncode == 0, given.stderr
+    ours = json.loads((tmp_path / "p.geojson").read_text())["features"]
+    theirs = json.loads((tmp_path / "q.geojson").read_text())["features"]
+    assert ours == theirs and "start_index" in ours[0]["properties"]
 
 
 def test_read_points(tmp_path):

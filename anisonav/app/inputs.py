@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ..errors import InputError
 
-__all__ = ["load_inputs", "compile_raster", "locate_points", "check_passable"]
+__all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "check_passable"]
 
 
 def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
@@ -56,24 +56,43 @@ def compile_raster(raster, legend, terrain=None):
                          nodata=raster.nodata, source=raster.path)
 
 
-def locate_points(raster, points):
+def locate_points(raster, points, one_start=True):
     """``(start Point or None, [goal Points])`` of a :class:`~anisonav.query.Points` on
     ``raster``: parsed and checked to lie inside it (messages name the option and the value).
 
     A point that names a file of points (vector or CSV, :func:`anisonav.io.vector.read_points`)
-    stands for the points it holds: every one a goal; the start must be a single point."""
+    stands for the points it holds: every one a goal, or a start.  Several starts are refused
+    if ``one_start`` (batch jobs, windowed plans); otherwise the first is returned
+    (:func:`locate_starts` gives them all)."""
     from ..io.coords import resolve_point
 
-    start = None
-    if points.start is not None:
-        found = point_texts(raster, points.start, points.coords, "--start")
-        if len(found) > 1:
-            raise InputError(f"--start {points.start}: holds {len(found)} points; a search has "
-                             "one start (keep one, or plan from each with `anisonav batch`)")
-        start = resolve_point(raster, *found[0])
+    starts = locate_starts(raster, points)
+    if one_start and len(starts) > 1:
+        given = " ".join(f"--start {s}" for s in points.starts)
+        if points.starts_file is not None:
+            given += f" --starts {points.starts_file}"
+        raise InputError(f"{given.strip()}: holds {len(starts)} points; a search here has one "
+                         "start (keep one, or plan from each with `anisonav batch`)")
     goals = [resolve_point(raster, *item) for g in points.goals
              for item in point_texts(raster, g, points.coords, "--goal")]
-    return start, goals
+    return (starts[0] if starts else None), goals
+
+
+def locate_starts(raster, points) -> list:
+    """Every start Point: the ``--start`` ones (a file of points: each of its points, see
+    :func:`point_texts`), then those of ``--starts FILE`` (:mod:`anisonav.io.points`; a file's
+    lon/lat points are read as such)."""
+    from ..io.coords import resolve_point
+
+    starts = [resolve_point(raster, *item) for s in points.starts
+              for item in point_texts(raster, s, points.coords, "--start")]
+    if points.starts_file is not None:
+        from ..io.points import read_points
+
+        for p in read_points(points.starts_file):
+            mode = "lonlat" if p.lonlat else points.coords
+            starts.append(resolve_point(raster, f"{p.x!r},{p.y!r}", mode, f"--starts {p.where}"))
+    return starts
 
 
 def point_texts(raster, text, mode, option) -> list:

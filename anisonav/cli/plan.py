@@ -14,11 +14,12 @@ from .options import notify
 @opt.raster_arg
 @opt.optional_legend_opt
 @opt.terrain_options("cost_surface")
-@opt.start_option(required=True)
+@opt.starts_opt
+@opt.starts_file_opt
 @click.option("--goal", "-g", "goals", multiple=True, metavar="X,Y|FILE",
               help="Goal point, or a vector/CSV file of goal points; repeat for several goals "
                    "(one search, one Feature each). Optional with --cost-raster, "
-                   "--direction-raster or --plot.")
+                   "--direction-raster, --allocation-raster or --plot.")
 @opt.pixel_opt
 @opt.lonlat_opt
 @opt.plan_search_options
@@ -30,13 +31,18 @@ from .options import notify
 @opt.cost_raster_opt
 @opt.direction_raster_opt
 @opt.output_options("direction_format")
+@opt.allocation_raster_opt
 @opt.plot_opt
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
-def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_tif, cost_raster,
-         direction_raster, plot, dem, aux_rasters, **options):
+def plan(raster, legend_path, start, starts_file, goals, pixel, lonlat, output, png, overlay_tif,
+         cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
+
+    With several starts (--start repeated, --starts FILE) one search gives the least cost from
+    any of them; each goal's path comes from its nearest start (its GeoJSON properties say
+    which: start_index), and --allocation-raster writes which start each cell is nearest to.
 
     Writes a GeoJSON FeatureCollection (one LineString per goal: RFC 7946 in WGS84 lon/lat, or
     with --projected in the raster's CRS, named in a 'crs' member as GDAL reads it) to stdout or
@@ -53,15 +59,20 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
     from .. import app
     from ..query import OutputOptions, Points, Query, SearchOptions, TerrainInputs
 
-    _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot)
+    _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot,
+                       allocation_raster)
+    if not start and starts_file is None:
+        raise click.UsageError("give a start: --start X,Y (repeatable) or --starts FILE")
     query = Query(
         raster, legend_path,
-        points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat)),
+        points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat),
+                      starts_file=starts_file),
         search=SearchOptions.from_mapping(options),
         terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
-            cost_raster=cost_raster, direction_raster=direction_raster, plot=plot))
+            cost_raster=cost_raster, direction_raster=direction_raster,
+            allocation_raster=allocation_raster, plot=plot))
 
     started = time.perf_counter()
     outcome = app.plan(query, notify)
@@ -81,7 +92,8 @@ def plan(raster, legend_path, start, goals, pixel, lonlat, output, png, overlay_
         click.echo(f"anisonav: {app.summary(outcome, time.perf_counter() - started)}", err=True)
 
 
-def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot):
+def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot,
+                       allocation_raster=None):
     """A legend unless --cost-surface (and not with it); goals unless a field is written."""
     surface = bool(options.get("cost_surface"))
     if legend_path is None and not surface:
@@ -90,9 +102,10 @@ def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raste
     if legend_path is not None and surface:
         raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
                                "--legend.")
-    if not goals and not (cost_raster or direction_raster or plot):
+    if not goals and not (cost_raster or direction_raster or plot or allocation_raster):
         raise click.UsageError("Missing option '--goal' / '-g' (it may be left out when "
-                               "--cost-raster, --direction-raster or --plot is given).")
+                               "--cost-raster, --direction-raster, --allocation-raster or "
+                               "--plot is given).")
 
 
 def _report_loop(outcome) -> None:

@@ -24,6 +24,7 @@ from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
+from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS, RWALK, TOBLER, VERTICAL_FACTOR, slope_arc
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
@@ -250,7 +251,7 @@ def origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, gr
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -259,7 +260,7 @@ def segment_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, False, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -268,7 +269,7 @@ def origin_table_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
                      seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
@@ -277,10 +278,154 @@ def segment_cell_cost(arrays, row, col, k):
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_cost(arrays, row, col, k):
     unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground = arrays
+        clamp, coefficients, ground, heights, slope, lengths = arrays
     w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
                     col, k, True, False, seg_frac)
     return 0.0 if clamp and w < 0.0 else w
+
+
+# With an arc-slope model (:mod:`anisonav.search.slopes`) the rule's cost ``w`` becomes
+# ``m·w + t`` from the heights of the arc's ends, clamped, less the height potential ``α·Δh``.
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_rwalk_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_table_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_rwalk_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, False, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_rwalk_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_cell_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
+                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_rwalk_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_tobler_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_cell_vf_cost(arrays, row, col, k):
+    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
+        clamp, coefficients, ground, heights, slope, lengths = arrays
+    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
+                    col, k, True, False, seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
+                     row_class[row], k, clamp, True)
+
+
+#: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
+INSIDE_COSTS = {
+    (SEGMENT, False, 0): segment_table_cost,
+    (ORIGIN, False, 0): origin_table_cost,
+    (SEGMENT, True, 0): segment_cell_cost,
+    (ORIGIN, True, 0): origin_cell_cost,
+    (SEGMENT, False, RWALK): segment_table_rwalk_cost,
+    (SEGMENT, False, TOBLER): segment_table_tobler_cost,
+    (SEGMENT, False, VERTICAL_FACTOR): segment_table_vf_cost,
+    (SEGMENT, True, RWALK): segment_cell_rwalk_cost,
+    (SEGMENT, True, TOBLER): segment_cell_tobler_cost,
+    (SEGMENT, True, VERTICAL_FACTOR): segment_cell_vf_cost,
+    (ORIGIN, False, RWALK): origin_table_rwalk_cost,
+    (ORIGIN, False, TOBLER): origin_table_tobler_cost,
+    (ORIGIN, False, VERTICAL_FACTOR): origin_table_vf_cost,
+    (ORIGIN, True, RWALK): origin_cell_rwalk_cost,
+    (ORIGIN, True, TOBLER): origin_cell_tobler_cost,
+    (ORIGIN, True, VERTICAL_FACTOR): origin_cell_vf_cost,
+}
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -306,9 +451,10 @@ def reduced_cost(inside_cost, arrays, potential, klass, row, col, k):
     return w if w > 0.0 else 0.0
 
 
-def variant(field, tables) -> tuple[int, bool]:
-    """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients)``."""
-    return tables.rule, field.coefficients is not None
+def variant(field, tables, slope=None) -> tuple[int, bool, int]:
+    """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients,
+    arc-slope model code)`` (0: no model; :mod:`anisonav.search.slopes`)."""
+    return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
 @njit(cache=True, nogil=True)
@@ -365,14 +511,17 @@ def isotropic_costs(field):
     return out if ok else None
 
 
-def kernel_arrays(field, tables) -> tuple:
-    """The tuple of arrays every arc-cost function and search kernel takes first."""
+def kernel_arrays(field, tables, slope=None) -> tuple:
+    """The tuple of arrays every arc-cost function and search kernel takes first (``slope``:
+    the prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
     costs = isotropic_costs(field)
     if costs is not None:
         coefficients = costs
+    heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
+                                else (slope.heights, slope.params, slope.lengths))
     return (
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.clamp, coefficients, tables.ground,
+        tables.clamp, coefficients, tables.ground, heights, params, lengths,
     )

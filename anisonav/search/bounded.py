@@ -267,10 +267,10 @@ def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, po
 
 #: The bounded A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 BOUNDED = {
-    (SEGMENT, False): _bounded_segment_table,
-    (ORIGIN, False): _bounded_origin_table,
-    (SEGMENT, True): _bounded_segment_cell,
-    (ORIGIN, True): _bounded_origin_cell,
+    (SEGMENT, False, 0): _bounded_segment_table,
+    (ORIGIN, False, 0): _bounded_origin_table,
+    (SEGMENT, True, 0): _bounded_segment_cell,
+    (ORIGIN, True, 0): _bounded_origin_cell,
 }
 
 
@@ -312,10 +312,10 @@ def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, go
 
 #: The bucket-queue variant of :data:`BOUNDED` (exact searches with a shared heuristic).
 BOUNDED_BUCKETS = {
-    (SEGMENT, False): _buckets_segment_table,
-    (ORIGIN, False): _buckets_origin_table,
-    (SEGMENT, True): _buckets_segment_cell,
-    (ORIGIN, True): _buckets_origin_cell,
+    (SEGMENT, False, 0): _buckets_segment_table,
+    (ORIGIN, False, 0): _buckets_origin_table,
+    (SEGMENT, True, 0): _buckets_segment_cell,
+    (ORIGIN, True, 0): _buckets_origin_cell,
 }
 
 

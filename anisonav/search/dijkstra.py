@@ -18,11 +18,24 @@ from .arcs import (
     SEGMENT,
     arc_head,
     origin_cell_cost,
+    origin_cell_rwalk_cost,
+    origin_cell_tobler_cost,
+    origin_cell_vf_cost,
     origin_table_cost,
+    origin_table_rwalk_cost,
+    origin_table_tobler_cost,
+    origin_table_vf_cost,
     reduced_cost,
     segment_cell_cost,
+    segment_cell_rwalk_cost,
+    segment_cell_tobler_cost,
+    segment_cell_vf_cost,
     segment_table_cost,
+    segment_table_rwalk_cost,
+    segment_table_tobler_cost,
+    segment_table_vf_cost,
 )
+from .slopes import RWALK, TOBLER, VERTICAL_FACTOR
 
 _UNSEEN, _CLOSED = -1, -2
 
@@ -107,9 +120,12 @@ def heuristic(v, cols, jac, goal_xy, hscale):
 
 
 @njit(nogil=True, inline="always")
-def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, dist, parent,
-              limit):
-    """Shortest reduced distances from ``start`` into ``dist``; arriving offsets into ``parent``.
+def _dijkstra(inside_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+              parent, limit):
+    """Shortest reduced distances from the ``starts`` into ``dist``; arriving offsets into
+    ``parent``.  Start ``i`` is seeded with the reduced distance ``seeds[i]`` (a multi-source
+    search: 0 for a single start; the potential's value at each start otherwise), its parent
+    left at -1.
 
     The search stops when the least key in the queue exceeds ``limit`` (``inf``: never): every
     cell whose key is at most ``limit`` is then settled, the others are not final.
@@ -129,9 +145,25 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
     node = np.empty(capacity, dtype=np.int32)
     goal_xy = goal_positions(goals, cols, jac)
     remaining = goals.shape[0]
-    dist[start] = 0.0
-    _sift_up(key, node, pos, 0, heuristic(start, cols, jac, goal_xy, hscale), start)
-    size = 1
+    size = 0
+    for i in range(starts.shape[0]):  # every start seeded at its own (reduced) cost
+        s = np.int64(starts[i])
+        if not seeds[i] < dist[s]:
+            continue
+        dist[s] = seeds[i]
+        f = seeds[i] + heuristic(s, cols, jac, goal_xy, hscale)
+        if pos[s] == _UNSEEN:
+            if size == capacity:
+                capacity *= 2
+                key2 = np.empty(capacity, dtype=np.float64)
+                node2 = np.empty(capacity, dtype=np.int32)
+                key2[:size] = key[:size]
+                node2[:size] = node[:size]
+                key, node = key2, node2
+            size += 1
+            _sift_up(key, node, pos, size - 1, f, s)
+        else:
+            _sift_up(key, node, pos, pos[s], f, s)
     settled = 0
     n_offsets = offsets.shape[0]
     while size > 0:
@@ -182,37 +214,133 @@ def _dijkstra(inside_cost, arrays, potential, lower, start, goals, hscale, jac, 
 # would be recompiled by every process: numba cannot cache such signatures).
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
-                     limit=np.inf):
-    return _dijkstra(segment_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+def _dijkstra_segment_table(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent, limit=np.inf):
+    return _dijkstra(segment_table_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent, limit=np.inf):
+    return _dijkstra(origin_table_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent, limit=np.inf):
+    return _dijkstra(segment_cell_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+                  parent, limit=np.inf):
+    return _dijkstra(origin_cell_cost, arrays, potential, lower, starts, seeds, goals, hscale,
+                     jac, dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_table_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_table_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
                      dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_table(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
-                     limit=np.inf):
-    return _dijkstra(origin_table_cost, arrays, potential, lower, start, goals, hscale, jac,
+def _dijkstra_segment_table_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_table_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
                      dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_segment_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
-                     limit=np.inf):
-    return _dijkstra(segment_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+def _dijkstra_segment_table_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_table_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
                      dist, parent, limit)
 
 
 @njit(cache=True, nogil=True)
-def _dijkstra_origin_cell(arrays, potential, lower, start, goals, hscale, jac, dist, parent,
-                     limit=np.inf):
-    return _dijkstra(origin_cell_cost, arrays, potential, lower, start, goals, hscale, jac,
+def _dijkstra_origin_table_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_table_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_table_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_table_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_table_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_cell_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_cell_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_segment_cell_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(segment_cell_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_rwalk(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_cell_rwalk_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_tobler(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_cell_tobler_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                     dist, parent, limit)
+
+
+@njit(cache=True, nogil=True)
+def _dijkstra_origin_cell_vf(arrays, potential, lower, starts, seeds, goals, hscale, jac, dist,
+        parent, limit=np.inf):
+    return _dijkstra(origin_cell_vf_cost, arrays, potential, lower, starts, seeds, goals, hscale, jac,
                      dist, parent, limit)
 
 
 #: The Dijkstra / A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
 DIJKSTRA = {
-    (SEGMENT, False): _dijkstra_segment_table,
-    (ORIGIN, False): _dijkstra_origin_table,
-    (SEGMENT, True): _dijkstra_segment_cell,
-    (ORIGIN, True): _dijkstra_origin_cell,
+    (SEGMENT, False, 0): _dijkstra_segment_table,
+    (ORIGIN, False, 0): _dijkstra_origin_table,
+    (SEGMENT, True, 0): _dijkstra_segment_cell,
+    (ORIGIN, True, 0): _dijkstra_origin_cell,
+    (SEGMENT, False, RWALK): _dijkstra_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _dijkstra_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _dijkstra_segment_table_vf,
+    (ORIGIN, False, RWALK): _dijkstra_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _dijkstra_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _dijkstra_origin_table_vf,
+    (SEGMENT, True, RWALK): _dijkstra_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _dijkstra_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _dijkstra_segment_cell_vf,
+    (ORIGIN, True, RWALK): _dijkstra_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _dijkstra_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _dijkstra_origin_cell_vf,
 }
