@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -76,3 +77,19 @@ def as_nobody(func, *args):
         out = fh.read()
     os.waitpid(pid, 0)
     return out
+
+
+def clip_fraction(p0, p1, cell):
+    """Exact fraction of the segment p0→p1 (pixel coordinates, cell centres at integers) inside
+    a cell: the clipping the oracles' explicit graphs charge each crossed cell by."""
+    t0, t1 = Fraction(0), Fraction(1)
+    for axis in range(2):
+        lo, hi = Fraction(2 * cell[axis] - 1, 2), Fraction(2 * cell[axis] + 1, 2)
+        d = p1[axis] - p0[axis]
+        if d == 0:
+            if not lo <= p0[axis] <= hi:
+                return Fraction(0)
+            continue
+        a, b = (lo - p0[axis]) / d, (hi - p0[axis]) / d
+        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+    return max(Fraction(0), t1 - t0)

@@ -5,13 +5,12 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rasterio
-from conftest import ORIGIN, write_raster
+from conftest import ORIGIN, clip_fraction, write_raster
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -32,21 +31,6 @@ def offsets(size):
             if (m, n) != (0, 0) and math.gcd(m, n) == 1]
 
 
-def fraction_inside(p0, p1, cell):
-    """Exact fraction of the segment p0→p1 (cell centres at integers) inside a unit cell."""
-    t0, t1 = Fraction(0), Fraction(1)
-    for axis in range(2):
-        lo, hi = Fraction(2 * cell[axis] - 1, 2), Fraction(2 * cell[axis] + 1, 2)
-        d = p1[axis] - p0[axis]
-        if d == 0:
-            if not lo <= p0[axis] <= hi:
-                return Fraction(0)
-            continue
-        a, b = (lo - p0[axis]) / d, (hi - p0[axis]) / d
-        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
-    return max(Fraction(0), t1 - t0)
-
-
 def oracle_graph(per_metre, size):
     """CSR graph: arc P→Q costs Σ over the cells it crosses of (length inside) × the cell's cost
     per metre of direction ĝ, ``per_metre(row, col, g)`` (None: impassable)."""
@@ -62,7 +46,7 @@ def oracle_graph(per_metre, size):
                 length, w = float(np.hypot(*g)), 0.0
                 for rr in range(min(r, r2), max(r, r2) + 1):
                     for cc in range(min(c, c2), max(c, c2) + 1):
-                        frac = fraction_inside((c, r), (c2, r2), (cc, rr))
+                        frac = clip_fraction((c, r), (c2, r2), (cc, rr))
                         if frac == 0:
                             continue
                         cost = per_metre[rr][cc]

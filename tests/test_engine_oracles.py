@@ -8,11 +8,11 @@ every cell (Liang–Barsky), never through the engine's tables.
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 
 import numpy as np
 import pytest
 from affine import Affine
+from conftest import clip_fraction
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
 
@@ -51,21 +51,6 @@ def oracle_cost(kind, a, g):
         f = h @ a @ h
         return math.copysign(math.sqrt(abs(f)), f)
     return math.sqrt(np.asarray(g) @ a @ np.asarray(g))
-
-
-def clip_fraction(p0, p1, cell):
-    """Fraction of segment p0→p1 (pixel coordinates, cell centres at integers) inside a cell."""
-    t0, t1 = Fraction(0), Fraction(1)
-    for axis in range(2):
-        lo, hi = Fraction(2 * cell[axis] - 1, 2), Fraction(2 * cell[axis] + 1, 2)
-        d = p1[axis] - p0[axis]
-        if d == 0:
-            if not lo <= p0[axis] <= hi:
-                return Fraction(0)
-            continue
-        a, b = (lo - p0[axis]) / d, (hi - p0[axis]) / d
-        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
-    return max(Fraction(0), t1 - t0)
 
 
 def oracle_graph(units, labels, jac, size, rule):
