@@ -42,19 +42,25 @@ CASES = [(seed, flavour, size, rule, tname)
                               (32, "segment", "rotated"), (4, "origin", "square"))])]
 
 
-@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
-def test_several_starts_match_scipy(seed, flavour, size, rule, tname):
-    rng = np.random.default_rng(7000 + seed)
+def random_world(rng, flavour, size, rule, tname):
+    """A random 8 × 10 map with three starts on passable cells: labels, starts, field and the
+    oracle's explicit graph."""
     specs = random_legend(rng, flavour)
-    rows, cols = 8, 10
-    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
+    labels = rng.choice([1, 2, 3, 4], size=(8, 10), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
     starts = [(1, 1), (6, 8), (4, 2)]
     for s in starts:
         labels[s] = 1
     transform = TRANSFORMS[tname]
     field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
     jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
-    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    return labels, starts, field, oracle_graph(oracle_units(specs), labels, jac, size, rule)
+
+
+@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
+def test_several_starts_match_scipy(seed, flavour, size, rule, tname):
+    rng = np.random.default_rng(7000 + seed)
+    labels, starts, field, graph = random_world(rng, flavour, size, rule, tname)
+    rows, cols = labels.shape
     planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
     try:
         best, nearest, ties = expected_from(graph, starts, cols)
@@ -277,16 +283,8 @@ def test_several_starts_with_max_cost_match_scipy(seed, flavour, size, rule, tna
     from anisonav import UnreachableError
 
     rng = np.random.default_rng(7100 + seed)
-    specs = random_legend(rng, flavour)
-    rows, cols = 8, 10
-    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
-    starts = [(1, 1), (6, 8), (4, 2)]
-    for s in starts:
-        labels[s] = 1
-    transform = TRANSFORMS[tname]
-    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
-    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
-    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    labels, starts, field, graph = random_world(rng, flavour, size, rule, tname)
+    rows, cols = labels.shape
     try:
         best, _, _ = expected_from(graph, starts, cols)
     except NegativeCycleError:
