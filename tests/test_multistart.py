@@ -245,7 +245,7 @@ def test_cli_several_starts_allocation_and_files(tmp_path, samples):
     ("x,y\n10,seventy\n", "s.csv:2: 'seventy' is not a number"),
     ("x,y\n", "no points"),
     ('{"type": "Feature", "geometry": {"type": "LineString", "coordinates": []}}',
-     "expected a Point or MultiPoint"),
+     "s.geojson: feature 1 is a LineString; points are read from Point or MultiPoint"),
 ])
 def test_cli_bad_starts_file_one_line_exit_2_no_output(tmp_path, samples, content, message):
     name = "s.geojson" if content.startswith("{") else "s.csv"

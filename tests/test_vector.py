@@ -15,7 +15,7 @@ from conftest import ORIGIN, write_raster
 from rasterio.crs import CRS
 
 from anisonav import InputError
-from anisonav.io.vector import read_points
+from anisonav.io.points import read_points
 
 CLI = [str(Path(sys.executable).with_name("anisonav"))]
 OGRINFO = shutil.which("ogrinfo")
@@ -179,20 +179,27 @@ def test_several_starts_in_a_file_are_several_starts(tmp_path, terrain):
 
 
 def test_read_points(tmp_path):
+    def xy(path, **kw):
+        return [p.xy for p in read_points(path, **kw)]
+
     csv = tmp_path / "p.csv"
     csv.write_text("# a comment\n1,2\n3.5,-4\n")
-    assert read_points(csv) == [(1.0, 2.0), (3.5, -4.0)]
+    assert xy(csv) == [(1.0, 2.0), (3.5, -4.0)]
+    assert [p.mode for p in read_points(csv)] == [None, None]  # read like the command line
+    assert [p.where for p in read_points(csv)] == [f"{csv}:2", f"{csv}:3"]
     csv.write_text("lat,lon\n45,7\n")
-    assert read_points(csv) == [(7.0, 45.0)]
+    (point,) = read_points(csv)
+    assert point.xy == (7.0, 45.0) and point.mode == "lonlat"  # WGS84 whatever the flags
     csv.write_text("x,y\n1,two\n")
-    with pytest.raises(InputError, match=r"p\.csv:2: expected two numbers, got 1, two"):
+    with pytest.raises(InputError, match=r"p\.csv:2: 'two' is not a number"):
         read_points(csv)
     csv.write_text("a,b,c\n1,2,3\n")
-    with pytest.raises(InputError, match="a header must name the columns x and y"):
+    with pytest.raises(InputError, match="p.csv:1: no coordinate columns .*a header must name "
+                                         "the columns x and y"):
         read_points(csv)
-    assert read_points(write_points(tmp_path / "p.shp", [(1, 2), (3, 4)])) == [(1, 2), (3, 4)]
+    assert xy(write_points(tmp_path / "p.shp", [(1, 2), (3, 4)])) == [(1, 2), (3, 4)]
     lonlat = write_points(tmp_path / "ll.geojson", [(9.0, 45.0)], crs="EPSG:4326")
-    (x, y), = read_points(lonlat, crs="EPSG:32632")
+    (x, y), = xy(lonlat, crs="EPSG:32632")
     from pyproj import Transformer  # an independent projection library as the oracle
 
     expected = Transformer.from_crs("EPSG:4326", "EPSG:32632", always_xy=True).transform(9, 45)

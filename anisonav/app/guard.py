@@ -32,7 +32,7 @@ def query_inputs(query, legend=None) -> list:
 
 def point_files(points) -> list:
     """The files of points a query reads (``--start FILE``, ``--goal FILE``)."""
-    from ..io.vector import is_point_file
+    from ..io.points import is_point_file
 
     named = [("--start", s) for s in points.starts] + [("--goal", g) for g in points.goals]
     return [(label, text) for label, text in named if text and is_point_file(text)]

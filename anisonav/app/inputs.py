@@ -60,58 +60,63 @@ def locate_points(raster, points, one_start=True):
     """``(start Point or None, [goal Points])`` of a :class:`~anisonav.query.Points` on
     ``raster``: parsed and checked to lie inside it (messages name the option and the value).
 
-    A point that names a file of points (vector or CSV, :func:`anisonav.io.vector.read_points`)
-    stands for the points it holds: every one a goal, or a start.  Several starts are refused
-    if ``one_start`` (batch jobs, windowed plans); otherwise the first is returned
+    A point that names a file of points (:mod:`anisonav.io.points`) stands for the points it
+    holds: every one a goal, or a start.  Several starts are refused if ``one_start`` (where a
+    search takes one start: a windowed plan); otherwise the first is returned
     (:func:`locate_starts` gives them all)."""
-    from ..io.coords import resolve_point
-
     starts = locate_starts(raster, points)
     if one_start and len(starts) > 1:
-        given = " ".join(f"--start {s}" for s in points.starts)
-        if points.starts_file is not None:
-            given += f" --starts {points.starts_file}"
-        raise InputError(f"{given.strip()}: holds {len(starts)} points; a search here has one "
-                         "start (keep one, or plan from each with `anisonav batch`)")
-    goals = [resolve_point(raster, *item) for g in points.goals
-             for item in point_texts(raster, g, points.coords, "--goal")]
+        raise InputError(f"{_given_starts(points)}: {len(starts)} starts; a search here has one "
+                         "start (keep one, or plan from each in turn)")
+    goals = [point for g in points.goals for point in _points_of(raster, g, points.coords,
+                                                                   "--goal")]
     return (starts[0] if starts else None), goals
 
 
-def locate_starts(raster, points) -> list:
-    """Every start Point: the ``--start`` ones (a file of points: each of its points, see
-    :func:`point_texts`), then those of ``--starts FILE`` (:mod:`anisonav.io.points`; a file's
-    lon/lat points are read as such)."""
-    from ..io.coords import resolve_point
-
-    starts = [resolve_point(raster, *item) for s in points.starts
-              for item in point_texts(raster, s, points.coords, "--start")]
+def _given_starts(points) -> str:
+    given = [f"--start {s}" for s in points.starts]
     if points.starts_file is not None:
-        from ..io.points import read_points
+        given.append(f"--starts {points.starts_file}")
+    return " ".join(given)
 
-        for p in read_points(points.starts_file):
-            mode = "lonlat" if p.lonlat else points.coords
-            starts.append(resolve_point(raster, f"{p.x!r},{p.y!r}", mode, f"--starts {p.where}"))
+
+def locate_starts(raster, points) -> list:
+    """Every start Point: the ``--start`` ones (a file of points: each of its points), then
+    those of ``--starts FILE``, read by :func:`anisonav.io.points.read_points`."""
+    starts = [point for s in points.starts
+              for point in _points_of(raster, s, points.coords, "--start")]
+    if points.starts_file is not None:
+        starts += file_points(raster, points.starts_file, points.coords, "--starts")
     return starts
 
 
-def point_texts(raster, text, mode, option) -> list:
-    """``[(text, mode, option)]`` of a point option's value: itself (``X,Y``), or one per point
-    of the file it names.  A vector file's points are reprojected to the raster's CRS and read
-    as map coordinates; a CSV file's are read in ``mode``, as the command line's."""
+def _points_of(raster, text, mode, option) -> list:
+    """The Points of a point option's value: itself (``X,Y``), or those of the file it names."""
     import os
 
-    from ..io.vector import POINT_FILE_SUFFIXES, is_point_file, read_points
+    from ..io.coords import resolve_point
+    from ..io.points import POINT_FILE_SUFFIXES, is_point_file
 
-    if not is_point_file(text):
-        if os.path.splitext(str(text))[1].lower() in POINT_FILE_SUFFIXES:
-            raise InputError(f"{option} {text}: no such file (a file of points)")
-        return [(text, mode, option)]
-    tabular = os.path.splitext(text)[1].lower() in (".csv", ".txt")
-    found = read_points(text, crs=None if tabular else raster.crs)
-    mode = mode if tabular else "map"
-    return [(f"{x!r},{y!r}", mode, f"{option} {text} point {i}")
-            for i, (x, y) in enumerate(found, start=1)]
+    if is_point_file(text):
+        return file_points(raster, text, mode, option)
+    if os.path.splitext(str(text))[1].lower() in POINT_FILE_SUFFIXES:
+        raise InputError(f"{option} {text}: no such file (a file of points)")
+    return [resolve_point(raster, text, mode, option)]
+
+
+def file_points(raster, path, mode, option) -> list:
+    """The Points of a file of points (:mod:`anisonav.io.points`): vector points reprojected
+    to the raster's CRS (map coordinates), CSV points read in their columns' mode or, for
+    ``x``/``y`` columns, in ``mode`` (the command line's); every message names ``option``."""
+    from ..io.coords import resolve_point
+    from ..io.points import read_points
+
+    try:
+        found = read_points(path, crs=raster.crs)
+    except InputError as err:
+        raise InputError(f"{option} {err}") from None
+    return [resolve_point(raster, f"{p.x!r},{p.y!r}", p.mode or mode, f"{option} {p.where}")
+            for p in found]
 
 
 def check_passable(field, point) -> None:
