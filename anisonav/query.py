@@ -362,7 +362,7 @@ class TerrainInputs(_Validated):
     dem: str | None = None
     rasters: tuple = ()
     cost_surface: bool = option(
-        False, "bool", flags=("--cost-surface",), column=False,
+        False, "bool", flags=("--cost-surface",),
         help="The raster holds costs per metre (a friction map, as r.cost's input): every cell "
              "isotropic at its own cost, nodata impassable; no --legend.")
 
@@ -372,6 +372,9 @@ class TerrainInputs(_Validated):
         object.__setattr__(self, "rasters", tuple((str(k), os.fspath(v)) for k, v in rasters))
         if self.dem is not None:
             object.__setattr__(self, "dem", os.fspath(self.dem))
+        if self.cost_surface and self.given:
+            raise InputError("--cost-surface reads the costs from the raster itself: it takes no "
+                             "--dem or --raster (a legend's terrain inputs)")
 
     @property
     def raster_paths(self) -> dict:

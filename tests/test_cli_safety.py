@@ -414,15 +414,19 @@ def test_numba_cache_not_writable_still_runs_with_one_note(world, readonly_packa
 
 # -- the small ones ------------------------------------------------------------------------------
 
-def test_repeated_start_plans_from_several_or_is_refused_by_check(world):
-    """``plan`` takes several starts (issue 14: one multi-source search, never the last one
-    silently); ``check`` checks one start and refuses more."""
+def test_repeated_start_plans_and_checks_from_several(world):
+    """``plan`` and ``check`` take several starts (issue 14: one multi-source search, never
+    the last one silently); ``check`` checks each and reaches each goal from its nearest."""
     r = run("plan", world["raster"], "-l", world["legend"], "--pixel", "--start", "1,1",
             "--start", "2,2", "--goal", "38,28")
     assert r.exit_code == 0, r.stderr
     assert '"start_index"' in r.stdout and "from start" in r.stderr
-    r = run("check", world["raster"], "-l", world["legend"], "--pixel", "-s", "1,1", "-s", "2,2")
-    assert r.exit_code == 2 and "given 2 times" in r.stderr
+    r = run("check", world["raster"], "-l", world["legend"], "--pixel", "-s", "1,1", "-s", "2,2",
+            "-g", "38,28")
+    assert r.exit_code == 0, r.stdout + r.stderr
+    assert "--start 1,1 (pixel COL,ROW): ok" in r.stdout
+    assert "--start 2,2 (pixel COL,ROW): ok" in r.stdout
+    assert "--goal 38,28 (pixel COL,ROW): reachable from start 1" in r.stdout
 
 
 def test_lonlat_and_pixel_looking_numbers_get_a_hint(world):

@@ -33,11 +33,11 @@ from .outputs import (
     overlay_tif,
     write,
 )
-from .run import Outcome, Prepared, locate, plan, prepare, search, tensor_field
+from .run import Outcome, Prepared, locate, locate_all, plan, prepare, search, tensor_field
 
 __all__ = [
     "load_inputs", "compile_raster", "locate_points", "check_passable", "loop_message", "summary",
     "Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "overlay_tif",
     "direction_bands",
-    "Outcome", "Prepared", "plan", "prepare", "locate", "search", "tensor_field",
+    "Outcome", "Prepared", "plan", "prepare", "locate", "locate_all", "search", "tensor_field",
 ]

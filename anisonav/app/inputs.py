@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from ..errors import InputError
 
-__all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "check_passable"]
+__all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "locate_goals",
+           "check_passable"]
 
 
 def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
@@ -68,9 +69,13 @@ def locate_points(raster, points, one_start=True):
     if one_start and len(starts) > 1:
         raise InputError(f"{_given_starts(points)}: {len(starts)} starts; a search here has one "
                          "start (keep one, or plan from each in turn)")
-    goals = [point for g in points.goals for point in _points_of(raster, g, points.coords,
-                                                                   "--goal")]
-    return (starts[0] if starts else None), goals
+    return (starts[0] if starts else None), locate_goals(raster, points)
+
+
+def locate_goals(raster, points) -> list:
+    """Every goal Point (a file of points: each of its points)."""
+    return [point for g in points.goals
+            for point in _points_of(raster, g, points.coords, "--goal")]
 
 
 def _given_starts(points) -> str:

@@ -4,10 +4,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import InputError, NegativeLoopError
-from .inputs import check_passable, compile_raster, load_inputs, locate_points, locate_starts
+from .inputs import (
+    check_passable,
+    compile_raster,
+    load_inputs,
+    locate_goals,
+    locate_points,
+    locate_starts,
+)
 from .messages import loop_message
 
-__all__ = ["Prepared", "Outcome", "prepare", "locate", "search", "plan", "tensor_field"]
+__all__ = ["Prepared", "Outcome", "prepare", "locate", "locate_all", "search", "plan",
+           "tensor_field"]
 
 
 def _silent(level, message):
@@ -99,11 +107,23 @@ def prepare(query, notify=None, base=None) -> Prepared:
 
 
 def locate(prepared, points):
-    """A query's points on a prepared raster: inside it and in passable cells."""
+    """A query's points on a prepared raster: inside it and in passable cells (one start)."""
     start, goals = locate_points(prepared.raster, points)
     for point in (start, *goals):
         check_passable(prepared.field, point)
     return start, goals
+
+
+def locate_all(prepared, points):
+    """``([start Points], [goal Points])`` of a query on a prepared raster: every start (one
+    or several), inside it and in passable cells."""
+    starts = locate_starts(prepared.raster, points)
+    if not starts:
+        raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
+    goals = locate_goals(prepared.raster, points)
+    for point in (*starts, *goals):
+        check_passable(prepared.field, point)
+    return starts, goals
 
 
 def search(query, prepared, start, goals, starts=()) -> Outcome:
@@ -149,7 +169,7 @@ def plan(query, notify=None) -> Outcome:
                                  cost_surface=query.terrain.cost_surface)
     say("info", f"{raster.path}: {raster.describe()}")
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
-    _, goals = locate_points(raster, query.points, one_start=False)
+    goals = locate_goals(raster, query.points)
     if not starts:
         raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
     field = compile_raster(raster, legend, query.terrain)

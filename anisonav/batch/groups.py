@@ -24,19 +24,20 @@ def units(jobs) -> "OrderedDict[tuple, list]":
     groups = OrderedDict()
     for job in jobs:
         groups.setdefault(job.group_key, OrderedDict()).setdefault(
-            (job.start, job.coords), []).append(job)
+            (job.start, job.starts_file, job.coords), []).append(job)
     return OrderedDict((key, [Unit(key, list(u)) for u in by_start.values()])
                        for key, by_start in groups.items())
 
 
 def bundles(prepared, entries, share):
-    """Entries that share one search: same start cell (and, unless the search is independent
+    """Entries that share one search: same start cell(s) (and, unless the search is independent
     of its goals or ``share='always'``, the same goals)."""
     if share == "never" or not entries:
         return [[e] for e in entries]
     merge = share == "always" or prepared.goal_independent
     shared = OrderedDict()
     for e in entries:
-        key = e.start.cell if merge else (e.start.cell, tuple(g.cell for g in e.goals))
+        cells = tuple(s.cell for s in e.starts)
+        key = cells if merge else (cells, tuple(g.cell for g in e.goals))
         shared.setdefault(key, []).append(e)
     return list(shared.values())

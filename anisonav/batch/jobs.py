@@ -34,9 +34,9 @@ def _option_columns(*classes) -> tuple:
 #: Recognised columns (keys), in documentation order; ``-`` in a header is read as ``_``.  The
 #: option columns are the declared options of :mod:`anisonav.query`.
 COLUMNS = (
-    "id", "raster", "legend", "start", "start_x", "start_y", "goal", "goals", "goal_x", "goal_y",
-    *_option_columns(Points, SearchOptions, OutputOptions), "geojson", "png", "cost_raster",
-    "direction_raster", "note", "dem", "rasters",
+    "id", "raster", "legend", "start", "start_x", "start_y", "starts", "goal", "goals", "goal_x",
+    "goal_y", *_option_columns(Points, SearchOptions, OutputOptions, TerrainInputs), "geojson",
+    "png", "cost_raster", "direction_raster", "allocation_raster", "note", "dem", "rasters",
 )
 _ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
 _NO_OUTPUT = ("-", "none")
@@ -60,14 +60,16 @@ class Job:
     """One query: ``anisonav plan RASTER --legend LEGEND --start START --goal GOAL ...``.
 
     Paths are absolute; ``output`` holds the GeoJSON and PNG paths (None: not written).
-    ``error`` is set when the row could not be read; such a job fails with exit code 2 without
-    being run.
+    ``start`` is one point text or a tuple of several (a multi-source search, as ``plan
+    --start`` repeated), ``starts_file`` a file of start points (``plan --starts``); ``legend``
+    is None for a cost surface.  ``error`` is set when the row could not be read; such a job
+    fails with exit code 2 without being run.
     """
 
     id: str
     raster: str = ""
-    legend: str = ""
-    start: str = ""
+    legend: str | None = ""
+    start: str | tuple = ""
     goals: tuple = ()
     coords: str = "map"
     search: SearchOptions = SearchOptions()
@@ -76,10 +78,12 @@ class Job:
     source: str = ""
     error: str | None = None
     fingerprint: str = field(default="", compare=False)
+    starts_file: str | None = None
 
     @property
     def points(self) -> Points:
-        return Points(self.start, self.goals, coords=self.coords)
+        return Points(self.start or None, self.goals, coords=self.coords,
+                      starts_file=self.starts_file)
 
     @property
     def query(self) -> Query:
@@ -103,8 +107,7 @@ class Job:
     @property
     def outputs(self) -> list:
         """The files the job writes (its completion marker goes beside the first)."""
-        return [p for p in (self.geojson, self.png, self.output.cost_raster,
-                            self.output.direction_raster) if p]
+        return [path for _, path in self.labelled_outputs]
 
     @property
     def labelled_outputs(self) -> list:
@@ -112,7 +115,8 @@ class Job:
         return [(what, path) for what, path in (
             ("geojson", self.geojson), ("png", self.png),
             ("cost_raster", self.output.cost_raster),
-            ("direction_raster", self.output.direction_raster)) if path]
+            ("direction_raster", self.output.direction_raster),
+            ("allocation_raster", self.output.allocation_raster)) if path]
 
 
 # -- reading files ---------------------------------------------------------------------------
@@ -275,6 +279,29 @@ def _points(value, what) -> list:
     raise _RowError(f"{what} {value!r}: expected \"X,Y\", \"X,Y;X,Y\" or a list of points")
 
 
+def _starts(row, base):
+    """The start text (one point), or a tuple of several (``"X,Y;X,Y"`` or a list of points,
+    as goals are written), or None."""
+    xy = _xy_columns(row, "start")
+    if xy is not None and "start" in row:
+        raise _RowError("give start or start_x/start_y, not both")
+    if xy is not None:
+        return xy
+    if "start" not in row:
+        return None
+    starts = [_point_or_file(p, base) for p in _points(row["start"], "start")]
+    return starts[0] if len(starts) == 1 else (tuple(starts) or None)
+
+
+def _point_or_file(text: str, base: str) -> str:
+    """A point text, or the path of a file of points (by its suffix) resolved from ``base``."""
+    from ..io.points import POINT_FILE_SUFFIXES
+
+    if os.path.splitext(text)[1].lower() in POINT_FILE_SUFFIXES:
+        return _resolve(base, text)
+    return text
+
+
 def _xy_columns(row, prefix):
     x, y = row.get(f"{prefix}_x"), row.get(f"{prefix}_y")
     if x is None and y is None:
@@ -341,31 +368,35 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         if raster_value is None:
             raise _RowError("no raster")
         raster = fixed.get("raster") or _resolve(base, raster_value)
-        if row.get("legend") is not None:
+        surface = TerrainInputs.from_mapping(row, defaults.terrain).cost_surface
+        if surface and row.get("legend") is not None:
+            raise _RowError("a cost surface (cost_surface true) holds its costs itself: give "
+                            "no legend")
+        if surface:
+            legend = None  # the defaults' legend is for the jobs that need one
+        elif row.get("legend") is not None:
             legend = _resolve(base, row["legend"])
         elif defaults.legend is not None:
             legend = os.path.abspath(defaults.legend)
         else:
-            raise _RowError("no legend (give a legend column or --legend)")
-        start = _xy_columns(row, "start")
-        if start is not None and "start" in row:
-            raise _RowError("give start or start_x/start_y, not both")
-        start = start if start is not None else (_point(row["start"], "start")
-                                                 if "start" in row else None)
-        if not start:
-            raise _RowError("no start")
+            raise _RowError("no legend (give a legend column, --legend, or cost_surface true)")
+        start = _starts(row, base)
+        starts_file = _resolve(base, row["starts"]) if row.get("starts") else None
+        if not start and starts_file is None:
+            raise _RowError("no start (a start column, start_x/start_y, or a starts file)")
         goals = []
         for key in ("goal", "goals"):
             if key in row:
-                goals += _points(row[key], key)
+                goals += [_point_or_file(p, base) for p in _points(row[key], key)]
         xy = _xy_columns(row, "goal")
         if xy is not None:
             goals.append(xy)
         cost_raster = _output(row, "cost_raster", None, defaults.out_dir)
         direction_raster = _output(row, "direction_raster", None, defaults.out_dir)
-        if not goals and not (cost_raster or direction_raster):
-            raise _RowError("no goal (a job without goals writes a cost_raster or "
-                            "direction_raster)")
+        allocation_raster = _output(row, "allocation_raster", None, defaults.out_dir)
+        if not goals and not (cost_raster or direction_raster or allocation_raster):
+            raise _RowError("no goal (a job without goals writes a cost_raster, "
+                            "direction_raster or allocation_raster)")
         png_default = f"{job_id}.png" if defaults.png else None
         dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.terrain.dem
         rasters = (_named_rasters(row["rasters"], base) if row.get("rasters")
@@ -379,8 +410,10 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
                 geojson=_output(row, "geojson", f"{job_id}.geojson" if goals else None,
                                 defaults.out_dir),
                 png=_output(row, "png", png_default, defaults.out_dir),
-                cost_raster=cost_raster, direction_raster=direction_raster),
-            source=source, terrain=TerrainInputs(dem, rasters),
+                cost_raster=cost_raster, direction_raster=direction_raster,
+                allocation_raster=allocation_raster),
+            source=source, terrain=TerrainInputs(dem, rasters, cost_surface=surface),
+            starts_file=starts_file,
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
@@ -528,6 +561,12 @@ def check_jobs(jobs, report=None, sources=()) -> None:
                     raise InputError(f"{label} {path}: {why}")
 
 
+def _is_point_file(text) -> bool:
+    from ..io.points import is_point_file
+
+    return is_point_file(text)
+
+
 def _cached(func):
     memo = {}
 
@@ -541,7 +580,9 @@ def _cached(func):
 def _job_inputs(job, legends: dict):
     """``[(what, path)]`` a job reads: its raster, legend, DEM and auxiliary rasters, and those
     its legend declares (each legend parsed once; one that does not parse fails its jobs later)."""
-    items = [("raster", job.raster), ("legend", job.legend)]
+    items = [("raster", job.raster), ("legend", job.legend), ("starts", job.starts_file)]
+    items += [("start", s) for s in job.points.starts if _is_point_file(s)]
+    items += [("goal", g) for g in job.goals if _is_point_file(g)]
     if job.terrain.dem:
         items.append(("dem", job.terrain.dem))
     items += [(f"raster {name!r}", path) for name, path in job.terrain.rasters]

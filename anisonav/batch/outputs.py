@@ -30,13 +30,17 @@ def fingerprint(job: Job) -> str:
     from .. import __version__
     from ..query import options
 
-    data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords")}
+    data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords", "starts_file")}
     for part in (job.search, job.output):
         data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
                     if spec.column)
     dem = job.terrain.dem
     data.update(geojson=job.geojson, png=job.png, dem=dem, goals=list(job.goals),
                 cost_raster=job.output.cost_raster, direction_raster=job.output.direction_raster,
+                allocation_raster=job.output.allocation_raster,
+                cost_surface=job.terrain.cost_surface,
+                point_files=[file_identity(p) for p in (job.starts_file, *job.points.starts,
+                                                        *job.goals) if p and os.path.isfile(p)],
                 raster_stat=file_identity(job.raster), legend_stat=file_identity(job.legend),
                 version=__version__,
                 rasters=[list(r) + [file_identity(r[1])] for r in job.terrain.rasters],

@@ -85,9 +85,10 @@ _UnitQueue, _units = UnitQueue, units
 
 def _defaults(out_dir, legend, png, dem, rasters, given) -> JobDefaults:
     """The jobs' defaults from :func:`batch`'s keyword arguments: every declared option of
-    :class:`~anisonav.query.Points`, :class:`~anisonav.query.SearchOptions` and (the job
-    columns of) :class:`~anisonav.query.OutputOptions`, checked once."""
-    known = {name for cls in (Points, SearchOptions, OutputOptions)
+    :class:`~anisonav.query.Points`, :class:`~anisonav.query.SearchOptions`,
+    :class:`~anisonav.query.TerrainInputs` and (the job columns of)
+    :class:`~anisonav.query.OutputOptions`, checked once."""
+    known = {name for cls in (Points, SearchOptions, OutputOptions, TerrainInputs)
              for name, (spec, _) in declared(cls).items() if spec.column}
     unknown = sorted(set(given) - known)
     if unknown:
@@ -97,7 +98,8 @@ def _defaults(out_dir, legend, png, dem, rasters, given) -> JobDefaults:
         search=SearchOptions.from_mapping(given), output=OutputOptions.from_mapping(given),
         png=bool(png), terrain=TerrainInputs(
             os.path.abspath(os.fspath(dem)) if dem else None,
-            tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items())))
+            tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items()),
+            cost_surface=TerrainInputs.from_mapping(given).cost_surface))
 
 
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
@@ -131,8 +133,9 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         Skip the jobs whose outputs are complete from an earlier run.
     **options
         ``coords``, ``neighbourhood``, ``edge_cost``, ``gains``, ``projected``, ``precision``,
-        ``indent``, ``png_size`` (every job column of :mod:`anisonav.query`'s options):
-        defaults for the jobs that do not set them, as the options of ``anisonav plan``.
+        ``indent``, ``png_size``, ``cost_surface`` (every job column of
+        :mod:`anisonav.query`'s options): defaults for the jobs that do not set them, as the
+        options of ``anisonav plan``.
     png : bool
         Also write an overlay ``<job id>.png`` for the jobs without a ``png`` column.
     dem, rasters : path and dict of name to path, optional

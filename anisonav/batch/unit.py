@@ -18,9 +18,13 @@ from .signals import signals_deferred
 @dataclass
 class _Entry:
     job: Job
-    start: object
+    starts: list
     goals: list
     seconds: float
+
+    @property
+    def start(self):
+        return self.starts[0]
 
 
 def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_stop=None) -> list:
@@ -47,11 +51,11 @@ def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_st
     for job in jobs:
         t0 = time.perf_counter()
         try:
-            start, goals = app.locate(prepared, job.points)
+            starts, goals = app.locate_all(prepared, job.points)
         except Exception as err:  # noqa: BLE001 - this job alone fails
             done(failed(job, failure_of(err), time.perf_counter() - t0))
             continue
-        entries.append(_Entry(job, start, goals, time.perf_counter() - t0))
+        entries.append(_Entry(job, starts, goals, time.perf_counter() - t0))
     for bundle in bundles(prepared, entries, share):
         if should_stop is not None and should_stop():
             break
@@ -62,13 +66,16 @@ def run_unit(prepared: Prepared, jobs, share: str = "auto", emit=None, should_st
 def _outcome(prepared, entry, **found):
     from ..app import Outcome
 
+    starts = tuple(entry.starts) if len(entry.starts) > 1 else ()
     return Outcome(entry.job.query, prepared.legend, prepared.raster, prepared.field,
-                   entry.start, entry.goals, **found)
+                   entry.start, entry.goals, starts=starts, **found)
 
 
 def _run_bundle(prepared, bundle, done):
     planner = prepared.planner
-    start = bundle[0].start.cell
+    cells = [s.cell for s in bundle[0].starts]
+    # As `anisonav plan` (app.search): one start, or a multi-source search from several.
+    where = dict(starts=cells) if len(cells) > 1 else dict(start=cells[0])
     if len(bundle) == 1:
         goals = [g.cell for g in bundle[0].goals]  # exactly what `anisonav plan` searches for
     else:
@@ -78,9 +85,9 @@ def _run_bundle(prepared, bundle, done):
     ctg = None
     try:
         if wants_field:  # as `anisonav plan --cost-raster`: the same search when it can be
-            result, ctg = planner.plan_and_cost_to_go(start, goals)
+            result, ctg = planner.plan_and_cost_to_go(goals=goals, **where)
         else:
-            result = planner.plan(start, goals)
+            result = planner.plan(goals=goals, **where)
     except UnreachableError as err:
         if len(bundle) > 1:  # some jobs may reach all their goals: each as plan would run it
             for e in bundle:

@@ -55,6 +55,7 @@ def _on_sigterm(signum, frame):
 @click.option("--png", "png", is_flag=True,
               help="Also write an overlay <job id>.png for the jobs without a png column.")
 @opt.output_options(columns_only=True)
+@opt.terrain_options("cost_surface")
 @opt.dem_opt
 @opt.aux_raster_opt
 def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, scheduler, resume,
@@ -78,6 +79,10 @@ def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, s
     from .main import CommandError
 
     mode = opt.coord_mode(pixel, lonlat)
+    if options.get("cost_surface") and legend_path is not None:
+        raise click.UsageError("--cost-surface: the rasters hold their costs themselves; give "
+                               "no --legend (jobs that need one name it in a legend column, "
+                               "with cost_surface false)")
     if queries is None and len(jobs) != 1:
         raise click.UsageError("give one job file, or rasters with --queries")
     if workers is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from ..app import check_passable, compile_raster, locate_points, loop_message
+from ..app import check_passable, compile_raster, loop_message
 from ..errors import AnisonavError, InputError, LegendError, UnreachableError
 from . import options as opt
 
@@ -76,22 +76,27 @@ class _Report:
 
 @click.command("check", short_help="Legend and map diagnostics, negative loops included.")
 @opt.optional_raster_arg
-@opt.legend_opt
-@opt.start_opt
+@opt.optional_legend_opt
+@opt.terrain_options("cost_surface")
+@opt.starts_opt
+@opt.starts_file_opt
 @opt.goal_opt
 @opt.pixel_opt
 @opt.lonlat_opt
 @opt.search_options
 @opt.dem_opt
 @opt.aux_raster_opt
-def check(raster, legend_path, start, goals, pixel, lonlat, dem, aux_rasters, **options):
+def check(raster, legend_path, start, starts_file, goals, pixel, lonlat, dem, aux_rasters,
+          **options):
     """Check a legend and, with RASTER, the map it describes.
 
     \b
     Reports, per unit: its matrix A, its cost per metre towards N, NE, E, SE, S, SW, W, NW
     and its verdict; with RASTER: the label values present and their cell counts (a value with
     no unit is an error), and whether the map holds a loop of negative cost, and where; with
-    --start/--goal: whether the points are usable and the goals reachable.
+    --start/--goal: whether the points are usable and the goals reachable (from the nearest
+    start, with several). With --cost-surface, RASTER holds costs per metre (no legend): the
+    report gives their range and the points' checks.
 
     Exit codes as for `plan`: 2 a problem with the inputs, 4 a negative loop, 3 a goal that
     cannot be reached, 0 all well.
@@ -99,53 +104,24 @@ def check(raster, legend_path, start, goals, pixel, lonlat, dem, aux_rasters, **
     from ..model.legend import load_legend
     from ..query import Points, SearchOptions, TerrainInputs
 
-    points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat))
+    surface = bool(options.pop("cost_surface", False))
+    _check_check_inputs(raster, legend_path, surface, start, starts_file, goals)
+    points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat), starts_file=starts_file)
     search = SearchOptions.from_mapping(options)
-    if (start or goals) and raster is None:
-        raise click.UsageError("--start/--goal need a RASTER")
-    if goals and not start:
-        raise click.UsageError("--goal needs --start")
+    terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface)
     report = _Report()
     try:  # what was found is printed even if an unexpected error ends the check
-        try:
-            legend = load_legend(legend_path)
-        except LegendError as err:
-            report.line(f"legend {legend_path}: rejected")
-            for problem in err.problems:
-                report.problem(f"  rejected: {problem}", 2)
-            report.finish()
-
-        labels = None
-        jacobian = None
-        if raster is not None:
-            from ..io.raster import read_labels
-
-            labels = read_labels(raster)
-            from ..model.geometry import row_jacobians
-
-            jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
-            jacobian = jacs[classes[len(classes) // 2]]
-
-        _report_units(report, legend, search.neighbourhood, jacobian, labels is None)
-        if labels is None:
-            report.finish()
-
-        field = _report_raster(report, labels, legend, TerrainInputs(dem, aux_rasters))
+        if surface:
+            labels, field = _report_surface(report, raster)
+        else:
+            labels, field = _report_legend_and_raster(report, raster, legend_path, terrain,
+                                                      search, load_legend)
         points_ok = field is not None
-        start_pt = goal_pts = None
-        if field is not None and (start or goals):
-            try:
-                start_pt, goal_pts = locate_points(labels, points)
-                for point in (start_pt, *goal_pts):
-                    check_passable(field, point)
-                    unit = field.names[int(field.unit_index[point.cell])]
-                    report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
-                                f"in {unit!r}")
-            except InputError as err:
-                report.problem(f"point: {err}", 2)
-                points_ok = False
+        starts = goal_pts = None
+        if field is not None and (start or starts_file or goals):
+            starts, goal_pts, points_ok = _report_points(report, labels, field, points)
         if field is not None:
-            _report_loops(report, labels, field, search, start_pt if points_ok else None,
+            _report_loops(report, labels, field, search, starts if points_ok else None,
                           goal_pts if points_ok else None)
         report.line("verdict: " + ("ok" if report.exit_code == 0 else
                                    {2: "bad input", 3: "unreachable goal", 4: "negative loop"}
@@ -154,6 +130,82 @@ def check(raster, legend_path, start, goals, pixel, lonlat, dem, aux_rasters, **
 
     finally:
         report.flush()
+
+
+def _check_check_inputs(raster, legend_path, surface, start, starts_file, goals) -> None:
+    """A legend unless --cost-surface (then a RASTER and no legend); points need a RASTER."""
+    if surface and legend_path is not None:
+        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
+                               "--legend.")
+    if surface and raster is None:
+        raise click.UsageError("--cost-surface needs a RASTER (the cost surface)")
+    if not surface and legend_path is None:
+        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
+                               "raster holds costs per metre).")
+    if (start or starts_file or goals) and raster is None:
+        raise click.UsageError("--start/--goal need a RASTER")
+    if goals and not (start or starts_file):
+        raise click.UsageError("--goal needs --start")
+
+
+def _report_legend_and_raster(report, raster, legend_path, terrain, search, load_legend):
+    """The legend's units, then the raster's labels: ``(labels, field)`` (None: not usable)."""
+    try:
+        legend = load_legend(legend_path)
+    except LegendError as err:
+        report.line(f"legend {legend_path}: rejected")
+        for problem in err.problems:
+            report.problem(f"  rejected: {problem}", 2)
+        report.finish()
+    labels = None
+    jacobian = None
+    if raster is not None:
+        from ..io.raster import read_labels
+        from ..model.geometry import row_jacobians
+
+        labels = read_labels(raster)
+        jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
+        jacobian = jacs[classes[len(classes) // 2]]
+    _report_units(report, legend, search.neighbourhood, jacobian, labels is None)
+    if labels is None:
+        report.finish()
+    return labels, _report_raster(report, labels, legend, terrain)
+
+
+def _report_surface(report, raster):
+    """A cost surface: its costs per metre, read as ``plan --cost-surface`` reads them."""
+    from ..app import load_inputs
+
+    try:
+        legend, surface = load_inputs(raster, None, cost_surface=True)
+    except InputError as err:
+        report.problem(f"cost surface: {err}", 2)
+        report.finish()
+    costs = surface.costs[np.isfinite(surface.costs)]
+    report.line(f"cost surface {surface.path}: {surface.describe()}")
+    report.line(f"  {costs.size} cells with a cost per metre: min {_fmt(costs.min())}, median "
+                f"{_fmt(float(np.median(costs)))}, max {_fmt(costs.max())}")
+    report.line(f"  nodata: {int(surface.labels.size - costs.size)} cells → impassable")
+    return surface, compile_raster(surface, legend)
+
+
+def _report_points(report, labels, field, points):
+    """Every start and goal located and checked: ``(starts, goals, all usable)``."""
+    from ..app.inputs import locate_goals, locate_starts
+
+    try:
+        starts = locate_starts(labels, points)
+        goals = locate_goals(labels, points)
+        for point in (*starts, *goals):
+            check_passable(field, point)
+            unit = field.names[int(field.unit_index[point.cell])]
+            report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
+                        f"in {unit!r}")
+    except InputError as err:
+        report.problem(f"point: {err}", 2)
+        return None, None, False
+    return starts, goals, True
+
 
 def _report_units(report, legend, neighbourhood, jacobian, alone):
     from ..model.margins import unit_margins
@@ -243,7 +295,7 @@ def _report_raster(report, labels, legend, terrain):
         return None
 
 
-def _report_loops(report, labels, field, search, start_pt, goal_pts):
+def _report_loops(report, labels, field, search, starts, goal_pts):
     from ..search.api import Planner
 
     planner = Planner(field, **search.planner_kwargs())
@@ -254,21 +306,27 @@ def _report_loops(report, labels, field, search, start_pt, goal_pts):
                     f"(margin {_fmt(planner.margin)} per metre)")
         loop = None
     else:
-        scope = "reachable from --start" if start_pt is not None else "anywhere on the map"
-        loop = planner.find_negative_loop(start_pt.cell if start_pt is not None else None)
+        scope = ("anywhere on the map" if not starts else "reachable from --start"
+                 if len(starts) == 1 else f"reachable from any of the {len(starts)} starts")
+        loop = planner.find_negative_loop(starts=[s.cell for s in starts] if starts else None)
         if loop is None:
             report.line(f"{what}: none {scope} (no linear potential: margin "
                         f"{_fmt(planner.margin)}; the label-correcting search is needed)")
         else:
             report.problem(f"{what}: FOUND {scope}: {loop_message(labels, loop)}", 4)
-    if loop is None and start_pt is not None and goal_pts:
+    if loop is None and starts and goal_pts:
+        where = (dict(start=starts[0].cell) if len(starts) == 1
+                 else dict(starts=[s.cell for s in starts]))
         try:
-            result = planner.plan(start_pt.cell, [g.cell for g in goal_pts])
+            result = planner.plan(goals=[g.cell for g in goal_pts], **where)
         except UnreachableError as err:
             report.problem(f"goals: {err}", 3)
         except AnisonavError as err:
             report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
         else:
+            cells = [tuple(s.cell) for s in starts]
             for point, path in zip(goal_pts, result.paths):
-                report.line(f"{point.label}: reachable, cost {_fmt(path.cost)}, "
+                nearest = (f" from start {cells.index(tuple(path.start))}"
+                           if len(starts) > 1 else "")
+                report.line(f"{point.label}: reachable{nearest}, cost {_fmt(path.cost)}, "
                             f"length {_fmt(path.length)} ({result.method})")

@@ -10,12 +10,13 @@ from . import options as opt
 
 @click.command("compile", short_help="The per-cell tensor field as a GeoTIFF.")
 @opt.raster_arg
-@opt.legend_opt
+@opt.optional_legend_opt
+@opt.terrain_options("cost_surface")
 @click.option("--output", "-o", required=True, metavar="FIELD.tif", callback=opt._exists_dir_of,
               help="The GeoTIFF to write (atomically); '-' writes it to standard output.")
 @opt.dem_opt
 @opt.aux_raster_opt
-def compile_cmd(raster, legend_path, output, dem, aux_rasters):
+def compile_cmd(raster, legend_path, cost_surface, output, dem, aux_rasters):
     """Compile RASTER against the legend into a GeoTIFF of the per-cell tensor field.
 
     \b
@@ -24,12 +25,21 @@ def compile_cmd(raster, legend_path, output, dem, aux_rasters):
       4 anisotropy         0 isotropic, 1 weak, 2 strong, 255 impassable or nodata
     With a terrain legend (per-cell orientations or eigenvalues, mixed units):
       g11, g12, g22 the weak part, s11, s12, s22 the strong part, anisotropy (3: mixed)
+    With --cost-surface (RASTER holds costs per metre c, no legend): the field the search
+    uses, W = c²·I: g11 = g22 = c², g12 = 0, s11, s12, s22 NaN, anisotropy 0.
     """
     from .. import app
     from ..io.raster import write_geotiff
     from ..query import Query, TerrainInputs
 
-    query = Query(raster, legend_path, terrain=TerrainInputs(dem, aux_rasters))
+    if legend_path is None and not cost_surface:
+        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
+                               "raster holds costs per metre).")
+    if legend_path is not None and cost_surface:
+        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
+                               "--legend.")
+    query = Query(raster, legend_path,
+                  terrain=TerrainInputs(dem, aux_rasters, cost_surface=cost_surface))
     labels, names, bands = app.tensor_field(query, opt.notify,
                                             output=None if output == "-" else output)
     opt.progress(f"writing {output}")

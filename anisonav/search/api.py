@@ -556,16 +556,16 @@ class Planner:
             self._refiner = Refiner(self.field, self.tables)
         return self._refiner
 
-    def find_negative_loop(self, start=None):
-        """A loop of negative cost reachable from ``start`` (anywhere if None), or None."""
+    def find_negative_loop(self, start=None, *, starts=None):
+        """A loop of negative cost reachable from ``start`` (or from any of ``starts``;
+        anywhere if neither is given), or None."""
         if self.exact_dijkstra:
             return None  # the potential proves every loop costs ≥ 0
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
-        nodes = np.zeros(0 if start is None else 1, dtype=np.int64)
-        if start is not None:
-            nodes[0] = self._node(self.field.check_cell(start, "start"))
+        cells = () if start is None and starts is None else self._check_starts(start, starts)
+        nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
         u, k = self._label_correcting(self.arrays, self._reduction, nodes, np.zeros(len(nodes)),
                                       self._arc_tolerance(), dist, parent)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
