@@ -26,7 +26,7 @@ from ..model.loops import max_margin_potential
 from .accounting import ACCOUNT, loop_of, path_of
 from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
-from .bellman import LABEL_CORRECTING, NO_LOOP
+from .bellman import LABEL_CORRECTING, NO_LOOP, SLACK
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .choices import HEURISTICS, ORIGIN
 from .dijkstra import DIJKSTRA
@@ -68,7 +68,9 @@ class Planner:
     max_cost : float, optional
         Costs beyond it are not searched (as GRASS ``r.cost max_cost=``): cost-to-go fields are
         ``inf`` (no direction) where the cost exceeds it, and a goal beyond it is unreachable.
-        Dijkstra and the bucket queue stop there, which saves the rest of the search.
+        Dijkstra and the bucket queue stop there, which saves the rest of the search; the
+        label-correcting search stops at the cap plus the largest gain a simple path can make
+        (:mod:`~anisonav.search.bellman`).
 
     Examples
     --------
@@ -248,6 +250,18 @@ class Planner:
         limit = self.max_cost - shift - least
         return limit + 1e-9 * max(abs(limit), abs(self.max_cost), 1.0)  # rounding: keep C itself
 
+    def _label_bound(self, starts, shift=0.0) -> float:
+        """The label-correcting search's cap on reduced labels: ``_limit − slack``, ``slack``
+        the least reduced cost of a simple path (:mod:`~anisonav.search.bellman`; computed
+        once per planner, and only with ``max_cost``)."""
+        limit = self._limit(starts, shift)
+        if limit == np.inf:
+            return np.inf
+        if getattr(self, "_slack", None) is None:
+            self._slack = float(SLACK[self._variant](self.arrays, self._reduction))
+        bound = limit - self._slack
+        return bound + 1e-9 * max(abs(bound), abs(self._slack), 1.0)  # rounding: keep C's cells
+
     def _search(self, starts, goals):
         """One search from the ``starts`` (distinct cells; several: a multi-source search, every
         start at cost 0) towards ``goals`` (none: the whole field)."""
@@ -283,7 +297,8 @@ class Planner:
             method = "astar" if astar else "dijkstra"
         else:
             u, k = self._label_correcting(self.arrays, self._reduction, start_nodes, seeds,
-                                          self._arc_tolerance(), dist, parent)
+                                          self._arc_tolerance(), dist, parent,
+                                          self._label_bound(starts, shift))
             if u != NO_LOOP:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
@@ -438,6 +453,12 @@ class Planner:
         # with the graph's path, costed like it; the cheaper real path is given.
         reduced = [float(dist[g]) for g in goals]
         field_cost = self.eikonal.unreduce(dist, start) if whole_field else None  # in place
+        if field_cost is not None and self.max_cost is not None:
+            beyond = [g for g in goals if not field_cost[g] <= self.max_cost]
+            if beyond:  # unreachable within the cap, before any back-tracking
+                shown = ", ".join(f"(col {c}, row {r})" for r, c in beyond)
+                raise UnreachableError(f"no path from the start reaches goal cell(s) {shown} "
+                                       f"within max_cost {self.max_cost:g}", beyond)
         suspect = [i for i, (g, p) in enumerate(zip(goals, paths))
                    if p is None or (field_cost is not None and not self._agrees(
                        p.cost, field_cost[g], reduced[i]))]
@@ -447,8 +468,10 @@ class Planner:
                 goal = goals[i]
                 points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
                 nearest = None if points is None else self.eikonal.path(points, start, goal)
-                cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
-                graph = self.eikonal.path(cells, start, goal)
+                graph = None
+                if parent[goal] >= 0 or tuple(goal) == tuple(start):  # max_cost may stop it short
+                    cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
+                    graph = self.eikonal.path(cells, start, goal)
                 options = [(p, why) for p, why in (
                     (paths[i], None),
                     (nearest, "the back-tracking along each cell's own upwind direction"),
@@ -567,7 +590,7 @@ class Planner:
         cells = () if start is None and starts is None else self._check_starts(start, starts)
         nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
         u, k = self._label_correcting(self.arrays, self._reduction, nodes, np.zeros(len(nodes)),
-                                      self._arc_tolerance(), dist, parent)
+                                      self._arc_tolerance(), dist, parent, np.inf)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 

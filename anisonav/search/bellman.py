@@ -10,6 +10,20 @@ negative cost: reported at once, in ``O(n)`` per disassembly amortised.
 
 Search state per cell: ``dist`` 8 bytes, ``parent`` 1, the thread (next, prev) 8, the FIFO 4
 and two flags: 23 bytes.
+
+**A cost cap** (``max_cost``: ``limit``, a bound on reduced labels beyond which no cell is
+within the cap).  Arcs may be negative here, so a label above ``limit`` can still lead to a cell
+below it; but a least-cost path is simple, and a simple path leaves each cell at most once, so
+its reduced cost is at least ``slack``, the sum over the cells of their cheapest outgoing arc's
+reduced cost where that is negative.  A relaxation to a label above ``limit − slack`` can thus
+lead to no cell within the cap, and is not made: the search stops at the cap plus the largest
+gain any simple path can make.  One pass over the arcs computes ``slack``, once per prepared
+graph (:data:`SLACK`).  On maps whose gains are local most of the map beyond the cap is never
+labelled; where gains are everywhere the bound is loose and little is saved.  Cells within the
+cap keep their exact labels: every label on their least-cost path is at most
+``limit − slack``.  A negative loop with a cell the search reaches within the cap is still
+reported (going round it from there keeps labels below ``limit − slack``, since each part of
+it is a simple path); one reachable only beyond the cap is not looked for.
 """
 from __future__ import annotations
 
@@ -52,9 +66,34 @@ def _tree_parent(x, parent, offsets, cols, root):
 
 
 @njit(nogil=True, inline="always")
-def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, dist, parent):
+def _slack(inside_cost, arrays, potential):
+    """The least reduced cost a simple path can have (≤ 0): the sum over the passable cells of
+    their cheapest outgoing arc's reduced cost, where negative (module docstring)."""
+    unit_index, passable, row_class, offsets = arrays[0], arrays[1], arrays[3], arrays[4]
+    rows, cols = unit_index.shape
+    total = 0.0
+    for row in range(rows):
+        klass = row_class[row]
+        for col in range(cols):
+            if not passable[unit_index[row, col]]:
+                continue
+            least = 0.0
+            for k in range(offsets.shape[0]):
+                if arc_head(offsets, rows, cols, row, col, k) < 0:
+                    continue
+                w = inside_cost(arrays, row, col, k)
+                if w != np.inf and w - potential[klass, k] < least:
+                    least = w - potential[klass, k]
+            total += least
+    return total
+
+
+@njit(nogil=True, inline="always")
+def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, dist, parent,
+                      bound):
     """Shortest (reduced) distances from the ``starts`` (distinct cells, start ``i`` seeded with
-    ``seeds[i]``), or from every cell at once (each at 0) if ``starts`` is empty.
+    ``seeds[i]``), or from every cell at once (each at 0) if ``starts`` is empty; no label
+    above ``bound`` is made (``inf``: no cap; with a cap, ``limit − slack``: module docstring).
 
     Returns ``(u, k)``: ``u == NO_LOOP`` when distances are final; otherwise the arc from cell
     ``u`` by offset ``k`` closes a negative loop whose other cells are ``u``'s tree ancestors up
@@ -109,7 +148,7 @@ def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, 
             if w == np.inf:
                 continue
             nd = du + w - potential[klass, k]
-            if not nd < dist[v] - tolerance:
+            if not nd < dist[v] - tolerance or nd > bound:
                 continue
             dist[v] = nd
             if in_tree[v]:
@@ -141,99 +180,166 @@ def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, 
 # One cached kernel per arc-cost variant, as for Dijkstra.
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_table(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_table_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_table(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_table_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_cell(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_cell_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_cell(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_cell_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_table_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_table_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_table_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_table_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_table_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_table_tobler(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_table_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_table_vf(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_table_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_cell_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_cell_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_segment_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_segment_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(segment_cell_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_cell_rwalk(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_cell_rwalk_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_cell_tobler(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_cell_tobler_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
 
 
 @njit(cache=True, nogil=True)
-def _lc_origin_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent):
+def _lc_origin_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent, bound):
     return _label_correcting(origin_cell_vf_cost, arrays, potential, starts, seeds, tolerance, dist,
-                             parent)
+                             parent, bound)
+
+
+# The slack of each variant (computed once per prepared graph with a cost cap).
+
+@njit(cache=True, nogil=True)
+def _slack_segment_table(arrays, potential):
+    return _slack(segment_table_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_table(arrays, potential):
+    return _slack(origin_table_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_cell(arrays, potential):
+    return _slack(segment_cell_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_cell(arrays, potential):
+    return _slack(origin_cell_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_table_rwalk(arrays, potential):
+    return _slack(segment_table_rwalk_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_table_tobler(arrays, potential):
+    return _slack(segment_table_tobler_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_table_vf(arrays, potential):
+    return _slack(segment_table_vf_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_table_rwalk(arrays, potential):
+    return _slack(origin_table_rwalk_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_table_tobler(arrays, potential):
+    return _slack(origin_table_tobler_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_table_vf(arrays, potential):
+    return _slack(origin_table_vf_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_cell_rwalk(arrays, potential):
+    return _slack(segment_cell_rwalk_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_cell_tobler(arrays, potential):
+    return _slack(segment_cell_tobler_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_segment_cell_vf(arrays, potential):
+    return _slack(segment_cell_vf_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_cell_rwalk(arrays, potential):
+    return _slack(origin_cell_rwalk_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_cell_tobler(arrays, potential):
+    return _slack(origin_cell_tobler_cost, arrays, potential)
+
+@njit(cache=True, nogil=True)
+def _slack_origin_cell_vf(arrays, potential):
+    return _slack(origin_cell_vf_cost, arrays, potential)
 
 
 #: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
@@ -254,4 +360,24 @@ LABEL_CORRECTING = {
     (ORIGIN, True, RWALK): _lc_origin_cell_rwalk,
     (ORIGIN, True, TOBLER): _lc_origin_cell_tobler,
     (ORIGIN, True, VERTICAL_FACTOR): _lc_origin_cell_vf,
+}
+
+#: The slack kernel of each variant, keyed as :data:`LABEL_CORRECTING`.
+SLACK = {
+    (SEGMENT, False, 0): _slack_segment_table,
+    (ORIGIN, False, 0): _slack_origin_table,
+    (SEGMENT, True, 0): _slack_segment_cell,
+    (ORIGIN, True, 0): _slack_origin_cell,
+    (SEGMENT, False, RWALK): _slack_segment_table_rwalk,
+    (SEGMENT, False, TOBLER): _slack_segment_table_tobler,
+    (SEGMENT, False, VERTICAL_FACTOR): _slack_segment_table_vf,
+    (ORIGIN, False, RWALK): _slack_origin_table_rwalk,
+    (ORIGIN, False, TOBLER): _slack_origin_table_tobler,
+    (ORIGIN, False, VERTICAL_FACTOR): _slack_origin_table_vf,
+    (SEGMENT, True, RWALK): _slack_segment_cell_rwalk,
+    (SEGMENT, True, TOBLER): _slack_segment_cell_tobler,
+    (SEGMENT, True, VERTICAL_FACTOR): _slack_segment_cell_vf,
+    (ORIGIN, True, RWALK): _slack_origin_cell_rwalk,
+    (ORIGIN, True, TOBLER): _slack_origin_cell_tobler,
+    (ORIGIN, True, VERTICAL_FACTOR): _slack_origin_cell_vf,
 }
