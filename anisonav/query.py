@@ -211,14 +211,16 @@ class Points(_Validated):
     """The start(s) and goals as given (``"X,Y"`` texts) and how to read them.
 
     ``start`` is one text or a tuple of several (a multi-source search: each goal is reached
-    from its nearest start); ``starts_file`` a file of start points (GeoJSON or CSV,
-    :mod:`anisonav.io.points`), read after them.
+    from its nearest start); ``starts_file`` a file of start points (vector or CSV,
+    :mod:`anisonav.io.points`), read after them; ``start_raster`` a raster on the grid whose
+    cells with a value are starts too (GRASS ``r.cost start_raster=``), read last.
     """
 
     start: str | tuple | None = None
     goals: tuple = ()
     coords: str = option("map", "choice", choices=MODES)
     starts_file: str | None = None
+    start_raster: str | None = None
 
     def __post_init__(self):
         super().__post_init__()
@@ -226,8 +228,9 @@ class Points(_Validated):
         if isinstance(self.start, (list, tuple)):
             start = tuple(self.start)
             object.__setattr__(self, "start", start[0] if len(start) == 1 else (start or None))
-        if self.starts_file is not None:
-            object.__setattr__(self, "starts_file", os.fspath(self.starts_file))
+        for name in ("starts_file", "start_raster"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, os.fspath(getattr(self, name)))
 
     @property
     def starts(self) -> tuple:

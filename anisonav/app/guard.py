@@ -25,6 +25,7 @@ def query_inputs(query, legend=None) -> list:
     items += [(f"--raster {name}", path) for name, path in terrain.rasters]
     items += point_files(query.points)
     items.append(("--starts", query.points.starts_file))
+    items.append(("--start-raster", query.points.start_raster))
     if legend is not None:
         items += legend_inputs(legend)
     return [(label, path) for label, path in items if path]

@@ -82,17 +82,46 @@ def _given_starts(points) -> str:
     given = [f"--start {s}" for s in points.starts]
     if points.starts_file is not None:
         given.append(f"--starts {points.starts_file}")
+    if points.start_raster is not None:
+        given.append(f"--start-raster {points.start_raster}")
     return " ".join(given)
 
 
 def locate_starts(raster, points) -> list:
     """Every start Point: the ``--start`` ones (a file of points: each of its points), then
-    those of ``--starts FILE``, read by :func:`anisonav.io.points.read_points`."""
+    those of ``--starts FILE``, read by :func:`anisonav.io.points.read_points`, then the cells
+    of ``--start-raster`` (:func:`raster_starts`)."""
     starts = [point for s in points.starts
               for point in _points_of(raster, s, points.coords, "--start")]
     if points.starts_file is not None:
         starts += file_points(raster, points.starts_file, points.coords, "--starts")
+    if points.start_raster is not None:
+        starts += raster_starts(raster, points.start_raster)
     return starts
+
+
+def raster_starts(raster, path) -> list:
+    """The start Points of a start raster (GRASS ``r.cost start_raster=``, ArcGIS's source
+    raster): its cells that hold a value (not nodata, not NaN; 0 included), in row-major
+    order.  It must be on ``raster``'s grid; one in which every cell holds a value is refused
+    (it has no nodata: every cell would be a start)."""
+    import numpy as np
+
+    from ..io.coords import Point, cell_centre
+    from ..terrain.load import read_on_grid
+
+    option = f"--start-raster {path}"
+    values = read_on_grid(path, _Grid(raster), "start raster")
+    rows, cols = np.nonzero(np.isfinite(values))
+    if len(rows) == 0:
+        raise InputError(f"{option}: no cell holds a value (starts are the cells with one)")
+    if len(rows) == values.size:
+        raise InputError(f"{option}: every cell holds a value, so every cell would be a start: "
+                         "starts are the cells that are not nodata (as r.cost start_raster=); "
+                         "give the raster a nodata value (gdal_edit.py -a_nodata 0 FILE)")
+    return [Point(option=option, text=f"{c},{r}", mode="pixel", given=(float(c), float(r)),
+                  cell=(int(r), int(c)), xy=cell_centre(raster.transform, int(r), int(c)))
+            for r, c in zip(rows.tolist(), cols.tolist())]
 
 
 def _points_of(raster, text, mode, option) -> list:
@@ -122,6 +151,17 @@ def file_points(raster, path, mode, option) -> list:
         raise InputError(f"{option} {err}") from None
     return [resolve_point(raster, f"{p.x!r},{p.y!r}", p.mode or mode, f"{option} {p.where}")
             for p in found]
+
+
+class _Grid:
+    """What :func:`~anisonav.terrain.load.read_on_grid` needs of a raster (its shape, grid and
+    name), for any raster this layer holds (labels, a cost surface, a windowed raster)."""
+
+    def __init__(self, raster):
+        self.shape = tuple(raster.shape)
+        self.height, self.width = self.shape
+        self.transform, self.crs = raster.transform, raster.crs
+        self.georeferenced, self.path = raster.georeferenced, raster.path
 
 
 def check_passable(field, point) -> None:

@@ -111,9 +111,11 @@ def allocation(outcome) -> np.ndarray:
     """The index of each cell's nearest start in the order the starts were given (the search
     numbers the distinct start cells), -1 where none reaches it."""
     ctg = outcome.cost_to_go
-    given = [tuple(p.cell) for p in outcome.all_starts]
+    first = {}
+    for i, point in enumerate(outcome.all_starts):
+        first.setdefault(tuple(point.cell), i)  # a cell given twice keeps its first index
     searched = list(ctg.starts) or [ctg.start]
-    lookup = np.array([given.index(tuple(cell)) for cell in searched] + [ALLOCATION_NODATA],
+    lookup = np.array([first[tuple(cell)] for cell in searched] + [ALLOCATION_NODATA],
                       dtype=np.int32)
     return lookup[ctg.allocation]  # -1 indexes the appended nodata
 

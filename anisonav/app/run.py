@@ -69,11 +69,14 @@ class Outcome:
         return tuple(self.starts) or ((self.start,) if self.start is not None else ())
 
     def start_of(self, path):
-        """``(index, Point)`` of the start a path comes from (its nearest)."""
-        for i, point in enumerate(self.all_starts):
-            if tuple(point.cell) == tuple(path.start):
-                return i, point
-        return 0, self.start
+        """``(index, Point)`` of the start a path comes from (its nearest; a cell given twice:
+        its first index)."""
+        if getattr(self, "_first", None) is None:
+            first = {}
+            for i, point in enumerate(self.all_starts):
+                first.setdefault(tuple(point.cell), (i, point))
+            object.__setattr__(self, "_first", first)
+        return self._first.get(tuple(path.start), (0, self.start))
 
     @property
     def error(self) -> NegativeLoopError | None:
@@ -119,7 +122,8 @@ def locate_all(prepared, points):
     or several), inside it and in passable cells."""
     starts = locate_starts(prepared.raster, points)
     if not starts:
-        raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
+        raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
+                         "--start-raster FILE")
     goals = locate_goals(prepared.raster, points)
     for point in (*starts, *goals):
         check_passable(prepared.field, point)
@@ -171,7 +175,8 @@ def plan(query, notify=None) -> Outcome:
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
     goals = locate_goals(raster, query.points)
     if not starts:
-        raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
+        raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
+                         "--start-raster FILE")
     field = compile_raster(raster, legend, query.terrain)
     for point in (*starts, *goals):
         check_passable(field, point)

@@ -24,7 +24,7 @@ def units(jobs) -> "OrderedDict[tuple, list]":
     groups = OrderedDict()
     for job in jobs:
         groups.setdefault(job.group_key, OrderedDict()).setdefault(
-            (job.start, job.starts_file, job.coords), []).append(job)
+            (job.start, job.starts_file, job.start_raster, job.coords), []).append(job)
     return OrderedDict((key, [Unit(key, list(u)) for u in by_start.values()])
                        for key, by_start in groups.items())
 

@@ -34,7 +34,8 @@ def _option_columns(*classes) -> tuple:
 #: Recognised columns (keys), in documentation order; ``-`` in a header is read as ``_``.  The
 #: option columns are the declared options of :mod:`anisonav.query`.
 COLUMNS = (
-    "id", "raster", "legend", "start", "start_x", "start_y", "starts", "goal", "goals", "goal_x",
+    "id", "raster", "legend", "start", "start_x", "start_y", "starts", "start_raster", "goal",
+    "goals", "goal_x",
     "goal_y", *_option_columns(Points, SearchOptions, OutputOptions, TerrainInputs), "geojson",
     "png", "cost_raster", "direction_raster", "allocation_raster", "note", "dem", "rasters",
 )
@@ -79,11 +80,12 @@ class Job:
     error: str | None = None
     fingerprint: str = field(default="", compare=False)
     starts_file: str | None = None
+    start_raster: str | None = None
 
     @property
     def points(self) -> Points:
         return Points(self.start or None, self.goals, coords=self.coords,
-                      starts_file=self.starts_file)
+                      starts_file=self.starts_file, start_raster=self.start_raster)
 
     @property
     def query(self) -> Query:
@@ -382,8 +384,10 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
             raise _RowError("no legend (give a legend column, --legend, or cost_surface true)")
         start = _starts(row, base)
         starts_file = _resolve(base, row["starts"]) if row.get("starts") else None
-        if not start and starts_file is None:
-            raise _RowError("no start (a start column, start_x/start_y, or a starts file)")
+        start_raster = _resolve(base, row["start_raster"]) if row.get("start_raster") else None
+        if not start and starts_file is None and start_raster is None:
+            raise _RowError("no start (a start column, start_x/start_y, a starts file or a "
+                            "start_raster)")
         goals = []
         for key in ("goal", "goals"):
             if key in row:
@@ -413,7 +417,7 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
                 cost_raster=cost_raster, direction_raster=direction_raster,
                 allocation_raster=allocation_raster),
             source=source, terrain=TerrainInputs(dem, rasters, cost_surface=surface),
-            starts_file=starts_file,
+            starts_file=starts_file, start_raster=start_raster,
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
@@ -580,7 +584,8 @@ def _cached(func):
 def _job_inputs(job, legends: dict):
     """``[(what, path)]`` a job reads: its raster, legend, DEM and auxiliary rasters, and those
     its legend declares (each legend parsed once; one that does not parse fails its jobs later)."""
-    items = [("raster", job.raster), ("legend", job.legend), ("starts", job.starts_file)]
+    items = [("raster", job.raster), ("legend", job.legend), ("starts", job.starts_file),
+             ("start_raster", job.start_raster)]
     items += [("start", s) for s in job.points.starts if _is_point_file(s)]
     items += [("goal", g) for g in job.goals if _is_point_file(g)]
     if job.terrain.dem:

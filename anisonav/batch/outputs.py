@@ -30,7 +30,8 @@ def fingerprint(job: Job) -> str:
     from .. import __version__
     from ..query import options
 
-    data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords", "starts_file")}
+    data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords", "starts_file",
+                                         "start_raster")}
     for part in (job.search, job.output):
         data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
                     if spec.column)
@@ -39,8 +40,9 @@ def fingerprint(job: Job) -> str:
                 cost_raster=job.output.cost_raster, direction_raster=job.output.direction_raster,
                 allocation_raster=job.output.allocation_raster,
                 cost_surface=job.terrain.cost_surface,
-                point_files=[file_identity(p) for p in (job.starts_file, *job.points.starts,
-                                                        *job.goals) if p and os.path.isfile(p)],
+                point_files=[file_identity(p) for p in (job.starts_file, job.start_raster,
+                                                        *job.points.starts, *job.goals)
+                             if p and os.path.isfile(p)],
                 raster_stat=file_identity(job.raster), legend_stat=file_identity(job.legend),
                 version=__version__,
                 rasters=[list(r) + [file_identity(r[1])] for r in job.terrain.rasters],

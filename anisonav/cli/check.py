@@ -80,14 +80,15 @@ class _Report:
 @opt.terrain_options("cost_surface")
 @opt.starts_opt
 @opt.starts_file_opt
+@opt.start_raster_opt
 @opt.goal_opt
 @opt.pixel_opt
 @opt.lonlat_opt
 @opt.search_options
 @opt.dem_opt
 @opt.aux_raster_opt
-def check(raster, legend_path, start, starts_file, goals, pixel, lonlat, dem, aux_rasters,
-          **options):
+def check(raster, legend_path, start, starts_file, start_raster, goals, pixel, lonlat, dem,
+          aux_rasters, **options):
     """Check a legend and, with RASTER, the map it describes.
 
     \b
@@ -105,8 +106,10 @@ def check(raster, legend_path, start, starts_file, goals, pixel, lonlat, dem, au
     from ..query import Points, SearchOptions, TerrainInputs
 
     surface = bool(options.pop("cost_surface", False))
-    _check_check_inputs(raster, legend_path, surface, start, starts_file, goals)
-    points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat), starts_file=starts_file)
+    starts_given = bool(start) or starts_file is not None or start_raster is not None
+    _check_check_inputs(raster, legend_path, surface, starts_given, goals)
+    points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat), starts_file=starts_file,
+                    start_raster=start_raster)
     search = SearchOptions.from_mapping(options)
     terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface)
     report = _Report()
@@ -118,7 +121,7 @@ def check(raster, legend_path, start, starts_file, goals, pixel, lonlat, dem, au
                                                       search, load_legend)
         points_ok = field is not None
         starts = goal_pts = None
-        if field is not None and (start or starts_file or goals):
+        if field is not None and (starts_given or goals):
             starts, goal_pts, points_ok = _report_points(report, labels, field, points)
         if field is not None:
             _report_loops(report, labels, field, search, starts if points_ok else None,
@@ -132,7 +135,7 @@ def check(raster, legend_path, start, starts_file, goals, pixel, lonlat, dem, au
         report.flush()
 
 
-def _check_check_inputs(raster, legend_path, surface, start, starts_file, goals) -> None:
+def _check_check_inputs(raster, legend_path, surface, starts_given, goals) -> None:
     """A legend unless --cost-surface (then a RASTER and no legend); points need a RASTER."""
     if surface and legend_path is not None:
         raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
@@ -142,9 +145,9 @@ def _check_check_inputs(raster, legend_path, surface, start, starts_file, goals)
     if not surface and legend_path is None:
         raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
                                "raster holds costs per metre).")
-    if (start or starts_file or goals) and raster is None:
+    if (starts_given or goals) and raster is None:
         raise click.UsageError("--start/--goal need a RASTER")
-    if goals and not (start or starts_file):
+    if goals and not starts_given:
         raise click.UsageError("--goal needs --start")
 
 
@@ -196,11 +199,17 @@ def _report_points(report, labels, field, points):
     try:
         starts = locate_starts(labels, points)
         goals = locate_goals(labels, points)
+        from_raster = [p for p in starts if p.option.startswith("--start-raster")]
         for point in (*starts, *goals):
             check_passable(field, point)
+            if point.option.startswith("--start-raster"):
+                continue  # said once below: a start raster may hold many cells
             unit = field.names[int(field.unit_index[point.cell])]
             report.line(f"{point.label}: ok, cell (col {point.cell[1]}, row {point.cell[0]}) "
                         f"in {unit!r}")
+        if from_raster:
+            report.line(f"--start-raster {points.start_raster}: ok, {len(from_raster)} start "
+                        "cell(s), every one passable")
     except InputError as err:
         report.problem(f"point: {err}", 2)
         return None, None, False

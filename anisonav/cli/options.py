@@ -101,6 +101,10 @@ starts_file_opt = click.option(
     help="Start points from a file, after any --start: GeoJSON (Point/MultiPoint; WGS84 "
          "lon/lat unless it has a 'crs' member) or CSV with a header (x,y columns read like "
          "--start; lon,lat columns as WGS84).")
+start_raster_opt = click.option(
+    "--start-raster", "start_raster", metavar="STARTS.tif", type=click.Path(dir_okay=False),
+    help="Every cell of this raster (on RASTER's grid) that holds a value is a start, as "
+         "r.cost start_raster=: nodata cells are not (0 is); after any --start/--starts.")
 allocation_raster_opt = click.option(
     "--allocation-raster", metavar="NEAREST.tif", callback=_file_output,
     help="Write the index (0 = the first start) of the start each cell is nearest to, by "

@@ -16,6 +16,7 @@ from .options import notify
 @opt.terrain_options("cost_surface")
 @opt.starts_opt
 @opt.starts_file_opt
+@opt.start_raster_opt
 @click.option("--goal", "-g", "goals", multiple=True, metavar="X,Y|FILE",
               help="Goal point, or a vector/CSV file of goal points; repeat for several goals "
                    "(one search, one Feature each). Optional with --cost-raster, "
@@ -36,12 +37,13 @@ from .options import notify
 @opt.output_options("timings")
 @opt.dem_opt
 @opt.aux_raster_opt
-def plan(raster, legend_path, start, starts_file, goals, pixel, lonlat, output, png, overlay_tif,
-         cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters, **options):
+def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lonlat, output, png,
+         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters,
+         **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
-    With several starts (--start repeated, --starts FILE) one search gives the least cost from
-    any of them; each goal's path comes from its nearest start (its GeoJSON properties say
+    With several starts (--start repeated, --starts FILE, --start-raster) one search gives the
+    least cost from any of them; each goal's path comes from its nearest start (its GeoJSON properties say
     which: start_index), and --allocation-raster writes which start each cell is nearest to.
 
     Writes a GeoJSON FeatureCollection (one LineString per goal: RFC 7946 in WGS84 lon/lat, or
@@ -61,12 +63,13 @@ def plan(raster, legend_path, start, starts_file, goals, pixel, lonlat, output, 
 
     _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot,
                        allocation_raster)
-    if not start and starts_file is None:
-        raise click.UsageError("give a start: --start X,Y (repeatable) or --starts FILE")
+    if not start and starts_file is None and start_raster is None:
+        raise click.UsageError("give a start: --start X,Y (repeatable), --starts FILE or "
+                               "--start-raster FILE")
     query = Query(
         raster, legend_path,
         points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat),
-                      starts_file=starts_file),
+                      starts_file=starts_file, start_raster=start_raster),
         search=SearchOptions.from_mapping(options),
         terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
         output=OutputOptions.from_mapping(

@@ -511,10 +511,11 @@ class Planner:
                              if start is not None else "no start given")
         if start is not None:
             return [self.field.check_cell(start, "start")]
-        cells = []
+        cells, seen = [], set()
         for i, cell in enumerate(starts):
             cell = self.field.check_cell(cell, f"start {i + 1}")
-            if cell not in cells:
+            if cell not in seen:  # a set: a start raster may hold many cells
+                seen.add(cell)
                 cells.append(cell)
         if not cells:
             raise InputError("no start given (an empty list of starts)")
