@@ -149,8 +149,13 @@ def file_points(raster, path, mode, option) -> list:
         found = read_points(path, crs=raster.crs)
     except InputError as err:
         raise InputError(f"{option} {err}") from None
-    return [resolve_point(raster, f"{p.x!r},{p.y!r}", p.mode or mode, f"{option} {p.where}")
-            for p in found]
+    return [resolve_point(raster, f"{_number(p.x)},{_number(p.y)}", p.mode or mode,
+                          f"{option} {p.where}") for p in found]
+
+
+def _number(value: float) -> str:
+    """A file's number as text, exactly (``3``, not ``3.0``; ``500010.25``)."""
+    return str(int(value)) if value.is_integer() and abs(value) < 2 ** 53 else repr(value)
 
 
 class _Grid:
