@@ -1,0 +1,168 @@
+"""``--start-raster`` (GRASS ``r.cost start_raster=``), and ``check`` / ``compile`` with
+``--cost-surface`` and several starts.  Oracles: scipy's Dijkstra from every start on the
+explicit graph of tests/test_cost_inputs.py, and the squared friction itself for ``compile``."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+from conftest import write_raster
+from rasterio.transform import from_origin
+from scipy.sparse.csgraph import dijkstra
+from test_cost_inputs import frictions, isotropic, oracle_graph
+
+CLI = [str(Path(sys.executable).with_name("anisonav"))]
+
+
+def run(*args, cwd=None):
+    return subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True, cwd=cwd)
+
+
+def read(path):
+    with rasterio.open(path) as src:
+        return src.read()
+
+
+@pytest.fixture
+def friction(tmp_path):
+    costs = frictions(8)
+    raster = write_raster(tmp_path / "friction.tif", np.where(np.isnan(costs), -1, costs),
+                          nodata=-1.0, dtype="float64")
+    return costs, raster
+
+
+def start_cells(costs, count=4, seed=1):
+    rng = np.random.default_rng(seed)
+    passable = np.argwhere(np.isfinite(costs))
+    return sorted(map(tuple, passable[rng.choice(len(passable), count, replace=False)].tolist()))
+
+
+def test_start_raster_is_its_cells_as_starts(tmp_path, friction):
+    costs, raster = friction
+    cells = start_cells(costs)
+    marks = np.full(costs.shape, -9999.0, np.float32)
+    for i, (r, c) in enumerate(cells):
+        marks[r, c] = 0.0 if i == 0 else 100 + i  # 0 is a value, as in r.cost
+    write_raster(tmp_path / "starts.tif", marks, nodata=-9999.0)
+    done = run("plan", raster, "--cost-surface", "-n", "16", "--start-raster", "starts.tif",
+               "--cost-raster", "c.tif", "--allocation-raster", "a.tif", "--pixel", "--goal",
+               "16,13", "-o", "r.geojson", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    graph = oracle_graph(isotropic(costs), 16)
+    cols = costs.shape[1]
+    each = np.vstack([dijkstra(graph, indices=r * cols + c) for r, c in cells])
+    best = each.min(axis=0).reshape(costs.shape)
+    got = read(tmp_path / "c.tif")[0]
+    finite = np.isfinite(best)
+    assert np.array_equal(np.isnan(got), ~finite)
+    np.testing.assert_allclose(got[finite], best[finite], rtol=1e-12)
+    # the same as the cells given as --start in row-major order: the same bytes
+    given = sum((["--start", f"{c},{r}"] for r, c in cells), [])
+    same = run("plan", raster, "--cost-surface", "-n", "16", *given, "--cost-raster", "c2.tif",
+               "--allocation-raster", "a2.tif", "--pixel", "--goal", "16,13", "-o",
+               "s.geojson", cwd=tmp_path)
+    assert same.returncode == 0, same.stderr
+    for a, b in (("c.tif", "c2.tif"), ("a.tif", "a2.tif"), ("r.geojson", "s.geojson")):
+        assert (tmp_path / a).read_bytes() == (tmp_path / b).read_bytes(), a
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda shape: (np.ones(shape, np.uint8), {}), "every cell holds a value"),
+    (lambda shape: (np.full(shape, 255, np.uint8), {"nodata": 255}), "no cell holds a value"),
+    (lambda shape: (np.zeros((shape[0] - 1, shape[1]), np.uint8), {"nodata": 255}),
+     "must be on the same grid"),
+    (lambda shape: (np.zeros(shape, np.uint8), {"nodata": 255,
+                                               "transform": from_origin(500005, 5e6, 10, 10)}),
+     "transform"),
+])
+def test_bad_start_rasters_one_line_exit_2_nothing_written(tmp_path, friction, make, words):
+    costs, raster = friction
+    values, kwargs = make(costs.shape)
+    write_raster(tmp_path / "s.tif", values, **kwargs)
+    done = run("plan", raster, "--cost-surface", "--start-raster", "s.tif", "--pixel", "--goal",
+               "16,13", "-o", "p.geojson", cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert words in done.stderr and "s.tif" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+    assert not (tmp_path / "p.geojson").exists()
+
+
+def test_a_start_raster_cell_that_is_impassable_is_named(tmp_path, friction):
+    costs, raster = friction
+    hole = tuple(np.argwhere(np.isnan(costs))[0].tolist())
+    marks = np.full(costs.shape, 255, np.uint8)
+    marks[hole] = 1
+    marks[2, 3] = 1
+    write_raster(tmp_path / "s.tif", marks, nodata=255)
+    done = run("plan", raster, "--cost-surface", "--start-raster", "s.tif", "--pixel", "--goal",
+               "16,13", cwd=tmp_path)
+    assert done.returncode == 2
+    assert f"--start-raster s.tif {hole[1]},{hole[0]} (pixel COL,ROW) is in a nodata cell" \
+        in done.stderr
+
+
+# -- check and compile with --cost-surface ------------------------------------------------------
+
+def test_check_a_cost_surface_with_several_starts(tmp_path, friction):
+    costs, raster = friction
+    cells = start_cells(costs, 2)
+    given = sum((["--start", f"{c},{r}"] for r, c in cells), [])
+    done = run("check", raster, "--cost-surface", "--pixel", *given, "--goal", "16,13", "-n",
+               "8", "--no-refine")  # the graph's cost, as the oracle's
+    assert done.returncode == 0, done.stdout + done.stderr
+    finite = costs[np.isfinite(costs)]
+    assert f"{finite.size} cells with a cost per metre: min {finite.min():.6g}" in done.stdout
+    assert f"nodata: {int(np.isnan(costs).sum())} cells → impassable" in done.stdout
+    graph = oracle_graph(isotropic(costs), 8)
+    cols = costs.shape[1]
+    each = [dijkstra(graph, indices=r * cols + c)[13 * cols + 16] for r, c in cells]
+    line = next(t for t in done.stdout.splitlines() if t.startswith("--goal 16,13")
+                and "reachable" in t)
+    assert f"reachable from start {int(np.argmin(each))}, cost {min(each):.6g}" in line
+    assert done.stdout.strip().endswith("verdict: ok")
+    # a goal beyond max_cost: exit 3; a bad cost: exit 2, the cell named
+    beyond = run("check", raster, "--cost-surface", "--pixel", *given, "--goal", "16,13",
+                 "--max-cost", "1")
+    assert beyond.returncode == 3 and "within max_cost 1" in beyond.stdout
+
+
+def test_check_and_compile_refuse_a_legend_with_a_cost_surface(tmp_path, friction):
+    costs, raster = friction
+    legend = tmp_path / "l.yaml"
+    legend.write_text("units: [{value: 1, name: a, anisotropy: isotropic, cost: 1}]\n")
+    for command in (["check", raster], ["compile", raster, "-o", tmp_path / "f.tif"]):
+        done = run(*command, "--cost-surface", "--legend", legend)
+        assert done.returncode == 2 and "give no --legend" in done.stderr
+        done = run(*command)
+        assert done.returncode == 2 and "--cost-surface" in done.stderr
+    assert not (tmp_path / "f.tif").exists()
+    done = run("check", "--cost-surface")
+    assert done.returncode == 2 and "needs a RASTER" in done.stderr
+    bad = costs.copy()
+    bad[4, 6] = 0.0
+    write_raster(tmp_path / "bad.tif", np.where(np.isnan(bad), -1, bad), nodata=-1.0,
+                 dtype="float64")
+    done = run("check", tmp_path / "bad.tif", "--cost-surface")
+    assert done.returncode == 2
+    assert "cost 0 at cell (col 6, row 4)" in done.stdout and "Error:" in done.stderr
+
+
+def test_compile_a_cost_surface_is_the_squared_friction(tmp_path, friction):
+    costs, raster = friction
+    out = tmp_path / "field.tif"
+    done = run("compile", raster, "--cost-surface", "-o", out)
+    assert done.returncode == 0, done.stderr
+    with rasterio.open(out) as src:
+        bands = dict(zip(src.descriptions, src.read()))
+    data = np.isfinite(costs)
+    np.testing.assert_allclose(bands["g11"][data], costs[data] ** 2, rtol=1e-15)
+    np.testing.assert_array_equal(bands["g22"], bands["g11"])
+    assert (bands["g12"][data] == 0).all()
+    assert np.isnan(bands["g11"][~data]).all()
+    for name in ("s11", "s12", "s22"):
+        assert np.isnan(bands[name]).all()
+    assert (bands["anisotropy"][data] == 0).all() and (bands["anisotropy"][~data] == 255).all()
