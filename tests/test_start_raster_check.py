@@ -166,3 +166,20 @@ def test_compile_a_cost_surface_is_the_squared_friction(tmp_path, friction):
     for name in ("s11", "s12", "s22"):
         assert np.isnan(bands[name]).all()
     assert (bands["anisotropy"][data] == 0).all() and (bands["anisotropy"][~data] == 255).all()
+
+
+@pytest.mark.parametrize("wall, code", [(True, 0), (False, 4)])
+def test_check_looks_for_loops_from_every_start(tmp_path, wall, code):
+    from test_engine_oracles import legend_yaml, two_slope_map
+
+    specs, labels = two_slope_map(wall=wall)
+    raster = write_raster(tmp_path / "slopes.tif", labels)
+    (tmp_path / "l.yaml").write_text(legend_yaml(specs))
+    done = run("check", raster, "-l", tmp_path / "l.yaml", "--pixel", "-n", "8", "--start", "0,0",
+               "--start", "9,7", "--goal", "1,7")
+    assert done.returncode == code, done.stdout + done.stderr
+    if code:
+        assert "FOUND reachable from any of the 2 starts" in done.stdout
+    else:
+        assert "none reachable from any of the 2 starts" in done.stdout
+        assert "reachable from start 0" in done.stdout
