@@ -183,3 +183,23 @@ def test_check_looks_for_loops_from_every_start(tmp_path, wall, code):
     else:
         assert "none reachable from any of the 2 starts" in done.stdout
         assert "reachable from start 0" in done.stdout
+
+
+def test_windowed_plans_refuse_several_starts_never_use_the_first(tmp_path, samples):
+    """A raster planned on a window (--max-memory) takes one start: a start file or a start
+    raster holding several is refused with the reason, exit 2, nothing written."""
+    raster = samples / "hillside" / "hillside.tif"
+    legend = samples / "hillside" / "legend.yaml"
+    with rasterio.open(raster) as src:
+        marks = np.zeros(src.shape, np.uint8)
+        grid = dict(crs=src.crs, transform=src.transform)
+    marks[70, 10] = marks[70, 70] = 1
+    write_raster(tmp_path / "two.tif", marks, nodata=0, **grid)
+    (tmp_path / "two.csv").write_text("col,row\n10,70\n70,70\n")
+    for given in (["--start", "two.csv"], ["--start-raster", "two.tif"]):
+        done = run("plan", raster, "-l", legend, "--pixel", *given, "--goal", "40,10",
+                   "--max-memory", "1K", "-o", "w.geojson", cwd=tmp_path)
+        assert done.returncode == 2, done.stderr
+        assert "2 starts; a search here (a raster planned on a window, --max-memory) takes " \
+               "one start" in done.stderr
+        assert not (tmp_path / "w.geojson").exists()

@@ -67,8 +67,9 @@ def locate_points(raster, points, one_start=True):
     (:func:`locate_starts` gives them all)."""
     starts = locate_starts(raster, points)
     if one_start and len(starts) > 1:
-        raise InputError(f"{_given_starts(points)}: {len(starts)} starts; a search here has one "
-                         "start (keep one, or plan from each in turn)")
+        raise InputError(f"{_given_starts(points)}: {len(starts)} starts; a search here (a "
+                         "raster planned on a window, --max-memory) takes one start: keep one, "
+                         "or plan from each in turn")
     return (starts[0] if starts else None), locate_goals(raster, points)
 
 
