@@ -71,26 +71,6 @@ optional_legend_opt = click.option(
 )
 
 
-def _one_start(ctx, param, values):
-    """``--start`` once: a search has one start (several are refused, not silently dropped)."""
-    values = tuple(values or ())
-    if len(values) > 1:
-        raise click.BadParameter(
-            f"given {len(values)} times ({' and '.join(values)}); a search has one start: plan "
-            "from several starts with `anisonav batch` (one job per start)", ctx=ctx, param=param)
-    return values[0] if values else None
-
-
-def start_option(required: bool = False):
-    """The ``--start`` option (given at most once)."""
-    return click.option(
-        "--start", "-s", metavar="X,Y|FILE", multiple=True, required=required,
-        callback=_one_start,
-        help="Start point (map coordinates unless --pixel/--lonlat), or a vector/CSV file "
-             "holding one point; once.")
-
-
-start_opt = start_option()
 starts_opt = click.option(
     "--start", "-s", "start", metavar="X,Y|FILE", multiple=True,
     help="Start point (map coordinates unless --pixel/--lonlat), or a vector/CSV file of start "
@@ -98,9 +78,9 @@ starts_opt = click.option(
          "each goal's path from its nearest.")
 starts_file_opt = click.option(
     "--starts", "starts_file", metavar="FILE", type=click.Path(dir_okay=False),
-    help="Start points from a file, after any --start: GeoJSON (Point/MultiPoint; WGS84 "
-         "lon/lat unless it has a 'crs' member) or CSV with a header (x,y columns read like "
-         "--start; lon,lat columns as WGS84).")
+    help="Start points from a file, after any --start: GeoJSON (WGS84 lon/lat unless it has a "
+         "'crs' member), another vector file (GeoPackage, shapefile, …) or CSV (x,y columns "
+         "read like --start; lon,lat columns as WGS84), read like --start FILE.")
 start_raster_opt = click.option(
     "--start-raster", "start_raster", metavar="STARTS.tif", type=click.Path(dir_okay=False),
     help="Every cell of this raster (on RASTER's grid) that holds a value is a start, as "
@@ -110,8 +90,8 @@ allocation_raster_opt = click.option(
     help="Write the index (0 = the first start) of the start each cell is nearest to, by "
          "cost (GeoTIFF, int32, -1 where unreached): r.cost's nearest=.")
 goal_opt = click.option(
-    "--goal", "-g", "goals", metavar="X,Y", multiple=True,
-    help="Goal point; repeat for several goals (one search, one Feature each).",
+    "--goal", "-g", "goals", metavar="X,Y|FILE", multiple=True,
+    help="Goal point, or a vector/CSV file of goal points; repeat for several goals.",
 )
 pixel_opt = click.option(
     "--pixel", is_flag=True, help="Points are COL,ROW: 0-based cell indices."
