@@ -59,6 +59,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/startup.py
+	$(BIN)/python bench/max_cost_bench.py
 	$(BIN)/python bench/overlay_bench.py
 
 golden: $(STAMP)

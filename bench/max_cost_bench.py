@@ -2,11 +2,13 @@
 cost-to-go field from one start with a cap, against the same search without one, side by side
 in one process (medians of 3), on two 1000 × 1000 maps with 16 neighbours:
 
-* **local gains**: flat ground with a few small hill sides whose gains point opposite ways (no
-  linear potential serves them all), the case the cap's bound (the cap plus the largest gain of
+* **two small hill sides** (3 × 3 cells each) on flat ground, whose gains point opposite ways
+  (no linear potential serves both): the case the cap's bound (the cap plus the largest gain of
   a simple path) is meant for;
+* **eight hill sides** of 20 × 20 cells: 3200 gaining cells already make the bound larger than
+  any cost on the map;
 * **gains everywhere**: two large hill sides with opposite gains (walled apart: no loop), where
-  the bound is loose and the cap saves little.
+  the planner does not prune (half the map may gain) and the search runs whole, then is masked.
 
 The first capped search of a planner includes the one pass over the arcs that computes the
 slack (its own column); later searches of the same planner reuse it.  Writes bench/MAXCOST.md.
@@ -38,6 +40,13 @@ def local_gains(n):
     for k in range(8):
         r, c = rng.integers(0, n - 20, 2)
         labels[r:r + 20, c:c + 20] = 1 + k % 2
+    return labels
+
+
+def few_gains(n):
+    labels = np.full((n, n), 5, np.uint8)
+    labels[n // 2 - 40: n // 2 - 37, n // 4: n // 4 + 3] = 1
+    labels[n // 2 + 37: n // 2 + 40, n // 4: n // 4 + 3] = 2
     return labels
 
 
@@ -78,8 +87,9 @@ def main(argv=None):
     parser.add_argument("--size", type=int, default=1000)
     args = parser.parse_args(argv)
     n = args.size
-    rows = case("local gains", local_gains(n), [100.0, 400.0]) + case(
-        "gains everywhere", gains_everywhere(n), [100.0, 400.0])
+    rows = (case("two small hill sides", few_gains(n), [100.0, 400.0])
+            + case("eight hill sides", local_gains(n), [100.0, 400.0])
+            + case("gains everywhere", gains_everywhere(n), [100.0, 400.0]))
     lines = ["# `max_cost` in the label-correcting search", "",
              f"`python bench/max_cost_bench.py --size {n}`: {n} × {n} cells, 16 neighbours, the "
              "cost-to-go field from one start (medians of 3, seconds, one process, side by "

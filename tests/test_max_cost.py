@@ -67,6 +67,12 @@ def test_label_correcting_cap_matches_scipy_and_stops_early(world, starts, cap):
     everything = full._search(cells, [])[3]
     assert capped._slack < 0
     assert dist[np.isfinite(dist)].max() <= capped._label_bound(cells, shift)
+    # the pass over the cells near gaining units gives the slack of the pass over every cell
+    from anisonav.search.bellman import SLACK
+
+    everywhere = SLACK[capped._variant](capped.arrays, capped._reduction,
+                                        np.ones(labels.shape, dtype=bool))
+    assert capped._slack == pytest.approx(everywhere, rel=1e-12, abs=1e-12)
     if cap <= 30.0 and len(starts) == 1:
         assert labelled < 0.5 * everything
     if cap == 1e9:
@@ -98,6 +104,24 @@ def test_a_negative_loop_within_the_cap_is_still_found():
     for cap in (0.0, 5.0, 1e6):
         with pytest.raises(NegativeLoopError):
             Planner(field, neighbourhood=8, max_cost=cap, **GRAPH).cost_to_go((0, 0))
+
+
+def test_gains_everywhere_the_search_runs_whole_and_is_masked():
+    """Where most cells may gain, the bound would be loose: no pruning (no pass over the arcs),
+    and the field is masked at the cap, exact within it."""
+    specs, labels = two_slope_map(wall=True)
+    field = compile_field(labels, parse_legend(legend_yaml(specs)))
+    graph = oracle_graph(oracle_units(specs), labels, NORTH_UP, 8, "segment")
+    start = (0, 1)
+    best = bellman_ford(graph, indices=start[0] * labels.shape[1] + start[1])
+    cap = max(float(np.median(best[np.isfinite(best)])), 0.0)  # costs may be negative here
+    planner = Planner(field, neighbourhood=8, max_cost=cap, **GRAPH)
+    assert planner.method == "label-correcting"
+    assert planner._label_bound([start]) == np.inf
+    got = planner.cost_to_go(start).cost.reshape(-1)
+    within, beyond = best <= cap - 1e-9, ~(best <= cap + 1e-9)
+    np.testing.assert_allclose(got[within], best[within], rtol=1e-10, atol=1e-10)
+    assert within.any() and np.isinf(got[beyond]).all()
 
 
 # -- the searches that mask: eikonal solver, coarse heuristic ------------------------------------

@@ -258,9 +258,42 @@ class Planner:
         if limit == np.inf:
             return np.inf
         if getattr(self, "_slack", None) is None:
-            self._slack = float(SLACK[self._variant](self.arrays, self._reduction))
+            candidates = self._gaining_cells()
+            self._slack = -np.inf if candidates is None else float(
+                SLACK[self._variant](self.arrays, self._reduction, candidates))
+        if self._slack == -np.inf:
+            return np.inf  # no cheap bound: the search runs whole and its field is masked
         bound = limit - self._slack
         return bound + 1e-9 * max(abs(bound), abs(self._slack), 1.0)  # rounding: keep C's cells
+
+    def _gaining_cells(self):
+        """The cells whose arcs may have a negative reduced cost (those near a unit with one),
+        or None when they are many (a quarter of the map: the bound would be loose and its pass
+        as dear as a search) or not known from the tables (per-cell coefficients, arc-slope
+        models)."""
+        tables = self.tables
+        if self.field.coefficients is not None or self.slope is not None:
+            return None
+        fractions = np.add.reduceat(tables.seg_frac, tables.seg_ptr[:-1]) \
+            if tables.rule != ORIGIN else np.ones(len(tables.offsets))
+        if not np.allclose(fractions, 1.0, rtol=0, atol=1e-12):
+            return None  # an arc's cost is then not a mean of its units' (never expected)
+        reduced = tables.cost - self._reduction[:, None, :]  # (C, U, K): whole arcs in a unit
+        gaining = (reduced < 0).any(axis=(0, 2)) & self.field.passable
+        mask = gaining[self.field.unit_index]
+        radius = int(np.abs(tables.offsets).max())  # an arc crosses cells this close to its start
+        for axis in (0, 1):
+            grown = mask.copy()
+            for step in range(1, radius + 1):
+                lead = [slice(None)] * 2
+                lag = [slice(None)] * 2
+                lead[axis], lag[axis] = slice(step, None), slice(None, -step)
+                grown[tuple(lag)] |= mask[tuple(lead)]
+                grown[tuple(lead)] |= mask[tuple(lag)]
+            mask = grown
+        if mask.sum() > 0.25 * mask.size:
+            return None
+        return mask
 
     def _search(self, starts, goals):
         """One search from the ``starts`` (distinct cells; several: a multi-source search, every

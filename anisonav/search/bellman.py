@@ -17,9 +17,12 @@ below it; but a least-cost path is simple, and a simple path leaves each cell at
 its reduced cost is at least ``slack``, the sum over the cells of their cheapest outgoing arc's
 reduced cost where that is negative.  A relaxation to a label above ``limit − slack`` can thus
 lead to no cell within the cap, and is not made: the search stops at the cap plus the largest
-gain any simple path can make.  One pass over the arcs computes ``slack``, once per prepared
-graph (:data:`SLACK`).  On maps whose gains are local most of the map beyond the cap is never
-labelled; where gains are everywhere the bound is loose and little is saved.  Cells within the
+gain any simple path can make.  A pass over the arcs of the cells that may have a negative one
+computes ``slack``, once per prepared graph (:data:`SLACK`; the planner passes the cells near
+units with a negative reduced arc, and prunes nothing where those are many: the bound would
+be loose, and the pass as dear as a search).  The bound is tight only where gaining cells are
+few (its size grows with their number): there most of the map beyond the cap is never
+labelled.  Cells within the
 cap keep their exact labels: every label on their least-cost path is at most
 ``limit − slack``.  A negative loop with a cell the search reaches within the cap is still
 reported (going round it from there keeps labels below ``limit − slack``, since each part of
@@ -66,16 +69,17 @@ def _tree_parent(x, parent, offsets, cols, root):
 
 
 @njit(nogil=True, inline="always")
-def _slack(inside_cost, arrays, potential):
+def _slack(inside_cost, arrays, potential, candidates):
     """The least reduced cost a simple path can have (≤ 0): the sum over the passable cells of
-    their cheapest outgoing arc's reduced cost, where negative (module docstring)."""
+    their cheapest outgoing arc's reduced cost, where negative (module docstring); only the
+    ``candidates`` cells (a boolean mask) can have a negative arc."""
     unit_index, passable, row_class, offsets = arrays[0], arrays[1], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     total = 0.0
     for row in range(rows):
         klass = row_class[row]
         for col in range(cols):
-            if not passable[unit_index[row, col]]:
+            if not candidates[row, col] or not passable[unit_index[row, col]]:
                 continue
             least = 0.0
             for k in range(offsets.shape[0]):
@@ -278,68 +282,68 @@ def _lc_origin_cell_vf(arrays, potential, starts, seeds, tolerance, dist, parent
 # The slack of each variant (computed once per prepared graph with a cost cap).
 
 @njit(cache=True, nogil=True)
-def _slack_segment_table(arrays, potential):
-    return _slack(segment_table_cost, arrays, potential)
+def _slack_segment_table(arrays, potential, candidates):
+    return _slack(segment_table_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_table(arrays, potential):
-    return _slack(origin_table_cost, arrays, potential)
+def _slack_origin_table(arrays, potential, candidates):
+    return _slack(origin_table_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_cell(arrays, potential):
-    return _slack(segment_cell_cost, arrays, potential)
+def _slack_segment_cell(arrays, potential, candidates):
+    return _slack(segment_cell_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_cell(arrays, potential):
-    return _slack(origin_cell_cost, arrays, potential)
+def _slack_origin_cell(arrays, potential, candidates):
+    return _slack(origin_cell_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_table_rwalk(arrays, potential):
-    return _slack(segment_table_rwalk_cost, arrays, potential)
+def _slack_segment_table_rwalk(arrays, potential, candidates):
+    return _slack(segment_table_rwalk_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_table_tobler(arrays, potential):
-    return _slack(segment_table_tobler_cost, arrays, potential)
+def _slack_segment_table_tobler(arrays, potential, candidates):
+    return _slack(segment_table_tobler_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_table_vf(arrays, potential):
-    return _slack(segment_table_vf_cost, arrays, potential)
+def _slack_segment_table_vf(arrays, potential, candidates):
+    return _slack(segment_table_vf_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_table_rwalk(arrays, potential):
-    return _slack(origin_table_rwalk_cost, arrays, potential)
+def _slack_origin_table_rwalk(arrays, potential, candidates):
+    return _slack(origin_table_rwalk_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_table_tobler(arrays, potential):
-    return _slack(origin_table_tobler_cost, arrays, potential)
+def _slack_origin_table_tobler(arrays, potential, candidates):
+    return _slack(origin_table_tobler_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_table_vf(arrays, potential):
-    return _slack(origin_table_vf_cost, arrays, potential)
+def _slack_origin_table_vf(arrays, potential, candidates):
+    return _slack(origin_table_vf_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_cell_rwalk(arrays, potential):
-    return _slack(segment_cell_rwalk_cost, arrays, potential)
+def _slack_segment_cell_rwalk(arrays, potential, candidates):
+    return _slack(segment_cell_rwalk_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_cell_tobler(arrays, potential):
-    return _slack(segment_cell_tobler_cost, arrays, potential)
+def _slack_segment_cell_tobler(arrays, potential, candidates):
+    return _slack(segment_cell_tobler_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_segment_cell_vf(arrays, potential):
-    return _slack(segment_cell_vf_cost, arrays, potential)
+def _slack_segment_cell_vf(arrays, potential, candidates):
+    return _slack(segment_cell_vf_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_cell_rwalk(arrays, potential):
-    return _slack(origin_cell_rwalk_cost, arrays, potential)
+def _slack_origin_cell_rwalk(arrays, potential, candidates):
+    return _slack(origin_cell_rwalk_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_cell_tobler(arrays, potential):
-    return _slack(origin_cell_tobler_cost, arrays, potential)
+def _slack_origin_cell_tobler(arrays, potential, candidates):
+    return _slack(origin_cell_tobler_cost, arrays, potential, candidates)
 
 @njit(cache=True, nogil=True)
-def _slack_origin_cell_vf(arrays, potential):
-    return _slack(origin_cell_vf_cost, arrays, potential)
+def _slack_origin_cell_vf(arrays, potential, candidates):
+    return _slack(origin_cell_vf_cost, arrays, potential, candidates)
 
 
 #: The label-correcting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
