@@ -35,15 +35,13 @@ def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
         if slope:
             arc_shares[:] = 0.0
         if segment:
-            w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                             seg_frac, coefficients, ground, row, col, k, per_cell, True, into)
+            w = segment_rule(arrays, row, col, k, per_cell, True, into)
         else:
-            w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground,
-                            row, col, k, per_cell, True, into)
+            w = origin_rule(arrays, row, col, k, per_cell, True, into)
         if slope:
             dh = heights[row + offsets[k, 1], col + offsets[k, 0]] - heights[row, col]
             klass = row_class[row]
-            m, t = slope_terms(slope, params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
+            m, t = slope_terms(slope, arrays, dh, lengths[klass, k, 0], lengths[klass, k, 1])
             for j in range(n_units):
                 shares[2 * j] += arc_shares[2 * j]
                 shares[2 * j + 1] += m * arc_shares[2 * j + 1]

@@ -162,19 +162,12 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
 
 
 @njit(cache=True, nogil=True, inline="always")
-def cell_cost_per_length(coefficients, row, col, ux, uy):
-    """Cost per metre along unit vector (ux, uy) in a cell with per-cell coefficients.
-
+def tensor_cost_per_length(w11, w12, w22, c, b1, b2, ux, uy):
+    """Cost per metre along unit vector (ux, uy) of per-cell coefficients
     ``[w11, w12, w22, c, b1, b2]``: the weak norm ``sqrt(uᵀWu)`` plus the strong closed form
-    ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7).
-    Coefficients of one value per cell are isotropic costs per metre
-    (:func:`isotropic_costs`): the cost is that value, in every direction.
-    """
-    if coefficients.shape[2] == 1:  # a friction map: one load, no root
-        return coefficients[row, col, 0]
-    q = (coefficients[row, col, 0] * ux * ux + 2.0 * coefficients[row, col, 1] * ux * uy
-         + coefficients[row, col, 2] * uy * uy)
-    f = coefficients[row, col, 3] + coefficients[row, col, 4] * ux + coefficients[row, col, 5] * uy
+    ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7)."""
+    q = w11 * ux * ux + 2.0 * w12 * ux * uy + w22 * uy * uy
+    f = c + b1 * ux + b2 * uy
     weak = np.sqrt(q) if q > 0.0 else 0.0
     if f == 0.0:  # no strong part (friction maps, weak units): spare the second root
         return weak
@@ -182,106 +175,130 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
     return weak + strong
 
 
+@njit(cache=True, nogil=True, inline="always")
+def cell_cost_per_length(coefficients, row, col, ux, uy):
+    """Cost per metre along unit vector (ux, uy) in a cell with per-cell coefficients
+    (:func:`tensor_cost_per_length`).  Coefficients of one value per cell are isotropic costs
+    per metre (:func:`isotropic_costs`): the cost is that value, in every direction.
+    """
+    if coefficients.shape[2] == 1:  # a friction map: one load, no root
+        return coefficients[row, col, 0]
+    return tensor_cost_per_length(
+        coefficients[row, col, 0], coefficients[row, col, 1], coefficients[row, col, 2],
+        coefficients[row, col, 3], coefficients[row, col, 4], coefficients[row, col, 5], ux, uy)
+
+
 # Each arc-cost rule is written once (``segment_rule``, ``origin_rule``), for both ways of
 # pricing a cell (the per-unit table, or per-cell coefficients) and for both uses: a search
 # wants the arc's cost; accounting (:mod:`anisonav.search.accounting`) also wants the ground
 # length and cost each piece of the arc spends in its unit, added to ``shares``.  The flags are
 # constants at every call site, so the compiled code of each use has no run-time branching on
-# them; the four specialised arc-cost functions below bind them for the searches, and each
-# search kernel is compiled once per variant, as a plain top-level function that numba caches.
+# them; the specialised arc-cost functions below bind them for the searches, and each search
+# kernel is compiled once per variant, as a plain top-level function that numba caches.
 # They take ``arrays`` (the tuple :func:`kernel_arrays` returns) and assume the arc's head is
 # inside the raster.
+#
+# Reference counts: numba increments and decrements the count of every array an inlined
+# function holds in a variable, and prunes those pairs only where the control flow between
+# them is simple.  Where it is not, every arc paid two atomic operations per array of
+# ``arrays`` (measured on 1000² maps: 3/4 of the searches' time).  Hence every array is read
+# out of ``arrays`` where it is used, never held in a variable; the units' costs are passed
+# on as scalars; divisions are ``np.divide`` (Python's ``/`` checks for zero, and its raising
+# path defeats the pruning); and whatever the rules compute only for accounting or per-cell
+# costs sits behind those constant flags.  Each variant was checked on numba 0.68 by
+# counting ``NRT_incref`` in the searches' loop (none left, but for the vertical factor with
+# per-cell costs: 3 arrays).
 
 @njit(cache=True, nogil=True, inline="always")
-def segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow, seg_frac,
-                 coefficients, ground, row, col, k, per_cell, accounting, shares):
+def segment_rule(arrays, row, col, k, per_cell, accounting, shares):
     """The ``segment`` rule: the line integral over the cells the segment crosses, each weighted
     by the fraction of the segment inside it; +inf if it crosses an impassable cell.  Before
     clamping.  ``accounting``: add each piece's ground length and cost to ``shares[2 * unit]``
-    and ``shares[2 * unit + 1]`` ((2U,) float64; a search passes ``seg_frac``, untouched).
-
-    The arrays come one by one, not as the ``arrays`` tuple: numba's inlining of a function
-    that unpacks a tuple of arrays costs reference counting on every call.
+    and ``shares[2 * unit + 1]`` ((2U,) float64; a search passes any float64 array, untouched).
     """
-    klass = row_class[row]
-    gx, gy = ground[klass, k, 0], ground[klass, k, 1]
-    length = np.sqrt(gx * gx + gy * gy)
-    ux, uy = gx / length, gy / length
+    klass = arrays[3][row]
+    if per_cell or accounting:
+        gx, gy = arrays[11][klass, k, 0], arrays[11][klass, k, 1]
+        length = np.sqrt(gx * gx + gy * gy)
+        ux, uy = np.divide(gx, length), np.divide(gy, length)
     w = 0.0
-    for s in range(seg_ptr[k], seg_ptr[k + 1]):
-        r = row + seg_drow[s]
-        c = col + seg_dcol[s]
-        unit = unit_index[r, c]
-        if not passable[unit]:
+    for s in range(arrays[5][k], arrays[5][k + 1]):
+        r = row + arrays[7][s]
+        c = col + arrays[6][s]
+        unit = arrays[0][r, c]
+        if not arrays[1][unit]:
             return np.inf
-        if per_cell:  # per metre: the whole sum is scaled by the length below
-            part = seg_frac[s] * cell_cost_per_length(coefficients, r, c, ux, uy)
+        if per_cell and arrays[10].shape[2] == 1:  # per metre, a friction map: one load
+            part = arrays[8][s] * arrays[10][r, c, 0]
+        elif per_cell:  # per metre: the whole sum is scaled by the length below
+            part = arrays[8][s] * tensor_cost_per_length(
+                arrays[10][r, c, 0], arrays[10][r, c, 1], arrays[10][r, c, 2],
+                arrays[10][r, c, 3], arrays[10][r, c, 4], arrays[10][r, c, 5], ux, uy)
         else:  # the table holds whole-arc costs
-            part = seg_frac[s] * cost[klass, unit, k]
+            part = arrays[8][s] * arrays[2][klass, unit, k]
         if accounting:
-            shares[2 * unit] += seg_frac[s] * length
+            shares[2 * unit] += arrays[8][s] * length
             shares[2 * unit + 1] += part * length if per_cell else part
         w += part
     return w * length if per_cell else w
 
 
 @njit(cache=True, nogil=True, inline="always")
-def origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row, col, k,
-                per_cell, accounting, shares):
+def origin_rule(arrays, row, col, k, per_cell, accounting, shares):
     """The paper's ``origin`` rule: the whole arc at the cost of the cell it starts from; +inf
     if it ends in an impassable cell.  Before clamping; ``accounting`` as for
     :func:`segment_rule`."""
-    if not passable[unit_index[row + offsets[k, 1], col + offsets[k, 0]]]:
+    # Where the head's test goes decides whether numba counts references (see above): first
+    # with per-cell costs, last with the table (both measured).
+    if per_cell and not arrays[1][arrays[0][row + arrays[4][k, 1], col + arrays[4][k, 0]]]:
         return np.inf
-    klass = row_class[row]
-    unit = unit_index[row, col]
-    if per_cell:
-        gx, gy = ground[klass, k, 0], ground[klass, k, 1]
+    klass = arrays[3][row]
+    unit = arrays[0][row, col]
+    if per_cell or accounting:
+        gx, gy = arrays[11][klass, k, 0], arrays[11][klass, k, 1]
         length = np.sqrt(gx * gx + gy * gy)
-        w = length * cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
+    if per_cell and arrays[10].shape[2] == 1:
+        w = length * arrays[10][row, col, 0]
+    elif per_cell:
+        w = length * tensor_cost_per_length(
+            arrays[10][row, col, 0], arrays[10][row, col, 1], arrays[10][row, col, 2],
+            arrays[10][row, col, 3], arrays[10][row, col, 4], arrays[10][row, col, 5],
+            np.divide(gx, length), np.divide(gy, length))
     else:
-        w = cost[klass, unit, k]
+        w = arrays[2][klass, unit, k]
     if accounting:
-        gx, gy = ground[klass, k, 0], ground[klass, k, 1]
-        shares[2 * unit] += np.sqrt(gx * gx + gy * gy)
+        shares[2 * unit] += length
         shares[2 * unit + 1] += w
-    return w
+    if per_cell:
+        return w
+    passable = arrays[1][arrays[0][row + arrays[4][k, 1], col + arrays[4][k, 0]]]
+    return w if passable else np.inf
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _clamped(arrays, w):
+    return 0.0 if arrays[9] and w < 0.0 else w
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return 0.0 if clamp and w < 0.0 else w
+    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
+    return 0.0 if arrays[9] and w < 0.0 else w
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, False, False, seg_frac)
-    return 0.0 if clamp and w < 0.0 else w
+    return _clamped(arrays, origin_rule(arrays, row, col, k, False, False, arrays[8]))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return 0.0 if clamp and w < 0.0 else w
+    return _clamped(arrays, segment_rule(arrays, row, col, k, True, False, arrays[8]))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, True, False, seg_frac)
-    return 0.0 if clamp and w < 0.0 else w
+    return _clamped(arrays, origin_rule(arrays, row, col, k, True, False, arrays[8]))
 
 
 # With an arc-slope model (:mod:`anisonav.search.slopes`) the rule's cost ``w`` becomes
@@ -289,122 +306,74 @@ def origin_cell_cost(arrays, row, col, k):
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_rwalk_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_tobler_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_vf_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, False, False, seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_rwalk_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, False, False, seg_frac)
-    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_tobler_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, False, False, seg_frac)
-    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_vf_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, False, False, seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_rwalk_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_tobler_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_vf_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = segment_rule(unit_index, passable, cost, row_class, seg_ptr, seg_dcol, seg_drow,
-                     seg_frac, coefficients, ground, row, col, k, True, False, seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_rwalk_cost(arrays, row, col, k):
+    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_tobler_cost(arrays, row, col, k):
+    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def origin_table_vf_cost(arrays, row, col, k):
+    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_rwalk_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, True, False, seg_frac)
-    return slope_arc(RWALK, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_tobler_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, True, False, seg_frac)
-    return slope_arc(TOBLER, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_vf_cost(arrays, row, col, k):
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, slope, lengths = arrays
-    w = origin_rule(unit_index, passable, cost, row_class, offsets, coefficients, ground, row,
-                    col, k, True, False, seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, heights, slope, lengths, row, col, offsets[k, 1], offsets[k, 0],
-                     row_class[row], k, clamp, True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
 
 
 #: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.

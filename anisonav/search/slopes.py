@@ -47,30 +47,55 @@ NO_PARAMS = np.zeros(_HEAD)
 NO_LENGTHS = np.ones((1, 1, 2))
 
 
+# The kernels' functions below read every array out of the kernels' ``arrays`` tuple where they
+# use it (``arrays[12]`` heights, ``[13]`` params, ``[14]`` lengths, ``[9]`` clamp; see
+# :func:`anisonav.search.arcs.kernel_arrays`), and their loops have no early exit: an array held
+# in a variable of an inlined function across a loop or a branch makes numba count references
+# to it on every arc (two atomic operations per array), which cost the searches 4–5× their
+# time (measured on 1000² maps).  The model's own terms take scalars only.
+
 @njit(cache=True, nogil=True, inline="always")
-def _table_factor(params, angle):
+def rwalk_time(dh, length, a, b, c, d, slope_factor):
+    """r.walk's ``t = a·L + rate·Δh``, the rate of the arc's gradient class (Δh/L ≥ 0 uphill,
+    Δh/L < slope_factor steep, moderate between), selected without jumps."""
+    rate = c
+    if dh < slope_factor * length:
+        rate = d
+    if dh >= 0.0:
+        rate = b
+    return length * a + rate * dh
+
+
+@njit(cache=True, nogil=True, inline="always")
+def tobler_time(dh, length, inverse):
+    """Tobler's ``t = L / v``: seconds at ``v = 6·exp(−3.5·|Δh/L + 0.05|)`` km/h."""
+    return length * TOBLER_SECONDS_PER_METRE * np.exp(
+        TOBLER_DECAY * abs(dh * inverse + TOBLER_OFFSET))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def table_factor(arrays, angle):
     """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors.
 
-    Plain indexing into ``params``: a slice (an array view) would cost reference counting on
-    every arc.
+    The segment is found by counting the inner breakpoints below ``angle`` (a loop without an
+    early exit: the table is sorted, so the count is the index a walk would stop at).
     """
-    n = np.int64(params[9])
-    if not (angle >= params[_HEAD] and angle <= params[_HEAD + n - 1]):
+    n = np.int64(arrays[13][9])
+    if not (angle >= arrays[13][_HEAD] and angle <= arrays[13][_HEAD + n - 1]):
         return np.inf
     i = 0
-    while i < n - 2 and angle > params[_HEAD + i + 1]:
-        i += 1
-    a0, a1 = params[_HEAD + i], params[_HEAD + i + 1]
-    f0, f1 = params[_HEAD + n + i], params[_HEAD + n + i + 1]
-    if f0 < 0.0 or f1 < 0.0:
-        return np.inf
+    for j in range(1, n - 1):
+        i += angle > arrays[13][_HEAD + j]
+    a0, a1 = arrays[13][_HEAD + i], arrays[13][_HEAD + i + 1]
+    f0, f1 = arrays[13][_HEAD + n + i], arrays[13][_HEAD + n + i + 1]
     span = a1 - a0
-    t = (angle - a0) / span if span > 0.0 else 0.0
-    return f0 + t * (f1 - f0)
+    t = np.divide(angle - a0, span) if span > 0.0 else 0.0
+    factor = f0 + t * (f1 - f0)
+    return np.inf if (f0 < 0.0 or f1 < 0.0) else factor
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_terms(model, params, dh, length, inverse):
+def slope_terms(model, arrays, dh, length, inverse):
     """``(m, t)`` of an arc of horizontal length ``length`` (``inverse`` = 1/length) climbing
     ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc).
 
@@ -79,41 +104,31 @@ def slope_terms(model, params, dh, length, inverse):
     maps), though each model's terms take a few nanoseconds.
     """
     if model == RWALK:
-        # Langmuir's rate for the arc's gradient class (r.walk: Δh/L ≥ 0 uphill, Δh/L <
-        # slope_factor steep, moderate between), selected without jumps.
-        rate = params[3]
-        if dh < params[5] * length:
-            rate = params[4]
-        if dh >= 0.0:
-            rate = params[2]
-        return params[6], length * params[1] + rate * dh
-    g = dh * inverse
+        return arrays[13][6], rwalk_time(dh, length, arrays[13][1], arrays[13][2],
+                                         arrays[13][3], arrays[13][4], arrays[13][5])
     if model == TOBLER:
-        return params[6], length * TOBLER_SECONDS_PER_METRE * np.exp(
-            TOBLER_DECAY * abs(g + TOBLER_OFFSET))
-    factor = _table_factor(params, np.degrees(np.arctan(g)))
-    if params[8] != 0.0:
+        return arrays[13][6], tobler_time(dh, length, inverse)
+    g = dh * inverse
+    factor = table_factor(arrays, np.degrees(np.arctan(g)))
+    if arrays[13][8] != 0.0:
         factor *= np.sqrt(1.0 + g * g)
     return factor, 0.0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_arc(model, w, heights, params, lengths, row, col, drow, dcol, klass, k, clamp,
-              reduce):
-    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if ``clamp``, then
-    less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant."""
-    if w == np.inf:
-        return w
-    dh = heights[row + drow, col + dcol] - heights[row, col]
-    m, t = slope_terms(model, params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
-    if model == VERTICAL_FACTOR and m == np.inf:
-        return m
+def slope_arc(model, w, arrays, row, col, k, klass, reduce):
+    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if the gains are,
+    then less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant.
+    ``w`` is the units' cost of the arc (+inf: none)."""
+    drow, dcol = arrays[4][k, 1], arrays[4][k, 0]
+    dh = arrays[12][row + drow, col + dcol] - arrays[12][row, col]
+    m, t = slope_terms(model, arrays, dh, arrays[14][klass, k, 0], arrays[14][klass, k, 1])
     total = m * w + t
-    if clamp and total < 0.0:
+    if arrays[9] and total < 0.0:
         total = 0.0
     if reduce:
-        total -= params[7] * dh
-    return total
+        total -= arrays[13][7] * dh
+    return np.inf if (w == np.inf or m == np.inf) else total
 
 
 # -- the model's parameters and bounds, in Python ----------------------------------------------
