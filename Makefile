@@ -58,6 +58,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/legend_bench.py
+	$(BIN)/python bench/arcslope_bench.py
 	$(BIN)/python bench/startup.py
 	$(BIN)/python bench/overlay_bench.py
 
