@@ -38,7 +38,7 @@ MODELS = (RWALK, TOBLER, VERTICAL_FACTOR)
 #: Seconds per metre at Tobler's peak speed (6 km/h), and its decay and offset.
 TOBLER_SECONDS_PER_METRE, TOBLER_DECAY, TOBLER_OFFSET = 3.6 / 6.0, 3.5, 0.05
 #: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, then angles[n],
-#: factors[n].
+#: factors[n], and each of the n − 1 segments' start factor and slope (:func:`_table_params`).
 _HEAD = 10
 
 #: Stand-ins for "no model": the kernels then never read them.
@@ -78,7 +78,9 @@ def table_factor(arrays, angle):
     """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors.
 
     The segment is found by counting the inner breakpoints below ``angle`` (a loop without an
-    early exit: the table is sorted, so the count is the index a walk would stop at).
+    early exit: the table is sorted, so the count is the index a walk would stop at); each
+    segment's start factor (inf if either end is negative) and slope per degree are
+    precomputed (:func:`_table_params`), which spares a division per arc.
     """
     n = np.int64(arrays[13][9])
     if not (angle >= arrays[13][_HEAD] and angle <= arrays[13][_HEAD + n - 1]):
@@ -86,12 +88,8 @@ def table_factor(arrays, angle):
     i = 0
     for j in range(1, n - 1):
         i += angle > arrays[13][_HEAD + j]
-    a0, a1 = arrays[13][_HEAD + i], arrays[13][_HEAD + i + 1]
-    f0, f1 = arrays[13][_HEAD + n + i], arrays[13][_HEAD + n + i + 1]
-    span = a1 - a0
-    t = np.divide(angle - a0, span) if span > 0.0 else 0.0
-    factor = f0 + t * (f1 - f0)
-    return np.inf if (f0 < 0.0 or f1 < 0.0) else factor
+    start = _HEAD + 2 * n + i  # the segment's start factor; its slope n − 1 further
+    return arrays[13][start] + (angle - arrays[13][_HEAD + i]) * arrays[13][start + n - 1]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -263,6 +261,19 @@ def _factor_bounds(model, glow, ghigh):
     return lower, greatest
 
 
+def _table_params(angles, factors) -> np.ndarray:
+    """The vertical factor table as the kernels read it: angles, factors, then each segment's
+    start factor (inf where either end's factor is negative: no arc) and its slope per degree
+    (0 on a segment of no width, whose start factor then applies, as the table's)."""
+    angles, factors = np.asarray(angles, float), np.asarray(factors, float)
+    span = np.diff(angles)
+    rise = np.diff(factors)
+    slope = np.divide(rise, span, out=np.zeros_like(rise), where=span > 0)
+    start = np.where((factors[:-1] < 0) | (factors[1:] < 0), np.inf, factors[:-1])
+    slope[~np.isfinite(start)] = 0.0
+    return np.concatenate([angles, factors, start, slope])
+
+
 def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
     """The kernels' parameters and the bounds of a slope model on ``field``.
 
@@ -286,8 +297,7 @@ def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
         lower, greatest = _factor_bounds(model, glow, ghigh)
         head[9] = len(model.angles)
         head[8] = 1.0 if model.surface_distance else 0.0
-        params = np.concatenate([head, np.asarray(model.angles, float),
-                                 np.asarray(model.factors, float)])
+        params = np.concatenate([head, _table_params(model.angles, model.factors)])
         return SlopeArcs(params, heights, lengths, None, 0.0, lower, greatest, True, model.kind)
     if model.kind == "r.walk":
         head[1:5] = model.walk_coeff
