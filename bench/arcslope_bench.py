@@ -31,6 +31,12 @@ NEIGHBOURHOODS = (8, 16, 32)
 MODELS = ("r.walk", "tobler", "vertical_factor")
 TARGET = 1.5
 
+#: The same rows measured just before the arc-cost functions stopped paying numba's reference
+#: counting on every arc (commit 11ec0f7; same machine, same script's job, 3 rounds, load
+#: 3.2-3.8): seconds of the fixed-unit, r.walk, Tobler and vertical-factor cost-to-go.
+BEFORE = {8: (0.481, 0.641, 0.608, 1.170), 16: (1.564, 2.854, 2.442, 3.480),
+          32: (2.630, 5.278, 4.056, 5.435)}
+
 
 def section(records) -> list[str]:
     """The markdown table of the arc-slope rows, one block of rows per neighbourhood."""
@@ -83,7 +89,14 @@ def main(argv=None):
         f"at once.  One process per neighbourhood runs them in turn, {args.rounds} rounds, best "
         "time of each (ratios robust to load).",
         "",
-    ] + section(records) + [""]
+    ] + section(records) + [
+        "",
+        "Before the arc costs stopped paying numba's reference counting on every arc (commit "
+        "11ec0f7, same machine, 3 rounds, load 3.2–3.8), in seconds, fixed / r.walk / Tobler / "
+        "vertical factor: " + "; ".join(
+            f"{nb} neighbours {' / '.join(f'{t:.2f}' for t in times)}"
+            for nb, times in BEFORE.items()) + ".",
+        ""]
     text = "\n".join(lines)
     Path(args.out).write_text(text)
     print(text)
