@@ -38,7 +38,7 @@ MODELS = (RWALK, TOBLER, VERTICAL_FACTOR)
 #: Seconds per metre at Tobler's peak speed (6 km/h), and its decay and offset.
 TOBLER_SECONDS_PER_METRE, TOBLER_DECAY, TOBLER_OFFSET = 3.6 / 6.0, 3.5, 0.05
 #: ``params`` layout: model, a, b, c, d, slope_factor, λ, α, surface, n, then angles[n],
-#: factors[n].
+#: factors[n], and each of the n − 1 segments' start factor and slope (:func:`_table_params`).
 _HEAD = 10
 
 #: Stand-ins for "no model": the kernels then never read them.
@@ -47,30 +47,53 @@ NO_PARAMS = np.zeros(_HEAD)
 NO_LENGTHS = np.ones((1, 1, 2))
 
 
+# The kernels' functions below read every array out of the kernels' ``arrays`` tuple where they
+# use it (``arrays[12]`` heights, ``[13]`` params, ``[14]`` lengths, ``[9]`` clamp; see
+# :func:`anisonav.search.arcs.kernel_arrays`), and their loops have no early exit: an array held
+# in a variable of an inlined function across a loop or a branch makes numba count references
+# to it on every arc (two atomic operations per array), which cost the searches 4–5× their
+# time (measured on 1000² maps).  The model's own terms take scalars only.
+
 @njit(cache=True, nogil=True, inline="always")
-def _table_factor(params, angle):
+def rwalk_time(dh, length, a, b, c, d, slope_factor):
+    """r.walk's ``t = a·L + rate·Δh``, the rate of the arc's gradient class (Δh/L ≥ 0 uphill,
+    Δh/L < slope_factor steep, moderate between), selected without jumps."""
+    rate = c
+    if dh < slope_factor * length:
+        rate = d
+    if dh >= 0.0:
+        rate = b
+    return length * a + rate * dh
+
+
+@njit(cache=True, nogil=True, inline="always")
+def tobler_time(dh, length, inverse):
+    """Tobler's ``t = L / v``: seconds at ``v = 6·exp(−3.5·|Δh/L + 0.05|)`` km/h."""
+    return length * TOBLER_SECONDS_PER_METRE * np.exp(
+        TOBLER_DECAY * abs(dh * inverse + TOBLER_OFFSET))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def table_factor(arrays, angle):
     """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors.
 
-    Plain indexing into ``params``: a slice (an array view) would cost reference counting on
-    every arc.
+    The segment is found by counting the inner breakpoints below ``angle`` (a loop without an
+    early exit: the table is sorted, so the count is the index a walk would stop at); each
+    segment's start factor (inf if either end is negative) and slope per degree are
+    precomputed (:func:`_table_params`), which spares a division per arc.
     """
-    n = np.int64(params[9])
-    if not (angle >= params[_HEAD] and angle <= params[_HEAD + n - 1]):
+    n = np.int64(arrays[13][9])
+    if not (angle >= arrays[13][_HEAD] and angle <= arrays[13][_HEAD + n - 1]):
         return np.inf
     i = 0
-    while i < n - 2 and angle > params[_HEAD + i + 1]:
-        i += 1
-    a0, a1 = params[_HEAD + i], params[_HEAD + i + 1]
-    f0, f1 = params[_HEAD + n + i], params[_HEAD + n + i + 1]
-    if f0 < 0.0 or f1 < 0.0:
-        return np.inf
-    span = a1 - a0
-    t = (angle - a0) / span if span > 0.0 else 0.0
-    return f0 + t * (f1 - f0)
+    for j in range(1, n - 1):
+        i += angle > arrays[13][_HEAD + j]
+    start = _HEAD + 2 * n + i  # the segment's start factor; its slope n − 1 further
+    return arrays[13][start] + (angle - arrays[13][_HEAD + i]) * arrays[13][start + n - 1]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_terms(model, params, dh, length, inverse):
+def slope_terms(model, arrays, dh, length, inverse):
     """``(m, t)`` of an arc of horizontal length ``length`` (``inverse`` = 1/length) climbing
     ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc).
 
@@ -79,41 +102,31 @@ def slope_terms(model, params, dh, length, inverse):
     maps), though each model's terms take a few nanoseconds.
     """
     if model == RWALK:
-        # Langmuir's rate for the arc's gradient class (r.walk: Δh/L ≥ 0 uphill, Δh/L <
-        # slope_factor steep, moderate between), selected without jumps.
-        rate = params[3]
-        if dh < params[5] * length:
-            rate = params[4]
-        if dh >= 0.0:
-            rate = params[2]
-        return params[6], length * params[1] + rate * dh
-    g = dh * inverse
+        return arrays[13][6], rwalk_time(dh, length, arrays[13][1], arrays[13][2],
+                                         arrays[13][3], arrays[13][4], arrays[13][5])
     if model == TOBLER:
-        return params[6], length * TOBLER_SECONDS_PER_METRE * np.exp(
-            TOBLER_DECAY * abs(g + TOBLER_OFFSET))
-    factor = _table_factor(params, np.degrees(np.arctan(g)))
-    if params[8] != 0.0:
+        return arrays[13][6], tobler_time(dh, length, inverse)
+    g = dh * inverse
+    factor = table_factor(arrays, np.degrees(np.arctan(g)))
+    if arrays[13][8] != 0.0:
         factor *= np.sqrt(1.0 + g * g)
     return factor, 0.0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def slope_arc(model, w, heights, params, lengths, row, col, drow, dcol, klass, k, clamp,
-              reduce):
-    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if ``clamp``, then
-    less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant."""
-    if w == np.inf:
-        return w
-    dh = heights[row + drow, col + dcol] - heights[row, col]
-    m, t = slope_terms(model, params, dh, lengths[klass, k, 0], lengths[klass, k, 1])
-    if model == VERTICAL_FACTOR and m == np.inf:
-        return m
+def slope_arc(model, w, arrays, row, col, k, klass, reduce):
+    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if the gains are,
+    then less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant.
+    ``w`` is the units' cost of the arc (+inf: none)."""
+    drow, dcol = arrays[4][k, 1], arrays[4][k, 0]
+    dh = arrays[12][row + drow, col + dcol] - arrays[12][row, col]
+    m, t = slope_terms(model, arrays, dh, arrays[14][klass, k, 0], arrays[14][klass, k, 1])
     total = m * w + t
-    if clamp and total < 0.0:
+    if arrays[9] and total < 0.0:
         total = 0.0
     if reduce:
-        total -= params[7] * dh
-    return total
+        total -= arrays[13][7] * dh
+    return np.inf if (w == np.inf or m == np.inf) else total
 
 
 # -- the model's parameters and bounds, in Python ----------------------------------------------
@@ -248,6 +261,19 @@ def _factor_bounds(model, glow, ghigh):
     return lower, greatest
 
 
+def _table_params(angles, factors) -> np.ndarray:
+    """The vertical factor table as the kernels read it: angles, factors, then each segment's
+    start factor (inf where either end's factor is negative: no arc) and its slope per degree
+    (0 on a segment of no width, whose start factor then applies, as the table's)."""
+    angles, factors = np.asarray(angles, float), np.asarray(factors, float)
+    span = np.diff(angles)
+    rise = np.diff(factors)
+    slope = np.divide(rise, span, out=np.zeros_like(rise), where=span > 0)
+    start = np.where((factors[:-1] < 0) | (factors[1:] < 0), np.inf, factors[:-1])
+    slope[~np.isfinite(start)] = 0.0
+    return np.concatenate([angles, factors, start, slope])
+
+
 def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
     """The kernels' parameters and the bounds of a slope model on ``field``.
 
@@ -271,8 +297,7 @@ def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
         lower, greatest = _factor_bounds(model, glow, ghigh)
         head[9] = len(model.angles)
         head[8] = 1.0 if model.surface_distance else 0.0
-        params = np.concatenate([head, np.asarray(model.angles, float),
-                                 np.asarray(model.factors, float)])
+        params = np.concatenate([head, _table_params(model.angles, model.factors)])
         return SlopeArcs(params, heights, lengths, None, 0.0, lower, greatest, True, model.kind)
     if model.kind == "r.walk":
         head[1:5] = model.walk_coeff
