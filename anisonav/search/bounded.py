@@ -50,13 +50,89 @@ def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, along, rows, ph
     return h
 
 
+@njit(cache=True, nogil=True)
+def uniform_cells(unit_index, passable, radius):
+    """Flat uint8: 1 where every cell of the ``(2·radius + 1)²`` box around a cell holds its
+    (passable) unit and lies inside the raster, else 0.
+
+    Every arc out of such a cell lies inside that box, hence inside one unit: its cost is the
+    unit's tabulated whole-arc cost (:func:`uniform_costs`), with no walk over the cells its
+    segment crosses and no test of the raster's edges.  Runs of equal units along each row,
+    then runs of such rows down each column: O(cells).
+    """
+    rows, cols = unit_index.shape
+    out = np.zeros(rows * cols, dtype=np.uint8)
+    span = 2 * radius + 1
+    line = np.zeros(cols, dtype=np.bool_)  # this row: cells c − radius .. c + radius agree
+    run = np.zeros(cols, dtype=np.int64)  # consecutive rows ending here, agreeing in column c
+    for r in range(rows):
+        line[:] = False
+        same = 0
+        for c in range(cols):
+            same = same + 1 if c > 0 and unit_index[r, c] == unit_index[r, c - 1] else 1
+            if same >= span and passable[unit_index[r, c]]:
+                line[c - radius] = True
+        for c in range(cols):
+            if not line[c]:
+                run[c] = 0
+            elif run[c] > 0 and unit_index[r, c] == unit_index[r - 1, c]:
+                run[c] += 1
+            else:
+                run[c] = 1
+            if run[c] >= span:
+                out[(r - radius) * cols + c] = 1
+    return out
+
+
+@njit(cache=True, nogil=True)
+def uniform_costs(cost, seg_ptr, seg_frac, reduction, clamp, segment):
+    """Reduced cost of every offset's arc inside one unit, (C, U, K).
+
+    Computed as the arc-cost rule computes it (for ``segment`` the same sum over the crossed
+    cells, in the same order, then clamping, then the potential), so that the fast path of
+    uniform cells yields the very same bits as the rule.
+    """
+    n_class, n_units, n_offsets = cost.shape
+    out = np.empty((n_class, n_units, n_offsets))
+    for c in range(n_class):
+        for u in range(n_units):
+            for k in range(n_offsets):
+                w = 0.0
+                if segment:
+                    for s in range(seg_ptr[k], seg_ptr[k + 1]):
+                        w += seg_frac[s] * cost[c, u, k]
+                else:
+                    w = cost[c, u, k]
+                if clamp and w < 0.0:
+                    w = 0.0
+                w -= reduction[c, k]
+                out[c, u, k] = w if w > 0.0 else 0.0
+    return out
+
+
+def fast_arcs(field, tables, arrays, reduction):
+    """``(uniform, costs)`` for the kernels' fast path (:func:`uniform_cells`,
+    :func:`uniform_costs`), or empty stand-ins for fields with per-cell coefficients (whose
+    cells of one unit do not share costs)."""
+    if field.coefficients is not None:
+        return np.zeros(1, dtype=np.uint8), np.zeros((1, 1, 1))
+    radius = int(np.abs(tables.offsets).max())
+    uniform = uniform_cells(field.unit_index, field.passable, radius)
+    costs = uniform_costs(tables.cost, tables.seg_ptr, tables.seg_frac,
+                          np.ascontiguousarray(reduction, dtype=float), bool(tables.clamp),
+                          tables.rule == SEGMENT)
+    return uniform, costs
+
+
 @njit(nogil=True, inline="always")
 def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-             delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
+             delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+             uniform, ucost):
     """A* from ``start`` until every goal is closed; returns the number of closed cells."""
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
+    fast = uniform.shape[0] == n
     pos = np.full(n, _UNSEEN, dtype=np.int32)
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
@@ -89,47 +165,58 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
         col = u % cols
         du = dist[u]
         klass = row_class[row]
+        inside = fast and uniform[u] == 1
+        unit = unit_index[row, col]
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
-                continue
-            v = r2 * cols + c2
-            if pos[v] == _CLOSED or not du + lower[klass, kk] < dist[v]:
-                continue
-            if not allowed[block_row[r2], block_col[c2]]:
-                continue
-            w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
-            if w == np.inf:
-                continue
-            nd = du + w
-            if nd < dist[v]:
-                h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
-                           sides, src_rows, src_cols, ids)
-                if not h < np.inf:
-                    continue  # proven to reach no goal
-                dist[v] = nd
-                parent[v] = kk
-                f = nd + weight * h
-                if pos[v] == _UNSEEN:
-                    if size == capacity:
-                        capacity *= 2
-                        key2 = np.empty(capacity, dtype=np.float64)
-                        node2 = np.empty(capacity, dtype=np.int32)
-                        key2[:size] = key[:size]
-                        node2[:size] = node[:size]
-                        key, node = key2, node2
-                    size += 1
-                    _sift_up(key, node, pos, size - 1, f, v)
-                else:
-                    _sift_up(key, node, pos, pos[v], f, v)
+            if inside:
+                v = r2 * cols + c2
+                nd = du + ucost[klass, unit, kk]
+                if pos[v] == _CLOSED or not nd < dist[v]:
+                    continue
+                if not allowed[block_row[r2], block_col[c2]]:
+                    continue
+            else:
+                if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
+                    continue
+                v = r2 * cols + c2
+                if pos[v] == _CLOSED or not du + lower[klass, kk] < dist[v]:
+                    continue
+                if not allowed[block_row[r2], block_col[c2]]:
+                    continue
+                w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
+                if w == np.inf:
+                    continue
+                nd = du + w
+                if not nd < dist[v]:
+                    continue
+            h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
+                       sides, src_rows, src_cols, ids)
+            if not h < np.inf:
+                continue  # proven to reach no goal
+            dist[v] = nd
+            parent[v] = kk
+            f = nd + weight * h
+            if pos[v] == _UNSEEN:
+                if size == capacity:
+                    capacity *= 2
+                    key2 = np.empty(capacity, dtype=np.float64)
+                    node2 = np.empty(capacity, dtype=np.int32)
+                    key2[:size] = key[:size]
+                    node2[:size] = node[:size]
+                    key, node = key2, node2
+                size += 1
+                _sift_up(key, node, pos, size - 1, f, v)
+            else:
+                _sift_up(key, node, pos, pos[v], f, v)
     return settled
 
 
 @njit(nogil=True, inline="always")
 def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, start, goals, rho,
                      points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed,
-                     dist, parent, hcache):
+                     dist, parent, hcache, uniform, ucost):
     """Exact A* on Dinitz's bucket queue with ``share`` × the coarse bound as heuristic.
 
     Keys ``dist + share·h``.  ``h`` is consistent and, by the same argument, ``|h(u) − h(v)|``
@@ -140,6 +227,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
+    fast = uniform.shape[0] == n
     state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
     nxt = np.empty(n, dtype=np.int32)
     prv = np.empty(n, dtype=np.int32)
@@ -184,22 +272,32 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
         col = u % cols
         du = dist[u]
         klass = row_class[row]
+        inside = fast and uniform[u] == 1
+        unit = unit_index[row, col]
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
-                continue
-            v = r2 * cols + c2
-            if state[v] == 2 or not du + lower[klass, kk] < dist[v]:
-                continue
-            if not allowed[block_row[r2], block_col[c2]]:
-                continue
-            w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
-            if w == np.inf:
-                continue
-            nd = du + w
-            if not nd < dist[v]:
-                continue
+            if inside:  # every arc inside one unit and the raster: the tabulated cost
+                v = r2 * cols + c2
+                nd = du + ucost[klass, unit, kk]
+                if state[v] == 2 or not nd < dist[v]:
+                    continue
+                if not allowed[block_row[r2], block_col[c2]]:
+                    continue
+            else:
+                if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
+                    continue
+                v = r2 * cols + c2
+                if state[v] == 2 or not du + lower[klass, kk] < dist[v]:
+                    continue
+                if not allowed[block_row[r2], block_col[c2]]:
+                    continue
+                w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
+                if w == np.inf:
+                    continue
+                nd = du + w
+                if not nd < dist[v]:
+                    continue
             hv = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
                         sides, src_rows, src_cols, ids)
             if not hv < np.inf:
@@ -234,35 +332,35 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                           delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
-                    hcache)
+def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
+        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
+                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                          delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
-                    hcache)
+def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
+        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
+                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                          delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
-                    hcache)
+def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
+        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
+                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, points, metric,
-                         delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache):
-    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho,
-                    points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
-                    hcache)
+def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
+        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
+                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+                    hcache, uniform, ucost)
 
 
 #: The bounded A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
@@ -276,38 +374,38 @@ BOUNDED = {
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-                           metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
-                           parent, hcache):
-    return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share,
-                            start, goals, rho, points, metric, delta, k, along, phi, sides,
-                            src_rows, src_cols, allowed, dist, parent, hcache)
+        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+        uniform, ucost):
+    return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share, start, goals,
+                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-                          metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
-                          parent, hcache):
-    return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share,
-                            start, goals, rho, points, metric, delta, k, along, phi, sides,
-                            src_rows, src_cols, allowed, dist, parent, hcache)
+        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+        uniform, ucost):
+    return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share, start, goals,
+                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-                          metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
-                          parent, hcache):
-    return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share,
-                            start, goals, rho, points, metric, delta, k, along, phi, sides,
-                            src_rows, src_cols, allowed, dist, parent, hcache)
+        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+        uniform, ucost):
+    return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
+                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-                         metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist,
-                         parent, hcache):
-    return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share,
-                            start, goals, rho, points, metric, delta, k, along, phi, sides,
-                            src_rows, src_cols, allowed, dist, parent, hcache)
+        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+        uniform, ucost):
+    return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
+                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            allowed, dist, parent, hcache, uniform, ucost)
 
 
 #: The bucket-queue variant of :data:`BOUNDED` (exact searches with a shared heuristic).
@@ -351,20 +449,23 @@ def bucket_queue(lower, greatest):
 
 
 def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
-                weight=1.0, queue=None):
+                weight=1.0, queue=None, fast=None):
     """Run the bounded search; returns ``(dist, parent, settled)`` as flat arrays.
 
     ``queue``: ``(width, ring, share)`` of :func:`bucket_queue` for the exact bucket-queue search
-    (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).
+    (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).  ``fast``: the
+    ``(uniform, costs)`` of :func:`fast_arcs` (None: every arc costed by its rule).
     """
     rows, cols = bound.grid.shape
     dist = np.full(rows * cols, np.inf)
     parent = np.full(rows * cols, -1, dtype=np.int8)
     hcache = np.full(rows * cols, np.nan)
+    uniform, ucost = fast if fast is not None else (np.zeros(1, dtype=np.uint8),
+                                                    np.zeros((1, 1, 1)))
     g = bound.grid
     common = (g.rho, g.points, g.metric, g.delta, g.k, g.along, bound.phi, bound.sides,
               bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist, parent,
-              hcache)
+              hcache, uniform, ucost)
     if queue is not None and weight == 1.0:
         width, ring, share = queue
         settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width), int(ring),

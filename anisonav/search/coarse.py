@@ -639,6 +639,21 @@ def side_minima(rho, k, along, rows, cols, phi):
     return out
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0, best):
+    """``min(best, least of φ(y) + rate·|v − y| over y on the segment between portals a, b)``,
+    ``v`` at ``along``/``across`` of the side's line (``a0``: where ``a`` lies along it)."""
+    fa, fb = phi[a], phi[b]
+    lo = min(fa, fb)
+    if not lo + rate * across < best:
+        return best
+    a1 = (points[b, 0] - points[first, 0]) * ux + (points[b, 1] - points[first, 1]) * uy
+    gap = max(a0 - along, along - a1, 0.0)
+    if not lo + rate * np.sqrt(gap * gap + across * across) < best:
+        return best
+    return min(best, _segment_minimum(fa, fb, a1 - a0, along - a0, across, rate))
+
+
 @njit(cache=True, nogil=True)
 def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
                source_cols, ids, row, col):
@@ -690,20 +705,30 @@ def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, sou
         rx, ry = px - points[first, 0], py - points[first, 1]
         along = rx * ux + ry * uy
         across = abs(rx * uy - ry * ux)
-        if not sides[bi, bj, side] + rate * across < best:
+        low = sides[bi, bj, side]
+        if not low + rate * across < best:
             continue
-        for t in range(slots):
+        # Segments outwards from the one nearest the foot of the perpendicular: the best value
+        # comes first, and each direction stops once the gap to the next segment alone,
+        # priced from the side's least Φ, cannot beat it (gaps only grow outwards).
+        foot = min(max(int(along / span * slots), 0), slots - 1)
+        for t in range(foot, slots):
             a, b = ids[bi, bj, 4 * t + side], ids[bi, bj, 4 * t + 4 + side]
-            fa, fb = phi[a], phi[b]
-            lo = min(fa, fb)
-            if not lo + rate * across < best:
-                continue
             a0 = (points[a, 0] - points[first, 0]) * ux + (points[a, 1] - points[first, 1]) * uy
+            gap = max(a0 - along, 0.0)
+            if not low + rate * np.sqrt(gap * gap + across * across) < best:
+                break
+            best = _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0,
+                                  best)
+        for t in range(foot - 1, -1, -1):
+            a, b = ids[bi, bj, 4 * t + side], ids[bi, bj, 4 * t + 4 + side]
             a1 = (points[b, 0] - points[first, 0]) * ux + (points[b, 1] - points[first, 1]) * uy
-            gap = max(a0 - along, along - a1, 0.0)
-            if not lo + rate * np.sqrt(gap * gap + across * across) < best:
-                continue
-            best = min(best, _segment_minimum(fa, fb, a1 - a0, along - a0, across, rate))
+            gap = max(along - a1, 0.0)
+            if not low + rate * np.sqrt(gap * gap + across * across) < best:
+                break
+            a0 = (points[a, 0] - points[first, 0]) * ux + (points[a, 1] - points[first, 1]) * uy
+            best = _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0,
+                                  best)
     return best
 
 

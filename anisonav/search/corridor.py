@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bounded import bucket_queue, run_bounded
+from .bounded import bucket_queue, fast_arcs, run_bounded
 from .coarse import build_grid, coarse_bound
 
 #: Weight of the heuristic in the upper-bound pass (weighted A*: cost ≤ weight × optimum).
@@ -110,6 +110,7 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
+    fast = fast_arcs(field, tables, arrays, reduction)
     t1 = time.perf_counter()
     upper = np.inf if upper is None else float(upper)
     upper_settled = 0
@@ -118,7 +119,7 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         if not np.isfinite(upper):
             dist, _, upper_settled = run_bounded(variant_key, arrays, reduction, lower,
                                                  start_node, goal_nodes, back, allowed,
-                                                 weight=UPPER_WEIGHT)
+                                                 weight=UPPER_WEIGHT, fast=fast)
             upper = float(dist[goal_nodes].max())
         if np.isfinite(upper):
             allowed = allowed & corridor_blocks(forward, back, upper)
@@ -127,7 +128,7 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     t2 = time.perf_counter()
     queue = None if greatest is None else bucket_queue(lower, greatest)
     dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
-                                        goal_nodes, back, allowed, queue=queue)
+                                        goal_nodes, back, allowed, queue=queue, fast=fast)
     t3 = time.perf_counter()
     stats = SearchStats(
         cells=rows * cols, settled=settled, upper_settled=upper_settled,
