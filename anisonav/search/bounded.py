@@ -33,19 +33,17 @@ from .arcs import (
     segment_cell_cost,
     segment_table_cost,
 )
-from .coarse import cell_bound, portal_table
+from .coarse import cell_bound
 from .dijkstra import _sift_down, _sift_up, goals_left
 
 _UNSEEN, _CLOSED = -1, -2
 
 
 @njit(nogil=True, inline="always")
-def _bound(hcache, v, r, c, cols, rho, points, metric, delta, k, along, rows, phi, sides, src_rows,
-           src_cols, ids):
+def _bound(hcache, v, r, c, rho, metric, k, geom, spos, val, src_rows, src_cols):
     h = hcache[v]
     if np.isnan(h):
-        h = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, src_rows,
-                       src_cols, ids, r, c)
+        h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r, c)
         hcache[v] = h
     return h
 
@@ -125,8 +123,8 @@ def fast_arcs(field, tables, arrays, reduction):
 
 
 @njit(nogil=True, inline="always")
-def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-             delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
+             geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
              uniform, ucost):
     """A* from ``start`` until every goal is closed; returns the number of closed cells."""
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
@@ -137,14 +135,12 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
     node = np.empty(capacity, dtype=np.int32)
-    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
     remaining = goals.shape[0]
     dist[start] = 0.0
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
-    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k,
-                along, rows, phi, sides,
-                src_rows, src_cols, ids)
+    h0 = _bound(hcache, start, start // cols, start % cols, rho, metric, k, geom, spos, val,
+                src_rows, src_cols)
     if not h0 < np.inf:
         return 0
     _sift_up(key, node, pos, 0, weight * h0, start)
@@ -191,8 +187,8 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
                 nd = du + w
                 if not nd < dist[v]:
                     continue
-            h = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
-                       sides, src_rows, src_cols, ids)
+            h = _bound(hcache, v, r2, c2, rho, metric, k, geom, spos, val, src_rows,
+                       src_cols)
             if not h < np.inf:
                 continue  # proven to reach no goal
             dist[v] = nd
@@ -215,7 +211,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, p
 
 @njit(nogil=True, inline="always")
 def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, start, goals, rho,
-                     points, metric, delta, k, along, phi, sides, src_rows, src_cols, allowed,
+                     metric, k, geom, spos, val, src_rows, src_cols, allowed,
                      dist, parent, hcache, uniform, ucost):
     """Exact A* on Dinitz's bucket queue with ``share`` × the coarse bound as heuristic.
 
@@ -233,12 +229,11 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     prv = np.empty(n, dtype=np.int32)
     head = np.full(ring, -1, dtype=np.int32)
     tail = np.full(ring, -1, dtype=np.int32)
-    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
     remaining = goals.shape[0]
-    h0 = _bound(hcache, start, start // cols, start % cols, cols, rho, points, metric, delta, k,
-                along, rows, phi, sides, src_rows, src_cols, ids)
+    h0 = _bound(hcache, start, start // cols, start % cols, rho, metric, k, geom, spos, val,
+                src_rows, src_cols)
     if not h0 < np.inf:
         return 0
     dist[start] = 0.0
@@ -298,8 +293,8 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 nd = du + w
                 if not nd < dist[v]:
                     continue
-            hv = _bound(hcache, v, r2, c2, cols, rho, points, metric, delta, k, along, rows, phi,
-                        sides, src_rows, src_cols, ids)
+            hv = _bound(hcache, v, r2, c2, rho, metric, k, geom, spos, val, src_rows,
+                       src_cols)
             if not hv < np.inf:
                 continue  # proven to reach no goal
             hv *= share
@@ -332,34 +327,34 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
-        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
+        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
+                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
                     hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
-        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
+        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
+                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
                     hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
-        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
+        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
+                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
                     hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, points, metric, delta, k,
-        along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, points, metric,
-                    delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent,
+def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
+        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
+                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
                     hcache, uniform, ucost)
 
 
@@ -373,38 +368,38 @@ BOUNDED = {
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
+        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
         uniform, ucost):
     return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
+        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
         uniform, ucost):
     return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
+        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
         uniform, ucost):
     return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, points,
-        metric, delta, k, along, phi, sides, src_rows, src_cols, allowed, dist, parent, hcache,
+def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
+        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
         uniform, ucost):
     return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, points, metric, delta, k, along, phi, sides, src_rows, src_cols,
+                            rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
@@ -463,7 +458,7 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     uniform, ucost = fast if fast is not None else (np.zeros(1, dtype=np.uint8),
                                                     np.zeros((1, 1, 1)))
     g = bound.grid
-    common = (g.rho, g.points, g.metric, g.delta, g.k, g.along, bound.phi, bound.sides,
+    common = (g.rho, g.metric, int(g.k), bound.geom, bound.pos, bound.val,
               bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist, parent,
               hcache, uniform, ucost)
     if queue is not None and weight == 1.0:

@@ -623,31 +623,59 @@ def _segment_minimum(fa, fb, length, along, across, rate):
 
 
 @njit(cache=True, nogil=True)
-def side_minima(rho, k, along, rows, cols, phi):
-    """Least ``Φ`` on each side of each block, (block rows, block cols, 4): left, right, top,
-    bottom (+inf: no side there, or unreachable) — lets :func:`cell_bound` skip whole sides."""
+def side_tables(rho, points, k, along, rows, cols, phi):
+    """What :func:`cell_bound` reads of each block side, gathered once per bound.
+
+    Returns ``geom`` (block rows, block cols, 4, 6): the side's first portal (x, y), its unit
+    direction (x, y), its length and its least ``Φ`` (+inf, length 0: no side there, the
+    raster's edge); ``pos`` and ``val`` (block rows, block cols, 4, slots + 1): where each
+    portal lies along its side and its ``Φ``.  Sides left, right, top, bottom.  A cell's
+    bound then reads a few contiguous rows instead of portals scattered over the grid.
+    """
     nbr, nbc = rho.shape
-    out = np.full((nbr, nbc, 4), np.inf)
-    ids = np.empty(4 * along.shape[0], dtype=np.int64)
+    slots = along.shape[0] - 1
+    geom = np.zeros((nbr, nbc, 4, 6))
+    pos = np.zeros((nbr, nbc, 4, slots + 1))
+    val = np.full((nbr, nbc, 4, slots + 1), np.inf)
+    ids = np.empty(4 * (slots + 1), dtype=np.int64)
     for bi in range(nbr):
         for bj in range(nbc):
             block_portals(bi, bj, rows, cols, k, along, ids)
-            for i in range(ids.shape[0]):
-                q = ids[i]
-                if q >= 0:
-                    out[bi, bj, i % 4] = min(out[bi, bj, i % 4], phi[q])
-    return out
+            for side in range(4):
+                geom[bi, bj, side, 5] = np.inf
+                first, last = ids[side], ids[4 * slots + side]
+                if first < 0:
+                    continue
+                ex, ey = points[last, 0] - points[first, 0], points[last, 1] - points[first, 1]
+                span = np.sqrt(ex * ex + ey * ey)
+                if span == 0.0:
+                    continue
+                ux, uy = ex / span, ey / span
+                low = np.inf
+                for t in range(slots + 1):
+                    q = ids[4 * t + side]
+                    pos[bi, bj, side, t] = ((points[q, 0] - points[first, 0]) * ux
+                                            + (points[q, 1] - points[first, 1]) * uy)
+                    val[bi, bj, side, t] = phi[q]
+                    low = min(low, phi[q])
+                geom[bi, bj, side, 0] = points[first, 0]
+                geom[bi, bj, side, 1] = points[first, 1]
+                geom[bi, bj, side, 2] = ux
+                geom[bi, bj, side, 3] = uy
+                geom[bi, bj, side, 4] = span
+                geom[bi, bj, side, 5] = low
+    return geom, pos, val
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0, best):
-    """``min(best, least of φ(y) + rate·|v − y| over y on the segment between portals a, b)``,
-    ``v`` at ``along``/``across`` of the side's line (``a0``: where ``a`` lies along it)."""
-    fa, fb = phi[a], phi[b]
+def _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best):
+    """``min(best, least of φ(y) + rate·|v − y| over y on segment t of a side)``, ``v`` at
+    ``along``/``across`` of the side's line."""
+    fa, fb = val[bi, bj, side, t], val[bi, bj, side, t + 1]
     lo = min(fa, fb)
     if not lo + rate * across < best:
         return best
-    a1 = (points[b, 0] - points[first, 0]) * ux + (points[b, 1] - points[first, 1]) * uy
+    a0, a1 = pos[bi, bj, side, t], pos[bi, bj, side, t + 1]
     gap = max(a0 - along, along - a1, 0.0)
     if not lo + rate * np.sqrt(gap * gap + across * across) < best:
         return best
@@ -655,12 +683,14 @@ def _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0, be
 
 
 @njit(cache=True, nogil=True)
-def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
-               source_cols, ids, row, col):
-    """``h`` of cell (row, col) (module docstring); ``ids``: :func:`portal_table`.
+def cell_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, row, col):
+    """``h`` of cell (row, col) (module docstring) from the :func:`side_tables` of a bound.
 
-    ``sides``: :func:`side_minima`.  A side, then a segment of it, is skipped when its least
-    ``Φ`` plus the rate times the distance to its line cannot beat the best bound so far.
+    Sides in order of their least ``Φ``; a side is skipped when that plus the rate times the
+    distance to its line cannot beat the best bound so far.  Along a side, segments outwards
+    from the one nearest the foot of the perpendicular: the best value comes first, and each
+    direction stops once the gap to the next segment alone, priced from the side's least
+    ``Φ``, cannot beat it (gaps only grow outwards).
     """
     bi, bj = row // k, col // k
     rate = rho[bi, bj]
@@ -672,9 +702,8 @@ def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, sou
         if source_rows[s] // k == bi and source_cols[s] // k == bj:
             sx, sy = cell_point(metric, source_rows[s], source_cols[s])
             best = min(best, rate * np.sqrt((sx - px) ** 2 + (sy - py) ** 2))
-    slots = along.shape[0] - 1
-    # Sides in order of their least Φ: the best bound comes early, the rest is mostly skipped.
-    m0, m1, m2, m3 = sides[bi, bj, 0], sides[bi, bj, 1], sides[bi, bj, 2], sides[bi, bj, 3]
+    slots = pos.shape[3] - 1
+    m0, m1, m2, m3 = geom[bi, bj, 0, 5], geom[bi, bj, 1, 5], geom[bi, bj, 2, 5], geom[bi, bj, 3, 5]
     for o in range(4):
         side, low = 0, m0
         if m1 < low:
@@ -693,55 +722,33 @@ def cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, sou
             m2 = np.inf
         else:
             m3 = np.inf
-        first = ids[bi, bj, side]
-        if first < 0:
-            continue
-        last = ids[bi, bj, 4 * slots + side]
-        ex, ey = points[last, 0] - points[first, 0], points[last, 1] - points[first, 1]
-        span = np.sqrt(ex * ex + ey * ey)
-        if span == 0.0:
-            continue
-        ux, uy = ex / span, ey / span
-        rx, ry = px - points[first, 0], py - points[first, 1]
+        ux, uy, span = geom[bi, bj, side, 2], geom[bi, bj, side, 3], geom[bi, bj, side, 4]
+        rx, ry = px - geom[bi, bj, side, 0], py - geom[bi, bj, side, 1]
         along = rx * ux + ry * uy
         across = abs(rx * uy - ry * ux)
-        low = sides[bi, bj, side]
         if not low + rate * across < best:
             continue
-        # Segments outwards from the one nearest the foot of the perpendicular: the best value
-        # comes first, and each direction stops once the gap to the next segment alone,
-        # priced from the side's least Φ, cannot beat it (gaps only grow outwards).
         foot = min(max(int(along / span * slots), 0), slots - 1)
         for t in range(foot, slots):
-            a, b = ids[bi, bj, 4 * t + side], ids[bi, bj, 4 * t + 4 + side]
-            a0 = (points[a, 0] - points[first, 0]) * ux + (points[a, 1] - points[first, 1]) * uy
-            gap = max(a0 - along, 0.0)
+            gap = max(pos[bi, bj, side, t] - along, 0.0)
             if not low + rate * np.sqrt(gap * gap + across * across) < best:
                 break
-            best = _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0,
-                                  best)
+            best = _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best)
         for t in range(foot - 1, -1, -1):
-            a, b = ids[bi, bj, 4 * t + side], ids[bi, bj, 4 * t + 4 + side]
-            a1 = (points[b, 0] - points[first, 0]) * ux + (points[b, 1] - points[first, 1]) * uy
-            gap = max(along - a1, 0.0)
+            gap = max(along - pos[bi, bj, side, t + 1], 0.0)
             if not low + rate * np.sqrt(gap * gap + across * across) < best:
                 break
-            a0 = (points[a, 0] - points[first, 0]) * ux + (points[a, 1] - points[first, 1]) * uy
-            best = _segment_bound(points, phi, first, ux, uy, along, across, rate, a, b, a0,
-                                  best)
+            best = _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best)
     return best
 
 
 @njit(cache=True, nogil=True)
-def field_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
-                source_cols):
+def field_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, rows, cols):
     """``h`` of every cell, (rows, cols) — for tests and small maps."""
     out = np.empty((rows, cols))
-    ids = portal_table(rho.shape[0], rho.shape[1], rows, cols, k, along)
     for r in range(rows):
         for c in range(cols):
-            out[r, c] = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides,
-                                   source_rows, source_cols, ids, r, c)
+            out[r, c] = cell_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, r, c)
     return out
 
 
@@ -791,20 +798,22 @@ class CoarseBound:
     grid: CoarseGrid
     sources: np.ndarray  # (S, 2) int64 rows, cols
     phi: np.ndarray
-    sides: np.ndarray  # side_minima
+    geom: np.ndarray  # side_tables
+    pos: np.ndarray
+    val: np.ndarray
 
     def args(self) -> tuple:
-        """The arguments :func:`cell_bound` takes before ``ids, row, col`` (for kernels)."""
+        """The arguments :func:`cell_bound` takes before ``row, col`` (for kernels)."""
         g = self.grid
-        return (g.rho, g.points, g.metric, g.delta, g.k, g.along, g.shape[0], g.shape[1], self.phi,
-                self.sides, self.sources[:, 0].copy(), self.sources[:, 1].copy())
+        return (g.rho, g.metric, int(g.k), self.geom, self.pos, self.val,
+                self.sources[:, 0].copy(), self.sources[:, 1].copy())
 
     def at(self, row: int, col: int) -> float:
-        return float(cell_bound(*self.args(), self.grid.portals(), int(row), int(col)))
+        return float(cell_bound(*self.args(), int(row), int(col)))
 
     def field(self) -> np.ndarray:
         """``h`` of every cell of the grid (small maps: one bound per cell)."""
-        return field_bound(*self.args())
+        return field_bound(*self.args(), *self.grid.shape)
 
     def through(self, other: "CoarseBound") -> np.ndarray:
         """Per block, a lower bound of ``h_self + h_other`` over its cells (see :func:`block_through`)."""
@@ -817,20 +826,20 @@ def coarse_bound(grid: CoarseGrid, sources) -> CoarseBound:
     src = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
     phi = portal_distances(grid.rho, grid.points, grid.metric, grid.delta, grid.k, grid.along,
                            grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy())
-    sides = side_minima(grid.rho, grid.k, grid.along, grid.shape[0], grid.shape[1], phi)
-    return CoarseBound(grid=grid, sources=src, phi=phi, sides=sides)
+    geom, pos, val = side_tables(grid.rho, grid.points, grid.k, grid.along, grid.shape[0],
+                                 grid.shape[1], phi)
+    return CoarseBound(grid=grid, sources=src, phi=phi, geom=geom, pos=pos, val=val)
 
 
 @njit(cache=True, nogil=True)
-def _band_minimum(rho, points, metric, delta, k, along, rows, cols, phi, sides, source_rows,
-                  source_cols, ids, width, top, bottom, left, right):
+def _band_minimum(rho, metric, k, geom, pos, val, source_rows, source_cols, rows, cols, width,
+                  top, bottom, left, right):
     best = np.inf
     for r in range(rows):
         near_row = (top and r < width) or (bottom and r >= rows - width)
         for c in range(cols):
             if near_row or (left and c < width) or (right and c >= cols - width):
-                h = cell_bound(rho, points, metric, delta, k, along, rows, cols, phi, sides,
-                               source_rows, source_cols, ids, r, c)
+                h = cell_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, r, c)
                 if h < best:
                     best = h
     return best
@@ -843,5 +852,5 @@ def band_minimum(bound: CoarseBound, width: int, edges) -> float:
     grid (a window inside a larger raster).  +inf when no edge is open.
     """
     top, bottom, left, right = (bool(e) for e in edges)
-    return float(_band_minimum(*bound.args(), bound.grid.portals(), int(width), top, bottom,
+    return float(_band_minimum(*bound.args(), *bound.grid.shape, int(width), top, bottom,
                                left, right))
