@@ -255,3 +255,93 @@ def test_coarse_bound_is_tight_along_block_lines():
         for col in (256, 512, 700):
             exact = float(col)  # straight along the row at cost 1 per pixel
             assert exact - 4.5 <= bound.at(row, col) <= exact
+
+
+@pytest.mark.parametrize("radius", [1, 2, 3])
+def test_uniform_cells_match_a_box_test_cell_by_cell(radius):
+    """The fast path's cells: those whose (2r + 1)² box lies in the raster and holds only their
+    own, passable unit — against a direct test of every box."""
+    from anisonav.search.bounded import uniform_cells
+
+    rng = np.random.default_rng(40 + radius)
+    labels = np.kron(rng.integers(0, 3, (9, 11)), np.ones((5, 4), int))[:41, :43]
+    labels[rng.random(labels.shape) < 0.01] = 1  # specks break boxes
+    labels = labels.astype(np.uint8)
+    passable = np.array([True, True, False])
+    got = uniform_cells(labels, passable, radius).reshape(labels.shape)
+    want = np.zeros_like(got)
+    rows, cols = labels.shape
+    for r in range(radius, rows - radius):
+        for c in range(radius, cols - radius):
+            box = labels[r - radius:r + radius + 1, c - radius:c + radius + 1]
+            want[r, c] = passable[labels[r, c]] and np.all(box == labels[r, c])
+    assert 0 < want.sum() < want.size
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
+def test_fast_arcs_give_the_rules_own_bits(seed, size, rule, tname, gain):
+    """Arcs out of uniform cells priced from the unit table: the same distances and parents,
+    bit for bit, as pricing every arc by its rule (both queues, clamped gains too)."""
+    from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded
+
+    rng = np.random.default_rng(1800 + seed)
+    labels = road_map(rng, (40, 47), spacing=int(rng.integers(9, 14)))
+    labels = np.kron(labels[::10, ::10], np.ones((10, 10), np.uint8))[:40, :47]  # wide parcels
+    field = compile_field(labels, parse_legend(legend_yaml(road_specs(rng, gain))),
+                          transform=TRANSFORMS[tname])
+    gains = "clamp" if gain and seed % 2 else "exact"
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, gains=gains, relax=False,
+                      refine=False)
+    start, goal = free_cells(labels, rng, 2)
+    grid = build_grid(field, planner.tables, planner.potential, k=8 if size <= 16 else 16)
+    back = coarse_bound(grid, [goal])
+    fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
+    assert 0 < fast[0].mean() < 1
+    cols = field.shape[1]
+    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+            start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]), back,
+            np.isfinite(grid.rho))
+    queue = bucket_queue(planner._lower, planner._greatest_arc)
+    for q in (None, queue):
+        d0, p0, s0 = run_bounded(*args, queue=q)
+        d1, p1, s1 = run_bounded(*args, queue=q, fast=fast)
+        assert np.array_equal(d0, d1) and np.array_equal(p0, p1) and s0 == s1
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
+def test_bidirectional_search_matches_scipy_and_the_one_way_search(seed, size, rule, tname, gain):
+    """Forward and backward searches on two threads, meeting under the stopping rule of
+    bidirectional Dijkstra on the average potential: scipy's optimum to 1e-9, with gains and
+    corridors, and the joined parents trace a path of that cost."""
+    from anisonav.search.accounting import path_of
+
+    rng = np.random.default_rng(1900 + seed)
+    shape = (30, 37)
+    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
+    specs = road_specs(rng, gain)
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    start, *goals = free_cells(labels, rng, 4)
+    solve = bellman_ford if gain else dijkstra
+    expected = solve(graph, indices=start[0] * shape[1] + start[1])
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
+    key = variant(field, planner.tables)
+    for goal in goals:
+        want = expected[goal[0] * shape[1] + goal[1]]
+        if not np.isfinite(want):
+            continue
+        one_way = bounded_search(field, planner.tables, planner.arrays, planner.potential,
+                                 planner._reduction, planner._lower, key, start, [goal],
+                                 greatest=planner._greatest_arc)[0]
+        for corridor in (False, True):
+            dist, parent, stats = bounded_search(
+                field, planner.tables, planner.arrays, planner.potential, planner._reduction,
+                planner._lower, key, start, [goal], corridor=corridor,
+                greatest=planner._greatest_arc, bidirectional=True)
+            assert stats.queue == "buckets, both ways"
+            assert dist[goal] == pytest.approx(one_way[goal], rel=1e-12, abs=1e-12)
+            path = path_of(planner, start, goal, parent)
+            assert path.cost == pytest.approx(want, rel=1e-9, abs=1e-9)

@@ -48,7 +48,8 @@ class SearchStats:
     elapsed : dict
         Seconds spent in each stage: ``coarse``, ``upper``, ``search``.
     queue : str
-        ``'buckets'`` or ``'heap'``: the exact search's priority queue.
+        ``'buckets'`` or ``'heap'``: the exact search's priority queue (``'buckets, both
+        ways'``: the bidirectional search).
     """
 
     cells: int
@@ -67,7 +68,8 @@ class SearchStats:
 
 
 def bounded_search(field, tables, arrays, potential, reduction, lower, variant_key, start, goals,
-                   *, corridor=False, k=None, greatest=None, upper=None, grid=None):
+                   *, corridor=False, k=None, greatest=None, upper=None, grid=None,
+                   bidirectional=False):
     """Exact point-to-point search with the coarse heuristic (and optionally a corridor).
 
     Parameters
@@ -95,6 +97,11 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         its own).
     grid : CoarseGrid, optional
         The coarse grid of ``field`` when the caller has built it already.
+    bidirectional : bool
+        With one goal and the bucket queue: forward and backward searches on two threads
+        (:mod:`~anisonav.search.bidirectional`); ``dist`` then holds the forward side's
+        distances and the goal's.  Exact, but it does not pay on the road grid of
+        bench/RESULTS.md (each side prices two bounds per cell): not the default.
 
     Returns
     -------
@@ -127,14 +134,24 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
                 allowed[r // grid.k, c // grid.k] = True
     t2 = time.perf_counter()
     queue = None if greatest is None else bucket_queue(lower, greatest)
-    dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
-                                        goal_nodes, back, allowed, queue=queue, fast=fast)
+    both_ways = bidirectional and queue is not None and len(goals) == 1
+    if both_ways:
+        from .bidirectional import run_bidirectional
+
+        if not corridor:
+            forward = coarse_bound(grid, [start])
+        dist, parent, settled = run_bidirectional(variant_key, arrays, reduction, lower, queue,
+                                                  start_node, int(goal_nodes[0]), back, forward,
+                                                  allowed, fast)
+    else:
+        dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
+                                            goal_nodes, back, allowed, queue=queue, fast=fast)
     t3 = time.perf_counter()
     stats = SearchStats(
         cells=rows * cols, settled=settled, upper_settled=upper_settled,
         corridor=float(allowed.mean()) if corridor else 1.0, block=grid.k, upper_bound=upper,
         elapsed={"coarse": t1 - t0, "upper": t2 - t1, "search": t3 - t2},
-        queue="buckets" if queue is not None else "heap",
+        queue=("buckets, both ways" if both_ways else "buckets") if queue is not None else "heap",
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats
 
