@@ -74,25 +74,57 @@ def peak_mb():
 
 # ----------------------------------------------------------------------------- jobs
 def job_memory(params):
-    """S1: plan corner to corner on the in-memory map with one heuristic."""
+    """S1: plan corner to corner on the in-memory map with one heuristic (``both_ways``: the
+    coarse bounds' bidirectional search on two threads, called through the search layer)."""
     from anisonav import Planner, compile_field, parse_legend
 
     n = params["size"]
     legend = parse_legend(LEGEND)
+    t0 = time.perf_counter()
     field = compile_field(labels(0, n, 0, n), legend)
+    made = time.perf_counter() - t0
     start, goal = (2, 2), (n - 3, n - 3)
     warm = compile_field(labels(0, 300, 0, 300), legend)
-    Planner(warm, 32, heuristic=params["heuristic"]).plan((2, 2), [(297, 297)])  # compile
+    plan = _plan_both_ways if params.get("both_ways") else _plan
+    plan(Planner(warm, 32, heuristic=params["heuristic"]), (2, 2), (297, 297))  # compile
     planner = Planner(field, 32, heuristic=params["heuristic"])
     before = peak_mb()
+    load = os.getloadavg()[0]
     t0 = time.perf_counter()
-    result = planner.plan(start, [goal])
+    cpu0 = time.process_time()
+    result = plan(planner, start, goal)
     seconds = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     stats = result.stats
-    return {"seconds": seconds, "cost": result.paths[0].cost,
+    return {"seconds": seconds, "cpu": cpu, "cost": result.paths[0].cost,
             "graph_cost": result.paths[0].graph_cost, "settled": result.settled,
-            "cells": n * n, "peak_mb": peak_mb(), "before_mb": before,
-            "stages": stats.elapsed if stats else None, "block": stats.block if stats else None}
+            "cells": n * n, "peak_mb": peak_mb(), "before_mb": before, "field_seconds": made,
+            "load": load, "stages": stats.elapsed if stats else None,
+            "block": stats.block if stats else None}
+
+
+def _plan(planner, start, goal):
+    return planner.plan(start, [goal])
+
+
+def _plan_both_ways(planner, start, goal):
+    """The planner's coarse search, both ways on two threads (not a planner option: it does
+    not pay on this map, see the section's text)."""
+    from anisonav.search.accounting import path_of
+    from anisonav.search.corridor import bounded_search
+    from anisonav.search.polyline import refine_path
+    from anisonav.search.results import PlanResult
+
+    t0 = time.perf_counter()
+    _, parent, stats = bounded_search(
+        planner.field, planner.tables, planner.arrays, planner.potential, planner._reduction,
+        planner._lower, planner._variant, start, [goal], greatest=planner._greatest_arc,
+        bidirectional=True)
+    path = refine_path(planner._polyline_refiner(), path_of(planner, start, goal, parent))
+    return PlanResult(paths=[path], method="astar", neighbourhood=32, edge_cost="segment",
+                      gains="exact", potential=None, elapsed=time.perf_counter() - t0,
+                      settled=stats.settled, notes=[], heuristic=True, stats=stats,
+                      starts=(start,))
 
 
 def write_tiff(path, n, tile=512, strip=1024):
@@ -134,12 +166,14 @@ def job_windowed(params):
         warm_windowed(legend, tmp)
     before = peak_mb()
     t0 = time.perf_counter()
+    cpu0 = time.process_time()
     out = plan_windowed(params["path"], legend, start, [goal], max_memory=int(1.5e9),
                         ellipse=params.get("ellipse", True))
     seconds = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     peak = peak_mb()
     w = out.window
-    rec = {"seconds": seconds, "cost": out.result.paths[0].cost,
+    rec = {"seconds": seconds, "cpu": cpu, "cost": out.result.paths[0].cost,
            "graph_cost": out.result.paths[0].graph_cost, "peak_mb": peak,
            "before_mb": before, "settled": out.result.settled, "window": list(w.shape),
            "windows": out.windows, "cells_read": out.cells_read, "certified": out.certified,
@@ -176,36 +210,38 @@ def rel(a, b):
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
+def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
              "Road-grid map (parcels of 200² cells of a meadow (3 per metre), weak vines "
              "[16, 9] (3–4) and a forest (4), lakes, 4-cell roads (1) every 1,000 cells), "
              "32 neighbours, `segment`. "
              f"Load average (1, 5, 15 min) at start / end: {load[0]} / {load[1]} on 2 cores, "
-             "shared with other sessions: wall times are inflated accordingly, ratios within "
+             "shared with other sessions: wall times are inflated accordingly (the CPU "
+             "seconds of the process say how much of it was this run's), ratios within "
              "the run are what counts. Costs are the refined paths' (which may differ by 1e-5 "
              "where several graph paths tie, as they do on a road grid); exactness is checked "
              "on the graph costs. Each row is one subprocess (kernels compiled or loaded "
              "from numba's cache before the timing); peak RSS of the whole process.", "",
-             "| row | query | search | seconds | peak RSS | cells closed | cost |",
-             "|---|---|---|---:|---:|---:|---:|"]
+             "| row | query | search | seconds | CPU seconds | peak RSS | cells closed | cost |",
+             "|---|---|---|---:|---:|---:|---:|---:|"]
 
     def row(tag, query, name, rec, cells):
         if "error" in rec:
-            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | |")
+            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | | |")
             return
-        lines.append(f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | "
+        lines.append(f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | {rec['cpu']:.2f} | "
                      f"{rec['peak_mb'] / 1e3:.2f} GB | {rec['settled'] / cells:.1%} | "
                      f"{rec['cost']:.6f} |")
 
     def win_row(tag, query, name, rec):
         if "error" in rec:
-            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | |")
+            lines.append(f"| {tag} | {query} | {name} | failed: {rec['error']} | | | | |")
             return
         wr, wc = rec["window"]
         lines.append(
-            f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | {rec['peak_mb'] / 1e3:.2f} GB"
+            f"| {tag} | {query} | {name} | {rec['seconds']:.2f} | {rec['cpu']:.2f} | "
+            f"{rec['peak_mb'] / 1e3:.2f} GB"
             f" | {rec['settled'] / (wr * wc):.1%} of the {wc:,} × {wr:,} window "
             f"({rec['settled'] / big ** 2:.4%} of the raster) | {rec['cost']:.6f} |")
 
@@ -213,18 +249,24 @@ def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
     row("(S1)", q1, "today: A*, margin heuristic (bucket queue)", s_margin, n * n)
     row("(S1)", q1, "A*, coarse bounds (k = "
         f"{s_coarse.get('block', '?')}, bucket queue)", s_coarse, n * n)
+    if s_both is not None:
+        row("(S1)", q1, "bidirectional A*, coarse bounds both ways, 2 threads (cells scanned "
+            "by both sides)", s_both, n * n)
     q2 = f"{big:,}² tiled GeoTIFF ({tiff}), 2 points 2,000 cells apart"
     win_row("(S2)", q2, "windowed: first window's upper bound, then the ellipse window", s_win)
     win_row("(S2)", "the same", "windowed: growing windows (band certificate), as before",
             s_grow)
     lines.append(f"| (S2) | the same | today: whole raster read, A* margin | does not fit: "
-                 f"{big ** 2 * 14 / 1e9:.0f} GB for field + search | | | |")
+                 f"{big ** 2 * 14 / 1e9:.0f} GB for field + search | | | | |")
     lines += ["", "| check | value | target | |", "|---|---:|---:|---|"]
     if "error" not in s_coarse and "error" not in s_margin:
         lines.append(f"| (S1) coarse / today, time | {s_coarse['seconds'] / s_margin['seconds']:.2f}"
                      " | < 1 | " + ("**met**" if s_coarse['seconds'] < s_margin['seconds']
                                      else "not met") + " |")
-        lines.append(f"| (S1) coarse, time | {s_coarse['seconds']:.1f} s | ≤ 15 s | "
+        lines.append(f"| (S1) coarse / today, CPU time | {s_coarse['cpu'] / s_margin['cpu']:.2f}"
+                     " | | |")
+        lines.append(f"| (S1) coarse, time | {s_coarse['seconds']:.1f} s (CPU "
+                     f"{s_coarse['cpu']:.1f} s) | ≤ 15 s | "
                      f"{'**met**' if s_coarse['seconds'] <= 15 else 'not met'} |")
         share = s_coarse['settled'] / n ** 2
         lines.append(f"| (S1) coarse, cells closed | {share:.1%} | ≤ 30 % | "
@@ -234,8 +276,22 @@ def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff):
                      f"{'**met**' if d <= 1e-9 else 'not met'} |")
         if s_coarse.get("stages"):
             st = s_coarse["stages"]
-            lines.append(f"| (S1) coarse stages: coarse bounds / fine search | "
+            lines.append(f"| (S1) coarse stages: coarse bounds / fine search (wall) | "
                          f"{st['coarse']:.2f} s / {st['search']:.2f} s | | |")
+            lines.append(f"| (S1) fine search, CPU per closed cell, coarse / today | "
+                         f"{(s_coarse['cpu'] - st['coarse']) / s_coarse['settled'] * 1e9:.0f} ns"
+                         f" / {s_margin['cpu'] / s_margin['settled'] * 1e9:.0f} ns | | "
+                         "(coarse: its CPU time less the coarse stage) |")
+        lines.append(f"| (S1) field compilation, 10,000² labels (not timed in the rows) | "
+                     f"{s_coarse['field_seconds']:.1f} s | | |")
+    if s_both is not None and "error" not in s_both and "error" not in s_coarse:
+        d = rel(s_both['graph_cost'], s_coarse['graph_cost'])
+        lines.append(f"| (S1) bidirectional / one-way coarse, time | "
+                     f"{s_both['seconds'] / s_coarse['seconds']:.2f} (CPU "
+                     f"{s_both['cpu'] / s_coarse['cpu']:.2f}) | < 1 | "
+                     f"{'pays' if s_both['seconds'] < s_coarse['seconds'] else 'does not pay'} |")
+        lines.append(f"| (S1) bidirectional graph cost, relative difference | {d:.1e} | ≤ 1e-9 | "
+                     f"{'**met**' if d <= 1e-9 else 'not met'} |")
     if "error" not in s_win:
         lines.append(f"| (S2) windowed, time | {s_win['seconds']:.2f} s | ≤ 5 s | "
                      f"{'**met**' if s_win['seconds'] <= 5 else 'not met'} |")
@@ -282,6 +338,9 @@ def main(argv=None):
                     "a temporary directory; it is removed afterwards).  An existing file is "
                     "reused (writing 50,000² takes minutes), and kept.")
     ap.add_argument("--no-write", action="store_true", help="Print, do not update RESULTS.md.")
+    ap.add_argument("--no-both-ways", action="store_true",
+                    help="Skip the bidirectional row (twice the search memory).")
+    ap.add_argument("--no-windowed", action="store_true", help="Only the S1 rows (no RESULTS.md).")
     args = ap.parse_args(argv)
     if args.job:
         print(json.dumps(JOBS[args.job[0]](json.loads(args.job[1]))))
@@ -291,7 +350,12 @@ def main(argv=None):
 
     load0 = " ".join(f"{x:.2f}" for x in os.getloadavg())
     s_coarse = run("memory", {"size": args.size, "heuristic": "coarse"})
+    s_both = None if args.no_both_ways else run(
+        "memory", {"size": args.size, "heuristic": "coarse", "both_ways": True})
     s_margin = run("memory", {"size": args.size, "heuristic": "margin"})
+    if args.no_windowed:
+        print(json.dumps({"margin": s_margin, "coarse": s_coarse, "both": s_both}, indent=1))
+        return
     tmp = tempfile.mkdtemp(prefix="anisonav-scale-")
     path = args.tiff or os.path.join(tmp, "big.tif")
     t0 = time.perf_counter()
@@ -310,8 +374,8 @@ def main(argv=None):
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate" + (
         f", written by windows in {made:.0f} s" if made > 1 else "")
-    text = report(args.size, args.big, s_margin, s_coarse, s_win, s_grow, (load0, load1), when,
-                  tiff)
+    text = report(args.size, args.big, s_margin, s_coarse, s_both, s_win, s_grow, (load0, load1),
+                  when, tiff)
     print(text)
     if not args.no_write:
         write_section(text)
