@@ -16,8 +16,10 @@ index, as the plain search does, but the keys differ from its keys, so where sev
 the optimal cost this search may return another one of them than the plain A*.
 
 Search state per cell: ``dist`` 8 bytes, ``parent`` 1, cached bound 8, and heap position 4
-(heap) or the bucket links 8 and a state byte (buckets).  Bucket ties are settled first in,
-first out, so the paths returned among equal-cost ones may differ from the heap's.
+(heap) or the bucket links 8 and a state byte (buckets); one byte more marks the cells whose
+arcs all lie in one unit (:func:`uniform_cells`), priced from a table instead of by the rule.
+Bucket ties are settled first in, first out, so the paths returned among equal-cost ones may
+differ from the heap's.
 """
 from __future__ import annotations
 
@@ -327,35 +329,35 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 # One cached kernel per arc-cost variant (see anisonav.search.dijkstra).
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
-        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
-                    hcache, uniform, ucost)
+def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
+        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
+                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
-        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
-                    hcache, uniform, ucost)
+def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
+        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
+                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
-        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
-                    hcache, uniform, ucost)
+def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
+        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
+                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom,
-        spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
-    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-                    geom, spos, val, src_rows, src_cols, allowed, dist, parent,
-                    hcache, uniform, ucost)
+def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
+        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
+                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    uniform, ucost)
 
 
 #: The bounded A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
@@ -368,38 +370,34 @@ BOUNDED = {
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
-        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
-        uniform, ucost):
-    return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, metric, k, geom, spos, val, src_rows, src_cols,
+def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
+        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
-        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
-        uniform, ucost):
-    return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, metric, k, geom, spos, val, src_rows, src_cols,
+def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
+        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
-        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
-        uniform, ucost):
-    return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, metric, k, geom, spos, val, src_rows, src_cols,
+def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
+        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
-def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric,
-        k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
-        uniform, ucost):
-    return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share, start, goals,
-                            rho, metric, k, geom, spos, val, src_rows, src_cols,
+def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
+        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+    return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share,
+                            start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
                             allowed, dist, parent, hcache, uniform, ucost)
 
 
