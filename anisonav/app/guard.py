@@ -25,6 +25,7 @@ def query_inputs(query, legend=None) -> list:
     items += [(f"--raster {name}", path) for name, path in terrain.rasters]
     items += point_files(query.points)
     items.append(("--starts", query.points.starts_file))
+    items.append(("--start-raster", query.points.start_raster))
     if legend is not None:
         items += legend_inputs(legend)
     return [(label, path) for label, path in items if path]
@@ -32,7 +33,7 @@ def query_inputs(query, legend=None) -> list:
 
 def point_files(points) -> list:
     """The files of points a query reads (``--start FILE``, ``--goal FILE``)."""
-    from ..io.vector import is_point_file
+    from ..io.points import is_point_file
 
     named = [("--start", s) for s in points.starts] + [("--goal", g) for g in points.goals]
     return [(label, text) for label, text in named if text and is_point_file(text)]

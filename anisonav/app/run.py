@@ -4,10 +4,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import InputError, NegativeLoopError
-from .inputs import check_passable, compile_raster, load_inputs, locate_points, locate_starts
+from .inputs import (
+    check_passable,
+    compile_raster,
+    load_inputs,
+    locate_goals,
+    locate_points,
+    locate_starts,
+)
 from .messages import loop_message
 
-__all__ = ["Prepared", "Outcome", "prepare", "locate", "search", "plan", "tensor_field"]
+__all__ = ["Prepared", "Outcome", "prepare", "locate", "locate_all", "search", "plan",
+           "tensor_field"]
 
 
 def _silent(level, message):
@@ -61,11 +69,14 @@ class Outcome:
         return tuple(self.starts) or ((self.start,) if self.start is not None else ())
 
     def start_of(self, path):
-        """``(index, Point)`` of the start a path comes from (its nearest)."""
-        for i, point in enumerate(self.all_starts):
-            if tuple(point.cell) == tuple(path.start):
-                return i, point
-        return 0, self.start
+        """``(index, Point)`` of the start a path comes from (its nearest; a cell given twice:
+        its first index)."""
+        if getattr(self, "_first", None) is None:
+            first = {}
+            for i, point in enumerate(self.all_starts):
+                first.setdefault(tuple(point.cell), (i, point))
+            object.__setattr__(self, "_first", first)
+        return self._first.get(tuple(path.start), (0, self.start))
 
     @property
     def error(self) -> NegativeLoopError | None:
@@ -99,11 +110,24 @@ def prepare(query, notify=None, base=None) -> Prepared:
 
 
 def locate(prepared, points):
-    """A query's points on a prepared raster: inside it and in passable cells."""
+    """A query's points on a prepared raster: inside it and in passable cells (one start)."""
     start, goals = locate_points(prepared.raster, points)
     for point in (start, *goals):
         check_passable(prepared.field, point)
     return start, goals
+
+
+def locate_all(prepared, points):
+    """``([start Points], [goal Points])`` of a query on a prepared raster: every start (one
+    or several), inside it and in passable cells."""
+    starts = locate_starts(prepared.raster, points)
+    if not starts:
+        raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
+                         "--start-raster FILE")
+    goals = locate_goals(prepared.raster, points)
+    for point in (*starts, *goals):
+        check_passable(prepared.field, point)
+    return starts, goals
 
 
 def search(query, prepared, start, goals, starts=()) -> Outcome:
@@ -149,9 +173,10 @@ def plan(query, notify=None) -> Outcome:
                                  cost_surface=query.terrain.cost_surface)
     say("info", f"{raster.path}: {raster.describe()}")
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
-    _, goals = locate_points(raster, query.points, one_start=False)
+    goals = locate_goals(raster, query.points)
     if not starts:
-        raise InputError("no start: give --start X,Y (repeatable) or --starts FILE")
+        raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
+                         "--start-raster FILE")
     field = compile_raster(raster, legend, query.terrain)
     for point in (*starts, *goals):
         check_passable(field, point)

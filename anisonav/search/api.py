@@ -26,7 +26,7 @@ from ..model.loops import max_margin_potential
 from .accounting import ACCOUNT, loop_of, path_of
 from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
-from .bellman import LABEL_CORRECTING, NO_LOOP
+from .bellman import LABEL_CORRECTING, NO_LOOP, SLACK
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
 from .choices import HEURISTICS, ORIGIN
 from .dijkstra import DIJKSTRA
@@ -68,7 +68,9 @@ class Planner:
     max_cost : float, optional
         Costs beyond it are not searched (as GRASS ``r.cost max_cost=``): cost-to-go fields are
         ``inf`` (no direction) where the cost exceeds it, and a goal beyond it is unreachable.
-        Dijkstra and the bucket queue stop there, which saves the rest of the search.
+        Dijkstra and the bucket queue stop there, which saves the rest of the search; the
+        label-correcting search stops at the cap plus the largest gain a simple path can make
+        (:mod:`~anisonav.search.bellman`).
 
     Examples
     --------
@@ -248,6 +250,51 @@ class Planner:
         limit = self.max_cost - shift - least
         return limit + 1e-9 * max(abs(limit), abs(self.max_cost), 1.0)  # rounding: keep C itself
 
+    def _label_bound(self, starts, shift=0.0) -> float:
+        """The label-correcting search's cap on reduced labels: ``_limit − slack``, ``slack``
+        the least reduced cost of a simple path (:mod:`~anisonav.search.bellman`; computed
+        once per planner, and only with ``max_cost``)."""
+        limit = self._limit(starts, shift)
+        if limit == np.inf:
+            return np.inf
+        if getattr(self, "_slack", None) is None:
+            candidates = self._gaining_cells()
+            self._slack = -np.inf if candidates is None else float(
+                SLACK[self._variant](self.arrays, self._reduction, candidates))
+        if self._slack == -np.inf:
+            return np.inf  # no cheap bound: the search runs whole and its field is masked
+        bound = limit - self._slack
+        return bound + 1e-9 * max(abs(bound), abs(self._slack), 1.0)  # rounding: keep C's cells
+
+    def _gaining_cells(self):
+        """The cells whose arcs may have a negative reduced cost (those near a unit with one),
+        or None when they are many (a quarter of the map: the bound would be loose and its pass
+        as dear as a search) or not known from the tables (per-cell coefficients, arc-slope
+        models)."""
+        tables = self.tables
+        if self.field.coefficients is not None or self.slope is not None:
+            return None
+        fractions = np.add.reduceat(tables.seg_frac, tables.seg_ptr[:-1]) \
+            if tables.rule != ORIGIN else np.ones(len(tables.offsets))
+        if not np.allclose(fractions, 1.0, rtol=0, atol=1e-12):
+            return None  # an arc's cost is then not a mean of its units' (never expected)
+        reduced = tables.cost - self._reduction[:, None, :]  # (C, U, K): whole arcs in a unit
+        gaining = (reduced < 0).any(axis=(0, 2)) & self.field.passable
+        mask = gaining[self.field.unit_index]
+        radius = int(np.abs(tables.offsets).max())  # an arc crosses cells this close to its start
+        for axis in (0, 1):
+            grown = mask.copy()
+            for step in range(1, radius + 1):
+                lead = [slice(None)] * 2
+                lag = [slice(None)] * 2
+                lead[axis], lag[axis] = slice(step, None), slice(None, -step)
+                grown[tuple(lag)] |= mask[tuple(lead)]
+                grown[tuple(lead)] |= mask[tuple(lag)]
+            mask = grown
+        if mask.sum() > 0.25 * mask.size:
+            return None
+        return mask
+
     def _search(self, starts, goals):
         """One search from the ``starts`` (distinct cells; several: a multi-source search, every
         start at cost 0) towards ``goals`` (none: the whole field)."""
@@ -283,7 +330,8 @@ class Planner:
             method = "astar" if astar else "dijkstra"
         else:
             u, k = self._label_correcting(self.arrays, self._reduction, start_nodes, seeds,
-                                          self._arc_tolerance(), dist, parent)
+                                          self._arc_tolerance(), dist, parent,
+                                          self._label_bound(starts, shift))
             if u != NO_LOOP:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
@@ -438,6 +486,12 @@ class Planner:
         # with the graph's path, costed like it; the cheaper real path is given.
         reduced = [float(dist[g]) for g in goals]
         field_cost = self.eikonal.unreduce(dist, start) if whole_field else None  # in place
+        if field_cost is not None and self.max_cost is not None:
+            beyond = [g for g in goals if not field_cost[g] <= self.max_cost]
+            if beyond:  # unreachable within the cap, before any back-tracking
+                shown = ", ".join(f"(col {c}, row {r})" for r, c in beyond)
+                raise UnreachableError(f"no path from the start reaches goal cell(s) {shown} "
+                                       f"within max_cost {self.max_cost:g}", beyond)
         suspect = [i for i, (g, p) in enumerate(zip(goals, paths))
                    if p is None or (field_cost is not None and not self._agrees(
                        p.cost, field_cost[g], reduced[i]))]
@@ -447,8 +501,10 @@ class Planner:
                 goal = goals[i]
                 points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
                 nearest = None if points is None else self.eikonal.path(points, start, goal)
-                cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
-                graph = self.eikonal.path(cells, start, goal)
+                graph = None
+                if parent[goal] >= 0 or tuple(goal) == tuple(start):  # max_cost may stop it short
+                    cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
+                    graph = self.eikonal.path(cells, start, goal)
                 options = [(p, why) for p, why in (
                     (paths[i], None),
                     (nearest, "the back-tracking along each cell's own upwind direction"),
@@ -488,10 +544,11 @@ class Planner:
                              if start is not None else "no start given")
         if start is not None:
             return [self.field.check_cell(start, "start")]
-        cells = []
+        cells, seen = [], set()
         for i, cell in enumerate(starts):
             cell = self.field.check_cell(cell, f"start {i + 1}")
-            if cell not in cells:
+            if cell not in seen:  # a set: a start raster may hold many cells
+                seen.add(cell)
                 cells.append(cell)
         if not cells:
             raise InputError("no start given (an empty list of starts)")
@@ -556,18 +613,18 @@ class Planner:
             self._refiner = Refiner(self.field, self.tables)
         return self._refiner
 
-    def find_negative_loop(self, start=None):
-        """A loop of negative cost reachable from ``start`` (anywhere if None), or None."""
+    def find_negative_loop(self, start=None, *, starts=None):
+        """A loop of negative cost reachable from ``start`` (or from any of ``starts``;
+        anywhere if neither is given), or None."""
         if self.exact_dijkstra:
             return None  # the potential proves every loop costs ≥ 0
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
-        nodes = np.zeros(0 if start is None else 1, dtype=np.int64)
-        if start is not None:
-            nodes[0] = self._node(self.field.check_cell(start, "start"))
+        cells = () if start is None and starts is None else self._check_starts(start, starts)
+        nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
         u, k = self._label_correcting(self.arrays, self._reduction, nodes, np.zeros(len(nodes)),
-                                      self._arc_tolerance(), dist, parent)
+                                      self._arc_tolerance(), dist, parent, np.inf)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 
