@@ -219,6 +219,51 @@ def cost_only(w11, w12, w22, c, b1, b2, dx, dy):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def cost_and_gradient_n(w11, w12, w22, c, b1, b2, dx, dy, n, inv_n):
+    """:func:`cost_and_gradient` given ``n = |d|`` and ``1/n``: every cell a move crosses is
+    priced at the same ``d``, so the norm is taken once per move, not once per cell (and one
+    division per root instead of two)."""
+    f = 0.0
+    gx = 0.0
+    gy = 0.0
+    wx = w11 * dx + w12 * dy
+    wy = w12 * dx + w22 * dy
+    q = dx * wx + dy * wy
+    if q > 0.0:
+        r = np.sqrt(q)
+        f += r
+        ir = 1.0 / r
+        gx += wx * ir
+        gy += wy * ir
+    if c != 0.0 or b1 != 0.0 or b2 != 0.0:
+        bd = b1 * dx + b2 * dy
+        s = n * (c * n + bd)
+        if s != 0.0:
+            r = np.sqrt(abs(s))
+            f += r if s > 0.0 else -r
+            h = 0.5 / r
+            a = (2.0 * c + bd * inv_n) * h  # ∇s = (2c + ⟨b,d⟩/n)·d + n·b, over 2r
+            gx += a * dx + n * b1 * h
+            gy += a * dy + n * b2 * h
+    return f, gx, gy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def cost_only_n(w11, w12, w22, c, b1, b2, dx, dy, n):
+    """:func:`cost_only` given ``n = |d|``."""
+    f = 0.0
+    q = dx * (w11 * dx + w12 * dy) + dy * (w12 * dx + w22 * dy)
+    if q > 0.0:
+        f += np.sqrt(q)
+    if c != 0.0 or b1 != 0.0 or b2 != 0.0:
+        s = n * (c * n + (b1 * dx + b2 * dy))
+        if s != 0.0:
+            r = np.sqrt(abs(s))
+            f += r if s > 0.0 else -r
+    return f
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _cell_cost_only(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
     """``F**`` (per unit) or ``F`` (per cell) of cell (r, c), without the gradient."""
     if per_cell:
@@ -263,6 +308,25 @@ def _cell_cost(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n, r, c, dx, dy):
+    """:func:`_cell_cost` given ``n = |d|`` and ``1/n`` (per-cell fields use them)."""
+    if per_cell:
+        return cost_and_gradient_n(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
+                                   cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy,
+                                   n, inv_n)
+    return _unit_cost(unit_co, unit_index[r, c], dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n, r, c, dx, dy):
+    """:func:`_cell_cost_only` given ``n = |d|``."""
+    if per_cell:
+        return cost_only_n(cell_co[r, c, 0], cell_co[r, c, 1], cell_co[r, c, 2],
+                           cell_co[r, c, 3], cell_co[r, c, 4], cell_co[r, c, 5], dx, dy, n)
+    return _cell_cost_only(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy)
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, ka, kb, row, col):
     """The unit of every cell the segments of offsets ka and kb cross, or −1 if they differ."""
     if per_cell:
@@ -293,6 +357,8 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     # travel vector d = −J p and its derivative g = −J e
     dx = -(j00 * px + j01 * py)
     dy = -(j10 * px + j11 * py)
+    n = np.sqrt(dx * dx + dy * dy)
+    inv_n = 1.0 / n if n > 0.0 else 0.0
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     if unit >= 0:
@@ -302,12 +368,12 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         total = 0.0
         slope = 0.0
         for s in range(seg_ptr[ea], seg_ptr[ea + 1]):
-            f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+            f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                    row + seg_drow[s], col + seg_dcol[s], dx, dy)
             total += t * seg_frac[s] * f
             slope += seg_frac[s] * (f + t * (fx * gx + fy * gy))
         for s in range(seg_ptr[e], seg_ptr[e + 1]):
-            f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+            f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                    row + seg_drow[s], col + seg_dcol[s], dx, dy)
             total += (1.0 - t) * seg_frac[s] * f
             slope += seg_frac[s] * (-f + (1.0 - t) * (fx * gx + fy * gy))
@@ -320,9 +386,10 @@ def vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dc
     """Reduced cost of the whole move by offset ``k`` to (row, col): ``move_cost`` at a vertex."""
     dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
     dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    n = np.sqrt(dx * dx + dy * dy)
     total = 0.0
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
-        total += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+        total += seg_frac[s] * _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
                                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
     return total - (lx * dx + ly * dy)
 
@@ -334,11 +401,13 @@ def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, se
     vertex ``k`` need of its own segment (computed once for the two)."""
     dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
     dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    n = np.sqrt(dx * dx + dy * dy)
+    inv_n = 1.0 / n if n > 0.0 else 0.0
     total = 0.0
     gx = 0.0
     gy = 0.0
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
-        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+        f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
         total += seg_frac[s] * f
         gx += seg_frac[s] * fx
@@ -359,18 +428,20 @@ def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
     px, py = (bx + ex, by + ey) if at_a else (bx, by)
     dx = -(j00 * px + j01 * py)
     dy = -(j10 * px + j11 * py)
+    n = np.sqrt(dx * dx + dy * dy)
+    inv_n = 1.0 / n if n > 0.0 else 0.0
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     near, far = (ea, e) if at_a else (e, ea)
     total = 0.0
     slope = 0.0
     for s in range(seg_ptr[near], seg_ptr[near + 1]):
-        f, fx, fy = _cell_cost(unit_index, unit_co, cell_co, per_cell,
+        f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
         total += seg_frac[s] * f
         slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        f = _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+        f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
                             row + seg_drow[s], col + seg_dcol[s], dx, dy)
         slope += seg_frac[s] * (-f if at_a else f)
     return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
@@ -425,10 +496,62 @@ def _tangent_bound(f0, s0, f1, s1):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua, flo, fhi):
-    """Least ``f(t)`` over an edge inside one unit given the end slopes ``flo < 0 < fhi``.
+def _hermite_min(f0, s0, f1, s1):
+    """The minimiser in (0, 1) of the cubic with values ``f0, f1`` and slopes ``s0 < 0 < s1`` at
+    0 and 1, and that cubic's second derivative there: ``(t, curvature)``.
 
-    Regula falsi (Illinois) on ``f'``; ``(value, t)``.
+    The first guess of an edge's minimisation: the end values and slopes are known before any
+    evaluation inside the edge, and the cubic through them is close to the move cost (smooth
+    along an edge), so one or two corrections reach the tolerance.
+    """
+    d = f1 - f0
+    a = 3.0 * (s0 + s1) - 6.0 * d   # h'(t) = a t² + b t + s0
+    b = 6.0 * d - 4.0 * s0 - 2.0 * s1
+    t = s0 / (s0 - s1)              # the secant of the slopes (the quadratic model's)
+    if a != 0.0:
+        disc = b * b - 4.0 * a * s0
+        if disc >= 0.0:
+            q = -0.5 * (b + (np.sqrt(disc) if b >= 0.0 else -np.sqrt(disc)))
+            # the root where h' rises through zero (h' < 0 at 0, > 0 at 1: exactly one in (0, 1))
+            r1 = q / a
+            r2 = s0 / q if q != 0.0 else -1.0
+            if 0.0 < r1 < 1.0 and 2.0 * a * r1 + b > 0.0:
+                t = r1
+            elif 0.0 < r2 < 1.0:
+                t = r2
+    elif b != 0.0:
+        t = min(max(-s0 / b, 0.0), 1.0)
+    if not (0.0 < t < 1.0):
+        t = 0.5
+    return t, 2.0 * a * t + b
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _next_t(t, fp, t_prev, fp_prev, curvature, lo, hi):
+    """A safeguarded step towards ``f' = 0``: secant on the last two iterates (Newton with the
+    cubic's curvature after the first), bisection where it leaves the bracket ``(lo, hi)``."""
+    if t_prev >= 0.0 and fp != fp_prev:
+        step = fp * (t - t_prev) / (fp - fp_prev)
+    elif curvature > 0.0:
+        step = fp / curvature
+    else:
+        step = 2.0 * (hi - lo)  # no model: bisect
+    nt = t - step
+    if not (lo < nt < hi):
+        nt = 0.5 * (lo + hi)
+    return nt
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, ua, flo, fhi, t,
+                   curvature, rtol):
+    """Least ``f(t)`` over an edge inside one unit given the end slopes ``flo < 0 < fhi`` of
+    ``f``, from the first guess ``t`` (and ``f''`` there, ``curvature``, 0 if unknown):
+    ``(value, t)``.
+
+    ``f`` is convex; safeguarded secant steps on ``f'`` (the bracket shrinks with every
+    evaluation) until ``|f'| ≤ rtol·(|flo| + |fhi|)``.  The value returned is ``f`` evaluated
+    at the ``t`` returned: an error in ``t`` only raises it, by about ``f''·δt²/2``.
     """
     bx, by = offsets[e, 0], offsets[e, 1]
     ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
@@ -437,15 +560,10 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
     lin = lx * gx + ly * gy
     du = ua - ub
     lo, hi = 0.0, 1.0
-    # secant steps on f' from the last two iterates, kept inside the bracket [lo, hi]
-    t0, f0, t1, f1 = 0.0, flo, 1.0, fhi
-    t = 0.5
+    t_prev = fp_prev = -1.0
     f = 0.0
-    scale = 1e-5 * (abs(flo) + abs(fhi))
+    scale = rtol * (abs(flo) + abs(fhi))
     for _ in range(40):
-        t = t1 - f1 * (t1 - t0) / (f1 - f0) if f1 != f0 else 0.5 * (lo + hi)
-        if not (lo < t < hi):
-            t = 0.5 * (lo + hi)
         px, py = bx + t * ex, by + t * ey
         dx = -(j00 * px + j01 * py)
         dy = -(j10 * px + j11 * py)
@@ -455,13 +573,75 @@ def _uniform_solve(unit_co, u, j00, j01, j10, j11, lx, ly, offsets, e, ea, ub, u
             lo = t
         else:
             hi = t
-        t0, f0, t1, f1 = t1, f1, t, fp
         if abs(fp) <= scale or hi - lo < 1e-12:
             break
+        nt = _next_t(t, fp, t_prev, fp_prev, curvature, lo, hi)
+        t_prev, fp_prev, t = t, fp, nt
     px, py = bx + t * ex, by + t * ey
     dx = -(j00 * px + j01 * py)
     dy = -(j10 * px + j11 * py)
     return ub + t * du + f - (lx * dx + ly * dy), t
+
+
+#: Samples per edge of the tabulated minimisers (:func:`edge_minimisers`).
+GUESS_SAMPLES = 129
+#: Largest table of minimisers built (entries; beyond it, the cubic's guess alone).
+GUESS_BUDGET = 1 << 21
+#: Relative tolerance on ``f'`` of a strong unit's edge minimum (values change by ~1e-11).
+UNIFORM_RTOL = 1e-5
+#: The same for moves that mix cells (values change by ~1e-12 of the end slopes).
+MIXED_RTOL = 1e-3
+
+
+@njit(cache=True, nogil=True)
+def edge_minimisers(unit_co, jacs, ell, offsets, vertex, weak, units, samples):
+    """Per (row class, unit, edge), the minimiser ``t*`` of a move inside one unit as a function
+    of the difference ``δ = u_a − u_b`` of the edge's end values, at ``samples`` equidistant
+    ``δ`` from ``−s1`` (``t* = 1``) to ``−s0`` (``t* = 0``) (``s0, s1`` the move cost's end
+    slopes, ``weak[..., 5:7]``).
+
+    ``f(t) = u_b + tδ + C(t)`` depends on the end values only through ``δ``, so the minimiser
+    of every update of an edge inside one unit is a function of one variable: interpolated
+    from this table, it starts the kernel's minimisation next to the answer (one evaluation
+    mostly suffices).  Only ``units`` (those without the weak closed form) are filled.
+    """
+    n_class, n_units, k_out = vertex.shape
+    out = np.zeros((n_class, n_units, k_out, samples))
+    for klass in range(n_class):
+        j00, j01 = jacs[klass, 0, 0], jacs[klass, 0, 1]
+        j10, j11 = jacs[klass, 1, 0], jacs[klass, 1, 1]
+        for u in range(n_units):
+            if not units[u]:
+                continue
+            for e in range(k_out):
+                ea = (e + 1) % k_out
+                s0, s1 = weak[klass, u, e, 5], weak[klass, u, e, 6]
+                out[klass, u, e, 0] = 1.0
+                if not s0 < s1:
+                    continue
+                for j in range(1, samples - 1):
+                    du = -s1 + (s1 - s0) * j / (samples - 1)
+                    flo, fhi = du + s0, du + s1
+                    t, curvature = _hermite_min(vertex[klass, u, e], flo,
+                                                du + vertex[klass, u, ea], fhi)
+                    _, t = _uniform_solve(unit_co, u, j00, j01, j10, j11, ell[0], ell[1], offsets,
+                                          e, ea, 0.0, du, flo, fhi, t, curvature, 1e-13)
+                    out[klass, u, e, j] = t
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _guess(table, weak, klass, u, e, du):
+    """``t*`` and ``f''`` there, interpolated from :func:`edge_minimisers`; ``du`` must be
+    inside ``(−s1, −s0)``."""
+    samples = table.shape[3]
+    s0, s1 = weak[klass, u, e, 5], weak[klass, u, e, 6]
+    x = (du + s1) / (s1 - s0) * (samples - 1)
+    i = min(max(int(x), 0), samples - 2)
+    w = x - i
+    ti, tj = table[klass, u, e, i], table[klass, u, e, i + 1]
+    drop = ti - tj  # t* falls as δ rises: dt*/dδ = −1/f''(t*)
+    return (1.0 - w) * ti + w * tj, ((s1 - s0) / (samples - 1) / drop if drop > 0.0 else 0.0)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -484,12 +664,13 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     k, far = (e, ea) if side == 0 else (ea, e)
     dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
     dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
+    n = np.sqrt(dx * dx + dy * dy)
     ex, ey = offsets[ea, 0] - offsets[e, 0], offsets[ea, 1] - offsets[e, 1]
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     other = 0.0
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        other += seg_frac[s] * _cell_cost_only(unit_index, unit_co, cell_co, per_cell,
+        other += seg_frac[s] * _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
                                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
     ck = vk - (lx * dx + ly * dy)
     along = gkx * gx + gky * gy - (lx * gx + ly * gy)
@@ -513,30 +694,25 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         flo = du + s0
         if flo >= 0.0:
             return np.inf, -1.0
+    # from the cubic through the end data, safeguarded secant steps on f' (the bracket
+    # shrinks with every evaluation; f need not be convex here)
+    t, curvature = _hermite_min(ub + c0, flo, ua + c1, fhi)
     lo, hi = 0.0, 1.0
-    side = 0
-    t = 0.5
+    t_prev = fp_prev = -1.0
     c = c0
-    scale = 1e-9 * (abs(s0) + abs(s1) + abs(du))
+    scale = MIXED_RTOL * (abs(s0) + abs(s1) + abs(du))
     for _ in range(60):
-        t = hi - fhi * (hi - lo) / (fhi - flo)
-        if not (lo < t < hi):
-            t = 0.5 * (lo + hi)
         c, s = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t)
         fp = du + s
         if fp < 0.0:
-            lo, flo = t, fp
-            if side == -1:
-                fhi *= 0.5
-            side = -1
+            lo = t
         else:
-            hi, fhi = t, fp
-            if side == 1:
-                flo *= 0.5
-            side = 1
+            hi = t
         if hi - lo < 1e-9 or abs(fp) <= scale:
             break
+        nt = _next_t(t, fp, t_prev, fp_prev, curvature, lo, hi)
+        t_prev, fp_prev, t = t, fp, nt
     return ub + t * du + c, t
 
 
@@ -730,7 +906,7 @@ def _bucket_append(head, tail, nxt, prv, slot, v, s):
 @njit(cache=True, nogil=True)
 def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell,
                    offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow,
-                   interior, vertex, weak, reopen, width, ring, start, radius, goals,
+                   interior, vertex, weak, guess, reopen, width, ring, start, radius, goals,
                    dist, edge, tpar):
     """Fill ``dist`` (reduced cost-to-go), ``edge`` and ``tpar`` (upwind point) from ``start``.
 
@@ -793,7 +969,7 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     counters = np.array([size, 0, 0, 0, goals.shape[0] if not reopen else 0], dtype=np.int64)
     while _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
                  seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior,
-                 vertex, weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state,
+                 vertex, weak, guess, reopen, width, ring, goals, all_passable, dist, edge, tpar, state,
                  nxt, prv, slot, head, tail, pos, key, node, counters):
         key, node = _grow(key, node, int(counters[0]))  # the heap is full: room, and go on
     return counters[2], counters[3]
@@ -802,7 +978,7 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
 @njit(cache=True, nogil=True, _nrt=False)
 def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
            seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior, vertex,
-           weak, reopen, width, ring, goals, all_passable, dist, edge, tpar, state, nxt, prv,
+           weak, guess, reopen, width, ring, goals, all_passable, dist, edge, tpar, state, nxt, prv,
            slot, head, tail, pos, key, node, counters):
     """The marching loop of :func:`eikonal_kernel`: pop, update the neighbours, until done.
 
@@ -816,6 +992,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
     k_out = offsets.shape[0]
     lx, ly = ell[0], ell[1]
     buckets = width > 0.0
+    tabulated = guess.shape[3] > 1  # else the (one-sample) stand-in: no table
     size = counters[0]
     current = counters[1]  # absolute index of the lowest bucket that may be non-empty
     popped = counters[2]
@@ -917,9 +1094,15 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     if _tangent_bound(ub + vertex[klass, unit, e], flo,
                                       ua + vertex[klass, unit, (e + 1) % k_out], fhi) >= best:
                         continue  # no point of the edge can beat the best update so far
+                    if tabulated:
+                        t, curvature = _guess(guess, weak, klass, unit, e, ua - ub)
+                    else:
+                        t, curvature = _hermite_min(ub + vertex[klass, unit, e], flo,
+                                                    ua + vertex[klass, unit, (e + 1) % k_out], fhi)
                     value, t = _uniform_solve(unit_co, unit, jacs[klass, 0, 0], jacs[klass, 0, 1],
                                               jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
-                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi)
+                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi, t,
+                                              curvature, UNIFORM_RTOL)
                 else:
                     if not have_vk:
                         vk, gkx, gky = vertex_gradient(
@@ -967,11 +1150,26 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
 
 #: Stand-in for "no per-cell coefficients".
 _NO_CELLS = np.zeros((1, 1, 6))
+#: Stand-in for "no table of minimisers".
+NO_GUESS = np.zeros((1, 1, 1, 1))
+
+
+def minimiser_table(field, tables, vertex, weak, potential, samples=GUESS_SAMPLES):
+    """:func:`edge_minimisers` for the units present without the weak closed form (strong and
+    mixed), or :data:`NO_GUESS` when there are none, for per-cell fields, or beyond
+    :data:`GUESS_BUDGET` entries (geographic rasters of many row classes)."""
+    units = field.present & field.passable & np.isnan(weak[0, :, 0, 0])
+    size = vertex.size * samples
+    if field.coefficients is not None or not units.any() or size > GUESS_BUDGET:
+        return NO_GUESS
+    return edge_minimisers(tables.unit_coefficients, field.jacobians,
+                           np.asarray(potential, dtype=float), tables.offsets.astype(float),
+                           vertex, weak, units, samples)
 
 
 def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=False,
           radius=DEFAULT_SOURCE_RADIUS, goals=(), interior=None, vertex=None, weak=None,
-          width=0.0, ring=0):
+          guess=None, width=0.0, ring=0):
     """Run the kernel from ``start`` (row, col): ``(dist, edge, t, popped, reopened)``.
 
     ``dist`` is the cost-to-go reduced by ``potential`` (``D − ⟨ℓ, X − X_start⟩``), +inf where
@@ -990,12 +1188,14 @@ def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=F
             field.unit_index, field.passable, int(np.abs(t.offsets).max()))
     if vertex is None:
         vertex, weak = weak_tables(field, t, potential)
+    if guess is None:
+        guess = minimiser_table(field, t, vertex, weak, potential)
     goal_nodes = np.array([r * cols + c for r, c in goals], dtype=np.int64)
     popped, reopened = eikonal_kernel(
         field.unit_index, field.passable, t.unit_coefficients, cell_co, per_cell,
         field.row_class, field.jacobians, np.asarray(potential, dtype=float), t.offsets,
         t.seg_ptr, t.seg_dcol, t.seg_drow, t.seg_frac, t.tri_ptr, t.tri_dcol, t.tri_drow,
-        interior, vertex, weak, bool(reopen), float(width), int(ring), int(start[0]) * cols + int(start[1]), float(radius), goal_nodes,
-        dist, edge, tpar)
+        interior, vertex, weak, guess, bool(reopen), float(width), int(ring),
+        int(start[0]) * cols + int(start[1]), float(radius), goal_nodes, dist, edge, tpar)
     shape = (rows, cols)
     return dist.reshape(shape), edge.reshape(shape), tpar.reshape(shape), int(popped), int(reopened)

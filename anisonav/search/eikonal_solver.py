@@ -29,6 +29,7 @@ from .eikonal import (
     FROM_START,
     build_eikonal_tables,
     interior_cells,
+    minimiser_table,
     solve,
     weak_tables,
 )
@@ -132,6 +133,8 @@ class EikonalSolver:
         self._interior = (np.zeros((1, 1), np.uint8) if per_cell
                           else interior_cells(field.unit_index, field.passable, radius))
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
+        self._guess = minimiser_table(field, self.tables, self._vertex, self._weak,
+                                      self.potential)
         self.width, self.ring = self._buckets()
 
     def _prepare(self, size):
@@ -203,7 +206,7 @@ class EikonalSolver:
         return solve(self.field, self.tables, start, potential=self.potential,
                      reopen=self.reopen, radius=self.source_radius, goals=goals,
                      interior=self._interior, vertex=self._vertex, weak=self._weak,
-                     width=self.width, ring=self.ring)
+                     guess=self._guess, width=self.width, ring=self.ring)
 
     def unreduce(self, dist, start):
         """``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)`` (in place)."""
