@@ -53,6 +53,34 @@ def uniform(spec, size):
     return compile_field(np.ones((size, size), np.uint8), legend)
 
 
+#: The terrain row: the jacksboro sample's legend (Tobler strong open ground, mixed wooded
+#: slopes with a weak part along the contours, a steep slope table, impassable above 30°) on the
+#: smooth random DEM of ``_cases.dem_map`` scaled to a relief of this standard deviation (m),
+#: 10 m cells: about 25 % open, 71 % wooded, 4 % steep, 0.06 % too steep, like the sample.
+TERRAIN_RELIEF = 75.0
+TERRAIN_LEGEND = os.path.join(ROOT, "sample_maps", "jacksboro", "legend.yaml")
+
+
+def terrain(size):
+    """A per-cell terrain field of ``size``² cells: slope classes of a DEM and the jacksboro legend."""
+    from _cases import CELL_METRES, RELIEF_METRES, dem_map
+    from affine import Affine
+
+    from anisonav import parse_legend
+    from anisonav.terrain import compile_terrain_field, slope_aspect
+
+    dem = dem_map(size) * (TERRAIN_RELIEF / RELIEF_METRES)
+    transform = Affine(CELL_METRES, 0, 0, 0, -CELL_METRES, 0)
+    slope, uphill = slope_aspect(dem, transform, None)
+    labels = np.full(dem.shape, 2, np.uint8)   # the sample's classes: < 6°, 6-20°, >= 20°
+    labels[slope < 6.0] = 1
+    labels[slope >= 20.0] = 3
+    with open(TERRAIN_LEGEND) as fh:
+        legend = parse_legend(fh.read())
+    return compile_terrain_field(labels, legend, dem=dem, transform=transform,
+                                 rasters={"contour": (uphill + 90.0) % 360.0})
+
+
 def exact_uniform(field, start):
     from anisonav.model.tensors import displacement_cost
 
@@ -158,7 +186,8 @@ def timing_maps(size):
     return {"isotropic uniform": uniform(ISOTROPIC, size),
             "weak (1, 9) uniform": uniform(WEAK_1_9, size),
             "strong (4, 1) uniform": uniform(STRONG, size),
-            "weak/isotropic blobs (bench map (a))": weak}
+            "weak/isotropic blobs (bench map (a))": weak,
+            "terrain, per cell (jacksboro legend on a random DEM)": terrain(size)}
 
 
 def paired(fns, repeats=3):
@@ -265,7 +294,8 @@ def report(args) -> str:
     mem = memory_rows(big)
     lines += ["", f"Peak RSS increase of one cost-to-go call on the blob map, {big}²: eikonal "
                   f"{mem['eikonal'] / 1e6:.0f} MB, graph {mem['graph'] / 1e6:.0f} MB "
-                  f"(ratio {mem['eikonal'] / max(mem['graph'], 1):.2f}; target ≤ 2).", ""]
+                  f"(ratio {mem['eikonal'] / max(mem['graph'], 1):.2f}; target ≤ 2).", "",
+              f"Load average at the end: {os.getloadavg()[0]:.2f} (2 cores).", ""]
     return "\n".join(lines) + "\n"
 
 

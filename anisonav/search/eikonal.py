@@ -589,7 +589,8 @@ GUESS_SAMPLES = 129
 GUESS_BUDGET = 1 << 21
 #: Relative tolerance on ``f'`` of a strong unit's edge minimum (values change by ~1e-11).
 UNIFORM_RTOL = 1e-5
-#: The same for moves that mix cells (values change by ~1e-12 of the end slopes).
+#: The same for moves that mix cells (on the terrain bench map the field rises by 1.5e-5 on
+#: average against 1e-9, ~100 times below the scheme's own error, for a quarter fewer evaluations).
 MIXED_RTOL = 1e-3
 
 
@@ -655,8 +656,9 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
 
     ``(inf, −1)`` when the minimum is at an end (a vertex update).  For moves that cross cells
     of more than one unit, or per-cell fields (the kernel solves moves inside one unit itself):
-    the stationary point is found by regula falsi (Illinois variant) on ``f'``, bracketed by
-    the end slopes.
+    the stationary point is found from the cubic through the end data (:func:`_hermite_min`)
+    by safeguarded secant steps on ``f'`` (:func:`_next_t`), bracketed by the end slopes, to
+    :data:`MIXED_RTOL` of them.
     """
     unit = -1
     du = ua - ub
@@ -714,6 +716,14 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         nt = _next_t(t, fp, t_prev, fp_prev, curvature, lo, hi)
         t_prev, fp_prev, t = t, fp, nt
     return ub + t * du + c, t
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _closed_at(state, rows, cols, row, col, offsets, k):
+    """Whether the cell at offset k from (row, col) is inside and final."""
+    r = row + offsets[k, 1]
+    c = col + offsets[k, 0]
+    return 0 <= r < rows and 0 <= c < cols and state[r * cols + c] == 2
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -1043,6 +1053,8 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
             best = dist[y]
             best_e = -1
             best_t = 0.0
+            have_vk = False  # the cost and gradient of y's move by offset k, once computed
+            vk = gkx = gky = 0.0
             if fast:
                 w = ux + vertex[klass, uy, k]
                 if w < best:
@@ -1053,6 +1065,17 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                      ry, cy)
                 if unit >= 0:
                     c = vertex[klass, unit, k]
+                elif per_cell and (_closed_at(state, rows, cols, ry, cy, offsets, (k + 1) % k_out)
+                                   or _closed_at(state, rows, cols, ry, cy, offsets,
+                                                 (k - 1) % k_out)):
+                    # an edge at k will want this move's cost and gradient: one pricing for both
+                    vk, gkx, gky = vertex_gradient(
+                        unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
+                        seg_drow, seg_frac, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                        jacs[klass, 1, 0], jacs[klass, 1, 1], ry, cy, k)
+                    have_vk = True
+                    c = vk + lx * (jacs[klass, 0, 0] * offsets[k, 0] + jacs[klass, 0, 1] * offsets[k, 1]) \
+                        + ly * (jacs[klass, 1, 0] * offsets[k, 0] + jacs[klass, 1, 1] * offsets[k, 1])
                 else:
                     c = vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr,
                                     seg_dcol, seg_drow, seg_frac, jacs[klass, 0, 0],
@@ -1060,8 +1083,6 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                     ly, ry, cy, k)
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
-            have_vk = False  # the cost and gradient of y's move by offset k, once computed
-            vk = gkx = gky = 0.0
             for side in range(2):
                 # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − 1)
                 e = k if side == 0 else (k - 1) % k_out
