@@ -49,6 +49,21 @@ def free_cells(labels, rng, n):
     return [(int(rows[i]), int(cols[i])) for i in pick]
 
 
+def road_case(seed, shape, size, rule, tname, gain):
+    """A random road map's field, a start, three goals and scipy's distances from the start
+    (Bellman-Ford with gains) on an oracle graph built here."""
+    rng = np.random.default_rng(seed)
+    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
+    specs = road_specs(rng, gain)
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    start, *goals = free_cells(labels, rng, 4)
+    solve = bellman_ford if gain else dijkstra
+    return field, start, goals, solve(graph, indices=start[0] * shape[1] + start[1])
+
+
 CASES = [(seed, size, rule, tname, gain)
          for seed, (size, rule, tname, gain) in enumerate([
              (8, "segment", "square", False), (16, "origin", "non-square", False),
@@ -60,17 +75,8 @@ CASES = [(seed, size, rule, tname, gain)
 @pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
 def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
     """Random road maps: the coarse-bounded A* (with and without corridor) finds scipy's optimum."""
-    rng = np.random.default_rng(1600 + seed)
     shape = (26, 31)
-    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
-    specs = road_specs(rng, gain)
-    transform = TRANSFORMS[tname]
-    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
-    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
-    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
-    start, *goals = free_cells(labels, rng, 4)
-    solve = bellman_ford if gain else dijkstra
-    expected = solve(graph, indices=start[0] * shape[1] + start[1])
+    field, start, goals, expected = road_case(1600 + seed, shape, size, rule, tname, gain)
     for corridor in (False, True):
         planner = Planner(field, neighbourhood=size, edge_cost=rule, corridor=corridor,
                           heuristic="coarse", relax=False, refine=False)  # the oracle's graph: F itself
@@ -316,17 +322,8 @@ def test_bidirectional_search_matches_scipy_and_the_one_way_search(seed, size, r
     corridors, and the joined parents trace a path of that cost."""
     from anisonav.search.accounting import path_of
 
-    rng = np.random.default_rng(1900 + seed)
     shape = (30, 37)
-    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
-    specs = road_specs(rng, gain)
-    transform = TRANSFORMS[tname]
-    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
-    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
-    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
-    start, *goals = free_cells(labels, rng, 4)
-    solve = bellman_ford if gain else dijkstra
-    expected = solve(graph, indices=start[0] * shape[1] + start[1])
+    field, start, goals, expected = road_case(1900 + seed, shape, size, rule, tname, gain)
     planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
     key = variant(field, planner.tables)
     for goal in goals:
