@@ -38,16 +38,8 @@ from .arcs import (
 from .coarse import cell_bound
 from .dijkstra import _sift_down, _sift_up, goals_left
 
-_UNSEEN, _CLOSED = -1, -2
-
-
-@njit(nogil=True, inline="always")
-def _bound(hcache, v, r, c, rho, metric, k, geom, spos, val, src_rows, src_cols):
-    h = hcache[v]
-    if np.isnan(h):
-        h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r, c)
-        hcache[v] = h
-    return h
+#: ``state`` of a cell: not reached, queued, closed, or proven to reach no goal (+inf bound).
+_UNSEEN, _QUEUED, _CLOSED, _DEAD = 0, 1, 2, 3
 
 
 @njit(cache=True, nogil=True)
@@ -126,25 +118,32 @@ def fast_arcs(field, tables, arrays, reduction):
 
 @njit(nogil=True, inline="always")
 def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-             geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
-             uniform, ucost):
-    """A* from ``start`` until every goal is closed; returns the number of closed cells."""
+             geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+    """A* from ``start`` until every goal is closed; returns the number of closed cells.
+
+    ``state``, ``dh`` (distance, bound) and ``parent`` as :func:`run_bounded` makes them: only
+    the entries of cells the search reaches are read or written.
+    """
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
     fast = uniform.shape[0] == n
-    pos = np.full(n, _UNSEEN, dtype=np.int32)
+    pos = np.empty(n, dtype=np.int32)  # heap positions of queued cells only (never filled)
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
     node = np.empty(capacity, dtype=np.int32)
     remaining = goals.shape[0]
-    dist[start] = 0.0
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
-    h0 = _bound(hcache, start, start // cols, start % cols, rho, metric, k, geom, spos, val,
-                src_rows, src_cols)
+    h0 = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, start // cols,
+                    start % cols)
     if not h0 < np.inf:
+        state[start] = _DEAD
         return 0
+    state[start] = _QUEUED
+    dh[start, 0] = 0.0
+    dh[start, 1] = h0
+    parent[start] = -1
     _sift_up(key, node, pos, 0, weight * h0, start)
     size = 1
     settled = 0
@@ -154,14 +153,14 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
         size -= 1
         if size > 0:
             _sift_down(key, node, pos, 0, size, key[size], node[size])
-        pos[u] = _CLOSED
+        state[u] = _CLOSED
         settled += 1
         remaining = goals_left(goals, u, remaining)
         if remaining == 0:
             break
         row = u // cols
         col = u % cols
-        du = dist[u]
+        du = dh[u, 0]
         klass = row_class[row]
         inside = fast and uniform[u] == 1
         unit = unit_index[row, col]
@@ -170,8 +169,11 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
             c2 = col + offsets[kk, 0]
             if inside:
                 v = r2 * cols + c2
+                seen = state[v]
+                if seen >= _CLOSED:
+                    continue
                 nd = du + ucost[klass, unit, kk]
-                if pos[v] == _CLOSED or not nd < dist[v]:
+                if seen == _QUEUED and not nd < dh[v, 0]:
                     continue
                 if not allowed[block_row[r2], block_col[c2]]:
                     continue
@@ -179,7 +181,8 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
                 if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
                     continue
                 v = r2 * cols + c2
-                if pos[v] == _CLOSED or not du + lower[klass, kk] < dist[v]:
+                seen = state[v]
+                if seen >= _CLOSED or (seen == _QUEUED and not du + lower[klass, kk] < dh[v, 0]):
                     continue
                 if not allowed[block_row[r2], block_col[c2]]:
                     continue
@@ -187,16 +190,19 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
                 if w == np.inf:
                     continue
                 nd = du + w
-                if not nd < dist[v]:
+                if seen == _QUEUED and not nd < dh[v, 0]:
                     continue
-            h = _bound(hcache, v, r2, c2, rho, metric, k, geom, spos, val, src_rows,
-                       src_cols)
-            if not h < np.inf:
-                continue  # proven to reach no goal
-            dist[v] = nd
+            if seen == _UNSEEN:
+                h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r2, c2)
+                if not h < np.inf:
+                    state[v] = _DEAD  # proven to reach no goal
+                    continue
+                dh[v, 1] = h
+            dh[v, 0] = nd
             parent[v] = kk
-            f = nd + weight * h
-            if pos[v] == _UNSEEN:
+            f = nd + weight * dh[v, 1]
+            if seen == _UNSEEN:
+                state[v] = _QUEUED
                 if size == capacity:
                     capacity *= 2
                     key2 = np.empty(capacity, dtype=np.float64)
@@ -214,34 +220,40 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
 @njit(nogil=True, inline="always")
 def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, start, goals, rho,
                      metric, k, geom, spos, val, src_rows, src_cols, allowed,
-                     dist, parent, hcache, uniform, ucost):
+                     state, dh, parent, uniform, ucost):
     """Exact A* on Dinitz's bucket queue with ``share`` × the coarse bound as heuristic.
 
     Keys ``dist + share·h``.  ``h`` is consistent and, by the same argument, ``|h(u) − h(v)|``
     is at most an arc's reduced cost ``w``, so every arc raises a key by at least
     ``(1 − share)·w ≥ width`` and at most ``(1 + share)·w``: cells of the lowest bucket are
     final (see :mod:`.buckets`), settled first in, first out.  Returns the number of closed cells.
+
+    The arrays held per cell (``state``, ``dh``, ``parent`` and the bucket links) are read and
+    written only where the search reaches: see :func:`run_bounded`.  Each array is used where
+    it was bound, never handed to a helper that is not inlined, and the bound's own kernel
+    counts no references: no atomic operation per arc (see docs/architecture.md).
     """
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
     fast = uniform.shape[0] == n
-    state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
-    nxt = np.empty(n, dtype=np.int32)
-    prv = np.empty(n, dtype=np.int32)
+    link = np.empty((n, 2), dtype=np.int32)  # next, previous in the cell's bucket (queued cells)
     head = np.full(ring, -1, dtype=np.int32)
     tail = np.full(ring, -1, dtype=np.int32)
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
     remaining = goals.shape[0]
-    h0 = _bound(hcache, start, start // cols, start % cols, rho, metric, k, geom, spos, val,
-                src_rows, src_cols)
+    h0 = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, start // cols,
+                    start % cols)
     if not h0 < np.inf:
+        state[start] = _DEAD
         return 0
-    dist[start] = 0.0
-    state[start] = 1
-    nxt[start] = -1
-    prv[start] = -1
+    dh[start, 0] = 0.0
+    dh[start, 1] = h0
+    parent[start] = -1
+    state[start] = _QUEUED
+    link[start, 0] = -1
+    link[start, 1] = -1
     current = np.int64(share * h0 / width)
     head[current % ring] = start
     tail[current % ring] = start
@@ -254,20 +266,21 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
             current += 1
             slot = current % ring
         u = np.int64(head[slot])
-        head[slot] = nxt[u]
-        if nxt[u] >= 0:
-            prv[nxt[u]] = -1
+        after = link[u, 0]
+        head[slot] = after
+        if after >= 0:
+            link[after, 1] = -1
         else:
             tail[slot] = -1
         queued -= 1
-        state[u] = 2
+        state[u] = _CLOSED
         settled += 1
         remaining = goals_left(goals, u, remaining)
         if remaining == 0:
             break
         row = u // cols
         col = u % cols
-        du = dist[u]
+        du = dh[u, 0]
         klass = row_class[row]
         inside = fast and uniform[u] == 1
         unit = unit_index[row, col]
@@ -276,8 +289,11 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
             c2 = col + offsets[kk, 0]
             if inside:  # every arc inside one unit and the raster: the tabulated cost
                 v = r2 * cols + c2
+                seen = state[v]
+                if seen >= _CLOSED:
+                    continue
                 nd = du + ucost[klass, unit, kk]
-                if state[v] == 2 or not nd < dist[v]:
+                if seen == _QUEUED and not nd < dh[v, 0]:
                     continue
                 if not allowed[block_row[r2], block_col[c2]]:
                     continue
@@ -285,7 +301,8 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
                     continue
                 v = r2 * cols + c2
-                if state[v] == 2 or not du + lower[klass, kk] < dist[v]:
+                seen = state[v]
+                if seen >= _CLOSED or (seen == _QUEUED and not du + lower[klass, kk] < dh[v, 0]):
                     continue
                 if not allowed[block_row[r2], block_col[c2]]:
                     continue
@@ -293,33 +310,37 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 if w == np.inf:
                     continue
                 nd = du + w
-                if not nd < dist[v]:
+                if seen == _QUEUED and not nd < dh[v, 0]:
                     continue
-            hv = _bound(hcache, v, r2, c2, rho, metric, k, geom, spos, val, src_rows,
-                       src_cols)
-            if not hv < np.inf:
-                continue  # proven to reach no goal
-            hv *= share
-            if state[v] == 1:  # unlink v from its old bucket
-                old = np.int64((dist[v] + hv) / width) % ring
-                if prv[v] >= 0:
-                    nxt[prv[v]] = nxt[v]
+            if seen == _QUEUED:  # unlink v from its old bucket
+                hv = dh[v, 1] * share
+                old = np.int64((dh[v, 0] + hv) / width) % ring
+                before, after = link[v, 1], link[v, 0]
+                if before >= 0:
+                    link[before, 0] = after
                 else:
-                    head[old] = nxt[v]
-                if nxt[v] >= 0:
-                    prv[nxt[v]] = prv[v]
+                    head[old] = after
+                if after >= 0:
+                    link[after, 1] = before
                 else:
-                    tail[old] = prv[v]
+                    tail[old] = before
             else:
+                h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r2, c2)
+                if not h < np.inf:
+                    state[v] = _DEAD  # proven to reach no goal
+                    continue
+                dh[v, 1] = h
+                hv = h * share
                 queued += 1
-                state[v] = 1
-            dist[v] = nd
+                state[v] = _QUEUED
+            dh[v, 0] = nd
             parent[v] = kk
             slot = np.int64((nd + hv) / width) % ring
-            nxt[v] = -1
-            prv[v] = tail[slot]
-            if tail[slot] >= 0:
-                nxt[tail[slot]] = v
+            last = tail[slot]
+            link[v, 0] = -1
+            link[v, 1] = last
+            if last >= 0:
+                link[last, 0] = v
             else:
                 head[slot] = v
             tail[slot] = v
@@ -330,33 +351,33 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
-                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
                     uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
-                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
                     uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
-                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
                     uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
-                    k, geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache,
+                    k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
                     uniform, ucost)
 
 
@@ -371,34 +392,34 @@ BOUNDED = {
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, dist, parent, hcache, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, dist, parent, hcache, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, dist, parent, hcache, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, dist, parent, hcache, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
     return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, dist, parent, hcache, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost)
 
 
 #: The bucket-queue variant of :data:`BOUNDED` (exact searches with a shared heuristic).
@@ -448,17 +469,25 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     ``queue``: ``(width, ring, share)`` of :func:`bucket_queue` for the exact bucket-queue search
     (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).  ``fast``: the
     ``(uniform, costs)`` of :func:`fast_arcs` (None: every arc costed by its rule).
+
+    ``dist`` and ``parent`` hold the reduced distance and arriving offset of every cell the
+    search reached (-1: the start); an unreached goal has +inf and -1, other cells it did not
+    reach 0.  The search state is allocated zeroed by the operating system and touched only
+    where the search reaches, so that a search closing a sixth of a large map does not pay for
+    the memory of all of it (writing a fresh page costs a page fault, and on virtual machines
+    the host's allocation of the page too: measured 5.5 s per GB).
     """
     rows, cols = bound.grid.shape
-    dist = np.full(rows * cols, np.inf)
-    parent = np.full(rows * cols, -1, dtype=np.int8)
-    hcache = np.full(rows * cols, np.nan)
+    n = rows * cols
+    state = np.zeros(n, dtype=np.uint8)  # _UNSEEN …: see the kernels
+    dh = np.zeros((n, 2))  # distance and coarse bound, side by side (one cache line)
+    parent = np.zeros(n, dtype=np.int8)
     uniform, ucost = fast if fast is not None else (np.zeros(1, dtype=np.uint8),
                                                     np.zeros((1, 1, 1)))
     g = bound.grid
     common = (g.rho, g.metric, int(g.k), bound.geom, bound.pos, bound.val,
-              bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, dist, parent,
-              hcache, uniform, ucost)
+              bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, state, dh, parent,
+              uniform, ucost)
     if queue is not None and weight == 1.0:
         width, ring, share = queue
         settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width), int(ring),
@@ -466,4 +495,9 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     else:
         settled = BOUNDED[variant_key](arrays, reduction, lower, int(start_node), goal_nodes,
                                        float(weight), *common)
+    dist = dh[:, 0]
+    for goal in np.asarray(goal_nodes).tolist():
+        if state[goal] in (_UNSEEN, _DEAD):
+            dist[goal] = np.inf
+            parent[goal] = -1
     return dist, parent, int(settled)

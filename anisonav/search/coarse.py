@@ -682,7 +682,7 @@ def _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best):
     return min(best, _segment_minimum(fa, fb, a1 - a0, along - a0, across, rate))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, refcounts=False)
 def cell_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, row, col):
     """``h`` of cell (row, col) (module docstring) from the :func:`side_tables` of a bound.
 
