@@ -23,6 +23,8 @@ differ from the heap's.
 """
 from __future__ import annotations
 
+import mmap
+
 import numpy as np
 
 from .._jit import njit
@@ -462,6 +464,25 @@ def bucket_queue(lower, greatest):
     return (width, ring, share) if ring <= MAX_RING else None
 
 
+def lazy_zeros(shape, dtype) -> np.ndarray:
+    """A zeroed array whose memory the operating system provides page by page, when written.
+
+    Anonymous memory of its own, in pages of 4 KB: numpy asks for 2 MB pages for large arrays
+    (``MADV_HUGEPAGE``), so that writing one cell of a 2 MB stretch of a search's state makes
+    the whole stretch resident, and a search that reaches a sixth of a large map, spread over
+    all its rows, pays for the memory of all of it.  Writing a fresh page costs a page fault
+    and, on virtual machines, the host's allocation of the page: 5.5 s per GB measured on the
+    benchmark's machine.  Small arrays come from numpy.
+    """
+    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    if size < 1 << 22:
+        return np.zeros(shape, dtype)
+    buffer = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+    if hasattr(mmap, "MADV_NOHUGEPAGE"):
+        buffer.madvise(mmap.MADV_NOHUGEPAGE)  # even where the kernel would use 2 MB pages
+    return np.frombuffer(buffer, dtype=dtype).reshape(shape)
+
+
 def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
                 weight=1.0, queue=None, fast=None):
     """Run the bounded search; returns ``(dist, parent, settled)`` as flat arrays.
@@ -472,16 +493,14 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
 
     ``dist`` and ``parent`` hold the reduced distance and arriving offset of every cell the
     search reached (-1: the start); an unreached goal has +inf and -1, other cells it did not
-    reach 0.  The search state is allocated zeroed by the operating system and touched only
-    where the search reaches, so that a search closing a sixth of a large map does not pay for
-    the memory of all of it (writing a fresh page costs a page fault, and on virtual machines
-    the host's allocation of the page too: measured 5.5 s per GB).
+    reach 0.  The search state (:func:`lazy_zeros`) is written only where the search reaches,
+    so that a search closing a sixth of a large map does not pay for the memory of all of it.
     """
     rows, cols = bound.grid.shape
     n = rows * cols
-    state = np.zeros(n, dtype=np.uint8)  # _UNSEEN …: see the kernels
-    dh = np.zeros((n, 2))  # distance and coarse bound, side by side (one cache line)
-    parent = np.zeros(n, dtype=np.int8)
+    state = lazy_zeros(n, np.uint8)  # _UNSEEN …: see the kernels
+    dh = lazy_zeros((n, 2), np.float64)  # distance and coarse bound, side by side
+    parent = lazy_zeros(n, np.int8)
     uniform, ucost = fast if fast is not None else (np.zeros(1, dtype=np.uint8),
                                                     np.zeros((1, 1, 1)))
     g = bound.grid
