@@ -608,18 +608,28 @@ def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_ro
 def _segment_minimum(fa, fb, length, along, across, rate):
     """``min over t ∈ [0, 1] of fa + t·(fb − fa) + rate·|(along − t·length, across)|``.
 
-    Convex in ``t``: the stationary point in closed form, clipped to the segment, and the ends.
+    Convex in ``t``.  With ``s = (fb − fa)/length`` (``|s| < rate``) the least value over the
+    whole line is ``fa + s·along + across·√(rate² − s²)``, at ``along − s·across/√(rate² − s²)``
+    from the first end: that value when the point lies on the segment, else the value at the
+    nearer end (the only end a convex function can be least at); for ``|s| ≥ rate`` the
+    function is monotone.  One root where the ends and the clipped stationary point took four.
     """
-    best = min(fa + rate * np.sqrt(along * along + across * across),
-               fb + rate * np.sqrt((along - length) ** 2 + across * across))
     if length > 0.0 and rate > 0.0:
-        beta = (fb - fa) / (rate * length)
-        if abs(beta) < 1.0:
-            t = (along - beta * across / np.sqrt(1.0 - beta * beta)) / length
-            t = min(max(t, 0.0), 1.0)
-            d = along - t * length
-            best = min(best, fa + t * (fb - fa) + rate * np.sqrt(d * d + across * across))
-    return best
+        s = (fb - fa) / length
+        r2 = rate * rate - s * s
+        if r2 > 0.0:
+            root = np.sqrt(r2)
+            x = along - s * across / root
+            if x > 0.0 and x < length:
+                return fa + s * along + across * root
+            first = x <= 0.0
+        else:
+            first = s > 0.0
+        if first:
+            return fa + rate * np.sqrt(along * along + across * across)
+        return fb + rate * np.sqrt((along - length) ** 2 + across * across)
+    return min(fa + rate * np.sqrt(along * along + across * across),
+               fb + rate * np.sqrt((along - length) ** 2 + across * across))
 
 
 @njit(cache=True, nogil=True)
@@ -668,6 +678,14 @@ def side_tables(rho, points, k, along, rows, cols, phi):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _beats(low, rate, squared, best):
+    """``low + rate·√squared < best``, without the root (``rate`` ≥ 0): a pruning test, so
+    rounding at a tie only decides whether a value no better than ``best`` is computed."""
+    room = best - low
+    return room > 0.0 and rate * rate * squared < room * room
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best):
     """``min(best, least of φ(y) + rate·|v − y| over y on segment t of a side)``, ``v`` at
     ``along``/``across`` of the side's line."""
@@ -677,7 +695,7 @@ def _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best):
         return best
     a0, a1 = pos[bi, bj, side, t], pos[bi, bj, side, t + 1]
     gap = max(a0 - along, along - a1, 0.0)
-    if not lo + rate * np.sqrt(gap * gap + across * across) < best:
+    if not _beats(lo, rate, gap * gap + across * across, best):
         return best
     return min(best, _segment_minimum(fa, fb, a1 - a0, along - a0, across, rate))
 
@@ -731,12 +749,12 @@ def cell_bound(rho, metric, k, geom, pos, val, source_rows, source_cols, row, co
         foot = min(max(int(along / span * slots), 0), slots - 1)
         for t in range(foot, slots):
             gap = max(pos[bi, bj, side, t] - along, 0.0)
-            if not low + rate * np.sqrt(gap * gap + across * across) < best:
+            if not _beats(low, rate, gap * gap + across * across, best):
                 break
             best = _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best)
         for t in range(foot - 1, -1, -1):
             gap = max(along - pos[bi, bj, side, t + 1], 0.0)
-            if not low + rate * np.sqrt(gap * gap + across * across) < best:
+            if not _beats(low, rate, gap * gap + across * across, best):
                 break
             best = _segment_bound(pos, val, bi, bj, side, t, along, across, rate, best)
     return best
