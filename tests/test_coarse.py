@@ -274,7 +274,9 @@ def test_uniform_cells_match_a_box_test_cell_by_cell(radius):
     labels[rng.random(labels.shape) < 0.01] = 1  # specks break boxes
     labels = labels.astype(np.uint8)
     passable = np.array([True, True, False])
-    got = uniform_cells(labels, passable, radius).reshape(labels.shape)
+    bits = uniform_cells(labels, passable, radius)  # one bit per cell
+    assert bits.shape == ((labels.size + 7) // 8,)
+    got = np.unpackbits(bits, bitorder="little")[:labels.size].reshape(labels.shape)
     want = np.zeros_like(got)
     rows, cols = labels.shape
     for r in range(radius, rows - radius):
@@ -303,7 +305,8 @@ def test_fast_arcs_give_the_rules_own_bits(seed, size, rule, tname, gain):
     grid = build_grid(field, planner.tables, planner.potential, k=8 if size <= 16 else 16)
     back = coarse_bound(grid, [goal])
     fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
-    assert 0 < fast[0].mean() < 1
+    share = np.unpackbits(fast[0], bitorder="little")[:field.unit_index.size].mean()
+    assert 0 < share < 1
     cols = field.shape[1]
     args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
             start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]), back,

@@ -71,7 +71,7 @@ def _side(inside_cost, arrays, potential, lower, queue, backward, source, target
     rho, metric, k = grid
     rows, cols = unit_index.shape
     n = rows * cols
-    fast = uniform.shape[0] == n
+    fast = uniform.shape[0] == (n + 7) >> 3  # one bit per cell (uniform_cells)
     state = np.zeros(n, dtype=np.uint8)  # 0 unseen, 1 queued, 2 closed
     nxt = np.empty(n, dtype=np.int32)
     prv = np.empty(n, dtype=np.int32)
@@ -143,7 +143,7 @@ def _side(inside_cost, arrays, potential, lower, queue, backward, source, target
                 klass = row_class[r2]
                 if state[v] == 2 or not allowed[block_row[r2], block_col[c2]]:
                     continue
-                if fast and uniform[v] == 1:
+                if fast and (uniform[v >> 3] >> (v & 7)) & 1 == 1:
                     nd = du + ucost[klass, unit_index[r2, c2], kk]
                 else:
                     if not du + lower[klass, kk] < dist[v]:
@@ -161,7 +161,7 @@ def _side(inside_cost, arrays, potential, lower, queue, backward, source, target
                 klass = row_class[row]
                 if state[v] == 2 or not allowed[block_row[r2], block_col[c2]]:
                     continue
-                if fast and uniform[u] == 1:
+                if fast and (uniform[u >> 3] >> (u & 7)) & 1 == 1:
                     nd = du + ucost[klass, unit_index[row, col], kk]
                 else:
                     if not du + lower[klass, kk] < dist[v]:

@@ -46,8 +46,9 @@ _UNSEEN, _QUEUED, _CLOSED, _DEAD = 0, 1, 2, 3
 
 @njit(cache=True, nogil=True)
 def uniform_cells(unit_index, passable, radius):
-    """Flat uint8: 1 where every cell of the ``(2·radius + 1)²`` box around a cell holds its
-    (passable) unit and lies inside the raster, else 0.
+    """One bit per cell (flat, bit ``i & 7`` of byte ``i >> 3``): 1 where every cell of the
+    ``(2·radius + 1)²`` box around a cell holds its (passable) unit and lies inside the
+    raster, else 0.  Bits, not bytes: a 10,000² map's mask is written in 12.5 MB, not 100.
 
     Every arc out of such a cell lies inside that box, hence inside one unit: its cost is the
     unit's tabulated whole-arc cost (:func:`uniform_costs`), with no walk over the cells its
@@ -55,7 +56,7 @@ def uniform_cells(unit_index, passable, radius):
     then runs of such rows down each column: O(cells).
     """
     rows, cols = unit_index.shape
-    out = np.zeros(rows * cols, dtype=np.uint8)
+    out = np.zeros((rows * cols + 7) >> 3, dtype=np.uint8)
     span = 2 * radius + 1
     line = np.zeros(cols, dtype=np.bool_)  # this row: cells c − radius .. c + radius agree
     run = np.zeros(cols, dtype=np.int64)  # consecutive rows ending here, agreeing in column c
@@ -74,7 +75,8 @@ def uniform_cells(unit_index, passable, radius):
             else:
                 run[c] = 1
             if run[c] >= span:
-                out[(r - radius) * cols + c] = 1
+                i = (r - radius) * cols + c
+                out[i >> 3] |= np.uint8(1 << (i & 7))
     return out
 
 
@@ -109,7 +111,7 @@ def fast_arcs(field, tables, arrays, reduction):
     :func:`uniform_costs`), or empty stand-ins for fields with per-cell coefficients (whose
     cells of one unit do not share costs)."""
     if field.coefficients is not None:
-        return np.zeros(1, dtype=np.uint8), np.zeros((1, 1, 1))
+        return np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1))
     radius = int(np.abs(tables.offsets).max())
     uniform = uniform_cells(field.unit_index, field.passable, radius)
     costs = uniform_costs(tables.cost, tables.seg_ptr, tables.seg_frac,
@@ -129,7 +131,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
-    fast = uniform.shape[0] == n
+    fast = uniform.shape[0] == (n + 7) >> 3  # one bit per cell (uniform_cells)
     pos = np.empty(n, dtype=np.int32)  # heap positions of queued cells only (never filled)
     capacity = 1024
     key = np.empty(capacity, dtype=np.float64)
@@ -164,7 +166,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
         col = u % cols
         du = dh[u, 0]
         klass = row_class[row]
-        inside = fast and uniform[u] == 1
+        inside = fast and (uniform[u >> 3] >> (u & 7)) & 1 == 1
         unit = unit_index[row, col]
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
@@ -238,7 +240,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
     n = rows * cols
-    fast = uniform.shape[0] == n
+    fast = uniform.shape[0] == (n + 7) >> 3  # one bit per cell (uniform_cells)
     link = np.empty((n, 2), dtype=np.int32)  # next, previous in the cell's bucket (queued cells)
     head = np.full(ring, -1, dtype=np.int32)
     tail = np.full(ring, -1, dtype=np.int32)
@@ -257,16 +259,17 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     link[start, 0] = -1
     link[start, 1] = -1
     current = np.int64(share * h0 / width)
-    head[current % ring] = start
-    tail[current % ring] = start
+    mask = ring - 1  # ring: a power of two (bucket_queue), bucket indices ≥ 0
+    head[current & mask] = start
+    tail[current & mask] = start
     queued = 1
     settled = 0
     n_offsets = offsets.shape[0]
     while queued > 0:
-        slot = current % ring
+        slot = current & mask
         while head[slot] < 0:
             current += 1
-            slot = current % ring
+            slot = current & mask
         u = np.int64(head[slot])
         after = link[u, 0]
         head[slot] = after
@@ -284,7 +287,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
         col = u % cols
         du = dh[u, 0]
         klass = row_class[row]
-        inside = fast and uniform[u] == 1
+        inside = fast and (uniform[u >> 3] >> (u & 7)) & 1 == 1
         unit = unit_index[row, col]
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
@@ -316,7 +319,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                     continue
             if seen == _QUEUED:  # unlink v from its old bucket
                 hv = dh[v, 1] * share
-                old = np.int64((dh[v, 0] + hv) / width) % ring
+                old = np.int64((dh[v, 0] + hv) / width) & mask
                 before, after = link[v, 1], link[v, 0]
                 if before >= 0:
                     link[before, 0] = after
@@ -337,7 +340,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 state[v] = _QUEUED
             dh[v, 0] = nd
             parent[v] = kk
-            slot = np.int64((nd + hv) / width) % ring
+            slot = np.int64((nd + hv) / width) & mask
             last = tail[slot]
             link[v, 0] = -1
             link[v, 1] = last
@@ -448,7 +451,8 @@ def bucket_queue(lower, greatest):
     ``lower`` and ``greatest``: the least and greatest reduced cost of each offset's arcs.
     Every arc raises a key ``dist + share·h`` by at least ``(1 − share)·w ≥ width`` and at most
     ``(1 + share)·w`` (:func:`_bounded_buckets`), so ``ring > (1 + share)·max w / width + 1``
-    slots hold every queued cell.
+    slots hold every queued cell; ``ring`` is rounded up to a power of two, so that a bucket's
+    slot is a mask of its index, not a division (one per queued arc).
     """
     from .buckets import MAX_RING
 
@@ -461,6 +465,7 @@ def bucket_queue(lower, greatest):
     share = 1.0 - epsilon
     width = epsilon * least * (1.0 - 1e-9)
     ring = int(np.ceil((1.0 + share) * top / width)) + 2
+    ring = 1 << (ring - 1).bit_length()
     return (width, ring, share) if ring <= MAX_RING else None
 
 
@@ -501,7 +506,7 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     state = lazy_zeros(n, np.uint8)  # _UNSEEN …: see the kernels
     dh = lazy_zeros((n, 2), np.float64)  # distance and coarse bound, side by side
     parent = lazy_zeros(n, np.int8)
-    uniform, ucost = fast if fast is not None else (np.zeros(1, dtype=np.uint8),
+    uniform, ucost = fast if fast is not None else (np.zeros(0, dtype=np.uint8),
                                                     np.zeros((1, 1, 1)))
     g = bound.grid
     common = (g.rho, g.metric, int(g.k), bound.geom, bound.pos, bound.val,

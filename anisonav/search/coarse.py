@@ -260,7 +260,7 @@ def build_grid(field, tables, potential, k: int | None = None, p: int | None = N
     rho = block_rates(field, tables, potential, k)
     delta = float(np.linalg.svd(metric, compute_uv=False).max()) * p
     along = portal_positions(k, p)
-    points = portal_points(field.shape[0], field.shape[1], k, along) @ metric.T
+    points = _to_ground(portal_points(field.shape[0], field.shape[1], k, along), metric)
     return CoarseGrid(k=k, p=p, along=along, shape=tuple(field.shape), rho=rho, metric=metric,
                       points=np.ascontiguousarray(points), delta=delta)
 
@@ -353,9 +353,19 @@ def block_portals(bi, bj, rows, cols, k, along, out):
 
 
 @njit(cache=True, nogil=True)
+def _to_ground(points, metric):
+    """``points @ metric.T`` in place (the portals of a 10,000² map take 50 MB)."""
+    for q in range(points.shape[0]):
+        x, y = points[q, 0], points[q, 1]
+        points[q, 0] = metric[0, 0] * x + metric[0, 1] * y
+        points[q, 1] = metric[1, 0] * x + metric[1, 1] * y
+    return points
+
+
+@njit(cache=True, nogil=True)
 def portal_table(nbr, nbc, rows, cols, k, along):
-    """:func:`block_portals` of every block, (block rows, block cols, 4·(slots + 1)) int64."""
-    out = np.empty((nbr, nbc, 4 * along.shape[0]), dtype=np.int64)
+    """:func:`block_portals` of every block, (block rows, block cols, 4·(slots + 1)) int32."""
+    out = np.empty((nbr, nbc, 4 * along.shape[0]), dtype=np.int32)
     for bi in range(nbr):
         for bj in range(nbc):
             block_portals(bi, bj, rows, cols, k, along, out[bi, bj])
