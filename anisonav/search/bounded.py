@@ -15,11 +15,16 @@ distance and the result is exact (see :mod:`.coarse`).  Ties: the heap orders eq
 index, as the plain search does, but the keys differ from its keys, so where several paths share
 the optimal cost this search may return another one of them than the plain A*.
 
-Search state per cell: ``dist`` 8 bytes, ``parent`` 1, cached bound 8, and heap position 4
-(heap) or the bucket links 8 and a state byte (buckets); one byte more marks the cells whose
-arcs all lie in one unit (:func:`uniform_cells`), priced from a table instead of by the rule.
-Bucket ties are settled first in, first out, so the paths returned among equal-cost ones may
-differ from the heap's.
+Search state per cell: a state byte, ``dist`` and the cached bound side by side (16 bytes),
+``parent`` 1, and heap position 4 (heap) or the bucket links 8 (buckets), all written only
+where the search reaches (:func:`lazy_zeros`); one bit more marks the cells whose arcs all lie
+in one unit (:func:`uniform_cells`), priced from a table instead of by the rule.  Bucket ties
+are settled first in, first out, so the paths returned among equal-cost ones may differ from
+the heap's.
+
+Speed: each array is used where it is bound and the bound's kernel counts no references, so
+no arc pays an atomic increment and decrement per array (numba's reference counting, see
+docs/architecture.md); every bound is computed once per cell, on first sight.
 """
 from __future__ import annotations
 

@@ -106,7 +106,10 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     Returns
     -------
     dist, parent : (rows, cols) arrays
-        Reduced distances (+inf where not reached) and arriving offsets (-1: none).
+        Reduced distances and arriving offsets of the cells the search reached (-1: the
+        start); +inf and -1 at goals it did not reach, 0 at other cells it did not reach (its
+        state is written only where it reaches: :func:`~anisonav.search.bounded.run_bounded`;
+        the bidirectional search: +inf and -1 wherever not reached).
     stats : SearchStats
     """
     rows, cols = field.shape
