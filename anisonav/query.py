@@ -302,6 +302,11 @@ class SearchOptions(_Validated):
                 f"{'refined' if self.refine else 'not refined'}{solver}{cap}")
 
 
+#: What ``--allocation-raster`` holds: the index of each cell's nearest start, or the start
+#: raster's own value there (as GRASS ``r.cost nearest=`` and ArcGIS cost allocation write it).
+ALLOCATION_VALUES = ("index", "start-raster")
+
+
 @dataclass(frozen=True)
 class OutputOptions(_Validated):
     """What to write and how: output paths (None: not written; for ``geojson``: stdout on the
@@ -336,6 +341,12 @@ class OutputOptions(_Validated):
         help="--direction-raster's encoding: 'anisonav' (back_azimuth, back_dcol, back_drow) or "
              "'grass' (one band as r.cost outdir= writes it, which r.path follows; 4, 8 or 16 "
              "neighbours).")
+    allocation_values: str = option(
+        "index", "choice", choices=ALLOCATION_VALUES, flags=("--allocation-values",),
+        help="--allocation-raster's values: 'index' (int32, the 0-based index of the nearest "
+             "start in the order given; -1 unreached) or 'start-raster' (the --start-raster's "
+             "own value at the nearest start, in its data type and nodata, as r.cost "
+             "nearest= writes them; every start must come from --start-raster).")
     geojson: str | None = None
     png: str | None = None
     overlay_tif: str | None = None
@@ -409,6 +420,13 @@ class Query:
     search: SearchOptions = SearchOptions()
     terrain: TerrainInputs = TerrainInputs()
     output: OutputOptions = OutputOptions()
+
+    def __post_init__(self):
+        points = self.points
+        if self.output.allocation_values == "start-raster" and (
+                points.start_raster is None or points.starts or points.starts_file is not None):
+            raise InputError("--allocation-values start-raster writes the start raster's values: "
+                             "give the starts with --start-raster only (not --start or --starts)")
 
     @property
     def group_key(self) -> "GroupKey":

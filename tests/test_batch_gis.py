@@ -98,12 +98,15 @@ def test_starts_file_and_start_raster_columns_from_a_job_file(tmp_path, friction
         "  - {id: file, raster: friction.tif, cost_surface: yes, starts: huts.csv, coords: pixel,"
         "     goal: '15,12', neighbourhood: 16, allocation_raster: file-nearest.tif}\n"
         "  - {id: grid, raster: friction.tif, cost_surface: yes, start_raster: starts.tif,"
-        "     coords: pixel, goal: '15,12', neighbourhood: 16, cost_raster: grid-cost.tif}\n")
+        "     coords: pixel, goal: '15,12', neighbourhood: 16, cost_raster: grid-cost.tif,"
+        "     allocation_raster: grid-nearest.tif, allocation_values: start-raster}\n")
     done = run("batch", "jobs.yaml", "-o", "out", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     out = tmp_path / "out"
     for name, extra in (("file", ["--starts", "huts.csv", "--allocation-raster", "pf.tif"]),
-                        ("grid", ["--start-raster", "starts.tif", "--cost-raster", "pg.tif"])):
+                        ("grid", ["--start-raster", "starts.tif", "--cost-raster", "pg.tif",
+                                  "--allocation-raster", "pa.tif", "--allocation-values",
+                                  "start-raster"])):
         plan = run("plan", raster, "--cost-surface", "--pixel", "-n", "16", "--goal", "15,12",
                    "-o", f"p{name}.geojson", *extra, cwd=tmp_path)
         assert plan.returncode == 0, plan.stderr
@@ -111,6 +114,7 @@ def test_starts_file_and_start_raster_columns_from_a_job_file(tmp_path, friction
                                                           ).read_bytes()
     assert (out / "file-nearest.tif").read_bytes() == (tmp_path / "pf.tif").read_bytes()
     assert (out / "grid-cost.tif").read_bytes() == (tmp_path / "pg.tif").read_bytes()
+    assert (out / "grid-nearest.tif").read_bytes() == (tmp_path / "pa.tif").read_bytes()
 
 
 def test_cost_surface_rows_that_fail_alone(tmp_path, friction):
@@ -127,7 +131,10 @@ def test_cost_surface_rows_that_fail_alone(tmp_path, friction):
              "start": "3,2", "goal": "15,12", "coords": "pixel"},
             {"id": "nostart", "raster": raster, "cost_surface": "true", "goal": "15,12"},
             {"id": "noout", "raster": raster, "cost_surface": "true", "start": "3,2",
-             "coords": "pixel"}]
+             "coords": "pixel"},
+            {"id": "values", "raster": raster, "cost_surface": "true", "start": "3,2",
+             "goal": "15,12", "coords": "pixel", "allocation_raster": "n.tif",
+             "allocation_values": "start-raster"}]
     result = anisonav.batch(rows, legend=legend, out_dir=tmp_path / "out", report=False)
     errors = {r.job: (r.exit_code, r.error) for r in result.records}
     assert errors["ok"] == (0, "")
@@ -136,6 +143,7 @@ def test_cost_surface_rows_that_fail_alone(tmp_path, friction):
     assert "takes no --dem or --raster" in errors["dem"][1]
     assert "no start (a start column" in errors["nostart"][1]
     assert "allocation_raster" in errors["noout"][1]
+    assert errors["values"][0] == 2 and "--start-raster only" in errors["values"][1]
     assert result.exit_code == 2
 
 

@@ -14,6 +14,7 @@ from conftest import write_raster
 from rasterio.transform import from_origin
 from scipy.sparse.csgraph import dijkstra
 from test_cost_inputs import frictions, isotropic, oracle_graph
+from test_directions import GRASS, grass
 
 CLI = [str(Path(sys.executable).with_name("anisonav"))]
 
@@ -68,6 +69,89 @@ def test_start_raster_is_its_cells_as_starts(tmp_path, friction):
     assert same.returncode == 0, same.stderr
     for a, b in (("c.tif", "c2.tif"), ("a.tif", "a2.tif"), ("r.geojson", "s.geojson")):
         assert (tmp_path / a).read_bytes() == (tmp_path / b).read_bytes(), a
+
+
+def nearest_values(costs, cells, values, size):
+    """The value of each cell's nearest start by scipy's Dijkstra from every start, and where
+    two starts tie (which either search may pick)."""
+    graph = oracle_graph(isotropic(costs), size)
+    cols = costs.shape[1]
+    each = np.vstack([dijkstra(graph, indices=r * cols + c) for r, c in cells])
+    best = each.min(axis=0)
+    ties = (np.isclose(each, best, rtol=1e-12, atol=0) & np.isfinite(best)).sum(axis=0) > 1
+    nearest = np.asarray(values)[each.argmin(axis=0)]
+    return nearest.reshape(costs.shape), ~np.isfinite(best).reshape(costs.shape), \
+        ties.reshape(costs.shape)
+
+
+@pytest.mark.parametrize("dtype, nodata, values", [
+    ("uint16", 65535, [0, 7, 300, 12]), ("int32", -1, [-5, 0, 70000, 3]),
+    ("float32", -9999.0, [0.5, -2.25, 10.0, 3.75])])
+def test_allocation_values_are_the_start_rasters_own(tmp_path, friction, dtype, nodata, values):
+    costs, raster = friction
+    cells = start_cells(costs)
+    marks = np.full(costs.shape, nodata, dtype)
+    for (r, c), value in zip(cells, values):
+        marks[r, c] = value
+    write_raster(tmp_path / "starts.tif", marks, nodata=nodata, dtype=dtype)
+    done = run("plan", raster, "--cost-surface", "-n", "16", "--start-raster", "starts.tif",
+               "--allocation-raster", "a.tif", "--allocation-values", "start-raster",
+               cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    with rasterio.open(tmp_path / "a.tif") as src:
+        assert (src.dtypes[0], src.nodata) == (dtype, nodata)
+        got = src.read(1)
+    expected, unreached, ties = nearest_values(costs, cells, values, 16)
+    assert np.array_equal(got == nodata, unreached)
+    assert not ties[~unreached].all()  # the check below compares cells
+    np.testing.assert_array_equal(got[~unreached & ~ties], expected[~unreached & ~ties])
+
+
+@pytest.mark.parametrize("extra", [["--start", "3,2"], ["--starts", "s.csv"]])
+def test_allocation_values_of_a_start_raster_need_only_its_starts(tmp_path, friction, extra):
+    costs, raster = friction
+    marks = np.full(costs.shape, 255, np.uint8)
+    marks[2, 3] = 4
+    write_raster(tmp_path / "starts.tif", marks, nodata=255)
+    (tmp_path / "s.csv").write_text("x,y\n500035,4999975\n")
+    done = run("plan", raster, "--cost-surface", "--start-raster", "starts.tif", *extra,
+               "--allocation-raster", "a.tif", "--allocation-values", "start-raster",
+               cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert "--allocation-values start-raster" in done.stderr and "--start-raster only" \
+        in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+    assert not (tmp_path / "a.tif").exists()
+
+
+@pytest.mark.skipif(GRASS is None, reason="GRASS GIS (grass-core) is not installed")
+@pytest.mark.parametrize("size, flag", [(8, ""), (16, "-k")])
+def test_allocation_matches_grass_r_cost_nearest(tmp_path, friction, size, flag):
+    costs, raster = friction
+    cells = start_cells(costs, 5, seed=size)
+    marks = np.full(costs.shape, 0, np.int32)
+    for i, (r, c) in enumerate(cells):
+        marks[r, c] = 10 * (i + 1)
+    write_raster(tmp_path / "starts.tif", marks, nodata=0, dtype="int32")
+    done = run("plan", raster, "--cost-surface", "-n", size, "--start-raster", "starts.tif",
+               "--allocation-raster", "a.tif", "--allocation-values", "start-raster",
+               cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    grass(tmp_path, f"""
+r.in.gdal -o input={raster} output=friction --quiet
+r.in.gdal -o input=starts.tif output=starts --quiet
+g.region raster=friction
+r.cost {flag} input=friction output=gcost nearest=gnear start_raster=starts --quiet
+r.out.gdal -c input=gnear output=gnear.tif format=GTiff type=Int32 nodata=0 --quiet
+""")
+    with rasterio.open(tmp_path / "gnear.tif") as src:
+        theirs = np.where(src.read_masks(1) > 0, src.read(1), 0)
+    ours = read(tmp_path / "a.tif")[0]
+    _, unreached, ties = nearest_values(costs, cells, [10 * (i + 1) for i in range(5)], size)
+    assert np.array_equal(ours == 0, unreached)
+    compared = ~unreached & ~ties & np.isfinite(costs)  # r.cost leaves nodata cells null
+    assert compared.sum() > 150
+    np.testing.assert_array_equal(ours[compared], theirs[compared])
 
 
 @pytest.mark.parametrize("make, words", [

@@ -104,8 +104,9 @@ def locate_starts(raster, points) -> list:
 def raster_starts(raster, path) -> list:
     """The start Points of a start raster (GRASS ``r.cost start_raster=``, ArcGIS's source
     raster): its cells that hold a value (not nodata, not NaN; 0 included), in row-major
-    order.  It must be on ``raster``'s grid; one in which every cell holds a value is refused
-    (it has no nodata: every cell would be a start)."""
+    order, each with its value (``--allocation-values start-raster`` writes them).  It must be
+    on ``raster``'s grid; one in which every cell holds a value is refused (it has no nodata:
+    every cell would be a start)."""
     import numpy as np
 
     from ..io.coords import Point, cell_centre
@@ -121,7 +122,8 @@ def raster_starts(raster, path) -> list:
                          "starts are the cells that are not nodata (as r.cost start_raster=); "
                          "give the raster a nodata value (gdal_edit.py -a_nodata 0 FILE)")
     return [Point(option=option, text=f"{c},{r}", mode="pixel", given=(float(c), float(r)),
-                  cell=(int(r), int(c)), xy=cell_centre(raster.transform, int(r), int(c)))
+                  cell=(int(r), int(c)), xy=cell_centre(raster.transform, int(r), int(c)),
+                  value=float(values[r, c]))
             for r, c in zip(rows.tolist(), cols.tolist())]
 
 

@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "allocation",
-           "overlay_tif", "direction_bands", "RENDER_LOCK"]
+           "allocation_payload", "overlay_tif", "direction_bands", "RENDER_LOCK"]
 
 #: Nodata of the allocation raster (cells no start reaches).
 ALLOCATION_NODATA = -1
@@ -120,6 +120,24 @@ def allocation(outcome) -> np.ndarray:
     return lookup[ctg.allocation]  # -1 indexes the appended nodata
 
 
+def allocation_payload(outcome) -> tuple:
+    """``(arrays, band names, dtype, nodata)`` of the allocation raster its query asks for.
+
+    ``allocation_values`` ``'index'``: :func:`allocation`, int32, nodata -1.  ``'start-raster'``:
+    the start raster's value at each cell's nearest start, in the start raster's data type
+    and with its nodata (NaN for a float raster without one), as ``r.cost nearest=`` writes."""
+    index = allocation(outcome)
+    if outcome.query.output.allocation_values == "index":
+        return [index], ["nearest_start"], "int32", ALLOCATION_NODATA
+    import rasterio
+
+    with rasterio.open(outcome.query.points.start_raster) as src:
+        dtype, nodata = src.dtypes[0], src.nodata
+    nodata = np.nan if nodata is None else nodata
+    values = np.array([p.value for p in outcome.all_starts] + [nodata], dtype=np.float64)
+    return [values[index].astype(dtype)], ["nearest_start"], dtype, nodata
+
+
 def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     """The :class:`Output` s an outcome's query asks for, in the order they are written.
 
@@ -145,8 +163,7 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
         bands, names = direction_bands(outcome.field, ctg)
         items.append(Output("geotiff", out.direction_raster, (bands, names, "float32")))
     if out.allocation_raster:
-        items.append(Output("geotiff", out.allocation_raster, (
-            [allocation(outcome)], ["nearest_start"], "int32", ALLOCATION_NODATA)))
+        items.append(Output("geotiff", out.allocation_raster, allocation_payload(outcome)))
     if out.plot:
         from ..render import plot_format, render_cost_plot
 

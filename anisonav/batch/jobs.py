@@ -421,6 +421,7 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
+        job.query  # noqa: B018 - made once here for its own checks (allocation values)
         if direction_raster:
             from ..io.directions import check_direction_format
 

@@ -31,7 +31,7 @@ from .options import notify
 @opt.output_options("projected", "precision", "indent")
 @opt.cost_raster_opt
 @opt.direction_raster_opt
-@opt.output_options("direction_format")
+@opt.output_options("direction_format", "allocation_values")
 @opt.allocation_raster_opt
 @opt.plot_opt
 @opt.output_options("timings")

@@ -153,6 +153,8 @@ class Point:
         ``(row, col)``.
     xy : (float, float)
         Map coordinates of the cell's centre (where the path starts or ends).
+    value : float or None
+        A start raster's value at the cell (``--start-raster``'s starts; None for the others).
     """
 
     option: str
@@ -161,6 +163,7 @@ class Point:
     given: tuple
     cell: tuple
     xy: tuple
+    value: float | None = None
 
     @property
     def label(self) -> str:
