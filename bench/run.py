@@ -410,35 +410,8 @@ def report(cfg, mach, vers, r) -> str:
 
     percell_section(w, r.get("percell"), r)
 
-    # ---------------------------------------------------------------- arc-slope models
-    w("## Arc-slope models and several starts (issue 14)")
-    w("")
-    w(f"Cost-to-go over the whole {n}² map (a)'s labels as isotropic frictions, {10:g} m "
-      "cells, from the NW corner: today's fixed-unit search against the same legend with a "
-      "`slope_model:` (the DEM: smooth random relief, `bench/_cases.py`), and from ten starts "
-      "at once. One process runs them in turn, "
-      f"{cfg['rounds']} rounds, best time of each (load-robust ratios).")
-    w("")
-    w("| neighbours | search | method | seconds | / fixed units | target |")
-    w("|---:|---|---|---:|---:|---|")
-    for nb in (8, 16):
-        rec = r.get(f"arcslope_{nb}")
-        if not ok(rec):
-            w(f"| {nb} | — | failed: {(rec or {}).get('error', 'skipped')} | | | |")
-            continue
-        best = rec["best"]
-        for name in ("fixed", "r.walk", "tobler", "vertical_factor", "fixed_10_starts",
-                     "r.walk_10_starts"):
-            base = "fixed" if name.startswith("fixed") or name in ("r.walk", "tobler",
-                                                                   "vertical_factor") else "r.walk"
-            ratio = best[name] / best[base]
-            target = ("≤ 1.5 " + verdict(ratio, 1.5, less_equal=True)
-                      if name in ("r.walk", "tobler", "vertical_factor") else "")
-            method = rec["methods"].get(name.split("_10")[0], "")
-            label = name.replace("_10_starts", ", 10 starts")
-            against = "" if name == "fixed" else f"{_num(ratio)}" + (
-                " (vs r.walk, 1 start)" if base == "r.walk" else "")
-            w(f"| {nb} | {label} | {method} | {fs(best[name])} | {against} | {target} |")
+    w("Arc-slope models (r.walk, Tobler, vertical factors) against fixed units, and several "
+      "starts: `bench/arcslope_bench.py`, in [ARCSLOPE.md](ARCSLOPE.md).")
     w("")
 
     # ---------------------------------------------------------------- set-up and compile
@@ -643,10 +616,6 @@ def main(argv=None):
                                f"per-cell costs vs fixed units, {cfg['rounds']} interleaved "
                                "rounds in one process")
         r["grass"] = run_job("grass", A, "GRASS r.cost -k on the cost surface (if installed)")
-        for nb in (8, 16):
-            r[f"arcslope_{nb}"] = run_job(
-                "arcslope", {"map": weak, "neighbourhood": nb, "rounds": cfg["rounds"]},
-                f"arc-slope models vs fixed units, {nb} neighbours, cost-to-go")
         r["mcp_a"] = run_job("mcp", A | {"query": "plan"}, "(a) skimage MCP")
         r["mcp_b"] = run_job("mcp", B | {"query": "plan"}, "(b) skimage MCP")
         r["mcp_c"] = run_job("mcp", A | {"query": "ctg"}, "(c) skimage MCP")
