@@ -485,7 +485,7 @@ def lazy_zeros(shape, dtype) -> np.ndarray:
     benchmark's machine.  Small arrays come from numpy.
     """
     size = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    if size < 1 << 22:
+    if size < 1 << 22 or not hasattr(mmap, "MAP_ANONYMOUS"):  # Windows: numpy's own
         return np.zeros(shape, dtype)
     buffer = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     if hasattr(mmap, "MADV_NOHUGEPAGE"):
