@@ -820,6 +820,23 @@ def interior_cells(unit_index, passable, radius):
     return out
 
 
+@njit(cache=True, nogil=True)
+def clear_cells(unit_index, passable, radius):
+    """1 where no cell within ``radius`` (Chebyshev, inside the raster) is impassable.
+
+    Per-cell fields' stand-in for :func:`interior_cells`: every move from such a cell through
+    any stencil triangle stays on passable cells, so the kernel skips its passability checks
+    (a quarter of the lookups of an update on terrain fields).
+    """
+    rows, cols = unit_index.shape
+    out = np.ones((rows, cols), dtype=np.uint8)
+    for r in range(rows):
+        for c in range(cols):
+            if not passable[unit_index[r, c]]:
+                out[max(0, r - radius):r + radius + 1, max(0, c - radius):c + radius + 1] = 0
+    return out
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _weak_table(wt, klass, u, e, ub, ua):
     """The closed form of :func:`_weak_uniform` from tabulated ``(A, B, C, ⟨ℓ̃, e⟩, ⟨ℓ̃, b⟩)``."""
@@ -1003,6 +1020,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
     lx, ly = ell[0], ell[1]
     buckets = width > 0.0
     tabulated = guess.shape[3] > 1  # else the (one-sample) stand-in: no table
+    mapped = interior.shape[0] == rows and interior.shape[1] == cols  # else a 1×1 stand-in
     size = counters[0]
     current = counters[1]  # absolute index of the lowest bucket that may be non-empty
     popped = counters[2]
@@ -1043,7 +1061,9 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
             if ry < 0 or ry >= rows or cy < 0 or cy >= cols:
                 continue
             y = ry * cols + cy
-            fast = not per_cell and interior[ry, cy] != 0  # (per-cell: a 1×1 stand-in)
+            inner = mapped and interior[ry, cy] != 0
+            fast = inner and not per_cell
+            clear = all_passable or inner  # no move from y can meet an impassable cell
             if state[y] == 2 and not reopen:
                 continue
             uy = unit_index[ry, cy]
@@ -1059,8 +1079,8 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                 w = ux + vertex[klass, uy, k]
                 if w < best:
                     best, best_e, best_t = w, k, 0.0
-            elif (all_passable or _cells_passable(unit_index, passable, seg_ptr, seg_dcol,
-                                                  seg_drow, k, ry, cy)):
+            elif clear or _cells_passable(unit_index, passable, seg_ptr, seg_dcol, seg_drow, k,
+                                          ry, cy):
                 unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, k, k,
                                      ry, cy)
                 if unit >= 0:
@@ -1097,7 +1117,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                 ub, ua = (ux, dist[z]) if side == 0 else (dist[z], ux)
                 unit = uy
                 if not fast:
-                    if not all_passable and not (
+                    if not clear and not (
                             _cells_passable(unit_index, passable, tri_ptr, tri_dcol, tri_drow, e,
                                             ry, cy)
                             and _cells_passable(unit_index, passable, seg_ptr, seg_dcol,
@@ -1169,6 +1189,18 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
     return grow
 
 
+def fast_cells(field, tables: EikonalTables) -> np.ndarray:
+    """The kernel's ``interior`` array: :func:`interior_cells` for per-unit fields,
+    :func:`clear_cells` for per-cell fields with impassable cells, else a 1×1 stand-in (the
+    kernel then checks nothing: every cell is passable)."""
+    radius = int(np.abs(tables.offsets).max())
+    if field.coefficients is None:
+        return interior_cells(field.unit_index, field.passable, radius)
+    if field.passable[field.present].all():
+        return np.zeros((1, 1), np.uint8)
+    return clear_cells(field.unit_index, field.passable, radius)
+
+
 #: Stand-in for "no per-cell coefficients".
 _NO_CELLS = np.zeros((1, 1, 6))
 #: Stand-in for "no table of minimisers".
@@ -1205,8 +1237,7 @@ def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=F
     cell_co = field.coefficients if per_cell else _NO_CELLS
     t = tables
     if interior is None:
-        interior = np.zeros((1, 1), np.uint8) if per_cell else interior_cells(
-            field.unit_index, field.passable, int(np.abs(t.offsets).max()))
+        interior = fast_cells(field, t)
     if vertex is None:
         vertex, weak = weak_tables(field, t, potential)
     if guess is None:

@@ -28,7 +28,7 @@ from .eikonal import (
     EIKONAL_STENCILS,
     FROM_START,
     build_eikonal_tables,
-    interior_cells,
+    fast_cells,
     minimiser_table,
     solve,
     weak_tables,
@@ -128,10 +128,7 @@ class EikonalSolver:
             self.reopen = self.causality < -1e-12 * scale
             if not self.reopen:
                 break
-        per_cell = field.coefficients is not None
-        radius = int(np.abs(self.tables.offsets).max())
-        self._interior = (np.zeros((1, 1), np.uint8) if per_cell
-                          else interior_cells(field.unit_index, field.passable, radius))
+        self._interior = fast_cells(field, self.tables)
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
         self._guess = minimiser_table(field, self.tables, self._vertex, self._weak,
                                       self.potential)
