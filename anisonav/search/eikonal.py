@@ -66,6 +66,11 @@ class EikonalTables:
     seg_ptr, seg_dcol, seg_drow, seg_frac :
         Cells crossed by each offset's segment and their length fractions (CSR, as in
         :mod:`.arcs`).
+    seg_link : (2, S) int64
+        For each entry ``s`` of offset ``j``'s segment, the position in the segment of offset
+        ``j − 1`` (row 0) and ``j + 1`` (row 1) of the same cell, or −1: adjacent offsets'
+        segments share about two thirds of their cells (32 neighbours), and priced at the same
+        displacement a shared cell costs the same, so the kernel prices it once.
     tri_ptr, tri_dcol, tri_drow :
         Cells whose interior meets each edge's triangle ``(0, b, a)``: all must be passable
         for a move through the triangle (no corner cutting).
@@ -80,6 +85,7 @@ class EikonalTables:
     seg_dcol: np.ndarray
     seg_drow: np.ndarray
     seg_frac: np.ndarray
+    seg_link: np.ndarray
     tri_ptr: np.ndarray
     tri_dcol: np.ndarray
     tri_drow: np.ndarray
@@ -164,9 +170,22 @@ def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
     return EikonalTables(
         offsets=offsets, seg_ptr=np.array(ptr, i64), seg_dcol=np.array(dcol, i64),
         seg_drow=np.array(drow, i64), seg_frac=np.array(frac, float),
+        seg_link=_segment_links(ptr, dcol, drow),
         tri_ptr=np.array(tptr, i64), tri_dcol=np.array(tdcol, i64), tri_drow=np.array(tdrow, i64),
         unit_coefficients=unit_coefficients(field),
     )
+
+
+def _segment_links(ptr, dcol, drow) -> np.ndarray:
+    """``seg_link`` of :class:`EikonalTables` from the segments' CSR lists."""
+    k_out = len(ptr) - 1
+    out = np.full((2, ptr[-1]), -1, dtype=np.int64)
+    for j in range(k_out):
+        for row, other in ((0, (j - 1) % k_out), (1, (j + 1) % k_out)):
+            where = {(dcol[i], drow[i]): i - ptr[other] for i in range(ptr[other], ptr[other + 1])}
+            for i in range(ptr[j], ptr[j + 1]):
+                out[row, i] = where.get((dcol[i], drow[i]), -1)
+    return out
 
 
 # ----------------------------------------------------------------------------- cost model
@@ -343,13 +362,14 @@ def _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, ka, kb, row
 
 @njit(cache=True, nogil=True, inline="always")
 def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t):
+              seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t):
     """Reduced cost of the move from ``y + p_t`` to ``y = (row, col)`` and its ``t``-derivative.
 
     ``p_t = b + t(a − b)`` for ``b = offsets[e]``, ``a = offsets[ea]``.  The cost per metre is
     the fraction-weighted mix of the cells the two offsets' segments cross (weights
     interpolated in ``t``), or ``unit``'s when all those cells are of that unit (≥ 0); the
-    reduction is ``−⟨ℓ, d⟩`` (ground potential ``(lx, ly)``).
+    reduction is ``−⟨ℓ, d⟩`` (ground potential ``(lx, ly)``).  Cells the two segments share
+    are priced once (``seg_link``; rows 3–5 of ``cache`` hold ``a``'s cells' costs).
     """
     bx, by = offsets[e, 0], offsets[e, 1]
     ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
@@ -367,14 +387,22 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     else:
         total = 0.0
         slope = 0.0
+        base = seg_ptr[ea]
         for s in range(seg_ptr[ea], seg_ptr[ea + 1]):
             f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                    row + seg_drow[s], col + seg_dcol[s], dx, dy)
+            cache[3, s - base] = f
+            cache[4, s - base] = fx
+            cache[5, s - base] = fy
             total += t * seg_frac[s] * f
             slope += seg_frac[s] * (f + t * (fx * gx + fy * gy))
         for s in range(seg_ptr[e], seg_ptr[e + 1]):
-            f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
-                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
+            i = seg_link[1, s]
+            if i >= 0:
+                f, fx, fy = cache[3, i], cache[4, i], cache[5, i]
+            else:
+                f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
+                                       row + seg_drow[s], col + seg_dcol[s], dx, dy)
             total += (1.0 - t) * seg_frac[s] * f
             slope += seg_frac[s] * (-f + (1.0 - t) * (fx * gx + fy * gy))
     return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
@@ -396,9 +424,11 @@ def vertex_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dc
 
 @njit(cache=True, nogil=True, inline="always")
 def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                    seg_drow, seg_frac, j00, j01, j10, j11, row, col, k):
+                    seg_drow, seg_frac, cache, j00, j01, j10, j11, row, col, k):
     """``(C, ∇C)`` of the move by offset ``k`` to (row, col), unreduced: what both edges at the
-    vertex ``k`` need of its own segment (computed once for the two)."""
+    vertex ``k`` need of its own segment (computed once for the two).  Each cell's cost is
+    kept in ``cache[0, i]`` (``i`` its position in the segment) for the other segments of the
+    two edges, priced at the same displacement."""
     dx = -(j00 * offsets[k, 0] + j01 * offsets[k, 1])
     dy = -(j10 * offsets[k, 0] + j11 * offsets[k, 1])
     n = np.sqrt(dx * dx + dy * dy)
@@ -409,6 +439,7 @@ def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, se
     for s in range(seg_ptr[k], seg_ptr[k + 1]):
         f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        cache[0, s - seg_ptr[k]] = f
         total += seg_frac[s] * f
         gx += seg_frac[s] * fx
         gy += seg_frac[s] * fy
@@ -417,11 +448,12 @@ def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, se
 
 @njit(cache=True, nogil=True, inline="always")
 def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
+             seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
     """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
 
     There the other end's segment has weight 0: it enters the slope by its costs alone, so
-    its gradients are not computed (the same sums as ``move_cost``, less work).
+    its gradients are not computed (the same sums as ``move_cost``, less work), and the cells
+    it shares with the near segment are priced once (``cache[3]``).
     """
     bx, by = offsets[e, 0], offsets[e, 1]
     ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
@@ -438,11 +470,17 @@ def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
     for s in range(seg_ptr[near], seg_ptr[near + 1]):
         f, fx, fy = _cell_cost_at(unit_index, unit_co, cell_co, per_cell, n, inv_n,
                                row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        cache[3, s - seg_ptr[near]] = f
         total += seg_frac[s] * f
         slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
+    link = 1 if at_a else 0  # far is near's previous offset (at_a) or its next
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
-                            row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        i = seg_link[link, s]
+        if i >= 0:
+            f = cache[3, i]
+        else:
+            f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
+                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
         slope += seg_frac[s] * (-f if at_a else f)
     return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
 
@@ -647,12 +685,14 @@ def _guess(table, weak, klass, u, e, du):
 
 @njit(cache=True, nogil=True, inline="always")
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-              seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua, side, vk, gkx, gky):
+              seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua,
+              side, vk, gkx, gky):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
 
     The popped cell is the edge's ``t = 0`` end (``side`` 0) or ``t = 1`` end (1); ``vk`` and
-    ``(gkx, gky)`` are its own segment's cost and gradient (:func:`vertex_gradient`), so only
-    the other segment's costs are needed at that end, which is tested first.
+    ``(gkx, gky)`` are its own segment's cost and gradient (:func:`vertex_gradient`, whose
+    cells' costs are in ``cache[0]``), so only the other segment's costs are needed at that
+    end (of its cells not shared with the popped cell's segment), which is tested first.
 
     ``(inf, −1)`` when the minimum is at an end (a vertex update).  For moves that cross cells
     of more than one unit, or per-cell fields (the kernel solves moves inside one unit itself):
@@ -671,9 +711,15 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     other = 0.0
+    link = 0 if side == 0 else 1  # far is k's next offset (side 0) or its previous
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        other += seg_frac[s] * _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
-                                               row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        i = seg_link[link, s]
+        if i >= 0:
+            f = cache[0, i]
+        else:
+            f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
+                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        other += seg_frac[s] * f
     ck = vk - (lx * dx + ly * dy)
     along = gkx * gx + gky * gy - (lx * gx + ly * gy)
     if side == 0:
@@ -682,7 +728,8 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         if flo >= 0.0:
             return np.inf, -1.0
         c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, True)
+                          seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
+                          col, e, ea, True)
         fhi = du + s1
         if fhi <= 0.0:
             return np.inf, -1.0
@@ -692,7 +739,8 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         if fhi <= 0.0:
             return np.inf, -1.0
         c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                          seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, False)
+                          seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
+                          col, e, ea, False)
         flo = du + s0
         if flo >= 0.0:
             return np.inf, -1.0
@@ -705,7 +753,8 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     scale = MIXED_RTOL * (abs(s0) + abs(s1) + abs(du))
     for _ in range(60):
         c, s = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                         seg_drow, seg_frac, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t)
+                         seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
+                         col, e, ea, unit, t)
         fp = du + s
         if fp < 0.0:
             lo = t
@@ -932,8 +981,8 @@ def _bucket_append(head, tail, nxt, prv, slot, v, s):
 
 @njit(cache=True, nogil=True)
 def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell,
-                   offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow,
-                   interior, vertex, weak, guess, reopen, width, ring, start, radius, goals,
+                   offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, tri_ptr, tri_dcol,
+                   tri_drow, interior, vertex, weak, guess, reopen, width, ring, start, radius, goals,
                    dist, edge, tpar):
     """Fill ``dist`` (reduced cost-to-go), ``edge`` and ``tpar`` (upwind point) from ``start``.
 
@@ -971,6 +1020,10 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     key = np.empty(1 if buckets else 1024, dtype=np.float64)
     node = np.empty(1 if buckets else 1024, dtype=np.int32)
     size = 0
+    longest = 0
+    for k in range(offsets.shape[0]):
+        longest = max(longest, seg_ptr[k + 1] - seg_ptr[k])
+    cache = np.empty((6, longest), dtype=np.float64)  # shared cells' costs (see move_cost)
     r0, c0 = start // cols, start % cols
     jac0 = jacs[row_class[r0]]
     rad = int(np.floor(radius))
@@ -995,18 +1048,19 @@ def eikonal_kernel(unit_index, passable, unit_co, cell_co, per_cell, row_class, 
     # [size, current bucket, popped, reopened, goals remaining]
     counters = np.array([size, 0, 0, 0, goals.shape[0] if not reopen else 0], dtype=np.int64)
     while _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
-                 seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior,
-                 vertex, weak, guess, reopen, width, ring, goals, all_passable, dist, edge, tpar, state,
-                 nxt, prv, slot, head, tail, pos, key, node, counters):
+                 seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, cache, tri_ptr, tri_dcol,
+                 tri_drow, interior, vertex, weak, guess, reopen, width, ring, goals,
+                 all_passable, dist, edge, tpar, state, nxt, prv, slot, head, tail, pos, key,
+                 node, counters):
         key, node = _grow(key, node, int(counters[0]))  # the heap is full: room, and go on
     return counters[2], counters[3]
 
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, ell, offsets,
-           seg_ptr, seg_dcol, seg_drow, seg_frac, tri_ptr, tri_dcol, tri_drow, interior, vertex,
-           weak, guess, reopen, width, ring, goals, all_passable, dist, edge, tpar, state, nxt, prv,
-           slot, head, tail, pos, key, node, counters):
+           seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, cache, tri_ptr, tri_dcol, tri_drow,
+           interior, vertex, weak, guess, reopen, width, ring, goals, all_passable, dist, edge,
+           tpar, state, nxt, prv, slot, head, tail, pos, key, node, counters):
     """The marching loop of :func:`eikonal_kernel`: pop, update the neighbours, until done.
 
     Compiled without numba's reference counting (``_nrt=False``): every array is allocated by
@@ -1091,7 +1145,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     # an edge at k will want this move's cost and gradient: one pricing for both
                     vk, gkx, gky = vertex_gradient(
                         unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                        seg_drow, seg_frac, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                        seg_drow, seg_frac, cache, jacs[klass, 0, 0], jacs[klass, 0, 1],
                         jacs[klass, 1, 0], jacs[klass, 1, 1], ry, cy, k)
                     have_vk = True
                     c = vk + lx * (jacs[klass, 0, 0] * offsets[k, 0] + jacs[klass, 0, 1] * offsets[k, 1]) \
@@ -1148,11 +1202,11 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     if not have_vk:
                         vk, gkx, gky = vertex_gradient(
                             unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
-                            seg_drow, seg_frac, jacs[klass, 0, 0], jacs[klass, 0, 1],
+                            seg_drow, seg_frac, cache, jacs[klass, 0, 0], jacs[klass, 0, 1],
                             jacs[klass, 1, 0], jacs[klass, 1, 1], ry, cy, k)
                         have_vk = True
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
-                                         seg_ptr, seg_dcol, seg_drow, seg_frac,
+                                         seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, cache,
                                          jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],
                                          jacs[klass, 1, 1], lx, ly, ry, cy, e, (e + 1) % k_out,
                                          ub, ua, side, vk, gkx, gky)
@@ -1246,7 +1300,8 @@ def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=F
     popped, reopened = eikonal_kernel(
         field.unit_index, field.passable, t.unit_coefficients, cell_co, per_cell,
         field.row_class, field.jacobians, np.asarray(potential, dtype=float), t.offsets,
-        t.seg_ptr, t.seg_dcol, t.seg_drow, t.seg_frac, t.tri_ptr, t.tri_dcol, t.tri_drow,
+        t.seg_ptr, t.seg_dcol, t.seg_drow, t.seg_frac, t.seg_link, t.tri_ptr, t.tri_dcol,
+        t.tri_drow,
         interior, vertex, weak, guess, bool(reopen), float(width), int(ring),
         int(start[0]) * cols + int(start[1]), float(radius), goal_nodes, dist, edge, tpar)
     shape = (rows, cols)
