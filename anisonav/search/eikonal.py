@@ -734,7 +734,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
         if fhi <= 0.0:
             return np.inf, -1.0
     else:
-        s1 = vk - other + along
+        c1, s1 = ck, vk - other + along
         fhi = du + s1
         if fhi <= 0.0:
             return np.inf, -1.0
