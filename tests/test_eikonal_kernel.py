@@ -1,0 +1,199 @@
+"""The eikonal kernel's shortcuts on per-cell (terrain) fields, against plain re-computations.
+
+The kernel skips the passability checks of cells far from any impassable cell and prices each
+cell that two adjacent offsets' segments share once; these tests rebuild what it must compute
+with none of that: the tables by brute force, the field with every check made, and the scheme's
+update at every cell from an independent cost (the graph's per-metre function) and minimisation.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter
+from scipy.optimize import minimize_scalar
+
+from anisonav import Planner, parse_legend
+from anisonav.model.stencils import segment_cells
+from anisonav.search.arcs import tensor_cost_per_length
+from anisonav.search.eikonal import (
+    FROM_START,
+    build_eikonal_tables,
+    clear_cells,
+    fast_cells,
+    solve,
+)
+
+#: Tobler on open ground, a mixed wooded unit with a weak part along the contours, and cells
+#: too steep to cross: every kind of per-cell cost and impassable cells between them.
+LEGEND = """
+rasters: {contour: contour.tif}
+terrain: {dem: dem.tif}
+units:
+  - {value: 1, name: open, anisotropy: strong, eigenvalues: {function: tobler}, azimuth: uphill}
+  - value: 2
+    name: wooded
+    anisotropy: mixed
+    weak: {costs: [0.3, 1.0], azimuth: {raster: contour}}
+    strong: {eigenvalues: {function: tobler}, azimuth: uphill}
+  - value: 3
+    name: steep
+    anisotropy: strong
+    costs: {slope_table: [[20, [3.6, 2.5]], [25, [5.5, 3.8]], [30, [7.5, 5.3]]]}
+    azimuth: uphill
+    max_slope: 30
+"""
+
+
+def terrain_field(size, seed, relief=0.7):
+    """A random smooth DEM (1 m cells), its slope classes and the legend above."""
+    from anisonav.terrain import compile_terrain_field, slope_aspect
+
+    rng = np.random.default_rng(seed)
+    dem = gaussian_filter(rng.normal(size=(size, size)), 2.0)
+    dem *= relief / dem.std()
+    slope, uphill = slope_aspect(dem, None, None)
+    labels = np.full(dem.shape, 2, np.uint8)
+    labels[slope < 6.0] = 1
+    labels[slope >= 20.0] = 3
+    return compile_terrain_field(labels, parse_legend(LEGEND.lstrip()), dem=dem,
+                                 rasters={"contour": (uphill + 90.0) % 360.0})
+
+
+@pytest.fixture(scope="module")
+def field():
+    f = terrain_field(28, seed=3)
+    assert f.coefficients is not None
+    blocked = ~f.passable[f.unit_index]
+    assert 0 < blocked.sum() < 0.2 * blocked.size       # some impassable cells, not too many
+    return f
+
+
+def test_clear_cells_are_those_with_no_impassable_cell_within_the_radius(field):
+    blocked = ~field.passable[field.unit_index]
+    rows, cols = blocked.shape
+    for radius in (2, 3):
+        expected = np.ones_like(blocked)
+        for r in range(rows):
+            for c in range(cols):
+                window = blocked[max(0, r - radius):r + radius + 1, max(0, c - radius):c + radius + 1]
+                expected[r, c] = not window.any()
+        assert np.array_equal(clear_cells(field.unit_index, field.passable, radius) == 1, expected)
+
+
+@pytest.mark.parametrize("size", [16, 32])
+def test_segment_links_point_at_the_same_cell_of_the_adjacent_offsets(size):
+    t = build_eikonal_tables(terrain_field(12, seed=0), size)
+    k_out = len(t.offsets)
+    for j in range(k_out):
+        for row, other in ((0, (j - 1) % k_out), (1, (j + 1) % k_out)):
+            theirs = {(int(dc), int(dr)) for dc, dr, _ in segment_cells(*map(int, t.offsets[other]))}
+            for s in range(t.seg_ptr[j], t.seg_ptr[j + 1]):
+                cell = (int(t.seg_dcol[s]), int(t.seg_drow[s]))
+                i = t.seg_link[row, s]
+                if cell in theirs:
+                    assert i >= 0
+                    o = t.seg_ptr[other] + i
+                    assert (t.seg_dcol[o], t.seg_drow[o]) == cell
+                else:
+                    assert i == -1
+
+
+def test_skipping_the_passability_checks_changes_nothing(field):
+    """The clear-cell shortcut against the kernel with every move's cells checked."""
+    planner = Planner(field, solver="eikonal")
+    s = planner.eikonal
+    start = (14, 13)
+    assert s._interior.shape == field.shape and (s._interior == 0).any()
+    kwargs = dict(potential=s.potential, reopen=s.reopen, radius=s.source_radius,
+                  vertex=s._vertex, weak=s._weak, guess=s._guess, width=s.width, ring=s.ring)
+    fast = solve(field, s.tables, start, interior=fast_cells(field, s.tables), **kwargs)
+    checked = solve(field, s.tables, start, interior=np.zeros((1, 1), np.uint8), **kwargs)
+    for a, b in zip(fast[:3], checked[:3]):
+        assert np.array_equal(a, b)
+    assert np.isfinite(fast[0]).sum() > 0.8 * fast[0].size
+
+
+def _move_cost(field, tables, ell, row, col, e, t):
+    """``C(y + p_t → y) − ⟨ℓ, d⟩`` from the graph's cost per metre, the segments' cells one by
+    one (``d`` the ground displacement, ``ℓ`` the solver's potential)."""
+    offsets = tables.offsets
+    k_out = len(offsets)
+    b, a = offsets[e].astype(float), offsets[(e + 1) % k_out].astype(float)
+    p = b + t * (a - b)
+    jac = field.jacobians[field.row_class[row]]
+    d = -(jac @ p)
+    length = float(np.hypot(*d))
+    total = 0.0
+    for k, weight in ((e, 1.0 - t), ((e + 1) % k_out, t)):
+        if weight == 0.0:
+            continue  # a vertex move: the other segment may leave the raster
+        for dc, dr, frac in segment_cells(int(offsets[k, 0]), int(offsets[k, 1])):
+            co = field.coefficients[row + dr, col + dc]
+            total += weight * frac * length * tensor_cost_per_length(
+                *co, d[0] / length, d[1] / length)
+    return total - float(ell @ d)
+
+
+def _edge_ok(field, tables, dist, row, col, e):
+    """Both ends inside and final, and every cell the move may cross passable."""
+    rows, cols = dist.shape
+    k_out = len(tables.offsets)
+    for k in (e, (e + 1) % k_out):
+        r, c = row + tables.offsets[k, 1], col + tables.offsets[k, 0]
+        if not (0 <= r < rows and 0 <= c < cols and np.isfinite(dist[r, c])):
+            return False
+    cells = [(tables.tri_drow[i], tables.tri_dcol[i])
+             for i in range(tables.tri_ptr[e], tables.tri_ptr[e + 1])]
+    for k in (e, (e + 1) % k_out):
+        cells += [(tables.seg_drow[s], tables.seg_dcol[s])
+                  for s in range(tables.seg_ptr[k], tables.seg_ptr[k + 1])]
+    return all(field.passable[field.unit_index[row + dr, col + dc]] for dr, dc in cells)
+
+
+def test_every_value_is_the_schemes_update_from_its_final_neighbours(field):
+    """The scheme's equation, re-solved cell by cell: each value is its recorded edge point's
+    update (to rounding), and no edge between cells finalised before it (heap order: smaller
+    values) offers a lower one beyond the kernel's stopping tolerance.  A cell priced wrong
+    by the shared-cell bookkeeping fails the first check; an edge skipped wrongly, the second."""
+    s = Planner(field, solver="eikonal").eikonal
+    assert not s.reopen
+    start = (14, 13)
+    dist, edge, tpar, _, _ = solve(field, s.tables, start, potential=s.potential,
+                                   radius=3.0, interior=s._interior, vertex=s._vertex,
+                                   weak=s._weak, guess=s._guess)            # the heap: exact order
+    offsets = s.tables.offsets
+    k_out = len(offsets)
+    checked = 0
+    rng = np.random.default_rng(1)
+    cells = [tuple(x) for x in np.argwhere(np.isfinite(dist) & (edge >= 0))]
+    for row, col in [cells[i] for i in rng.choice(len(cells), 120, replace=False)]:
+        value = dist[row, col]
+
+        def update(e, t, row=row, col=col):
+            value = _move_cost(field, s.tables, s.potential, row, col, e, t)
+            for k, weight in ((e, 1.0 - t), ((e + 1) % k_out, t)):
+                if weight > 0.0:
+                    value += weight * dist[row + offsets[k, 1], col + offsets[k, 0]]
+            return value
+
+        # the recorded upwind point gives the value (t is kept in float32)
+        assert abs(update(int(edge[row, col]), float(tpar[row, col])) - value) <= 1e-6 * value
+        for e in range(k_out):
+            b, a = offsets[e], offsets[(e + 1) % k_out]
+            if not _edge_ok(field, s.tables, dist, row, col, e):
+                continue
+            ub, ua = dist[row + b[1], col + b[0]], dist[row + a[1], col + a[0]]
+            if max(ub, ua) >= value:
+                continue                      # not both final when this cell was
+            grid = np.linspace(0.0, 1.0, 41)
+            costs = [update(e, t) for t in grid]
+            i = int(np.argmin(costs))
+            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, 40)]
+            best = minimize_scalar(lambda t, e=e: update(e, t), bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 1e-10})
+            least = min(costs[i], best.fun)
+            # the kernel stops at |f'| ≤ 10⁻³ of the end slopes (MIXED_RTOL): up to ~10⁻⁵ above
+            assert value <= least + 1e-4 * value, (row, col, e, value, least)
+            checked += 1
+    assert checked > 500
+    assert (edge == FROM_START).any()
