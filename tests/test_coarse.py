@@ -345,3 +345,30 @@ def test_bidirectional_search_matches_scipy_and_the_one_way_search(seed, size, r
             assert dist[goal] == pytest.approx(one_way[goal], rel=1e-12, abs=1e-12)
             path = path_of(planner, start, goal, parent)
             assert path.cost == pytest.approx(want, rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES[:4])
+def test_coarse_stage_on_two_threads_gives_the_serial_bits(monkeypatch, seed, size, rule, tname,
+                                                            gain):
+    """Large maps build the fast-path mask on a second thread while the coarse search runs
+    (``SPLIT_CELLS``): forced on this small map, the search state is bit for bit the serial
+    one's, and its parents scipy's optimum."""
+    from anisonav.search import corridor as corridor_module
+    from anisonav.search.accounting import path_of
+
+    shape = (26, 31)
+    field, start, goals, expected = road_case(2100 + seed, shape, size, rule, tname, gain)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
+    reachable = [g for g in goals if np.isfinite(expected[g[0] * shape[1] + g[1]])]
+    args = (field, planner.tables, planner.arrays, planner.potential, planner._reduction,
+            planner._lower, variant(field, planner.tables), start, reachable)
+    runs = []
+    for split in (10 ** 12, 0):  # serial, then threaded
+        monkeypatch.setattr(corridor_module, "SPLIT_CELLS", split)
+        runs.append(bounded_search(*args, greatest=planner._greatest_arc))
+    (d0, p0, s0), (d1, p1, s1) = runs
+    assert np.array_equal(d0, d1) and np.array_equal(p0, p1) and s0.settled == s1.settled
+    for goal in reachable:  # the parents trace scipy's optimum (dist: reduced distances)
+        path = path_of(planner, start, goal, p1)
+        assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9,
+                                          abs=1e-9)

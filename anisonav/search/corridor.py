@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,9 @@ from .coarse import build_grid, coarse_bound
 UPPER_WEIGHT = 2.0
 #: Relative slack on the upper bound, against rounding in the block bounds.
 SLACK = 1e-9
+#: Cells from which the fast-path mask is built on a second thread while the coarse search
+#: runs (below, a thread costs more than it saves).
+SPLIT_CELLS = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -114,13 +118,10 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     """
     rows, cols = field.shape
     t0 = time.perf_counter()
-    if grid is None:
-        grid = build_grid(field, tables, potential, k=k)
-    back = coarse_bound(grid, goals)
+    grid, back, fast = _coarse_stage(field, tables, arrays, potential, reduction, goals, k, grid)
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
-    fast = fast_arcs(field, tables, arrays, reduction)
     t1 = time.perf_counter()
     upper = np.inf if upper is None else float(upper)
     upper_settled = 0
@@ -157,6 +158,27 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         queue=("buckets, both ways" if both_ways else "buckets") if queue is not None else "heap",
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats
+
+
+def _coarse_stage(field, tables, arrays, potential, reduction, goals, k, grid):
+    """``(grid, goal bound, fast-path arcs)``: on large maps the fast-path mask
+    (:func:`~anisonav.search.bounded.fast_arcs`) is built on a second thread while this one
+    builds the grid and runs the coarse search from the goals.
+
+    The two share no output and read only the field, and their kernels release the GIL: the
+    results are those of running them one after the other, on one core or two.
+    """
+    rows, cols = field.shape
+    if rows * cols < SPLIT_CELLS:
+        if grid is None:
+            grid = build_grid(field, tables, potential, k=k)
+        return grid, coarse_bound(grid, goals), fast_arcs(field, tables, arrays, reduction)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        mask = pool.submit(fast_arcs, field, tables, arrays, reduction)
+        if grid is None:
+            grid = build_grid(field, tables, potential, k=k)
+        back = coarse_bound(grid, goals)
+        return grid, back, mask.result()
 
 
 def corridor_blocks(forward, back, upper):
