@@ -137,14 +137,9 @@ def check(raster, legend_path, start, starts_file, start_raster, goals, pixel, l
 
 def _check_check_inputs(raster, legend_path, surface, starts_given, goals) -> None:
     """A legend unless --cost-surface (then a RASTER and no legend); points need a RASTER."""
-    if surface and legend_path is not None:
-        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
-                               "--legend.")
+    opt.check_legend_or_surface(legend_path, surface)
     if surface and raster is None:
         raise click.UsageError("--cost-surface needs a RASTER (the cost surface)")
-    if not surface and legend_path is None:
-        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
-                               "raster holds costs per metre).")
     if (starts_given or goals) and raster is None:
         raise click.UsageError("--start/--goal need a RASTER")
     if goals and not starts_given:

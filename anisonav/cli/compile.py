@@ -32,12 +32,7 @@ def compile_cmd(raster, legend_path, cost_surface, output, dem, aux_rasters):
     from ..io.raster import write_geotiff
     from ..query import Query, TerrainInputs
 
-    if legend_path is None and not cost_surface:
-        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
-                               "raster holds costs per metre).")
-    if legend_path is not None and cost_surface:
-        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
-                               "--legend.")
+    opt.check_legend_or_surface(legend_path, cost_surface)
     query = Query(raster, legend_path,
                   terrain=TerrainInputs(dem, aux_rasters, cost_surface=cost_surface))
     labels, names, bands = app.tensor_field(query, opt.notify,

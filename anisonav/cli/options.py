@@ -224,6 +224,16 @@ aux_raster_opt = click.option(
 )
 
 
+def check_legend_or_surface(legend_path, surface: bool) -> None:
+    """A legend, unless ``--cost-surface`` (which takes none): a usage error (exit 2)."""
+    if legend_path is None and not surface:
+        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
+                               "raster holds costs per metre).")
+    if legend_path is not None and surface:
+        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
+                               "--legend.")
+
+
 def coord_mode(pixel: bool, lonlat: bool) -> str:
     """'map', 'pixel' or 'lonlat' from the two flags (which exclude each other)."""
     if pixel and lonlat:

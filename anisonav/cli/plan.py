@@ -99,12 +99,7 @@ def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raste
                        allocation_raster=None):
     """A legend unless --cost-surface (and not with it); goals unless a field is written."""
     surface = bool(options.get("cost_surface"))
-    if legend_path is None and not surface:
-        raise click.UsageError("Missing option '--legend' / '-l' (or --cost-surface: the "
-                               "raster holds costs per metre).")
-    if legend_path is not None and surface:
-        raise click.UsageError("--cost-surface reads the costs from the raster itself: give no "
-                               "--legend.")
+    opt.check_legend_or_surface(legend_path, surface)
     if not goals and not (cost_raster or direction_raster or plot or allocation_raster):
         raise click.UsageError("Missing option '--goal' / '-g' (it may be left out when "
                                "--cost-raster, --direction-raster, --allocation-raster or "
