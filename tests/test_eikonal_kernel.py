@@ -17,9 +17,13 @@ from anisonav.model.stencils import segment_cells
 from anisonav.search.arcs import tensor_cost_per_length
 from anisonav.search.eikonal import (
     FROM_START,
+    HALF,
+    _triangle_cells,
     build_eikonal_tables,
     clear_cells,
+    edge_ends,
     fast_cells,
+    half_polygon_cells,
     solve,
 )
 
@@ -44,12 +48,13 @@ units:
 """
 
 
-def terrain_field(size, seed, relief=0.7):
-    """A random smooth DEM (1 m cells), its slope classes and the legend above."""
+def terrain_field(size, seed, relief=0.7, smooth=2.0):
+    """A random smooth DEM (1 m cells; ``smooth`` the filter's width), its slope classes and
+    the legend above."""
     from anisonav.terrain import compile_terrain_field, slope_aspect
 
     rng = np.random.default_rng(seed)
-    dem = gaussian_filter(rng.normal(size=(size, size)), 2.0)
+    dem = gaussian_filter(rng.normal(size=(size, size)), smooth)
     dem *= relief / dem.std()
     slope, uphill = slope_aspect(dem, None, None)
     labels = np.full(dem.shape, 2, np.uint8)
@@ -68,6 +73,32 @@ def field():
     return f
 
 
+@pytest.fixture(scope="module")
+def wide_field():
+    """Smoother and larger: units a few cells wide, so cells of both polygons (16 inside a
+    unit, 32 next to its boundary) and impassable cells."""
+    f = terrain_field(40, seed=1, relief=2.0, smooth=5.0)
+    blocked = ~f.passable[f.unit_index]
+    assert 0 < blocked.sum() < 0.2 * blocked.size
+    return f
+
+
+def test_half_polygon_cells_are_those_inside_one_unit_within_the_radius(wide_field):
+    f = wide_field
+    rows, cols = f.shape
+    marks = np.zeros(f.shape, np.uint8)
+    count = half_polygon_cells(f.unit_index, f.passable, marks, 3)
+    expected = np.zeros(f.shape, bool)
+    for r in range(rows):
+        for c in range(cols):
+            window = f.unit_index[max(0, r - 3):r + 4, max(0, c - 3):c + 4]
+            expected[r, c] = f.passable[f.unit_index[r, c]] and (window == f.unit_index[r, c]).all()
+    assert np.array_equal(marks == HALF, expected) and count == expected.sum() > 50
+    # the solver keeps the marks where the 16 polygon is causal (all here), on clear cells
+    s = Planner(f, solver="eikonal").eikonal
+    assert s.half_cells == count and np.array_equal((s._interior & HALF) != 0, expected)
+    assert (s._interior[expected] & 1).all()
+
 def test_clear_cells_are_those_with_no_impassable_cell_within_the_radius(field):
     blocked = ~field.passable[field.unit_index]
     rows, cols = blocked.shape
@@ -85,7 +116,8 @@ def test_segment_links_point_at_the_same_cell_of_the_adjacent_offsets(size):
     t = build_eikonal_tables(terrain_field(12, seed=0), size)
     k_out = len(t.offsets)
     for j in range(k_out):
-        for row, other in ((0, (j - 1) % k_out), (1, (j + 1) % k_out)):
+        for row, step in ((0, -1), (1, 1), (2, -2), (3, 2)):
+            other = (j + step) % k_out
             theirs = {(int(dc), int(dr)) for dc, dr, _ in segment_cells(*map(int, t.offsets[other]))}
             for s in range(t.seg_ptr[j], t.seg_ptr[j + 1]):
                 cell = (int(t.seg_dcol[s]), int(t.seg_drow[s]))
@@ -98,16 +130,23 @@ def test_segment_links_point_at_the_same_cell_of_the_adjacent_offsets(size):
                     assert i == -1
 
 
-def test_skipping_the_passability_checks_changes_nothing(field):
-    """The clear-cell shortcut against the kernel with every move's cells checked."""
+@pytest.mark.parametrize("which", ["field", "wide_field"])
+def test_skipping_the_passability_checks_changes_nothing(which, request):
+    """The clear-cell shortcut against the kernel with every move's cells checked (but those
+    of the 16-polygon cells, which are clear by construction)."""
+    field = request.getfixturevalue(which)
     planner = Planner(field, solver="eikonal")
     s = planner.eikonal
     start = (14, 13)
     assert s._interior.shape == field.shape and (s._interior == 0).any()
     kwargs = dict(potential=s.potential, reopen=s.reopen, radius=s.source_radius,
                   vertex=s._vertex, weak=s._weak, guess=s._guess, width=s.width, ring=s.ring)
-    fast = solve(field, s.tables, start, interior=fast_cells(field, s.tables), **kwargs)
-    checked = solve(field, s.tables, start, interior=np.zeros((1, 1), np.uint8), **kwargs)
+    if s.half_cells:
+        fast = solve(field, s.tables, start, interior=s._interior, **kwargs)
+        checked = solve(field, s.tables, start, interior=s._interior & HALF, **kwargs)
+    else:
+        fast = solve(field, s.tables, start, interior=fast_cells(field, s.tables), **kwargs)
+        checked = solve(field, s.tables, start, interior=np.zeros((1, 1), np.uint8), **kwargs)
     for a, b in zip(fast[:3], checked[:3]):
         assert np.array_equal(a, b)
     assert np.isfinite(fast[0]).sum() > 0.8 * fast[0].size
@@ -117,14 +156,14 @@ def _move_cost(field, tables, ell, row, col, e, t):
     """``C(y + p_t → y) − ⟨ℓ, d⟩`` from the graph's cost per metre, the segments' cells one by
     one (``d`` the ground displacement, ``ℓ`` the solver's potential)."""
     offsets = tables.offsets
-    k_out = len(offsets)
-    b, a = offsets[e].astype(float), offsets[(e + 1) % k_out].astype(float)
+    kb, ka = edge_ends(e, len(offsets))
+    b, a = offsets[kb].astype(float), offsets[ka].astype(float)
     p = b + t * (a - b)
     jac = field.jacobians[field.row_class[row]]
     d = -(jac @ p)
     length = float(np.hypot(*d))
     total = 0.0
-    for k, weight in ((e, 1.0 - t), ((e + 1) % k_out, t)):
+    for k, weight in ((kb, 1.0 - t), (ka, t)):
         if weight == 0.0:
             continue  # a vertex move: the other segment may leave the raster
         for dc, dr, frac in segment_cells(int(offsets[k, 0]), int(offsets[k, 1])):
@@ -137,24 +176,26 @@ def _move_cost(field, tables, ell, row, col, e, t):
 def _edge_ok(field, tables, dist, row, col, e):
     """Both ends inside and final, and every cell the move may cross passable."""
     rows, cols = dist.shape
-    k_out = len(tables.offsets)
-    for k in (e, (e + 1) % k_out):
+    kb, ka = edge_ends(e, len(tables.offsets))
+    for k in (kb, ka):
         r, c = row + tables.offsets[k, 1], col + tables.offsets[k, 0]
         if not (0 <= r < rows and 0 <= c < cols and np.isfinite(dist[r, c])):
             return False
-    cells = [(tables.tri_drow[i], tables.tri_dcol[i])
-             for i in range(tables.tri_ptr[e], tables.tri_ptr[e + 1])]
-    for k in (e, (e + 1) % k_out):
+    cells = [(dr, dc) for dc, dr in _triangle_cells(tables.offsets[kb], tables.offsets[ka])]
+    for k in (kb, ka):
         cells += [(tables.seg_drow[s], tables.seg_dcol[s])
                   for s in range(tables.seg_ptr[k], tables.seg_ptr[k + 1])]
     return all(field.passable[field.unit_index[row + dr, col + dc]] for dr, dc in cells)
 
 
-def test_every_value_is_the_schemes_update_from_its_final_neighbours(field):
+@pytest.mark.parametrize("which", ["field", "wide_field"])
+def test_every_value_is_the_schemes_update_from_its_final_neighbours(which, request):
     """The scheme's equation, re-solved cell by cell: each value is its recorded edge point's
-    update (to rounding), and no edge between cells finalised before it (heap order: smaller
-    values) offers a lower one beyond the kernel's stopping tolerance.  A cell priced wrong
-    by the shared-cell bookkeeping fails the first check; an edge skipped wrongly, the second."""
+    update (to rounding), and no edge of the cell's polygon (the 16 one inside a unit, else
+    the 32 one) between cells finalised before it (heap order: smaller values) offers a lower
+    one beyond the kernel's stopping tolerance.  A cell priced wrong by the shared-cell
+    bookkeeping fails the first check; an edge skipped wrongly, the second."""
+    field = request.getfixturevalue(which)
     s = Planner(field, solver="eikonal").eikonal
     assert not s.reopen
     start = (14, 13)
@@ -163,23 +204,26 @@ def test_every_value_is_the_schemes_update_from_its_final_neighbours(field):
                                    weak=s._weak, guess=s._guess)            # the heap: exact order
     offsets = s.tables.offsets
     k_out = len(offsets)
-    checked = 0
+    checked = half_checked = 0
     rng = np.random.default_rng(1)
     cells = [tuple(x) for x in np.argwhere(np.isfinite(dist) & (edge >= 0))]
     for row, col in [cells[i] for i in rng.choice(len(cells), 120, replace=False)]:
         value = dist[row, col]
+        half = bool(s._interior[row, col] & HALF)
 
         def update(e, t, row=row, col=col):
             value = _move_cost(field, s.tables, s.potential, row, col, e, t)
-            for k, weight in ((e, 1.0 - t), ((e + 1) % k_out, t)):
+            for k, weight in zip(edge_ends(e, k_out), (1.0 - t, t)):
                 if weight > 0.0:
                     value += weight * dist[row + offsets[k, 1], col + offsets[k, 0]]
             return value
 
-        # the recorded upwind point gives the value (t is kept in float32)
-        assert abs(update(int(edge[row, col]), float(tpar[row, col])) - value) <= 1e-6 * value
-        for e in range(k_out):
-            b, a = offsets[e], offsets[(e + 1) % k_out]
+        # the recorded upwind point gives the value (t is kept in float32), of the cell's polygon
+        recorded = int(edge[row, col])
+        assert (recorded >= k_out) == (half and tpar[row, col] > 0)  # vertex moves: t = 0
+        assert abs(update(recorded, float(tpar[row, col])) - value) <= 1e-6 * value
+        for e in (range(k_out + 1, 2 * k_out, 2) if half else range(k_out)):
+            b, a = (offsets[k] for k in edge_ends(e, k_out))
             if not _edge_ok(field, s.tables, dist, row, col, e):
                 continue
             ub, ua = dist[row + b[1], col + b[0]], dist[row + a[1], col + a[0]]
@@ -195,5 +239,7 @@ def test_every_value_is_the_schemes_update_from_its_final_neighbours(field):
             # the kernel stops at |f'| ≤ 10⁻³ of the end slopes (MIXED_RTOL): up to ~10⁻⁵ above
             assert value <= least + 1e-4 * value, (row, col, e, value, least)
             checked += 1
+            half_checked += half
     assert checked > 500
+    assert half_checked > (50 if s.half_cells else -1)
     assert (edge == FROM_START).any()

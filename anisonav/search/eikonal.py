@@ -53,6 +53,21 @@ NO_EDGE, FROM_START = -1, -2
 
 _UNSEEN, _CLOSED = -1, -2
 
+#: Bit of the kernel's ``interior`` byte marking a cell of a per-cell field that takes the
+#: 16-neighbour polygon inside the 32 one (:func:`half_polygon_cells`); bit 0 marks the clear
+#: (or, per unit, interior) cells.  The 16 offsets are the 32 polygon's odd ones, so such a
+#: cell's edges join offsets ``e`` and ``e + 2``; its edge code is ``e + K`` (``K`` = 32).
+HALF = 2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def edge_ends(e, k_out):
+    """The offsets ``(b, a)`` (t = 0, 1) of edge code ``e ≥ 0``: ``(e, e + 1)``, or
+    ``(e − K, e − K + 2)`` for an edge of the 16-neighbour polygon inside the 32 one."""
+    if e >= k_out:
+        return e - k_out, (e - k_out + 2) % k_out
+    return e, (e + 1) % k_out
+
 
 @dataclass(frozen=True, eq=False)
 class EikonalTables:
@@ -66,11 +81,13 @@ class EikonalTables:
     seg_ptr, seg_dcol, seg_drow, seg_frac :
         Cells crossed by each offset's segment and their length fractions (CSR, as in
         :mod:`.arcs`).
-    seg_link : (2, S) int64
+    seg_link : (4, S) int64
         For each entry ``s`` of offset ``j``'s segment, the position in the segment of offset
-        ``j − 1`` (row 0) and ``j + 1`` (row 1) of the same cell, or −1: adjacent offsets'
-        segments share about two thirds of their cells (32 neighbours), and priced at the same
-        displacement a shared cell costs the same, so the kernel prices it once.
+        ``j − 1`` (row 0), ``j + 1`` (row 1), ``j − 2`` (row 2) and ``j + 2`` (row 3) of the
+        same cell, or −1: an edge's two offsets' segments share about two thirds of their cells
+        (32 neighbours), and priced at the same displacement a shared cell costs the same, so
+        the kernel prices it once.  Rows 2 and 3 serve the edges of the 16-neighbour polygon
+        inside the 32 one (:data:`HALF`).
     tri_ptr, tri_dcol, tri_drow :
         Cells whose interior meets each edge's triangle ``(0, b, a)``: all must be passable
         for a move through the triangle (no corner cutting).
@@ -179,9 +196,10 @@ def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
 def _segment_links(ptr, dcol, drow) -> np.ndarray:
     """``seg_link`` of :class:`EikonalTables` from the segments' CSR lists."""
     k_out = len(ptr) - 1
-    out = np.full((2, ptr[-1]), -1, dtype=np.int64)
+    out = np.full((4, ptr[-1]), -1, dtype=np.int64)
     for j in range(k_out):
-        for row, other in ((0, (j - 1) % k_out), (1, (j + 1) % k_out)):
+        for row, step in ((0, -1), (1, 1), (2, -2), (3, 2)):
+            other = (j + step) % k_out
             where = {(dcol[i], drow[i]): i - ptr[other] for i in range(ptr[other], ptr[other + 1])}
             for i in range(ptr[j], ptr[j + 1]):
                 out[row, i] = where.get((dcol[i], drow[i]), -1)
@@ -362,14 +380,16 @@ def _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, ka, kb, row
 
 @njit(cache=True, nogil=True, inline="always")
 def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-              seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t):
+              seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, unit, t,
+              lk=0):
     """Reduced cost of the move from ``y + p_t`` to ``y = (row, col)`` and its ``t``-derivative.
 
     ``p_t = b + t(a − b)`` for ``b = offsets[e]``, ``a = offsets[ea]``.  The cost per metre is
     the fraction-weighted mix of the cells the two offsets' segments cross (weights
     interpolated in ``t``), or ``unit``'s when all those cells are of that unit (≥ 0); the
     reduction is ``−⟨ℓ, d⟩`` (ground potential ``(lx, ly)``).  Cells the two segments share
-    are priced once (``seg_link``; rows 3–5 of ``cache`` hold ``a``'s cells' costs).
+    are priced once (``seg_link`` rows ``lk`` and ``lk + 1``: 0 for an edge of adjacent
+    offsets, 2 for the 16-neighbour polygon's; rows 3–5 of ``cache`` hold ``a``'s cells' costs).
     """
     bx, by = offsets[e, 0], offsets[e, 1]
     ex, ey = offsets[ea, 0] - bx, offsets[ea, 1] - by
@@ -397,7 +417,7 @@ def move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
             total += t * seg_frac[s] * f
             slope += seg_frac[s] * (f + t * (fx * gx + fy * gy))
         for s in range(seg_ptr[e], seg_ptr[e + 1]):
-            i = seg_link[1, s]
+            i = seg_link[lk + 1, s]
             if i >= 0:
                 f, fx, fy = cache[3, i], cache[4, i], cache[5, i]
             else:
@@ -448,7 +468,7 @@ def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, se
 
 @njit(cache=True, nogil=True, inline="always")
 def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
-             seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a):
+             seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a, lk=0):
     """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
 
     There the other end's segment has weight 0: it enters the slope by its costs alone, so
@@ -473,7 +493,7 @@ def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
         cache[3, s - seg_ptr[near]] = f
         total += seg_frac[s] * f
         slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
-    link = 1 if at_a else 0  # far is near's previous offset (at_a) or its next
+    link = lk + (1 if at_a else 0)  # far is near's previous offset (at_a) or its next
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
         i = seg_link[link, s]
         if i >= 0:
@@ -686,7 +706,7 @@ def _guess(table, weak, klass, u, e, du):
 @njit(cache=True, nogil=True, inline="always")
 def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
               seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, ub, ua,
-              side, vk, gkx, gky):
+              side, vk, gkx, gky, lk):
     """Least ``f(t) = u_b + t(u_a − u_b) + C(t)`` over the open edge: ``(value, t)``.
 
     The popped cell is the edge's ``t = 0`` end (``side`` 0) or ``t = 1`` end (1); ``vk`` and
@@ -711,7 +731,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     gx = -(j00 * ex + j01 * ey)
     gy = -(j10 * ex + j11 * ey)
     other = 0.0
-    link = 0 if side == 0 else 1  # far is k's next offset (side 0) or its previous
+    link = lk + (0 if side == 0 else 1)  # far is k's next offset (side 0) or its previous
     for s in range(seg_ptr[far], seg_ptr[far + 1]):
         i = seg_link[link, s]
         if i >= 0:
@@ -729,7 +749,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
             return np.inf, -1.0
         c1, s1 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
                           seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
-                          col, e, ea, True)
+                          col, e, ea, True, lk)
         fhi = du + s1
         if fhi <= 0.0:
             return np.inf, -1.0
@@ -740,7 +760,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
             return np.inf, -1.0
         c0, s0 = move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
                           seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
-                          col, e, ea, False)
+                          col, e, ea, False, lk)
         flo = du + s0
         if flo >= 0.0:
             return np.inf, -1.0
@@ -754,7 +774,7 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     for _ in range(60):
         c, s = move_cost(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
                          seg_drow, seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row,
-                         col, e, ea, unit, t)
+                         col, e, ea, unit, t, lk)
         fp = du + s
         if fp < 0.0:
             lo = t
@@ -884,6 +904,42 @@ def clear_cells(unit_index, passable, radius):
             if not passable[unit_index[r, c]]:
                 out[max(0, r - radius):r + radius + 1, max(0, c - radius):c + radius + 1] = 0
     return out
+
+
+#: Chebyshev radius of the one-unit neighbourhood a per-cell field's cell needs to take the
+#: 16-neighbour polygon (:func:`half_polygon_cells`): the 32 polygon's reach.
+HALF_RADIUS = 3
+
+
+@njit(cache=True, nogil=True)
+def half_polygon_cells(unit_index, passable, interior, radius):
+    """Mark with :data:`HALF` (in place) the cells of ``interior`` whose every cell within
+    ``radius`` (Chebyshev, inside the raster) has the cell's own passable unit; returns how many.
+
+    Per-cell (terrain) fields: such cells take the 16-neighbour polygon, the others (next to a
+    unit boundary, where the 16 polygon's error concentrates) the 32 one.  Such cells are clear
+    (no impassable cell within the radius): the kernel checks no passability for any cell
+    whose byte is not 0 (its tables of cells to check are the 32 polygon's).
+    """
+    rows, cols = unit_index.shape
+    count = 0
+    for r in range(rows):
+        for c in range(cols):
+            u = unit_index[r, c]
+            if not passable[u]:
+                continue
+            ok = True
+            for rr in range(max(0, r - radius), min(rows, r + radius + 1)):
+                for cc in range(max(0, c - radius), min(cols, c + radius + 1)):
+                    if unit_index[rr, cc] != u:
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if ok:
+                interior[r, c] |= HALF
+                count += 1
+    return count
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -1115,7 +1171,12 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
             if ry < 0 or ry >= rows or cy < 0 or cy >= cols:
                 continue
             y = ry * cols + cy
-            inner = mapped and interior[ry, cy] != 0
+            # y's polygon: the 16-neighbour one (its offsets are the odd ones) or the 32 one
+            half = mapped and (interior[ry, cy] & HALF) != 0
+            if half and k % 2 == 0:
+                continue
+            step = 2 if half else 1
+            inner = mapped and interior[ry, cy] != 0  # half cells are clear, too
             fast = inner and not per_cell
             clear = all_passable or inner  # no move from y can meet an impassable cell
             if state[y] == 2 and not reopen:
@@ -1139,9 +1200,10 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                      ry, cy)
                 if unit >= 0:
                     c = vertex[klass, unit, k]
-                elif per_cell and (_closed_at(state, rows, cols, ry, cy, offsets, (k + 1) % k_out)
+                elif per_cell and (_closed_at(state, rows, cols, ry, cy, offsets,
+                                              (k + step) % k_out)
                                    or _closed_at(state, rows, cols, ry, cy, offsets,
-                                                 (k - 1) % k_out)):
+                                                 (k - step) % k_out)):
                     # an edge at k will want this move's cost and gradient: one pricing for both
                     vk, gkx, gky = vertex_gradient(
                         unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
@@ -1158,9 +1220,10 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                 if ux + c < best:
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
-                # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − 1)
-                e = k if side == 0 else (k - 1) % k_out
-                other = (k + 1) % k_out if side == 0 else e
+                # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − step)
+                e = k if side == 0 else (k - step) % k_out
+                ea = (e + step) % k_out
+                other = ea if side == 0 else e
                 rz = ry + offsets[other, 1]
                 cz = cy + offsets[other, 0]
                 if rz < 0 or rz >= rows or cz < 0 or cz >= cols:
@@ -1178,7 +1241,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                                                 seg_drow, other, ry, cy)):
                         continue
                     unit = _uniform_unit(unit_index, per_cell, seg_ptr, seg_dcol, seg_drow, e,
-                                         (e + 1) % k_out, ry, cy)
+                                         ea, ry, cy)
                 if unit >= 0 and not np.isnan(weak[klass, unit, e, 0]):
                     value, t = _weak_table(weak, klass, unit, e, ub, ua)
                 elif unit >= 0:
@@ -1187,16 +1250,16 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     if flo >= 0.0 or fhi <= 0.0:
                         continue
                     if _tangent_bound(ub + vertex[klass, unit, e], flo,
-                                      ua + vertex[klass, unit, (e + 1) % k_out], fhi) >= best:
+                                      ua + vertex[klass, unit, ea], fhi) >= best:
                         continue  # no point of the edge can beat the best update so far
                     if tabulated:
                         t, curvature = _guess(guess, weak, klass, unit, e, ua - ub)
                     else:
                         t, curvature = _hermite_min(ub + vertex[klass, unit, e], flo,
-                                                    ua + vertex[klass, unit, (e + 1) % k_out], fhi)
+                                                    ua + vertex[klass, unit, ea], fhi)
                     value, t = _uniform_solve(unit_co, unit, jacs[klass, 0, 0], jacs[klass, 0, 1],
                                               jacs[klass, 1, 0], jacs[klass, 1, 1], lx, ly,
-                                              offsets, e, (e + 1) % k_out, ub, ua, flo, fhi, t,
+                                              offsets, e, ea, ub, ua, flo, fhi, t,
                                               curvature, UNIFORM_RTOL)
                 else:
                     if not have_vk:
@@ -1208,10 +1271,10 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     value, t = _triangle(unit_index, unit_co, cell_co, per_cell, offsets,
                                          seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, cache,
                                          jacs[klass, 0, 0], jacs[klass, 0, 1], jacs[klass, 1, 0],
-                                         jacs[klass, 1, 1], lx, ly, ry, cy, e, (e + 1) % k_out,
-                                         ub, ua, side, vk, gkx, gky)
+                                         jacs[klass, 1, 1], lx, ly, ry, cy, e, ea,
+                                         ub, ua, side, vk, gkx, gky, 2 if half else 0)
                 if value < best:
-                    best, best_e, best_t = value, e, t
+                    best, best_e, best_t = value, (e + k_out if half else e), t
             if best_e < 0:
                 continue
             if state[y] != 0 and not best < dist[y] - 1e-12 * (abs(dist[y]) + 1.0):

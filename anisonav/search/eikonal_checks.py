@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit
-from .eikonal import UNIT_WIDTH, _unit_cost, cost_and_gradient
+from .eikonal import HALF, UNIT_WIDTH, _unit_cost, cost_and_gradient, polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
 CAUSALITY_SAMPLES = 5
@@ -64,6 +64,36 @@ def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, 
                 least = min(least, _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1],
                                            ell[0], ell[1], offsets, samples))
     return least
+
+
+@njit(cache=True, nogil=True)
+def _half_causal(interior, cell_co, row_class, jacs, ell, offsets, samples):
+    """The least causality margin of the 16-neighbour polygon (``offsets``) over the cells
+    marked :data:`~anisonav.search.eikonal.HALF`; cells where it is negative lose the mark."""
+    rows, cols = interior.shape
+    least = np.inf
+    for r in range(rows):
+        j = jacs[row_class[r]]
+        for c in range(cols):
+            if interior[r, c] & HALF:
+                m = _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1], ell[0], ell[1],
+                            offsets, samples)
+                if m < 0.0:
+                    interior[r, c] = interior[r, c] & np.uint8(255 - HALF)
+                else:
+                    least = min(least, m)
+    return least
+
+
+def half_causality_margin(field, interior, potential) -> float:
+    """Keep the 16-neighbour polygon (the :data:`~anisonav.search.eikonal.HALF` mark of
+    ``interior``, in place) only on cells where it is causal; the least margin over those
+    (inf if none).  Every update of such a cell interpolates values of its own polygon's
+    offsets, so the margin of each cell's own polygon bounds its rise (Dijkstra order and
+    the bucket width hold cell by cell)."""
+    offsets = polygon_offsets(16)
+    return float(_half_causal(interior, field.coefficients, field.row_class, field.jacobians,
+                              np.asarray(potential, dtype=float), offsets, CAUSALITY_SAMPLES))
 
 
 def causality_margin(field, tables, potential) -> float:

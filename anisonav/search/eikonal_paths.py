@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit
-from .eikonal import FROM_START, NO_EDGE, _cell_cost
+from .eikonal import FROM_START, NO_EDGE, _cell_cost, edge_ends
 
 #: Back-tracking step, in cells.
 STEP = 0.5
@@ -72,8 +72,7 @@ def _upwind(dist, edge, tpar, offsets, start_r, start_c, r, c):
     if e == FROM_START:
         dr, dc = float(start_r - r), float(start_c - c)
     else:
-        k = offsets.shape[0]
-        ea = (e + 1) % k
+        e, ea = edge_ends(e, offsets.shape[0])
         t = tpar[r, c]
         dc = offsets[e, 0] + t * (offsets[ea, 0] - offsets[e, 0])
         dr = offsets[e, 1] + t * (offsets[ea, 1] - offsets[e, 1])
@@ -137,8 +136,7 @@ def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goa
             if x_r != yr or x_c != yc:
                 pts[n, 0], pts[n, 1] = yr, yc
                 n += 1
-            k = offsets.shape[0]
-            ea = (e + 1) % k
+            e, ea = edge_ends(e, offsets.shape[0])
             t = tpar[yr, yc]
             x_c = yc + offsets[e, 0] + t * (offsets[ea, 0] - offsets[e, 0])
             x_r = yr + offsets[e, 1] + t * (offsets[ea, 1] - offsets[e, 1])

@@ -27,13 +27,18 @@ from .eikonal import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
     FROM_START,
+    HALF,
+    HALF_RADIUS,
     build_eikonal_tables,
+    clear_cells,
+    edge_ends,
     fast_cells,
+    half_polygon_cells,
     minimiser_table,
     solve,
     weak_tables,
 )
-from .eikonal_checks import causality_margin, nonconvex_units
+from .eikonal_checks import causality_margin, half_causality_margin, nonconvex_units
 from .eikonal_paths import STEP, polyline_cost, simplify, trace
 from .results import CostToGo, Path, UnitShare
 
@@ -53,7 +58,8 @@ def arriving_directions(edge, tpar, offsets, start_r, start_c):
         for c in range(cols):
             e = edge[r, c]
             if e >= 0:
-                near = e if tpar[r, c] < 0.5 else (e + 1) % k_out
+                b, a = edge_ends(e, k_out)
+                near = b if tpar[r, c] < 0.5 else a
                 out[r, c] = (near + k_out // 2) % k_out
             elif e == FROM_START:
                 best, angle = -1, np.arctan2(r - start_r, c - start_c)
@@ -80,7 +86,8 @@ class EikonalSolver:
     stencil_size : {16, 32} or None
         The polygon's neighbourhood; 16 is causal up to an eigenvalue ratio of 17.9, 32 up to
         38 and more accurate, at twice the work.  None: 16 if it is causal for the field, else
-        32; always 32 for per-cell (terrain) fields.
+        32; for per-cell (terrain) fields, per cell: 16 where every cell within 3 has the
+        cell's unit and it is causal, else 32 (``half_cells`` counts the former).
     source_radius : float
         Cells within this radius of the start take the exact straight-segment cost.
 
@@ -108,10 +115,12 @@ class EikonalSolver:
         self.reopen = False
         self.width, self.ring = 0.0, 0
         sizes = EIKONAL_STENCILS if stencil_size is None else (int(stencil_size),)
-        if stencil_size is None and field.coefficients is not None:
-            # terrain fields vary from cell to cell: the longer moves of the 32-neighbour
-            # polygon interpolate less often along a path (jacksboro: 1.2 % above the 48-graph
-            # with 16, 1.2 % below with 32)
+        self.half_cells = 0
+        hybrid = stencil_size is None and field.coefficients is not None
+        if hybrid:
+            # terrain fields: the 32-neighbour polygon next to unit boundaries, where the 16
+            # one's error concentrates (on the bench's terrain map 4.5 times the 32 one's
+            # against 2.5 inside one unit), the 16 one elsewhere (half the work)
             sizes = (32,)
         self._prepare(sizes[0])
         if self.reason is not None:
@@ -128,7 +137,15 @@ class EikonalSolver:
             self.reopen = self.causality < -1e-12 * scale
             if not self.reopen:
                 break
-        self._interior = fast_cells(field, self.tables)
+        if hybrid:
+            self._interior = clear_cells(field.unit_index, field.passable,
+                                         int(np.abs(self.tables.offsets).max()))
+            if half_polygon_cells(field.unit_index, field.passable, self._interior, HALF_RADIUS):
+                margin = half_causality_margin(field, self._interior, self.potential)
+                self.causality = min(self.causality, margin)
+                self.half_cells = int(np.count_nonzero(self._interior & HALF))
+        else:
+            self._interior = fast_cells(field, self.tables)
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
         self._guess = minimiser_table(field, self.tables, self._vertex, self._weak,
                                       self.potential)
