@@ -243,3 +243,42 @@ def test_every_value_is_the_schemes_update_from_its_final_neighbours(which, requ
     assert checked > 500
     assert half_checked > (50 if s.half_cells else -1)
     assert (edge == FROM_START).any()
+
+
+def _split(field, f):
+    """The same map with every cell split into ``f × f`` cells (the same continuum problem:
+    per-cell costs are constant inside a cell)."""
+    import dataclasses
+
+    def rep(a):
+        return np.ascontiguousarray(np.repeat(np.repeat(a, f, 0), f, 1))
+
+    return dataclasses.replace(field, unit_index=rep(field.unit_index),
+                               coefficients=rep(field.coefficients), jacobians=field.jacobians / f,
+                               row_class=np.repeat(field.row_class, f), transform=None)
+
+
+def test_the_per_cell_polygon_is_as_accurate_as_the_32_one_against_a_refined_map():
+    """The 16/32 choice per cell against the 32 polygon on a map split into 3 × 3 finer cells
+    (a third of the scheme's error), beyond the exact source patch: the 16 polygon everywhere
+    is twice as far off, the per-cell choice as close as the 32 one, and all below the graph."""
+    from anisonav.search.eikonal_solver import EikonalSolver
+
+    field = terrain_field(60, seed=2, relief=1.5, smooth=6.0)
+    start = (30, 20)
+    fine = _split(field, 3)
+    exact = EikonalSolver(fine, stencil_size=32).cost_to_go((91, 61)).cost[1::3, 1::3]
+    r, c = np.mgrid[0:60, 0:60]
+    far = np.isfinite(exact) & (np.hypot(r - start[0], c - start[1]) > 10)
+
+    def rms(cost):
+        return float(np.sqrt(np.mean(((cost[far] - exact[far]) / exact[far]) ** 2)))
+
+    hybrid = EikonalSolver(field)
+    assert 0.1 * field.unit_index.size < hybrid.half_cells < 0.5 * field.unit_index.size
+    errors = {size: rms(EikonalSolver(field, stencil_size=size).cost_to_go(start).cost)
+              for size in (16, 32)}
+    mixed = rms(hybrid.cost_to_go(start).cost)
+    graph = rms(Planner(field, neighbourhood=32).cost_to_go(start).cost)
+    assert errors[16] > 1.5 * errors[32]
+    assert mixed <= 1.1 * errors[32] and mixed < 0.7 * min(errors[16], graph)
