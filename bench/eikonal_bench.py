@@ -6,6 +6,7 @@ Usage::
     .venv/bin/python bench/eikonal_bench.py                  # full run, section of bench/RESULTS.md
     .venv/bin/python bench/eikonal_bench.py --quick          # small maps, prints only
     .venv/bin/python bench/eikonal_bench.py -o /tmp/eik.md   # the section alone, elsewhere
+    .venv/bin/python bench/eikonal_bench.py --rows terrain   # time rows matching, prints only
 
 Accuracy is measured on maps whose optimum is known in closed form: uniform units (the cost of
 the displacement, ``F(X − X_start)``) and a two-region refraction map (Snell's law).  scikit-fmm
@@ -203,11 +204,21 @@ def paired(fns, repeats=3):
     return best
 
 
-def time_rows(size):
+def polygon(solver):
+    """The eikonal solver's polygon: its size, or the per-cell choice and its 16 share."""
+    if solver.half_cells:
+        share = solver.half_cells / solver.field.unit_index.size
+        return f"16/32 per cell ({100 * share:.0f} % 16)"
+    return str(solver.stencil_size)
+
+
+def time_rows(size, only=None):
     from anisonav import Planner
 
     rows = []
     for name, field in timing_maps(size).items():
+        if only and only not in name:
+            continue
         start = (size // 2, size // 2)
         eik = Planner(field, solver="eikonal")
         graph = Planner(field, neighbourhood=32)
@@ -217,7 +228,7 @@ def time_rows(size):
         times = paired(fns)
         te, tg = times[:2]
         tf = times[2] if len(times) > 2 else None
-        rows.append((name, te, tg, tf, eik.eikonal.stencil_size, eik.eikonal.uses_buckets))
+        rows.append((name, te, tg, tf, polygon(eik.eikonal), eik.eikonal.uses_buckets))
     return rows
 
 
@@ -313,11 +324,19 @@ def main():
     parser.add_argument("--size", type=int, default=None)
     parser.add_argument("-o", "--output", default=os.path.join(HERE, "RESULTS.md"))
     parser.add_argument("--child-memory", choices=("eikonal", "graph"))
+    parser.add_argument("--rows", metavar="TEXT",
+                        help="only the time rows whose map name contains TEXT (printed, not written)")
     args = parser.parse_args()
     if args.size is None:
         args.size = 200 if args.quick else 1000
     if args.child_memory:
         print(json.dumps(child_memory(args.child_memory, args.size)))
+        return
+    if args.rows:
+        print(f"load average {os.getloadavg()[0]:.2f}")
+        for name, te, tg, _, poly, _ in time_rows(args.size, args.rows):
+            print(f"{name}: eikonal {te:.3f} s, graph 32 {tg:.3f} s, ratio {te / tg:.2f} ({poly})")
+        print(f"load average {os.getloadavg()[0]:.2f}")
         return
     text = report(args)
     print(text)

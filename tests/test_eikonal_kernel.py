@@ -18,6 +18,7 @@ from anisonav.search.arcs import tensor_cost_per_length
 from anisonav.search.eikonal import (
     FROM_START,
     HALF,
+    HALF_RADIUS,
     _triangle_cells,
     build_eikonal_tables,
     clear_cells,
@@ -87,17 +88,20 @@ def test_half_polygon_cells_are_those_inside_one_unit_within_the_radius(wide_fie
     f = wide_field
     rows, cols = f.shape
     marks = np.zeros(f.shape, np.uint8)
-    count = half_polygon_cells(f.unit_index, f.passable, marks, 3)
+    count = half_polygon_cells(f.unit_index, f.passable, marks, HALF_RADIUS)
     expected = np.zeros(f.shape, bool)
+    w = HALF_RADIUS
     for r in range(rows):
         for c in range(cols):
-            window = f.unit_index[max(0, r - 3):r + 4, max(0, c - 3):c + 4]
+            window = f.unit_index[max(0, r - w):r + w + 1, max(0, c - w):c + w + 1]
             expected[r, c] = f.passable[f.unit_index[r, c]] and (window == f.unit_index[r, c]).all()
+    assert HALF_RADIUS >= 2  # the 16 polygon's reach: none of its moves mixes units
     assert np.array_equal(marks == HALF, expected) and count == expected.sum() > 50
-    # the solver keeps the marks where the 16 polygon is causal (all here), on clear cells
+    # the solver keeps the marks where the 16 polygon is causal (all here), beside the clear
+    # cells' (a marked cell's moves meet only passable cells: its unit's)
     s = Planner(f, solver="eikonal").eikonal
     assert s.half_cells == count and np.array_equal((s._interior & HALF) != 0, expected)
-    assert (s._interior[expected] & 1).all()
+    assert np.array_equal(s._interior & 1, clear_cells(f.unit_index, f.passable, 3))
 
 def test_clear_cells_are_those_with_no_impassable_cell_within_the_radius(field):
     blocked = ~field.passable[field.unit_index]
@@ -188,8 +192,8 @@ def _edge_ok(field, tables, dist, row, col, e):
     return all(field.passable[field.unit_index[row + dr, col + dc]] for dr, dc in cells)
 
 
-@pytest.mark.parametrize("which", ["field", "wide_field"])
-def test_every_value_is_the_schemes_update_from_its_final_neighbours(which, request):
+@pytest.mark.parametrize("which, least_half", [("field", 0), ("wide_field", 50)])
+def test_every_value_is_the_schemes_update_from_its_final_neighbours(which, least_half, request):
     """The scheme's equation, re-solved cell by cell: each value is its recorded edge point's
     update (to rounding), and no edge of the cell's polygon (the 16 one inside a unit, else
     the 32 one) between cells finalised before it (heap order: smaller values) offers a lower
@@ -241,7 +245,7 @@ def test_every_value_is_the_schemes_update_from_its_final_neighbours(which, requ
             checked += 1
             half_checked += half
     assert checked > 500
-    assert half_checked > (50 if s.half_cells else -1)
+    assert half_checked >= least_half
     assert (edge == FROM_START).any()
 
 

@@ -907,8 +907,10 @@ def clear_cells(unit_index, passable, radius):
 
 
 #: Chebyshev radius of the one-unit neighbourhood a per-cell field's cell needs to take the
-#: 16-neighbour polygon (:func:`half_polygon_cells`): the 32 polygon's reach.
-HALF_RADIUS = 3
+#: 16-neighbour polygon (:func:`half_polygon_cells`): the 16 polygon's reach, so none of its
+#: moves mixes units (with 3, the 32 one's reach, the bench's terrain map took 17 % longer for
+#: a mean error 8 % lower).
+HALF_RADIUS = 2
 
 
 @njit(cache=True, nogil=True)
@@ -918,8 +920,9 @@ def half_polygon_cells(unit_index, passable, interior, radius):
 
     Per-cell (terrain) fields: such cells take the 16-neighbour polygon, the others (next to a
     unit boundary, where the 16 polygon's error concentrates) the 32 one.  Such cells are clear
-    (no impassable cell within the radius): the kernel checks no passability for any cell
-    whose byte is not 0 (its tables of cells to check are the 32 polygon's).
+    (no impassable cell within the radius, which must be at least the 16 polygon's reach, 2):
+    the kernel checks no passability for any cell whose byte is not 0 (its tables of cells to
+    check are the 32 polygon's).
     """
     rows, cols = unit_index.shape
     count = 0

@@ -86,7 +86,7 @@ class EikonalSolver:
     stencil_size : {16, 32} or None
         The polygon's neighbourhood; 16 is causal up to an eigenvalue ratio of 17.9, 32 up to
         38 and more accurate, at twice the work.  None: 16 if it is causal for the field, else
-        32; for per-cell (terrain) fields, per cell: 16 where every cell within 3 has the
+        32; for per-cell (terrain) fields, per cell: 16 where every cell within 2 has the
         cell's unit and it is causal, else 32 (``half_cells`` counts the former).
     source_radius : float
         Cells within this radius of the start take the exact straight-segment cost.
