@@ -286,3 +286,35 @@ def test_the_per_cell_polygon_is_as_accurate_as_the_32_one_against_a_refined_map
     graph = rms(Planner(field, neighbourhood=32).cost_to_go(start).cost)
     assert errors[16] > 1.5 * errors[32]
     assert mixed <= 1.1 * errors[32] and mixed < 0.7 * min(errors[16], graph)
+
+
+def test_cells_where_the_16_polygon_is_not_causal_take_the_32_one():
+    """A weak unit five times cheaper along the contours (eigenvalue ratio 25: beyond the 16
+    polygon's causality, 17.9, for some orientations, within the 32 one's, 38) everywhere:
+    every cell is inside one unit, and it keeps the 16 polygon exactly where that polygon is
+    causal for its metric by the acute-triangle criterion (``aᵀMb ≥ 0`` for every edge)."""
+    from anisonav.search.eikonal import polygon_offsets
+    from anisonav.search.eikonal_solver import EikonalSolver
+    from anisonav.terrain import compile_terrain_field, slope_aspect
+
+    rng = np.random.default_rng(4)
+    dem = gaussian_filter(rng.normal(size=(30, 30)), 3.0)
+    dem *= 0.5 / dem.std()
+    _, uphill = slope_aspect(dem, None, None)
+    legend = parse_legend("rasters: {contour: contour.tif}\nterrain: {dem: dem.tif}\nunits:\n"
+                          "  - {value: 1, name: tracks, anisotropy: weak, costs: [0.2, 1.0], "
+                          "azimuth: {raster: contour}}\n")
+    field = compile_terrain_field(np.ones(dem.shape, np.uint8), legend, dem=dem,
+                                  rasters={"contour": (uphill + 90.0) % 360.0})
+    marks = np.zeros(field.shape, np.uint8)
+    assert half_polygon_cells(field.unit_index, field.passable, marks, HALF_RADIUS) == marks.size
+    s = EikonalSolver(field)
+    assert not s.reopen and np.abs(s.potential).max() < 1e-6  # (the LP's rounding)
+    ground = polygon_offsets(16) @ field.jacobians[0].T           # (16, 2) east, north
+    acute = np.empty(field.shape, bool)
+    for r, c in np.ndindex(field.shape):
+        w11, w12, w22 = field.coefficients[r, c, :3]
+        m = np.array([[w11, w12], [w12, w22]])
+        acute[r, c] = min(ground[e] @ m @ ground[(e + 1) % 16] for e in range(16)) >= 0
+    assert 0.1 * acute.size < acute.sum() < 0.9 * acute.size
+    assert np.array_equal((s._interior & HALF) != 0, acute) and s.half_cells == acute.sum()

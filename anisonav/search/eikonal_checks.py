@@ -54,13 +54,14 @@ def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
 
 
 @njit(cache=True, nogil=True)
-def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples):
+def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples, skip):
     rows, cols = unit_index.shape
+    mapped = skip.shape[0] == rows and skip.shape[1] == cols  # else a 1×1 stand-in
     least = np.inf
     for r in range(rows):
         j = jacs[row_class[r]]
         for c in range(cols):
-            if passable[unit_index[r, c]]:
+            if passable[unit_index[r, c]] and not (mapped and skip[r, c] & HALF):
                 least = min(least, _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1],
                                            ell[0], ell[1], offsets, samples))
     return least
@@ -96,16 +97,19 @@ def half_causality_margin(field, interior, potential) -> float:
                               np.asarray(potential, dtype=float), offsets, CAUSALITY_SAMPLES))
 
 
-def causality_margin(field, tables, potential) -> float:
+def causality_margin(field, tables, potential, skip=None) -> float:
     """The least rise of an update over the values it interpolates (< 0: not causal).
 
-    Over every unit present (or cell, for per-cell fields), edge and sample point.
+    Over every unit present (or cell, for per-cell fields, but those ``skip`` marks
+    :data:`~anisonav.search.eikonal.HALF`: they take the 16-neighbour polygon, checked by
+    :func:`half_causality_margin`), edge and sample point.
     """
     ell = np.asarray(potential, dtype=float)
     if field.coefficients is not None:
+        skip = np.zeros((1, 1), np.uint8) if skip is None else skip
         return float(_cells_causal(field.unit_index, field.passable, field.coefficients,
                                    field.row_class, field.jacobians, ell, tables.offsets,
-                                   CAUSALITY_SAMPLES))
+                                   CAUSALITY_SAMPLES, skip))
     usable = np.nonzero(field.present & field.passable)[0]
     least = np.inf
     for jac in np.unique(field.jacobians, axis=0):

@@ -131,25 +131,36 @@ class EikonalSolver:
                            "may form loops)")
             return
         for size in sizes:  # the smallest causal stencil, else the largest with reopening
-            self._prepare(size)
-            self.causality = causality_margin(field, self.tables, self.potential)
+            if size != self.stencil_size:
+                self._prepare(size)
+            if hybrid:
+                self.causality = self._choose_polygons()
+            else:
+                self.causality = causality_margin(field, self.tables, self.potential)
             scale = max(float(np.abs(self.tables.unit_coefficients).max()), 1e-300)
             self.reopen = self.causality < -1e-12 * scale
             if not self.reopen:
                 break
-        if hybrid:
-            self._interior = clear_cells(field.unit_index, field.passable,
-                                         int(np.abs(self.tables.offsets).max()))
-            if half_polygon_cells(field.unit_index, field.passable, self._interior, HALF_RADIUS):
-                margin = half_causality_margin(field, self._interior, self.potential)
-                self.causality = min(self.causality, margin)
-                self.half_cells = int(np.count_nonzero(self._interior & HALF))
-        else:
+        if not hybrid:
             self._interior = fast_cells(field, self.tables)
         self._vertex, self._weak = weak_tables(field, self.tables, self.potential)
         self._guess = minimiser_table(field, self.tables, self._vertex, self._weak,
                                       self.potential)
         self.width, self.ring = self._buckets()
+
+    def _choose_polygons(self):
+        """Per-cell fields: mark the cells that take the 16-neighbour polygon (in
+        ``_interior``, beside the clear cells) and return the causality margin, each cell's
+        of its own polygon (every update of a cell interpolates its own polygon's values)."""
+        field = self.field
+        self._interior = clear_cells(field.unit_index, field.passable,
+                                     int(np.abs(self.tables.offsets).max()))
+        half = np.inf
+        if half_polygon_cells(field.unit_index, field.passable, self._interior, HALF_RADIUS):
+            half = half_causality_margin(field, self._interior, self.potential)  # drops marks
+            self.half_cells = int(np.count_nonzero(self._interior & HALF))
+        return min(half, causality_margin(field, self.tables, self.potential,
+                                          skip=self._interior))
 
     def _prepare(self, size):
         self.stencil_size = size
