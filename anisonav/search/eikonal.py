@@ -1175,7 +1175,7 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                 continue
             y = ry * cols + cy
             # y's polygon: the 16-neighbour one (its offsets are the odd ones) or the 32 one
-            half = mapped and (interior[ry, cy] & HALF) != 0
+            half = per_cell and mapped and (interior[ry, cy] & HALF) != 0
             if half and k % 2 == 0:
                 continue
             step = 2 if half else 1
@@ -1224,9 +1224,20 @@ def _march(unit_index, passable, unit_co, cell_co, per_cell, row_class, jacs, el
                     best, best_e, best_t = ux + c, k, 0.0
             for side in range(2):
                 # side 0: x is the edge's t = 0 end (edge k); side 1: its t = 1 end (edge k − step)
-                e = k if side == 0 else (k - step) % k_out
-                ea = (e + step) % k_out
-                other = ea if side == 0 else e
+                # (wrapped by hand: integer divisions were a measurable share of the cheap
+                # table updates of per-unit fields)
+                if side == 0:
+                    e = k
+                    ea = k + step
+                    if ea >= k_out:
+                        ea -= k_out
+                    other = ea
+                else:
+                    ea = k
+                    e = k - step
+                    if e < 0:
+                        e += k_out
+                    other = e
                 rz = ry + offsets[other, 1]
                 cz = cy + offsets[other, 0]
                 if rz < 0 or rz >= rows or cz < 0 or cz >= cols:
