@@ -348,7 +348,8 @@ def test_rows_with_problems_fail_alone(world):
     codes = {r.job: (r.exit_code, r.error) for r in result.records}
     assert codes["ok"][0] == 0
     assert codes["nostart"] == (2, f"{d / 'jobs.jsonl'}:2: no start (a start column, "
-                                   "start_x/start_y, a starts file or a start_raster)")
+                                   "start_x/start_y, a starts file or a start_raster, "
+                                   "or --starts / --start-raster)")
     assert codes["job-3"][0] == 2 and "not a JSON object" in codes["job-3"][1]
     assert "unknown key(s) 'gain'" in codes["typo"][1]
     assert "no goal" in codes["nogoal"][1] and "coords 'px'" in codes["mode"][1]

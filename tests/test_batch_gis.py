@@ -117,6 +117,37 @@ def test_starts_file_and_start_raster_columns_from_a_job_file(tmp_path, friction
     assert (out / "grid-nearest.tif").read_bytes() == (tmp_path / "pa.tif").read_bytes()
 
 
+def test_start_defaults_serve_the_jobs_without_a_start(tmp_path, friction):
+    """``batch --start-raster`` / ``--starts`` are the starts of the jobs that give none; a job
+    with a start of its own keeps it alone.  Bytes against ``plan`` with the same starts."""
+    costs, raster = friction
+    marks = np.full(costs.shape, 255, np.uint8)
+    for i, (r, c) in enumerate(STARTS[:2]):
+        marks[r, c] = 7 * i + 3
+    write_raster(tmp_path / "starts.tif", marks, nodata=255)
+    (tmp_path / "huts.csv").write_text(f"col,row\n{STARTS[2][1]},{STARTS[2][0]}\n")
+    (tmp_path / "q.csv").write_text(
+        "id,goal,start,allocation_raster,allocation_values\n"
+        "none,\"15,12\",,none-nearest.tif,index\n"
+        "own,\"15,12\",\"3,2\",,\n")
+    done = run("batch", "friction.tif", "-Q", "q.csv", "--cost-surface", "--pixel", "-n", "16",
+               "--start-raster", "starts.tif", "--starts", "huts.csv", "-o", "out",
+               cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    for name, extra in (("none", ["--starts", "huts.csv", "--start-raster", "starts.tif",
+                                  "--allocation-raster", "pn.tif"]),
+                        ("own", ["--start", "3,2"])):
+        plan = run("plan", raster, "--cost-surface", "--pixel", "-n", "16", "--goal", "15,12",
+                   "-o", f"p{name}.geojson", *extra, cwd=tmp_path)
+        assert plan.returncode == 0, plan.stderr
+        assert (tmp_path / "out" / f"friction-{name}.geojson").read_bytes() == (
+            tmp_path / f"p{name}.geojson").read_bytes(), name
+    nearest = read(tmp_path / "out" / "none-nearest.tif")
+    assert sorted(np.unique(nearest[nearest >= 0])) == [0, 1, 2]  # all three starts served
+    assert (tmp_path / "out" / "none-nearest.tif").read_bytes() == (
+        tmp_path / "pn.tif").read_bytes()
+
+
 def test_cost_surface_rows_that_fail_alone(tmp_path, friction):
     costs, raster = friction
     legend = tmp_path / "l.yaml"

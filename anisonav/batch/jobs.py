@@ -54,6 +54,8 @@ class JobDefaults:
     output: OutputOptions = OutputOptions()
     png: bool = False
     terrain: TerrainInputs = TerrainInputs()
+    starts_file: str | None = None
+    start_raster: str | None = None
 
 
 @dataclass(frozen=True)
@@ -386,8 +388,10 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         starts_file = _resolve(base, row["starts"]) if row.get("starts") else None
         start_raster = _resolve(base, row["start_raster"]) if row.get("start_raster") else None
         if not start and starts_file is None and start_raster is None:
+            starts_file, start_raster = defaults.starts_file, defaults.start_raster
+        if not start and starts_file is None and start_raster is None:
             raise _RowError("no start (a start column, start_x/start_y, a starts file or a "
-                            "start_raster)")
+                            "start_raster, or --starts / --start-raster)")
         goals = []
         for key in ("goal", "goals"):
             if key in row:

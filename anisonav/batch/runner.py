@@ -83,7 +83,7 @@ def _check_choice(name, value, choices):
 _UnitQueue, _units = UnitQueue, units
 
 
-def _defaults(out_dir, legend, png, dem, rasters, given) -> JobDefaults:
+def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given) -> JobDefaults:
     """The jobs' defaults from :func:`batch`'s keyword arguments: every declared option of
     :class:`~anisonav.query.Points`, :class:`~anisonav.query.SearchOptions`,
     :class:`~anisonav.query.TerrainInputs` and (the job columns of)
@@ -97,14 +97,20 @@ def _defaults(out_dir, legend, png, dem, rasters, given) -> JobDefaults:
         out_dir=out_dir, legend=legend, coords=Points.from_mapping(given).coords,
         search=SearchOptions.from_mapping(given), output=OutputOptions.from_mapping(given),
         png=bool(png), terrain=TerrainInputs(
-            os.path.abspath(os.fspath(dem)) if dem else None,
+            _absolute(dem),
             tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items()),
-            cost_surface=TerrainInputs.from_mapping(given).cost_surface))
+            cost_surface=TerrainInputs.from_mapping(given).cost_surface),
+        starts_file=_absolute(starts), start_raster=_absolute(start_raster))
+
+
+def _absolute(path):
+    return os.path.abspath(os.fspath(path)) if path else None
 
 
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
           workers=1, scheduler=None, resume=False, png=False, share="auto", progress=None,
-          on_record=None, dem=None, rasters=None, **options) -> BatchResult:
+          on_record=None, dem=None, rasters=None, starts=None, start_raster=None,
+          **options) -> BatchResult:
     """Plan many queries over many maps: ``anisonav batch`` as a function.
 
     Parameters
@@ -141,6 +147,10 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     dem, rasters : path and dict of name to path, optional
         For the jobs with no ``dem`` / ``rasters`` column: a terrain legend's DEM and auxiliary
         rasters, instead of the legend's paths (``--dem``, ``--raster NAME=PATH``).
+    starts, start_raster : path, optional
+        For the jobs that give no start of their own (no ``start``, ``start_x``/``start_y``,
+        ``starts`` or ``start_raster`` column): a file of start points and a raster of starts,
+        as ``plan --starts`` and ``--start-raster`` (``--starts``, ``--start-raster``).
     share : {'auto', 'always', 'never'}
         When one search serves several jobs with the same start (module docstring).
     progress : bool, optional
@@ -173,7 +183,7 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         raise InputError(f"workers {workers}: expected a number ≥ 0")
     t_start = time.perf_counter()
     out_dir = os.fspath(out_dir)
-    defaults = _defaults(out_dir, legend, png, dem, rasters, options)
+    defaults = _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, options)
     job_list = _make_jobs(jobs, queries, defaults)
     if report is None:
         report = os.path.join(out_dir, "batch-report.csv")

@@ -28,6 +28,13 @@ def _on_sigterm(signum, frame):
 @click.option("--legend", "-l", "legend_path", metavar="LEGEND.yaml",
               type=click.Path(dir_okay=False),
               help="The legend of the jobs that name none.")
+@click.option("--starts", "starts_file", metavar="FILE", type=click.Path(dir_okay=False),
+              help="Start points from a file (as plan --starts) for the jobs that give no start "
+                   "(no start, start_x/start_y, starts or start_raster column).")
+@click.option("--start-raster", "start_raster", metavar="STARTS.tif",
+              type=click.Path(dir_okay=False),
+              help="A raster of starts on the rasters' grid (as plan --start-raster) for the jobs "
+                   "that give no start; with --starts, both.")
 @click.option("--out-dir", "-o", default=".", show_default=True, metavar="DIR",
               type=click.Path(file_okay=False),
               help="Where output names (default <job id>.geojson) are relative to; created if "
@@ -58,8 +65,8 @@ def _on_sigterm(signum, frame):
 @opt.terrain_options("cost_surface")
 @opt.dem_opt
 @opt.aux_raster_opt
-def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, scheduler, resume,
-          share, pixel, lonlat, png, dem, aux_rasters, **options):
+def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report, report_format,
+          workers, scheduler, resume, share, pixel, lonlat, png, dem, aux_rasters, **options):
     """Plan many queries over many maps: one line per `anisonav plan` call in the job file
     JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
 
@@ -104,7 +111,8 @@ def batch(jobs, queries, legend_path, out_dir, report, report_format, workers, s
             list(jobs) if queries is not None else jobs[0], queries=queries,
             legend=legend_path, out_dir=out_dir, report=report, report_format=report_format,
             workers=workers, scheduler=scheduler, resume=resume, coords=mode, png=png,
-            share=share, dem=dem, rasters=aux_rasters,
+            share=share, dem=dem, rasters=aux_rasters, starts=starts_file,
+            start_raster=start_raster,
             progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record, **options)
     except BatchInterrupted as err:
         name = signal.Signals(err.signum).name
