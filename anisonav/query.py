@@ -133,6 +133,9 @@ class Option:
             number = int(str(value).strip()) if not isinstance(value, (int, float)) else int(value)
         except (TypeError, ValueError, OverflowError):
             raise InputError(f"{name} {value!r}: expected a whole number") from None
+        return self._within(name, value, number)
+
+    def _within(self, name, value, number):
         if (self.low is not None and number < self.low) or (
                 self.high is not None and number > self.high):
             bounds = f"≥ {self.low}" if self.high is None else f"in {self.low}..{self.high}"
@@ -148,11 +151,7 @@ class Option:
                 raise ValueError
         except (TypeError, ValueError):
             raise InputError(f"{name} {value!r}: expected a number") from None
-        if (self.low is not None and number < self.low) or (
-                self.high is not None and number > self.high):
-            bounds = f"≥ {self.low}" if self.high is None else f"in {self.low}..{self.high}"
-            raise InputError(f"{name} {value!r}: expected a number {bounds}")
-        return number
+        return self._within(name, value, number)
 
     def _boolean(self, name, value):
         if isinstance(value, bool):

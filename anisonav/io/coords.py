@@ -72,25 +72,22 @@ def _require_crs(raster, what: str):
 
 def map_to_lonlat(crs, xs, ys):
     """Map coordinates in ``crs`` → WGS84 ``(lon, lat)`` arrays."""
+    return _transform(crs, WGS84, xs, ys)
+
+
+def lonlat_to_map(crs, lons, lats):
+    """WGS84 ``(lon, lat)`` → map coordinates in ``crs``."""
+    return _transform(WGS84, crs, lons, lats)
+
+
+def _transform(source, target, xs, ys):
     from rasterio.warp import transform
 
     xs = np.atleast_1d(np.asarray(xs, dtype=float))
     ys = np.atleast_1d(np.asarray(ys, dtype=float))
     if xs.size == 0:
         return xs.copy(), ys.copy()
-    lon, lat = transform(crs, WGS84, xs.tolist(), ys.tolist())
-    return np.asarray(lon, dtype=float), np.asarray(lat, dtype=float)
-
-
-def lonlat_to_map(crs, lons, lats):
-    """WGS84 ``(lon, lat)`` → map coordinates in ``crs``."""
-    from rasterio.warp import transform
-
-    lons = np.atleast_1d(np.asarray(lons, dtype=float))
-    lats = np.atleast_1d(np.asarray(lats, dtype=float))
-    if lons.size == 0:
-        return lons.copy(), lats.copy()
-    xs, ys = transform(WGS84, crs, lons.tolist(), lats.tolist())
+    xs, ys = transform(source, target, xs.tolist(), ys.tolist())
     return np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
 
 
