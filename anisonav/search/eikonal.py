@@ -22,6 +22,12 @@ the stencil is *causal* for the metric: for every edge and every direction ``p``
 Where it is not, popped cells are reopened when a later update lowers them (a label-correcting
 pass, Bornemann & Rasch 2006), which reaches the same fixed point.
 
+Per-cell (terrain) fields choose the polygon per cell: the 16-neighbour one where one unit
+holds every cell within its reach (2) and it is causal for the cell's metric, else the 32 one
+(next to unit boundaries, where the 16 polygon's error concentrates).  Each cell's update reads
+only its own polygon's values, so the scheme stays monotone and consistent, and causality (and
+the bucket width) is checked cell by cell for the cell's own polygon.
+
 Around the start, cells within ``source_radius`` cells get the exact cost of the straight
 segment (its line integral over the cells crossed): the scheme's largest errors are at the point
 source's singularity (Zhao 2005; Fomel, Luo & Zhao 2009 factor it out for the same reason).
