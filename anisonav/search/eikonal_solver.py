@@ -98,6 +98,9 @@ class EikonalSolver:
     potential : (2,) ndarray
     reopen : bool
         Whether the stencil is not causal somewhere, so that cells may be reopened.
+    half_cells : int
+        Per-cell fields with the polygon chosen per cell: how many cells take the 16-neighbour
+        one (marked in the kernel's ``interior`` byte; ``stencil_size`` is then 32).
     negative : bool
         Whether some cost per metre is negative (gains).
     relaxed : list of str
