@@ -22,9 +22,10 @@ in one unit (:func:`uniform_cells`), priced from a table instead of by the rule.
 are settled first in, first out, so the paths returned among equal-cost ones may differ from
 the heap's.
 
-Speed: each array is used where it is bound and the bound's kernel counts no references, so
-no arc pays an atomic increment and decrement per array (numba's reference counting, see
-docs/architecture.md); every bound is computed once per cell, on first sight.
+Speed: each array is used where it is bound, and the arc relaxation (:func:`_relax`) and the
+bound's kernel count no references, so no arc pays an atomic increment and decrement per
+array (numba's reference counting, see docs/architecture.md); every bound is computed once
+per cell, on first sight.
 """
 from __future__ import annotations
 
@@ -125,6 +126,50 @@ def fast_arcs(field, tables, arrays, reduction):
     return uniform, costs
 
 
+@njit(nogil=True, refcounts=False)
+def _relax(inside_cost, arrays, potential, lower, allowed, state, dh, block_row, block_col, ucost,
+           inside, unit, klass, row, col, r2, c2, rows, cols, du, kk):
+    """``(v, nd, seen)``: the arc ``kk`` from (row, col) to (r2, c2) improves cell ``v`` to the
+    reduced distance ``nd`` (``seen`` its state), or ``v = -1``: the arc leaves the raster or the
+    corridor, is impassable, or reaches a closed cell or none better than its queued distance.
+
+    ``inside``: every arc out of the cell lies inside one unit and the raster (its cost is
+    tabulated in ``ucost``); else the cheap tests come first and the rule prices the arc only
+    where its least possible cost (``lower``) could improve the head.
+
+    Both kernels call it for every arc.  Compiled without reference counting (it allocates
+    nothing), it adds no atomic operation per array and arc, and LLVM inlines it: the
+    kernels' LLVM IR counts ``NRT_incref`` in their entry block only (numba's own
+    ``inline="always"`` counted the 22 arrays it takes on every arc, in the loop).
+    """
+    if inside:
+        v = r2 * cols + c2
+        seen = state[v]
+        if seen >= _CLOSED:
+            return -1, 0.0, seen
+        nd = du + ucost[klass, unit, kk]
+        if seen == _QUEUED and not nd < dh[v, 0]:
+            return -1, 0.0, seen
+        if not allowed[block_row[r2], block_col[c2]]:
+            return -1, 0.0, seen
+        return v, nd, seen
+    if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
+        return -1, 0.0, np.uint8(_UNSEEN)
+    v = r2 * cols + c2
+    seen = state[v]
+    if seen >= _CLOSED or (seen == _QUEUED and not du + lower[klass, kk] < dh[v, 0]):
+        return -1, 0.0, seen
+    if not allowed[block_row[r2], block_col[c2]]:
+        return -1, 0.0, seen
+    w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
+    if w == np.inf:
+        return -1, 0.0, seen
+    nd = du + w
+    if seen == _QUEUED and not nd < dh[v, 0]:
+        return -1, 0.0, seen
+    return v, nd, seen
+
+
 @njit(nogil=True, inline="always")
 def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
              geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
@@ -176,31 +221,11 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            if inside:
-                v = r2 * cols + c2
-                seen = state[v]
-                if seen >= _CLOSED:
-                    continue
-                nd = du + ucost[klass, unit, kk]
-                if seen == _QUEUED and not nd < dh[v, 0]:
-                    continue
-                if not allowed[block_row[r2], block_col[c2]]:
-                    continue
-            else:
-                if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
-                    continue
-                v = r2 * cols + c2
-                seen = state[v]
-                if seen >= _CLOSED or (seen == _QUEUED and not du + lower[klass, kk] < dh[v, 0]):
-                    continue
-                if not allowed[block_row[r2], block_col[c2]]:
-                    continue
-                w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
-                if w == np.inf:
-                    continue
-                nd = du + w
-                if seen == _QUEUED and not nd < dh[v, 0]:
-                    continue
+            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, state, dh,
+                                 block_row, block_col, ucost, inside, unit, klass, row, col, r2,
+                                 c2, rows, cols, du, kk)
+            if v < 0:
+                continue
             if seen == _UNSEEN:
                 h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r2, c2)
                 if not h < np.inf:
@@ -239,8 +264,8 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 
     The arrays held per cell (``state``, ``dh``, ``parent`` and the bucket links) are read and
     written only where the search reaches: see :func:`run_bounded`.  Each array is used where
-    it was bound, never handed to a helper that is not inlined, and the bound's own kernel
-    counts no references: no atomic operation per arc (see docs/architecture.md).
+    it was bound or handed to a helper that counts no references (:func:`_relax`, the
+    bound's kernel): no atomic operation per arc (see docs/architecture.md).
     """
     unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
     rows, cols = unit_index.shape
@@ -297,31 +322,11 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            if inside:  # every arc inside one unit and the raster: the tabulated cost
-                v = r2 * cols + c2
-                seen = state[v]
-                if seen >= _CLOSED:
-                    continue
-                nd = du + ucost[klass, unit, kk]
-                if seen == _QUEUED and not nd < dh[v, 0]:
-                    continue
-                if not allowed[block_row[r2], block_col[c2]]:
-                    continue
-            else:
-                if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
-                    continue
-                v = r2 * cols + c2
-                seen = state[v]
-                if seen >= _CLOSED or (seen == _QUEUED and not du + lower[klass, kk] < dh[v, 0]):
-                    continue
-                if not allowed[block_row[r2], block_col[c2]]:
-                    continue
-                w = reduced_cost(inside_cost, arrays, potential, klass, row, col, kk)
-                if w == np.inf:
-                    continue
-                nd = du + w
-                if seen == _QUEUED and not nd < dh[v, 0]:
-                    continue
+            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, state, dh,
+                                 block_row, block_col, ucost, inside, unit, klass, row, col, r2,
+                                 c2, rows, cols, du, kk)
+            if v < 0:
+                continue
             if seen == _QUEUED:  # unlink v from its old bucket
                 hv = dh[v, 1] * share
                 old = np.int64((dh[v, 0] + hv) / width) & mask
