@@ -71,6 +71,8 @@ from .dijkstra import _sift_down, _sift_up
 
 #: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
 SAFETY = 1.0 - 1e-9
+#: Maps with this many cells on a side or more get the smaller blocks (:func:`choose_block`).
+LONG_SIDE = 3000
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,18 +122,28 @@ class CoarseGrid:
 
 
 def choose_block(shape, radius: int) -> tuple[int, int]:
-    """Block size ``k`` and portal length ``p`` for a grid: 32 cells (16 on small maps), never
-    below 2·radius+2.
+    """Block size ``k`` and portal spacing ``p`` for a grid: ``(16, 2)`` on maps of
+    :data:`LONG_SIDE` cells a side or more, ``(32, 2)`` below, ``(16, 1)`` under 256; ``k``
+    never below 2·radius+2.
 
-    Larger blocks make the coarse search cheaper and the bound looser (block rates blur cheap
-    roads to the block's width): on a 4,000² road grid, corner to corner, k = 32 closes 23 % of
-    the cells against 30 % for k = 64, in less time; the coarse graph (≈ 2·cells/(k·p)
-    portals) stays two orders of magnitude below the fine one.
+    Larger blocks make the coarse search cheaper and the bound looser: block rates blur cheap
+    roads to the block's width, and where a path turns from one road onto another the coarse
+    path cuts the corner across the junction's blocks.  On short queries the blur dominates
+    and k = 32 pays (the benchmark's road grid, corner to corner: 11.6 % of the 2,000² map
+    closed against 12.3 % for k = 16); on long ones the corners add up, one per turn of the
+    path, and k = 16 pays although its portal graph is twice as large (18.9 % against 22.6 %
+    of the 4,000² grid, 9.8 % against 14.8 % of the 10,000² grid, which took 0.7 of the
+    time; bench/RESULTS.md).  The coarse graph has ≈ 2·cells/(k·p) portals.
     """
     rows, cols = shape
-    k = 32 if max(rows, cols) >= 256 else 16
-    k = max(k, 2 * radius + 2)
-    return int(k), int(max(k // 16, 1))
+    side = max(rows, cols)
+    if side < 256:
+        k, p = 16, 1
+    elif side < LONG_SIDE:
+        k, p = 32, 2
+    else:
+        k, p = 16, 2
+    return int(max(k, 2 * radius + 2)), int(p)
 
 
 def cell_rates(field, tables, potential) -> np.ndarray | None:
@@ -252,7 +264,10 @@ def build_grid(field, tables, potential, k: int | None = None, p: int | None = N
     ((3, 3), 2.0)
     """
     radius = int(np.abs(tables.offsets).max())
-    k = int(k or choose_block(field.shape, radius)[0])
+    if k is None:
+        k, chosen = choose_block(field.shape, radius)
+        p = int(p or chosen)
+    k = int(k)
     p = int(p or max(k // 16, 1))
     if k <= radius:
         raise ValueError(f"block size {k} must exceed the stencil radius {radius}")
