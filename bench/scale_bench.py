@@ -8,8 +8,9 @@ Usage::
 Rows:
 
 * **(S1)** a 10,000² road-grid map in memory, corner to corner: today's A* (heuristic
-  ``margin``) and the coarse-bounded A* (``coarse``), each in a subprocess of its own (time,
-  peak RSS, share of cells closed), same optimal cost required.
+  ``margin``) and the coarse-bounded A* (``coarse``; also with the blocks of 32 cells it had
+  on every map before, ``--no-large-blocks`` skips that row), each in a subprocess of its own
+  (time, peak RSS, share of cells closed), same optimal cost required.
 * **(S2)** a 50,000² tiled, deflate-compressed GeoTIFF written here window by window, two
   points 2,000 cells apart: :func:`anisonav.io.windows.plan_windowed` (time, peak RSS, cells
   read and closed).  Today's search would read the whole raster (2.5·10⁹ cells, 13 bytes each in
@@ -79,6 +80,10 @@ def job_memory(params):
     from anisonav import Planner, compile_field, parse_legend
 
     n = params["size"]
+    if params.get("large_blocks"):  # k = 32 on every map (the block size before 3,000 cells)
+        from anisonav.search import coarse
+
+        coarse.LONG_SIDE = 1 << 62
     legend = parse_legend(LEGEND)
     t0 = time.perf_counter()
     field = compile_field(labels(0, n, 0, n), legend)
@@ -210,7 +215,7 @@ def rel(a, b):
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff):
+def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, s_large=None):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
              "Road-grid map (parcels of 200² cells of a meadow (3 per metre), weak vines "
@@ -249,6 +254,9 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff):
     row("(S1)", q1, "today: A*, margin heuristic (bucket queue)", s_margin, n * n)
     row("(S1)", q1, "A*, coarse bounds (k = "
         f"{s_coarse.get('block', '?')}, bucket queue)", s_coarse, n * n)
+    if s_large is not None:
+        row("(S1)", q1, "A*, coarse bounds, blocks of 32 on every map (k = "
+            f"{s_large.get('block', '?')}, as before)", s_large, n * n)
     if s_both is not None:
         row("(S1)", q1, "bidirectional A*, coarse bounds both ways, 2 threads (cells scanned "
             "by both sides)", s_both, n * n)
@@ -282,6 +290,17 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff):
                          f"{(s_coarse['cpu'] - st['coarse']) / s_coarse['settled'] * 1e9:.0f} ns"
                          f" / {s_margin['cpu'] / s_margin['settled'] * 1e9:.0f} ns | | "
                          "(coarse: its CPU time less the coarse stage) |")
+        if s_large is not None and "error" not in s_large:
+            d = rel(s_large['graph_cost'], s_margin['graph_cost'])
+            lines.append(f"| (S1) coarse, k = {s_coarse.get('block')} / k = "
+                         f"{s_large.get('block')}, time | {s_coarse['seconds'] / s_large['seconds']:.2f}"
+                         f" (cells closed {s_coarse['settled'] / s_large['settled']:.2f}) | | "
+                         f"k = {s_large.get('block')}: {s_large['seconds']:.1f} s, graph cost "
+                         f"{d:.1e} from today's |")
+            if s_large.get("stages"):
+                st = s_large["stages"]
+                lines.append(f"| (S1) k = {s_large.get('block')} stages: coarse bounds / fine "
+                             f"search (wall) | {st['coarse']:.2f} s / {st['search']:.2f} s | | |")
         lines.append(f"| (S1) field compilation, 10,000² labels (not timed in the rows) | "
                      f"{s_coarse['field_seconds']:.1f} s | | |")
     if s_both is not None and "error" not in s_both and "error" not in s_coarse:
@@ -341,6 +360,8 @@ def main(argv=None):
     ap.add_argument("--no-both-ways", action="store_true",
                     help="Skip the bidirectional row (twice the search memory).")
     ap.add_argument("--no-windowed", action="store_true", help="Only the S1 rows (no RESULTS.md).")
+    ap.add_argument("--no-large-blocks", action="store_true",
+                    help="Skip the row of the coarse bounds with blocks of 32 cells.")
     args = ap.parse_args(argv)
     if args.job:
         print(json.dumps(JOBS[args.job[0]](json.loads(args.job[1]))))
@@ -350,11 +371,14 @@ def main(argv=None):
 
     load0 = " ".join(f"{x:.2f}" for x in os.getloadavg())
     s_coarse = run("memory", {"size": args.size, "heuristic": "coarse"})
+    s_large = None if args.no_large_blocks else run(
+        "memory", {"size": args.size, "heuristic": "coarse", "large_blocks": True})
     s_both = None if args.no_both_ways else run(
         "memory", {"size": args.size, "heuristic": "coarse", "both_ways": True})
     s_margin = run("memory", {"size": args.size, "heuristic": "margin"})
     if args.no_windowed:
-        print(json.dumps({"margin": s_margin, "coarse": s_coarse, "both": s_both}, indent=1))
+        print(json.dumps({"margin": s_margin, "coarse": s_coarse, "large": s_large,
+                          "both": s_both}, indent=1))
         return
     tmp = tempfile.mkdtemp(prefix="anisonav-scale-")
     path = args.tiff or os.path.join(tmp, "big.tif")
@@ -375,7 +399,7 @@ def main(argv=None):
     tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate" + (
         f", written by windows in {made:.0f} s" if made > 1 else "")
     text = report(args.size, args.big, s_margin, s_coarse, s_both, s_win, s_grow, (load0, load1),
-                  when, tiff)
+                  when, tiff, s_large)
     print(text)
     if not args.no_write:
         write_section(text)
