@@ -132,8 +132,8 @@ def choose_block(shape, radius: int) -> tuple[int, int]:
     and k = 32 pays (the benchmark's road grid, corner to corner: 11.6 % of the 2,000² map
     closed against 12.3 % for k = 16); on long ones the corners add up, one per turn of the
     path, and k = 16 pays although its portal graph is twice as large (18.9 % against 22.6 %
-    of the 4,000² grid, 9.8 % against 14.8 % of the 10,000² grid, which took 0.7 of the
-    time; bench/RESULTS.md).  The coarse graph has ≈ 2·cells/(k·p) portals.
+    of the 4,000² grid, 9.8 % against 14.8 % of the 10,000² grid, in 0.78 of the time;
+    bench/RESULTS.md).  The coarse graph has ≈ 2·cells/(k·p) portals.
     """
     rows, cols = shape
     side = max(rows, cols)
