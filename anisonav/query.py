@@ -44,7 +44,14 @@ from typing import NamedTuple
 from .errors import InputError
 from .io.coords import MODES
 from .io.directions import DIRECTION_FORMATS
-from .search.choices import EDGE_COST_RULES, GAINS_POLICIES, HEURISTICS, NEIGHBOURHOODS, SOLVERS
+from .search.choices import (
+    AUTO_COARSE_CELLS,
+    EDGE_COST_RULES,
+    GAINS_POLICIES,
+    HEURISTICS,
+    NEIGHBOURHOODS,
+    SOLVERS,
+)
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
@@ -259,9 +266,10 @@ class SearchOptions(_Validated):
         help="Negative arc costs: 'exact' keeps them (and refuses maps with negative loops); "
              "'clamp' sets them to zero.")
     heuristic: str = option(
-        "margin", "choice", choices=HEURISTICS, flags=("--heuristic",),
+        "auto", "choice", choices=HEURISTICS, flags=("--heuristic",),
         help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
-             "or the potential 'margin' times the distance; both exact.")
+             f"or the potential 'margin' times the distance; both exact. 'auto': coarse on "
+             f"maps of {AUTO_COARSE_CELLS:,} cells or more, else margin.")
     max_memory: int | None = option(
         None, "size", flags=("--max-memory",), column=False, metavar="SIZE",
         help="Memory the search may hold, e.g. 1.5G or 800M (default: half the machine's). "

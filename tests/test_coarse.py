@@ -190,6 +190,30 @@ def test_coarse_and_margin_heuristics_agree_and_coarse_settles_less():
     assert 0 < coarse.stats.share < 0.5 and coarse.stats.share == coarse.settled / field.unit_index.size
 
 
+def test_auto_heuristic_takes_the_coarse_bounds_on_large_maps(monkeypatch):
+    """'auto' (the default) is the margin below AUTO_COARSE_CELLS cells and the coarse bounds
+    from there on: the same optimal cost as scipy's Dijkstra on the explicit graph."""
+    from anisonav.search import choices
+
+    labels = np.full((60, 70), 2, np.uint8)
+    labels[5::20, :] = 1
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, ("weak", [16.0, 9.0], 30.0))]
+    transform = TRANSFORMS["square"]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    start, goal = (2, 3), (57, 66)
+    assert Planner(field, 16).heuristic == "margin"
+    monkeypatch.setattr(choices, "AUTO_COARSE_CELLS", labels.size)
+    planner = Planner(field, 16, refine=False)
+    assert planner.heuristic == "coarse"
+    result = planner.plan(start, [goal])
+    assert result.stats is not None and result.stats.block > 0  # the coarse stage ran
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, 16, "segment")
+    expected = dijkstra(graph, indices=start[0] * 70 + start[1])
+    assert result.paths[0].cost == pytest.approx(expected[goal[0] * 70 + goal[1]], rel=1e-9)
+    assert Planner(field, 16, heuristic="margin").heuristic == "margin"
+
+
 def test_heuristic_must_be_known():
     field = compile_field(np.ones((4, 4), int), parse_legend(
         "units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 1}]"))

@@ -28,7 +28,7 @@ from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
 from .bellman import LABEL_CORRECTING, NO_LOOP, SLACK
 from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
-from .choices import HEURISTICS, ORIGIN
+from .choices import HEURISTICS, ORIGIN, resolve_heuristic
 from .dijkstra import DIJKSTRA
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
@@ -56,12 +56,15 @@ class Planner:
         cells shrink; where it cannot serve the field (non-convex costs, gains without a
         linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
         results say so in their ``notes``.  Loop detection is always the graph's.
-    heuristic : {'coarse', 'margin'}
-        A* heuristic of point-to-point plans on reduced costs: ``'margin'`` (default) the least
-        reduced cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
+    heuristic : {'auto', 'coarse', 'margin'}
+        A* heuristic of point-to-point plans on reduced costs: ``'margin'`` the least reduced
+        cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
         :mod:`~anisonav.search.coarse` (far fewer cells closed on maps with cheap corridors,
-        and faster there: see bench/RESULTS.md).  Both are exact; with several paths of the
-        optimal cost they may return different ones.
+        and faster there from about 1,500² cells: see bench/RESULTS.md); ``'auto'`` (default)
+        the coarse bounds on maps of at least
+        :data:`~anisonav.search.choices.AUTO_COARSE_CELLS` cells, else the margin.  The
+        attribute ``heuristic`` holds the one chosen.  Both are exact; with several paths of
+        the optimal cost they may return different ones.
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an
         optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
@@ -83,13 +86,13 @@ class Planner:
     """
 
     def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True, solver="graph", heuristic="margin", corridor=False, max_cost=None):
+                 refine=True, solver="graph", heuristic="auto", corridor=False, max_cost=None):
         if max_cost is not None and not float(max_cost) >= 0:
             raise InputError(f"max_cost {max_cost!r}: expected a number ≥ 0")
         self.max_cost = None if max_cost is None else float(max_cost)
         if heuristic not in HEURISTICS:
             raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
-        self.heuristic = heuristic
+        self.heuristic = resolve_heuristic(heuristic, int(field.unit_index.size))
         self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = int(neighbourhood)

@@ -8,7 +8,7 @@ from __future__ import annotations
 from ..model.stencils import NEIGHBOURHOODS
 
 __all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES",
-           "HEURISTICS", "SOLVERS"]
+           "HEURISTICS", "AUTO_COARSE_CELLS", "resolve_heuristic", "SOLVERS"]
 
 #: Arc-cost rules: the line integral along the segment (default), or the paper's tensor at the
 #: arc's origin; the values are the codes the compiled kernels take.
@@ -22,5 +22,27 @@ GAINS_POLICIES = ("exact", "clamp")
 #: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal`).
 SOLVERS = ("graph", "eikonal")
 
-#: A* heuristics of point-to-point plans: coarse lower bounds (default) or the potential margin.
-HEURISTICS = ("coarse", "margin")
+#: A* heuristics of point-to-point plans: coarse lower bounds or the potential margin; 'auto'
+#: (default) takes the coarse bounds on maps of at least :data:`AUTO_COARSE_CELLS` cells.
+HEURISTICS = ("auto", "coarse", "margin")
+
+#: From this many cells on, 'auto' takes the coarse bounds.  Corner to corner on the bench's
+#: maps they took 1.2–2.0 times the margin A*'s time at 300²–1,000² cells (their coarse stage
+#: does not pay there), 0.55 at 1,500², 0.21–0.23 at 2,000², and 0.9–1.0 (parcels and one
+#: road) to 0.14 (a road grid) from 3,000² to 10,000².
+AUTO_COARSE_CELLS = 2_000_000
+
+
+def resolve_heuristic(heuristic: str, cells: int) -> str:
+    """'coarse' or 'margin': the heuristic ``'auto'`` stands for on a map of ``cells`` cells.
+
+    Examples
+    --------
+    >>> resolve_heuristic("auto", 1000 * 1000), resolve_heuristic("auto", 4000 * 4000)
+    ('margin', 'coarse')
+    >>> resolve_heuristic("margin", 4000 * 4000)
+    'margin'
+    """
+    if heuristic != "auto":
+        return heuristic
+    return "coarse" if cells >= AUTO_COARSE_CELLS else "margin"
