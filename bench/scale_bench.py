@@ -251,7 +251,7 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, 
             f"({rec['settled'] / big ** 2:.4%} of the raster) | {rec['cost']:.6f} |")
 
     q1 = f"{n:,}², corner to corner"
-    row("(S1)", q1, "today: A*, margin heuristic (bucket queue)", s_margin, n * n)
+    row("(S1)", q1, "today (the issue's baseline): A*, margin heuristic (bucket queue); the default on maps under 2,000,000 cells", s_margin, n * n)
     row("(S1)", q1, "A*, coarse bounds (k = "
         f"{s_coarse.get('block', '?')}, bucket queue)", s_coarse, n * n)
     if s_large is not None:
