@@ -185,7 +185,7 @@ def account(kernel, arrays, field, cells):
     """``(shares (U, 2), clamped_gain, clamped_arcs, total, slope_cost)`` of the arcs along
     ``cells`` (``slope_cost``: the arc-slope model's own terms, 0 without one)."""
     cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
-    ks = arc_indices(arrays[4], cells)
+    ks = arc_indices(arrays.offsets, cells)
     shares, gain, arcs, total, slope = kernel(arrays, cells[:-1], ks, len(field.names))
     return shares, float(gain), int(arcs), float(total), float(slope)
 

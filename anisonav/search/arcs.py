@@ -15,6 +15,7 @@ cell does not exist (``+inf``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -216,28 +217,28 @@ def segment_rule(arrays, row, col, k, per_cell, accounting, shares):
     clamping.  ``accounting``: add each piece's ground length and cost to ``shares[2 * unit]``
     and ``shares[2 * unit + 1]`` ((2U,) float64; a search passes any float64 array, untouched).
     """
-    klass = arrays[3][row]
+    klass = arrays.row_class[row]
     if per_cell or accounting:
-        gx, gy = arrays[11][klass, k, 0], arrays[11][klass, k, 1]
+        gx, gy = arrays.ground[klass, k, 0], arrays.ground[klass, k, 1]
         length = np.sqrt(gx * gx + gy * gy)
         ux, uy = np.divide(gx, length), np.divide(gy, length)
     w = 0.0
-    for s in range(arrays[5][k], arrays[5][k + 1]):
-        r = row + arrays[7][s]
-        c = col + arrays[6][s]
-        unit = arrays[0][r, c]
-        if not arrays[1][unit]:
+    for s in range(arrays.seg_ptr[k], arrays.seg_ptr[k + 1]):
+        r = row + arrays.seg_drow[s]
+        c = col + arrays.seg_dcol[s]
+        unit = arrays.unit_index[r, c]
+        if not arrays.passable[unit]:
             return np.inf
-        if per_cell and arrays[10].shape[2] == 1:  # per metre, a friction map: one load
-            part = arrays[8][s] * arrays[10][r, c, 0]
+        if per_cell and arrays.coefficients.shape[2] == 1:  # per metre, a friction map: one load
+            part = arrays.seg_frac[s] * arrays.coefficients[r, c, 0]
         elif per_cell:  # per metre: the whole sum is scaled by the length below
-            part = arrays[8][s] * tensor_cost_per_length(
-                arrays[10][r, c, 0], arrays[10][r, c, 1], arrays[10][r, c, 2],
-                arrays[10][r, c, 3], arrays[10][r, c, 4], arrays[10][r, c, 5], ux, uy)
+            part = arrays.seg_frac[s] * tensor_cost_per_length(
+                arrays.coefficients[r, c, 0], arrays.coefficients[r, c, 1], arrays.coefficients[r, c, 2],
+                arrays.coefficients[r, c, 3], arrays.coefficients[r, c, 4], arrays.coefficients[r, c, 5], ux, uy)
         else:  # the table holds whole-arc costs
-            part = arrays[8][s] * arrays[2][klass, unit, k]
+            part = arrays.seg_frac[s] * arrays.cost[klass, unit, k]
         if accounting:
-            shares[2 * unit] += arrays[8][s] * length
+            shares[2 * unit] += arrays.seg_frac[s] * length
             shares[2 * unit + 1] += part * length if per_cell else part
         w += part
     return w * length if per_cell else w
@@ -250,55 +251,55 @@ def origin_rule(arrays, row, col, k, per_cell, accounting, shares):
     :func:`segment_rule`."""
     # Where the head's test goes decides whether numba counts references (see above): first
     # with per-cell costs, last with the table (both measured).
-    if per_cell and not arrays[1][arrays[0][row + arrays[4][k, 1], col + arrays[4][k, 0]]]:
+    if per_cell and not arrays.passable[arrays.unit_index[row + arrays.offsets[k, 1], col + arrays.offsets[k, 0]]]:
         return np.inf
-    klass = arrays[3][row]
-    unit = arrays[0][row, col]
+    klass = arrays.row_class[row]
+    unit = arrays.unit_index[row, col]
     if per_cell or accounting:
-        gx, gy = arrays[11][klass, k, 0], arrays[11][klass, k, 1]
+        gx, gy = arrays.ground[klass, k, 0], arrays.ground[klass, k, 1]
         length = np.sqrt(gx * gx + gy * gy)
-    if per_cell and arrays[10].shape[2] == 1:
-        w = length * arrays[10][row, col, 0]
+    if per_cell and arrays.coefficients.shape[2] == 1:
+        w = length * arrays.coefficients[row, col, 0]
     elif per_cell:
         w = length * tensor_cost_per_length(
-            arrays[10][row, col, 0], arrays[10][row, col, 1], arrays[10][row, col, 2],
-            arrays[10][row, col, 3], arrays[10][row, col, 4], arrays[10][row, col, 5],
+            arrays.coefficients[row, col, 0], arrays.coefficients[row, col, 1], arrays.coefficients[row, col, 2],
+            arrays.coefficients[row, col, 3], arrays.coefficients[row, col, 4], arrays.coefficients[row, col, 5],
             np.divide(gx, length), np.divide(gy, length))
     else:
-        w = arrays[2][klass, unit, k]
+        w = arrays.cost[klass, unit, k]
     if accounting:
         shares[2 * unit] += length
         shares[2 * unit + 1] += w
     if per_cell:
         return w
-    passable = arrays[1][arrays[0][row + arrays[4][k, 1], col + arrays[4][k, 0]]]
+    passable = arrays.passable[arrays.unit_index[row + arrays.offsets[k, 1], col + arrays.offsets[k, 0]]]
     return w if passable else np.inf
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _clamped(arrays, w):
-    return 0.0 if arrays[9] and w < 0.0 else w
+    return 0.0 if arrays.clamp and w < 0.0 else w
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
-    return 0.0 if arrays[9] and w < 0.0 else w
+    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return 0.0 if arrays.clamp and w < 0.0 else w
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_cost(arrays, row, col, k):
-    return _clamped(arrays, origin_rule(arrays, row, col, k, False, False, arrays[8]))
+    return _clamped(arrays, origin_rule(arrays, row, col, k, False, False, arrays.seg_frac))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_cost(arrays, row, col, k):
-    return _clamped(arrays, segment_rule(arrays, row, col, k, True, False, arrays[8]))
+    return _clamped(arrays, segment_rule(arrays, row, col, k, True, False, arrays.seg_frac))
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_cost(arrays, row, col, k):
-    return _clamped(arrays, origin_rule(arrays, row, col, k, True, False, arrays[8]))
+    return _clamped(arrays, origin_rule(arrays, row, col, k, True, False, arrays.seg_frac))
 
 
 # With an arc-slope model (:mod:`anisonav.search.slopes`) the rule's cost ``w`` becomes
@@ -306,74 +307,74 @@ def origin_cell_cost(arrays, row, col, k):
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_rwalk_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_tobler_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_table_vf_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_rwalk_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_tobler_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def segment_cell_vf_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
+    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_rwalk_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_tobler_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_table_vf_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays[8])
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_rwalk_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_tobler_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def origin_cell_vf_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays[8])
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays[3][row], True)
+    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
+    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
 
 
 #: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
@@ -480,16 +481,37 @@ def isotropic_costs(field):
     return out if ok else None
 
 
-def kernel_arrays(field, tables, slope=None) -> tuple:
-    """The tuple of arrays every arc-cost function and search kernel takes first (``slope``:
-    the prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
+class KernelArrays(NamedTuple):
+    """The arrays every arc-cost function and search kernel takes first (a named tuple: the
+    kernels read each one by name where they use it)."""
+
+    unit_index: np.ndarray  # (rows, cols) unit of each cell
+    passable: np.ndarray  # (units,) bool
+    cost: np.ndarray  # (row classes, units, K) a unit's cost of each arc
+    row_class: np.ndarray  # (rows,) the row's Jacobian class
+    offsets: np.ndarray  # (K, 2) (dcol, drow) of each arc
+    seg_ptr: np.ndarray  # (K + 1,) each arc's cells in the seg_* arrays
+    seg_dcol: np.ndarray
+    seg_drow: np.ndarray
+    seg_frac: np.ndarray  # the share of the arc inside each of its cells
+    clamp: np.ndarray
+    coefficients: np.ndarray  # per-cell tensors or costs (terrain, friction maps)
+    ground: np.ndarray  # (row classes, K, 2) each arc's ground vector
+    heights: np.ndarray  # the slope rules' DEM, parameters and arc lengths
+    params: np.ndarray
+    lengths: np.ndarray
+
+
+def kernel_arrays(field, tables, slope=None) -> KernelArrays:
+    """The arrays every arc-cost function and search kernel takes first (``slope``: the
+    prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
     coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
     costs = isotropic_costs(field)
     if costs is not None:
         coefficients = costs
     heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
                                 else (slope.heights, slope.params, slope.lengths))
-    return (
+    return KernelArrays(
         field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
         tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
         tables.clamp, coefficients, tables.ground, heights, params, lengths,

@@ -73,7 +73,7 @@ def _slack(inside_cost, arrays, potential, candidates):
     """The least reduced cost a simple path can have (≤ 0): the sum over the passable cells of
     their cheapest outgoing arc's reduced cost, where negative (module docstring); only the
     ``candidates`` cells (a boolean mask) can have a negative arc."""
-    unit_index, passable, row_class, offsets = arrays[0], arrays[1], arrays[3], arrays[4]
+    unit_index, passable, row_class, offsets = arrays.unit_index, arrays.passable, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     total = 0.0
     for row in range(rows):
@@ -103,7 +103,7 @@ def _label_correcting(inside_cost, arrays, potential, starts, seeds, tolerance, 
     ``u`` by offset ``k`` closes a negative loop whose other cells are ``u``'s tree ancestors up
     to the arc's head (follow ``parent``).
     """
-    unit_index, passable, row_class, offsets = arrays[0], arrays[1], arrays[3], arrays[4]
+    unit_index, passable, row_class, offsets = arrays.unit_index, arrays.passable, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     n = rows * cols
     root = n  # a virtual root: the start's parent, or the zero-cost source of every cell

@@ -66,7 +66,7 @@ def _side(inside_cost, arrays, potential, lower, queue, backward, source, target
     ``parent[v]``: forward, the offset that reached ``v``; backward, the offset of the arc
     from ``v`` towards the goal.  Returns the number of cells scanned.
     """
-    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    unit_index, row_class, offsets = arrays.unit_index, arrays.row_class, arrays.offsets
     width, ring, share = queue
     rho, metric, k = grid
     rows, cols = unit_index.shape
@@ -330,6 +330,6 @@ def run_bidirectional(variant_key, arrays, reduction, lower, queue, start_node, 
     at, best = meeting(dist_f, dist_b)
     parent = np.full(n, -1, dtype=np.int8)
     if at >= 0:
-        parent = join_parents(arrays[4], cols, parent_f, parent_b, int(at), goal_node)
+        parent = join_parents(arrays.offsets, cols, parent_f, parent_b, int(at), goal_node)
         dist_f[goal_node] = best
     return dist_f, parent, scanned[0] + scanned[1]

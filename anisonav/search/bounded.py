@@ -178,7 +178,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
     ``state``, ``dh`` (distance, bound) and ``parent`` as :func:`run_bounded` makes them: only
     the entries of cells the search reaches are read or written.
     """
-    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    unit_index, row_class, offsets = arrays.unit_index, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     n = rows * cols
     fast = uniform.shape[0] == (n + 7) >> 3  # one bit per cell (uniform_cells)
@@ -267,7 +267,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     it was bound or handed to a helper that counts no references (:func:`_relax`, the
     bound's kernel): no atomic operation per arc (see docs/architecture.md).
     """
-    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    unit_index, row_class, offsets = arrays.unit_index, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     n = rows * cols
     fast = uniform.shape[0] == (n + 7) >> 3  # one bit per cell (uniform_cells)

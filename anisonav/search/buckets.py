@@ -95,7 +95,7 @@ def _bucket_search(inside_cost, arrays, potential, lower, width, ring, starts, s
     (the seeds of several starts may lie further apart than the ring spans).
     Returns the number of settled cells.  ``goals`` empty: the whole reachable field.
     """
-    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    unit_index, row_class, offsets = arrays.unit_index, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     n = rows * cols
     goal_xy = goal_positions(goals, cols, jac)

@@ -136,7 +136,7 @@ def _dijkstra(inside_cost, arrays, potential, lower, starts, seeds, goals, hscal
     improve its head even at that cost is skipped without being costed.  Returns the number of
     settled cells.  ``goals`` empty: the whole reachable field.
     """
-    unit_index, row_class, offsets = arrays[0], arrays[3], arrays[4]
+    unit_index, row_class, offsets = arrays.unit_index, arrays.row_class, arrays.offsets
     rows, cols = unit_index.shape
     n = rows * cols
     pos = np.full(n, _UNSEEN, dtype=np.int32)

@@ -48,7 +48,7 @@ NO_LENGTHS = np.ones((1, 1, 2))
 
 
 # The kernels' functions below read every array out of the kernels' ``arrays`` tuple where they
-# use it (``arrays[12]`` heights, ``[13]`` params, ``[14]`` lengths, ``[9]`` clamp; see
+# use it (``arrays.heights`` heights, ``[13]`` params, ``[14]`` lengths, ``[9]`` clamp; see
 # :func:`anisonav.search.arcs.kernel_arrays`), and their loops have no early exit: an array held
 # in a variable of an inlined function across a loop or a branch makes numba count references
 # to it on every arc (two atomic operations per array), which cost the searches 4–5× their
@@ -82,14 +82,14 @@ def table_factor(arrays, angle):
     segment's start factor (inf if either end is negative) and slope per degree are
     precomputed (:func:`_table_params`), which spares a division per arc.
     """
-    n = np.int64(arrays[13][9])
-    if not (angle >= arrays[13][_HEAD] and angle <= arrays[13][_HEAD + n - 1]):
+    n = np.int64(arrays.params[9])
+    if not (angle >= arrays.params[_HEAD] and angle <= arrays.params[_HEAD + n - 1]):
         return np.inf
     i = 0
     for j in range(1, n - 1):
-        i += angle > arrays[13][_HEAD + j]
+        i += angle > arrays.params[_HEAD + j]
     start = _HEAD + 2 * n + i  # the segment's start factor; its slope n − 1 further
-    return arrays[13][start] + (angle - arrays[13][_HEAD + i]) * arrays[13][start + n - 1]
+    return arrays.params[start] + (angle - arrays.params[_HEAD + i]) * arrays.params[start + n - 1]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -102,13 +102,13 @@ def slope_terms(model, arrays, dh, length, inverse):
     maps), though each model's terms take a few nanoseconds.
     """
     if model == RWALK:
-        return arrays[13][6], rwalk_time(dh, length, arrays[13][1], arrays[13][2],
-                                         arrays[13][3], arrays[13][4], arrays[13][5])
+        return arrays.params[6], rwalk_time(dh, length, arrays.params[1], arrays.params[2],
+                                         arrays.params[3], arrays.params[4], arrays.params[5])
     if model == TOBLER:
-        return arrays[13][6], tobler_time(dh, length, inverse)
+        return arrays.params[6], tobler_time(dh, length, inverse)
     g = dh * inverse
     factor = table_factor(arrays, np.degrees(np.arctan(g)))
-    if arrays[13][8] != 0.0:
+    if arrays.params[8] != 0.0:
         factor *= np.sqrt(1.0 + g * g)
     return factor, 0.0
 
@@ -118,14 +118,14 @@ def slope_arc(model, w, arrays, row, col, k, klass, reduce):
     """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if the gains are,
     then less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant.
     ``w`` is the units' cost of the arc (+inf: none)."""
-    drow, dcol = arrays[4][k, 1], arrays[4][k, 0]
-    dh = arrays[12][row + drow, col + dcol] - arrays[12][row, col]
-    m, t = slope_terms(model, arrays, dh, arrays[14][klass, k, 0], arrays[14][klass, k, 1])
+    drow, dcol = arrays.offsets[k, 1], arrays.offsets[k, 0]
+    dh = arrays.heights[row + drow, col + dcol] - arrays.heights[row, col]
+    m, t = slope_terms(model, arrays, dh, arrays.lengths[klass, k, 0], arrays.lengths[klass, k, 1])
     total = m * w + t
-    if arrays[9] and total < 0.0:
+    if arrays.clamp and total < 0.0:
         total = 0.0
     if reduce:
-        total -= arrays[13][7] * dh
+        total -= arrays.params[7] * dh
     return np.inf if (w == np.inf or m == np.inf) else total
 
 
