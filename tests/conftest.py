@@ -6,6 +6,7 @@ this directory on ``sys.path``, as for ``legends.py``).
 from __future__ import annotations
 
 import os
+import signal
 import warnings
 from fractions import Fraction
 from pathlib import Path
@@ -46,6 +47,14 @@ def write_raster(path, labels, crs=UTM, transform=None, nodata=None, dtype=None,
             else:
                 dst.write(labels.astype(kwargs["dtype"]))
     return str(path)
+
+
+def default_signals():
+    """A ``preexec_fn`` giving the child SIGINT and SIGHUP at their defaults, as a command
+    started from a terminal has them, even when the suite itself runs in the background (a
+    script's ``&`` or ``nohup`` makes them ignored, and anisonav rightly keeps them so)."""
+    for signum in (signal.SIGINT, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
 
 
 @pytest.fixture

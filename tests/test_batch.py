@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import rasterio
 from click.testing import CliRunner
+from conftest import default_signals
 from conftest import write_raster as shared_write_raster
 from legends import EXAMPLE_LEGEND
 from rasterio.transform import from_origin
@@ -629,7 +630,7 @@ def test_signal_loses_no_finished_result(world, sig, workers, group):
     out = world["dir"] / "out"
     proc = subprocess.Popen([str(ANISONAV), "batch", jobs, "-l", world["legend"], "-o", str(out),
                              "-j", workers], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=default_signals)
     report = out / "batch-report.csv"
     wait_for_lines(report, 3, proc)
     if group:

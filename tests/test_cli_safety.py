@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import rasterio
 from click.testing import CliRunner
-from conftest import as_nobody
+from conftest import as_nobody, default_signals
 from rasterio.transform import from_origin
 
 from anisonav.cli.main import cli
@@ -230,7 +230,8 @@ def test_compile_to_stdout_writes_a_geotiff_and_no_file_named_dash(world, monkey
 def _spawn(args, cwd, env_tmp):
     env = {**os.environ, "TMPDIR": str(env_tmp)}
     return subprocess.Popen([str(ANISONAV), *map(str, args)], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=default_signals)
 
 
 def _wait_for(predicate, seconds=120):

@@ -136,13 +136,19 @@ def test_registry_tracks_live_temporaries_and_removes_them(tmp_path):
 def test_interrupts_raised_turns_signals_into_interrupted():
     import signal
 
-    with interrupts_raised():
-        with pytest.raises(Interrupted) as info:
-            os.kill(os.getpid(), signal.SIGHUP)
-            for _ in range(1000):  # the handler runs between bytecodes
-                pass
-    assert info.value.exit_code == 129 and info.value.name == "SIGHUP"
-    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+    # SIGHUP at its default, as from a terminal, even when the suite runs under nohup (which
+    # ignores it, and interrupts_raised then rightly keeps it ignored)
+    previous = signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    try:
+        with interrupts_raised():
+            with pytest.raises(Interrupted) as info:
+                os.kill(os.getpid(), signal.SIGHUP)
+                for _ in range(1000):  # the handler runs between bytecodes
+                    pass
+        assert info.value.exit_code == 129 and info.value.name == "SIGHUP"
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGHUP, previous)
 
 
 def test_signals_held_until_the_block_ends():
