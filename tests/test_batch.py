@@ -632,12 +632,17 @@ def test_signal_loses_no_finished_result(world, sig, workers, group):
                              "-j", workers], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, preexec_fn=default_signals)
     report = out / "batch-report.csv"
-    wait_for_lines(report, 3, proc)
-    if group:
-        os.killpg(proc.pid, sig)
-    else:
-        proc.send_signal(sig)
-    _, err = proc.communicate(timeout=120)
+    try:
+        wait_for_lines(report, 3, proc)
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+    finally:  # a failure leaves no batch (nor its workers) running
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     assert proc.returncode == 128 + sig, err
     assert "interrupted" in err and "--resume" in err and "Traceback" not in err
     done = report_rows(report)

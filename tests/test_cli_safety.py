@@ -227,11 +227,24 @@ def test_compile_to_stdout_writes_a_geotiff_and_no_file_named_dash(world, monkey
 
 # -- real processes: signals ---------------------------------------------------------------------
 
-def _spawn(args, cwd, env_tmp):
-    env = {**os.environ, "TMPDIR": str(env_tmp)}
-    return subprocess.Popen([str(ANISONAV), *map(str, args)], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=default_signals)
+@pytest.fixture
+def spawn():
+    """Start ``anisonav`` with its own TMPDIR; whatever still runs at the end is killed, so a
+    failing test leaves no process blocked on its FIFO."""
+    procs = []
+
+    def start(args, cwd, env_tmp):
+        env = {**os.environ, "TMPDIR": str(env_tmp)}
+        procs.append(subprocess.Popen([str(ANISONAV), *map(str, args)], cwd=cwd, env=env,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      preexec_fn=default_signals))
+        return procs[-1]
+
+    yield start
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
 
 def _wait_for(predicate, seconds=120):
@@ -247,14 +260,15 @@ def _wait_for(predicate, seconds=120):
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129),
                                           (signal.SIGINT, 130)])
-def test_signal_while_writing_leaves_no_temporary_file(world, tmp_path_factory, signum, code):
+def test_signal_while_writing_leaves_no_temporary_file(world, tmp_path_factory, spawn, signum,
+                                                       code):
     """plan blocked writing its overlay into a FIFO nobody reads: the overlay's bytes wait in a
     temporary file; the signal removes it and exits 128 + signal."""
     tmp = tmp_path_factory.mktemp("tmpdir")
     d = world["dir"]
     fifo = d / "overlay.png"
     os.mkfifo(fifo)
-    proc = _spawn(plan_args(world, "--png", fifo, "-o", d / "p.geojson"), d, tmp)
+    proc = spawn(plan_args(world, "--png", fifo, "-o", d / "p.geojson"), d, tmp)
     assert _wait_for(lambda: any(n.startswith(".anisonav-stream.") for n in os.listdir(tmp)))
     time.sleep(0.3)  # into the open() of the FIFO (a signal earlier is handled the same way)
     proc.send_signal(signum)
@@ -270,18 +284,18 @@ def test_signal_while_writing_leaves_no_temporary_file(world, tmp_path_factory, 
 @pytest.mark.slow
 @pytest.mark.skipif(not ANISONAV.exists(), reason="the console script is not installed")
 @pytest.mark.parametrize("command", ["check", "compile"])
-def test_signals_in_check_and_compile(world, tmp_path_factory, command):
+def test_signals_in_check_and_compile(world, tmp_path_factory, spawn, command):
     """check reading a legend from a FIFO that stays silent; compile blocked writing into one."""
     tmp = tmp_path_factory.mktemp("tmpdir")
     d = world["dir"]
     fifo = d / "fifo"
     os.mkfifo(fifo)
     if command == "check":
-        proc = _spawn(["check", "-l", fifo], d, tmp)
+        proc = spawn(["check", "-l", fifo], d, tmp)
         fd = os.open(fifo, os.O_WRONLY)  # the reader is in: it now waits for bytes
         ready = True
     else:
-        proc = _spawn(["compile", world["raster"], "-l", world["legend"], "-o", fifo], d, tmp)
+        proc = spawn(["compile", world["raster"], "-l", world["legend"], "-o", fifo], d, tmp)
         ready = _wait_for(lambda: any(n.startswith(".anisonav-stream.") for n in os.listdir(tmp)))
         fd = None
     assert ready
