@@ -473,6 +473,23 @@ def vertex_gradient(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, se
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _far_segment_sum(acc, sign, unit_index, unit_co, cell_co, per_cell, seg_ptr, seg_dcol,
+                     seg_drow, seg_frac, seg_link, link, cache, cached, far, n, row, col, dx, dy):
+    """``acc`` plus ``sign`` × the fraction-weighted costs (at displacement ``(dx, dy)``,
+    ``n = |d|``) of offset ``far``'s segment cells, added one by one: a cell the near segment
+    shares (row ``link`` of ``seg_link``) takes its cost from row ``cached`` of ``cache``."""
+    for s in range(seg_ptr[far], seg_ptr[far + 1]):
+        i = seg_link[link, s]
+        if i >= 0:
+            f = cache[cached, i]
+        else:
+            f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
+                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
+        acc += sign * seg_frac[s] * f
+    return acc
+
+
+@njit(cache=True, nogil=True, inline="always")
 def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol, seg_drow,
              seg_frac, seg_link, cache, j00, j01, j10, j11, lx, ly, row, col, e, ea, at_a, lk=0):
     """``move_cost`` of cells that differ at an end of the edge (t = 1 if ``at_a``, else 0).
@@ -500,14 +517,9 @@ def move_end(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol,
         total += seg_frac[s] * f
         slope += seg_frac[s] * ((fx * gx + fy * gy) - f if not at_a else f + (fx * gx + fy * gy))
     link = lk + (1 if at_a else 0)  # far is near's previous offset (at_a) or its next
-    for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        i = seg_link[link, s]
-        if i >= 0:
-            f = cache[3, i]
-        else:
-            f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
-                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
-        slope += seg_frac[s] * (-f if at_a else f)
+    slope = _far_segment_sum(slope, -1.0 if at_a else 1.0, unit_index, unit_co, cell_co,
+                             per_cell, seg_ptr, seg_dcol, seg_drow, seg_frac, seg_link, link,
+                             cache, 3, far, n, row, col, dx, dy)
     return total - (lx * dx + ly * dy), slope - (lx * gx + ly * gy)
 
 
@@ -738,14 +750,9 @@ def _triangle(unit_index, unit_co, cell_co, per_cell, offsets, seg_ptr, seg_dcol
     gy = -(j10 * ex + j11 * ey)
     other = 0.0
     link = lk + (0 if side == 0 else 1)  # far is k's next offset (side 0) or its previous
-    for s in range(seg_ptr[far], seg_ptr[far + 1]):
-        i = seg_link[link, s]
-        if i >= 0:
-            f = cache[0, i]
-        else:
-            f = _cell_cost_only_at(unit_index, unit_co, cell_co, per_cell, n,
-                                   row + seg_drow[s], col + seg_dcol[s], dx, dy)
-        other += seg_frac[s] * f
+    other = _far_segment_sum(other, 1.0, unit_index, unit_co, cell_co, per_cell, seg_ptr,
+                             seg_dcol, seg_drow, seg_frac, seg_link, link, cache, 0, far, n,
+                             row, col, dx, dy)
     ck = vk - (lx * dx + ly * dy)
     along = gkx * gx + gky * gy - (lx * gx + ly * gy)
     if side == 0:
