@@ -30,6 +30,7 @@ per cell, on first sight.
 from __future__ import annotations
 
 import mmap
+from contextlib import nullcontext
 
 import numpy as np
 
@@ -170,9 +171,20 @@ def _relax(inside_cost, arrays, potential, lower, allowed, state, dh, block_row,
     return v, nd, seen
 
 
+@njit(nogil=True, refcounts=False)
+def _bound(rho, metric, k, geom, spos, val, src_rows, src_cols, dh, v, row, col):
+    """The coarse bound of cell ``v`` at (row, col): ``dh[v, 1]`` where a helper thread priced it
+    already (:mod:`.prefetch`; 0 there means not yet), else priced here."""
+    h = dh[v, 1]
+    if h == 0.0:
+        h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, row, col)
+    return h
+
+
 @njit(nogil=True, inline="always")
 def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, metric, k,
-             geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+             geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost,
+             progress):
     """A* from ``start`` until every goal is closed; returns the number of closed cells.
 
     ``state``, ``dh`` (distance, bound) and ``parent`` as :func:`run_bounded` makes them: only
@@ -199,6 +211,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
     dh[start, 1] = h0
     parent[start] = -1
     _sift_up(key, node, pos, 0, weight * h0, start)
+    progress[0] = weight * h0
     size = 1
     settled = 0
     n_offsets = offsets.shape[0]
@@ -215,6 +228,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
         row = u // cols
         col = u % cols
         du = dh[u, 0]
+        progress[0] = du + weight * dh[u, 1]  # the key closed: see run_bounded
         klass = row_class[row]
         inside = fast and (uniform[u >> 3] >> (u & 7)) & 1 == 1
         unit = unit_index[row, col]
@@ -227,7 +241,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
             if v < 0:
                 continue
             if seen == _UNSEEN:
-                h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r2, c2)
+                h = _bound(rho, metric, k, geom, spos, val, src_rows, src_cols, dh, v, r2, c2)
                 if not h < np.inf:
                     state[v] = _DEAD  # proven to reach no goal
                     continue
@@ -254,7 +268,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
 @njit(nogil=True, inline="always")
 def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, start, goals, rho,
                      metric, k, geom, spos, val, src_rows, src_cols, allowed,
-                     state, dh, parent, uniform, ucost):
+                     state, dh, parent, uniform, ucost, progress):
     """Exact A* on Dinitz's bucket queue with ``share`` × the coarse bound as heuristic.
 
     Keys ``dist + share·h``.  ``h`` is consistent and, by the same argument, ``|h(u) − h(v)|``
@@ -289,6 +303,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     link[start, 0] = -1
     link[start, 1] = -1
     current = np.int64(share * h0 / width)
+    progress[0] = share * h0
     mask = ring - 1  # ring: a power of two (bucket_queue), bucket indices ≥ 0
     head[current & mask] = start
     tail[current & mask] = start
@@ -316,6 +331,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
         row = u // cols
         col = u % cols
         du = dh[u, 0]
+        progress[0] = du + share * dh[u, 1]  # the key closed: see run_bounded
         klass = row_class[row]
         inside = fast and (uniform[u >> 3] >> (u & 7)) & 1 == 1
         unit = unit_index[row, col]
@@ -340,7 +356,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 else:
                     tail[old] = before
             else:
-                h = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, r2, c2)
+                h = _bound(rho, metric, k, geom, spos, val, src_rows, src_cols, dh, v, r2, c2)
                 if not h < np.inf:
                     state[v] = _DEAD  # proven to reach no goal
                     continue
@@ -366,34 +382,34 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost, progress):
     return _bounded(segment_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
                     k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
-                    uniform, ucost)
+                    uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_table(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost, progress):
     return _bounded(origin_table_cost, arrays, potential, lower, start, goals, weight, rho, metric,
                     k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
-                    uniform, ucost)
+                    uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_segment_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost, progress):
     return _bounded(segment_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
                     k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
-                    uniform, ucost)
+                    uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _bounded_origin_cell(arrays, potential, lower, start, goals, weight, rho, metric, k, geom, spos,
-        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost, progress):
     return _bounded(origin_cell_cost, arrays, potential, lower, start, goals, weight, rho, metric,
                     k, geom, spos, val, src_rows, src_cols, allowed, state, dh, parent,
-                    uniform, ucost)
+                    uniform, ucost, progress)
 
 
 #: The bounded A* kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
@@ -407,34 +423,38 @@ BOUNDED = {
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost,
+        progress):
     return _bounded_buckets(segment_table_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, state, dh, parent, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_table(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost,
+        progress):
     return _bounded_buckets(origin_table_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, state, dh, parent, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_segment_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost,
+        progress):
     return _bounded_buckets(segment_cell_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, state, dh, parent, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost, progress)
 
 
 @njit(cache=True, nogil=True)
 def _buckets_origin_cell(arrays, potential, lower, width, ring, share, start, goals, rho, metric, k,
-        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost):
+        geom, spos, val, src_rows, src_cols, allowed, state, dh, parent, uniform, ucost,
+        progress):
     return _bounded_buckets(origin_cell_cost, arrays, potential, lower, width, ring, share,
                             start, goals, rho, metric, k, geom, spos, val, src_rows, src_cols,
-                            allowed, state, dh, parent, uniform, ucost)
+                            allowed, state, dh, parent, uniform, ucost, progress)
 
 
 #: The bucket-queue variant of :data:`BOUNDED` (exact searches with a shared heuristic).
@@ -499,12 +519,14 @@ def lazy_zeros(shape, dtype) -> np.ndarray:
 
 
 def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, bound, allowed,
-                weight=1.0, queue=None, fast=None):
+                weight=1.0, queue=None, fast=None, ahead=None):
     """Run the bounded search; returns ``(dist, parent, settled)`` as flat arrays.
 
     ``queue``: ``(width, ring, share)`` of :func:`bucket_queue` for the exact bucket-queue search
     (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).  ``fast``: the
     ``(uniform, costs)`` of :func:`fast_arcs` (None: every arc costed by its rule).
+    ``ahead``: a :class:`~anisonav.search.prefetch.BoundPrefetch` of ``bound``, which prices
+    cells' bounds on a second thread while the search runs (the result is the same without it).
 
     ``dist`` and ``parent`` hold the reduced distance and arriving offset of every cell the
     search reached (-1: the start); an unreached goal has +inf and -1, other cells it did not
@@ -516,19 +538,24 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     state = lazy_zeros(n, np.uint8)  # _UNSEEN …: see the kernels
     dh = lazy_zeros((n, 2), np.float64)  # distance and coarse bound, side by side
     parent = lazy_zeros(n, np.int8)
+    progress = np.zeros(1)  # the key of the cell closed last, for the helper's pace
     uniform, ucost = fast if fast is not None else (np.zeros(0, dtype=np.uint8),
                                                     np.zeros((1, 1, 1)))
     g = bound.grid
     common = (g.rho, g.metric, int(g.k), bound.geom, bound.pos, bound.val,
               bound.sources[:, 0].copy(), bound.sources[:, 1].copy(), allowed, state, dh, parent,
-              uniform, ucost)
-    if queue is not None and weight == 1.0:
-        width, ring, share = queue
-        settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width), int(ring),
-                                               float(share), int(start_node), goal_nodes, *common)
-    else:
-        settled = BOUNDED[variant_key](arrays, reduction, lower, int(start_node), goal_nodes,
-                                       float(weight), *common)
+              uniform, ucost, progress)
+    exact_buckets = queue is not None and weight == 1.0
+    scale = float(queue[2]) if exact_buckets else 1.0  # keys ≥ scale·(h_s + h)
+    with ahead.running(dh, progress, scale) if ahead is not None else nullcontext():
+        if exact_buckets:
+            width, ring, share = queue
+            settled = BOUNDED_BUCKETS[variant_key](arrays, reduction, lower, float(width),
+                                                   int(ring), float(share), int(start_node),
+                                                   goal_nodes, *common)
+        else:
+            settled = BOUNDED[variant_key](arrays, reduction, lower, int(start_node), goal_nodes,
+                                           float(weight), *common)
     dist = dh[:, 0]
     for goal in np.asarray(goal_nodes).tolist():
         if state[goal] in (_UNSEEN, _DEAD):

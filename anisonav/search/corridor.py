@@ -21,6 +21,7 @@ import numpy as np
 
 from .bounded import bucket_queue, fast_arcs, run_bounded
 from .coarse import build_grid, coarse_bound
+from .prefetch import BoundPrefetch, block_order, helper_cores
 
 #: Weight of the heuristic in the upper-bound pass (weighted A*: cost ≤ weight × optimum).
 UPPER_WEIGHT = 2.0
@@ -54,6 +55,9 @@ class SearchStats:
     queue : str
         ``'buckets'`` or ``'heap'``: the exact search's priority queue (``'buckets, both
         ways'``: the bidirectional search).
+    priced_ahead : int
+        Cells whose coarse bound a second thread priced ahead of the exact search
+        (:mod:`~anisonav.search.prefetch`; 0: no second thread).
     """
 
     cells: int
@@ -64,6 +68,7 @@ class SearchStats:
     upper_bound: float
     elapsed: dict
     queue: str = "heap"
+    priced_ahead: int = 0
 
     @property
     def share(self) -> float:
@@ -117,8 +122,11 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     stats : SearchStats
     """
     rows, cols = field.shape
+    ahead = None
     t0 = time.perf_counter()
-    grid, back, fast = _coarse_stage(field, tables, arrays, potential, reduction, goals, k, grid)
+    threads = rows * cols >= SPLIT_CELLS and helper_cores()
+    grid, back, forward, fast = _coarse_stage(field, tables, arrays, potential, reduction, start,
+                                              goals, k, grid, threads or corridor or bidirectional)
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
@@ -126,7 +134,6 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     upper = np.inf if upper is None else float(upper)
     upper_settled = 0
     if corridor:
-        forward = coarse_bound(grid, [start])
         if not np.isfinite(upper):
             dist, _, upper_settled = run_bounded(variant_key, arrays, reduction, lower,
                                                  start_node, goal_nodes, back, allowed,
@@ -142,43 +149,49 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     if both_ways:
         from .bidirectional import run_bidirectional
 
-        if not corridor:
-            forward = coarse_bound(grid, [start])
         dist, parent, settled = run_bidirectional(variant_key, arrays, reduction, lower, queue,
                                                   start_node, int(goal_nodes[0]), back, forward,
                                                   allowed, fast)
     else:
+        ahead = BoundPrefetch(back, *block_order(forward, back, allowed)) if threads else None
         dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
-                                            goal_nodes, back, allowed, queue=queue, fast=fast)
+                                            goal_nodes, back, allowed, queue=queue, fast=fast,
+                                            ahead=ahead)
     t3 = time.perf_counter()
     stats = SearchStats(
         cells=rows * cols, settled=settled, upper_settled=upper_settled,
         corridor=float(allowed.mean()) if corridor else 1.0, block=grid.k, upper_bound=upper,
         elapsed={"coarse": t1 - t0, "upper": t2 - t1, "search": t3 - t2},
         queue=("buckets, both ways" if both_ways else "buckets") if queue is not None else "heap",
+        priced_ahead=ahead.priced if ahead is not None else 0,
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats
 
 
-def _coarse_stage(field, tables, arrays, potential, reduction, goals, k, grid):
-    """``(grid, goal bound, fast-path arcs)``: on large maps the fast-path mask
-    (:func:`~anisonav.search.bounded.fast_arcs`) is built on a second thread while this one
-    builds the grid and runs the coarse search from the goals.
+def _coarse_stage(field, tables, arrays, potential, reduction, start, goals, k, grid, forward):
+    """``(grid, goal bound, start bound or None, fast-path arcs)``; the start bound only when
+    ``forward`` asks for it.
 
-    The two share no output and read only the field, and their kernels release the GIL: the
-    results are those of running them one after the other, on one core or two.
+    On large maps with a second core, that core builds the fast-path mask
+    (:func:`~anisonav.search.bounded.fast_arcs`) and then runs the coarse search from the
+    start, while this thread builds the grid and runs it from the goals.  The tasks share no
+    output and read only the field and grid, and their kernels release the GIL: the results are
+    those of running them one after the other, on one core or two.
     """
     rows, cols = field.shape
-    if rows * cols < SPLIT_CELLS:
+    if rows * cols < SPLIT_CELLS or not helper_cores():
         if grid is None:
             grid = build_grid(field, tables, potential, k=k)
-        return grid, coarse_bound(grid, goals), fast_arcs(field, tables, arrays, reduction)
+        back = coarse_bound(grid, goals)
+        ahead = coarse_bound(grid, [start]) if forward else None
+        return grid, back, ahead, fast_arcs(field, tables, arrays, reduction)
     with ThreadPoolExecutor(max_workers=1) as pool:
         mask = pool.submit(fast_arcs, field, tables, arrays, reduction)
         if grid is None:
             grid = build_grid(field, tables, potential, k=k)
+        ahead = pool.submit(coarse_bound, grid, [start]) if forward else None
         back = coarse_bound(grid, goals)
-        return grid, back, mask.result()
+        return grid, back, None if ahead is None else ahead.result(), mask.result()
 
 
 def corridor_blocks(forward, back, upper):
