@@ -405,6 +405,34 @@ def _portal_blocks(q, rows, cols, k, along):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _portal_entries(q, bi, bj, rows, cols, k, along):
+    """The entries (``4·t + side``, :func:`block_portals`) of portal q on block (bi, bj), one of
+    the blocks it lies on (:func:`_portal_blocks`): its side's, and at a block corner the other
+    side's (-1 where there is none), found from the numbering instead of a scan of the block.
+
+    A vertical line's portal lies on the right side of the block to its left and the left side
+    of the block to its right; at a corner also on their top or bottom side, unless that is the
+    raster's edge.  A horizontal line's portal lies on the bottom and top sides; the only
+    corners numbered on horizontal lines are on the raster's left and right edges, whose sides
+    hold no portal.
+    """
+    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    slots = along.shape[0] - 1
+    if q < n_vertical:
+        line, t = q // (ny + 1) + 1, q % (ny + 1) - bi * slots
+        left = bj == line - 1  # the line is the block's right side
+        first = 4 * t + (1 if left else 0)
+        corner = slots if left else 0  # the corner's position on the top and bottom sides
+        if t == 0 and bi >= 1:
+            return first, 4 * corner + 2
+        if t == slots and bi + 1 <= nbr - 1:
+            return first, 4 * corner + 3
+        return first, -1
+    line, t = (q - n_vertical) // (nx + 1) + 1, (q - n_vertical) % (nx + 1) - bj * slots
+    return 4 * t + (3 if bi == line - 1 else 2), -1
+
+
+@njit(cache=True, nogil=True, inline="always")
 def cell_point(metric, row, col):
     """Ground position of a cell centre under ``metric``."""
     x, y = col + 0.5, row + 0.5
@@ -615,8 +643,9 @@ def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_ro
                 if not rate < np.inf:
                     continue
                 table = lengths[2 * int(bi == nbr - 1) + int(bj == nbc - 1)]
-                for eu in range(ids.shape[2]):
-                    if ids[bi, bj, eu] != u:
+                first, second = _portal_entries(u, bi, bj, rows, cols, k, along)
+                for eu in (first, second):
+                    if eu < 0:
                         continue
                     for ev in range(ids.shape[2]):
                         v = ids[bi, bj, ev]
