@@ -428,3 +428,29 @@ def test_portal_entries_are_the_entries_a_scan_of_the_block_finds(rows, cols, k,
             assert scan == sorted(e for e in direct if e >= 0), (q, bi, bj)
             checked += 1
     assert checked > 0
+
+
+@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
+def test_portal_graph_on_buckets_gives_the_heaps_distances(seed, size, rule, tname, gain):
+    """Dinitz's buckets and the binary heap give the portal graph's Dijkstra the same ``Φ``, bit
+    for bit, with several sources, partial blocks, skewed metrics and rates down to 0 (gains;
+    the heap serves there), on block sizes and spacings that clip portals together."""
+    from anisonav.search.coarse import arc_length_tables, portal_distances, portal_ring
+
+    rng = np.random.default_rng(2500 + seed)
+    shape = (int(rng.integers(30, 60)), int(rng.integers(30, 60)))
+    field, start, goals, _ = road_case(2500 + seed, shape, size, rule, tname, gain)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
+    used = 0
+    for k, p in ((8, 2), (8, 3), (16, 2), (12, 5)):
+        grid = build_grid(field, planner.tables, planner.potential, k=k, p=p)
+        lengths = arc_length_tables(*field.shape, k, grid.along, grid.metric)
+        used += portal_ring(grid.rho, lengths, k, grid.metric)[1] > 0
+        for sources in ([start], goals):
+            src = np.array(sources, dtype=np.int64)
+            args = (grid.rho, grid.points, grid.metric, grid.delta, k, grid.along, *field.shape,
+                    src[:, 0].copy(), src[:, 1].copy())
+            buckets, heap = portal_distances(*args), portal_distances(*args, False)
+            assert np.array_equal(buckets, heap)
+            assert np.isfinite(heap).sum() > 0
+    assert used > 0 or gain

@@ -600,19 +600,73 @@ def arc_length_tables(rows, cols, k, along, metric):
     return out
 
 
+#: The portal graph's Dijkstra runs on a ring of at most this many buckets, else on a heap.
+MAX_PORTAL_RING = 1 << 22
+
+
 @njit(cache=True, nogil=True)
-def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_rows, source_cols):
-    """``Φ``: distances in the portal graph from the source cells to every portal (+inf: none)."""
+def portal_ring(rho, lengths, k, metric):
+    """``(width, ring)`` of a bucket queue for the portal graph, or ``(0, 0)`` for a heap.
+
+    Every arc of a block costs ``ρ_B`` times a table entry, so none positive costs less than the
+    least positive rate times the least positive entry: buckets narrower than that (shrunk by
+    1e-9 against rounding) hold only final portals, Dinitz's condition.  Zero arcs (between
+    portals the clipping of a partial block puts at one point, or a corner too sharp for the
+    corner rule) stay within a bucket and are followed as a label-correcting search would.
+    The ring spans the dearest arc and the farthest seed (a source to its block's sides).
+    """
+    low, high = np.inf, 0.0
+    for bi in range(rho.shape[0]):
+        for bj in range(rho.shape[1]):
+            r = rho[bi, bj]
+            if r < np.inf:
+                low, high = min(low, r), max(high, r)
+    shortest, longest = np.inf, 0.0
+    for t in range(lengths.shape[0]):
+        for a in range(lengths.shape[1]):
+            for b in range(lengths.shape[2]):
+                x = lengths[t, a, b]
+                if x > 0.0:
+                    shortest, longest = min(shortest, x), max(longest, x)
+    if not (low > 0.0 and low < np.inf and shortest < np.inf):
+        return 0.0, 0
+    diagonal = np.sqrt((metric[0, 0] + metric[0, 1]) ** 2 + (metric[1, 0] + metric[1, 1]) ** 2)
+    diagonal = max(diagonal, np.sqrt((metric[0, 0] - metric[0, 1]) ** 2
+                                     + (metric[1, 0] - metric[1, 1]) ** 2)) * k
+    width = low * shortest * (1.0 - 1e-9)
+    slots = np.ceil(high * max(longest, diagonal) / width) + 3
+    if slots > MAX_PORTAL_RING:
+        return 0.0, 0
+    ring = 1
+    while ring < slots:
+        ring *= 2
+    return width, ring
+
+
+@njit(cache=True, nogil=True)
+def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_rows, source_cols,
+                     buckets=True):
+    """``Φ``: distances in the portal graph from the source cells to every portal (+inf: none).
+
+    Dijkstra on Dinitz's bucket queue (:func:`portal_ring`; ``buckets=False`` or rates of 0:
+    on a binary heap): the same values, bit for bit (tested), the buckets costing no
+    logarithm per queue operation over the millions of portals of a large map.
+    """
     nbr, nbc = rho.shape
     n = points.shape[0]
     phi = np.full(n, np.inf)
-    pos = np.full(n, -1, dtype=np.int32)
-    key = np.empty(max(n, 1), dtype=np.float64)
-    node = np.empty(max(n, 1), dtype=np.int32)
+    pos = np.full(n, -1, dtype=np.int32)  # -1 unseen, -2 closed; heap index, or 0: in a bucket
     ids = portal_table(nbr, nbc, rows, cols, k, along)
     lengths = arc_length_tables(rows, cols, k, along, metric)
+    width, ring = portal_ring(rho, lengths, k, metric) if buckets else (0.0, 0)
+    use_buckets = ring > 0
+    mask = ring - 1
+    head = np.full(max(ring, 1), -1, dtype=np.int32)
+    nxt = np.empty(n if use_buckets else 1, dtype=np.int32)  # the bucket lists, both ways
+    prv = np.empty(n if use_buckets else 1, dtype=np.int32)
+    key = np.empty(1 if use_buckets else max(n, 1), dtype=np.float64)  # the heap
+    node = np.empty(1 if use_buckets else max(n, 1), dtype=np.int32)
     slots = along.shape[0] - 1
-    size = 0
     for s in range(source_rows.shape[0]):
         bi, bj = source_rows[s] // k, source_cols[s] // k
         rate = rho[bi, bj]
@@ -626,14 +680,43 @@ def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_ro
             t, side = e // 4, e % 4
             a, b = ids[bi, bj, 4 * max(t - 1, 0) + side], ids[bi, bj, 4 * min(t + 1, slots) + side]
             d = rate * _point_segment(px, py, points[a, 0], points[a, 1], points[b, 0], points[b, 1])
-            if d < phi[q]:
-                phi[q] = d
-                size = _push(key, node, pos, size, d, q)
+            phi[q] = min(phi[q], d)
+    size = 0  # portals queued
+    current = np.int64(0)
+    lowest = np.inf
+    for q in range(n):
+        if phi[q] < np.inf:
+            lowest = min(lowest, phi[q])
+    if use_buckets and lowest < np.inf:
+        current = np.int64(lowest / width)
+    for q in range(n):  # the seeds, in index order
+        if phi[q] < np.inf:
+            if use_buckets:
+                slot = np.int64(phi[q] / width) & mask
+                nxt[q], prv[q] = head[slot], -1
+                if head[slot] >= 0:
+                    prv[head[slot]] = q
+                head[slot] = q
+                pos[q] = 0
+                size += 1
+            else:
+                size = _push(key, node, pos, size, phi[q], q)
     while size > 0:
-        u = np.int64(node[0])
-        size -= 1
-        if size > 0:
-            _sift_down(key, node, pos, 0, size, key[size], node[size])
+        if use_buckets:
+            slot = current & mask
+            while head[slot] < 0:
+                current += 1
+                slot = current & mask
+            u = np.int64(head[slot])
+            head[slot] = nxt[u]
+            if nxt[u] >= 0:
+                prv[nxt[u]] = -1
+            size -= 1
+        else:
+            u = np.int64(node[0])
+            size -= 1
+            if size > 0:
+                _sift_down(key, node, pos, 0, size, key[size], node[size])
         pos[u] = -2
         du = phi[u]
         bi0, bi1, bj0, bj1 = _portal_blocks(u, rows, cols, k, along)
@@ -649,12 +732,32 @@ def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_ro
                         continue
                     for ev in range(ids.shape[2]):
                         v = ids[bi, bj, ev]
-                        if v < 0 or pos[v] == -2:
+                        if v < 0 or (pos[v] == -2 and not use_buckets):
                             continue
                         nd = du + rate * table[eu, ev]
-                        if nd < phi[v]:
+                        if not nd < phi[v]:
+                            continue  # (a closed portal only ever improves by a zero arc)
+                        if not use_buckets:
                             phi[v] = nd
                             size = _push(key, node, pos, size, nd, v)
+                            continue
+                        if pos[v] == 0:  # unlink v from its bucket
+                            old = np.int64(phi[v] / width) & mask
+                            if prv[v] >= 0:
+                                nxt[prv[v]] = nxt[v]
+                            else:
+                                head[old] = nxt[v]
+                            if nxt[v] >= 0:
+                                prv[nxt[v]] = prv[v]
+                        else:
+                            size += 1
+                        phi[v] = nd
+                        slot = np.int64(nd / width) & mask
+                        nxt[v], prv[v] = head[slot], -1
+                        if head[slot] >= 0:
+                            prv[head[slot]] = v
+                        head[slot] = v
+                        pos[v] = 0
     return phi
 
 
