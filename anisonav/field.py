@@ -221,7 +221,7 @@ def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, sour
         nodata_index = names.index(legend.nodata)
     index = _label_lookup(labels, legend, nodata_index, nodata_mask, source)
     dtype = np.uint8 if len(names) <= 256 else np.uint16
-    unit_index = index.astype(dtype)
+    unit_index = index.astype(dtype, order="C")  # the kernels walk it row by row
     present = np.bincount(unit_index.ravel(), minlength=len(names)) > 0
     passable = np.array(passable, dtype=bool)
     if not (present & passable).any():

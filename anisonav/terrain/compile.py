@@ -74,7 +74,8 @@ def compile_terrain_field(labels, legend, *, transform=None, crs=None, nodata=No
         coefficients = _coefficients(legend, base, slope, uphill, rasters, blocked, source)
     field = replace(base, legend=legend, coefficients=coefficients)
     if dem is not None:
-        field = replace(field, heights=np.where(np.isfinite(dem), dem, 0.0),
+        heights = np.ascontiguousarray(np.where(np.isfinite(dem), dem, 0.0))  # row by row
+        field = replace(field, heights=heights,
                         descent_gain=float(legend.descent_gain))
     for name, mask in blocked.items():
         field = _with_impassable(field, mask, name)
