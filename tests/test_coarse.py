@@ -454,3 +454,28 @@ def test_portal_graph_on_buckets_gives_the_heaps_distances(seed, size, rule, tna
             assert np.array_equal(buckets, heap)
             assert np.isfinite(heap).sum() > 0
     assert used > 0 or gain
+
+
+def test_a_corridor_keeps_the_search_out_of_its_blocks_even_inside_one_unit():
+    """Arcs out of cells whose stencil box holds one unit skip the corridor test unless the
+    corridor leaves out a passable block: where it does, no cell of a left-out block is
+    reached, though every arc around it is priced from the unit table."""
+    from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded
+
+    legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
+    field = compile_field(np.ones((64, 64), np.uint8), legend)
+    planner = Planner(field, neighbourhood=32, relax=False, refine=False)
+    grid = build_grid(field, planner.tables, planner.potential, k=16)
+    start, goal = (8, 8), (56, 56)
+    back = coarse_bound(grid, [goal])
+    fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
+    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+            start[0] * 64 + start[1], np.array([goal[0] * 64 + goal[1]]), back)
+    allowed = np.isfinite(grid.rho)
+    allowed[1:3, 1:3] = False  # the middle of the straight line
+    for queue in (None, bucket_queue(planner._lower, planner._greatest_arc)):
+        open_dist = run_bounded(*args, np.isfinite(grid.rho), queue=queue, fast=fast)[0]
+        dist = run_bounded(*args, allowed, queue=queue, fast=fast)[0].reshape(64, 64)
+        assert open_dist.reshape(64, 64)[16:48, 16:48].any()  # the open search goes through
+        assert not dist[16:48, 16:48].any()  # the cut one never enters
+        assert open_dist[goal[0] * 64 + goal[1]] < dist[goal] < np.inf

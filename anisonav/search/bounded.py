@@ -25,7 +25,9 @@ the heap's.
 Speed: each array is used where it is bound, and the arc relaxation (:func:`_relax`) and the
 bound's kernel count no references, so no arc pays an atomic increment and decrement per
 array (numba's reference counting, see docs/architecture.md); every bound is computed once
-per cell, on first sight.
+per cell, on first sight, unless a second thread has priced it ahead of the search
+(:mod:`.prefetch`; the kernels write the key of each cell they close into ``progress``, which
+paces that thread).
 """
 from __future__ import annotations
 
@@ -128,8 +130,8 @@ def fast_arcs(field, tables, arrays, reduction):
 
 
 @njit(nogil=True, refcounts=False)
-def _relax(inside_cost, arrays, potential, lower, allowed, state, dh, block_row, block_col, ucost,
-           inside, unit, klass, row, col, r2, c2, rows, cols, du, kk):
+def _relax(inside_cost, arrays, potential, lower, allowed, cut, state, dh, block_row, block_col,
+           ucost, inside, unit, klass, row, col, r2, c2, rows, cols, du, kk):
     """``(v, nd, seen)``: the arc ``kk`` from (row, col) to (r2, c2) improves cell ``v`` to the
     reduced distance ``nd`` (``seen`` its state), or ``v = -1``: the arc leaves the raster or the
     corridor, is impassable, or reaches a closed cell or none better than its queued distance.
@@ -151,7 +153,7 @@ def _relax(inside_cost, arrays, potential, lower, allowed, state, dh, block_row,
         nd = du + ucost[klass, unit, kk]
         if seen == _QUEUED and not nd < dh[v, 0]:
             return -1, 0.0, seen
-        if not allowed[block_row[r2], block_col[c2]]:
+        if cut and not allowed[block_row[r2], block_col[c2]]:
             return -1, 0.0, seen
         return v, nd, seen
     if r2 < 0 or r2 >= rows or c2 < 0 or c2 >= cols:
@@ -169,6 +171,17 @@ def _relax(inside_cost, arrays, potential, lower, allowed, state, dh, block_row,
     if seen == _QUEUED and not nd < dh[v, 0]:
         return -1, 0.0, seen
     return v, nd, seen
+
+
+@njit(nogil=True)
+def _cuts(rho, allowed):
+    """Whether ``allowed`` leaves out a block with passable cells (a corridor).  If not, an arc
+    out of a cell whose arcs all lie in one passable unit cannot leave it: no test per arc."""
+    for bi in range(rho.shape[0]):
+        for bj in range(rho.shape[1]):
+            if rho[bi, bj] < np.inf and not allowed[bi, bj]:
+                return True
+    return False
 
 
 @njit(nogil=True, refcounts=False)
@@ -201,6 +214,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
     remaining = goals.shape[0]
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
+    cut = _cuts(rho, allowed)
     h0 = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, start // cols,
                     start % cols)
     if not h0 < np.inf:
@@ -235,7 +249,7 @@ def _bounded(inside_cost, arrays, potential, lower, start, goals, weight, rho, m
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, state, dh,
+            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, cut, state, dh,
                                  block_row, block_col, ucost, inside, unit, klass, row, col, r2,
                                  c2, rows, cols, du, kk)
             if v < 0:
@@ -290,6 +304,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     tail = np.full(ring, -1, dtype=np.int32)
     block_row = (np.arange(rows) // k).astype(np.int32)  # no integer division per arc
     block_col = (np.arange(cols) // k).astype(np.int32)
+    cut = _cuts(rho, allowed)
     remaining = goals.shape[0]
     h0 = cell_bound(rho, metric, k, geom, spos, val, src_rows, src_cols, start // cols,
                     start % cols)
@@ -302,7 +317,8 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
     state[start] = _QUEUED
     link[start, 0] = -1
     link[start, 1] = -1
-    current = np.int64(share * h0 / width)
+    per_width = 1.0 / width  # one product per bucket index, not a division
+    current = np.int64(share * h0 * per_width)
     progress[0] = share * h0
     mask = ring - 1  # ring: a power of two (bucket_queue), bucket indices ≥ 0
     head[current & mask] = start
@@ -338,14 +354,14 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
         for kk in range(n_offsets):
             r2 = row + offsets[kk, 1]
             c2 = col + offsets[kk, 0]
-            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, state, dh,
+            v, nd, seen = _relax(inside_cost, arrays, potential, lower, allowed, cut, state, dh,
                                  block_row, block_col, ucost, inside, unit, klass, row, col, r2,
                                  c2, rows, cols, du, kk)
             if v < 0:
                 continue
             if seen == _QUEUED:  # unlink v from its old bucket
                 hv = dh[v, 1] * share
-                old = np.int64((dh[v, 0] + hv) / width) & mask
+                old = np.int64((dh[v, 0] + hv) * per_width) & mask
                 before, after = link[v, 1], link[v, 0]
                 if before >= 0:
                     link[before, 0] = after
@@ -366,7 +382,7 @@ def _bounded_buckets(inside_cost, arrays, potential, lower, width, ring, share, 
                 state[v] = _QUEUED
             dh[v, 0] = nd
             parent[v] = kk
-            slot = np.int64((nd + hv) / width) & mask
+            slot = np.int64((nd + hv) * per_width) & mask
             last = tail[slot]
             link[v, 0] = -1
             link[v, 1] = last
@@ -470,9 +486,12 @@ BOUNDED_BUCKETS = {
 #: The keys are ``dist + (1 − ε)·h``; every arc then raises a key by at least ``ε`` × the least
 #: reduced arc cost (the buckets' width).  What ``ε`` gives away grows with ``h``: cells up to
 #: ``ε·h / (2 × the dear rate)`` off an optimal road are closed too, 73 cells for ε = 0.02 on a
-#: 10,000² road grid, 4 for ε = 0.001.  The ring grows as 1 / ε: ``ε`` is the least that keeps it
-#: within :data:`~anisonav.search.buckets.MAX_RING`, and beyond ``MAX_EPSILON`` the heap serves.
-MIN_EPSILON, MAX_EPSILON = 1e-3, 0.05
+#: 10,000² road grid, 4 for ε = 0.001, 1 for ε = 0.00025 (4.7 % fewer cells closed than with
+#: 0.001 there).  The ring grows as 1 / ε: ``ε`` is the least that keeps it within
+#: :data:`RING`, and beyond ``MAX_EPSILON`` the heap serves.
+MIN_EPSILON, MAX_EPSILON = 2.5e-4, 0.05
+#: Most slots in the bounded search's ring (2 MB of bucket heads and tails at most).
+RING = 1 << 18
 
 
 def bucket_queue(lower, greatest):
@@ -484,19 +503,17 @@ def bucket_queue(lower, greatest):
     slots hold every queued cell; ``ring`` is rounded up to a power of two, so that a bucket's
     slot is a mask of its index, not a division (one per queued arc).
     """
-    from .buckets import MAX_RING
-
     least, top = float(np.min(lower)), float(np.max(greatest))
     if not (least > 0.0 and np.isfinite(top)):
         return None
-    epsilon = max(MIN_EPSILON, 2.0 * top / (least * (MAX_RING - 4)))
+    epsilon = max(MIN_EPSILON, 2.0 * top / (least * (RING - 4)))
     if epsilon > MAX_EPSILON:
         return None
     share = 1.0 - epsilon
     width = epsilon * least * (1.0 - 1e-9)
     ring = int(np.ceil((1.0 + share) * top / width)) + 2
     ring = 1 << (ring - 1).bit_length()
-    return (width, ring, share) if ring <= MAX_RING else None
+    return (width, ring, share) if ring <= RING else None
 
 
 def lazy_zeros(shape, dtype) -> np.ndarray:
