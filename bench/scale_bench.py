@@ -84,6 +84,10 @@ def job_memory(params):
         from anisonav.search import coarse
 
         coarse.LONG_SIDE = 1 << 62
+    if params.get("no_helper"):  # one core: the coarse bounds priced by the search itself
+        from anisonav.search import corridor
+
+        corridor.helper_cores = lambda: False
     legend = parse_legend(LEGEND)
     t0 = time.perf_counter()
     field = compile_field(labels(0, n, 0, n), legend)
@@ -91,7 +95,9 @@ def job_memory(params):
     start, goal = (2, 2), (n - 3, n - 3)
     warm = compile_field(labels(0, 300, 0, 300), legend)
     plan = _plan_both_ways if params.get("both_ways") else _plan
-    plan(Planner(warm, 32, heuristic=params["heuristic"]), (2, 2), (297, 297))  # compile
+    warm_planner = Planner(warm, 32, heuristic=params["heuristic"])
+    plan(warm_planner, (2, 2), (297, 297))  # compile
+    _compile_helper(warm_planner)
     planner = Planner(field, 32, heuristic=params["heuristic"])
     before = peak_mb()
     load = os.getloadavg()[0]
@@ -105,7 +111,19 @@ def job_memory(params):
             "graph_cost": result.paths[0].graph_cost, "settled": result.settled,
             "cells": n * n, "peak_mb": peak_mb(), "before_mb": before, "field_seconds": made,
             "load": load, "stages": stats.elapsed if stats else None,
-            "block": stats.block if stats else None}
+            "block": stats.block if stats else None,
+            "priced_ahead": stats.priced_ahead if stats else 0}
+
+
+def _compile_helper(planner):
+    """Compile (or load) the helper thread's kernel, which a small map's plan does not run."""
+    from anisonav.search.coarse import build_grid, coarse_bound
+    from anisonav.search.prefetch import fill_bounds
+
+    rows, cols = planner.field.shape
+    bound = coarse_bound(build_grid(planner.field, planner.tables, planner.potential), [(0, 0)])
+    fill_bounds(*bound.args(), rows, cols, np.zeros(1, dtype=np.int64), 0, 1,
+                np.zeros((rows * cols, 2)))
 
 
 def _plan(planner, start, goal):
@@ -215,7 +233,8 @@ def rel(a, b):
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, s_large=None):
+def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, s_large=None,
+           s_alone=None):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
              "Road-grid map (parcels of 200² cells of a meadow (3 per metre), weak vines "
@@ -254,6 +273,9 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, 
     row("(S1)", q1, "today (the issue's baseline): A*, margin heuristic (bucket queue); the default on maps under 2,000,000 cells", s_margin, n * n)
     row("(S1)", q1, "A*, coarse bounds (k = "
         f"{s_coarse.get('block', '?')}, bucket queue)", s_coarse, n * n)
+    if s_alone is not None:
+        row("(S1)", q1, "the same without the second thread (the search prices every bound "
+            "itself, as on one core)", s_alone, n * n)
     if s_large is not None:
         row("(S1)", q1, "A*, coarse bounds, blocks of 32 on every map (k = "
             f"{s_large.get('block', '?')}, as before)", s_large, n * n)
@@ -286,10 +308,19 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, 
             st = s_coarse["stages"]
             lines.append(f"| (S1) coarse stages: coarse bounds / fine search (wall) | "
                          f"{st['coarse']:.2f} s / {st['search']:.2f} s | | |")
-            lines.append(f"| (S1) fine search, CPU per closed cell, coarse / today | "
-                         f"{(s_coarse['cpu'] - st['coarse']) / s_coarse['settled'] * 1e9:.0f} ns"
-                         f" / {s_margin['cpu'] / s_margin['settled'] * 1e9:.0f} ns | | "
-                         "(coarse: its CPU time less the coarse stage) |")
+            lines.append(f"| (S1) fine search, wall time per closed cell, coarse / today | "
+                         f"{st['search'] / s_coarse['settled'] * 1e9:.0f} ns"
+                         f" / {s_margin['seconds'] / s_margin['settled'] * 1e9:.0f} ns | | |")
+            lines.append(f"| (S1) coarse bounds priced by the second thread | "
+                         f"{s_coarse.get('priced_ahead', 0) / 1e6:.1f} M cells "
+                         f"({s_coarse.get('priced_ahead', 0) / s_coarse['settled']:.1f} × the "
+                         "cells closed) | | its CPU time is in the row's CPU seconds |")
+        if s_alone is not None and "error" not in s_alone:
+            lines.append(f"| (S1) coarse, with / without the second thread, time | "
+                         f"{s_coarse['seconds'] / s_alone['seconds']:.2f} | | without: "
+                         f"{s_alone['seconds']:.1f} s, fine search "
+                         f"{s_alone['stages']['search']:.2f} s, peak RSS "
+                         f"{s_alone['peak_mb'] / 1e3:.2f} GB |")
         if s_large is not None and "error" not in s_large:
             d = rel(s_large['graph_cost'], s_margin['graph_cost'])
             lines.append(f"| (S1) coarse, k = {s_coarse.get('block')} / k = "
@@ -371,14 +402,15 @@ def main(argv=None):
 
     load0 = " ".join(f"{x:.2f}" for x in os.getloadavg())
     s_coarse = run("memory", {"size": args.size, "heuristic": "coarse"})
+    s_alone = run("memory", {"size": args.size, "heuristic": "coarse", "no_helper": True})
     s_large = None if args.no_large_blocks else run(
         "memory", {"size": args.size, "heuristic": "coarse", "large_blocks": True})
     s_both = None if args.no_both_ways else run(
         "memory", {"size": args.size, "heuristic": "coarse", "both_ways": True})
     s_margin = run("memory", {"size": args.size, "heuristic": "margin"})
     if args.no_windowed:
-        print(json.dumps({"margin": s_margin, "coarse": s_coarse, "large": s_large,
-                          "both": s_both}, indent=1))
+        print(json.dumps({"margin": s_margin, "coarse": s_coarse, "alone": s_alone,
+                          "large": s_large, "both": s_both}, indent=1))
         return
     tmp = tempfile.mkdtemp(prefix="anisonav-scale-")
     path = args.tiff or os.path.join(tmp, "big.tif")
@@ -399,7 +431,7 @@ def main(argv=None):
     tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate" + (
         f", written by windows in {made:.0f} s" if made > 1 else "")
     text = report(args.size, args.big, s_margin, s_coarse, s_both, s_win, s_grow, (load0, load1),
-                  when, tiff, s_large)
+                  when, tiff, s_large, s_alone)
     print(text)
     if not args.no_write:
         write_section(text)

@@ -11,7 +11,9 @@ Order.  A* with the consistent bound closes a cell ``x`` at key ``g(x) + h(x) â‰
 ``h_s`` the coarse bound from the start, so a block whose least ``h_s + h`` (:meth:`CoarseBound.through
 <anisonav.search.coarse.CoarseBound.through>`) is low is reached early and a block whose least sum
 exceeds the optimum is never closed: the thread prices blocks in increasing order of that sum, the
-blocks the search needs first and the blocks it never needs last, and stops when the search ends.
+blocks the search needs first and the blocks it never needs last.  It keeps within
+:data:`LOOKAHEAD` of the key the search closed last (which the search writes down for it), and
+stops when the search ends.
 
 Why the race between the two threads is harmless.  A bound is a pure function of the cell and the
 coarse tables, so both threads compute the very same bits; each is written as one aligned 8-byte
