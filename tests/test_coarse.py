@@ -439,7 +439,10 @@ def test_portal_graph_on_buckets_gives_the_heaps_distances(seed, size, rule, tna
 
     rng = np.random.default_rng(2500 + seed)
     shape = (int(rng.integers(30, 60)), int(rng.integers(30, 60)))
-    field, start, goals, _ = road_case(2500 + seed, shape, size, rule, tname, gain)
+    labels = road_map(rng, shape, spacing=int(rng.integers(6, 11)))
+    field = compile_field(labels, parse_legend(legend_yaml(road_specs(rng, gain))),
+                          transform=TRANSFORMS[tname])
+    start, *goals = free_cells(labels, rng, 4)
     planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
     used = 0
     for k, p in ((8, 2), (8, 3), (16, 2), (12, 5)):
