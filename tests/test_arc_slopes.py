@@ -218,7 +218,7 @@ def test_single_start_plans_without_a_slope_model_are_unchanged():
                       for v, c in UNIT_COSTS.items())
     plain = Planner(compile_terrain_field(labels, parse_legend(f"units:\n{units}"), dem=dem),
                     neighbourhood=8)
-    assert plain.slope is None and plain._variant[2] == 0
+    assert plain.slope is None and plain.variant[2] == 0
 
 
 @pytest.mark.parametrize("text,message", [

@@ -68,10 +68,10 @@ def test_label_correcting_cap_matches_scipy_and_stops_early(world, starts, cap):
     assert capped._slack < 0
     assert dist[np.isfinite(dist)].max() <= capped._label_bound(cells, shift)
     # the pass over the cells near gaining units gives the slack of the pass over every cell
-    from anisonav.search.bellman import SLACK
+    from anisonav.search.bellman import simple_path_slack
 
-    everywhere = SLACK[capped._variant](capped.arrays, capped._reduction,
-                                        np.ones(labels.shape, dtype=bool))
+    everywhere = simple_path_slack(capped.arrays, capped.variant, capped._reduction,
+                                   np.ones(labels.shape, dtype=bool))
     assert capped._slack == pytest.approx(everywhere, rel=1e-12, abs=1e-12)
     if cap <= 30.0 and len(starts) == 1:
         assert labelled < 0.5 * everything

@@ -181,12 +181,13 @@ def arc_indices(offsets, cells) -> np.ndarray:
     return ks
 
 
-def account(kernel, arrays, field, cells):
+def account(variant, arrays, field, cells):
     """``(shares (U, 2), clamped_gain, clamped_arcs, total, slope_cost)`` of the arcs along
-    ``cells`` (``slope_cost``: the arc-slope model's own terms, 0 without one)."""
+    ``cells`` priced by the arc costs of ``variant`` (:func:`anisonav.search.arcs.variant`;
+    ``slope_cost``: the arc-slope model's own terms, 0 without one)."""
     cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
     ks = arc_indices(arrays.offsets, cells)
-    shares, gain, arcs, total, slope = kernel(arrays, cells[:-1], ks, len(field.names))
+    shares, gain, arcs, total, slope = ACCOUNT[variant](arrays, cells[:-1], ks, len(field.names))
     return shares, float(gain), int(arcs), float(total), float(slope)
 
 
@@ -197,7 +198,7 @@ def path_of(planner, start, goal, parent) -> Path:
     cells = trace(parent, planner.tables.offsets, start, goal)
     start = tuple(int(v) for v in cells[0])
     shares, clamped_gain, clamped_arcs, _, slope_cost = account(
-        planner.account_kernel, planner.arrays, field, cells)
+        planner.variant, planner.arrays, field, cells)
     lengths, costs = shares[:, 0], shares[:, 1]
     per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
                 for u in np.nonzero(lengths > 0)[0]}
@@ -229,7 +230,7 @@ def loop_of(planner, u, k, parent) -> NegativeLoop:
     nodes = nodes[::-1]  # head ... u, then the arc u -> head closes it
     cells = np.array([(n // cols, n % cols) for n in nodes], dtype=np.int64)
     closed = np.concatenate([cells, cells[:1]])
-    _, _, _, total, _ = account(planner.account_kernel, planner.arrays, field, closed)
+    _, _, _, total, _ = account(planner.variant, planner.arrays, field, closed)
     units = []
     for r, c in cells.tolist():
         name = field.names[int(field.unit_index[r, c])]

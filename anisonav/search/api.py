@@ -23,13 +23,13 @@ import numpy as np
 
 from ..errors import InputError, NegativeLoopError, UnreachableError
 from ..model.loops import max_margin_potential
-from .accounting import ACCOUNT, loop_of, path_of
+from .accounting import loop_of, path_of
 from .accounting import trace as _trace
 from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
-from .bellman import LABEL_CORRECTING, NO_LOOP, SLACK
-from .buckets import BUCKETS, HEURISTIC_SHARE, MAX_RING
+from .bellman import NO_LOOP, label_correcting, simple_path_slack
+from .buckets import HEURISTIC_SHARE, MAX_RING, bucket_search
 from .choices import HEURISTICS, ORIGIN, resolve_heuristic
-from .dijkstra import DIJKSTRA
+from .dijkstra import dijkstra
 from .polyline import Refiner, graph_path, refine_path
 from .results import CostToGo, NegativeLoop, PlanResult
 
@@ -122,10 +122,7 @@ class Planner:
             self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
         self.arrays = kernel_arrays(field, self.tables, self.slope)
         kind = variant(field, self.tables, self.slope)
-        self._variant = kind
-        self._dijkstra = DIJKSTRA[kind]
-        self._label_correcting = LABEL_CORRECTING[kind]
-        self.account_kernel = ACCOUNT[kind]
+        self.variant = kind
         self.potential, self.margin = self._solve_potential()
         length = np.linalg.norm(self.tables.ground, axis=-1)
         if self.slope is None:
@@ -263,7 +260,7 @@ class Planner:
         if getattr(self, "_slack", None) is None:
             candidates = self._gaining_cells()
             self._slack = -np.inf if candidates is None else float(
-                SLACK[self._variant](self.arrays, self._reduction, candidates))
+                simple_path_slack(self.arrays, self.variant, self._reduction, candidates))
         if self._slack == -np.inf:
             return np.inf  # no cheap bound: the search runs whole and its field is masked
         bound = limit - self._slack
@@ -308,7 +305,7 @@ class Planner:
 
             dist, parent, stats = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self._reduction,
-                self._lower, self._variant, starts[0], goals, corridor=self.corridor,
+                self._lower, self.variant, starts[0], goals, corridor=self.corridor,
                 greatest=self._greatest_arc)
             return dist, parent, "astar", stats.settled, stats, shift
         rows, cols = self.field.shape
@@ -321,20 +318,21 @@ class Planner:
         jac = self.field.jacobians[0]
         if self.exact_dijkstra and ring:
             hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
-            settled = BUCKETS[self._variant](
-                self.arrays, self._reduction, self._lower, width, ring, start_nodes, seeds,
-                goal_nodes, hscale, jac, dist, parent, self._limit(starts, shift))
+            settled = bucket_search(
+                self.arrays, self.variant, self._reduction, self._lower, width, ring,
+                start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
+                self._limit(starts, shift))
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
             hscale = self._hscale if astar else 0.0
-            settled = self._dijkstra(self.arrays, self._reduction, self._lower, start_nodes,
-                                     seeds, goal_nodes, hscale, jac, dist, parent,
-                                     self._limit(starts, shift))
+            settled = dijkstra(self.arrays, self.variant, self._reduction, self._lower,
+                               start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
+                               self._limit(starts, shift))
             method = "astar" if astar else "dijkstra"
         else:
-            u, k = self._label_correcting(self.arrays, self._reduction, start_nodes, seeds,
-                                          self._arc_tolerance(), dist, parent,
-                                          self._label_bound(starts, shift))
+            u, k = label_correcting(self.arrays, self.variant, self._reduction, start_nodes,
+                                    seeds, self._arc_tolerance(), dist, parent,
+                                    self._label_bound(starts, shift))
             if u != NO_LOOP:
                 raise _loop_error(loop_of(self, u, k, parent))
             settled = int(np.isfinite(dist).sum())
@@ -626,8 +624,8 @@ class Planner:
         parent = np.full(rows * cols, -1, dtype=np.int8)
         cells = () if start is None and starts is None else self._check_starts(start, starts)
         nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
-        u, k = self._label_correcting(self.arrays, self._reduction, nodes, np.zeros(len(nodes)),
-                                      self._arc_tolerance(), dist, parent, np.inf)
+        u, k = label_correcting(self.arrays, self.variant, self._reduction, nodes,
+                                np.zeros(len(nodes)), self._arc_tolerance(), dist, parent)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 

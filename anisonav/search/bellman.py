@@ -385,3 +385,18 @@ SLACK = {
     (ORIGIN, True, TOBLER): _slack_origin_cell_tobler,
     (ORIGIN, True, VERTICAL_FACTOR): _slack_origin_cell_vf,
 }
+
+
+def label_correcting(arrays, variant, potential, starts, seeds, tolerance, dist, parent,
+                     bound=np.inf):
+    """The label-correcting search of a variant: ``(u, k)``, ``u == NO_LOOP`` when the
+    distances in ``dist`` are final, else the arc closing a negative loop."""
+    u, k = LABEL_CORRECTING[variant](arrays, potential, starts, seeds, tolerance, dist, parent,
+                                     bound)
+    return int(u), int(k)
+
+
+def simple_path_slack(arrays, variant, potential, candidates) -> float:
+    """The least reduced cost a simple path can have (module docstring), over the cells of the
+    boolean mask ``candidates``."""
+    return float(SLACK[variant](arrays, potential, candidates))

@@ -328,3 +328,11 @@ MAX_RING = 1 << 16
 #: Share of the A* heuristic used with buckets: a full one could leave arcs that do not raise
 #: the key at all (Δ = 0); this share keeps Δ ≥ (1 − share) × the least reduced arc cost.
 HEURISTIC_SHARE = 0.9
+
+
+def bucket_search(arrays, variant, potential, lower, width, ring, starts, seeds, goals, hscale,
+                  jac, dist, parent, limit=np.inf) -> int:
+    """Dijkstra / A* of a variant on Dinitz's bucket queue of ``ring`` buckets of ``width``:
+    reduced distances into ``dist``, arriving offsets into ``parent``; the settled cells."""
+    return int(BUCKETS[variant](arrays, potential, lower, width, ring, starts, seeds, goals,
+                                hscale, jac, dist, parent, limit))

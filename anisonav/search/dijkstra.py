@@ -344,3 +344,11 @@ DIJKSTRA = {
     (ORIGIN, True, TOBLER): _dijkstra_origin_cell_tobler,
     (ORIGIN, True, VERTICAL_FACTOR): _dijkstra_origin_cell_vf,
 }
+
+
+def dijkstra(arrays, variant, potential, lower, starts, seeds, goals, hscale, jac, dist, parent,
+             limit=np.inf) -> int:
+    """Dijkstra / A* of a variant (:func:`anisonav.search.arcs.variant`) on the heap: reduced
+    distances into ``dist``, arriving offsets into ``parent``; the number of settled cells."""
+    return int(DIJKSTRA[variant](arrays, potential, lower, starts, seeds, goals, hscale, jac,
+                                 dist, parent, limit))
