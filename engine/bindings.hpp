@@ -5,6 +5,7 @@
 
 namespace anisonav {
 
+void bind_costs(nanobind::module_& m);    // costs/: whole-map passes over arc-cost inputs
 void bind_model(nanobind::module_& m);    // model/: segment traversal, convex envelopes
 void bind_exact(nanobind::module_& m);    // exact/: Dijkstra, buckets, label-correcting, accounting
 void bind_astar(nanobind::module_& m);    // astar/: coarse bounds, bounded A*, prefetch

@@ -3,6 +3,7 @@
 
 NB_MODULE(_engine, m) {
     m.doc() = "anisonav's compiled engine (C++20): searches, arc costs, eikonal, refinement, render";
+    anisonav::bind_costs(m);
     anisonav::bind_model(m);
     anisonav::bind_exact(m);
     anisonav::bind_astar(m);

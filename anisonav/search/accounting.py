@@ -10,150 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit
-from .arcs import ORIGIN, SEGMENT, origin_rule, segment_rule
+from .. import _engine
 from .results import NegativeLoop, Path, UnitShare
-from .slopes import RWALK, TOBLER, VERTICAL_FACTOR, slope_terms
 
 __all__ = ["trace", "arc_indices", "account", "path_of", "loop_of"]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _account(segment, per_cell, slope, arrays, cells, ks, n_units):
-    # ``slope``: the arc-slope model's code (a constant; 0: none).
-    """Per-unit ``[length, cost]`` of the arcs ``cells[i] → ks[i]``, the gain clamping removed,
-    the number of clamped arcs, the arcs' total cost after clamping, and the part of it the
-    arc-slope model adds (its ``t`` terms; the units' shares carry its factor ``m``)."""
-    unit_index, passable, cost, row_class, offsets, seg_ptr, seg_dcol, seg_drow, seg_frac, \
-        clamp, coefficients, ground, heights, params, lengths = arrays
-    shares = np.zeros(2 * n_units)
-    arc_shares = np.zeros(2 * n_units)
-    clamped_gain, clamped_arcs, total, slope_total = 0.0, 0, 0.0, 0.0
-    for i in range(ks.shape[0]):
-        row, col, k = cells[i, 0], cells[i, 1], ks[i]
-        into = arc_shares if slope else shares
-        if slope:
-            arc_shares[:] = 0.0
-        if segment:
-            w = segment_rule(arrays, row, col, k, per_cell, True, into)
-        else:
-            w = origin_rule(arrays, row, col, k, per_cell, True, into)
-        if slope:
-            dh = heights[row + offsets[k, 1], col + offsets[k, 0]] - heights[row, col]
-            klass = row_class[row]
-            m, t = slope_terms(slope, arrays, dh, lengths[klass, k, 0], lengths[klass, k, 1])
-            for j in range(n_units):
-                shares[2 * j] += arc_shares[2 * j]
-                shares[2 * j + 1] += m * arc_shares[2 * j + 1]
-            w = m * w + t
-            slope_total += t
-        if clamp and w < 0.0:
-            clamped_gain -= w
-            clamped_arcs += 1
-            w = 0.0
-        total += w
-    return shares.reshape(n_units, 2), clamped_gain, clamped_arcs, total, slope_total
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_table(arrays, cells, ks, n_units):
-    return _account(True, False, 0, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_table(arrays, cells, ks, n_units):
-    return _account(False, False, 0, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_cell(arrays, cells, ks, n_units):
-    return _account(True, True, 0, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_cell(arrays, cells, ks, n_units):
-    return _account(False, True, 0, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_table_rwalk(arrays, cells, ks, n_units):
-    return _account(True, False, RWALK, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_table_tobler(arrays, cells, ks, n_units):
-    return _account(True, False, TOBLER, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_table_vf(arrays, cells, ks, n_units):
-    return _account(True, False, VERTICAL_FACTOR, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_table_rwalk(arrays, cells, ks, n_units):
-    return _account(False, False, RWALK, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_table_tobler(arrays, cells, ks, n_units):
-    return _account(False, False, TOBLER, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_table_vf(arrays, cells, ks, n_units):
-    return _account(False, False, VERTICAL_FACTOR, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_cell_rwalk(arrays, cells, ks, n_units):
-    return _account(True, True, RWALK, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_cell_tobler(arrays, cells, ks, n_units):
-    return _account(True, True, TOBLER, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_segment_cell_vf(arrays, cells, ks, n_units):
-    return _account(True, True, VERTICAL_FACTOR, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_cell_rwalk(arrays, cells, ks, n_units):
-    return _account(False, True, RWALK, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_cell_tobler(arrays, cells, ks, n_units):
-    return _account(False, True, TOBLER, arrays, cells, ks, n_units)
-
-
-@njit(cache=True, nogil=True)
-def _account_origin_cell_vf(arrays, cells, ks, n_units):
-    return _account(False, True, VERTICAL_FACTOR, arrays, cells, ks, n_units)
-
-
-#: The accounting kernel of each variant, keyed like :func:`anisonav.search.arcs.variant`.
-ACCOUNT = {
-    (SEGMENT, False, 0): _account_segment_table,
-    (ORIGIN, False, 0): _account_origin_table,
-    (SEGMENT, True, 0): _account_segment_cell,
-    (ORIGIN, True, 0): _account_origin_cell,
-    (SEGMENT, False, RWALK): _account_segment_table_rwalk,
-    (SEGMENT, False, TOBLER): _account_segment_table_tobler,
-    (SEGMENT, False, VERTICAL_FACTOR): _account_segment_table_vf,
-    (ORIGIN, False, RWALK): _account_origin_table_rwalk,
-    (ORIGIN, False, TOBLER): _account_origin_table_tobler,
-    (ORIGIN, False, VERTICAL_FACTOR): _account_origin_table_vf,
-    (SEGMENT, True, RWALK): _account_segment_cell_rwalk,
-    (SEGMENT, True, TOBLER): _account_segment_cell_tobler,
-    (SEGMENT, True, VERTICAL_FACTOR): _account_segment_cell_vf,
-    (ORIGIN, True, RWALK): _account_origin_cell_rwalk,
-    (ORIGIN, True, TOBLER): _account_origin_cell_tobler,
-    (ORIGIN, True, VERTICAL_FACTOR): _account_origin_cell_vf,
-}
 
 
 def trace(parent, offsets, start, goal) -> np.ndarray:
@@ -187,7 +47,8 @@ def account(variant, arrays, field, cells):
     ``slope_cost``: the arc-slope model's own terms, 0 without one)."""
     cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
     ks = arc_indices(arrays.offsets, cells)
-    shares, gain, arcs, total, slope = ACCOUNT[variant](arrays, cells[:-1], ks, len(field.names))
+    shares = np.zeros((len(field.names), 2))
+    gain, arcs, total, slope = _engine.exact_account(arrays, variant, cells[:-1], ks, shares)
     return shares, float(gain), int(arcs), float(total), float(slope)
 
 

@@ -8,38 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 
 #: Allocation of unreached cells.
 UNREACHED = -1
-_UNKNOWN = -2
-
-
-@njit(cache=True, nogil=True)
-def _allocate(parent, offsets, cols, start_nodes, out):
-    n = parent.shape[0]
-    out[:] = _UNKNOWN
-    for i in range(start_nodes.shape[0]):
-        s = start_nodes[i]
-        if parent[s] < 0 and out[s] == _UNKNOWN:
-            out[s] = i
-    stack = np.empty(n, dtype=np.int64)
-    for v in range(n):
-        if out[v] != _UNKNOWN:
-            continue
-        top = 0
-        x = np.int64(v)
-        while out[x] == _UNKNOWN and parent[x] >= 0:
-            stack[top] = x
-            top += 1
-            k = parent[x]
-            x = x - offsets[k, 1] * cols - offsets[k, 0]
-        if out[x] == _UNKNOWN:  # no parent and not a start: unreached
-            out[x] = UNREACHED
-        found = out[x]
-        for j in range(top):
-            out[stack[j]] = found
-    return out
 
 
 def allocate(direction, offsets, starts) -> np.ndarray:
@@ -68,6 +40,6 @@ def allocate(direction, offsets, starts) -> np.ndarray:
     rows, cols = direction.shape
     nodes = np.array([r * cols + c for r, c in starts], dtype=np.int64)
     out = np.empty(rows * cols, dtype=np.int32)
-    _allocate(np.ascontiguousarray(direction, dtype=np.int8).reshape(-1),
-              np.ascontiguousarray(offsets, dtype=np.int64), cols, nodes, out)
+    _engine.exact_allocate(np.ascontiguousarray(direction, dtype=np.int8).reshape(-1),
+                           np.ascontiguousarray(offsets, dtype=np.int64), cols, nodes, out)
     return out.reshape(rows, cols)

@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import _engine
 from .._jit import njit
 from ..model.envelope import gap_table
 from ..model.stencils import segment_cells, stencil
@@ -427,46 +428,19 @@ def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
-@njit(cache=True, nogil=True)
 def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
     """Least and greatest cost per metre over all passable cells, per (row class, offset)."""
-    rows, cols = unit_index.shape
-    n_class, n_offsets = ground.shape[0], ground.shape[1]
-    least = np.full((n_class, n_offsets), np.inf)
-    greatest = np.full((n_class, n_offsets), -np.inf)
-    for row in range(rows):
-        klass = row_class[row]
-        for k in range(n_offsets):
-            gx = ground[klass, k, 0]
-            gy = ground[klass, k, 1]
-            length = np.sqrt(gx * gx + gy * gy)
-            for col in range(cols):
-                if passable[unit_index[row, col]]:
-                    f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length)
-                    least[klass, k] = min(least[klass, k], f)
-                    greatest[klass, k] = max(greatest[klass, k], f)
+    shape = ground.shape[:2]
+    least, greatest = np.full(shape, np.inf), np.full(shape, -np.inf)
+    _engine.costs_cell_cost_range(unit_index, np.ascontiguousarray(passable, dtype=bool),
+                                  np.ascontiguousarray(row_class, dtype=np.int32),
+                                  np.asarray(coefficients, dtype=np.float64),
+                                  np.asarray(ground, dtype=np.float64), least, greatest)
     return least, greatest
 
 
 #: Stand-in for "no per-cell coefficients": the kernels then use the per-unit table.
 NO_COEFFICIENTS = np.zeros((1, 1, 6))
-
-
-@njit(cache=True, nogil=True)
-def _isotropic_costs(coefficients, passable_cells, out):
-    """Fill ``out[r, c, 0]`` with each passable cell's cost per metre ``sqrt(w11)``; False as
-    soon as a passable cell is not isotropic (``w12``, ``c``, ``b`` zero, ``w11 = w22``)."""
-    rows, cols = passable_cells.shape
-    for r in range(rows):
-        for c in range(cols):
-            if not passable_cells[r, c]:
-                out[r, c, 0] = 0.0
-                continue
-            w = coefficients[r, c]
-            if w[1] != 0.0 or w[3] != 0.0 or w[4] != 0.0 or w[5] != 0.0 or w[0] != w[2]:
-                return False
-            out[r, c, 0] = np.sqrt(w[0])
-    return True
 
 
 def isotropic_costs(field):
@@ -477,7 +451,7 @@ def isotropic_costs(field):
     if field.coefficients is None:
         return None
     out = np.empty(field.shape + (1,))
-    ok = _isotropic_costs(field.coefficients, field.passable[field.unit_index], out)
+    ok = _engine.costs_isotropic_costs(field.coefficients, field.passable[field.unit_index], out)
     return out if ok else None
 
 

@@ -1,8 +1,140 @@
-// The bindings of exact/ (none yet: its kernels are still numba's).
+// The bindings of exact/: the searches on the heap, the bucket ring and the label-correcting
+// FIFO, the simple paths' slack, accounting and allocation.  Each takes the Python side's
+// KernelArrays and variant key, picks the ArcCost once, and runs without the GIL.
+#include <nanobind/nanobind.h>
+#include <nanobind/stl/pair.h>
+#include <nanobind/stl/tuple.h>
+
+#include <tuple>
+
 #include "bindings.hpp"
+#include "core/convert.hpp"
+#include "costs/inputs_of.hpp"
+#include "exact/accounting.hpp"
+#include "exact/allocation.hpp"
+#include "exact/buckets.hpp"
+#include "exact/dijkstra.hpp"
+#include "exact/label_correcting.hpp"
 
 namespace anisonav {
 
-void bind_exact(nanobind::module_& m) { (void)m; }
+namespace nb = nanobind;
+
+namespace {
+
+SearchRequest search_request(nb::handle potential, nb::handle lower, nb::handle starts,
+                             nb::handle seeds, nb::handle goals, double hscale, nb::handle jac,
+                             nb::handle dist, nb::handle parent, double limit) {
+    SearchRequest q;
+    q.potential = view_of<const double, 2>(potential, "potential");
+    q.lower = view_of<const double, 2>(lower, "lower");
+    q.starts = view_of<const int64_t, 1>(starts, "starts");
+    q.seeds = view_of<const double, 1>(seeds, "seeds");
+    q.goals = view_of<const int64_t, 1>(goals, "goals");
+    q.hscale = hscale;
+    q.jac = view_of<const double, 2>(jac, "jac");
+    q.dist = view_of<double, 1>(dist, "dist");
+    q.parent = view_of<int8_t, 1>(parent, "parent");
+    q.limit = limit;
+    if (q.seeds.shape[0] != q.starts.shape[0])
+        throw nb::value_error("anisonav._engine: one seed per start");
+    return q;
+}
+
+int64_t heap(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle lower,
+             nb::handle starts, nb::handle seeds, nb::handle goals, double hscale, nb::handle jac,
+             nb::handle dist, nb::handle parent, double limit) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    const SearchRequest q =
+        search_request(potential, lower, starts, seeds, goals, hscale, jac, dist, parent, limit);
+    nb::gil_scoped_release unlocked;
+    return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        return heap_search<decltype(cost)>(in, q);
+    });
+}
+
+int64_t buckets(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle lower,
+                double width, int64_t ring, nb::handle starts, nb::handle seeds, nb::handle goals,
+                double hscale, nb::handle jac, nb::handle dist, nb::handle parent, double limit) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    const SearchRequest q =
+        search_request(potential, lower, starts, seeds, goals, hscale, jac, dist, parent, limit);
+    if (!(width > 0.0) || ring < 2) throw nb::value_error("anisonav._engine: no usable bucket ring");
+    nb::gil_scoped_release unlocked;
+    return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        return bucket_search<decltype(cost)>(in, q, width, ring);
+    });
+}
+
+std::pair<int64_t, int64_t> labels(nb::handle arrays, nb::handle variant, nb::handle potential,
+                                   nb::handle starts, nb::handle seeds, double tolerance,
+                                   nb::handle dist, nb::handle parent, double bound) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    LabelRequest q;
+    q.potential = view_of<const double, 2>(potential, "potential");
+    q.starts = view_of<const int64_t, 1>(starts, "starts");
+    q.seeds = view_of<const double, 1>(seeds, "seeds");
+    q.tolerance = tolerance;
+    q.dist = view_of<double, 1>(dist, "dist");
+    q.parent = view_of<int8_t, 1>(parent, "parent");
+    q.bound = bound;
+    nb::gil_scoped_release unlocked;
+    return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        return label_correcting<decltype(cost)>(in, q);
+    });
+}
+
+double slack(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle candidates) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    const auto p = view_of<const double, 2>(potential, "potential");
+    const auto c = view_of<const bool, 2>(candidates, "candidates");
+    nb::gil_scoped_release unlocked;
+    return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        return simple_path_slack<decltype(cost)>(in, p, c);
+    });
+}
+
+std::tuple<double, int64_t, double, double> accounted(nb::handle arrays, nb::handle variant,
+                                                      nb::handle cells, nb::handle ks,
+                                                      nb::handle shares) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    const auto c = view_of<const int64_t, 2>(cells, "cells");
+    const auto k = view_of<const int64_t, 1>(ks, "ks");
+    const auto s = view_of<double, 2>(shares, "shares");
+    nb::gil_scoped_release unlocked;
+    const AccountTotals t = with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        return account<decltype(cost)>(in, c, k, s);
+    });
+    return {t.clamped_gain, t.clamped_arcs, t.total, t.slope_total};
+}
+
+void allocated(nb::handle parent, nb::handle offsets, int64_t cols, nb::handle start_nodes,
+               nb::handle out) {
+    const auto p = view_of<const int8_t, 1>(parent, "parent");
+    const auto o = view_of<const int64_t, 2>(offsets, "offsets");
+    const auto s = view_of<const int64_t, 1>(start_nodes, "start_nodes");
+    const auto a = view_of<int32_t, 1>(out, "out");
+    nb::gil_scoped_release unlocked;
+    allocate(p, o, cols, s, a);
+}
+
+}  // namespace
+
+void bind_exact(nb::module_& m) {
+    m.def("exact_dijkstra", &heap, "Dijkstra / A* on the binary heap; the settled cells.");
+    m.def("exact_buckets", &buckets, "Dijkstra / A* on Dinitz's bucket ring; the settled cells.");
+    m.def("exact_label_correcting", &labels,
+          "Label-correcting search: (u, k), u == -1 when final, else the arc closing a loop.");
+    m.def("exact_slack", &slack, "The least reduced cost of a simple path.");
+    m.def("exact_account", &accounted,
+          "Per-unit shares of a path's arcs (added to shares); (clamped gain, clamped arcs, "
+          "total, slope-model part).");
+    m.def("exact_allocate", &allocated, "The start each cell of a multi-source search comes from.");
+}
 
 }  // namespace anisonav

@@ -1,0 +1,42 @@
+// What every arc-cost policy reads: the field's units, the stencil's tables, the per-cell
+// coefficients and the arc-slope model's heights and parameters (anisonav.search.arcs'
+// KernelArrays, viewed in place).
+#pragma once
+
+#include <cstdint>
+
+#include "core/views.hpp"
+
+namespace anisonav {
+
+struct ArcInputs {
+    UnitIndex unit_index;                 // (rows, cols) unit of each cell
+    View<const bool, 1> passable;         // (units,)
+    View<const double, 3> cost;           // (row classes, units, K) a unit's cost of each arc
+    View<const int32_t, 1> row_class;     // (rows,) the row's Jacobian class
+    View<const int64_t, 2> offsets;       // (K, 2) (dcol, drow) of each arc
+    View<const int64_t, 1> seg_ptr;       // (K + 1,) each arc's cells in the seg_* arrays
+    View<const int64_t, 1> seg_dcol;
+    View<const int64_t, 1> seg_drow;
+    View<const double, 1> seg_frac;       // the share of the arc inside each of its cells
+    bool clamp = false;                   // gains clamped: no arc costs less than 0
+    View<const double, 3> coefficients;   // (rows, cols, 6) tensors or (rows, cols, 1) costs
+    View<const double, 3> ground;         // (row classes, K, 2) each arc's ground vector
+    View<const double, 2> heights;        // the arc-slope models' DEM
+    View<const double, 1> params;         // their parameters (anisonav.search.slopes)
+    View<const double, 3> lengths;        // (row classes, K, 2) each arc's L and 1 / L
+
+    int64_t rows() const { return unit_index.rows; }
+    int64_t cols() const { return unit_index.cols; }
+    int64_t offset_count() const { return offsets.shape[0]; }
+
+    // Flat index of the cell offset k leads to from (row, col); -1 outside the raster.
+    int64_t head(int64_t row, int64_t col, int64_t k) const {
+        const int64_t row2 = row + offsets(k, 1);
+        const int64_t col2 = col + offsets(k, 0);
+        if (row2 < 0 || row2 >= rows() || col2 < 0 || col2 >= cols()) return -1;
+        return row2 * cols() + col2;
+    }
+};
+
+}  // namespace anisonav

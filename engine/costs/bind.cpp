@@ -1,0 +1,38 @@
+// The bindings of costs/: whole-map passes over per-cell coefficients.
+#include <nanobind/nanobind.h>
+
+#include "bindings.hpp"
+#include "core/convert.hpp"
+#include "costs/ranges.hpp"
+
+namespace anisonav {
+
+namespace nb = nanobind;
+
+void bind_costs(nb::module_& m) {
+    m.def("costs_cell_cost_range",
+          [](nb::handle unit_index, nb::handle passable, nb::handle row_class,
+             nb::handle coefficients, nb::handle ground, nb::handle least, nb::handle greatest) {
+              const auto index = unit_index_of(unit_index, "unit_index");
+              const auto p = view_of<const bool, 1>(passable, "passable");
+              const auto rc = view_of<const int32_t, 1>(row_class, "row_class");
+              const auto w = view_of<const double, 3>(coefficients, "coefficients");
+              const auto g = view_of<const double, 3>(ground, "ground");
+              const auto lo = view_of<double, 2>(least, "least");
+              const auto hi = view_of<double, 2>(greatest, "greatest");
+              nb::gil_scoped_release unlocked;
+              cell_cost_range(index, p, rc, w, g, lo, hi);
+          },
+          "Least and greatest cost per metre of per-cell coefficients, per (row class, offset).");
+    m.def("costs_isotropic_costs",
+          [](nb::handle coefficients, nb::handle passable_cells, nb::handle out) {
+              const auto w = view_of<const double, 3>(coefficients, "coefficients");
+              const auto p = view_of<const bool, 2>(passable_cells, "passable_cells");
+              const auto o = view_of<double, 3>(out, "out");
+              nb::gil_scoped_release unlocked;
+              return isotropic_costs(w, p, o);
+          },
+          "Each passable cell's isotropic cost per metre into out; False if one is not isotropic.");
+}
+
+}  // namespace anisonav

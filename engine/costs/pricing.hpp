@@ -1,0 +1,63 @@
+// How a cell is priced: by its unit's whole-arc cost in the table, or by its own per-cell
+// coefficients, either a friction (one cost per metre, the same in every direction) or a
+// tensor [w11, w12, w22, c, b1, b2].
+//
+// Table pricing gives the cost of a whole arc inside the unit; per-cell pricing a cost per
+// metre along the arc's direction (ux, uy), which the rules scale by the arc's length.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "costs/arc_inputs.hpp"
+
+namespace anisonav {
+
+// The weak norm sqrt(uᵀWu) plus the strong closed form s(c + ⟨b, u⟩); a pure unit has the other
+// part zero, a mixed unit both.
+inline double tensor_cost_per_length(double w11, double w12, double w22, double c, double b1,
+                                     double b2, double ux, double uy) {
+    const double q = w11 * ux * ux + 2.0 * w12 * ux * uy + w22 * uy * uy;
+    const double f = c + b1 * ux + b2 * uy;
+    const double weak = q > 0.0 ? std::sqrt(q) : 0.0;
+    if (f == 0.0) return weak;  // no strong part (friction maps, weak units): spare a root
+    const double strong = f > 0.0 ? std::sqrt(f) : -std::sqrt(-f);
+    return weak + strong;
+}
+
+struct TablePricing {
+    static constexpr bool per_cell = false;
+    static double value(const ArcInputs& in, int64_t, int64_t, int64_t klass, int64_t unit,
+                        int64_t k, double, double) {
+        return in.cost(klass, unit, k);
+    }
+};
+
+struct FrictionPricing {
+    static constexpr bool per_cell = true;
+    static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
+                        double, double) {
+        return in.coefficients(r, c, 0);
+    }
+};
+
+struct TensorPricing {
+    static constexpr bool per_cell = true;
+    static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
+                        double ux, double uy) {
+        const auto& w = in.coefficients;
+        return tensor_cost_per_length(w(r, c, 0), w(r, c, 1), w(r, c, 2), w(r, c, 3), w(r, c, 4),
+                                      w(r, c, 5), ux, uy);
+    }
+};
+
+// Cost per metre along (ux, uy) in a cell with per-cell coefficients, whichever kind they are.
+inline double cell_cost_per_length(const View<const double, 3>& coefficients, int64_t row,
+                                   int64_t col, double ux, double uy) {
+    if (coefficients.shape[2] == 1) return coefficients(row, col, 0);
+    const auto& w = coefficients;
+    return tensor_cost_per_length(w(row, col, 0), w(row, col, 1), w(row, col, 2), w(row, col, 3),
+                                  w(row, col, 4), w(row, col, 5), ux, uy);
+}
+
+}  // namespace anisonav

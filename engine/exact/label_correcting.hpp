@@ -1,0 +1,136 @@
+// Label-correcting search for arcs of any sign, with negative-loop detection:
+// Bellman–Ford–Moore with a FIFO queue and Tarjan's subtree disassembly (Cherkassky &
+// Goldberg 1996, "BFCT").
+//
+// The shortest-path tree is a threaded preorder list (a cell follows its parent, so a subtree
+// is the run of cells after its root whose parents lie in it).  When a cell v improves, its
+// subtree is cut out (its labels are stale); if the scanning cell u lies in it, the tree path
+// v → … → u plus the arc u → v is a loop of negative cost, reported at once.
+#pragma once
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "costs/arc_cost.hpp"
+#include "core/views.hpp"
+
+namespace anisonav {
+
+inline constexpr int64_t kNoLoop = -1;
+
+struct LabelRequest {
+    View<const double, 2> potential;  // (row classes, K) taken off every arc
+    View<const int64_t, 1> starts;    // none: every cell at once, each at 0
+    View<const double, 1> seeds;
+    double tolerance = 0.0;           // an improvement must exceed it
+    View<double, 1> dist;
+    View<int8_t, 1> parent;
+    double bound = kInf;              // no label above it is made
+};
+
+// (u, k): u == kNoLoop when the distances are final; otherwise the arc from u by offset k closes
+// a negative loop whose other cells are u's tree ancestors up to the arc's head.
+template <class Cost>
+std::pair<int64_t, int64_t> label_correcting(const ArcInputs& in, const LabelRequest& q) {
+    const int64_t rows = in.rows(), cols = in.cols();
+    const int64_t n = rows * cols;
+    const int64_t root = n;  // a virtual root: the starts' parent, or every cell's
+    std::vector<int32_t> next(static_cast<size_t>(n + 1)), prev(static_cast<size_t>(n + 1));
+    std::vector<uint8_t> in_tree(static_cast<size_t>(n + 1), 0), queued(static_cast<size_t>(n), 0);
+    std::vector<int32_t> fifo(static_cast<size_t>(n));
+    int64_t head = 0, count = 0;
+    auto& dist = q.dist;
+    auto& parent = q.parent;
+    auto tree_parent = [&](int64_t x) -> int64_t {
+        const int64_t k = parent[x];
+        if (k < 0) return root;
+        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
+    };
+    auto enqueue = [&](int64_t v) {
+        fifo[(head + count) % n] = static_cast<int32_t>(v);
+        queued[v] = 1;
+        ++count;
+    };
+    in_tree[root] = 1;
+    int64_t last = root;  // thread the root's first children: the starts, or every cell
+    const bool every = q.starts.shape[0] == 0;
+    const int64_t first = every ? n : q.starts.shape[0];
+    for (int64_t i = 0; i < first; ++i) {
+        const int64_t v = every ? i : q.starts[i];
+        if (!in.passable[in.unit_index(v / cols, v % cols)]) continue;
+        dist[v] = every ? 0.0 : q.seeds[i];
+        in_tree[v] = 1;
+        next[last] = static_cast<int32_t>(v);
+        prev[v] = static_cast<int32_t>(last);
+        last = v;
+        enqueue(v);
+    }
+    next[last] = static_cast<int32_t>(root);
+    prev[root] = static_cast<int32_t>(last);
+    const int64_t n_offsets = in.offset_count();
+    while (count > 0) {
+        const int64_t u = fifo[head];
+        head = (head + 1) % n;
+        --count;
+        queued[u] = 0;
+        if (!in_tree[u]) continue;  // cut out with a stale label; back when it improves
+        const int64_t row = u / cols, col = u % cols;
+        const double du = dist[u];
+        const int64_t klass = in.row_class[row];
+        for (int64_t k = 0; k < n_offsets; ++k) {
+            const int64_t v = in.head(row, col, k);
+            if (v < 0) continue;
+            const double w = Cost::inside(in, row, col, k);
+            if (w == kInf) continue;
+            const double nd = du + w - q.potential(klass, k);
+            if (!(nd < dist[v] - q.tolerance) || nd > q.bound) continue;
+            dist[v] = nd;
+            if (in_tree[v]) {  // disassemble v's subtree; u inside it closes a negative loop
+                in_tree[v] = 0;
+                int64_t x = next[v];
+                while (x != root && !in_tree[tree_parent(x)]) {
+                    if (x == u) return {u, k};
+                    in_tree[x] = 0;
+                    x = next[x];
+                }
+                next[prev[v]] = static_cast<int32_t>(x);
+                prev[x] = prev[v];
+            }
+            parent[v] = static_cast<int8_t>(k);
+            in_tree[v] = 1;
+            const int32_t after = next[u];
+            next[v] = after;
+            prev[after] = static_cast<int32_t>(v);
+            next[u] = static_cast<int32_t>(v);
+            prev[v] = static_cast<int32_t>(u);
+            if (!queued[v]) enqueue(v);
+        }
+    }
+    return {kNoLoop, 0};
+}
+
+// The least reduced cost a simple path can have (≤ 0): the sum over the candidate cells of
+// their cheapest outgoing arc's reduced cost, where negative.
+template <class Cost>
+double simple_path_slack(const ArcInputs& in, const View<const double, 2>& potential,
+                         const View<const bool, 2>& candidates) {
+    const int64_t rows = in.rows(), cols = in.cols();
+    double total = 0.0;
+    for (int64_t row = 0; row < rows; ++row) {
+        const int64_t klass = in.row_class[row];
+        for (int64_t col = 0; col < cols; ++col) {
+            if (!candidates(row, col) || !in.passable[in.unit_index(row, col)]) continue;
+            double least = 0.0;
+            for (int64_t k = 0; k < in.offset_count(); ++k) {
+                if (in.head(row, col, k) < 0) continue;
+                const double w = Cost::inside(in, row, col, k);
+                if (w != kInf && w - potential(klass, k) < least) least = w - potential(klass, k);
+            }
+            total += least;
+        }
+    }
+    return total;
+}
+
+}  // namespace anisonav
