@@ -432,10 +432,11 @@ def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
     """Least and greatest cost per metre over all passable cells, per (row class, offset)."""
     shape = ground.shape[:2]
     least, greatest = np.full(shape, np.inf), np.full(shape, -np.inf)
-    _engine.costs_cell_cost_range(unit_index, np.ascontiguousarray(passable, dtype=bool),
+    _engine.costs_cell_cost_range(np.ascontiguousarray(unit_index),
+                                  np.ascontiguousarray(passable, dtype=bool),
                                   np.ascontiguousarray(row_class, dtype=np.int32),
-                                  np.asarray(coefficients, dtype=np.float64),
-                                  np.asarray(ground, dtype=np.float64), least, greatest)
+                                  np.ascontiguousarray(coefficients, dtype=np.float64),
+                                  np.ascontiguousarray(ground, dtype=np.float64), least, greatest)
     return least, greatest
 
 
@@ -451,7 +452,8 @@ def isotropic_costs(field):
     if field.coefficients is None:
         return None
     out = np.empty(field.shape + (1,))
-    ok = _engine.costs_isotropic_costs(field.coefficients, field.passable[field.unit_index], out)
+    ok = _engine.costs_isotropic_costs(np.ascontiguousarray(field.coefficients),
+                                       field.passable[field.unit_index], out)
     return out if ok else None
 
 
@@ -485,8 +487,10 @@ def kernel_arrays(field, tables, slope=None) -> KernelArrays:
         coefficients = costs
     heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
                                 else (slope.heights, slope.params, slope.lengths))
+    dense = np.ascontiguousarray  # the compiled kernels view C-contiguous arrays only
     return KernelArrays(
-        field.unit_index, field.passable, tables.cost, field.row_class, tables.offsets,
-        tables.seg_ptr, tables.seg_dcol, tables.seg_drow, tables.seg_frac,
-        tables.clamp, coefficients, tables.ground, heights, params, lengths,
+        dense(field.unit_index), dense(field.passable), dense(tables.cost),
+        dense(field.row_class), dense(tables.offsets), tables.seg_ptr, tables.seg_dcol,
+        tables.seg_drow, tables.seg_frac, tables.clamp, dense(coefficients), dense(tables.ground),
+        dense(heights), dense(params), dense(lengths),
     )

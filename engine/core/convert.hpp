@@ -1,7 +1,8 @@
 // numpy arrays → engine views, for the bindings only.
 //
 // Arrays are taken as they are (no implicit conversion, which would copy an output and lose
-// what the kernel writes into it): a wrong dtype or rank is a TypeError naming the argument.
+// what the kernel writes into it): a wrong dtype, rank or layout (not C-contiguous) is a
+// TypeError naming the argument.
 #pragma once
 
 #include <nanobind/nanobind.h>
@@ -17,10 +18,10 @@ namespace nb = nanobind;
 
 template <class T, int N>
 View<T, N> view_of(nb::handle obj, const char* name) {
-    nb::ndarray<T, nb::device::cpu> array;
+    nb::ndarray<T, nb::device::cpu, nb::c_contig> array;
     if (!nb::try_cast(obj, array, false)) {
         throw nb::type_error((std::string("anisonav._engine: ") + name +
-                              " must be a numpy array of the kernel's dtype")
+                              " must be a C-contiguous numpy array of the kernel's dtype")
                                  .c_str());
     }
     if (static_cast<int>(array.ndim()) != N) {
@@ -31,10 +32,7 @@ View<T, N> view_of(nb::handle obj, const char* name) {
     }
     View<T, N> view;
     view.data = static_cast<T*>(array.data());
-    for (int d = 0; d < N; ++d) {
-        view.shape[d] = static_cast<int64_t>(array.shape(d));
-        view.stride[d] = static_cast<int64_t>(array.stride(d));
-    }
+    for (int d = 0; d < N; ++d) view.shape[d] = static_cast<int64_t>(array.shape(d));
     return view;
 }
 
@@ -51,15 +49,11 @@ inline UnitIndex unit_index_of(nb::handle obj, const char* name) {
         index.narrow = v.data;
         index.rows = v.shape[0];
         index.cols = v.shape[1];
-        index.row_stride = v.stride[0];
-        index.col_stride = v.stride[1];
     } else {
         auto v = view_of<const uint16_t, 2>(obj, name);
         index.wide = v.data;
         index.rows = v.shape[0];
         index.cols = v.shape[1];
-        index.row_stride = v.stride[0];
-        index.col_stride = v.stride[1];
     }
     return index;
 }

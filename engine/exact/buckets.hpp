@@ -74,7 +74,11 @@ private:
 }  // namespace detail
 
 template <class Cost>
-int64_t bucket_search(const ArcInputs& in, const SearchRequest& q, double width, int64_t slots) {
+int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, double width, int64_t slots) {
+    // Local copies: the searches write bytes (parents, states), which C++ lets alias anything,
+    // so views reached through a reference would be reloaded after every write.
+    const auto in = inputs;
+    const auto q = request;
     using namespace detail;
     const int64_t rows = in.rows(), cols = in.cols();
     const int64_t n = rows * cols;

@@ -15,7 +15,11 @@
 namespace anisonav {
 
 template <class Cost>
-int64_t heap_search(const ArcInputs& in, const SearchRequest& q) {
+int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
+    // Local copies: the searches write bytes (parents, states), which C++ lets alias anything,
+    // so views reached through a reference would be reloaded after every write.
+    const auto in = inputs;
+    const auto q = request;
     const int64_t rows = in.rows(), cols = in.cols();
     IndexedHeap heap(rows * cols);
     Goals goals(q, cols);

@@ -32,7 +32,11 @@ struct LabelRequest {
 // (u, k): u == kNoLoop when the distances are final; otherwise the arc from u by offset k closes
 // a negative loop whose other cells are u's tree ancestors up to the arc's head.
 template <class Cost>
-std::pair<int64_t, int64_t> label_correcting(const ArcInputs& in, const LabelRequest& q) {
+std::pair<int64_t, int64_t> label_correcting(const ArcInputs& inputs, const LabelRequest& request) {
+    // Local copies: the searches write bytes (parents, states), which C++ lets alias anything,
+    // so views reached through a reference would be reloaded after every write.
+    const auto in = inputs;
+    const auto q = request;
     const int64_t rows = in.rows(), cols = in.cols();
     const int64_t n = rows * cols;
     const int64_t root = n;  // a virtual root: the starts' parent, or every cell's
