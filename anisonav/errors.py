@@ -31,6 +31,20 @@ class UnreachableError(AnisonavError):
         self.goals = list(goals)
         super().__init__(message)
 
+    @classmethod
+    def for_goals(cls, goals, *, several_starts=False, max_cost=None) -> UnreachableError:
+        """The one message for goal cells ``(row, col)`` that no path reaches (within
+        ``max_cost`` when given).
+
+        >>> str(UnreachableError.for_goals([(4, 2)], max_cost=50))
+        'no path from the start reaches goal cell(s) (col 2, row 4) within max_cost 50'
+        """
+        goals = [tuple(int(v) for v in g) for g in goals]
+        shown = ", ".join(f"(col {c}, row {r})" for r, c in goals)
+        which = "any start" if several_starts else "the start"
+        within = "" if max_cost is None else f" within max_cost {max_cost:g}"
+        return cls(f"no path from {which} reaches goal cell(s) {shown}{within}", goals)
+
 
 class NegativeLoopError(AnisonavError):
     """The map holds a closed loop of negative total cost: no least-cost path exists (exit 4).

@@ -77,7 +77,7 @@ def case(name, labels, caps):
         capped = Planner(field, neighbourhood=16, relax=False, refine=False, max_cost=cap)
         first, _ = timed(lambda: capped.cost_to_go(start))  # with the slack's pass
         again = statistics.median(timed(lambda: capped.cost_to_go(start))[0] for _ in range(3))
-        labelled = capped._search([start], [])[3]
+        labelled = capped.search([start], [])[3]
         rows.append((name, cap, base, first, again, labelled, labels.size))
     return rows
 

@@ -140,8 +140,8 @@ def _plan_both_ways(planner, start, goal):
 
     t0 = time.perf_counter()
     _, parent, stats = bounded_search(
-        planner.field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-        planner._lower, planner.variant, start, [goal], greatest=planner._greatest_arc,
+        planner.field, planner.tables, planner.arrays, planner.potential, planner.graph.reduction,
+        planner.graph.lower, planner.variant, start, [goal], greatest=planner.graph.greatest_arc,
         bidirectional=True)
     path = refine_path(planner._polyline_refiner(), path_of(planner, start, goal, parent))
     return PlanResult(paths=[path], method="astar", neighbourhood=32, edge_cost="segment",

@@ -19,13 +19,13 @@ def sample_query(name, start, goals, tmp_path, **search):
 
 def count_searches(monkeypatch):
     calls = []
-    search = api.Planner._search
+    search = api.Planner.search
 
     def counting(self, start, goals):
         calls.append(list(goals))
         return search(self, start, goals)
 
-    monkeypatch.setattr(api.Planner, "_search", counting)
+    monkeypatch.setattr(api.Planner, "search", counting)
     return calls
 
 

@@ -91,10 +91,10 @@ def test_bounded_plans_match_scipy(seed, size, rule, tname, gain):
                                               abs=1e-9)
         # The binary heap with the whole bound (the fallback when buckets would not fit) agrees.
         dist, _, stats = bounded_search(
-            field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-            planner._lower, variant(field, planner.tables), start, reachable, corridor=corridor)
+            field, planner.tables, planner.arrays, planner.potential, planner.graph.reduction,
+            planner.graph.lower, variant(field, planner.tables), start, reachable, corridor=corridor)
         assert stats.queue == "heap"
-        on_bucket = planner._search([start], reachable)[0]
+        on_bucket = planner.search([start], reachable)[0]
         for goal in reachable:
             assert dist[goal] == pytest.approx(on_bucket[goal], rel=1e-12, abs=1e-12)
 
@@ -328,14 +328,14 @@ def test_fast_arcs_give_the_rules_own_bits(seed, size, rule, tname, gain):
     start, goal = free_cells(labels, rng, 2)
     grid = build_grid(field, planner.tables, planner.potential, k=8 if size <= 16 else 16)
     back = coarse_bound(grid, [goal])
-    fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
+    fast = fast_arcs(field, planner.tables, planner.arrays, planner.graph.reduction)
     share = np.unpackbits(fast[0], bitorder="little")[:field.unit_index.size].mean()
     assert 0 < share < 1
     cols = field.shape[1]
-    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+    args = (variant(field, planner.tables), planner.arrays, planner.graph.reduction, planner.graph.lower,
             start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]), back,
             np.isfinite(grid.rho))
-    queue = bucket_queue(planner._lower, planner._greatest_arc)
+    queue = bucket_queue(planner.graph.lower, planner.graph.greatest_arc)
     for q in (None, queue):
         d0, p0, s0 = run_bounded(*args, queue=q)
         d1, p1, s1 = run_bounded(*args, queue=q, fast=fast)
@@ -358,13 +358,13 @@ def test_bidirectional_search_matches_scipy_and_the_one_way_search(seed, size, r
         if not np.isfinite(want):
             continue
         one_way = bounded_search(field, planner.tables, planner.arrays, planner.potential,
-                                 planner._reduction, planner._lower, key, start, [goal],
-                                 greatest=planner._greatest_arc)[0]
+                                 planner.graph.reduction, planner.graph.lower, key, start, [goal],
+                                 greatest=planner.graph.greatest_arc)[0]
         for corridor in (False, True):
             dist, parent, stats = bounded_search(
-                field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-                planner._lower, key, start, [goal], corridor=corridor,
-                greatest=planner._greatest_arc, bidirectional=True)
+                field, planner.tables, planner.arrays, planner.potential, planner.graph.reduction,
+                planner.graph.lower, key, start, [goal], corridor=corridor,
+                greatest=planner.graph.greatest_arc, bidirectional=True)
             assert stats.queue == "buckets, both ways"
             assert dist[goal] == pytest.approx(one_way[goal], rel=1e-12, abs=1e-12)
             path = path_of(planner, start, goal, parent)
@@ -384,12 +384,12 @@ def test_coarse_stage_on_two_threads_gives_the_serial_bits(monkeypatch, seed, si
     field, start, goals, expected = road_case(2100 + seed, shape, size, rule, tname, gain)
     planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
     reachable = [g for g in goals if np.isfinite(expected[g[0] * shape[1] + g[1]])]
-    args = (field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-            planner._lower, variant(field, planner.tables), start, reachable)
+    args = (field, planner.tables, planner.arrays, planner.potential, planner.graph.reduction,
+            planner.graph.lower, variant(field, planner.tables), start, reachable)
     runs = []
     for split in (10 ** 12, 0):  # serial, then threaded
         monkeypatch.setattr(corridor_module, "SPLIT_CELLS", split)
-        runs.append(bounded_search(*args, greatest=planner._greatest_arc))
+        runs.append(bounded_search(*args, greatest=planner.graph.greatest_arc))
     (d0, p0, s0), (d1, p1, s1) = runs
     assert np.array_equal(d0, d1) and np.array_equal(p0, p1) and s0.settled == s1.settled
     for goal in reachable:  # the parents trace scipy's optimum (dist: reduced distances)
@@ -471,12 +471,12 @@ def test_a_corridor_keeps_the_search_out_of_its_blocks_even_inside_one_unit():
     grid = build_grid(field, planner.tables, planner.potential, k=16)
     start, goal = (8, 8), (56, 56)
     back = coarse_bound(grid, [goal])
-    fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
-    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+    fast = fast_arcs(field, planner.tables, planner.arrays, planner.graph.reduction)
+    args = (variant(field, planner.tables), planner.arrays, planner.graph.reduction, planner.graph.lower,
             start[0] * 64 + start[1], np.array([goal[0] * 64 + goal[1]]), back)
     allowed = np.isfinite(grid.rho)
     allowed[1:3, 1:3] = False  # the middle of the straight line
-    for queue in (None, bucket_queue(planner._lower, planner._greatest_arc)):
+    for queue in (None, bucket_queue(planner.graph.lower, planner.graph.greatest_arc)):
         open_dist = run_bounded(*args, np.isfinite(grid.rho), queue=queue, fast=fast)[0]
         dist = run_bounded(*args, allowed, queue=queue, fast=fast)[0].reshape(64, 64)
         assert open_dist.reshape(64, 64)[16:48, 16:48].any()  # the open search goes through

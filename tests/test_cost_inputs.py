@@ -190,11 +190,11 @@ def test_max_cost_stops_the_search_early():
     full = Planner(field, 8, **GRAPH)
     capped = Planner(field, 8, max_cost=40.0, **GRAPH)
     cost = full.cost_to_go(start).cost
-    settled_all = full._search([start], [])[3]
-    settled = capped._search([start], [])[3]
+    settled_all = full.search([start], [])[3]
+    settled = capped.search([start], [])[3]
     assert settled_all == costs.size
     # the capped search settles the cells within the cap and at most those of one more bucket
-    width = capped._rings[False][0] if capped.uses_buckets else 0.0
+    width = capped.graph.rings[False][0] if capped.uses_buckets else 0.0
     assert (cost <= 40.0).sum() <= settled <= (cost <= 40.0 + width).sum() + 1
     assert settled < 0.6 * settled_all
     capped_cost = capped.cost_to_go(start).cost

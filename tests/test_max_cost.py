@@ -63,14 +63,14 @@ def test_label_correcting_cap_matches_scipy_and_stops_early(world, starts, cap):
     # No label above the bound (the cap less the least reduced cost of a simple path), so
     # small caps leave most of the map unlabelled.
     cells = [tuple(s) for s in starts]
-    dist, _, _, labelled, _, shift = capped._search(cells, [])
-    everything = full._search(cells, [])[3]
+    dist, _, _, labelled, _, shift = capped.search(cells, [])
+    everything = full.search(cells, [])[3]
     assert capped._slack < 0
     assert dist[np.isfinite(dist)].max() <= capped._label_bound(cells, shift)
     # the pass over the cells near gaining units gives the slack of the pass over every cell
     from anisonav.search.bellman import simple_path_slack
 
-    everywhere = simple_path_slack(capped.arrays, capped.variant, capped._reduction,
+    everywhere = simple_path_slack(capped.arrays, capped.variant, capped.graph.reduction,
                                    np.ones(labels.shape, dtype=bool))
     assert capped._slack == pytest.approx(everywhere, rel=1e-12, abs=1e-12)
     if cap <= 30.0 and len(starts) == 1:

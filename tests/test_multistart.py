@@ -128,8 +128,8 @@ def test_starts_far_apart_on_the_potential_reach_past_the_bucket_ring():
     planner = Planner(field, neighbourhood=8, **GRAPH)
     assert planner.uses_buckets and np.abs(planner.potential).max() > 0
     starts = [(1, 0), (1, 119)]
-    seeds, _ = planner._seeds(starts)
-    assert np.ptp(seeds) > 10 * planner._rings[False][0] * planner._rings[False][1]
+    seeds, _ = planner.start_seeds(starts)
+    assert np.ptp(seeds) > 10 * planner.graph.rings[False][0] * planner.graph.rings[False][1]
     graph = oracle_graph(oracle_units(specs), labels, np.array([[1.0, 0], [0, -1.0]]), 8,
                          "segment")
     best, nearest, ties = expected_from(graph, starts, 120)

@@ -105,13 +105,13 @@ def test_the_search_returns_the_same_bits_whatever_the_helper_priced(seed):
     field, planner, grid, start, goal = road_setting(40 + seed, gain=seed % 2 == 1)
     back = coarse_bound(grid, [goal])
     cols = field.shape[1]
-    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+    args = (variant(field, planner.tables), planner.arrays, planner.graph.reduction, planner.graph.lower,
             start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]), back,
             np.isfinite(grid.rho))
-    fast = fast_arcs(field, planner.tables, planner.arrays, planner._reduction)
+    fast = fast_arcs(field, planner.tables, planner.arrays, planner.graph.reduction)
     rng = np.random.default_rng(seed)
     every = np.arange(grid.rho.size, dtype=np.int64)
-    for queue in (None, bucket_queue(planner._lower, planner._greatest_arc)):
+    for queue in (None, bucket_queue(planner.graph.lower, planner.graph.greatest_arc)):
         alone = run_bounded(*args, queue=queue, fast=fast)
         for blocks in (every[rng.random(every.size) < 0.5], every):
             ahead = _Synchronous(back, blocks)
@@ -128,7 +128,7 @@ def test_the_search_trusts_what_the_helper_wrote():
     back = coarse_bound(grid, [goal])
     cols = field.shape[1]
     goal_block = (goal[0] // grid.k) * grid.blocks[1] + goal[1] // grid.k
-    args = (variant(field, planner.tables), planner.arrays, planner._reduction, planner._lower,
+    args = (variant(field, planner.tables), planner.arrays, planner.graph.reduction, planner.graph.lower,
             start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]), back,
             np.isfinite(grid.rho))
     assert np.isfinite(run_bounded(*args)[0][goal[0] * cols + goal[1]])
@@ -148,13 +148,13 @@ def test_a_real_helper_thread_leaves_the_serial_bits(monkeypatch, seed):
     field = compile_field(labels, parse_legend(legend_yaml(road_specs(rng, seed == 2))))
     planner = Planner(field, neighbourhood=32, relax=False, refine=False)
     start, goal = free_cells(labels, rng, 2)
-    args = (field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-            planner._lower, variant(field, planner.tables), start, [goal])
+    args = (field, planner.tables, planner.arrays, planner.potential, planner.graph.reduction,
+            planner.graph.lower, variant(field, planner.tables), start, [goal])
     monkeypatch.setattr(corridor_module, "SPLIT_CELLS", 10 ** 12)
-    serial = bounded_search(*args, greatest=planner._greatest_arc)
+    serial = bounded_search(*args, greatest=planner.graph.greatest_arc)
     monkeypatch.setattr(corridor_module, "SPLIT_CELLS", 0)
     monkeypatch.setattr(corridor_module, "helper_cores", lambda: True)
-    threaded = bounded_search(*args, greatest=planner._greatest_arc)
+    threaded = bounded_search(*args, greatest=planner.graph.greatest_arc)
     assert serial[2].priced_ahead == 0
     assert 0 <= threaded[2].priced_ahead <= field.unit_index.size
     assert np.array_equal(serial[0], threaded[0]) and np.array_equal(serial[1], threaded[1])
@@ -173,7 +173,7 @@ def test_an_error_on_the_helper_thread_reaches_the_caller(monkeypatch):
     monkeypatch.setattr(prefetch, "fill_bounds", broken)
     ahead = prefetch.BoundPrefetch(back, np.arange(grid.rho.size), np.zeros(grid.rho.size))
     with pytest.raises(MemoryError, match="no room"):
-        run_bounded(variant(field, planner.tables), planner.arrays, planner._reduction,
-                    planner._lower, start[0] * cols + start[1],
+        run_bounded(variant(field, planner.tables), planner.arrays, planner.graph.reduction,
+                    planner.graph.lower, start[0] * cols + start[1],
                     np.array([goal[0] * cols + goal[1]]), back, np.isfinite(grid.rho),
                     ahead=ahead)

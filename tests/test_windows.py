@@ -107,8 +107,8 @@ def test_no_path_within_its_bound_leaves_the_ellipse_window(transform):
     rate = least_rate(field, planner.tables, planner.potential)
     assert 0 < rate <= planner.margin
     start, goal = (40, 45), (100, 120)
-    from_start = planner._search([start], [])[0]
-    to_goal = planner._search([goal], [])[0]
+    from_start = planner.search([start], [])[0]
+    to_goal = planner.search([goal], [])[0]
     best = from_start[goal]
     for factor in (1.0, 1.3, 2.0):
         upper = best * factor

@@ -292,14 +292,14 @@ class _Session:
             grid = build_grid(field, source.tables, source.potential)
             back = coarse_bound(grid, g_local)
             goal_nodes = np.array([g[0] * cols + g[1] for g in g_local], dtype=np.int64)
-            dist, _, settled = run_bounded(key, arrays, source._reduction, source._lower,
+            dist, _, settled = run_bounded(key, arrays, source.graph.reduction, source.graph.lower,
                                            s_local[0] * cols + s_local[1], goal_nodes, back,
                                            np.isfinite(grid.rho), weight=UPPER_WEIGHT)
             self.elapsed["upper"] += time.perf_counter() - t0
             return [float(dist[n]) for n in goal_nodes], settled
-        out = bounded_search(field, source.tables, arrays, source.potential, source._reduction,
-                             source._lower, key, s_local, g_local, corridor=corridor,
-                             greatest=source._greatest_arc, upper=upper)
+        out = bounded_search(field, source.tables, arrays, source.potential, source.graph.reduction,
+                             source.graph.lower, key, s_local, g_local, corridor=corridor,
+                             greatest=source.graph.greatest_arc, upper=upper)
         self.elapsed["search"] += time.perf_counter() - t0
         return out
 
@@ -394,12 +394,10 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         window, field, s_local, g_local, parent, stats, certificate, upper = found
         unreachable = [g for g, gl in zip(goals, g_local) if g != start and parent[gl] < 0]
         if unreachable:
-            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
-            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}",
-                                   unreachable)
+            raise UnreachableError.for_goals(unreachable)
         # Accounting (and refinement) on the window's field; then cells in the whole raster.
         local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
-        local_result = local._result([s_local], g_local, parent, "astar", stats.settled,
+        local_result = local.result_from_parents([s_local], g_local, parent, "astar", stats.settled,
                                      sum(session.elapsed.values()), None, stats)
         offset = np.array([window.row0, window.col0])
         shift = np.array([window.col0, window.row0], dtype=float)

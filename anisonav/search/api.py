@@ -22,15 +22,14 @@ import time
 import numpy as np
 
 from ..errors import InputError, NegativeLoopError, UnreachableError
-from ..model.loops import max_margin_potential
 from .accounting import loop_of, path_of
-from .accounting import trace as _trace
-from .arcs import build_arc_tables, cell_cost_range, kernel_arrays, variant
-from .bellman import NO_LOOP, label_correcting, simple_path_slack
-from .buckets import HEURISTIC_SHARE, MAX_RING, bucket_search
+from .arcs import build_arc_tables, kernel_arrays, variant
+from .bellman import NO_LOOP, gaining_cells, label_correcting, simple_path_slack
+from .buckets import HEURISTIC_SHARE, bucket_search
 from .choices import HEURISTICS, ORIGIN, resolve_heuristic
 from .dijkstra import dijkstra
 from .polyline import Refiner, graph_path, refine_path
+from .reduced import key_limit, reduce_graph, start_seeds, unreduce
 from .results import CostToGo, NegativeLoop, PlanResult
 
 
@@ -123,92 +122,28 @@ class Planner:
         self.arrays = kernel_arrays(field, self.tables, self.slope)
         kind = variant(field, self.tables, self.slope)
         self.variant = kind
-        self.potential, self.margin = self._solve_potential()
-        length = np.linalg.norm(self.tables.ground, axis=-1)
-        if self.slope is None:
-            self.exact_dijkstra = self.margin >= -self._tolerance_per_metre()
-            self._reduction = self.tables.ground @ self.potential  # (C, K): ⟨ℓ, g_k⟩
-            # Least reduced cost of each offset's arcs, for pruning hopeless relaxations.
-            self._lower = np.maximum(length * self._least - self._reduction, 0.0) * (1.0 - 1e-12)
-            self._greatest_arc = length * self._greatest - self._reduction
-        else:
-            self._prepare_slope(length)
-        self._hscale = self.margin * (1.0 - 1e-9) if self.field.uniform and self.margin > 0 else 0.0
-        # (width, ring) of the bucket queue for plain Dijkstra and for A* with a heuristic share.
-        self._rings = {False: self._bucket_ring(length, 0.0),
-                       True: self._bucket_ring(length, HEURISTIC_SHARE * self._hscale)}
+        self.graph = reduce_graph(field, self.tables, self.slope)
 
     # -- method choice -------------------------------------------------------------------
-    def _cost_range_per_length(self):
-        """Least and greatest cost per metre over the cells present, per (row class, offset)."""
-        if self.field.coefficients is not None:
-            least, greatest = cell_cost_range(self.field.unit_index, self.field.passable,
-                                              self.field.row_class, self.field.coefficients,
-                                              self.tables.ground)
-        else:
-            usable = self.field.present & self.field.passable
-            per_length = self.tables.unit_costs_per_length()[:, usable, :]
-            least, greatest = per_length.min(axis=1), per_length.max(axis=1)
-        if self.tables.clamp:
-            least, greatest = np.maximum(least, 0.0), np.maximum(greatest, 0.0)
-        return least, greatest
+    @property
+    def potential(self) -> np.ndarray:
+        """The linear potential ``ℓ`` the searches reduce arcs by."""
+        return self.graph.potential
 
-    def _tolerance_per_metre(self) -> float:
-        return 1e-12 * max(1.0, float(np.abs(self._least).max()))
+    @property
+    def margin(self) -> float:
+        """The least reduced cost per metre (``-inf``: Dijkstra is not exact)."""
+        return self.graph.margin
 
-    def _solve_potential(self):
-        self._least, self._greatest = self._cost_range_per_length()
-        if self.field.uniform:
-            ell, margin = max_margin_potential(self.tables.directions[0], self._least[0])
-            return np.asarray(ell, dtype=float), float(margin)
-        # Per-row geometry (geographic rasters): no exact linear potential; plain costs.
-        return np.zeros(2), float(self._least.min())
-
-    def _prepare_slope(self, length):
-        """Potential, bounds and method with an arc-slope model (:mod:`.slopes`): the units'
-        reduced costs scaled by ``λ`` plus the model's reduced part (additive models), or the
-        units' costs times the vertical factor (no potential)."""
-        slope, tol = self.slope, self._tolerance_per_metre()
-        least = self._least
-        if slope.scale is None or self.tables.clamp or slope.scale == 0.0:
-            self.potential = np.zeros(2)
-        if slope.scale is None:  # vertical factor: m·w ≥ 0 iff every unit costs ≥ 0
-            self.exact_dijkstra = bool(least.min() >= -tol) or self.tables.clamp
-            tensor_low = np.maximum(length * least, 0.0)
-            self._lower = slope.lower * tensor_low
-            self._greatest_arc = slope.greatest * np.maximum(length * self._greatest, 0.0)
-        else:
-            lam = slope.scale
-            self.potential = lam * self.potential
-            self.exact_dijkstra = slope.exact and (
-                lam == 0.0 or self.tables.clamp or self.margin >= -tol)
-            self._reduction = self.tables.ground @ self.potential
-            tensor_low = np.maximum(lam * length * least - self._reduction, 0.0)
-            self._lower = tensor_low + np.maximum(slope.lower, 0.0)
-            self._greatest_arc = (lam * length * self._greatest - self._reduction
-                                  + slope.greatest)
-        self._reduction = self.tables.ground @ self.potential
-        if self.tables.clamp:
-            self._lower = np.zeros_like(self._lower)  # a clamped arc may cost 0
-        self._lower = self._lower * (1.0 - 1e-12)
-        self.margin = float((self._lower / length).min()) if self.exact_dijkstra else -np.inf
-
-    def _bucket_ring(self, length, hscale):
-        """Width Δ and ring size of Dinitz's bucket queue (0, 0: unusable).
-
-        Every arc raises a cell's key ``dist + hscale·|X_goal − X|`` by at least
-        ``lower − hscale·|g|`` (the triangle inequality) and at most ``greatest + hscale·|g|``.
-        """
-        width = float((self._lower - hscale * length).min()) * (1.0 - 1e-9)
-        greatest = float((self._greatest_arc + hscale * length).max())
-        if not (width > 0.0 and np.isfinite(greatest)) or greatest / width + 2 > MAX_RING:
-            return 0.0, 0
-        return width, int(np.ceil(greatest / width)) + 2
+    @property
+    def exact_dijkstra(self) -> bool:
+        """Whether every reduced arc is ≥ 0 (Dijkstra / A*), else label-correcting."""
+        return self.graph.exact_dijkstra
 
     @property
     def uses_buckets(self) -> bool:
         """Whether whole-field searches run on Dinitz's bucket queue (else a binary heap)."""
-        return self.exact_dijkstra and self._rings[False][1] > 0
+        return self.graph.uses_buckets
 
     @property
     def method(self) -> str:
@@ -223,32 +158,14 @@ class Planner:
         cost-to-go field of the same start (see :meth:`plan_and_cost_to_go`)."""
         if self.eikonal is not None:
             return False  # the eikonal solver always solves the whole field
-        return self.exact_dijkstra and (self.heuristic == "coarse" or self._hscale > 0)
+        return self.exact_dijkstra and (self.heuristic == "coarse" or self.graph.hscale > 0)
 
     # -- searches --------------------------------------------------------------------------
     def _node(self, cell) -> int:
         return cell[0] * self.field.shape[1] + cell[1]
 
     def _limit(self, starts, shift=0.0) -> float:
-        """The bound on reduced keys beyond which no cell costs at most ``max_cost``:
-        ``max_cost − shift − min_v φ(v)``, ``φ`` the potential added back by :meth:`_unreduce`
-        (relative to the first start; ``shift`` that of the seeds of several starts)."""
-        if self.max_cost is None:
-            return np.inf
-        start = starts[0]
-        rows, cols = self.field.shape
-        least = 0.0
-        if self.potential.any():
-            alpha, beta = self.potential @ self.field.jacobians[0]
-            least += min(alpha * -start[1], alpha * (cols - 1 - start[1]))
-            least += min(beta * -start[0], beta * (rows - 1 - start[0]))
-        gain = self._height_gain()
-        if gain:
-            heights = self.field.heights
-            least += min(gain * (float(heights.min()) - float(heights[start])),
-                         gain * (float(heights.max()) - float(heights[start])))
-        limit = self.max_cost - shift - least
-        return limit + 1e-9 * max(abs(limit), abs(self.max_cost), 1.0)  # rounding: keep C itself
+        return key_limit(self.graph, self.field, self.slope, self.max_cost, starts, shift)
 
     def _label_bound(self, starts, shift=0.0) -> float:
         """The label-correcting search's cap on reduced labels: ``_limit − slack``, ``slack``
@@ -258,79 +175,50 @@ class Planner:
         if limit == np.inf:
             return np.inf
         if getattr(self, "_slack", None) is None:
-            candidates = self._gaining_cells()
+            candidates = gaining_cells(self.field, self.tables, self.slope, self.graph.reduction)
             self._slack = -np.inf if candidates is None else float(
-                simple_path_slack(self.arrays, self.variant, self._reduction, candidates))
+                simple_path_slack(self.arrays, self.variant, self.graph.reduction, candidates))
         if self._slack == -np.inf:
             return np.inf  # no cheap bound: the search runs whole and its field is masked
         bound = limit - self._slack
         return bound + 1e-9 * max(abs(bound), abs(self._slack), 1.0)  # rounding: keep C's cells
 
-    def _gaining_cells(self):
-        """The cells whose arcs may have a negative reduced cost (those near a unit with one),
-        or None when they are many (a quarter of the map: the bound would be loose and its pass
-        as dear as a search) or not known from the tables (per-cell coefficients, arc-slope
-        models)."""
-        tables = self.tables
-        if self.field.coefficients is not None or self.slope is not None:
-            return None
-        fractions = np.add.reduceat(tables.seg_frac, tables.seg_ptr[:-1]) \
-            if tables.rule != ORIGIN else np.ones(len(tables.offsets))
-        if not np.allclose(fractions, 1.0, rtol=0, atol=1e-12):
-            return None  # an arc's cost is then not a mean of its units' (never expected)
-        reduced = tables.cost - self._reduction[:, None, :]  # (C, U, K): whole arcs in a unit
-        gaining = (reduced < 0).any(axis=(0, 2)) & self.field.passable
-        mask = gaining[self.field.unit_index]
-        radius = int(np.abs(tables.offsets).max())  # an arc crosses cells this close to its start
-        for axis in (0, 1):
-            grown = mask.copy()
-            for step in range(1, radius + 1):
-                lead = [slice(None)] * 2
-                lag = [slice(None)] * 2
-                lead[axis], lag[axis] = slice(step, None), slice(None, -step)
-                grown[tuple(lag)] |= mask[tuple(lead)]
-                grown[tuple(lead)] |= mask[tuple(lag)]
-            mask = grown
-        if mask.sum() > 0.25 * mask.size:
-            return None
-        return mask
-
-    def _search(self, starts, goals):
+    def search(self, starts, goals):
         """One search from the ``starts`` (distinct cells; several: a multi-source search, every
         start at cost 0) towards ``goals`` (none: the whole field)."""
-        seeds, shift = self._seeds(starts)
+        seeds, shift = self.start_seeds(starts)
         if (goals and self.exact_dijkstra and self.heuristic == "coarse" and len(starts) == 1
                 and self.slope is None):
             from .corridor import bounded_search  # loaded only by the coarse heuristic
 
             dist, parent, stats = bounded_search(
-                self.field, self.tables, self.arrays, self.potential, self._reduction,
-                self._lower, self.variant, starts[0], goals, corridor=self.corridor,
-                greatest=self._greatest_arc)
+                self.field, self.tables, self.arrays, self.potential, self.graph.reduction,
+                self.graph.lower, self.variant, starts[0], goals, corridor=self.corridor,
+                greatest=self.graph.greatest_arc)
             return dist, parent, "astar", stats.settled, stats, shift
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)
         goal_nodes = np.array([self._node(g) for g in goals], dtype=np.int64)
         start_nodes = np.array([self._node(c) for c in starts], dtype=np.int64)
-        astar = len(goals) > 0 and self._hscale > 0
-        width, ring = self._rings[astar]
+        astar = len(goals) > 0 and self.graph.hscale > 0
+        width, ring = self.graph.rings[astar]
         jac = self.field.jacobians[0]
         if self.exact_dijkstra and ring:
-            hscale = HEURISTIC_SHARE * self._hscale if astar else 0.0
+            hscale = HEURISTIC_SHARE * self.graph.hscale if astar else 0.0
             settled = bucket_search(
-                self.arrays, self.variant, self._reduction, self._lower, width, ring,
+                self.arrays, self.variant, self.graph.reduction, self.graph.lower, width, ring,
                 start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
                 self._limit(starts, shift))
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
-            hscale = self._hscale if astar else 0.0
-            settled = dijkstra(self.arrays, self.variant, self._reduction, self._lower,
+            hscale = self.graph.hscale if astar else 0.0
+            settled = dijkstra(self.arrays, self.variant, self.graph.reduction, self.graph.lower,
                                start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
                                self._limit(starts, shift))
             method = "astar" if astar else "dijkstra"
         else:
-            u, k = label_correcting(self.arrays, self.variant, self._reduction, start_nodes,
+            u, k = label_correcting(self.arrays, self.variant, self.graph.reduction, start_nodes,
                                     seeds, self._arc_tolerance(), dist, parent,
                                     self._label_bound(starts, shift))
             if u != NO_LOOP:
@@ -339,55 +227,17 @@ class Planner:
             method = "label-correcting"
         return dist.reshape(rows, cols), parent.reshape(rows, cols), method, settled, None, shift
 
-    def _height_gain(self) -> float:
-        """``k + α``: the descent gain and the search's height potential, per metre of rise."""
-        alpha = self.slope.alpha if self.slope is not None else 0.0
-        return float(self.field.descent_gain) + alpha
-
-    def _seeds(self, starts):
-        """The starts' reduced costs (each start costs 0: less the potentials taken off the
-        search, relative to the first start), shifted by their least, and that shift."""
-        if len(starts) == 1:
-            return np.zeros(1), 0.0
-        cells = np.asarray(starts, dtype=np.int64)
-        drow = (cells[:, 0] - cells[0, 0]).astype(float)
-        dcol = (cells[:, 1] - cells[0, 1]).astype(float)
-        value = np.zeros(len(cells))
-        if self.potential.any():
-            alpha, beta = self.potential @ self.field.jacobians[0]
-            value += alpha * dcol + beta * drow
-        gain = self._height_gain()
-        if gain:
-            heights = self.field.heights
-            value += gain * (heights[cells[:, 0], cells[:, 1]] - heights[tuple(cells[0])])
-        seeds = -value
-        shift = float(seeds.min())
-        return seeds - shift, shift
+    def start_seeds(self, starts):
+        """The starts' reduced costs, shifted by their least, and that shift
+        (:func:`~anisonav.search.reduced.start_seeds`)."""
+        return start_seeds(self.graph, self.field, self.slope, starts)
 
     def _arc_tolerance(self) -> float:
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
         return 1e-12 * max(scale, 1e-300)
 
     def _unreduce(self, dist, start, shift=0.0):
-        """Add the potentials back: ``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)``
-        (``+ α·(h − h_start)`` with an arc-slope model's height potential, ``+ shift`` of the
-        seeds of several starts, ``start`` the first)."""
-        if shift:
-            dist += shift
-        if self.field.descent_gain:
-            heights = self.field.heights
-            dist += self.field.descent_gain * (heights - heights[start])
-        if self.slope is not None and self.slope.alpha:
-            heights = self.field.heights
-            dist += self.slope.alpha * (heights - heights[start])
-        if not self.potential.any():
-            return dist
-        jac = self.field.jacobians[0]
-        alpha, beta = self.potential @ jac  # per column step, per row step
-        rows, cols = dist.shape
-        dist += alpha * (np.arange(cols) - start[1])[None, :]
-        dist += beta * (np.arange(rows) - start[0])[:, None]
-        return dist
+        return unreduce(self.graph, self.field, self.slope, dist, start, shift)
 
     def cost_to_go(self, start=None, *, starts=None) -> CostToGo:
         """Accumulated cost from ``start`` (row, col) to every cell, with back-directions.
@@ -397,18 +247,18 @@ class Planner:
         """
         starts = self._check_starts(start, starts)
         if self.eikonal is not None and len(starts) == 1:
-            return self._capped(self.eikonal.cost_to_go(starts[0]))
+            return self.cap_cost_to_go(self.eikonal.cost_to_go(starts[0]))
         t0 = time.perf_counter()
-        dist, parent, method, _, _, shift = self._search(starts, [])
+        dist, parent, method, _, _, shift = self.search(starts, [])
         return self._cost_to_go(starts, dist, parent, method, time.perf_counter() - t0, shift)
 
     def _cost_to_go(self, starts, dist, parent, method, elapsed, shift=0.0) -> CostToGo:
         cost = self._unreduce(dist, starts[0], shift)
-        return self._capped(CostToGo(start=starts[0], cost=cost, direction=parent,
+        return self.cap_cost_to_go(CostToGo(start=starts[0], cost=cost, direction=parent,
                                      offsets=self.tables.offsets, method=method, elapsed=elapsed,
                                      starts=tuple(starts)))
 
-    def _capped(self, ctg: CostToGo) -> CostToGo:
+    def cap_cost_to_go(self, ctg: CostToGo) -> CostToGo:
         """``ctg`` with the cells dearer than ``max_cost`` unreached (cost ``inf``, no direction)."""
         if self.max_cost is None:
             return ctg
@@ -434,8 +284,8 @@ class Planner:
         if self.eikonal is not None and len(starts) == 1:
             return self._eikonal_plan(starts[0], goals, whole_field=True)[0]
         t0 = time.perf_counter()
-        _, parent, method, settled, stats, _ = self._search(starts, goals)
-        result = self._result(starts, goals, parent, method, settled, time.perf_counter() - t0,
+        _, parent, method, settled, stats, _ = self.search(starts, goals)
+        result = self.result_from_parents(starts, goals, parent, method, settled, time.perf_counter() - t0,
                               refine, stats)
         self._add_notes(result, starts)
         return result
@@ -460,82 +310,16 @@ class Planner:
             return (self.plan(goals=goals, refine=refine, starts=starts),
                     self.cost_to_go(starts=starts))
         t0 = time.perf_counter()
-        dist, parent, method, settled, _, shift = self._search(starts, [])
+        dist, parent, method, settled, _, shift = self.search(starts, [])
         elapsed = time.perf_counter() - t0
-        result = self._result(starts, goals, parent, method, settled, elapsed, refine)
+        result = self.result_from_parents(starts, goals, parent, method, settled, elapsed, refine)
         self._add_notes(result, starts)
         return result, self._cost_to_go(starts, dist, parent, method, elapsed, shift)
 
     def _eikonal_plan(self, start, goals, whole_field=False):
-        """Paths (and the field, if ``whole_field``) from the eikonal solver.
+        from .eikonal_plan import eikonal_plan
 
-        A goal whose back-tracking fails gets the graph's path, with a note.
-        """
-        t0 = time.perf_counter()
-        paths, dist, edge, tpar, popped = self.eikonal.plan(start, goals, whole_field)
-        elapsed = time.perf_counter() - t0
-        unreachable = [g for g, p in zip(goals, paths) if p is None and not np.isfinite(dist[g])]
-        if unreachable:
-            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
-            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown}", unreachable)
-        notes = []
-        if self.eikonal.relaxed:
-            notes.append(f"eikonal solver: unit(s) {', '.join(self.eikonal.relaxed)} cost their "
-                         "convex envelope F** (the optimum zig-zags finer than a cell)")
-        # A back-tracked path dearer than the field beyond the solver's accuracy (thin features
-        # the bilinear interpolation of directions blurs: a road a few cells wide) is compared
-        # with the graph's path, costed like it; the cheaper real path is given.
-        reduced = [float(dist[g]) for g in goals]
-        field_cost = self.eikonal.unreduce(dist, start) if whole_field else None  # in place
-        if field_cost is not None and self.max_cost is not None:
-            beyond = [g for g in goals if not field_cost[g] <= self.max_cost]
-            if beyond:  # unreachable within the cap, before any back-tracking
-                shown = ", ".join(f"(col {c}, row {r})" for r, c in beyond)
-                raise UnreachableError(f"no path from the start reaches goal cell(s) {shown} "
-                                       f"within max_cost {self.max_cost:g}", beyond)
-        suspect = [i for i, (g, p) in enumerate(zip(goals, paths))
-                   if p is None or (field_cost is not None and not self._agrees(
-                       p.cost, field_cost[g], reduced[i]))]
-        if suspect:
-            _, parent, _, _, _, _ = self._search([start], [])
-            for i in suspect:
-                goal = goals[i]
-                points = self.eikonal.trace(dist, edge, tpar, start, goal, nearest=True)
-                nearest = None if points is None else self.eikonal.path(points, start, goal)
-                graph = None
-                if parent[goal] >= 0 or tuple(goal) == tuple(start):  # max_cost may stop it short
-                    cells = _trace(parent, self.tables.offsets, start, goal).astype(float)
-                    graph = self.eikonal.path(cells, start, goal)
-                options = [(p, why) for p, why in (
-                    (paths[i], None),
-                    (nearest, "the back-tracking along each cell's own upwind direction"),
-                    (graph, "the graph's path, costed alike")) if p is not None]
-                best, why = min(options, key=lambda o: o[0].cost)
-                paths[i] = best
-                if why is not None:
-                    notes.append(f"goal {i + 1}: the back-tracked path was dearer than the field "
-                                 f"by more than its accuracy; {why} is given (cost "
-                                 f"{best.cost:.6g}, field {field_cost[goal]:.6g})")
-        self._check_max_cost(goals, paths)
-        result = PlanResult(
-            paths=paths, method="eikonal", neighbourhood=self.eikonal.stencil_size,
-            edge_cost=self.edge_cost, gains=self.gains,
-            potential=tuple(self.eikonal.potential.tolist()) if self.eikonal.potential.any() else None,
-            elapsed=elapsed, settled=popped, notes=notes, heuristic=False,
-        )
-        ctg = None
-        if whole_field:
-            ctg = self._capped(CostToGo(start=start, cost=field_cost,
-                                        direction=self.eikonal.directions(edge, tpar, start),
-                                        offsets=self.eikonal.tables.offsets, method="eikonal",
-                                        elapsed=elapsed))
-        return result, ctg
-
-    @staticmethod
-    def _agrees(path_cost, field_cost, reduced):
-        """Whether a path's cost is within the solver's accuracy (0.5 % of the reduced,
-        non-negative, cost) of the field's value at its goal."""
-        return path_cost <= field_cost + 5e-3 * abs(reduced) + 1e-9 * (abs(field_cost) + 1.0)
+        return eikonal_plan(self, start, goals, whole_field)
 
     def _check_starts(self, start, starts):
         """The start cells, checked, duplicates dropped (first kept): one of ``start`` and
@@ -560,19 +344,16 @@ class Planner:
         goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
         return starts, goals
 
-    def _result(self, starts, goals, parent, method, settled, elapsed, refine=None,
+    def result_from_parents(self, starts, goals, parent, method, settled, elapsed, refine=None,
                 stats=None) -> PlanResult:
         refine = self.refine if refine is None else bool(refine)
         unreachable = [g for g in goals if g not in starts and parent[g] < 0]
         if unreachable:
-            shown = ", ".join(f"(col {c}, row {r})" for r, c in unreachable)
-            which = "the start" if len(starts) == 1 else "any start"
-            within = "" if self.max_cost is None else f" within max_cost {self.max_cost:g}"
-            raise UnreachableError(f"no path from {which} reaches goal cell(s) {shown}{within}",
-                                   unreachable)
+            raise UnreachableError.for_goals(unreachable, several_starts=len(starts) > 1,
+                                             max_cost=self.max_cost)
         origin = starts[0] if len(starts) == 1 else None  # None: each goal's nearest start
         paths = [path_of(self, origin, goal, parent) for goal in goals]
-        self._check_max_cost(goals, paths)
+        self.check_max_cost(goals, paths)
         notes = []
         if self.tables.clamp and any(p.clamped_arcs for p in paths):
             notes.append("gains clamped: negative arc costs were set to zero")
@@ -599,15 +380,13 @@ class Planner:
             stats=stats, starts=tuple(starts),
         )
 
-    def _check_max_cost(self, goals, paths) -> None:
+    def check_max_cost(self, goals, paths) -> None:
         """Goals whose least cost (the graph path's) exceeds ``max_cost`` are unreachable."""
         if self.max_cost is None:
             return
         beyond = [g for g, p in zip(goals, paths) if not p.cost <= self.max_cost]
         if beyond:
-            shown = ", ".join(f"(col {c}, row {r})" for r, c in beyond)
-            raise UnreachableError(f"no path from the start reaches goal cell(s) {shown} within "
-                                   f"max_cost {self.max_cost:g}", beyond)
+            raise UnreachableError.for_goals(beyond, max_cost=self.max_cost)
 
     def _polyline_refiner(self):
         if self._refiner is None:
@@ -624,7 +403,7 @@ class Planner:
         parent = np.full(rows * cols, -1, dtype=np.int8)
         cells = () if start is None and starts is None else self._check_starts(start, starts)
         nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
-        u, k = label_correcting(self.arrays, self.variant, self._reduction, nodes,
+        u, k = label_correcting(self.arrays, self.variant, self.graph.reduction, nodes,
                                 np.zeros(len(nodes)), self._arc_tolerance(), dist, parent)
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _engine
+from .choices import ORIGIN
 
 NO_LOOP = -1
 
@@ -50,3 +51,32 @@ def simple_path_slack(arrays, variant, potential, candidates) -> float:
     boolean mask ``candidates``."""
     return _engine.exact_slack(arrays, variant, potential,
                                np.ascontiguousarray(candidates, dtype=bool))
+
+
+def gaining_cells(field, tables, slope, reduction):
+    """The cells whose arcs may have a negative reduced cost (those near a unit with one),
+    or None when they are many (a quarter of the map: the bound would be loose and its pass
+    as dear as a search) or not known from the tables (per-cell coefficients, arc-slope
+    models)."""
+    if field.coefficients is not None or slope is not None:
+        return None
+    fractions = np.add.reduceat(tables.seg_frac, tables.seg_ptr[:-1]) \
+        if tables.rule != ORIGIN else np.ones(len(tables.offsets))
+    if not np.allclose(fractions, 1.0, rtol=0, atol=1e-12):
+        return None  # an arc's cost is then not a mean of its units' (never expected)
+    reduced = tables.cost - reduction[:, None, :]  # (C, U, K): whole arcs in a unit
+    gaining = (reduced < 0).any(axis=(0, 2)) & field.passable
+    mask = gaining[field.unit_index]
+    radius = int(np.abs(tables.offsets).max())  # an arc crosses cells this close to its start
+    for axis in (0, 1):
+        grown = mask.copy()
+        for step in range(1, radius + 1):
+            lead = [slice(None)] * 2
+            lag = [slice(None)] * 2
+            lead[axis], lag[axis] = slice(step, None), slice(None, -step)
+            grown[tuple(lag)] |= mask[tuple(lead)]
+            grown[tuple(lead)] |= mask[tuple(lag)]
+        mask = grown
+    if mask.sum() > 0.25 * mask.size:
+        return None
+    return mask

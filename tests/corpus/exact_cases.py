@@ -202,9 +202,9 @@ def run_case(index, inputs):
     points = passable_cells(planner, 4, index)
     nodes = np.array([r * cols + c for r, c in points], dtype=np.int64)
     one, goals = nodes[:1], nodes[1:]
-    seeds, _ = planner._seeds(points[:3])
+    seeds, _ = planner.start_seeds(points[:3])
     jac = field.jacobians[0]
-    reduction, lower = planner._reduction, planner._lower
+    reduction, lower = planner.graph.reduction, planner.graph.lower
     out = {}
 
     def fresh():
@@ -212,7 +212,7 @@ def run_case(index, inputs):
 
     if planner.exact_dijkstra:
         runs = {"whole": (one, np.zeros(1), goals[:0], 0.0, np.inf),
-                "astar": (one, np.zeros(1), goals, planner._hscale, np.inf),
+                "astar": (one, np.zeros(1), goals, planner.graph.hscale, np.inf),
                 "multi": (nodes[:3], seeds, goals[:0], 0.0, np.inf)}
         whole, parent = fresh()
         dijkstra(arrays, variant, reduction, lower, one, np.zeros(1), goals[:0], 0.0, jac,
@@ -225,7 +225,7 @@ def run_case(index, inputs):
                                jac, dist, parent, limit)
             out[f"heap-{run}-dist"], out[f"heap-{run}-parent"] = dist, parent
             out[f"heap-{run}-settled"] = np.array(settled)
-            width, ring = planner._rings[hscale > 0]
+            width, ring = planner.graph.rings[hscale > 0]
             if ring:
                 dist, parent = fresh()
                 share = 0.9 * hscale
