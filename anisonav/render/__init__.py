@@ -1,8 +1,8 @@
 """Pictures: the PNG overlay of paths on the label raster, its GeoTIFF twin, the cost plot.
 
-* :func:`render_overlay` (``plan --png``): drawn by anisonav itself — numpy and numba kernels,
-  text from a bitmap font shipped in the package (DejaVu Sans, ``fonts/``), written by its own
-  PNG writer (:mod:`.png`). Its **pixels** depend only on anisonav and the inputs: the same on
+* :func:`render_overlay` (``plan --png``): drawn by anisonav itself — numpy and the compiled
+  engine's kernels, text from a bitmap font shipped in the package (DejaVu Sans, ``fonts/``),
+  written by its own PNG writer (:mod:`.png`). Its **pixels** depend only on anisonav and the inputs: the same on
   every platform, with any supported matplotlib, Pillow, FreeType or numpy. Its **bytes** are
   the same for the same zlib (the PNG has no time or text chunk).
 * :func:`overlay_geotiff` (``plan --overlay-tif``): the same map, without text, as an RGBA

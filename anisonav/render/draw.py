@@ -4,7 +4,7 @@ Every shape is first turned into a coverage mask (0..1 per pixel, computed with 
 ``sqrt`` only, which IEEE 754 rounds exactly on every platform), quantised to 8 bits, then
 blended into the canvas in integer arithmetic. Vertex coordinates are snapped to 1/256 pixel
 before that, so that last-bit differences of upstream floating point (a transform, a libm
-``sin``) cannot move a pixel. The pixel loops are numba kernels.
+``sin``) cannot move a pixel. The pixel loops are the compiled engine's (``render_*``).
 
 Coordinates are canvas pixels: ``x`` to the right, ``y`` down, pixel ``(i, j)`` covering
 ``[j, j+1) × [i, i+1)``, its centre at ``(j + 0.5, i + 0.5)``.
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 
 __all__ = ["snap", "add_stroke", "add_polygon", "stroke_coverage", "polygon_coverage", "blend",
            "hex_rgb", "dashes", "stroke", "fill"]
@@ -41,72 +41,11 @@ def snap(values) -> np.ndarray:
     return np.round(np.asarray(values, dtype=np.float64) * SNAP) / SNAP
 
 
-@njit(cache=True)
-def _stroke(cov, xs, ys, half_width):
-    """Max-combine the coverage of a round-capped, round-joined polyline of ``half_width``."""
-    h, w = cov.shape
-    reach = half_width + 1.0
-    n = xs.shape[0]
-    for k in range(max(n - 1, 1)):
-        x0, y0 = xs[k], ys[k]
-        x1, y1 = (xs[k + 1], ys[k + 1]) if n > 1 else (x0, y0)
-        dx, dy = x1 - x0, y1 - y0
-        length2 = dx * dx + dy * dy
-        i0 = max(0, int(np.floor(min(y0, y1) - reach)))
-        i1 = min(h, int(np.floor(max(y0, y1) + reach)) + 1)
-        j0 = max(0, int(np.floor(min(x0, x1) - reach)))
-        j1 = min(w, int(np.floor(max(x0, x1) + reach)) + 1)
-        for i in range(i0, i1):
-            py = i + 0.5
-            for j in range(j0, j1):
-                px = j + 0.5
-                t = 0.0
-                if length2 > 0.0:
-                    t = ((px - x0) * dx + (py - y0) * dy) / length2
-                    t = min(1.0, max(0.0, t))
-                ex = px - (x0 + t * dx)
-                ey = py - (y0 + t * dy)
-                c = half_width + 0.5 - np.sqrt(ex * ex + ey * ey)
-                if c > 1.0:
-                    c = 1.0
-                if c > cov[i, j]:
-                    cov[i, j] = c
-
-
-@njit(cache=True)
-def _polygon(cov, xs, ys, samples):
-    """Even-odd fill of a closed polygon, ``samples × samples`` points per pixel."""
-    h, w = cov.shape
-    n = xs.shape[0]
-    i0 = max(0, int(np.floor(ys.min())))
-    i1 = min(h, int(np.floor(ys.max())) + 1)
-    j0 = max(0, int(np.floor(xs.min())))
-    j1 = min(w, int(np.floor(xs.max())) + 1)
-    weight = 1.0 / (samples * samples)
-    for i in range(i0, i1):
-        for si in range(samples):
-            py = i + (si + 0.5) / samples
-            for j in range(j0, j1):
-                hits = 0
-                for sj in range(samples):
-                    px = j + (sj + 0.5) / samples
-                    inside = False
-                    for k in range(n):
-                        xa, ya = xs[k], ys[k]
-                        xb, yb = xs[(k + 1) % n], ys[(k + 1) % n]
-                        if (ya > py) != (yb > py):
-                            if px < xa + (py - ya) * (xb - xa) / (yb - ya):
-                                inside = not inside
-                    if inside:
-                        hits += 1
-                cov[i, j] += hits * weight
-
-
 def add_stroke(cov: np.ndarray, xs, ys, width: float) -> np.ndarray:
     """Max-combine into ``cov`` a polyline (a single point: a disc) ``width`` pixels wide."""
     xs, ys = snap(xs), snap(ys)
     if len(xs):
-        _stroke(cov, xs, ys, float(width) / 2.0)
+        _engine.render_stroke(cov, xs, ys, float(width) / 2.0)
     return cov
 
 
@@ -114,7 +53,7 @@ def add_polygon(cov: np.ndarray, xs, ys, samples: int = 4) -> np.ndarray:
     """Add into ``cov`` a filled polygon (vertices in order, not repeated); clip before use."""
     xs, ys = snap(xs), snap(ys)
     if len(xs) >= 3:
-        _polygon(cov, xs, ys, int(samples))
+        _engine.render_polygon(cov, xs, ys, int(samples))
     return cov
 
 
@@ -134,23 +73,8 @@ def blend(canvas: np.ndarray, coverage: np.ndarray, colour, opacity: float = 1.0
     The weight is quantised to ``a`` in 0..255 and each channel becomes
     ``(old·(255 − a) + new·a + 127) // 255``: integers only, the same everywhere.
     """
-    _blend(canvas, np.asarray(coverage, dtype=np.float64), np.asarray(colour, dtype=np.int64),
-           255.0 * float(opacity))
-
-
-@njit(cache=True)
-def _blend(canvas, coverage, colour, scale):
-    h, w = coverage.shape
-    for i in range(h):
-        for j in range(w):
-            c = coverage[i, j]
-            if c <= 0.0:
-                continue
-            a = int(np.floor(min(c, 1.0) * scale + 0.5))
-            if a == 0:
-                continue
-            for ch in range(3):
-                canvas[i, j, ch] = (canvas[i, j, ch] * (255 - a) + colour[ch] * a + 127) // 255
+    _engine.render_blend(canvas, np.asarray(coverage, dtype=np.float64),
+                         np.asarray(colour, dtype=np.int64), 255.0 * float(opacity))
 
 
 def _window(shape, xs, ys, reach):

@@ -1,5 +1,5 @@
 """The PNG overlay: the scene in map space (north up), a title, a legend box with a scale bar
-and a north arrow; all drawn by anisonav (numpy, numba) and written by its own PNG writer.
+and a north arrow; all drawn by anisonav (numpy, its C++ engine) and written by its own PNG writer.
 
 The picture's pixels depend only on anisonav and the inputs — not on matplotlib, Pillow,
 FreeType or numpy — so they are the same on every platform and with every supported version of

@@ -14,7 +14,7 @@ from dataclasses import field as dataclass_field
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 from .draw import dashes, fill, hex_rgb, stroke
 
 __all__ = ["PATH_COLOURS", "LOOP_COLOUR", "SWITCHBACK_COLOUR", "Scene", "Geometry", "paint"]
@@ -140,60 +140,31 @@ def _terrain(scene, geo, outside, transparent_nodata):
     lut = np.array([hex_rgb(x.colour) for x in cls.classes], dtype=np.int64)
     hatched = np.array([x.hatched for x in cls.classes], dtype=np.bool_)
     nodata = np.array([x.nodata for x in cls.classes], dtype=np.bool_)
-    shaded, step, factor = _relief(scene, geo)
+    relief, step = _relief(scene, geo)
     out = np.empty(shape + (3,), dtype=np.uint8)
     mask = np.empty(shape, dtype=np.bool_)
-    _paint_cells(out, mask, np.asarray(cls.index), ri, ci, inside, lut, hatched, nodata, factor,
-                 shaded, step, np.asarray(outside, dtype=np.int64), bool(transparent_nodata))
+    # Per pixel: the cell's class colour, times the relief, darkened on hatch stripes (8-pixel
+    # period), the checkerboard on nodata, ``outside`` off the raster; integers only.
+    _engine.render_paint_cells(out, mask, np.asarray(cls.index), ri, ci, inside, lut, hatched,
+                               nodata, np.asarray(outside, dtype=np.int64),
+                               bool(transparent_nodata), relief, step)
     return out, mask
 
 
 def _relief(scene, geo):
-    """``(shaded, step, factor)``: the hillshade as a 10-bit factor (1024 on flat ground) on
-    every ``step``-th cell, ``step`` the cells per canvas pixel (a shrunk map is shaded at the
-    resolution it is shown, as a GIS does, and a 10,000² DEM costs no 10,000² temporaries)."""
+    """``(factor, step)``: the hillshade as a 10-bit factor (1024 on flat ground) on every
+    ``step``-th cell (None without heights), ``step`` the cells per canvas pixel (a shrunk map
+    is shaded at the resolution it is shown, as a GIS does, and a 10,000² DEM costs no 10,000²
+    temporaries)."""
     from .terrain import hillshade
 
     if scene.heights is None:
-        return False, 1, np.zeros((1, 1), dtype=np.int64)
+        return None, 1
     step = max(1, int(np.floor(1.0 / geo.pixels_per_cell)))
     jac = np.asarray(scene.jacobians, dtype=float) * step
     relief = hillshade(np.asarray(scene.heights)[::step, ::step], jac,
                        np.asarray(scene.row_class)[::step])
-    return True, step, np.floor(relief * 1024.0 + 0.5).astype(np.int64)
-
-
-@njit(cache=True)
-def _paint_cells(out, mask, index, ri, ci, inside, lut, hatched, nodata, factor, shaded, step,
-                 outside, transparent_nodata):
-    """Per pixel: the cell's class colour, times the relief, darkened on hatch stripes (8-pixel
-    period), the checkerboard on nodata, ``outside`` off the raster; integers only."""
-    h, w = mask.shape
-    for i in range(h):
-        for j in range(w):
-            if not inside[i, j]:
-                for ch in range(3):
-                    out[i, j, ch] = outside[ch]
-                mask[i, j] = False
-                continue
-            r, c = ri[i, j], ci[i, j]
-            k = index[r, c]
-            mask[i, j] = not (transparent_nodata and nodata[k])
-            if nodata[k]:
-                v = 0xBD if ((j // 8 + i // 8) % 2) == 1 else 0xF0
-                out[i, j, 0] = v
-                out[i, j, 1] = v
-                out[i, j, 2] = v
-                continue
-            stripe = hatched[k] and ((i + j) % 8) < 2
-            for ch in range(3):
-                v = lut[k, ch]
-                if shaded:
-                    f = factor[r // step, c // step]
-                    v = min((v * (358 + 666 * f // 1024) + 512) // 1024, 255)
-                if stripe:
-                    v = v * 2 // 5
-                out[i, j, ch] = v
+    return np.floor(relief * 1024.0 + 0.5).astype(np.int64), step
 
 
 def _arrows(canvas, scene, geo):

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 
 __all__ = ["UNIT_PALETTE", "IMPASSABLE_COLOUR", "NODATA_COLOURS", "UNKNOWN_COLOUR",
            "PSEUDO_COLOURS", "unit_colours", "Classes", "classes_of", "hillshade",
@@ -104,17 +104,11 @@ def _label_classes(labels, legend, nodata) -> np.ndarray:
     return index
 
 
-@njit(cache=True)
-def _count(index, k):
-    seen = np.zeros(k, dtype=np.bool_)
-    for v in index.ravel():
-        seen[v] = True
-    return seen
-
-
 def _present(index, k) -> np.ndarray:
     """Which of the ``k`` classes occur (no copy of the raster)."""
-    return _count(np.ascontiguousarray(index), k)
+    seen = np.zeros(k, dtype=np.bool_)
+    _engine.render_present(np.asarray(index), seen)
+    return seen
 
 
 #: Light from the north-west (azimuth 315°), 45° above the horizon, as GIS hillshades do:
