@@ -13,9 +13,20 @@
 
 namespace anisonav::render {
 
-// `scale` is 255 × opacity.
-inline void blend(const View<uint8_t, 3>& canvas, const View<const double, 2>& coverage,
-                  const View<const int64_t, 1>& colour, double scale) {
+// Blends one pixel's three channels with weight a; `Bounded`: a is known to be within 0..255,
+// so the numerator is never negative and C++'s division is already Python's.
+template <bool Bounded>
+inline void blend_pixel(uint8_t* pixel, int64_t channel_step, const int64_t rgb[3], int64_t a) {
+    for (int ch = 0; ch < 3; ++ch) {
+        uint8_t& v = pixel[ch * channel_step];
+        const int64_t mixed = static_cast<int64_t>(v) * (255 - a) + rgb[ch] * a + 127;
+        v = static_cast<uint8_t>(Bounded ? mixed / 255 : floor_div(mixed, 255));
+    }
+}
+
+template <bool Bounded>
+void blend_rows(View<uint8_t, 3> canvas, View<const double, 2> coverage, const int64_t rgb[3],
+                double scale) {
     const int64_t h = coverage.shape[0], w = coverage.shape[1];
     for (int64_t i = 0; i < h; ++i) {
         for (int64_t j = 0; j < w; ++j) {
@@ -23,12 +34,21 @@ inline void blend(const View<uint8_t, 3>& canvas, const View<const double, 2>& c
             if (c <= 0.0) continue;
             const int64_t a = static_cast<int64_t>(std::floor(std::min(c, 1.0) * scale + 0.5));
             if (a == 0) continue;
-            for (int64_t ch = 0; ch < 3; ++ch) {
-                uint8_t& v = canvas(i, j, ch);
-                const int64_t mixed = static_cast<int64_t>(v) * (255 - a) + colour[ch] * a + 127;
-                v = static_cast<uint8_t>(floor_div(mixed, 255));
-            }
+            blend_pixel<Bounded>(&canvas(i, j, 0), canvas.stride[2], rgb, a);
         }
+    }
+}
+
+// The views are taken by value: the canvas is bytes, which C++ lets alias anything, so views
+// held behind references would be reloaded after every byte written. `scale` is 255 × opacity.
+inline void blend(View<uint8_t, 3> canvas, View<const double, 2> coverage,
+                  View<const int64_t, 1> colour, double scale) {
+    const int64_t rgb[3] = {colour[0], colour[1], colour[2]};
+    // Weights are min(c, 1) · scale rounded, for 0 < c: within 0..255 while scale is.
+    if (scale >= 0.0 && scale <= 255.0) {
+        blend_rows<true>(canvas, coverage, rgb, scale);
+    } else {
+        blend_rows<false>(canvas, coverage, rgb, scale);
     }
 }
 

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
+#include <vector>
 
 #include "core/views.hpp"
 
@@ -20,40 +22,59 @@ inline int64_t end_index(double high, int64_t size) {
     return std::min<int64_t>(size, static_cast<int64_t>(std::floor(high)) + 1);
 }
 
+// A segment (x0, y0)-(x0 + dx, y0 + dy) with round caps, `half_width` pixels either side.
+struct Segment {
+    double x0, y0, dx, dy, length2, half_width;
+};
+
+// Max-combine the segment's coverage into pixels [j0, j1) of a row (centre height py),
+// anti-aliased over one pixel. `step` is the row's stride, a compile-time 1 for the usual
+// contiguous mask so that the loop can be vectorised.
+template <class Step>
+inline void stroke_row(double* row, Step step, int64_t j0, int64_t j1, double py,
+                       const Segment s) {
+    for (int64_t j = j0; j < j1; ++j) {
+        const double px = static_cast<double>(j) + 0.5;
+        double t = 0.0;
+        if (s.length2 > 0.0) {
+            t = ((px - s.x0) * s.dx + (py - s.y0) * s.dy) / s.length2;
+            t = std::min(1.0, std::max(0.0, t));
+        }
+        const double ex = px - (s.x0 + t * s.dx);
+        const double ey = py - (s.y0 + t * s.dy);
+        double c = s.half_width + 0.5 - std::sqrt(ex * ex + ey * ey);
+        if (c > 1.0) c = 1.0;
+        double& cell = row[j * step];
+        cell = c > cell ? c : cell;  // stored even when unchanged: a store the loop can vectorise
+    }
+}
+
 // Max-combine into `cov` the coverage of segment (x0, y0)-(x1, y1) (a point when they are
 // equal) with round caps, `half_width` pixels either side, anti-aliased over one pixel.
-inline void stroke_segment(const View<double, 2>& cov, double x0, double y0, double x1,
-                           double y1, double half_width) {
+inline void stroke_segment(View<double, 2> cov, double x0, double y0, double x1, double y1,
+                           double half_width) {
     const double reach = half_width + 1.0;
     const double dx = x1 - x0, dy = y1 - y0;
-    const double length2 = dx * dx + dy * dy;
+    const Segment s{x0, y0, dx, dy, dx * dx + dy * dy, half_width};
     const int64_t i0 = first_index(std::min(y0, y1) - reach);
     const int64_t i1 = end_index(std::max(y0, y1) + reach, cov.shape[0]);
     const int64_t j0 = first_index(std::min(x0, x1) - reach);
     const int64_t j1 = end_index(std::max(x0, x1) + reach, cov.shape[1]);
     for (int64_t i = i0; i < i1; ++i) {
         const double py = static_cast<double>(i) + 0.5;
-        for (int64_t j = j0; j < j1; ++j) {
-            const double px = static_cast<double>(j) + 0.5;
-            double t = 0.0;
-            if (length2 > 0.0) {
-                t = ((px - x0) * dx + (py - y0) * dy) / length2;
-                t = std::min(1.0, std::max(0.0, t));
-            }
-            const double ex = px - (x0 + t * dx);
-            const double ey = py - (y0 + t * dy);
-            double c = half_width + 0.5 - std::sqrt(ex * ex + ey * ey);
-            if (c > 1.0) c = 1.0;
-            double& cell = cov(i, j);
-            if (c > cell) cell = c;
+        double* row = cov.data + i * cov.stride[0];
+        if (cov.stride[1] == 1) {
+            stroke_row(row, std::integral_constant<int64_t, 1>{}, j0, j1, py, s);
+        } else {
+            stroke_row(row, cov.stride[1], j0, j1, py, s);
         }
     }
 }
 
 // A round-capped, round-joined polyline (one point: a disc); its segments max-combine, so
 // joins are not covered twice.
-inline void stroke_polyline(const View<double, 2>& cov, const View<const double, 1>& xs,
-                            const View<const double, 1>& ys, double half_width) {
+inline void stroke_polyline(View<double, 2> cov, View<const double, 1> xs,
+                            View<const double, 1> ys, double half_width) {
     const int64_t n = xs.shape[0];
     for (int64_t k = 0; k < std::max<int64_t>(n - 1, 1); ++k) {
         const bool single = n <= 1;
@@ -80,43 +101,52 @@ inline double largest(const View<const double, 1>& v) {
     return m;
 }
 
-// Whether (px, py) is inside the closed polygon by the even-odd rule (edges crossing the
-// horizontal line through the point, to its right).
-inline bool inside_even_odd(const View<const double, 1>& xs, const View<const double, 1>& ys,
-                            double px, double py) {
+// The abscissae where the polygon's edges cross the horizontal line y = py, ascending: a
+// point (px, py) is inside by the even-odd rule when an odd number of them are right of it
+// (px < x). Each crossing is the reference's expression, so the same points are inside; it
+// is computed once per line of samples rather than once per sample.
+inline void edge_crossings(const View<const double, 1>& xs, const View<const double, 1>& ys,
+                           double py, std::vector<double>& crossings) {
     const int64_t n = xs.shape[0];
-    bool inside = false;
+    crossings.clear();
     for (int64_t k = 0; k < n; ++k) {
-        const int64_t next = (k + 1) % n;
+        const int64_t next = k + 1 < n ? k + 1 : 0;
         const double xa = xs[k], ya = ys[k], xb = xs[next], yb = ys[next];
         if ((ya > py) != (yb > py)) {
-            if (px < xa + (py - ya) * (xb - xa) / (yb - ya)) inside = !inside;
+            const double x = xa + (py - ya) * (xb - xa) / (yb - ya);
+            if (!std::isnan(x)) crossings.push_back(x);  // NaN: px < x is never true
         }
     }
-    return inside;
+    std::sort(crossings.begin(), crossings.end());
 }
 
 // Add into `cov` the even-odd fill of a closed polygon (at least one vertex), sampled
 // `samples` × `samples` times per pixel. Each sample row of a pixel row is added in turn, as
 // the reference does: the sums keep its order.
-inline void fill_polygon(const View<double, 2>& cov, const View<const double, 1>& xs,
-                         const View<const double, 1>& ys, int64_t samples) {
+inline void fill_polygon(View<double, 2> cov, View<const double, 1> xs, View<const double, 1> ys,
+                         int64_t samples) {
     const int64_t i0 = first_index(smallest(ys));
     const int64_t i1 = end_index(largest(ys), cov.shape[0]);
     const int64_t j0 = first_index(smallest(xs));
     const int64_t j1 = end_index(largest(xs), cov.shape[1]);
-    const double per_pixel = static_cast<double>(samples * samples);
-    const double weight = 1.0 / per_pixel;
+    const double weight = 1.0 / static_cast<double>(samples * samples);
     const double n_samples = static_cast<double>(samples);
+    std::vector<double> crossings;
+    crossings.reserve(static_cast<size_t>(xs.shape[0]));
     for (int64_t i = i0; i < i1; ++i) {
         for (int64_t si = 0; si < samples; ++si) {
             const double py = static_cast<double>(i) + (static_cast<double>(si) + 0.5) / n_samples;
+            edge_crossings(xs, ys, py, crossings);
+            // Samples go left to right (px never decreases), so the crossings left of them
+            // (not px < x) grow as a prefix of the sorted list.
+            size_t passed = 0;
             for (int64_t j = j0; j < j1; ++j) {
                 int64_t hits = 0;
                 for (int64_t sj = 0; sj < samples; ++sj) {
                     const double px =
                         static_cast<double>(j) + (static_cast<double>(sj) + 0.5) / n_samples;
-                    if (inside_even_odd(xs, ys, px, py)) ++hits;
+                    while (passed < crossings.size() && !(px < crossings[passed])) ++passed;
+                    if ((crossings.size() - passed) % 2 == 1) ++hits;
                 }
                 cov(i, j) += static_cast<double>(hits) * weight;
             }
