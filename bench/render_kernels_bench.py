@@ -107,6 +107,10 @@ def cases(c):
                                        False),
             lambda: _engine.render_paint_cells(out, mask, *cells, c["outside"], False,
                                                c["factor"], 1)),
+        "cells (1600², flat)": (
+            lambda: scene._paint_cells(out, mask, *cells, c["factor"], False, 1, c["outside"],
+                                       False),
+            lambda: _engine.render_paint_cells(out, mask, *cells, c["outside"], False, None, 1)),
         "presence (400²)": (
             lambda: terrain._present(c["index"], 4),
             lambda: _engine.render_present(c["index"], np.zeros(4, np.bool_))),

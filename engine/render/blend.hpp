@@ -24,25 +24,43 @@ inline void blend_pixel(uint8_t* pixel, int64_t channel_step, const int64_t rgb[
     }
 }
 
+inline bool skippable(const double* c, int64_t step) {
+    return (c[0] <= 0.0) & (c[step] <= 0.0) & (c[2 * step] <= 0.0) & (c[3 * step] <= 0.0);
+}
+
+// The loop reads every pointer and stride from locals: the canvas is bytes, which C++ lets
+// alias anything, so values read through views would be read again after every byte written.
 template <bool Bounded>
-void blend_rows(View<uint8_t, 3> canvas, View<const double, 2> coverage, const int64_t rgb[3],
-                double scale) {
+void blend_rows(const View<uint8_t, 3>& canvas, const View<const double, 2>& coverage,
+                const int64_t rgb[3], double scale) {
     const int64_t h = coverage.shape[0], w = coverage.shape[1];
+    const double* const weights = coverage.data;
+    const int64_t weight_row = coverage.stride[0], weight_col = coverage.stride[1];
+    uint8_t* const pixels = canvas.data;
+    const int64_t pixel_row = canvas.stride[0], pixel_col = canvas.stride[1];
+    const int64_t channel = canvas.stride[2];
+    const int64_t colour[3] = {rgb[0], rgb[1], rgb[2]};
     for (int64_t i = 0; i < h; ++i) {
+        const double* const row = weights + i * weight_row;
         for (int64_t j = 0; j < w; ++j) {
-            const double c = coverage(i, j);
+            // Most of a shape's window is uncovered: four weights at a time, tested without
+            // a branch each, until one is covered (or NaN).
+            if (j + 4 <= w && skippable(row + j * weight_col, weight_col)) {
+                j += 3;
+                continue;
+            }
+            const double c = row[j * weight_col];
             if (c <= 0.0) continue;
             const int64_t a = static_cast<int64_t>(std::floor(std::min(c, 1.0) * scale + 0.5));
             if (a == 0) continue;
-            blend_pixel<Bounded>(&canvas(i, j, 0), canvas.stride[2], rgb, a);
+            blend_pixel<Bounded>(pixels + i * pixel_row + j * pixel_col, channel, colour, a);
         }
     }
 }
 
-// The views are taken by value: the canvas is bytes, which C++ lets alias anything, so views
-// held behind references would be reloaded after every byte written. `scale` is 255 × opacity.
-inline void blend(View<uint8_t, 3> canvas, View<const double, 2> coverage,
-                  View<const int64_t, 1> colour, double scale) {
+// `scale` is 255 × opacity.
+inline void blend(const View<uint8_t, 3>& canvas, const View<const double, 2>& coverage,
+                  const View<const int64_t, 1>& colour, double scale) {
     const int64_t rgb[3] = {colour[0], colour[1], colour[2]};
     // Weights are min(c, 1) · scale rounded, for 0 < c: within 0..255 while scale is.
     if (scale >= 0.0 && scale <= 255.0) {
