@@ -98,3 +98,22 @@ def test_wrong_dtypes_are_type_errors_naming_the_argument():
 def test_out_of_range_classes_are_an_index_error():
     with pytest.raises(IndexError):
         _engine.render_present(np.array([[0, 5]], np.uint8), np.zeros(3, np.bool_))
+
+
+def test_read_only_and_broadcast_inputs_are_read_in_place():
+    """The cell painter takes numpy's broadcast views (read-only, zero strides) as they are."""
+    index = np.array([[0, 1], [1, 0]], dtype=np.uint8)
+    index.flags.writeable = False
+    seen = np.zeros(3, np.bool_)
+    _engine.render_present(index, seen)
+    assert seen.tolist() == [True, True, False]
+    rows = np.broadcast_to(np.array([0, 0, 1, 1])[:, None], (4, 4))
+    cols = np.broadcast_to(np.array([0, 0, 1, 1])[None, :], (4, 4))
+    inside = np.broadcast_to(np.True_, (4, 4))
+    palette = np.array([[10, 20, 30], [200, 100, 50], [0, 0, 0]], dtype=np.int64)
+    flags = np.zeros(3, np.bool_)
+    out, mask = np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4), np.bool_)
+    _engine.render_paint_cells(out, mask, index, rows, cols, inside, palette, flags, flags,
+                               np.zeros(3, np.int64), False, None, 1)
+    assert mask.all()
+    assert np.array_equal(out, palette[index[rows, cols]].astype(np.uint8))

@@ -20,7 +20,7 @@ namespace {
 // come as one or two bytes per cell (a field's unit index), or as int32/int64.
 template <class Run>
 void with_class_index(nb::handle obj, const char* name, Run&& run) {
-    nb::ndarray<nb::device::cpu> array;
+    nb::ndarray<nb::ro, nb::device::cpu> array;  // read-only accepted: the index is only read
     if (!nb::try_cast(obj, array, false)) {
         throw nb::type_error((std::string("anisonav._engine: ") + name + " must be a numpy array")
                                  .c_str());
