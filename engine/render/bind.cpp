@@ -16,6 +16,15 @@ namespace anisonav {
 
 namespace {
 
+void require(bool condition, const char* what) {
+    if (!condition) throw nb::value_error((std::string("anisonav._engine: ") + what).c_str());
+}
+
+template <class A, class B>
+bool same_shape(const A& a, const B& b) {
+    return a.shape[0] == b.shape[0] && a.shape[1] == b.shape[1];
+}
+
 // Calls `run(view)` with `obj` viewed as a 2-D array of its own integer dtype: class indices
 // come as one or two bytes per cell (a field's unit index), or as int32/int64.
 template <class Run>
@@ -39,7 +48,7 @@ void stroke(nb::handle cov, nb::handle xs, nb::handle ys, double half_width) {
     const auto c = view_of<double, 2>(cov, "cov");
     const auto x = view_of<const double, 1>(xs, "xs");
     const auto y = view_of<const double, 1>(ys, "ys");
-    if (x.shape[0] != y.shape[0]) throw nb::value_error("anisonav._engine: xs and ys differ in length");
+    require(x.shape[0] == y.shape[0], "xs and ys differ in length");
     if (x.shape[0] == 0) return;
     nb::gil_scoped_release unlocked;
     render::stroke_polyline(c, x, y, half_width);
@@ -49,7 +58,7 @@ void polygon(nb::handle cov, nb::handle xs, nb::handle ys, int64_t samples) {
     const auto c = view_of<double, 2>(cov, "cov");
     const auto x = view_of<const double, 1>(xs, "xs");
     const auto y = view_of<const double, 1>(ys, "ys");
-    if (x.shape[0] != y.shape[0]) throw nb::value_error("anisonav._engine: xs and ys differ in length");
+    require(x.shape[0] == y.shape[0], "xs and ys differ in length");
     if (x.shape[0] == 0 || samples < 1) return;
     nb::gil_scoped_release unlocked;
     render::fill_polygon(c, x, y, samples);
@@ -59,10 +68,9 @@ void blend(nb::handle canvas, nb::handle coverage, nb::handle colour, double sca
     const auto out = view_of<uint8_t, 3>(canvas, "canvas");
     const auto cov = view_of<const double, 2>(coverage, "coverage");
     const auto rgb = view_of<const int64_t, 1>(colour, "colour");
-    if (out.shape[0] < cov.shape[0] || out.shape[1] < cov.shape[1] || out.shape[2] < 3 ||
-        rgb.shape[0] < 3) {
-        throw nb::value_error("anisonav._engine: canvas, coverage and colour do not match");
-    }
+    require(out.shape[0] >= cov.shape[0] && out.shape[1] >= cov.shape[1] && out.shape[2] >= 3 &&
+                rgb.shape[0] >= 3,
+            "canvas, coverage and colour do not match");
     nb::gil_scoped_release unlocked;
     render::blend(out, cov, rgb, scale);
 }
@@ -81,12 +89,19 @@ void paint_cells(nb::handle out, nb::handle mask, nb::handle index, nb::handle r
                                   view_of<const bool, 1>(nodata, "nodata"),
                                   view_of<const int64_t, 1>(outside, "outside"),
                                   transparent_nodata};
+    require(canvas.shape[2] >= 3 && same_shape(canvas, on_raster) &&
+                same_shape(pixels.row, on_raster) && same_shape(pixels.col, on_raster) &&
+                same_shape(pixels.inside, on_raster),
+            "out, mask, rows, cols and inside must have the same rows and columns");
+    require(style.palette.shape[1] >= 3 && style.hatched.shape[0] == style.palette.shape[0] &&
+                style.nodata.shape[0] == style.palette.shape[0] && style.outside.shape[0] >= 3,
+            "palette, hatched, nodata and outside do not match");
     render::Relief shade;
     if (!relief.is_none()) {
         shade.factor = view_of<const int64_t, 2>(relief, "relief");
         shade.step = step;
         shade.shaded = true;
-        if (step < 1) throw nb::value_error("anisonav._engine: step must be at least 1");
+        require(step >= 1, "step must be at least 1");
     }
     with_class_index(index, "index", [&](const auto& classes) {
         nb::gil_scoped_release unlocked;
@@ -116,7 +131,8 @@ void bind_render(nb::module_& m) {
           "points per pixel.");
     m.def("render_blend", &blend, nb::arg("canvas"), nb::arg("coverage"), nb::arg("colour"),
           nb::arg("scale"),
-          "Paint colour (int64, (3,)) over canvas (uint8, (h, w, 3)) weighted by coverage × scale.");
+          "Paint colour (int64, (3,)) over canvas (uint8, (h, w, 3)) weighted by coverage × "
+          "scale.");
     m.def("render_paint_cells", &paint_cells, nb::arg("out"), nb::arg("mask"), nb::arg("index"),
           nb::arg("rows"), nb::arg("cols"), nb::arg("inside"), nb::arg("palette"),
           nb::arg("hatched"), nb::arg("nodata"), nb::arg("outside"),

@@ -17,7 +17,9 @@ namespace anisonav::render {
 
 // The first canvas row/column whose pixel can be touched by a shape reaching down to `low`,
 // and one past the last one reaching up to `high`, clipped to [0, size).
-inline int64_t first_index(double low) { return std::max<int64_t>(0, static_cast<int64_t>(std::floor(low))); }
+inline int64_t first_index(double low) {
+    return std::max<int64_t>(0, static_cast<int64_t>(std::floor(low)));
+}
 inline int64_t end_index(double high, int64_t size) {
     return std::min<int64_t>(size, static_cast<int64_t>(std::floor(high)) + 1);
 }
@@ -29,7 +31,7 @@ struct Segment {
 
 // Max-combine the segment's coverage into pixels [j0, j1) of a row (centre height py),
 // anti-aliased over one pixel. `step` is the row's stride, a compile-time 1 for the usual
-// contiguous mask so that the loop can be vectorised.
+// contiguous mask (no multiplication per pixel).
 template <class Step>
 inline void stroke_row(double* row, Step step, int64_t j0, int64_t j1, double py,
                        const Segment s) {
@@ -45,7 +47,7 @@ inline void stroke_row(double* row, Step step, int64_t j0, int64_t j1, double py
         double c = s.half_width + 0.5 - std::sqrt(ex * ex + ey * ey);
         if (c > 1.0) c = 1.0;
         double& cell = row[j * step];
-        cell = c > cell ? c : cell;  // stored even when unchanged: a store the loop can vectorise
+        cell = c > cell ? c : cell;  // stored even when unchanged: no branch per pixel
     }
 }
 
