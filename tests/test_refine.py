@@ -316,14 +316,11 @@ def test_terrain_field_with_descent_gain(gains):
     assert path.clamped_gain >= 0 and (gains == "clamp" or path.clamped_gain == 0)
 
 
-# -- the refcount-free segment kernel ----------------------------------------------------------
-def test_refcount_free_segment_kernel_costs_as_the_counted_one():
-    """The segment kernel runs without reference counting (anisonav._jit, refcounts=False) and
-    prices a run of cells of one unit once: compiled the ordinary way, the same Python function
-    gives the same costs bit for bit, and the rule written out cell by cell the same costs, on
-    random segments of a map with four units, an impassable wall and the raster's edge."""
-    import numba
-
+# -- the compiled segment kernel ---------------------------------------------------------------
+def test_segment_kernel_costs_as_the_rule_cell_by_cell():
+    """The engine's segment kernel prices a run of cells of one unit once: the rule written out
+    cell by cell gives the same costs, on random segments of a map with four units, an
+    impassable wall and the raster's edge."""
     from anisonav.model.traversal import segment_pieces
     from anisonav.search.segments import cell_cost, model_arrays, scratch_for, segment_cost
 
@@ -344,7 +341,6 @@ units:
     tables = planner.tables
     model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps)
     scratch = scratch_for(field.shape)
-    counted = numba.njit(segment_cost.py_func)
     cols, rows, fracs, edges = scratch
 
     def cell_by_cell(x0, y0, x1, y1):
@@ -375,8 +371,6 @@ units:
     ends[1::4, 1] = ends[1::4, 3]
     for x0, y0, x1, y1 in ends:
         a = segment_cost(model, scratch, x0, y0, x1, y1)
-        b = counted(model, scratch, x0, y0, x1, y1)
-        assert a == b, (x0, y0, x1, y1)
         assert a == pytest.approx(cell_by_cell(x0, y0, x1, y1), rel=1e-12), (x0, y0, x1, y1)
 
 

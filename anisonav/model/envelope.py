@@ -37,7 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
@@ -98,32 +98,16 @@ def _axis_potential(c: float, r: float, psi: np.ndarray, cost: np.ndarray) -> tu
     return t, margin(t)
 
 
-@njit(cache=True)
-def _hull_vertices(px, py):
+def _hull_vertices(px, py) -> np.ndarray:
     """Indices of the convex hull's vertices of points sorted by angle around an interior origin.
 
-    A Graham scan started at the farthest point (certainly a vertex); collinear points dropped.
+    A Graham scan started at the farthest point (certainly a vertex); collinear points dropped
+    (the engine's ``engine/model/hull.hpp``).
     """
-    n = len(px)
-    start = 0
-    best = -1.0
-    for i in range(n):
-        d = px[i] * px[i] + py[i] * py[i]
-        if d > best:
-            best, start = d, i
-    stack = np.empty(n + 1, dtype=np.int64)
-    top = 0
-    for step in range(n + 1):
-        i = (start + step) % n
-        while top >= 2:
-            a, b = stack[top - 2], stack[top - 1]
-            cross = (px[b] - px[a]) * (py[i] - py[a]) - (py[b] - py[a]) * (px[i] - px[a])
-            if cross > 0.0:
-                break
-            top -= 1
-        stack[top] = i
-        top += 1
-    return stack[:top - 1]  # the last entry is the start again
+    px = np.ascontiguousarray(px, dtype=np.float64)
+    py = np.ascontiguousarray(py, dtype=np.float64)
+    stack = np.empty(len(px) + 1, dtype=np.int64)
+    return stack[:_engine.model_hull_vertices(px, py, stack)]
 
 
 @lru_cache(maxsize=256)

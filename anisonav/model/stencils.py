@@ -87,7 +87,7 @@ def segment_cells(dcol: int, drow: int) -> list[tuple[int, int, float]]:
     size = abs(dcol) + abs(drow) + 3
     cols, rows = np.empty(size, np.int64), np.empty(size, np.int64)
     fracs, edges = np.empty(size), np.empty(size, np.int64)
-    from .traversal import segment_pieces  # numba only when a table is built
+    from .traversal import segment_pieces  # the engine only when a table is built
 
     n = segment_pieces(0.0, 0.0, float(dcol), float(drow), cols, rows, fracs, edges)
     return [(int(cols[i]), int(rows[i]), float(fracs[i])) for i in range(n)]
