@@ -1,6 +1,7 @@
 """Refinement's share of a plan on the bench maps: rows (a) (weak map, corner to corner) and
 (b) (hill map, the descent), each round a ``refine=False`` plan, the refined plan and the
-refinement of the graph path alone (``refine_path``), medians over the rounds.
+refinement of the graph path alone (``refine_path``), medians over the rounds (wall and CPU
+time: the CPU time is this process's, whatever else the machine runs).
 
     python bench/refine_bench.py [--size 1000] [--rounds 5] [--package DIR]
 
@@ -51,23 +52,28 @@ def main(argv=None) -> None:
         graph = planner.plan(start, [goal], refine=False).paths[0]
         setups[q] = (planner, start, goal, Refiner(field, planner.tables), graph)
     times = {f"{q}_{k}": [] for q in queries for k in ("graph", "refined", "refine")}
+    cpu = {k: [] for k in times}
     load = os.getloadavg()
     for _ in range(args.rounds):
         for q, (planner, start, goal, refiner, graph) in setups.items():
             for kind, call in (("graph", lambda: planner.plan(start, [goal], refine=False)),
                                ("refined", lambda: planner.plan(start, [goal])),
                                ("refine", lambda: refine_path(refiner, graph))):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 call()
                 times[f"{q}_{kind}"].append(time.perf_counter() - t0)
+                cpu[f"{q}_{kind}"].append(time.process_time() - c0)
     out = {"anisonav": os.path.dirname(anisonav.__file__), "size": args.size,
            "load": [load, os.getloadavg()],
            "median": {k: statistics.median(v) for k, v in times.items()},
-           "best": {k: min(v) for k, v in times.items()}}
+           "best": {k: min(v) for k, v in times.items()},
+           "cpu_median": {k: statistics.median(v) for k, v in cpu.items()}}
     for q in queries:
         out[f"{q}_share"] = statistics.median(
             r / g for r, g in zip(times[f"{q}_refined"], times[f"{q}_graph"]))
         out[f"{q}_alone_share"] = out["median"][f"{q}_refine"] / out["median"][f"{q}_graph"]
+        out[f"{q}_alone_cpu_share"] = (out["cpu_median"][f"{q}_refine"]
+                                       / out["cpu_median"][f"{q}_graph"])
     print(json.dumps(out, indent=1))
 
 

@@ -20,6 +20,7 @@ int64_t py_segment_pieces(double x0, double y0, double x1, double y1, nb::handle
     if (cols.shape[0] < needed || rows.shape[0] < needed || fracs.shape[0] < needed ||
         edges.shape[0] < needed)
         throw nb::value_error("anisonav._engine: segment_pieces needs |dx| + |dy| + 3 entries");
+    nb::gil_scoped_release release;
     return segment_pieces(x0, y0, x1, y1, cols, rows, fracs, edges);
 }
 
