@@ -381,6 +381,11 @@ def readonly_package(tmp_path):
         mounted = True
     shutil.copytree(REPO / "anisonav", mount / "anisonav",
                     ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    # the compiled engine lives where the build installed it (an editable install keeps it in
+    # site-packages): the copy needs it too
+    import anisonav._engine
+
+    shutil.copy2(anisonav._engine.__file__, mount / "anisonav")
     (mount / "home").mkdir()
     if mounted:
         subprocess.run(["mount", "-o", "remount,ro", str(mount)], check=True)
