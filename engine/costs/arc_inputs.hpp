@@ -10,21 +10,21 @@
 namespace anisonav {
 
 struct ArcInputs {
-    UnitIndex unit_index;                 // (rows, cols) unit of each cell
-    View<const bool, 1> passable;         // (units,)
-    View<const double, 3> cost;           // (row classes, units, K) a unit's cost of each arc
-    View<const int32_t, 1> row_class;     // (rows,) the row's Jacobian class
-    View<const int64_t, 2> offsets;       // (K, 2) (dcol, drow) of each arc
-    View<const int64_t, 1> seg_ptr;       // (K + 1,) each arc's cells in the seg_* arrays
-    View<const int64_t, 1> seg_dcol;
-    View<const int64_t, 1> seg_drow;
-    View<const double, 1> seg_frac;       // the share of the arc inside each of its cells
+    DenseUnitIndex unit_index;                 // (rows, cols) unit of each cell
+    Dense<const bool, 1> passable;         // (units,)
+    Dense<const double, 3> cost;           // (row classes, units, K) a unit's cost of each arc
+    Dense<const int32_t, 1> row_class;     // (rows,) the row's Jacobian class
+    Dense<const int64_t, 2> offsets;       // (K, 2) (dcol, drow) of each arc
+    Dense<const int64_t, 1> seg_ptr;       // (K + 1,) each arc's cells in the seg_* arrays
+    Dense<const int64_t, 1> seg_dcol;
+    Dense<const int64_t, 1> seg_drow;
+    Dense<const double, 1> seg_frac;       // the share of the arc inside each of its cells
     bool clamp = false;                   // gains clamped: no arc costs less than 0
-    View<const double, 3> coefficients;   // (rows, cols, 6) tensors or (rows, cols, 1) costs
-    View<const double, 3> ground;         // (row classes, K, 2) each arc's ground vector
-    View<const double, 2> heights;        // the arc-slope models' DEM
-    View<const double, 1> params;         // their parameters (anisonav.search.slopes)
-    View<const double, 3> lengths;        // (row classes, K, 2) each arc's L and 1 / L
+    Dense<const double, 3> coefficients;   // (rows, cols, 6) tensors or (rows, cols, 1) costs
+    Dense<const double, 3> ground;         // (row classes, K, 2) each arc's ground vector
+    Dense<const double, 2> heights;        // the arc-slope models' DEM
+    Dense<const double, 1> params;         // their parameters (anisonav.search.slopes)
+    Dense<const double, 3> lengths;        // (row classes, K, 2) each arc's L and 1 / L
 
     int64_t rows() const { return unit_index.rows; }
     int64_t cols() const { return unit_index.cols; }

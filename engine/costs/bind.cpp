@@ -13,22 +13,22 @@ void bind_costs(nb::module_& m) {
     m.def("costs_cell_cost_range",
           [](nb::handle unit_index, nb::handle passable, nb::handle row_class,
              nb::handle coefficients, nb::handle ground, nb::handle least, nb::handle greatest) {
-              const auto index = unit_index_of(unit_index, "unit_index");
-              const auto p = view_of<const bool, 1>(passable, "passable");
-              const auto rc = view_of<const int32_t, 1>(row_class, "row_class");
-              const auto w = view_of<const double, 3>(coefficients, "coefficients");
-              const auto g = view_of<const double, 3>(ground, "ground");
-              const auto lo = view_of<double, 2>(least, "least");
-              const auto hi = view_of<double, 2>(greatest, "greatest");
+              const auto index = dense_unit_index_of(unit_index, "unit_index");
+              const auto p = dense_of<const bool, 1>(passable, "passable");
+              const auto rc = dense_of<const int32_t, 1>(row_class, "row_class");
+              const auto w = dense_of<const double, 3>(coefficients, "coefficients");
+              const auto g = dense_of<const double, 3>(ground, "ground");
+              const auto lo = dense_of<double, 2>(least, "least");
+              const auto hi = dense_of<double, 2>(greatest, "greatest");
               nb::gil_scoped_release unlocked;
               cell_cost_range(index, p, rc, w, g, lo, hi);
           },
           "Least and greatest cost per metre of per-cell coefficients, per (row class, offset).");
     m.def("costs_isotropic_costs",
           [](nb::handle coefficients, nb::handle passable_cells, nb::handle out) {
-              const auto w = view_of<const double, 3>(coefficients, "coefficients");
-              const auto p = view_of<const bool, 2>(passable_cells, "passable_cells");
-              const auto o = view_of<double, 3>(out, "out");
+              const auto w = dense_of<const double, 3>(coefficients, "coefficients");
+              const auto p = dense_of<const bool, 2>(passable_cells, "passable_cells");
+              const auto o = dense_of<double, 3>(out, "out");
               nb::gil_scoped_release unlocked;
               return isotropic_costs(w, p, o);
           },

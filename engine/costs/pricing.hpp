@@ -52,7 +52,7 @@ struct TensorPricing {
 };
 
 // Cost per metre along (ux, uy) in a cell with per-cell coefficients, whichever kind they are.
-inline double cell_cost_per_length(const View<const double, 3>& coefficients, int64_t row,
+inline double cell_cost_per_length(const Dense<const double, 3>& coefficients, int64_t row,
                                    int64_t col, double ux, double uy) {
     if (coefficients.shape[2] == 1) return coefficients(row, col, 0);
     const auto& w = coefficients;

@@ -13,11 +13,11 @@ namespace anisonav {
 
 // Least and greatest cost per metre over all passable cells, per (row class, offset), into
 // least / greatest (filled with +inf / −inf by the caller).
-inline void cell_cost_range(const UnitIndex& unit_index, const View<const bool, 1>& passable,
-                            const View<const int32_t, 1>& row_class,
-                            const View<const double, 3>& coefficients,
-                            const View<const double, 3>& ground, const View<double, 2>& least,
-                            const View<double, 2>& greatest) {
+inline void cell_cost_range(const DenseUnitIndex& unit_index, const Dense<const bool, 1>& passable,
+                            const Dense<const int32_t, 1>& row_class,
+                            const Dense<const double, 3>& coefficients,
+                            const Dense<const double, 3>& ground, const Dense<double, 2>& least,
+                            const Dense<double, 2>& greatest) {
     const int64_t n_offsets = ground.shape[1];
     for (int64_t row = 0; row < unit_index.rows; ++row) {
         const int64_t klass = row_class[row];
@@ -39,8 +39,8 @@ inline void cell_cost_range(const UnitIndex& unit_index, const View<const bool, 
 
 // Each passable cell's cost per metre sqrt(w11) into out[r, c, 0] (0 elsewhere); false as soon
 // as a passable cell is not isotropic (w12, c, b zero and w11 = w22).
-inline bool isotropic_costs(const View<const double, 3>& w, const View<const bool, 2>& passable_cells,
-                            const View<double, 3>& out) {
+inline bool isotropic_costs(const Dense<const double, 3>& w, const Dense<const bool, 2>& passable_cells,
+                            const Dense<double, 3>& out) {
     for (int64_t r = 0; r < passable_cells.shape[0]; ++r) {
         for (int64_t c = 0; c < passable_cells.shape[1]; ++c) {
             if (!passable_cells(r, c)) {

@@ -19,8 +19,8 @@ struct AccountTotals {
 // shares: (units, 2) [length, cost] per unit, added to (the slope model's factor m applied to
 // the costs); cells[i] → ks[i] the arcs.
 template <class Cost>
-AccountTotals account(const ArcInputs& in, const View<const int64_t, 2>& cells,
-                      const View<const int64_t, 1>& ks, const View<double, 2>& shares) {
+AccountTotals account(const ArcInputs& in, const Dense<const int64_t, 2>& cells,
+                      const Dense<const int64_t, 1>& ks, const Dense<double, 2>& shares) {
     using Rule = typename Cost::Rule;
     using Pricing = typename Cost::Pricing;
     using Slope = typename Cost::Slope;

@@ -12,9 +12,9 @@ namespace anisonav {
 
 inline constexpr int32_t kUnreached = -1;
 
-inline void allocate(const View<const int8_t, 1>& parent, const View<const int64_t, 2>& offsets,
-                     int64_t cols, const View<const int64_t, 1>& start_nodes,
-                     const View<int32_t, 1>& out) {
+inline void allocate(const Dense<const int8_t, 1>& parent, const Dense<const int64_t, 2>& offsets,
+                     int64_t cols, const Dense<const int64_t, 1>& start_nodes,
+                     const Dense<int32_t, 1>& out) {
     constexpr int32_t unknown = -2;
     const int64_t n = parent.shape[0];
     for (int64_t v = 0; v < n; ++v) out[v] = unknown;

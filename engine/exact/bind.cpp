@@ -26,15 +26,15 @@ SearchRequest search_request(nb::handle potential, nb::handle lower, nb::handle 
                              nb::handle seeds, nb::handle goals, double hscale, nb::handle jac,
                              nb::handle dist, nb::handle parent, double limit) {
     SearchRequest q;
-    q.potential = view_of<const double, 2>(potential, "potential");
-    q.lower = view_of<const double, 2>(lower, "lower");
-    q.starts = view_of<const int64_t, 1>(starts, "starts");
-    q.seeds = view_of<const double, 1>(seeds, "seeds");
-    q.goals = view_of<const int64_t, 1>(goals, "goals");
+    q.potential = dense_of<const double, 2>(potential, "potential");
+    q.lower = dense_of<const double, 2>(lower, "lower");
+    q.starts = dense_of<const int64_t, 1>(starts, "starts");
+    q.seeds = dense_of<const double, 1>(seeds, "seeds");
+    q.goals = dense_of<const int64_t, 1>(goals, "goals");
     q.hscale = hscale;
-    q.jac = view_of<const double, 2>(jac, "jac");
-    q.dist = view_of<double, 1>(dist, "dist");
-    q.parent = view_of<int8_t, 1>(parent, "parent");
+    q.jac = dense_of<const double, 2>(jac, "jac");
+    q.dist = dense_of<double, 1>(dist, "dist");
+    q.parent = dense_of<int8_t, 1>(parent, "parent");
     q.limit = limit;
     if (q.seeds.shape[0] != q.starts.shape[0])
         throw nb::value_error("anisonav._engine: one seed per start");
@@ -74,12 +74,12 @@ std::pair<int64_t, int64_t> labels(nb::handle arrays, nb::handle variant, nb::ha
     const ArcInputs in = arc_inputs_of(arrays);
     const VariantKey key = variant_of(variant);
     LabelRequest q;
-    q.potential = view_of<const double, 2>(potential, "potential");
-    q.starts = view_of<const int64_t, 1>(starts, "starts");
-    q.seeds = view_of<const double, 1>(seeds, "seeds");
+    q.potential = dense_of<const double, 2>(potential, "potential");
+    q.starts = dense_of<const int64_t, 1>(starts, "starts");
+    q.seeds = dense_of<const double, 1>(seeds, "seeds");
     q.tolerance = tolerance;
-    q.dist = view_of<double, 1>(dist, "dist");
-    q.parent = view_of<int8_t, 1>(parent, "parent");
+    q.dist = dense_of<double, 1>(dist, "dist");
+    q.parent = dense_of<int8_t, 1>(parent, "parent");
     q.bound = bound;
     nb::gil_scoped_release unlocked;
     return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
@@ -90,8 +90,8 @@ std::pair<int64_t, int64_t> labels(nb::handle arrays, nb::handle variant, nb::ha
 double slack(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle candidates) {
     const ArcInputs in = arc_inputs_of(arrays);
     const VariantKey key = variant_of(variant);
-    const auto p = view_of<const double, 2>(potential, "potential");
-    const auto c = view_of<const bool, 2>(candidates, "candidates");
+    const auto p = dense_of<const double, 2>(potential, "potential");
+    const auto c = dense_of<const bool, 2>(candidates, "candidates");
     nb::gil_scoped_release unlocked;
     return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
         return simple_path_slack<decltype(cost)>(in, p, c);
@@ -103,9 +103,9 @@ std::tuple<double, int64_t, double, double> accounted(nb::handle arrays, nb::han
                                                       nb::handle shares) {
     const ArcInputs in = arc_inputs_of(arrays);
     const VariantKey key = variant_of(variant);
-    const auto c = view_of<const int64_t, 2>(cells, "cells");
-    const auto k = view_of<const int64_t, 1>(ks, "ks");
-    const auto s = view_of<double, 2>(shares, "shares");
+    const auto c = dense_of<const int64_t, 2>(cells, "cells");
+    const auto k = dense_of<const int64_t, 1>(ks, "ks");
+    const auto s = dense_of<double, 2>(shares, "shares");
     nb::gil_scoped_release unlocked;
     const AccountTotals t = with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
         return account<decltype(cost)>(in, c, k, s);
@@ -115,10 +115,10 @@ std::tuple<double, int64_t, double, double> accounted(nb::handle arrays, nb::han
 
 void allocated(nb::handle parent, nb::handle offsets, int64_t cols, nb::handle start_nodes,
                nb::handle out) {
-    const auto p = view_of<const int8_t, 1>(parent, "parent");
-    const auto o = view_of<const int64_t, 2>(offsets, "offsets");
-    const auto s = view_of<const int64_t, 1>(start_nodes, "start_nodes");
-    const auto a = view_of<int32_t, 1>(out, "out");
+    const auto p = dense_of<const int8_t, 1>(parent, "parent");
+    const auto o = dense_of<const int64_t, 2>(offsets, "offsets");
+    const auto s = dense_of<const int64_t, 1>(start_nodes, "start_nodes");
+    const auto a = dense_of<int32_t, 1>(out, "out");
     nb::gil_scoped_release unlocked;
     allocate(p, o, cols, s, a);
 }

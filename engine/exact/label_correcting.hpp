@@ -20,12 +20,12 @@ namespace anisonav {
 inline constexpr int64_t kNoLoop = -1;
 
 struct LabelRequest {
-    View<const double, 2> potential;  // (row classes, K) taken off every arc
-    View<const int64_t, 1> starts;    // none: every cell at once, each at 0
-    View<const double, 1> seeds;
+    Dense<const double, 2> potential;  // (row classes, K) taken off every arc
+    Dense<const int64_t, 1> starts;    // none: every cell at once, each at 0
+    Dense<const double, 1> seeds;
     double tolerance = 0.0;           // an improvement must exceed it
-    View<double, 1> dist;
-    View<int8_t, 1> parent;
+    Dense<double, 1> dist;
+    Dense<int8_t, 1> parent;
     double bound = kInf;              // no label above it is made
 };
 
@@ -117,8 +117,8 @@ std::pair<int64_t, int64_t> label_correcting(const ArcInputs& inputs, const Labe
 // The least reduced cost a simple path can have (≤ 0): the sum over the candidate cells of
 // their cheapest outgoing arc's reduced cost, where negative.
 template <class Cost>
-double simple_path_slack(const ArcInputs& in, const View<const double, 2>& potential,
-                         const View<const bool, 2>& candidates) {
+double simple_path_slack(const ArcInputs& in, const Dense<const double, 2>& potential,
+                         const Dense<const bool, 2>& candidates) {
     const int64_t rows = in.rows(), cols = in.cols();
     double total = 0.0;
     for (int64_t row = 0; row < rows; ++row) {

@@ -12,15 +12,15 @@
 namespace anisonav {
 
 struct SearchRequest {
-    View<const double, 2> potential;  // (row classes, K) ⟨ℓ, g_k⟩ taken off every arc
-    View<const double, 2> lower;      // (row classes, K) a lower bound of each reduced arc
-    View<const int64_t, 1> starts;    // start cells, each seeded with its reduced cost
-    View<const double, 1> seeds;
-    View<const int64_t, 1> goals;     // none: the whole reachable field
+    Dense<const double, 2> potential;  // (row classes, K) ⟨ℓ, g_k⟩ taken off every arc
+    Dense<const double, 2> lower;      // (row classes, K) a lower bound of each reduced arc
+    Dense<const int64_t, 1> starts;    // start cells, each seeded with its reduced cost
+    Dense<const double, 1> seeds;
+    Dense<const int64_t, 1> goals;     // none: the whole reachable field
     double hscale = 0.0;              // the heuristic's cost per metre (0: plain Dijkstra)
-    View<const double, 2> jac;        // the ground Jacobian of a (col, row) step
-    View<double, 1> dist;             // reduced distances, in: +inf (or a bound)
-    View<int8_t, 1> parent;           // the arriving offset of each cell (-1: none)
+    Dense<const double, 2> jac;        // the ground Jacobian of a (col, row) step
+    Dense<double, 1> dist;             // reduced distances, in: +inf (or a bound)
+    Dense<int8_t, 1> parent;           // the arriving offset of each cell (-1: none)
     double limit = std::numeric_limits<double>::infinity();  // keys beyond are not settled
 };
 
@@ -60,8 +60,8 @@ public:
     }
 
 private:
-    View<const int64_t, 1> goals_;
-    View<const double, 2> jac_;
+    Dense<const int64_t, 1> goals_;
+    Dense<const double, 2> jac_;
     double hscale_;
     int64_t cols_;
     int64_t remaining_;
