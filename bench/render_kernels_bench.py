@@ -5,8 +5,9 @@ Usage::
     .venv/bin/python bench/render_kernels_bench.py [--repeat 5]
 
 The numba kernels are read from the git history (commit ``NUMBA_RENDER``, the last one with
-them) and compiled here; each kernel is timed, warm, as the median (and the best) of ``--repeat`` calls, the two kernels called in turn, on
-the same 1600-pixel inputs as the C++ one, side by side in one process. Needs git and numba.
+them) and compiled here; each kernel is timed warm, in CPU time, as the median (and the best)
+of ``--repeat`` calls on the same 1600-pixel inputs as the C++ one, the two called in turn in
+one process. Needs git and numba.
 """
 from __future__ import annotations
 
@@ -45,14 +46,17 @@ def numba_module(path):
 
 
 def side_by_side(first, second, repeat):
-    """Median and best seconds of each, the two called in turn (the same load for both)."""
+    """Median and best CPU seconds of each, the two called in turn (the same load for both).
+
+    CPU time rather than wall time: on a shared machine the wall clock mostly measures the
+    other processes."""
     first(), second()  # warm-up: numba compiles here
     times = ([], [])
     for _ in range(repeat):
         for fn, out in zip((first, second), times):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             fn()
-            out.append(time.perf_counter() - t0)
+            out.append(time.process_time() - t0)
     return [(statistics.median(t), min(t)) for t in times]
 
 

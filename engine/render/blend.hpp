@@ -43,14 +43,13 @@ void blend_rows(const View<uint8_t, 3>& canvas, const View<const double, 2>& cov
     for (int64_t i = 0; i < h; ++i) {
         const double* const row = weights + i * weight_row;
         for (int64_t j = 0; j < w; ++j) {
-            // Most of a shape's window is uncovered: four weights at a time, tested without
-            // a branch each, until one is covered (or NaN).
-            if (j + 4 <= w && skippable(row + j * weight_col, weight_col)) {
-                j += 3;
+            const double c = row[j * weight_col];
+            if (c <= 0.0) {
+                // Most of a shape's window is uncovered: past an uncovered weight, skip the
+                // next ones four at a time, tested without a branch each.
+                while (j + 4 < w && skippable(row + (j + 1) * weight_col, weight_col)) j += 4;
                 continue;
             }
-            const double c = row[j * weight_col];
-            if (c <= 0.0) continue;
             const int64_t a = static_cast<int64_t>(std::floor(std::min(c, 1.0) * scale + 0.5));
             if (a == 0) continue;
             blend_pixel<Bounded>(pixels + i * pixel_row + j * pixel_col, channel, colour, a);
