@@ -106,9 +106,11 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None) -> tu
     per_cell = field.coefficients is not None
     if gap_ptr is None or per_cell:
         gap_ptr, gaps = np.zeros(len(field.names) + 1, np.int64), np.zeros((0, 6))
+    # the engine reads C-contiguous arrays only (these are, unless a caller sliced them)
+    c = np.ascontiguousarray
     return (
-        field.unit_index, field.passable, unit_coefficients(field),
-        field.coefficients if per_cell else NO_CELL_COEFFICIENTS, per_cell,
-        gap_ptr, gaps, bool(relax and not per_cell), field.jacobians, field.row_class,
-        bool(clamp),
+        c(field.unit_index), c(field.passable), unit_coefficients(field),
+        c(field.coefficients) if per_cell else NO_CELL_COEFFICIENTS, per_cell,
+        c(gap_ptr), c(gaps), bool(relax and not per_cell), c(field.jacobians),
+        c(field.row_class), bool(clamp),
     )

@@ -49,12 +49,6 @@ Array1 to_numpy(std::vector<double>&& values) {
     return Array1(owned->data(), {owned->size()}, owner);
 }
 
-const double* contiguous(const View<const double, 1>& v, const char* name) {
-    if (v.shape[0] > 1 && v.stride[0] != 1)
-        throw nb::type_error((std::string("anisonav._engine: ") + name + " must be contiguous").c_str());
-    return v.data;
-}
-
 std::tuple<double, double, int64_t, double, double> as_tuple(const CellCost& c) {
     return {c.f, c.plain, c.gap, c.a, c.b};
 }
@@ -129,8 +123,8 @@ double py_polyline_cost(nb::handle model, nb::handle px_obj, nb::handle py_obj) 
     const SegmentModel m = model_of(model);
     const auto vx = view_of<const double, 1>(px_obj, "px");
     const auto vy = view_of<const double, 1>(py_obj, "py");
-    const double* px = contiguous(vx, "px");
-    const double* py = contiguous(vy, "py");
+    const double* px = vx.data;
+    const double* py = vy.data;
     const int64_t n = std::min(vx.shape[0], vy.shape[0]);
     nb::gil_scoped_release release;
     return with_cost_model(
@@ -144,8 +138,8 @@ std::tuple<Array1, Array1> py_refine_polyline(nb::handle model, nb::handle px_ob
     const auto vy = view_of<const double, 1>(py_obj, "py");
     if (vx.shape[0] != vy.shape[0] || vx.shape[0] < 3)
         throw nb::value_error("anisonav._engine: px and py must have one length of 3 or more");
-    const double* px = contiguous(vx, "px");
-    const double* py = contiguous(vy, "py");
+    const double* px = vx.data;
+    const double* py = vy.data;
     Polyline refined;
     {
         nb::gil_scoped_release release;
@@ -161,8 +155,8 @@ void py_account_polyline(nb::handle model, nb::handle px_obj, nb::handle py_obj,
     const SegmentModel m = model_of(model);
     const auto vx = view_of<const double, 1>(px_obj, "px");
     const auto vy = view_of<const double, 1>(py_obj, "py");
-    const double* px = contiguous(vx, "px");
-    const double* py = contiguous(vy, "py");
+    const double* px = vx.data;
+    const double* py = vy.data;
     const int64_t points = vx.shape[0];
     const PolylineAccount out{view_of<double, 1>(lengths, "lengths"),
                               view_of<double, 1>(costs, "costs"),

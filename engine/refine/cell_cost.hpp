@@ -42,10 +42,10 @@ struct CellCost {
     double a = 0.0, b = 0.0;
 };
 
-// sqrt(uᵀWu) + s(c + ⟨b, u⟩) of six coefficients w[0], w[s], ..., w[5s].
-inline double coefficient_cost(const double* w, int64_t s, double ux, double uy) {
-    const double q = w[0] * ux * ux + 2.0 * w[s] * ux * uy + w[2 * s] * uy * uy;
-    const double f = w[3 * s] + w[4 * s] * ux + w[5 * s] * uy;
+// sqrt(uᵀWu) + s(c + ⟨b, u⟩) of six coefficients w[0..5] = [w11, w12, w22, c, b1, b2].
+inline double coefficient_cost(const double* w, double ux, double uy) {
+    const double q = w[0] * ux * ux + 2.0 * w[1] * ux * uy + w[2] * uy * uy;
+    const double f = w[3] + w[4] * ux + w[5] * uy;
     const double weak = q > 0.0 ? std::sqrt(q) : 0.0;
     const double strong = f >= 0.0 ? std::sqrt(f) : -std::sqrt(-f);
     return weak + strong;
@@ -53,7 +53,7 @@ inline double coefficient_cost(const double* w, int64_t s, double ux, double uy)
 
 inline double unit_coefficient_cost(const View<const double, 2>& w, int64_t unit, double ux,
                                     double uy) {
-    return coefficient_cost(&w(unit, 0), w.stride[1], ux, uy);
+    return coefficient_cost(&w(unit, 0), ux, uy);
 }
 
 // F** of a unit along (ux, uy) given F: the chord of the first gap whose cone holds the
@@ -95,8 +95,7 @@ struct PerCell {
     static constexpr bool per_cell = true;
     static CellCost of(const SegmentModel& m, int64_t, int64_t row, int64_t col, double ux,
                        double uy) {
-        const auto& w = m.cell_coefficients;
-        const double f = coefficient_cost(&w(row, col, 0), w.stride[2], ux, uy);
+        const double f = coefficient_cost(&m.cell_coefficients(row, col, 0), ux, uy);
         return {f, f, -1, 0.0, 0.0};
     }
 };
