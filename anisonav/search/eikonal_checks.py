@@ -18,72 +18,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit
-from .eikonal import HALF, UNIT_WIDTH, _unit_cost, cost_and_gradient, polygon_offsets
+from .. import _engine
+from .eikonal import polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
 CAUSALITY_SAMPLES = 5
-
-
-@njit(cache=True, nogil=True)
-def _causal(co, j00, j01, j10, j11, lx, ly, offsets, samples):
-    """The least ``⟨∇G(p), a⟩``, ``⟨∇G(p), b⟩`` over the edges' sample points, for ``co`` (6,).
-
-    ≥ 0: causal; it is also the least rise of an update over the values it interpolates.
-    """
-    k_out = offsets.shape[0]
-    least = np.inf
-    for e in range(k_out):
-        ea = (e + 1) % k_out
-        bx, by = float(offsets[e, 0]), float(offsets[e, 1])
-        ax, ay = float(offsets[ea, 0]), float(offsets[ea, 1])
-        for i in range(samples):
-            t = i / (samples - 1.0)
-            px, py = bx + t * (ax - bx), by + t * (ay - by)
-            dx = -(j00 * px + j01 * py)
-            dy = -(j10 * px + j11 * py)
-            if co.shape[0] >= UNIT_WIDTH:  # a unit's row: its convex envelope
-                f, fx, fy = _unit_cost(co.reshape(1, co.shape[0]), 0, dx, dy)
-            else:
-                f, fx, fy = cost_and_gradient(co[0], co[1], co[2], co[3], co[4], co[5], dx, dy)
-            # ∇_p G = −Jᵀ∇F(d) + Jᵀℓ
-            gx = -(j00 * fx + j10 * fy) + (j00 * lx + j10 * ly)
-            gy = -(j01 * fx + j11 * fy) + (j01 * lx + j11 * ly)
-            least = min(least, gx * ax + gy * ay, gx * bx + gy * by)
-    return least
-
-
-@njit(cache=True, nogil=True)
-def _cells_causal(unit_index, passable, cell_co, row_class, jacs, ell, offsets, samples, skip):
-    rows, cols = unit_index.shape
-    mapped = skip.shape[0] == rows and skip.shape[1] == cols  # else a 1×1 stand-in
-    least = np.inf
-    for r in range(rows):
-        j = jacs[row_class[r]]
-        for c in range(cols):
-            if passable[unit_index[r, c]] and not (mapped and skip[r, c] & HALF):
-                least = min(least, _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1],
-                                           ell[0], ell[1], offsets, samples))
-    return least
-
-
-@njit(cache=True, nogil=True)
-def _half_causal(interior, cell_co, row_class, jacs, ell, offsets, samples):
-    """The least causality margin of the 16-neighbour polygon (``offsets``) over the cells
-    marked :data:`~anisonav.search.eikonal.HALF`; cells where it is negative lose the mark."""
-    rows, cols = interior.shape
-    least = np.inf
-    for r in range(rows):
-        j = jacs[row_class[r]]
-        for c in range(cols):
-            if interior[r, c] & HALF:
-                m = _causal(cell_co[r, c], j[0, 0], j[0, 1], j[1, 0], j[1, 1], ell[0], ell[1],
-                            offsets, samples)
-                if m < 0.0:
-                    interior[r, c] = interior[r, c] & np.uint8(255 - HALF)
-                else:
-                    least = min(least, m)
-    return least
 
 
 def half_causality_margin(field, interior, potential) -> float:
@@ -93,8 +32,9 @@ def half_causality_margin(field, interior, potential) -> float:
     offsets, so the margin of each cell's own polygon bounds its rise (Dijkstra order and
     the bucket width hold cell by cell)."""
     offsets = polygon_offsets(16)
-    return float(_half_causal(interior, field.coefficients, field.row_class, field.jacobians,
-                              np.asarray(potential, dtype=float), offsets, CAUSALITY_SAMPLES))
+    return float(_engine.eikonal_half_causal(interior, field.coefficients, field.row_class,
+                                             field.jacobians, np.asarray(potential, dtype=float),
+                                             offsets, CAUSALITY_SAMPLES))
 
 
 def causality_margin(field, tables, potential, skip=None) -> float:
@@ -107,16 +47,16 @@ def causality_margin(field, tables, potential, skip=None) -> float:
     ell = np.asarray(potential, dtype=float)
     if field.coefficients is not None:
         skip = np.zeros((1, 1), np.uint8) if skip is None else skip
-        return float(_cells_causal(field.unit_index, field.passable, field.coefficients,
-                                   field.row_class, field.jacobians, ell, tables.offsets,
-                                   CAUSALITY_SAMPLES, skip))
+        return float(_engine.eikonal_cells_causal(field.unit_index, field.passable,
+                                                  field.coefficients, field.row_class,
+                                                  field.jacobians, ell, tables.offsets,
+                                                  CAUSALITY_SAMPLES, skip))
     usable = np.nonzero(field.present & field.passable)[0]
     least = np.inf
     for jac in np.unique(field.jacobians, axis=0):
         for u in usable:
-            least = min(least, _causal(tables.unit_coefficients[u], jac[0, 0], jac[0, 1],
-                                       jac[1, 0], jac[1, 1], ell[0], ell[1], tables.offsets,
-                                       CAUSALITY_SAMPLES))
+            least = min(least, _engine.eikonal_causal(tables.unit_coefficients[u], jac, ell,
+                                                      tables.offsets, CAUSALITY_SAMPLES))
     return float(least)
 
 

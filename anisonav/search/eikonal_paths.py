@@ -17,70 +17,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit
-from .eikonal import FROM_START, NO_EDGE, _cell_cost, edge_ends
+from .. import _engine
 
 #: Back-tracking step, in cells.
 STEP = 0.5
 
 
-@njit(cache=True, nogil=True)
-def _cuts(r0, c0, r1, c1):
-    """Sorted parameters in [0, 1] where the segment crosses cell boundaries (k + 1/2)."""
-    nr = int(abs(np.floor(r1 + 0.5) - np.floor(r0 + 0.5))) + 1
-    nc = int(abs(np.floor(c1 + 0.5) - np.floor(c0 + 0.5))) + 1
-    cuts = np.empty(nr + nc + 2)
-    n = 0
-    cuts[n] = 0.0
-    cuts[n + 1] = 1.0
-    n = 2
-    for a, b in ((r0, r1), (c0, c1)):
-        if a == b:
-            continue
-        lo, hi = min(a, b), max(a, b)
-        k = np.floor(lo + 0.5) + 0.5
-        while k < hi:
-            if k > lo:
-                cuts[n] = (k - a) / (b - a)
-                n += 1
-            k += 1.0
-    return np.sort(cuts[:n])
-
-
-@njit(cache=True, nogil=True)
 def segment_passable(unit_index, passable, r0, c0, r1, c1):
     """Whether every cell the segment (r0, c0)–(r1, c1) crosses with positive length is passable."""
-    rows, cols = unit_index.shape
-    cuts = _cuts(r0, c0, r1, c1)
-    for i in range(cuts.shape[0] - 1):
-        if cuts[i + 1] - cuts[i] <= 1e-12:
-            continue
-        m = 0.5 * (cuts[i] + cuts[i + 1])
-        r = int(np.floor(r0 + m * (r1 - r0) + 0.5))
-        c = int(np.floor(c0 + m * (c1 - c0) + 0.5))
-        if r < 0 or r >= rows or c < 0 or c >= cols or not passable[unit_index[r, c]]:
-            return False
-    return True
+    return _engine.eikonal_segment_passable(unit_index, passable, float(r0), float(c0), float(r1),
+                                            float(c1))
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _upwind(dist, edge, tpar, offsets, start_r, start_c, r, c):
-    """Unit upwind direction (drow, dcol) of cell (r, c), or (0, 0) if it has none."""
-    e = edge[r, c]
-    if not np.isfinite(dist[r, c]) or e == NO_EDGE:
-        return 0.0, 0.0
-    if e == FROM_START:
-        dr, dc = float(start_r - r), float(start_c - c)
-    else:
-        e, ea = edge_ends(e, offsets.shape[0])
-        t = tpar[r, c]
-        dc = offsets[e, 0] + t * (offsets[ea, 0] - offsets[e, 0])
-        dr = offsets[e, 1] + t * (offsets[ea, 1] - offsets[e, 1])
-    n = np.sqrt(dr * dr + dc * dc)
-    return dr / n, dc / n
-
-
-@njit(cache=True, nogil=True)
 def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goal_r, goal_c,
           step, max_steps, nearest):
     """Back-track from the goal to the start: ``(points (N, 2) as (row, col), ok)``.
@@ -88,64 +36,13 @@ def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goa
     ``nearest``: follow the upwind direction of the cell containing the point instead of the
     bilinear blend of the four around it (sharper in features a few cells wide).
     """
-    rows, cols = unit_index.shape
-    pts = np.empty((max_steps + 4, 2))
-    pts[0, 0], pts[0, 1] = goal_r, goal_c
-    n = 1
-    x_r, x_c = float(goal_r), float(goal_c)
-    while n < max_steps:
-        yr = int(np.floor(x_r + 0.5))
-        yc = int(np.floor(x_c + 0.5))
-        if yr == start_r and yc == start_c or edge[yr, yc] == FROM_START:
-            if segment_passable(unit_index, passable, x_r, x_c, start_r, start_c):
-                pts[n, 0], pts[n, 1] = start_r, start_c
-                return pts[:n + 1], True
-        # bilinear weights of the four cells around x
-        r0 = int(np.floor(x_r))
-        c0 = int(np.floor(x_c))
-        fr, fc = x_r - r0, x_c - c0
-        vr, vc, wsum = 0.0, 0.0, 0.0
-        for i in range(2):
-            for j in range(2):
-                r, c = r0 + i, c0 + j
-                if r < 0 or r >= rows or c < 0 or c >= cols:
-                    continue
-                w = (fr if i else 1.0 - fr) * (fc if j else 1.0 - fc)
-                if nearest:
-                    w = 1.0 if (r == yr and c == yc) else 0.0
-                if w <= 0.0:
-                    continue
-                ur, uc = _upwind(dist, edge, tpar, offsets, start_r, start_c, r, c)
-                if ur == 0.0 and uc == 0.0:
-                    continue
-                vr += w * ur
-                vc += w * uc
-                wsum += w
-        norm = np.sqrt(vr * vr + vc * vc)
-        moved = False
-        if wsum > 0.0 and norm > 1e-6 * wsum:
-            nr, nc = x_r + step * vr / norm, x_c + step * vc / norm
-            if segment_passable(unit_index, passable, x_r, x_c, nr, nc):
-                x_r, x_c = nr, nc
-                moved = True
-        if not moved:
-            # the cell's own upwind move: to its centre, then to its upwind point
-            e = edge[yr, yc]
-            if e < 0:
-                return pts[:n], False
-            if x_r != yr or x_c != yc:
-                pts[n, 0], pts[n, 1] = yr, yc
-                n += 1
-            e, ea = edge_ends(e, offsets.shape[0])
-            t = tpar[yr, yc]
-            x_c = yc + offsets[e, 0] + t * (offsets[ea, 0] - offsets[e, 0])
-            x_r = yr + offsets[e, 1] + t * (offsets[ea, 1] - offsets[e, 1])
-        pts[n, 0], pts[n, 1] = x_r, x_c
-        n += 1
-    return pts[:n], False
+    points = np.empty((int(max_steps) + 4, 2))
+    n, ok = _engine.eikonal_trace(dist, edge, tpar, offsets, unit_index, passable, int(start_r),
+                                  int(start_c), int(goal_r), int(goal_c), float(step),
+                                  int(max_steps), bool(nearest), points)
+    return points[:n], ok
 
 
-@njit(cache=True, nogil=True)
 def polyline_cost(points, unit_index, unit_co, cell_co, per_cell, row_class, jacs, n_units):
     """Exact line integral of the per-cell cost along a polyline of (row, col) points.
 
@@ -153,24 +50,8 @@ def polyline_cost(points, unit_index, unit_co, cell_co, per_cell, row_class, jac
     """
     lengths = np.zeros(n_units)
     costs = np.zeros(n_units)
-    for i in range(points.shape[0] - 1):
-        r0, c0 = points[i, 0], points[i, 1]
-        r1, c1 = points[i + 1, 0], points[i + 1, 1]
-        cuts = _cuts(r0, c0, r1, c1)
-        for j in range(cuts.shape[0] - 1):
-            share = cuts[j + 1] - cuts[j]
-            if share <= 0.0:
-                continue
-            m = 0.5 * (cuts[j] + cuts[j + 1])
-            r = int(np.floor(r0 + m * (r1 - r0) + 0.5))
-            c = int(np.floor(c0 + m * (c1 - c0) + 0.5))
-            jac = jacs[row_class[r]]
-            dx = share * (jac[0, 0] * (c1 - c0) + jac[0, 1] * (r1 - r0))
-            dy = share * (jac[1, 0] * (c1 - c0) + jac[1, 1] * (r1 - r0))
-            f, _, _ = _cell_cost(unit_index, unit_co, cell_co, per_cell, r, c, dx, dy)
-            u = unit_index[r, c]
-            lengths[u] += np.sqrt(dx * dx + dy * dy)
-            costs[u] += f
+    _engine.eikonal_polyline_cost(np.asarray(points, dtype=float), unit_index, unit_co,
+                                  cell_co if per_cell else None, row_class, jacs, lengths, costs)
     return lengths, costs
 
 

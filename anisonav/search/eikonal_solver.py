@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from .._jit import njit
+from .. import _engine
 from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
 from .arcs import cell_cost_range
@@ -26,12 +26,10 @@ from .buckets import MAX_RING
 from .eikonal import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
-    FROM_START,
     HALF,
     HALF_RADIUS,
     build_eikonal_tables,
     clear_cells,
-    edge_ends,
     fast_cells,
     half_polygon_cells,
     minimiser_table,
@@ -43,7 +41,6 @@ from .eikonal_paths import STEP, polyline_cost, simplify, trace
 from .results import CostToGo, Path, UnitShare
 
 
-@njit(cache=True, nogil=True)
 def arriving_directions(edge, tpar, offsets, start_r, start_c):
     """Per cell, the polygon vertex nearest to the move that reaches it (−1: none), in one pass.
 
@@ -51,25 +48,8 @@ def arriving_directions(edge, tpar, offsets, start_r, start_c):
     the vertex opposite the nearer end of the edge is the nearest to ``−p``.  Source-patch cells
     take the vertex nearest to their direction from the start.
     """
-    rows, cols = edge.shape
-    k_out = offsets.shape[0]
-    out = np.full((rows, cols), -1, dtype=np.int8)
-    for r in range(rows):
-        for c in range(cols):
-            e = edge[r, c]
-            if e >= 0:
-                b, a = edge_ends(e, k_out)
-                near = b if tpar[r, c] < 0.5 else a
-                out[r, c] = (near + k_out // 2) % k_out
-            elif e == FROM_START:
-                best, angle = -1, np.arctan2(r - start_r, c - start_c)
-                gap = np.inf
-                for k in range(k_out):
-                    d = abs((angle - np.arctan2(offsets[k, 1], offsets[k, 0]) + np.pi)
-                            % (2 * np.pi) - np.pi)
-                    if d < gap:
-                        best, gap = k, d
-                out[r, c] = best
+    out = np.full(edge.shape, -1, dtype=np.int8)
+    _engine.eikonal_arriving_directions(edge, tpar, offsets, int(start_r), int(start_c), out)
     return out
 
 
