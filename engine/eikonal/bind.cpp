@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 
 #include "bindings.hpp"
@@ -19,6 +20,7 @@
 #include "eikonal/march.hpp"
 #include "eikonal/paths.hpp"
 #include "eikonal/straight.hpp"
+#include "eikonal/unit_grid.hpp"
 
 namespace anisonav {
 
@@ -50,14 +52,19 @@ View<const double, 1> vector2(nb::handle obj, const char* name) {
 // Run `body(costs)` with the cost policy of the field: per-cell coefficients, or per unit.
 template <class Body>
 auto with_costs(nb::handle unit_index, nb::handle unit_co, nb::handle cell_co, Body&& body) {
-    const UnitIndex units = unit_index_of(unit_index, "unit_index");
+    const UnitIndex index = unit_index_of(unit_index, "unit_index");
     const auto unit_rows = view_of<const double, 2>(unit_co, "unit_co");
     if (!cell_co.is_none()) {
-        const CellCosts costs{units, unit_rows, view_of<const double, 3>(cell_co, "cell_co")};
-        return body(costs);
+        const auto cells = view_of<const double, 3>(cell_co, "cell_co");
+        return with_unit_grid(index, [&](const auto& units) {
+            const CellCosts<std::decay_t<decltype(units)>> costs{units, unit_rows, cells};
+            return body(costs);
+        });
     }
-    const UnitCosts costs{units, unit_rows};
-    return body(costs);
+    return with_unit_grid(index, [&](const auto& units) {
+        const UnitCosts<std::decay_t<decltype(units)>> costs{units, unit_rows};
+        return body(costs);
+    });
 }
 
 template <class Costs>

@@ -10,6 +10,8 @@
 #include <cstdint>
 
 #include "core/views.hpp"
+#include "eikonal/root.hpp"
+#include "eikonal/unit_grid.hpp"
 
 namespace anisonav::eikonal {
 
@@ -29,17 +31,17 @@ inline CostGrad cost_and_gradient(double w11, double w12, double w22, double c, 
     const double wy = w12 * dx + w22 * dy;
     const double q = dx * wx + dy * wy;
     if (q > 0.0) {
-        const double r = std::sqrt(q);
+        const double r = root(q);
         f += r;
         gx += wx / r;
         gy += wy / r;
     }
     if (c != 0.0 || b1 != 0.0 || b2 != 0.0) {
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double bd = b1 * dx + b2 * dy;
         const double s = c * n * n + n * bd;
         if (s != 0.0) {
-            const double r = std::sqrt(std::fabs(s));
+            const double r = root(std::fabs(s));
             f += s > 0.0 ? r : -r;
             gx += (2.0 * c * dx + bd * dx / n + n * b1) / (2.0 * r);
             gy += (2.0 * c * dy + bd * dy / n + n * b2) / (2.0 * r);
@@ -52,12 +54,12 @@ inline double cost_only(double w11, double w12, double w22, double c, double b1,
                         double dx, double dy) {
     double f = 0.0;
     const double q = dx * (w11 * dx + w12 * dy) + dy * (w12 * dx + w22 * dy);
-    if (q > 0.0) f += std::sqrt(q);
+    if (q > 0.0) f += root(q);
     if (c != 0.0 || b1 != 0.0 || b2 != 0.0) {
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double s = c * n * n + n * (b1 * dx + b2 * dy);
         if (s != 0.0) {
-            const double r = std::sqrt(std::fabs(s));
+            const double r = root(std::fabs(s));
             f += s > 0.0 ? r : -r;
         }
     }
@@ -72,7 +74,7 @@ inline CostGrad cost_and_gradient_n(double w11, double w12, double w22, double c
     const double wy = w12 * dx + w22 * dy;
     const double q = dx * wx + dy * wy;
     if (q > 0.0) {
-        const double r = std::sqrt(q);
+        const double r = root(q);
         f += r;
         const double ir = 1.0 / r;
         gx += wx * ir;
@@ -82,7 +84,7 @@ inline CostGrad cost_and_gradient_n(double w11, double w12, double w22, double c
         const double bd = b1 * dx + b2 * dy;
         const double s = n * (c * n + bd);
         if (s != 0.0) {
-            const double r = std::sqrt(std::fabs(s));
+            const double r = root(std::fabs(s));
             f += s > 0.0 ? r : -r;
             const double h = 0.5 / r;
             const double a = (2.0 * c + bd * inv_n) * h;  // ∇s = (2c + ⟨b,d⟩/n)·d + n·b, over 2r
@@ -97,11 +99,11 @@ inline double cost_only_n(double w11, double w12, double w22, double c, double b
                           double dx, double dy, double n) {
     double f = 0.0;
     const double q = dx * (w11 * dx + w12 * dy) + dy * (w12 * dx + w22 * dy);
-    if (q > 0.0) f += std::sqrt(q);
+    if (q > 0.0) f += root(q);
     if (c != 0.0 || b1 != 0.0 || b2 != 0.0) {
         const double s = n * (c * n + (b1 * dx + b2 * dy));
         if (s != 0.0) {
-            const double r = std::sqrt(std::fabs(s));
+            const double r = root(std::fabs(s));
             f += s > 0.0 ? r : -r;
         }
     }
@@ -154,9 +156,10 @@ inline UnitRow unit_row(const View<const double, 2>& unit_co, int64_t u) {
 }
 
 // The cost policy of per-unit fields: every cell costs its unit's F**.
+template <class Units>
 struct UnitCosts {
     static constexpr bool per_cell = false;
-    UnitIndex units;
+    Units units;
     View<const double, 2> unit_co;
 
     CostGrad cost(int64_t r, int64_t c, double dx, double dy) const {
@@ -171,9 +174,10 @@ struct UnitCosts {
 };
 
 // The cost policy of per-cell (terrain) fields: every cell has its own six coefficients.
+template <class Units>
 struct CellCosts {
     static constexpr bool per_cell = true;
-    UnitIndex units;
+    Units units;
     View<const double, 2> unit_co;
     View<const double, 3> cell_co;
 

@@ -34,10 +34,10 @@ inline EdgeMin weak_table(const double* wt, int64_t step, double ub, double ua) 
     if (s * s >= a2) return {kInf, -1.0};
     double disc = a2 * c0 - b1 * b1;
     if (disc < 0.0) disc = 0.0;
-    const double t = (-b1 + s * std::sqrt(disc / (a2 - s * s))) / a2;
+    const double t = (-b1 + s * root(disc / (a2 - s * s))) / a2;
     if (!(0.0 < t && t < 1.0)) return {kInf, -1.0};
     const double q = a2 * t * t + 2.0 * b1 * t + c0;
-    return {ub + t * (ua - ub) + std::sqrt(q > 0.0 ? q : 0.0) + lin_b + t * lin_e, t};
+    return {ub + t * (ua - ub) + root(q > 0.0 ? q : 0.0) + lin_b + t * lin_e, t};
 }
 
 // A lower bound of a convex f on [0, 1] from its end values and slopes s0 < 0 < s1.
@@ -61,7 +61,7 @@ inline Guess hermite_min(double f0, double s0, double f1, double s1) {
     if (a != 0.0) {
         const double disc = b * b - 4.0 * a * s0;
         if (disc >= 0.0) {
-            const double q = -0.5 * (b + (b >= 0.0 ? std::sqrt(disc) : -std::sqrt(disc)));
+            const double q = -0.5 * (b + (b >= 0.0 ? root(disc) : -root(disc)));
             // the root where h' rises through zero (exactly one in (0, 1))
             const double r1 = q / a;
             const double r2 = q != 0.0 ? s0 / q : -1.0;
@@ -95,9 +95,10 @@ inline double next_t(double t, double fp, double t_prev, double fp_prev, double 
 
 // Least f(t) over an edge inside one unit given the end slopes flo < 0 < fhi, from the first
 // guess t (and f'' there): f is convex, secant steps until |f'| <= rtol·(|flo| + |fhi|).
-inline EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double ly,
-                             const Polygon& poly, int64_t e, int64_t ea, double ub, double ua,
-                             double flo, double fhi, double t, double curvature, double rtol) {
+template <class Poly>
+EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double ly,
+                      const Poly& poly, int64_t e, int64_t ea, double ub, double ua, double flo,
+                      double fhi, double t, double curvature, double rtol) {
     const double bx = poly.ox(e), by = poly.oy(e);
     const double ex = poly.ox(ea) - bx, ey = poly.oy(ea) - by;
     const double gx = -(j.j00 * ex + j.j01 * ey);

@@ -62,10 +62,11 @@ public:
           out_(out),
           rows_(costs.units.rows),
           cols_(costs.units.cols),
-          k_out_(in.poly.size()),
+          poly_(in.poly),
+          k_out_(poly_.size()),
           queue_(rows_ * cols_, in.width, in.ring),
           state_(static_cast<size_t>(rows_ * cols_), kUnseen),
-          mover_(costs, in.poly) {
+          mover_(costs, poly_) {
         for (int64_t c = 0; c < in.jacs.shape[0]; ++c)
             jacs_.push_back({in.jacs(c, 0, 0), in.jacs(c, 0, 1), in.jacs(c, 1, 0), in.jacs(c, 1, 1)});
         mapped_ = in.interior.shape[0] == rows_ && in.interior.shape[1] == cols_;
@@ -125,14 +126,14 @@ private:
     }
 
     bool closed_at(int64_t row, int64_t col, int64_t k) const {
-        const int64_t r = row + in_.poly.offsets(k, 1);
-        const int64_t c = col + in_.poly.offsets(k, 0);
+        const int64_t r = row + poly_.offsets(k, 1);
+        const int64_t c = col + poly_.offsets(k, 0);
         return 0 <= r && r < rows_ && 0 <= c && c < cols_ && state_[r * cols_ + c] == kClosed;
     }
 
-    bool cells_passable(const View<const int64_t, 1>& ptr, const View<const int64_t, 1>& dcol,
-                        const View<const int64_t, 1>& drow, int64_t k, int64_t row,
-                        int64_t col) const {
+    using Column = PolygonTables::Column;
+    bool cells_passable(const Column& ptr, const Column& dcol, const Column& drow, int64_t k,
+                        int64_t row, int64_t col) const {
         for (int64_t s = ptr[k]; s < ptr[k + 1]; ++s)
             if (!in_.passable[costs_.units(row + drow[s], col + dcol[s])]) return false;
         return true;
@@ -143,7 +144,7 @@ private:
         if constexpr (Costs::per_cell) {
             return -1;
         } else {
-            const Polygon& P = in_.poly;
+            const PolygonTables& P = poly_;
             const int64_t first = costs_.units(row, col);
             for (int64_t s = P.seg_ptr[ka]; s < P.seg_ptr[ka + 1]; ++s)
                 if (costs_.units(row + P.seg_drow[s], col + P.seg_dcol[s]) != first) return -1;
@@ -158,8 +159,8 @@ private:
         const double ux = out_.dist[x];
         const int64_t rx = x / cols_, cx = x % cols_;
         for (int64_t k = 0; k < k_out_; ++k) {
-            const int64_t ry = rx - in_.poly.offsets(k, 1);
-            const int64_t cy = cx - in_.poly.offsets(k, 0);
+            const int64_t ry = rx - poly_.offsets(k, 1);
+            const int64_t cy = cx - poly_.offsets(k, 0);
             if (ry < 0 || ry >= rows_ || cy < 0 || cy >= cols_) continue;
             update(x, ux, k, ry, cy);
         }
@@ -169,7 +170,7 @@ private:
     // edges at it.
     void update(int64_t x, double ux, int64_t k, int64_t ry, int64_t cy) {
         (void)x;
-        const Polygon& P = in_.poly;
+        const PolygonTables& P = poly_;
         const int64_t y = ry * cols_ + cy;
         // y's polygon: the 16-neighbour one (its offsets are the odd ones) or the 32 one
         const uint8_t mark = mapped_ ? in_.interior(ry, cy) : 0;
@@ -294,7 +295,9 @@ private:
     const Costs& costs_;
     const MarchInputs& in_;
     const MarchOutputs& out_;
-    int64_t rows_, cols_, k_out_;
+    int64_t rows_, cols_;
+    PolygonTables poly_;
+    int64_t k_out_;
     Queue queue_;
     std::vector<uint8_t> state_;
     Mover<Costs> mover_;

@@ -28,7 +28,7 @@ struct Slope {
 template <class Costs>
 class Mover {
 public:
-    Mover(const Costs& costs, const Polygon& poly)
+    Mover(const Costs& costs, const PolygonTables& poly)
         : costs_(costs), poly_(poly), width_(poly.longest_segment()), cache_(6 * width_) {}
 
     // Where a move ends: cell (row, col), the Jacobian and potential of its row.
@@ -49,7 +49,7 @@ public:
         const double px = bx + t * ex, py = by + t * ey;
         const double dx = -(j.j00 * px + j.j01 * py);
         const double dy = -(j.j10 * px + j.j11 * py);
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double inv_n = n > 0.0 ? 1.0 / n : 0.0;
         const double gx = -(j.j00 * ex + j.j01 * ey);
         const double gy = -(j.j10 * ex + j.j11 * ey);
@@ -92,7 +92,7 @@ public:
         const Jacobian& j = at.j;
         const double dx = -(j.j00 * poly_.ox(k) + j.j01 * poly_.oy(k));
         const double dy = -(j.j10 * poly_.ox(k) + j.j11 * poly_.oy(k));
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         double total = 0.0;
         for (int64_t s = poly_.seg_ptr[k]; s < poly_.seg_ptr[k + 1]; ++s)
             total += poly_.seg_frac[s] * costs_.cost_only_at(n, at.row + poly_.seg_drow[s],
@@ -105,7 +105,7 @@ public:
         const Jacobian& j = at.j;
         const double dx = -(j.j00 * poly_.ox(k) + j.j01 * poly_.oy(k));
         const double dy = -(j.j10 * poly_.ox(k) + j.j11 * poly_.oy(k));
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double inv_n = n > 0.0 ? 1.0 / n : 0.0;
         double total = 0.0, gx = 0.0, gy = 0.0;
         const int64_t base = poly_.seg_ptr[k];
@@ -144,7 +144,7 @@ public:
         const double px = at_a ? bx + ex : bx, py = at_a ? by + ey : by;
         const double dx = -(j.j00 * px + j.j01 * py);
         const double dy = -(j.j10 * px + j.j11 * py);
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double inv_n = n > 0.0 ? 1.0 / n : 0.0;
         const double gx = -(j.j00 * ex + j.j01 * ey);
         const double gy = -(j.j10 * ex + j.j11 * ey);
@@ -175,7 +175,7 @@ public:
         const int64_t k = side == 0 ? e : ea, far = side == 0 ? ea : e;
         const double dx = -(j.j00 * poly_.ox(k) + j.j01 * poly_.oy(k));
         const double dy = -(j.j10 * poly_.ox(k) + j.j11 * poly_.oy(k));
-        const double n = std::sqrt(dx * dx + dy * dy);
+        const double n = root(dx * dx + dy * dy);
         const double ex = poly_.ox(ea) - poly_.ox(e), ey = poly_.oy(ea) - poly_.oy(e);
         const double gx = -(j.j00 * ex + j.j01 * ey);
         const double gy = -(j.j10 * ex + j.j11 * ey);
@@ -234,7 +234,7 @@ private:
     double& cache(int row, int64_t i) { return cache_[row * width_ + i]; }
 
     const Costs& costs_;
-    const Polygon& poly_;
+    const PolygonTables& poly_;
     int64_t width_;
     std::vector<double> cache_;
 };

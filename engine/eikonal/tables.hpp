@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "core/views.hpp"
 
@@ -29,6 +30,67 @@ struct Polygon {
             if (n > longest) longest = n;
         }
         return longest;
+    }
+};
+
+// The polygon's tables copied into contiguous arrays for the march (a few hundred entries,
+// read in the innermost loops without the views' strides).
+struct PolygonTables {
+    struct Column {
+        std::vector<int64_t> values;
+        int64_t operator[](int64_t i) const { return values[i]; }
+    };
+    struct Offsets {
+        std::vector<int64_t> values;  // (dcol, drow) pairs
+        int64_t operator()(int64_t k, int64_t i) const { return values[2 * k + i]; }
+    };
+    struct Links {
+        std::vector<int64_t> values;
+        int64_t width = 0;
+        int64_t operator()(int64_t row, int64_t s) const { return values[row * width + s]; }
+    };
+    struct Fractions {
+        std::vector<double> values;
+        double operator[](int64_t i) const { return values[i]; }
+    };
+
+    explicit PolygonTables(const Polygon& p) {
+        const int64_t k_out = p.size();
+        for (int64_t k = 0; k < k_out; ++k) {
+            offsets.values.push_back(p.offsets(k, 0));
+            offsets.values.push_back(p.offsets(k, 1));
+            dx.push_back(p.ox(k));
+            dy.push_back(p.oy(k));
+        }
+        copy(p.seg_ptr, seg_ptr);
+        copy(p.seg_dcol, seg_dcol);
+        copy(p.seg_drow, seg_drow);
+        copy(p.tri_ptr, tri_ptr);
+        copy(p.tri_dcol, tri_dcol);
+        copy(p.tri_drow, tri_drow);
+        for (int64_t i = 0; i < p.seg_frac.shape[0]; ++i) seg_frac.values.push_back(p.seg_frac[i]);
+        seg_link.width = p.seg_link.shape[1];
+        for (int64_t r = 0; r < p.seg_link.shape[0]; ++r)
+            for (int64_t s = 0; s < seg_link.width; ++s) seg_link.values.push_back(p.seg_link(r, s));
+        longest = p.longest_segment();
+    }
+
+    int64_t size() const { return static_cast<int64_t>(dx.size()); }
+    double ox(int64_t k) const { return dx[k]; }
+    double oy(int64_t k) const { return dy[k]; }
+    int64_t longest_segment() const { return longest; }
+
+    Offsets offsets;
+    std::vector<double> dx, dy;
+    Column seg_ptr, seg_dcol, seg_drow;
+    Fractions seg_frac;
+    Links seg_link;
+    Column tri_ptr, tri_dcol, tri_drow;
+    int64_t longest = 0;
+
+private:
+    static void copy(const View<const int64_t, 1>& from, Column& to) {
+        for (int64_t i = 0; i < from.shape[0]; ++i) to.values.push_back(from[i]);
     }
 };
 
