@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include "core/views.hpp"
 #include "eikonal/root.hpp"
@@ -171,6 +172,11 @@ struct UnitCosts {
     double cost_only_at(double, int64_t r, int64_t c, double dx, double dy) const {
         return unit_row(unit_co, units(r, c)).cost_only(dx, dy);
     }
+    // The cells (r, c0..c1) of a row, as an address range.
+    std::pair<const void*, const void*> row_span(int64_t r, int64_t c0, int64_t c1) const {
+        return {&units.data[r * units.row_stride + c0 * units.col_stride],
+                &units.data[r * units.row_stride + c1 * units.col_stride] + 1};
+    }
 };
 
 // The cost policy of per-cell (terrain) fields: every cell has its own six coefficients.
@@ -198,6 +204,9 @@ struct CellCosts {
         const double* k = row(r, c);
         const int64_t s = cell_co.stride[2];
         return cost_only_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy, n);
+    }
+    std::pair<const void*, const void*> row_span(int64_t r, int64_t c0, int64_t c1) const {
+        return {row(r, c0), row(r, c1) + 5 * cell_co.stride[2] + 1};
     }
 };
 

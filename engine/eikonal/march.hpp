@@ -8,7 +8,9 @@
 // are re-examined and reopened when an update lowers them.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <vector>
 
@@ -16,6 +18,7 @@
 #include "eikonal/cost.hpp"
 #include "eikonal/edge_solve.hpp"
 #include "eikonal/moves.hpp"
+#include "eikonal/prefetch.hpp"
 #include "eikonal/queues.hpp"
 #include "eikonal/straight.hpp"
 #include "eikonal/tables.hpp"
@@ -71,6 +74,8 @@ public:
             jacs_.push_back({in.jacs(c, 0, 0), in.jacs(c, 0, 1), in.jacs(c, 1, 0), in.jacs(c, 1, 1)});
         mapped_ = in.interior.shape[0] == rows_ && in.interior.shape[1] == cols_;
         tabulated_ = in.guess.shape[3] > 1;
+        for (int64_t k = 0; k < k_out_; ++k)
+            reach_ = std::max({reach_, std::abs(poly_.offsets(k, 0)), std::abs(poly_.offsets(k, 1))});
         all_passable_ = true;
         for (int64_t r = 0; r < rows_ && all_passable_; ++r)
             for (int64_t c = 0; c < cols_; ++c)
@@ -155,21 +160,35 @@ private:
         }
     }
 
+    // The rows within the polygon's reach of (rx, cx): the cells its updates price and read.
+    void prefetch_around(int64_t rx, int64_t cx) const {
+        const int64_t c0 = std::max<int64_t>(0, cx - reach_);
+        const int64_t c1 = std::min(cols_ - 1, cx + reach_);
+        const int64_t r1 = std::min(rows_ - 1, rx + reach_);
+        for (int64_t r = std::max<int64_t>(0, rx - reach_); r <= r1; ++r) {
+            const auto [begin, end] = costs_.row_span(r, c0, c1);
+            prefetch_span(begin, end);
+            prefetch_cells(&out_.dist[r * cols_], c0, c1);
+            prefetch_cells(state_.data() + r * cols_, c0, c1);
+            if (mapped_) prefetch_span(&in_.interior(r, c0), &in_.interior(r, c1) + 1);
+        }
+    }
+
     void update_neighbours(int64_t x) {
         const double ux = out_.dist[x];
         const int64_t rx = x / cols_, cx = x % cols_;
+        prefetch_around(rx, cx);
         for (int64_t k = 0; k < k_out_; ++k) {
             const int64_t ry = rx - poly_.offsets(k, 1);
             const int64_t cy = cx - poly_.offsets(k, 0);
             if (ry < 0 || ry >= rows_ || cy < 0 || cy >= cols_) continue;
-            update(x, ux, k, ry, cy);
+            update(ux, k, ry, cy);
         }
     }
 
     // The best update of y = (ry, cy) through its vertex k (the popped cell x) and the two
     // edges at it.
-    void update(int64_t x, double ux, int64_t k, int64_t ry, int64_t cy) {
-        (void)x;
+    void update(double ux, int64_t k, int64_t ry, int64_t cy) {
         const PolygonTables& P = poly_;
         const int64_t y = ry * cols_ + cy;
         // y's polygon: the 16-neighbour one (its offsets are the odd ones) or the 32 one
@@ -303,6 +322,7 @@ private:
     Mover<Costs> mover_;
     std::vector<Jacobian> jacs_;
     bool mapped_ = false, tabulated_ = false, all_passable_ = true;
+    int64_t reach_ = 0;  // the polygon's largest offset (Chebyshev)
     MarchCounts counts_;
 };
 
