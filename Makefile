@@ -7,16 +7,18 @@ STAMP  := $(VENV)/.installed
 .PHONY: demo test test-pythons bench golden test-overlay-versions clean
 
 RUNTIME := $(VENV)/.installed-runtime
+# The compiled engine's sources: an edit rebuilds the extension (incrementally: build/ is kept).
+ENGINE := CMakeLists.txt $(shell find engine -name '*.cpp' -o -name '*.hpp' 2>/dev/null)
 
 # The runtime only (make demo) ...
-$(RUNTIME): pyproject.toml
+$(RUNTIME): pyproject.toml $(ENGINE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e .
 	touch $(RUNTIME)
 
 # ... and with the test extra (make test, bench, golden).
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(ENGINE)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
@@ -106,4 +108,4 @@ test-overlay-versions: .venv-oldest/.installed .venv-newest/.installed
 	done
 
 clean:
-	rm -rf $(VENV) .venv-python3.* .venv-oldest .venv-newest out
+	rm -rf $(VENV) .venv-python3.* .venv-oldest .venv-newest out build

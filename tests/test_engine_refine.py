@@ -83,13 +83,17 @@ def test_refined_polylines_and_accounting(case):
             np.testing.assert_array_equal(gap, want[f"{q}_account_{which}_gap"])
 
 
-def test_relaxed_unit_costs(case):
+# Per-cell fields are never relaxed: the corpus holds relaxed costs of the per-unit maps only.
+RELAXED = [c for c in description["cases"] if f"{c['name']}__relaxed_ground" in corpus.files]
+
+
+@pytest.mark.parametrize("spec", RELAXED, ids=lambda c: c["name"])
+def test_relaxed_unit_costs(spec):
     from anisonav.model.envelope import gap_table
     from anisonav.search.segments import model_arrays, relaxed_unit_costs
 
-    _, field, _, _, want = case
-    if "relaxed_ground" not in want:
-        pytest.skip("per-cell fields are never relaxed")
+    field, _, _ = recorder.build(spec)
+    want = entries(spec["name"])
     gap_ptr, gaps, _ = gap_table(field)
     got = relaxed_unit_costs(model_arrays(field, True, False, gap_ptr, gaps),
                              want["relaxed_ground"])
