@@ -49,7 +49,7 @@ def assert_same(key, got, want):
         np.testing.assert_array_equal(got, want, err_msg=key)
 
 
-NAMES = [name for name, *_ in record_eikonal.cases()] if record_eikonal.CORPUS.exists() else []
+NAMES = record_eikonal.case_names()
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -223,7 +223,8 @@ def unit_cost(unit_co, u, dx, dy):
 GUESS_SAMPLES = 129
 #: Largest table of minimisers built (entries; beyond it, the cubic's guess alone).
 GUESS_BUDGET = 1 << 21
-#: Relative tolerance on ``f'`` of a strong unit's edge minimum (values change by ~1e-11).
+#: Relative tolerance on ``f'`` of a strong unit's edge minimum (values change by ~1e-11); the
+#: compiled march's (``engine/eikonal/march.hpp``), like the next one (``moves.hpp``).
 UNIFORM_RTOL = 1e-5
 #: The same for moves that mix cells (on the terrain bench map the field rises by 1.5e-5 on
 #: average against 1e-9, ~100 times below the scheme's own error, for a quarter fewer evaluations).

@@ -152,6 +152,12 @@ def _terrain_field(size, seed, relief, smooth):
                                  rasters={"contour": (uphill + 90.0) % 360.0})
 
 
+def case_names():
+    """The names :func:`cases` gives its cases, without building them."""
+    return ([f"sample_{name}" for name in SAMPLES] + [case[0] for case in RANDOM]
+            + [case[0] for case in TERRAIN])
+
+
 def cases():
     """``[(name, field, solver options, start, goals)]``, the same on every call."""
     out = []
