@@ -47,7 +47,7 @@ inline void stroke_row(double* row, Step step, int64_t j0, int64_t j1, double py
         double c = s.half_width + 0.5 - std::sqrt(ex * ex + ey * ey);
         if (c > 1.0) c = 1.0;
         double& cell = row[j * step];
-        cell = c > cell ? c : cell;  // stored even when unchanged: no branch per pixel
+        if (c > cell) cell = c;  // written only where it grows: no cache line dirtied in vain
     }
 }
 
