@@ -25,7 +25,9 @@ target_include_directories(_engine PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/engine")
 # IEEE semantics, so that results do not depend on the compiler's or the CPU's choices: no
 # fast-math, no fused multiply-add contraction, and a portable baseline (never -march=native),
 # so that one wheel runs on, and gives the same numbers on, any CPU of its architecture.
-target_compile_options(_engine PRIVATE -O3 -ffp-contract=off -fno-fast-math)
+# -fno-math-errno changes no result (errno is never read): it lets a square root be one
+# instruction, and loops with one vectorise.
+target_compile_options(_engine PRIVATE -O3 -ffp-contract=off -fno-fast-math -fno-math-errno)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag("-march=x86-64-v2" HAVE_X86_64_V2)
