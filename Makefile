@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-pythons bench golden test-overlay-versions clean
+.PHONY: demo test test-cpu-features test-pythons bench golden test-overlay-versions clean
 
 RUNTIME := $(VENV)/.installed-runtime
 
@@ -33,6 +33,23 @@ demo: $(RUNTIME)
 test: $(STAMP)
 	$(BIN)/ruff check anisonav tests bench
 	$(BIN)/python -m pytest -q
+	$(MAKE) --no-print-directory test-cpu-features PYTHON=$(PYTHON) VENV=$(VENV)
+
+# The golden and numeric tests again with numpy's SIMD extensions that this CPU has turned off
+# (NPY_DISABLE_CPU_FEATURES, the list from tools/cpu_features.py: numpy refuses to disable a
+# baseline feature and warns about one the CPU lacks), so that a result that depends on the CPU
+# fails here rather than in a user's CI. numba compiles for the host CPU: add
+# NUMBA_CPU_NAME=generic to the environment to take its generic code too (every kernel is
+# compiled again then, minutes).
+CPU_FEATURE_TESTS := tests/test_golden.py tests/test_geojson_matches.py
+test-cpu-features: $(STAMP)
+	@features=$$($(BIN)/python tools/cpu_features.py) || exit 1; \
+	if [ -z "$$features" ]; then \
+	  echo "== numpy dispatches no SIMD extension beyond its baseline on this CPU: skipped"; \
+	  exit 0; fi; \
+	echo "== NPY_DISABLE_CPU_FEATURES=$$features: $(CPU_FEATURE_TESTS)"; \
+	NPY_DISABLE_CPU_FEATURES=$$features $(BIN)/python -m pytest -q \
+	    -p no:cacheprovider $(CPU_FEATURE_TESTS)
 
 # `make test` in a fresh venv for each Python that anisonav supports (requires-python), where the
 # interpreter exists (pyenv's shims or the system's); the others are reported as skipped.

@@ -6,7 +6,6 @@ this directory on ``sys.path``, as for ``legends.py``).
 from __future__ import annotations
 
 import os
-import signal
 import warnings
 from fractions import Fraction
 from pathlib import Path
@@ -49,12 +48,24 @@ def write_raster(path, labels, crs=UTM, transform=None, nodata=None, dtype=None,
     return str(path)
 
 
-def default_signals():
-    """A ``preexec_fn`` giving the child SIGINT and SIGHUP at their defaults, as a command
-    started from a terminal has them, even when the suite itself runs in the background (a
-    script's ``&`` or ``nohup`` makes them ignored, and anisonav rightly keeps them so)."""
-    for signum in (signal.SIGINT, signal.SIGHUP):
-        signal.signal(signum, signal.SIG_DFL)
+_DEFAULT_SIGNALS_EXEC = ("import os, signal, sys\n"
+                         "for signum in (signal.SIGINT, signal.SIGHUP):\n"
+                         "    signal.signal(signum, signal.SIG_DFL)\n"
+                         "os.execv(sys.argv[1], sys.argv[1:])\n")
+
+
+def default_signals(argv) -> list:
+    """``argv`` started with SIGINT and SIGHUP at their defaults, as a command started from a
+    terminal has them, even when the suite itself runs in the background (a script's ``&`` or
+    ``nohup`` makes them ignored, and anisonav rightly keeps them so).
+
+    A fresh interpreter resets them and ``exec`` s the command (same process id): no
+    ``preexec_fn``, which would run Python in a fork of this process (that has used GDAL and may
+    hold threads)."""
+    import sys
+
+    argv = [os.fspath(a) for a in argv]
+    return [sys.executable, "-c", _DEFAULT_SIGNALS_EXEC, *argv]
 
 
 @pytest.fixture
@@ -63,29 +74,50 @@ def samples() -> Path:
     return SAMPLES
 
 
-def as_nobody(func, *args):
-    """``func(*args)`` in a forked child running as the unprivileged user ``nobody`` (root
-    bypasses permissions); its return value (a string) comes back through a pipe."""
+_AS_NOBODY = """\
+import importlib, json, os, sys
+sys.path.insert(0, sys.argv[1])
+spec = json.loads(sys.argv[2])
+module = importlib.import_module(spec["module"])
+for args in spec["warmup"]:  # as root: every module they import is loaded before the drop
+    getattr(module, spec["func"])(*args)
+os.setgroups([])
+os.setgid(65534)
+os.setuid(65534)
+try:
+    out = str(getattr(module, spec["func"])(*spec["args"]))
+except BaseException as err:  # reported to the parent
+    out = f"child raised {type(err).__name__}: {err}"
+sys.stdout.write(out)
+sys.stdout.flush()
+os._exit(0)
+"""
+
+
+def as_nobody(func, *args, warmup=()):
+    """``func(*args)`` as the unprivileged user ``nobody`` (root bypasses permissions), in a
+    **fresh interpreter** (never a fork of this one: a forked child of a process that has used
+    GDAL or started threads may crash); its return value (a string) comes back on stdout.
+
+    ``func`` is a module-level function of a test module and its arguments are JSON (paths are
+    sent as strings).  The child imports as root and drops its privileges just before the call
+    (root's Python installation may be unreadable to ``nobody``): ``warmup`` lists argument
+    tuples ``func`` is called with first, as root, so that everything it imports lazily is
+    loaded by then."""
     if os.geteuid() != 0:
         return func(*args)
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: drop privileges, run, report, never return into pytest
-        try:
-            os.close(read)
-            os.setgroups([])
-            os.setgid(65534)
-            os.setuid(65534)
-            out = str(func(*args))
-        except BaseException as err:  # noqa: BLE001 - reported to the parent
-            out = f"child raised {type(err).__name__}: {err}"
-        os.write(write, out.encode())
-        os._exit(0)
-    os.close(write)
-    with os.fdopen(read) as fh:
-        out = fh.read()
-    os.waitpid(pid, 0)
-    return out
+    import json
+    import subprocess
+    import sys
+
+    spec = {"module": func.__module__, "func": func.__name__, "args": list(args),
+            "warmup": [list(a) for a in warmup]}
+    done = subprocess.run([sys.executable, "-c", _AS_NOBODY, str(Path(__file__).parent),
+                           json.dumps(spec, default=os.fspath)],
+                          capture_output=True, text=True, timeout=900)
+    if done.returncode != 0 or not done.stdout:
+        return f"child exited {done.returncode}: {done.stderr.strip()[-2000:]}"
+    return done.stdout
 
 
 def clip_fraction(p0, p1, cell):

@@ -628,9 +628,10 @@ def wait_for_lines(path, n, proc, timeout=120):
 def test_signal_loses_no_finished_result(world, sig, workers, group):
     jobs, rows = slow_world(world, 30)
     out = world["dir"] / "out"
-    proc = subprocess.Popen([str(ANISONAV), "batch", jobs, "-l", world["legend"], "-o", str(out),
-                             "-j", workers], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, preexec_fn=default_signals)
+    proc = subprocess.Popen(default_signals([ANISONAV, "batch", jobs, "-l", world["legend"], "-o",
+                                             str(out), "-j", workers]),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     report = out / "batch-report.csv"
     try:
         wait_for_lines(report, 3, proc)

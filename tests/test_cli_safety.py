@@ -235,9 +235,8 @@ def spawn():
 
     def start(args, cwd, env_tmp):
         env = {**os.environ, "TMPDIR": str(env_tmp)}
-        procs.append(subprocess.Popen([str(ANISONAV), *map(str, args)], cwd=cwd, env=env,
-                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                      preexec_fn=default_signals))
+        procs.append(subprocess.Popen(default_signals([ANISONAV, *map(str, args)]), cwd=cwd,
+                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE))
         return procs[-1]
 
     yield start
@@ -342,14 +341,15 @@ def _cli(args):
 
 
 def test_unwritable_output_folder_is_exit_2_before_the_search(open_world, tmp_path):
-    # The same commands once as root first, so the children (which cannot read root's Python
-    # installation) find every module already imported.
-    for args in (plan_args(open_world, "-o", tmp_path / "p.geojson"),
-                 ["compile", open_world["raster"], "-l", open_world["legend"], "-o",
-                  tmp_path / "c.tif"]):
-        assert json.loads(_cli(args))[0] == 0
+    # The same commands once as root first in the child (a fresh interpreter, never a fork of
+    # this process, which has used GDAL), so that it finds every module already imported once
+    # it runs as nobody (who cannot read root's Python installation).
+    warmup = [[plan_args(open_world, "-o", tmp_path / "p.geojson")],
+              [["compile", open_world["raster"], "-l", open_world["legend"], "-o",
+                tmp_path / "c.tif"]]]
     out = open_world["locked"] / "p.geojson"
-    code, err, searches = json.loads(as_nobody(_cli, plan_args(open_world, "-o", out)))
+    reply = as_nobody(_cli, plan_args(open_world, "-o", out), warmup=warmup)
+    code, err, searches = json.loads(reply)
     assert code == 2, err
     assert err.strip() == (f"Error: -o {out}: no permission to create files in "
                            f"{open_world['locked']}")
@@ -358,10 +358,11 @@ def test_unwritable_output_folder_is_exit_2_before_the_search(open_world, tmp_pa
     fine.mkdir()
     os.chmod(fine, 0o777)
     code, err, searches = json.loads(as_nobody(_cli, plan_args(open_world, "-o",
-                                                                  fine / "p.geojson")))
+                                                                  fine / "p.geojson"),
+                                               warmup=warmup))
     assert code == 0 and searches == 1, err  # the same child can search where it may write
     code, err, _ = json.loads(as_nobody(_cli, ["compile", open_world["raster"], "-l",
-                                                open_world["legend"], "-o", out]))
+                                                open_world["legend"], "-o", out], warmup=warmup))
     assert code == 2 and "no permission to create files in" in err
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -166,6 +167,42 @@ def test_negative_loop_report(case, rendered):
     assert out.loop["cost"] == pytest.approx(expected["loop"]["cost"], rel=golden.REL_TOL)
     assert out.loop["cost"] < 0
     assert f"{out.loop['cost']:.6g}" in out.message
+
+
+def _drifted(value, rel):
+    if isinstance(value, float):
+        return value * (1 + rel)
+    if isinstance(value, dict):
+        return {k: _drifted(v, rel) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_drifted(v, rel) for v in value]
+    return value
+
+
+def test_goldens_hold_with_the_last_digits_of_another_cpu():
+    """Another CPU (other SIMD code paths) moved every float of the jacksboro goldens by up to
+    3.4e-9 relative: the comparison's tolerance (anisonav.testing.GEOJSON_REL) absorbs it, and
+    a change of 1e-6 still fails."""
+    for case in PLANS:
+        old = json.loads(case.golden(".geojson").read_text(encoding="utf-8"))
+        assert golden.compare_json(old, _drifted(old, 3.4e-9)) == [], case.id
+        assert golden.compare_json(old, _drifted(old, 1e-6)), case.id
+    loop = json.loads(LOOPS[0].golden(".loop.json").read_text(encoding="utf-8"))["loop"]["cost"]
+    assert loop * (1 + 3.4e-9) == pytest.approx(loop, rel=golden.REL_TOL)
+
+
+def test_numpy_takes_the_code_paths_asked_for():
+    """``make test-cpu-features`` runs this file with numpy's SIMD extensions that this CPU has
+    disabled (``NPY_DISABLE_CPU_FEATURES``, from ``tools/cpu_features.py``): they are off."""
+    asked = [f for f in os.environ.get("NPY_DISABLE_CPU_FEATURES", "").replace(" ", ",")
+             .split(",") if f]
+    if not asked:
+        pytest.skip("NPY_DISABLE_CPU_FEATURES is not set (make test-cpu-features sets it)")
+    try:
+        from numpy._core import _multiarray_umath as umath
+    except ImportError:  # numpy 1.x
+        from numpy.core import _multiarray_umath as umath
+    assert not [f for f in asked if umath.__cpu_features__.get(f)], umath.__cpu_features__
 
 
 def test_gallery_is_built_from_the_goldens():

@@ -59,3 +59,28 @@ def test_kernels_take_njit_from_anisonav_jit():
     offenders = [str(p.relative_to(REPO)) for p in (REPO / "anisonav").rglob("*.py")
                  if p.name != "_jit.py" and direct.search(p.read_text(encoding="utf-8"))]
     assert offenders == []
+
+
+def test_no_fork_of_a_process_that_may_have_used_gdal():
+    """A forked child of a process that has used GDAL (or holds threads) may crash in GDAL
+    (issue 25: a segmentation fault in ``rasterio.open``): never ``os.fork``, a ``preexec_fn``
+    (Python code run in the fork) or multiprocessing's 'fork' start method; another process is
+    a fresh interpreter (``subprocess`` without ``preexec_fn``, multiprocessing 'spawn')."""
+    pattern = re.compile(r"\bos\.fork\(|\bpreexec_fn\s*=|get_context\(\s*['\"]fork['\"]"
+                         r"|set_start_method\(\s*['\"]fork['\"]|\bos\.forkpty\(")
+    offenders = []
+    for path in tracked_files():
+        if path.suffix != ".py" or path == Path(__file__):
+            continue
+        for number, line in enumerate((text_of(path) or "").splitlines(), start=1):
+            if pattern.search(line):
+                offenders.append(f"{path.relative_to(REPO)}:{number}: {line.strip()[:80]}")
+    assert offenders == []
+    # multiprocessing's default start method is 'fork' on Linux before Python 3.14: every
+    # Process/Pool/Queue comes from an explicit 'spawn' (or 'forkserver') context.
+    bare = re.compile(r"\bmultiprocessing\.(Process|Pool|Queue|Pipe)\(|\bmp\.(Process|Pool|Queue|"
+                      r"Pipe)\(|ProcessPoolExecutor\((?![^)]*mp_context)")
+    offenders = [f"{p.relative_to(REPO)}:{n}" for p in tracked_files() if p.suffix == ".py"
+                 for n, line in enumerate((text_of(p) or "").splitlines(), start=1)
+                 if bare.search(line) and p != Path(__file__)]
+    assert offenders == []

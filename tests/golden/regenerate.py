@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import math
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -41,14 +40,18 @@ from pathlib import Path
 
 import numpy as np
 
+from anisonav.testing import GEOJSON_REL, geojson_differences
+
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"
 SAMPLES = ROOT / "sample_maps"
 GALLERY = ROOT / "docs" / "gallery"
 MANIFEST = GOLDEN / "manifest.json"
 
-#: Relative tolerance of every float of the GeoJSON and of the loop cost.
-REL_TOL = 1e-9
+#: Relative tolerance of every float of the GeoJSON and of the loop cost: the one that
+#: ``anisonav.testing.assert_geojson_matches`` offers users (floats differ in their last digits
+#: between CPUs; pixels, integers and strings are compared exactly).
+REL_TOL = GEOJSON_REL
 #: White gap between the panels of a composite, in pixels.
 GAP = 12
 
@@ -274,32 +277,9 @@ def compare_png(old: bytes, new: bytes) -> list:
 
 
 def compare_json(old, new, path="$", rel=REL_TOL) -> list:
-    """Differences between two JSON values; floats to ``rel`` relative, the rest exactly."""
-    if isinstance(old, bool) or isinstance(new, bool) or old is None or new is None \
-            or isinstance(old, str) or isinstance(new, str):
-        return [] if (type(old) is type(new) and old == new) else [f"{path}: {old!r} → {new!r}"]
-    if isinstance(old, (int, float)) and isinstance(new, (int, float)):
-        if isinstance(old, int) and isinstance(new, int):
-            return [] if old == new else [f"{path}: {old} → {new}"]
-        if math.isclose(old, new, rel_tol=rel, abs_tol=1e-12):
-            return []
-        return [f"{path}: {old!r} → {new!r} (relative change {abs(new - old) / max(abs(old), 1e-300):.3g})"]
-    if isinstance(old, dict) and isinstance(new, dict):
-        problems = []
-        if list(old) != list(new):
-            problems.append(f"{path}: keys {list(old)} → {list(new)}")
-        for key in old:
-            if key in new:
-                problems += compare_json(old[key], new[key], f"{path}.{key}", rel)
-        return problems
-    if isinstance(old, list) and isinstance(new, list):
-        if len(old) != len(new):
-            return [f"{path}: {len(old)} items → {len(new)}"]
-        problems = []
-        for i, (a, b) in enumerate(zip(old, new)):
-            problems += compare_json(a, b, f"{path}[{i}]", rel)
-        return problems
-    return [f"{path}: {type(old).__name__} {old!r} → {type(new).__name__} {new!r}"]
+    """Differences between two JSON values; floats to ``rel`` relative, the rest exactly
+    (:func:`anisonav.testing.geojson_differences`)."""
+    return geojson_differences(old, new, rel=rel, path=path)
 
 
 def compare_case(case: Case, out: Outcome) -> dict:
