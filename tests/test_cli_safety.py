@@ -492,6 +492,8 @@ def test_batch_job_writing_to_a_device_leaves_it_a_device_and_no_marker(world):
     jobs.write_text("id,raster,start,goal,coords,geojson\n"
                     f'a,map.tif,"1,1","38,28",pixel,{null}\n')
     r = run("batch", jobs, "-l", world["legend"], "-o", d / "out")
+    assert r.exit_code == 2 and "is outside the output folder" in r.stderr  # issue 25
+    r = run("batch", jobs, "-l", world["legend"], "-o", d / "out", "--allow-outside-outputs")
     assert r.exit_code == 0, r.stderr
     assert stat.S_ISCHR(os.stat(null).st_mode)
     assert not [p for p in os.listdir(d) if p.startswith(".")]  # no marker beside the device

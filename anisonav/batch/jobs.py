@@ -56,6 +56,9 @@ class JobDefaults:
     terrain: TerrainInputs = TerrainInputs()
     starts_file: str | None = None
     start_raster: str | None = None
+    #: Let jobs write outside ``out_dir`` (an absolute path, ``..``, a link that leads out):
+    #: ``--allow-outside-outputs``; refused per job otherwise.
+    allow_outside: bool = False
 
 
 @dataclass(frozen=True)
@@ -336,14 +339,35 @@ def _resolve(base: str, path) -> str:
     return os.path.abspath(os.path.join(base, path))
 
 
-def _output(row, key, default_name, out_dir):
+def _output(row, key, default_name, out_dir, allow_outside=False):
     value = row.get(key)
     if value is None:
-        return os.path.abspath(os.path.join(out_dir, default_name)) if default_name else None
-    text = str(value).strip()
-    if text.lower() in _NO_OUTPUT:
-        return None
-    return os.path.abspath(os.path.join(out_dir, os.path.expanduser(text)))
+        if not default_name:
+            return None
+        text = default_name
+    else:
+        text = str(value).strip()
+        if text.lower() in _NO_OUTPUT:
+            return None
+    path = os.path.abspath(os.path.join(out_dir, os.path.expanduser(text)))
+    if not allow_outside:
+        _check_inside(key, text, path, out_dir)
+    return path
+
+
+def _check_inside(key, text, path, out_dir) -> None:
+    """Refuse (the job fails, exit 2) an output a job file puts outside the output folder: an
+    absolute path, a ``..`` component, or a name whose resolved path (links followed) leaves
+    the folder.  A job file may come from someone else; ``--allow-outside-outputs`` lets it."""
+    given = os.path.expanduser(text)
+    parts = given.replace("\\", "/").split("/")
+    folder = os.path.realpath(out_dir)
+    resolved = os.path.realpath(path)
+    inside = os.path.commonpath([folder, resolved]) == folder if resolved != folder else False
+    if os.path.isabs(given) or ".." in parts or not inside:
+        raise _RowError(f"{key} {text} is outside the output folder {os.path.abspath(out_dir)} "
+                        f"(-o): refused (resolves to {resolved}; --allow-outside-outputs lets "
+                        "a job write there)")
 
 
 _SAFE = re.compile(r"[^A-Za-z0-9._+@=-]+")
@@ -399,9 +423,12 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         xy = _xy_columns(row, "goal")
         if xy is not None:
             goals.append(xy)
-        cost_raster = _output(row, "cost_raster", None, defaults.out_dir)
-        direction_raster = _output(row, "direction_raster", None, defaults.out_dir)
-        allocation_raster = _output(row, "allocation_raster", None, defaults.out_dir)
+        cost_raster = _output(row, "cost_raster", None, defaults.out_dir,
+                                   defaults.allow_outside)
+        direction_raster = _output(row, "direction_raster", None, defaults.out_dir,
+                                        defaults.allow_outside)
+        allocation_raster = _output(row, "allocation_raster", None, defaults.out_dir,
+                                         defaults.allow_outside)
         if not goals and not (cost_raster or direction_raster or allocation_raster):
             raise _RowError("no goal (a job without goals writes a cost_raster, "
                             "direction_raster or allocation_raster)")
@@ -416,8 +443,8 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
             output=OutputOptions.from_mapping(
                 row, defaults.output,
                 geojson=_output(row, "geojson", f"{job_id}.geojson" if goals else None,
-                                defaults.out_dir),
-                png=_output(row, "png", png_default, defaults.out_dir),
+                                defaults.out_dir, defaults.allow_outside),
+                png=_output(row, "png", png_default, defaults.out_dir, defaults.allow_outside),
                 cost_raster=cost_raster, direction_raster=direction_raster,
                 allocation_raster=allocation_raster),
             source=source, terrain=TerrainInputs(dem, rasters, cost_surface=surface),
@@ -526,7 +553,13 @@ def check_jobs(jobs, report=None, sources=()) -> None:
     if dups:
         raise InputError(f"job ids must be unique: {'; '.join(dups[:5])}"
                          + (f" and {len(dups) - 5} more" if len(dups) > 5 else ""))
-    from ..io.paths import check_writable, file_identity, writable_directory
+    from ..io.paths import (
+        check_writable,
+        file_identity,
+        input_files,
+        output_files,
+        writable_directory,
+    )
 
     identity = _cached(file_identity)
     inputs = {}
@@ -535,10 +568,11 @@ def check_jobs(jobs, report=None, sources=()) -> None:
             inputs.setdefault(identity(path), (label, path))
     legends = {}
     for job in jobs:
-        for what, path in _job_inputs(job, legends):
-            ident = identity(path)
-            if ident is not None:
-                inputs.setdefault(ident, (f"job {job.id!r} {what}", path))
+        for given, name in _job_inputs(job, legends):
+            for what, path in input_files(given, name):  # a VRT's sources too
+                ident = identity(path)
+                if ident is not None:
+                    inputs.setdefault(ident, (f"job {job.id!r} {what}", path))
     owners = {}
     if report is not None and report != "-":
         check_writable(report, "--report", create_dirs=True)
@@ -550,7 +584,8 @@ def check_jobs(jobs, report=None, sources=()) -> None:
         owners[ident] = ("the report", report)
     directories = set()
     for job in jobs:
-        for what, path in job.labelled_outputs:
+        for what, path in [item for given, name in job.labelled_outputs
+                           for item in output_files(given, name)]:  # a shapefile's side files
             ident = identity(path)
             label = f"job {job.id!r} {what}"
             if ident in inputs:

@@ -83,7 +83,8 @@ def _check_choice(name, value, choices):
 _UnitQueue, _units = UnitQueue, units
 
 
-def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given) -> JobDefaults:
+def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given,
+              allow_outside=False) -> JobDefaults:
     """The jobs' defaults from :func:`batch`'s keyword arguments: every declared option of
     :class:`~anisonav.query.Points`, :class:`~anisonav.query.SearchOptions`,
     :class:`~anisonav.query.TerrainInputs` and (the job columns of)
@@ -100,7 +101,8 @@ def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given) -
             _absolute(dem),
             tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items()),
             cost_surface=TerrainInputs.from_mapping(given).cost_surface),
-        starts_file=_absolute(starts), start_raster=_absolute(start_raster))
+        starts_file=_absolute(starts), start_raster=_absolute(start_raster),
+        allow_outside=bool(allow_outside))
 
 
 def _absolute(path):
@@ -110,7 +112,7 @@ def _absolute(path):
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
           workers=1, scheduler=None, resume=False, png=False, share="auto", progress=None,
           on_record=None, dem=None, rasters=None, starts=None, start_raster=None,
-          **options) -> BatchResult:
+          allow_outside_outputs=False, **options) -> BatchResult:
     """Plan many queries over many maps: ``anisonav batch`` as a function.
 
     Parameters
@@ -125,6 +127,10 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         The legend of the jobs that name none.
     out_dir : path
         Where relative output names (and the default ``<job id>.geojson``) go; created if needed.
+        A job whose output is outside it (an absolute path, ``..``, a link leading out) fails
+        (exit 2) unless ``allow_outside_outputs``.
+    allow_outside_outputs : bool
+        Let the jobs write outside ``out_dir`` (``--allow-outside-outputs``).
     report : path, '-' or False
         The report (default ``<out_dir>/batch-report.csv``; ``.jsonl`` for JSON Lines; ``'-'``
         stdout; False: none).
@@ -183,7 +189,8 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
         raise InputError(f"workers {workers}: expected a number ≥ 0")
     t_start = time.perf_counter()
     out_dir = os.fspath(out_dir)
-    defaults = _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, options)
+    defaults = _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, options,
+                         allow_outside_outputs)
     job_list = _make_jobs(jobs, queries, defaults)
     if report is None:
         report = os.path.join(out_dir, "batch-report.csv")

@@ -38,7 +38,10 @@ def _on_sigterm(signum, frame):
 @click.option("--out-dir", "-o", default=".", show_default=True, metavar="DIR",
               type=click.Path(file_okay=False),
               help="Where output names (default <job id>.geojson) are relative to; created if "
-                   "needed.")
+                   "needed. A job's output outside it fails that job (exit 2).")
+@click.option("--allow-outside-outputs", "allow_outside", is_flag=True,
+              help="Let jobs write outside DIR (absolute paths, '..'): only for job files you "
+                   "trust.")
 @click.option("--report", metavar="REPORT", default=None,
               help="The report, one line per job (default DIR/batch-report.csv; .jsonl for JSON "
                    "Lines; '-' for stdout).")
@@ -66,7 +69,8 @@ def _on_sigterm(signum, frame):
 @opt.dem_opt
 @opt.aux_raster_opt
 def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report, report_format,
-          workers, scheduler, resume, share, pixel, lonlat, png, dem, aux_rasters, **options):
+          workers, scheduler, resume, share, pixel, lonlat, png, dem, aux_rasters, allow_outside,
+          **options):
     """Plan many queries over many maps: one line per `anisonav plan` call in the job file
     JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
 
@@ -112,7 +116,7 @@ def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report
             legend=legend_path, out_dir=out_dir, report=report, report_format=report_format,
             workers=workers, scheduler=scheduler, resume=resume, coords=mode, png=png,
             share=share, dem=dem, rasters=aux_rasters, starts=starts_file,
-            start_raster=start_raster,
+            start_raster=start_raster, allow_outside_outputs=allow_outside,
             progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record, **options)
     except BatchInterrupted as err:
         name = signal.Signals(err.signum).name

@@ -29,6 +29,11 @@ def compare(golden, new, tolerance, diff_path):
     from ..render.compare import compare_images, diff_image
     from ..render.png import encode_png
 
+    if diff_path:  # before reading: the diff is never one of the images compared
+        from ..io.paths import check_outputs
+
+        check_outputs([("GOLDEN", golden), ("NEW", new)], [("--diff", diff_path)],
+                      writable=False)
     result = compare_images(golden, new, tolerance)
     if diff_path:
         write_bytes_atomic(diff_path, encode_png(diff_image(golden, new, result)))

@@ -11,6 +11,10 @@ not exist yet is identified by its resolved directory's identity and its name.  
 block devices (``/dev/null``) may be given as several outputs: nothing is stored there to
 destroy.
 
+An output is every file it makes: a shapefile ``-o p.shp`` is also ``p.shx``, ``p.dbf``,
+``p.prj`` and ``p.cpg`` (:func:`output_files`).  An input is every file it reads: a VRT
+(``m.vrt``) also reads its sources, and theirs (:func:`input_files`).
+
 Examples
 --------
 >>> import os, tempfile
@@ -31,7 +35,7 @@ import stat
 from ..errors import InputError
 
 __all__ = ["STDOUT", "file_identity", "same_file", "check_outputs", "check_writable",
-           "writable_directory"]
+           "writable_directory", "output_files", "input_files", "vrt_sources"]
 
 #: The path that means standard output, for the outputs that can stream.
 STDOUT = "-"
@@ -86,6 +90,85 @@ def _is_device(path) -> bool:
     return stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
 
 
+def output_files(label: str, path) -> list:
+    """``[(label, path)]`` of every file an output makes: the path, and for a shapefile
+    (``.shp``) the side files GDAL writes beside it.
+
+    Examples
+    --------
+    >>> [p for _, p in output_files("-o", "out/p.shp")]
+    ['out/p.shp', 'out/p.shx', 'out/p.dbf', 'out/p.prj', 'out/p.cpg']
+    >>> output_files("-o", "p.geojson")
+    [('-o', 'p.geojson')]
+    """
+    name = os.fspath(path)
+    items = [(label, name)]
+    stem, ext = os.path.splitext(name)
+    if ext.lower() == ".shp":
+        from .vector import SHAPEFILE_SIDECARS
+
+        items += [(f"{label} {name}'s side file", stem + side) for side in SHAPEFILE_SIDECARS]
+    return items
+
+
+def _looks_like_vrt(path: str) -> bool:
+    if path.lower().endswith(".vrt"):
+        return True
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(64).lstrip().startswith(b"<VRTDataset")
+    except OSError:
+        return False
+
+
+def vrt_sources(path, _seen=None) -> list:
+    """The local files a GDAL VRT reads (``SourceFilename`` elements, relative ones from the
+    VRT's directory), recursively through VRTs that read VRTs; ``[]`` for another file or a
+    VRT that does not parse (it fails when read, with its own message)."""
+    import xml.etree.ElementTree as ET
+
+    name = os.fspath(path)
+    seen = set() if _seen is None else _seen
+    key = os.path.realpath(name)
+    if key in seen or not os.path.isfile(name) or not _looks_like_vrt(name):
+        return []
+    seen.add(key)
+    try:
+        if os.path.getsize(name) > (64 << 20):
+            return []
+        root = ET.parse(name).getroot()
+    except (OSError, ET.ParseError):
+        return []
+    if root.tag != "VRTDataset":
+        return []
+    base = os.path.dirname(name)
+    found = []
+    for element in root.iter("SourceFilename"):
+        text = (element.text or "").strip()
+        if not text or "://" in text or text.startswith("/vsi"):
+            continue
+        relative = element.get("relativeToVRT", "0").strip() in ("1", "true", "yes")
+        source = os.path.join(base, text) if relative and not os.path.isabs(text) else text
+        if source not in found:
+            found.append(source)
+        found += [s for s in vrt_sources(source, seen) if s not in found]
+    return found
+
+
+def input_files(label: str, path) -> list:
+    """``[(label, path)]`` of every file an input reads: the path, a VRT's sources, and a
+    shapefile's side files (``.shx``, ``.dbf``, …)."""
+    name = os.fspath(path)
+    items = [(label, name)] + [(f"a source of {label} {name}", source)
+                               for source in vrt_sources(name)]
+    stem, ext = os.path.splitext(name)
+    if ext.lower() == ".shp":
+        from .vector import SHAPEFILE_SIDECARS
+
+        items += [(f"a side file of {label} {name}", stem + side) for side in SHAPEFILE_SIDECARS]
+    return items
+
+
 def _named(items):
     """``[(label, path)]`` of a mapping or pairs; None and empty paths dropped, lists expanded."""
     pairs = items.items() if hasattr(items, "items") else items
@@ -112,9 +195,11 @@ def check_outputs(inputs, outputs, *, writable: bool = True) -> None:
     InputError
         The first problem found, naming both paths (exit 2).
     """
-    ins = [(label, path, file_identity(path)) for label, path in _named(inputs)]
+    ins = [(label, path, file_identity(path)) for given, name in _named(inputs)
+           for label, path in input_files(given, name)]
     seen = []
-    for label, path in _named(outputs):
+    for label, path in [item for given, name in _named(outputs)
+                        for item in output_files(given, name)]:
         if path == STDOUT:
             continue
         ident = file_identity(path)
