@@ -8,6 +8,7 @@ whole raster.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,10 +59,12 @@ def too_large(query) -> bool:
     if query.raster is None or query.terrain.cost_surface:
         return False  # cost surfaces are planned whole (their costs are read, not labels)
     try:
-        with rasterio.open(query.raster) as src:
-            cells = src.width * src.height
-            itemsize = np.dtype(src.dtypes[0]).itemsize
-    except (RasterioError, OSError, TypeError):
+        with warnings.catch_warnings():  # NotGeoreferencedWarning: the reading says it, or not
+            warnings.simplefilter("ignore")
+            with rasterio.open(query.raster) as src:
+                cells = src.width * src.height
+                itemsize = np.dtype(src.dtypes[0]).itemsize
+    except (RasterioError, OSError, TypeError, ValueError):
         return False  # the normal reading reports the problem
     return cells * (WHOLE_BYTES_PER_CELL + itemsize) > _limit(query)
 

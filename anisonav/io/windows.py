@@ -136,8 +136,9 @@ class WindowedRaster:
             try:
                 self._src = rasterio.open(self.path)
             except (RasterioError, OSError) as exc:
-                reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-                raise InputError(f"{self.path}: not a raster GDAL can read ({reason})") from None
+                from .raster import _gdal_reason
+
+                raise InputError(f"{self.path}: {_gdal_reason(exc, self.path)}") from None
         if self._src.count != 1:
             self._src.close()
             raise InputError(f"{self.path}: has {self._src.count} bands; a label raster has "
@@ -177,12 +178,18 @@ class WindowedRaster:
 
     def read(self, window: Window) -> np.ndarray:
         """The labels of a window, (rows, cols), as stored."""
+        from rasterio.errors import RasterioError
         from rasterio.windows import Window as RioWindow
 
         self.cells_read += window.cells
-        return self._src.read(1, window=RioWindow(window.col0, window.row0,
-                                                  window.col1 - window.col0,
-                                                  window.row1 - window.row0))
+        try:
+            return self._src.read(1, window=RioWindow(window.col0, window.row0,
+                                                      window.col1 - window.col0,
+                                                      window.row1 - window.row0))
+        except (RasterioError, OSError) as exc:  # a damaged or truncated file: bad input
+            from .raster import _gdal_reason
+
+            raise InputError(f"{self.path}: {_gdal_reason(exc, self.path)}") from None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,113 @@
+"""Exit codes and messages the audit of issue 25 found wrong: each command of the issue, run as a
+user runs it (click's CliRunner, or a real process where stdout, signals or devices matter).
+"""
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+from click.testing import CliRunner
+from rasterio.transform import from_origin
+
+from anisonav.cli.main import cli
+
+ANISONAV = Path(sys.executable).parent / "anisonav"
+
+LEGEND = """\
+units:
+  - {value: 1, name: open ground, anisotropy: isotropic, eigenvalue: 1}
+  - {value: 2, name: scrub, anisotropy: isotropic, eigenvalue: 2}
+"""
+
+
+def run(*args, **kwargs):
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False, **kwargs)
+
+
+def one_error_line(text):
+    lines = text.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: "), text
+    return lines[0]
+
+
+def write_tif(path, labels, crs="EPSG:32632", transform=None, **extra):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with rasterio.open(path, "w", driver="GTiff", width=labels.shape[1],
+                           height=labels.shape[0], count=1, dtype=labels.dtype, crs=crs,
+                           transform=transform or from_origin(500000, 5000000, 10, 10),
+                           **extra) as dst:
+            dst.write(labels, 1)
+    return str(path)
+
+
+@pytest.fixture()
+def legend(tmp_path):
+    path = tmp_path / "legend.yaml"
+    path.write_text(LEGEND)
+    return str(path)
+
+
+# -- damaged rasters read by windows -----------------------------------------------------------
+
+def test_truncated_tiled_geotiff_read_by_windows_is_exit_2(tmp_path, legend):
+    labels = (np.arange(1024 * 1024).reshape(1024, 1024) % 2 + 1).astype(np.uint8)
+    whole = write_tif(tmp_path / "big.tif", labels, tiled=True, blockxsize=256, blockysize=256)
+    data = Path(whole).read_bytes()
+    (tmp_path / "trunc.tif").write_bytes(data[:len(data) * 6 // 10])
+    args = ["plan", tmp_path / "trunc.tif", "-l", legend, "--pixel", "--start", "10,900",
+            "--goal", "100,1000", "-o", tmp_path / "p.geojson"]
+    r = run(*args)  # the whole raster: exit 2, damaged
+    assert r.exit_code == 2 and "damaged or truncated" in r.stderr, r.stderr
+    r = run(*args, "--max-memory", "10M")  # by windows: the same
+    assert r.exit_code == 2, r.stderr
+    line = one_error_line(r.stderr)
+    assert "trunc.tif: damaged or truncated" in line and "unexpected" not in line
+    assert not (tmp_path / "p.geojson").exists()
+
+
+def hand_made_tiff(path, size=200000, tile=256):
+    """A TIFF whose header says ``size``² cells and whose tiles all point past its end."""
+    n = ((size + tile - 1) // tile) ** 2
+    entries = [(256, 4, 1, size), (257, 4, 1, size), (258, 3, 1, 8), (259, 3, 1, 1),
+               (262, 3, 1, 1), (322, 3, 1, tile), (323, 3, 1, tile)]
+    offsets = 8 + 2 + 12 * (len(entries) + 2) + 4
+    entries += [(324, 4, n, offsets), (325, 4, n, offsets + 4 * n)]
+    with open(path, "wb") as f:
+        f.write(b"II*\x00" + struct.pack("<I", 8) + struct.pack("<H", len(entries)))
+        for tag, kind, count, value in entries:
+            f.write(struct.pack("<HHIHH", tag, kind, count, value, 0) if kind == 3
+                    else struct.pack("<HHII", tag, kind, count, value))
+        f.write(struct.pack("<I", 0))
+        f.write(np.full(n, 10**9, "<u4").tobytes() + np.full(n, tile * tile, "<u4").tobytes())
+    return str(path)
+
+
+def test_tiff_with_a_huge_header_and_no_cells_is_exit_2_one_line(tmp_path, legend):
+    huge = hand_made_tiff(tmp_path / "huge.tif")
+    done = subprocess.run([ANISONAV, "plan", huge, "-l", legend, "--pixel", "--start", "1,1",
+                           "--goal", "100,100", "-o", tmp_path / "h.geojson"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    line = one_error_line(done.stderr)  # no raw GDAL line, no warning
+    assert "huge.tif: damaged or truncated" in line
+
+
+def test_quiet_plan_of_an_ungeoreferenced_png_prints_nothing(tmp_path, legend):
+    import imageio.v3 as iio
+
+    iio.imwrite(tmp_path / "labels.png", (np.arange(400).reshape(20, 20) % 2 + 1)
+                .astype(np.uint8), extension=".png")
+    done = subprocess.run([ANISONAV, "-q", "plan", tmp_path / "labels.png", "-l", legend,
+                           "--pixel", "--start", "1,1", "--goal", "18,18", "-o",
+                           tmp_path / "p.geojson"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""  # no NotGeoreferencedWarning from the size probe
+    assert json.loads((tmp_path / "p.geojson").read_text())["features"]
