@@ -4,6 +4,7 @@ user runs it (click's CliRunner, or a real process where stdout, signals or devi
 from __future__ import annotations
 
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -111,3 +112,89 @@ def test_quiet_plan_of_an_ungeoreferenced_png_prints_nothing(tmp_path, legend):
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""  # no NotGeoreferencedWarning from the size probe
     assert json.loads((tmp_path / "p.geojson").read_text())["features"]
+
+
+# -- a full disk, a full device, a closed pipe ---------------------------------------------------
+
+@pytest.fixture()
+def world(tmp_path, legend):
+    labels = np.ones((60, 60), np.uint8)
+    labels[20:40, 10:50] = 2
+    return {"dir": tmp_path, "raster": write_tif(tmp_path / "map.tif", labels), "legend": legend}
+
+
+def plan_args(world, *extra):
+    return ["plan", world["raster"], "-l", world["legend"], "--pixel", "--start", "1,1",
+            "--goal", "58,58", *map(str, extra)]
+
+
+@pytest.fixture()
+def full_disk(tmp_path):
+    """A directory on a file system with no space left (a tiny tmpfs, filled): root only."""
+    mount = tmp_path / "full"
+    mount.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs",
+                                            str(mount)], capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        fd = os.open(mount / "filler", os.O_WRONLY | os.O_CREAT)
+        try:
+            while os.write(fd, b"\0" * 4096) > 0:
+                pass
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=False)
+
+
+def cli_process(args, **kwargs):
+    return subprocess.run([ANISONAV, *map(str, args)], capture_output=True, text=True,
+                          timeout=300, **kwargs)
+
+
+@pytest.mark.parametrize("option, name", [("--cost-raster", "c.tif"), ("-o", "x.gpkg"),
+                                          ("-o", "x.shp")])
+def test_a_full_file_system_is_exit_1_with_one_line(world, full_disk, option, name):
+    target = full_disk / name
+    done = cli_process(plan_args(world, option, target))
+    assert done.returncode == 1, done.stderr
+    line = one_error_line(done.stderr)  # no _tiffWriteProc line, no "unexpected"
+    assert line.startswith(f"Error: cannot write {target}: No space left on device"), line
+    assert sorted(os.listdir(full_disk)) == ["filler"]  # no temporary file left
+
+
+def test_geojson_to_a_full_device_on_stdout_is_exit_1_with_one_line(world):
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([ANISONAV, *plan_args(world)], stdout=full, stderr=subprocess.PIPE,
+                              text=True, timeout=300)
+    assert done.returncode == 1, done.stderr
+    line = one_error_line(done.stderr)
+    assert line.startswith("Error: cannot write standard output: No space left on device")
+
+
+def test_a_closed_stdout_pipe_is_not_success(world):
+    goals = world["dir"] / "g200.csv"
+    rng = np.random.default_rng(1)
+    goals.write_text("x,y\n" + "".join(f"{c},{r}\n" for c, r in rng.integers(0, 60, (200, 2))))
+    proc = subprocess.Popen([ANISONAV, "-q", *plan_args(world)[:-2], "--goal", goals,
+                             "--indent", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    head = proc.stdout.read(10)
+    proc.stdout.close()  # `| head -c 10`
+    err = proc.stderr.read()
+    assert proc.wait(timeout=300) == 1, err
+    assert head == b'{\n  "type"'
+    assert b"Traceback" not in err and b"Exception ignored" not in err
+
+
+def test_a_failed_stream_says_which_outputs_were_written(world):
+    keep = world["dir"] / "keep.geojson"
+    keep.write_text("old")
+    r = run(*plan_args(world, "-o", keep, "--png", "/dev/full"))
+    assert r.exit_code == 1
+    line = one_error_line(r.stderr)
+    assert line.startswith("Error: cannot write /dev/full: No space left on device"), line
+    assert f"written before it: {keep}" in line and "left as they were" not in line
+    assert json.loads(keep.read_text())["type"] == "FeatureCollection"

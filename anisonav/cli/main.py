@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 import sys
 import traceback
 
@@ -56,8 +57,15 @@ def handle_errors(func):
             if getattr(err, "problems", None):  # a legend: one line per problem
                 message = "\n".join(err.problems)
             raise CommandError(message, err.exit_code) from None
-        except BrokenPipeError:  # `anisonav plan ... | head`
-            sys.stderr.close()
+        except BrokenPipeError:  # `anisonav plan ... | head`: exit 1, as Python tools do
+            from ..io.atomic import remove_temporaries
+
+            remove_temporaries()
+            try:  # nothing more to flush into the closed pipe at exit
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            except (OSError, ValueError, AttributeError):
+                pass
             raise click.exceptions.Exit(1) from None
         except MemoryError:
             raise CommandError("out of memory (try a smaller raster or --neighbourhood)", 1) from None

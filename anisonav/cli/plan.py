@@ -88,9 +88,12 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
         opt.info(note)
     if query.output.timings:
         click.echo(f"anisonav: search time ({result.method}): {result.elapsed:.6f} s", err=True)
-    app.write(app.outputs(outcome, notify, direction_bands=direction_bands), outcome.raster)
+    items = app.outputs(outcome, notify, direction_bands=direction_bands)
+    app.write(items, outcome.raster)
     if not query.output.geojson and query.points.goals:
-        click.echo(app.geojson_text(outcome), nl=False)
+        from ..io.atomic import write_stdout
+
+        write_stdout(app.geojson_text(outcome), written=[item.path for item in items])
     if opt.verbosity() >= 0:
         click.echo(f"anisonav: {app.summary(outcome, time.perf_counter() - started)}", err=True)
 

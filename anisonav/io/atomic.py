@@ -36,6 +36,7 @@ from ..errors import AnisonavError, InputError
 __all__ = [
     "OutputError", "atomic_output", "atomic_outputs", "write_bytes_atomic", "write_text_atomic",
     "output_kind", "remove_temporaries", "live_temporaries", "write_all", "stdout_output",
+    "write_stdout", "gdal_stderr",
 ]
 
 #: Sidecar files GDAL may create next to a raster it writes (PAM, overviews, masks).
@@ -175,18 +176,69 @@ class _Pending:
         _forget(str(self.tmp))
 
 
-def _as_output_error(err: BaseException, pending) -> OutputError | None:
-    """An :class:`OutputError` for a failed write (disk full, I/O error), else None."""
-    code = getattr(err, "errno", None)
-    text = str(err)
-    if code is None and "No space left on device" in text:  # GDAL's errors carry no errno
-        code = errno.ENOSPC
-    if code not in (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS,
-                    errno.EACCES, errno.EPERM):
+#: What GDAL, libtiff and SQLite say for want of space (their errors carry no errno).
+_NO_SPACE_TEXTS = ("no space left on device", "disk is full", "database or disk is full",
+                   "disk quota exceeded")
+_WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS,
+                 errno.EACCES, errno.EPERM)
+
+
+def _chain(err: BaseException):
+    seen = set()
+    while err is not None and id(err) not in seen and len(seen) < 16:
+        seen.add(id(err))
+        yield err
+        err = err.__cause__ or err.__context__
+
+
+def _no_space_left(path, margin: int = 64 << 10) -> bool:
+    """Whether the file system that ``path`` is (to be) written on has less than ``margin``
+    bytes left (0: none at all) for this user (root may use the reserved blocks)."""
+    try:
+        st = os.statvfs(os.path.dirname(os.path.abspath(os.fspath(path))) or ".")
+    except (OSError, ValueError, TypeError):
+        return False
+    blocks = st.f_bfree if hasattr(os, "geteuid") and os.geteuid() == 0 else st.f_bavail
+    return blocks * st.f_frsize <= margin if margin else blocks == 0
+
+
+def _gdal_error(err: BaseException) -> bool:
+    module = type(err).__module__ or ""
+    return module.startswith(("rasterio", "pyogrio", "fiona", "osgeo"))
+
+
+def _write_errno(err: BaseException, pending) -> int | None:
+    """The errno of a failed write: the exception's (or its causes'), what GDAL's message
+    says, or ENOSPC when GDAL failed on a file system with no space left."""
+    for link in _chain(err):  # GDAL's exceptions carry its own error numbers, not errno's
+        code = getattr(link, "errno", None) if not _gdal_error(link) else None
+        if code in _WRITE_ERRNOS:
+            return code
+    text = " ".join(str(link) for link in _chain(err)).lower()
+    if any(words in text for words in _NO_SPACE_TEXTS):
+        return errno.ENOSPC
+    if pending is not None and _gdal_error(err) and ("write" in text or "failed" in text) and \
+            _no_space_left(getattr(pending, "tmp", None) or pending.path):
+        return errno.ENOSPC
+    return None
+
+
+def _written_note(written) -> str:
+    if not written:
+        return "no output was written (the existing files are left as they were)"
+    return f"written before it: {', '.join(written)}; no other output was written"
+
+
+def _as_output_error(err: BaseException, pending, written=()) -> OutputError | None:
+    """An :class:`OutputError` for a failed write (disk full, I/O error), else None;
+    ``written``: the outputs already in place (renamed or streamed) when it failed."""
+    code = _write_errno(err, pending)
+    if code is None:
         return None
     name = pending.path if pending is not None else "an output"
-    reason = os.strerror(code)
-    return OutputError(f"cannot write {name}: {reason}; the existing outputs are left as they were")
+    if name == "-":
+        name = "standard output"
+    return OutputError(f"cannot write {name}: {os.strerror(code)}; {_written_note(written)}")
 
 
 class OutputSet:
@@ -195,6 +247,7 @@ class OutputSet:
     def __init__(self):
         self._pending: list[_Pending] = []
         self._current: _Pending | None = None
+        self.written: list[str] = []  # the outputs in place, in the order they were committed
 
     def path(self, path, suffix: str | None = None) -> Path:
         """A temporary path to write ``path``'s bytes to (it does not exist yet).
@@ -216,15 +269,22 @@ class OutputSet:
         for pending in self._pending:
             if not pending.tmp.exists():
                 raise RuntimeError(f"nothing was written to {pending.path}")
+            # Some GDAL writers (the shapefile's) do not report a full disk and leave empty
+            # or cut files: a file system left without a single free block fails the write.
+            if pending.kind == "file" and _no_space_left(pending.tmp, margin=0):
+                self._current = pending
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), pending.path)
         with signals_held():
             for pending in self._pending:
                 if pending.kind == "file":
                     self._current = pending
                     pending.commit()
+                    self.written.append(pending.path)
         for pending in self._pending:
             if pending.kind == "stream":
                 self._current = pending
                 pending.commit()
+                self.written.append(pending.path)
 
     def _discard(self) -> None:
         for pending in self._pending:
@@ -261,8 +321,8 @@ def atomic_outputs():
         outputs._commit()
     except BaseException as err:
         outputs._discard()
-        converted = _as_output_error(err, outputs._current) if isinstance(err, Exception) \
-            else None
+        converted = _as_output_error(err, outputs._current, outputs.written) \
+            if isinstance(err, Exception) else None
         if converted is not None:
             raise converted from None
         raise
@@ -314,10 +374,10 @@ def stdout_output(suffix: str = ""):
         yield tmp
         if not tmp.exists():
             raise RuntimeError("nothing was written to standard output")
-        out = sys.stdout.buffer
         with open(tmp, "rb") as src:
-            shutil.copyfileobj(src, out, 1 << 20)
-        out.flush()
+            for block in iter(lambda: src.read(1 << 20), b""):
+                write_stdout(block, flush=False)
+        sys.stdout.flush()
     except Exception as err:
         converted = _as_output_error(err, pending)
         if converted is not None:
@@ -328,6 +388,41 @@ def stdout_output(suffix: str = ""):
             with contextlib.suppress(OSError):
                 leftover.unlink()
         _forget(name)
+
+
+def write_stdout(data, flush: bool = True, written=()) -> None:
+    """Write ``data`` (bytes or str, UTF-8) to standard output, all of it.
+
+    A pipe's reader that goes away (``| head``) raises :class:`BrokenPipeError` (the command
+    line exits 1); a full device (``> /dev/full``) raises :class:`OutputError` naming standard
+    output (and ``written``, the outputs already in place).  ``sys.stdout.write`` alone may lose the end of a large write without a word: the
+    buffered writer can report a short write that the text layer drops; here every byte is
+    written or an error raised.
+    """
+    import sys
+
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    out = sys.stdout
+    buffer = getattr(out, "buffer", None)
+    try:
+        out.flush()
+        if buffer is None:  # a text-only stream (a test's StringIO)
+            out.write(data.decode("utf-8"))
+        else:
+            view = memoryview(data)
+            while view:
+                n = buffer.write(view)
+                view = view[len(view) if n is None else n:]
+        if flush:
+            out.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as err:
+        converted = _as_output_error(err, types_namespace(path="-", tmp=None), written)
+        if converted is not None:
+            raise converted from None
+        raise
 
 
 def types_namespace(**values):
@@ -368,12 +463,60 @@ def write_all(outputs, like) -> None:
             tmp = files.path(path)
             if kind == "geotiff":
                 arrays, names, dtype, *nodata = payload  # nodata: NaN unless given (integers)
-                write_geotiff(tmp, arrays, names, like=like, dtype=dtype,
-                              nodata=nodata[0] if nodata else math.nan, atomic=False)
+                with gdal_stderr():
+                    write_geotiff(tmp, arrays, names, like=like, dtype=dtype,
+                                  nodata=nodata[0] if nodata else math.nan, atomic=False)
             elif kind == "vector":
-                _write_vector(files, path, tmp, payload)
+                with gdal_stderr():
+                    _write_vector(files, path, tmp, payload)
             else:
                 tmp.write_bytes(payload)
+
+
+@contextlib.contextmanager
+def gdal_stderr():
+    """Hold what C libraries write straight to the process's stderr (libtiff's
+    ``_tiffWriteProc: No space left on device.`` lines, below GDAL's error handler) while a
+    GDAL writer runs: replayed if the block succeeds, dropped if it fails (the failure is one
+    :class:`OutputError` line).  A writer that "succeeds" while libtiff said that the disk is
+    full (GDAL does not always pass it on) has failed: ``OSError(ENOSPC)``.  Does nothing where
+    stderr is not a file descriptor (tests' CliRunner) or in a thread other than the main
+    one."""
+    import sys
+
+    try:
+        fd = sys.__stderr__.fileno() if sys.__stderr__ is not None else -1
+    except (AttributeError, OSError, ValueError):
+        fd = -1
+    if fd < 0 or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    try:
+        sys.__stderr__.flush()
+        hold = tempfile.TemporaryFile()
+    except OSError:
+        yield
+        return
+    saved = os.dup(fd)
+    os.dup2(hold.fileno(), fd)
+    held = b""
+    try:
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        try:
+            hold.seek(0)
+            held = hold.read(1 << 20)
+        except OSError:
+            pass
+        hold.close()
+    text = held.decode("utf-8", "replace").lower()
+    if any(words in text for words in _NO_SPACE_TEXTS):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    if held:
+        with contextlib.suppress(OSError):
+            os.write(fd, held)
 
 
 def _write_vector(files, path, tmp, payload) -> None:
