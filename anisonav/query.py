@@ -119,7 +119,7 @@ class Option:
             number = float(text[:-1] if scale != 1.0 else text) * scale
         except ValueError:
             number = -1.0
-        if isinstance(value, bool) or not number > 0 or number != number:
+        if isinstance(value, bool) or not 0 < number < float("inf"):  # no NaN, no infinity
             raise InputError(f"{name} {value!r}: expected a size in bytes such as 1.5G or 800M")
         return int(number)
 

@@ -198,3 +198,84 @@ def test_a_failed_stream_says_which_outputs_were_written(world):
     assert line.startswith("Error: cannot write /dev/full: No space left on device"), line
     assert f"written before it: {keep}" in line and "left as they were" not in line
     assert json.loads(keep.read_text())["type"] == "FeatureCollection"
+
+
+# -- legends that are not legend files ------------------------------------------------------------
+
+def test_check_of_an_endless_legend_stops_at_a_size_limit():
+    done = subprocess.run([ANISONAV, "check", "-l", "/dev/zero"], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert one_error_line(done.stderr) == ("Error: /dev/zero: not a legend: more than 16 MB (a "
+                                           "legend is a small YAML text file)")
+
+
+def test_sigterm_ends_a_check_that_waits_for_its_legend(tmp_path):
+    import signal
+    import threading
+    import time
+
+    fifo = tmp_path / "legend.fifo"
+    os.mkfifo(fifo)
+    proc = subprocess.Popen([ANISONAV, "check", "-l", fifo], stderr=subprocess.PIPE, text=True)
+    stop = threading.Event()
+
+    def trickle():  # a writer that never ends: a block of spaces now and then
+        with open(fifo, "wb") as fh:
+            while not stop.is_set():
+                try:
+                    fh.write(b" " * 65536)
+                    fh.flush()
+                except OSError:
+                    return
+                time.sleep(0.05)
+
+    writer = threading.Thread(target=trickle, daemon=True)
+    writer.start()
+    time.sleep(4)
+    proc.send_signal(signal.SIGTERM)
+    try:
+        assert proc.wait(timeout=30) == 143
+    finally:
+        stop.set()
+        proc.kill()
+    assert proc.stderr.read().strip().splitlines()[-1] == "anisonav: interrupted (SIGTERM)"
+
+
+@pytest.mark.parametrize("text, line", [
+    ("units:\n  - " + "[" * 20000 + "]" * 20000 + "\n", 2),
+    ("units:\n  - value: 1\n    name: a\n    x: " + "{a: " * 20000 + "1" + "}" * 20000 + "\n", 4),
+    ("units:\n" + "".join("  " * (i + 1) + "-\n" for i in range(3000)), None),
+])
+def test_a_legend_nested_20000_deep_is_a_legend_error(world, tmp_path, text, line):
+    deep = tmp_path / "deep.yaml"
+    deep.write_text(text)
+    r = run("plan", world["raster"], "-l", deep, "--pixel", "--start", "1,1", "--goal", "3,3")
+    assert r.exit_code == 2, r.stderr
+    message = one_error_line(r.stderr)
+    assert message.startswith(f"Error: {deep}:{line if line else ''}") and "nested" in message
+    assert "RecursionError" not in message
+
+
+@pytest.mark.parametrize("size", ["inf", "1e400", "-inf", "nan", "infG"])
+def test_max_memory_infinite_is_bad_input(world, size):
+    r = run(*plan_args(world, "--max-memory", size))
+    assert r.exit_code == 2, r.stderr
+    assert "expected a size" in one_error_line(r.stderr)
+
+
+def test_a_geographic_raster_beyond_the_pole_is_bad_input(tmp_path, legend):
+    raster = write_tif(tmp_path / "geo.tif", np.ones((40, 40), np.uint8), crs="EPSG:4326",
+                       transform=from_origin(-10, 95, 0.5, 0.5))
+    args = ["plan", raster, "-l", legend, "--pixel", "--start", "1,1", "--goal", "30,30",
+            "-o", tmp_path / "p.geojson"]
+    for extra in ([], ["--max-memory", "10K"]):  # read whole, and by windows
+        r = run(*args, *extra)
+        assert r.exit_code == 2, r.stderr
+        line = one_error_line(r.stderr)
+        assert "latitude 95°" in line and "beyond ±90°" in line and "geo.tif" in line
+    assert not (tmp_path / "p.geojson").exists()
+    inside = write_tif(tmp_path / "ok.tif", np.ones((40, 40), np.uint8), crs="EPSG:4326",
+                       transform=from_origin(-10, 90, 0.5, 0.5))
+    assert run("plan", inside, "-l", legend, "--pixel", "--start", "1,1", "--goal", "30,30",
+               "-o", tmp_path / "p.geojson").exit_code == 0

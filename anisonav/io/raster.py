@@ -180,6 +180,9 @@ def read_labels(path) -> LabelRaster:
         crs = None
     if band.size == 0:
         raise InputError(f"{name}: has no cells")
+    from ..model.geometry import check_latitudes
+
+    check_latitudes(transform, crs, band.shape[0], band.shape[1], name)
     labels, nodata = _as_labels(band, raw.nodata, name)
     return LabelRaster(
         nodata_label=_nodata_label(band, raw.nodata),

@@ -162,6 +162,13 @@ class WindowedRaster:
             self.transform, self.crs = ungeoreferenced_transform(self.shape[0]), None
         self.itemsize = np.dtype(self._src.dtypes[0]).itemsize
         self.cells_read = 0
+        from ..model.geometry import check_latitudes
+
+        try:
+            check_latitudes(self.transform, self.crs, self.shape[0], self.shape[1], self.path)
+        except InputError:
+            self._src.close()
+            raise
 
     def __enter__(self):
         return self

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["apply", "cell_centres", "metres_per_degree", "row_jacobians", "is_uniform"]
+__all__ = ["apply", "cell_centres", "metres_per_degree", "row_jacobians", "is_uniform",
+           "check_latitudes"]
 
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
@@ -59,6 +60,36 @@ def _linear_part(transform) -> np.ndarray:
     return np.array([[transform.a, transform.b], [transform.d, transform.e]], dtype=float)
 
 
+def check_latitudes(transform, crs, height: int, width: int, name: str = "the raster") -> None:
+    """Refuse (``InputError``, exit 2) a raster in a geographic CRS whose cells reach beyond
+    latitude ±90°: its georeferencing is wrong (a flipped or shifted origin), and the metres
+    per degree of such rows are meaningless.
+
+    Examples
+    --------
+    >>> from rasterio.crs import CRS
+    >>> from rasterio.transform import from_origin
+    >>> check_latitudes(from_origin(-10, 95, 0.5, 0.5), CRS.from_epsg(4326), 10, 10, "m.tif")
+    Traceback (most recent call last):
+    ...
+    anisonav.errors.InputError: m.tif: its cells reach latitude 95° (rows 0–9 span 90° to 95°), beyond ±90°, in the geographic CRS EPSG:4326: check its georeferencing
+    """
+    if transform is None or crs is None or not crs.is_geographic:
+        return
+    cols = np.array([0.0, width, 0.0, width])
+    rows = np.array([0.0, 0.0, height, height])
+    _, lat = apply(transform, cols, rows)
+    lat = np.asarray(lat, dtype=float)
+    worst = float(lat[np.argmax(np.abs(lat))])
+    if np.all(np.isfinite(lat)) and np.abs(lat).max() <= 90.0 + 1e-9:
+        return
+    from ..errors import InputError
+
+    raise InputError(f"{name}: its cells reach latitude {worst:g}° (rows 0–{height - 1} span "
+                     f"{lat.min():g}° to {lat.max():g}°), beyond ±90°, in the geographic CRS "
+                     f"{crs.to_string()}: check its georeferencing")
+
+
 def row_jacobians(transform, crs, height: int, width: int):
     """Ground Jacobians, ``(east, north) = J @ (dcol, drow)``, and the row → Jacobian map.
 
@@ -85,6 +116,7 @@ def row_jacobians(transform, crs, height: int, width: int):
         if crs is not None and crs.is_projected:
             scale = float(crs.linear_units_factor[1])
         return (linear * scale)[None], np.zeros(height, dtype=np.int32)
+    check_latitudes(transform, crs, height, width)
     # Latitude of each row at the raster's central column.
     rows = np.arange(height) + 0.5
     _, lat = transform @ (np.full(height, width / 2.0), rows)

@@ -24,6 +24,10 @@ from .yamlnodes import (
     _suggest,
 )
 
+#: The largest legend file read: a legend is a few kilobytes; this bounds what a wrong path
+#: (``-l /dev/zero``, a raster, a log) can make anisonav read and hold.
+MAX_LEGEND_BYTES = 16 << 20
+
 
 def load_legend(path) -> Legend:
     """Read and validate a legend file.
@@ -42,9 +46,21 @@ def load_legend(path) -> Legend:
     source = os.fspath(path)
     try:
         with open(source, "rb") as handle:
-            data = handle.read()
+            if os.path.isdir(source):
+                raise IsADirectoryError(21, "is a directory")
+            chunks, size = [], 0
+            while size <= MAX_LEGEND_BYTES:  # in blocks: a signal ends even an endless file
+                block = handle.read(1 << 20)
+                if not block:
+                    break
+                chunks.append(block)
+                size += len(block)
+            data = b"".join(chunks)
     except OSError as err:
         raise InputError(f"{source}: cannot read the legend: {err.strerror or err}") from None
+    if len(data) > MAX_LEGEND_BYTES:
+        raise InputError(f"{source}: not a legend: more than {MAX_LEGEND_BYTES >> 20} MB (a "
+                         "legend is a small YAML text file)")
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -72,10 +88,64 @@ def parse_legend(text: str, source: str = "<string>") -> Legend:
         Every problem found, each ``source:line: unit: what is wrong``.
     """
     problems = _Problems(source)
-    root = _compose(text, problems)
-    legend = None if problems.items else _read_legend(root, problems)
+    deep = _too_deep(text) if isinstance(text, str) else None
+    if deep is not None:
+        problems.add(deep, "legend", f"nested more than {MAX_DEPTH} levels deep: not a legend "
+                     "(a legend's units are a list of mappings)")
+        problems.raise_if_any()
+    try:
+        root = _compose(text, problems)
+        legend = None if problems.items else _read_legend(root, problems)
+    except RecursionError:  # nesting the scan above could not see (aliases)
+        problems.add(deep or 1, "legend", "nested too deeply: not a legend")
     problems.raise_if_any()
     return legend
+
+
+#: Deeper nesting than any legend needs (a few levels): refused before YAML recurses into it.
+MAX_DEPTH = 100
+
+
+def _too_deep(text: str, limit: int = MAX_DEPTH) -> int | None:
+    """The line where the YAML's nesting (flow brackets, plus block indentation) first goes
+    deeper than ``limit``, or None.  A scan of the text, without recursion; quoted strings and
+    comments are skipped."""
+    depth = 0
+    line = 1
+    quote = None
+    comment = False
+    indent, at_start = 0, True
+    for ch in text:
+        if ch == "\n":
+            if at_start and quote is None and depth == 0 and indent // 2 > limit:
+                return line
+            line += 1
+            comment, at_start, indent = False, True, 0  # quoted scalars may span lines
+            continue
+        if at_start:
+            if ch == " " or ch == "-":
+                indent += 1
+                continue
+            at_start = False
+            if depth == 0 and indent // 2 > limit:
+                return line
+        if comment:
+            continue
+        if quote is not None:
+            if ch == quote:
+                quote = None
+            continue
+        if ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            comment = True
+        elif ch in "[{":
+            depth += 1
+            if depth + indent // 2 > limit:
+                return line
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+    return None
 
 
 def _read_legend(root, problems: _Problems) -> Legend | None:
