@@ -190,7 +190,10 @@ def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, sour
     Raises
     ------
     InputError
-        A label value with no unit, or a raster with no passable cell.
+        A label value with no unit, or a raster with no passable cell; a legend whose costs or
+        azimuths come from rasters (``{raster: NAME}``) or from a DEM (slopes, ``uphill``),
+        which this function cannot read: :func:`anisonav.terrain.compile_terrain_field` takes
+        them (arrays), :func:`anisonav.terrain.load_terrain_field` reads them from files.
 
     Examples
     --------
@@ -200,6 +203,31 @@ def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, sour
     >>> field.shape, field.names
     ((3, 4), ('grass', 'nodata'))
     """
+    if legend.needs_terrain:
+        raise InputError(f"{source}: {_terrain_inputs(legend)}: compile_field cannot read them "
+                         "(it would take their costs as 1); use "
+                         "anisonav.terrain.compile_terrain_field(labels, legend, rasters=…, "
+                         "dem=…) with the arrays, or anisonav.terrain.load_terrain_field for files")
+    return _compile_field(labels, legend, transform=transform, crs=crs, nodata=nodata,
+                          source=source)
+
+
+def _terrain_inputs(legend) -> str:
+    """What a terrain legend needs besides the labels, for messages."""
+    needs = []
+    names = sorted({name for unit in legend.units if unit.per_cell
+                    for name in getattr(unit, "rasters_used", ())})
+    if names:
+        needs.append("the raster(s) " + ", ".join(repr(n) for n in names))
+    if legend.needs_dem:
+        needs.append("a DEM (terrain: dem)")
+    what = " and ".join(needs) or "terrain inputs"
+    return f"legend {legend.source} needs {what}"
+
+
+def _compile_field(labels, legend, *, transform=None, crs=None, nodata=None, source="raster"):
+    """:func:`compile_field` without the terrain check (the per-unit tables of a terrain
+    legend: :func:`anisonav.terrain.compile_terrain_field`)."""
     labels = np.asarray(labels)
     if labels.ndim != 2 or labels.size == 0:
         raise InputError(f"{source}: expected a non-empty 2-D label raster, got shape {labels.shape}")

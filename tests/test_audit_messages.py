@@ -279,3 +279,81 @@ def test_a_geographic_raster_beyond_the_pole_is_bad_input(tmp_path, legend):
                        transform=from_origin(-10, 90, 0.5, 0.5))
     assert run("plan", inside, "-l", legend, "--pixel", "--start", "1,1", "--goal", "30,30",
                "-o", tmp_path / "p.geojson").exit_code == 0
+
+
+def test_points_in_a_crs_proj_does_not_know_is_one_line_naming_it(world, tmp_path):
+    points = tmp_path / "pts.geojson"
+    points.write_text(json.dumps({
+        "type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": "EPSG:99999"}},
+        "features": [{"type": "Feature", "properties": {},
+                      "geometry": {"type": "Point", "coordinates": [500100, 4999900]}}]}))
+    done = cli_process(["plan", world["raster"], "-l", world["legend"], "--start",
+                        "500015,4999985", "--goal", points, "-o", tmp_path / "p.geojson"])
+    assert done.returncode == 2, done.stderr
+    line = one_error_line(done.stderr)  # no raw "ERROR 1: PROJ" line
+    assert str(points) in line and "EPSG:99999" in line and "--lonlat" not in line
+
+
+def test_max_memory_is_not_ignored_with_a_cost_surface(tmp_path):
+    costs = write_tif(tmp_path / "fric.tif", np.ones((300, 300), np.float32))
+    args = ["plan", costs, "--cost-surface", "--pixel", "--start", "1,1", "--goal", "200,200",
+            "-o", tmp_path / "p.geojson"]
+    r = run(*args, "--max-memory", "1M")
+    assert r.exit_code == 1, r.stderr
+    line = one_error_line(r.stderr)
+    assert "fric.tif" in line and "--max-memory" in line and "cost surface" in line
+    assert not (tmp_path / "p.geojson").exists()
+    assert run(*args, "--max-memory", "100M").exit_code == 0
+
+
+def test_resume_removes_what_a_killed_batch_left(world):
+    d = world["dir"]
+    jobs = d / "jobs.csv"
+    jobs.write_text('id,raster,start,goal,coords,cost_raster\nj,map.tif,"1,1","58,58",pixel,'
+                    "j.cost.tif\n")
+    out = d / "out"
+    out.mkdir()
+    # what `kill -9` during the write leaves: the temporaries of the outputs and the marker
+    leftovers = [".j.cost.tif.k3j4h5g2.tmp.tif", ".j.cost.tif.k3j4h5g2.tmp.tif.aux.xml",
+                 ".j.geojson.a_b1c2d3.tmp.geojson",
+                 "..j.geojson.anisonav-batch.json.zz99yy88.tmp.json"]
+    others = ["keep.tmp.tif", ".j.cost.tif.notmine", ".other.cost.tif.k3j4h5g2.tmp.tif"]
+    for name in leftovers + others:
+        (out / name).write_bytes(b"x")
+    r = run("batch", jobs, "-l", world["legend"], "-o", out, "--resume")
+    assert r.exit_code == 0, r.stderr
+    names = set(os.listdir(out))
+    assert not names & set(leftovers), names
+    assert set(others) <= names
+    assert {"j.cost.tif", "j.geojson", "batch-report.csv"} <= names
+
+
+def test_a_usage_error_is_one_error_line():
+    for args, what in ((["plan", "--bogus"], "No such option '--bogus'"),
+                       (["--bogus"], "No such option '--bogus'"),
+                       (["plan", "map.tif"], "Missing option '--legend'"),
+                       (["nope"], "No such command 'nope'"),
+                       (["plan", "m.tif", "-l", "l.yaml", "-n", "7"], "'7' is not one of")):
+        done = cli_process(args)
+        assert done.returncode == 2, done.stderr
+        line = one_error_line(done.stderr)
+        assert what in line and "--help'" in line, line
+
+
+# -- small things ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text, needs", [
+    ("rasters: {slow: slow.tif}\nunits:\n"
+     "  - {value: 1, name: a, anisotropy: isotropic, cost: {raster: slow}}\n", "'slow'"),
+    ("terrain: {dem: dem.tif}\nunits:\n"
+     "  - {value: 1, name: a, anisotropy: strong, eigenvalues: [4, 1], azimuth: uphill}\n",
+     "a DEM"),
+])
+def test_compile_field_refuses_a_legend_it_cannot_compile(text, needs):
+    from anisonav import InputError, compile_field, parse_legend
+
+    legend = parse_legend(text)
+    with pytest.raises(InputError) as info:
+        compile_field(np.ones((5, 5), int), legend)  # was: costs taken as 1, a plan of 4.0
+    message = str(info.value)
+    assert needs in message and "compile_terrain_field" in message

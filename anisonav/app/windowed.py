@@ -56,8 +56,8 @@ def too_large(query) -> bool:
     import rasterio
     from rasterio.errors import RasterioError
 
-    if query.raster is None or query.terrain.cost_surface:
-        return False  # cost surfaces are planned whole (their costs are read, not labels)
+    if query.raster is None:
+        return False
     try:
         with warnings.catch_warnings():  # NotGeoreferencedWarning: the reading says it, or not
             warnings.simplefilter("ignore")
@@ -66,7 +66,15 @@ def too_large(query) -> bool:
                 itemsize = np.dtype(src.dtypes[0]).itemsize
     except (RasterioError, OSError, TypeError, ValueError):
         return False  # the normal reading reports the problem
-    return cells * (WHOLE_BYTES_PER_CELL + itemsize) > _limit(query)
+    need = cells * (WHOLE_BYTES_PER_CELL + itemsize)
+    if query.terrain.cost_surface and need > _limit(query):
+        from ..io.windows import MemoryLimitError, _size
+
+        raise MemoryLimitError(f"{query.raster}: a cost surface of {cells:,} cells needs about "
+                               f"{_size(need)} as a whole, more than the {_size(_limit(query))} "
+                               "allowed (--max-memory); cost surfaces are not planned by windows "
+                               "(a label raster and a legend are)")
+    return need > _limit(query)
 
 
 def plan_windowed_query(query, notify):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import time
 
 from .jobs import Job
@@ -54,6 +55,36 @@ def marker_path(job: Job) -> str:
     """Where the completion marker of ``job`` goes: beside its first output, hidden."""
     directory, name = os.path.split(job.outputs[0])
     return os.path.join(directory, f".{name}{MARKER_SUFFIX}")
+
+
+def leftover_temporaries(job: Job) -> list:
+    """The temporary files an earlier run of ``job`` left beside its outputs and its marker
+    when it was killed (``kill -9``: no handler ran): ``.<name>.<8 characters>.tmp<suffix>``
+    (:mod:`anisonav.io.atomic`'s names) and the GDAL side files of those; nothing else."""
+    found = []
+    targets = list(job.outputs) + ([marker_path(job)] if job.outputs else [])
+    for target in targets:
+        directory, name = os.path.split(os.path.abspath(target))
+        pattern = re.compile(r"\." + re.escape(name) + r"\.[A-Za-z0-9_]{8}\.tmp[^/]*\Z")
+        try:
+            entries = os.listdir(directory)
+        except OSError:
+            continue
+        found += [os.path.join(directory, e) for e in sorted(entries) if pattern.match(e)]
+    return found
+
+
+def remove_leftover_temporaries(job: Job) -> int:
+    """Delete :func:`leftover_temporaries` (regular files only); how many were removed."""
+    removed = 0
+    for path in leftover_temporaries(job):
+        try:
+            if os.path.isfile(path) and not os.path.islink(path):
+                os.unlink(path)
+                removed += 1
+        except OSError:
+            pass
+    return removed
 
 
 def _sha256_file(path):

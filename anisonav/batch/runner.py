@@ -227,6 +227,12 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     bar.start()
     try:
         todo = []
+        if resume:  # what a killed run (kill -9) of these jobs left behind
+            from .outputs import remove_leftover_temporaries
+
+            for job in job_list:
+                if job.error is None:
+                    remove_leftover_temporaries(job)
         for job in job_list:
             if job.error is not None:
                 record(JobRecord(job=job.id, status="failed", exit_code=2, raster=job.raster,

@@ -82,6 +82,29 @@ def handle_errors(func):
     return wrapper
 
 
+class OneLineUsageError(click.UsageError):
+    """A usage error shown as the one ``Error:`` line every other error is (exit 2), with where
+    to find the usage: ``Error: No such option: --bogus (see 'anisonav plan --help')``."""
+
+    def __init__(self, err: click.UsageError):
+        super().__init__(err.format_message(), err.ctx)
+        self.exit_code = err.exit_code
+
+    def show(self, file=None) -> None:
+        ctx = self.ctx
+        where = ""
+        if ctx is not None:
+            names = ctx.help_option_names or ["--help"]
+            help_option = max(names, key=len)
+            where = f" (see '{ctx.command_path} {help_option}')"
+        message = " ".join(self.format_message().split()).rstrip(".")
+        click.echo(f"Error: {message}{where}", err=True)
+
+
+def _one_line(err: click.UsageError) -> click.UsageError:
+    return err if isinstance(err, OneLineUsageError) else OneLineUsageError(err)
+
+
 class AnisonavGroup(click.Group):
     """A group whose commands all run under :func:`handle_errors`, imported when first used.
 
@@ -105,6 +128,18 @@ class AnisonavGroup(click.Group):
 
             self.add_command(getattr(importlib.import_module(f"{__package__}.{module}"), attr))
         return super().get_command(ctx, name)
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as err:  # the group's own options: `anisonav --bogus`
+            raise _one_line(err) from None
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except click.UsageError as err:  # a command's options and arguments
+            raise _one_line(err) from None
 
     def add_command(self, cmd, name=None):
         if cmd.callback is not None and not getattr(cmd.callback, "_anisonav_handled", False):

@@ -7,7 +7,9 @@ their files with :func:`read_points`, under the same rules:
   geometries of a FeatureCollection, a Feature or a bare geometry, in file order.  Positions are
   WGS84 longitude, latitude (RFC 7946) unless the object has a ``crs`` member (the 2008 form GDAL
   writes, and anisonav's ``--projected`` output): positions in the CRS it names, or, when it
-  names none GDAL knows, in the raster's CRS.
+  names a local CRS (anisonav's ``--projected`` output of a raster without one), in the
+  raster's own x, y (and so for a name that is no CRS at all, such as ``raster``); an
+  authority code PROJ does not know (``EPSG:99999``) is refused (exit 2), naming the file.
 * **Other vector files** (GeoPackage, shapefile, FlatGeobuf, KML, GML, GPX, SQLite: any format
   GDAL's OGR reads, through pyogrio): the Point and MultiPoint features, in the file's CRS.
 * **CSV** (any other file): one point per row; blank rows and rows starting with ``#`` are
@@ -39,6 +41,7 @@ import csv
 import json
 import math
 import os
+import re
 import struct
 from dataclasses import dataclass
 
@@ -232,7 +235,7 @@ def _geojson_points(name: str, text: str, crs) -> list[FilePoint]:
             if not isinstance(position, list) or len(position) < 2:
                 raise InputError(f"{where}: a position must be [x, y], got {position!r}")
             found.append((_number(position[0], where), _number(position[1], where), where))
-    return _in_crs(found, _geojson_crs(data), crs)
+    return _in_crs(found, _geojson_crs(data, name), crs)
 
 
 def _article(kind) -> str:
@@ -241,9 +244,11 @@ def _article(kind) -> str:
     return f"{'an' if kind[:1] in 'AEIOU' else 'a'} {kind}"
 
 
-def _geojson_crs(data):
-    """The CRS of a GeoJSON object: WGS84 without a ``crs`` member; the one it names; or None
-    (the raster's) when it names none GDAL knows."""
+def _geojson_crs(data, name: str = "the points file"):
+    """The CRS of a GeoJSON object: WGS84 without a ``crs`` member; the one it names; None
+    (the raster's) for a local CRS (anisonav's ``--projected`` output of a raster without
+    one); an :class:`InputError` naming the file and its CRS for a name PROJ does not know."""
+    import rasterio
     from rasterio.crs import CRS
     from rasterio.errors import CRSError
 
@@ -251,10 +256,23 @@ def _geojson_crs(data):
     if member is None:
         return CRS.from_epsg(4326)
     named = member.get("properties", {}).get("name") if isinstance(member, dict) else None
-    try:
-        return CRS.from_user_input(named) if isinstance(named, str) else None
-    except CRSError:
+    if not isinstance(named, str) or named.lstrip().upper().startswith(("LOCAL_CS", "ENGCRS",
+                                                                       "ENGINEERINGCRS")):
         return None
+    try:
+        with rasterio.Env():  # PROJ's complaint goes to the exception, not to stderr
+            return CRS.from_user_input(named)
+    except CRSError:
+        if not _AUTHORITY_CODE.match(named.strip()):
+            return None  # a name that is no CRS ("raster"): the raster's, as documented
+        raise InputError(f"{name}: its crs {named!r} is not a CRS that PROJ knows: give the "
+                         "points in a known CRS (e.g. EPSG:32632), or drop the crs member "
+                         "for WGS84 longitude, latitude") from None
+
+
+#: An authority's code (``EPSG:99999``, ``urn:ogc:def:crs:EPSG::99999``, ``ESRI:1``): a name
+#: meant as a CRS, refused when PROJ does not know it rather than read as the raster's CRS.
+_AUTHORITY_CODE = re.compile(r"(?i)^(urn:ogc:def:crs:)?[a-z][\w.-]*:{1,2}[\w.:-]*\d[\w.-]*$")
 
 
 # -- other vector files ------------------------------------------------------------------------

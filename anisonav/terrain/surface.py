@@ -123,10 +123,10 @@ def _field(labels, costs, transform, crs, source):
     temporaries: 48 bytes a cell, the coefficients themselves."""
     from dataclasses import replace
 
-    from ..field import compile_field
+    from ..field import _compile_field
 
-    field = compile_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
-                          nodata=0, source=source)
+    field = _compile_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
+                           nodata=0, source=source)
     coefficients = np.zeros(labels.shape + (6,))
     data = labels == 1
     squared = np.where(data, costs, 0.0)
