@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 import sys
 import traceback
 
@@ -56,8 +57,15 @@ def handle_errors(func):
             if getattr(err, "problems", None):  # a legend: one line per problem
                 message = "\n".join(err.problems)
             raise CommandError(message, err.exit_code) from None
-        except BrokenPipeError:  # `anisonav plan ... | head`
-            sys.stderr.close()
+        except BrokenPipeError:  # `anisonav plan ... | head`: exit 1, as Python tools do
+            from ..io.atomic import remove_temporaries
+
+            remove_temporaries()
+            try:  # nothing more to flush into the closed pipe at exit
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            except (OSError, ValueError, AttributeError):
+                pass
             raise click.exceptions.Exit(1) from None
         except MemoryError:
             raise CommandError("out of memory (try a smaller raster or --neighbourhood)", 1) from None
@@ -72,6 +80,29 @@ def handle_errors(func):
             raise CommandError(message, 1) from None
 
     return wrapper
+
+
+class OneLineUsageError(click.UsageError):
+    """A usage error shown as the one ``Error:`` line every other error is (exit 2), with where
+    to find the usage: ``Error: No such option: --bogus (see 'anisonav plan --help')``."""
+
+    def __init__(self, err: click.UsageError):
+        super().__init__(err.format_message(), err.ctx)
+        self.exit_code = err.exit_code
+
+    def show(self, file=None) -> None:
+        ctx = self.ctx
+        where = ""
+        if ctx is not None:
+            names = ctx.help_option_names or ["--help"]
+            help_option = max(names, key=len)
+            where = f" (see '{ctx.command_path} {help_option}')"
+        message = " ".join(self.format_message().split()).rstrip(".")
+        click.echo(f"Error: {message}{where}", err=True)
+
+
+def _one_line(err: click.UsageError) -> click.UsageError:
+    return err if isinstance(err, OneLineUsageError) else OneLineUsageError(err)
 
 
 class AnisonavGroup(click.Group):
@@ -97,6 +128,18 @@ class AnisonavGroup(click.Group):
 
             self.add_command(getattr(importlib.import_module(f"{__package__}.{module}"), attr))
         return super().get_command(ctx, name)
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as err:  # the group's own options: `anisonav --bogus`
+            raise _one_line(err) from None
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except click.UsageError as err:  # a command's options and arguments
+            raise _one_line(err) from None
 
     def add_command(self, cmd, name=None):
         if cmd.callback is not None and not getattr(cmd.callback, "_anisonav_handled", False):
