@@ -77,10 +77,21 @@ def test_paths_as_vector_files_read_back(tmp_path, terrain, ext, driver):
         props = feature["properties"]
         assert fields[names.index("cost")][k] == props["cost"]
         assert fields[names.index("goal_index")][k] == props["goal_index"]
-        if ext != "shp":  # shapefiles cut names to 10 characters
+        # pairs named for what they hold, in every format
+        for column, key, i in (("start_x", "start", 0), ("start_y", "start", 1),
+                               ("goal_col", "goal_cell", 0), ("goal_row", "goal_cell", 1),
+                               ("start_cx", "start_xy", 0), ("goal_cy", "goal_xy", 1)):
+            assert fields[names.index(column)][k] == props[key][i], column
+        if ext == "shp":  # the documented 10-character names, the units by number
+            assert all(len(n) <= 10 for n in names)
+            assert fields[names.index("ground_len")][k] == props["ground_length"]
+            slots = {fields[names.index(n)][k]: n[:-5] for n in names if n.endswith("_name")}
+            j = slots["meadow"]
+            assert fields[names.index(f"{j}_len")][k] == props["units"]["meadow"]["length"]
+            assert fields[names.index(f"{j}_cost")][k] == props["units"]["meadow"]["cost"]
+        else:
             assert fields[names.index("units_meadow_length")][k] == \
                 props["units"]["meadow"]["length"]
-            assert fields[names.index("start_xy_0")][k] == props["start_xy"][0]
             for key, value in props.items():  # lists of mappings: JSON text
                 if isinstance(value, list) and value and isinstance(value[0], dict):
                     assert json.loads(fields[names.index(key)][k]) == value

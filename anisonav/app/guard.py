@@ -62,7 +62,8 @@ def query_outputs(query, geojson_label: str = "-o") -> list:
 def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
                 create_dirs: bool = False, geojson_label: str = "-o") -> None:
     """Refuse (``InputError``, exit 2) a query whose outputs would overwrite one of its inputs or
-    each other, or cannot be written (``create_dirs``: missing directories will be made).
+    each other, whose names say another format than is written to them
+    (:mod:`anisonav.io.formats`), or cannot be written (``create_dirs``: missing directories will be made).
 
     Examples
     --------
@@ -77,14 +78,18 @@ def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
     anisonav.errors.InputError: --png .../map.tif is the same file as RASTER .../map.tif: refusing to overwrite an input
     """
     from ..io.directions import check_direction_format
+    from ..io.formats import check_output_names
     from ..io.paths import check_writable
 
     if query.output.direction_raster:
         check_direction_format(query.output.direction_format, query.search.neighbourhood,
                                query.search.solver)
     inputs = query_inputs(query, legend) + list(extra_inputs)
-    outputs = query_outputs(query, geojson_label) + list(extra_outputs)
+    named = query_outputs(query, geojson_label)
+    outputs = named + list(extra_outputs)
     check_outputs(inputs, outputs, writable=False)
+    check_output_names([("-o" if label == geojson_label else label, path)
+                        for label, path in named])  # --png x.jpg: exit 2, before any work
     for label, path in outputs:
         check_writable(path, label, create_dirs=create_dirs)
 

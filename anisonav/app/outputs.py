@@ -76,7 +76,26 @@ def overlay_png(outcome) -> bytes:
         extra.update(title="negative-cost loop: no least-cost path")
     path = outcome.raster.path
     return render_overlay(*args, crs=outcome.raster.crs,
-                          name=os.path.basename(path) if path else None, **extra)
+                          name=os.path.basename(path) if path else None,
+                          route=_route(outcome), **extra)
+
+
+def _route(outcome):
+    """The title's points in the coordinates the user gave them (None: the cells, which are
+    what ``--pixel`` gave)."""
+    from ..render.overlay import route_text
+
+    starts, goals = outcome.all_starts, outcome.goals
+    if not starts or not goals or all(getattr(p, "mode", "pixel") == "pixel"
+                                      for p in (starts[0], *goals)):
+        return None
+    start = starts[0]
+    return route_text(_given(start), [_given(g) for g in goals])
+
+
+def _given(point) -> tuple:
+    """``(text, mode)`` of a Point, its text as typed (spaces dropped)."""
+    return "".join(str(point.text).split()), point.mode
 
 
 def overlay_tif(outcome) -> bytes:
@@ -171,7 +190,8 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
             items.append(Output("bytes", out.plot, render_cost_plot(
                 ctg.cost, outcome.result.paths, [s.cell for s in outcome.all_starts],
                 [g.cell for g in outcome.goals], transform=outcome.raster.transform,
-                units_label="cost from the start", fmt=plot_format(out.plot))))
+                units_label="cost from the start", fmt=plot_format(out.plot),
+                crs=outcome.raster.crs)))
     if out.png:
         say("progress", "rendering the overlay")
         items.append(Output("bytes", out.png, overlay_png(outcome)))

@@ -191,8 +191,10 @@ def plan(query, notify=None) -> Outcome:
 def tensor_field(query, notify=None, output=None):
     """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster
     (``output``: where it will be written, checked first, as :func:`plan` checks its outputs)."""
+    from ..io.formats import check_output_name
     from .guard import check_query
 
+    check_output_name("compile -o", output)
     extra = [("-o", output)] if output else []
     check_query(query, extra_outputs=extra)
     legend, raster = load_inputs(query.raster, query.legend,

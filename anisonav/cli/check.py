@@ -35,7 +35,12 @@ def stencil_directions(neighbourhood: int, jacobian=None) -> np.ndarray:
 
 
 def _fmt(v: float) -> str:
-    return f"{v:.6g}"
+    """Six significant digits; a zero is ``0`` whatever its sign (a potential's ``-0.0``).
+
+    >>> _fmt(-0.0), _fmt(-1.25e-3), _fmt(5332.6412)
+    ('0', '-0.00125', '5332.64')
+    """
+    return f"{float(v) + 0.0:.6g}"
 
 
 #: Which exit code wins when several problems are found: bad input, then a loop, then unreachable.
@@ -321,16 +326,31 @@ def _report_loops(report, labels, field, search, starts, goal_pts):
     if loop is None and starts and goal_pts:
         where = (dict(start=starts[0].cell) if len(starts) == 1
                  else dict(starts=[s.cell for s in starts]))
-        try:
-            result = planner.plan(goals=[g.cell for g in goal_pts], **where)
-        except UnreachableError as err:
-            report.problem(f"goals: {err}", 3)
-        except AnisonavError as err:
-            report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
-        else:
-            cells = [tuple(s.cell) for s in starts]
-            for point, path in zip(goal_pts, result.paths):
-                nearest = (f" from start {cells.index(tuple(path.start))}"
-                           if len(starts) > 1 else "")
-                report.line(f"{point.label}: reachable{nearest}, cost {_fmt(path.cost)}, "
-                            f"length {_fmt(path.length)} ({result.method})")
+        _report_goals(report, planner, starts, goal_pts, where)
+
+
+def _report_goals(report, planner, starts, goal_pts, where):
+    """Each goal's cost and length from its nearest start.  Unreachable goals are a problem
+    (exit 3), named one per line; the others are still given their costs (a second search,
+    towards them alone)."""
+    unreachable = set()
+    try:
+        result = planner.plan(goals=[g.cell for g in goal_pts], **where)
+    except UnreachableError as err:
+        report.problem(f"goals: {err}", 3)
+        unreachable = {tuple(g) for g in err.goals}
+        reachable = [p for p in goal_pts if tuple(p.cell) not in unreachable]
+        result = planner.plan(goals=[g.cell for g in reachable], **where) if reachable else None
+    except AnisonavError as err:
+        report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
+        return
+    paths = iter(result.paths if result is not None else ())
+    cells = [tuple(s.cell) for s in starts]
+    for point in goal_pts:
+        if tuple(point.cell) in unreachable:
+            report.line(f"{point.label}: unreachable")
+            continue
+        path = next(paths)
+        nearest = f" from start {cells.index(tuple(path.start))}" if len(starts) > 1 else ""
+        report.line(f"{point.label}: reachable{nearest}, cost {_fmt(path.cost)}, "
+                    f"length {_fmt(path.length)} ({result.method})")

@@ -6,10 +6,14 @@
 ``.cpg``); anything else is GeoJSON, written by :mod:`anisonav.io.geojson` as before.  One
 LineString feature per goal in layer ``paths``, positions in the raster's CRS (the vector file
 carries it), attributes the GeoJSON properties **flattened**: nested mappings joined with ``_``
-(``units`` → ``units_road_length``, ``units_road_cost``), lists of numbers one column per item
-(``start_xy`` → ``start_xy_0``, ``start_xy_1``), lists of mappings as JSON text
-(``switchbacks``).  Shapefiles cut column names to 10 characters (GDAL makes them unique);
-the other formats keep them.  Files are the same bytes for the same inputs: GeoPackage's
+(``units`` → ``units_road_length``, ``units_road_cost``), pairs of numbers named for what they
+hold (``start`` → ``start_x``, ``start_y``, as given; ``start_cell`` → ``start_col``,
+``start_row``; ``start_xy`` → ``start_cx``, ``start_cy``, the cell centre in the raster's CRS;
+the same for ``goal``), other lists of numbers one column per item (``name_0``, ``name_1``),
+lists of mappings as JSON text (``switchbacks``).  Shapefiles hold at most 10 characters per
+column name: there the names are those of :data:`SHAPEFILE_NAMES` and the units become
+``u0_name``, ``u0_len``, ``u0_cost``, ``u1_…`` (in the order the features first name them);
+the other formats keep the full names.  Files are the same bytes for the same inputs: GeoPackage's
 timestamp and the shapefile's DBF date are fixed.
 
 """
@@ -21,7 +25,8 @@ import struct
 
 import numpy as np
 
-__all__ = ["VECTOR_DRIVERS", "vector_driver", "flatten", "write_paths"]
+__all__ = ["VECTOR_DRIVERS", "vector_driver", "flatten", "write_paths", "SHAPEFILE_NAMES",
+           "shapefile_rows"]
 
 #: OGR drivers of the vector outputs, by extension (others are GeoJSON, written by anisonav).
 VECTOR_DRIVERS = {".gpkg": "GPKG", ".fgb": "FlatGeobuf", ".shp": "ESRI Shapefile"}
@@ -42,14 +47,28 @@ def vector_driver(path) -> str | None:
 
 # -- out ---------------------------------------------------------------------------------------
 
+#: The column names of a pair of numbers, by the property's name (others: ``_0``, ``_1``).
+PAIR_NAMES = {"start": ("start_x", "start_y"), "goal": ("goal_x", "goal_y"),
+              "start_cell": ("start_col", "start_row"), "goal_cell": ("goal_col", "goal_row"),
+              "start_xy": ("start_cx", "start_cy"), "goal_xy": ("goal_cx", "goal_cy")}
+
+#: Shapefile column names (at most 10 characters) of the flattened properties longer than
+#: that; the per-unit columns are ``u<k>_name``, ``u<k>_len``, ``u<k>_cost``.
+SHAPEFILE_NAMES = {"ground_length": "ground_len", "length_unit": "len_unit",
+                   "start_index": "start_idx", "neighbourhood": "neighbours",
+                   "raster_crs": "raster_crs", "clamped_gain": "clamp_gain",
+                   "elevation_cost": "elev_cost", "switchbacks": "switchback",
+                   "max_grade": "max_grade", "snap_distance": "snap_dist",
+                   "start_snapped": "start_snap", "goal_snapped": "goal_snap"}
+
 def flatten(properties: dict, prefix: str = "") -> dict:
     """GeoJSON properties as flat columns (see the module docstring).
 
     Examples
     --------
     >>> flatten({"cost": 2.5, "units": {"road": {"length": 3.0}}, "start_xy": [1.0, 2.0],
-    ...          "switchbacks": [{"saved": 1.5}]})
-    {'cost': 2.5, 'units_road_length': 3.0, 'start_xy_0': 1.0, 'start_xy_1': 2.0, 'switchbacks': '[{"saved":1.5}]'}
+    ...          "switchbacks": [{"saved": 1.5}], "goal_cell": [4, 5], "bbox": [1, 2, 3]})
+    {'cost': 2.5, 'units_road_length': 3.0, 'start_cx': 1.0, 'start_cy': 2.0, 'switchbacks': '[{"saved":1.5}]', 'goal_col': 4, 'goal_row': 5, 'bbox_0': 1, 'bbox_1': 2, 'bbox_2': 3}
     """
     out = {}
     for key, value in properties.items():
@@ -58,12 +77,40 @@ def flatten(properties: dict, prefix: str = "") -> dict:
             out.update(flatten(value, f"{name}_"))
         elif isinstance(value, (list, tuple)) and all(
                 isinstance(v, (int, float, str, bool)) or v is None for v in value):
-            out.update({f"{name}_{i}": v for i, v in enumerate(value)})
+            names = PAIR_NAMES.get(name) if len(value) == 2 else None
+            out.update(dict(zip(names, value)) if names else
+                       {f"{name}_{i}": v for i, v in enumerate(value)})
         elif isinstance(value, (list, tuple)):
             out[name] = json.dumps(value, separators=(",", ":"), ensure_ascii=False)
         else:
             out[name] = value
     return out
+
+
+def shapefile_rows(properties: list) -> list:
+    """Flattened rows with shapefile column names (see the module docstring).
+
+    Examples
+    --------
+    >>> shapefile_rows([{"ground_length": 2.0, "units": {"lowland": {"length": 1.0, "cost": 3.0},
+    ...                  "road": {"length": 1.0, "cost": 2.0}}}])
+    [{'ground_len': 2.0, 'u0_name': 'lowland', 'u0_len': 1.0, 'u0_cost': 3.0, 'u1_name': 'road', 'u1_len': 1.0, 'u1_cost': 2.0}]
+    """
+    names = list(dict.fromkeys(str(n) for p in properties
+                               for n in (p.get("units") if isinstance(p.get("units"), dict)
+                                         else ())))
+    rows = []
+    for props in properties:
+        units = props.get("units") if isinstance(props.get("units"), dict) else None
+        flat = flatten({k: v for k, v in props.items() if not (k == "units" and units is not None)})
+        row = {SHAPEFILE_NAMES.get(k, k): v for k, v in flat.items()}
+        for k, name in enumerate(names):
+            share = (units or {}).get(name)
+            row[f"u{k}_name"] = name
+            row[f"u{k}_len"] = share["length"] if share else 0.0
+            row[f"u{k}_cost"] = share["cost"] if share else 0.0
+        rows.append(row)
+    return rows
 
 
 def _linestring_wkb(coordinates) -> bytes:
@@ -99,7 +146,9 @@ def write_paths(path, features: list, crs_wkt: str | None, driver: str) -> None:
     import pyogrio
     from pyogrio.raw import write
 
-    rows = [flatten(f.get("properties") or {}) for f in features]
+    properties = [f.get("properties") or {} for f in features]
+    rows = (shapefile_rows(properties) if driver == "ESRI Shapefile"
+            else [flatten(p) for p in properties])
     names, arrays = _columns(rows)
     geometry = np.array([_linestring_wkb(f["geometry"]["coordinates"]) for f in features],
                         dtype=object)

@@ -10,7 +10,7 @@ import numpy as np
 
 from .scene import PATH_COLOURS
 
-__all__ = ["render_cost_plot", "plot_format", "PLOT_FORMATS"]
+__all__ = ["render_cost_plot", "plot_format", "PLOT_FORMATS", "axis_labels", "contour_label"]
 
 #: Formats of ``--plot``, by file suffix, and the metadata that would make two runs differ.
 PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
@@ -67,8 +67,48 @@ def _polyline_of(item) -> np.ndarray:
     return np.stack([cells[:, 1] + 0.5, cells[:, 0] + 0.5], axis=-1)
 
 
+def axis_labels(crs, rectilinear: bool = True) -> tuple:
+    """The plot's ``(x label, y label)``: the CRS's axes and units.
+
+    Examples
+    --------
+    >>> from rasterio.crs import CRS
+    >>> axis_labels(CRS.from_epsg(32632))
+    ('easting (metre)', 'northing (metre)')
+    >>> axis_labels(CRS.from_epsg(4326))
+    ('longitude (degrees)', 'latitude (degrees)')
+    >>> axis_labels(None), axis_labels(CRS.from_epsg(32632), rectilinear=False)
+    (('x (raster units)', 'y (raster units)'), ('column', 'row'))
+    """
+    if not rectilinear:
+        return "column", "row"
+    if crs is None:
+        return "x (raster units)", "y (raster units)"
+    if crs.is_geographic:
+        return "longitude (degrees)", "latitude (degrees)"
+    try:
+        unit = crs.linear_units or "unknown unit"
+    except Exception:  # pragma: no cover - a CRS without units
+        unit = "unknown unit"
+    unit = {"m": "metre", "metre": "metre", "meter": "metre"}.get(str(unit).lower(), unit)
+    return f"easting ({unit})", f"northing ({unit})"
+
+
+def contour_label(value: float) -> str:
+    """A contour's label: a plain number, no exponent (``175000``, ``2.5``, ``0``).
+
+    >>> [contour_label(v) for v in (1.75e5, 2.5, -0.0, 0.125, 1234567.0)]
+    ['175000', '2.5', '0', '0.125', '1234567']
+    """
+    value = float(value) + 0.0
+    if value == int(value) and abs(value) < 1e15:
+        return str(int(value))
+    return f"{value:.6f}".rstrip("0").rstrip(".")
+
+
 def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=None,
-                     units_label: str = "cost", max_size: int = 800, fmt: str = "png") -> bytes:
+                     units_label: str = "cost", max_size: int = 800, fmt: str = "png",
+                     crs=None) -> bytes:
     """A matplotlib figure of the cost-to-go field, its contours and the path(s), as bytes.
 
     ``fmt``: ``png`` (default), ``pdf`` or ``svg`` (:func:`plot_format`); the files carry no
@@ -80,7 +120,9 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
         Accumulated cost from the start; ``inf`` (unreachable) is left blank.
     paths, starts, goals : as for :func:`render_overlay`.
     transform : affine.Affine, optional
-        When north-up, the axes are labelled in map coordinates; otherwise column and row.
+        When north-up, the axes are in map coordinates; otherwise column and row.
+    crs : rasterio.crs.CRS, optional
+        Names the axes and their units (:func:`axis_labels`).
     """
     import matplotlib
     import matplotlib.style
@@ -129,7 +171,7 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
                 X, Y = cc, rr
             filled = np.where(finite, small, np.nan)
             cs = ax.contour(X, Y, filled, levels=levels, colors="white", linewidths=0.6)
-            ax.clabel(cs, fontsize=6, fmt="%.4g")
+            ax.clabel(cs, fontsize=6, fmt=contour_label)
         for i, path in enumerate(paths):
             line = _polyline_of(path)
             if len(line):
@@ -142,8 +184,9 @@ def render_cost_plot(cost, paths=(), starts=(), goals=(), transform=None, title=
             x, y = to_xy(r, c)
             ax.plot([x], [y], "s", mfc=PATH_COLOURS[i % len(PATH_COLOURS)], mec="black", ms=7)
         ax.ticklabel_format(useOffset=False, style="plain")
-        ax.set_xlabel("x" if rectilinear else "column")
-        ax.set_ylabel("y" if rectilinear else "row")
+        xlabel, ylabel = axis_labels(crs, rectilinear)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
         ax.set_title(title or "cost to go from the start")
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, metadata=_PLOT_METADATA[fmt], dpi=100)

@@ -132,7 +132,8 @@ def _entries(scene: Scene, paths, loop):
         out.append(("dash", LOOP_COLOUR, "negative loop" + (
             f" (cost {format_number(cost)})" if cost is not None else "")))
     for i, line in enumerate(scene.lines):
-        label = "path" if len(scene.lines) == 1 else f"path to goal {i + 1}"
+        # Goals are numbered from 0, as the GeoJSON's goal_index and the summary line say.
+        label = "path" if len(scene.lines) == 1 else f"path to goal {i}"
         cost = getattr(paths[i], "cost", None) if i < len(paths) else None
         if cost is not None:
             label += f": cost {format_number(cost)}"
@@ -146,7 +147,7 @@ def _entries(scene: Scene, paths, loop):
     if len(scene.goals) == 1 and not scene.lines:
         out.append(("goal", scene.goals[0][1], "goal"))
     elif scene.goals and not scene.lines:
-        out += [("goal", colour, f"goal {i + 1}") for i, (_, colour) in enumerate(scene.goals)]
+        out += [("goal", colour, f"goal {i}") for i, (_, colour) in enumerate(scene.goals)]
     return out
 
 
@@ -315,9 +316,13 @@ def _drawn_points(scene, geo):
     return np.stack([y, x], 1)
 
 
-def _title(name, starts, goals, paths, title):
+def _title(name, starts, goals, paths, title, route=None):
+    """The title line; ``route`` (the points as the user gave them, see :func:`route_text`)
+    replaces the cells' ``COL,ROW``."""
     parts = [str(name)] if name else []
-    if starts and goals:
+    if route:
+        parts.append(route)
+    elif starts and goals:
         (sr, sc) = starts[0]
         if len(goals) == 1:
             parts.append(f"start {sc},{sr} → goal {goals[0][1]},{goals[0][0]}")
@@ -330,11 +335,42 @@ def _title(name, starts, goals, paths, title):
     return "  ·  ".join(parts)
 
 
+#: How the title names each way of giving points (pixel cells need no note: ``COL,ROW`` is what
+#: the title has always shown).
+_MODE_NOTES = {"pixel": "", "map": " (map x,y)", "lonlat": " (lon,lat)"}
+
+
+def route_text(start, goals) -> str:
+    """``start X,Y → goal X,Y (mode)`` in the coordinates the user gave: ``start`` and each of
+    ``goals`` a ``(text, mode)`` pair (``mode`` ``pixel``, ``map`` or ``lonlat``); one note at
+    the end when all points share a mode, else one after each point.
+
+    >>> route_text(("10.76743,44.50105", "lonlat"), [("10.76768,44.50924", "lonlat")])
+    'start 10.76743,44.50105 → goal 10.76768,44.50924 (lon,lat)'
+    >>> route_text(("640505,4929045", "map"), [("50,4", "pixel")])
+    'start 640505,4929045 (map x,y) → goal 50,4 (COL,ROW)'
+    >>> route_text(("50,95", "pixel"), [("50,4", "pixel"), ("5,5", "pixel")])
+    'start 50,95 → 2 goals'
+    """
+    if start is None or not goals:
+        return ""
+    if len({start[1], *(mode for _, mode in goals)}) == 1:
+        target = f"goal {goals[0][0]}" if len(goals) == 1 else f"{len(goals)} goals"
+        return f"start {start[0]} → {target}{_MODE_NOTES.get(start[1], '')}"
+
+    def one(point):
+        return f"{point[0]}{_MODE_NOTES.get(point[1]) or ' (COL,ROW)'}"
+
+    target = f"goal {one(goals[0])}" if len(goals) == 1 else f"{len(goals)} goals"
+    return f"start {one(start)} → {target}"
+
+
 # -- the picture ---------------------------------------------------------------------------------
 
 def overlay_image(labels, legend, paths=(), starts=(), goals=(), loop=None, nodata=None,
                   max_size: int = 1600, title: str | None = None, *, transform=None, crs=None,
-                  field=None, name=None, arrows=False, hillshade=None) -> np.ndarray:
+                  field=None, name=None, arrows=False, hillshade=None,
+                  route=None) -> np.ndarray:
     """The overlay as an RGB array (see :func:`render_overlay`)."""
     labels = np.asarray(labels)
     rows, cols = labels.shape
@@ -346,7 +382,7 @@ def overlay_image(labels, legend, paths=(), starts=(), goals=(), loop=None, noda
     picture, _ = paint(scene, geo)
     per_pixel, unit = ground_per_pixel(geo, t, crs, rows)
     box = _legend_box(scene, paths, loop, _scale_bar(per_pixel, unit, 100))
-    text = _title(name, list(starts), list(goals), paths, title)
+    text = _title(name, list(starts), list(goals), paths, title, route)
     return _compose(picture, box, text, scene, geo)
 
 
@@ -391,7 +427,8 @@ def _compose(picture, box, text, scene, geo):
 
 def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nodata=None,
                    max_size: int = 1600, title: str | None = None, *, transform=None, crs=None,
-                   field=None, name=None, arrows=False, hillshade=None) -> bytes:
+                   field=None, name=None, arrows=False, hillshade=None,
+                   route=None) -> bytes:
     """The overlay PNG: terrain in legend colours, paths, start and goal markers, a title, a
     legend box with a scale bar and a north arrow.
 
@@ -425,6 +462,9 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
         per-cell azimuths for the arrows.
     name : str, optional
         The raster's name, first in the title.
+    route : str, optional
+        The points as the user gave them (:func:`route_text`), after the name; by default the
+        start's and goal's cells as ``COL,ROW``.
     arrows : bool
         Draw the cheapest direction of travel of the units on a grid of arrows.
     hillshade : bool or None
@@ -448,4 +488,4 @@ def render_overlay(labels, legend, paths=(), starts=(), goals=(), loop=None, nod
 
     return encode_png(overlay_image(labels, legend, paths, starts, goals, loop, nodata,
                                     max_size, title, transform=transform, crs=crs, field=field,
-                                    name=name, arrows=arrows, hillshade=hillshade))
+                                    name=name, arrows=arrows, hillshade=hillshade, route=route))
