@@ -109,6 +109,10 @@ class Option:
             return self._float(name, value)
         if self.kind == "size":
             return self._size(name, value)
+        if self.kind == "snap":
+            from .io.snap import normalise_snap
+
+            return normalise_snap(value)
         return self._boolean(name, value)
 
     def _size(self, name, value):
@@ -220,11 +224,18 @@ class Points(_Validated):
     from its nearest start); ``starts_file`` a file of start points (vector or CSV,
     :mod:`anisonav.io.points`), read after them; ``start_raster`` a raster on the grid whose
     cells with a value are starts too (GRASS ``r.cost start_raster=``), read last.
+    ``snap`` (``--snap``): how far a point on an impassable or nodata cell may move to a
+    passable one (:mod:`anisonav.io.snap`; None: not at all).
     """
 
     start: str | tuple | None = None
     goals: tuple = ()
     coords: str = option("map", "choice", choices=MODES)
+    snap: str | None = option(
+        None, "snap", flags=("--snap",), metavar="DISTANCE",
+        help="A start or goal on an impassable or nodata cell moves to the nearest passable "
+             "cell within DISTANCE: metres on the ground (50, 50m) or cells (3cells); the "
+             "GeoJSON says where from and how far. Without it such a point is an error.")
     starts_file: str | None = None
     start_raster: str | None = None
 

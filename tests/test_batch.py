@@ -90,8 +90,16 @@ def write_csv(path, rows, columns=None):
 
 
 def report_rows(path):
+    """``{job: its first row}`` of a CSV report (rows are per goal; :func:`goal_rows`)."""
+    out = {}
+    for row in goal_rows(path):
+        out.setdefault(row["job"], row)
+    return out
+
+
+def goal_rows(path):
     with open(path, newline="") as fh:
-        return {row["job"]: row for row in csv.DictReader(fh)}
+        return list(csv.DictReader(fh))
 
 
 def lonlat(x, y):
@@ -150,16 +158,25 @@ def test_csv_job_file_gives_plans_bytes(world):
     out = world["dir"] / "out"
     r = run("batch", jobs, "--legend", world["legend"], "-o", out)
     assert r.exit_code == 0, r.stderr
-    assert r.stderr == ""  # not a terminal: no progress, no chatter
+    # not a terminal: no progress, no chatter, only the one summary line
+    assert r.stderr.startswith(f"anisonav: {len(rows)} jobs: {len(rows)} ok")
+    assert len(r.stderr.splitlines()) == 1
     assert_same_as_plan(world, rows, out)
     report = report_rows(out / "batch-report.csv")
     assert list(report) == [row["id"] for row in rows]  # job order
+    every = goal_rows(out / "batch-report.csv")
     for row in rows:
         rec = report[row["id"]]
         assert rec["status"] == "ok" and rec["exit_code"] == "0" and rec["error"] == ""
         doc = json.loads((out / row.get("geojson", f"{row['id']}.geojson")).read_text())
-        costs = [float(c) for c in rec["cost"].split(";")]
-        assert costs == [f["properties"]["cost"] for f in doc["features"]]
+        mine = [x for x in every if x["job"] == row["id"]]  # one row per goal, in goal order
+        assert [int(x["goal_index"]) for x in mine] == list(range(len(doc["features"])))
+        assert [float(x["cost"]) for x in mine] == [f["properties"]["cost"]
+                                                   for f in doc["features"]]
+        assert [float(x["length"]) for x in mine] == [f["properties"]["length"]
+                                                     for f in doc["features"]]
+        assert [float(x["ground_length"]) for x in mine] == [
+            f["properties"]["ground_length"] for f in doc["features"]]
         assert rec["method"] in ("astar", "dijkstra", "label-correcting")
         assert float(rec["time"]) >= 0
     with open(out / "batch-report.csv", newline="") as fh:
@@ -213,6 +230,9 @@ def test_glob_of_rasters_with_a_shared_query_file(world):
     assert [x["job"] for x in lines] == ["a-north", "a-2", "b-north", "b-2"]
     assert all(x["status"] == "ok" and isinstance(x["cost"], float) for x in lines)
     assert set(lines[0]) == set(FIELDS)
+    # map and query columns: the parts of the id, whatever characters the query id holds
+    assert [(x["map"], x["query"]) for x in lines] == [("a", "north"), ("a", "2"),
+                                                       ("b", "north"), ("b", "2")]
     for raster in ("a", "b"):
         for qid, (start, goal) in (("north", ("2,2", "48,5")), ("2", ("2,38", "20,20"))):
             geojson, _ = plan_outputs(d, world[raster], world["legend"], start, [goal],
@@ -687,12 +707,12 @@ def test_progress_bar_only_on_a_terminal(world, monkeypatch):
 
     jobs = write_csv(world["dir"] / "jobs.csv", good_rows(world)[:2])
     r = run("batch", jobs, "-l", world["legend"], "-o", world["dir"] / "o1")
-    assert r.exit_code == 0 and r.stderr == ""
+    assert r.exit_code == 0 and len(r.stderr.splitlines()) == 1  # the summary line
     monkeypatch.setattr(options, "_stderr_is_tty", lambda: True)
     r = run("batch", jobs, "-l", world["legend"], "-o", world["dir"] / "o2")
     assert r.exit_code == 0 and "2/2 jobs" in r.stderr and r.stdout == ""
     r = run("-q", "batch", jobs, "-l", world["legend"], "-o", world["dir"] / "o3")
-    assert r.exit_code == 0 and r.stderr == ""
+    assert r.exit_code == 0 and r.stderr == ""  # -q: not even the summary line
 
 
 def test_report_to_stdout_and_load_jobs(world):
@@ -702,8 +722,10 @@ def test_report_to_stdout_and_load_jobs(world):
             "--report-format", "jsonl")
     assert r.exit_code == 0
     lines = [json.loads(x) for x in r.stdout.splitlines()]
-    assert sorted(x["job"] for x in lines) == ["p1", "p2"]
-    assert isinstance(lines[0]["cost"], (float, list))
+    # one line per goal (p2 has two), each cost one number
+    assert sorted((x["job"], x["goal_index"]) for x in lines) == [("p1", 0), ("p2", 0),
+                                                                  ("p2", 1)]
+    assert all(isinstance(x["cost"], float) for x in lines)
     loaded = load_jobs(jobs)
     assert [j.id for j in loaded] == ["p1", "p2"] and loaded[0].error is not None  # no legend
     with pytest.raises(InputError):

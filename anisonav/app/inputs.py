@@ -4,7 +4,7 @@ from __future__ import annotations
 from ..errors import InputError
 
 __all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "locate_goals",
-           "check_passable"]
+           "check_passable", "place_points"]
 
 
 def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
@@ -185,3 +185,29 @@ def check_passable(field, point) -> None:
     if name == NODATA_NAME and field.legend.unit_named(NODATA_NAME) is None:
         raise InputError(f"{point.label} is in a nodata {where}, which the legend makes impassable")
     raise InputError(f"{point.label} is in impassable unit {name!r}, {where}")
+
+
+def place_points(field, points, snap=None) -> list:
+    """``points`` checked to lie on passable cells (:func:`check_passable`); with ``snap`` (a
+    ``--snap`` value) one on an impassable or nodata cell is moved to the nearest passable cell
+    within that distance (:mod:`anisonav.io.snap`), and the error stays if there is none."""
+    if snap is None:
+        for point in points:
+            check_passable(field, point)
+        return list(points)
+    import numpy as np
+
+    from ..io.snap import snap_point
+
+    passable = (field.unit_index, np.asarray(field.passable, dtype=bool))
+    placed = []
+    for point in points:
+        try:
+            check_passable(field, point)
+        except InputError as err:
+            moved = snap_point(field, point, snap, passable)
+            if moved is None:
+                raise InputError(f"{err}; no passable cell within --snap {snap}") from None
+            point = moved
+        placed.append(point)
+    return placed

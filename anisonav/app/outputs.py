@@ -45,7 +45,7 @@ def geojson_text(outcome) -> str:
         outcome.result, outcome.raster, start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=out.projected, precision=out.precision,
-        timings=out.timings, relax=query.search.relax)
+        timings=out.timings, relax=query.search.relax, snap=query.points.snap is not None)
     return dumps(collection, indent=out.indent) + "\n"
 
 
@@ -218,7 +218,7 @@ def geojson_output(outcome) -> Output:
         outcome.result, outcome.raster, outcome.start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=True, precision=-1, timings=out.timings,
-        relax=query.search.relax)
+        relax=query.search.relax, snap=query.points.snap is not None)
     crs = outcome.raster.crs
     return Output("vector", out.geojson,
                   (collection["features"], crs.to_wkt() if crs is not None else None, driver))

@@ -5,12 +5,13 @@ from dataclasses import dataclass
 
 from ..errors import InputError, NegativeLoopError
 from .inputs import (
-    check_passable,
+    check_passable,  # noqa: F401 - re-exported
     compile_raster,
     load_inputs,
     locate_goals,
     locate_points,
     locate_starts,
+    place_points,
 )
 from .messages import loop_message
 
@@ -112,8 +113,7 @@ def prepare(query, notify=None, base=None) -> Prepared:
 def locate(prepared, points):
     """A query's points on a prepared raster: inside it and in passable cells (one start)."""
     start, goals = locate_points(prepared.raster, points)
-    for point in (start, *goals):
-        check_passable(prepared.field, point)
+    start, *goals = place_points(prepared.field, (start, *goals), points.snap)
     return start, goals
 
 
@@ -125,9 +125,8 @@ def locate_all(prepared, points):
         raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
                          "--start-raster FILE")
     goals = locate_goals(prepared.raster, points)
-    for point in (*starts, *goals):
-        check_passable(prepared.field, point)
-    return starts, goals
+    placed = place_points(prepared.field, (*starts, *goals), points.snap)
+    return placed[:len(starts)], placed[len(starts):]
 
 
 def search(query, prepared, start, goals, starts=()) -> Outcome:
@@ -166,6 +165,9 @@ def plan(query, notify=None) -> Outcome:
     from .windowed import plan_windowed_query, too_large
 
     if too_large(query):
+        if query.points.snap is not None:
+            raise InputError("--snap is not available on a raster planned on a window "
+                             "(--max-memory): give more memory, or points on passable cells")
         return plan_windowed_query(query, say)
     say("progress", "reading the legend and the raster")
     legend, raster = load_inputs(query.raster, query.legend,
@@ -178,8 +180,8 @@ def plan(query, notify=None) -> Outcome:
         raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
                          "--start-raster FILE")
     field = compile_raster(raster, legend, query.terrain)
-    for point in (*starts, *goals):
-        check_passable(field, point)
+    placed = place_points(field, (*starts, *goals), query.points.snap)
+    starts, goals = placed[:len(starts)], placed[len(starts):]
     say("progress", f"preparing the {query.search.neighbourhood}-neighbour graph")
     prepared = prepare(query, say, base=(legend, raster, field))
     what = ", with the cost-to-go field" if query.output.wants_cost_to_go else ""

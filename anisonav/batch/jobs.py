@@ -14,6 +14,7 @@ job file, the query file); output names are relative to the output directory.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import glob
 import json
 import os
@@ -50,6 +51,7 @@ class JobDefaults:
     out_dir: str = "."
     legend: str | None = None
     coords: str = "map"
+    snap: str | None = None
     search: SearchOptions = SearchOptions()
     output: OutputOptions = OutputOptions()
     png: bool = False
@@ -83,11 +85,27 @@ class Job:
     fingerprint: str = field(default="", compare=False)
     starts_file: str | None = None
     start_raster: str | None = None
+    map_name: str = ""
+    query_name: str = ""
+    snap: str | None = None
+
+    @property
+    def map_label(self) -> str:
+        """The report's ``map``: the raster's name among ``--queries``' rasters, else its stem."""
+        if self.map_name:
+            return self.map_name
+        return os.path.splitext(os.path.basename(self.raster))[0] if self.raster else ""
+
+    @property
+    def query_label(self) -> str:
+        """The report's ``query``: the query's id (``--queries``), else the job's id."""
+        return self.query_name or self.id
 
     @property
     def points(self) -> Points:
         return Points(self.start or None, self.goals, coords=self.coords,
-                      starts_file=self.starts_file, start_raster=self.start_raster)
+                      starts_file=self.starts_file, start_raster=self.start_raster,
+                      snap=self.snap)
 
     @property
     def query(self) -> Query:
@@ -409,7 +427,9 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         dem = _resolve(base, row["dem"]) if row.get("dem") else defaults.terrain.dem
         rasters = (_named_rasters(row["rasters"], base) if row.get("rasters")
                    else defaults.terrain.rasters)
-        coords = Points(coords=row.get("coords", defaults.coords)).coords
+        given = Points(coords=row.get("coords", defaults.coords),
+                       snap=row["snap"] if row.get("snap") not in (None, "") else defaults.snap)
+        coords = given.coords
         job = Job(
             id=job_id, raster=raster, legend=legend, start=start, goals=tuple(goals),
             coords=coords, search=SearchOptions.from_mapping(row, defaults.search),
@@ -421,7 +441,7 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
                 cost_raster=cost_raster, direction_raster=direction_raster,
                 allocation_raster=allocation_raster),
             source=source, terrain=TerrainInputs(dem, rasters, cost_surface=surface),
-            starts_file=starts_file, start_raster=start_raster,
+            starts_file=starts_file, start_raster=start_raster, snap=given.snap,
         )
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
@@ -507,7 +527,8 @@ def jobs_for_rasters(patterns, queries, defaults: JobDefaults = JobDefaults()) -
             if isinstance(row, dict) and not str(row.get("id", "")).strip():
                 row = {**row, "id": str(number)}
             job = _job(row, f"{source} on {raster}", number, base, defaults, fixed)
-            jobs.append(job)
+            qid = str(row.get("id", "")).strip() if isinstance(row, dict) else str(number)
+            jobs.append(dataclasses.replace(job, map_name=name, query_name=qid or str(number)))
     return jobs
 
 

@@ -10,6 +10,7 @@ import json
 import os
 import time
 
+from ..io.geojson import net_cost
 from .jobs import Job
 from .report import JobRecord
 
@@ -32,6 +33,8 @@ def fingerprint(job: Job) -> str:
 
     data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords", "starts_file",
                                          "start_raster")}
+    if job.snap is not None:  # (absent otherwise: earlier markers stay valid)
+        data["snap"] = job.snap
     for part in (job.search, job.output):
         data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
                     if spec.column)
@@ -64,8 +67,9 @@ def _sha256_file(path):
     return digest.hexdigest()
 
 
-def completed_record(job: Job):
-    """The record of an earlier run of ``job`` if its outputs are complete, else None.
+def completed_record(job: Job, retry_failed: bool = False):
+    """The record of an earlier run of ``job`` if its outputs are complete, or if it failed
+    with exit 2, 3 or 4 on the same inputs (unless ``retry_failed``); else None.
 
     Complete: the marker exists and parses, its fingerprint is the job's, and every output the
     job names exists with the SHA-256 the marker recorded.
@@ -77,6 +81,12 @@ def completed_record(job: Job):
             marker = json.load(fh)
         if marker.get("fingerprint") != (job.fingerprint or fingerprint(job)):
             return None
+        if marker.get("failed"):
+            if retry_failed:
+                return None
+            record = JobRecord.from_dict(marker["record"])
+            record.resumed = True
+            return record
         digests = marker.get("outputs", {})
         if sorted(digests) != sorted(job.outputs):
             return None
@@ -87,6 +97,7 @@ def completed_record(job: Job):
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
     record.status = "skipped"
+    record.resumed = True
     return record
 
 
@@ -122,6 +133,53 @@ def _digest(item) -> str:
         return ""
 
 
+def _text(point) -> str | None:
+    """A point as given (its text, spaces dropped)."""
+    return None if point is None else "".join(str(point.text).split())
+
+
+def _ground(raster, path):
+    from ..io.geojson import ground_length
+
+    return ground_length(raster, path.xy)
+
+
+def describe(record: JobRecord, job: Job) -> JobRecord:
+    """Fill in what the report says of the job itself: map, query, points, output paths."""
+    from .report import OUTPUT_COLUMNS
+
+    record.map, record.query = job.map_label, job.query_label
+    if not record.goals:
+        record.goals = [str(g) for g in job.goals]
+    if not record.starts:
+        record.starts = [str(s) for s in job.points.starts]
+    outputs = dict(job.labelled_outputs)
+    for column in OUTPUT_COLUMNS:
+        setattr(record, column, outputs.get(column) or "")
+    return record
+
+
+def record_failure(job: Job, record: JobRecord) -> None:
+    """Leave the marker of a failure the same inputs give again (exit 2, 3 or 4), so that
+    ``resume`` does not run the job again (``retry_failed`` does); nothing for a job without
+    outputs, one that streams, or one whose marker cannot be written."""
+    from .report import DETERMINISTIC_EXITS
+
+    if (record.status != "failed" or record.resumed or job.error is not None
+            or int(record.exit_code) not in DETERMINISTIC_EXITS or not job.outputs
+            or _streams(job)):
+        return
+    from ..io.atomic import write_text_atomic
+
+    marker = {"job": job.id, "fingerprint": job.fingerprint or fingerprint(job),
+              "failed": True, "outputs": {}, "record": record.to_dict()}
+    try:
+        os.makedirs(os.path.dirname(marker_path(job)), exist_ok=True)
+        write_text_atomic(marker_path(job), json.dumps(marker, indent=1, sort_keys=True) + "\n")
+    except Exception:  # noqa: BLE001 - an unwritable place: the job simply runs again
+        pass
+
+
 def write_job(outcome, job: Job, seconds, t1) -> JobRecord:
     """Write a job's outputs (all or none), then its marker; its record."""
     from .. import app
@@ -132,10 +190,14 @@ def write_job(outcome, job: Job, seconds, t1) -> JobRecord:
     app.write(items, outcome.raster)
     result = outcome.result
     record = JobRecord(
-        job=job.id, status="ok", exit_code=0, cost=[p.cost for p in result.paths],
-        length=[p.length for p in result.paths], method=result.method, raster=job.raster,
-        geojson=job.geojson or "", png=job.png or "",
+        job=job.id, status="ok", exit_code=0, cost=[net_cost(p) for p in result.paths],
+        length=[float(p.length) for p in result.paths],
+        ground_length=[_ground(outcome.raster, p) for p in result.paths],
+        starts=[_text(outcome.start_of(p)[1]) for p in result.paths],
+        goals=[_text(g) for g in outcome.goals],
+        method=result.method, raster=job.raster, geojson=job.geojson or "", png=job.png or "",
         time=seconds + time.perf_counter() - t1)
+    describe(record, job)
     _write_marker(job, {item.path: _digest(item) for item in items if item.path in job.outputs},
                   record)
     return record

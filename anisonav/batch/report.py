@@ -1,27 +1,39 @@
-"""The batch report: one line per job (CSV or JSON Lines), written as each job finishes.
+"""The batch report: one row per (job, goal), CSV or JSON Lines, written as each job finishes.
 
-Columns, in this order:
+Columns, in this order (JSON Lines: the same keys on every line, numbers as numbers, ``null``
+where there is nothing; CSV: the same, an empty cell for ``null``):
 
-========== ==================================================================================
-job        the job's id
-status     ``ok``, ``failed`` or ``skipped`` (``--resume``: its outputs were already complete)
-exit_code  what ``anisonav plan`` would have exited with: 0, 2 bad input, 3 unreachable goal,
-           4 negative loop, 1 anything else (a worker that died included)
-cost       the path's cost; with several goals, one per goal (``;``-separated in CSV, a list in
-           JSON Lines)
-length     the path's ground length, likewise
-time       seconds spent on the job: resolving its points, its search (a search shared by
-           several jobs counts in each of them) and writing its outputs; reading the raster and
-           preparing the graph, shared by all the jobs on a raster, are not included
-method     the search that ran: ``astar``, ``dijkstra``, ``label-correcting`` or ``eikonal``
-raster     the raster's path
-geojson    the GeoJSON written (empty if none)
-png        the overlay written (empty if none)
-error      the error message of a failed job (one line)
-========== ==================================================================================
+================= ===========================================================================
+job               the job's id
+map               the raster's name: ``<stem>`` of ``anisonav batch RASTERS --queries`` (the
+                  part of the job id before the query's), else the raster file's stem
+query             the query's id (``--queries``), else the job's id
+goal_index        the goal's index in the job (0, 1, …; null for a job without goals)
+start             the start the goal's path comes from, as given (``X,Y``); a job's several
+                  starts joined with ``|`` when it has no path
+goal              the goal, as given (``X,Y``, or the file of goals it came from)
+status            ``ok``, ``failed`` or ``skipped`` (``--resume``: its outputs were complete)
+exit_code         what ``anisonav plan`` would have exited with: 0, 2 bad input, 3 unreachable
+                  goal, 4 negative loop, 1 anything else (a worker that died included)
+cost              the path's cost (the GeoJSON's ``cost``), one number
+length            the path's length in the grid (the GeoJSON's ``length``, raster units)
+ground_length     its geodesic length in metres on the WGS84 ellipsoid (the GeoJSON's
+                  ``ground_length``; null without a CRS)
+method            the search that ran: ``astar``, ``dijkstra``, ``label-correcting``, ``eikonal``
+time              seconds spent on the job (the same on each of its rows): resolving its points,
+                  its search (a search shared by several jobs counts in each of them) and
+                  writing its outputs; reading the raster and preparing the graph, shared by
+                  all the jobs on a raster, are not included
+resumed           true when the row comes from an earlier run (``--resume``: complete outputs,
+                  or a failure with exit 2, 3 or 4 recorded for the same inputs)
+raster            the raster's path
+geojson, png, cost_raster, direction_raster, allocation_raster
+                  the files the job writes (null if none); the same on each of its rows
+error             the error message of a failed job (one line)
+================= ===========================================================================
 
-The file is appended to and flushed line by line while the batch runs (an interrupted batch keeps
-the lines of the jobs that finished), then rewritten atomically in job order at the end.
+The file is appended to and flushed job by job while the batch runs (an interrupted batch keeps
+the rows of the jobs that finished), then rewritten atomically in job order at the end.
 """
 from __future__ import annotations
 
@@ -35,10 +47,19 @@ from dataclasses import asdict, dataclass, field
 
 from ..query import REPORT_FORMATS
 
-__all__ = ["JobRecord", "ReportWriter", "FIELDS", "batch_exit_code", "EXIT_PRIORITY"]
+__all__ = ["JobRecord", "ReportWriter", "FIELDS", "OUTPUT_COLUMNS", "DETERMINISTIC_EXITS",
+           "batch_exit_code", "EXIT_PRIORITY"]
 
-FIELDS = ("job", "status", "exit_code", "cost", "length", "time", "method", "raster", "geojson",
-          "png", "error")
+#: The files a job writes, as columns (the job file's output columns).
+OUTPUT_COLUMNS = ("geojson", "png", "cost_raster", "direction_raster", "allocation_raster")
+
+FIELDS = ("job", "map", "query", "goal_index", "start", "goal", "status", "exit_code", "cost",
+          "length", "ground_length", "method", "time", "resumed", "raster", *OUTPUT_COLUMNS,
+          "error")
+
+#: Exit codes of failures that the same inputs give again (bad input, unreachable, a negative
+#: loop): ``--resume`` does not run such a job again, ``--retry-failed`` does.
+DETERMINISTIC_EXITS = (2, 3, 4)
 
 #: Which failing exit code the batch exits with when jobs failed with different ones: bad input
 #: first (as ``anisonav check``: 2 over 4 over 3), then anything else.
@@ -47,7 +68,7 @@ EXIT_PRIORITY = (2, 4, 3, 1)
 
 @dataclass
 class JobRecord:
-    """What happened to one job."""
+    """What happened to one job (its report rows: :meth:`rows`)."""
 
     job: str
     status: str
@@ -61,6 +82,15 @@ class JobRecord:
     png: str = ""
     error: str = ""
     traceback: str = ""  # unexpected errors only; not written to the report
+    map: str = ""
+    query: str = ""
+    starts: list = field(default_factory=list)   # per path: the start it comes from, as given
+    goals: list = field(default_factory=list)    # per goal, as given
+    ground_length: list = field(default_factory=list)
+    cost_raster: str = ""
+    direction_raster: str = ""
+    allocation_raster: str = ""
+    resumed: bool = False
 
     @property
     def ok(self) -> bool:
@@ -74,22 +104,36 @@ class JobRecord:
         known = {k: data[k] for k in cls.__dataclass_fields__ if k in data}
         return cls(**known)
 
-    def row(self) -> dict:
-        """The report's columns, JSON-ready (a single goal's cost and length as numbers)."""
-        def one_or_list(values):
-            values = [_finite(v) for v in values]
-            return values[0] if len(values) == 1 else values if values else None
+    def rows(self) -> list:
+        """The report's rows, JSON-ready: one per goal (one with a null ``goal_index`` for a
+        job without goals), every number a number or None."""
+        count = max(len(self.goals), len(self.cost), 1)
+        common = {"job": self.job, "map": self.map or None, "query": self.query or None,
+                  "status": self.status, "exit_code": int(self.exit_code),
+                  "method": self.method or None, "time": round(float(self.time), 6),
+                  "resumed": bool(self.resumed), "raster": self.raster or None,
+                  **{k: getattr(self, k) or None for k in OUTPUT_COLUMNS},
+                  "error": self.error or None}
+        rows = []
+        for i in range(count):
+            has_goal = i < len(self.goals) or i < len(self.cost)
+            row = dict(common, goal_index=i if has_goal else None,
+                       start=_nth(self.starts, i) if self.cost else (
+                           "|".join(self.starts) or None),
+                       goal=_nth(self.goals, i),
+                       cost=_finite(_nth(self.cost, i)), length=_finite(_nth(self.length, i)),
+                       ground_length=_finite(_nth(self.ground_length, i)))
+            rows.append({k: row[k] for k in FIELDS})
+        return rows
 
-        return {
-            "job": self.job, "status": self.status, "exit_code": int(self.exit_code),
-            "cost": one_or_list(self.cost), "length": one_or_list(self.length),
-            "time": round(float(self.time), 6), "method": self.method or None,
-            "raster": self.raster or None, "geojson": self.geojson or None,
-            "png": self.png or None, "error": self.error or None,
-        }
+
+def _nth(values, i):
+    return values[i] if i < len(values) else None
 
 
 def _finite(v):
+    if v is None:
+        return None
     v = float(v)
     return v if math.isfinite(v) else None
 
@@ -97,8 +141,8 @@ def _finite(v):
 def _csv_cell(value) -> str:
     if value is None:
         return ""
-    if isinstance(value, list):
-        return ";".join("" if v is None else repr(float(v)) for v in value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, float):
         return repr(value)
     return str(value)
@@ -178,15 +222,17 @@ class ReportWriter:
         return self._line(None) if self.fmt == "csv" else ""
 
     def _line(self, record) -> str:
+        """A record's rows as text (``None``: the CSV header)."""
         if self.fmt == "jsonl":
-            return json.dumps(record.row(), ensure_ascii=False, allow_nan=False) + "\n"
+            return "".join(json.dumps(row, ensure_ascii=False, allow_nan=False) + "\n"
+                           for row in record.rows())
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         if record is None:
             writer.writerow(FIELDS)
         else:
-            row = record.row()
-            writer.writerow([_csv_cell(row[k]) for k in FIELDS])
+            for row in record.rows():
+                writer.writerow([_csv_cell(row[k]) for k in FIELDS])
         return buf.getvalue()
 
     def write(self, record: JobRecord) -> None:

@@ -49,11 +49,16 @@ class BatchResult:
         if self.failed:
             codes = Counter(r.exit_code for r in self.failed)
             shown = ", ".join(f"exit {c}: {n}" for c, n in sorted(codes.items()))
-            parts.append(f"{len(self.failed)} failed ({shown})")
+            earlier = sum(1 for r in self.failed if getattr(r, "resumed", False))
+            again = f"; {earlier} as in an earlier run, not run again" if earlier else ""
+            parts.append(f"{len(self.failed)} failed ({shown}{again})")
         missing = len(self.jobs) - len(self.records)
         if missing:
             parts.append(f"{missing} not run")
-        return f"{len(self.jobs)} jobs: " + ", ".join(parts) + f" in {self.seconds:.1f} s"
+        goals = sum(len(r.cost) for r in self.records if r.ok)
+        paths = f", {goals} path{'s' if goals != 1 else ''}" if goals else ""
+        return (f"{len(self.jobs)} jobs: " + ", ".join(parts) + paths
+                + f" in {self.seconds:.1f} s")
 
 
 class BatchInterrupted(KeyboardInterrupt):

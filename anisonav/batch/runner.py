@@ -51,7 +51,13 @@ from .dask import run_dask
 from .groups import SHARE_MODES, units
 from .jobs import Job, JobDefaults, check_jobs, jobs_for_rasters, jobs_from_rows, load_jobs
 from .local import UnitQueue, run_pool, run_serial
-from .outputs import completed_record, fingerprint, marker_path  # noqa: F401 - re-exported
+from .outputs import (  # noqa: F401 - completed_record, marker_path re-exported
+    completed_record,
+    describe,
+    fingerprint,
+    marker_path,
+    record_failure,
+)
 from .prepare import PlannerCache  # noqa: F401 - re-exported
 from .progress import Progress
 from .report import JobRecord, ReportWriter, batch_exit_code, one_line
@@ -95,6 +101,7 @@ def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given) -
         raise TypeError(f"batch() got an unexpected keyword argument {unknown[0]!r}")
     return JobDefaults(
         out_dir=out_dir, legend=legend, coords=Points.from_mapping(given).coords,
+        snap=Points.from_mapping(given).snap,
         search=SearchOptions.from_mapping(given), output=OutputOptions.from_mapping(given),
         png=bool(png), terrain=TerrainInputs(
             _absolute(dem),
@@ -108,8 +115,8 @@ def _absolute(path):
 
 
 def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_format=None,
-          workers=1, scheduler=None, resume=False, png=False, share="auto", progress=None,
-          on_record=None, dem=None, rasters=None, starts=None, start_raster=None,
+          workers=1, scheduler=None, resume=False, retry_failed=False, png=False, share="auto",
+          progress=None, on_record=None, dem=None, rasters=None, starts=None, start_raster=None,
           **options) -> BatchResult:
     """Plan many queries over many maps: ``anisonav batch`` as a function.
 
@@ -136,7 +143,11 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     scheduler : str or distributed.Client, optional
         Run on Dask: a scheduler address, ``'local'`` (a LocalCluster), or a client.
     resume : bool
-        Skip the jobs whose outputs are complete from an earlier run.
+        Skip the jobs whose outputs are complete from an earlier run, and those that failed
+        with exit 2, 3 or 4 on the same inputs (their rows are the earlier run's, ``resumed``
+        true; their exit codes count in the batch's).
+    retry_failed : bool
+        With ``resume``: run the jobs that failed again.
     **options
         ``coords``, ``neighbourhood``, ``edge_cost``, ``gains``, ``projected``, ``precision``,
         ``indent``, ``png_size``, ``cost_surface`` (every job column of
@@ -204,10 +215,15 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
     writer = ReportWriter(report, report_format) if report else None
     bar = Progress(len(job_list), sys.stderr.isatty() if progress is None else bool(progress))
     records = {}
+    by_id = {job.id: job for job in job_list}
 
     def record(rec):
         if rec.job in records:
             return
+        job = by_id.get(rec.job)
+        if job is not None:
+            describe(rec, job)
+            record_failure(job, rec)
         records[rec.job] = rec
         if writer is not None:
             writer.write(rec)
@@ -224,7 +240,7 @@ def batch(jobs, *, queries=None, legend=None, out_dir=".", report=None, report_f
             if job.error is not None:
                 record(JobRecord(job=job.id, status="failed", exit_code=2, raster=job.raster,
                                  error=one_line(f"{job.source}: {job.error}")))
-            elif resume and (done := completed_record(job)) is not None:
+            elif resume and (done := completed_record(job, retry_failed)) is not None:
                 record(done)
             else:
                 todo.append(job)

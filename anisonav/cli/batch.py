@@ -51,7 +51,10 @@ def _on_sigterm(signum, frame):
               help="Run on Dask: a scheduler address (tcp://host:8786) or 'local' for a "
                    "LocalCluster of -j workers (needs anisonav[dask]).")
 @click.option("--resume", is_flag=True,
-              help="Skip the jobs whose outputs are complete from an earlier run.")
+              help="Skip the jobs whose outputs are complete from an earlier run, and those "
+                   "that failed with exit 2, 3 or 4 on the same inputs (their rows are kept).")
+@click.option("--retry-failed", "retry_failed", is_flag=True,
+              help="With --resume: run the jobs that failed again.")
 @click.option("--share-searches", "share", type=click.Choice(SHARE_MODES), default="auto",
               show_default=True,
               help="When jobs from one start share a search: 'auto' when the paths are the "
@@ -59,6 +62,7 @@ def _on_sigterm(signum, frame):
 @opt.pixel_opt
 @opt.lonlat_opt
 @opt.search_options
+@opt.points_options("snap")
 @click.option("--png", "png", is_flag=True,
               help="Also write an overlay <job id>.png for the jobs without a png column.")
 @opt.output_options(columns_only=True)
@@ -66,7 +70,8 @@ def _on_sigterm(signum, frame):
 @opt.dem_opt
 @opt.aux_raster_opt
 def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report, report_format,
-          workers, scheduler, resume, share, pixel, lonlat, png, dem, aux_rasters, **options):
+          workers, scheduler, resume, retry_failed, share, pixel, lonlat, png, dem, aux_rasters,
+          **options):
     """Plan many queries over many maps: one line per `anisonav plan` call in the job file
     JOBS (CSV, JSON Lines or YAML), or every query of --queries on every RASTER.
 
@@ -110,7 +115,8 @@ def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report
         result = run_batch(
             list(jobs) if queries is not None else jobs[0], queries=queries,
             legend=legend_path, out_dir=out_dir, report=report, report_format=report_format,
-            workers=workers, scheduler=scheduler, resume=resume, coords=mode, png=png,
+            workers=workers, scheduler=scheduler, resume=resume, retry_failed=retry_failed,
+            coords=mode, png=png,
             share=share, dem=dem, rasters=aux_rasters, starts=starts_file,
             start_raster=start_raster,
             progress=level >= 0 and opt._stderr_is_tty(), on_record=on_record, **options)
@@ -126,4 +132,5 @@ def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report
     if result.exit_code:
         raise CommandError(f"{len(result.failed)} of {len(result.jobs)} jobs failed: "
                            f"{result.summary()}{where}", result.exit_code)
-    opt.progress(result.summary() + where)
+    if level >= 0:  # the one summary line, as plan's (not with -q)
+        click.echo(f"anisonav: {result.summary()}{where}", err=True)

@@ -113,7 +113,7 @@ def _click_option(name, spec, default):
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
-    elif spec.kind == "size":  # "1.5G": checked by the option itself
+    elif spec.kind in ("size", "snap"):  # "1.5G", "50m": checked by the option itself
         kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
@@ -155,6 +155,13 @@ def plan_search_options(command):
     from ..query import SearchOptions
 
     return options_of(SearchOptions)(command)
+
+
+def points_options(*names):
+    """Options of :class:`~anisonav.query.Points` (those named, or all): ``--snap``."""
+    from ..query import Points
+
+    return options_of(Points, *names)
 
 
 def terrain_options(*names):

@@ -23,6 +23,7 @@ from .options import notify
                    "--direction-raster, --allocation-raster or --plot.")
 @opt.pixel_opt
 @opt.lonlat_opt
+@opt.points_options("snap")
 @opt.plan_search_options
 @opt.output_opt
 @opt.png_opt
@@ -69,7 +70,8 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
     query = Query(
         raster, legend_path,
         points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat),
-                      starts_file=starts_file, start_raster=start_raster),
+                      starts_file=starts_file, start_raster=start_raster,
+                      snap=options.get("snap")),
         search=SearchOptions.from_mapping(options),
         terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
         output=OutputOptions.from_mapping(

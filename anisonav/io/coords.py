@@ -152,6 +152,11 @@ class Point:
         Map coordinates of the cell's centre (where the path starts or ends).
     value : float or None
         A start raster's value at the cell (``--start-raster``'s starts; None for the others).
+    snapped_from : (int, int) or None
+        With ``--snap``: the ``(row, col)`` the point was given in, when it was moved from it
+        to ``cell`` (:mod:`anisonav.io.snap`); None when it was not moved.
+    snap_distance : float
+        How far it was moved (ground metres; raster units without a CRS).
     """
 
     option: str
@@ -161,6 +166,8 @@ class Point:
     cell: tuple
     xy: tuple
     value: float | None = None
+    snapped_from: tuple | None = None
+    snap_distance: float = 0.0
 
     @property
     def label(self) -> str:

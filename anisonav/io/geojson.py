@@ -163,13 +163,18 @@ def _line(coords: list) -> dict:
     return {"type": "LineString", "coordinates": coords}
 
 
-def _point_props(prefix: str, point, precision: int) -> dict:
-    return {
+def _point_props(prefix: str, point, precision: int, snap: bool = False) -> dict:
+    props = {
         prefix: [_num(v) for v in point.given],
         f"{prefix}_mode": point.mode,
         f"{prefix}_cell": [int(point.cell[1]), int(point.cell[0])],
         f"{prefix}_xy": [_num(v, precision) for v in point.xy],
     }
+    if snap:  # --snap: the cell the point was given in, and how far it moved from it
+        given = getattr(point, "snapped_from", None) or point.cell
+        props[f"{prefix}_given_cell"] = [int(given[1]), int(given[0])]
+        props[f"{prefix}_snap_distance"] = _num(getattr(point, "snap_distance", 0.0) or 0.0)
+    return props
 
 
 def path_feature(
@@ -188,6 +193,7 @@ def path_feature(
     precision: int = -1,
     relax: bool = False,
     start_index: int | None = None,
+    snap: bool = False,
 ) -> dict:
     """One LineString Feature for an engine ``Path``.
 
@@ -195,7 +201,9 @@ def path_feature(
     ``ground_length`` (geodesic, WGS84 ellipsoid; null without a CRS), ``length_unit``, ``start``
     (as given; preceded by ``start_index``, its index among the starts, when there are
     several), ``start_mode``, ``start_cell`` (COL,ROW), ``start_xy`` (the cell centre in the
-    raster's CRS), the same four for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
+    raster's CRS), with ``snap`` (``--snap``) ``start_given_cell`` (COL,ROW of the cell the
+    point was given in) and ``start_snap_distance`` (how far it moved to ``start_cell``: ground
+    metres, raster units without a CRS; 0 when not moved), the same for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
     ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
     ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``slope_cost``
     (an arc-slope model's own terms, when it has one), ``units``
@@ -215,8 +223,8 @@ def path_feature(
              "length_unit": _length_unit(raster)}
     if start_index is not None:  # several starts: which one the path comes from
         props["start_index"] = int(start_index)
-    props.update(_point_props("start", start, precision))
-    props.update(_point_props("goal", goal, precision))
+    props.update(_point_props("start", start, precision, snap))
+    props.update(_point_props("goal", goal, precision, snap))
     props.update(
         {
             "neighbourhood": int(neighbourhood),
@@ -288,7 +296,8 @@ def feature_collection(features, crs: dict | None = None) -> dict:
 
 
 def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, gains,
-                     projected=False, precision=-1, timings=False, relax=False) -> dict:
+                     projected=False, precision=-1, timings=False, relax=False,
+                     snap=False) -> dict:
     """The FeatureCollection of a ``plan()`` result: one Feature per goal, in the goals' order."""
     method = getattr(result, "method", None)
     elapsed = getattr(result, "elapsed", None) if timings else None
@@ -300,6 +309,7 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
             path, raster, point, goal, goal_index=i, neighbourhood=neighbourhood,
             edge_cost=edge_cost, gains=gains, method=method, elapsed=elapsed,
             projected=projected, precision=precision, relax=relax, start_index=index,
+            snap=snap,
         ))
     return feature_collection(features, crs_member(raster, projected))
 

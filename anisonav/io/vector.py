@@ -50,7 +50,9 @@ def vector_driver(path) -> str | None:
 #: The column names of a pair of numbers, by the property's name (others: ``_0``, ``_1``).
 PAIR_NAMES = {"start": ("start_x", "start_y"), "goal": ("goal_x", "goal_y"),
               "start_cell": ("start_col", "start_row"), "goal_cell": ("goal_col", "goal_row"),
-              "start_xy": ("start_cx", "start_cy"), "goal_xy": ("goal_cx", "goal_cy")}
+              "start_xy": ("start_cx", "start_cy"), "goal_xy": ("goal_cx", "goal_cy"),
+              "start_given_cell": ("start_gcol", "start_grow"),
+              "goal_given_cell": ("goal_gcol", "goal_grow")}
 
 #: Shapefile column names (at most 10 characters) of the flattened properties longer than
 #: that; the per-unit columns are ``u<k>_name``, ``u<k>_len``, ``u<k>_cost``.
@@ -58,8 +60,7 @@ SHAPEFILE_NAMES = {"ground_length": "ground_len", "length_unit": "len_unit",
                    "start_index": "start_idx", "neighbourhood": "neighbours",
                    "raster_crs": "raster_crs", "clamped_gain": "clamp_gain",
                    "elevation_cost": "elev_cost", "switchbacks": "switchback",
-                   "max_grade": "max_grade", "snap_distance": "snap_dist",
-                   "start_snapped": "start_snap", "goal_snapped": "goal_snap"}
+                   "start_snap_distance": "start_snap", "goal_snap_distance": "goal_snap"}
 
 def flatten(properties: dict, prefix: str = "") -> dict:
     """GeoJSON properties as flat columns (see the module docstring).
