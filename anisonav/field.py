@@ -51,6 +51,9 @@ class Field:
         Elevations (metres) for a potential-based descent gain.
     descent_gain : float
         ``k`` of the elevation term ``k·Δh`` added to every arc (gain ``k`` per metre of descent).
+    heights_known : (rows, cols) bool or None
+        Where ``heights`` holds the DEM's value (elsewhere the DEM had none and ``heights`` 0):
+        the elevation along paths (:mod:`anisonav.terrain.profile`) interpolates these only.
     """
 
     unit_index: np.ndarray
@@ -67,6 +70,7 @@ class Field:
     coefficients: np.ndarray | None = None
     heights: np.ndarray | None = None
     descent_gain: float = 0.0
+    heights_known: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -350,6 +350,10 @@ class OutputOptions(_Validated):
         None, "bool", flags=("--hillshade/--no-hillshade",),
         help="Overlays: shade the DEM's relief under the unit colours (default: on when the "
              "legend uses a DEM).")
+    z: bool = option(
+        False, "bool", flags=("--z",),
+        help="LineStrings with Z: the DEM's height at each vertex, interpolated bilinearly "
+             "(a legend with a DEM).")
     timings: bool = option(
         False, "bool", flags=("--timings",), column=False,
         help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
@@ -372,18 +376,20 @@ class OutputOptions(_Validated):
     direction_raster: str | None = None
     plot: str | None = None
     allocation_raster: str | None = None
+    profile: str | None = None
 
     @property
     def wants_cost_to_go(self) -> bool:
         """Whether an output needs the cost-to-go field of the start(s)."""
         return bool(self.cost_raster or self.direction_raster or self.plot
-                    or self.allocation_raster)
+                    or self.allocation_raster or self.profile)
 
     @property
     def paths(self) -> list:
         """The output files named, in the order they are written."""
         return [p for p in (self.cost_raster, self.direction_raster, self.allocation_raster,
-                            self.plot, self.png, self.overlay_tif, self.geojson) if p]
+                            self.plot, self.profile, self.png, self.overlay_tif, self.geojson)
+                if p]
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,8 @@ def query_outputs(query, geojson_label: str = "-o") -> list:
     items = [(geojson_label, out.geojson), ("--png", out.png), ("--overlay-tif", out.overlay_tif),
              ("--cost-raster", out.cost_raster),
              ("--direction-raster", out.direction_raster),
-             ("--allocation-raster", out.allocation_raster), ("--plot", out.plot)]
+             ("--allocation-raster", out.allocation_raster), ("--plot", out.plot),
+             ("--profile", out.profile)]
     return [(label, path) for label, path in items if path and path != STDOUT]
 
 

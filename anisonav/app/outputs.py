@@ -45,8 +45,33 @@ def geojson_text(outcome) -> str:
         outcome.result, outcome.raster, start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=out.projected, precision=out.precision,
-        timings=out.timings, relax=query.search.relax, snap=query.points.snap is not None)
+        timings=out.timings, relax=query.search.relax, snap=query.points.snap is not None,
+        elevations=elevations(outcome), z=out.z)
     return dumps(collection, indent=out.indent) + "\n"
+
+
+def elevations(outcome) -> list | None:
+    """Per path its :class:`~anisonav.terrain.profile.ElevationStats` when a DEM is known (the
+    legend uses one), else None; ``--z`` or ``--profile`` without a DEM is bad input."""
+    field = outcome.field
+    out = outcome.query.output
+    if field is None or field.heights is None:
+        if out.z or out.profile:
+            from ..errors import InputError
+
+            what = "--z" if out.z else "--profile"
+            raise InputError(f"{what} needs a DEM: a legend that uses one (dem: in the legend, "
+                             "or --dem); this one has no elevation")
+        return None
+    cached = getattr(outcome, "_elevations", None)
+    if cached is not None:
+        return cached
+    from ..terrain.profile import elevation_stats
+
+    stats = [elevation_stats(field.heights, field.heights_known, field.transform, field.crs,
+                             path.xy) for path in outcome.result.paths]
+    object.__setattr__(outcome, "_elevations", stats)
+    return stats
 
 
 def _overlay_args(outcome) -> tuple:
@@ -96,6 +121,43 @@ def _route(outcome):
 def _given(point) -> tuple:
     """``(text, mode)`` of a Point, its text as typed (spaces dropped)."""
     return "".join(str(point.text).split()), point.mode
+
+
+def profile_samples(outcome) -> list:
+    """Per path ``(distance, height, cost)`` at its samples: ground distance from the start,
+    the DEM's height (bilinear), the cost field from the start(s) at the sample's cell."""
+    field, ctg = outcome.field, outcome.cost_to_go
+    out = []
+    for stats in elevations(outcome) or []:
+        cost = np.full(len(stats.points), np.nan)
+        if ctg is not None:
+            from ..io.coords import cell_of_map
+
+            rows, cols = ctg.cost.shape
+            for k, (x, y) in enumerate(stats.points):
+                r, c = cell_of_map(field.transform, float(x), float(y)) \
+                    if field.transform is not None else (int(y), int(x))
+                r, c = min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)
+                value = float(ctg.cost[r, c])
+                cost[k] = value if np.isfinite(value) else np.nan
+        out.append((stats.distance, stats.height, cost))
+    return out
+
+
+def profile_png(outcome) -> bytes:
+    """The elevation profile PNG of an outcome (:mod:`anisonav.render.profile`)."""
+    import os
+
+    from ..render.profile import render_profile
+
+    path = outcome.raster.path
+    parts = [os.path.basename(path)] if path else []
+    route = _route(outcome)
+    if route:
+        parts.append(route)
+    unit = "m" if outcome.raster.crs is not None else "raster units"
+    with RENDER_LOCK:
+        return render_profile(profile_samples(outcome), "  ·  ".join(parts) or None, unit)
 
 
 def overlay_tif(outcome) -> bytes:
@@ -169,6 +231,8 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
         return ([Output("bytes", out.png, overlay_png(outcome))] if out.png else []) + (
             [Output("bytes", out.overlay_tif, overlay_tif(outcome))] if out.overlay_tif else [])
     items = []
+    if out.z or out.profile:
+        elevations(outcome)  # --z or --profile without a DEM: bad input, before any file
     ctg = outcome.cost_to_go
     if out.cost_raster:
         cost = np.where(np.isfinite(ctg.cost), ctg.cost, np.nan)
@@ -192,6 +256,8 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
                 [g.cell for g in outcome.goals], transform=outcome.raster.transform,
                 units_label="cost from the start", fmt=plot_format(out.plot),
                 crs=outcome.raster.crs)))
+    if out.profile:
+        items.append(Output("bytes", out.profile, profile_png(outcome)))
     if out.png:
         say("progress", "rendering the overlay")
         items.append(Output("bytes", out.png, overlay_png(outcome)))
@@ -218,7 +284,8 @@ def geojson_output(outcome) -> Output:
         outcome.result, outcome.raster, outcome.start, outcome.goals,
         neighbourhood=query.search.neighbourhood, edge_cost=query.search.edge_cost,
         gains=query.search.gains, projected=True, precision=-1, timings=out.timings,
-        relax=query.search.relax, snap=query.points.snap is not None)
+        relax=query.search.relax, snap=query.points.snap is not None,
+        elevations=elevations(outcome), z=out.z)
     crs = outcome.raster.crs
     return Output("vector", out.geojson,
                   (collection["features"], crs.to_wkt() if crs is not None else None, driver))

@@ -199,6 +199,12 @@ direction_raster_opt = click.option(
     "--direction-raster", metavar="DIR.tif", callback=_file_output,
     help="Write the back-direction of every cell (GeoTIFF: back_azimuth, back_dcol, back_drow).",
 )
+profile_opt = click.option(
+    "--profile", metavar="PROFILE.png", callback=_exists_dir_of,
+    help="Write the elevation profile of the path(s): height and accumulated cost against "
+         "distance (a legend with a DEM), drawn by anisonav itself (the same pixels everywhere).",
+)
+
 plot_opt = click.option(
     "--plot", metavar="PLOT.png|pdf|svg", callback=_plot_output,
     help="Write a figure of the cost-to-go field with contours and the path(s); the suffix "

@@ -35,12 +35,13 @@ from .options import notify
 @opt.output_options("direction_format", "allocation_values")
 @opt.allocation_raster_opt
 @opt.plot_opt
-@opt.output_options("timings")
+@opt.profile_opt
+@opt.output_options("z", "timings")
 @opt.dem_opt
 @opt.aux_raster_opt
 def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lonlat, output, png,
-         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters,
-         **options):
+         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, profile, dem,
+         aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
     With several starts (--start repeated, --starts FILE, --start-raster) one search gives the
@@ -77,7 +78,7 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster,
-            allocation_raster=allocation_raster, plot=plot))
+            allocation_raster=allocation_raster, plot=plot, profile=profile))
 
     started = time.perf_counter()
     outcome = app.plan(query, notify)

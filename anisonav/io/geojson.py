@@ -98,7 +98,7 @@ def crs_member(raster, projected: bool) -> dict | None:
     return {"type": "name", "properties": {"name": name}}
 
 
-def _rounded(xs, ys, precision: int) -> list[list[float]]:
+def _rounded(xs, ys, precision: int, zs=None) -> list[list[float]]:
     """Positions rounded to ``precision`` decimals (-1: none).
 
     Rounding may make consecutive vertices equal: the repeats are dropped, so that the line
@@ -106,16 +106,19 @@ def _rounded(xs, ys, precision: int) -> list[list[float]]:
     vertices would all merge into one is refused: it would no longer say where the path goes.
     """
     out = [[_num(x, precision), _num(y, precision)] for x, y in zip(xs, ys)]
+    if zs is not None:  # LineString Z: the height after x and y (not rounded: metres)
+        for position, z in zip(out, zs):
+            position.append(_num(z))
     if precision is None or precision < 0 or len(out) < 2:
         return out
-    kept = [out[0]] + [p for q, p in zip(out, out[1:]) if p != q]
+    kept = [out[0]] + [p for q, p in zip(out, out[1:]) if p[:2] != q[:2]]
     distinct = len({(x, y) for x, y in zip(xs, ys)}) > 1
     if len(kept) == 1 and distinct:
         from ..errors import InputError
 
         raise InputError(
             f"--precision {precision} is too coarse: every position of the path rounds to "
-            f"{kept[0]}; use --precision {_needed_precision(xs, ys, precision)} or more "
+            f"{kept[0][:2]}; use --precision {_needed_precision(xs, ys, precision)} or more "
             "(-1 keeps full precision)")
     return kept
 
@@ -129,7 +132,7 @@ def _needed_precision(xs, ys, precision: int) -> int:
 
 
 def positions(raster, xy, projected: bool = False, precision: int = -1,
-              lonlat=None) -> list[list[float]]:
+              lonlat=None, zs=None) -> list[list[float]]:
     """GeoJSON positions of map points ``xy`` ((N, 2), the raster's CRS).
 
     ``lonlat``: the points' WGS84 ``(lons, lats)`` if already known.  With ``precision ≥ 0``,
@@ -142,7 +145,8 @@ def positions(raster, xy, projected: bool = False, precision: int = -1,
         xs, ys = lonlat if lonlat is not None else map_to_lonlat(raster.crs, xy[:, 0], xy[:, 1])
     else:
         xs, ys = xy[:, 0], xy[:, 1]
-    return _rounded(list(map(float, xs)), list(map(float, ys)), precision)
+    return _rounded(list(map(float, xs)), list(map(float, ys)), precision,
+                    None if zs is None else list(map(float, zs)))
 
 
 def ground_length(raster, xy, lonlat=None) -> float | None:
@@ -194,6 +198,8 @@ def path_feature(
     relax: bool = False,
     start_index: int | None = None,
     snap: bool = False,
+    elevation=None,
+    zs=None,
 ) -> dict:
     """One LineString Feature for an engine ``Path``.
 
@@ -206,7 +212,9 @@ def path_feature(
     metres, raster units without a CRS; 0 when not moved), the same for ``goal``, ``neighbourhood``, ``edge_cost``, ``gains``,
     ``method``, ``raster_crs``, ``clamped_gain`` (cost removed by ``gains=clamp``),
     ``elevation_cost`` (``k·(h_goal − h_start)`` of a terrain descent gain), ``slope_cost``
-    (an arc-slope model's own terms, when it has one), ``units``
+    (an arc-slope model's own terms, when it has one), with ``elevation`` (a DEM is known:
+    :func:`anisonav.terrain.profile.elevation_stats`) ``climb`` and ``descent`` (metres) and
+    ``max_grade`` (percent), ``units``
     (``{name: {length, cost}}``), ``relax`` and ``refine`` (whether costs are the convex
     envelope's and the geometry the refined polyline), ``graph_cost`` (the stencil graph path's
     cost; ``cost``, ``length`` and ``units`` are those of the geometry), ``switchbacks`` (per
@@ -235,6 +243,9 @@ def path_feature(
             "clamped_gain": _num(getattr(path, "clamped_gain", 0.0) or 0.0),
             "elevation_cost": _num(getattr(path, "elevation_cost", 0.0) or 0.0),
             **({"slope_cost": _num(path.slope_cost)} if getattr(path, "slope_cost", 0.0) else {}),
+            **({} if elevation is None else {
+                "climb": _num(elevation.climb), "descent": _num(elevation.descent),
+                "max_grade": _num(elevation.max_grade)}),
             "units": {
                 str(name): {"length": _num(share.length), "cost": _num(share.cost)}
                 for name, share in dict(getattr(path, "per_unit", {}) or {}).items()
@@ -256,7 +267,7 @@ def path_feature(
     return {
         "type": "Feature",
         "properties": props,
-        "geometry": _line(positions(raster, xy, projected, precision, lonlat)),
+        "geometry": _line(positions(raster, xy, projected, precision, lonlat, zs)),
     }
 
 
@@ -297,7 +308,7 @@ def feature_collection(features, crs: dict | None = None) -> dict:
 
 def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, gains,
                      projected=False, precision=-1, timings=False, relax=False,
-                     snap=False) -> dict:
+                     snap=False, elevations=None, z=False) -> dict:
     """The FeatureCollection of a ``plan()`` result: one Feature per goal, in the goals' order."""
     method = getattr(result, "method", None)
     elapsed = getattr(result, "elapsed", None) if timings else None
@@ -305,11 +316,13 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
     for i, (path, goal) in enumerate(zip(result.paths, goals)):
         # One start Point, or per path ``(index, Point)`` of its nearest start (several).
         index, point = start[i] if isinstance(start, list) else (None, start)
+        stats = elevations[i] if elevations is not None else None
         features.append(path_feature(
             path, raster, point, goal, goal_index=i, neighbourhood=neighbourhood,
             edge_cost=edge_cost, gains=gains, method=method, elapsed=elapsed,
             projected=projected, precision=precision, relax=relax, start_index=index,
-            snap=snap,
+            snap=snap, elevation=stats,
+            zs=getattr(stats, "vertex_heights", None) if z and stats is not None else None,
         ))
     return feature_collection(features, crs_member(raster, projected))
 

@@ -115,8 +115,10 @@ def shapefile_rows(properties: list) -> list:
 
 
 def _linestring_wkb(coordinates) -> bytes:
-    xy = np.asarray(coordinates, dtype="<f8").reshape(-1, 2)
-    return struct.pack("<BII", 1, 2, len(xy)) + xy.tobytes()
+    """A LineString's WKB (ISO LineString Z, type 1002, when positions have a height)."""
+    dims = 3 if coordinates and len(coordinates[0]) == 3 else 2
+    xy = np.asarray(coordinates, dtype="<f8").reshape(-1, dims)
+    return struct.pack("<BII", 1, 2 if dims == 2 else 1002, len(xy)) + xy.tobytes()
 
 
 def _columns(rows: list) -> tuple[list, list]:
@@ -159,10 +161,12 @@ def write_paths(path, features: list, crs_wkt: str | None, driver: str) -> None:
     if driver == "ESRI Shapefile":
         options["layer_options"] = {"DBF_DATE_LAST_UPDATE": _FIXED_DATE[:10],
                                     "ENCODING": "UTF-8"}
+    has_z = any(f["geometry"]["coordinates"] and len(f["geometry"]["coordinates"][0]) == 3
+                for f in features)
     before = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
     pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": _FIXED_DATE})
     try:
         write(os.fspath(path), geometry, arrays, names, layer="paths", driver=driver,
-              geometry_type="LineString", crs=crs_wkt, **options)
+              geometry_type="LineString Z" if has_z else "LineString", crs=crs_wkt, **options)
     finally:
         pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": before})

@@ -75,7 +75,7 @@ def compile_terrain_field(labels, legend, *, transform=None, crs=None, nodata=No
     field = replace(base, legend=legend, coefficients=coefficients)
     if dem is not None:
         heights = np.ascontiguousarray(np.where(np.isfinite(dem), dem, 0.0))  # row by row
-        field = replace(field, heights=heights,
+        field = replace(field, heights=heights, heights_known=np.isfinite(dem),
                         descent_gain=float(legend.descent_gain))
     for name, mask in blocked.items():
         field = _with_impassable(field, mask, name)
