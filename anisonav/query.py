@@ -404,8 +404,17 @@ class TerrainInputs(_Validated):
         help="The raster holds costs per metre (a friction map, as r.cost's input): every cell "
              "isotropic at its own cost, nodata impassable; no --legend.")
 
+    friction_per_cell: bool = option(
+        False, "bool", flags=("--friction-per-cell",),
+        help="With --cost-surface: the raster holds GRASS r.cost's friction, the cost of "
+             "crossing one cell (divided by the cell's east-west size in metres, so costs "
+             "equal r.cost's); 0 is a free cell, as r.cost takes it.")
+
     def __post_init__(self):
         super().__post_init__()
+        if self.friction_per_cell and not self.cost_surface:
+            raise InputError("--friction-per-cell is the convention of a cost surface's "
+                             "values: give --cost-surface too")
         rasters = self.rasters.items() if isinstance(self.rasters, dict) else self.rasters
         object.__setattr__(self, "rasters", tuple((str(k), os.fspath(v)) for k, v in rasters))
         if self.dem is not None:

@@ -237,7 +237,9 @@ def test_goal_beyond_max_cost_exits_3_and_writes_nothing(tmp_path):
 # -- bad input ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("bad, nodata, words", [
-    (0.0, -1.0, "cost 0 at cell (col 4, row 6), x=500045 y=4999935: costs per metre must be > 0"),
+    # (0 is a free cell, as r.cost takes it: tests/test_friction_per_cell.py)
+    (-0.5, -1.0, "cost -0.5 at cell (col 4, row 6), x=500045 y=4999935: costs per metre must "
+                 "be ≥ 0"),
     (-2.5, -1.0, "cost -2.5 at cell (col 4, row 6)"),
     (np.nan, -1.0, "cost nan at cell (col 4, row 6)"),
     (np.inf, None, "cost inf at cell (col 4, row 6)"),

@@ -7,12 +7,13 @@ __all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "l
            "check_passable", "place_points"]
 
 
-def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
+def load_inputs(raster_path, legend_path, check=None, cost_surface=False, per_cell=False):
     """The legend, then the raster (each error names its file); no raster if its path is None.
 
     ``check(legend)``, if given, runs between the two (the outputs checked against the files the
     legend names, before the raster is read).  ``cost_surface``: the raster holds costs per
-    metre and there is no legend file (:mod:`anisonav.terrain.surface`).
+    metre and there is no legend file (:mod:`anisonav.terrain.surface`); ``per_cell``: its
+    values are costs per cell crossed, as GRASS ``r.cost`` reads them (``--friction-per-cell``).
     """
     from ..io.raster import read_labels
     from ..model.legend import load_legend
@@ -26,7 +27,8 @@ def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
         legend = cost_surface_legend(raster_path or "<cost surface>")
         if check is not None:
             check(legend)
-        return legend, (read_cost_surface(raster_path) if raster_path is not None else None)
+        return legend, (read_cost_surface(raster_path, per_cell=per_cell)
+                        if raster_path is not None else None)
     legend = load_legend(legend_path)
     if check is not None:
         check(legend)
@@ -182,9 +184,19 @@ def check_passable(field, point) -> None:
         return
     name = field.names[unit]
     where = f"cell (col {col}, row {row})"
+    if name == NODATA_NAME and _is_cost_surface(field):
+        raise InputError(f"{point.label} is in a nodata {where} of the cost surface (a cell "
+                         "without a cost cannot be crossed)")
     if name == NODATA_NAME and field.legend.unit_named(NODATA_NAME) is None:
         raise InputError(f"{point.label} is in a nodata {where}, which the legend makes impassable")
     raise InputError(f"{point.label} is in impassable unit {name!r}, {where}")
+
+
+def _is_cost_surface(field) -> bool:
+    from ..terrain.surface import COST_SURFACE
+
+    units = getattr(field.legend, "units", ())
+    return len(units) == 1 and units[0].name == COST_SURFACE
 
 
 def place_points(field, points, snap=None) -> list:

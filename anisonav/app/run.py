@@ -101,7 +101,8 @@ def prepare(query, notify=None, base=None) -> Prepared:
     say = notify or _silent
     if base is None:
         legend, raster = load_inputs(query.raster, query.legend,
-                                     cost_surface=query.terrain.cost_surface)
+                                     cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell)
         base = legend, raster, compile_raster(raster, legend, query.terrain)
     legend, raster, field = base
     planner = Planner(field, **query.search.planner_kwargs())
@@ -172,7 +173,8 @@ def plan(query, notify=None) -> Outcome:
     say("progress", "reading the legend and the raster")
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend),
-                                 cost_surface=query.terrain.cost_surface)
+                                 cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell)
     say("info", f"{raster.path}: {raster.describe()}")
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
     goals = locate_goals(raster, query.points)
@@ -202,7 +204,8 @@ def tensor_field(query, notify=None, output=None):
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend,
                                                                   extra_outputs=extra),
-                                 cost_surface=query.terrain.cost_surface)
+                                 cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell)
     (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
     field = compile_raster(raster, legend, query.terrain)
     names, bands = field.tensor_bands()

@@ -440,7 +440,10 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
                 png=_output(row, "png", png_default, defaults.out_dir),
                 cost_raster=cost_raster, direction_raster=direction_raster,
                 allocation_raster=allocation_raster),
-            source=source, terrain=TerrainInputs(dem, rasters, cost_surface=surface),
+            source=source, terrain=TerrainInputs(
+                dem, rasters, cost_surface=surface,
+                friction_per_cell=TerrainInputs.from_mapping(
+                    row, defaults.terrain).friction_per_cell if surface else False),
             starts_file=starts_file, start_raster=start_raster, snap=given.snap,
         )
         if not job.outputs:

@@ -35,6 +35,8 @@ def fingerprint(job: Job) -> str:
                                          "start_raster")}
     if job.snap is not None:  # (absent otherwise: earlier markers stay valid)
         data["snap"] = job.snap
+    if job.terrain.friction_per_cell:
+        data["friction_per_cell"] = True
     for part in (job.search, job.output):
         data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
                     if spec.column)

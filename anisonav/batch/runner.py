@@ -106,7 +106,8 @@ def _defaults(out_dir, legend, png, dem, rasters, starts, start_raster, given) -
         png=bool(png), terrain=TerrainInputs(
             _absolute(dem),
             tuple((str(k), os.path.abspath(os.fspath(v))) for k, v in (rasters or {}).items()),
-            cost_surface=TerrainInputs.from_mapping(given).cost_surface),
+            cost_surface=TerrainInputs.from_mapping(given).cost_surface,
+            friction_per_cell=TerrainInputs.from_mapping(given).friction_per_cell),
         starts_file=_absolute(starts), start_raster=_absolute(start_raster))
 
 

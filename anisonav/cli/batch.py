@@ -66,7 +66,7 @@ def _on_sigterm(signum, frame):
 @click.option("--png", "png", is_flag=True,
               help="Also write an overlay <job id>.png for the jobs without a png column.")
 @opt.output_options(columns_only=True)
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @opt.dem_opt
 @opt.aux_raster_opt
 def batch(jobs, queries, legend_path, starts_file, start_raster, out_dir, report, report_format,

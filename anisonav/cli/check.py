@@ -82,7 +82,7 @@ class _Report:
 @click.command("check", short_help="Legend and map diagnostics, negative loops included.")
 @opt.optional_raster_arg
 @opt.optional_legend_opt
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @opt.starts_opt
 @opt.starts_file_opt
 @opt.start_raster_opt
@@ -111,16 +111,17 @@ def check(raster, legend_path, start, starts_file, start_raster, goals, pixel, l
     from ..query import Points, SearchOptions, TerrainInputs
 
     surface = bool(options.pop("cost_surface", False))
+    per_cell = bool(options.pop("friction_per_cell", False))
     starts_given = bool(start) or starts_file is not None or start_raster is not None
     _check_check_inputs(raster, legend_path, surface, starts_given, goals)
     points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat), starts_file=starts_file,
                     start_raster=start_raster)
     search = SearchOptions.from_mapping(options)
-    terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface)
+    terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface, friction_per_cell=per_cell)
     report = _Report()
     try:  # what was found is printed even if an unexpected error ends the check
         if surface:
-            labels, field = _report_surface(report, raster)
+            labels, field = _report_surface(report, raster, per_cell)
         else:
             labels, field = _report_legend_and_raster(report, raster, legend_path, terrain,
                                                       search, load_legend)
@@ -175,12 +176,12 @@ def _report_legend_and_raster(report, raster, legend_path, terrain, search, load
     return labels, _report_raster(report, labels, legend, terrain)
 
 
-def _report_surface(report, raster):
+def _report_surface(report, raster, per_cell=False):
     """A cost surface: its costs per metre, read as ``plan --cost-surface`` reads them."""
     from ..app import load_inputs
 
     try:
-        legend, surface = load_inputs(raster, None, cost_surface=True)
+        legend, surface = load_inputs(raster, None, cost_surface=True, per_cell=per_cell)
     except InputError as err:
         report.problem(f"cost surface: {err}", 2)
         report.finish()

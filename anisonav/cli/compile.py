@@ -11,12 +11,12 @@ from . import options as opt
 @click.command("compile", short_help="The per-cell tensor field as a GeoTIFF.")
 @opt.raster_arg
 @opt.optional_legend_opt
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @click.option("--output", "-o", required=True, metavar="FIELD.tif", callback=opt._exists_dir_of,
               help="The GeoTIFF to write (atomically); '-' writes it to standard output.")
 @opt.dem_opt
 @opt.aux_raster_opt
-def compile_cmd(raster, legend_path, cost_surface, output, dem, aux_rasters):
+def compile_cmd(raster, legend_path, cost_surface, friction_per_cell, output, dem, aux_rasters):
     """Compile RASTER against the legend into a GeoTIFF of the per-cell tensor field.
 
     \b
@@ -34,7 +34,8 @@ def compile_cmd(raster, legend_path, cost_surface, output, dem, aux_rasters):
 
     opt.check_legend_or_surface(legend_path, cost_surface)
     query = Query(raster, legend_path,
-                  terrain=TerrainInputs(dem, aux_rasters, cost_surface=cost_surface))
+                  terrain=TerrainInputs(dem, aux_rasters, cost_surface=cost_surface,
+                                        friction_per_cell=friction_per_cell))
     labels, names, bands = app.tensor_field(query, opt.notify,
                                             output=None if output == "-" else output)
     opt.progress(f"writing {output}")

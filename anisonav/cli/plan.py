@@ -13,7 +13,7 @@ from .options import notify
 @click.command("plan", short_help="Least-cost path(s): GeoJSON, PNG overlay, cost rasters.")
 @opt.raster_arg
 @opt.optional_legend_opt
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @opt.starts_opt
 @opt.starts_file_opt
 @opt.start_raster_opt
@@ -74,7 +74,8 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
                       starts_file=starts_file, start_raster=start_raster,
                       snap=options.get("snap")),
         search=SearchOptions.from_mapping(options),
-        terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
+        terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface")),
+                              friction_per_cell=bool(options.get("friction_per_cell"))),
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster,

@@ -6,7 +6,10 @@ label raster whose every data cell belongs to one isotropic unit, ``cost surface
 per metre comes from the raster itself (``cost: {raster: cost}`` in legend terms), so it is
 compiled and searched along the same path as any unit with per-cell costs
 (:func:`anisonav.terrain.compile_terrain_field`).  Nodata cells are impassable; a data cell
-whose cost is not a positive finite number is an error naming the file and the cell.
+whose cost is negative or not finite is an error naming the file and the cell (0 is a free
+cell, as GRASS ``r.cost`` takes it).  With ``per_cell`` (``--friction-per-cell``) the values
+are r.cost's: the cost of crossing one cell, divided here by the cell's east-west size in
+metres, so that the costs of paths and cost rasters equal r.cost's.
 
 Examples
 --------
@@ -53,23 +56,44 @@ def cost_surface_legend(source: str = "<cost surface>") -> Legend:
     return Legend((unit,), source=source, rasters=(RasterRef(_RASTER, path, 0),))
 
 
-def _check_costs(costs, data, path, transform) -> None:
-    """Every data cell must hold a positive, finite cost of at most :data:`MAX_COST`."""
-    bad = data & ~((costs > 0) & (costs <= MAX_COST))  # NaN fails both comparisons
+def _check_costs(costs, data, path, transform, what="costs per metre") -> None:
+    """Every data cell must hold a finite cost ≥ 0 of at most :data:`MAX_COST` (0: a free
+    cell, as GRASS ``r.cost`` takes it)."""
+    bad = data & ~((costs >= 0) & (costs <= MAX_COST))  # NaN fails both comparisons
     if not bad.any():
         return
     rows, cols = np.nonzero(bad)
     row, col = int(rows[0]), int(cols[0])
     x, y = transform * (col + 0.5, row + 0.5)
     value = costs[row, col]
-    why = ("costs per metre must be > 0 (give cells that cannot be crossed the nodata value)"
-           if not value > 0 or value != value else f"costs must be at most {MAX_COST:g} per metre")
+    why = (f"{what} must be ≥ 0 and finite (give cells that cannot be crossed the nodata "
+           "value)" if not value >= 0 or value != value
+           else f"costs must be at most {MAX_COST:g} per metre")
     raise InputError(f"{path}: cost {value:g} at cell (col {col}, row {row}), x={x:.10g} "
                      f"y={y:.10g}: {why} ({len(rows)} such cell(s))")
 
 
-def read_cost_surface(path) -> CostSurface:
-    """Read band 1 of a raster as costs per metre.
+def cell_width(transform, crs, rows: int) -> np.ndarray:
+    """The east-west ground size (metres; raster units without a CRS) of a cell in each row:
+    what GRASS ``r.cost`` divides a move's length by (its ``EW_fac`` is 1)."""
+    step = float(np.hypot(transform.a, transform.d))
+    if crs is not None and crs.is_geographic:
+        from ..model.geometry import metres_per_degree
+
+        latitude = transform.f + transform.e * (np.arange(rows) + 0.5)
+        return step * np.asarray(metres_per_degree(latitude)[0], dtype=float)
+    factor = 1.0
+    if crs is not None and crs.is_projected:
+        try:
+            factor = float(crs.linear_units_factor[1])
+        except Exception:  # noqa: BLE001 - a CRS without a linear unit: its own units
+            factor = 1.0
+    return np.full(rows, step * factor)
+
+
+def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
+    """Read band 1 of a raster as costs per metre (``per_cell``: as costs per cell crossed,
+    GRASS ``r.cost``'s friction, divided by the cell's east-west size: :func:`cell_width`).
 
     Raises
     ------
@@ -89,7 +113,10 @@ def read_cost_surface(path) -> CostSurface:
         transform, crs = ungeoreferenced_transform(values.shape[0]), None
     if values.size == 0 or not data.any():
         raise InputError(f"{path}: every cell is nodata; nothing to plan on")
-    _check_costs(values, data, path, transform)
+    _check_costs(values, data, path, transform,
+                 "costs per cell crossed" if per_cell else "costs per metre")
+    if per_cell:
+        values = values / cell_width(transform, crs, values.shape[0])[:, None]
     return CostSurface(labels=data.astype(np.uint8), transform=transform, crs=crs, nodata=0,
                        path=str(path), georeferenced=band.georeferenced, dtype=band.dtype,
                        costs=np.where(data, values, np.nan))
