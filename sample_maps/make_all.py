@@ -69,6 +69,8 @@ def validate(name: str) -> list[str]:
     folder = HERE / name
     legend_path, raster_path = folder / "legend.yaml", folder / f"{name}.tif"
     doc = yaml.safe_load(legend_path.read_text(encoding="utf-8"))
+    if "classify" in doc:  # a DEM alone: its units come from the legend's rules
+        return _validate_classified(name, folder, legend_path)
     units = {int(u["value"]): u for u in doc["units"]}
     try:
         legend = _load_legend(legend_path)
@@ -112,6 +114,30 @@ def validate(name: str) -> list[str]:
     return problems
 
 
+def _validate_classified(name, folder, legend_path) -> list[str]:
+    """A map whose legend classifies ``<name>-dem.tif``: the legend loads, the DEM classifies,
+    and every unit occurs."""
+    import numpy as np
+
+    sys.path.insert(0, str(REPO))
+    try:
+        from anisonav.model.legend import load_legend
+        from anisonav.terrain.classify import NODATA_LABEL, classify_raster
+    except ImportError:
+        return []
+    finally:
+        sys.path.pop(0)
+    dem = folder / f"{name}-dem.tif"
+    try:
+        legend = load_legend(str(legend_path))
+        raster, _ = classify_raster(legend, str(dem))
+    except Exception as exc:  # noqa: BLE001 - reported
+        return [f"{dem}: does not classify with {legend_path.name}: {exc}"]
+    found = set(int(v) for v in np.unique(raster.labels)) - {NODATA_LABEL}
+    unused = sorted(set(legend.values) - found)
+    return [f"{dem}: legend units {unused} do not occur in the map"] if unused else []
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("maps", nargs="*", help="maps to regenerate (default: all)")
@@ -135,7 +161,7 @@ def main(argv=None) -> int:
                     problems.append(f"{name}/{fname}: two runs gave different bytes")
         found = validate(name)
         problems += found
-        tif = f"{name}.tif"
+        tif = f"{name}.tif" if f"{name}.tif" in first else f"{name}-dem.tif"
         print(f"{name:<22} {'ok' if not found else 'PROBLEMS'}  {tif} sha256 {first[tif][:16]}")
     for p in problems:
         print(p, file=sys.stderr)

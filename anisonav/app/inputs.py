@@ -7,15 +7,17 @@ __all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "l
            "check_passable", "place_points"]
 
 
-def load_inputs(raster_path, legend_path, check=None, cost_surface=False, per_cell=False):
+def load_inputs(raster_path, legend_path, check=None, cost_surface=False, per_cell=False,
+                terrain=None):
     """The legend, then the raster (each error names its file); no raster if its path is None.
 
     ``check(legend)``, if given, runs between the two (the outputs checked against the files the
     legend names, before the raster is read).  ``cost_surface``: the raster holds costs per
     metre and there is no legend file (:mod:`anisonav.terrain.surface`); ``per_cell``: its
     values are costs per cell crossed, as GRASS ``r.cost`` reads them (``--friction-per-cell``).
+    A legend with a ``classify:`` block reads the raster as the DEM or the raster it names and
+    derives the labels (:func:`read_raster`; ``terrain``: the query's ``--dem``/``--raster``).
     """
-    from ..io.raster import read_labels
     from ..model.legend import load_legend
 
     if cost_surface:
@@ -32,8 +34,23 @@ def load_inputs(raster_path, legend_path, check=None, cost_surface=False, per_ce
     legend = load_legend(legend_path)
     if check is not None:
         check(legend)
-    raster = read_labels(raster_path) if raster_path is not None else None
+    raster = read_raster(raster_path, legend, terrain) if raster_path is not None else None
     return legend, raster
+
+
+def read_raster(raster_path, legend, terrain=None):
+    """The label raster of a query: the file itself, or, for a legend that classifies, the
+    labels derived from it (:mod:`anisonav.terrain.classify`; its ``classified_dem`` is the
+    DEM's path when RASTER is the DEM)."""
+    from ..io.raster import read_labels
+
+    if getattr(legend, "classify", None) is None:
+        return read_labels(raster_path)
+    from ..terrain.classify import classify_raster
+
+    raster, dem_path = classify_raster(legend, raster_path, terrain)
+    object.__setattr__(raster, "classified_dem", dem_path)
+    return raster
 
 
 def compile_raster(raster, legend, terrain=None):
@@ -53,8 +70,11 @@ def compile_raster(raster, legend, terrain=None):
     if legend.needs_terrain or (terrain is not None and terrain.given):
         from ..terrain.load import field_of_raster
 
+        dem = terrain.dem if terrain is not None else None
+        if dem is None and legend.needs_dem:  # a classified DEM: it is also the terrain's
+            dem = getattr(raster, "classified_dem", None)
         return field_of_raster(raster, legend, rasters=terrain.raster_paths if terrain else None,
-                               dem=terrain.dem if terrain else None)
+                               dem=dem)
     return compile_field(raster.labels, legend, transform=raster.transform, crs=raster.crs,
                          nodata=raster.nodata, source=raster.path)
 

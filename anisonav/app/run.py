@@ -102,7 +102,8 @@ def prepare(query, notify=None, base=None) -> Prepared:
     if base is None:
         legend, raster = load_inputs(query.raster, query.legend,
                                      cost_surface=query.terrain.cost_surface,
-                                 per_cell=query.terrain.friction_per_cell)
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
         base = legend, raster, compile_raster(raster, legend, query.terrain)
     legend, raster, field = base
     planner = Planner(field, **query.search.planner_kwargs())
@@ -174,7 +175,8 @@ def plan(query, notify=None) -> Outcome:
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend),
                                  cost_surface=query.terrain.cost_surface,
-                                 per_cell=query.terrain.friction_per_cell)
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
     say("info", f"{raster.path}: {raster.describe()}")
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
     goals = locate_goals(raster, query.points)
@@ -192,20 +194,25 @@ def plan(query, notify=None) -> Outcome:
     return search(query, prepared, starts[0], goals, starts)
 
 
-def tensor_field(query, notify=None, output=None):
+def tensor_field(query, notify=None, output=None, labels_output=None):
     """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster
-    (``output``: where it will be written, checked first, as :func:`plan` checks its outputs)."""
+    (``output``, ``labels_output``: where it and the label raster will be written, checked
+    first, as :func:`plan` checks its outputs)."""
     from ..io.formats import check_output_name
     from .guard import check_query
 
     check_output_name("compile -o", output)
+    check_output_name("--labels", labels_output)
     extra = [("-o", output)] if output else []
+    if labels_output:
+        extra.append(("--labels", labels_output))
     check_query(query, extra_outputs=extra)
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend,
                                                                   extra_outputs=extra),
                                  cost_surface=query.terrain.cost_surface,
-                                 per_cell=query.terrain.friction_per_cell)
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
     (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
     field = compile_raster(raster, legend, query.terrain)
     names, bands = field.tensor_bands()

@@ -44,7 +44,9 @@ def prepare_group(key, fields=None) -> Prepared:
         base = fields.get(key.inputs) if fields is not None else None
         if base is None:
             legend, raster = app.load_inputs(key.raster, key.legend,
-                                               cost_surface=key.terrain.cost_surface)
+                                               cost_surface=key.terrain.cost_surface,
+                                               per_cell=key.terrain.friction_per_cell,
+                                               terrain=key.terrain)
             base = (legend, raster, app.compile_raster(raster, legend, key.terrain))
             if fields is not None:
                 fields[key.inputs] = base

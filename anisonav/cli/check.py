@@ -164,10 +164,10 @@ def _report_legend_and_raster(report, raster, legend_path, terrain, search, load
     labels = None
     jacobian = None
     if raster is not None:
-        from ..io.raster import read_labels
+        from ..app.inputs import read_raster
         from ..model.geometry import row_jacobians
 
-        labels = read_labels(raster)
+        labels = read_raster(raster, legend, terrain)
         jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
         jacobian = jacs[classes[len(classes) // 2]]
     _report_units(report, legend, search.neighbourhood, jacobian, labels is None)

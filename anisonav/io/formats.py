@@ -39,6 +39,7 @@ OUTPUT_FORMATS = {
     "--direction-raster": ("the direction raster", *_GEOTIFF),
     "--allocation-raster": ("the allocation raster", *_GEOTIFF),
     "compile -o": ("the tensor field", *_GEOTIFF),
+    "--labels": ("the label raster", *_GEOTIFF),
     "--profile": ("the elevation profile", "PNG image", (".png",)),
 }
 

@@ -276,7 +276,9 @@ def _as_labels(band: np.ndarray, nodata, name: str):
     data = band[~missing]
     if data.size and not np.all(data == np.round(data)):
         bad = float(data[data != np.round(data)][0])
-        raise InputError(f"{name}: labels must be whole numbers, found {bad:g}")
+        raise InputError(f"{name}: labels must be whole numbers, found {bad:g} (a DEM or another "
+                         "continuous raster? a legend with a classify: section derives the "
+                         "units from it, docs/legend.md)")
     if data.size and (data.min() < -(2**62) or data.max() > 2**62):
         raise InputError(f"{name}: label values out of range")
     labels = np.zeros(band.shape, dtype=np.int64)

@@ -14,7 +14,7 @@ SLOPE_FUNCTIONS = ("tobler",)
 # One shared NaN object: tuples compare items by identity first, so two impassable units parsed
 # from the same text compare (and hash) equal.
 _NAN = float("nan")
-_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "slope_model", "$schema")
+_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "slope_model", "classify", "$schema")
 _UNIT_KEYS = (
     "value", "name", "colour", "anisotropy", "eigenvalues", "eigenvalue", "costs", "cost",
     "azimuth", "impassable", "description", "max_slope", "weak", "strong",

@@ -7,6 +7,7 @@ import yaml
 
 from ...errors import InputError, LegendError
 from .arcslope import _read_slope_model
+from .classify import read_classify
 from .keys import _TOP_KEYS, IMPASSABLE
 from .reader import _Env
 from .terrain import _read_rasters, _read_terrain
@@ -97,9 +98,13 @@ def _read_legend(root, problems: _Problems) -> Legend | None:
     slope_model, slope_ok = _read_slope_model(fields, problems, loader)
     units = _read_units(fields, root, problems, loader, seen, env)
     nodata = _read_nodata(fields, units is not None, seen, problems, loader)
-    if units is None or nodata is None or rasters is None or not terrain_ok or not slope_ok:
+    classify, classify_ok = read_classify(fields, problems, loader, units,
+                                          [ref.name for ref in rasters or ()], seen["name"])
+    if units is None or nodata is None or rasters is None or not terrain_ok or not slope_ok \
+            or not classify_ok:
         return None
-    return Legend(tuple(units), nodata, problems.source, rasters, terrain, slope_model)
+    return Legend(tuple(units), nodata, problems.source, rasters, terrain, slope_model,
+                  classify)
 
 
 def _read_units(fields, root, problems: _Problems, loader, seen: dict,

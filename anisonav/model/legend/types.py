@@ -334,6 +334,9 @@ class Legend:
         The ``terrain:`` block.
     slope_model : ArcSlopeModel or None
         The ``slope_model:`` block (arc costs from the DEM's height differences).
+    classify : anisonav.model.legend.classify.Classify or None
+        The ``classify:`` block: RASTER is the DEM or a declared raster, and each cell's unit
+        comes from rules (:mod:`anisonav.terrain.classify`).
     """
 
     units: tuple[Unit, ...]
@@ -342,6 +345,7 @@ class Legend:
     rasters: tuple[RasterRef, ...] = ()
     terrain: Terrain | None = None
     slope_model: ArcSlopeModel | None = None
+    classify: object | None = None
 
     def resolve(self, path: str) -> str:
         """A path of the legend, relative to the legend file's folder (the current one for text)."""
@@ -370,7 +374,8 @@ class Legend:
     def needs_dem(self) -> bool:
         """Whether compiling a map needs the DEM."""
         return (self.descent_gain > 0 or self.slope_model is not None
-                or any(unit.uses_dem for unit in self.units))
+                or any(unit.uses_dem for unit in self.units)
+                or (self.classify is not None and self.classify.needs_dem))
 
     @property
     def needs_terrain(self) -> bool:
