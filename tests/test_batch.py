@@ -650,7 +650,8 @@ def test_signal_loses_no_finished_result(world, sig, workers, group):
     out = world["dir"] / "out"
     proc = subprocess.Popen([str(ANISONAV), "batch", jobs, "-l", world["legend"], "-o", str(out),
                              "-j", workers], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, preexec_fn=default_signals)
+                            text=True, start_new_session=True, preexec_fn=default_signals,
+                            env=dict(os.environ, ANISONAV_BATCH_SPAWN_AFTER="0"))
     report = out / "batch-report.csv"
     try:
         wait_for_lines(report, 3, proc)
@@ -682,7 +683,8 @@ def test_killed_worker_costs_nothing_finished(world):
     jobs, rows = slow_world(world, 30)
     out = world["dir"] / "out"
     proc = subprocess.Popen([str(ANISONAV), "batch", jobs, "-l", world["legend"], "-o", str(out),
-                             "-j", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "-j", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, ANISONAV_BATCH_SPAWN_AFTER="0"))  # a worker now
     report = out / "batch-report.csv"
     wait_for_lines(report, 2, proc)
     finished = set(report_rows(report))

@@ -142,3 +142,23 @@ def test_resume_keeps_deterministic_failures_and_retry_failed_reruns_them(world)
     r = CliRunner().invoke(cli, ["batch", str(world / "jobs.csv"), "-l", legend, "-o", str(out),
                                  "--resume", "--retry-failed"])
     assert r.exit_code == 3 and "as in an earlier run" not in r.stderr
+
+
+def test_a_short_pool_batch_starts_no_worker(world, monkeypatch):
+    """-j 2 on a few small jobs: the batch process runs them all itself (a worker would take
+    longer to start than the whole batch), so -j 2 is not slower than -j 1."""
+    from anisonav.batch import local
+
+    spawned = []
+    monkeypatch.setattr(local.WorkerPool, "spawn", lambda self: spawned.append(1))
+    given = [dict(job, id=f"{job['id']}{k}") for k in range(3) for job in jobs(world)[:1]]
+    given = [dict(g, start=f"{1 + k},1") for k, g in enumerate(given)]  # three units
+    result = anisonav.batch(given, legend=str(world / "legend.yaml"), out_dir=world / "out",
+                            workers=2)
+    assert result.exit_code == 0 and len(result.ok) == 3
+    assert spawned == []
+    serial = anisonav.batch(given, legend=str(world / "legend.yaml"), out_dir=world / "o1")
+    for record in result.records:
+        path = world / "out" / f"{record.job}.geojson"
+        assert path.read_bytes() == (world / "o1" / f"{record.job}.geojson").read_bytes()
+    assert [r.cost for r in serial.records] == [r.cost for r in result.records]

@@ -1,7 +1,11 @@
 """Running units on this machine: in this process (``workers=1``) or in worker processes.
 
 The pool gives a worker more units of the group it has prepared first; a worker that dies costs
-only the jobs it had in hand, tried once more in a fresh process.
+only the jobs it had in hand, tried once more in a fresh process.  With ``workers=N`` this
+process is one of the N: it runs units itself from the start, whenever no worker is waiting
+for one, and starts the N − 1 worker processes only once the units left would keep it busy for
+more than :data:`SPAWN_AFTER` seconds (a worker takes seconds to start), at a lower priority;
+so a pool is never slower than ``workers=1``, even on a batch of small jobs.
 
 Why not :mod:`concurrent.futures`: its process pool cannot send a unit to the worker that has
 its group prepared, and a worker that dies breaks the whole pool (every pending future fails),
@@ -128,12 +132,46 @@ def _send_record(conn, record):
     conn.send(("record", record))
 
 
+#: Worker processes are started once the units left would take this process longer than this
+#: (seconds, at its pace so far): a worker takes seconds to start (Python, numpy, rasterio, the
+#: kernels), which a short batch would only wait for.  ``ANISONAV_BATCH_SPAWN_AFTER`` sets it
+#: (0: start them at once, as the tests of killed workers need).
+SPAWN_AFTER = float(os.environ.get("ANISONAV_BATCH_SPAWN_AFTER", "8"))
+
+#: How much lower the worker processes' priority is than the parent's (POSIX ``nice``): on a
+#: machine with cores to spare it changes nothing; on a busy one, starting and running workers
+#: never slows the units the parent runs itself.
+WORKER_NICENESS = 10
+
+
+def _warm_up() -> None:
+    """Load the search's kernels (numba's cache) with a plan on a tiny map, before the worker
+    says it is ready: the parent keeps the units until then, so a batch that this process can
+    finish alone never waits for a worker's start-up."""
+    try:
+        import numpy as np
+
+        from ..field import compile_field
+        from ..model.legend import parse_legend
+        from ..search.api import Planner
+
+        legend = parse_legend("units:\n  - {value: 1, name: a, anisotropy: isotropic, "
+                              "eigenvalue: 1}\n")
+        field = compile_field(np.ones((4, 4), dtype=np.uint8), legend)
+        Planner(field).plan((0, 0), [(3, 3)])
+    except Exception:  # noqa: BLE001 - a warm-up only: the real units report their errors
+        pass
+
+
 def _pool_worker(conn, share):
     """A worker process: prepare groups (cached), run the units it is sent, report each job."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when to stop
     signal.signal(signal.SIGTERM, _worker_sigterm)
     cache = PlannerCache(capacity=2)
+    with contextlib.suppress(AttributeError, OSError):
+        os.nice(WORKER_NICENESS)  # on a busy machine the parent's own units come first
     try:
+        _warm_up()
         conn.send(("ready", os.getpid()))
         while True:
             message = conn.recv()
@@ -185,12 +223,16 @@ class WorkerPool:
 
         self.ctx = mp.get_context("spawn")  # no fork of a process that may hold threads or GDAL state
         self.queue = UnitQueue(groups)
-        self.workers = workers
+        self.workers = max(1, workers - 1)  # worker processes: this one is the N-th
         self.share = share
         self.record = record
         self.pool = []
         self.failed_starts = 0
         self.stopping = None
+        self.parent_cache = None  # the groups this process prepared itself
+        self.parent_key = None
+        self.here_times = []      # seconds of each unit this process ran
+        self.spawning = SPAWN_AFTER <= 0  # whether workers are worth starting (spawn_needed)
 
     # -- workers ------------------------------------------------------------------------------
     def spawn(self):
@@ -254,8 +296,6 @@ class WorkerPool:
 
     # -- the loop -----------------------------------------------------------------------------
     def run(self):
-        for _ in range(min(self.workers, len(self.queue))):
-            self.spawn()
         try:
             while True:
                 try:
@@ -279,14 +319,21 @@ class WorkerPool:
         if self.stopping is None:
             self.top_up()
         busy = [w for w in self.pool if w.unit is not None]
-        if (not busy and (self.stopping is not None or not len(self.queue))
-                and all(w.ready for w in self.pool)):
-            return False
+        if not busy and (self.stopping is not None or not len(self.queue)):
+            return False  # (workers still starting are told to exit, or stopped)
+        # This process is one of the N: it runs a unit whenever units wait and no worker has
+        # anything to say (workers take seconds to start: Python, numpy, rasterio, the kernels;
+        # meanwhile, and after, this process works as workers=1 would).
+        here = self.stopping is None and len(self.queue) > 0
         waitables = {}
         for worker in self.pool:
             waitables[worker.conn] = worker
             waitables[worker.proc.sentinel] = worker
-        ready = wait(list(waitables), timeout=1.0)
+        ready = wait(list(waitables), timeout=0 if here else 1.0) if waitables else []
+        if here and not ready:
+            if self.run_here():
+                return True
+            ready = wait(list(waitables), timeout=1.0)  # nothing this process may take
         with signals_deferred():
             for obj in ready:
                 worker = waitables[obj]
@@ -303,6 +350,35 @@ class WorkerPool:
                     self.lost(worker)
         return True
 
+    def run_here(self):
+        """Run one waiting unit in this process; False if none may be taken here."""
+        unit = self.queue.next_for(self.parent_key)
+        if unit is None:
+            return False
+        self.parent_key = unit.key
+        if self.parent_cache is None:
+            self.parent_cache = PlannerCache(capacity=2)
+        t0 = time.perf_counter()
+        try:
+            guarded_unit(self.parent_cache, unit.key, unit.jobs, self.share, self.record)
+        finally:
+            self.queue.release(unit.key)
+        self.here_times.append(time.perf_counter() - t0)
+        self.spawning = self.spawning or self.spawn_needed()
+        return True
+
+    def spawn_needed(self) -> bool:
+        """Whether the work left is worth starting workers for: more than
+        :data:`SPAWN_AFTER` seconds at this process's pace (its first unit, which loads the
+        kernels, is not counted in the pace unless it is the only one)."""
+        times = self.here_times
+        if times[0] > SPAWN_AFTER and len(self.queue):
+            return True  # big units
+        if len(times) < 3:
+            return False  # the pace is not known yet (the first unit loads the kernels)
+        pace = sum(times[1:]) / (len(times) - 1)
+        return pace * len(self.queue) > SPAWN_AFTER
+
     def top_up(self):
         """Idle workers get units; workers are started while units wait (three failed starts
         in a row fail the waiting jobs)."""
@@ -311,6 +387,8 @@ class WorkerPool:
                 if worker.ready and worker.unit is None:
                     self.assign(worker)
         missing = min(self.workers, len(self.queue) + sum(w.unit is not None for w in self.pool))
+        if not self.spawning:
+            missing = 0
         while len(self.pool) < missing and self.failed_starts < 3:
             self.spawn()
         if self.failed_starts >= 3:
@@ -335,11 +413,15 @@ class WorkerPool:
                         worker.conn.send(("stop",))
 
     def close(self):
+        if self.parent_cache is not None:
+            self.parent_cache.clear()
         for worker in self.pool:
             with contextlib.suppress(OSError):
                 worker.conn.send(("exit",))
         deadline = time.monotonic() + 5.0
         for worker in self.pool:
+            if not worker.ready and worker.unit is None:
+                worker.proc.kill()  # still starting, nothing in hand, no file touched
             worker.proc.join(max(0.0, deadline - time.monotonic()))
             if worker.proc.is_alive():
                 worker.proc.terminate()
