@@ -89,8 +89,12 @@ def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
     named = query_outputs(query, geojson_label)
     outputs = named + list(extra_outputs)
     check_outputs(inputs, outputs, writable=False)
+    # --png x.jpg: exit 2, before any work.  An existing file is checked once the legend is
+    # read (the next call): it may be a DEM or raster the legend names, which that says first.
+    later = legend is None and query.legend is not None
     check_output_names([("-o" if label == geojson_label else label, path)
-                        for label, path in named])  # --png x.jpg: exit 2, before any work
+                        for label, path in named
+                        if not (later and os.path.exists(path))])
     for label, path in outputs:
         check_writable(path, label, create_dirs=create_dirs)
 

@@ -201,12 +201,12 @@ def tensor_field(query, notify=None, output=None, labels_output=None):
     from ..io.formats import check_output_name
     from .guard import check_query
 
-    check_output_name("compile -o", output)
-    check_output_name("--labels", labels_output)
     extra = [("-o", output)] if output else []
     if labels_output:
         extra.append(("--labels", labels_output))
-    check_query(query, extra_outputs=extra)
+    check_query(query, extra_outputs=extra)  # same files as inputs, unwritable places first
+    check_output_name("compile -o", output)
+    check_output_name("--labels", labels_output)
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend,
                                                                   extra_outputs=extra),
