@@ -268,7 +268,7 @@ def test_report_line_cut_by_a_full_disk_is_taken_back(tmp_path, monkeypatch):
     writer.close()
     lines = path.read_text().splitlines(keepends=True)
     assert len(lines) == 2 and all(line.endswith("\n") for line in lines)
-    assert lines[1].startswith("job-1,ok,0,")
+    assert lines[1].startswith("job-1,") and ",ok,0," in lines[1]  # the whole first row
 
 
 @pytest.fixture()

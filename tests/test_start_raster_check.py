@@ -227,12 +227,12 @@ def test_check_and_compile_refuse_a_legend_with_a_cost_surface(tmp_path, frictio
     done = run("check", "--cost-surface")
     assert done.returncode == 2 and "needs a RASTER" in done.stderr
     bad = costs.copy()
-    bad[4, 6] = 0.0
+    bad[4, 6] = -0.5  # (0 is a free cell, as r.cost takes it)
     write_raster(tmp_path / "bad.tif", np.where(np.isnan(bad), -1, bad), nodata=-1.0,
                  dtype="float64")
     done = run("check", tmp_path / "bad.tif", "--cost-surface")
     assert done.returncode == 2
-    assert "cost 0 at cell (col 6, row 4)" in done.stdout and "Error:" in done.stderr
+    assert "cost -0.5 at cell (col 6, row 4)" in done.stdout and "Error:" in done.stderr
 
 
 def test_compile_a_cost_surface_is_the_squared_friction(tmp_path, friction):
