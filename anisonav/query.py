@@ -109,6 +109,10 @@ class Option:
             return self._float(name, value)
         if self.kind == "size":
             return self._size(name, value)
+        if self.kind == "snap":
+            from .io.snap import normalise_snap
+
+            return normalise_snap(value)
         return self._boolean(name, value)
 
     def _size(self, name, value):
@@ -220,11 +224,18 @@ class Points(_Validated):
     from its nearest start); ``starts_file`` a file of start points (vector or CSV,
     :mod:`anisonav.io.points`), read after them; ``start_raster`` a raster on the grid whose
     cells with a value are starts too (GRASS ``r.cost start_raster=``), read last.
+    ``snap`` (``--snap``): how far a point on an impassable or nodata cell may move to a
+    passable one (:mod:`anisonav.io.snap`; None: not at all).
     """
 
     start: str | tuple | None = None
     goals: tuple = ()
     coords: str = option("map", "choice", choices=MODES)
+    snap: str | None = option(
+        None, "snap", flags=("--snap",), metavar="DISTANCE",
+        help="A start or goal on an impassable or nodata cell moves to the nearest passable "
+             "cell within DISTANCE: metres on the ground (50, 50m) or cells (3cells); the "
+             "GeoJSON says where from and how far. Without it such a point is an error.")
     starts_file: str | None = None
     start_raster: str | None = None
 
@@ -339,6 +350,10 @@ class OutputOptions(_Validated):
         None, "bool", flags=("--hillshade/--no-hillshade",),
         help="Overlays: shade the DEM's relief under the unit colours (default: on when the "
              "legend uses a DEM).")
+    z: bool = option(
+        False, "bool", flags=("--z",),
+        help="LineStrings with Z: the DEM's height at each vertex, interpolated bilinearly "
+             "(a legend with a DEM).")
     timings: bool = option(
         False, "bool", flags=("--timings",), column=False,
         help="Add the search's running time ('elapsed', seconds) to the GeoJSON properties "
@@ -361,18 +376,20 @@ class OutputOptions(_Validated):
     direction_raster: str | None = None
     plot: str | None = None
     allocation_raster: str | None = None
+    profile: str | None = None
 
     @property
     def wants_cost_to_go(self) -> bool:
         """Whether an output needs the cost-to-go field of the start(s)."""
         return bool(self.cost_raster or self.direction_raster or self.plot
-                    or self.allocation_raster)
+                    or self.allocation_raster or self.profile)
 
     @property
     def paths(self) -> list:
         """The output files named, in the order they are written."""
         return [p for p in (self.cost_raster, self.direction_raster, self.allocation_raster,
-                            self.plot, self.png, self.overlay_tif, self.geojson) if p]
+                            self.plot, self.profile, self.png, self.overlay_tif, self.geojson)
+                if p]
 
 
 @dataclass(frozen=True)
@@ -387,8 +404,17 @@ class TerrainInputs(_Validated):
         help="The raster holds costs per metre (a friction map, as r.cost's input): every cell "
              "isotropic at its own cost, nodata impassable; no --legend.")
 
+    friction_per_cell: bool = option(
+        False, "bool", flags=("--friction-per-cell",),
+        help="With --cost-surface: the raster holds GRASS r.cost's friction, the cost of "
+             "crossing one cell (divided by the cell's east-west size in metres, so costs "
+             "equal r.cost's); 0 is a free cell, as r.cost takes it.")
+
     def __post_init__(self):
         super().__post_init__()
+        if self.friction_per_cell and not self.cost_surface:
+            raise InputError("--friction-per-cell is the convention of a cost surface's "
+                             "values: give --cost-surface too")
         rasters = self.rasters.items() if isinstance(self.rasters, dict) else self.rasters
         object.__setattr__(self, "rasters", tuple((str(k), os.fspath(v)) for k, v in rasters))
         if self.dem is not None:

@@ -4,17 +4,20 @@ from __future__ import annotations
 from ..errors import InputError
 
 __all__ = ["load_inputs", "compile_raster", "locate_points", "locate_starts", "locate_goals",
-           "check_passable"]
+           "check_passable", "place_points"]
 
 
-def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
+def load_inputs(raster_path, legend_path, check=None, cost_surface=False, per_cell=False,
+                terrain=None):
     """The legend, then the raster (each error names its file); no raster if its path is None.
 
     ``check(legend)``, if given, runs between the two (the outputs checked against the files the
     legend names, before the raster is read).  ``cost_surface``: the raster holds costs per
-    metre and there is no legend file (:mod:`anisonav.terrain.surface`).
+    metre and there is no legend file (:mod:`anisonav.terrain.surface`); ``per_cell``: its
+    values are costs per cell crossed, as GRASS ``r.cost`` reads them (``--friction-per-cell``).
+    A legend with a ``classify:`` block reads the raster as the DEM or the raster it names and
+    derives the labels (:func:`read_raster`; ``terrain``: the query's ``--dem``/``--raster``).
     """
-    from ..io.raster import read_labels
     from ..model.legend import load_legend
 
     if cost_surface:
@@ -26,12 +29,28 @@ def load_inputs(raster_path, legend_path, check=None, cost_surface=False):
         legend = cost_surface_legend(raster_path or "<cost surface>")
         if check is not None:
             check(legend)
-        return legend, (read_cost_surface(raster_path) if raster_path is not None else None)
+        return legend, (read_cost_surface(raster_path, per_cell=per_cell)
+                        if raster_path is not None else None)
     legend = load_legend(legend_path)
     if check is not None:
         check(legend)
-    raster = read_labels(raster_path) if raster_path is not None else None
+    raster = read_raster(raster_path, legend, terrain) if raster_path is not None else None
     return legend, raster
+
+
+def read_raster(raster_path, legend, terrain=None):
+    """The label raster of a query: the file itself, or, for a legend that classifies, the
+    labels derived from it (:mod:`anisonav.terrain.classify`; its ``classified_dem`` is the
+    DEM's path when RASTER is the DEM)."""
+    from ..io.raster import read_labels
+
+    if getattr(legend, "classify", None) is None:
+        return read_labels(raster_path)
+    from ..terrain.classify import classify_raster
+
+    raster, dem_path = classify_raster(legend, raster_path, terrain)
+    object.__setattr__(raster, "classified_dem", dem_path)
+    return raster
 
 
 def compile_raster(raster, legend, terrain=None):
@@ -51,8 +70,11 @@ def compile_raster(raster, legend, terrain=None):
     if legend.needs_terrain or (terrain is not None and terrain.given):
         from ..terrain.load import field_of_raster
 
+        dem = terrain.dem if terrain is not None else None
+        if dem is None and legend.needs_dem:  # a classified DEM: it is also the terrain's
+            dem = getattr(raster, "classified_dem", None)
         return field_of_raster(raster, legend, rasters=terrain.raster_paths if terrain else None,
-                               dem=terrain.dem if terrain else None)
+                               dem=dem)
     return compile_field(raster.labels, legend, transform=raster.transform, crs=raster.crs,
                          nodata=raster.nodata, source=raster.path)
 
@@ -182,6 +204,42 @@ def check_passable(field, point) -> None:
         return
     name = field.names[unit]
     where = f"cell (col {col}, row {row})"
+    if name == NODATA_NAME and _is_cost_surface(field):
+        raise InputError(f"{point.label} is in a nodata {where} of the cost surface (a cell "
+                         "without a cost cannot be crossed)")
     if name == NODATA_NAME and field.legend.unit_named(NODATA_NAME) is None:
         raise InputError(f"{point.label} is in a nodata {where}, which the legend makes impassable")
     raise InputError(f"{point.label} is in impassable unit {name!r}, {where}")
+
+
+def _is_cost_surface(field) -> bool:
+    from ..terrain.surface import COST_SURFACE
+
+    units = getattr(field.legend, "units", ())
+    return len(units) == 1 and units[0].name == COST_SURFACE
+
+
+def place_points(field, points, snap=None) -> list:
+    """``points`` checked to lie on passable cells (:func:`check_passable`); with ``snap`` (a
+    ``--snap`` value) one on an impassable or nodata cell is moved to the nearest passable cell
+    within that distance (:mod:`anisonav.io.snap`), and the error stays if there is none."""
+    if snap is None:
+        for point in points:
+            check_passable(field, point)
+        return list(points)
+    import numpy as np
+
+    from ..io.snap import snap_point
+
+    passable = (field.unit_index, np.asarray(field.passable, dtype=bool))
+    placed = []
+    for point in points:
+        try:
+            check_passable(field, point)
+        except InputError as err:
+            moved = snap_point(field, point, snap, passable)
+            if moved is None:
+                raise InputError(f"{err}; no passable cell within --snap {snap}") from None
+            point = moved
+        placed.append(point)
+    return placed

@@ -5,12 +5,13 @@ from dataclasses import dataclass
 
 from ..errors import InputError, NegativeLoopError
 from .inputs import (
-    check_passable,
+    check_passable,  # noqa: F401 - re-exported
     compile_raster,
     load_inputs,
     locate_goals,
     locate_points,
     locate_starts,
+    place_points,
 )
 from .messages import loop_message
 
@@ -100,7 +101,9 @@ def prepare(query, notify=None, base=None) -> Prepared:
     say = notify or _silent
     if base is None:
         legend, raster = load_inputs(query.raster, query.legend,
-                                     cost_surface=query.terrain.cost_surface)
+                                     cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
         base = legend, raster, compile_raster(raster, legend, query.terrain)
     legend, raster, field = base
     planner = Planner(field, **query.search.planner_kwargs())
@@ -112,8 +115,7 @@ def prepare(query, notify=None, base=None) -> Prepared:
 def locate(prepared, points):
     """A query's points on a prepared raster: inside it and in passable cells (one start)."""
     start, goals = locate_points(prepared.raster, points)
-    for point in (start, *goals):
-        check_passable(prepared.field, point)
+    start, *goals = place_points(prepared.field, (start, *goals), points.snap)
     return start, goals
 
 
@@ -125,9 +127,8 @@ def locate_all(prepared, points):
         raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
                          "--start-raster FILE")
     goals = locate_goals(prepared.raster, points)
-    for point in (*starts, *goals):
-        check_passable(prepared.field, point)
-    return starts, goals
+    placed = place_points(prepared.field, (*starts, *goals), points.snap)
+    return placed[:len(starts)], placed[len(starts):]
 
 
 def search(query, prepared, start, goals, starts=()) -> Outcome:
@@ -166,11 +167,16 @@ def plan(query, notify=None) -> Outcome:
     from .windowed import plan_windowed_query, too_large
 
     if too_large(query):
+        if query.points.snap is not None:
+            raise InputError("--snap is not available on a raster planned on a window "
+                             "(--max-memory): give more memory, or points on passable cells")
         return plan_windowed_query(query, say)
     say("progress", "reading the legend and the raster")
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend),
-                                 cost_surface=query.terrain.cost_surface)
+                                 cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
     say("info", f"{raster.path}: {raster.describe()}")
     starts = locate_starts(raster, query.points)  # before compiling: a typo fails fast
     goals = locate_goals(raster, query.points)
@@ -178,8 +184,8 @@ def plan(query, notify=None) -> Outcome:
         raise InputError("no start: give --start X,Y (repeatable), --starts FILE or "
                          "--start-raster FILE")
     field = compile_raster(raster, legend, query.terrain)
-    for point in (*starts, *goals):
-        check_passable(field, point)
+    placed = place_points(field, (*starts, *goals), query.points.snap)
+    starts, goals = placed[:len(starts)], placed[len(starts):]
     say("progress", f"preparing the {query.search.neighbourhood}-neighbour graph")
     prepared = prepare(query, say, base=(legend, raster, field))
     what = ", with the cost-to-go field" if query.output.wants_cost_to_go else ""
@@ -188,17 +194,25 @@ def plan(query, notify=None) -> Outcome:
     return search(query, prepared, starts[0], goals, starts)
 
 
-def tensor_field(query, notify=None, output=None):
+def tensor_field(query, notify=None, output=None, labels_output=None):
     """``(raster, band names, arrays)``: the per-cell tensor field of a query's raster
-    (``output``: where it will be written, checked first, as :func:`plan` checks its outputs)."""
+    (``output``, ``labels_output``: where it and the label raster will be written, checked
+    first, as :func:`plan` checks its outputs)."""
+    from ..io.formats import check_output_name
     from .guard import check_query
 
     extra = [("-o", output)] if output else []
-    check_query(query, extra_outputs=extra)
+    if labels_output:
+        extra.append(("--labels", labels_output))
+    check_query(query, extra_outputs=extra)  # same files as inputs, unwritable places first
+    check_output_name("compile -o", output)
+    check_output_name("--labels", labels_output)
     legend, raster = load_inputs(query.raster, query.legend,
                                  check=lambda legend: check_query(query, legend,
                                                                   extra_outputs=extra),
-                                 cost_surface=query.terrain.cost_surface)
+                                 cost_surface=query.terrain.cost_surface,
+                                 per_cell=query.terrain.friction_per_cell,
+                                 terrain=query.terrain)
     (notify or _silent)("info", f"{raster.path}: {raster.describe()}")
     field = compile_raster(raster, legend, query.terrain)
     names, bands = field.tensor_bands()

@@ -35,7 +35,12 @@ def stencil_directions(neighbourhood: int, jacobian=None) -> np.ndarray:
 
 
 def _fmt(v: float) -> str:
-    return f"{v:.6g}"
+    """Six significant digits; a zero is ``0`` whatever its sign (a potential's ``-0.0``).
+
+    >>> _fmt(-0.0), _fmt(-1.25e-3), _fmt(5332.6412)
+    ('0', '-0.00125', '5332.64')
+    """
+    return f"{float(v) + 0.0:.6g}"
 
 
 #: Which exit code wins when several problems are found: bad input, then a loop, then unreachable.
@@ -77,7 +82,7 @@ class _Report:
 @click.command("check", short_help="Legend and map diagnostics, negative loops included.")
 @opt.optional_raster_arg
 @opt.optional_legend_opt
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @opt.starts_opt
 @opt.starts_file_opt
 @opt.start_raster_opt
@@ -106,16 +111,17 @@ def check(raster, legend_path, start, starts_file, start_raster, goals, pixel, l
     from ..query import Points, SearchOptions, TerrainInputs
 
     surface = bool(options.pop("cost_surface", False))
+    per_cell = bool(options.pop("friction_per_cell", False))
     starts_given = bool(start) or starts_file is not None or start_raster is not None
     _check_check_inputs(raster, legend_path, surface, starts_given, goals)
     points = Points(start, goals, coords=opt.coord_mode(pixel, lonlat), starts_file=starts_file,
                     start_raster=start_raster)
     search = SearchOptions.from_mapping(options)
-    terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface)
+    terrain = TerrainInputs(dem, aux_rasters, cost_surface=surface, friction_per_cell=per_cell)
     report = _Report()
     try:  # what was found is printed even if an unexpected error ends the check
         if surface:
-            labels, field = _report_surface(report, raster)
+            labels, field = _report_surface(report, raster, per_cell)
         else:
             labels, field = _report_legend_and_raster(report, raster, legend_path, terrain,
                                                       search, load_legend)
@@ -158,10 +164,10 @@ def _report_legend_and_raster(report, raster, legend_path, terrain, search, load
     labels = None
     jacobian = None
     if raster is not None:
-        from ..io.raster import read_labels
+        from ..app.inputs import read_raster
         from ..model.geometry import row_jacobians
 
-        labels = read_labels(raster)
+        labels = read_raster(raster, legend, terrain)
         jacs, classes = row_jacobians(labels.transform, labels.crs, *labels.shape)
         jacobian = jacs[classes[len(classes) // 2]]
     _report_units(report, legend, search.neighbourhood, jacobian, labels is None)
@@ -170,12 +176,12 @@ def _report_legend_and_raster(report, raster, legend_path, terrain, search, load
     return labels, _report_raster(report, labels, legend, terrain)
 
 
-def _report_surface(report, raster):
+def _report_surface(report, raster, per_cell=False):
     """A cost surface: its costs per metre, read as ``plan --cost-surface`` reads them."""
     from ..app import load_inputs
 
     try:
-        legend, surface = load_inputs(raster, None, cost_surface=True)
+        legend, surface = load_inputs(raster, None, cost_surface=True, per_cell=per_cell)
     except InputError as err:
         report.problem(f"cost surface: {err}", 2)
         report.finish()
@@ -321,16 +327,31 @@ def _report_loops(report, labels, field, search, starts, goal_pts):
     if loop is None and starts and goal_pts:
         where = (dict(start=starts[0].cell) if len(starts) == 1
                  else dict(starts=[s.cell for s in starts]))
-        try:
-            result = planner.plan(goals=[g.cell for g in goal_pts], **where)
-        except UnreachableError as err:
-            report.problem(f"goals: {err}", 3)
-        except AnisonavError as err:
-            report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
-        else:
-            cells = [tuple(s.cell) for s in starts]
-            for point, path in zip(goal_pts, result.paths):
-                nearest = (f" from start {cells.index(tuple(path.start))}"
-                           if len(starts) > 1 else "")
-                report.line(f"{point.label}: reachable{nearest}, cost {_fmt(path.cost)}, "
-                            f"length {_fmt(path.length)} ({result.method})")
+        _report_goals(report, planner, starts, goal_pts, where)
+
+
+def _report_goals(report, planner, starts, goal_pts, where):
+    """Each goal's cost and length from its nearest start.  Unreachable goals are a problem
+    (exit 3), named one per line; the others are still given their costs (a second search,
+    towards them alone)."""
+    unreachable = set()
+    try:
+        result = planner.plan(goals=[g.cell for g in goal_pts], **where)
+    except UnreachableError as err:
+        report.problem(f"goals: {err}", 3)
+        unreachable = {tuple(g) for g in err.goals}
+        reachable = [p for p in goal_pts if tuple(p.cell) not in unreachable]
+        result = planner.plan(goals=[g.cell for g in reachable], **where) if reachable else None
+    except AnisonavError as err:
+        report.problem(f"goals: {err}", getattr(err, "exit_code", 1))
+        return
+    paths = iter(result.paths if result is not None else ())
+    cells = [tuple(s.cell) for s in starts]
+    for point in goal_pts:
+        if tuple(point.cell) in unreachable:
+            report.line(f"{point.label}: unreachable")
+            continue
+        path = next(paths)
+        nearest = f" from start {cells.index(tuple(path.start))}" if len(starts) > 1 else ""
+        report.line(f"{point.label}: reachable{nearest}, cost {_fmt(path.cost)}, "
+                    f"length {_fmt(path.length)} ({result.method})")

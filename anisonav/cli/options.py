@@ -113,7 +113,7 @@ def _click_option(name, spec, default):
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
-    elif spec.kind == "size":  # "1.5G": checked by the option itself
+    elif spec.kind in ("size", "snap"):  # "1.5G", "50m": checked by the option itself
         kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
@@ -157,6 +157,13 @@ def plan_search_options(command):
     return options_of(SearchOptions)(command)
 
 
+def points_options(*names):
+    """Options of :class:`~anisonav.query.Points` (those named, or all): ``--snap``."""
+    from ..query import Points
+
+    return options_of(Points, *names)
+
+
 def terrain_options(*names):
     """Options of :class:`~anisonav.query.TerrainInputs` (those named, or all)."""
     from ..query import TerrainInputs
@@ -192,6 +199,12 @@ direction_raster_opt = click.option(
     "--direction-raster", metavar="DIR.tif", callback=_file_output,
     help="Write the back-direction of every cell (GeoTIFF: back_azimuth, back_dcol, back_drow).",
 )
+profile_opt = click.option(
+    "--profile", metavar="PROFILE.png", callback=_exists_dir_of,
+    help="Write the elevation profile of the path(s): height and accumulated cost against "
+         "distance (a legend with a DEM), drawn by anisonav itself (the same pixels everywhere).",
+)
+
 plot_opt = click.option(
     "--plot", metavar="PLOT.png|pdf|svg", callback=_plot_output,
     help="Write a figure of the cost-to-go field with contours and the path(s); the suffix "

@@ -13,7 +13,7 @@ from .options import notify
 @click.command("plan", short_help="Least-cost path(s): GeoJSON, PNG overlay, cost rasters.")
 @opt.raster_arg
 @opt.optional_legend_opt
-@opt.terrain_options("cost_surface")
+@opt.terrain_options("cost_surface", "friction_per_cell")
 @opt.starts_opt
 @opt.starts_file_opt
 @opt.start_raster_opt
@@ -23,6 +23,7 @@ from .options import notify
                    "--direction-raster, --allocation-raster or --plot.")
 @opt.pixel_opt
 @opt.lonlat_opt
+@opt.points_options("snap")
 @opt.plan_search_options
 @opt.output_opt
 @opt.png_opt
@@ -34,12 +35,13 @@ from .options import notify
 @opt.output_options("direction_format", "allocation_values")
 @opt.allocation_raster_opt
 @opt.plot_opt
-@opt.output_options("timings")
+@opt.profile_opt
+@opt.output_options("z", "timings")
 @opt.dem_opt
 @opt.aux_raster_opt
 def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lonlat, output, png,
-         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, dem, aux_rasters,
-         **options):
+         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, profile, dem,
+         aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
     With several starts (--start repeated, --starts FILE, --start-raster) one search gives the
@@ -69,13 +71,15 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
     query = Query(
         raster, legend_path,
         points=Points(start, goals, coords=opt.coord_mode(pixel, lonlat),
-                      starts_file=starts_file, start_raster=start_raster),
+                      starts_file=starts_file, start_raster=start_raster,
+                      snap=options.get("snap")),
         search=SearchOptions.from_mapping(options),
-        terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface"))),
+        terrain=TerrainInputs(dem, aux_rasters, cost_surface=bool(options.get("cost_surface")),
+                              friction_per_cell=bool(options.get("friction_per_cell"))),
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster,
-            allocation_raster=allocation_raster, plot=plot))
+            allocation_raster=allocation_raster, plot=plot, profile=profile))
 
     started = time.perf_counter()
     outcome = app.plan(query, notify)
