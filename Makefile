@@ -40,9 +40,8 @@ test: $(STAMP)
 # The golden and numeric tests again with numpy's SIMD extensions that this CPU has turned off
 # (NPY_DISABLE_CPU_FEATURES, the list from tools/cpu_features.py: numpy refuses to disable a
 # baseline feature and warns about one the CPU lacks), so that a result that depends on the CPU
-# fails here rather than in a user's CI. numba compiles for the host CPU: add
-# NUMBA_CPU_NAME=generic to the environment to take its generic code too (every kernel is
-# compiled again then, minutes).
+# fails here rather than in a user's CI. The engine itself is compiled for a portable baseline
+# (x86-64-v2, no fused multiply-add contraction), never for the host CPU.
 CPU_FEATURE_TESTS := tests/test_golden.py tests/test_geojson_matches.py
 test-cpu-features: $(STAMP)
 	@features=$$($(BIN)/python tools/cpu_features.py) || exit 1; \
@@ -90,7 +89,7 @@ golden: $(STAMP)
 # Python and the newest on the newest (pyenv's interpreters are found when pyenv is there).
 PY_OLDEST ?= python3.10
 PY_NEWEST ?= python3.13
-OLDEST_PINS := numpy==1.24.4 matplotlib==3.7.0 pillow==9.4.0 numba==0.58.1 rasterio==1.3.9 \
+OLDEST_PINS := numpy==1.24.4 matplotlib==3.7.0 pillow==9.4.0 rasterio==1.3.9 \
                imageio==2.28.0 click==8.2.0 pyyaml==6.0.1 scipy==1.11.4 scikit-image==0.22.0
 PYENV_ALL := $(shell pyenv versions --bare 2>/dev/null | paste -sd: -)
 OVERLAY_TESTS := tests/test_golden.py tests/test_render.py tests/test_compare.py
@@ -108,10 +107,10 @@ OVERLAY_TESTS := tests/test_golden.py tests/test_render.py tests/test_compare.py
 
 test-overlay-versions: .venv-oldest/.installed .venv-newest/.installed
 	@for venv in .venv-oldest .venv-newest; do \
-	    $$venv/bin/python -c "import sys, numpy, matplotlib, PIL, numba, zlib; \
+	    $$venv/bin/python -c "import sys, numpy, matplotlib, PIL, zlib; \
 	print('$$venv: Python', sys.version.split()[0], '| numpy', numpy.__version__, \
-	'| matplotlib', matplotlib.__version__, '| Pillow', PIL.__version__, '| numba', \
-	numba.__version__, '| zlib', zlib.ZLIB_RUNTIME_VERSION)"; \
+	'| matplotlib', matplotlib.__version__, '| Pillow', PIL.__version__, \
+	'| zlib', zlib.ZLIB_RUNTIME_VERSION)"; \
 	    $$venv/bin/python -m pytest -q -p no:cacheprovider -W ignore $(OVERLAY_TESTS) \
 	        -k "from_the_golden_paths or test_render or test_compare" || exit 1; \
 	done

@@ -5,7 +5,7 @@ The Python API the command line is built on::
     from anisonav import load_legend, compile_field, plan, cost_to_go
 
 Names are imported when first used (PEP 562), so that ``import anisonav`` and the command
-line's start-up load numba, rasterio or matplotlib only when a command needs them.
+line's start-up load rasterio, matplotlib or the compiled engine only when a command needs them.
 """
 from __future__ import annotations
 

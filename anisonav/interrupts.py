@@ -7,8 +7,8 @@ unwinds (temporary outputs discarded, destinations untouched).  The command line
 ``anisonav: interrupted (SIGTERM)`` and exit 130 (SIGINT), 143 (SIGTERM) or 129 (SIGHUP), the
 codes a shell gives a process killed by these signals.
 
-Python runs signal handlers between bytecodes: a signal that arrives while a compiled (numba)
-search kernel runs takes effect when the kernel returns.
+Python runs signal handlers between bytecodes: a signal that arrives while a compiled search
+kernel (anisonav._engine) runs takes effect when the kernel returns.
 """
 from __future__ import annotations
 

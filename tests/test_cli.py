@@ -690,9 +690,9 @@ def test_progress_only_on_a_terminal(files, monkeypatch):
     assert run("-q", *plan_args(files)).stderr == ""
 
 
-def test_the_command_skips_numbas_blas_probe_and_leaves_scipy_usable(tmp_path):
-    """The plan runs without importing scipy.linalg (numba's BLAS probe, 0.15 s of start-up),
-    and scipy.linalg still imports afterwards in the same process."""
+def test_the_plan_does_not_import_scipy_linalg_and_leaves_it_usable(tmp_path):
+    """The plan runs without importing scipy.linalg (0.15 s of start-up where scipy is
+    installed), and scipy.linalg still imports afterwards in the same process."""
     pytest.importorskip("scipy.linalg")
     hill = Path(__file__).resolve().parents[1] / "sample_maps" / "hillside"
     code = (

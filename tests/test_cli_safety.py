@@ -1,7 +1,7 @@
 """Outputs that never destroy anything, on the command line (issue 12): the same file as an
 input or another output refused before any work, devices and FIFOs written through, ``-``,
-signals (real processes), unwritable folders and a numba cache that cannot be written (as an
-unprivileged user, or on a read-only mount), full disks, and the small ones."""
+signals (real processes), unwritable folders (as an unprivileged user), a read-only install,
+full disks, and the small ones."""
 from __future__ import annotations
 
 import hashlib
@@ -366,7 +366,7 @@ def test_unwritable_output_folder_is_exit_2_before_the_search(open_world, tmp_pa
     assert code == 2 and "no permission to create files in" in err
 
 
-# -- numba's cache cannot be written -------------------------------------------------------------
+# -- a read-only install ------------------------------------------------------------------------
 
 @pytest.fixture()
 def readonly_package(tmp_path):
@@ -381,7 +381,7 @@ def readonly_package(tmp_path):
             pytest.skip("cannot mount a tmpfs here")
         mounted = True
     shutil.copytree(REPO / "anisonav", mount / "anisonav",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+                    ignore=shutil.ignore_patterns("__pycache__"))
     # the compiled engine lives where the build installed it (an editable install keeps it in
     # site-packages): the copy needs it too
     import anisonav._engine
@@ -404,32 +404,29 @@ def readonly_package(tmp_path):
 
 
 @pytest.mark.slow
-def test_numba_cache_not_writable_still_runs_with_one_note(world, readonly_package):
+def test_a_read_only_install_plans_and_writes_nothing_there(world, readonly_package):
+    """A system-wide install (nothing writable beside the package, a read-only home) plans as
+    any other: the engine is compiled ahead of time, so nothing is compiled or cached."""
     import sysconfig
 
     # -S: no site (the editable install's finder would import the working tree), the copy first.
     path = os.pathsep.join([str(readonly_package), sysconfig.get_paths()["purelib"],
                             sysconfig.get_paths()["platlib"]])
     env = {**os.environ, "PYTHONPATH": path, "HOME": str(readonly_package / "home"),
-           "NUMBA_CACHE_DIR": str(readonly_package / "numba-cache"),
            "XDG_CACHE_HOME": str(readonly_package / "home" / ".cache"),
            "MPLCONFIGDIR": str(world["dir"])}
     code = ("import sys, anisonav.cli.main as m; assert m.__file__.startswith(sys.argv[1]); "
+            "import anisonav._engine as e; assert e.__file__.startswith(sys.argv[1]); "
             "sys.argv = ['anisonav'] + sys.argv[2:]; m.cli()")
     args = [str(readonly_package), *plan_args(world, "-o", world["dir"] / "p.geojson")]
-    quiet = subprocess.run([sys.executable, "-S", "-c", code, *args], env=env, capture_output=True,
-                           cwd=world["dir"],
-                           text=True, timeout=600)
-    assert quiet.returncode == 0, quiet.stderr
-    assert "cannot cache" not in quiet.stderr and "numba" not in quiet.stderr
-    assert quiet.stderr.count("\n") == 1  # the summary line alone
-    args.insert(1, "-v")
-    verbose = subprocess.run([sys.executable, "-S", "-c", code, *args], env=env, capture_output=True,
-                             cwd=world["dir"],
-                             text=True, timeout=600)
-    assert verbose.returncode == 0, verbose.stderr
-    notes = [line for line in verbose.stderr.splitlines() if "numba cannot write its cache" in line]
-    assert len(notes) == 1, verbose.stderr
+    for flags in ([], ["-v"]):
+        run = [sys.executable, "-S", "-c", code, args[0], *flags, *args[1:]]
+        done = subprocess.run(run, env=env, capture_output=True, cwd=world["dir"], text=True,
+                              timeout=600)
+        assert done.returncode == 0, done.stderr
+        assert "cannot" not in done.stderr and "note:" not in done.stderr, done.stderr
+        if not flags:
+            assert done.stderr.count("\n") == 1  # the summary line alone
     assert json.loads((world["dir"] / "p.geojson").read_text())["features"]
 
 

@@ -168,10 +168,6 @@ def _configure_logging(level: int) -> None:
         logger.addHandler(handler)
     # GDAL chatter through rasterio only when asked for (-vv).
     logging.getLogger("rasterio").setLevel(logging.DEBUG if level > 1 else logging.CRITICAL)
-    # A kernel compiled before logging was set up (at import) logged its cache note to nobody.
-    jit = sys.modules.get("anisonav._jit")
-    if jit is not None and jit.CACHE_NOTE is not None:
-        logger.info("note: %s", jit.CACHE_NOTE)
 
 
 @click.group(cls=AnisonavGroup, name="anisonav", context_settings={"help_option_names": ["-h", "--help"]})
@@ -186,9 +182,6 @@ def cli(ctx, verbose, quiet):
     Exit codes: 0 success, 2 bad input or usage, 3 a goal is unreachable,
     4 the map holds a negative-cost loop (no least-cost path), 1 anything else.
     """
-    from .. import _startup
-
-    _startup.COMMAND_LINE = True
     parent = ctx.obj if isinstance(ctx.obj, dict) else {}
     level = int(parent.get("verbosity", 0)) + verbose - quiet
     ctx.obj = {**parent, "verbosity": level}
