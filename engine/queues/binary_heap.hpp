@@ -6,7 +6,9 @@
 // frontier and grows on demand.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace anisonav {
@@ -16,7 +18,17 @@ public:
     static constexpr int32_t kUnseen = -1;
     static constexpr int32_t kClosed = -2;
 
-    explicit IndexedHeap(int64_t cells) : pos_(static_cast<size_t>(cells), kUnseen) {
+    explicit IndexedHeap(int64_t cells) : pos_(new int32_t[static_cast<size_t>(cells)]) {
+        std::fill_n(pos_.get(), cells, kUnseen);
+        key_.reserve(1024);
+        node_.reserve(1024);
+    }
+
+    // Positions left unwritten until a cell is queued, for a search that knows which cells
+    // are queued from its own state (push and lower, not push_or_lower, closed or unseen): the
+    // memory of cells it never reaches is never touched.
+    struct Unfilled {};
+    IndexedHeap(int64_t cells, Unfilled) : pos_(new int32_t[static_cast<size_t>(cells)]) {
         key_.reserve(1024);
         node_.reserve(1024);
     }
@@ -39,6 +51,16 @@ public:
             sift_up(pos_[v], f, static_cast<int32_t>(v));
         }
     }
+
+    // Queue v, which is not queued, at key f.
+    void push(int64_t v, double f) {
+        key_.push_back(f);
+        node_.push_back(static_cast<int32_t>(v));
+        sift_up(static_cast<int64_t>(key_.size()) - 1, f, static_cast<int32_t>(v));
+    }
+
+    // Lower the key of v, which is queued, to f.
+    void lower(int64_t v, double f) { sift_up(pos_[v], f, static_cast<int32_t>(v)); }
 
     // Remove the least cell and mark it closed.
     int32_t pop() {
@@ -97,7 +119,7 @@ private:
 
     std::vector<double> key_;
     std::vector<int32_t> node_;
-    std::vector<int32_t> pos_;
+    std::unique_ptr<int32_t[]> pos_;  // not a vector: an Unfilled heap leaves it unwritten
 };
 
 }  // namespace anisonav

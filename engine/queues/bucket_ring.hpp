@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace anisonav {
@@ -16,8 +17,8 @@ public:
     BucketRing(int64_t cells, int64_t ring, double width)
         : width_(width),
           ring_(ring),
-          next_(static_cast<size_t>(cells)),
-          prev_(static_cast<size_t>(cells)),
+          next_(new int32_t[static_cast<size_t>(cells)]),
+          prev_(new int32_t[static_cast<size_t>(cells)]),
           head_(static_cast<size_t>(ring), -1),
           tail_(static_cast<size_t>(ring), -1) {}
 
@@ -47,6 +48,18 @@ public:
         tail_[slot] = cell;
     }
 
+    // Prepend v to the head of a slot (a slot then works last in, first out).
+    void push_front(int64_t slot, int64_t v) {
+        const int32_t cell = static_cast<int32_t>(v);
+        prev_[v] = -1;
+        next_[v] = head_[slot];
+        if (head_[slot] >= 0)
+            prev_[head_[slot]] = cell;
+        else
+            tail_[slot] = cell;
+        head_[slot] = cell;
+    }
+
     // Unlink v from the slot it is in.
     void remove(int64_t slot, int64_t v) {
         if (prev_[v] >= 0)
@@ -73,7 +86,8 @@ public:
 private:
     double width_;
     int64_t ring_;
-    std::vector<int32_t> next_, prev_;
+    // Written only for queued cells (not vectors, which would write every cell's at once).
+    std::unique_ptr<int32_t[]> next_, prev_;
     std::vector<int32_t> head_, tail_;
 };
 
