@@ -12,7 +12,6 @@ samples) and random road grids.
 from __future__ import annotations
 
 import numpy as np
-
 from exact_cases import CASES as EXACT_CASES
 from exact_cases import build_planner, case_inputs, passable_cells
 

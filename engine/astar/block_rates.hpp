@@ -1,0 +1,65 @@
+// The least reduced cost per metre of the cells that cost arcs inside each block (ρ_B of
+// anisonav.search.coarse): per cell for per-cell coefficients, then minima over blocks grown
+// by the cells whose arcs reach into them.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "core/views.hpp"
+#include "costs/pricing.hpp"
+
+namespace anisonav {
+
+// Per-cell least reduced rate F(u_k) − ⟨ℓ, u_k⟩ over the stencil directions and row classes of
+// a per-cell coefficient field into out (+inf: impassable).
+inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                              const View<const double, 3>& coefficients,
+                              const View<const double, 3>& ground,
+                              const View<const double, 1>& potential, bool clamp,
+                              const View<double, 2>& out) {
+    const double inf = std::numeric_limits<double>::infinity();
+    const int64_t n_class = ground.shape[0], n_offsets = ground.shape[1];
+    for (int64_t row = 0; row < unit_index.rows; ++row) {
+        for (int64_t col = 0; col < unit_index.cols; ++col) {
+            out(row, col) = inf;
+            if (!passable[unit_index(row, col)]) continue;
+            double best = inf;
+            for (int64_t c = 0; c < n_class; ++c) {
+                for (int64_t k = 0; k < n_offsets; ++k) {
+                    const double gx = ground(c, k, 0), gy = ground(c, k, 1);
+                    const double length = std::sqrt(gx * gx + gy * gy);
+                    double f = cell_cost_per_length(coefficients, row, col, gx / length,
+                                                    gy / length);
+                    if (clamp && f < 0.0) f = 0.0;
+                    f -= (potential[0] * gx + potential[1] * gy) / length;
+                    if (f < best) best = f;
+                }
+            }
+            out(row, col) = best;
+        }
+    }
+}
+
+// Least of value(r, c) over each block grown by grow cells on every side, into out.
+template <class Value>
+void block_minima(int64_t rows, int64_t cols, int64_t k, int64_t grow, Value&& value,
+                  const View<double, 2>& out) {
+    const double inf = std::numeric_limits<double>::infinity();
+    for (int64_t bi = 0; bi < out.shape[0]; ++bi) {
+        const int64_t r0 = std::max<int64_t>(bi * k - grow, 0);
+        const int64_t r1 = std::min((bi + 1) * k + grow, rows);
+        for (int64_t bj = 0; bj < out.shape[1]; ++bj) {
+            const int64_t c0 = std::max<int64_t>(bj * k - grow, 0);
+            const int64_t c1 = std::min((bj + 1) * k + grow, cols);
+            double best = inf;
+            for (int64_t r = r0; r < r1; ++r)
+                for (int64_t c = c0; c < c1; ++c) best = std::min(best, value(r, c));
+            out(bi, bj) = best;
+        }
+    }
+}
+
+}  // namespace anisonav
