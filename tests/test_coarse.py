@@ -342,35 +342,6 @@ def test_fast_arcs_give_the_rules_own_bits(seed, size, rule, tname, gain):
         assert np.array_equal(d0, d1) and np.array_equal(p0, p1) and s0 == s1
 
 
-@pytest.mark.parametrize("seed,size,rule,tname,gain", CASES)
-def test_bidirectional_search_matches_scipy_and_the_one_way_search(seed, size, rule, tname, gain):
-    """Forward and backward searches on two threads, meeting under the stopping rule of
-    bidirectional Dijkstra on the average potential: scipy's optimum to 1e-9, with gains and
-    corridors, and the joined parents trace a path of that cost."""
-    from anisonav.search.accounting import path_of
-
-    shape = (30, 37)
-    field, start, goals, expected = road_case(1900 + seed, shape, size, rule, tname, gain)
-    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False)
-    key = variant(field, planner.tables)
-    for goal in goals:
-        want = expected[goal[0] * shape[1] + goal[1]]
-        if not np.isfinite(want):
-            continue
-        one_way = bounded_search(field, planner.tables, planner.arrays, planner.potential,
-                                 planner._reduction, planner._lower, key, start, [goal],
-                                 greatest=planner._greatest_arc)[0]
-        for corridor in (False, True):
-            dist, parent, stats = bounded_search(
-                field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-                planner._lower, key, start, [goal], corridor=corridor,
-                greatest=planner._greatest_arc, bidirectional=True)
-            assert stats.queue == "buckets, both ways"
-            assert dist[goal] == pytest.approx(one_way[goal], rel=1e-12, abs=1e-12)
-            path = path_of(planner, start, goal, parent)
-            assert path.cost == pytest.approx(want, rel=1e-9, abs=1e-9)
-
-
 @pytest.mark.parametrize("seed,size,rule,tname,gain", CASES[:4])
 def test_coarse_stage_on_two_threads_gives_the_serial_bits(monkeypatch, seed, size, rule, tname,
                                                             gain):

@@ -161,18 +161,15 @@ def test_a_real_helper_thread_leaves_the_serial_bits(monkeypatch, seed):
     assert serial[2].settled == threaded[2].settled and serial[2].settled > 1000
 
 
-def test_an_error_on_the_helper_thread_reaches_the_caller(monkeypatch):
-    """A failure while pricing is raised in the searching thread once the search ends."""
+def test_an_error_on_the_helper_thread_reaches_the_caller():
+    """A failure while pricing (here a block the grid does not have, which only the helper
+    thread looks at) is raised in the searching thread once the search ends."""
     field, planner, grid, start, goal = road_setting(9)
     back = coarse_bound(grid, [goal])
     cols = field.shape[1]
-
-    def broken(*args):
-        raise MemoryError("no room for the bounds")
-
-    monkeypatch.setattr(prefetch, "fill_bounds", broken)
-    ahead = prefetch.BoundPrefetch(back, np.arange(grid.rho.size), np.zeros(grid.rho.size))
-    with pytest.raises(MemoryError, match="no room"):
+    blocks = np.append(np.arange(grid.rho.size), grid.rho.size + 5)
+    ahead = prefetch.BoundPrefetch(back, blocks, np.zeros(blocks.size))
+    with pytest.raises(IndexError, match="outside the grid"):
         run_bounded(variant(field, planner.tables), planner.arrays, planner._reduction,
                     planner._lower, start[0] * cols + start[1],
                     np.array([goal[0] * cols + goal[1]]), back, np.isfinite(grid.rho),

@@ -14,19 +14,19 @@ cell does not exist (``+inf``).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .. import _engine
-from .._jit import njit
 from ..model.envelope import gap_table
 from ..model.stencils import segment_cells, stencil
 from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
-from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS, RWALK, TOBLER, VERTICAL_FACTOR, slope_arc
+from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
 
@@ -163,264 +163,37 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     )
 
 
-@njit(cache=True, nogil=True, inline="always")
 def tensor_cost_per_length(w11, w12, w22, c, b1, b2, ux, uy):
     """Cost per metre along unit vector (ux, uy) of per-cell coefficients
     ``[w11, w12, w22, c, b1, b2]``: the weak norm ``sqrt(uᵀWu)`` plus the strong closed form
-    ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7)."""
+    ``s(c + ⟨b, u⟩)``; a pure unit has the other part zero, a mixed unit both (issue 7).
+
+    Scalars, in the arithmetic of the engine's ``tensor_cost_per_length``
+    (engine/costs/pricing.hpp), which the searches use: for checks and small tables.
+    """
     q = w11 * ux * ux + 2.0 * w12 * ux * uy + w22 * uy * uy
     f = c + b1 * ux + b2 * uy
-    weak = np.sqrt(q) if q > 0.0 else 0.0
-    if f == 0.0:  # no strong part (friction maps, weak units): spare the second root
+    weak = math.sqrt(q) if q > 0.0 else 0.0
+    if f == 0.0:  # no strong part (friction maps, weak units)
         return weak
-    strong = np.sqrt(f) if f > 0.0 else -np.sqrt(-f)
+    strong = math.sqrt(f) if f > 0.0 else -math.sqrt(-f)
     return weak + strong
 
 
-@njit(cache=True, nogil=True, inline="always")
 def cell_cost_per_length(coefficients, row, col, ux, uy):
     """Cost per metre along unit vector (ux, uy) in a cell with per-cell coefficients
     (:func:`tensor_cost_per_length`).  Coefficients of one value per cell are isotropic costs
     per metre (:func:`isotropic_costs`): the cost is that value, in every direction.
     """
-    if coefficients.shape[2] == 1:  # a friction map: one load, no root
-        return coefficients[row, col, 0]
-    return tensor_cost_per_length(
-        coefficients[row, col, 0], coefficients[row, col, 1], coefficients[row, col, 2],
-        coefficients[row, col, 3], coefficients[row, col, 4], coefficients[row, col, 5], ux, uy)
+    w = coefficients[row, col]
+    if coefficients.shape[2] == 1:  # a friction map
+        return float(w[0])
+    return tensor_cost_per_length(*(float(x) for x in w[:6]), float(ux), float(uy))
 
 
-# Each arc-cost rule is written once (``segment_rule``, ``origin_rule``), for both ways of
-# pricing a cell (the per-unit table, or per-cell coefficients) and for both uses: a search
-# wants the arc's cost; accounting (:mod:`anisonav.search.accounting`) also wants the ground
-# length and cost each piece of the arc spends in its unit, added to ``shares``.  The flags are
-# constants at every call site, so the compiled code of each use has no run-time branching on
-# them; the specialised arc-cost functions below bind them for the searches, and each search
-# kernel is compiled once per variant, as a plain top-level function that numba caches.
-# They take ``arrays`` (the tuple :func:`kernel_arrays` returns) and assume the arc's head is
-# inside the raster.
-#
-# Reference counts: numba increments and decrements the count of every array an inlined
-# function holds in a variable, and prunes those pairs only where the control flow between
-# them is simple.  Where it is not, every arc paid two atomic operations per array of
-# ``arrays`` (measured on 1000² maps: 3/4 of the searches' time).  Hence every array is read
-# out of ``arrays`` where it is used, never held in a variable; the units' costs are passed
-# on as scalars; divisions are ``np.divide`` (Python's ``/`` checks for zero, and its raising
-# path defeats the pruning); and whatever the rules compute only for accounting or per-cell
-# costs sits behind those constant flags.  Each variant was checked on numba 0.68 by
-# counting ``NRT_incref`` in the searches' loop (none left, but for the vertical factor with
-# per-cell costs: 3 arrays).
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_rule(arrays, row, col, k, per_cell, accounting, shares):
-    """The ``segment`` rule: the line integral over the cells the segment crosses, each weighted
-    by the fraction of the segment inside it; +inf if it crosses an impassable cell.  Before
-    clamping.  ``accounting``: add each piece's ground length and cost to ``shares[2 * unit]``
-    and ``shares[2 * unit + 1]`` ((2U,) float64; a search passes any float64 array, untouched).
-    """
-    klass = arrays.row_class[row]
-    if per_cell or accounting:
-        gx, gy = arrays.ground[klass, k, 0], arrays.ground[klass, k, 1]
-        length = np.sqrt(gx * gx + gy * gy)
-        ux, uy = np.divide(gx, length), np.divide(gy, length)
-    w = 0.0
-    for s in range(arrays.seg_ptr[k], arrays.seg_ptr[k + 1]):
-        r = row + arrays.seg_drow[s]
-        c = col + arrays.seg_dcol[s]
-        unit = arrays.unit_index[r, c]
-        if not arrays.passable[unit]:
-            return np.inf
-        if per_cell and arrays.coefficients.shape[2] == 1:  # per metre, a friction map: one load
-            part = arrays.seg_frac[s] * arrays.coefficients[r, c, 0]
-        elif per_cell:  # per metre: the whole sum is scaled by the length below
-            part = arrays.seg_frac[s] * tensor_cost_per_length(
-                arrays.coefficients[r, c, 0], arrays.coefficients[r, c, 1], arrays.coefficients[r, c, 2],
-                arrays.coefficients[r, c, 3], arrays.coefficients[r, c, 4], arrays.coefficients[r, c, 5], ux, uy)
-        else:  # the table holds whole-arc costs
-            part = arrays.seg_frac[s] * arrays.cost[klass, unit, k]
-        if accounting:
-            shares[2 * unit] += arrays.seg_frac[s] * length
-            shares[2 * unit + 1] += part * length if per_cell else part
-        w += part
-    return w * length if per_cell else w
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_rule(arrays, row, col, k, per_cell, accounting, shares):
-    """The paper's ``origin`` rule: the whole arc at the cost of the cell it starts from; +inf
-    if it ends in an impassable cell.  Before clamping; ``accounting`` as for
-    :func:`segment_rule`."""
-    # Where the head's test goes decides whether numba counts references (see above): first
-    # with per-cell costs, last with the table (both measured).
-    if per_cell and not arrays.passable[arrays.unit_index[row + arrays.offsets[k, 1], col + arrays.offsets[k, 0]]]:
-        return np.inf
-    klass = arrays.row_class[row]
-    unit = arrays.unit_index[row, col]
-    if per_cell or accounting:
-        gx, gy = arrays.ground[klass, k, 0], arrays.ground[klass, k, 1]
-        length = np.sqrt(gx * gx + gy * gy)
-    if per_cell and arrays.coefficients.shape[2] == 1:
-        w = length * arrays.coefficients[row, col, 0]
-    elif per_cell:
-        w = length * tensor_cost_per_length(
-            arrays.coefficients[row, col, 0], arrays.coefficients[row, col, 1], arrays.coefficients[row, col, 2],
-            arrays.coefficients[row, col, 3], arrays.coefficients[row, col, 4], arrays.coefficients[row, col, 5],
-            np.divide(gx, length), np.divide(gy, length))
-    else:
-        w = arrays.cost[klass, unit, k]
-    if accounting:
-        shares[2 * unit] += length
-        shares[2 * unit + 1] += w
-    if per_cell:
-        return w
-    passable = arrays.passable[arrays.unit_index[row + arrays.offsets[k, 1], col + arrays.offsets[k, 0]]]
-    return w if passable else np.inf
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _clamped(arrays, w):
-    return 0.0 if arrays.clamp and w < 0.0 else w
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_table_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return 0.0 if arrays.clamp and w < 0.0 else w
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_cost(arrays, row, col, k):
-    return _clamped(arrays, origin_rule(arrays, row, col, k, False, False, arrays.seg_frac))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_cell_cost(arrays, row, col, k):
-    return _clamped(arrays, segment_rule(arrays, row, col, k, True, False, arrays.seg_frac))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_cell_cost(arrays, row, col, k):
-    return _clamped(arrays, origin_rule(arrays, row, col, k, True, False, arrays.seg_frac))
-
-
-# With an arc-slope model (:mod:`anisonav.search.slopes`) the rule's cost ``w`` becomes
-# ``m·w + t`` from the heights of the arc's ends, clamped, less the height potential ``α·Δh``.
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_table_rwalk_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_table_tobler_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_table_vf_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_cell_rwalk_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_cell_tobler_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def segment_cell_vf_cost(arrays, row, col, k):
-    w = segment_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_rwalk_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_tobler_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_table_vf_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, False, False, arrays.seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_cell_rwalk_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(RWALK, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_cell_tobler_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(TOBLER, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def origin_cell_vf_cost(arrays, row, col, k):
-    w = origin_rule(arrays, row, col, k, True, False, arrays.seg_frac)
-    return slope_arc(VERTICAL_FACTOR, w, arrays, row, col, k, arrays.row_class[row], True)
-
-
-#: The arc-cost function of each variant ``(rule, per-cell coefficients, slope model)``.
-INSIDE_COSTS = {
-    (SEGMENT, False, 0): segment_table_cost,
-    (ORIGIN, False, 0): origin_table_cost,
-    (SEGMENT, True, 0): segment_cell_cost,
-    (ORIGIN, True, 0): origin_cell_cost,
-    (SEGMENT, False, RWALK): segment_table_rwalk_cost,
-    (SEGMENT, False, TOBLER): segment_table_tobler_cost,
-    (SEGMENT, False, VERTICAL_FACTOR): segment_table_vf_cost,
-    (SEGMENT, True, RWALK): segment_cell_rwalk_cost,
-    (SEGMENT, True, TOBLER): segment_cell_tobler_cost,
-    (SEGMENT, True, VERTICAL_FACTOR): segment_cell_vf_cost,
-    (ORIGIN, False, RWALK): origin_table_rwalk_cost,
-    (ORIGIN, False, TOBLER): origin_table_tobler_cost,
-    (ORIGIN, False, VERTICAL_FACTOR): origin_table_vf_cost,
-    (ORIGIN, True, RWALK): origin_cell_rwalk_cost,
-    (ORIGIN, True, TOBLER): origin_cell_tobler_cost,
-    (ORIGIN, True, VERTICAL_FACTOR): origin_cell_vf_cost,
-}
-
-
-@njit(cache=True, nogil=True, inline="always")
-def arc_head(offsets, rows, cols, row, col, k):
-    """Flat index of the cell that offset k leads to from (row, col); -1 outside the raster."""
-    row2 = row + offsets[k, 1]
-    col2 = col + offsets[k, 0]
-    if row2 < 0 or row2 >= rows or col2 < 0 or col2 >= cols:
-        return -1
-    return row2 * cols + col2
-
-
-@njit(cache=True, nogil=True, inline="always")
-def reduced_cost(inside_cost, arrays, potential, klass, row, col, k):
-    """``w − ⟨ℓ, g_k⟩`` of an arc inside the raster (+inf if it does not exist).
-
-    For Dijkstra the potential guarantees a result ≥ 0 up to rounding, which is clipped.
-    """
-    w = inside_cost(arrays, row, col, k)
-    if w == np.inf:
-        return w
-    w -= potential[klass, k]
-    return w if w > 0.0 else 0.0
-
+# The arc-cost rules themselves (segment, origin; per-unit tables, per-cell coefficients,
+# arc-slope models) are the engine's policy types (engine/costs/arc_cost.hpp); this module
+# builds the tables and arrays they read.
 
 def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients,

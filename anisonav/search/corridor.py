@@ -53,8 +53,7 @@ class SearchStats:
     elapsed : dict
         Seconds spent in each stage: ``coarse``, ``upper``, ``search``.
     queue : str
-        ``'buckets'`` or ``'heap'``: the exact search's priority queue (``'buckets, both
-        ways'``: the bidirectional search).
+        ``'buckets'`` or ``'heap'``: the exact search's priority queue.
     priced_ahead : int
         Cells whose coarse bound a second thread priced ahead of the exact search
         (:mod:`~anisonav.search.prefetch`; 0: no second thread).
@@ -77,8 +76,7 @@ class SearchStats:
 
 
 def bounded_search(field, tables, arrays, potential, reduction, lower, variant_key, start, goals,
-                   *, corridor=False, k=None, greatest=None, upper=None, grid=None,
-                   bidirectional=False):
+                   *, corridor=False, k=None, greatest=None, upper=None, grid=None):
     """Exact point-to-point search with the coarse heuristic (and optionally a corridor).
 
     Parameters
@@ -106,27 +104,20 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         its own).
     grid : CoarseGrid, optional
         The coarse grid of ``field`` when the caller has built it already.
-    bidirectional : bool
-        With one goal and the bucket queue: forward and backward searches on two threads
-        (:mod:`~anisonav.search.bidirectional`); ``dist`` then holds the forward side's
-        distances and the goal's.  Exact, but it does not pay on the road grid of
-        bench/RESULTS.md (each side prices two bounds per cell): not the default.
 
     Returns
     -------
     dist, parent : (rows, cols) arrays
         Reduced distances and arriving offsets of the cells the search reached (-1: the
         start); +inf and -1 at goals it did not reach, 0 at other cells it did not reach (its
-        state is written only where it reaches: :func:`~anisonav.search.bounded.run_bounded`;
-        the bidirectional search: +inf and -1 wherever not reached).
+        state is written only where it reaches: :func:`~anisonav.search.bounded.run_bounded`).
     stats : SearchStats
     """
     rows, cols = field.shape
-    ahead = None
     t0 = time.perf_counter()
     threads = rows * cols >= SPLIT_CELLS and helper_cores()
     grid, back, forward, fast = _coarse_stage(field, tables, arrays, potential, reduction, start,
-                                              goals, k, grid, threads or corridor or bidirectional)
+                                              goals, k, grid, threads or corridor)
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
@@ -145,24 +136,16 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
                 allowed[r // grid.k, c // grid.k] = True
     t2 = time.perf_counter()
     queue = None if greatest is None else bucket_queue(lower, greatest)
-    both_ways = bidirectional and queue is not None and len(goals) == 1
-    if both_ways:
-        from .bidirectional import run_bidirectional
-
-        dist, parent, settled = run_bidirectional(variant_key, arrays, reduction, lower, queue,
-                                                  start_node, int(goal_nodes[0]), back, forward,
-                                                  allowed, fast)
-    else:
-        ahead = BoundPrefetch(back, *block_order(forward, back, allowed)) if threads else None
-        dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
-                                            goal_nodes, back, allowed, queue=queue, fast=fast,
-                                            ahead=ahead)
+    ahead = BoundPrefetch(back, *block_order(forward, back, allowed)) if threads else None
+    dist, parent, settled = run_bounded(variant_key, arrays, reduction, lower, start_node,
+                                        goal_nodes, back, allowed, queue=queue, fast=fast,
+                                        ahead=ahead)
     t3 = time.perf_counter()
     stats = SearchStats(
         cells=rows * cols, settled=settled, upper_settled=upper_settled,
         corridor=float(allowed.mean()) if corridor else 1.0, block=grid.k, upper_bound=upper,
         elapsed={"coarse": t1 - t0, "upper": t2 - t1, "search": t3 - t2},
-        queue=("buckets, both ways" if both_ways else "buckets") if queue is not None else "heap",
+        queue="buckets" if queue is not None else "heap",
         priced_ahead=ahead.priced if ahead is not None else 0,
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats

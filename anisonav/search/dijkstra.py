@@ -17,8 +17,8 @@ from .._jit import njit
 
 _UNSEEN, _CLOSED = -1, -2
 
-# The numba heap and goal helpers below serve the kernels not yet compiled ahead of time
-# (bounded, coarse and eikonal); the searches of this module run in anisonav._engine.
+# The numba heap below serves the eikonal kernels, not yet compiled ahead of time; the
+# searches of this module run in anisonav._engine.
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -62,42 +62,6 @@ def _sift_down(key, node, pos, i, size, f, v):
     key[i] = f
     node[i] = v
     pos[v] = i
-
-
-@njit(cache=True, nogil=True, inline="always")
-def goals_left(goals, u, remaining):
-    """Goals still unsettled once cell u settles (each cell settles once, so counting is exact)."""
-    for g in range(goals.shape[0]):
-        if goals[g] == u:
-            remaining -= 1
-    return remaining
-
-
-@njit(cache=True, nogil=True, inline="always")
-def goal_positions(goals, cols, jac):
-    """Ground positions ``J @ (col, row)`` of goal cells, for the heuristic."""
-    goal_xy = np.empty((goals.shape[0], 2))
-    for g in range(goals.shape[0]):
-        gc, gr = goals[g] % cols, goals[g] // cols
-        goal_xy[g, 0] = jac[0, 0] * gc + jac[0, 1] * gr
-        goal_xy[g, 1] = jac[1, 0] * gc + jac[1, 1] * gr
-    return goal_xy
-
-
-@njit(cache=True, nogil=True, inline="always")
-def heuristic(v, cols, jac, goal_xy, hscale):
-    if hscale <= 0.0:
-        return 0.0
-    col = v % cols
-    row = v // cols
-    x = jac[0, 0] * col + jac[0, 1] * row
-    y = jac[1, 0] * col + jac[1, 1] * row
-    best = np.inf
-    for g in range(goal_xy.shape[0]):
-        d = np.sqrt((goal_xy[g, 0] - x) ** 2 + (goal_xy[g, 1] - y) ** 2)
-        if d < best:
-            best = d
-    return hscale * best
 
 
 def dijkstra(arrays, variant, potential, lower, starts, seeds, goals, hscale, jac, dist, parent,

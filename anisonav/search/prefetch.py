@@ -1,4 +1,4 @@
-"""Coarse bounds priced ahead of the fine search, on a second thread.
+"""Coarse bounds priced ahead of the fine search, on a second (C++) thread.
 
 The bounded A* (:mod:`.bounded`) prices each cell's coarse bound ``h`` (:func:`.coarse.cell_bound`)
 when it first reaches the cell.  Inside the search loop that is about 40 % of the search's time on
@@ -16,8 +16,8 @@ blocks the search needs first and the blocks it never needs last.  It keeps with
 stops when the search ends.
 
 Why the race between the two threads is harmless.  A bound is a pure function of the cell and the
-coarse tables, so both threads compute the very same bits; each is written as one aligned 8-byte
-store, which x86-64 and AArch64 never tear, so the search reads either 0 (not yet priced: it prices
+coarse tables, so both threads compute the very same bits; each is written as one relaxed atomic
+8-byte store (a plain aligned store on x86-64 and AArch64), so the search reads either 0 (not yet priced: it prices
 the cell itself) or the final value.  The search therefore runs exactly as it would alone, and its
 output is the same byte for byte whatever the threads' timing (tested).  The only value 0 a bound
 takes is at a goal, which the search then prices again: the same value.
@@ -25,17 +25,14 @@ takes is at a goal, which the search then prices again: the same value.
 from __future__ import annotations
 
 import os
-import threading
-import time
 from contextlib import contextmanager
 
 import numpy as np
 
-from .._jit import njit
-from .coarse import cell_bound
+from .. import _engine
 
-#: Blocks priced per call of the kernel: between calls the thread checks whether to stop and
-#: how far the search has got (a few milliseconds of work for blocks of 16² cells).
+#: Blocks priced per step of the thread: between steps it checks whether to stop and how far
+#: the search has got (a few milliseconds of work for blocks of 16² cells).
 CHUNK = 64
 #: How far ahead of the search the thread prices: blocks whose least key is within this share
 #: of the search's first key above the key it closed last.  Enough for the thread to stay ahead
@@ -46,23 +43,14 @@ LOOKAHEAD = 0.005
 PAUSE = 0.0005
 
 
-@njit(cache=True, nogil=True)
 def fill_bounds(rho, metric, k, geom, pos, val, src_rows, src_cols, rows, cols, blocks, first,
                 last, dh):
     """Price the bound of every cell of ``blocks[first:last]`` (flat block indices of a
     ``rows × cols`` grid) into ``dh[:, 1]`` where it is still 0; returns the cells priced."""
-    nbc = rho.shape[1]
-    priced = 0
-    for i in range(first, last):
-        bi, bj = blocks[i] // nbc, blocks[i] % nbc
-        for r in range(bi * k, min((bi + 1) * k, rows)):
-            for c in range(bj * k, min((bj + 1) * k, cols)):
-                v = r * cols + c
-                if dh[v, 1] == 0.0:  # the search may have priced it already
-                    dh[v, 1] = cell_bound(rho, metric, k, geom, pos, val, src_rows, src_cols,
-                                          r, c)
-                    priced += 1
-    return priced
+    bound = (rho, metric, int(k), geom, pos, val, src_rows, src_cols)
+    return int(_engine.astar_fill_bounds(bound, int(rows), int(cols),
+                                         np.ascontiguousarray(blocks, dtype=np.int64),
+                                         int(first), int(last), dh))
 
 
 def block_order(forward, back, allowed):
@@ -86,8 +74,9 @@ def helper_cores() -> bool:
 class BoundPrefetch:
     """Prices a bound's cells block by block, in a given order, on a thread, while a search runs.
 
-    ``with prefetch.running(dh, progress):`` starts the thread on the search state ``dh`` (paced
-    by the search's ``progress``) and stops it, and waits for it, when the block ends;
+    ``with prefetch.running(dh, progress):`` starts the engine's thread (a ``std::thread`` owned
+    by ``_engine.astar_BoundPrefetch``, which never takes the GIL) on the search state ``dh``
+    (paced by the search's ``progress``) and stops it, and waits for it, when the block ends;
     :attr:`priced` then counts the cells it priced.
 
     Examples
@@ -111,46 +100,28 @@ class BoundPrefetch:
     def __init__(self, bound, blocks, keys, chunk: int = CHUNK):
         self._args = (*bound.args(), *bound.grid.shape)
         self._blocks = np.ascontiguousarray(blocks, dtype=np.int64)
-        self._keys = np.asarray(keys, dtype=float)
+        self._keys = np.ascontiguousarray(keys, dtype=float)
         self._chunk = int(chunk)
-        self._stop = threading.Event()
-        self._error = None
+        self._helper = None
         self.priced = 0
-
-    def _run(self, dh, progress, scale):
-        """Price blocks in order while the search's last closed key (``progress[0]``, written
-        by the search's thread) is within :data:`LOOKAHEAD` of their ``scale·(h_s + h)``."""
-        try:
-            done, n, ahead = 0, self._blocks.shape[0], None
-            while done < n:
-                reach = float(progress[0])
-                if reach > 0.0 and ahead is None:
-                    ahead = LOOKAHEAD * reach
-                limit = (reach + (ahead or 0.0)) / scale
-                last = min(done + self._chunk, int(np.searchsorted(self._keys, limit, "right")))
-                idle = last <= done  # far enough ahead of the search, or it has not started
-                if not idle:
-                    self.priced += int(fill_bounds(*self._args, self._blocks, done, last, dh))
-                    done = last
-                if self._stop.is_set():
-                    break
-                if idle:
-                    time.sleep(PAUSE)
-        except BaseException as error:  # re-raised by the searching thread
-            self._error = error
 
     @contextmanager
     def running(self, dh, progress, scale=1.0):
-        """Price into ``dh`` on a thread, paced by ``progress`` (see :meth:`_run`), until the
-        ``with`` block ends; ``scale``: the search's keys are at least ``scale·(h_s + h)``."""
-        self._stop.clear()
-        thread = threading.Thread(target=self._run, args=(dh, progress, float(scale)),
-                                  name="anisonav-bounds", daemon=True)
-        thread.start()
+        """Price into ``dh`` on a C++ thread, paced by ``progress`` (the key of the cell the
+        search closed last, written by the search), until the ``with`` block ends, then wait
+        for the thread (an error on it is raised here); ``scale``: the search's keys are at
+        least ``scale·(h_s + h)``.  The thread prices blocks in order while their
+        ``scale·(h_s + h)`` is within :data:`LOOKAHEAD` of the search's key."""
+        *bound, rows, cols = self._args
+        # The engine object holds views of these arrays: they live as long as self does.
+        self._helper = _engine.astar_BoundPrefetch(tuple(bound), int(rows), int(cols),
+                                                   self._blocks, self._keys, self._chunk,
+                                                   LOOKAHEAD, PAUSE)
+        self._helper.start(dh, progress, float(scale))
         try:
             yield self
         finally:
-            self._stop.set()
-            thread.join()
-        if self._error is not None:
-            raise self._error
+            try:
+                self.priced += int(self._helper.join())
+            finally:
+                self._helper = None
