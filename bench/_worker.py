@@ -553,47 +553,6 @@ def _compile_bellman():
     find_negative_loop(compile_field(labels, parse_legend(ZIGZAG_LEGEND)))
 
 
-def job_profile(p):
-    """Every arc cost once: through the engine's arc-cost function, and specialised."""
-    from _profile import ENGINE_FUNCTION, engine_all_arcs, specialised_all_arcs
-
-    from anisonav.search.api import Planner
-    from anisonav.search.arcs import kernel_arrays
-
-    labels, legend, field = _field(p["map"], p["legend"])
-    if getattr(field, "coefficients", None) is not None or not field.uniform:
-        raise ValueError("the profile assumes per-unit tables and one row class")
-    t = Planner(field, 32).tables
-    small = _field_small(labels, legend)
-    ts = Planner(small, 32).tables
-    arrays = kernel_arrays(field, t)
-    engine_all_arcs(kernel_arrays(small, ts))                      # compile
-    specialised_all_arcs(small.unit_index, small.passable, ts.cost, ts.offsets, ts.seg_ptr,
-                         ts.seg_dcol, ts.seg_drow, ts.seg_frac)
-    out = {}
-    for name, call in (
-        ("engine", lambda: engine_all_arcs(arrays)),
-        ("specialised", lambda: specialised_all_arcs(field.unit_index, field.passable, t.cost,
-                                                     t.offsets, t.seg_ptr, t.seg_dcol,
-                                                     t.seg_drow, t.seg_frac)),
-    ):
-        times = []
-        for _ in range(p["repeats"]):
-            t0 = time.perf_counter()
-            total, count = call()
-            times.append(time.perf_counter() - t0)
-        out[name] = {"seconds": min(times), "total": total, "arcs": int(count)}
-    out["segment_entries"] = int(t.seg_ptr[-1])
-    out["engine_function"] = ENGINE_FUNCTION
-    return out
-
-
-def _field_small(labels, legend):
-    from anisonav.field import compile_field
-
-    return compile_field(np.ascontiguousarray(labels[:40, :40]), legend)
-
-
 JOBS = {
     "anisonav": job_anisonav,
     "scipy": job_scipy,
@@ -604,7 +563,6 @@ JOBS = {
     "arcslope": job_arcslope,
     "mcp": job_mcp,
     "compile": job_compile,
-    "profile": job_profile,
 }
 
 

@@ -619,8 +619,6 @@ def main(argv=None):
         r["mcp_a"] = run_job("mcp", A | {"query": "plan"}, "(a) skimage MCP")
         r["mcp_b"] = run_job("mcp", B | {"query": "plan"}, "(b) skimage MCP")
         r["mcp_c"] = run_job("mcp", A | {"query": "ctg"}, "(c) skimage MCP")
-        r["profile"] = run_job("profile", {"map": weak, "legend": "weak", "repeats": 2},
-                               "profile: arc-cost evaluation")
         if big:
             ls, lg = corner_query(big)
             r["large"] = run_job("anisonav", {"map": maps[("weak", big)], "legend": "weak",

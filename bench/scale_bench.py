@@ -75,8 +75,7 @@ def peak_mb():
 
 # ----------------------------------------------------------------------------- jobs
 def job_memory(params):
-    """S1: plan corner to corner on the in-memory map with one heuristic (``both_ways``: the
-    coarse bounds' bidirectional search on two threads, called through the search layer)."""
+    """S1: plan corner to corner on the in-memory map with one heuristic."""
     from anisonav import Planner, compile_field, parse_legend
 
     n = params["size"]
@@ -94,10 +93,9 @@ def job_memory(params):
     made = time.perf_counter() - t0
     start, goal = (2, 2), (n - 3, n - 3)
     warm = compile_field(labels(0, 300, 0, 300), legend)
-    plan = _plan_both_ways if params.get("both_ways") else _plan
+    plan = _plan
     warm_planner = Planner(warm, 32, heuristic=params["heuristic"])
-    plan(warm_planner, (2, 2), (297, 297))  # compile
-    _compile_helper(warm_planner)
+    plan(warm_planner, (2, 2), (297, 297))  # warm the caches and the imports
     planner = Planner(field, 32, heuristic=params["heuristic"])
     before = peak_mb()
     load = os.getloadavg()[0]
@@ -115,39 +113,8 @@ def job_memory(params):
             "priced_ahead": stats.priced_ahead if stats else 0}
 
 
-def _compile_helper(planner):
-    """Compile (or load) the helper thread's kernel, which a small map's plan does not run."""
-    from anisonav.search.coarse import build_grid, coarse_bound
-    from anisonav.search.prefetch import fill_bounds
-
-    rows, cols = planner.field.shape
-    bound = coarse_bound(build_grid(planner.field, planner.tables, planner.potential), [(0, 0)])
-    fill_bounds(*bound.args(), rows, cols, np.zeros(1, dtype=np.int64), 0, 1,
-                np.zeros((rows * cols, 2)))
-
-
 def _plan(planner, start, goal):
     return planner.plan(start, [goal])
-
-
-def _plan_both_ways(planner, start, goal):
-    """The planner's coarse search, both ways on two threads (not a planner option: it does
-    not pay on this map, see the section's text)."""
-    from anisonav.search.accounting import path_of
-    from anisonav.search.corridor import bounded_search
-    from anisonav.search.polyline import refine_path
-    from anisonav.search.results import PlanResult
-
-    t0 = time.perf_counter()
-    _, parent, stats = bounded_search(
-        planner.field, planner.tables, planner.arrays, planner.potential, planner._reduction,
-        planner._lower, planner.variant, start, [goal], greatest=planner._greatest_arc,
-        bidirectional=True)
-    path = refine_path(planner._polyline_refiner(), path_of(planner, start, goal, parent))
-    return PlanResult(paths=[path], method="astar", neighbourhood=32, edge_cost="segment",
-                      gains="exact", potential=None, elapsed=time.perf_counter() - t0,
-                      settled=stats.settled, notes=[], heuristic=True, stats=stats,
-                      starts=(start,))
 
 
 def write_tiff(path, n, tile=512, strip=1024):
@@ -233,7 +200,7 @@ def rel(a, b):
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, s_large=None,
+def report(n, big, s_margin, s_coarse, s_win, s_grow, load, when, tiff, s_large=None,
            s_alone=None):
     lines = [BEGIN, "", f"## Point-to-point at scale (issue 16; `bench/scale_bench.py`, {when})",
              "",
@@ -279,9 +246,6 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, 
     if s_large is not None:
         row("(S1)", q1, "A*, coarse bounds, blocks of 32 on every map (k = "
             f"{s_large.get('block', '?')}, as before)", s_large, n * n)
-    if s_both is not None:
-        row("(S1)", q1, "bidirectional A*, coarse bounds both ways, 2 threads (cells scanned "
-            "by both sides)", s_both, n * n)
     q2 = f"{big:,}² tiled GeoTIFF ({tiff}), 2 points 2,000 cells apart"
     win_row("(S2)", q2, "windowed: first window's upper bound, then the ellipse window", s_win)
     win_row("(S2)", "the same", "windowed: growing windows (band certificate), as before",
@@ -334,14 +298,6 @@ def report(n, big, s_margin, s_coarse, s_both, s_win, s_grow, load, when, tiff, 
                              f"search (wall) | {st['coarse']:.2f} s / {st['search']:.2f} s | | |")
         lines.append(f"| (S1) field compilation, 10,000² labels (not timed in the rows) | "
                      f"{s_coarse['field_seconds']:.1f} s | | |")
-    if s_both is not None and "error" not in s_both and "error" not in s_coarse:
-        d = rel(s_both['graph_cost'], s_coarse['graph_cost'])
-        lines.append(f"| (S1) bidirectional / one-way coarse, time | "
-                     f"{s_both['seconds'] / s_coarse['seconds']:.2f} (CPU "
-                     f"{s_both['cpu'] / s_coarse['cpu']:.2f}) | < 1 | "
-                     f"{'pays' if s_both['seconds'] < s_coarse['seconds'] else 'does not pay'} |")
-        lines.append(f"| (S1) bidirectional graph cost, relative difference | {d:.1e} | ≤ 1e-9 | "
-                     f"{'**met**' if d <= 1e-9 else 'not met'} |")
     if "error" not in s_win:
         lines.append(f"| (S2) windowed, time | {s_win['seconds']:.2f} s | ≤ 5 s | "
                      f"{'**met**' if s_win['seconds'] <= 5 else 'not met'} |")
@@ -388,8 +344,6 @@ def main(argv=None):
                     "a temporary directory; it is removed afterwards).  An existing file is "
                     "reused (writing 50,000² takes minutes), and kept.")
     ap.add_argument("--no-write", action="store_true", help="Print, do not update RESULTS.md.")
-    ap.add_argument("--no-both-ways", action="store_true",
-                    help="Skip the bidirectional row (twice the search memory).")
     ap.add_argument("--no-windowed", action="store_true", help="Only the S1 rows (no RESULTS.md).")
     ap.add_argument("--no-large-blocks", action="store_true",
                     help="Skip the row of the coarse bounds with blocks of 32 cells.")
@@ -405,12 +359,10 @@ def main(argv=None):
     s_alone = run("memory", {"size": args.size, "heuristic": "coarse", "no_helper": True})
     s_large = None if args.no_large_blocks else run(
         "memory", {"size": args.size, "heuristic": "coarse", "large_blocks": True})
-    s_both = None if args.no_both_ways else run(
-        "memory", {"size": args.size, "heuristic": "coarse", "both_ways": True})
     s_margin = run("memory", {"size": args.size, "heuristic": "margin"})
     if args.no_windowed:
         print(json.dumps({"margin": s_margin, "coarse": s_coarse, "alone": s_alone,
-                          "large": s_large, "both": s_both}, indent=1))
+                          "large": s_large}, indent=1))
         return
     tmp = tempfile.mkdtemp(prefix="anisonav-scale-")
     path = args.tiff or os.path.join(tmp, "big.tif")
@@ -430,7 +382,7 @@ def main(argv=None):
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     tiff = f"{size / 1e6:.0f} MB, tiles 512², deflate" + (
         f", written by windows in {made:.0f} s" if made > 1 else "")
-    text = report(args.size, args.big, s_margin, s_coarse, s_both, s_win, s_grow, (load0, load1),
+    text = report(args.size, args.big, s_margin, s_coarse, s_win, s_grow, (load0, load1),
                   when, tiff, s_large, s_alone)
     print(text)
     if not args.no_write:
