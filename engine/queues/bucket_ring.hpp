@@ -17,8 +17,7 @@ public:
     BucketRing(int64_t cells, int64_t ring, double width)
         : width_(width),
           ring_(ring),
-          next_(new int32_t[static_cast<size_t>(cells)]),
-          prev_(new int32_t[static_cast<size_t>(cells)]),
+          links_(new int32_t[2 * static_cast<size_t>(cells)]),
           head_(static_cast<size_t>(ring), -1),
           tail_(static_cast<size_t>(ring), -1) {}
 
@@ -39,10 +38,10 @@ public:
     // Append v to the tail of a slot.
     void push(int64_t slot, int64_t v) {
         const int32_t cell = static_cast<int32_t>(v);
-        next_[v] = -1;
-        prev_[v] = tail_[slot];
+        next_of(v) = -1;
+        prev_of(v) = tail_[slot];
         if (tail_[slot] >= 0)
-            next_[tail_[slot]] = cell;
+            next_of(tail_[slot]) = cell;
         else
             head_[slot] = cell;
         tail_[slot] = cell;
@@ -51,10 +50,10 @@ public:
     // Prepend v to the head of a slot (a slot then works last in, first out).
     void push_front(int64_t slot, int64_t v) {
         const int32_t cell = static_cast<int32_t>(v);
-        prev_[v] = -1;
-        next_[v] = head_[slot];
+        prev_of(v) = -1;
+        next_of(v) = head_[slot];
         if (head_[slot] >= 0)
-            prev_[head_[slot]] = cell;
+            prev_of(head_[slot]) = cell;
         else
             tail_[slot] = cell;
         head_[slot] = cell;
@@ -62,22 +61,22 @@ public:
 
     // Unlink v from the slot it is in.
     void remove(int64_t slot, int64_t v) {
-        if (prev_[v] >= 0)
-            next_[prev_[v]] = next_[v];
+        if (prev_of(v) >= 0)
+            next_of(prev_of(v)) = next_of(v);
         else
-            head_[slot] = next_[v];
-        if (next_[v] >= 0)
-            prev_[next_[v]] = prev_[v];
+            head_[slot] = next_of(v);
+        if (next_of(v) >= 0)
+            prev_of(next_of(v)) = prev_of(v);
         else
-            tail_[slot] = prev_[v];
+            tail_[slot] = prev_of(v);
     }
 
     // Remove and return the first cell of a non-empty slot.
     int64_t pop_front(int64_t slot) {
         const int64_t u = head_[slot];
-        head_[slot] = next_[u];
-        if (next_[u] >= 0)
-            prev_[next_[u]] = -1;
+        head_[slot] = next_of(u);
+        if (next_of(u) >= 0)
+            prev_of(next_of(u)) = -1;
         else
             tail_[slot] = -1;
         return u;
@@ -86,8 +85,11 @@ public:
 private:
     double width_;
     int64_t ring_;
-    // Written only for queued cells (not vectors, which would write every cell's at once).
-    std::unique_ptr<int32_t[]> next_, prev_;
+    // Next and previous in a cell's slot, side by side (one page for both), written only for
+    // queued cells (not a vector, which would write every cell's at once).
+    std::unique_ptr<int32_t[]> links_;
+    int32_t& next_of(int64_t v) { return links_[2 * v]; }
+    int32_t& prev_of(int64_t v) { return links_[2 * v + 1]; }
     std::vector<int32_t> head_, tail_;
 };
 
