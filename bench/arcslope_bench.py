@@ -79,7 +79,7 @@ def main(argv=None):
         "# Arc-slope models against the fixed-unit search (issue 14)",
         "",
         f"{mach['date']}, {mach['cpu']}, {mach['cores']} cores, {mach['os']}; anisonav "
-        f"{versions()['anisonav']}, numba {versions()['numba']}; load average (1, 5, 15 min) "
+        f"{versions()['anisonav']}; load average (1, 5, 15 min) "
         f"{load_before} before, {_load()} after.  `python bench/arcslope_bench.py` (part of "
         "`make bench`).",
         "",

@@ -126,7 +126,6 @@ def machine() -> dict:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:
         usable = os.cpu_count()
-    import numba
 
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, text=True,
@@ -138,7 +137,7 @@ def machine() -> dict:
         commit = "unknown"
     return {"cpu": cpu, "cores": os.cpu_count(), "usable": usable,
             "python": platform.python_version(), "numpy": np.__version__,
-            "numba": numba.__version__, "os": f"{platform.system()} {platform.release()}",
+            "os": f"{platform.system()} {platform.release()}",
             "commit": commit,
             "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
@@ -184,7 +183,7 @@ def main(argv=None) -> int:
     legend = str(work / "legend.yaml")
     print(f"work directory {work}: {MAPS} maps of {SIZE}×{SIZE}, {len(jobs)} queries", flush=True)
 
-    # Warm the numba cache (not timed), then the cost of one trivial `anisonav plan` call.
+    # Warm the OS's file cache (not timed), then the cost of one trivial `anisonav plan` call.
     first = jobs[0]
     plan = [ANISONAV, "plan", str(work / first["raster"]), "--legend", legend, "--pixel"]
     warm = timed(plan + ["--start", first["start"], "--goal", first["goal"], "-o",
@@ -252,7 +251,7 @@ def main(argv=None) -> int:
         f"| CPU | {mach['cpu']} |",
         f"| cores | {mach['cores']} ({mach['usable']} usable) |",
         f"| OS | {mach['os']} |",
-        f"| Python, numpy, numba | {mach['python']}, {mach['numpy']}, {mach['numba']} |",
+        f"| Python, numpy | {mach['python']}, {mach['numpy']} |",
         "",
         f"**Workload**: {len(jobs)} queries over {MAPS} maps of {SIZE} × {SIZE} cells (EPSG:32632,"
         " 10 m; meadow, NE roads with gains, weak fields, orchards, ponds), 5 starts × 2 goals per"
@@ -278,7 +277,7 @@ def main(argv=None) -> int:
         f"* `-j 2` vs `-j 1`: {runs['-j 1'] / runs['-j 2']:.2f}× on {mach['usable']} usable cores"
         " (worker start-up included).",
         f"* One `anisonav plan` call costs {trivial:.2f} s before any search (start = goal: "
-        "interpreter, imports, numba's cached kernels, raster, legend, graph); the batch pays"
+        "interpreter, imports, raster, legend, graph); the batch pays"
         f" this once. Its jobs' own time (points, search, outputs) sums to {search:.1f} s.",
         f"* Outputs: {'every' if not mismatches else 'NOT every'} batch GeoJSON is byte for byte"
         f" the loop's ({done} queries × {len(runs)} runs compared, {mismatches} differ);"

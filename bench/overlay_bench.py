@@ -6,7 +6,7 @@ Usage::
     .venv/bin/python bench/overlay_bench.py --repeat 3 -o /tmp/overlay.md
 
 Both renderers draw the same overlays, side by side in the same process, each timed as the
-median of ``--repeat`` calls after one warm-up call (numba's compilation and matplotlib's font
+median of ``--repeat`` calls after one warm-up call (matplotlib's font
 cache stay out of the timings). The matplotlib renderer is anisonav 0.1's
 ``anisonav/render.py``, read from the git history (commit ``OLD_RENDERER``): nothing of it is
 kept in the package. The cases are 1600-pixel overlays (the default ``--png-size``): a sample
@@ -115,11 +115,10 @@ def main(argv=None) -> int:
         print(f"{name:34s} anisonav {new[0]:7.3f} s ({new[1]})   matplotlib (0.1) {was[0]:7.3f} s "
               f"({was[1]})   ratio {new[0] / was[0]:5.2f}", flush=True)
     import matplotlib
-    import numba
 
     lines = ["# Overlay rendering: anisonav's renderer vs the matplotlib one (0.1)", "",
              f"`bench/overlay_bench.py`, median of {args.repeat} calls after a warm-up, both in "
-             f"one process; numpy {np.__version__}, numba {numba.__version__}, matplotlib "
+             f"one process; numpy {np.__version__}, matplotlib "
              f"{matplotlib.__version__}, Python {sys.version.split()[0]}. The new overlays also "
              "draw a title, a scale bar and a north arrow (and the hillshade on jacksboro).", "",
              "The matplotlib renderer enlarged small rasters to 800 pixels at most; anisonav "

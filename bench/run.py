@@ -7,7 +7,7 @@ Usage::
     .venv/bin/python bench/run.py --size 500 -o /tmp/results.md
 
 Every measurement runs in a subprocess of its own (``bench/_worker.py``) so that its peak
-memory is its own and numba's compilation stays out of the timed calls.  See bench/README.md
+memory is its own and its first calls stay out of the timed ones.  See bench/README.md
 for what each row means and how fair each comparison is.
 """
 from __future__ import annotations
@@ -60,7 +60,6 @@ def memory_total() -> str:
 
 
 def versions() -> dict:
-    import numba
     import scipy
     import skimage
 
@@ -79,7 +78,7 @@ def versions() -> dict:
     except Exception:  # noqa: BLE001
         commit = ""
     return {"python": platform.python_version(), "numpy": np.__version__,
-            "numba": numba.__version__, "scipy": scipy.__version__,
+            "scipy": scipy.__version__,
             "scikit-image": skimage.__version__,
             "anisonav": anisonav_version + (f" (git {commit})" if commit else "")}
 
@@ -221,7 +220,7 @@ def report(cfg, mach, vers, r) -> str:
     w("")
     w(f"Maps are {n} × {n} cells, 32 neighbours, `segment` arc-cost rule, `gains='exact'`; "
       f"seed {SEED}. Times in seconds, the best of {cfg['repeat']} runs after a warm-up "
-      "call (numba compilation excluded; see *Compile time*). Memory: peak RSS of the "
+      "call (first calls excluded; see *Set-up*). Memory: peak RSS of the "
       "measured call in MB (10⁶ bytes), and Δ = that peak minus the RSS just before the "
       "call, each measured in a subprocess of its own.")
     w("")
@@ -423,28 +422,18 @@ def report(cfg, mach, vers, r) -> str:
         if ok(rec):
             w(f"| ({key}) `compile_field` (label raster → field) / `Planner` (arc tables + potential LP) | "
               f"{fs(rec['field_seconds'])} / {fs(rec['planner_seconds'])} |")
-    for name, rec in (("empty numba cache (compilation)", r["compile_cold"]),
-                      ("warm numba cache (what every later process pays)", r["compile_warm"])):
-        if ok(rec):
-            first = max(0.0, rec["first_plan"] - rec["second_plan"])
-            ctg = max(0.0, rec["first_cost_to_go"] - rec["second_cost_to_go"])
-            w(f"| first call, {name}: `plan` / `cost_to_go` / label-correcting kernel "
-              f"(import of anisonav + numba: {fs(rec['import'])}) | {fs(first)} / {fs(ctg)} / "
-              f"{fs(rec['label_correcting'])} |")
-        else:
-            w(f"| first call, {name} | {err(rec)} |")
+    rec = r["compile_warm"]
+    if ok(rec):
+        first = max(0.0, rec["first_plan"] - rec["second_plan"])
+        ctg = max(0.0, rec["first_cost_to_go"] - rec["second_cost_to_go"])
+        w(f"| first call in a new process (nothing is compiled at run time): `plan` / "
+          f"`cost_to_go` / label-correcting search (import of anisonav: {fs(rec['import'])}) | "
+          f"{fs(first)} / {fs(ctg)} / {fs(rec['label_correcting'])} |")
+    else:
+        w(f"| first call in a new process | {err(rec)} |")
     w("")
-    cold, warm = r["compile_cold"], r["compile_warm"]
-    if ok(cold) and ok(warm):
-        c_first = cold["first_plan"] - cold["second_plan"]
-        w_first = warm["first_plan"] - warm["second_plan"]
-        if w_first > 1.0:
-            w(f"**The numba cache does not work for the search kernel**: with a warm cache the "
-              f"first `plan` in a new process still takes {fs(w_first)} s (compiling from an "
-              f"empty cache: {fs(c_first)} s), so every new process (each CLI run) recompiles.")
-            w("")
     w("The first-call times are the first call minus a second identical call on a 40 × 40 "
-      "map (`cost_to_go` runs the Dijkstra kernel that `plan` has just compiled); the label-correcting kernel (maps with no linear potential) is not used by any row "
+      "map; the label-correcting search (maps with no linear potential) is not used by any row "
       "above and is timed by one call on a 40 × 40 map.")
     w("")
 
@@ -597,9 +586,6 @@ def main(argv=None):
         A = {"map": weak, "legend": "weak", "start": a_s, "goal": a_g, "repeats": rep}
         B = {"map": hill, "legend": "hill", "start": b_s, "goal": b_g, "repeats": rep}
         r = {}
-        cold_cache = os.path.join(tmp, "numba-cache")
-        r["compile_cold"] = run_job("compile", {}, "compile time, empty numba cache",
-                                    {"NUMBA_CACHE_DIR": cold_cache})
         r["a"] = run_job("anisonav", A | {"query": "plan"}, "(a) anisonav plan")
         r["b"] = run_job("anisonav", B | {"query": "plan"}, "(b) anisonav descent plan")
         r["c"] = run_job("anisonav", A | {"query": "ctg"}, "(c) anisonav cost-to-go")
@@ -625,7 +611,7 @@ def main(argv=None):
                                               "start": ls, "goal": lg, "repeats": 1,
                                               "query": "plan"}, f"(L) anisonav plan {big}²",
                                  timeout=3600)
-        r["compile_warm"] = run_job("compile", {}, "first-call time, warm numba cache")
+        r["compile_warm"] = run_job("compile", {}, "first-call time in a new process")
     cfg["wall"] = time.perf_counter() - t_start
     cfg["load_end"] = _load()
     text = report(cfg, mach, vers, r)

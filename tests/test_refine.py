@@ -372,19 +372,3 @@ units:
     for x0, y0, x1, y1 in ends:
         a = segment_cost(model, scratch, x0, y0, x1, y1)
         assert a == pytest.approx(cell_by_cell(x0, y0, x1, y1), rel=1e-12), (x0, y0, x1, y1)
-
-
-def test_refcount_free_kernels_may_not_allocate():
-    """Where numba can compile without reference counting, it refuses a kernel that allocates
-    (whose arrays would leak or be freed under it); elsewhere ``refcounts=False`` is a no-op."""
-    from anisonav._jit import REFCOUNTS_OFF, njit
-
-    @njit(refcounts=False)
-    def allocates(n):
-        return np.zeros(n).sum()
-
-    if REFCOUNTS_OFF:
-        with pytest.raises(Exception, match="zeros"):
-            allocates(3)
-    else:
-        assert allocates(3) == 0.0

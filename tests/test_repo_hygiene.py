@@ -1,4 +1,4 @@
-"""The repository stands alone, and its kernels all compile through anisonav._jit (issue 12)."""
+"""The repository stands alone, and nothing of it compiles at run time: no numba anywhere."""
 from __future__ import annotations
 
 import re
@@ -53,13 +53,16 @@ def test_relative_links_in_the_docs_resolve():
     assert broken == []
 
 
-def test_kernels_take_njit_from_anisonav_jit():
-    """numba's own njit(cache=True) kills the process where no cache folder is writable."""
-    direct = re.compile(r"^\s*(from numba import .*\bn?jit\b|import numba\b)|numba\.n?jit\(", re.M)
-    offenders = [str(p.relative_to(REPO)) for p in (REPO / "anisonav").rglob("*.py")
-                 if p.name != "_jit.py" and direct.search(p.read_text(encoding="utf-8"))]
-    assert offenders == []
+def test_nothing_compiles_at_run_time():
+    """The engine is compiled ahead of time (anisonav._engine): no module, test or bench imports
+    numba, and the package does not depend on it."""
+    from importlib.metadata import requires
 
+    uses = re.compile(r"^\s*(from numba\b|import numba\b)|\bnumba\.n?jit\(", re.M)
+    offenders = [str(p.relative_to(REPO)) for p in tracked_files()
+                 if p.suffix == ".py" and uses.search(text_of(p) or "")]
+    assert offenders == []
+    assert [d for d in requires("anisonav") if re.match(r"(numba|llvmlite)\b", d)] == []
 
 def test_no_fork_of_a_process_that_may_have_used_gdal():
     """A forked child of a process that has used GDAL (or holds threads) may crash in GDAL

@@ -1,4 +1,4 @@
-"""The names of the search's options and their choices, defined once (no numba: cheap to import).
+"""The names of the search's options and their choices, defined once (cheap to import).
 
 The command line, the job files, the query objects and :func:`~anisonav.search.arcs.build_arc_tables`
 all take their choices from here.

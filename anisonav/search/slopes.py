@@ -29,8 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import njit
-
 #: Model codes (``params[0]``, and the third item of a kernel variant; 0: no model).
 NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
 _CODES = {"r.walk": RWALK, "tobler": TOBLER, "vertical_factor": VERTICAL_FACTOR}
@@ -47,89 +45,7 @@ NO_PARAMS = np.zeros(_HEAD)
 NO_LENGTHS = np.ones((1, 1, 2))
 
 
-# The kernels' functions below read every array out of the kernels' ``arrays`` tuple where they
-# use it (``arrays.heights`` heights, ``[13]`` params, ``[14]`` lengths, ``[9]`` clamp; see
-# :func:`anisonav.search.arcs.kernel_arrays`), and their loops have no early exit: an array held
-# in a variable of an inlined function across a loop or a branch makes numba count references
-# to it on every arc (two atomic operations per array), which cost the searches 4–5× their
-# time (measured on 1000² maps).  The model's own terms take scalars only.
-
-@njit(cache=True, nogil=True, inline="always")
-def rwalk_time(dh, length, a, b, c, d, slope_factor):
-    """r.walk's ``t = a·L + rate·Δh``, the rate of the arc's gradient class (Δh/L ≥ 0 uphill,
-    Δh/L < slope_factor steep, moderate between), selected without jumps."""
-    rate = c
-    if dh < slope_factor * length:
-        rate = d
-    if dh >= 0.0:
-        rate = b
-    return length * a + rate * dh
-
-
-@njit(cache=True, nogil=True, inline="always")
-def tobler_time(dh, length, inverse):
-    """Tobler's ``t = L / v``: seconds at ``v = 6·exp(−3.5·|Δh/L + 0.05|)`` km/h."""
-    return length * TOBLER_SECONDS_PER_METRE * np.exp(
-        TOBLER_DECAY * abs(dh * inverse + TOBLER_OFFSET))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def table_factor(arrays, angle):
-    """``VF(angle)``: linear interpolation in the table; inf outside it or at negative factors.
-
-    The segment is found by counting the inner breakpoints below ``angle`` (a loop without an
-    early exit: the table is sorted, so the count is the index a walk would stop at); each
-    segment's start factor (inf if either end is negative) and slope per degree are
-    precomputed (:func:`_table_params`), which spares a division per arc.
-    """
-    n = np.int64(arrays.params[9])
-    if not (angle >= arrays.params[_HEAD] and angle <= arrays.params[_HEAD + n - 1]):
-        return np.inf
-    i = 0
-    for j in range(1, n - 1):
-        i += angle > arrays.params[_HEAD + j]
-    start = _HEAD + 2 * n + i  # the segment's start factor; its slope n − 1 further
-    return arrays.params[start] + (angle - arrays.params[_HEAD + i]) * arrays.params[start + n - 1]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def slope_terms(model, arrays, dh, length, inverse):
-    """``(m, t)`` of an arc of horizontal length ``length`` (``inverse`` = 1/length) climbing
-    ``dh``: its cost is ``m·w + t`` for the units' cost ``w`` (``m = inf``: no arc).
-
-    ``model`` is a constant at every call site (each model has kernels of its own): a run-time
-    test of the model costs the search kernels about half their speed (measured on 1000²
-    maps), though each model's terms take a few nanoseconds.
-    """
-    if model == RWALK:
-        return arrays.params[6], rwalk_time(dh, length, arrays.params[1], arrays.params[2],
-                                         arrays.params[3], arrays.params[4], arrays.params[5])
-    if model == TOBLER:
-        return arrays.params[6], tobler_time(dh, length, inverse)
-    g = dh * inverse
-    factor = table_factor(arrays, np.degrees(np.arctan(g)))
-    if arrays.params[8] != 0.0:
-        factor *= np.sqrt(1.0 + g * g)
-    return factor, 0.0
-
-
-@njit(cache=True, nogil=True, inline="always")
-def slope_arc(model, w, arrays, row, col, k, klass, reduce):
-    """The arc's cost ``m·w + t`` (+inf if it does not exist), clamped at 0 if the gains are,
-    then less ``α·Δh`` if ``reduce`` (the search's height potential); ``model`` a constant.
-    ``w`` is the units' cost of the arc (+inf: none)."""
-    drow, dcol = arrays.offsets[k, 1], arrays.offsets[k, 0]
-    dh = arrays.heights[row + drow, col + dcol] - arrays.heights[row, col]
-    m, t = slope_terms(model, arrays, dh, arrays.lengths[klass, k, 0], arrays.lengths[klass, k, 1])
-    total = m * w + t
-    if arrays.clamp and total < 0.0:
-        total = 0.0
-    if reduce:
-        total -= arrays.params[7] * dh
-    return np.inf if (w == np.inf or m == np.inf) else total
-
-
-# -- the model's parameters and bounds, in Python ----------------------------------------------
+# -- the model's parameters and bounds (the arc terms are engine/costs/slopes.hpp) --------------
 
 @dataclass(frozen=True, eq=False)
 class SlopeArcs:

@@ -52,8 +52,9 @@ struct TensorPricing {
 };
 
 // Cost per metre along (ux, uy) in a cell with per-cell coefficients, whichever kind they are.
-inline double cell_cost_per_length(const Dense<const double, 3>& coefficients, int64_t row,
-                                   int64_t col, double ux, double uy) {
+template <class Coefficients>  // a View or a Dense of (rows, cols, 1 or 6) float64
+double cell_cost_per_length(const Coefficients& coefficients, int64_t row, int64_t col, double ux,
+                            double uy) {
     if (coefficients.shape[2] == 1) return coefficients(row, col, 0);
     const auto& w = coefficients;
     return tensor_cost_per_length(w(row, col, 0), w(row, col, 1), w(row, col, 2), w(row, col, 3),

@@ -436,7 +436,6 @@ def environment() -> dict:
     """
     import zlib
 
-    import numba
     import rasterio
 
     import anisonav
@@ -445,7 +444,6 @@ def environment() -> dict:
         "python": ".".join(map(str, sys.version_info[:3])),
         "anisonav": anisonav.__version__,
         "numpy": np.__version__,
-        "numba": numba.__version__,
         "zlib": zlib.ZLIB_RUNTIME_VERSION,
         "rasterio": rasterio.__version__,
         "gdal": getattr(rasterio, "__gdal_version__", "?"),
