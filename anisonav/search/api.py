@@ -27,7 +27,7 @@ from .arcs import build_arc_tables, kernel_arrays, variant
 from .bellman import NO_LOOP, gaining_cells, label_correcting, simple_path_slack
 from .buckets import HEURISTIC_SHARE, bucket_search
 from .choices import HEURISTICS, ORIGIN, resolve_heuristic
-from .dijkstra import dijkstra
+from .dijkstra import NO_FAST_ARCS, dijkstra
 from .polyline import Refiner, graph_path, refine_path
 from .reduced import key_limit, reduce_graph, start_seeds, unreduce
 from .results import CostToGo, NegativeLoop, PlanResult
@@ -123,6 +123,18 @@ class Planner:
         kind = variant(field, self.tables, self.slope)
         self.variant = kind
         self.graph = reduce_graph(field, self.tables, self.slope)
+        self._fast = None  # the searches' fast path, made on first use
+
+    def fast_arcs(self):
+        """The cells whose arcs all lie in one unit, and those arcs' reduced costs, for the
+        searches' fast path (:func:`~anisonav.search.bounded.fast_arcs`; none with per-cell
+        coefficients or an arc-slope model, whose arcs differ cell by cell)."""
+        if self._fast is None:
+            from .bounded import fast_arcs
+
+            self._fast = NO_FAST_ARCS if self.slope is not None else fast_arcs(
+                self.field, self.tables, self.arrays, self.graph.reduction)
+        return self._fast
 
     # -- method choice -------------------------------------------------------------------
     @property
@@ -209,13 +221,13 @@ class Planner:
             settled = bucket_search(
                 self.arrays, self.variant, self.graph.reduction, self.graph.lower, width, ring,
                 start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
-                self._limit(starts, shift))
+                self._limit(starts, shift), self.fast_arcs())
             method = "astar" if astar else "dijkstra"
         elif self.exact_dijkstra:
             hscale = self.graph.hscale if astar else 0.0
             settled = dijkstra(self.arrays, self.variant, self.graph.reduction, self.graph.lower,
                                start_nodes, seeds, goal_nodes, hscale, jac, dist, parent,
-                               self._limit(starts, shift))
+                               self._limit(starts, shift), self.fast_arcs())
             method = "astar" if astar else "dijkstra"
         else:
             u, k = label_correcting(self.arrays, self.variant, self.graph.reduction, start_nodes,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _engine
+from .dijkstra import NO_FAST_ARCS
 
 #: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.
 MAX_RING = 1 << 16
@@ -24,9 +25,10 @@ HEURISTIC_SHARE = 0.9
 
 
 def bucket_search(arrays, variant, potential, lower, width, ring, starts, seeds, goals, hscale,
-                  jac, dist, parent, limit=np.inf) -> int:
+                  jac, dist, parent, limit=np.inf, fast=NO_FAST_ARCS) -> int:
     """Dijkstra / A* of a variant on Dinitz's bucket queue of ``ring`` buckets of ``width``:
-    reduced distances into ``dist``, arriving offsets into ``parent``; the settled cells."""
+    reduced distances into ``dist``, arriving offsets into ``parent``; the settled cells
+    (``fast``: as for :func:`anisonav.search.dijkstra.dijkstra`)."""
     return _engine.exact_buckets(arrays, variant, potential, lower, float(width), int(ring),
                                  starts, seeds, goals, float(hscale), jac, dist, parent,
-                                 float(limit))
+                                 float(limit), *fast)

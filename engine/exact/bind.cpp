@@ -24,7 +24,8 @@ namespace {
 
 SearchRequest search_request(nb::handle potential, nb::handle lower, nb::handle starts,
                              nb::handle seeds, nb::handle goals, double hscale, nb::handle jac,
-                             nb::handle dist, nb::handle parent, double limit) {
+                             nb::handle dist, nb::handle parent, double limit,
+                             nb::handle uniform, nb::handle uniform_cost) {
     SearchRequest q;
     q.potential = dense_of<const double, 2>(potential, "potential");
     q.lower = dense_of<const double, 2>(lower, "lower");
@@ -36,6 +37,8 @@ SearchRequest search_request(nb::handle potential, nb::handle lower, nb::handle 
     q.dist = dense_of<double, 1>(dist, "dist");
     q.parent = dense_of<int8_t, 1>(parent, "parent");
     q.limit = limit;
+    q.uniform = view_of<const uint8_t, 1>(uniform, "uniform");
+    q.uniform_cost = view_of<const double, 3>(uniform_cost, "uniform_cost");
     if (q.seeds.shape[0] != q.starts.shape[0])
         throw nb::value_error("anisonav._engine: one seed per start");
     return q;
@@ -43,11 +46,12 @@ SearchRequest search_request(nb::handle potential, nb::handle lower, nb::handle 
 
 int64_t heap(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle lower,
              nb::handle starts, nb::handle seeds, nb::handle goals, double hscale, nb::handle jac,
-             nb::handle dist, nb::handle parent, double limit) {
+             nb::handle dist, nb::handle parent, double limit, nb::handle uniform,
+             nb::handle uniform_cost) {
     const ArcInputs in = arc_inputs_of(arrays);
     const VariantKey key = variant_of(variant);
-    const SearchRequest q =
-        search_request(potential, lower, starts, seeds, goals, hscale, jac, dist, parent, limit);
+    const SearchRequest q = search_request(potential, lower, starts, seeds, goals, hscale, jac,
+                                           dist, parent, limit, uniform, uniform_cost);
     nb::gil_scoped_release unlocked;
     return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
         return heap_search<decltype(cost)>(in, q);
@@ -56,11 +60,12 @@ int64_t heap(nb::handle arrays, nb::handle variant, nb::handle potential, nb::ha
 
 int64_t buckets(nb::handle arrays, nb::handle variant, nb::handle potential, nb::handle lower,
                 double width, int64_t ring, nb::handle starts, nb::handle seeds, nb::handle goals,
-                double hscale, nb::handle jac, nb::handle dist, nb::handle parent, double limit) {
+                double hscale, nb::handle jac, nb::handle dist, nb::handle parent, double limit,
+                nb::handle uniform, nb::handle uniform_cost) {
     const ArcInputs in = arc_inputs_of(arrays);
     const VariantKey key = variant_of(variant);
-    const SearchRequest q =
-        search_request(potential, lower, starts, seeds, goals, hscale, jac, dist, parent, limit);
+    const SearchRequest q = search_request(potential, lower, starts, seeds, goals, hscale, jac,
+                                           dist, parent, limit, uniform, uniform_cost);
     if (!(width > 0.0) || ring < 2) throw nb::value_error("anisonav._engine: no usable bucket ring");
     nb::gil_scoped_release unlocked;
     return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {

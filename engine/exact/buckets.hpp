@@ -92,6 +92,7 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
     int64_t queued = starts.queue_up_to(current, ring, state);
     int64_t settled = 0;
     const int64_t n_offsets = in.offset_count();
+    const bool fast = q.fast(n);
     while (queued > 0 || starts.left()) {
         if (queued == 0) {  // the next start lies beyond the ring: jump to it
             current = std::max(current, ring.bucket(starts.next_key()));
@@ -113,11 +114,15 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
         const int64_t row = u / cols, col = u % cols;
         const double du = dist[u];
         const int64_t klass = in.row_class[row];
+        const bool inside = fast && q.inside_one_unit(u);
+        const int64_t unit = inside ? in.unit_index(row, col) : 0;
         for (int64_t k = 0; k < n_offsets; ++k) {
-            const int64_t v = in.head(row, col, k);
+            const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
+                                     : in.head(row, col, k);
             if (v < 0 || state[v] == kBucketSettled || !(du + q.lower(klass, k) < dist[v]))
                 continue;
-            const double w = Cost::reduced(in, q.potential, klass, row, col, k);
+            const double w = inside ? q.uniform_cost(klass, unit, k)
+                                    : Cost::reduced(in, q.potential, klass, row, col, k);
             if (w == kInf) continue;
             const double nd = du + w;
             if (!(nd < dist[v])) continue;

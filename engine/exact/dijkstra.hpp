@@ -32,6 +32,7 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
     }
     int64_t settled = 0;
     const int64_t n_offsets = in.offset_count();
+    const bool fast = q.fast(rows * cols);
     while (!heap.empty()) {
         if (heap.top_key() > q.limit) break;
         const int64_t u = heap.pop();
@@ -40,10 +41,14 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
         const int64_t row = u / cols, col = u % cols;
         const double du = dist[u];
         const int64_t klass = in.row_class[row];
+        const bool inside = fast && q.inside_one_unit(u);
+        const int64_t unit = inside ? in.unit_index(row, col) : 0;
         for (int64_t k = 0; k < n_offsets; ++k) {
-            const int64_t v = in.head(row, col, k);
+            const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
+                                     : in.head(row, col, k);
             if (v < 0 || heap.closed(v) || !(du + q.lower(klass, k) < dist[v])) continue;
-            const double w = Cost::reduced(in, q.potential, klass, row, col, k);
+            const double w = inside ? q.uniform_cost(klass, unit, k)
+                                    : Cost::reduced(in, q.potential, klass, row, col, k);
             if (w == kInf) continue;
             const double nd = du + w;
             if (nd < dist[v]) {

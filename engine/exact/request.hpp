@@ -22,6 +22,14 @@ struct SearchRequest {
     Dense<double, 1> dist;             // reduced distances, in: +inf (or a bound)
     Dense<int8_t, 1> parent;           // the arriving offset of each cell (-1: none)
     double limit = std::numeric_limits<double>::infinity();  // keys beyond are not settled
+    // The fast path (astar/uniform.hpp): one bit per cell whose every arc lies inside its
+    // unit and the raster, and those arcs' reduced costs per (row class, unit, offset),
+    // computed as the rule computes them (the same bits); empty: no fast path.
+    View<const uint8_t, 1> uniform;
+    View<const double, 3> uniform_cost;
+
+    bool fast(int64_t cells) const { return uniform.shape[0] == ((cells + 7) >> 3); }
+    bool inside_one_unit(int64_t v) const { return ((uniform[v >> 3] >> (v & 7)) & 1) == 1; }
 };
 
 // The goals of a search and its admissible heuristic h(v) = hscale · min_goal |X_goal − X_v|.

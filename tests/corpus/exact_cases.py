@@ -205,6 +205,10 @@ def run_case(index, inputs):
     seeds, _ = planner.start_seeds(points[:3])
     jac = field.jacobians[0]
     reduction, lower = planner.graph.reduction, planner.graph.lower
+    # The searches' fast path where the planner takes it (cells whose arcs lie in one unit),
+    # checked against a corpus recorded without it: the same bits.
+    fast = planner.fast_arcs() if hasattr(planner, "fast_arcs") else None
+    fast = () if fast is None else (fast,)
     out = {}
 
     def fresh():
@@ -222,7 +226,7 @@ def run_case(index, inputs):
         for run, (starts, seed, aims, hscale, limit) in runs.items():
             dist, parent = fresh()
             settled = dijkstra(arrays, variant, reduction, lower, starts, seed, aims, hscale,
-                               jac, dist, parent, limit)
+                               jac, dist, parent, limit, *fast)
             out[f"heap-{run}-dist"], out[f"heap-{run}-parent"] = dist, parent
             out[f"heap-{run}-settled"] = np.array(settled)
             width, ring = planner.graph.rings[hscale > 0]
@@ -230,7 +234,7 @@ def run_case(index, inputs):
                 dist, parent = fresh()
                 share = 0.9 * hscale
                 settled = bucket_search(arrays, variant, reduction, lower, width, ring, starts,
-                                        seed, aims, share, jac, dist, parent, limit)
+                                        seed, aims, share, jac, dist, parent, limit, *fast)
                 out[f"buckets-{run}-dist"], out[f"buckets-{run}-parent"] = dist, parent
                 out[f"buckets-{run}-settled"] = np.array(settled)
         out["allocation"] = allocate(out["heap-multi-parent"].reshape(rows, cols),
