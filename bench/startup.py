@@ -5,9 +5,9 @@ Each command runs ``--repeat`` times (default 7) after one warm-up run (the OS's
 the table gives the median wall time and its ratio to the baseline measured in the same run, in
 alternation with it, so that a busy machine slows both alike.  Targets: ``--help`` ≤ 1.2×,
 ``plan`` on the 120 × 120 hillside sample with GeoJSON only ≤ 1.8×, with ``--png`` ≤ 2.5×.
-A fresh user's first plan (an empty HOME and no caches: ``XDG_CACHE_HOME``, ``MPLCONFIGDIR``
-and the package's ``__pycache__`` folders new) against the second, ≤ 1.25×: nothing is compiled
-at run time, so a first run pays only Python's byte-compilation and the OS's cold files.
+A fresh user's first plan (a new install, byte-compiled as pip does, an empty HOME and no
+caches: ``XDG_CACHE_HOME``, ``MPLCONFIGDIR`` new) against the second, ≤ 1.25×: nothing is
+compiled at run time.
 
 Usage::
 
@@ -44,10 +44,11 @@ def commands(tmp: str) -> dict:
     }
 
 
-def timed(argv, env=None) -> tuple[float, float]:
+def timed(argv, env=None, cwd=None) -> tuple[float, float]:
     """Wall time and CPU time (user + system, the process and its threads) of one run."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                            cwd=cwd)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     if os.waitstatus_to_exitcode(status) != 0:
@@ -71,8 +72,8 @@ def measure(repeat: int) -> dict:
 def first_and_second(repeat: int) -> tuple[float, float]:
     """Median wall times of a fresh user's first plan and of the plan run right after it.
 
-    Each round copies the package to a new folder (so that no ``__pycache__`` exists) and runs
-    with a new, empty HOME and caches."""
+    Each round installs the package afresh in a new folder (copied, then byte-compiled as pip
+    does at install time) and runs with a new, empty HOME and caches."""
     import shutil
 
     import anisonav
@@ -90,6 +91,9 @@ def first_and_second(repeat: int) -> tuple[float, float]:
             shutil.copytree(package, root / "site" / "anisonav",
                             ignore=shutil.ignore_patterns("__pycache__"))
             shutil.copy2(engine, root / "site" / "anisonav" / engine.name)
+            # as pip installs a package: its modules byte-compiled at install time
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "site")],
+                           check=True)
             home = root / "home"
             home.mkdir()
             env = {"PATH": os.environ.get("PATH", ""), "HOME": str(home),
@@ -99,8 +103,9 @@ def first_and_second(repeat: int) -> tuple[float, float]:
                     str(SAMPLE / "hillside.tif"), "--legend", str(SAMPLE / "legend.yaml"),
                     "--pixel", "--start", "10,70", "--goal", "70,10", "-o",
                     str(root / "p.geojson"), "--png", str(root / "p.png")]
-            firsts.append(timed(plan, env)[0])
-            seconds.append(timed(plan, env)[0])
+            # run from the copy's folder: ``-c`` puts the working directory first on sys.path
+            firsts.append(timed(plan, env, cwd=root)[0])
+            seconds.append(timed(plan, env, cwd=root)[0])
     return statistics.median(firsts), statistics.median(seconds)
 
 
@@ -138,8 +143,8 @@ def report(medians: dict, repeat: int, first: tuple[float, float]) -> str:
                      f"{'met' if cpu_ratio <= target else 'MISSED'} |")
     first_wall, second_wall = first
     ratio = first_wall / second_wall
-    lines += ["", "A fresh user's first `anisonav plan … --png` (empty HOME and caches, no "
-              "`__pycache__`) against the second run, medians:", "",
+    lines += ["", "A fresh user's first `anisonav plan … --png` (a new install, an empty HOME "
+              "and caches) against the second run, medians:", "",
               "| first (s) | second (s) | ratio | target | |", "|---|---|---|---|---|",
               f"| {first_wall:.3f} | {second_wall:.3f} | {ratio:.2f} | ≤ {FIRST_RUN_TARGET} | "
               f"{'met' if ratio <= FIRST_RUN_TARGET else 'MISSED'} |"]
