@@ -18,3 +18,16 @@ units:
     impassable: true
 nodata: impassable
 """
+
+#: Isotropic ground (eigenvalue 4: a cost of 2 per metre) around an impassable lake.
+GROUND_AND_LAKE = """\
+units:
+  - value: 1
+    name: ground
+    anisotropy: isotropic
+    eigenvalue: 4
+  - value: 3
+    name: lake
+    impassable: true
+nodata: impassable
+"""

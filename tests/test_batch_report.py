@@ -10,23 +10,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from conftest import write_raster
+from legends import GROUND_AND_LAKE
 
 import anisonav
 from anisonav.batch.report import FIELDS
 from anisonav.cli.main import cli
 
 # Isotropic ground at 2 per metre (eigenvalue 4) on 10 m UTM cells; a lake with a closed pocket.
-LEGEND = """\
-units:
-  - value: 1
-    name: ground
-    anisotropy: isotropic
-    eigenvalue: 4
-  - value: 3
-    name: lake
-    impassable: true
-nodata: impassable
-"""
 #: UTM's scale factor on the central meridian: the ground is 1/0.9996 of the grid there.
 K0 = 0.9996
 
@@ -36,7 +26,7 @@ def world(tmp_path):
     a = np.ones((20, 30), dtype=np.uint8)
     a[10:19, 18:29] = 3
     a[13:16, 21:25] = 1  # ground in the lake: unreachable
-    (tmp_path / "legend.yaml").write_text(LEGEND)
+    (tmp_path / "legend.yaml").write_text(GROUND_AND_LAKE)
     # x from 499,900: the paths run along the central meridian (easting 500,000)
     from rasterio.transform import from_origin
 

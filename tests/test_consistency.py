@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from conftest import ROOT, write_raster
+from legends import GROUND_AND_LAKE
 
 from anisonav.cli.main import cli
 
@@ -19,17 +20,6 @@ else:  # pragma: no cover
     tomllib = None
 
 # Isotropic ground at 2 per metre (eigenvalue 4), a lake wall with a closed pocket of ground.
-LEGEND = """\
-units:
-  - value: 1
-    name: ground
-    anisotropy: isotropic
-    eigenvalue: 4
-  - value: 3
-    name: lake
-    impassable: true
-nodata: impassable
-"""
 
 
 def labels():
@@ -42,7 +32,7 @@ def labels():
 @pytest.fixture()
 def files(tmp_path):
     legend = tmp_path / "legend.yaml"
-    legend.write_text(LEGEND)
+    legend.write_text(GROUND_AND_LAKE)
     raster = write_raster(tmp_path / "map.tif", labels())
     return {"dir": tmp_path, "legend": str(legend), "raster": raster}
 

@@ -16,27 +16,14 @@ CORPUS = Path(__file__).parent / "corpus"
 sys.path.insert(0, str(CORPUS))
 
 from exact_cases import CASES, run_case  # noqa: E402
+from store import load_corpus, stored_case  # noqa: E402
 
 RTOL = 1e-12
 
 
 @pytest.fixture(scope="module")
 def corpus():
-    with np.load(CORPUS / "exact.npz") as stored:
-        return {key: stored[key] for key in stored.files}
-
-
-def stored_case(corpus, index):
-    inputs, results = {}, {}
-    for key, value in corpus.items():
-        head, _, rest = key.partition("/")
-        if int(head) != index:
-            continue
-        if rest.startswith("input/"):
-            inputs[rest[len("input/"):]] = value
-        else:
-            results[rest] = value
-    return inputs, results
+    return load_corpus("exact")
 
 
 @pytest.mark.parametrize("index", range(len(CASES)), ids=[c[0] for c in CASES])

@@ -43,18 +43,9 @@ def case(request):
 
 
 def test_segments_and_pieces(case):
-    from anisonav.search.segments import cell_cost, ground_vector, piece_cost, segment_cost
-
     _, _, model, scratch, want = case
-    cost, ground, piece, cell = [], [], [], []
-    for (x0, y0, x1, y1), (r, c, e) in zip(want["ends"], want["cells"]):
-        cost.append(segment_cost(model, scratch, x0, y0, x1, y1))
-        gx, gy = ground_vector(model, x0, y0, x1, y1)
-        ground.append((gx, gy))
-        n = np.hypot(gx, gy)
-        ux, uy = (gx / n, gy / n) if n > 0 else (1.0, 0.0)
-        piece.append(piece_cost(model, int(r), int(c), int(e), ux, uy))
-        cell.append(cell_cost(model, int(r), int(c), ux, uy))
+    got = recorder.segment_entries(model, scratch, want["ends"], want["cells"])
+    cost, ground, piece, cell = (got[k] for k in ("segment_cost", "ground", "piece", "cell"))
     close(cost, want["segment_cost"], "segment_cost")
     close(ground, want["ground"], "ground_vector")
     close(piece, want["piece"], "piece_cost")

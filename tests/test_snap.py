@@ -9,22 +9,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from conftest import write_raster
+from legends import GROUND_AND_LAKE
 
 import anisonav
 from anisonav.cli.main import cli
 from anisonav.io.snap import snap_cell
 
-LEGEND = """\
-units:
-  - value: 1
-    name: ground
-    anisotropy: isotropic
-    eigenvalue: 4
-  - value: 3
-    name: lake
-    impassable: true
-nodata: impassable
-"""
 CELL = 10.0  # metres (conftest's UTM rasters)
 
 
@@ -37,7 +27,7 @@ def labels():
 
 @pytest.fixture()
 def files(tmp_path):
-    (tmp_path / "legend.yaml").write_text(LEGEND)
+    (tmp_path / "legend.yaml").write_text(GROUND_AND_LAKE)
     raster = write_raster(tmp_path / "map.tif", labels(), nodata=255)
     return tmp_path, raster, str(tmp_path / "legend.yaml")
 

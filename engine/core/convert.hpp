@@ -8,6 +8,7 @@
 #include <nanobind/ndarray.h>
 
 #include <string>
+#include <type_traits>
 
 #include "core/views.hpp"
 
@@ -15,12 +16,19 @@ namespace anisonav {
 
 namespace nb = nanobind;
 
-template <class T, int N>
-View<T, N> view_of(nb::handle obj, const char* name) {
-    nb::ndarray<T, nb::device::cpu> array;
+namespace detail {
+
+// A view (View: any strides; Dense: C-contiguous only) of a numpy array of dtype T and rank N.
+template <template <class, int> class V, class T, int N>
+V<T, N> viewed(nb::handle obj, const char* name) {
+    constexpr bool dense = std::is_same_v<V<T, N>, Dense<T, N>>;
+    using Array = std::conditional_t<dense, nb::ndarray<T, nb::device::cpu, nb::c_contig>,
+                                     nb::ndarray<T, nb::device::cpu>>;
+    Array array;
     if (!nb::try_cast(obj, array, false)) {
         throw nb::type_error((std::string("anisonav._engine: ") + name +
-                              " must be a numpy array of the kernel's dtype")
+                              (dense ? " must be a C-contiguous numpy array of the kernel's dtype"
+                                     : " must be a numpy array of the kernel's dtype"))
                                  .c_str());
     }
     if (static_cast<int>(array.ndim()) != N) {
@@ -29,55 +37,50 @@ View<T, N> view_of(nb::handle obj, const char* name) {
                               std::to_string(array.ndim()))
                                  .c_str());
     }
-    View<T, N> view;
+    V<T, N> view;
     view.data = static_cast<T*>(array.data());
     for (int d = 0; d < N; ++d) {
         view.shape[d] = static_cast<int64_t>(array.shape(d));
-        view.stride[d] = static_cast<int64_t>(array.stride(d));
+        if constexpr (!dense) view.stride[d] = static_cast<int64_t>(array.stride(d));
     }
     return view;
+}
+
+// The unit raster, one byte or two per cell by its dtype.
+template <template <class, int> class V, class Index>
+Index unit_index_viewed(nb::handle obj, const char* name) {
+    Index index;
+    auto shape_of = [&](const auto& v) {
+        index.rows = v.shape[0];
+        index.cols = v.shape[1];
+        if constexpr (requires { index.row_stride; }) {
+            index.row_stride = v.stride[0];
+            index.col_stride = v.stride[1];
+        }
+    };
+    if (nb::cast<int>(obj.attr("dtype").attr("itemsize")) == 1) {
+        const auto v = viewed<V, const uint8_t, 2>(obj, name);
+        index.narrow = v.data;
+        shape_of(v);
+    } else {
+        const auto v = viewed<V, const uint16_t, 2>(obj, name);
+        index.wide = v.data;
+        shape_of(v);
+    }
+    return index;
+}
+
+}  // namespace detail
+
+template <class T, int N>
+View<T, N> view_of(nb::handle obj, const char* name) {
+    return detail::viewed<View, T, N>(obj, name);
 }
 
 // A C-contiguous array (a TypeError naming the argument otherwise).
 template <class T, int N>
 Dense<T, N> dense_of(nb::handle obj, const char* name) {
-    nb::ndarray<T, nb::device::cpu, nb::c_contig> array;
-    if (!nb::try_cast(obj, array, false)) {
-        throw nb::type_error((std::string("anisonav._engine: ") + name +
-                              " must be a C-contiguous numpy array of the kernel's dtype")
-                                 .c_str());
-    }
-    if (static_cast<int>(array.ndim()) != N) {
-        throw nb::type_error((std::string("anisonav._engine: ") + name + " must have " +
-                              std::to_string(N) + " dimensions, not " +
-                              std::to_string(array.ndim()))
-                                 .c_str());
-    }
-    Dense<T, N> view;
-    view.data = static_cast<T*>(array.data());
-    for (int d = 0; d < N; ++d) view.shape[d] = static_cast<int64_t>(array.shape(d));
-    return view;
-}
-
-template <class T, int N>
-Dense<T, N> attr_dense(nb::handle obj, const char* name) {
-    return dense_of<T, N>(obj.attr(name), name);
-}
-
-inline DenseUnitIndex dense_unit_index_of(nb::handle obj, const char* name) {
-    DenseUnitIndex index;
-    if (nb::cast<int>(obj.attr("dtype").attr("itemsize")) == 1) {
-        const auto v = dense_of<const uint8_t, 2>(obj, name);
-        index.narrow = v.data;
-        index.rows = v.shape[0];
-        index.cols = v.shape[1];
-    } else {
-        const auto v = dense_of<const uint16_t, 2>(obj, name);
-        index.wide = v.data;
-        index.rows = v.shape[0];
-        index.cols = v.shape[1];
-    }
-    return index;
+    return detail::viewed<Dense, T, N>(obj, name);
 }
 
 // The same for an attribute of a Python object (the named tuples the search modules build).
@@ -86,24 +89,17 @@ View<T, N> attr_view(nb::handle obj, const char* name) {
     return view_of<T, N>(obj.attr(name), name);
 }
 
+template <class T, int N>
+Dense<T, N> attr_dense(nb::handle obj, const char* name) {
+    return dense_of<T, N>(obj.attr(name), name);
+}
+
 inline UnitIndex unit_index_of(nb::handle obj, const char* name) {
-    UnitIndex index;
-    if (nb::cast<int>(obj.attr("dtype").attr("itemsize")) == 1) {
-        auto v = view_of<const uint8_t, 2>(obj, name);
-        index.narrow = v.data;
-        index.rows = v.shape[0];
-        index.cols = v.shape[1];
-        index.row_stride = v.stride[0];
-        index.col_stride = v.stride[1];
-    } else {
-        auto v = view_of<const uint16_t, 2>(obj, name);
-        index.wide = v.data;
-        index.rows = v.shape[0];
-        index.cols = v.shape[1];
-        index.row_stride = v.stride[0];
-        index.col_stride = v.stride[1];
-    }
-    return index;
+    return detail::unit_index_viewed<View, UnitIndex>(obj, name);
+}
+
+inline DenseUnitIndex dense_unit_index_of(nb::handle obj, const char* name) {
+    return detail::unit_index_viewed<Dense, DenseUnitIndex>(obj, name);
 }
 
 }  // namespace anisonav

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "costs/arc_cost.hpp"
+#include "exact/arcs_out.hpp"
 #include "exact/request.hpp"
 #include "queues/bucket_ring.hpp"
 
@@ -91,7 +92,6 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
     int64_t current = ring.bucket(starts.next_key());  // the lowest bucket that may be non-empty
     int64_t queued = starts.queue_up_to(current, ring, state);
     int64_t settled = 0;
-    const int64_t n_offsets = in.offset_count();
     const bool fast = q.fast(n);
     while (queued > 0 || starts.left()) {
         if (queued == 0) {  // the next start lies beyond the ring: jump to it
@@ -111,32 +111,20 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
         state[u] = kBucketSettled;
         ++settled;
         if (goals.all_settled_with(u)) break;
-        const int64_t row = u / cols, col = u % cols;
-        const double du = dist[u];
-        const int64_t klass = in.row_class[row];
-        const bool inside = fast && q.inside_one_unit(u);
-        const int64_t unit = inside ? in.unit_index(row, col) : 0;
-        for (int64_t k = 0; k < n_offsets; ++k) {
-            const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
-                                     : in.head(row, col, k);
-            if (v < 0 || state[v] == kBucketSettled || !(du + q.lower(klass, k) < dist[v]))
-                continue;
-            const double w = inside ? q.uniform_cost(klass, unit, k)
-                                    : Cost::reduced(in, q.potential, klass, row, col, k);
-            if (w == kInf) continue;
-            const double nd = du + w;
-            if (!(nd < dist[v])) continue;
-            const double hv = goals.heuristic(v);
-            if (state[v] == kBucketQueued) {
-                ring.remove(ring.slot(dist[v] + hv), v);
-            } else {
-                ++queued;
-                state[v] = kBucketQueued;
-            }
-            dist[v] = nd;
-            q.parent[v] = static_cast<int8_t>(k);
-            ring.push(ring.slot(nd + hv), v);
-        }
+        relax_arcs_out<Cost>(
+            in, q, fast, u, [&](int64_t v) { return state[v] == kBucketSettled; },
+            [&](int64_t v, int64_t k, double nd) {
+                const double hv = goals.heuristic(v);
+                if (state[v] == kBucketQueued) {
+                    ring.remove(ring.slot(dist[v] + hv), v);
+                } else {
+                    ++queued;
+                    state[v] = kBucketQueued;
+                }
+                dist[v] = nd;
+                q.parent[v] = static_cast<int8_t>(k);
+                ring.push(ring.slot(nd + hv), v);
+            });
     }
     return settled;
 }

@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "costs/arc_cost.hpp"
+#include "exact/arcs_out.hpp"
 #include "exact/request.hpp"
 #include "queues/binary_heap.hpp"
 
@@ -31,32 +32,19 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
         heap.push_or_lower(s, q.seeds[i] + goals.heuristic(s));
     }
     int64_t settled = 0;
-    const int64_t n_offsets = in.offset_count();
     const bool fast = q.fast(rows * cols);
     while (!heap.empty()) {
         if (heap.top_key() > q.limit) break;
         const int64_t u = heap.pop();
         ++settled;
         if (goals.all_settled_with(u)) break;
-        const int64_t row = u / cols, col = u % cols;
-        const double du = dist[u];
-        const int64_t klass = in.row_class[row];
-        const bool inside = fast && q.inside_one_unit(u);
-        const int64_t unit = inside ? in.unit_index(row, col) : 0;
-        for (int64_t k = 0; k < n_offsets; ++k) {
-            const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
-                                     : in.head(row, col, k);
-            if (v < 0 || heap.closed(v) || !(du + q.lower(klass, k) < dist[v])) continue;
-            const double w = inside ? q.uniform_cost(klass, unit, k)
-                                    : Cost::reduced(in, q.potential, klass, row, col, k);
-            if (w == kInf) continue;
-            const double nd = du + w;
-            if (nd < dist[v]) {
+        relax_arcs_out<Cost>(
+            in, q, fast, u, [&](int64_t v) { return heap.closed(v); },
+            [&](int64_t v, int64_t k, double nd) {
                 dist[v] = nd;
                 q.parent[v] = static_cast<int8_t>(k);
                 heap.push_or_lower(v, nd + goals.heuristic(v));
-            }
-        }
+            });
     }
     return settled;
 }

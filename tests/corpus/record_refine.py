@@ -141,14 +141,20 @@ def graph_paths(planner, queries) -> list[np.ndarray]:
 # -- the entries ---------------------------------------------------------------------------
 def model_entries(model, scratch, field, seed: int) -> dict:
     """Per-segment costs, ground vectors and per-piece costs of random segments."""
-    from anisonav.search.segments import cell_cost, ground_vector, piece_cost, segment_cost
-
     ends = segment_ends(field, seed)
     rng = np.random.default_rng(seed + 1)
     rows, cols = field.shape
     cells = np.column_stack([rng.integers(-1, rows + 1, len(ends)),
                              rng.integers(-1, cols + 1, len(ends)),
                              rng.integers(0, 3, len(ends))])
+    return {"ends": ends, "cells": cells, **segment_entries(model, scratch, ends, cells)}
+
+
+def segment_entries(model, scratch, ends, cells) -> dict:
+    """The segment rule's cost and ground vector of each segment ``ends[i]``, and the piece and
+    cell costs of cell ``cells[i]`` (row, col, edge) along its direction."""
+    from anisonav.search.segments import cell_cost, ground_vector, piece_cost, segment_cost
+
     cost, ground, piece, cell = [], [], [], []
     for (x0, y0, x1, y1), (r, c, e) in zip(ends, cells):
         cost.append(segment_cost(model, scratch, x0, y0, x1, y1))
@@ -158,9 +164,8 @@ def model_entries(model, scratch, field, seed: int) -> dict:
         ux, uy = (gx / n, gy / n) if n > 0 else (1.0, 0.0)
         piece.append(piece_cost(model, int(r), int(c), int(e), ux, uy))
         cell.append(cell_cost(model, int(r), int(c), ux, uy))
-    return {"ends": ends, "cells": cells, "segment_cost": np.array(cost),
-            "ground": np.array(ground), "piece": np.array(piece, float),
-            "cell": np.array(cell, float)}
+    return {"segment_cost": np.array(cost), "ground": np.array(ground),
+            "piece": np.array(piece, float), "cell": np.array(cell, float)}
 
 
 def refine_entries(model, scratch, paths, n_units: int) -> dict:

@@ -1,0 +1,37 @@
+// The arcs out of a settled cell, as Dijkstra's heap and the bucket ring both relax them.
+//
+// Arcs into settled cells, and arcs that could not improve their head even at the offset's least
+// reduced cost, are skipped before they are costed; a cell whose every arc lies in its unit
+// (the request's fast path) prices them from the per-unit table, with no test of the raster's
+// edges.  improve(v, k, nd) is called for each arc that lowers its head's distance to nd.
+#pragma once
+
+#include <cstdint>
+
+#include "costs/arc_cost.hpp"
+#include "exact/request.hpp"
+
+namespace anisonav {
+
+template <class Cost, class Settled, class Improve>
+inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fast, int64_t u,
+                           Settled settled, Improve improve) {
+    const int64_t cols = in.cols();
+    const int64_t row = u / cols, col = u % cols;
+    const double du = q.dist[u];
+    const int64_t klass = in.row_class[row];
+    const bool inside = fast && q.inside_one_unit(u);
+    const int64_t unit = inside ? in.unit_index(row, col) : 0;
+    for (int64_t k = 0; k < in.offset_count(); ++k) {
+        const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
+                                 : in.head(row, col, k);
+        if (v < 0 || settled(v) || !(du + q.lower(klass, k) < q.dist[v])) continue;
+        const double w = inside ? q.uniform_cost(klass, unit, k)
+                                : Cost::reduced(in, q.potential, klass, row, col, k);
+        if (w == kInf) continue;
+        const double nd = du + w;
+        if (nd < q.dist[v]) improve(v, k, nd);
+    }
+}
+
+}  // namespace anisonav
