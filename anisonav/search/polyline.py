@@ -16,6 +16,7 @@ import numpy as np
 from .refine import account_polyline, refine_polyline
 from .results import Switchback, UnitShare
 from .segments import model_arrays, scratch_for
+from .zigzags import driven_switchbacks
 
 #: A refined path may cost more than the graph path by rounding only (relative).
 ROUNDING = 1e-12
@@ -42,6 +43,8 @@ class Refiner:
         lengths, costs, segment, saved, gap, leg1, leg2 = account_polyline(
             self.model, self.scratch, np.ascontiguousarray(x), np.ascontiguousarray(y),
             len(self.field.names))
+        if not self.tables.relax:
+            return lengths, costs, segment, driven_switchbacks(self.model, x, y, segment)
         return lengths, costs, segment, self._switchbacks(saved, gap, leg1, leg2)
 
     def _switchbacks(self, saved, gap, leg1, leg2) -> tuple:
