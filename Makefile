@@ -41,8 +41,9 @@ test: $(STAMP)
 # (NPY_DISABLE_CPU_FEATURES, the list from tools/cpu_features.py: numpy refuses to disable a
 # baseline feature and warns about one the CPU lacks), so that a result that depends on the CPU
 # fails here rather than in a user's CI. The engine itself is compiled for a portable baseline
-# (x86-64-v2, no fused multiply-add contraction), never for the host CPU.
-CPU_FEATURE_TESTS := tests/test_golden.py tests/test_geojson_matches.py
+# (x86-64-v2, no fused multiply-add contraction), never for the host CPU, and the model's
+# elementary functions are the C library's (anisonav/model/libm.py), never numpy's own SIMD ones.
+CPU_FEATURE_TESTS := tests/test_golden.py tests/test_geojson_matches.py tests/test_docs_examples.py
 test-cpu-features: $(STAMP)
 	@features=$$($(BIN)/python tools/cpu_features.py) || exit 1; \
 	if [ -z "$$features" ]; then \

@@ -9,6 +9,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..model import libm
+
 __all__ = ["Output", "outputs", "write", "geojson_text", "overlay_png", "loop_png", "allocation",
            "allocation_payload", "overlay_tif", "direction_bands", "RENDER_LOCK"]
 
@@ -184,7 +186,7 @@ def direction_bands(field, ctg):
     jac = np.asarray(field.jacobians)[np.asarray(field.row_class)]  # (rows, 2, 2)
     east = jac[:, None, 0, 0] * back_dcol + jac[:, None, 0, 1] * back_drow
     north = jac[:, None, 1, 0] * back_dcol + jac[:, None, 1, 1] * back_drow
-    azimuth = np.where(valid, np.degrees(np.arctan2(east, north)) % 360.0, np.nan)
+    azimuth = np.where(valid, np.degrees(libm.arctan2(east, north)) % 360.0, np.nan)
     return [azimuth, back_dcol, back_drow], ["back_azimuth", "back_dcol", "back_drow"]
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..model import libm
 
 __all__ = ["DIRECTION_FORMATS", "GRASS_NEIGHBOURHOODS", "grass_degrees", "grass_direction_band",
            "check_direction_format"]
@@ -48,7 +49,7 @@ def grass_degrees(back_steps) -> np.ndarray:
     size = np.abs(steps)
     if ((size.max(axis=1) > 2) | (size.min(axis=1) == 2)).any():
         raise ValueError("GRASS direction codes cover 16 neighbours at most")
-    angle = np.degrees(np.arctan2(-steps[:, 1], steps[:, 0]))
+    angle = np.degrees(libm.arctan2(-steps[:, 1], steps[:, 0]))
     nominal = np.round(angle / 22.5) * 22.5 % 360.0
     return np.where(nominal == 0.0, 360.0, nominal)
 

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import libm
+
 __all__ = ["WGS84_A", "WGS84_F", "geodesic_distance", "line_length"]
 
 #: WGS84 semi-major axis (m) and flattening.
@@ -42,8 +44,8 @@ def geodesic_distance(lon1, lat1, lon2, lat2, a: float = WGS84_A, f: float = WGS
     lon1, lat1, lon2, lat2 = np.broadcast_arrays(*(np.asarray(v, dtype=float)
                                                    for v in (lon1, lat1, lon2, lat2)))
     b = a * (1.0 - f)
-    u1 = np.arctan((1.0 - f) * np.tan(np.radians(lat1)))
-    u2 = np.arctan((1.0 - f) * np.tan(np.radians(lat2)))
+    u1 = libm.arctan((1.0 - f) * libm.tan(np.radians(lat1)))
+    u2 = libm.arctan((1.0 - f) * libm.tan(np.radians(lat2)))
     big_l = np.radians(((lon2 - lon1) + 180.0) % 360.0 - 180.0)
     sin_u1, cos_u1, sin_u2, cos_u2 = np.sin(u1), np.cos(u1), np.sin(u2), np.cos(u2)
     lam = big_l.copy()
@@ -51,7 +53,7 @@ def geodesic_distance(lon1, lat1, lon2, lat2, a: float = WGS84_A, f: float = WGS
         sin_lam, cos_lam = np.sin(lam), np.cos(lam)
         sin_sigma = np.hypot(cos_u2 * sin_lam, cos_u1 * sin_u2 - sin_u1 * cos_u2 * cos_lam)
         cos_sigma = sin_u1 * sin_u2 + cos_u1 * cos_u2 * cos_lam
-        sigma = np.arctan2(sin_sigma, cos_sigma)
+        sigma = libm.arctan2(sin_sigma, cos_sigma)
         with np.errstate(invalid="ignore", divide="ignore"):
             sin_alpha = np.where(sin_sigma == 0, 0.0, cos_u1 * cos_u2 * sin_lam / sin_sigma)
             cos2_alpha = 1.0 - sin_alpha ** 2

@@ -38,6 +38,7 @@ from functools import lru_cache
 import numpy as np
 
 from .. import _engine
+from . import libm
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
@@ -241,7 +242,7 @@ def _suspects(c: float, r: float, samples: int) -> np.ndarray:
     disc = 36.0 * c * c * r * r - 12.0 * r * r * (4.0 * c * c - r * r)
     if disc >= 0.0:
         ys += [(-6.0 * c * r + sign * np.sqrt(disc)) / (6.0 * r * r) for sign in (-1.0, 1.0)]
-    angles = [a for y in ys if -1.0 <= y <= 1.0 for a in (np.arccos(y), 2.0 * np.pi - np.arccos(y))]
+    angles = [a for y in ys if -1.0 <= y <= 1.0 for a in (libm.arccos(y), 2.0 * np.pi - libm.arccos(y))]
     return np.unique(np.round(np.array(angles) * samples / (2.0 * np.pi)).astype(np.int64) % samples)
 
 
@@ -273,7 +274,7 @@ def strong_frame(matrix) -> tuple[float, float, float]:
     """``(c, r, φ)`` of a strong unit's tensor: ``F(u) = s(c + r·cos(θ − φ))``, ``r ≥ 0``."""
     c = 0.5 * (matrix[0, 0] + matrix[1, 1])
     b1, b2 = 0.5 * (matrix[0, 0] - matrix[1, 1]), float(matrix[0, 1])
-    return float(c), float(np.hypot(b1, b2)), float(np.arctan2(b2, b1))
+    return float(c), float(np.hypot(b1, b2)), float(libm.arctan2(b2, b1))
 
 
 def unit_gaps(anisotropy: str, matrix) -> tuple | None:
@@ -298,7 +299,7 @@ def envelope_cost(anisotropy: str, matrix, directions, gaps=None) -> np.ndarray:
     u = np.asarray(directions, dtype=float)
     cost = np.array(cost_per_length(anisotropy, matrix, u), dtype=float)
     gaps = unit_gaps(anisotropy, matrix) if gaps is None else gaps
-    angle = np.arctan2(u[..., 1], u[..., 0])
+    angle = libm.arctan2(u[..., 1], u[..., 0])
     for gap in gaps or ():
         rel = (angle - gap.first) % (2.0 * np.pi)
         inside = (rel > 0.0) & (rel < gap.second - gap.first)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import libm
+
 __all__ = ["apply", "cell_centres", "metres_per_degree", "row_jacobians", "is_uniform",
            "check_latitudes"]
 
@@ -52,7 +54,7 @@ def metres_per_degree(latitude_deg):
     phi = np.deg2rad(latitude_deg)
     w = np.sqrt(1.0 - _WGS84_E2 * np.sin(phi) ** 2)
     per_lon = np.pi / 180.0 * _WGS84_A * np.cos(phi) / w
-    per_lat = np.pi / 180.0 * _WGS84_A * (1.0 - _WGS84_E2) / w**3
+    per_lat = np.pi / 180.0 * _WGS84_A * (1.0 - _WGS84_E2) / libm.power(w, 3.0)
     return per_lon, per_lat
 
 

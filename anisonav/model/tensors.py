@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from . import libm
+
 ISOTROPIC, WEAK, STRONG = "isotropic", "weak", "strong"
 ANISOTROPY_CODES = {ISOTROPIC: 0, WEAK: 1, STRONG: 2}
 
@@ -93,7 +95,7 @@ def half_angle_vector(v) -> np.ndarray:
     """
     v = np.asarray(v, dtype=float)
     rho = np.hypot(v[..., 0], v[..., 1])
-    theta = np.arctan2(v[..., 1], v[..., 0]) % (2 * np.pi)
+    theta = libm.arctan2(v[..., 1], v[..., 0]) % (2 * np.pi)
     return np.stack([rho * np.cos(theta / 2), rho * np.sin(theta / 2)], axis=-1)
 
 

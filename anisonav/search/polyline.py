@@ -9,6 +9,7 @@ search's arcs), with ``F**`` when the tables are relaxed; ``graph_cost`` keeps t
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -73,7 +74,7 @@ class Refiner:
 
 def _azimuth(ux, uy) -> float:
     """Degrees clockwise from grid north of a ground (east, north) direction."""
-    return float((90.0 - np.degrees(np.arctan2(uy, ux))) % 360.0)
+    return float((90.0 - math.degrees(math.atan2(uy, ux))) % 360.0)
 
 
 def refine_path(refiner: Refiner, path):

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model import libm
+
 #: Model codes (``params[0]``, and the third item of a kernel variant; 0: no model).
 NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
 _CODES = {"r.walk": RWALK, "tobler": TOBLER, "vertical_factor": VERTICAL_FACTOR}
@@ -133,7 +135,7 @@ def _additive_bounds(model, alpha, glow, ghigh):
             values = _rwalk_per_metre(model, alpha, _rwalk_candidates(model, lo, hi))
         else:  # Tobler: convex, least at the peak's gradient (clamped into the range)
             g = np.array([lo, hi, min(max(-TOBLER_OFFSET, lo), hi)])
-            values = (TOBLER_SECONDS_PER_METRE * np.exp(TOBLER_DECAY * np.abs(g + TOBLER_OFFSET))
+            values = (TOBLER_SECONDS_PER_METRE * libm.exp(TOBLER_DECAY * np.abs(g + TOBLER_OFFSET))
                       - alpha * g)
         lower[idx], greatest[idx] = values.min(), values.max()
     return lower, greatest
@@ -163,7 +165,7 @@ def _factor_bounds(model, glow, ghigh):
     lower = np.empty(glow.shape)
     greatest = np.empty(glow.shape)
     for idx in np.ndindex(glow.shape):
-        lo, hi = np.degrees(np.arctan([glow[idx], ghigh[idx]]))
+        lo, hi = np.degrees(libm.arctan([glow[idx], ghigh[idx]]))
         inside = angles[(angles > lo) & (angles < hi)]
         theta = np.concatenate([[lo, hi], inside])
         f = np.interp(theta, angles, factors)

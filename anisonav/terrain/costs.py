@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import libm
 from ..model.legend import DOWNHILL, UPHILL, SlopeFunction, SlopeTable
 from ..model.loops import STRONG_RATIO_LIMIT
 from ..model.tensors import STRONG
@@ -39,13 +40,13 @@ def tobler_speed(gradient):
     (5.037, 6.0)
     """
     g = np.asarray(gradient, dtype=float)
-    return TOBLER_PEAK_KMH * np.exp(-TOBLER_DECAY * np.abs(g + TOBLER_OFFSET))
+    return TOBLER_PEAK_KMH * libm.exp(-TOBLER_DECAY * np.abs(g + TOBLER_OFFSET))
 
 
 def tobler_relative_cost(gradient):
     """Cost per ground metre relative to flat ground, ``v(0)/v(g)``, of Tobler's function."""
     g = np.asarray(gradient, dtype=float)
-    return np.exp(TOBLER_DECAY * (np.abs(g + TOBLER_OFFSET) - TOBLER_OFFSET))
+    return libm.exp(TOBLER_DECAY * (np.abs(g + TOBLER_OFFSET) - TOBLER_OFFSET))
 
 
 def _table_eigenvalues(table: SlopeTable, slope_deg: np.ndarray) -> np.ndarray:
@@ -59,7 +60,7 @@ def _table_eigenvalues(table: SlopeTable, slope_deg: np.ndarray) -> np.ndarray:
 
 
 def _tobler_eigenvalues(function: SlopeFunction, slope_deg: np.ndarray, along_uphill: bool):
-    t = np.tan(np.radians(slope_deg))
+    t = libm.tan(np.radians(slope_deg))
     up = function.flat_cost * tobler_relative_cost(t)
     down = function.flat_cost * tobler_relative_cost(-t)
     first, second = (up, down) if along_uphill else (down, up)

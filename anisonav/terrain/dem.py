@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import libm
 from ..model.geometry import row_jacobians
 
 
@@ -101,8 +102,8 @@ def slope_and_uphill(east, north) -> tuple[np.ndarray, np.ndarray]:
 
     The uphill azimuth is the gradient's direction; on flat cells (zero gradient) it is 0.
     """
-    slope = np.degrees(np.arctan(np.hypot(east, north)))
-    uphill = np.degrees(np.arctan2(east, north)) % 360.0
+    slope = np.degrees(libm.arctan(np.hypot(east, north)))
+    uphill = np.degrees(libm.arctan2(east, north)) % 360.0
     return slope, np.where(uphill == 360.0, 0.0, uphill)
 
 

@@ -1,9 +1,11 @@
-// The bindings of model/: the segment traversal and the envelope's convex hull.
+// The bindings of model/: the segment traversal, the envelope's convex hull and the C library's
+// elementary functions over arrays.
 #include <nanobind/nanobind.h>
 
 #include "bindings.hpp"
 #include "core/convert.hpp"
 #include "model/hull.hpp"
+#include "model/libm.hpp"
 #include "model/traversal.hpp"
 
 namespace anisonav {
@@ -37,6 +39,28 @@ int64_t py_hull_vertices(nb::handle px_obj, nb::handle py_obj, nb::handle stack_
     return hull_vertices(px, py, n, stack);
 }
 
+void py_unary(int function, nb::handle x_obj, nb::handle out_obj) {
+    const auto x = dense_of<const double, 1>(x_obj, "x");
+    const auto out = dense_of<double, 1>(out_obj, "out");
+    if (out.shape[0] != x.shape[0] || function < 0 || function > static_cast<int>(Unary::acos))
+        throw nb::value_error("anisonav._engine: libm_unary needs a known function and x, out "
+                              "of one length");
+    nb::gil_scoped_release release;
+    unary_loop(static_cast<Unary>(function), x, out);
+}
+
+void py_binary(int function, nb::handle a_obj, nb::handle b_obj, nb::handle out_obj) {
+    const auto a = dense_of<const double, 1>(a_obj, "a");
+    const auto b = dense_of<const double, 1>(b_obj, "b");
+    const auto out = dense_of<double, 1>(out_obj, "out");
+    if (b.shape[0] != a.shape[0] || out.shape[0] != a.shape[0] || function < 0 ||
+        function > static_cast<int>(Binary::pow))
+        throw nb::value_error("anisonav._engine: libm_binary needs a known function and a, b, "
+                              "out of one length");
+    nb::gil_scoped_release release;
+    binary_loop(static_cast<Binary>(function), a, b, out);
+}
+
 }  // namespace
 
 void bind_model(nb::module_& m) {
@@ -48,6 +72,10 @@ void bind_model(nb::module_& m) {
     m.def("model_hull_vertices", &py_hull_vertices, "px"_a, "py"_a, "stack"_a,
           "Indices of the convex hull's vertices of points sorted by angle around an interior "
           "origin, into stack (n + 1 entries); returns how many.");
+    m.def("libm_unary", &py_unary, "function"_a, "x"_a, "out"_a,
+          "out[i] = f(x[i]) with the C library's f (0 exp, 1 tan, 2 atan, 3 acos).");
+    m.def("libm_binary", &py_binary, "function"_a, "a"_a, "b"_a, "out"_a,
+          "out[i] = f(a[i], b[i]) with the C library's f (0 atan2, 1 pow).");
 }
 
 }  // namespace anisonav
