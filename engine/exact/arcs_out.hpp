@@ -25,7 +25,9 @@ inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fas
     for (int64_t k = 0; k < in.offset_count(); ++k) {
         const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
                                  : in.head(row, col, k);
-        if (v < 0 || settled(v) || !(du + q.lower(klass, k) < q.dist[v])) continue;
+        // the distance first: most arcs fail it, and its load is needed anyway, where the
+        // cell's state is a second cache line
+        if (v < 0 || !(du + q.lower(klass, k) < q.dist[v]) || settled(v)) continue;
         const double w = inside ? q.uniform_cost(klass, unit, k)
                                 : Cost::reduced(in, q.potential, klass, row, col, k);
         if (w == kInf) continue;
