@@ -81,6 +81,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/startup.py
 	$(BIN)/python bench/max_cost_bench.py
 	$(BIN)/python bench/overlay_bench.py
+	$(BIN)/python bench/grass_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
