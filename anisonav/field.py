@@ -212,7 +212,7 @@ def compile_field(labels, legend, *, transform=None, crs=None, nodata=None, sour
                          "(it would take their costs as 1); use "
                          "anisonav.terrain.compile_terrain_field(labels, legend, rasters=…, "
                          "dem=…) with the arrays, or anisonav.terrain.load_terrain_field for files")
-    return _compile_field(labels, legend, transform=transform, crs=crs, nodata=nodata,
+    return compile_unit_field(labels, legend, transform=transform, crs=crs, nodata=nodata,
                           source=source)
 
 
@@ -229,7 +229,7 @@ def _terrain_inputs(legend) -> str:
     return f"legend {legend.source} needs {what}"
 
 
-def _compile_field(labels, legend, *, transform=None, crs=None, nodata=None, source="raster"):
+def compile_unit_field(labels, legend, *, transform=None, crs=None, nodata=None, source="raster"):
     """:func:`compile_field` without the terrain check (the per-unit tables of a terrain
     legend: :func:`anisonav.terrain.compile_terrain_field`)."""
     labels = np.asarray(labels)

@@ -25,7 +25,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from _cases import make_map  # noqa: E402
-from run import _load, fs, machine, ok, run_job, verdict, versions  # noqa: E402
+from run import fs, load_average, machine, ok, run_job, verdict, versions  # noqa: E402
 
 NEIGHBOURHOODS = (8, 16, 32)
 MODELS = ("r.walk", "tobler", "vertical_factor")
@@ -67,7 +67,7 @@ def main(argv=None):
     ap.add_argument("--out", default=str(HERE / "ARCSLOPE.md"))
     args = ap.parse_args(argv)
     mach = machine()
-    load_before = _load()
+    load_before = load_average()
     with tempfile.TemporaryDirectory(prefix="anisonav-arcslope-") as tmp:
         path = os.path.join(tmp, f"weak-{args.size}.npy")
         np.save(path, make_map("weak", args.size))
@@ -80,7 +80,7 @@ def main(argv=None):
         "",
         f"{mach['date']}, {mach['cpu']}, {mach['cores']} cores, {mach['os']}; anisonav "
         f"{versions()['anisonav']}; load average (1, 5, 15 min) "
-        f"{load_before} before, {_load()} after.  `python bench/arcslope_bench.py` (part of "
+        f"{load_before} before, {load_average()} after.  `python bench/arcslope_bench.py` (part of "
         "`make bench`).",
         "",
         f"Cost-to-go over the whole {args.size}² map (a)'s labels as isotropic frictions, 10 m "

@@ -91,10 +91,10 @@ def machine() -> dict:
     return {"cpu": cpu_model(), "cores": os.cpu_count(), "usable": usable,
             "memory": memory_total(), "os": f"{platform.system()} {platform.release()}",
             "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-            "load": _load()}
+            "load": load_average()}
 
 
-def _load() -> str:
+def load_average() -> str:
     try:
         return " ".join(f"{x:.2f}" for x in os.getloadavg())
     except OSError:
@@ -613,7 +613,7 @@ def main(argv=None):
                                  timeout=3600)
         r["compile_warm"] = run_job("compile", {}, "first-call time in a new process")
     cfg["wall"] = time.perf_counter() - t_start
-    cfg["load_end"] = _load()
+    cfg["load_end"] = load_average()
     text = report(cfg, mach, vers, r)
     print(text)
     if cfg["output"]:

@@ -374,28 +374,28 @@ def test_coarse_stage_on_two_threads_gives_the_serial_bits(monkeypatch, seed, si
                                            (5, 5, 4, 1)])
 def test_portal_entries_are_the_entries_a_scan_of_the_block_finds(rows, cols, k, p):
     """The coarse search finds a portal's entries on each of its blocks from the numbering
-    (``_portal_entries``): the very entries whose id is that portal, for every portal in use,
+    (``portal_entries``): the very entries whose id is that portal, for every portal in use,
     on full and partial blocks, at corners and along the raster's edges."""
     from anisonav.search.coarse import (
-        _counts,
-        _portal_blocks,
-        _portal_entries,
+        counts,
+        portal_blocks,
+        portal_entries,
         portal_positions,
         portal_table,
     )
 
     along = portal_positions(k, p)
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    nbr, nbc, ny, nx, n_vertical = counts(rows, cols, k, along)
     ids = portal_table(nbr, nbc, rows, cols, k, along)
     checked = 0
     for q in range(n_vertical + max(nbr - 1, 0) * (nx + 1)):
-        bi0, bi1, bj0, bj1 = _portal_blocks(q, rows, cols, k, along)
+        bi0, bi1, bj0, bj1 = portal_blocks(q, rows, cols, k, along)
         blocks = [(bi, bj) for bi in range(bi0, bi1 + 1) for bj in range(bj0, bj1 + 1)]
         scans = [sorted(np.flatnonzero(ids[bi, bj] == q).tolist()) for bi, bj in blocks]
         if not any(scans):
             continue  # an id left unused (a corner numbered on its vertical line)
         for (bi, bj), scan in zip(blocks, scans):
-            direct = _portal_entries(q, bi, bj, rows, cols, k, along)
+            direct = portal_entries(q, bi, bj, rows, cols, k, along)
             assert scan == sorted(e for e in direct if e >= 0), (q, bi, bj)
             checked += 1
     assert checked > 0

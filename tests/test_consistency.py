@@ -122,7 +122,7 @@ def capture(monkeypatch, module, name):
 def test_goals_numbered_alike_in_png_summary_and_geojson(files, monkeypatch):
     from anisonav.render import overlay
 
-    entries = capture(monkeypatch, overlay, "_entries")
+    entries = capture(monkeypatch, overlay, "legend_entries")
     out = files["dir"] / "p.geojson"
     result = run("plan", files["raster"], "--legend", files["legend"], "--pixel",
                  "--start", "1,1", "--goal", "11,1", "--goal", "1,8", "-o", out,
@@ -141,7 +141,7 @@ def test_title_says_the_coordinates_the_user_gave(files, monkeypatch):
     from anisonav.io.coords import map_to_lonlat
     from anisonav.render import overlay
 
-    titles = capture(monkeypatch, overlay, "_title")
+    titles = capture(monkeypatch, overlay, "title_text")
     # cell centres of COL,ROW 1,1 and 11,1 (10 m cells from 500000, 5000000)
     lon, lat = map_to_lonlat("EPSG:32632", [500015.0, 500115.0], [4999985.0, 4999985.0])
     start, goal = f"{lon[0]:.7f},{lat[0]:.7f}", f"{lon[1]:.7f},{lat[1]:.7f}"

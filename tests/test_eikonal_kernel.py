@@ -19,13 +19,13 @@ from anisonav.search.eikonal import (
     FROM_START,
     HALF,
     HALF_RADIUS,
-    _triangle_cells,
     build_eikonal_tables,
     clear_cells,
     edge_ends,
     fast_cells,
     half_polygon_cells,
     solve,
+    triangle_cells,
 )
 
 #: Tobler on open ground, a mixed wooded unit with a weak part along the contours, and cells
@@ -185,7 +185,7 @@ def _edge_ok(field, tables, dist, row, col, e):
         r, c = row + tables.offsets[k, 1], col + tables.offsets[k, 0]
         if not (0 <= r < rows and 0 <= c < cols and np.isfinite(dist[r, c])):
             return False
-    cells = [(dr, dc) for dc, dr in _triangle_cells(tables.offsets[kb], tables.offsets[ka])]
+    cells = [(dr, dc) for dc, dr in triangle_cells(tables.offsets[kb], tables.offsets[ka])]
     for k in (kb, ka):
         cells += [(tables.seg_drow[s], tables.seg_dcol[s])
                   for s in range(tables.seg_ptr[k], tables.seg_ptr[k + 1])]

@@ -115,7 +115,7 @@ def test_segment_pieces_and_tabulated_arcs():
 
 
 def test_envelope_gaps_and_hull():
-    from anisonav.model.envelope import _hull_vertices, strong_gaps
+    from anisonav.model.envelope import hull_vertices, strong_gaps
 
     want = entries("envelope")
     rows = []
@@ -133,10 +133,10 @@ def test_envelope_gaps_and_hull():
     for n, count in zip((3, 10, 200, 2000), want["hull_count"]):
         points = want["hull_points"][start:start + n]
         start += n
-        hull = _hull_vertices(points[:, 0], points[:, 1])
+        hull = hull_vertices(points[:, 0], points[:, 1])
         assert len(hull) == count
     np.testing.assert_array_equal(
-        np.concatenate([_hull_vertices(*want["hull_points"][a:a + n].T) for a, n in
+        np.concatenate([hull_vertices(*want["hull_points"][a:a + n].T) for a, n in
                         zip(np.cumsum([0, 3, 10, 200]), (3, 10, 200, 2000))]), want["hull"])
 
 

@@ -111,7 +111,7 @@ def test_lossy_compressed_geotiff_refused_with_a_hint(tmp_path, compress, name):
 
 
 class FakeSource:
-    """What ``_lossy_compression`` reads of a dataset: its driver and IMAGE_STRUCTURE tags
+    """What ``lossy_compression`` reads of a dataset: its driver and IMAGE_STRUCTURE tags
     (GDAL writes WebP for 3- or 4-band images only, so a label raster can't be made here)."""
 
     def __init__(self, driver, **tags):
@@ -132,9 +132,9 @@ class FakeSource:
     ("PNG", {}, None),
 ])
 def test_lossy_codecs_told_apart(driver, tags, expected):
-    from anisonav.io.raster import _lossy_compression
+    from anisonav.io.raster import lossy_compression
 
-    assert _lossy_compression(FakeSource(driver, **tags)) == expected
+    assert lossy_compression(FakeSource(driver, **tags)) == expected
 
 
 def test_jpeg_image_refused(tmp_path):

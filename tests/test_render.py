@@ -224,13 +224,13 @@ def test_paths_are_drawn_along_their_map_polyline_with_switchbacks():
     near = img[top + int(row * k), int(col * k) - 5:int(col * k) + 6]
     assert yellow not in near.tolist()
     # and a legend entry "switchback", only when the path has some
-    from anisonav.render.overlay import _entries
+    from anisonav.render.overlay import legend_entries
 
-    labels_of = [text for _, _, text in _entries(build_scene(a, legend, [path], transform=t),
+    labels_of = [text for _, _, text in legend_entries(build_scene(a, legend, [path], transform=t),
                                                  [path], None)]
     assert "switchback" in labels_of
     plain = SimpleNamespace(xy=xy, cells=path.cells, cost=1.0)
-    assert "switchback" not in [text for _, _, text in _entries(
+    assert "switchback" not in [text for _, _, text in legend_entries(
         build_scene(a, legend, [plain], transform=t), [plain], None)]
 
 
@@ -302,9 +302,9 @@ units:
     assert flat[top + 10 * k + 5, 10 * k + 5].tolist() == grey
     assert all(s < g for s, g in zip(shaded[top + 10 * k + 5, 10 * k + 5], grey))
     # the legend box names the pseudo-unit
-    from anisonav.render.overlay import _entries
+    from anisonav.render.overlay import legend_entries
 
-    entries = _entries(build_scene(a, legend, transform=t, field=field), [], None)
+    entries = legend_entries(build_scene(a, legend, transform=t, field=field), [], None)
     assert ("hatch", PSEUDO_COLOURS["too steep"], "too steep (impassable)") in entries
     assert np.array_equal(flat, overlay_image(a, legend, transform=t, field=field,
                                               hillshade=False))
@@ -344,25 +344,25 @@ def test_costs_formatted_for_people(value, text):
 
 
 def test_title_names_the_raster_the_points_and_the_cost():
-    from anisonav.render.overlay import _title
+    from anisonav.render.overlay import title_text
 
     path = SimpleNamespace(cost=-1336.62)
-    assert _title("hill.tif", [(95, 50)], [(4, 50)], [path], None) == \
+    assert title_text("hill.tif", [(95, 50)], [(4, 50)], [path], None) == \
         "hill.tif  ·  start 50,95 → goal 50,4  ·  cost −1,336.6"
-    assert _title("z.tif", [(1, 2)], [(3, 4)], [], "no path") == "z.tif  ·  start 2,1 → goal 4,3  ·  no path"
+    assert title_text("z.tif", [(1, 2)], [(3, 4)], [], "no path") == "z.tif  ·  start 2,1 → goal 4,3  ·  no path"
 
 
 def test_scale_bar_is_in_ground_metres():
     from rasterio.crs import CRS
 
-    from anisonav.render.overlay import _scale_bar, ground_per_pixel
+    from anisonav.render.overlay import ground_per_pixel, scale_bar
 
     t = Affine(10.0, 0, 640000, 0, -10.0, 4930000)
     geo = map_geometry((100, 120), t, 1200)           # 10 px per cell: 1 m per pixel
     per_pixel, unit = ground_per_pixel(geo, t, CRS.from_epsg(32632), 100)
     assert (per_pixel, unit) == (1.0, "m")
-    assert _scale_bar(per_pixel, unit, 100) == (100, "100 m")
-    assert _scale_bar(25.0, unit, 100) == (80, "2 km")
+    assert scale_bar(per_pixel, unit, 100) == (100, "100 m")
+    assert scale_bar(25.0, unit, 100) == (80, "2 km")
     # geographic: metres per degree of longitude at the raster's middle latitude (45°)
     g = Affine(0.001, 0, 10.0, 0, -0.001, 45.05)
     geo = map_geometry((100, 100), g, 1000)
@@ -387,12 +387,12 @@ def test_cost_plot_degenerate_fields(cost):
 
 
 def test_legend_box_takes_the_corner_with_fewest_drawn_points():
-    from anisonav.render import _legend_corner
+    from anisonav.render import legend_corner
 
     # points (row, col) near the top right of a 100 × 100 map: the box goes top left
-    assert _legend_corner(100, 100, [(5, 95), (10, 90), (50, 50)]) == "upper left"
+    assert legend_corner(100, 100, [(5, 95), (10, 90), (50, 50)]) == "upper left"
     # top right and top left taken: lower right
-    assert _legend_corner(100, 100, [(5, 95), (5, 5)]) == "lower right"
+    assert legend_corner(100, 100, [(5, 95), (5, 5)]) == "lower right"
     # nothing drawn, or every corner equally busy: the first preference, upper right
-    assert _legend_corner(100, 100, np.zeros((0, 2))) == "upper right"
-    assert _legend_corner(100, 100, [(5, 95), (5, 5), (95, 95), (95, 5)]) == "upper right"
+    assert legend_corner(100, 100, np.zeros((0, 2))) == "upper right"
+    assert legend_corner(100, 100, [(5, 95), (5, 5), (95, 95), (95, 5)]) == "upper right"

@@ -279,8 +279,8 @@ def test_docs_describe_every_key():
     from anisonav.model import legend as module
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "legend.md").read_text("utf-8")
-    keys = {*module._TOP_KEYS, *module._UNIT_KEYS, *module._TERRAIN_KEYS, *module._TABLE_KEYS,
-            *module._FUNCTION_KEYS, "uphill", "downhill", "raster", "mixed", "tobler"}
+    keys = {*module.TOP_KEYS, *module.UNIT_KEYS, *module.TERRAIN_KEYS, *module.TABLE_KEYS,
+            *module.FUNCTION_KEYS, "uphill", "downhill", "raster", "mixed", "tobler"}
     prose = re.sub(r"```.*?```", "", text, flags=re.S)
     code = " ".join(re.findall(r"`[^`]+`", prose))  # the key in inline code somewhere
     missing = sorted(k for k in keys if not re.search(rf"(?<![\w$]){re.escape(k)}(?!\w)", code))

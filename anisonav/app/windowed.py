@@ -68,10 +68,10 @@ def too_large(query) -> bool:
         return False  # the normal reading reports the problem
     need = cells * (WHOLE_BYTES_PER_CELL + itemsize)
     if query.terrain.cost_surface and need > _limit(query):
-        from ..io.windows import MemoryLimitError, _size
+        from ..io.windows import MemoryLimitError, size_text
 
         raise MemoryLimitError(f"{query.raster}: a cost surface of {cells:,} cells needs about "
-                               f"{_size(need)} as a whole, more than the {_size(_limit(query))} "
+                               f"{size_text(need)} as a whole, more than the {size_text(_limit(query))} "
                                "allowed (--max-memory); cost surfaces are not planned by windows "
                                "(a label raster and a legend are)")
     return need > _limit(query)

@@ -40,7 +40,7 @@ COLUMNS = (
     "goal_y", *_option_columns(Points, SearchOptions, OutputOptions, TerrainInputs), "geojson",
     "png", "cost_raster", "direction_raster", "allocation_raster", "note", "dem", "rasters",
 )
-_ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
+ALIASES = {"name": "id", "neighborhood": "neighbourhood", "mode": "coords"}
 _NO_OUTPUT = ("-", "none")
 
 
@@ -190,7 +190,7 @@ def read_rows(path) -> list:
 
 def _key(name: str) -> str:
     key = str(name).strip().lower().replace("-", "_")
-    return _ALIASES.get(key, key)
+    return ALIASES.get(key, key)
 
 
 def _csv_rows(name, text, delimiter):

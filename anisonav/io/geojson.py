@@ -161,7 +161,7 @@ def ground_length(raster, xy, lonlat=None) -> float | None:
     return line_length(lons, lats)
 
 
-def _line(coords: list) -> dict:
+def line_of(coords: list) -> dict:
     if len(coords) == 1:
         coords = [coords[0], list(coords[0])]
     return {"type": "LineString", "coordinates": coords}
@@ -267,7 +267,7 @@ def path_feature(
     return {
         "type": "Feature",
         "properties": props,
-        "geometry": _line(positions(raster, xy, projected, precision, lonlat, zs)),
+        "geometry": line_of(positions(raster, xy, projected, precision, lonlat, zs)),
     }
 
 
@@ -292,7 +292,7 @@ def loop_feature(raster, cells, cost, units, xy=None, projected: bool = False,
             "cells": [[int(c), int(r)] for r, c in cells],
             "raster_crs": raster.crs.to_string() if raster.crs is not None else None,
         },
-        "geometry": _line(coords),
+        "geometry": line_of(coords),
     }
 
 

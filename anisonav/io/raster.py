@@ -135,7 +135,7 @@ def read_band(path, what: str | None = None) -> RasterBand:
                         f"{name}: has {count} bands; a label raster has exactly one "
                         "(extract one with `gdal_translate -b 1`)"
                     )
-                lossy = _lossy_compression(src) if what is None else None
+                lossy = lossy_compression(src) if what is None else None
                 if lossy:
                     raise InputError(
                         f"{name}: its cells are {lossy}-compressed, a lossy compression that "
@@ -151,7 +151,7 @@ def read_band(path, what: str | None = None) -> RasterBand:
         except InputError:
             raise
         except (RasterioError, OSError, ValueError) as exc:
-            reason = _gdal_reason(exc, name)
+            reason = gdal_reason(exc, name)
             if what is not None:
                 raise InputError(f"{name}: cannot read the {what}: {reason}") from None
             raise InputError(f"{name}: {reason}") from None
@@ -204,7 +204,7 @@ _LOSSY_CODECS = {"JPEG": "JPEG", "WEBP": "WebP", "JXL": "JPEG XL", "LERC": "LERC
                  "ECW": "ECW", "MRSID": "MrSID"}
 
 
-def _lossy_compression(src) -> str | None:
+def lossy_compression(src) -> str | None:
     """The name of the lossy codec the dataset's cells went through, or None."""
     structure = {k.upper(): str(v).upper() for k, v in src.tags(ns="IMAGE_STRUCTURE").items()}
     reversibility = structure.get("COMPRESSION_REVERSIBILITY", "")
@@ -225,7 +225,7 @@ def _lossy_compression(src) -> str | None:
     return None
 
 
-def _gdal_reason(exc, name: str) -> str:
+def gdal_reason(exc, name: str) -> str:
     """What GDAL found wrong, from the innermost error of the chain ("See previous exception"
     is not a reason): ``not a raster GDAL can read (…)`` or ``damaged: …``."""
     messages, seen = [], set()

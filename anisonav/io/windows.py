@@ -55,7 +55,7 @@ class MemoryLimitError(AnisonavError):
     """The window a plan needs would not fit in the memory allowed (exit 1)."""
 
 
-def _size(n: float) -> str:
+def size_text(n: float) -> str:
     return f"{n / 1e9:.2f} GB" if n >= 1e9 else f"{n / 1e6:.1f} MB"
 
 
@@ -136,9 +136,9 @@ class WindowedRaster:
             try:
                 self._src = rasterio.open(self.path)
             except (RasterioError, OSError) as exc:
-                from .raster import _gdal_reason
+                from .raster import gdal_reason
 
-                raise InputError(f"{self.path}: {_gdal_reason(exc, self.path)}") from None
+                raise InputError(f"{self.path}: {gdal_reason(exc, self.path)}") from None
         if self._src.count != 1:
             self._src.close()
             raise InputError(f"{self.path}: has {self._src.count} bands; a label raster has "
@@ -194,9 +194,9 @@ class WindowedRaster:
                                                       window.col1 - window.col0,
                                                       window.row1 - window.row0))
         except (RasterioError, OSError) as exc:  # a damaged or truncated file: bad input
-            from .raster import _gdal_reason
+            from .raster import gdal_reason
 
-            raise InputError(f"{self.path}: {_gdal_reason(exc, self.path)}") from None
+            raise InputError(f"{self.path}: {gdal_reason(exc, self.path)}") from None
 
 
 @dataclass(frozen=True)
@@ -264,8 +264,8 @@ class _Session:
         need = window.cells * (BYTES_PER_CELL + self.raster.itemsize)
         raise MemoryLimitError(
             f"{self.raster.path}: the plan needs a window of {window.shape[1]} × "
-            f"{window.shape[0]} cells (about {_size(need)}), more than the "
-            f"{_size(self.max_memory)} allowed (--max-memory)")
+            f"{window.shape[0]} cells (about {size_text(need)}), more than the "
+            f"{size_text(self.max_memory)} allowed (--max-memory)")
 
     def load(self, window, labels=None):
         """Read (or take) a window's labels; ``(field, source planner, start, goals)`` local."""

@@ -99,7 +99,7 @@ def _axis_potential(c: float, r: float, psi: np.ndarray, cost: np.ndarray) -> tu
     return t, margin(t)
 
 
-def _hull_vertices(px, py) -> np.ndarray:
+def hull_vertices(px, py) -> np.ndarray:
     """Indices of the convex hull's vertices of points sorted by angle around an interior origin.
 
     A Graham scan started at the farthest point (certainly a vertex); collinear points dropped
@@ -171,7 +171,7 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE
             if stride > 1:
                 return strong_gaps(c, r, samples, samples)
             g = cost - t * np.cos(psi)
-        vertices = _hull_vertices(np.cos(psi) / g, np.sin(psi) / g)
+        vertices = hull_vertices(np.cos(psi) / g, np.sin(psi) / g)
         following = np.roll(vertices, -1)
         skips = (following - vertices) % len(index) > 1
         first, second = index[vertices[skips]], index[following[skips]]

@@ -14,7 +14,7 @@ from __future__ import annotations
 from .costplot import PLOT_FORMATS, plot_format, render_cost_plot
 from .geotiff import overlay_geotiff, overlay_rgba
 from .numbers import format_number
-from .overlay import _legend_corner, overlay_image, render_overlay  # noqa: F401
+from .overlay import legend_corner, overlay_image, render_overlay  # noqa: F401
 from .png import encode_png
 from .scene import LOOP_COLOUR, PATH_COLOURS, SWITCHBACK_COLOUR
 from .terrain import (

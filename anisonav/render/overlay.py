@@ -120,7 +120,7 @@ def map_geometry(shape, transform, max_size: int) -> Geometry:
 
 # -- legend, title, scale bar ------------------------------------------------------------------
 
-def _entries(scene: Scene, paths, loop):
+def legend_entries(scene: Scene, paths, loop):
     """``[(kind, colour, text)]`` of the legend box, in drawing order."""
     out = []
     for cls, present in zip(scene.classes.classes, scene.classes.present):
@@ -241,7 +241,7 @@ def _places(value: float) -> int:
     return places
 
 
-def _scale_bar(per_pixel: float, unit: str, max_px: int):
+def scale_bar(per_pixel: float, unit: str, max_px: int):
     """``(pixels, label)`` of a scale bar of a round ground length at most ``max_px`` long."""
     length = _nice(per_pixel * max_px)
     return int(round(length / per_pixel)), _scale_label(length, unit)
@@ -250,7 +250,7 @@ def _scale_bar(per_pixel: float, unit: str, max_px: int):
 def _legend_box(scene, paths, loop, scale):
     """The legend box as an RGB image (white, edged), with the scale bar and north arrow."""
     f = font()
-    entries = _entries(scene, paths, loop)
+    entries = legend_entries(scene, paths, loop)
     row_h = max(f.line_height, SWATCH_H) + 3
     bar_px, bar_label = scale
     text_w = max([f.width(t) for _, _, t in entries] + [0])
@@ -289,7 +289,7 @@ _LEGEND_CORNERS = (("upper right", (0.0, 1.0)), ("upper left", (0.0, 0.0)),
                    ("lower right", (1.0, 1.0)), ("lower left", (1.0, 0.0)))
 
 
-def _legend_corner(rows, cols, points, box=(0.35, 0.45)) -> str:
+def legend_corner(rows, cols, points, box=(0.35, 0.45)) -> str:
     """The corner whose box (a share of the map) covers fewest drawn points; ties in fixed order.
 
     Keeps the legend box off the paths, starts, goals and loop wherever the map allows it.
@@ -316,7 +316,7 @@ def _drawn_points(scene, geo):
     return np.stack([y, x], 1)
 
 
-def _title(name, starts, goals, paths, title, route=None):
+def title_text(name, starts, goals, paths, title, route=None):
     """The title line; ``route`` (the points as the user gave them, see :func:`route_text`)
     replaces the cells' ``COL,ROW``."""
     parts = [str(name)] if name else []
@@ -381,9 +381,9 @@ def overlay_image(labels, legend, paths=(), starts=(), goals=(), loop=None, noda
     geo = map_geometry((rows, cols), t, int(max_size))
     picture, _ = paint(scene, geo)
     per_pixel, unit = ground_per_pixel(geo, t, crs, rows)
-    box = _legend_box(scene, paths, loop, _scale_bar(per_pixel, unit, 100))
-    text = _title(name, list(starts), list(goals), paths, title, route)
-    return _compose(picture, box, text, scene, geo)
+    box = _legend_box(scene, paths, loop, scale_bar(per_pixel, unit, 100))
+    text = title_text(name, list(starts), list(goals), paths, title, route)
+    return compose(picture, box, text, scene, geo)
 
 
 def title_strip_height() -> int:
@@ -391,7 +391,7 @@ def title_strip_height() -> int:
     return font(BOLD).line_height + 10
 
 
-def _compose(picture, box, text, scene, geo):
+def compose(picture, box, text, scene, geo):
     """The map with the legend box in its emptiest corner when it fits (else beside or below
     the map), under a title strip."""
     bold = font(BOLD)
@@ -400,7 +400,7 @@ def _compose(picture, box, text, scene, geo):
     margin = 8
     inside = bh + 2 * margin <= 0.6 * h and bw + 2 * margin <= 0.6 * w
     if inside:
-        corner = _legend_corner(h, w, _drawn_points(scene, geo),
+        corner = legend_corner(h, w, _drawn_points(scene, geo),
                                 box=((bh + margin) / h, (bw + margin) / w))
         y = margin if corner.startswith("upper") else h - bh - margin
         x = margin if corner.endswith("left") else w - bw - margin

@@ -80,7 +80,7 @@ def classes_of(labels, legend, nodata=None, field=None) -> Classes:
         classes = tuple(units + [Class("nodata", NODATA_COLOURS[0], nodata=True),
                                  Class("no unit", UNKNOWN_COLOUR)])
         index = _label_classes(np.asarray(labels), legend, nodata)
-    return Classes(index, classes, _present(index, len(classes)))
+    return Classes(index, classes, present_classes(index, len(classes)))
 
 
 def _label_classes(labels, legend, nodata) -> np.ndarray:
@@ -104,7 +104,7 @@ def _label_classes(labels, legend, nodata) -> np.ndarray:
     return index
 
 
-def _present(index, k) -> np.ndarray:
+def present_classes(index, k) -> np.ndarray:
     """Which of the ``k`` classes occur (no copy of the raster)."""
     seen = np.zeros(k, dtype=np.bool_)
     _engine.render_present(np.asarray(index), seen)

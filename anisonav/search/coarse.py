@@ -255,7 +255,7 @@ def portal_positions(k: int, p: int) -> np.ndarray:
     return np.unique(np.append(np.arange(0.0, k, p), float(k)))
 
 
-def _counts(rows, cols, k, along):
+def counts(rows, cols, k, along):
     """``(nbr, nbc, ny, nx, n_vertical)``: blocks down and across, portal slots along a vertical
     and a horizontal line, and the portals numbered on vertical lines."""
     nbr, nbc = -(-rows // k), -(-cols // k)
@@ -270,7 +270,7 @@ def _along(along) -> np.ndarray:
 
 def portal_points(rows, cols, k, along):
     """Pixel (x = col, y = row) positions of all portals, (N, 2); unused ids are NaN."""
-    nbr, nbc, ny, nx, n_vertical = _counts(rows, cols, k, along)
+    nbr, nbc, ny, nx, n_vertical = counts(rows, cols, k, along)
     out = np.full((n_vertical + max(nbr - 1, 0) * (nx + 1), 2), np.nan)
     _engine.astar_portal_points(int(rows), int(cols), int(k), _along(along), out)
     return out
@@ -292,12 +292,12 @@ def block_portals(bi, bj, rows, cols, k, along, out):
     return out
 
 
-def _portal_blocks(q, rows, cols, k, along):
+def portal_blocks(q, rows, cols, k, along):
     """``(bi0, bi1, bj0, bj1)``: the ranges of blocks portal q lies on (2 on a side, 4 at a corner)."""
     return _engine.astar_portal_blocks(int(q), int(rows), int(cols), int(k), _along(along))
 
 
-def _portal_entries(q, bi, bj, rows, cols, k, along):
+def portal_entries(q, bi, bj, rows, cols, k, along):
     """The entries (``4·t + side``) of portal q on block (bi, bj), one of the blocks it lies on:
     its side's, and at a block corner the other side's (-1 where there is none), found from
     the numbering instead of a scan of the block."""

@@ -118,7 +118,7 @@ def polygon_offsets(size: int) -> np.ndarray:
     return offsets[order]
 
 
-def _triangle_cells(b, a, samples: int = 120):
+def triangle_cells(b, a, samples: int = 120):
     """Cells whose open square meets the open triangle (0, b, a), by dense interior sampling."""
     s = (np.arange(samples) + 0.5) / samples
     u, v = np.meshgrid(s, s)
@@ -181,7 +181,7 @@ def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
         ptr.append(len(frac))
     tptr, tdcol, tdrow = [0], [], []
     for e in range(len(offsets)):
-        for cdc, cdr in _triangle_cells(offsets[e], offsets[(e + 1) % len(offsets)]):
+        for cdc, cdr in triangle_cells(offsets[e], offsets[(e + 1) % len(offsets)]):
             tdcol.append(cdc)
             tdrow.append(cdr)
         tptr.append(len(tdcol))

@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import InputError
-from ..field import IMPASSABLE_CODE, _compile_field, compile_field
+from ..field import IMPASSABLE_CODE, compile_field, compile_unit_field
 from ..model.legend import MIXED, STRONG, Legend
 from ..model.loops import unit_admits_negative_loop
 from .costs import (
@@ -65,7 +65,7 @@ def compile_terrain_field(labels, legend, *, transform=None, crs=None, nodata=No
     geometry = dict(transform=transform, crs=crs, nodata=nodata, source=source)
     if not legend.needs_terrain:
         return compile_field(labels, legend, **geometry)
-    base = _compile_field(labels, _table_legend(legend), **geometry)
+    base = compile_unit_field(labels, _table_legend(legend), **geometry)
     rasters = _checked_rasters(legend, base, rasters or {}, source)
     slope, uphill, dem = _terrain(legend, base, dem, source)
     blocked = _blocked_cells(legend, base, slope, dem)

@@ -150,9 +150,9 @@ def _field(labels, costs, transform, crs, source):
     temporaries: 48 bytes a cell, the coefficients themselves."""
     from dataclasses import replace
 
-    from ..field import _compile_field
+    from ..field import compile_unit_field
 
-    field = _compile_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
+    field = compile_unit_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
                            nodata=0, source=source)
     coefficients = np.zeros(labels.shape + (6,))
     data = labels == 1

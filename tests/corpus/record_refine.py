@@ -233,7 +233,7 @@ def traversal_entries(seed: int = 1) -> dict:
 
 def envelope_entries(seed: int = 2) -> dict:
     """Strong units' gaps (through the Graham scan) and the scan on random star-shaped points."""
-    from anisonav.model.envelope import _hull_vertices, strong_gaps
+    from anisonav.model.envelope import hull_vertices, strong_gaps
 
     rows = []
     for c, r in STRONG:
@@ -250,7 +250,7 @@ def envelope_entries(seed: int = 2) -> dict:
         angle = np.sort(rng.uniform(0, 2 * np.pi, n))
         radius = rng.uniform(0.5, 2.0, n)
         px, py = radius * np.cos(angle), radius * np.sin(angle)
-        hull = _hull_vertices(px, py)
+        hull = hull_vertices(px, py)
         points.append(np.stack([px, py], axis=1))
         counts.append(len(hull))
         hulls.append(hull)

@@ -249,13 +249,13 @@ def wide_index_inputs():
 
 def draw_wide_index(c):
     from anisonav.render.scene import Geometry, Scene, paint
-    from anisonav.render.terrain import Class, Classes, _present
+    from anisonav.render.terrain import Class, Classes, present_classes
 
     index = c["index"]
     k = 300
     classes = tuple(Class(f"c{i}", "#%02x%02x%02x" % ((37 * i) % 256, (11 * i) % 256, i % 256),
                           hatched=i % 3 == 0, nodata=i % 7 == 0) for i in range(k))
-    cls = Classes(index, classes, _present(index, k))
+    cls = Classes(index, classes, present_classes(index, k))
     geo = Geometry(index.shape[0] * 3, index.shape[1] * 3, ((3.0, 0.0, 0.0), (0.0, 3.0, 0.0)))
     canvas, inside = paint(Scene(classes=cls), geo, transparent_nodata=True)
     return dict(canvas=canvas, inside=inside, present=cls.present)

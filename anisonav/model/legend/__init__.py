@@ -50,16 +50,16 @@ from __future__ import annotations
 from ...errors import InputError, LegendError
 from ..tensors import ISOTROPIC, STRONG, WEAK
 from .keys import (  # noqa: F401 - the key sets are re-exported (tests read them)
-    _FUNCTION_KEYS,
-    _TABLE_KEYS,
-    _TERRAIN_KEYS,
-    _TOP_KEYS,
-    _UNIT_KEYS,
     ANISOTROPIES,
     DOWNHILL,
+    FUNCTION_KEYS,
     IMPASSABLE,
     MIXED,
     SLOPE_FUNCTIONS,
+    TABLE_KEYS,
+    TERRAIN_KEYS,
+    TOP_KEYS,
+    UNIT_KEYS,
     UPHILL,
 )
 from .parse import load_legend, parse_legend

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import yaml
 
-from .yamlnodes import _describe, _line, _safe_construct, _suggest
+from .yamlnodes import describe, line_of, safe_construct, suggest
 
 __all__ = ["Classify", "Rule", "Bounds"]
 
@@ -81,7 +81,7 @@ class Classify:
 def _bounds(value, what, where, problems, low=None, high=None):
     if not isinstance(value, dict) or not value or set(value) - {"min", "max"}:
         problems.add(where, "classify", f"{what} must be a mapping {{min: A, max: B}} (either "
-                     f"may be left out), got {_describe(value)}")
+                     f"may be left out), got {describe(value)}")
         return None
     out = []
     for key in ("min", "max"):
@@ -93,7 +93,7 @@ def _bounds(value, what, where, problems, low=None, high=None):
                 or (low is not None and v < low) or (high is not None and v > high):
             span = f" in [{low}, {high}]" if low is not None else ""
             problems.add(where, "classify", f"{what} {key} must be a number{span}, got "
-                         f"{_describe(v)}")
+                         f"{describe(v)}")
             return None
         out.append(float(v))
     if what != "aspect" and None not in out and out[0] > out[1]:
@@ -110,34 +110,34 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
         return None, True
     key_node, node = fields["classify"]
     start = len(problems.items)
-    data = _safe_construct(node, loader)
+    data = safe_construct(node, loader)
     if not isinstance(data, dict):
         problems.add(key_node, "classify", "must be a mapping {input, rules, default}, got "
-                     f"{_describe(data)}")
+                     f"{describe(data)}")
         return None, False
     for key in data:
         if key not in _CLASSIFY_KEYS:
-            problems.add(key_node, "classify", f"unknown key {key!r}{_suggest(key, _CLASSIFY_KEYS)}"
+            problems.add(key_node, "classify", f"unknown key {key!r}{suggest(key, _CLASSIFY_KEYS)}"
                          f"; known keys: {', '.join(_CLASSIFY_KEYS)}")
     by_name = {u.name: u.value for u in units} if units is not None else None
     known_rasters = set(raster_names or ())
 
     def unit_value(name, where):
         if not isinstance(name, str) or not name:
-            problems.add(where, "classify", f"unit must be a unit's name, got {_describe(name)}")
+            problems.add(where, "classify", f"unit must be a unit's name, got {describe(name)}")
             return None
         if by_name is not None and name not in by_name:
             if name not in names:  # (a unit with problems of its own is reported as such)
                 problems.add(where, "classify", f"unit {name!r} is not a unit of the legend"
-                             f"{_suggest(name, by_name)}")
+                             f"{suggest(name, by_name)}")
             return None
         return by_name.get(name, 0) if by_name is not None else 0
 
     source = data.get("input", "dem")
     if not isinstance(source, str) or (source != "dem" and source not in known_rasters):
         problems.add(key_node, "classify", f"input must be 'dem' (RASTER is the DEM) or a raster "
-                     f"declared under rasters:, got {_describe(source)}"
-                     f"{_suggest(source, ['dem', *known_rasters])}")
+                     f"declared under rasters:, got {describe(source)}"
+                     f"{suggest(source, ['dem', *known_rasters])}")
     rule_nodes = []
     if isinstance(node, yaml.MappingNode):
         for k, v in node.value:
@@ -153,12 +153,12 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
         where = rule_nodes[i] if i < len(rule_nodes) else key_node
         if not isinstance(rule, dict):
             problems.add(where, "classify", f"rule {i + 1} must be a mapping, got "
-                         f"{_describe(rule)}")
+                         f"{describe(rule)}")
             continue
         bad = [k for k in rule if k not in _RULE_KEYS]
         for k in bad:
             problems.add(where, "classify", f"rule {i + 1}: unknown key {k!r}"
-                         f"{_suggest(k, _RULE_KEYS)}; known keys: {', '.join(_RULE_KEYS)}")
+                         f"{suggest(k, _RULE_KEYS)}; known keys: {', '.join(_RULE_KEYS)}")
         value = unit_value(rule.get("unit"), where)
         conditions = {}
         for what, low, high in (("elevation", None, None), ("slope", 0, 90),
@@ -169,7 +169,7 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
         if name is not None:
             if not isinstance(name, str) or name not in known_rasters:
                 problems.add(where, "classify", f"rule {i + 1}: raster {name!r} is not declared "
-                             f"under rasters:{_suggest(name, known_rasters)}")
+                             f"under rasters:{suggest(name, known_rasters)}")
             if ("codes" in rule) == ("range" in rule):
                 problems.add(where, "classify", f"rule {i + 1}: raster {name!r} takes codes: "
                              "[...] or range: {min, max} (one of them)")
@@ -179,7 +179,7 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
                 if not isinstance(codes, list) or not codes or not all(
                         isinstance(c, (int, float)) and not isinstance(c, bool) for c in codes):
                     problems.add(where, "classify", f"rule {i + 1}: codes must be a list of "
-                                 f"numbers, got {_describe(codes)}")
+                                 f"numbers, got {describe(codes)}")
                 else:
                     conditions["codes"] = tuple(float(c) for c in codes)
             if "range" in rule:
@@ -189,7 +189,7 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
         if not conditions:
             problems.add(where, "classify", f"rule {i + 1} has no condition (elevation, slope, "
                          "aspect or raster): use default: for the cells no rule takes")
-        rules.append(Rule(str(rule.get("unit")), value or 0, _line(where), **conditions))
+        rules.append(Rule(str(rule.get("unit")), value or 0, line_of(where), **conditions))
     default = data.get("default")
     default_value = unit_value(default, key_node) if "default" in data else None
     if "default" not in data:
@@ -197,4 +197,4 @@ def read_classify(fields, problems, loader, units, raster_names, names=()) -> tu
                      "takes")
     if len(problems.items) != start:
         return None, False
-    return Classify(source, tuple(rules), default, default_value, _line(key_node)), True
+    return Classify(source, tuple(rules), default, default_value, line_of(key_node)), True

@@ -13,20 +13,20 @@ SLOPE_FUNCTIONS = ("tobler",)
 
 # One shared NaN object: tuples compare items by identity first, so two impassable units parsed
 # from the same text compare (and hash) equal.
-_NAN = float("nan")
-_TOP_KEYS = ("units", "nodata", "rasters", "terrain", "slope_model", "classify", "$schema")
-_UNIT_KEYS = (
+NAN = float("nan")
+TOP_KEYS = ("units", "nodata", "rasters", "terrain", "slope_model", "classify", "$schema")
+UNIT_KEYS = (
     "value", "name", "colour", "anisotropy", "eigenvalues", "eigenvalue", "costs", "cost",
     "azimuth", "impassable", "description", "max_slope", "weak", "strong",
 )
-_ALIASES = {"color": "colour"}
+ALIASES = {"color": "colour"}
 # The keys that describe a cost model, which an impassable unit must not have.
-_MODEL_KEYS = ("anisotropy", "eigenvalues", "eigenvalue", "costs", "cost", "azimuth",
+MODEL_KEYS = ("anisotropy", "eigenvalues", "eigenvalue", "costs", "cost", "azimuth",
                "max_slope", "weak", "strong")
-_COMPONENT_KEYS = ("eigenvalues", "costs", "azimuth")  # of a mixed unit's weak:/strong: blocks
-_TERRAIN_KEYS = ("dem", "gain_per_metre_of_descent")
+COMPONENT_KEYS = ("eigenvalues", "costs", "azimuth")  # of a mixed unit's weak:/strong: blocks
+TERRAIN_KEYS = ("dem", "gain_per_metre_of_descent")
 #: Arc-slope cost models of ``slope_model: {model: NAME}`` and the keys of that block.
 ARC_SLOPE_MODELS = ("r.walk", "tobler", "vertical_factor")
-_SLOPE_MODEL_KEYS = ("model", "walk_coeff", "slope_factor", "lambda", "table", "surface_distance")
-_TABLE_KEYS = ("slope_table",)
-_FUNCTION_KEYS = ("function", "flat_cost")
+SLOPE_MODEL_KEYS = ("model", "walk_coeff", "slope_factor", "lambda", "table", "surface_distance")
+TABLE_KEYS = ("slope_table",)
+FUNCTION_KEYS = ("function", "flat_cost")

@@ -6,23 +6,23 @@ import os
 import yaml
 
 from ...errors import InputError, LegendError
-from .arcslope import _read_slope_model
+from .arcslope import read_slope_model
 from .classify import read_classify
-from .keys import _TOP_KEYS, IMPASSABLE
-from .reader import _Env
-from .terrain import _read_rasters, _read_terrain
+from .keys import IMPASSABLE, TOP_KEYS
+from .reader import Env
+from .terrain import read_rasters, read_terrain
 from .types import Legend, Unit
-from .units import _read_unit
+from .units import read_unit
 from .yamlnodes import (
-    _compose,
-    _construct,
-    _describe,
-    _fields,
-    _Invalid,
-    _pairs,
-    _Problems,
-    _safe_construct,
-    _suggest,
+    Invalid,
+    Problems,
+    compose,
+    construct,
+    describe,
+    node_fields,
+    node_pairs,
+    safe_construct,
+    suggest,
 )
 
 #: The largest legend file read: a legend is a few kilobytes; this bounds what a wrong path
@@ -88,14 +88,14 @@ def parse_legend(text: str, source: str = "<string>") -> Legend:
     LegendError
         Every problem found, each ``source:line: unit: what is wrong``.
     """
-    problems = _Problems(source)
+    problems = Problems(source)
     deep = _too_deep(text) if isinstance(text, str) else None
     if deep is not None:
         problems.add(deep, "legend", f"nested more than {MAX_DEPTH} levels deep: not a legend "
                      "(a legend's units are a list of mappings)")
         problems.raise_if_any()
     try:
-        root = _compose(text, problems)
+        root = compose(text, problems)
         legend = None if problems.items else _read_legend(root, problems)
     except RecursionError:  # nesting the scan above could not see (aliases)
         problems.add(deep or 1, "legend", "nested too deeply: not a legend")
@@ -149,23 +149,23 @@ def _too_deep(text: str, limit: int = MAX_DEPTH) -> int | None:
     return None
 
 
-def _read_legend(root, problems: _Problems) -> Legend | None:
+def _read_legend(root, problems: Problems) -> Legend | None:
     loader = yaml.SafeLoader("")  # only its constructor is used: nodes → safe Python values
     if root is None:
         problems.add(1, "legend", "the legend is empty; it needs a 'units:' list")
         return None
     if not isinstance(root, yaml.MappingNode):
         problems.add(root, "legend", "must be a mapping with a 'units:' list, got "
-                     f"{_describe(_safe_construct(root, loader))}")
+                     f"{describe(safe_construct(root, loader))}")
         return None
     bad_merges = []
-    fields = _fields(_pairs(root, bad_merges), bad_merges, _TOP_KEYS, "legend", problems)
+    fields = node_fields(node_pairs(root, bad_merges), bad_merges, TOP_KEYS, "legend", problems)
     seen = {"value": {}, "name": {}}  # of every unit with a usable value / name, valid or not
-    rasters = _read_rasters(fields, problems, loader)
-    terrain, terrain_ok = _read_terrain(fields, problems, loader)
-    env = _Env(None if rasters is None else {ref.name: ref.line for ref in rasters},
+    rasters = read_rasters(fields, problems, loader)
+    terrain, terrain_ok = read_terrain(fields, problems, loader)
+    env = Env(None if rasters is None else {ref.name: ref.line for ref in rasters},
                (terrain is not None and terrain.dem is not None) if terrain_ok else None)
-    slope_model, slope_ok = _read_slope_model(fields, problems, loader)
+    slope_model, slope_ok = read_slope_model(fields, problems, loader)
     units = _read_units(fields, root, problems, loader, seen, env)
     nodata = _read_nodata(fields, units is not None, seen, problems, loader)
     classify, classify_ok = read_classify(fields, problems, loader, units,
@@ -177,30 +177,30 @@ def _read_legend(root, problems: _Problems) -> Legend | None:
                   classify)
 
 
-def _read_units(fields, root, problems: _Problems, loader, seen: dict,
-                env: _Env | None = None) -> list[Unit] | None:
+def _read_units(fields, root, problems: Problems, loader, seen: dict,
+                env: Env | None = None) -> list[Unit] | None:
     if "units" not in fields:
         problems.add(root, "legend", "missing 'units' (the list of ground units)")
         return None
     key_node, node = fields["units"]
     if not isinstance(node, yaml.SequenceNode) or not node.value:
         got = "an empty list" if isinstance(node, yaml.SequenceNode) else \
-            _describe(_safe_construct(node, loader))
+            describe(safe_construct(node, loader))
         problems.add(key_node, "legend", f"'units' must be a non-empty list of units, got {got}")
         return None
-    units = [_read_unit(item, index, problems, loader, seen, env)
+    units = [read_unit(item, index, problems, loader, seen, env)
              for index, item in enumerate(node.value, start=1)]
     return [unit for unit in units if unit is not None]
 
 
-def _read_nodata(fields, have_units: bool, seen: dict, problems: _Problems, loader) -> str | None:
+def _read_nodata(fields, have_units: bool, seen: dict, problems: Problems, loader) -> str | None:
     """The ``nodata`` unit name; checked against the names of ``seen`` units (valid or not)."""
     if "nodata" not in fields:
         return IMPASSABLE
     key_node, node = fields["nodata"]
     try:
-        value = _construct(node, loader)
-    except _Invalid as err:
+        value = construct(node, loader)
+    except Invalid as err:
         problems.add(key_node, "legend", f"nodata {err}")
         return None
     names = seen["name"]
@@ -209,7 +209,7 @@ def _read_nodata(fields, have_units: bool, seen: dict, problems: _Problems, load
     if type(value) is int and value in seen["value"]:
         hint = f" (did you mean {seen['value'][value][0]!r}, the unit with value {value}?)"
     else:
-        hint = _suggest(value, list(names) + [IMPASSABLE])
+        hint = suggest(value, list(names) + [IMPASSABLE])
     problems.add(key_node, "legend",
-                 f"nodata must be 'impassable' or the name of a unit, got {_describe(value)}{hint}")
+                 f"nodata must be 'impassable' or the name of a unit, got {describe(value)}{hint}")
     return None

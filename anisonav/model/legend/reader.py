@@ -5,9 +5,9 @@ from typing import NamedTuple
 
 import yaml
 
-from .fields import _to_text
-from .keys import _ALIASES, _UNIT_KEYS
-from .yamlnodes import _fields, _Invalid, _pairs, _Problems
+from .fields import to_text
+from .keys import ALIASES, UNIT_KEYS
+from .yamlnodes import Invalid, Problems, node_fields, node_pairs
 
 
 def _unit_label(pairs, index: int, loader) -> str:
@@ -15,27 +15,27 @@ def _unit_label(pairs, index: int, loader) -> str:
     for key_node, value_node in pairs:
         if key_node.value == "name" and isinstance(value_node, yaml.ScalarNode):
             try:
-                return _to_text(value_node, loader)
-            except _Invalid:
+                return to_text(value_node, loader)
+            except Invalid:
                 break
     return f"unit #{index}"
 
 
-class _UnitReader:
+class UnitReader:
     """Reads the fields of one unit mapping, recording each problem under the unit's label."""
 
-    def __init__(self, node, index: int, problems: _Problems, loader, env=None, *,
-                 allowed=_UNIT_KEYS, who: str | None = None):
+    def __init__(self, node, index: int, problems: Problems, loader, env=None, *,
+                 allowed=UNIT_KEYS, who: str | None = None):
         self.node = node
         self.problems = problems
         self.loader = loader
-        self.env = env if env is not None else _Env()
+        self.env = env if env is not None else Env()
         self.start = len(problems.items)
         bad_merges = []
-        pairs = _pairs(node, bad_merges)
+        pairs = node_pairs(node, bad_merges)
         self.who = who or _unit_label(pairs, index, loader)
-        aliases = _ALIASES if allowed is _UNIT_KEYS else None
-        self.fields = _fields(pairs, bad_merges, allowed, self.who, problems, aliases)
+        aliases = ALIASES if allowed is UNIT_KEYS else None
+        self.fields = node_fields(pairs, bad_merges, allowed, self.who, problems, aliases)
 
     def __contains__(self, key) -> bool:
         return key in self.fields
@@ -56,7 +56,7 @@ class _UnitReader:
         key_node, value_node = self.fields[key]
         try:
             return convert(value_node, self.loader)
-        except _Invalid as err:
+        except Invalid as err:
             label = self.fields[key][0].value
             self.problems.add(err.node or key_node, self.who, f"{label} {err}")
             return None
@@ -85,7 +85,7 @@ class _UnitReader:
                 self.problem(key, f"{self.fields[key][0].value!r} {why}")
 
 
-class _Env(NamedTuple):
+class Env(NamedTuple):
     """What units may refer to: declared raster names (``{name: line}``) and whether a DEM is.
 
     None means unknown (that block of the legend has problems): nothing is checked against it.

@@ -3,22 +3,22 @@ from __future__ import annotations
 
 import yaml
 
-from .fields import _to_gain, _to_text
-from .keys import _TERRAIN_KEYS
+from .fields import to_gain, to_text
+from .keys import TERRAIN_KEYS
 from .types import RasterRef, Terrain
 from .yamlnodes import (
-    _describe,
-    _fields,
-    _Invalid,
-    _key_text,
-    _line,
-    _pairs,
-    _Problems,
-    _safe_construct,
+    Invalid,
+    Problems,
+    describe,
+    key_text,
+    line_of,
+    node_fields,
+    node_pairs,
+    safe_construct,
 )
 
 
-def _read_rasters(fields, problems: _Problems, loader) -> tuple[RasterRef, ...] | None:
+def read_rasters(fields, problems: Problems, loader) -> tuple[RasterRef, ...] | None:
     """``rasters: {name: path}``; None if the block has problems (all recorded)."""
     if "rasters" not in fields:
         return ()
@@ -26,31 +26,31 @@ def _read_rasters(fields, problems: _Problems, loader) -> tuple[RasterRef, ...] 
     if not isinstance(node, yaml.MappingNode):
         problems.add(key_node, "legend", "'rasters' must be a mapping of raster names to paths "
                      f"(rasters: {{furrows: furrows.tif}}), got "
-                     f"{_describe(_safe_construct(node, loader))}")
+                     f"{describe(safe_construct(node, loader))}")
         return None
     start = len(problems.items)
     bad_merges = []
-    pairs = _pairs(node, bad_merges)
+    pairs = node_pairs(node, bad_merges)
     for merge in bad_merges:
         problems.add(merge, "rasters", "'<<' must merge mappings ('*anchor's of mappings)")
     refs, lines = [], {}
     for name_node, path_node in pairs:
-        name = _key_text(name_node)
+        name = key_text(name_node)
         if not isinstance(name_node, yaml.ScalarNode) or not name.strip():
             problems.add(name_node, "rasters", "a raster name must be a non-empty string")
         elif name in lines:
             problems.add(name_node, "rasters", f"{name!r} is given twice (line {lines[name]}); "
                          "give it once")
         else:
-            lines[name] = _line(name_node)
+            lines[name] = line_of(name_node)
             try:
-                refs.append(RasterRef(name, _to_text(path_node, loader), _line(name_node)))
-            except _Invalid as err:
+                refs.append(RasterRef(name, to_text(path_node, loader), line_of(name_node)))
+            except Invalid as err:
                 problems.add(err.node or path_node, "rasters", f"{name!r} path {err}")
     return tuple(refs) if len(problems.items) == start else None
 
 
-def _read_terrain(fields, problems: _Problems, loader) -> tuple[Terrain | None, bool]:
+def read_terrain(fields, problems: Problems, loader) -> tuple[Terrain | None, bool]:
     """``terrain: {dem, gain_per_metre_of_descent}`` and whether it is valid (or absent)."""
     if "terrain" not in fields:
         return None, True
@@ -58,17 +58,17 @@ def _read_terrain(fields, problems: _Problems, loader) -> tuple[Terrain | None, 
     if not isinstance(node, yaml.MappingNode):
         problems.add(key_node, "legend", "'terrain' must be a mapping (terrain: {dem: PATH, "
                      "gain_per_metre_of_descent: k}), got "
-                     f"{_describe(_safe_construct(node, loader))}")
+                     f"{describe(safe_construct(node, loader))}")
         return None, False
     start = len(problems.items)
     bad_merges = []
-    found = _fields(_pairs(node, bad_merges), bad_merges, _TERRAIN_KEYS, "terrain", problems)
+    found = node_fields(node_pairs(node, bad_merges), bad_merges, TERRAIN_KEYS, "terrain", problems)
     values = {}
-    for key, convert in (("dem", _to_text), ("gain_per_metre_of_descent", _to_gain)):
+    for key, convert in (("dem", to_text), ("gain_per_metre_of_descent", to_gain)):
         if key in found:
             try:
                 values[key] = convert(found[key][1], loader)
-            except _Invalid as err:
+            except Invalid as err:
                 problems.add(err.node or found[key][0], "terrain", f"{key} {err}")
     gain = values.get("gain_per_metre_of_descent", 0.0)
     if gain > 0 and "dem" not in found:
@@ -76,4 +76,4 @@ def _read_terrain(fields, problems: _Problems, loader) -> tuple[Terrain | None, 
                      "gain_per_metre_of_descent needs the DEM: add 'dem: PATH' to 'terrain:'")
     if len(problems.items) != start:
         return None, False
-    return Terrain(values.get("dem"), gain, _line(key_node)), True
+    return Terrain(values.get("dem"), gain, line_of(key_node)), True

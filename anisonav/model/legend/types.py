@@ -39,7 +39,7 @@ class SlopeTable:
     @property
     def flat_eigenvalues(self) -> tuple[float, float]:
         """The eigenvalues on flat ground (slope 0: the first entry, as slopes are ≥ 0)."""
-        return _pair_of(self.values[0], self.of_costs)
+        return pair_of(self.values[0], self.of_costs)
 
 
 @dataclass(frozen=True)
@@ -409,7 +409,7 @@ class Legend:
         return tuple(unit.value for unit in self.units)
 
 
-def _pair_of(values, of_costs: bool) -> tuple[float, float]:
+def pair_of(values, of_costs: bool) -> tuple[float, float]:
     """Eigenvalues of a table entry: ``(a, b)`` or ``(λ,)`` (→ ``(λ, λ)``), costs converted."""
     lam = tuple(eigenvalue_from_cost(v) if of_costs else float(v) for v in values)
     return lam * 2 if len(lam) == 1 else lam

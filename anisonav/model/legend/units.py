@@ -6,25 +6,25 @@ from typing import NamedTuple
 import yaml
 
 from ..tensors import ISOTROPIC, STRONG, WEAK
-from .azimuths import _AzimuthSpec, _to_azimuth_spec
+from .azimuths import AzimuthSpec, to_azimuth_spec
 from .fields import (
-    _to_anisotropy,
-    _to_bool,
-    _to_colour,
-    _to_label_value,
-    _to_max_slope,
-    _to_text,
+    to_anisotropy,
+    to_bool,
+    to_colour,
+    to_label_value,
+    to_max_slope,
+    to_text,
 )
-from .keys import _COMPONENT_KEYS, _MODEL_KEYS, _NAN, DOWNHILL, MIXED, UPHILL
-from .reader import _Env, _UnitReader
+from .keys import COMPONENT_KEYS, DOWNHILL, MIXED, MODEL_KEYS, NAN, UPHILL
+from .reader import Env, UnitReader
 from .slopes import (
-    _to_cost_or_table,
-    _to_costs_or_model,
-    _to_eigenvalue_or_table,
-    _to_pair_or_model,
+    to_cost_or_table,
+    to_costs_or_model,
+    to_eigenvalue_or_table,
+    to_pair_or_model,
 )
-from .types import Component, RasterValues, SlopeFunction, SlopeTable, Unit, _pair_of
-from .yamlnodes import _describe, _line, _Problems, _safe_construct, _suggest
+from .types import Component, RasterValues, SlopeFunction, SlopeTable, Unit, pair_of
+from .yamlnodes import Problems, describe, line_of, safe_construct, suggest
 
 
 class _Model(NamedTuple):
@@ -41,8 +41,8 @@ class _Model(NamedTuple):
     values: RasterValues | None = None
 
 
-def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
-               env: _Env | None = None) -> Unit | None:
+def read_unit(node, index: int, problems: Problems, loader, seen: dict,
+               env: Env | None = None) -> Unit | None:
     """One unit, or None if it has problems (all of them recorded).
 
     ``seen`` maps ``'value'`` and ``'name'`` to ``{key: (unit label, line)}`` of earlier units;
@@ -50,19 +50,19 @@ def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
     """
     if not isinstance(node, yaml.MappingNode):
         problems.add(node, f"unit #{index}", "must be a mapping of fields (value, name, ...), "
-                     f"got {_describe(_safe_construct(node, loader))}")
+                     f"got {describe(safe_construct(node, loader))}")
         return None
-    reader = _UnitReader(node, index, problems, loader, env)
-    name = reader.require("name", _to_text)
-    value = reader.require("value", _to_label_value)
+    reader = UnitReader(node, index, problems, loader, env)
+    name = reader.require("name", to_text)
+    value = reader.require("value", to_label_value)
     for key, given in (("value", value), ("name", name)):
         _check_unique(reader, key, given, seen[key])
-    colour = reader.get("colour", _to_colour)
-    reader.get("description", _to_text)
-    impassable = reader.get("impassable", _to_bool, default=False)
+    colour = reader.get("colour", to_colour)
+    reader.get("description", to_text)
+    impassable = reader.get("impassable", to_bool, default=False)
     if impassable:
-        reader.refuse(_MODEL_KEYS, "makes no sense for an impassable unit: remove it")
-        model = _Model(ISOTROPIC, (_NAN, _NAN), 0.0)
+        reader.refuse(MODEL_KEYS, "makes no sense for an impassable unit: remove it")
+        model = _Model(ISOTROPIC, (NAN, NAN), 0.0)
     elif impassable is False:
         model = _read_model(reader)
     else:  # a refused 'impassable': whether a model is needed is unknown, so none is asked for
@@ -70,11 +70,11 @@ def _read_unit(node, index: int, problems: _Problems, loader, seen: dict,
     if not reader.ok or model is None:
         return None
     return Unit(value, name, model.kind, model.eigenvalues, model.azimuth, impassable, colour,
-                _line(node), model.azimuth_from, model.raster, model.slope_model,
+                line_of(node), model.azimuth_from, model.raster, model.slope_model,
                 model.max_slope, model.components, model.values)
 
 
-def _check_unique(reader: _UnitReader, key: str, given, seen: dict) -> None:
+def _check_unique(reader: UnitReader, key: str, given, seen: dict) -> None:
     """Report a value or name that an earlier unit already has, on the later unit."""
     if given is None:
         return
@@ -83,12 +83,12 @@ def _check_unique(reader: _UnitReader, key: str, given, seen: dict) -> None:
         whose = "" if key == "name" else f" ({who})"
         reader.problem(key, f"{key} {given!r} is already used by the unit at line {line}{whose}")
     else:
-        seen[given] = (reader.who, _line(reader.node))
+        seen[given] = (reader.who, line_of(reader.node))
 
 
-def _read_model(reader: _UnitReader) -> _Model | None:
+def _read_model(reader: UnitReader) -> _Model | None:
     """The cost model of a passable unit (None if it cannot be read)."""
-    kind = reader.require("anisotropy", _to_anisotropy,
+    kind = reader.require("anisotropy", to_anisotropy,
                           " (isotropic, weak or strong; or impassable: true)")
     if kind is None:
         return None
@@ -96,23 +96,23 @@ def _read_model(reader: _UnitReader) -> _Model | None:
         reader.refuse(("weak", "strong"), "is for mixed units (anisotropy: mixed), which "
                       "combine a weak and a strong tensor")
     model = _MODEL_READERS[kind](reader, kind)
-    max_slope = reader.get("max_slope", _to_max_slope)
+    max_slope = reader.get("max_slope", to_max_slope)
     if max_slope is not None:
         _need_dem(reader, reader.fields["max_slope"][0], "max_slope")
     return None if model is None else model._replace(max_slope=max_slope)
 
 
-def _need_dem(reader: _UnitReader, where, what: str) -> None:
+def _need_dem(reader: UnitReader, where, what: str) -> None:
     if reader.env.dem is False:
         reader.problems.add(where, reader.who, f"{what} needs a DEM: declare it with "
                             "'terrain: {dem: PATH}'")
 
 
-def _read_isotropic(reader: _UnitReader, kind: str) -> _Model:
+def _read_isotropic(reader: UnitReader, kind: str) -> _Model:
     reader.refuse(("eigenvalues", "costs"), "is for weak and strong units: an isotropic unit "
                   "takes 'eigenvalue: λ' or 'cost: c'")
     reader.refuse(("azimuth",), "makes no sense for an isotropic unit: remove it")
-    key, lam = reader.one_of({"eigenvalue": _to_eigenvalue_or_table, "cost": _to_cost_or_table},
+    key, lam = reader.one_of({"eigenvalue": to_eigenvalue_or_table, "cost": to_cost_or_table},
                              " (an isotropic unit needs 'eigenvalue: λ' or 'cost: c')")
     _check_range(reader, key, lam)
     if isinstance(lam, RasterValues):
@@ -124,14 +124,14 @@ def _read_isotropic(reader: _UnitReader, kind: str) -> _Model:
     return _Model(kind, None if lam is None else (lam, lam), 0.0)
 
 
-def _read_anisotropic(reader: _UnitReader, kind: str) -> _Model:
+def _read_anisotropic(reader: UnitReader, kind: str) -> _Model:
     reader.refuse(("eigenvalue", "cost"), f"is for isotropic units: a {kind} unit takes "
                   "'eigenvalues: [along, other]' or 'costs: [along, other]'")
-    key, lam = reader.one_of({"eigenvalues": _to_pair_or_model, "costs": _to_costs_or_model},
+    key, lam = reader.one_of({"eigenvalues": to_pair_or_model, "costs": to_costs_or_model},
                              f" (a {kind} unit needs 'eigenvalues: [along, other]' or "
                              "'costs: [along, other]')")
     _check_range(reader, key, lam)
-    spec = reader.require("azimuth", _to_azimuth_spec, " (degrees clockwise from grid north)")
+    spec = reader.require("azimuth", to_azimuth_spec, " (degrees clockwise from grid north)")
     if spec is not None:
         _check_azimuth_source(reader, spec)
     slope_model = values = None
@@ -153,7 +153,7 @@ def _read_anisotropic(reader: _UnitReader, kind: str) -> _Model:
                   values=values)
 
 
-def _check_value_rasters(reader: _UnitReader, key: str, values: RasterValues) -> None:
+def _check_value_rasters(reader: UnitReader, key: str, values: RasterValues) -> None:
     """Every raster of ``{raster: NAME}`` values must be declared under ``rasters:``."""
     declared = reader.env.rasters
     if declared is None:
@@ -162,14 +162,14 @@ def _check_value_rasters(reader: _UnitReader, key: str, values: RasterValues) ->
         if name in declared:
             continue
         if declared:
-            hint = _suggest(name, declared) or f" (declared: {', '.join(declared)})"
+            hint = suggest(name, declared) or f" (declared: {', '.join(declared)})"
         else:
             hint = " (the legend has no 'rasters:' block; add 'rasters: {NAME: PATH}')"
         reader.problem(key, f"{key} names raster {name!r}, which 'rasters:' does not "
                        f"declare{hint}")
 
 
-def _check_azimuth_source(reader: _UnitReader, spec: _AzimuthSpec) -> None:
+def _check_azimuth_source(reader: UnitReader, spec: AzimuthSpec) -> None:
     """A DEM for uphill/downhill; a declared raster for ``{raster: NAME}``."""
     if spec.source in (UPHILL, DOWNHILL):
         _need_dem(reader, spec.node, f"azimuth {spec.source!r}")
@@ -177,14 +177,14 @@ def _check_azimuth_source(reader: _UnitReader, spec: _AzimuthSpec) -> None:
     if spec.source != "raster" or declared is None or spec.raster in declared:
         return
     if declared:
-        hint = _suggest(spec.raster, declared) or f" (declared: {', '.join(declared)})"
+        hint = suggest(spec.raster, declared) or f" (declared: {', '.join(declared)})"
     else:
         hint = " (the legend has no 'rasters:' block; add 'rasters: {NAME: PATH}')"
     reader.problems.add(spec.node, reader.who, f"azimuth names raster {spec.raster!r}, which "
                         f"'rasters:' does not declare{hint}")
 
 
-def _check_slope_model(reader: _UnitReader, key: str, kind: str, model, spec) -> None:
+def _check_slope_model(reader: UnitReader, key: str, kind: str, model, spec) -> None:
     """Tobler needs a strong unit oriented by the DEM; every table entry must be a valid unit."""
     where = reader.fields[key][0]
     if isinstance(model, SlopeFunction):
@@ -200,14 +200,14 @@ def _check_slope_model(reader: _UnitReader, key: str, kind: str, model, spec) ->
     _need_dem(reader, where, f"{key} {{slope_table: ...}}")
     origin = " (from costs)" if model.of_costs else ""
     for slope, values, line in zip(model.slopes, model.values, model.lines):
-        lam = _pair_of(values, model.of_costs)
+        lam = pair_of(values, model.of_costs)
         reason = _SHAPE_CHECKS[kind](lam)
         if reason:
             reader.problems.add(line, reader.who, f"{key} slope_table entry at {slope:g}°: "
                                 f"eigenvalues{origin} ({lam[0]:g}, {lam[1]:g}) {reason}")
 
 
-def _read_mixed(reader: _UnitReader, kind: str) -> _Model | None:
+def _read_mixed(reader: UnitReader, kind: str) -> _Model | None:
     """A weak and a strong component, each in its own block; the costs add up."""
     reader.refuse(("eigenvalues", "costs", "eigenvalue", "cost", "azimuth"),
                   "is for the 'weak:' and 'strong:' blocks of a mixed unit: move it there")
@@ -221,16 +221,16 @@ def _read_mixed(reader: _UnitReader, kind: str) -> _Model | None:
         key_node, node = reader.fields[block]
         if not isinstance(node, yaml.MappingNode):
             reader.problem(block, f"{block} must be a mapping of 'eigenvalues' (or 'costs') and "
-                           f"'azimuth', got {_describe(_safe_construct(node, reader.loader))}")
+                           f"'azimuth', got {describe(safe_construct(node, reader.loader))}")
             continue
-        sub = _UnitReader(node, 0, reader.problems, reader.loader, reader.env,
-                          allowed=_COMPONENT_KEYS, who=f"{reader.who}: {block}")
+        sub = UnitReader(node, 0, reader.problems, reader.loader, reader.env,
+                          allowed=COMPONENT_KEYS, who=f"{reader.who}: {block}")
         model = _read_anisotropic(sub, block)
         parts.append(Component(block, model.eigenvalues, model.azimuth, model.azimuth_from,
                                model.raster, model.slope_model, model.values))
     if len(parts) != 2:
         return None
-    return _Model(kind, (_NAN, _NAN), 0.0, components=tuple(parts))
+    return _Model(kind, (NAN, NAN), 0.0, components=tuple(parts))
 
 
 #: The largest eigenvalue magnitude (a cost of 10⁶ per metre).  Beyond it the arithmetic of the
@@ -243,7 +243,7 @@ def _eigenvalues_given(lam) -> tuple:
     if lam is None:
         return ()
     if isinstance(lam, SlopeTable):
-        return tuple(v for values in lam.values for v in _pair_of(values, lam.of_costs))
+        return tuple(v for values in lam.values for v in pair_of(values, lam.of_costs))
     if isinstance(lam, SlopeFunction):
         return lam.flat_eigenvalues
     if isinstance(lam, RasterValues):
@@ -251,7 +251,7 @@ def _eigenvalues_given(lam) -> tuple:
     return tuple(lam) if isinstance(lam, tuple) else (lam,)
 
 
-def _check_range(reader: _UnitReader, key, lam) -> None:
+def _check_range(reader: UnitReader, key, lam) -> None:
     """Eigenvalues (or costs) beyond :data:`MAX_EIGENVALUE` are legend errors at their line."""
     import math
 

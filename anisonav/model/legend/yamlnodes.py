@@ -15,7 +15,7 @@ _MERGE = "tag:yaml.org,2002:merge"
 _FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
-class _Problems:
+class Problems:
     """The problems found so far, kept with their line so that they are reported in file order."""
 
     def __init__(self, source: str):
@@ -23,7 +23,7 @@ class _Problems:
         self.items: list[tuple[int, str]] = []
 
     def add(self, where, who: str, what: str) -> None:
-        line = where if isinstance(where, int) else _line(where)
+        line = where if isinstance(where, int) else line_of(where)
         self.items.append((line, f"{self.source}:{line}: {who}: {what}"))
 
     def raise_if_any(self) -> None:
@@ -31,7 +31,7 @@ class _Problems:
             raise LegendError([text for _, text in sorted(self.items, key=lambda item: item[0])])
 
 
-class _Invalid(Exception):
+class Invalid(Exception):
     """A value that a converter refuses; ``node`` (if any) locates it better than its key."""
 
     def __init__(self, message: str, node=None):
@@ -39,16 +39,16 @@ class _Invalid(Exception):
         self.node = node
 
 
-def _line(node) -> int:
+def line_of(node) -> int:
     return node.start_mark.line + 1
 
 
-def _suggest(word, candidates) -> str:
+def suggest(word, candidates) -> str:
     close = difflib.get_close_matches(str(word), list(candidates), n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def _describe(value) -> str:
+def describe(value) -> str:
     if value is None:
         return "nothing (null)"
     if isinstance(value, bool):
@@ -62,7 +62,7 @@ def _describe(value) -> str:
     return repr(value)
 
 
-def _compose(text, problems: _Problems):
+def compose(text, problems: Problems):
     """The YAML node tree of ``text``, or None with the reason recorded."""
     if not isinstance(text, str) or "\x00" in text:
         problems.add(1, "legend", "not a text file (it holds binary data); a legend is YAML text")
@@ -92,15 +92,15 @@ def _yaml_problem(err: yaml.YAMLError, text: str) -> tuple[int, str, str]:
     return mark.line + 1, "legend", what
 
 
-def _construct(node, loader):
+def construct(node, loader):
     """The Python value of a node; a value that YAML cannot build is refused."""
     try:
         return loader.construct_object(node, deep=True)
     except (yaml.YAMLError, TypeError) as err:
-        raise _Invalid(f"cannot be read: {getattr(err, 'problem', None) or err}") from None
+        raise Invalid(f"cannot be read: {getattr(err, 'problem', None) or err}") from None
 
 
-def _pairs(node, bad: list, _inside=()) -> list:
+def node_pairs(node, bad: list, _inside=()) -> list:
     """The (key node, value node) pairs of a mapping, with ``<<: *anchor`` merges resolved.
 
     As in YAML, the mapping's own keys win over merged ones, and earlier merged mappings over
@@ -117,7 +117,7 @@ def _pairs(node, bad: list, _inside=()) -> list:
             if not isinstance(source, yaml.MappingNode) or source in _inside:
                 bad.append(key_node)
             else:
-                merged += _pairs(source, bad, (*_inside, node))
+                merged += node_pairs(source, bad, (*_inside, node))
     taken = {key.value for key, _ in own}
     for key_node, value_node in merged:
         if key_node.value not in taken:
@@ -126,7 +126,7 @@ def _pairs(node, bad: list, _inside=()) -> list:
     return own
 
 
-def _fields(pairs, bad_merges, allowed, who, problems, aliases=None) -> dict:
+def node_fields(pairs, bad_merges, allowed, who, problems, aliases=None) -> dict:
     """``{key: (key_node, value_node)}`` of mapping pairs; unknown and repeated keys reported.
 
     ``aliases`` maps other spellings to their key (``color`` → ``colour``).
@@ -139,35 +139,35 @@ def _fields(pairs, bad_merges, allowed, who, problems, aliases=None) -> dict:
         key = key_node.value if isinstance(key_node, yaml.ScalarNode) else "<non-text key>"
         canonical = aliases.get(key, key)
         if canonical not in allowed:
-            problems.add(key_node, who, f"unknown key {key!r}{_suggest(key, [*allowed, *aliases])}")
+            problems.add(key_node, who, f"unknown key {key!r}{suggest(key, [*allowed, *aliases])}")
         elif canonical in fields:
             first = fields[canonical][0]
             same = "given twice" if first.value == key else f"the same field as {first.value!r}"
-            problems.add(key_node, who, f"{key!r} is {same} (line {_line(first)}); give it once")
+            problems.add(key_node, who, f"{key!r} is {same} (line {line_of(first)}); give it once")
         else:
             fields[canonical] = (key_node, value_node)
     return fields
 
 
-def _key_text(key_node) -> str:
+def key_text(key_node) -> str:
     return key_node.value if isinstance(key_node, yaml.ScalarNode) else "<non-text key>"
 
 
-def _mapping_keys(node) -> dict:
+def mapping_keys(node) -> dict:
     """``{key: (key node, value node)}`` of a small mapping (the first of repeated keys wins)."""
     keys = {}
-    for key_node, value_node in _pairs(node, []):
-        keys.setdefault(_key_text(key_node), (key_node, value_node))
+    for key_node, value_node in node_pairs(node, []):
+        keys.setdefault(key_text(key_node), (key_node, value_node))
     return keys
 
 
-def _unknown(keys, allowed) -> str | None:
+def unknown_key(keys, allowed) -> str | None:
     extra = [key for key in keys if key not in allowed]
-    return f"unknown key {extra[0]!r}{_suggest(extra[0], allowed)}" if extra else None
+    return f"unknown key {extra[0]!r}{suggest(extra[0], allowed)}" if extra else None
 
 
-def _safe_construct(node, loader):
+def safe_construct(node, loader):
     try:
-        return _construct(node, loader)
-    except _Invalid:
+        return construct(node, loader)
+    except Invalid:
         return "<unreadable>"
