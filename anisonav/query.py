@@ -46,6 +46,7 @@ from .io.coords import MODES
 from .io.directions import DIRECTION_FORMATS
 from .search.choices import (
     AUTO_COARSE_CELLS,
+    COARSE_GAIN,
     EDGE_COST_RULES,
     GAINS_POLICIES,
     HEURISTICS,
@@ -280,7 +281,8 @@ class SearchOptions(_Validated):
         "auto", "choice", choices=HEURISTICS, flags=("--heuristic",),
         help="A* heuristic towards the goals: 'coarse' lower bounds from a search on blocks, "
              f"or the potential 'margin' times the distance; both exact. 'auto': coarse on "
-             f"maps of {AUTO_COARSE_CELLS:,} cells or more, else margin.")
+             f"maps of {AUTO_COARSE_CELLS:,} cells or more where its bound at the start is "
+             f"at least {COARSE_GAIN:g} times the margin's, else margin.")
     max_memory: int | None = option(
         None, "size", flags=("--max-memory",), column=False, metavar="SIZE",
         help="Memory the search may hold, e.g. 1.5G or 800M (default: half the machine's). "

@@ -192,11 +192,13 @@ def test_coarse_and_margin_heuristics_agree_and_coarse_settles_less():
 
 def test_auto_heuristic_takes_the_coarse_bounds_on_large_maps(monkeypatch):
     """'auto' (the default) is the margin below AUTO_COARSE_CELLS cells and the coarse bounds
-    from there on: the same optimal cost as scipy's Dijkstra on the explicit graph."""
+    from there on, which run where they gain (a road along the top, the goal far below it:
+    the coarse bound at the start is twice the margin's): the same optimal cost as scipy's
+    Dijkstra on the explicit graph."""
     from anisonav.search import choices
 
     labels = np.full((60, 70), 2, np.uint8)
-    labels[5::20, :] = 1
+    labels[3:5, :] = 1
     specs = [(1, ("isotropic", [1.0], 0.0)), (2, ("weak", [16.0, 9.0], 30.0))]
     transform = TRANSFORMS["square"]
     field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
@@ -212,6 +214,36 @@ def test_auto_heuristic_takes_the_coarse_bounds_on_large_maps(monkeypatch):
     expected = dijkstra(graph, indices=start[0] * 70 + start[1])
     assert result.paths[0].cost == pytest.approx(expected[goal[0] * 70 + goal[1]], rel=1e-9)
     assert Planner(field, 16, heuristic="margin").heuristic == "margin"
+
+
+def test_auto_heuristic_keeps_the_margin_where_the_coarse_bound_gains_little(monkeypatch):
+    """On a map without cheap corridors the coarse bound at the start is hardly above the
+    margin's (less than COARSE_GAIN times): 'auto' then runs the margin A* (no coarse
+    statistics), with scipy's optimal cost; asked for explicitly, the coarse search still runs."""
+    from anisonav.search import choices
+    from anisonav.search.coarse import build_grid, coarse_bound
+
+    labels = np.full((60, 70), 2, np.uint8)
+    labels[20:40, 30:50] = 1  # a blob, not a corridor
+    specs = [(1, ("isotropic", [2.5], 0.0)), (2, ("weak", [16.0, 9.0], 30.0))]
+    transform = TRANSFORMS["square"]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    start, goal = (2, 3), (57, 66)
+    monkeypatch.setattr(choices, "AUTO_COARSE_CELLS", labels.size)
+    planner = Planner(field, 16, refine=False)
+    assert planner.heuristic == "coarse"
+    grid = build_grid(field, planner.tables, planner.potential)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    by_margin = planner.graph.hscale * np.hypot(*(jac @ [goal[1] - start[1], goal[0] - start[0]]))
+    assert coarse_bound(grid, [goal]).at(*start) < choices.COARSE_GAIN * by_margin
+    result = planner.plan(start, [goal])
+    assert result.stats is None and result.method == "astar"
+    graph = oracle_graph(oracle_units(specs), labels, jac, 16, "segment")
+    expected = dijkstra(graph, indices=start[0] * 70 + start[1])[goal[0] * 70 + goal[1]]
+    assert result.paths[0].cost == pytest.approx(expected, rel=1e-9)
+    forced = Planner(field, 16, refine=False, heuristic="coarse").plan(start, [goal])
+    assert forced.stats is not None
+    assert forced.paths[0].cost == pytest.approx(expected, rel=1e-9)
 
 
 def test_heuristic_must_be_known():

@@ -62,8 +62,11 @@ class Planner:
         and faster there from about 1,500² cells: see bench/RESULTS.md); ``'auto'`` (default)
         the coarse bounds on maps of at least
         :data:`~anisonav.search.choices.AUTO_COARSE_CELLS` cells, else the margin.  The
-        attribute ``heuristic`` holds the one chosen.  Both are exact; with several paths of
-        the optimal cost they may return different ones.
+        attribute ``heuristic`` holds the one chosen.  Where ``'auto'`` chose the coarse
+        bounds, a plan runs with them only if their bound at the start is at least
+        :data:`~anisonav.search.choices.COARSE_GAIN` times the margin's, else with the margin
+        (``PlanResult.stats`` is then None).  Both are exact; with several paths of the optimal
+        cost they may return different ones.
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an
         optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
@@ -92,6 +95,7 @@ class Planner:
         if heuristic not in HEURISTICS:
             raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
         self.heuristic = resolve_heuristic(heuristic, int(field.unit_index.size))
+        self.heuristic_chosen = heuristic == "auto"  # coarse then only where it pays
         self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = int(neighbourhood)
@@ -203,11 +207,14 @@ class Planner:
                 and self.slope is None):
             from .corridor import bounded_search  # loaded only by the coarse heuristic
 
-            dist, parent, stats = bounded_search(
+            found = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self.graph.reduction,
                 self.graph.lower, self.variant, starts[0], goals, corridor=self.corridor,
-                greatest=self.graph.greatest_arc)
-            return dist, parent, "astar", stats.settled, stats, shift
+                greatest=self.graph.greatest_arc,
+                margin=self.graph.hscale if self.heuristic_chosen else None)
+            if found is not None:
+                dist, parent, stats = found
+                return dist, parent, "astar", stats.settled, stats, shift
         rows, cols = self.field.shape
         dist = np.full(rows * cols, np.inf)
         parent = np.full(rows * cols, -1, dtype=np.int8)

@@ -32,6 +32,13 @@ HEURISTICS = ("auto", "coarse", "margin")
 #: road) to 0.14 (a road grid) from 3,000² to 10,000².
 AUTO_COARSE_CELLS = 2_000_000
 
+#: Where 'auto' has taken the coarse bounds, the fine search runs with them only when their
+#: bound at the start is at least this many times the margin heuristic's (the least reduced
+#: cost per metre times the distance); below it they prune few more cells than the margin
+#: (smooth maps without cheap corridors) and, dearer to evaluate per cell, the search takes
+#: longer: the margin A* runs instead.
+COARSE_GAIN = 1.5
+
 
 def resolve_heuristic(heuristic: str, cells: int) -> str:
     """'coarse' or 'margin': the heuristic ``'auto'`` stands for on a map of ``cells`` cells.

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bounded import bucket_queue, fast_arcs, run_bounded
+from .choices import COARSE_GAIN
 from .coarse import build_grid, coarse_bound
 from .prefetch import BoundPrefetch, block_order, helper_cores
 
@@ -76,7 +77,7 @@ class SearchStats:
 
 
 def bounded_search(field, tables, arrays, potential, reduction, lower, variant_key, start, goals,
-                   *, corridor=False, k=None, greatest=None, upper=None, grid=None):
+                   *, corridor=False, k=None, greatest=None, upper=None, grid=None, margin=None):
     """Exact point-to-point search with the coarse heuristic (and optionally a corridor).
 
     Parameters
@@ -104,9 +105,15 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         its own).
     grid : CoarseGrid, optional
         The coarse grid of ``field`` when the caller has built it already.
+    margin : float, optional
+        The margin heuristic's least reduced cost per metre: given, the search runs only if the
+        coarse bound at the start is at least :data:`~anisonav.search.choices.COARSE_GAIN`
+        times the margin's (``margin × distance`` to the nearest goal), and None is returned
+        otherwise (the caller's margin A* is then the faster).
 
     Returns
     -------
+    None, or
     dist, parent : (rows, cols) arrays
         Reduced distances and arriving offsets of the cells the search reached (-1: the
         start); +inf and -1 at goals it did not reach, 0 at other cells it did not reach (its
@@ -118,6 +125,8 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     threads = rows * cols >= SPLIT_CELLS and helper_cores()
     grid, back, forward, fast = _coarse_stage(field, tables, arrays, potential, reduction, start,
                                               goals, k, grid, threads or corridor)
+    if margin is not None and not coarse_pays(field, back, start, goals, margin):
+        return None
     start_node = start[0] * cols + start[1]
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     allowed = np.isfinite(grid.rho)
@@ -149,6 +158,16 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
         priced_ahead=ahead.priced if ahead is not None else 0,
     )
     return dist.reshape(rows, cols), parent.reshape(rows, cols), stats
+
+
+def coarse_pays(field, back, start, goals, margin) -> bool:
+    """Whether the coarse bound ``back`` at the start is at least
+    :data:`~anisonav.search.choices.COARSE_GAIN` times the margin heuristic's."""
+    jacobian = field.jacobians[0]
+    ground = [jacobian @ np.array([g[1] - start[1], g[0] - start[0]], dtype=float)
+              for g in goals]
+    by_margin = margin * min(float(np.hypot(*d)) for d in ground)
+    return not back.at(*start) < COARSE_GAIN * by_margin
 
 
 def _coarse_stage(field, tables, arrays, potential, reduction, start, goals, k, grid, forward):
