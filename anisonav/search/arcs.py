@@ -15,6 +15,7 @@ cell does not exist (``+inf``).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -217,6 +218,24 @@ def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
 NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 
+#: Each field's per-cell arrays as the kernels read them (cell_coefficients), made once.
+_CELL_COEFFICIENTS = weakref.WeakKeyDictionary()
+
+
+def cell_coefficients(field):
+    """The per-cell coefficients the kernels read for a field with per-cell coefficients: its
+    :func:`isotropic_costs` where every passable cell is isotropic (one value per cell), else
+    its six coefficients; made once per field (the searches, the graph's cost ranges and the
+    coarse bounds all read the same array)."""
+    if field.coefficients is None:
+        return None
+    if field not in _CELL_COEFFICIENTS:
+        costs = isotropic_costs(field)
+        _CELL_COEFFICIENTS[field] = (np.ascontiguousarray(field.coefficients) if costs is None
+                                     else costs)
+    return _CELL_COEFFICIENTS[field]
+
+
 def isotropic_costs(field):
     """The cost per metre of every cell, ``(rows, cols, 1)``, when every passable cell of a
     field with per-cell coefficients is isotropic (friction maps, ``cost: {raster: NAME}``);
@@ -254,10 +273,7 @@ class KernelArrays(NamedTuple):
 def kernel_arrays(field, tables, slope=None) -> KernelArrays:
     """The arrays every arc-cost function and search kernel takes first (``slope``: the
     prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
-    coefficients = field.coefficients if field.coefficients is not None else NO_COEFFICIENTS
-    costs = isotropic_costs(field)
-    if costs is not None:
-        coefficients = costs
+    coefficients = cell_coefficients(field) if field.coefficients is not None else NO_COEFFICIENTS
     heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
                                 else (slope.heights, slope.params, slope.lengths))
     dense = np.ascontiguousarray  # the compiled kernels view C-contiguous arrays only

@@ -66,7 +66,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _engine
-from .arcs import ORIGIN
+from .arcs import ORIGIN, cell_coefficients
 
 #: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
 SAFETY = 1.0 - 1e-9
@@ -166,7 +166,7 @@ def cell_rates(field, tables, potential) -> np.ndarray | None:
 def _coefficient_rates(field, tables, potential) -> np.ndarray:
     """Per-cell least reduced rate of a per-cell coefficient field (+inf: impassable)."""
     out = np.empty(field.shape)
-    _engine.astar_coefficient_rates(field.unit_index, field.passable, field.coefficients,
+    _engine.astar_coefficient_rates(field.unit_index, field.passable, cell_coefficients(field),
                                     np.ascontiguousarray(tables.ground, dtype=float),
                                     np.ascontiguousarray(potential, dtype=float),
                                     bool(tables.clamp), out)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.loops import max_margin_potential
-from .arcs import cell_cost_range
+from .arcs import cell_coefficients, cell_cost_range
 from .buckets import HEURISTIC_SHARE, MAX_RING
 
 
@@ -65,7 +65,7 @@ def cost_range_per_length(field, tables):
     """Least and greatest cost per metre over the cells present, per (row class, offset)."""
     if field.coefficients is not None:
         least, greatest = cell_cost_range(field.unit_index, field.passable, field.row_class,
-                                          field.coefficients, tables.ground)
+                                          cell_coefficients(field), tables.ground)
     else:
         usable = field.present & field.passable
         per_length = tables.unit_costs_per_length()[:, usable, :]
