@@ -105,23 +105,15 @@ def plan_windowed_query(query, notify):
     start, goals = locate_points(info, query.points)
     notify("progress", "planning on a window of the raster")
     s = query.search
+    from ..search.assembly import check_max_cost
+
     windowed = plan_windowed(query.raster, legend, start.cell, [g.cell for g in goals],
                              neighbourhood=s.neighbourhood, edge_cost=s.edge_cost,
                              gains=s.gains, relax=s.relax, refine=s.refine, max_memory=limit)
-    check_max_cost(s.max_cost, goals, windowed.result.paths)
+    check_max_cost(s.max_cost, [g.cell for g in goals], windowed.result.paths)
     w = windowed.window
     notify("info", f"window rows {w.row0}–{w.row1}, cols {w.col0}–{w.col1} after "
                    f"{windowed.windows} search(es); {windowed.cells_read} label cells read")
     return Outcome(query, legend, info, None, start, goals, result=windowed.result)
 
 
-def check_max_cost(max_cost, goals, paths) -> None:
-    """Goals dearer than ``--max-cost`` are unreachable, as in whole-raster plans."""
-    from ..errors import UnreachableError
-
-    if max_cost is None:
-        return
-    beyond = [g.cell for g, p in zip(goals, paths)
-              if not (p.graph_cost if p.graph_cost is not None else p.cost) <= max_cost]
-    if beyond:
-        raise UnreachableError.for_goals(beyond, max_cost=max_cost)

@@ -373,6 +373,7 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
         The legend admits no potential (windowed plans need one; plan the whole raster).
     """
     from ..search.api import Planner
+    from ..search.assembly import plan_result
     from ..search.ellipse import ellipse_window, least_rate
 
     if legend.needs_terrain:
@@ -411,8 +412,8 @@ def plan_windowed(path, legend, start, goals, *, neighbourhood=32, edge_cost="se
             raise UnreachableError.for_goals(unreachable)
         # Accounting (and refinement) on the window's field; then cells in the whole raster.
         local = Planner(field, neighbourhood, edge_cost, gains, relax, refine)
-        local_result = local.result_from_parents([s_local], g_local, parent, "astar", stats.settled,
-                                     sum(session.elapsed.values()), None, stats)
+        local_result = plan_result(local, [s_local], g_local, parent, "astar", stats.settled,
+                                   sum(session.elapsed.values()), None, stats)
         offset = np.array([window.row0, window.col0])
         shift = np.array([window.col0, window.row0], dtype=float)
         paths = [dataclasses.replace(

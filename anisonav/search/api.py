@@ -21,14 +21,16 @@ import time
 
 import numpy as np
 
-from ..errors import InputError, NegativeLoopError, UnreachableError
-from .accounting import loop_of, path_of
+from ..errors import InputError, NegativeLoopError
+from .accounting import loop_of
 from .arcs import build_arc_tables, kernel_arrays, variant
-from .bellman import NO_LOOP, gaining_cells, label_correcting, simple_path_slack
+from .assembly import add_notes, capped_cost_to_go, check_max_cost, plan_result
+from .bellman import NO_LOOP, label_cap, label_correcting, least_simple_path_cost, negative_loop
 from .buckets import HEURISTIC_SHARE, bucket_search
-from .choices import HEURISTICS, ORIGIN, resolve_heuristic
+from .choices import HEURISTICS, resolve_heuristic
 from .dijkstra import NO_FAST_ARCS, dijkstra
-from .polyline import Refiner, graph_path, refine_path
+from .points import checked_points, checked_starts
+from .polyline import Refiner
 from .reduced import key_limit, reduce_graph, start_seeds, unreduce
 from .results import CostToGo, NegativeLoop, PlanResult
 
@@ -128,6 +130,7 @@ class Planner:
         self.variant = kind
         self.graph = reduce_graph(field, self.tables, self.slope)
         self._fast = None  # the searches' fast path, made on first use
+        self._slack = None  # the simple paths' least reduced cost, made on first use
 
     def fast_arcs(self):
         """The cells whose arcs all lie in one unit, and those arcs' reduced costs, for the
@@ -184,20 +187,12 @@ class Planner:
         return key_limit(self.graph, self.field, self.slope, self.max_cost, starts, shift)
 
     def _label_bound(self, starts, shift=0.0) -> float:
-        """The label-correcting search's cap on reduced labels: ``_limit − slack``, ``slack``
-        the least reduced cost of a simple path (:mod:`~anisonav.search.bellman`; computed
-        once per planner, and only with ``max_cost``)."""
+        """The label-correcting search's cap on reduced labels (``bellman.label_cap``; the
+        simple paths' slack computed once, and only with ``max_cost``)."""
         limit = self._limit(starts, shift)
-        if limit == np.inf:
-            return np.inf
-        if getattr(self, "_slack", None) is None:
-            candidates = gaining_cells(self.field, self.tables, self.slope, self.graph.reduction)
-            self._slack = -np.inf if candidates is None else float(
-                simple_path_slack(self.arrays, self.variant, self.graph.reduction, candidates))
-        if self._slack == -np.inf:
-            return np.inf  # no cheap bound: the search runs whole and its field is masked
-        bound = limit - self._slack
-        return bound + 1e-9 * max(abs(bound), abs(self._slack), 1.0)  # rounding: keep C's cells
+        if limit != np.inf and self._slack is None:
+            self._slack = least_simple_path_cost(self)
+        return label_cap(limit, self._slack)
 
     def search(self, starts, goals):
         """One search from the ``starts`` (distinct cells; several: a multi-source search, every
@@ -238,7 +233,7 @@ class Planner:
             method = "astar" if astar else "dijkstra"
         else:
             u, k = label_correcting(self.arrays, self.variant, self.graph.reduction, start_nodes,
-                                    seeds, self._arc_tolerance(), dist, parent,
+                                    seeds, self.arc_tolerance(), dist, parent,
                                     self._label_bound(starts, shift))
             if u != NO_LOOP:
                 raise _loop_error(loop_of(self, u, k, parent))
@@ -251,7 +246,8 @@ class Planner:
         (:func:`~anisonav.search.reduced.start_seeds`)."""
         return start_seeds(self.graph, self.field, self.slope, starts)
 
-    def _arc_tolerance(self) -> float:
+    def arc_tolerance(self) -> float:
+        """The least improvement the label-correcting search takes (rounding of the costs)."""
         scale = float(np.abs(self.tables.cost).max()) if self.tables.cost.size else 1.0
         return 1e-12 * max(scale, 1e-300)
 
@@ -264,7 +260,7 @@ class Planner:
         ``starts``: several start cells instead, the least cost from any of them (a
         multi-source search); ``CostToGo.allocation`` says which start each cell is nearest.
         """
-        starts = self._check_starts(start, starts)
+        starts = checked_starts(self.field, start, starts)
         if self.eikonal is not None and len(starts) == 1:
             return self.cap_cost_to_go(self.eikonal.cost_to_go(starts[0]))
         t0 = time.perf_counter()
@@ -279,17 +275,7 @@ class Planner:
 
     def cap_cost_to_go(self, ctg: CostToGo) -> CostToGo:
         """``ctg`` with the cells dearer than ``max_cost`` unreached (cost ``inf``, no direction)."""
-        if self.max_cost is None:
-            return ctg
-        beyond = ~(ctg.cost <= self.max_cost)
-        for start in ctg.starts or (ctg.start,):
-            beyond[start] = False
-        if not beyond.any():
-            return ctg
-        from dataclasses import replace
-
-        direction = np.where(beyond, -1, ctg.direction).astype(ctg.direction.dtype)
-        return replace(ctg, cost=np.where(beyond, np.inf, ctg.cost), direction=direction)
+        return capped_cost_to_go(ctg, self.max_cost)
 
     def plan(self, start=None, goals=(), refine=None, *, starts=None) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
@@ -299,30 +285,22 @@ class Planner:
         planner's) turns each graph path into a polyline of the continuous domain
         (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
         """
-        starts, goals = self._check_points(start, goals, starts)
+        starts, goals = checked_points(self.field, start, goals, starts)
         if self.eikonal is not None and len(starts) == 1:
             return self._eikonal_plan(starts[0], goals, whole_field=True)[0]
         t0 = time.perf_counter()
         _, parent, method, settled, stats, _ = self.search(starts, goals)
-        result = self.result_from_parents(starts, goals, parent, method, settled, time.perf_counter() - t0,
-                              refine, stats)
-        self._add_notes(result, starts)
+        result = plan_result(self, starts, goals, parent, method, settled,
+                             time.perf_counter() - t0, refine, stats)
+        add_notes(self, result, starts)
         return result
-
-    def _add_notes(self, result, starts):
-        result.notes.extend(self.notes)
-        if self.eikonal is not None and len(starts) > 1:
-            result.notes.append("eikonal solver not used: it takes one start; the graph's "
-                                "search ran from the several starts instead")
-        if self.solver_note:
-            result.notes.append(self.solver_note)
 
     def plan_and_cost_to_go(self, start=None, goals=(), refine=None, *,
                             starts=None) -> tuple[PlanResult, CostToGo]:
         """:meth:`plan` and :meth:`cost_to_go` from one start (or several ``starts``): one
         whole-field search serves both unless the plan runs as A* (:attr:`uses_heuristic`),
         whose paths would then differ from :meth:`plan`'s among equal-cost alternatives."""
-        starts, goals = self._check_points(start, goals, starts)
+        starts, goals = checked_points(self.field, start, goals, starts)
         if self.eikonal is not None and len(starts) == 1:
             return self._eikonal_plan(starts[0], goals, whole_field=True)
         if self.uses_heuristic and len(goals):
@@ -331,8 +309,8 @@ class Planner:
         t0 = time.perf_counter()
         dist, parent, method, settled, _, shift = self.search(starts, [])
         elapsed = time.perf_counter() - t0
-        result = self.result_from_parents(starts, goals, parent, method, settled, elapsed, refine)
-        self._add_notes(result, starts)
+        result = plan_result(self, starts, goals, parent, method, settled, elapsed, refine)
+        add_notes(self, result, starts)
         return result, self._cost_to_go(starts, dist, parent, method, elapsed, shift)
 
     def _eikonal_plan(self, start, goals, whole_field=False):
@@ -340,74 +318,12 @@ class Planner:
 
         return eikonal_plan(self, start, goals, whole_field)
 
-    def _check_starts(self, start, starts):
-        """The start cells, checked, duplicates dropped (first kept): one of ``start`` and
-        ``starts`` is given."""
-        if (start is None) == (starts is None):
-            raise InputError("give either one start or a list of starts, not both"
-                             if start is not None else "no start given")
-        if start is not None:
-            return [self.field.check_cell(start, "start")]
-        cells, seen = [], set()
-        for i, cell in enumerate(starts):
-            cell = self.field.check_cell(cell, f"start {i + 1}")
-            if cell not in seen:  # a set: a start raster may hold many cells
-                seen.add(cell)
-                cells.append(cell)
-        if not cells:
-            raise InputError("no start given (an empty list of starts)")
-        return cells
-
-    def _check_points(self, start, goals, starts=None):
-        starts = self._check_starts(start, starts)
-        goals = [self.field.check_cell(g, f"goal {i + 1}") for i, g in enumerate(goals)]
-        return starts, goals
-
-    def result_from_parents(self, starts, goals, parent, method, settled, elapsed, refine=None,
-                stats=None) -> PlanResult:
-        refine = self.refine if refine is None else bool(refine)
-        unreachable = [g for g in goals if g not in starts and parent[g] < 0]
-        if unreachable:
-            raise UnreachableError.for_goals(unreachable, several_starts=len(starts) > 1,
-                                             max_cost=self.max_cost)
-        origin = starts[0] if len(starts) == 1 else None  # None: each goal's nearest start
-        paths = [path_of(self, origin, goal, parent) for goal in goals]
-        self.check_max_cost(goals, paths)
-        notes = []
-        if self.tables.clamp and any(p.clamped_arcs for p in paths):
-            notes.append("gains clamped: negative arc costs were set to zero")
-        if refine and self.slope is not None:
-            notes.append("paths not refined: the arc-slope model costs arcs between cell "
-                         "centres")
-            paths = [graph_path(p) for p in paths]
-            refine = False
-        elif refine and self.tables.rule == ORIGIN:
-            notes.append("paths not refined: refinement costs segments by the segment rule")
-        elif refine:
-            t1 = time.perf_counter()
-            paths = [refine_path(self._polyline_refiner(), p) for p in paths]
-            elapsed += time.perf_counter() - t1
-        else:
-            paths = [graph_path(p) for p in paths]
-        if self.tables.unrelaxed:
-            notes.append("costs not relaxed (F kept) in " + ", ".join(self.tables.unrelaxed))
-        return PlanResult(
-            paths=paths, method=method, neighbourhood=self.neighbourhood,
-            edge_cost=self.edge_cost, gains=self.gains,
-            potential=tuple(self.potential.tolist()) if self.potential.any() else None,
-            elapsed=elapsed, settled=settled, notes=notes, heuristic=method == "astar",
-            stats=stats, starts=tuple(starts),
-        )
-
     def check_max_cost(self, goals, paths) -> None:
         """Goals whose least cost (the graph path's) exceeds ``max_cost`` are unreachable."""
-        if self.max_cost is None:
-            return
-        beyond = [g for g, p in zip(goals, paths) if not p.cost <= self.max_cost]
-        if beyond:
-            raise UnreachableError.for_goals(beyond, max_cost=self.max_cost)
+        check_max_cost(self.max_cost, goals, paths)
 
-    def _polyline_refiner(self):
+    def polyline_refiner(self) -> Refiner:
+        """The refiner of this planner's field and tables, made on first use."""
         if self._refiner is None:
             self._refiner = Refiner(self.field, self.tables)
         return self._refiner
@@ -417,14 +333,8 @@ class Planner:
         anywhere if neither is given), or None."""
         if self.exact_dijkstra:
             return None  # the potential proves every loop costs ≥ 0
-        rows, cols = self.field.shape
-        dist = np.full(rows * cols, np.inf)
-        parent = np.full(rows * cols, -1, dtype=np.int8)
-        cells = () if start is None and starts is None else self._check_starts(start, starts)
-        nodes = np.array([self._node(c) for c in cells], dtype=np.int64)
-        u, k = label_correcting(self.arrays, self.variant, self.graph.reduction, nodes,
-                                np.zeros(len(nodes)), self._arc_tolerance(), dist, parent)
-        return None if u == NO_LOOP else loop_of(self, u, k, parent)
+        return negative_loop(self, () if start is None and starts is None
+                             else checked_starts(self.field, start, starts))
 
 
 def _eikonal_solver(field, solver, gains):

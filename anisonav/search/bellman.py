@@ -80,3 +80,37 @@ def gaining_cells(field, tables, slope, reduction):
     if mask.sum() > 0.25 * mask.size:
         return None
     return mask
+
+
+def least_simple_path_cost(planner) -> float:
+    """The least reduced cost a simple path of the planner's graph can have (-inf: no cheap
+    bound, the gaining cells being many or unknown)."""
+    candidates = gaining_cells(planner.field, planner.tables, planner.slope,
+                               planner.graph.reduction)
+    if candidates is None:
+        return -np.inf
+    return float(simple_path_slack(planner.arrays, planner.variant, planner.graph.reduction,
+                                   candidates))
+
+
+def label_cap(limit, slack) -> float:
+    """The cap on reduced labels for a cap ``limit`` on the reported ones: ``limit − slack``,
+    kept a hair above by rounding (the cells within ``limit`` must stay); inf without one."""
+    if limit == np.inf or slack == -np.inf:
+        return np.inf
+    bound = limit - slack
+    return bound + 1e-9 * max(abs(bound), abs(slack), 1.0)
+
+
+def negative_loop(planner, cells):
+    """A loop of negative cost reachable from ``cells`` (anywhere if none) in the planner's
+    graph, or None."""
+    from .accounting import loop_of
+
+    rows, cols = planner.field.shape
+    dist = np.full(rows * cols, np.inf)
+    parent = np.full(rows * cols, -1, dtype=np.int8)
+    nodes = np.array([r * cols + c for r, c in cells], dtype=np.int64)
+    u, k = label_correcting(planner.arrays, planner.variant, planner.graph.reduction, nodes,
+                            np.zeros(len(nodes)), planner.arc_tolerance(), dist, parent)
+    return None if u == NO_LOOP else loop_of(planner, u, k, parent)

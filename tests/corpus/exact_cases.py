@@ -241,11 +241,11 @@ def run_case(index, inputs):
                                      planner.tables.offsets, points[:3])
     dist, parent = fresh()
     u, k = label_correcting(arrays, variant, reduction, one, np.zeros(1),
-                            planner._arc_tolerance(), dist, parent)
+                            planner.arc_tolerance(), dist, parent)
     out["lc-dist"], out["lc-parent"], out["lc-loop"] = dist, parent, np.array([u, k])
     dist, parent = fresh()
     u_all, k_all = label_correcting(arrays, variant, reduction, nodes[:0], np.zeros(0),
-                                    planner._arc_tolerance(), dist, parent)
+                                    planner.arc_tolerance(), dist, parent)
     out["lc-every-loop"] = np.array([u_all, k_all])
     out["slack"] = np.array(simple_path_slack(arrays, variant, reduction,
                                               np.ones((rows, cols), dtype=bool)))
