@@ -7,6 +7,8 @@
   linear potential (``w − ⟨ℓ, g_k⟩ ≥ 0``), which makes scipy's Dijkstra valid on maps with gains.
 * :func:`isotropic_equivalent`: per-cell scalar costs for scikit-image's MCP, which knows
   nothing of direction: the mean, over the stencil's directions, of the unit's |cost per metre|.
+* :func:`write_r_cost_script`: the GRASS session that imports a friction GeoTIFF, runs
+  ``r.cost`` from a point (timing the module alone) and exports its cost raster.
 """
 from __future__ import annotations
 
@@ -107,3 +109,17 @@ def isotropic_equivalent(field, tables) -> np.ndarray:
 def mcp_offsets(tables) -> np.ndarray:
     """The engine's offsets as MCP wants them: ``(drow, dcol)`` along the array axes."""
     return np.ascontiguousarray(tables.offsets[:, ::-1])
+
+
+def write_r_cost_script(path, x, y, knight=False) -> None:
+    """A bash script for ``grass --exec``: ``friction.tif`` in, ``r.cost`` (``-k``: 16
+    neighbours, else 8) from ``(x, y)``, the module's start and end times in ``times.txt``,
+    its cost raster out as ``cost.tif`` (float64), all in the script's folder."""
+    flag = "-k " if knight else ""
+    with open(path, "w") as fh:
+        fh.write("set -e\nr.in.gdal -o input=friction.tif output=f --quiet --overwrite\n"
+                 "g.region raster=f\nt0=$(date +%s.%N)\n"
+                 f"r.cost {flag}input=f output=c start_coordinates={x},{y} --quiet --overwrite\n"
+                 "t1=$(date +%s.%N)\necho \"$t0 $t1\" > times.txt\n"
+                 "r.out.gdal -c input=c output=cost.tif format=GTiff type=Float64 "
+                 "--quiet --overwrite\n")

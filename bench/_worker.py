@@ -348,6 +348,7 @@ def job_grass(p):
 
     import rasterio
     from _cases import PERCELL_COSTS
+    from _peers import write_r_cost_script
     from rasterio.transform import from_origin
 
     from anisonav.search.api import Planner
@@ -367,12 +368,7 @@ def job_grass(p):
             dst.write(costs, 1)
         x, y = transform * (start[1] + 0.5, start[0] + 0.5)
         script = os.path.join(tmp, "run.sh")
-        with open(script, "w") as fh:
-            fh.write("set -e\nr.in.gdal -o input=friction.tif output=f --quiet\n"
-                     "g.region raster=f\nt0=$(date +%s.%N)\n"
-                     f"r.cost -k input=f output=c start_coordinates={x},{y} --quiet\n"
-                     "t1=$(date +%s.%N)\necho \"$t0 $t1\" > times.txt\n"
-                     "r.out.gdal -c input=c output=c.tif format=GTiff type=Float64 --quiet\n")
+        write_r_cost_script(script, x, y, knight=True)
         t0 = time.perf_counter()
         done = subprocess.run([grass, "--tmp-location", "EPSG:32632", "--exec", "bash", script],
                               cwd=tmp, capture_output=True, text=True)
@@ -381,10 +377,10 @@ def job_grass(p):
             return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "grass"}
         with open(os.path.join(tmp, "times.txt")) as fh:
             a, b = (float(v) for v in fh.read().split())
-        with rasterio.open(os.path.join(tmp, "c.tif")) as src:
+        with rasterio.open(os.path.join(tmp, "cost.tif")) as src:
             theirs = src.read(1)
     planner = Planner(cost_surface_field(costs, transform=transform), 16)  # 1 m, projected
-    planner.cost_to_go((0, 0))  # numba's cache loaded
+    planner.cost_to_go((0, 0))  # the first search's allocations out of the timing
     times = []
     for _ in range(p["repeats"]):
         t0 = time.perf_counter()

@@ -42,6 +42,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from _cases import PERCELL_COSTS, weak_map  # noqa: E402
+from _peers import write_r_cost_script  # noqa: E402
 
 BIN = Path(sys.executable).parent
 CELL = 10.0
@@ -90,15 +91,8 @@ def timed(argv, cwd) -> tuple[float, float]:
 
 
 def grass_command(paths, tmp) -> list:
-    x, y = paths["start_xy"]
     script = os.path.join(tmp, "grass.sh")
-    with open(script, "w") as fh:
-        fh.write("set -e\nr.in.gdal -o input=friction.tif output=f --quiet --overwrite\n"
-                 "g.region raster=f\nt0=$(date +%s.%N)\n"
-                 f"r.cost input=f output=c start_coordinates={x},{y} --quiet --overwrite\n"
-                 "t1=$(date +%s.%N)\necho \"$t0 $t1\" > module.txt\n"
-                 "r.out.gdal -c input=c output=grass-cost.tif format=GTiff type=Float64 "
-                 "--quiet --overwrite\n")
+    write_r_cost_script(script, *paths["start_xy"])
     return [shutil.which("grass"), "--tmp-location", EPSG, "--exec", "bash", script]
 
 
@@ -116,7 +110,7 @@ def anisonav_command(paths, surface: bool) -> list:
 def largest_difference(tmp) -> float:
     import rasterio
 
-    with rasterio.open(os.path.join(tmp, "grass-cost.tif")) as a, \
+    with rasterio.open(os.path.join(tmp, "cost.tif")) as a, \
             rasterio.open(os.path.join(tmp, "surface-cost.tif")) as b:
         theirs, ours = a.read(1), b.read(1).astype(np.float64)
     return float(np.max(np.abs(ours - theirs) / np.maximum(np.abs(theirs), 1e-300)))
@@ -137,7 +131,7 @@ def measure(size: int, repeat: int) -> dict:
                 if wall < best[name][0]:
                     best[name] = (wall, rss)
                 if name == "grass":
-                    with open(os.path.join(tmp, "module.txt")) as fh:
+                    with open(os.path.join(tmp, "times.txt")) as fh:
                         a, b = (float(v) for v in fh.read().split())
                     module = min(module, b - a)
         out = {"size": size, **{name: best[name] for name in best}}
