@@ -47,6 +47,7 @@ from .io.directions import DIRECTION_FORMATS
 from .search.choices import (
     AUTO_COARSE_CELLS,
     EDGE_COST_RULES,
+    EIKONAL_ORDERS,
     GAINS_POLICIES,
     HEURISTICS,
     NEIGHBOURHOODS,
@@ -300,6 +301,10 @@ class SearchOptions(_Validated):
         "graph", "choice", choices=SOLVERS, flags=("--solver",),
         help="Cost-to-go and paths: 'graph' searches the stencil graph exactly; 'eikonal' "
              "solves the continuum (converges as cells shrink; convex costs, else the graph).")
+    eikonal_order: int = option(
+        2, "choice", choices=EIKONAL_ORDERS, cast=int, flags=("--eikonal-order",),
+        help="The eikonal solver's scheme: 2 (second order: quadratic interpolation along the "
+             "stencil polygon's edges, the start's cone factored out) or 1 (linear).")
     max_cost: float | None = option(
         None, "float", low=0, flags=("--max-cost",), metavar="C",
         help="Search no further than cost C (as r.cost max_cost=): cells dearer than C are "

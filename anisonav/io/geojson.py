@@ -217,7 +217,7 @@ def path_feature(
     ``max_grade`` (percent), ``units``
     (``{name: {length, cost}}``), ``relax`` and ``refine`` (whether costs are the convex
     envelope's and the geometry the refined polyline), ``graph_cost`` (the stencil graph path's
-    cost; ``cost``, ``length`` and ``units`` are those of the geometry), ``switchbacks`` (per
+    cost, null for the eikonal solver's paths; ``cost``, ``length`` and ``units`` are those of the geometry), ``switchbacks`` (per
     stretch: its first and last ``vertices`` in the geometry, the two leg ``azimuths`` in
     degrees clockwise from grid north, the ``shares`` of the length driven along each and the
     cost ``saved`` against driving straight) and, only when given, ``elapsed`` (seconds).
@@ -252,8 +252,7 @@ def path_feature(
             },
             "relax": bool(relax),
             "refine": bool(getattr(path, "refined", False)),
-            "graph_cost": _num(path.cost if getattr(path, "graph_cost", None) is None
-                               else path.graph_cost),
+            "graph_cost": _graph_cost(path, method),
             "switchbacks": [
                 {"vertices": [int(sb.first_vertex), int(sb.last_vertex)],
                  "azimuths": [_num(a) for a in sb.azimuths],
@@ -269,6 +268,14 @@ def path_feature(
         "properties": props,
         "geometry": _line(positions(raster, xy, projected, precision, lonlat, zs)),
     }
+
+
+def _graph_cost(path, method):
+    """The stencil graph path's cost: the path's own when not refined, null for the eikonal
+    solver's paths (no graph path was searched)."""
+    if method == "eikonal":
+        return None
+    return _num(path.cost if getattr(path, "graph_cost", None) is None else path.graph_cost)
 
 
 def loop_feature(raster, cells, cost, units, xy=None, projected: bool = False,
@@ -311,6 +318,8 @@ def paths_collection(result, raster, start, goals, *, neighbourhood, edge_cost, 
                      snap=False, elevations=None, z=False) -> dict:
     """The FeatureCollection of a ``plan()`` result: one Feature per goal, in the goals' order."""
     method = getattr(result, "method", None)
+    if method == "eikonal":  # its polygon, which the solver may have widened
+        neighbourhood = result.neighbourhood
     elapsed = getattr(result, "elapsed", None) if timings else None
     features = []
     for i, (path, goal) in enumerate(zip(result.paths, goals)):

@@ -26,7 +26,7 @@ from .accounting import loop_of, path_of
 from .arcs import build_arc_tables, kernel_arrays, variant
 from .bellman import NO_LOOP, gaining_cells, label_correcting, simple_path_slack
 from .buckets import HEURISTIC_SHARE, bucket_search
-from .choices import HEURISTICS, ORIGIN, resolve_heuristic
+from .choices import EIKONAL_ORDERS, HEURISTICS, ORIGIN, resolve_heuristic
 from .dijkstra import NO_FAST_ARCS, dijkstra
 from .polyline import Refiner, graph_path, refine_path
 from .reduced import key_limit, reduce_graph, start_seeds, unreduce
@@ -41,7 +41,8 @@ class Planner:
     Parameters
     ----------
     field : anisonav.field.Field
-    neighbourhood : {4, 8, 16, 32, 48}
+    neighbourhood : {4, 8, 16, 32, 48}, optional
+        The graph's stencil (default 32).
     edge_cost : {'segment', 'origin'}
     gains : {'exact', 'clamp'}
     relax : bool
@@ -54,7 +55,13 @@ class Planner:
         (:mod:`~anisonav.search.eikonal_solver`), which converge to the continuum optimum as
         cells shrink; where it cannot serve the field (non-convex costs, gains without a
         linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
-        results say so in their ``notes``.  Loop detection is always the graph's.
+        results say so in their ``notes``.  Loop detection is always the graph's.  The
+        ``neighbourhood`` chooses its stencil polygon: 32 or 48 the 32-neighbour one everywhere,
+        up to 16 (or none given) the 16-neighbour one wherever it is causal, else the 32 one
+        (chosen per cell on terrain fields); ``PlanResult.neighbourhood`` says which was used.
+    eikonal_order : {1, 2}
+        The eikonal solver's scheme (:class:`~anisonav.search.eikonal_solver.EikonalSolver`):
+        2 (default) second order, 1 the first-order one.
     heuristic : {'auto', 'coarse', 'margin'}
         A* heuristic of point-to-point plans on reduced costs: ``'margin'`` the least reduced
         cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
@@ -84,17 +91,21 @@ class Planner:
     8.0
     """
 
-    def __init__(self, field, neighbourhood=32, edge_cost="segment", gains="exact", relax=True,
-                 refine=True, solver="graph", heuristic="auto", corridor=False, max_cost=None):
+    def __init__(self, field, neighbourhood=None, edge_cost="segment", gains="exact", relax=True,
+                 refine=True, solver="graph", heuristic="auto", corridor=False, max_cost=None,
+                 eikonal_order=2):
         if max_cost is not None and not float(max_cost) >= 0:
             raise InputError(f"max_cost {max_cost!r}: expected a number ≥ 0")
         self.max_cost = None if max_cost is None else float(max_cost)
         if heuristic not in HEURISTICS:
             raise InputError(f"heuristic must be one of {list(HEURISTICS)}, not {heuristic!r}")
+        if eikonal_order not in EIKONAL_ORDERS:
+            raise InputError(f"eikonal_order {eikonal_order!r}: expected one of "
+                             f"{', '.join(map(str, EIKONAL_ORDERS))}")
         self.heuristic = resolve_heuristic(heuristic, int(field.unit_index.size))
         self.corridor = bool(corridor)
         self.field = field
-        self.neighbourhood = int(neighbourhood)
+        self.neighbourhood = 32 if neighbourhood is None else int(neighbourhood)
         self.edge_cost = edge_cost
         self.gains = gains
         self.relax = bool(relax)
@@ -113,12 +124,14 @@ class Planner:
             from .slopes import prepare_slope_arcs
 
             self.slope = prepare_slope_arcs(self.slope_model, field, self.tables)
-            _eikonal_solver(field, solver, gains)  # the choice is checked all the same
+            _eikonal_solver(field, solver, gains, neighbourhood,
+                            eikonal_order)  # the choice is checked all the same
             self.eikonal, self.solver_note = None, (
                 "eikonal solver not used: the arc-slope model is the graph's; the graph's "
                 "search ran instead" if solver == "eikonal" else None)
         else:
-            self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains)
+            self.eikonal, self.solver_note = _eikonal_solver(field, solver, gains,
+                                                             neighbourhood, eikonal_order)
         self.arrays = kernel_arrays(field, self.tables, self.slope)
         kind = variant(field, self.tables, self.slope)
         self.variant = kind
@@ -420,8 +433,9 @@ class Planner:
         return None if u == NO_LOOP else loop_of(self, u, k, parent)
 
 
-def _eikonal_solver(field, solver, gains):
-    """``(EikonalSolver or None, note or None)`` for a planner's ``solver`` option."""
+def _eikonal_solver(field, solver, gains, neighbourhood=None, order=2):
+    """``(EikonalSolver or None, note or None)`` for a planner's ``solver`` option; its polygon
+    from the ``neighbourhood`` (see :class:`Planner`)."""
     from ..errors import InputError
     from .choices import SOLVERS
 
@@ -431,7 +445,8 @@ def _eikonal_solver(field, solver, gains):
         return None, None
     from .eikonal_solver import EikonalSolver
 
-    eikonal = EikonalSolver(field)
+    wide = neighbourhood is not None and neighbourhood > 16
+    eikonal = EikonalSolver(field, stencil_size=32 if wide else None, eikonal_order=order)
     reason = eikonal.reason
     if reason is None and gains == "clamp" and eikonal.negative:
         reason = "gains='clamp' sets negative arc costs to zero, which only the graph does"

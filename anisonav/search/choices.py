@@ -8,7 +8,8 @@ from __future__ import annotations
 from ..model.stencils import NEIGHBOURHOODS
 
 __all__ = ["NEIGHBOURHOODS", "SEGMENT", "ORIGIN", "EDGE_COST_RULES", "GAINS_POLICIES",
-           "HEURISTICS", "AUTO_COARSE_CELLS", "resolve_heuristic", "SOLVERS"]
+           "HEURISTICS", "AUTO_COARSE_CELLS", "resolve_heuristic", "SOLVERS",
+           "EIKONAL_ORDERS"]
 
 #: Arc-cost rules: the line integral along the segment (default), or the paper's tensor at the
 #: arc's origin; the values are the codes the compiled kernels take.
@@ -21,6 +22,10 @@ GAINS_POLICIES = ("exact", "clamp")
 #: How cost-to-go fields and paths are computed: the stencil graph's exact search (default), or
 #: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal`).
 SOLVERS = ("graph", "eikonal")
+
+#: Orders of the eikonal solver's scheme: 2 (default) interpolates along the stencil polygon's
+#: edges quadratically and factors out the start's cone; 1 is the linear interpolation.
+EIKONAL_ORDERS = (1, 2)
 
 #: A* heuristics of point-to-point plans: coarse lower bounds or the potential margin; 'auto'
 #: (default) takes the coarse bounds on maps of at least :data:`AUTO_COARSE_CELLS` cells.

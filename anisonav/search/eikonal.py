@@ -381,8 +381,11 @@ def minimiser_table(field, tables, vertex, weak, potential, samples=GUESS_SAMPLE
 
 def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=False,
           radius=DEFAULT_SOURCE_RADIUS, goals=(), interior=None, vertex=None, weak=None,
-          guess=None, width=0.0, ring=0):
+          guess=None, width=0.0, ring=0, order=1):
     """Run the kernel from ``start`` (row, col): ``(dist, edge, t, popped, reopened)``.
+
+    ``order`` 2: the second-order update (``engine/eikonal/order2.hpp``), else the first-order
+    one.
 
     ``dist`` is the cost-to-go reduced by ``potential`` (``D − ⟨ℓ, X − X_start⟩``), +inf where
     unreachable; ``edge`` and ``t`` give each cell's upwind point (see :data:`NO_EDGE`,
@@ -403,6 +406,6 @@ def solve(field, tables: EikonalTables, start, *, potential=(0.0, 0.0), reopen=F
     popped, reopened = _engine.eikonal_march(
         field, t, interior, vertex, weak, guess, np.asarray(potential, dtype=float),
         bool(reopen), float(width), int(ring), int(start[0]) * cols + int(start[1]),
-        float(radius), goal_nodes, dist, edge, tpar)
+        float(radius), goal_nodes, dist, edge, tpar, int(order))
     shape = (rows, cols)
     return dist.reshape(shape), edge.reshape(shape), tpar.reshape(shape), int(popped), int(reopened)

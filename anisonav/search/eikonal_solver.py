@@ -23,6 +23,7 @@ from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
 from .arcs import cell_cost_range
 from .buckets import MAX_RING
+from .choices import EIKONAL_ORDERS
 from .eikonal import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
@@ -70,6 +71,10 @@ class EikonalSolver:
         cell's unit and it is causal, else 32 (``half_cells`` counts the former).
     source_radius : float
         Cells within this radius of the start take the exact straight-segment cost.
+    eikonal_order : {1, 2}
+        2: the second-order update (quadratic interpolation along the polygon's edges, the
+        start's cone factored out; docs/eikonal.md), the planner's default; 1 (default here):
+        the first-order one.
 
     Attributes
     ----------
@@ -89,7 +94,11 @@ class EikonalSolver:
         costs are those of the limit.
     """
 
-    def __init__(self, field, stencil_size=None, source_radius=DEFAULT_SOURCE_RADIUS):
+    def __init__(self, field, stencil_size=None, source_radius=DEFAULT_SOURCE_RADIUS,
+                 eikonal_order=1):
+        if eikonal_order not in EIKONAL_ORDERS:
+            raise ValueError(f"eikonal_order must be one of {EIKONAL_ORDERS}, not {eikonal_order!r}")
+        self.order = int(eikonal_order)
         self.field = field
         self.source_radius = float(source_radius)
         self.reason = None
@@ -214,7 +223,7 @@ class EikonalSolver:
         return solve(self.field, self.tables, start, potential=self.potential,
                      reopen=self.reopen, radius=self.source_radius, goals=goals,
                      interior=self._interior, vertex=self._vertex, weak=self._weak,
-                     guess=self._guess, width=self.width, ring=self.ring)
+                     guess=self._guess, width=self.width, ring=self.ring, order=self.order)
 
     def unreduce(self, dist, start):
         """``D = D_reduced + ⟨ℓ, X − X_start⟩ + k·(h − h_start)`` (in place)."""

@@ -77,7 +77,7 @@ std::pair<int64_t, int64_t> march(nb::handle field, nb::handle tables, nb::handl
                                   nb::handle vertex, nb::handle weak, nb::handle guess,
                                   nb::handle potential, bool reopen, double width, int64_t ring,
                                   int64_t start, double radius, nb::handle goals, nb::handle dist,
-                                  nb::handle edge, nb::handle tpar) {
+                                  nb::handle edge, nb::handle tpar, int order) {
     MarchInputs in;
     in.passable = attr_view<const bool, 1>(field, "passable");
     in.row_class = attr_view<const int32_t, 1>(field, "row_class");
@@ -96,6 +96,8 @@ std::pair<int64_t, int64_t> march(nb::handle field, nb::handle tables, nb::handl
     in.start = start;
     in.radius = radius;
     in.goals = view_of<const int64_t, 1>(goals, "goals");
+    if (order != 1 && order != 2) throw nb::value_error("anisonav._engine: order must be 1 or 2");
+    in.order = order;
     MarchOutputs out{view_of<double, 1>(dist, "dist"), view_of<int8_t, 1>(edge, "edge"),
                      view_of<float, 1>(tpar, "tpar")};
     const UnitIndex units = unit_index_of(field.attr("unit_index"), "unit_index");
@@ -270,7 +272,7 @@ void directions(nb::handle edge, nb::handle tpar, nb::handle offsets, int64_t st
 void bind_eikonal(nb::module_& m) {
     m.def("eikonal_march", &march,
           "The march from `start` over a field and its EikonalTables: fills dist, edge, tpar; "
-          "returns (popped, reopened).");
+          "returns (popped, reopened); order 2: the second-order update.");
     m.def("eikonal_unit_cost", &unit_cost, "F**(d) of unit u and its gradient: (f, gx, gy).");
     m.def("eikonal_straight_cost", &straight, nb::arg("unit_index"), nb::arg("passable"),
           nb::arg("unit_co"), nb::arg("cell_co").none(), nb::arg("jac"), nb::arg("ell"),

@@ -17,6 +17,9 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct EdgeMin {
     double value, t;
+    double curvature = 0.0;  // f''(t) where known (the last secant of f'), else 0
+    int64_t edge = -1;       // the edge whose point at t gives the upwind direction, if not this one
+    bool factored = false;   // order 2: whether w = u − T0 was interpolated
 };
 
 // Python's min / max of two floats (the first unless the second is strictly beyond it).
@@ -93,6 +96,16 @@ inline double next_t(double t, double fp, double t_prev, double fp_prev, double 
     return nt;
 }
 
+// f'' from the last two iterates of f' (the secant), else the model's `fallback`.
+inline double secant_curvature(double t, double fp, double t_prev, double fp_prev,
+                               double fallback) {
+    if (t_prev >= 0.0 && t != t_prev) {
+        const double c = (fp - fp_prev) / (t - t_prev);
+        if (c > 0.0) return c;
+    }
+    return fallback;
+}
+
 // Least f(t) over an edge inside one unit given the end slopes flo < 0 < fhi, from the first
 // guess t (and f'' there): f is convex, secant steps until |f'| <= rtol·(|flo| + |fhi|).
 template <class Poly>
@@ -107,7 +120,7 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
     const double du = ua - ub;
     double lo = 0.0, hi = 1.0;
     double t_prev = -1.0, fp_prev = -1.0;
-    double f = 0.0;
+    double f = 0.0, fp = 0.0;
     const double scale = rtol * (std::fabs(flo) + std::fabs(fhi));
     for (int i = 0; i < 40; ++i) {
         const double px = bx + t * ex, py = by + t * ey;
@@ -115,7 +128,7 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
         const double dy = -(j.j10 * px + j.j11 * py);
         const CostGrad cg = unit.cost(dx, dy);
         f = cg.f;
-        const double fp = du + cg.gx * gx + cg.gy * gy - lin;
+        fp = du + cg.gx * gx + cg.gy * gy - lin;
         if (fp < 0.0)
             lo = t;
         else
@@ -129,7 +142,18 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
     const double px = bx + t * ex, py = by + t * ey;
     const double dx = -(j.j00 * px + j.j01 * py);
     const double dy = -(j.j10 * px + j.j11 * py);
-    return {ub + t * du + f - (lx * dx + ly * dy), t};
+    return {ub + t * du + f - (lx * dx + ly * dy), t, secant_curvature(t, fp, t_prev, fp_prev, curvature)};
+}
+
+// ub + t·du + the reduced cost of the move from p_t inside one unit: an edge's f(t).
+template <class Poly>
+double uniform_value(const UnitRow& unit, const Jacobian& j, double lx, double ly,
+                     const Poly& poly, int64_t e, int64_t ea, double ub, double du, double t) {
+    const double px = poly.ox(e) + t * (poly.ox(ea) - poly.ox(e));
+    const double py = poly.oy(e) + t * (poly.oy(ea) - poly.oy(e));
+    const double dx = -(j.j00 * px + j.j01 * py);
+    const double dy = -(j.j10 * px + j.j11 * py);
+    return ub + t * du + unit.cost_only(dx, dy) - (lx * dx + ly * dy);
 }
 
 // t* and f'' there, interpolated from the table of minimisers; du inside (-s1, -s0).

@@ -18,6 +18,7 @@
 #include "eikonal/cost.hpp"
 #include "eikonal/edge_solve.hpp"
 #include "eikonal/moves.hpp"
+#include "eikonal/order2.hpp"
 #include "eikonal/prefetch.hpp"
 #include "eikonal/queues.hpp"
 #include "eikonal/straight.hpp"
@@ -44,6 +45,7 @@ struct MarchInputs {
     int64_t start = 0;
     double radius = 0.0;
     View<const int64_t, 1> goals;
+    int order = 1;  // 2: the second-order update (order2.hpp)
 };
 
 struct MarchOutputs {
@@ -69,9 +71,16 @@ public:
           k_out_(poly_.size()),
           queue_(rows_ * cols_, in.width, in.ring),
           state_(static_cast<size_t>(rows_ * cols_), kUnseen),
-          mover_(costs, poly_) {
+          mover_(costs, poly_),
+          cone_{costs, in.start / costs.units.cols, in.start % costs.units.cols,
+                {in.jacs(in.row_class[in.start / costs.units.cols], 0, 0),
+                 in.jacs(in.row_class[in.start / costs.units.cols], 0, 1),
+                 in.jacs(in.row_class[in.start / costs.units.cols], 1, 0),
+                 in.jacs(in.row_class[in.start / costs.units.cols], 1, 1)}} {
         for (int64_t c = 0; c < in.jacs.shape[0]; ++c)
             jacs_.push_back({in.jacs(c, 0, 0), in.jacs(c, 0, 1), in.jacs(c, 1, 0), in.jacs(c, 1, 1)});
+        second_ = in.order == 2;
+        if (second_) factored_.assign(static_cast<size_t>(rows_ * cols_), 0);
         mapped_ = in.interior.shape[0] == rows_ && in.interior.shape[1] == cols_;
         tabulated_ = in.guess.shape[3] > 1;
         for (int64_t k = 0; k < k_out_; ++k)
@@ -123,6 +132,7 @@ private:
                 if (value < kInf) {
                     out_.dist[v] = value;
                     out_.edge[v] = v == start ? kNoEdge : kFromStart;
+                    if (second_) factored_[v] = 1;
                     state_[v] = kQueued;
                     queue_.insert(v, value);
                 }
@@ -207,6 +217,7 @@ private:
         double best = out_.dist[y];
         int64_t best_e = -1;
         double best_t = 0.0;
+        bool best_factored = false;
         bool have_vk = false;  // the cost and gradient of y's move by offset k, once computed
         CostGrad vk{0.0, 0.0, 0.0};
         if (fast) {
@@ -215,6 +226,7 @@ private:
                 best = w;
                 best_e = k;
                 best_t = 0.0;
+                best_factored = second_ && factored_of(k, ry, cy);
             }
         } else if (clear || cells_passable(P.seg_ptr, P.seg_dcol, P.seg_drow, k, ry, cy)) {
             const int64_t unit = uniform_unit(k, k, ry, cy);
@@ -236,6 +248,7 @@ private:
                 best = ux + c;
                 best_e = k;
                 best_t = 0.0;
+                best_factored = second_ && factored_of(k, ry, cy);
             }
         }
         for (int side = 0; side < 2; ++side) {
@@ -268,7 +281,21 @@ private:
             }
             EdgeMin m;
             if (unit >= 0 && !std::isnan(in_.weak(klass, unit, e, 0))) {
-                m = weak_table(&in_.weak(klass, unit, e, 0), in_.weak.stride[3], ub, ua);
+                const double* wt = &in_.weak(klass, unit, e, 0);
+                const int64_t ws = in_.weak.stride[3];
+                m = weak_table(wt, ws, ub, ua);
+                if (second_ && m.value < kInf) {
+                    const double a2 = wt[0], b1 = wt[ws], c0 = wt[2 * ws];
+                    auto root_q = [&](double t) {
+                        const double q = a2 * t * t + 2.0 * b1 * t + c0;
+                        return root(q > 0.0 ? q : 0.0);
+                    };
+                    const double r = root_q(m.t);
+                    m.curvature = r > 0.0 ? py_max(a2 * c0 - b1 * b1, 0.0) / (r * r * r) : 0.0;
+                    m = refine(m, e, ea, ry, cy, uy, ub, ua, [&](double t) {
+                        return ub + t * (ua - ub) + root_q(t) + wt[4 * ws] + t * wt[3 * ws];
+                    });
+                }
             } else if (unit >= 0) {
                 const double flo = ua - ub + in_.weak(klass, unit, e, 5);
                 const double fhi = ua - ub + in_.weak(klass, unit, e, 6);
@@ -284,19 +311,63 @@ private:
                 else
                     g = hermite_min(ub + in_.vertex(klass, unit, e), flo,
                                     ua + in_.vertex(klass, unit, ea), fhi);
-                m = uniform_solve(unit_row(costs_.unit_co, unit), at.j, in_.lx, in_.ly, P, e, ea,
-                                  ub, ua, flo, fhi, g.t, g.curvature, kUniformRtol);
+                const UnitRow row = unit_row(costs_.unit_co, unit);
+                m = uniform_solve(row, at.j, in_.lx, in_.ly, P, e, ea, ub, ua, flo, fhi, g.t,
+                                  g.curvature, kUniformRtol);
+                if (second_)
+                    m = refine(m, e, ea, ry, cy, uy, ub, ua, [&](double t) {
+                        return uniform_value(row, at.j, in_.lx, in_.ly, P, e, ea, ub, ua - ub, t);
+                    });
+            } else if (!Costs::per_cell && second_) {
+                // units meet: the move's exact line integral (the interpolated shares of its
+                // cells err by a share of the cost difference), then turning once where it
+                // enters y's unit, searched over the whole edge
+                auto from = [&](double t) {
+                    return std::pair{static_cast<double>(ry) + P.oy(e) + t * (P.oy(ea) - P.oy(e)),
+                                     static_cast<double>(cy) + P.ox(e) + t * (P.ox(ea) - P.ox(e))};
+                };
+                const double du = ua - ub;
+                const EdgeNodes n = nodes(e, ea, ry, cy, uy, ub, ua);
+                const Kink kink = kink_of(n);
+                m = second_order_search(
+                    cone_, n, P, static_cast<double>(ry), static_cast<double>(cy),
+                    [&](double t) {
+                        if (!kink.across) return 0.0;
+                        const double linear = (1.0 - t) * kink.wb + t * kink.wa;
+                        return (t < kink.cross ? kink.wb + t * kink.slope_b
+                                               : kink.wa + (t - 1.0) * kink.slope_a) - linear;
+                    },
+                    [&](double t) {
+                        const auto [r0, c0] = from(t);
+                        return ub + t * du +
+                               segment_cost(costs_, in_.passable, at.j, in_.lx, in_.ly, r0, c0,
+                                            static_cast<double>(ry), static_cast<double>(cy),
+                                            cuts_);
+                    },
+                    [&](double t) {
+                        const auto [r0, c0] = from(t);
+                        Bent b = bent_cost(costs_, in_.passable, at.j, in_.lx, in_.ly, r0, c0,
+                                           ry, cy, cuts_);
+                        b.cost += ub + t * du;
+                        return b;
+                    });
             } else {
                 if (!have_vk) {
                     vk = mover_.vertex_gradient(at, k);
                     have_vk = true;
                 }
-                m = mover_.triangle(at, e, ea, ub, ua, side, vk.f, vk.gx, vk.gy, half ? 2 : 0);
+                const int64_t lk = half ? 2 : 0;
+                m = mover_.triangle(at, e, ea, ub, ua, side, vk.f, vk.gx, vk.gy, lk);
+                if (second_)
+                    m = refine(m, e, ea, ry, cy, uy, ub, ua, [&](double t) {
+                        return ub + t * (ua - ub) + mover_.move_cost(at, e, ea, -1, t, lk).value;
+                    });
             }
             if (m.value < best) {
                 best = m.value;
-                best_e = half ? e + k_out_ : e;
+                best_e = m.edge >= 0 ? m.edge : half ? e + k_out_ : e;
                 best_t = m.t;
+                best_factored = m.factored;
             }
         }
         if (best_e < 0) return;
@@ -306,9 +377,139 @@ private:
         out_.dist[y] = best;
         out_.edge[y] = static_cast<int8_t>(best_e);
         out_.tpar[y] = static_cast<float>(best_t);
+        if (second_) factored_[y] = best_factored ? 1 : 0;
         queue_.lower(y, best, state_[y]);
         if (state_[y] == kClosed) ++counts_.reopened;
         state_[y] = kQueued;
+    }
+
+    // Whether y's vertex k (a move from a cell centre) is a factored cell.
+    bool factored_of(int64_t k, int64_t ry, int64_t cy) const {
+        return factored_[(ry + poly_.offsets(k, 1)) * cols_ + cy + poly_.offsets(k, 0)] != 0;
+    }
+
+    // Whether (row, col) is a final cell of unit `unit` (the third node of a quadratic).
+    bool closed_node(int64_t row, int64_t col, int64_t unit) const {
+        return 0 <= row && row < rows_ && 0 <= col && col < cols_ &&
+               state_[row * cols_ + col] == kClosed && costs_.units(row, col) == unit;
+    }
+
+    // w = u − T0 at a final cell.
+    double factored(int64_t row, int64_t col) const {
+        return out_.dist[row * cols_ + col] -
+               cone_.value(static_cast<double>(row), static_cast<double>(col));
+    }
+
+    // The nodes of edge (e, ea) at y = (ry, cy) of unit uy for the second-order update: the
+    // third node beyond the edge's lower end, else beyond the other, else none (the factored
+    // linear interpolation); both ends must be of y's unit for a third node.
+    EdgeNodes nodes(int64_t e, int64_t ea, int64_t ry, int64_t cy, int64_t uy, double ub,
+                    double ua) const {
+        const PolygonTables& P = poly_;
+        const int64_t rb = ry + P.offsets(e, 1), cb = cy + P.offsets(e, 0);
+        const int64_t ra = ry + P.offsets(ea, 1), ca = cy + P.offsets(ea, 0);
+        EdgeNodes n{static_cast<double>(rb), static_cast<double>(cb), static_cast<double>(ra),
+                    static_cast<double>(ca), ub, ua, 0.0, 0.0, 0.0, false};
+        if (costs_.units(rb, cb) != uy || costs_.units(ra, ca) != uy) return n;
+        const int64_t rm = 2 * rb - ra, cm = 2 * cb - ca;  // t = −1
+        const int64_t rp = 2 * ra - rb, cp = 2 * ca - cb;  // t = 2
+        bool below = closed_node(rm, cm, uy), above = closed_node(rp, cp, uy);
+        if (!below && !above) {  // no second difference: factored where both ends were
+            if (factored_[rb * cols_ + cb] && factored_[ra * cols_ + ca]) {
+                n.tb = cone_.value(n.rb, n.cb);
+                n.ta = cone_.value(n.ra, n.ca);
+                n.factor = true;
+            }
+            return n;
+        }
+        if (below && above) {  // the node beyond the lower end
+            if (ub <= ua)
+                above = false;
+            else
+                below = false;
+        }
+        // the second differences of u and of w = u − T0 (each the minmod of the two stencils
+        // where both nodes are final: an odd-even ripple, whose second differences alternate
+        // in sign, is not fed back); the smoother of u and w is interpolated (T0 is the answer
+        // near the start, not where other units or gains shape u)
+        const double tb = cone_.value(n.rb, n.cb), ta = cone_.value(n.ra, n.ca);
+        const double wb = ub - tb, wa = ua - ta;
+        double plain = 0.0, cone = 0.0;
+        if (below) {
+            const double um = out_.dist[rm * cols_ + cm];
+            const double tm = cone_.value(static_cast<double>(rm), static_cast<double>(cm));
+            plain = um - 2.0 * ub + ua;
+            cone = (um - tm) - 2.0 * wb + wa;
+        }
+        if (above) {
+            const double up = out_.dist[rp * cols_ + cp];
+            const double tp = cone_.value(static_cast<double>(rp), static_cast<double>(cp));
+            const double plain_a = ub - 2.0 * ua + up, cone_a = wb - 2.0 * wa + (up - tp);
+            plain = below ? minmod(plain, plain_a) : plain_a;
+            cone = below ? minmod(cone, cone_a) : cone_a;
+        }
+        // factored where w is the smoother, or explains half of the cone's own curvature
+        // (along a line through the start both are straight: rounding must not decide)
+        const double own = std::fabs(plain - cone);  // the cone's second difference
+        const double noise = 1e-9 * (std::fabs(ub) + std::fabs(ua));
+        if (std::fabs(cone) <= py_max(std::fabs(plain), 0.5 * own) + noise) {
+            n.tb = tb;
+            n.ta = ta;
+            n.sigma = cone;
+            n.factor = true;
+        } else {
+            n.sigma = plain;
+        }
+        return n;
+    }
+
+    // An edge whose ends lie in different units: u (and w) kink where it crosses their
+    // boundary, so each side is extrapolated from its own end and the node beyond it (when
+    // final and of the same unit), not interpolated across the kink.
+    struct Kink {
+        bool across = false;
+        int64_t unit_b = -1, unit_a = -1;
+        double wb = 0.0, wa = 0.0, slope_b = 0.0, slope_a = 0.0;  // slopes in t
+        double cross = 0.0;  // where the two sides' lines meet
+    };
+    Kink kink_of(const EdgeNodes& n) const {
+        Kink k;
+        const auto rb = static_cast<int64_t>(n.rb), cb = static_cast<int64_t>(n.cb);
+        const auto ra = static_cast<int64_t>(n.ra), ca = static_cast<int64_t>(n.ca);
+        k.unit_b = costs_.units(rb, cb);
+        k.unit_a = costs_.units(ra, ca);
+        if (k.unit_b == k.unit_a) return k;
+        // each side's line from its end and the node beyond, every cell between of the end's
+        // unit; they must cross on the edge (else the model does not hold: thin features)
+        const int64_t rm = 2 * rb - ra, cm = 2 * cb - ca, rp = 2 * ra - rb, cp = 2 * ca - cb;
+        if (!closed_node(rm, cm, k.unit_b) || !closed_node(rp, cp, k.unit_a) ||
+            !same_unit_between(rb, cb, rm, cm, k.unit_b) ||
+            !same_unit_between(ra, ca, rp, cp, k.unit_a))
+            return k;
+        k.wb = n.ub;
+        k.wa = n.ua;
+        k.slope_b = k.wb - out_.dist[rm * cols_ + cm];
+        k.slope_a = out_.dist[rp * cols_ + cp] - k.wa;
+        // wb + t·slope_b = wa + (t − 1)·slope_a
+        if (k.slope_b == k.slope_a) return k;
+        k.cross = (k.wa - k.slope_a - k.wb) / (k.slope_b - k.slope_a);
+        k.across = 0.0 < k.cross && k.cross < 1.0;
+        return k;
+    }
+
+    // Whether the cell midway between two cells is of `unit`.
+    bool same_unit_between(int64_t r0, int64_t c0, int64_t r1, int64_t c1, int64_t unit) const {
+        const auto r = static_cast<int64_t>(std::floor(0.5 * static_cast<double>(r0 + r1) + 0.5));
+        const auto c = static_cast<int64_t>(std::floor(0.5 * static_cast<double>(c0 + c1) + 0.5));
+        return costs_.units(r, c) == unit;
+    }
+
+    // The second-order update of edge (e, ea) from its first-order minimum m (order2.hpp).
+    template <class ValueAt>
+    EdgeMin refine(const EdgeMin& m, int64_t e, int64_t ea, int64_t ry, int64_t cy, int64_t uy,
+                   double ub, double ua, ValueAt&& value_at) const {
+        if (!(m.value < kInf) || !(0.0 < m.t && m.t < 1.0)) return m;
+        return second_order(cone_, nodes(e, ea, ry, cy, uy, ub, ua), m, value_at);
     }
 
     const Costs& costs_;
@@ -320,6 +521,10 @@ private:
     Queue queue_;
     std::vector<uint8_t> state_;
     Mover<Costs> mover_;
+    Cone<Costs> cone_;
+    bool second_ = false;
+    std::vector<double> cuts_;  // segment_cost's scratch
+    std::vector<uint8_t> factored_;  // order 2: whether a cell's update interpolated w, not u
     std::vector<Jacobian> jacs_;
     bool mapped_ = false, tabulated_ = false, all_passable_ = true;
     int64_t reach_ = 0;  // the polygon's largest offset (Chebyshev)

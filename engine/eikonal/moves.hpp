@@ -211,12 +211,12 @@ public:
         double t = g.t;
         double lo = 0.0, hi = 1.0;
         double t_prev = -1.0, fp_prev = -1.0;
-        double c = c0;
+        double c = c0, fp = 0.0;
         const double scale = kMixedRtol * (std::fabs(s0) + std::fabs(s1) + std::fabs(du));
         for (int i = 0; i < 60; ++i) {
             const Slope m = move_cost(at, e, ea, unit, t, lk);
             c = m.value;
-            const double fp = du + m.slope;
+            fp = du + m.slope;
             if (fp < 0.0)
                 lo = t;
             else
@@ -227,7 +227,7 @@ public:
             fp_prev = fp;
             t = nt;
         }
-        return {ub + t * du + c, t};
+        return {ub + t * du + c, t, secant_curvature(t, fp, t_prev, fp_prev, g.curvature)};
     }
 
 private:
