@@ -20,6 +20,7 @@ struct EdgeMin {
     double curvature = 0.0;  // f''(t) where known (the last secant of f'), else 0
     int64_t edge = -1;       // the edge whose point at t gives the upwind direction, if not this one
     bool factored = false;   // order 2: whether w = u − T0 was interpolated
+    double slope = 0.0;      // f'(t) left by an iterative minimisation (0: exact)
 };
 
 // Python's min / max of two floats (the first unless the second is strictly beyond it).
@@ -142,7 +143,8 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
     const double px = bx + t * ex, py = by + t * ey;
     const double dx = -(j.j00 * px + j.j01 * py);
     const double dy = -(j.j10 * px + j.j11 * py);
-    return {ub + t * du + f - (lx * dx + ly * dy), t, secant_curvature(t, fp, t_prev, fp_prev, curvature)};
+    return {ub + t * du + f - (lx * dx + ly * dy), t,
+            secant_curvature(t, fp, t_prev, fp_prev, curvature), -1, false, fp};
 }
 
 // ub + t·du + the reduced cost of the move from p_t inside one unit: an edge's f(t).

@@ -507,9 +507,9 @@ private:
     // The second-order update of edge (e, ea) from its first-order minimum m (order2.hpp).
     template <class ValueAt>
     EdgeMin refine(const EdgeMin& m, int64_t e, int64_t ea, int64_t ry, int64_t cy, int64_t uy,
-                   double ub, double ua, ValueAt&& value_at) const {
+                   double ub, double ua, ValueAt&& value_at, bool reprice = false) {
         if (!(m.value < kInf) || !(0.0 < m.t && m.t < 1.0)) return m;
-        return second_order(cone_, nodes(e, ea, ry, cy, uy, ub, ua), m, value_at);
+        return second_order(cone_, nodes(e, ea, ry, cy, uy, ub, ua), m, value_at, reprice);
     }
 
     const Costs& costs_;

@@ -227,7 +227,8 @@ public:
             fp_prev = fp;
             t = nt;
         }
-        return {ub + t * du + c, t, secant_curvature(t, fp, t_prev, fp_prev, g.curvature)};
+        return {ub + t * du + c, t, secant_curvature(t, fp, t_prev, fp_prev, g.curvature), -1,
+                false, fp};
     }
 
 private:

@@ -70,10 +70,12 @@ inline EdgeMin causal_or(const EdgeMin& best, const EdgeNodes& n, const EdgeMin&
 inline constexpr double kConeStep = 0.25;
 
 // The second-order value of the edge's update given its first-order minimum m (m.value
-// finite, 0 < m.t < 1) and f1(t) = `value_at(t)` (exact).
+// finite, 0 < m.t < 1) and f1(t) = `value_at(t)` (exact); with `reprice`, m.value is only an
+// approximation of f1(m.t) (interpolated shares of the move's cells) and is priced again.
 template <class Costs, class ValueAt>
-EdgeMin second_order(const Cone<Costs>& cone, const EdgeNodes& n, const EdgeMin& m,
-                     ValueAt&& value_at) {
+EdgeMin second_order(const Cone<Costs>& cone, const EdgeNodes& n, EdgeMin m,
+                     ValueAt&& value_at, bool reprice) {
+    if (reprice) m.value = value_at(m.t);  // f1 is the exact one, m's an approximation
     const double er = n.ra - n.rb, ec = n.ca - n.cb;
     const double sigma = n.sigma;
     // κ(t) and φ(t) from f1(t)
@@ -81,15 +83,16 @@ EdgeMin second_order(const Cone<Costs>& cone, const EdgeNodes& n, const EdgeMin&
         const double kappa = t0 - ((1.0 - t) * n.tb + t * n.ta);
         return f1 + kappa + 0.5 * sigma * (t * t - t);
     };
-    if (!n.factor && sigma == 0.0) return m;  // the first-order update
+    if (!n.factor && sigma == 0.0) return causal_or(m, n, m);  // the first-order update
     auto cone_at = [&](double t) { return n.factor ? cone.value(n.rb + t * er, n.cb + t * ec) : 0.0; };
     const double t1 = m.t;
     const double r1 = n.rb + t1 * er, c1 = n.cb + t1 * ec;
     const CostGrad g1 = n.factor ? cone.gradient(r1, c1) : CostGrad{0.0, 0.0, 0.0};
     const double phi1 = phi(t1, m.value, g1.f);
     EdgeMin best{phi1, t1, m.curvature, -1, n.factor};
-    // Newton's step from t1: f1'(t1) = 0
-    const double slope = 0.5 * sigma * (2.0 * t1 - 1.0) + (g1.gx * ec + g1.gy * er) - (n.ta - n.tb);
+    // Newton's step from t1 (where f1' is what its minimisation left)
+    const double slope = m.slope + 0.5 * sigma * (2.0 * t1 - 1.0) + (g1.gx * ec + g1.gy * er) -
+                         (n.ta - n.tb);
     const double h = kConeStep;
     const double cone2 = n.factor ? (cone_at(t1 + h) - 2.0 * g1.f + cone_at(t1 - h)) / (h * h) : 0.0;
     const double curvature = m.curvature + cone2 + sigma;
