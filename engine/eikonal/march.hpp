@@ -26,6 +26,10 @@
 
 namespace anisonav::eikonal {
 
+// Units whose costs differ by more than this share: the kink of u across their boundary is
+// too strong to interpolate across without a model of it (order 2).
+inline constexpr double kUnlike = 0.1;
+
 // Relative tolerance on f' of a strong unit's edge minimum (values change by ~1e-11).
 inline constexpr double kUniformRtol = 1e-5;
 
@@ -329,9 +333,13 @@ private:
                 const double du = ua - ub;
                 const EdgeNodes n = nodes(e, ea, ry, cy, uy, ub, ua);
                 const Kink kink = kink_of(n);
+                // ends of two units of unlike costs and no model of the kink between: no
+                // interpolation across it (it undercuts a concave kink), the vertices alone
+                if (kink.straddles && !kink.across && unlike(kink, at.j, e)) continue;
                 m = second_order_search(
                     cone_, n, P, static_cast<double>(ry), static_cast<double>(cy),
                     [&](double t) {
+                        // across a boundary u kinks: the two sides' lines, not the chord
                         if (!kink.across) return 0.0;
                         const double linear = (1.0 - t) * kink.wb + t * kink.wa;
                         return (t < kink.cross ? kink.wb + t * kink.slope_b
@@ -413,7 +421,9 @@ private:
         if (costs_.units(rb, cb) != uy || costs_.units(ra, ca) != uy) return n;
         const int64_t rm = 2 * rb - ra, cm = 2 * cb - ca;  // t = −1
         const int64_t rp = 2 * ra - rb, cp = 2 * ca - cb;  // t = 2
-        bool below = closed_node(rm, cm, uy), above = closed_node(rp, cp, uy);
+        if (!same_unit_between(rb, cb, ra, ca, uy)) return n;
+        bool below = closed_node(rm, cm, uy) && same_unit_between(rb, cb, rm, cm, uy);
+        bool above = closed_node(rp, cp, uy) && same_unit_between(ra, ca, rp, cp, uy);
         if (!below && !above) {  // no second difference: factored where both ends were
             if (factored_[rb * cols_ + cb] && factored_[ra * cols_ + ca]) {
                 n.tb = cone_.value(n.rb, n.cb);
@@ -467,7 +477,7 @@ private:
     // boundary, so each side is extrapolated from its own end and the node beyond it (when
     // final and of the same unit), not interpolated across the kink.
     struct Kink {
-        bool across = false;
+        bool straddles = false, across = false;  // ends of two units; the model holds
         int64_t unit_b = -1, unit_a = -1;
         double wb = 0.0, wa = 0.0, slope_b = 0.0, slope_a = 0.0;  // slopes in t
         double cross = 0.0;  // where the two sides' lines meet
@@ -479,29 +489,44 @@ private:
         k.unit_b = costs_.units(rb, cb);
         k.unit_a = costs_.units(ra, ca);
         if (k.unit_b == k.unit_a) return k;
-        // each side's line from its end and the node beyond, every cell between of the end's
-        // unit; they must cross on the edge (else the model does not hold: thin features)
+        k.straddles = true;
+        // each side's line from its end and the node beyond (every cell between of the end's
+        // unit); they must cross on the edge, else the model does not hold (thin features)
         const int64_t rm = 2 * rb - ra, cm = 2 * cb - ca, rp = 2 * ra - rb, cp = 2 * ca - cb;
-        if (!closed_node(rm, cm, k.unit_b) || !closed_node(rp, cp, k.unit_a) ||
-            !same_unit_between(rb, cb, rm, cm, k.unit_b) ||
-            !same_unit_between(ra, ca, rp, cp, k.unit_a))
+        if (!closed_node(rm, cm, k.unit_b) || !same_unit_between(rb, cb, rm, cm, k.unit_b) ||
+            !closed_node(rp, cp, k.unit_a) || !same_unit_between(ra, ca, rp, cp, k.unit_a))
             return k;
         k.wb = n.ub;
         k.wa = n.ua;
         k.slope_b = k.wb - out_.dist[rm * cols_ + cm];
         k.slope_a = out_.dist[rp * cols_ + cp] - k.wa;
-        // wb + t·slope_b = wa + (t − 1)·slope_a
         if (k.slope_b == k.slope_a) return k;
-        k.cross = (k.wa - k.slope_a - k.wb) / (k.slope_b - k.slope_a);
+        k.cross = (k.wa - k.slope_a - k.wb) / (k.slope_b - k.slope_a);  // left(t) = right(t)
         k.across = 0.0 < k.cross && k.cross < 1.0;
         return k;
     }
 
-    // Whether the cell midway between two cells is of `unit`.
+    // Whether the two units of a straddling edge differ in cost by more than kUnlike along
+    // its first offset (a kink of u across their boundary of that order).
+    bool unlike(const Kink& k, const Jacobian& j, int64_t e) const {
+        const double dx = -(j.j00 * poly_.ox(e) + j.j01 * poly_.oy(e));
+        const double dy = -(j.j10 * poly_.ox(e) + j.j11 * poly_.oy(e));
+        const double fb = unit_row(costs_.unit_co, k.unit_b).cost_only(dx, dy);
+        const double fa = unit_row(costs_.unit_co, k.unit_a).cost_only(dx, dy);
+        return std::fabs(fb - fa) > kUnlike * py_max(std::fabs(fb), std::fabs(fa));
+    }
+
+    // Whether the cells a quarter, half and three quarters of the way between two cells are of
+    // `unit` (no thin feature of another unit between them).
     bool same_unit_between(int64_t r0, int64_t c0, int64_t r1, int64_t c1, int64_t unit) const {
-        const auto r = static_cast<int64_t>(std::floor(0.5 * static_cast<double>(r0 + r1) + 0.5));
-        const auto c = static_cast<int64_t>(std::floor(0.5 * static_cast<double>(c0 + c1) + 0.5));
-        return costs_.units(r, c) == unit;
+        for (const double f : {0.25, 0.5, 0.75}) {
+            const double r = static_cast<double>(r0) + f * static_cast<double>(r1 - r0);
+            const double c = static_cast<double>(c0) + f * static_cast<double>(c1 - c0);
+            if (costs_.units(static_cast<int64_t>(std::floor(r + 0.5)),
+                             static_cast<int64_t>(std::floor(c + 0.5))) != unit)
+                return false;
+        }
+        return true;
     }
 
     // The second-order update of edge (e, ea) from its first-order minimum m (order2.hpp).

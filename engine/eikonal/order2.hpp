@@ -130,18 +130,14 @@ std::pair<int64_t, double> edge_towards(const Poly& poly, double dr, double dc) 
     return {-1, 0.0};
 }
 
-// Golden-section steps of the searches below over the whole edge (straight moves) and around
-// its minimum (bent moves), and the half-width of the latter, in edge lengths.
-inline constexpr int kEdgeSteps = 28;
-inline constexpr int kBentEdgeSteps = 8;
-inline constexpr double kBentEdgeReach = 0.1;
+// Golden-section steps of the search below over the whole edge.
+inline constexpr int kEdgeSteps = 11;
 
 // second_order for moves that mix units, whose first-order cost is only an approximation (the
 // shares of their cells are interpolated between the edge's ends): φ(t) = f1(t) + κ(t) +
 // `beyond(t)` (w's model less its linear interpolation), with f1(t) = `straight(t)` the
 // exact line integral of the move, minimised by golden-section search over the whole edge,
-// then with f1(t) = `bent(t).cost` (the move may turn where it enters y's unit) around that
-// minimum.  Its upwind direction is that of the move's last leg from y = (ry, cy), where
+// then priced with f1(t) = `bent(t).cost` there (the move may turn where it enters y's unit).  Its upwind direction is that of the move's last leg from y = (ry, cy), where
 // back-tracking goes: a point of the polygon `poly`, on this edge or another.
 template <class Costs, class Poly, class Beyond, class Straight, class BentMove>
 EdgeMin second_order_search(const Cone<Costs>& cone, const EdgeNodes& n, const Poly& poly,
@@ -155,11 +151,9 @@ EdgeMin second_order_search(const Cone<Costs>& cone, const EdgeNodes& n, const P
     const auto [v1, t1] = golden_min([&](double t) { return phi(t, straight(t)); }, 0.0, 1.0,
                                      kEdgeSteps);
     (void)v1;
-    const auto [v2, t2] = golden_min([&](double t) { return phi(t, bent(t).cost); },
-                                     py_max(t1 - kBentEdgeReach, 0.0),
-                                     py_min(t1 + kBentEdgeReach, 1.0), kBentEdgeSteps);
-    EdgeMin best = causal_or({v2, t2, 0.0}, n, {kInf, -1.0});
+    const double t2 = t1;
     const Bent last = bent(t2);
+    EdgeMin best = causal_or({phi(t2, last.cost), t2, 0.0}, n, {kInf, -1.0});
     if (best.value < kInf && (last.r != n.rb + t2 * er || last.c != n.cb + t2 * ec)) {
         const auto [edge, t] = edge_towards(poly, last.r - ry, last.c - cy);
         if (edge >= 0) {

@@ -87,7 +87,7 @@ std::pair<double, double> golden_min(G&& g, double lo, double hi, int steps) {
 
 // Steps of the search for a bent move's turning point, and how far along its cell boundary
 // it may move (cells).
-inline constexpr int kBendSteps = 14;
+inline constexpr int kBendSteps = 8;
 inline constexpr double kBendReach = 1.5;
 
 // The least cost of a move from (r0, c0) to the centre of (r1, c1) that may turn once, on the
