@@ -75,6 +75,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/scale_bench.py
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/eikonal_bench.py
+	$(BIN)/python bench/eikonal2_bench.py
 	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/arcslope_bench.py
 	$(BIN)/python bench/startup.py

@@ -408,9 +408,10 @@ private:
                cone_.value(static_cast<double>(row), static_cast<double>(col));
     }
 
-    // The nodes of edge (e, ea) at y = (ry, cy) of unit uy for the second-order update: the
-    // third node beyond the edge's lower end, else beyond the other, else none (the factored
-    // linear interpolation); both ends must be of y's unit for a third node.
+    // The nodes of edge (e, ea) at y = (ry, cy) of unit uy for the second-order update: a
+    // third node beyond the edge's lower end, else beyond the other, else none; whether the
+    // start's cone is factored out.  Both ends, the third node and every cell between must be
+    // of y's unit for a second difference.
     EdgeNodes nodes(int64_t e, int64_t ea, int64_t ry, int64_t cy, int64_t uy, double ub,
                     double ua) const {
         const PolygonTables& P = poly_;
@@ -473,9 +474,9 @@ private:
         return n;
     }
 
-    // An edge whose ends lie in different units: u (and w) kink where it crosses their
-    // boundary, so each side is extrapolated from its own end and the node beyond it (when
-    // final and of the same unit), not interpolated across the kink.
+    // An edge whose ends lie in different units: u kinks where it crosses their boundary, so
+    // each side is modelled by its own line (through its end and the node beyond it, final and
+    // of its unit), not by the chord across the kink.
     struct Kink {
         bool straddles = false, across = false;  // ends of two units; the model holds
         int64_t unit_b = -1, unit_a = -1;
@@ -532,9 +533,9 @@ private:
     // The second-order update of edge (e, ea) from its first-order minimum m (order2.hpp).
     template <class ValueAt>
     EdgeMin refine(const EdgeMin& m, int64_t e, int64_t ea, int64_t ry, int64_t cy, int64_t uy,
-                   double ub, double ua, ValueAt&& value_at, bool reprice = false) {
+                   double ub, double ua, ValueAt&& value_at) const {
         if (!(m.value < kInf) || !(0.0 < m.t && m.t < 1.0)) return m;
-        return second_order(cone_, nodes(e, ea, ry, cy, uy, ub, ua), m, value_at, reprice);
+        return second_order(cone_, nodes(e, ea, ry, cy, uy, ub, ua), m, value_at);
     }
 
     const Costs& costs_;

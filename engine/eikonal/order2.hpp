@@ -5,16 +5,18 @@
 // order.  Two changes make it second order:
 //
 // * the start's cone T0 (the cost of the straight segment from the start in the start cell's
-//   cost, the exact answer of a uniform map) is factored out: the value at y + p_t is
+//   cost, the exact answer of a uniform map) may be factored out: the value at y + p_t is then
 //   T0(y + p_t) plus the interpolated w = u − T0, which is smooth where u is singular (at the
-//   start; Fomel, Luo & Zhao 2009 factor the eikonal equation the same way);
-// * w is interpolated quadratically, with a third node on the edge's line beyond its lower end
-//   (2b − a or 2a − b, a cell of the grid), when that cell is final and of the same unit.
+//   start; Fomel, Luo & Zhao 2009 factor the eikonal equation the same way).  The march
+//   factors where w is the smoother of the two (EdgeNodes::factor);
+// * u or w is interpolated quadratically, with a third node on the edge's line beyond its
+//   lower end (2b − a or 2a − b, a cell of the grid), when that cell is final and of the unit.
 //
 // The update φ(t) = f1(t) + κ(t) + σ(t² − t)/2 (f1 the first-order one, κ the cone's own
-// interpolation error, σ the second difference of w) is minimised by one Newton step from the
-// first-order minimiser t1 (where f1' = 0), evaluated exactly.  It keeps the march causal:
-// a value below either end falls back to the first-order one.
+// interpolation error, σ the second difference) is minimised by one Newton step from the
+// first-order minimiser t1, evaluated exactly.  Moves where units meet are searched over the
+// whole edge instead (second_order_search).  It keeps the march causal: a value below either
+// end falls back to the first-order one.
 #pragma once
 
 #include <cmath>
@@ -70,12 +72,10 @@ inline EdgeMin causal_or(const EdgeMin& best, const EdgeNodes& n, const EdgeMin&
 inline constexpr double kConeStep = 0.25;
 
 // The second-order value of the edge's update given its first-order minimum m (m.value
-// finite, 0 < m.t < 1) and f1(t) = `value_at(t)` (exact); with `reprice`, m.value is only an
-// approximation of f1(m.t) (interpolated shares of the move's cells) and is priced again.
+// finite, 0 < m.t < 1) and f1(t) = `value_at(t)`.
 template <class Costs, class ValueAt>
-EdgeMin second_order(const Cone<Costs>& cone, const EdgeNodes& n, EdgeMin m,
-                     ValueAt&& value_at, bool reprice) {
-    if (reprice) m.value = value_at(m.t);  // f1 is the exact one, m's an approximation
+EdgeMin second_order(const Cone<Costs>& cone, const EdgeNodes& n, const EdgeMin& m,
+                     ValueAt&& value_at) {
     const double er = n.ra - n.rb, ec = n.ca - n.cb;
     const double sigma = n.sigma;
     // κ(t) and φ(t) from f1(t)
