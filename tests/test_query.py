@@ -27,8 +27,8 @@ def test_values_are_converted_and_checked_once():
     assert (search.neighbourhood, search.edge_cost, search.gains) == (16, "origin", "clamp")
     assert search.planner_kwargs() == {"neighbourhood": 16, "edge_cost": "origin",
                                        "gains": "clamp", "relax": True, "refine": True,
-                                       "solver": "graph", "heuristic": "auto",
-                                       "max_cost": None}
+                                       "solver": "graph", "eikonal_order": 2,
+                                       "heuristic": "auto", "max_cost": None}
     assert SearchOptions(max_memory="1.5G").max_memory == 1_500_000_000
     with pytest.raises(InputError, match="max_memory 'lots': expected a size"):
         SearchOptions(max_memory="lots")
