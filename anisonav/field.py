@@ -12,7 +12,7 @@ import numpy as np
 
 from .errors import InputError
 from .model.geometry import cell_centres, row_jacobians
-from .model.tensors import ANISOTROPY_CODES
+from .model.tensors import ANISOTROPY_CODES, six_coefficients
 
 #: Anisotropy code of impassable cells in compiled fields.
 IMPASSABLE_CODE = 255
@@ -43,10 +43,12 @@ class Field:
     transform, crs :
         The raster's affine transform (None if ungeoreferenced) and CRS (None if absent).
     legend : anisonav.model.legend.Legend
-    coefficients : (rows, cols, 6) float64 or None
+    coefficients : (rows, cols, 6) or (rows, cols, 1) float64, or None
         Per-cell cost coefficients ``[w11, w12, w22, c, b1, b2]`` (weak part and strong closed
         form) for terrain-derived fields whose orientation or eigenvalues vary from cell to cell
-        (see :mod:`anisonav.terrain`); None: every cell takes its unit's tensor.
+        (see :mod:`anisonav.terrain`), or one value per cell, an isotropic cost per metre (cost
+        surfaces: ``W = f²·I``, :func:`anisonav.model.tensors.six_coefficients`); None: every
+        cell takes its unit's tensor.
     heights : (rows, cols) float64 or None
         Elevations (metres) for a potential-based descent gain.
     descent_gain : float
@@ -101,7 +103,7 @@ class Field:
                       g[:, 1, 1][self.unit_index]]
             code = self.anisotropy[self.unit_index].astype(float)
             return ["g11", "g12", "g22", "anisotropy"], arrays + [code]
-        w11, w12, w22, c, b1, b2 = np.moveaxis(self.coefficients, -1, 0)
+        w11, w12, w22, c, b1, b2 = np.moveaxis(six_coefficients(self.coefficients), -1, 0)
         weak = passable & ((w11 != 0) | (w12 != 0) | (w22 != 0))
         strong = passable & ((c != 0) | (b1 != 0) | (b2 != 0))
         isotropic = weak & ~strong & (w12 == 0) & (w11 == w22)

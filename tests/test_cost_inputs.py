@@ -15,6 +15,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from anisonav import InputError, Planner, parse_legend
+from anisonav.model.tensors import six_coefficients
 from anisonav.terrain import compile_terrain_field
 from anisonav.terrain.surface import cost_surface_field
 
@@ -119,7 +120,9 @@ def test_cost_surface_field_is_a_legend_with_raster_costs():
                           "isotropic, cost: {raster: f}}]")
     labels = np.where(np.isnan(costs), 0, 1)
     other = compile_terrain_field(labels, legend, nodata=0, rasters={"f": costs})
-    np.testing.assert_array_equal(field.coefficients, other.coefficients)
+    # the surface holds one value per cell, the cost; as six coefficients, the legend's
+    assert field.coefficients.shape == costs.shape + (1,)
+    np.testing.assert_array_equal(six_coefficients(field.coefficients), other.coefficients)
     a = Planner(field, 16, **GRAPH).cost_to_go((2, 3)).cost
     b = Planner(other, 16, **GRAPH).cost_to_go((2, 3)).cost
     np.testing.assert_array_equal(a, b)

@@ -136,3 +136,16 @@ def displacement_cost(anisotropy: str, a: np.ndarray, v) -> np.ndarray:
     if anisotropy == STRONG:
         return skew_norm(a, v)
     return weak_norm(a, v)
+
+
+def six_coefficients(coefficients) -> np.ndarray:
+    """Per-cell coefficients as six, ``[w11, w12, w22, c, b1, b2]``: those of one value per
+    cell (isotropic costs per metre ``f``, as cost surfaces hold them) become ``W = f²·I``."""
+    coefficients = np.asarray(coefficients, dtype=float)
+    if coefficients.shape[-1] == 6:
+        return coefficients
+    out = np.zeros(coefficients.shape[:-1] + (6,))
+    squared = coefficients[..., 0] * coefficients[..., 0]
+    out[..., 0] = squared
+    out[..., 2] = squared
+    return out

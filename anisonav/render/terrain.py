@@ -146,11 +146,11 @@ def cheapest_directions(field, rows, cols):
 
     Cells whose cost is the same in every direction (isotropic) get ``(0, 0)``.
     """
-    from ..model.tensors import strong_coefficients
+    from ..model.tensors import six_coefficients, strong_coefficients
 
     rows, cols = np.asarray(rows), np.asarray(cols)
     if field.coefficients is not None:
-        coef = np.asarray(field.coefficients)[rows, cols]
+        coef = six_coefficients(np.asarray(field.coefficients)[rows, cols])
     else:
         table = np.zeros((len(field.names), 6))
         for i, code in enumerate(np.asarray(field.anisotropy)):

@@ -15,8 +15,8 @@ Examples
 --------
 >>> import numpy as np
 >>> field = cost_surface_field(np.array([[1.0, 2.0], [np.nan, 4.0]]), nodata=np.nan)
->>> field.names, field.coefficients[0, 1, :3].tolist()
-(('cost surface', 'nodata'), [4.0, 0.0, 4.0])
+>>> field.names, field.coefficients[..., 0].tolist()
+(('cost surface', 'nodata'), [[1.0, 2.0], [0.0, 4.0]])
 """
 from __future__ import annotations
 
@@ -146,20 +146,16 @@ def surface_field(raster: CostSurface):
 
 def _field(labels, costs, transform, crs, source):
     """What :func:`~anisonav.terrain.compile_terrain_field` makes of the cost-surface legend
-    (the same arrays: ``W = c²·I`` per data cell), without its per-unit index arrays and
-    temporaries: 48 bytes a cell, the coefficients themselves."""
+    (the same costs), in one value per cell: its isotropic cost per metre (0 on nodata), 8
+    bytes a cell where six coefficients (``W = c²·I``) would take 48; the kernels that read
+    six expand them when needed (:func:`anisonav.search.arcs.tensor_coefficients`)."""
     from dataclasses import replace
 
     from ..field import compile_unit_field
 
     field = compile_unit_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
                            nodata=0, source=source)
-    coefficients = np.zeros(labels.shape + (6,))
-    data = labels == 1
-    squared = np.where(data, costs, 0.0)
-    squared *= squared
-    coefficients[..., 0] = squared
-    coefficients[..., 2] = squared
+    coefficients = np.where(labels == 1, costs, 0.0)[..., None]
     return replace(field, coefficients=coefficients)
 
 

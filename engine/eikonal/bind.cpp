@@ -56,6 +56,9 @@ auto with_costs(nb::handle unit_index, nb::handle unit_co, nb::handle cell_co, B
     const auto unit_rows = view_of<const double, 2>(unit_co, "unit_co");
     if (!cell_co.is_none()) {
         const auto cells = view_of<const double, 3>(cell_co, "cell_co");
+        if (cells.shape[2] != 6)
+            throw nb::value_error("anisonav._engine: the eikonal solver reads six coefficients "
+                                  "per cell");
         return with_unit_grid(index, [&](const auto& units) {
             const CellCosts<std::decay_t<decltype(units)>> costs{units, unit_rows, cells};
             return body(costs);

@@ -20,7 +20,7 @@ struct SegmentModel {
     UnitIndex unit_index;
     View<const bool, 1> passable;
     View<const double, 2> unit_coefficients;  // (U, 6): [w11, w12, w22, c, b1, b2]
-    View<const double, 3> cell_coefficients;  // (rows, cols, 6), or a (1, 1, 6) stand-in
+    View<const double, 3> cell_coefficients;  // (rows, cols, 6 or 1), or a (1, 1, 6) stand-in
     bool per_cell = false;
     View<const int64_t, 1> gap_ptr;  // unit u's gaps are rows gap_ptr[u]:gap_ptr[u + 1]
     View<const double, 2> gaps;      // (G, 6): [u1x, u1y, u2x, u2y, F(u1), F(u2)]
@@ -91,11 +91,14 @@ struct Relaxed {
     }
 };
 
+// Six coefficients per cell, or one: an isotropic cost per metre (cost surfaces).
 struct PerCell {
     static constexpr bool per_cell = true;
     static CellCost of(const SegmentModel& m, int64_t, int64_t row, int64_t col, double ux,
                        double uy) {
-        const double f = coefficient_cost(&m.cell_coefficients(row, col, 0), ux, uy);
+        const double f = m.cell_coefficients.shape[2] == 1
+                             ? m.cell_coefficients(row, col, 0)
+                             : coefficient_cost(&m.cell_coefficients(row, col, 0), ux, uy);
         return {f, f, -1, 0.0, 0.0};
     }
 };
