@@ -13,7 +13,7 @@ import numpy as np
 from .. import _engine
 from .results import NegativeLoop, Path, UnitShare
 
-__all__ = ["trace", "arc_indices", "account", "path_of", "loop_of"]
+__all__ = ["trace", "arc_indices", "account", "path_of", "path_along", "loop_of"]
 
 
 def trace(parent, offsets, start, goal) -> np.ndarray:
@@ -55,9 +55,14 @@ def account(variant, arrays, field, cells):
 def path_of(planner, start, goal, parent) -> Path:
     """The :class:`Path` from ``start`` to ``goal`` in a search's ``parent`` array, accounted
     (``start`` None: from whichever start of a multi-source search reached the goal)."""
+    return path_along(planner, trace(parent, planner.tables.offsets, start, goal))
+
+
+def path_along(planner, cells) -> Path:
+    """The :class:`Path` through ``cells`` (``(N, 2)`` row, col; consecutive cells joined by
+    arcs of the stencil), accounted."""
     field = planner.field
-    cells = trace(parent, planner.tables.offsets, start, goal)
-    start = tuple(int(v) for v in cells[0])
+    start, goal = tuple(int(v) for v in cells[0]), tuple(int(v) for v in cells[-1])
     shares, clamped_gain, clamped_arcs, _, slope_cost = account(
         planner.variant, planner.arrays, field, cells)
     lengths, costs = shares[:, 0], shares[:, 1]

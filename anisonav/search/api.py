@@ -284,15 +284,20 @@ class Planner:
         direction = np.where(beyond, -1, ctg.direction).astype(ctg.direction.dtype)
         return replace(ctg, cost=np.where(beyond, np.inf, ctg.cost), direction=direction)
 
-    def plan(self, start=None, goals=(), refine=None, *, starts=None) -> PlanResult:
+    def plan(self, start=None, goals=(), refine=None, *, starts=None, battery=None) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
 
         ``starts``: several start cells instead of ``start``: each goal's path comes from its
         nearest start (``Path.start``), in one multi-source search.  ``refine`` (default: the
         planner's) turns each graph path into a polyline of the continuous domain
-        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
+        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.  ``battery``
+        (:class:`~anisonav.search.battery.Battery`): the paths that arrive with the most charge
+        instead, graph paths with their ``Path.battery``
+        (:mod:`~anisonav.search.battery_plan`).
         """
         starts, goals = self._check_points(start, goals, starts)
+        if battery is not None:
+            return self.battery_plan(battery, goals=goals, starts=starts)[0]
         if self.eikonal is not None and len(starts) == 1:
             return self._eikonal_plan(starts[0], goals, whole_field=True)[0]
         t0 = time.perf_counter()
@@ -301,6 +306,14 @@ class Planner:
                               refine, stats)
         self._add_notes(result, starts)
         return result
+
+    def battery_plan(self, battery, start=None, goals=(), *, starts=None, whole_field=False):
+        """``(PlanResult, ChargeSearch)`` of :meth:`plan` with a ``battery``; ``whole_field``:
+        the search covers every cell (``ChargeSearch.charge_raster``)."""
+        from .battery_plan import plan_with_battery
+
+        starts, goals = self._check_points(start, goals, starts)
+        return plan_with_battery(self, battery, starts, goals, whole_field)
 
     def _add_notes(self, result, starts):
         result.notes.extend(self.notes)

@@ -80,6 +80,8 @@ class Path:
     points : (N, 2) float64 or None
         ``(row, col)`` of every vertex in pixel units when the path does not run through cell
         centres (the eikonal solver's paths; ``cells`` then holds the cells they lie in).
+    battery : anisonav.search.battery.BatteryUse or None
+        How a finite battery's charge runs along the path (plans with a battery only).
     """
 
     start: tuple
@@ -98,6 +100,7 @@ class Path:
     refined: bool = False
     points: np.ndarray | None = None
     slope_cost: float = 0.0
+    battery: object = None
 
 
 @dataclass(frozen=True, eq=False)

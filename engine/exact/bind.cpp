@@ -4,6 +4,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
 
 #include <tuple>
 
@@ -12,6 +13,8 @@
 #include "costs/inputs_of.hpp"
 #include "exact/accounting.hpp"
 #include "exact/allocation.hpp"
+#include "exact/battery.hpp"
+#include "exact/battery_loops.hpp"
 #include "exact/buckets.hpp"
 #include "exact/dijkstra.hpp"
 #include "exact/label_correcting.hpp"
@@ -128,6 +131,78 @@ void allocated(nb::handle parent, nb::handle offsets, int64_t cols, nb::handle s
     allocate(p, o, cols, s, a);
 }
 
+BatteryRequest battery_request(nb::handle battery, nb::handle heights, nb::handle charge,
+                               nb::handle parent) {
+    // battery: (start, capacity, initial, reserve, height_gain, per_col, per_row, tolerance)
+    auto t = nb::borrow<nb::tuple>(battery);
+    if (t.size() != 8) throw nb::value_error("anisonav._engine: a battery is 8 numbers");
+    BatteryRequest q;
+    q.start = nb::cast<int64_t>(t[0]);
+    q.capacity = nb::cast<double>(t[1]);
+    q.initial = nb::cast<double>(t[2]);
+    q.reserve = nb::cast<double>(t[3]);
+    q.height_gain = nb::cast<double>(t[4]);
+    q.per_col = nb::cast<double>(t[5]);
+    q.per_row = nb::cast<double>(t[6]);
+    q.tolerance = nb::cast<double>(t[7]);
+    q.heights = dense_of<const double, 2>(heights, "heights");
+    q.charge = dense_of<double, 1>(charge, "charge");
+    q.parent = dense_of<int8_t, 1>(parent, "parent");
+    if (q.height_gain != 0.0 && q.heights.shape[0] * q.heights.shape[1] != q.charge.shape[0])
+        throw nb::value_error("anisonav._engine: a height gain needs the heights of every cell");
+    if (q.start < 0 || q.start >= q.charge.shape[0])
+        throw nb::value_error("anisonav._engine: the start is outside the raster");
+    return q;
+}
+
+using LoopLists = std::tuple<int64_t, std::vector<int64_t>, std::vector<int64_t>,
+                             std::vector<int64_t>, std::vector<double>>;
+
+// (cells scanned, anchors, first, cells, tops): the most charge at every cell into charge
+// (-inf where unreached) and the arriving offsets into parent; the loops are the
+// label-correcting search's (ordered: none).
+LoopLists battery(nb::handle arrays, nb::handle variant, nb::handle battery, nb::handle heights,
+                  nb::handle reduction, bool ordered, nb::handle goals, double hscale,
+                  nb::handle jac, nb::handle charge, nb::handle parent) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    const BatteryRequest q = battery_request(battery, heights, charge, parent);
+    SearchRequest aim;
+    aim.goals = dense_of<const int64_t, 1>(goals, "goals");
+    aim.jac = dense_of<const double, 2>(jac, "jac");
+    aim.hscale = hscale;
+    const auto reduced = dense_of<const double, 2>(reduction, "reduction");
+    nb::gil_scoped_release unlocked;
+    return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) -> LoopLists {
+        if (ordered)
+            return {battery_setting<decltype(cost)>(in, q, aim, reduced), {}, {0}, {}, {}};
+        ChargingLoops found = battery_correcting<decltype(cost)>(in, q);
+        return {found.scanned, std::move(found.anchors), std::move(found.first),
+                std::move(found.cells), std::move(found.top)};
+    });
+}
+
+// The energy of each arc cells[i] → ks[i] (the arc-cost policy's cost plus the height gain).
+void arc_energies(nb::handle arrays, nb::handle variant, double height_gain, nb::handle heights,
+                  nb::handle cells, nb::handle ks, nb::handle out) {
+    const ArcInputs in = arc_inputs_of(arrays);
+    const VariantKey key = variant_of(variant);
+    BatteryRequest q;
+    q.height_gain = height_gain;
+    q.heights = dense_of<const double, 2>(heights, "heights");
+    const auto c = dense_of<const int64_t, 2>(cells, "cells");
+    const auto k = dense_of<const int64_t, 1>(ks, "ks");
+    const auto o = dense_of<double, 1>(out, "out");
+    if (c.shape[0] != k.shape[0] || o.shape[0] != k.shape[0])
+        throw nb::value_error("anisonav._engine: one cell and one energy per arc");
+    nb::gil_scoped_release unlocked;
+    with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) {
+        for (int64_t i = 0; i < k.shape[0]; ++i)
+            o[i] = arc_energy<decltype(cost)>(in, q, c(i, 0), c(i, 1), k[i]);
+        return 0;
+    });
+}
+
 }  // namespace
 
 void bind_exact(nb::module_& m) {
@@ -139,6 +214,10 @@ void bind_exact(nb::module_& m) {
     m.def("exact_account", &accounted,
           "Per-unit shares of a path's arcs (added to shares); (clamped gain, clamped arcs, "
           "total, slope-model part).");
+    m.def("exact_battery", &battery,
+          "The most charge a finite battery arrives with at every cell: (scanned, anchors, "
+          "first, cells, tops) of the charging loops.");
+    m.def("exact_arc_energies", &arc_energies, "The energy of each arc of a path.");
     m.def("exact_allocate", &allocated, "The start each cell of a multi-source search comes from.");
 }
 

@@ -1,0 +1,182 @@
+// Energy-aware search where no potential orders the cells: label-correcting over charges
+// (Bellman–Ford–Moore, a FIFO queue, Tarjan's subtree disassembly as in label_correcting.hpp),
+// with gaining loops driven as places to charge.
+//
+// Charges only rise and never exceed B, so the search is finite once every improvement must
+// exceed a tolerance.  A loop that gains is found as the plain search finds a negative one (the
+// cell improved lies above the scanning cell in the tree); instead of lapping it in the queue,
+// its anchor (the improved cell) is given at once the charge driving the loop to exhaustion
+// gives: a plain loop's transfer is b ↦ min(b + G, K) for its gain per lap G > 0, so laps
+// raise the charge to K = the charge after one lap from a full battery (a loop whose tree path
+// passes other anchors, whose loops it drives on the way: the charge the tree gives).  The
+// anchor keeps the arc it was entered by; the loop is recorded (its cells, K), and a path
+// through the anchor drives it as many laps as pay.
+//
+// The cap breaks one step of the plain disassembly: a cell cut out of the tree because an
+// ancestor improved may keep its charge (a full battery stays full), so it would never improve
+// and never come back.  Here a cut-out cell comes back when its tree parent is scanned and the
+// arc still gives it its charge (or, for an anchor, still lets it drive its loop): at the end
+// every labelled cell is in the tree, and the parents hold no cycle.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "core/views.hpp"
+#include "costs/arc_cost.hpp"
+#include "exact/battery.hpp"
+
+namespace anisonav {
+
+struct ChargingLoops {
+    std::vector<int64_t> anchors;  // the anchor of each loop, in the order found
+    std::vector<int64_t> first;    // its cells' first index in cells (one more: the end)
+    std::vector<int64_t> cells;    // each loop's cells from its anchor, in driving order
+    std::vector<double> top;       // K: the anchor's charge once the loop is driven enough
+    int64_t scanned = 0;
+};
+
+template <class Cost>
+ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& request) {
+    const auto in = inputs;  // local copies: byte writes would force reloads through references
+    const auto q = request;
+    const int64_t rows = in.rows(), cols = in.cols();
+    const int64_t n = rows * cols;
+    const int64_t root = n;  // a virtual root: the start's parent
+    std::vector<int32_t> next(static_cast<size_t>(n + 1)), prev(static_cast<size_t>(n + 1));
+    std::vector<uint8_t> in_tree(static_cast<size_t>(n + 1), 0), queued(static_cast<size_t>(n), 0);
+    std::vector<int32_t> fifo(static_cast<size_t>(n));
+    struct Loop {
+        int64_t anchor;
+        std::vector<int64_t> cells;
+        double top;
+    };
+    // Every loop found, in order: a loop's tree path may pass anchors found before it, whose
+    // loops a path drives on the way (they stay drivable when their anchor is later reached
+    // directly with more).  Few: a list and a set, not per-cell tables.
+    std::vector<Loop> found;
+    std::unordered_set<int64_t> anchors;
+    int64_t head = 0, count = 0;
+    auto& charge = q.charge;
+    auto& parent = q.parent;
+    auto tree_parent = [&](int64_t x) -> int64_t {
+        const int64_t k = parent[x];
+        if (k < 0) return root;
+        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
+    };
+    auto enqueue = [&](int64_t v) {
+        if (queued[v]) return;
+        fifo[(head + count) % n] = static_cast<int32_t>(v);
+        queued[v] = 1;
+        ++count;
+    };
+    auto link_after = [&](int64_t u, int64_t v) {  // v becomes u's first child in the thread
+        in_tree[v] = 1;
+        const int32_t after = next[u];
+        next[v] = after;
+        prev[after] = static_cast<int32_t>(v);
+        next[u] = static_cast<int32_t>(v);
+        prev[v] = static_cast<int32_t>(u);
+    };
+    // Cut v's descendants out of the tree (v stays); whether u is among them.
+    auto cut_below = [&](int64_t v, int64_t u) {
+        bool below = false;
+        in_tree[v] = 0;  // so that its children test as cut
+        int64_t x = next[v];
+        while (x != root && !in_tree[tree_parent(x)]) {
+            below = below || x == u;
+            in_tree[x] = 0;
+            x = next[x];
+        }
+        in_tree[v] = 1;
+        next[v] = static_cast<int32_t>(x);
+        prev[x] = static_cast<int32_t>(v);
+        return below;
+    };
+    // The loop v → … → u (tree path) → v by offset k: its cells, and the anchor's charge after
+    // one lap from a full battery (kNoCharge if the reserve forbids it).
+    auto lap_from_full = [&](int64_t v, int64_t u, int64_t k, std::vector<int64_t>& cells) {
+        cells.clear();
+        for (int64_t x = u; x != v; x = tree_parent(x)) cells.push_back(x);
+        cells.push_back(v);
+        std::reverse(cells.begin(), cells.end());
+        double b = q.capacity;
+        for (size_t i = 0; i < cells.size(); ++i) {
+            const int64_t x = cells[i];
+            const int64_t kx = i + 1 < cells.size() ? parent[cells[i + 1]] : k;
+            const double c = arc_energy<Cost>(in, q, x / cols, x % cols, kx);
+            b = c == kInf ? kNoCharge : arrival(q, b, c);
+            if (b == kNoCharge) break;
+        }
+        return b;
+    };
+
+    const int64_t s = q.start;
+    charge[s] = q.initial;
+    in_tree[root] = 1;
+    next[root] = prev[root] = static_cast<int32_t>(root);
+    link_after(root, s);
+    enqueue(s);
+    std::vector<int64_t> cells;
+    ChargingLoops out;
+    while (count > 0) {
+        const int64_t u = fifo[head];
+        head = (head + 1) % n;
+        --count;
+        queued[u] = 0;
+        if (!in_tree[u]) continue;  // cut out: back when its parent gives it its charge again
+        ++out.scanned;
+        const int64_t row = u / cols, col = u % cols;
+        const double bu = charge[u];
+        for (int64_t k = 0; k < in.offset_count(); ++k) {
+            const int64_t v = in.head(row, col, k);
+            if (v < 0) continue;
+            const double c = arc_energy<Cost>(in, q, row, col, k);
+            if (c == kInf) continue;
+            const double b = arrival(q, bu, c);
+            if (b == kNoCharge) continue;
+            if (!(b > charge[v] + q.tolerance)) {
+                // No better; but a cut-out cell this arc gave its charge comes back (an anchor:
+                // its loop is driven from any charge its entry gives, which only rises).
+                if (!in_tree[v] && charge[v] != kNoCharge && parent[v] == k &&
+                    (b >= charge[v] - q.tolerance || anchors.count(v))) {
+                    link_after(u, v);
+                    enqueue(v);
+                }
+                continue;
+            }
+            if (in_tree[v] && cut_below(v, u)) {
+                // u lies below v: the tree path v → … → u and this arc gain.  Charge v to the
+                // top of the loop, keeping the arc it was entered by; u is cut out now.
+                // (The tree's labels may hold more than a lap from full where the tree path
+                // passes another anchor: then the arc's own charge.)
+                const double top = std::max(lap_from_full(v, u, k, cells), b);
+                charge[v] = top;
+                anchors.insert(v);
+                found.push_back(Loop{v, cells, top});
+                enqueue(v);
+                break;  // u's label no longer hangs from the tree: rescanned when back
+            }
+            if (in_tree[v]) {  // unlink v (its descendants are cut out already)
+                next[prev[v]] = next[v];
+                prev[next[v]] = prev[v];
+            }
+            charge[v] = b;
+            parent[v] = static_cast<int8_t>(k);
+            link_after(u, v);
+            enqueue(v);
+        }
+    }
+    for (const Loop& loop : found) {
+        out.anchors.push_back(loop.anchor);
+        out.first.push_back(static_cast<int64_t>(out.cells.size()));
+        out.cells.insert(out.cells.end(), loop.cells.begin(), loop.cells.end());
+        out.top.push_back(loop.top);
+    }
+    out.first.push_back(static_cast<int64_t>(out.cells.size()));
+    return out;
+}
+
+}  // namespace anisonav
