@@ -49,9 +49,9 @@ class ChargeSearch:
     parent : (rows, cols) int8
         The arc each cell is reached by (-1: the start and unreached cells).
     loops : dict
-        ``{anchor cell: [(order, cells (N, 2), top), ...]}``: the charging loops found (``order``
-        their rank in the order found), each one lap's cells from its anchor and the charge
-        driving it gives the anchor.
+        ``{anchor cell: [(order, cells (N, 2), top, entry), ...]}``: the charging loops found
+        (``order`` their rank in the order found), each one lap's cells from its anchor, the
+        charge driving it gives the anchor and the anchor's charge it was found from.
     method : str
         ``'astar'``, ``'dijkstra'`` or ``'label-correcting'``.
     scanned : int
@@ -97,7 +97,7 @@ def charge_search(planner, battery: Battery, start, goals=(), initial=None) -> C
                float(gain), per_col, per_row, tolerance)
     goal_nodes = np.array([g[0] * cols + g[1] for g in goals], dtype=np.int64)
     hscale = planner.graph.hscale if len(goals) and ordered else 0.0
-    scanned, anchors, first, cells, tops = _engine.exact_battery(
+    scanned, anchors, first, cells, tops, entries = _engine.exact_battery(
         planner.arrays, planner.variant, request, heights, planner.graph.reduction, ordered,
         goal_nodes, float(hscale),
         np.ascontiguousarray(field.jacobians[0], dtype=np.float64), charge, parent)
@@ -105,7 +105,8 @@ def charge_search(planner, battery: Battery, start, goals=(), initial=None) -> C
     for i, anchor in enumerate(anchors):
         nodes = np.asarray(cells[first[i]:first[i + 1]], dtype=np.int64)
         lap = np.stack([nodes // cols, nodes % cols], axis=1)
-        loops.setdefault((anchor // cols, anchor % cols), []).append((i, lap, float(tops[i])))
+        loops.setdefault((anchor // cols, anchor % cols), []).append(
+            (i, lap, float(tops[i]), float(entries[i])))
     method = "label-correcting" if not ordered else ("astar" if hscale > 0 else "dijkstra")
     return ChargeSearch(start=tuple(start), battery=battery, charge=charge.reshape(rows, cols),
                         parent=parent.reshape(rows, cols), loops=loops, method=method,
@@ -156,32 +157,98 @@ class _Drive:
         self.charge = other.charge
 
 
-class _Loops:
-    """The charging loops of a search, by anchor: ``(order, lap cells, top, lap energies)``."""
+class _Transfer:
+    """What driving a fixed sequence of arcs does to the charge: ``b ↦ min(b − cost, top)``
+    from any ``b ≥ least`` (a composition of arcs ``b ↦ min(b − c, B)`` keeps this form)."""
 
-    def __init__(self, planner, loops):
+    def __init__(self, battery):
+        self.battery, self.cost, self.top, self.least = battery, 0.0, battery.capacity, -np.inf
+
+    def arc(self, c) -> None:
+        reserve = self.battery.reserve
+        self.least = max(self.least, reserve + c + self.cost)
+        if self.top - c < reserve:
+            self.least = np.inf  # no charge drives it
+        self.cost += c
+        self.top = min(self.top - c, self.battery.capacity)
+
+    def then(self, other, times=1) -> None:
+        for _ in range(times):
+            self.least = max(self.least, other.least + self.cost)
+            if self.top < other.least:
+                self.least = np.inf
+            self.cost += other.cost
+            self.top = min(self.top - other.cost, other.top)
+
+    def __call__(self, b):
+        """The charge after the arcs from ``b`` (None where the reserve forbids them)."""
+        if not b >= self.least:
+            return None
+        return min(b - self.cost, self.top)
+
+
+class _Loops:
+    """The charging loops of a search, by anchor, and the transfer of each one's lap.
+
+    A loop's lap may pass anchors of loops found before it (the search's tree reached them
+    charged): its lap, driven from the charge it was found from, drives those loops at their
+    anchors as many laps as pay.  Its transfer (:class:`_Transfer`) is worked out once, in the
+    order found, and tells in constant time whether another lap pays.
+    """
+
+    def __init__(self, planner, battery, found: ChargeSearch, tolerance):
+        self.planner, self.battery, self.tolerance = planner, battery, tolerance
+        self.charge = found.charge  # the search's: no driving raises a cell's charge above it
         self.by_anchor = {}
-        for anchor, found in loops.items():
-            for order, lap, top in found:
+        for anchor, loops in found.loops.items():
+            for order, lap, top, entry in loops:
                 closed = np.concatenate([lap, lap[:1]])
                 self.by_anchor.setdefault(anchor, []).append(
-                    (order, closed, top, arc_energies(planner, closed)))
+                    (order, closed, top, entry, arc_energies(planner, closed)))
+        self.transfers = {}
 
-    def at(self, cell, before):
-        """The loops anchored at ``cell`` found before loop number ``before``, in order."""
-        return [item for item in self.by_anchor.get(cell, ()) if item[0] < before]
+    def at(self, cell, before, charge):
+        """The loops anchored at ``cell`` found before loop number ``before``, in order (none
+        when ``charge`` is already the search's there)."""
+        loops = self.by_anchor.get(cell)
+        if not loops or charge >= self.charge[cell] - self.tolerance:
+            return ()
+        return [loop for loop in loops if loop[0] < before]
+
+    def transfer(self, loop) -> _Transfer:
+        order, closed, _, entry, energies = loop
+        if order not in self.transfers:
+            whole, b = _Transfer(self.battery), entry
+            for i in range(1, len(closed)):
+                whole.arc(energies[i - 1])
+                b = min(b - energies[i - 1], self.battery.capacity)
+                if i == len(closed) - 1:
+                    break
+                cell = tuple(int(v) for v in closed[i])
+                for inner in self.at(cell, order, b):
+                    step, laps = self.transfer(inner), 0
+                    target = min(inner[2], self.charge[cell]) - self.tolerance
+                    while laps < MAX_LAPS and b < target:
+                        after = step(b)
+                        if after is None or not after > b + self.tolerance:
+                            break
+                        b, laps = after, laps + 1
+                    whole.then(step, laps)
+            self.transfers[order] = whole
+        return self.transfers[order]
 
 
-def drive(planner, battery: Battery, cells, loops) -> tuple[np.ndarray, BatteryUse]:
+def drive(planner, battery: Battery, cells, found: ChargeSearch) -> tuple[np.ndarray, BatteryUse]:
     """``(cells driven, BatteryUse)`` of the graph path ``cells`` from the start: at each anchor
-    of ``loops`` (:class:`ChargeSearch`), its loops driven in the order found, each as many laps
-    as pay (until the charge reaches the loop's top, or a lap gains nothing); a lap drives, on
-    its way, the loops of its cells found before it."""
+    of the search's loops reached with less than the search's charge there, its loops driven
+    in the order found, each as many laps as pay (until the charge reaches the loop's top or the
+    search's, or a lap gains nothing); a lap drives, on its way, the loops of its cells found
+    before it, so loops may nest."""
     tolerance = RELATIVE_TOLERANCE * max(battery.capacity, 1.0)
-    table = _Loops(planner, loops)
+    table = _Loops(planner, battery, found, tolerance)
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     state = _Drive(battery, battery.charge)
-    _along(table, state, cells, arc_energies(planner, cells), np.inf, tolerance, lap=False)
+    _along(table, state, cells, arc_energies(planner, cells), np.inf, lap=False)
     driven = np.concatenate([cells[:1], np.asarray(state.cells, dtype=np.int64).reshape(-1, 2)])
     profile = np.asarray([battery.charge, *state.profile])
     low = int(np.argmin(profile))
@@ -193,7 +260,7 @@ def drive(planner, battery: Battery, cells, loops) -> tuple[np.ndarray, BatteryU
     return driven, use
 
 
-def _along(table, state, cells, energies, before, tolerance, lap):
+def _along(table, state, cells, energies, before, lap):
     """Drive ``cells`` (the first is where ``state`` is), charging at the anchors of loops found
     before loop number ``before`` (a ``lap``: not at its ends, its own anchor)."""
     for i in range(len(cells)):
@@ -201,18 +268,25 @@ def _along(table, state, cells, energies, before, tolerance, lap):
             state.arc(cells[i], energies[i - 1])
         if lap and i in (0, len(cells) - 1):
             continue
-        for order, closed, top, lap_energies in table.at(tuple(int(v) for v in cells[i]), before):
-            _laps(table, state, closed, top, lap_energies, order, tolerance)
+        cell = tuple(int(v) for v in cells[i])
+        for loop in table.at(cell, before, state.charge):
+            _laps(table, state, loop, min(loop[2], table.charge[cell]))
 
 
-def _laps(table, state, closed, top, energies, order, tolerance):
-    """Drive the loop ``closed`` (its anchor at both ends) from the anchor while a lap pays."""
+def _laps(table, state, loop, top):
+    """Drive ``loop`` from its anchor while a lap pays and the charge is below ``top``."""
+    order, closed, _, _, energies = loop
+    step = table.transfer(loop)
     first = len(state.profile)  # the anchor's vertex, counting the drive's start as 0
     before = state.charge
     laps = 0
+    tolerance = table.tolerance
     while laps < MAX_LAPS and state.charge < top - tolerance:
+        after = step(state.charge)
+        if after is None or not after > state.charge + tolerance:
+            break
         lap = _Drive(state.battery, state.charge)
-        _along(table, lap, closed, energies, order, tolerance, lap=True)
+        _along(table, lap, closed, energies, order, lap=True)
         if not (lap.feasible and lap.charge > state.charge + tolerance):
             break
         state.extend(lap)
@@ -292,12 +366,17 @@ def battery_plan(planner, battery: Battery, start, goals, whole_field=False):
     paths = []
     for goal in goals:
         cells = trace(found.parent, planner.tables.offsets, start, goal)
-        driven, use = drive(planner, battery, cells, found.loops)
+        driven, use = drive(planner, battery, cells, found)
         paths.append(replace(graph_path(path_along(planner, driven)), battery=use))
     notes = [f"battery: {battery.describe()}; the most charge on arrival ({found.method})"]
     if planner.refine:
         notes.append("paths not refined: under a battery the charge is checked along the "
                      "graph path")
+    short = [p for p in paths if p.battery.charge_end < found.charge[p.goal] - 1e-9 * battery.capacity]
+    for p in short:
+        notes.append(f"the path to goal cell (col {p.goal[1]}, row {p.goal[0]}) arrives with "
+                     f"{p.battery.charge_end:.6g}, below the {found.charge[p.goal]:.6g} the search "
+                     "found: a charging loop nested in another one's lap was not driven in full")
     if any(p.battery.charging_loops for p in paths):
         notes.append("a path drives a loop that gains to charge the battery "
                      "(charging_loops)")

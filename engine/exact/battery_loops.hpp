@@ -35,6 +35,7 @@ struct ChargingLoops {
     std::vector<int64_t> first;    // its cells' first index in cells (one more: the end)
     std::vector<int64_t> cells;    // each loop's cells from its anchor, in driving order
     std::vector<double> top;       // K: the anchor's charge once the loop is driven enough
+    std::vector<double> entry;     // the anchor's charge the loop was found from
     int64_t scanned = 0;
 };
 
@@ -52,6 +53,7 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
         int64_t anchor;
         std::vector<int64_t> cells;
         double top;
+        double entry;
     };
     // Every loop found, in order: a loop's tree path may pass anchors found before it, whose
     // loops a path drives on the way (they stay drivable when their anchor is later reached
@@ -95,22 +97,28 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
         prev[x] = static_cast<int32_t>(v);
         return below;
     };
-    // The loop v → … → u (tree path) → v by offset k: its cells, and the anchor's charge after
-    // one lap from a full battery (kNoCharge if the reserve forbids it).
-    auto lap_from_full = [&](int64_t v, int64_t u, int64_t k, std::vector<int64_t>& cells) {
+    // The loop v → … → u (tree path) → v by offset k: its cells, and the anchor's charge once
+    // the loop's own arcs are driven lap after lap from v's charge: their transfer is
+    // b ↦ min(b − C, K), so where C < 0 and a lap is allowed from v's charge, laps reach K, the
+    // charge after a lap from a full battery (else kNoCharge: the tree's labels, which may
+    // hold other anchors' loops, are what the loop gives).
+    auto plain_top = [&](int64_t v, int64_t u, int64_t k, std::vector<int64_t>& cells) {
         cells.clear();
         for (int64_t x = u; x != v; x = tree_parent(x)) cells.push_back(x);
         cells.push_back(v);
         std::reverse(cells.begin(), cells.end());
-        double b = q.capacity;
+        double from_full = q.capacity, from_v = charge[v], total = 0.0;
         for (size_t i = 0; i < cells.size(); ++i) {
             const int64_t x = cells[i];
             const int64_t kx = i + 1 < cells.size() ? parent[cells[i + 1]] : k;
             const double c = arc_energy<Cost>(in, q, x / cols, x % cols, kx);
-            b = c == kInf ? kNoCharge : arrival(q, b, c);
-            if (b == kNoCharge) break;
+            if (c == kInf) return kNoCharge;
+            total += c;
+            from_full = arrival(q, from_full, c);
+            from_v = arrival(q, from_v, c);
+            if (from_full == kNoCharge || from_v == kNoCharge) return kNoCharge;
         }
-        return b;
+        return total < 0.0 ? from_full : kNoCharge;
     };
 
     const int64_t s = q.start;
@@ -150,12 +158,10 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
             if (in_tree[v] && cut_below(v, u)) {
                 // u lies below v: the tree path v → … → u and this arc gain.  Charge v to the
                 // top of the loop, keeping the arc it was entered by; u is cut out now.
-                // (The tree's labels may hold more than a lap from full where the tree path
-                // passes another anchor: then the arc's own charge.)
-                const double top = std::max(lap_from_full(v, u, k, cells), b);
-                charge[v] = top;
+                const double top = std::max(plain_top(v, u, k, cells), b);
                 anchors.insert(v);
-                found.push_back(Loop{v, cells, top});
+                found.push_back(Loop{v, cells, top, charge[v]});
+                charge[v] = top;
                 enqueue(v);
                 break;  // u's label no longer hangs from the tree: rescanned when back
             }
@@ -174,6 +180,7 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
         out.first.push_back(static_cast<int64_t>(out.cells.size()));
         out.cells.insert(out.cells.end(), loop.cells.begin(), loop.cells.end());
         out.top.push_back(loop.top);
+        out.entry.push_back(loop.entry);
     }
     out.first.push_back(static_cast<int64_t>(out.cells.size()));
     return out;

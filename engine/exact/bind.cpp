@@ -156,9 +156,9 @@ BatteryRequest battery_request(nb::handle battery, nb::handle heights, nb::handl
 }
 
 using LoopLists = std::tuple<int64_t, std::vector<int64_t>, std::vector<int64_t>,
-                             std::vector<int64_t>, std::vector<double>>;
+                             std::vector<int64_t>, std::vector<double>, std::vector<double>>;
 
-// (cells scanned, anchors, first, cells, tops): the most charge at every cell into charge
+// (cells scanned, anchors, first, cells, tops, entries): the most charge at every cell into charge
 // (-inf where unreached) and the arriving offsets into parent; the loops are the
 // label-correcting search's (ordered: none).
 LoopLists battery(nb::handle arrays, nb::handle variant, nb::handle battery, nb::handle heights,
@@ -175,10 +175,10 @@ LoopLists battery(nb::handle arrays, nb::handle variant, nb::handle battery, nb:
     nb::gil_scoped_release unlocked;
     return with_arc_cost(in, key.rule, key.per_cell, key.slope, [&](auto cost) -> LoopLists {
         if (ordered)
-            return {battery_setting<decltype(cost)>(in, q, aim, reduced), {}, {0}, {}, {}};
+            return {battery_setting<decltype(cost)>(in, q, aim, reduced), {}, {0}, {}, {}, {}};
         ChargingLoops found = battery_correcting<decltype(cost)>(in, q);
         return {found.scanned, std::move(found.anchors), std::move(found.first),
-                std::move(found.cells), std::move(found.top)};
+                std::move(found.cells), std::move(found.top), std::move(found.entry)};
     });
 }
 
@@ -216,7 +216,7 @@ void bind_exact(nb::module_& m) {
           "total, slope-model part).");
     m.def("exact_battery", &battery,
           "The most charge a finite battery arrives with at every cell: (scanned, anchors, "
-          "first, cells, tops) of the charging loops.");
+          "first, cells, tops, entries) of the charging loops.");
     m.def("exact_arc_energies", &arc_energies, "The energy of each arc of a path.");
     m.def("exact_allocate", &allocated, "The start each cell of a multi-source search comes from.");
 }
