@@ -34,6 +34,9 @@ __all__ = ["ChargeSearch", "charge_search", "battery_plan", "plan_with_battery",
 RELATIVE_TOLERANCE = 1e-10
 #: A path drives one loop at most this many laps (a loop that gains almost nothing).
 MAX_LAPS = 100_000
+#: Arcs tried while working out a path's laps (nested loops each drive their own): beyond,
+#: no more laps are tried, and the plan says the path arrives with less than the search found.
+DRIVE_BUDGET = 200_000
 #: The least initial charge is reported to this share of the capacity (rounded up).
 CHARGE_RESOLUTION = 1e-6
 
@@ -136,6 +139,7 @@ class _Drive:
         self.wasted = 0.0
         self.loops = []     # ChargingLoop, vertices counted from this drive's first arc
         self.feasible = True
+        self.pumped = False  # whether it drove a loop's laps
 
     def arc(self, cell, energy) -> None:
         left = self.charge - float(energy)
@@ -206,6 +210,7 @@ class _Loops:
                 self.by_anchor.setdefault(anchor, []).append(
                     (order, closed, top, entry, arc_energies(planner, closed)))
         self.transfers = {}
+        self.budget = DRIVE_BUDGET
 
     def at(self, cell, before, charge):
         """The loops anchored at ``cell`` found before loop number ``before``, in order (none
@@ -270,18 +275,20 @@ def _along(table, state, cells, energies, before, lap):
             continue
         cell = tuple(int(v) for v in cells[i])
         for loop in table.at(cell, before, state.charge):
-            _laps(table, state, loop, min(loop[2], table.charge[cell]))
+            _laps(table, state, loop, min(loop[2], table.charge[cell]), record=not lap)
 
 
-def _laps(table, state, loop, top):
-    """Drive ``loop`` from its anchor while a lap pays and the charge is below ``top``."""
+def _laps(table, state, loop, top, record):
+    """Drive ``loop`` from its anchor while a lap pays and the charge is below ``top``;
+    ``record``: say so in ``state.loops`` (the path's own loops, not those its laps drive)."""
     order, closed, _, _, energies = loop
     step = table.transfer(loop)
     first = len(state.profile)  # the anchor's vertex, counting the drive's start as 0
     before = state.charge
     laps = 0
     tolerance = table.tolerance
-    while laps < MAX_LAPS and state.charge < top - tolerance:
+    while laps < MAX_LAPS and state.charge < top - tolerance and table.budget > 0:
+        table.budget -= len(closed)
         after = step(state.charge)
         if after is None or not after > state.charge + tolerance:
             break
@@ -290,8 +297,11 @@ def _laps(table, state, loop, top):
         if not (lap.feasible and lap.charge > state.charge + tolerance):
             break
         state.extend(lap)
+        state.pumped = True
         laps += 1
-    if laps:
+        if not record and lap.pumped:
+            break  # charged on the way to its loops' tops: another lap would end about the same
+    if laps and record:
         state.loops.append(ChargingLoop(first_vertex=first, last_vertex=len(state.profile),
                                         cells=np.asarray(closed[:-1]), laps=laps,
                                         gained=state.charge - before))
