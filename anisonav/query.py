@@ -109,6 +109,8 @@ class Option:
             return self._float(name, value)
         if self.kind == "size":
             return self._size(name, value)
+        if self.kind == "charge":  # a number or a percentage: checked by Battery
+            return value.strip() if isinstance(value, str) else self._float(name, value)
         if self.kind == "snap":
             from .io.snap import normalise_snap
 
@@ -305,10 +307,43 @@ class SearchOptions(_Validated):
         help="Search no further than cost C (as r.cost max_cost=): cells dearer than C are "
              "nodata in the cost and direction rasters, goals beyond it unreachable (exit 3).")
 
+    battery: float | None = option(
+        None, "float", flags=("--battery",), metavar="CAPACITY", column=False,
+        help="Plan for a vehicle with a battery of CAPACITY (the legend's costs are energies "
+             "per metre, e.g. Wh/m): the path arriving with the most charge, never below "
+             "--reserve; regeneration beyond a full battery is lost (docs/battery.md).")
+    charge: str | None = option(
+        None, "charge", flags=("--charge",), metavar="INITIAL", column=False,
+        help="With --battery: the initial charge, a number or a percentage of the capacity "
+             "(80%); default full.")
+    reserve: float | None = option(
+        None, "float", flags=("--reserve",), metavar="R", column=False,
+        help="With --battery: a charge never to go below (default 0).")
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.battery is None and (self.charge is not None or self.reserve is not None):
+            raise InputError("--charge and --reserve describe a battery: give --battery "
+                             "CAPACITY too")
+        object.__setattr__(self, "_battery", self._make_battery())
+
+    def _make_battery(self):
+        if self.battery is None:
+            return None
+        from .search.battery import Battery
+
+        return Battery(self.battery, self.charge, 0.0 if self.reserve is None else self.reserve)
+
+    @property
+    def battery_model(self):
+        """The :class:`~anisonav.search.battery.Battery` of ``--battery``, ``--charge`` and
+        ``--reserve`` (None without ``--battery``)."""
+        return self._battery
+
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
         return {name: getattr(self, name) for name in options(type(self))
-                if name != "max_memory"}
+                if name not in ("max_memory", "battery", "charge", "reserve")}
 
     def describe(self) -> str:
         """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when
@@ -377,6 +412,7 @@ class OutputOptions(_Validated):
     plot: str | None = None
     allocation_raster: str | None = None
     profile: str | None = None
+    charge_raster: str | None = None
 
     @property
     def wants_cost_to_go(self) -> bool:
@@ -388,7 +424,8 @@ class OutputOptions(_Validated):
     def paths(self) -> list:
         """The output files named, in the order they are written."""
         return [p for p in (self.cost_raster, self.direction_raster, self.allocation_raster,
-                            self.plot, self.profile, self.png, self.overlay_tif, self.geojson)
+                            self.charge_raster, self.plot, self.profile, self.png,
+                            self.overlay_tif, self.geojson)
                 if p]
 
 

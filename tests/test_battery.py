@@ -8,8 +8,6 @@ fills the battery.
 """
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 from conftest import SAMPLES
@@ -23,9 +21,8 @@ from test_engine_oracles import (
 )
 
 from anisonav import Planner, compile_field, parse_legend
-from anisonav.errors import InputError, UnreachableError
 from anisonav.search.battery import Battery
-from anisonav.search.battery_plan import charge_search, least_initial_charge
+from anisonav.search.battery_plan import charge_search
 
 # -- the oracle -------------------------------------------------------------------------------
 

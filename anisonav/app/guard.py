@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 
+from ..errors import InputError
 from ..io.paths import STDOUT, check_outputs
 
 __all__ = ["query_inputs", "query_outputs", "check_query", "legend_inputs"]
@@ -53,7 +54,7 @@ def query_outputs(query, geojson_label: str = "-o") -> list:
     """``[(label, path)]`` of the files a query writes, labelled by their options."""
     out = query.output
     items = [(geojson_label, out.geojson), ("--png", out.png), ("--overlay-tif", out.overlay_tif),
-             ("--cost-raster", out.cost_raster),
+             ("--cost-raster", out.cost_raster), ("--charge-raster", out.charge_raster),
              ("--direction-raster", out.direction_raster),
              ("--allocation-raster", out.allocation_raster), ("--plot", out.plot),
              ("--profile", out.profile)]
@@ -82,6 +83,8 @@ def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
     from ..io.formats import check_output_names
     from ..io.paths import check_writable
 
+    if query.search.battery is not None:
+        check_battery_query(query)
     if query.output.direction_raster:
         check_direction_format(query.output.direction_format, query.search.neighbourhood,
                                query.search.solver)
@@ -97,6 +100,25 @@ def check_query(query, legend=None, *, extra_inputs=(), extra_outputs=(),
                         if not (later and os.path.exists(path))])
     for label, path in outputs:
         check_writable(path, label, create_dirs=create_dirs)
+
+
+def check_battery_query(query) -> None:
+    """What a battery's plan cannot do (``InputError``, exit 2): cost-to-go outputs (the
+    charge raster is its field), several starts, a cost cap."""
+    out = query.output
+    field_outputs = [("--cost-raster", out.cost_raster),
+                     ("--direction-raster", out.direction_raster),
+                     ("--allocation-raster", out.allocation_raster), ("--plot", out.plot),
+                     ("--profile", out.profile)]
+    given = [label for label, path in field_outputs if path]
+    if given:
+        raise InputError(f"{given[0]} is not written with --battery: --charge-raster writes the "
+                         "battery's field (the most charge at every cell)")
+    points = query.points
+    if len(points.starts) > 1 or points.starts_file or points.start_raster:
+        raise InputError("--battery plans from one start: give one --start")
+    if query.search.max_cost is not None:
+        raise InputError("--battery takes no --max-cost: the battery's charge bounds the energy")
 
 
 def check_paths(inputs, outputs, *, create_dirs: bool = False) -> None:

@@ -234,6 +234,9 @@ def outputs(outcome, notify=None, direction_bands=direction_bands) -> list:
     if out.z or out.profile:
         elevations(outcome)  # --z or --profile without a DEM: bad input, before any file
     ctg = outcome.cost_to_go
+    if out.charge_raster:
+        items.append(Output("geotiff", out.charge_raster,
+                            ([outcome.charge.charge_raster], ["charge"], "float64")))
     if out.cost_raster:
         cost = np.where(np.isfinite(ctg.cost), ctg.cost, np.nan)
         items.append(Output("geotiff", out.cost_raster, ([cost], ["cost"], "float64")))

@@ -49,6 +49,8 @@ class Outcome:
     loop : anisonav.search.results.NegativeLoop or None
     cost_to_go : anisonav.search.results.CostToGo or None
         When an output needs it.
+    charge : anisonav.search.battery_plan.ChargeSearch or None
+        With a battery: the search's most charge at every cell (``--charge-raster``).
     starts : tuple of anisonav.io.coords.Point
         Every start of a search from several (``start`` is the first); empty for one.
     """
@@ -63,6 +65,7 @@ class Outcome:
     loop: object = None
     cost_to_go: object = None
     starts: tuple = ()
+    charge: object = None
 
     @property
     def all_starts(self) -> tuple:
@@ -141,6 +144,11 @@ def search(query, prepared, start, goals, starts=()) -> Outcome:
     where = dict(starts=[s.cell for s in starts]) if starts else dict(start=start.cell)
     ctg = None
     common = (query, prepared.legend, prepared.raster, prepared.field, start, goals)
+    battery = query.search.battery_model
+    if battery is not None:  # no negative loop: a loop that gains only charges the battery
+        result, charge = planner.battery_plan(battery, goals=cells, whole_field=bool(
+            query.output.charge_raster), **where)
+        return Outcome(*common, result=result, starts=starts, charge=charge)
     try:
         if query.output.wants_cost_to_go:
             result, ctg = planner.plan_and_cost_to_go(goals=cells, **where)
@@ -167,6 +175,9 @@ def plan(query, notify=None) -> Outcome:
     from .windowed import plan_windowed_query, too_large
 
     if too_large(query):
+        if query.search.battery is not None:
+            raise InputError("--battery is not available on a raster planned on a window "
+                             "(--max-memory): give more memory")
         if query.points.snap is not None:
             raise InputError("--snap is not available on a raster planned on a window "
                              "(--max-memory): give more memory, or points on passable cells")

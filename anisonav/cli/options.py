@@ -113,7 +113,7 @@ def _click_option(name, spec, default):
         kwargs.update(type=click.Choice([str(c) for c in spec.choices]), show_default=True)
         kwargs.pop("metavar")
         kwargs["default"] = str(default)
-    elif spec.kind in ("size", "snap"):  # "1.5G", "50m": checked by the option itself
+    elif spec.kind in ("size", "snap", "charge"):  # "1.5G", "50m", "80%": checked later
         kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
@@ -194,6 +194,11 @@ cost_raster_opt = click.option(
     "--cost-raster", metavar="COST.tif", callback=_file_output,
     help="Write the accumulated cost from the start to every cell (GeoTIFF, float64, NaN "
          "where unreachable).",
+)
+charge_raster_opt = click.option(
+    "--charge-raster", metavar="CHARGE.tif", callback=_file_output,
+    help="With --battery: write the most charge one can arrive with at every cell (GeoTIFF, "
+         "float64, NaN where unreachable).",
 )
 direction_raster_opt = click.option(
     "--direction-raster", metavar="DIR.tif", callback=_file_output,

@@ -31,6 +31,7 @@ from .options import notify
 @opt.overlay_tif_opt
 @opt.output_options("projected", "precision", "indent")
 @opt.cost_raster_opt
+@opt.charge_raster_opt
 @opt.direction_raster_opt
 @opt.output_options("direction_format", "allocation_values")
 @opt.allocation_raster_opt
@@ -40,8 +41,8 @@ from .options import notify
 @opt.dem_opt
 @opt.aux_raster_opt
 def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lonlat, output, png,
-         overlay_tif, cost_raster, direction_raster, allocation_raster, plot, profile, dem,
-         aux_rasters, **options):
+         overlay_tif, cost_raster, charge_raster, direction_raster, allocation_raster, plot,
+         profile, dem, aux_rasters, **options):
     """Plan least-cost paths over RASTER from --start to each --goal.
 
     With several starts (--start repeated, --starts FILE, --start-raster) one search gives the
@@ -64,7 +65,7 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
     from ..query import OutputOptions, Points, Query, SearchOptions, TerrainInputs
 
     _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot,
-                       allocation_raster)
+                       allocation_raster, charge_raster)
     if not start and starts_file is None and start_raster is None:
         raise click.UsageError("give a start: --start X,Y (repeatable), --starts FILE or "
                                "--start-raster FILE")
@@ -79,7 +80,8 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
         output=OutputOptions.from_mapping(
             options, geojson=output if output != "-" else None, png=png, overlay_tif=overlay_tif,
             cost_raster=cost_raster, direction_raster=direction_raster,
-            allocation_raster=allocation_raster, plot=plot, profile=profile))
+            allocation_raster=allocation_raster, plot=plot, profile=profile,
+            charge_raster=charge_raster))
 
     started = time.perf_counter()
     outcome = app.plan(query, notify)
@@ -103,14 +105,18 @@ def plan(raster, legend_path, start, starts_file, start_raster, goals, pixel, lo
 
 
 def _check_plan_inputs(legend_path, options, goals, cost_raster, direction_raster, plot,
-                       allocation_raster=None):
-    """A legend unless --cost-surface (and not with it); goals unless a field is written."""
+                       allocation_raster=None, charge_raster=None):
+    """A legend unless --cost-surface (and not with it); goals unless a field is written;
+    --charge-raster only with --battery."""
     surface = bool(options.get("cost_surface"))
     opt.check_legend_or_surface(legend_path, surface)
-    if not goals and not (cost_raster or direction_raster or plot or allocation_raster):
+    if charge_raster and options.get("battery") is None:
+        raise click.UsageError("--charge-raster holds a battery's charge: give --battery too")
+    if not goals and not (cost_raster or direction_raster or plot or allocation_raster
+                          or charge_raster):
         raise click.UsageError("Missing option '--goal' / '-g' (it may be left out when "
-                               "--cost-raster, --direction-raster, --allocation-raster or "
-                               "--plot is given).")
+                               "--cost-raster, --direction-raster, --allocation-raster, "
+                               "--charge-raster or --plot is given).")
 
 
 def _report_loop(outcome) -> None:

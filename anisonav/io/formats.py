@@ -36,6 +36,7 @@ OUTPUT_FORMATS = {
     "--png": ("the overlay", "PNG image", (".png",)),
     "--overlay-tif": ("the overlay GeoTIFF", *_GEOTIFF),
     "--cost-raster": ("the cost raster", *_GEOTIFF),
+    "--charge-raster": ("the charge raster", *_GEOTIFF),
     "--direction-raster": ("the direction raster", *_GEOTIFF),
     "--allocation-raster": ("the allocation raster", *_GEOTIFF),
     "compile -o": ("the tensor field", *_GEOTIFF),

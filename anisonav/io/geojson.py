@@ -262,12 +262,39 @@ def path_feature(
             ],
         }
     )
+    if getattr(path, "battery", None) is not None:
+        props.update(battery_properties(path))
     if elapsed is not None:
         props["elapsed"] = _num(elapsed)
     return {
         "type": "Feature",
         "properties": props,
         "geometry": _line(positions(raster, xy, projected, precision, lonlat, zs)),
+    }
+
+
+def battery_properties(path) -> dict:
+    """A battery plan's properties of a path (docs/battery.md): ``charge_start``,
+    ``charge_end``, ``energy_used`` (``charge_start − charge_end``), ``min_charge`` and
+    ``min_charge_at`` (its first ``vertex`` in the geometry and ``cell`` COL,ROW),
+    ``wasted_gain`` (regeneration lost to a full battery), ``charge_profile`` (the charge at
+    every vertex) and ``charging_loops`` (per loop driven: its ``vertices`` (first, last) in
+    the geometry, one lap's ``cells`` COL,ROW from where it starts, ``laps`` and
+    ``charge_gained``)."""
+    use = path.battery
+    low = int(use.min_vertex)
+    row, col = (int(v) for v in path.cells[low])
+    return {
+        "charge_start": _num(use.charge_start), "charge_end": _num(use.charge_end),
+        "energy_used": _num(use.energy_used), "min_charge": _num(use.min_charge),
+        "min_charge_at": {"vertex": low, "cell": [col, row]},
+        "wasted_gain": _num(use.wasted_gain),
+        "charge_profile": [_num(float(b)) for b in use.charge_profile],
+        "charging_loops": [
+            {"vertices": [int(loop.first_vertex), int(loop.last_vertex)],
+             "cells": [[int(c), int(r)] for r, c in np.asarray(loop.cells).tolist()],
+             "laps": int(loop.laps), "charge_gained": _num(loop.gained)}
+            for loop in use.charging_loops],
     }
 
 

@@ -64,18 +64,18 @@ class Battery:
     def __post_init__(self):
         capacity = _number("--battery", self.capacity)
         if not capacity > 0:
-            raise InputError(f"--battery {self.capacity!r}: expected a capacity > 0")
+            raise InputError(f"--battery {self.capacity}: expected a capacity > 0")
         charge = capacity if self.charge is None else parse_charge(self.charge, capacity)
         reserve = _number("--reserve", self.reserve)
         if charge > capacity:
-            raise InputError(f"--charge {self.charge!r}: above the battery's capacity "
+            raise InputError(f"--charge {self.charge}: above the battery's capacity "
                              f"{capacity:g}")
         if charge < 0:
-            raise InputError(f"--charge {self.charge!r}: expected a charge ≥ 0")
+            raise InputError(f"--charge {self.charge}: expected a charge ≥ 0")
         if reserve < 0:
-            raise InputError(f"--reserve {self.reserve!r}: expected a reserve ≥ 0")
+            raise InputError(f"--reserve {self.reserve:g}: expected a reserve ≥ 0")
         if not reserve < charge:
-            raise InputError(f"--reserve {self.reserve!r}: expected a reserve below the initial "
+            raise InputError(f"--reserve {self.reserve:g}: expected a reserve below the initial "
                              f"charge {charge:g}")
         object.__setattr__(self, "capacity", capacity)
         object.__setattr__(self, "charge", float(charge))

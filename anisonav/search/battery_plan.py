@@ -334,16 +334,11 @@ def _unreachable(planner, battery, start, goals):
     parts = []
     for goal in goals:
         least = least_initial_charge(planner, battery, start, goal)
-        where = f"(col {goal[1]}, row {goal[0]})"
-        if least is None:
-            parts.append(f"goal cell {where}: no initial charge would (not even a full battery "
-                         f"of {battery.capacity:g})")
-        else:
-            parts.append(f"goal cell {where}: the least initial charge that would is "
-                         f"{least:.6g}")
-    return UnreachableError(
-        f"no path from the start reaches it with this battery ({battery.describe()}): "
-        + "; ".join(parts), goals)
+        why = (f"the least initial charge that would is {least:.6g}" if least is not None else
+               f"no initial charge would, not even a full battery of {battery.capacity:g}")
+        parts.append(f"goal cell (col {goal[1]}, row {goal[0]}) with this battery "
+                     f"({battery.describe()}): {why}")
+    return UnreachableError("no path from the start reaches " + "; ".join(parts), goals)
 
 
 def plan_with_battery(planner, battery, starts, goals, whole_field=False):
