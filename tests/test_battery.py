@@ -8,6 +8,8 @@ fills the battery.
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from conftest import SAMPLES
@@ -22,7 +24,7 @@ from test_engine_oracles import (
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.search.battery import Battery
-from anisonav.search.battery_plan import charge_search
+from anisonav.search.battery_plan import charge_search, least_initial_charge
 
 # -- the oracle -------------------------------------------------------------------------------
 
@@ -107,3 +109,189 @@ def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
             assert use.energy_used == pytest.approx(path.cost + use.wasted_gain,
                                                     rel=1e-9, abs=1e-9 * capacity)
 
+
+
+# -- the samples -------------------------------------------------------------------------------
+
+
+def sample_oracle(field, name, size):
+    """The oracle graph of a sample map, from its legend's units as the paper defines them."""
+    import yaml
+    from rasterio import open as open_raster
+
+    folder = SAMPLES / name
+    units = yaml.safe_load((folder / "legend.yaml").read_text())["units"]
+    specs = [(u["value"], (u["anisotropy"], [float(x) for x in u["eigenvalues"]],
+                           float(u["azimuth"]))) for u in units]
+    with open_raster(folder / f"{name}.tif") as src:
+        labels, t = src.read(1), src.transform
+    jac = np.array([[t.a, t.b], [t.d, t.e]])
+    return oracle_graph(oracle_units(specs), labels, jac, size, "segment")
+
+
+def queries(name):
+    import yaml
+
+    rows = yaml.safe_load((SAMPLES / name / "queries.yaml").read_text())["queries"]
+    return [((q["start"][1], q["start"][0]), (q["goal"][1], q["goal"][0])) for q in rows]
+
+
+def test_a_battery_too_large_to_matter_gives_the_plain_plan():
+    """hillside-gain: half of a huge battery is never full nor flat: the paths cost what the
+    plain plans cost (the same paths but among ties of equal cost), and their charge falls by
+    exactly that."""
+    planner = Planner(sample("hillside-gain"), refine=False)
+    assert planner.method == "dijkstra"
+    battery = Battery(1e6, "50%")
+    same = 0
+    for start, goal in queries("hillside-gain"):
+        plain = planner.plan(start, [goal]).paths[0]
+        path = planner.plan(start, [goal], battery=battery).paths[0]
+        assert path.cost == pytest.approx(plain.cost, rel=1e-12, abs=1e-9)
+        use = path.battery
+        assert use.wasted_gain == 0 and not use.charging_loops
+        assert use.charge_end == pytest.approx(5e5 - plain.cost, rel=1e-12)
+        same += np.array_equal(path.cells, plain.cells)
+    assert same >= 5  # ties go the other way only where the plain plan ran on the bucket ring
+
+
+def test_a_small_battery_changes_the_path_and_matches_the_oracle():
+    """hillside-gain's descent regenerates 1342 more than it spends: a battery of 300 at
+    half charge is full long before the bottom, so the plan is no longer the least-cost path,
+    and every cell's charge is the oracle's."""
+    field = sample("hillside-gain")
+    planner = Planner(field, neighbourhood=16, **GRAPH)
+    start, goal = (4, 62), (96, 40)
+    battery = Battery(300, "50%")
+    cols = field.shape[1]
+    expected = value_iteration(sample_oracle(field, "hillside-gain", 16), start[0] * cols + start[1],
+                               battery.capacity, battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
+    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+    plain = planner.plan(start, [goal]).paths[0]
+    path = planner.plan(start, [goal], battery=battery).paths[0]
+    assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
+    assert path.battery.wasted_gain > 0
+    assert not np.array_equal(path.cells, plain.cells)
+    # The plain path driven with this battery arrives with no more charge.
+    from anisonav.search.battery_plan import drive
+
+    _, use = drive(planner, battery, plain.cells, found)
+    assert use.charge_end <= path.battery.charge_end + 1e-9
+
+
+def test_the_zigzag_sample_reaches_its_goal_with_a_battery():
+    """zigzag-gain: its loops gain without bound (exit 4 without a battery); with one, a loop
+    only fills it, and every cell's charge is the oracle's."""
+    from anisonav.errors import NegativeLoopError
+
+    field = sample("zigzag-gain")
+    planner = Planner(field, neighbourhood=16, **GRAPH)
+    assert planner.method == "label-correcting"
+    start, goal = queries("zigzag-gain")[1]
+    with pytest.raises(NegativeLoopError):
+        planner.plan(start, [goal])
+    battery = Battery(500, "50%")
+    cols = field.shape[1]
+    expected = value_iteration(sample_oracle(field, "zigzag-gain", 16), start[0] * cols + start[1],
+                               battery.capacity, battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
+    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+    path = planner.plan(start, [goal], battery=battery).paths[0]
+    assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
+
+
+# -- the command line --------------------------------------------------------------------------
+
+
+def run(*args):
+    from click.testing import CliRunner
+
+    from anisonav.cli.main import cli
+
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+def hillside_args(*extra, start="40,96", goal="62,4"):
+    folder = SAMPLES / "hillside-gain"
+    return ["plan", folder / "hillside-gain.tif", "--legend", folder / "legend.yaml", "--pixel",
+            "--start", start, "--goal", goal, *extra]
+
+
+def test_unreachable_with_this_battery_says_the_least_initial_charge():
+    result = run(*hillside_args("--battery", 6000, "--charge", "10%"))
+    assert result.exit_code == 3
+    message = result.output.strip().splitlines()[-1]
+    assert "goal cell (col 62, row 4) with this battery (capacity 6000, initial charge 600" in message
+    least = float(message.rsplit(" ", 1)[1])
+    # Computed: from that charge the goal is reached, from a little less it is not.
+    planner = Planner(sample("hillside-gain"))
+    battery = Battery(6000, 600)
+    assert least == pytest.approx(least_initial_charge(planner, battery, (96, 40), (4, 62)))
+    found = charge_search(planner, battery, (96, 40), [(4, 62)], initial=least)
+    assert np.isfinite(found.charge[4, 62])
+    below = charge_search(planner, battery, (96, 40), [(4, 62)], initial=least - 0.01)
+    assert not np.isfinite(below.charge[4, 62])
+    assert run(*hillside_args("--battery", 800)).exit_code == 3
+    assert "no initial charge would, not even a full battery of 800" in \
+        run(*hillside_args("--battery", 800)).output
+
+
+@pytest.mark.parametrize("extra,fragment", [
+    (("--battery", -5), "--battery -5.0: expected a capacity > 0"),
+    (("--battery", 50, "--charge", 60), "--charge 60: above the battery's capacity 50"),
+    (("--battery", 50, "--charge", "120%"), "--charge 120%: expected a percentage in 0..100"),
+    (("--battery", 50, "--charge", 20, "--reserve", 20),
+     "--reserve 20: expected a reserve below the initial charge 20"),
+    (("--charge", 20), "give --battery CAPACITY too"),
+    (("--battery", 50, "--cost-raster", "cost.tif"), "--cost-raster is not written with --battery"),
+])
+def test_bad_battery_options_are_one_line_errors(extra, fragment, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = run(*hillside_args(*extra))
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert fragment in lines[-1] and "Traceback" not in result.output
+    assert not list(tmp_path.iterdir())
+
+
+def test_charge_raster_and_geojson(tmp_path):
+    import rasterio
+
+    out, raster = tmp_path / "path.geojson", tmp_path / "charge.tif"
+    result = run(*hillside_args("--battery", 6000, "--charge", "90%", "-o", out,
+                                "--charge-raster", raster))
+    assert result.exit_code == 0, result.output
+    props = json.loads(out.read_text())["features"][0]["properties"]
+    planner = Planner(sample("hillside-gain"), refine=False)
+    battery = Battery(6000, "90%")
+    found = charge_search(planner, battery, (96, 40))
+    with rasterio.open(raster) as src:
+        written = src.read(1)
+    np.testing.assert_array_equal(np.isnan(written), ~np.isfinite(found.charge))
+    np.testing.assert_allclose(written[~np.isnan(written)], found.charge[np.isfinite(found.charge)],
+                               rtol=1e-12)
+    assert props["charge_start"] == 5400
+    assert props["charge_end"] == pytest.approx(found.charge[4, 62], rel=1e-12)
+    assert props["energy_used"] == pytest.approx(props["cost"] + props["wasted_gain"], rel=1e-12)
+    assert len(props["charge_profile"]) == len(json.loads(out.read_text())["features"][0]
+                                               ["geometry"]["coordinates"])
+    assert props["min_charge"] == min(props["charge_profile"])
+    assert props["charging_loops"] == [] and props["refine"] is False
+
+
+def test_the_zigzag_sample_plans_from_the_command_line(tmp_path):
+    folder = SAMPLES / "zigzag-gain"
+    args = ["plan", folder / "zigzag-gain.tif", "--legend", folder / "legend.yaml", "--pixel",
+            "--start", "50,4", "--goal", "50,95", "-o", tmp_path / "z.geojson"]
+    assert run(*args).exit_code == 4
+    result = run(*args, "--battery", 500)
+    assert result.exit_code == 0, result.output
+    props = json.loads((tmp_path / "z.geojson").read_text())["features"][0]["properties"]
+    assert props["method"] == "label-correcting" and props["charge_end"] <= 500

@@ -35,9 +35,9 @@ def _number(flag, value) -> float:
             raise ValueError
         number = float(value.strip() if isinstance(value, str) else value)
     except (TypeError, ValueError):
-        raise InputError(f"{flag} {value!r}: expected a number") from None
+        raise InputError(f"{flag} {value}: expected a number") from None
     if not math.isfinite(number):
-        raise InputError(f"{flag} {value!r}: expected a finite number")
+        raise InputError(f"{flag} {value}: expected a finite number")
     return number
 
 
@@ -46,7 +46,7 @@ def parse_charge(value, capacity: float) -> float:
     if isinstance(value, str) and value.strip().endswith("%"):
         share = _number("--charge", value.strip()[:-1])
         if not 0 <= share <= 100:
-            raise InputError(f"--charge {value!r}: expected a percentage in 0..100")
+            raise InputError(f"--charge {value}: expected a percentage in 0..100")
         return capacity * share / 100.0
     return _number("--charge", value)
 
