@@ -52,7 +52,12 @@ def summary(outcome, seconds: float) -> str:
         label = f"goal {i}: " if len(result.paths) > 1 else ""
         if several:
             label += f"from start {outcome.start_of(path)[0]}, "
-        parts.append(f"{label}cost {net_cost(path):.6g}, length {path.length:.6g}{unit}")
+        text = f"{label}cost {net_cost(path):.6g}, length {path.length:.6g}{unit}"
+        use = getattr(path, "battery", None)
+        if use is not None:
+            text += (f", charge {use.charge_start:.6g} → {use.charge_end:.6g} (least "
+                     f"{use.min_charge:.6g}, wasted gain {use.wasted_gain:.6g})")
+        parts.append(text)
     count = len(result.paths)
     head = f"{count} path{'s' if count != 1 else ''} ({result.method}, {seconds:.2f} s)"
     if not count and outcome.cost_to_go is not None:
