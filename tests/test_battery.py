@@ -177,7 +177,7 @@ def test_a_small_battery_changes_the_path_and_matches_the_oracle():
     assert path.battery.wasted_gain > 0
     assert not np.array_equal(path.cells, plain.cells)
     # The plain path driven with this battery arrives with no more charge.
-    from anisonav.search.battery_plan import drive
+    from anisonav.search.battery_drive import drive
 
     _, use = drive(planner, battery, plain.cells, found)
     assert use.charge_end <= path.battery.charge_end + 1e-9
