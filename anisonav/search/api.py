@@ -129,14 +129,9 @@ class Planner:
         self._slack = None  # the simple paths' least reduced cost, made on first use
 
     def fast_arcs(self):
-        """The cells whose arcs all lie in one unit, and those arcs' reduced costs, for the
-        searches' fast path (:func:`~anisonav.search.bounded.fast_arcs`; none with per-cell
-        coefficients or an arc-slope model, whose arcs differ cell by cell)."""
+        """The searches' fast path (:func:`_fast_path`), made on first use."""
         if self._fast is None:
-            from .bounded import fast_arcs
-
-            self._fast = NO_FAST_ARCS if self.slope is not None else fast_arcs(
-                self.field, self.tables, self.arrays, self.graph.reduction)
+            self._fast = _fast_path(self)
         return self._fast
 
     # -- method choice -------------------------------------------------------------------
@@ -273,23 +268,34 @@ class Planner:
         """``ctg`` with the cells dearer than ``max_cost`` unreached (cost ``inf``, no direction)."""
         return capped_cost_to_go(ctg, self.max_cost)
 
-    def plan(self, start=None, goals=(), refine=None, *, starts=None) -> PlanResult:
+    def plan(self, start=None, goals=(), refine=None, *, starts=None, battery=None) -> PlanResult:
         """Least-cost paths from ``start`` to each of ``goals`` (cells as (row, col)), one search.
 
         ``starts``: several start cells instead of ``start``: each goal's path comes from its
         nearest start (``Path.start``), in one multi-source search.  ``refine`` (default: the
         planner's) turns each graph path into a polyline of the continuous domain
-        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.
+        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.  ``battery``: the
+        graph paths that arrive with the most charge (:mod:`~anisonav.search.battery_plan`).
         """
         starts, goals = checked_points(self.field, start, goals, starts)
+        if battery is not None:
+            return self.battery_plan(battery, goals=goals, starts=starts)[0]
         if self.eikonal is not None and len(starts) == 1:
-            return self._eikonal_plan(starts[0], goals, whole_field=True)[0]
+            return _eikonal_plan(self, starts[0], goals)[0]
         t0 = time.perf_counter()
         _, parent, method, settled, stats, _ = self.search(starts, goals)
         result = plan_result(self, starts, goals, parent, method, settled,
                              time.perf_counter() - t0, refine, stats)
         add_notes(self, result, starts)
         return result
+
+    def battery_plan(self, battery, start=None, goals=(), *, starts=None, whole_field=False):
+        """``(PlanResult, ChargeSearch)`` of :meth:`plan` with a ``battery``; ``whole_field``:
+        the search covers every cell (``ChargeSearch.charge_raster``)."""
+        from .battery_plan import plan_with_battery
+
+        starts, goals = checked_points(self.field, start, goals, starts)
+        return plan_with_battery(self, battery, starts, goals, whole_field)
 
     def plan_and_cost_to_go(self, start=None, goals=(), refine=None, *,
                             starts=None) -> tuple[PlanResult, CostToGo]:
@@ -298,7 +304,7 @@ class Planner:
         whose paths would then differ from :meth:`plan`'s among equal-cost alternatives."""
         starts, goals = checked_points(self.field, start, goals, starts)
         if self.eikonal is not None and len(starts) == 1:
-            return self._eikonal_plan(starts[0], goals, whole_field=True)
+            return _eikonal_plan(self, starts[0], goals)
         if self.uses_heuristic and len(goals):
             return (self.plan(goals=goals, refine=refine, starts=starts),
                     self.cost_to_go(starts=starts))
@@ -308,11 +314,6 @@ class Planner:
         result = plan_result(self, starts, goals, parent, method, settled, elapsed, refine)
         add_notes(self, result, starts)
         return result, self._cost_to_go(starts, dist, parent, method, elapsed, shift)
-
-    def _eikonal_plan(self, start, goals, whole_field=False):
-        from .eikonal_plan import eikonal_plan
-
-        return eikonal_plan(self, start, goals, whole_field)
 
     def check_max_cost(self, goals, paths) -> None:
         """Goals whose least cost (the graph path's) exceeds ``max_cost`` are unreachable."""
@@ -331,6 +332,24 @@ class Planner:
             return None  # the potential proves every loop costs ≥ 0
         return negative_loop(self, () if start is None and starts is None
                              else checked_starts(self.field, start, starts))
+
+
+def _eikonal_plan(planner, start, goals):
+    """``(PlanResult, CostToGo)`` from the eikonal solver (its whole field)."""
+    from .eikonal_plan import eikonal_plan
+
+    return eikonal_plan(planner, start, goals, True)
+
+
+def _fast_path(planner):
+    """The cells whose arcs all lie in one unit, and those arcs' reduced costs
+    (:func:`~anisonav.search.bounded.fast_arcs`; none with per-cell coefficients or an
+    arc-slope model, whose arcs differ cell by cell)."""
+    if planner.slope is not None:
+        return NO_FAST_ARCS
+    from .bounded import fast_arcs
+
+    return fast_arcs(planner.field, planner.tables, planner.arrays, planner.graph.reduction)
 
 
 def _check_options(max_cost, heuristic, eikonal_order) -> None:

@@ -1,0 +1,297 @@
+"""Plans with a finite battery (docs/battery.md) against an independent oracle.
+
+The oracle is value iteration of ``b(v) = max_u min(b(u) − c(uv), B)`` (an arc allowed only
+where ``b(u) − c(uv) ≥ R``) on the explicit stencil graph that tests/test_engine_oracles.py
+builds from the definitions of the arc-cost rules, never through the engine's tables.  It runs
+to its fixed point, which exists because charges never exceed ``B``: a loop that gains only
+fills the battery.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import SAMPLES
+from test_engine_oracles import (
+    GRAPH,
+    TRANSFORMS,
+    legend_yaml,
+    oracle_graph,
+    oracle_units,
+    random_legend,
+)
+
+from anisonav import Planner, compile_field, parse_legend
+from anisonav.search.battery import Battery
+from anisonav.search.battery_plan import charge_search, least_initial_charge
+
+# -- the oracle -------------------------------------------------------------------------------
+
+
+def value_iteration(graph, start, capacity, initial, reserve, sweeps=200_000):
+    """The most charge at every node (``-inf``: unreachable), by Bellman's value iteration."""
+    arcs = graph.tocoo()
+    src, dst, cost = arcs.row, arcs.col, arcs.data
+    charge = np.full(graph.shape[0], -np.inf)
+    charge[start] = initial
+    for _ in range(sweeps):
+        left = charge[src] - cost
+        allowed = left >= reserve
+        arrive = np.full(graph.shape[0], -np.inf)
+        np.maximum.at(arrive, dst[allowed], np.minimum(left[allowed], capacity))
+        new = np.maximum(charge, arrive)
+        if np.array_equal(new, charge):
+            return charge
+        charge = new
+    raise AssertionError("value iteration did not reach its fixed point")
+
+
+def sample(name):
+    from anisonav.app.inputs import compile_raster, load_inputs
+    from anisonav.query import TerrainInputs
+
+    folder = SAMPLES / name
+    legend, raster = load_inputs(str(folder / f"{name}.tif"), str(folder / "legend.yaml"))
+    return compile_raster(raster, legend, TerrainInputs())
+
+
+# -- random maps with gains, against the oracle -----------------------------------------------
+
+CASES = [(seed, flavour, size, rule, tname)
+         for seed, (flavour, size, rule, tname) in enumerate(
+             [(f, s, r, t) for f in ("positive", "one-gain", "gains")
+              for s, r, t in ((8, "segment", "square"), (16, "origin", "non-square"),
+                              (32, "segment", "rotated"), (8, "origin", "square"))])]
+
+
+@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
+def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
+    rng = np.random.default_rng(2600 + seed)
+    specs = random_legend(rng, flavour)
+    rows, cols = 7, 9
+    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
+    start = (3, 4)
+    labels[start] = 1
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
+    scale = float(np.abs(graph.data).max())
+    for trial in range(3):
+        capacity = float(rng.uniform(1.0, 6.0) * scale)
+        battery = Battery(capacity, float(rng.uniform(0.3, 1.0) * capacity),
+                          float(rng.uniform(0.0, 0.2) * capacity))
+        expected = value_iteration(graph, start[0] * cols + start[1], battery.capacity,
+                                   battery.charge, battery.reserve)
+        found = charge_search(planner, battery, start)
+        got = found.charge.reshape(-1)
+        assert np.array_equal(np.isfinite(got), np.isfinite(expected)), (trial, battery)
+        finite = np.isfinite(expected)
+        np.testing.assert_allclose(got[finite], expected[finite], rtol=0, atol=1e-9 * capacity)
+        # The raster holds the same charges; paths arrive with them, never below the reserve.
+        raster = found.charge_raster
+        assert np.array_equal(np.isnan(raster), ~np.isfinite(found.charge))
+        goals = [(r, c) for r in range(rows) for c in range(cols)
+                 if finite[r * cols + c] and (r, c) != start][:: 5]
+        if not goals:
+            continue
+        plan = planner.plan(start, goals, battery=battery)
+        for path in plan.paths:
+            use = path.battery
+            want = expected[path.goal[0] * cols + path.goal[1]]
+            assert use.charge_end == pytest.approx(want, rel=0, abs=1e-9 * capacity)
+            assert use.min_charge >= battery.reserve - 1e-9 * capacity
+            assert use.charge_profile.max() <= battery.capacity
+            assert len(use.charge_profile) == len(path.cells)
+            # charge_end = charge_start − cost − wasted_gain, whatever the loops driven.
+            assert use.energy_used == pytest.approx(path.cost + use.wasted_gain,
+                                                    rel=1e-9, abs=1e-9 * capacity)
+
+
+
+# -- the samples -------------------------------------------------------------------------------
+
+
+def sample_oracle(field, name, size):
+    """The oracle graph of a sample map, from its legend's units as the paper defines them."""
+    import yaml
+    from rasterio import open as open_raster
+
+    folder = SAMPLES / name
+    units = yaml.safe_load((folder / "legend.yaml").read_text())["units"]
+    specs = [(u["value"], (u["anisotropy"], [float(x) for x in u["eigenvalues"]],
+                           float(u["azimuth"]))) for u in units]
+    with open_raster(folder / f"{name}.tif") as src:
+        labels, t = src.read(1), src.transform
+    jac = np.array([[t.a, t.b], [t.d, t.e]])
+    return oracle_graph(oracle_units(specs), labels, jac, size, "segment")
+
+
+def queries(name):
+    import yaml
+
+    rows = yaml.safe_load((SAMPLES / name / "queries.yaml").read_text())["queries"]
+    return [((q["start"][1], q["start"][0]), (q["goal"][1], q["goal"][0])) for q in rows]
+
+
+def test_a_battery_too_large_to_matter_gives_the_plain_plan():
+    """hillside-gain: half of a huge battery is never full nor flat: the paths cost what the
+    plain plans cost (the same paths but among ties of equal cost), and their charge falls by
+    exactly that."""
+    planner = Planner(sample("hillside-gain"), refine=False)
+    assert planner.method == "dijkstra"
+    battery = Battery(1e6, "50%")
+    same = 0
+    for start, goal in queries("hillside-gain"):
+        plain = planner.plan(start, [goal]).paths[0]
+        path = planner.plan(start, [goal], battery=battery).paths[0]
+        assert path.cost == pytest.approx(plain.cost, rel=1e-12, abs=1e-9)
+        use = path.battery
+        assert use.wasted_gain == 0 and not use.charging_loops
+        assert use.charge_end == pytest.approx(5e5 - plain.cost, rel=1e-12)
+        same += np.array_equal(path.cells, plain.cells)
+    assert same >= 5  # ties go the other way only where the plain plan ran on the bucket ring
+
+
+def test_a_small_battery_changes_the_path_and_matches_the_oracle():
+    """hillside-gain's descent regenerates 1342 more than it spends: a battery of 300 at
+    half charge is full long before the bottom, so the plan is no longer the least-cost path,
+    and every cell's charge is the oracle's."""
+    field = sample("hillside-gain")
+    planner = Planner(field, neighbourhood=16, **GRAPH)
+    start, goal = (4, 62), (96, 40)
+    battery = Battery(300, "50%")
+    cols = field.shape[1]
+    expected = value_iteration(sample_oracle(field, "hillside-gain", 16), start[0] * cols + start[1],
+                               battery.capacity, battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
+    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+    plain = planner.plan(start, [goal]).paths[0]
+    path = planner.plan(start, [goal], battery=battery).paths[0]
+    assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
+    assert path.battery.wasted_gain > 0
+    assert not np.array_equal(path.cells, plain.cells)
+    # The plain path driven with this battery arrives with no more charge.
+    from anisonav.search.battery_drive import drive
+
+    _, use = drive(planner, battery, plain.cells, found)
+    assert use.charge_end <= path.battery.charge_end + 1e-9
+
+
+def test_the_zigzag_sample_reaches_its_goal_with_a_battery():
+    """zigzag-gain: its loops gain without bound (exit 4 without a battery); with one, a loop
+    only fills it, and every cell's charge is the oracle's."""
+    from anisonav.errors import NegativeLoopError
+
+    field = sample("zigzag-gain")
+    planner = Planner(field, neighbourhood=16, **GRAPH)
+    assert planner.method == "label-correcting"
+    start, goal = queries("zigzag-gain")[1]
+    with pytest.raises(NegativeLoopError):
+        planner.plan(start, [goal])
+    battery = Battery(500, "50%")
+    cols = field.shape[1]
+    expected = value_iteration(sample_oracle(field, "zigzag-gain", 16), start[0] * cols + start[1],
+                               battery.capacity, battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
+    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+    path = planner.plan(start, [goal], battery=battery).paths[0]
+    assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
+
+
+# -- the command line --------------------------------------------------------------------------
+
+
+def run(*args):
+    from click.testing import CliRunner
+
+    from anisonav.cli.main import cli
+
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+def hillside_args(*extra, start="40,96", goal="62,4"):
+    folder = SAMPLES / "hillside-gain"
+    return ["plan", folder / "hillside-gain.tif", "--legend", folder / "legend.yaml", "--pixel",
+            "--start", start, "--goal", goal, *extra]
+
+
+def test_unreachable_with_this_battery_says_the_least_initial_charge():
+    result = run(*hillside_args("--battery", 6000, "--charge", "10%"))
+    assert result.exit_code == 3
+    message = result.output.strip().splitlines()[-1]
+    assert "goal cell (col 62, row 4) with this battery (capacity 6000, initial charge 600" in message
+    least = float(message.rsplit(" ", 1)[1])
+    # Computed: from that charge the goal is reached, from a little less it is not.
+    planner = Planner(sample("hillside-gain"))
+    battery = Battery(6000, 600)
+    assert least == pytest.approx(least_initial_charge(planner, battery, (96, 40), (4, 62)))
+    found = charge_search(planner, battery, (96, 40), [(4, 62)], initial=least)
+    assert np.isfinite(found.charge[4, 62])
+    below = charge_search(planner, battery, (96, 40), [(4, 62)], initial=least - 0.01)
+    assert not np.isfinite(below.charge[4, 62])
+    assert run(*hillside_args("--battery", 800)).exit_code == 3
+    assert "no initial charge would, not even a full battery of 800" in \
+        run(*hillside_args("--battery", 800)).output
+
+
+@pytest.mark.parametrize("extra,fragment", [
+    (("--battery", -5), "--battery -5.0: expected a capacity > 0"),
+    (("--battery", 50, "--charge", 60), "--charge 60: above the battery's capacity 50"),
+    (("--battery", 50, "--charge", "120%"), "--charge 120%: expected a percentage in 0..100"),
+    (("--battery", 50, "--charge", 20, "--reserve", 20),
+     "--reserve 20: expected a reserve below the initial charge 20"),
+    (("--charge", 20), "give --battery CAPACITY too"),
+    (("--battery", 50, "--cost-raster", "cost.tif"), "--cost-raster is not written with --battery"),
+])
+def test_bad_battery_options_are_one_line_errors(extra, fragment, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = run(*hillside_args(*extra))
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert fragment in lines[-1] and "Traceback" not in result.output
+    assert not list(tmp_path.iterdir())
+
+
+def test_charge_raster_and_geojson(tmp_path):
+    import rasterio
+
+    out, raster = tmp_path / "path.geojson", tmp_path / "charge.tif"
+    result = run(*hillside_args("--battery", 6000, "--charge", "90%", "-o", out,
+                                "--charge-raster", raster))
+    assert result.exit_code == 0, result.output
+    props = json.loads(out.read_text())["features"][0]["properties"]
+    planner = Planner(sample("hillside-gain"), refine=False)
+    battery = Battery(6000, "90%")
+    found = charge_search(planner, battery, (96, 40))
+    with rasterio.open(raster) as src:
+        written = src.read(1)
+    np.testing.assert_array_equal(np.isnan(written), ~np.isfinite(found.charge))
+    np.testing.assert_allclose(written[~np.isnan(written)], found.charge[np.isfinite(found.charge)],
+                               rtol=1e-12)
+    assert props["charge_start"] == 5400
+    assert props["charge_end"] == pytest.approx(found.charge[4, 62], rel=1e-12)
+    assert props["energy_used"] == pytest.approx(props["cost"] + props["wasted_gain"], rel=1e-12)
+    assert len(props["charge_profile"]) == len(json.loads(out.read_text())["features"][0]
+                                               ["geometry"]["coordinates"])
+    assert props["min_charge"] == min(props["charge_profile"])
+    assert props["charging_loops"] == [] and props["refine"] is False
+
+
+def test_the_zigzag_sample_plans_from_the_command_line(tmp_path):
+    folder = SAMPLES / "zigzag-gain"
+    args = ["plan", folder / "zigzag-gain.tif", "--legend", folder / "legend.yaml", "--pixel",
+            "--start", "50,4", "--goal", "50,95", "-o", tmp_path / "z.geojson"]
+    assert run(*args).exit_code == 4
+    result = run(*args, "--battery", 500)
+    assert result.exit_code == 0, result.output
+    props = json.loads((tmp_path / "z.geojson").read_text())["features"][0]["properties"]
+    assert props["method"] == "label-correcting" and props["charge_end"] <= 500
