@@ -27,6 +27,7 @@
 #include "core/views.hpp"
 #include "costs/arc_cost.hpp"
 #include "exact/battery.hpp"
+#include "exact/threaded_tree.hpp"
 
 namespace anisonav {
 
@@ -45,10 +46,15 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
     const auto q = request;
     const int64_t rows = in.rows(), cols = in.cols();
     const int64_t n = rows * cols;
-    const int64_t root = n;  // a virtual root: the start's parent
-    std::vector<int32_t> next(static_cast<size_t>(n + 1)), prev(static_cast<size_t>(n + 1));
-    std::vector<uint8_t> in_tree(static_cast<size_t>(n + 1), 0), queued(static_cast<size_t>(n), 0);
-    std::vector<int32_t> fifo(static_cast<size_t>(n));
+    auto& charge = q.charge;
+    auto& parent = q.parent;
+    auto tree_parent = [&](int64_t x) -> int64_t {
+        const int64_t k = parent[x];
+        if (k < 0) return n;
+        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
+    };
+    ThreadedTree<decltype(tree_parent)> tree(n, tree_parent);  // its virtual root: the start's parent
+    ScanQueue queue(n);
     struct Loop {
         int64_t anchor;
         std::vector<int64_t> cells;
@@ -60,43 +66,6 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
     // directly with more).  Few: a list and a set, not per-cell tables.
     std::vector<Loop> found;
     std::unordered_set<int64_t> anchors;
-    int64_t head = 0, count = 0;
-    auto& charge = q.charge;
-    auto& parent = q.parent;
-    auto tree_parent = [&](int64_t x) -> int64_t {
-        const int64_t k = parent[x];
-        if (k < 0) return root;
-        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
-    };
-    auto enqueue = [&](int64_t v) {
-        if (queued[v]) return;
-        fifo[(head + count) % n] = static_cast<int32_t>(v);
-        queued[v] = 1;
-        ++count;
-    };
-    auto link_after = [&](int64_t u, int64_t v) {  // v becomes u's first child in the thread
-        in_tree[v] = 1;
-        const int32_t after = next[u];
-        next[v] = after;
-        prev[after] = static_cast<int32_t>(v);
-        next[u] = static_cast<int32_t>(v);
-        prev[v] = static_cast<int32_t>(u);
-    };
-    // Cut v's descendants out of the tree (v stays); whether u is among them.
-    auto cut_below = [&](int64_t v, int64_t u) {
-        bool below = false;
-        in_tree[v] = 0;  // so that its children test as cut
-        int64_t x = next[v];
-        while (x != root && !in_tree[tree_parent(x)]) {
-            below = below || x == u;
-            in_tree[x] = 0;
-            x = next[x];
-        }
-        in_tree[v] = 1;
-        next[v] = static_cast<int32_t>(x);
-        prev[x] = static_cast<int32_t>(v);
-        return below;
-    };
     // The loop v → … → u (tree path) → v by offset k: its cells, and the anchor's charge once
     // the loop's own arcs are driven lap after lap from v's charge: their transfer is
     // b ↦ min(b − C, K), so where C < 0 and a lap is allowed from v's charge, laps reach K, the
@@ -123,18 +92,13 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
 
     const int64_t s = q.start;
     charge[s] = q.initial;
-    in_tree[root] = 1;
-    next[root] = prev[root] = static_cast<int32_t>(root);
-    link_after(root, s);
-    enqueue(s);
+    tree.link_after(tree.root(), s);
+    queue.push(s);
     std::vector<int64_t> cells;
     ChargingLoops out;
-    while (count > 0) {
-        const int64_t u = fifo[head];
-        head = (head + 1) % n;
-        --count;
-        queued[u] = 0;
-        if (!in_tree[u]) continue;  // cut out: back when its parent gives it its charge again
+    while (!queue.empty()) {
+        const int64_t u = queue.pop();
+        if (!tree.contains(u)) continue;  // cut out: back when its parent gives it its charge again
         ++out.scanned;
         const int64_t row = u / cols, col = u % cols;
         const double bu = charge[u];
@@ -148,31 +112,31 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
             if (!(b > charge[v] + q.tolerance)) {
                 // No better; but a cut-out cell this arc gave its charge comes back (an anchor:
                 // its loop is driven from any charge its entry gives, which only rises).
-                if (!in_tree[v] && charge[v] != kNoCharge && parent[v] == k &&
+                if (!tree.contains(v) && charge[v] != kNoCharge && parent[v] == k &&
                     (b >= charge[v] - q.tolerance || anchors.count(v))) {
-                    link_after(u, v);
-                    enqueue(v);
+                    tree.link_after(u, v);
+                    queue.push(v);
                 }
                 continue;
             }
-            if (in_tree[v] && cut_below(v, u)) {
+            bool below = false;
+            if (tree.contains(v))
+                tree.cut_below(v, [&](int64_t x) { below = below || x == u; return false; });
+            if (below) {
                 // u lies below v: the tree path v → … → u and this arc gain.  Charge v to the
                 // top of the loop, keeping the arc it was entered by; u is cut out now.
                 const double top = std::max(plain_top(v, u, k, cells), b);
                 anchors.insert(v);
                 found.push_back(Loop{v, cells, top, charge[v]});
                 charge[v] = top;
-                enqueue(v);
+                queue.push(v);
                 break;  // u's label no longer hangs from the tree: rescanned when back
             }
-            if (in_tree[v]) {  // unlink v (its descendants are cut out already)
-                next[prev[v]] = next[v];
-                prev[next[v]] = prev[v];
-            }
+            if (tree.contains(v)) tree.unlink(v);  // its descendants are cut out already
             charge[v] = b;
             parent[v] = static_cast<int8_t>(k);
-            link_after(u, v);
-            enqueue(v);
+            tree.link_after(u, v);
+            queue.push(v);
         }
     }
     for (const Loop& loop : found) {

@@ -14,6 +14,7 @@
 
 #include "costs/arc_cost.hpp"
 #include "core/views.hpp"
+#include "exact/threaded_tree.hpp"
 
 namespace anisonav {
 
@@ -39,46 +40,31 @@ std::pair<int64_t, int64_t> label_correcting(const ArcInputs& inputs, const Labe
     const auto q = request;
     const int64_t rows = in.rows(), cols = in.cols();
     const int64_t n = rows * cols;
-    const int64_t root = n;  // a virtual root: the starts' parent, or every cell's
-    std::vector<int32_t> next(static_cast<size_t>(n + 1)), prev(static_cast<size_t>(n + 1));
-    std::vector<uint8_t> in_tree(static_cast<size_t>(n + 1), 0), queued(static_cast<size_t>(n), 0);
-    std::vector<int32_t> fifo(static_cast<size_t>(n));
-    int64_t head = 0, count = 0;
     auto& dist = q.dist;
     auto& parent = q.parent;
     auto tree_parent = [&](int64_t x) -> int64_t {
         const int64_t k = parent[x];
-        if (k < 0) return root;
+        if (k < 0) return n;
         return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
     };
-    auto enqueue = [&](int64_t v) {
-        fifo[(head + count) % n] = static_cast<int32_t>(v);
-        queued[v] = 1;
-        ++count;
-    };
-    in_tree[root] = 1;
-    int64_t last = root;  // thread the root's first children: the starts, or every cell
+    // the virtual root is the starts' parent, or every cell's
+    ThreadedTree<decltype(tree_parent)> tree(n, tree_parent);
+    ScanQueue queue(n);
     const bool every = q.starts.shape[0] == 0;
     const int64_t first = every ? n : q.starts.shape[0];
+    int64_t last = tree.root();  // the first children threaded in order
     for (int64_t i = 0; i < first; ++i) {
         const int64_t v = every ? i : q.starts[i];
         if (!in.passable[in.unit_index(v / cols, v % cols)]) continue;
         dist[v] = every ? 0.0 : q.seeds[i];
-        in_tree[v] = 1;
-        next[last] = static_cast<int32_t>(v);
-        prev[v] = static_cast<int32_t>(last);
+        tree.link_after(last, v);
         last = v;
-        enqueue(v);
+        queue.push(v);
     }
-    next[last] = static_cast<int32_t>(root);
-    prev[root] = static_cast<int32_t>(last);
     const int64_t n_offsets = in.offset_count();
-    while (count > 0) {
-        const int64_t u = fifo[head];
-        head = (head + 1) % n;
-        --count;
-        queued[u] = 0;
-        if (!in_tree[u]) continue;  // cut out with a stale label; back when it improves
+    while (!queue.empty()) {
+        const int64_t u = queue.pop();
+        if (!tree.contains(u)) continue;  // cut out with a stale label; back when it improves
         const int64_t row = u / cols, col = u % cols;
         const double du = dist[u];
         const int64_t klass = in.row_class[row];
@@ -90,25 +76,13 @@ std::pair<int64_t, int64_t> label_correcting(const ArcInputs& inputs, const Labe
             const double nd = du + w - q.potential(klass, k);
             if (!(nd < dist[v] - q.tolerance) || nd > q.bound) continue;
             dist[v] = nd;
-            if (in_tree[v]) {  // disassemble v's subtree; u inside it closes a negative loop
-                in_tree[v] = 0;
-                int64_t x = next[v];
-                while (x != root && !in_tree[tree_parent(x)]) {
-                    if (x == u) return {u, k};
-                    in_tree[x] = 0;
-                    x = next[x];
-                }
-                next[prev[v]] = static_cast<int32_t>(x);
-                prev[x] = prev[v];
+            if (tree.contains(v)) {  // disassemble v's subtree; u inside it closes a negative loop
+                if (tree.cut_below(v, [&](int64_t x) { return x == u; })) return {u, k};
+                tree.unlink(v);
             }
             parent[v] = static_cast<int8_t>(k);
-            in_tree[v] = 1;
-            const int32_t after = next[u];
-            next[v] = after;
-            prev[after] = static_cast<int32_t>(v);
-            next[u] = static_cast<int32_t>(v);
-            prev[v] = static_cast<int32_t>(u);
-            if (!queued[v]) enqueue(v);
+            tree.link_after(u, v);
+            queue.push(v);
         }
     }
     return {kNoLoop, 0};
