@@ -15,14 +15,12 @@ import pytest
 from conftest import SAMPLES
 from test_engine_oracles import (
     GRAPH,
-    TRANSFORMS,
-    legend_yaml,
     oracle_graph,
     oracle_units,
-    random_legend,
+    random_case,
 )
 
-from anisonav import Planner, compile_field, parse_legend
+from anisonav import Planner
 from anisonav.search.battery import Battery
 from anisonav.search.battery_plan import charge_search, least_initial_charge
 
@@ -68,16 +66,8 @@ CASES = [(seed, flavour, size, rule, tname)
 @pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
 def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
     rng = np.random.default_rng(2600 + seed)
-    specs = random_legend(rng, flavour)
-    rows, cols = 7, 9
-    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
-    start = (3, 4)
-    labels[start] = 1
-    transform = TRANSFORMS[tname]
-    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
-    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
-    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
-    planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
+    labels, start, graph, planner = random_case(rng, flavour, size, rule, tname)
+    rows, cols = labels.shape
     scale = float(np.abs(graph.data).max())
     for trial in range(3):
         capacity = float(rng.uniform(1.0, 6.0) * scale)

@@ -163,19 +163,25 @@ CASES = [
 OUTCOMES = []
 
 
-@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
-def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
-    rng = np.random.default_rng(1000 + seed)
+def random_case(rng, flavour, size, rule, tname):
+    """A random 7 × 9 map of a flavour's legend, its start (3, 4), its explicit oracle graph
+    (scipy CSR) and a planner of the same options: ``(labels, start, graph, planner)``."""
     specs = random_legend(rng, flavour)
-    rows, cols = 7, 9
-    labels = rng.choice([1, 2, 3, 4], size=(rows, cols), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
+    labels = rng.choice([1, 2, 3, 4], size=(7, 9), p=[0.35, 0.3, 0.25, 0.1]).astype(np.uint8)
     start = (3, 4)
     labels[start] = 1
     transform = TRANSFORMS[tname]
     field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
     jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
     graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
-    planner = Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
+    return labels, start, graph, Planner(field, neighbourhood=size, edge_cost=rule, **GRAPH)
+
+
+@pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
+def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
+    labels, start, graph, planner = random_case(np.random.default_rng(1000 + seed), flavour,
+                                                size, rule, tname)
+    rows, cols = labels.shape
     try:
         expected = bellman_ford(graph, indices=start[0] * cols + start[1])
     except NegativeCycleError:
@@ -202,7 +208,7 @@ def test_cost_to_go_matches_scipy(seed, flavour, size, rule, tname):
     OUTCOMES.append(result.method)
     # Point-to-point plans (A* / early exit / label-correcting) agree with the oracle too.
     goals = [(r, c) for r, c in [(0, 0), (6, 8), (0, 8), (6, 0)] if np.isfinite(expected[r * cols + c])
-             and field.passable[field.unit_index[r, c]]]
+             and planner.field.passable[planner.field.unit_index[r, c]]]
     if goals:
         plan = planner.plan(start, goals)
         for path in plan.paths:

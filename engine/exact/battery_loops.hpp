@@ -48,11 +48,7 @@ ChargingLoops battery_correcting(const ArcInputs& inputs, const BatteryRequest& 
     const int64_t n = rows * cols;
     auto& charge = q.charge;
     auto& parent = q.parent;
-    auto tree_parent = [&](int64_t x) -> int64_t {
-        const int64_t k = parent[x];
-        if (k < 0) return n;
-        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
-    };
+    const auto tree_parent = tree_parents(in, parent, n);
     ThreadedTree<decltype(tree_parent)> tree(n, tree_parent);  // its virtual root: the start's parent
     ScanQueue queue(n);
     struct Loop {

@@ -42,11 +42,7 @@ std::pair<int64_t, int64_t> label_correcting(const ArcInputs& inputs, const Labe
     const int64_t n = rows * cols;
     auto& dist = q.dist;
     auto& parent = q.parent;
-    auto tree_parent = [&](int64_t x) -> int64_t {
-        const int64_t k = parent[x];
-        if (k < 0) return n;
-        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
-    };
+    const auto tree_parent = tree_parents(in, parent, n);
     // the virtual root is the starts' parent, or every cell's
     ThreadedTree<decltype(tree_parent)> tree(n, tree_parent);
     ScanQueue queue(n);

@@ -10,6 +10,18 @@
 
 namespace anisonav {
 
+// The tree parent of each cell of a search's parents (arriving offsets; -1: a first cell, whose
+// parent is the virtual root `root`).
+template <class Inputs, class Parents>
+auto tree_parents(const Inputs& in, const Parents& parent, int64_t root) {
+    const int64_t cols = in.cols();
+    return [&in, &parent, root, cols](int64_t x) -> int64_t {
+        const int64_t k = parent[x];
+        if (k < 0) return root;
+        return x - in.offsets(k, 1) * cols - in.offsets(k, 0);
+    };
+}
+
 // ParentOf(x): x's tree parent, or the root (n) for a tree's first cells.
 template <class ParentOf>
 class ThreadedTree {
