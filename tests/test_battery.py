@@ -63,6 +63,20 @@ CASES = [(seed, flavour, size, rule, tname)
                               (32, "segment", "rotated"), (8, "origin", "square"))])]
 
 
+def charges_match_the_oracle(planner, battery, start, name):
+    """Every cell's charge from ``start`` on sample ``name`` against value iteration on its
+    explicit graph (16 neighbours): ``(expected, the search)``."""
+    field, cols = planner.field, planner.field.shape[1]
+    expected = value_iteration(sample_oracle(field, name, 16), start[0] * cols + start[1],
+                               battery.capacity, battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
+    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+    return expected, found
+
+
 @pytest.mark.parametrize("seed,flavour,size,rule,tname", CASES)
 def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
     rng = np.random.default_rng(2600 + seed)
@@ -154,13 +168,7 @@ def test_a_small_battery_changes_the_path_and_matches_the_oracle():
     start, goal = (4, 62), (96, 40)
     battery = Battery(300, "50%")
     cols = field.shape[1]
-    expected = value_iteration(sample_oracle(field, "hillside-gain", 16), start[0] * cols + start[1],
-                               battery.capacity, battery.charge, battery.reserve)
-    found = charge_search(planner, battery, start)
-    finite = np.isfinite(expected)
-    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
-    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
-                               atol=1e-9 * battery.capacity)
+    expected, found = charges_match_the_oracle(planner, battery, start, "hillside-gain")
     plain = planner.plan(start, [goal]).paths[0]
     path = planner.plan(start, [goal], battery=battery).paths[0]
     assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
@@ -186,13 +194,7 @@ def test_the_zigzag_sample_reaches_its_goal_with_a_battery():
         planner.plan(start, [goal])
     battery = Battery(500, "50%")
     cols = field.shape[1]
-    expected = value_iteration(sample_oracle(field, "zigzag-gain", 16), start[0] * cols + start[1],
-                               battery.capacity, battery.charge, battery.reserve)
-    found = charge_search(planner, battery, start)
-    finite = np.isfinite(expected)
-    assert np.array_equal(np.isfinite(found.charge.reshape(-1)), finite)
-    np.testing.assert_allclose(found.charge.reshape(-1)[finite], expected[finite], rtol=0,
-                               atol=1e-9 * battery.capacity)
+    expected, found = charges_match_the_oracle(planner, battery, start, "zigzag-gain")
     path = planner.plan(start, [goal], battery=battery).paths[0]
     assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
 
