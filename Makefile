@@ -83,6 +83,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/max_cost_bench.py
 	$(BIN)/python bench/overlay_bench.py
 	$(BIN)/python bench/grass_bench.py
+	$(BIN)/python bench/battery_bench.py
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
