@@ -18,7 +18,7 @@ CORPUS = Path(__file__).parent / "corpus"
 sys.path.insert(0, str(CORPUS))
 
 from astar_cases import CASES, run_astar_case  # noqa: E402
-from store import load_corpus, stored_case  # noqa: E402
+from store import assert_arrays_match, load_corpus, stored_case  # noqa: E402
 
 RTOL = 1e-12
 
@@ -39,13 +39,7 @@ def test_goal_directed_search_matches_the_corpus(corpus, index):
         assert have.shape == want.shape, key
         if want.dtype.kind == "f":
             assert np.array_equal(np.isnan(have), np.isnan(want)), key
-            assert np.array_equal(np.isinf(have), np.isinf(want)), key
-            finite = np.isfinite(want)
-            scale = max(1.0, float(np.abs(want[finite]).max())) if finite.any() else 1.0
-            np.testing.assert_allclose(have[finite], want[finite], rtol=RTOL,
-                                       atol=RTOL * scale, err_msg=key)
-        else:
-            np.testing.assert_array_equal(have, want, err_msg=key)
+        assert_arrays_match(key, have, want, RTOL)
 
 
 def test_the_corpus_covers_both_queues_corridors_and_the_fast_path(corpus):

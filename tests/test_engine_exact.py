@@ -9,14 +9,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 CORPUS = Path(__file__).parent / "corpus"
 sys.path.insert(0, str(CORPUS))
 
 from exact_cases import CASES, run_case  # noqa: E402
-from store import load_corpus, stored_case  # noqa: E402
+from store import assert_arrays_match, load_corpus, stored_case  # noqa: E402
 
 RTOL = 1e-12
 
@@ -33,15 +32,7 @@ def test_exact_searches_match_the_corpus(corpus, index):
     got = run_case(index, inputs)
     assert sorted(got) == sorted(expected)
     for key, want in expected.items():
-        have = np.asarray(got[key])
-        if want.dtype.kind == "f":
-            assert np.array_equal(np.isinf(have), np.isinf(want)), key
-            finite = np.isfinite(want)
-            scale = max(1.0, float(np.abs(want[finite]).max())) if finite.any() else 1.0
-            np.testing.assert_allclose(have[finite], want[finite], rtol=RTOL,
-                                       atol=RTOL * scale, err_msg=key)
-        else:
-            np.testing.assert_array_equal(have, want, err_msg=key)
+        assert_arrays_match(key, got[key], want, RTOL)
 
 
 def test_the_corpus_covers_every_variant_and_queue(corpus):

@@ -27,6 +27,7 @@ import re
 import numpy as np
 
 from ..errors import InputError
+from ..model.geometry import metres_per_degree, metres_per_unit
 
 __all__ = ["parse_snap", "normalise_snap", "snap_cell", "snap_point", "ground_offsets"]
 
@@ -63,16 +64,11 @@ def ground_offsets(transform, crs, row: int, drow: np.ndarray, dcol: np.ndarray)
     dx = transform.a * dcol + transform.b * drow
     dy = transform.d * dcol + transform.e * drow
     if crs is not None and crs.is_geographic:
-        from ..model.geometry import metres_per_degree
-
         latitude = transform.f + transform.e * (row + 0.5) + transform.d * 0.5
         per_lon, per_lat = metres_per_degree(latitude)
         dx, dy = dx * float(per_lon), dy * float(per_lat)
     elif crs is not None and crs.is_projected:
-        try:
-            factor = float(crs.linear_units_factor[1])
-        except Exception:  # noqa: BLE001 - a CRS without a linear unit: its own units
-            factor = 1.0
+        factor = metres_per_unit(crs)
         dx, dy = dx * factor, dy * factor
     return np.hypot(dx, dy)
 

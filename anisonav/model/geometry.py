@@ -10,8 +10,8 @@ import numpy as np
 
 from . import libm
 
-__all__ = ["apply", "cell_centres", "metres_per_degree", "row_jacobians", "is_uniform",
-           "check_latitudes"]
+__all__ = ["apply", "cell_centres", "metres_per_degree", "metres_per_unit", "row_jacobians",
+           "is_uniform", "check_latitudes"]
 
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
@@ -56,6 +56,17 @@ def metres_per_degree(latitude_deg):
     per_lon = np.pi / 180.0 * _WGS84_A * np.cos(phi) / w
     per_lat = np.pi / 180.0 * _WGS84_A * (1.0 - _WGS84_E2) / libm.power(w, 3.0)
     return per_lon, per_lat
+
+
+def metres_per_unit(crs) -> float:
+    """Metres in one linear unit of a projected CRS (1 without a CRS, for a geographic one, or
+    where the CRS names no linear unit: distances are then in its own units)."""
+    if crs is None or not crs.is_projected:
+        return 1.0
+    try:
+        return float(crs.linear_units_factor[1])
+    except Exception:  # noqa: BLE001 - a CRS without a linear unit: its own units
+        return 1.0
 
 
 def _linear_part(transform) -> np.ndarray:

@@ -31,6 +31,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..model.geometry import metres_per_degree, metres_per_unit
+
 __all__ = ["heights_at", "sample_path", "elevation_stats", "ElevationStats"]
 
 
@@ -79,18 +81,10 @@ def _ground_steps(transform, crs, xy) -> np.ndarray:
     """Ground lengths (metres; map units without a CRS) of the segments between points."""
     d = np.diff(xy, axis=0)
     if crs is not None and crs.is_geographic:
-        from ..model.geometry import metres_per_degree
-
         middle = (xy[1:, 1] + xy[:-1, 1]) / 2.0
         per_lon, per_lat = metres_per_degree(middle)
         return np.hypot(d[:, 0] * per_lon, d[:, 1] * per_lat)
-    factor = 1.0
-    if crs is not None and crs.is_projected:
-        try:
-            factor = float(crs.linear_units_factor[1])
-        except Exception:  # noqa: BLE001 - a CRS without a linear unit: its own units
-            factor = 1.0
-    return np.hypot(d[:, 0], d[:, 1]) * factor
+    return np.hypot(d[:, 0], d[:, 1]) * metres_per_unit(crs)
 
 
 def sample_path(transform, xy) -> np.ndarray:

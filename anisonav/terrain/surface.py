@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.raster import LabelRaster
+from ..model.geometry import metres_per_degree, metres_per_unit
 from ..model.legend import ISOTROPIC, Legend, RasterRef, RasterValues, Unit
 
 __all__ = ["COST_SURFACE", "CostSurface", "cost_surface_legend", "read_cost_surface",
@@ -78,17 +79,9 @@ def cell_width(transform, crs, rows: int) -> np.ndarray:
     what GRASS ``r.cost`` divides a move's length by (its ``EW_fac`` is 1)."""
     step = float(np.hypot(transform.a, transform.d))
     if crs is not None and crs.is_geographic:
-        from ..model.geometry import metres_per_degree
-
         latitude = transform.f + transform.e * (np.arange(rows) + 0.5)
         return step * np.asarray(metres_per_degree(latitude)[0], dtype=float)
-    factor = 1.0
-    if crs is not None and crs.is_projected:
-        try:
-            factor = float(crs.linear_units_factor[1])
-        except Exception:  # noqa: BLE001 - a CRS without a linear unit: its own units
-            factor = 1.0
-    return np.full(rows, step * factor)
+    return np.full(rows, step * metres_per_unit(crs))
 
 
 def read_cost_surface(path, per_cell: bool = False) -> CostSurface:

@@ -27,3 +27,17 @@ def stored_case(corpus: dict, index: int) -> tuple[dict, dict]:
         else:
             results[rest] = value
     return inputs, results
+
+
+def assert_arrays_match(key: str, have, want, rtol: float) -> None:
+    """One recorded result reproduced: floats to ``rtol`` (of the largest finite value, at
+    least 1, in absolute terms too) with their infinities in place, everything else exactly."""
+    have = np.asarray(have)
+    if want.dtype.kind == "f":
+        assert np.array_equal(np.isinf(have), np.isinf(want)), key
+        finite = np.isfinite(want)
+        scale = max(1.0, float(np.abs(want[finite]).max())) if finite.any() else 1.0
+        np.testing.assert_allclose(have[finite], want[finite], rtol=rtol, atol=rtol * scale,
+                                   err_msg=key)
+    else:
+        np.testing.assert_array_equal(have, want, err_msg=key)
