@@ -24,7 +24,7 @@ import numpy as np
 from .. import _engine
 from ..model.envelope import gap_table
 from ..model.stencils import segment_cells, stencil
-from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length, six_coefficients
+from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from .segments import model_arrays, relaxed_unit_costs
 from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
@@ -220,20 +220,6 @@ NO_COEFFICIENTS = np.zeros((1, 1, 6))
 
 #: Each field's per-cell arrays as the kernels read them (cell_coefficients), made once.
 _CELL_COEFFICIENTS = weakref.WeakKeyDictionary()
-#: And as six coefficients (tensor_coefficients), for the kernels that read six.
-_TENSOR_COEFFICIENTS = weakref.WeakKeyDictionary()
-
-
-def tensor_coefficients(field):
-    """A per-cell field's coefficients as six per cell (the eikonal solver's kernels read
-    six): cost surfaces hold one value per cell, expanded here once, when first needed."""
-    if field.coefficients is None:
-        return None
-    if field.coefficients.shape[-1] == 6:
-        return field.coefficients
-    if field not in _TENSOR_COEFFICIENTS:
-        _TENSOR_COEFFICIENTS[field] = six_coefficients(field.coefficients)
-    return _TENSOR_COEFFICIENTS[field]
 
 
 def cell_coefficients(field):

@@ -19,7 +19,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _engine
-from .arcs import tensor_coefficients
 from .eikonal import polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
@@ -33,7 +32,7 @@ def half_causality_margin(field, interior, potential) -> float:
     offsets, so the margin of each cell's own polygon bounds its rise (Dijkstra order and
     the bucket width hold cell by cell)."""
     offsets = polygon_offsets(16)
-    return float(_engine.eikonal_half_causal(interior, tensor_coefficients(field), field.row_class,
+    return float(_engine.eikonal_half_causal(interior, field.coefficients, field.row_class,
                                              field.jacobians, np.asarray(potential, dtype=float),
                                              offsets, CAUSALITY_SAMPLES))
 
@@ -49,7 +48,7 @@ def causality_margin(field, tables, potential, skip=None) -> float:
     if field.coefficients is not None:
         skip = np.zeros((1, 1), np.uint8) if skip is None else skip
         return float(_engine.eikonal_cells_causal(field.unit_index, field.passable,
-                                                  tensor_coefficients(field), field.row_class,
+                                                  field.coefficients, field.row_class,
                                                   field.jacobians, ell, tables.offsets,
                                                   CAUSALITY_SAMPLES, skip))
     usable = np.nonzero(field.present & field.passable)[0]
@@ -82,6 +81,6 @@ def nonconvex_units(field, tables) -> list[str]:
     found = set()
     for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
         index = field.unit_index[r:r + 256]
-        bad = _nonconvex(tensor_coefficients(field)[r:r + 256]) & field.passable[index]
+        bad = _nonconvex(field.coefficients[r:r + 256]) & field.passable[index]
         found.update(np.unique(index[bad]).tolist())
     return [field.names[u] for u in sorted(found)]

@@ -22,7 +22,8 @@ import numpy as np
 from .. import _engine
 from ..model.loops import max_margin_potential
 from ..model.stencils import stencil
-from .arcs import cell_cost_range, tensor_coefficients
+from ..model.tensors import six_coefficients
+from .arcs import cell_cost_range
 from .buckets import MAX_RING
 from .choices import EIKONAL_ORDERS
 from .eikonal import (
@@ -101,7 +102,7 @@ class EikonalSolver:
             raise ValueError(f"eikonal_order must be one of {EIKONAL_ORDERS}, not {eikonal_order!r}")
         self.order = int(eikonal_order)
         if field.coefficients is not None and field.coefficients.shape[-1] != 6:
-            field = replace(field, coefficients=tensor_coefficients(field))  # its kernels read six
+            field = replace(field, coefficients=six_coefficients(field.coefficients))  # kernels read six
         self.field = field
         self.source_radius = float(source_radius)
         self.reason = None
@@ -182,7 +183,7 @@ class EikonalSolver:
         else:
             ground = np.einsum("cij,kj->cki", self.field.jacobians, self.tables.offsets.astype(float))
             _, greatest = cell_cost_range(self.field.unit_index, self.field.passable,
-                                          self.field.row_class, tensor_coefficients(self.field), ground)
+                                          self.field.row_class, self.field.coefficients, ground)
             lin = ground @ self.potential
             dearest = float((np.linalg.norm(ground, axis=-1) * greatest + lin).max())
         spread = dearest * (self.source_radius + 2.0)
@@ -204,7 +205,7 @@ class EikonalSolver:
         ground = np.einsum("cij,kj->cki", field.jacobians, offsets)
         if field.coefficients is not None:
             least, _ = cell_cost_range(field.unit_index, field.passable, field.row_class,
-                                       tensor_coefficients(field), ground)
+                                       field.coefficients, ground)
         else:
             usable = np.nonzero(field.present & field.passable)[0]
             unit_cells = np.ascontiguousarray(  # (u, 1, 1, 6)
@@ -270,7 +271,7 @@ class EikonalSolver:
         """A :class:`Path` along ``points``, costed by its exact line integral."""
         field = self.field
         per_cell = field.coefficients is not None
-        cell_co = tensor_coefficients(field) if per_cell else np.zeros((1, 1, 6))
+        cell_co = field.coefficients if per_cell else np.zeros((1, 1, 6))
         lengths, costs = polyline_cost(points, field.unit_index, self.tables.unit_coefficients,
                                        cell_co, per_cell, field.row_class, field.jacobians,
                                        len(field.names))

@@ -141,7 +141,8 @@ def _field(labels, costs, transform, crs, source):
     """What :func:`~anisonav.terrain.compile_terrain_field` makes of the cost-surface legend
     (the same costs), in one value per cell: its isotropic cost per metre (0 on nodata), 8
     bytes a cell where six coefficients (``W = c²·I``) would take 48; the kernels that read
-    six expand them when needed (:func:`anisonav.search.arcs.tensor_coefficients`)."""
+    six (the eikonal solver, the overlays) expand them when they run
+    (:func:`anisonav.model.tensors.six_coefficients`)."""
     from dataclasses import replace
 
     from ..field import compile_unit_field
