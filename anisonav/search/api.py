@@ -102,7 +102,7 @@ class Planner:
         _check_options(max_cost, heuristic, eikonal_order)
         self.max_cost = None if max_cost is None else float(max_cost)
         self.heuristic = resolve_heuristic(heuristic, int(field.unit_index.size))
-        self.heuristic_chosen = heuristic == "auto"  # coarse then only where it pays
+        self.heuristic_auto = heuristic == "auto"  # the coarse bounds then only where they gain
         self.corridor = bool(corridor)
         self.field = field
         self.neighbourhood = 32 if neighbourhood is None else int(neighbourhood)
@@ -197,7 +197,7 @@ class Planner:
                 self.field, self.tables, self.arrays, self.potential, self.graph.reduction,
                 self.graph.lower, self.variant, starts[0], goals, corridor=self.corridor,
                 greatest=self.graph.greatest_arc,
-                margin=self.graph.hscale if self.heuristic_chosen else None)
+                margin=self.graph.hscale if self.heuristic_auto else None)
             if found is not None:
                 dist, parent, stats = found
                 return dist, parent, "astar", stats.settled, stats, shift
