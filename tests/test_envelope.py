@@ -142,12 +142,26 @@ def _gap_key(gaps):
         (g.first % (2 * np.pi), g.second - g.first, g.costs, g.saving) for g in gaps)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(st.floats(0.1, 60.0), st.floats(-1.2, 1.0), st.booleans())
-def test_sparse_hull_equals_the_full_scan(along, share, near_zero):
-    """The coarse ring plus dense windows finds exactly the gaps of the hull over all 2^18
-    directions (the full scan, ``coarse = samples``), gaining units (None) included."""
+def test_gaps_match_brute_force_over_random_units(along, share, near_zero):
+    """Over random eigenvalue pairs (near-zero opposite ones included): no envelope exactly
+    where the unit loops, and otherwise the envelope of the gaps equals the brute force's."""
     opposite = along * (share * 0.05 if near_zero else share)
+    if abs(opposite / along - STRONG_RATIO_LIMIT) < 1e-3 or abs(opposite / along + 1.0) < 1e-3:
+        return  # at the limit the margin is 0 up to rounding
     c, r = 0.5 * (along + opposite), 0.5 * (along - opposite)
-    samples = 1 << 16  # the full scan's cost grows with it; the argument does not
-    assert _gap_key(strong_gaps(c, r, samples)) == _gap_key(strong_gaps(c, r, samples, samples))
+    gaps = strong_gaps(c, r)
+    assert (gaps is None) == (unit_admits_negative_loop("strong", (along, opposite)) is not None)
+    if gaps is None:
+        return
+    targets = np.linspace(0, 2 * np.pi, 9)[:-1] + 0.0377
+    ours = envelope_cost("strong", tensor("strong", (along, opposite), 90.0), np.stack(
+        [np.cos(targets), np.sin(targets)], axis=-1), gaps)
+    brute = brute_envelope(lambda t: strong_cost(c, r, t), targets)
+    scale = max(1.0, np.abs(strong_cost(c, r, targets)).max())
+    assert np.all(ours <= brute + 1e-9 * scale)
+    assert np.all(brute - ours <= 5e-4 * scale)
+    for gap in gaps:  # the legs are F's own values at the contacts
+        assert gap.costs == pytest.approx(tuple(strong_cost(c, r, np.array([gap.first, gap.second]))),
+                                          rel=1e-12, abs=1e-14)

@@ -24,10 +24,10 @@ Facts the rest of anisonav relies on:
   no finite envelope (``F** = −∞``); it keeps ``F``.
 * Weak and isotropic units (norms) are convex: ``F** = F``, no gap.
 
-Computation: ``N = 2^18`` sampled directions; with a strictly positive ``G = F − ⟨ℓ0, u⟩`` (the
-unit's best linear potential ``ℓ0``, which lies on the unit's axis by symmetry) the envelope's
-unit ball is the convex hull of the sampled points ``u/G(u)`` (a Graham scan in angular order);
-hull vertices are contact directions.  Contact angles are exact to one sample (2.4e-5 rad), so
+Computation (in the engine): ``N = 2^18`` sampled directions; with a strictly positive
+``G = F − ⟨ℓ0, u⟩`` (the unit's best linear potential ``ℓ0``, which lies on the unit's axis by
+symmetry: a golden-section search) the envelope's unit ball is the convex hull of the sampled
+points ``u/G(u)`` (a Graham scan in angular order); hull vertices are contact directions.  Contact angles are exact to one sample (2.4e-5 rad), so
 envelope values are exact to second order (about 1e-9 relative).
 """
 from __future__ import annotations
@@ -42,8 +42,8 @@ from . import libm
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
-#: Directions of the envelope's first, coarse pass.
-COARSE = 1 << 12
+#: Directions the unit's axis potential is first sought on.
+POTENTIAL_RING = 1 << 12
 #: A gap whose largest saving per metre is below this share of the unit's cost scale is noise.
 GAP_TOLERANCE = 1e-9
 
@@ -71,34 +71,6 @@ def strong_cost(c: float, r: float, psi) -> np.ndarray:
     return np.sign(x) * np.sqrt(np.abs(x))
 
 
-def _axis_potential(c: float, r: float, psi: np.ndarray, cost: np.ndarray) -> tuple[float, float]:
-    """The best potential ``ℓ0 = (t, 0)`` on the unit's axis and its margin ``min F − t·cos ψ``.
-
-    The margin is concave in ``t``: a golden-section search over ``|t| ≤ max |F|``.
-    """
-    cos = np.cos(psi)
-    scale = float(np.abs(cost).max())
-    lo, hi = -scale, scale
-    ratio = (np.sqrt(5.0) - 1.0) / 2.0
-
-    def margin(t):
-        return float((cost - t * cos).min())
-
-    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    fa, fb = margin(a), margin(b)
-    for _ in range(80):
-        if fa < fb:
-            lo, a, fa = a, b, fb
-            b = lo + ratio * (hi - lo)
-            fb = margin(b)
-        else:
-            hi, b, fb = b, a, fa
-            a = hi - ratio * (hi - lo)
-            fa = margin(a)
-    t = 0.5 * (lo + hi)
-    return t, margin(t)
-
-
 def hull_vertices(px, py) -> np.ndarray:
     """Indices of the convex hull's vertices of points sorted by angle around an interior origin.
 
@@ -112,7 +84,7 @@ def hull_vertices(px, py) -> np.ndarray:
 
 
 @lru_cache(maxsize=256)
-def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE) -> tuple | None:
+def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
     """The gaps of a strong unit's envelope in its own frame, or None if it admits gaining loops.
 
     Parameters
@@ -122,8 +94,6 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE
         (``r ≥ 0`` when ``λ_along ≥ λ_opposite``; a negative ``r`` is the same unit turned by π).
     samples : int
         Directions on the circle; the contact angles are exact to one of them.
-    coarse : int
-        Directions of the first, coarse pass (``coarse = samples`` scans every direction).
 
     Returns
     -------
@@ -132,12 +102,9 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE
 
     Notes
     -----
-    The hull is taken over a subset of the ``samples`` directions: a coarse ring plus every
-    direction near a coarse contact, a cusp (``c + r·cos ψ = 0``) or a coarse direction where
-    ``F + F'' < 0`` (where the cost is locally non-convex; every gap contains such directions),
-    widened until each contact found has its fine neighbours in the subset.  A hull edge of all
-    the samples whose ends are in the subset is an edge of the subset's hull, so the gaps equal
-    those of the full scan (``coarse = samples``) at a small fraction of its cost.
+    The hull is taken over every sample, in the engine (``engine/model/envelope.hpp``); the
+    potential is sought on ``POTENTIAL_RING`` directions first, on all of them only where that
+    one fails to make ``G > 0`` somewhere.
 
     Examples
     --------
@@ -147,115 +114,13 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES, coarse: int = COARSE
     >>> [(round(float(np.degrees(g.first)), 1), round(float(np.degrees(g.second)), 1)) for g in gaps]
     [(104.9, 166.8), (193.2, 255.1)]
     """
-    step = 2.0 * np.pi / samples
-    stride = max(1, samples // coarse)
-    ring = np.arange(0, samples, stride)
-    scale = max(float(np.abs(strong_cost(c, r, np.array([0.0, np.pi]))).max()), 1e-300)
-    # The potential only has to make G > 0: found on a coarse ring, checked where it is used.
-    potential_ring = np.arange(0, samples, max(1, samples // COARSE)) * step
-    t, _ = _axis_potential(c, r, potential_ring, strong_cost(c, r, potential_ring))
-    chosen = np.zeros(samples, dtype=np.bool_)
-    chosen[ring] = True
-    if stride > 1:
-        chosen[_suspects(c, r, samples)] = True
-        chosen |= _dilate(chosen & ~_ring_mask(samples, stride), 3 * stride)
-    while True:
-        index = np.flatnonzero(chosen)
-        psi = index * step
-        cost = strong_cost(c, r, psi)
-        g = cost - t * np.cos(psi)
-        if not float(g.min()) > 1e-9 * scale:
-            t, margin = _axis_potential(c, r, psi, cost)
-            if not margin > 1e-9 * scale:
-                return None  # no potential on these directions, so none on all of them
-            if stride > 1:
-                return strong_gaps(c, r, samples, samples)
-            g = cost - t * np.cos(psi)
-        vertices = hull_vertices(np.cos(psi) / g, np.sin(psi) / g)
-        following = np.roll(vertices, -1)
-        skips = (following - vertices) % len(index) > 1
-        first, second = index[vertices[skips]], index[following[skips]]
-        if stride == 1:
-            break
-        before = int(np.count_nonzero(chosen))
-        chosen |= _dilate(_ends(samples, first, second), 3 * stride)
-        for i, j in zip(first.tolist(), second.tolist()):
-            chosen |= _beyond_chord(c, r, i, j, samples)
-        if int(np.count_nonzero(chosen)) == before:
-            break
-    order = np.argsort(first, kind="stable")
-    pairs = zip(first[order].tolist(), second[order].tolist())
-    gaps = [_gap(c, r, i, j, samples) for i, j in pairs]
-    return tuple(gap for gap in gaps if gap.saving > GAP_TOLERANCE * scale)
-
-
-def _ends(samples: int, first, second) -> np.ndarray:
-    """A mask of the samples ``first`` and ``second``."""
-    mask = np.zeros(samples, dtype=np.bool_)
-    mask[first] = True
-    mask[second] = True
-    return mask
-
-
-def _dilate(mask: np.ndarray, radius: int) -> np.ndarray:
-    """``mask`` widened by ``radius`` samples on either side, on the circle."""
-    padded = np.concatenate([mask[-radius:], mask, mask[:radius]]).astype(np.int32)
-    window = np.cumsum(np.concatenate([[0], padded]))
-    return (window[2 * radius + 1:] - window[:-2 * radius - 1]) > 0
-
-
-def _ring_mask(samples: int, stride: int) -> np.ndarray:
-    mask = np.zeros(samples, dtype=np.bool_)
-    mask[::stride] = True
-    return mask
-
-
-def _beyond_chord(c: float, r: float, i: int, j: int, samples: int) -> np.ndarray:
-    """A mask of the samples between ``i`` and ``j`` whose points lie beyond the chord ``i–j``.
-
-    Such a sample is cheaper than the switchback between ``i`` and ``j``: the true hull has a
-    vertex there, so it must be among the directions the hull is taken over.
-    """
-    step = 2.0 * np.pi / samples
-    width = (j - i) % samples
-    index = np.arange(i + 1, i + width) % samples
-    mask = np.zeros(samples, dtype=np.bool_)
-    if width > 1:
-        ends = strong_cost(c, r, np.array([i * step, j * step]))
-        chord = chord_cost(i * step, i * step + width * step, ends[0], ends[1], index * step)
-        mask[index[strong_cost(c, r, index * step) < chord]] = True
-    return mask
-
-
-def _suspects(c: float, r: float, samples: int) -> np.ndarray:
-    """Sample indices that bound the directions where ``F + F'' < 0`` (every gap holds some).
-
-    With ``x = c + r·cos ψ``, ``y = cos ψ``: ``F + F'' = q(y)/(4·x^{3/2})`` where ``x > 0`` and
-    ``−q(y)/(4·|x|^{3/2})`` where ``x < 0``, ``q(y) = 3r²y² + 6cry + 4c² − r²``.  So the cost is
-    non-convex between a cusp (``x = 0``) and the upper root of ``q`` on the side where
-    ``x > 0``, and beyond the lower root (around ``ψ = π``) on the side where ``x < 0``: these
-    angles, and ``π``, are the suspects; none when both eigenvalues are positive.
-    """
-    if r == 0.0 or abs(c) >= abs(r):
-        return np.empty(0, dtype=np.int64)
-    ys = [-c / r, -1.0]
-    disc = 36.0 * c * c * r * r - 12.0 * r * r * (4.0 * c * c - r * r)
-    if disc >= 0.0:
-        ys += [(-6.0 * c * r + sign * np.sqrt(disc)) / (6.0 * r * r) for sign in (-1.0, 1.0)]
-    angles = [a for y in ys if -1.0 <= y <= 1.0 for a in (libm.arccos(y), 2.0 * np.pi - libm.arccos(y))]
-    return np.unique(np.round(np.array(angles) * samples / (2.0 * np.pi)).astype(np.int64) % samples)
-
-
-def _gap(c: float, r: float, i: int, j: int, samples: int) -> Gap:
-    """The gap between contact samples ``i`` and ``j``, its saving taken over every sample."""
-    step = 2.0 * np.pi / samples
-    width = (j - i) % samples
-    first = i * step
-    inside = (np.arange(i + 1, i + width) % samples) * step
-    cost_first, cost_second = strong_cost(c, r, np.array([i * step, j * step]))
-    envelope = chord_cost(first, first + width * step, cost_first, cost_second, inside)
-    saving = float((strong_cost(c, r, inside) - envelope).max()) if width > 1 else 0.0
-    return Gap(first, first + width * step, (float(cost_first), float(cost_second)), saving)
+    rows = _engine.model_strong_gaps(float(c), float(r), int(samples),
+                                     max(1, samples // POTENTIAL_RING), GAP_TOLERANCE)
+    if rows is None:
+        return None
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, 5)
+    return tuple(Gap(float(first), float(second), (float(f1), float(f2)), float(saving))
+                 for first, second, f1, f2, saving in rows)
 
 
 def leg_lengths(first: float, second: float, angle) -> tuple[np.ndarray, np.ndarray]:

@@ -1,9 +1,12 @@
-// The bindings of model/: the segment traversal, the envelope's convex hull and the C library's
-// elementary functions over arrays.
+// The bindings of model/: the segment traversal, the envelope's convex hull and gaps, and the C
+// library's elementary functions over arrays.
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/vector.h>
 
 #include "bindings.hpp"
 #include "core/convert.hpp"
+#include "model/envelope.hpp"
 #include "model/hull.hpp"
 #include "model/libm.hpp"
 #include "model/traversal.hpp"
@@ -39,6 +42,26 @@ int64_t py_hull_vertices(nb::handle px_obj, nb::handle py_obj, nb::handle stack_
     return hull_vertices(px, py, n, stack);
 }
 
+// The gaps as rows [first, second, F(first), F(second), saving], flattened; None where the unit
+// admits gaining loops.
+std::optional<std::vector<double>> py_strong_gaps(double c, double r, int64_t samples,
+                                                  int64_t potential_stride, double tolerance) {
+    if (samples < 8 || samples > (int64_t{1} << 30) || potential_stride < 1 ||
+        potential_stride > samples)
+        throw nb::value_error("anisonav._engine: strong_gaps needs 8 <= samples <= 2^30 and "
+                              "1 <= potential_stride <= samples");
+    std::optional<std::vector<EnvelopeGap>> gaps;
+    {
+        nb::gil_scoped_release release;
+        gaps = strong_gaps(c, r, samples, potential_stride, tolerance);
+    }
+    if (!gaps) return std::nullopt;
+    std::vector<double> rows;
+    for (const EnvelopeGap& g : *gaps)
+        rows.insert(rows.end(), {g.first, g.second, g.cost_first, g.cost_second, g.saving});
+    return rows;
+}
+
 void py_unary(int function, nb::handle x_obj, nb::handle out_obj) {
     const auto x = dense_of<const double, 1>(x_obj, "x");
     const auto out = dense_of<double, 1>(out_obj, "out");
@@ -72,6 +95,11 @@ void bind_model(nb::module_& m) {
     m.def("model_hull_vertices", &py_hull_vertices, "px"_a, "py"_a, "stack"_a,
           "Indices of the convex hull's vertices of points sorted by angle around an interior "
           "origin, into stack (n + 1 entries); returns how many.");
+    m.def("model_strong_gaps", &py_strong_gaps, "c"_a, "r"_a, "samples"_a, "potential_stride"_a,
+          "tolerance"_a,
+          "The gaps of F(psi) = s(c + r cos psi)'s convex envelope over samples directions, as "
+          "flattened rows [first, second, F(first), F(second), saving]; None if the unit admits "
+          "gaining loops.");
     m.def("libm_unary", &py_unary, "function"_a, "x"_a, "out"_a,
           "out[i] = f(x[i]) with the C library's f (0 exp, 1 tan, 2 atan, 3 acos).");
     m.def("libm_binary", &py_binary, "function"_a, "a"_a, "b"_a, "out"_a,
