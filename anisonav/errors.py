@@ -80,3 +80,7 @@ class NegativeLoopError(AnisonavError):
     @property
     def cost(self) -> float:
         return float("nan") if self.loop is None else float(self.loop.cost)
+
+
+class MemoryLimitError(AnisonavError):
+    """The window a plan needs would not fit in the memory allowed (exit 1)."""

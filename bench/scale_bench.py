@@ -12,7 +12,7 @@ Rows:
   on every map before, ``--no-large-blocks`` skips that row), each in a subprocess of its own
   (time, peak RSS, share of cells closed), same optimal cost required.
 * **(S2)** a 50,000² tiled, deflate-compressed GeoTIFF written here window by window, two
-  points 2,000 cells apart: :func:`anisonav.io.windows.plan_windowed` (time, peak RSS, cells
+  points 2,000 cells apart: :func:`anisonav.app.windowed.plan_on_windows` (time, peak RSS, cells
   read and closed).  Today's search would read the whole raster (2.5·10⁹ cells, 13 bytes each in
   the search alone): it does not fit; it is run instead on the final window with the margin
   heuristic, to check the cost.
@@ -134,12 +134,12 @@ def write_tiff(path, n, tile=512, strip=1024):
 
 def warm_windowed(legend, tmp):
     """Compile (or load) every kernel a windowed plan runs, outside the timing: a small plan."""
-    from anisonav.io.windows import plan_windowed
+    from anisonav.app.windowed import plan_on_windows
 
     path = os.path.join(tmp, "warm.tif")
     write_tiff(path, 1200, tile=256, strip=1200)
     for ellipse in (True, False):
-        plan_windowed(path, legend, (450, 450), [(800, 780)], ellipse=ellipse)
+        plan_on_windows(path, legend, (450, 450), [(800, 780)], ellipse=ellipse)
 
 
 def job_windowed(params):
@@ -147,8 +147,9 @@ def job_windowed(params):
     import tempfile
 
     from anisonav import Planner, parse_legend
+    from anisonav.app.windowed import plan_on_windows
     from anisonav.field import compile_field
-    from anisonav.io.windows import WindowedRaster, plan_windowed
+    from anisonav.io.windows import WindowedRaster
 
     legend = parse_legend(LEGEND)
     start, goal = tuple(params["start"]), tuple(params["goal"])
@@ -157,7 +158,7 @@ def job_windowed(params):
     before = peak_mb()
     t0 = time.perf_counter()
     cpu0 = time.process_time()
-    out = plan_windowed(params["path"], legend, start, [goal], max_memory=int(1.5e9),
+    out = plan_on_windows(params["path"], legend, start, [goal], max_memory=int(1.5e9),
                         ellipse=params.get("ellipse", True))
     seconds = time.perf_counter() - t0
     cpu = time.process_time() - cpu0

@@ -1,4 +1,4 @@
-"""Windowed reading and planning (issue 16): the same results as reading the whole raster."""
+"""Windowed reading and planning: the same results as reading the whole raster."""
 from __future__ import annotations
 
 import json
@@ -12,8 +12,11 @@ import rasterio
 from affine import Affine
 
 from anisonav import Planner, compile_field, parse_legend
+from anisonav.app.windowed import plan_on_windows
+from anisonav.errors import MemoryLimitError
 from anisonav.io.raster import read_labels
-from anisonav.io.windows import MemoryLimitError, Window, WindowedRaster, plan_windowed
+from anisonav.io.windows import WindowedRaster
+from anisonav.search.windowed import Window
 
 LEGEND = """\
 units:
@@ -71,7 +74,7 @@ def test_windowed_reads_from_a_vrt(tmp_path):
 
 def plan_both(path, labels, start, goals, **kwargs):
     legend = parse_legend(LEGEND)
-    out = plan_windowed(path, legend, start, goals, refine=False, **kwargs)
+    out = plan_on_windows(path, legend, start, goals, refine=False, **kwargs)
     field = compile_field(labels, legend, transform=TRANSFORM, crs=rasterio.crs.CRS.from_epsg(32632))
     full = Planner(field, 32, heuristic="margin", refine=False).plan(start, goals)
     return out, full
@@ -144,7 +147,7 @@ def test_a_window_beyond_the_memory_limit_is_refused(tmp_path):
     labels = road_map((200, 200))
     path = write(tmp_path / "map.tif", labels)
     with pytest.raises(MemoryLimitError, match="--max-memory"):
-        plan_windowed(path, parse_legend(LEGEND), (10, 10), [(190, 190)], max_memory=10_000)
+        plan_on_windows(path, parse_legend(LEGEND), (10, 10), [(190, 190)], max_memory=10_000)
 
 
 def test_cli_plans_a_large_raster_on_a_window(tmp_path):

@@ -1,4 +1,5 @@
-"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.io.windows`).
+"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.search.windowed`
+over a raster read by windows, :mod:`anisonav.io.windows`).
 
 :func:`too_large` decides from the raster's header alone: the whole-raster plan would hold
 about :data:`WHOLE_BYTES_PER_CELL` bytes per cell plus the labels; above the query's
@@ -15,7 +16,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["RasterInfo", "too_large", "plan_windowed_query", "WHOLE_BYTES_PER_CELL"]
+__all__ = ["RasterInfo", "RasterWindows", "plan_on_windows", "too_large", "plan_windowed_query",
+           "WHOLE_BYTES_PER_CELL"]
 
 #: Bytes per cell of a whole-raster plan besides the labels: unit index 1, the label lookup's
 #: index 4, A* with coarse bounds 21 and the reshaped copies.
@@ -45,8 +47,51 @@ class RasterInfo:
         return f"{cols}×{rows} cells, {crs}, pixel {abs(t.a):g}×{abs(t.e):g} (read by windows)"
 
 
+class RasterWindows:
+    """A label raster read by windows and compiled with a legend: the
+    :class:`~anisonav.search.windowed.WindowSource` a windowed plan reads."""
+
+    def __init__(self, raster, legend):
+        self.raster, self.legend = raster, legend
+        self.path, self.shape, self.crs = raster.path, raster.shape, raster.crs
+        self.itemsize = raster.itemsize
+
+    @property
+    def cells_read(self) -> int:
+        return self.raster.cells_read
+
+    def probe_field(self):
+        from ..field import compile_field
+
+        values = np.array([[u.value for u in self.legend.units]], dtype=np.int64)
+        return compile_field(values, self.legend, transform=self.raster.transform, crs=self.crs)
+
+    def field(self, window, labels=None):
+        from ..field import compile_field
+
+        raster = self.raster
+        if labels is None:
+            labels = raster.read(window)
+        return labels, compile_field(labels, self.legend,
+                                     transform=raster.window_transform(window), crs=raster.crs,
+                                     nodata=raster.nodata, source=raster.path)
+
+
+def plan_on_windows(path, legend, start, goals, **options):
+    """:func:`~anisonav.search.windowed.plan_windowed` on the label raster at ``path`` read by
+    windows, compiled with ``legend`` (which takes no terrain inputs)."""
+    from ..io.windows import WindowedRaster
+    from ..search.windowed import plan_windowed
+
+    if legend.needs_terrain:
+        raise InputError("windowed reading supports legends without terrain inputs (DEM, "
+                         "rasters) only; plan without --max-memory")
+    with WindowedRaster(path) as raster:
+        return plan_windowed(RasterWindows(raster, legend), start, goals, **options)
+
+
 def _limit(query) -> int:
-    from ..io.windows import default_max_memory
+    from ..search.windowed import default_max_memory
 
     return query.search.max_memory or default_max_memory()
 
@@ -68,7 +113,8 @@ def too_large(query) -> bool:
         return False  # the normal reading reports the problem
     need = cells * (WHOLE_BYTES_PER_CELL + itemsize)
     if query.terrain.cost_surface and need > _limit(query):
-        from ..io.windows import MemoryLimitError, size_text
+        from ..errors import MemoryLimitError
+        from ..search.windowed import size_text
 
         raise MemoryLimitError(f"{query.raster}: a cost surface of {cells:,} cells needs about "
                                f"{size_text(need)} as a whole, more than the {size_text(_limit(query))} "
@@ -79,7 +125,7 @@ def too_large(query) -> bool:
 
 def plan_windowed_query(query, notify):
     """Run a query on a window of its raster; an :class:`~anisonav.app.run.Outcome`."""
-    from ..io.windows import WindowedRaster, plan_windowed
+    from ..io.windows import WindowedRaster
     from ..model.legend import load_legend
     from .inputs import locate_points
     from .run import Outcome
@@ -107,9 +153,9 @@ def plan_windowed_query(query, notify):
     s = query.search
     from ..search.assembly import check_max_cost
 
-    windowed = plan_windowed(query.raster, legend, start.cell, [g.cell for g in goals],
-                             neighbourhood=s.neighbourhood, edge_cost=s.edge_cost,
-                             gains=s.gains, relax=s.relax, refine=s.refine, max_memory=limit)
+    windowed = plan_on_windows(query.raster, legend, start.cell, [g.cell for g in goals],
+                               neighbourhood=s.neighbourhood, edge_cost=s.edge_cost,
+                               gains=s.gains, relax=s.relax, refine=s.refine, max_memory=limit)
     check_max_cost(s.max_cost, [g.cell for g in goals], windowed.result.paths)
     w = windowed.window
     notify("info", f"window rows {w.row0}–{w.row1}, cols {w.col0}–{w.col1} after "

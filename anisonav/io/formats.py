@@ -25,13 +25,14 @@ import os
 
 from ..errors import InputError
 
-__all__ = ["OUTPUT_FORMATS", "check_output_name", "check_output_names"]
+__all__ = ["OUTPUT_FORMATS", "PLOT_FORMATS", "check_output_name", "check_output_names",
+           "plot_format"]
 
 _GEOTIFF = ("GeoTIFF", (".tif", ".tiff"))
 
 #: ``{option: (what it is, format, allowed suffixes)}``; ``-o`` is GeoJSON for any suffix but
 #: those of raster and image formats (:data:`NOT_VECTOR`); ``--plot`` writes the format its
-#: suffix names (:func:`anisonav.render.costplot.plot_format`).
+#: suffix names (:func:`plot_format`).
 OUTPUT_FORMATS = {
     "--png": ("the overlay", "PNG image", (".png",)),
     "--overlay-tif": ("the overlay GeoTIFF", *_GEOTIFF),
@@ -43,6 +44,9 @@ OUTPUT_FORMATS = {
     "--labels": ("the label raster", *_GEOTIFF),
     "--profile": ("the elevation profile", "PNG image", (".png",)),
 }
+
+#: Formats of ``--plot``, by file suffix.
+PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
 
 #: Suffixes ``-o`` refuses: formats of rasters and images, which hold no paths.
 NOT_VECTOR = (".tif", ".tiff", ".png", ".jpg", ".jpeg", ".gif", ".bmp", ".webp", ".pdf", ".svg",
@@ -69,8 +73,6 @@ def check_output_name(option: str, path) -> None:
                              f"{suffix} file")
         return
     if option == "--plot":  # the figure's format follows the suffix: one list of them
-        from ..render.costplot import plot_format
-
         plot_format(path)
         return
     what, fmt, allowed = OUTPUT_FORMATS[option]
@@ -84,3 +86,23 @@ def check_output_names(labelled) -> None:
     """:func:`check_output_name` for ``[(option, path)]`` pairs (a query's outputs)."""
     for option, path in labelled:
         check_output_name(option, path)
+
+
+def plot_format(path) -> str:
+    """The figure format of ``--plot PATH``, from its suffix (``.png``, ``.pdf``, ``.svg``).
+
+    Raises
+    ------
+    InputError
+        Another suffix (the bytes would not be what the name says).
+
+    Examples
+    --------
+    >>> plot_format("cost.PDF")
+    'pdf'
+    """
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix not in PLOT_FORMATS:
+        raise InputError(f"--plot {path}: unknown figure format {suffix or '(no suffix)'!r}; "
+                         f"name it {', '.join('*' + s for s in PLOT_FORMATS)}")
+    return PLOT_FORMATS[suffix]

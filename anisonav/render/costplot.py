@@ -8,39 +8,16 @@ import io
 
 import numpy as np
 
+from ..io.formats import PLOT_FORMATS, plot_format
 from .scene import PATH_COLOURS
 
 __all__ = ["render_cost_plot", "plot_format", "PLOT_FORMATS", "axis_labels", "contour_label"]
 
-#: Formats of ``--plot``, by file suffix, and the metadata that would make two runs differ.
-PLOT_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+#: The metadata of each ``--plot`` format (:data:`~anisonav.io.formats.PLOT_FORMATS`) that would
+#: make two runs differ.
 _PLOT_METADATA = {"png": {"Software": None},
                   "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
                   "svg": {"Creator": None, "Date": None}}
-
-
-def plot_format(path) -> str:
-    """The figure format of ``--plot PATH``, from its suffix (``.png``, ``.pdf``, ``.svg``).
-
-    Raises
-    ------
-    InputError
-        Another suffix (the bytes would not be what the name says).
-
-    Examples
-    --------
-    >>> plot_format("cost.PDF")
-    'pdf'
-    """
-    import os
-
-    from ..errors import InputError
-
-    suffix = os.path.splitext(os.fspath(path))[1].lower()
-    if suffix not in PLOT_FORMATS:
-        raise InputError(f"--plot {path}: unknown figure format {suffix or '(no suffix)'!r}; "
-                         f"name it {', '.join('*' + s for s in PLOT_FORMATS)}")
-    return PLOT_FORMATS[suffix]
 
 
 def _figure(width_px: int, height_px: int, layout=None):
