@@ -185,7 +185,7 @@ def _report_surface(report, raster, per_cell=False):
     except InputError as err:
         report.problem(f"cost surface: {err}", 2)
         report.finish()
-    costs = surface.costs[np.isfinite(surface.costs)]
+    costs = surface.costs[surface.labels == 1]
     report.line(f"cost surface {surface.path}: {surface.describe()}")
     report.line(f"  {costs.size} cells with a cost per metre: min {_fmt(costs.min())}, median "
                 f"{_fmt(float(np.median(costs)))}, max {_fmt(costs.max())}")

@@ -20,6 +20,7 @@ Examples
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,7 +43,8 @@ MAX_COST = 1e6
 @dataclass(frozen=True, eq=False)
 class CostSurface(LabelRaster):
     """A cost surface read as a label raster: ``labels`` 1 where the cell has a cost, 0 at
-    nodata (``nodata`` 0); ``costs`` the costs per metre (NaN at nodata)."""
+    nodata (``nodata`` 0); ``costs`` the costs per metre (0 at nodata), the very array the
+    field prices cells with (:func:`surface_field`: not copied)."""
 
     costs: np.ndarray | None = None
 
@@ -97,22 +99,24 @@ def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
     from ..io.raster import read_band, ungeoreferenced_transform
 
     band = read_band(path, "cost surface")
-    values = np.ma.getdata(band.values).astype(np.float64)
     data = ~np.ma.getmaskarray(band.values)
+    # One float64 copy of the band, made the field's costs in place (the band is let go).
+    values = np.ma.getdata(band.values).astype(np.float64)
+    transform, crs, georeferenced, dtype = band.transform, band.crs, band.georeferenced, band.dtype
     if band.nodata is not None and np.isnan(band.nodata):
         data &= ~np.isnan(values)
-    transform, crs = band.transform, band.crs
-    if not band.georeferenced:
+    del band
+    if not georeferenced:
         transform, crs = ungeoreferenced_transform(values.shape[0]), None
     if values.size == 0 or not data.any():
         raise InputError(f"{path}: every cell is nodata; nothing to plan on")
     _check_costs(values, data, path, transform,
                  "costs per cell crossed" if per_cell else "costs per metre")
+    values[~data] = 0.0
     if per_cell:
-        values = values / cell_width(transform, crs, values.shape[0])[:, None]
-    return CostSurface(labels=data.astype(np.uint8), transform=transform, crs=crs, nodata=0,
-                       path=str(path), georeferenced=band.georeferenced, dtype=band.dtype,
-                       costs=np.where(data, values, np.nan))
+        values /= cell_width(transform, crs, values.shape[0])[:, None]
+    return CostSurface(labels=data.view(np.uint8), transform=transform, crs=crs, nodata=0,
+                       path=str(path), georeferenced=georeferenced, dtype=dtype, costs=values)
 
 
 def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="cost surface"):
@@ -129,7 +133,7 @@ def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="
     if not data.any():
         raise InputError(f"{source}: every cell is nodata; nothing to plan on")
     _check_costs(costs, data, source, transform if transform is not None else _pixels(costs))
-    return _field(data.astype(np.uint8), costs, transform, crs, source)
+    return _field(data.view(np.uint8), np.where(data, costs, 0.0), transform, crs, source)
 
 
 def surface_field(raster: CostSurface):
@@ -139,18 +143,15 @@ def surface_field(raster: CostSurface):
 
 def _field(labels, costs, transform, crs, source):
     """What :func:`~anisonav.terrain.compile_terrain_field` makes of the cost-surface legend
-    (the same costs), in one value per cell: its isotropic cost per metre (0 on nodata), 8
-    bytes a cell where six coefficients (``W = c²·I``) would take 48; the kernels that read
-    six (the eikonal solver, the overlays) expand them when they run
-    (:func:`anisonav.model.tensors.six_coefficients`)."""
-    from dataclasses import replace
-
+    (the same costs), in one value per cell: its isotropic cost per metre (``costs``, 0 on
+    nodata, viewed, not copied), 8 bytes a cell where six coefficients (``W = c²·I``) would
+    take 48; the kernels that read six (the eikonal solver, the overlays) expand them when
+    they run (:func:`anisonav.model.tensors.six_coefficients`)."""
     from ..field import compile_unit_field
 
     field = compile_unit_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
-                           nodata=0, source=source)
-    coefficients = np.where(labels == 1, costs, 0.0)[..., None]
-    return replace(field, coefficients=coefficients)
+                               nodata=0, source=source)
+    return dataclasses.replace(field, coefficients=costs[..., None])
 
 
 def _pixels(costs):
