@@ -485,3 +485,35 @@ def test_a_corridor_keeps_the_search_out_of_its_blocks_even_inside_one_unit():
         assert open_dist.reshape(64, 64)[16:48, 16:48].any()  # the open search goes through
         assert not dist[16:48, 16:48].any()  # the cut one never enters
         assert open_dist[goal[0] * 64 + goal[1]] < dist[goal] < np.inf
+
+
+@pytest.mark.parametrize("clamp", [False, True])
+def test_friction_rates_and_ranges_are_the_least_over_every_direction(clamp):
+    """A friction (one cost per metre per cell) takes a shortcut through the per-cell rates and
+    the cost ranges: the same bits as the brute force over every direction and row class."""
+    from anisonav import _engine
+    from anisonav.model.stencils import stencil
+
+    rng = np.random.default_rng(5)
+    rows, cols = 23, 31
+    friction = rng.uniform(-0.5, 9.0, (rows, cols, 1))  # negative ones: gains, clamped or not
+    unit_index = (rng.random((rows, cols)) < 0.1).astype(np.uint8)  # unit 1 impassable
+    passable = np.array([True, False])
+    offsets = np.asarray(stencil(16), dtype=float)
+    ground = np.stack([offsets * [10.0, -10.0], offsets * [7.5, -10.0]])  # two row classes
+    row_class = (np.arange(rows) % 2).astype(np.int32)
+    potential = np.array([0.031, -0.017])
+    rates = np.empty((rows, cols))
+    _engine.astar_coefficient_rates(unit_index, passable, friction, ground, potential, clamp,
+                                    rates)
+    length = np.sqrt(ground[..., 0] * ground[..., 0] + ground[..., 1] * ground[..., 1])
+    along = (potential[0] * ground[..., 0] + potential[1] * ground[..., 1]) / length
+    f = np.maximum(friction, 0.0) if clamp else friction
+    brute = (f[..., None] - along[None, None]).min(axis=(2, 3))
+    np.testing.assert_array_equal(rates, np.where(unit_index == 0, brute, np.inf))
+    least, greatest = np.full(ground.shape[:2], np.inf), np.full(ground.shape[:2], -np.inf)
+    _engine.costs_cell_cost_range(unit_index, passable, row_class, friction, ground, least,
+                                  greatest)
+    for klass in (0, 1):
+        values = friction[row_class == klass][unit_index[row_class == klass] == 0]
+        assert (least[klass] == values.min()).all() and (greatest[klass] == values.max()).all()

@@ -22,6 +22,26 @@ inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool
                               const View<double, 2>& out) {
     const double inf = std::numeric_limits<double>::infinity();
     const int64_t n_class = ground.shape[0], n_offsets = ground.shape[1];
+    if (coefficients.shape[2] == 1) {
+        // A friction costs the same in every direction, and f − x falls as x grows (rounding
+        // too): the least over the directions is f less the greatest ⟨ℓ, u_k⟩, found once.
+        double greatest = -inf;
+        for (int64_t c = 0; c < n_class; ++c) {
+            for (int64_t k = 0; k < n_offsets; ++k) {
+                const double gx = ground(c, k, 0), gy = ground(c, k, 1);
+                const double length = std::sqrt(gx * gx + gy * gy);
+                greatest = std::max(greatest, (potential[0] * gx + potential[1] * gy) / length);
+            }
+        }
+        for (int64_t row = 0; row < unit_index.rows; ++row) {
+            for (int64_t col = 0; col < unit_index.cols; ++col) {
+                double f = coefficients(row, col, 0);
+                if (clamp && f < 0.0) f = 0.0;
+                out(row, col) = passable[unit_index(row, col)] ? f - greatest : inf;
+            }
+        }
+        return;
+    }
     for (int64_t row = 0; row < unit_index.rows; ++row) {
         for (int64_t col = 0; col < unit_index.cols; ++col) {
             out(row, col) = inf;
