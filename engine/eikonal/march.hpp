@@ -325,7 +325,10 @@ private:
             } else if (!Costs::per_cell && second_) {
                 // units meet: the move's exact line integral (the interpolated shares of its
                 // cells err by a share of the cost difference), then turning once where it
-                // enters y's unit, searched over the whole edge
+                // enters y's unit, searched over the whole edge.  Its value is never below
+                // either end (second_order_search keeps it causal): an edge whose higher end
+                // is no better than the best so far cannot win.
+                if (py_max(ub, ua) >= best) continue;
                 auto from = [&](double t) {
                     return std::pair{static_cast<double>(ry) + P.oy(e) + t * (P.oy(ea) - P.oy(e)),
                                      static_cast<double>(cy) + P.ox(e) + t * (P.ox(ea) - P.ox(e))};

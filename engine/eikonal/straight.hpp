@@ -25,27 +25,43 @@ double segment_cost(const Costs& costs, const View<const bool, 1>& passable, con
     const double pc = c1 - c0, pr = r1 - r0;
     const double dx = jac.j00 * pc + jac.j01 * pr;
     const double dy = jac.j10 * pc + jac.j11 * pr;
+    // the crossings of each family of lines, ascending, merged: the cuts sorted
     cuts.clear();
     cuts.push_back(0.0);
-    cuts.push_back(1.0);
+    size_t runs[3] = {1, 1, 1};
+    int run = 0;
     for (const auto& [from, delta] : {std::pair{c0, pc}, std::pair{r0, pr}}) {
+        ++run;
+        runs[run] = runs[run - 1];
         if (delta == 0.0) continue;
         const double lo = std::min(from, from + delta), hi = std::max(from, from + delta);
         for (double m = std::floor(lo - 0.5); m <= hi; m += 1.0) {
             const double tc = (m + 0.5 - from) / delta;
             if (0.0 < tc && tc < 1.0) cuts.push_back(tc);
         }
+        runs[run] = cuts.size();
+        if (delta < 0.0) std::reverse(cuts.begin() + runs[run - 1], cuts.end());
     }
-    std::sort(cuts.begin(), cuts.end());
+    std::inplace_merge(cuts.begin() + 1, cuts.begin() + runs[1], cuts.end());
+    cuts.push_back(1.0);
     double total = 0.0;
+    // with per-unit costs a piece's cost depends only on its unit: runs of one unit reuse it
+    int64_t last_unit = -1;
+    double last_f = 0.0;
     for (size_t i = 0; i + 1 < cuts.size(); ++i) {
         const double share = cuts[i + 1] - cuts[i];
         if (share <= 0.0) continue;
         const double mid = 0.5 * (cuts[i] + cuts[i + 1]);
         const auto r = static_cast<int64_t>(std::floor(r0 + mid * pr + 0.5));
         const auto c = static_cast<int64_t>(std::floor(c0 + mid * pc + 0.5));
-        if (!passable[costs.units(r, c)]) return kInf;
-        total += share * costs.cost(r, c, dx, dy).f;
+        const int64_t unit = costs.units(r, c);
+        if (!passable[unit]) return kInf;
+        if constexpr (Costs::per_cell) {
+            total += share * costs.cost(r, c, dx, dy).f;
+        } else {
+            if (unit != last_unit) last_unit = unit, last_f = costs.cost(r, c, dx, dy).f;
+            total += share * last_f;
+        }
     }
     return total - (lx * dx + ly * dy);
 }
