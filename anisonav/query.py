@@ -57,7 +57,7 @@ from .search.choices import (
 
 __all__ = [
     "Option", "option", "options", "SearchOptions", "OutputOptions", "Points", "TerrainInputs",
-    "Query", "GroupKey", "SHARE_MODES", "REPORT_FORMATS",
+    "Query", "GroupKey", "SHARE_MODES", "REPORT_FORMATS", "BATTERY_OPTIONS",
 ]
 
 #: When batch jobs from one start share a search (docs/batch.md): when the paths are the same
@@ -65,6 +65,9 @@ __all__ = [
 SHARE_MODES = ("auto", "always", "never")
 #: The batch report's formats.
 REPORT_FORMATS = ("csv", "jsonl")
+
+#: The options that describe a battery (docs/battery.md): not part of a prepared graph.
+BATTERY_OPTIONS = ("battery", "charge", "reserve")
 
 _TRUE = ("1", "true", "yes", "y", "on")
 _FALSE = ("0", "false", "no", "n", "off")
@@ -315,16 +318,16 @@ class SearchOptions(_Validated):
              "nodata in the cost and direction rasters, goals beyond it unreachable (exit 3).")
 
     battery: float | None = option(
-        None, "float", flags=("--battery",), metavar="CAPACITY", column=False,
+        None, "float", flags=("--battery",), metavar="CAPACITY",
         help="Plan for a vehicle with a battery of CAPACITY (the legend's costs are energies "
              "per metre, e.g. Wh/m): the path arriving with the most charge, never below "
              "--reserve; regeneration beyond a full battery is lost (docs/battery.md).")
     charge: str | None = option(
-        None, "charge", flags=("--charge",), metavar="INITIAL", column=False,
+        None, "charge", flags=("--charge",), metavar="INITIAL",
         help="With --battery: the initial charge, a number or a percentage of the capacity "
              "(80%); default full.")
     reserve: float | None = option(
-        None, "float", flags=("--reserve",), metavar="R", column=False,
+        None, "float", flags=("--reserve",), metavar="R",
         help="With --battery: a charge never to go below (default 0).")
 
     def __post_init__(self):
@@ -347,10 +350,17 @@ class SearchOptions(_Validated):
         ``--reserve`` (None without ``--battery``)."""
         return self._battery
 
+    def without_battery(self) -> "SearchOptions":
+        """These options with no battery: what the prepared graph (a ``Planner``) depends on,
+        so that batch jobs with different batteries share it."""
+        if self.battery is None:
+            return self
+        return self.replace(**dict.fromkeys(BATTERY_OPTIONS))
+
     def planner_kwargs(self) -> dict:
         """The keyword arguments of :class:`~anisonav.search.api.Planner`."""
         return {name: getattr(self, name) for name in options(type(self))
-                if name not in ("max_memory", "battery", "charge", "reserve")}
+                if name not in ("max_memory", *BATTERY_OPTIONS)}
 
     def describe(self) -> str:
         """``32 neighbours, segment, gains exact, relaxed, refined`` (``, eikonal solver`` when

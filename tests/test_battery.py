@@ -287,3 +287,51 @@ def test_the_zigzag_sample_plans_from_the_command_line(tmp_path):
     assert result.exit_code == 0, result.output
     props = json.loads((tmp_path / "z.geojson").read_text())["features"][0]["properties"]
     assert props["method"] == "label-correcting" and props["charge_end"] <= 500
+
+
+# -- batch jobs ---------------------------------------------------------------------------------
+
+
+def test_batch_rows_each_with_its_own_battery(tmp_path):
+    """`battery`, `charge` and `reserve` columns: each row plans with its own battery (or none),
+    and writes the bytes `anisonav plan` writes with the same options; a row whose battery
+    cannot reach its goal fails with exit 3 and the least charge, a battery with a cost raster
+    or a reserve without a battery with exit 2, and the other rows run."""
+    import csv
+
+    folder = SAMPLES / "hillside-gain"
+    raster, legend = folder / "hillside-gain.tif", folder / "legend.yaml"
+    rows = [  # id, start, goal, battery, charge, reserve, cost_raster
+        ("big", "62,4", "40,96", "3000", "50%", "", ""),
+        ("small", "62,4", "40,96", "300", "50%", "20", ""),
+        ("plain", "62,4", "40,96", "", "", "", ""),
+        ("flat", "40,96", "62,4", "6000", "10%", "", ""),
+        ("field", "40,96", "62,4", "6000", "", "", "cost.tif"),
+        ("orphan", "62,4", "40,96", "", "", "5", ""),
+    ]
+    jobs = tmp_path / "jobs.csv"
+    with open(jobs, "w", newline="") as fh:
+        out = csv.writer(fh)
+        out.writerow(["id", "raster", "legend", "start", "goal", "coords", "battery", "charge",
+                      "reserve", "cost_raster"])
+        for job_id, start, goal, *rest in rows:
+            out.writerow([job_id, raster, legend, start, goal, "pixel", *rest])
+    result = run("batch", jobs, "-o", tmp_path / "out", "--report", tmp_path / "report.csv")
+    assert result.exit_code == 2, result.output
+    report = {r["job"]: r for r in csv.DictReader(open(tmp_path / "report.csv"))}
+    assert [report[r[0]]["exit_code"] for r in rows] == ["0", "0", "0", "3", "2", "2"]
+    assert "the least initial charge that would is 4729.31" in report["flat"]["error"]
+    assert "--cost-raster is not written with --battery" in report["field"]["error"]
+    assert "give --battery CAPACITY too" in report["orphan"]["error"]
+    for job_id, start, goal, battery, charge, reserve, _ in rows[:3]:
+        extra = [("--battery", battery), ("--charge", charge), ("--reserve", reserve)]
+        given = [v for flag, value in extra if value for v in (flag, value)]
+        alone = tmp_path / f"{job_id}.geojson"
+        planned = run(*hillside_args(*given, "-o", alone, start=start, goal=goal))
+        assert planned.exit_code == 0, planned.output
+        batched = (tmp_path / "out" / f"{job_id}.geojson").read_bytes()
+        assert batched == alone.read_bytes(), job_id
+        props = json.loads(batched)["features"][0]["properties"]
+        assert ("charge_end" in props) == bool(battery)
+    small = json.loads((tmp_path / "small.geojson").read_text())["features"][0]["properties"]
+    assert small["charge_start"] == 150 and small["min_charge"] >= 20

@@ -30,14 +30,14 @@ def units(jobs) -> "OrderedDict[tuple, list]":
 
 
 def bundles(prepared, entries, share):
-    """Entries that share one search: same start cell(s) (and, unless the search is independent
-    of its goals or ``share='always'``, the same goals)."""
+    """Entries that share one search: same start cell(s) and battery (and, unless the search
+    is independent of its goals or ``share='always'``, the same goals)."""
     if share == "never" or not entries:
         return [[e] for e in entries]
     merge = share == "always" or prepared.goal_independent
     shared = OrderedDict()
     for e in entries:
-        cells = tuple(s.cell for s in e.starts)
+        cells = (tuple(s.cell for s in e.starts), e.job.search.battery_model)
         key = cells if merge else (cells, tuple(g.cell for g in e.goals))
         shared.setdefault(key, []).append(e)
     return list(shared.values())

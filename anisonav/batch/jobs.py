@@ -118,8 +118,9 @@ class Job:
 
     @property
     def group_key(self) -> GroupKey:
-        """Jobs with the same key share one field and one prepared graph (a ``Planner``)."""
-        return GroupKey(self.raster, self.legend, self.search, self.terrain)
+        """Jobs with the same key share one field and one prepared graph (a ``Planner``):
+        whatever their batteries."""
+        return GroupKey(self.raster, self.legend, self.search.without_battery(), self.terrain)
 
     @property
     def geojson(self) -> str | None:
@@ -476,6 +477,10 @@ def _job(row, source, number, base, defaults, fixed=None) -> Job:
         if not job.outputs:
             raise _RowError("no output (geojson and png are both '-')")
         job.query  # noqa: B018 - made once here for its own checks (allocation values)
+        if job.search.battery is not None:
+            from ..app.guard import check_battery_query
+
+            check_battery_query(job.query)
         if direction_raster:
             from ..io.directions import check_direction_format
 

@@ -30,7 +30,7 @@ def fingerprint(job: Job) -> str:
     """A digest of everything a job's outputs depend on: inputs (paths, sizes, modification
     times), points, options, output paths and the anisonav version."""
     from .. import __version__
-    from ..query import options
+    from ..query import BATTERY_OPTIONS, options
 
     data = {k: getattr(job, k) for k in ("raster", "legend", "start", "coords", "starts_file",
                                          "start_raster")}
@@ -40,7 +40,7 @@ def fingerprint(job: Job) -> str:
         data["friction_per_cell"] = True
     for part in (job.search, job.output):
         data.update((name, getattr(part, name)) for name, (spec, _) in options(type(part)).items()
-                    if spec.column)
+                    if spec.column and not (name in BATTERY_OPTIONS and getattr(part, name) is None))
     dem = job.terrain.dem
     data.update(geojson=job.geojson, png=job.png, dem=dem, goals=list(job.goals),
                 cost_raster=job.output.cost_raster, direction_raster=job.output.direction_raster,

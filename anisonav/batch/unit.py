@@ -82,9 +82,12 @@ def _run_bundle(prepared, bundle, done):
         goals = list(dict.fromkeys(g.cell for e in bundle for g in e.goals))
     t0 = time.perf_counter()
     wants_field = any(e.job.output.wants_cost_to_go for e in bundle)
+    battery = bundle[0].job.search.battery_model  # one per bundle (groups.bundles)
     ctg = None
     try:
-        if wants_field:  # as `anisonav plan --cost-raster`: the same search when it can be
+        if battery is not None:  # as `anisonav plan --battery`: one start, no cost-to-go
+            result = planner.battery_plan(battery, goals=goals, **where)[0]
+        elif wants_field:  # as `anisonav plan --cost-raster`: the same search when it can be
             result, ctg = planner.plan_and_cost_to_go(goals=goals, **where)
         else:
             result = planner.plan(goals=goals, **where)

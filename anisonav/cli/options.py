@@ -117,7 +117,9 @@ def _click_option(name, spec, default):
         kwargs.update(type=str)
     else:
         ranges = {"int": click.IntRange, "float": click.FloatRange}
-        kwargs.update(type=ranges[spec.kind](spec.low, spec.high))
+        unbounded = spec.low is None and spec.high is None  # click would say "[x<=None]"
+        kwargs.update(type={"int": int, "float": float}[spec.kind] if unbounded
+                      else ranges[spec.kind](spec.low, spec.high))
         if default is not None:
             kwargs.update(show_default=True)
     return click.option(*spec.flags, name, **kwargs)
