@@ -258,7 +258,7 @@ def test_charge_raster_and_geojson(tmp_path):
 
     out, raster = tmp_path / "path.geojson", tmp_path / "charge.tif"
     result = run(*hillside_args("--battery", 6000, "--charge", "90%", "-o", out,
-                                "--charge-raster", raster))
+                                "--charge-raster", raster, "--no-refine"))
     assert result.exit_code == 0, result.output
     props = json.loads(out.read_text())["features"][0]["properties"]
     planner = Planner(sample("hillside-gain"), refine=False)
@@ -335,3 +335,106 @@ def test_batch_rows_each_with_its_own_battery(tmp_path):
         assert ("charge_end" in props) == bool(battery)
     small = json.loads((tmp_path / "small.geojson").read_text())["features"][0]["properties"]
     assert small["charge_start"] == 150 and small["min_charge"] >= 20
+
+
+# -- refined paths -------------------------------------------------------------------------------
+
+
+def drive_polyline(planner, path, battery):
+    """The oracle's drive of a refined polyline: each segment's cost priced alone by the segment
+    rule (``segments.segment_cost``), then the battery's rules segment by segment, in order.
+    ``(charges at the vertices, the first segment that would go below the reserve or None)``."""
+    from anisonav.search.segments import segment_cost
+
+    refiner = planner.polyline_refiner()
+    x, y = path.pixels[:, 0] - 0.5, path.pixels[:, 1] - 0.5
+    charges, below = [battery.charge], None
+    for i in range(len(x) - 1):
+        left = charges[-1] - segment_cost(refiner.model, refiner.scratch, x[i], y[i], x[i + 1],
+                                          y[i + 1])
+        if below is None and left < battery.reserve:
+            below = i
+        charges.append(min(left, battery.capacity))
+    return np.array(charges), below
+
+
+def test_a_battery_too_large_to_matter_gives_the_plain_refined_plan():
+    """Refined, a battery never full nor flat changes nothing: where the graph paths are the
+    same cells, the refined polylines and costs are the plain plan's, and the charge at every
+    vertex is the start's less the segments' costs priced one by one."""
+    planner = Planner(sample("hillside-gain"))
+    battery = Battery(1e6, "50%")
+    same = 0
+    for start, goal in queries("hillside-gain"):
+        plain = planner.plan(start, [goal]).paths[0]
+        path = planner.plan(start, [goal], battery=battery).paths[0]
+        assert path.refined and path.cost <= path.graph_cost + 1e-9
+        charges, below = drive_polyline(planner, path, battery)
+        assert below is None
+        np.testing.assert_allclose(path.battery.charge_profile, charges, rtol=0, atol=1e-9)
+        assert len(path.battery.charge_profile) == len(path.xy)
+        assert path.battery.charge_end == pytest.approx(5e5 - path.cost, abs=1e-9)
+        if np.array_equal(path.cells, plain.cells):  # the same graph path (ties aside)
+            same += 1
+            np.testing.assert_array_equal(path.xy, plain.xy)
+            assert path.cost == plain.cost
+    assert same >= 5
+
+
+def refined_case(capacity, reserve=0.0):
+    planner = Planner(sample("hillside-gain"))
+    start, goal = (25, 69), (40, 91)
+    return planner, start, goal, planner.plan(start, [goal], battery=Battery(capacity,
+                                                                              reserve=reserve))
+
+
+def test_a_refined_path_that_would_cross_the_reserve_falls_back_to_the_graph_path():
+    """A full battery of 400 whose graph path comes down to 10.7 on its way: refining that path
+    shortcuts through a climb its polyline would drive from below the reserve (priced by the
+    oracle, segment by segment), so the graph path is returned with a note; the same with a
+    reserve the graph path just meets."""
+    from anisonav.search.polyline import refine_path
+
+    planner, start, goal, result = refined_case(400.0)
+    path = result.paths[0]
+    low = path.battery.min_charge
+    assert not path.refined and 0 < low < 20
+    assert len(path.battery.charge_profile) == len(path.cells)
+    polyline = refine_path(planner.polyline_refiner(), replace_battery(path))
+    assert polyline.refined
+    _, below = drive_polyline(planner, polyline, Battery(400.0))
+    assert below is not None
+    assert any(f"the refined path would go below the reserve 0 on its segment {below}" in n
+               for n in result.notes)
+    # A reserve the graph path just meets: the same graph path, the same fallback.
+    reserve = low - 1e-6 * 400
+    _, _, _, tight = refined_case(400.0, reserve)
+    kept = tight.paths[0]
+    np.testing.assert_array_equal(kept.cells, path.cells)
+    assert not kept.refined and kept.battery.min_charge >= reserve
+    assert any("the refined path would go below the reserve" in n for n in tight.notes)
+
+
+def replace_battery(path):
+    from dataclasses import replace
+
+    return replace(path, battery=None)
+
+
+def test_a_refined_path_that_would_arrive_with_less_charge_falls_back():
+    """From a full battery of 100, (col 45, row 42) to (col 34, row 62) arrives full along the
+    graph path; the refined polyline gains more in total, but where the battery is full, and
+    arrives with less (the oracle's drive): the graph path is kept with a note."""
+    from anisonav.search.polyline import refine_path
+
+    planner = Planner(sample("hillside-gain"))
+    start, goal = (42, 45), (62, 34)
+    battery = Battery(100.0)
+    result = planner.plan(start, [goal], battery=battery)
+    path = result.paths[0]
+    assert not path.refined and path.battery.charge_end == pytest.approx(100.0)
+    polyline = refine_path(planner.polyline_refiner(), replace_battery(path))
+    charges, below = drive_polyline(planner, polyline, battery)
+    assert below is None and charges[-1] < 100.0 - 1e-6
+    assert polyline.cost < path.cost  # cheaper, yet less charge on arrival
+    assert any(f"the refined path would arrive with {charges[-1]:.6g}" in n for n in result.notes)

@@ -290,7 +290,7 @@ def battery_properties(path) -> dict:
     ``charge_gained``)."""
     use = path.battery
     low = int(use.min_vertex)
-    row, col = (int(v) for v in path.cells[low])
+    row, col = (int(v) for v in use.min_cell)
     return {
         "charge_start": _num(use.charge_start), "charge_end": _num(use.charge_end),
         "energy_used": _num(use.energy_used), "min_charge": _num(use.min_charge),

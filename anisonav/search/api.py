@@ -275,11 +275,11 @@ class Planner:
         nearest start (``Path.start``), in one multi-source search.  ``refine`` (default: the
         planner's) turns each graph path into a polyline of the continuous domain
         (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.  ``battery``: the
-        graph paths that arrive with the most charge (:mod:`~anisonav.search.battery_plan`).
+        paths that arrive with the most charge (:mod:`~anisonav.search.battery_plan`).
         """
         starts, goals = checked_points(self.field, start, goals, starts)
         if battery is not None:
-            return self.battery_plan(battery, goals=goals, starts=starts)[0]
+            return self.battery_plan(battery, goals=goals, starts=starts, refine=refine)[0]
         if self.eikonal is not None and len(starts) == 1:
             return _eikonal_plan(self, starts[0], goals)[0]
         t0 = time.perf_counter()
@@ -289,13 +289,15 @@ class Planner:
         add_notes(self, result, starts)
         return result
 
-    def battery_plan(self, battery, start=None, goals=(), *, starts=None, whole_field=False):
+    def battery_plan(self, battery, start=None, goals=(), *, starts=None, whole_field=False,
+                     refine=None):
         """``(PlanResult, ChargeSearch)`` of :meth:`plan` with a ``battery``; ``whole_field``:
         the search covers every cell (``ChargeSearch.charge_raster``)."""
         from .battery_plan import plan_with_battery
 
         starts, goals = checked_points(self.field, start, goals, starts)
-        return plan_with_battery(self, battery, starts, goals, whole_field)
+        refine = self.refine if refine is None else bool(refine)
+        return plan_with_battery(self, battery, starts, goals, whole_field, refine)
 
     def plan_and_cost_to_go(self, start=None, goals=(), refine=None, *,
                             starts=None) -> tuple[PlanResult, CostToGo]:

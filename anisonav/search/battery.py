@@ -112,7 +112,8 @@ class BatteryUse:
     energy_used : float
         ``charge_start − charge_end``: the path's cost plus ``wasted_gain``.
     min_charge : float
-        The least charge at a vertex, first reached at vertex ``min_vertex``.
+        The least charge at a vertex, first reached at vertex ``min_vertex``, in cell
+        ``min_cell`` (row, col).
     wasted_gain : float
         Regeneration lost because the battery was full (0: the battery was never too small to
         take a descent's gain).
@@ -129,3 +130,4 @@ class BatteryUse:
     wasted_gain: float
     charge_profile: np.ndarray
     charging_loops: tuple = ()
+    min_cell: tuple = ()

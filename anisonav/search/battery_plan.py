@@ -24,6 +24,7 @@ from ..errors import InputError, UnreachableError
 from .accounting import path_along, trace
 from .battery import Battery
 from .battery_drive import RELATIVE_TOLERANCE, drive, heights_of
+from .battery_refine import refine_battery_paths
 from .polyline import graph_path
 from .results import PlanResult
 
@@ -136,14 +137,14 @@ def _unreachable(planner, battery, start, goals):
     return UnreachableError("no path from the start reaches " + "; ".join(parts), goals)
 
 
-def plan_with_battery(planner, battery, starts, goals, whole_field=False):
+def plan_with_battery(planner, battery, starts, goals, whole_field=False, refine=False):
     """:func:`battery_plan` for :meth:`~anisonav.search.api.Planner.plan`'s checked points:
     one start, no ``max_cost`` (the battery bounds the energy)."""
     if len(starts) > 1:
         raise InputError("--battery plans from one start, not several")
     if planner.max_cost is not None:
         raise InputError("--battery takes no --max-cost: the battery's charge bounds the energy")
-    result, found = battery_plan(planner, battery, starts[0], goals, whole_field)
+    result, found = battery_plan(planner, battery, starts[0], goals, whole_field, refine)
     result.notes.extend(planner.notes)
     if planner.eikonal is not None:
         result.notes.append("eikonal solver not used: the battery's search is the graph's")
@@ -152,9 +153,10 @@ def plan_with_battery(planner, battery, starts, goals, whole_field=False):
     return result, found
 
 
-def battery_plan(planner, battery: Battery, start, goals, whole_field=False):
+def battery_plan(planner, battery: Battery, start, goals, whole_field=False, refine=False):
     """``(PlanResult, ChargeSearch)``: the paths from ``start`` to ``goals`` that arrive with
-    the most charge (graph paths, with their :class:`~anisonav.search.battery.BatteryUse`);
+    the most charge, with their :class:`~anisonav.search.battery.BatteryUse` (refined where
+    ``refine`` and the polyline keeps the battery's rules: :mod:`.battery_refine`);
     ``whole_field``: the search covers every cell (for the charge raster)."""
     if not isinstance(battery, Battery):
         raise InputError(f"battery {battery!r}: expected a Battery(capacity, charge, reserve)")
@@ -169,14 +171,13 @@ def battery_plan(planner, battery: Battery, start, goals, whole_field=False):
         driven, use = drive(planner, battery, cells, found)
         paths.append(replace(graph_path(path_along(planner, driven)), battery=use))
     notes = [f"battery: {battery.describe()}; the most charge on arrival ({found.method})"]
-    if planner.refine:
-        notes.append("paths not refined: under a battery the charge is checked along the "
-                     "graph path")
     short = [p for p in paths if p.battery.charge_end < found.charge[p.goal] - 1e-9 * battery.capacity]
     for p in short:
         notes.append(f"the path to goal cell (col {p.goal[1]}, row {p.goal[0]}) arrives with "
                      f"{p.battery.charge_end:.6g}, below the {found.charge[p.goal]:.6g} the search "
                      "found: a charging loop nested in another one's lap was not driven in full")
+    if refine:
+        paths = refine_battery_paths(planner, battery, paths, notes)
     if any(p.battery.charging_loops for p in paths):
         notes.append("a path drives a loop that gains to charge the battery "
                      "(charging_loops)")

@@ -82,15 +82,23 @@ def refine_path(refiner: Refiner, path):
 
     Never costlier than the graph path: should rounding make it so, the graph path is kept.
     """
+    return refine_path_segments(refiner, path)[0]
+
+
+def refine_path_segments(refiner: Refiner, path):
+    """``(path, segment costs)``: :func:`refine_path` and the cost of each segment of its
+    polyline (clamped as the path's cost; ``(0,)`` when not refined), which the descent gain
+    ``k·Δh`` of the segment's ends completes."""
     field = refiner.field
     if len(path.cells) < 2:
-        return replace(path, graph_cost=path.cost, refined=True, pixels=_pixels(path.cells))
+        return (replace(path, graph_cost=path.cost, refined=True, pixels=_pixels(path.cells)),
+                np.zeros(0))
     x, y = refiner.polyline(path.cells)
     lengths, costs, segment, switchbacks = refiner.account(x, y)
     clamped = np.minimum(segment, 0.0) if refiner.tables.clamp else np.zeros_like(segment)
     cost = float(costs.sum() - clamped.sum() + path.elevation_cost)
     if not cost <= path.cost + ROUNDING * max(abs(path.cost), 1.0):
-        return replace(path, graph_cost=path.cost, pixels=_pixels(path.cells))
+        return replace(path, graph_cost=path.cost, pixels=_pixels(path.cells)), np.zeros(0)
     per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
                 for u in np.nonzero(lengths > 0)[0]}
     return replace(
@@ -98,7 +106,7 @@ def refine_path(refiner: Refiner, path):
         length=float(lengths.sum()), per_unit=per_unit, clamped_gain=float(-clamped.sum()),
         clamped_arcs=int((clamped < 0).sum()), graph_cost=path.cost, switchbacks=switchbacks,
         refined=True,
-    )
+    ), segment - clamped
 
 
 def _pixels(cells) -> np.ndarray:
