@@ -438,3 +438,70 @@ def test_a_refined_path_that_would_arrive_with_less_charge_falls_back():
     assert below is None and charges[-1] < 100.0 - 1e-6
     assert polyline.cost < path.cost  # cheaper, yet less charge on arrival
     assert any(f"the refined path would arrive with {charges[-1]:.6g}" in n for n in result.notes)
+
+
+# -- the overlay ---------------------------------------------------------------------------------
+
+
+def test_the_overlay_colours_a_battery_path_by_its_charge():
+    """Painted alone (no legend box), each segment's midpoint pixel is a ramp colour between
+    those of the charges at its ends (or a blend of two where pieces meet), so where the charge rises along the path the colours
+    climb the ramp (its green channel rises from empty to full); the plain path keeps its one
+    colour."""
+    from anisonav.render.charge import LEVELS, charge_colour
+    from anisonav.render.overlay import build_scene, map_geometry
+    from anisonav.render.scene import PATH_COLOURS, paint
+
+    ramp = [charge_colour(level / (LEVELS - 1)) for level in range(LEVELS)]
+    assert all(a[1] < b[1] for a, b in zip(ramp, ramp[1:]))
+    field = sample("hillside-gain")
+    planner = Planner(field, refine=False)
+    start, goal = (4, 62), (96, 40)
+    path = planner.plan(start, [goal], battery=Battery(1000, "10%")).paths[0]
+    profile = path.battery.charge_profile / 1000
+    from rasterio import open as open_raster
+
+    from anisonav.model.legend import load_legend
+
+    with open_raster(SAMPLES / "hillside-gain" / "hillside-gain.tif") as src:
+        labels, transform = src.read(1), src.transform
+    legend = load_legend(SAMPLES / "hillside-gain" / "legend.yaml")
+    geo = map_geometry(labels.shape, transform, 800)
+    canvas, _ = paint(build_scene(labels, legend, [path], transform=transform), geo)
+    x, y = geo.to_pixels(path.pixels)
+    greens, checked = [], 0
+    for i in range(len(x) - 1):
+        mx, my = (x[i] + x[i + 1]) / 2, (y[i] + y[i + 1]) / 2
+        rgb = tuple(int(v) for v in canvas[int(my), int(mx)])
+        low, high = sorted((profile[i], profile[i + 1]))
+        first = int(np.floor(low * (LEVELS - 1) + 0.5))
+        last = int(np.floor(high * (LEVELS - 1) + 0.5))
+        # a ramp colour of that stretch, or where two pieces meet a blend of two of them
+        assert ramp[first][1] - 1 <= rgb[1] <= ramp[last][1] + 1, (i, rgb, low, high)
+        assert min(abs(np.subtract(rgb, c)).max() for c in ramp[first:last + 2]) <= 16, rgb
+        greens.append(rgb[1])
+        checked += 1
+    rising = np.diff(profile) >= 0
+    for i in range(len(greens) - 1):
+        if rising[i] and rising[i + 1]:
+            assert greens[i + 1] >= greens[i], i
+    assert checked > 50 and greens[-1] > greens[0] + 100
+    plain = planner.plan(start, [goal]).paths[0]
+    canvas, _ = paint(build_scene(labels, legend, [plain], transform=transform), geo)
+    x, y = geo.to_pixels(plain.pixels)
+    from anisonav.render.draw import hex_rgb
+
+    assert tuple(canvas[int((y[3] + y[4]) / 2), int((x[3] + x[4]) / 2)]) == hex_rgb(PATH_COLOURS[0])
+
+
+def test_a_battery_overlay_is_the_same_bytes_every_time(tmp_path):
+    args = hillside_args("--battery", 300, "--charge", "10%", start="62,4", goal="40,96")
+    pictures = []
+    for name in ("a.png", "b.png"):
+        result = run(*args, "--png", tmp_path / name, "--png-size", 400, "-o", tmp_path / "p.json")
+        assert result.exit_code == 0, result.output
+        pictures.append((tmp_path / name).read_bytes())
+    assert pictures[0] == pictures[1]
+    plain = run(*hillside_args("--png", tmp_path / "c.png", "--png-size", 400, "-o",
+                               tmp_path / "q.json", start="62,4", goal="40,96"))
+    assert plain.exit_code == 0 and (tmp_path / "c.png").read_bytes() != pictures[0]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .charge import CHARGE_RAMP, charge_colour, charge_fractions
 from .draw import add_polygon, add_stroke, blend, hex_rgb
 from .numbers import format_number
 from .scene import (
@@ -86,7 +87,10 @@ def build_scene(labels, legend, paths=(), starts=(), goals=(), loop=None, nodata
                 piece = points[int(sb.first_vertex):int(sb.last_vertex) + 1]
                 if len(piece):
                     stretches.append(piece)
-        scene.lines.append(Line(points, PATH_COLOURS[i % len(PATH_COLOURS)], stretches))
+        charges = charge_fractions(path)
+        if charges is not None and len(charges) != len(points):
+            charges = None
+        scene.lines.append(Line(points, PATH_COLOURS[i % len(PATH_COLOURS)], stretches, charges))
     if loop is not None:
         scene.loop = _cell_points(loop, inverse)[0]
     scene.starts = [(c + 0.5, r + 0.5) for r, c in starts]
@@ -140,6 +144,10 @@ def legend_entries(scene: Scene, paths, loop):
         out.append(("line+goal" if i < len(scene.goals) else "line", line.colour, label))
     if any(line.stretches for line in scene.lines):
         out.append(("switchback", scene.lines[0].colour, "switchback"))
+    capacities = [p.battery.capacity for p, line in zip(paths, scene.lines)
+                  if line.charges is not None]
+    if capacities:
+        out.append(("ramp", CHARGE_RAMP[-1], f"charge 0 → {format_number(capacities[0])}"))
     if scene.arrows:
         out.append(("arrow", "#1a1a1a", "cheapest direction"))
     if scene.starts:
@@ -187,6 +195,9 @@ def _swatch(canvas, x, y, kind, colour):
             blend(canvas, cov, rgb)
         else:
             blend(canvas, add_stroke(np.zeros(shape), xs, ys, PATH_WIDTH), rgb)
+    elif kind == "ramp":  # the charge's colours, empty (left) to full
+        for j in range(SWATCH_W):
+            canvas[y:y + SWATCH_H, x + j] = charge_colour(j / (SWATCH_W - 1))
     elif kind == "arrow":
         cov = add_stroke(np.zeros(shape), [x + 3.0, x + SWATCH_W - 6.0], [cy, cy], 1.4)
         add_polygon(cov, [x + SWATCH_W - 2.0, x + SWATCH_W - 9.0, x + SWATCH_W - 9.0],

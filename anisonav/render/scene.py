@@ -15,6 +15,7 @@ from dataclasses import field as dataclass_field
 import numpy as np
 
 from .. import _engine
+from .charge import stroke_by_charge
 from .draw import dashes, fill, hex_rgb, stroke
 
 __all__ = ["PATH_COLOURS", "LOOP_COLOUR", "SWITCHBACK_COLOUR", "Scene", "Geometry", "paint"]
@@ -38,6 +39,7 @@ class Line:
     points: np.ndarray      # (N, 2) (col, row)
     colour: str
     stretches: list = dataclass_field(default_factory=list)  # switchback pieces, (M, 2) each
+    charges: np.ndarray | None = None  # (N,) a battery's charge at each point, share of full
 
 
 @dataclass
@@ -100,7 +102,10 @@ def paint(scene: Scene, geo: Geometry, outside=WHITE, transparent_nodata=False):
             stroke(canvas, [geo.to_pixels(s) for s in line.stretches], SWITCHBACK_WIDTH,
                    hex_rgb(SWITCHBACK_COLOUR))
         stroke(canvas, [(x, y)], HALO_WIDTH, WHITE)
-        stroke(canvas, [(x, y)], PATH_WIDTH, hex_rgb(line.colour))
+        if line.charges is not None:
+            stroke_by_charge(canvas, x, y, line.charges, PATH_WIDTH)
+        else:
+            stroke(canvas, [(x, y)], PATH_WIDTH, hex_rgb(line.colour))
     for point in scene.starts:
         start_marker(canvas, *(v[0] for v in geo.to_pixels([point])))
     for point, colour in scene.goals:

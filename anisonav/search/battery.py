@@ -120,6 +120,9 @@ class BatteryUse:
     charge_profile : (N,) float64
         The charge at every vertex of the path.
     charging_loops : tuple of ChargingLoop
+    min_cell : (row, col)
+    capacity : float
+        The battery's (the overlay's colours of the charge run from 0 to it).
     """
 
     charge_start: float
@@ -131,3 +134,4 @@ class BatteryUse:
     charge_profile: np.ndarray
     charging_loops: tuple = ()
     min_cell: tuple = ()
+    capacity: float = 0.0

@@ -180,7 +180,8 @@ def drive(planner, battery: Battery, cells, found) -> tuple[np.ndarray, BatteryU
         charge_start=battery.charge, charge_end=float(profile[-1]),
         energy_used=float(battery.charge - profile[-1]), min_charge=float(profile[low]),
         min_vertex=low, wasted_gain=float(state.wasted), charge_profile=profile,
-        charging_loops=tuple(state.loops), min_cell=tuple(int(v) for v in driven[low]))
+        charging_loops=tuple(state.loops), min_cell=tuple(int(v) for v in driven[low]),
+        capacity=battery.capacity)
     return driven, use
 
 

@@ -88,7 +88,7 @@ def _refined(planner, refiner, battery, path, notes):
         charge_start=battery.charge, charge_end=float(profile[-1]),
         energy_used=float(battery.charge - profile[-1]), min_charge=float(profile[low]),
         min_vertex=low, wasted_gain=wasted, charge_profile=profile,
-        min_cell=(int(np.floor(y)), int(np.floor(x))))
+        min_cell=(int(np.floor(y)), int(np.floor(x))), capacity=battery.capacity)
     return replace(refined, battery=use)
 
 
