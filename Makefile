@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-cpu-features test-pythons bench golden test-overlay-versions clean
+.PHONY: demo test test-cpu-features test-pythons bench golden battery-pictures test-overlay-versions clean
 
 RUNTIME := $(VENV)/.installed-runtime
 # The compiled engine's sources: an edit rebuilds the extension (incrementally: build/ is kept).
@@ -87,6 +87,10 @@ bench: $(STAMP)
 
 golden: $(STAMP)
 	$(BIN)/python tests/golden/regenerate.py
+
+# The pictures of docs/battery.md (tests/test_battery.py checks they are current).
+battery-pictures: $(STAMP)
+	$(BIN)/python docs/battery/pictures.py
 
 # The overlay's pixels must not depend on the versions of matplotlib, Pillow or numpy: the
 # golden, render and compare tests in two venvs, the oldest supported versions on the oldest

@@ -125,8 +125,9 @@ def sample_oracle(field, name, size):
 
     folder = SAMPLES / name
     units = yaml.safe_load((folder / "legend.yaml").read_text())["units"]
-    specs = [(u["value"], (u["anisotropy"], [float(x) for x in u["eigenvalues"]],
-                           float(u["azimuth"]))) for u in units]
+    specs = [(u["value"], None if u.get("impassable") else (
+        u["anisotropy"], [float(x) for x in u.get("eigenvalues", [u.get("eigenvalue")])],
+        float(u.get("azimuth", 0)))) for u in units]
     with open_raster(folder / f"{name}.tif") as src:
         labels, t = src.read(1), src.transform
     jac = np.array([[t.a, t.b], [t.d, t.e]])
@@ -179,6 +180,31 @@ def test_a_small_battery_changes_the_path_and_matches_the_oracle():
 
     _, use = drive(planner, battery, plain.cells, found)
     assert use.charge_end <= path.battery.charge_end + 1e-9
+
+
+def test_a_battery_too_small_for_the_climb_detours_to_regenerate():
+    """battery-detour: the least-cost path climbs over the spur first and regenerates after;
+    driven from 900 it runs flat on the climb.  The battery's plan goes down the meadow first,
+    regenerating, and round the spur by the road: dearer, but it arrives, with the oracle's
+    charge (every cell's charge is the oracle's)."""
+    from anisonav.search.battery_drive import drive
+
+    field = sample("battery-detour")
+    planner = Planner(field, neighbourhood=16, **GRAPH)
+    start, goal = queries("battery-detour")[0]
+    battery = Battery(1600, 900)
+    expected, found = charges_match_the_oracle(planner, battery, start, "battery-detour")
+    cols = field.shape[1]
+    plain = planner.plan(start, [goal]).paths[0]
+    _, flat = drive(planner, battery, plain.cells, found)
+    assert flat.min_charge < 0  # the least-cost path would run the battery flat
+    path = planner.plan(start, [goal], battery=battery).paths[0]
+    assert path.battery.charge_end == pytest.approx(expected[goal[0] * cols + goal[1]], abs=1e-7)
+    assert path.cost > plain.cost and path.battery.min_charge >= 0
+    units = {field.names[u] for u in field.unit_index[path.cells[:, 0], path.cells[:, 1]]}
+    assert {"meadow", "road"} <= units and "west face" not in units
+    profile = path.battery.charge_profile
+    assert profile.max() > battery.charge + 300  # it regenerated first
 
 
 def test_the_zigzag_sample_reaches_its_goal_with_a_battery():
@@ -446,14 +472,14 @@ def test_a_refined_path_that_would_arrive_with_less_charge_falls_back():
 def test_the_overlay_colours_a_battery_path_by_its_charge():
     """Painted alone (no legend box), each segment's midpoint pixel is a ramp colour between
     those of the charges at its ends (or a blend of two where pieces meet), so where the charge rises along the path the colours
-    climb the ramp (its green channel rises from empty to full); the plain path keeps its one
+    climb the ramp (its blue channel rises from empty to full); the plain path keeps its one
     colour."""
     from anisonav.render.charge import LEVELS, charge_colour
     from anisonav.render.overlay import build_scene, map_geometry
     from anisonav.render.scene import PATH_COLOURS, paint
 
     ramp = [charge_colour(level / (LEVELS - 1)) for level in range(LEVELS)]
-    assert all(a[1] < b[1] for a, b in zip(ramp, ramp[1:]))
+    assert all(a[2] < b[2] for a, b in zip(ramp, ramp[1:]))
     field = sample("hillside-gain")
     planner = Planner(field, refine=False)
     start, goal = (4, 62), (96, 40)
@@ -469,7 +495,7 @@ def test_the_overlay_colours_a_battery_path_by_its_charge():
     geo = map_geometry(labels.shape, transform, 800)
     canvas, _ = paint(build_scene(labels, legend, [path], transform=transform), geo)
     x, y = geo.to_pixels(path.pixels)
-    greens, checked = [], 0
+    blues, checked = [], 0
     for i in range(len(x) - 1):
         mx, my = (x[i] + x[i + 1]) / 2, (y[i] + y[i + 1]) / 2
         rgb = tuple(int(v) for v in canvas[int(my), int(mx)])
@@ -477,15 +503,15 @@ def test_the_overlay_colours_a_battery_path_by_its_charge():
         first = int(np.floor(low * (LEVELS - 1) + 0.5))
         last = int(np.floor(high * (LEVELS - 1) + 0.5))
         # a ramp colour of that stretch, or where two pieces meet a blend of two of them
-        assert ramp[first][1] - 1 <= rgb[1] <= ramp[last][1] + 1, (i, rgb, low, high)
+        assert ramp[first][2] - 1 <= rgb[2] <= ramp[last][2] + 1, (i, rgb, low, high)
         assert min(abs(np.subtract(rgb, c)).max() for c in ramp[first:last + 2]) <= 16, rgb
-        greens.append(rgb[1])
+        blues.append(rgb[2])
         checked += 1
     rising = np.diff(profile) >= 0
-    for i in range(len(greens) - 1):
+    for i in range(len(blues) - 1):
         if rising[i] and rising[i + 1]:
-            assert greens[i + 1] >= greens[i], i
-    assert checked > 50 and greens[-1] > greens[0] + 100
+            assert blues[i + 1] >= blues[i], i
+    assert checked > 50 and blues[-1] > blues[0] + 100
     plain = planner.plan(start, [goal]).paths[0]
     canvas, _ = paint(build_scene(labels, legend, [plain], transform=transform), geo)
     x, y = geo.to_pixels(plain.pixels)
@@ -505,3 +531,20 @@ def test_a_battery_overlay_is_the_same_bytes_every_time(tmp_path):
     plain = run(*hillside_args("--png", tmp_path / "c.png", "--png-size", 400, "-o",
                                tmp_path / "q.json", start="62,4", goal="40,96"))
     assert plain.exit_code == 0 and (tmp_path / "c.png").read_bytes() != pictures[0]
+
+
+def test_the_pictures_of_the_docs_are_current():
+    """docs/battery/*.png are what docs/battery/pictures.py draws now (`make battery-pictures`)."""
+    import importlib.util
+
+    import imageio.v3 as iio
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("pictures", ROOT / "docs/battery/pictures.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    drawn = module.pictures()
+    assert sorted(drawn) == sorted(p.name for p in (ROOT / "docs/battery").glob("*.png"))
+    for name, rgb in drawn.items():
+        committed = np.asarray(iio.imread(ROOT / "docs/battery" / name))[..., :3]
+        assert np.array_equal(committed, rgb), f"docs/battery/{name}: run make battery-pictures"

@@ -4,7 +4,7 @@ A path planned with a battery (``path.battery``, :class:`~anisonav.search.batter
 is drawn in the colour of its charge instead of one colour: :data:`CHARGE_RAMP` from an empty
 battery (0) to a full one (the capacity), the charge interpolated linearly along each segment
 between the charges at its vertices and quantised to :data:`LEVELS` colours, so that the picture
-is the same on every platform.  The ramp's green channel rises from empty to full (a test reads
+is the same on every platform.  The ramp's blue channel rises from empty to full (a test reads
 it back).
 """
 from __future__ import annotations
@@ -15,8 +15,9 @@ from .draw import hex_rgb, stroke
 
 __all__ = ["CHARGE_RAMP", "LEVELS", "charge_colour", "charge_fractions", "stroke_by_charge"]
 
-#: From empty to full: viridis' ends and middle, in order of lightness.
-CHARGE_RAMP = ("#440154", "#21918c", "#fde725")
+#: From empty to full: dark red, purple, blue (clear of the terrain's greens and browns, the
+#: switchbacks' yellow glow and the white halo).
+CHARGE_RAMP = ("#a50026", "#7b3294", "#2166ac")
 #: Colours of the ramp drawn.
 LEVELS = 64
 #: The path is cut into pieces at most this many canvas pixels long, each in one colour.
