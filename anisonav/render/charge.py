@@ -17,7 +17,7 @@ __all__ = ["CHARGE_RAMP", "LEVELS", "charge_colour", "charge_fractions", "stroke
 
 #: From empty to full: dark red, purple, blue (clear of the terrain's greens and browns, the
 #: switchbacks' yellow glow and the white halo).
-CHARGE_RAMP = ("#a50026", "#7b3294", "#2166ac")
+CHARGE_RAMP = ("#a50026", "#7b3294", "#1a5fd6")
 #: Colours of the ramp drawn.
 LEVELS = 64
 #: The path is cut into pieces at most this many canvas pixels long, each in one colour.
