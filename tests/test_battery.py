@@ -115,6 +115,35 @@ def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
 
 
 
+def test_paths_through_nested_loops_arrive_with_the_oracles_charge():
+    """A random map whose loops nest three deep (a lap of one passes the anchor of another,
+    whose lap passes a third's): the path to every cell arrives with value iteration's charge.
+    The lap that pays there gains 0.017 a lap once the loop it passes is at its top, and is
+    driven the ~1000 laps that takes."""
+    rng = np.random.default_rng(9064)
+    labels, start, graph, planner = random_case(rng, "gains", 16, "segment", "square")
+    scale = float(np.abs(graph.data).max())
+    for _ in range(2):  # the second battery drawn is the one whose loops nest
+        capacity = float(rng.uniform(1.0, 6.0) * scale)
+        battery = Battery(capacity, float(rng.uniform(0.3, 1.0) * capacity),
+                          float(rng.uniform(0.0, 0.2) * capacity))
+    rows, cols = labels.shape
+    expected = value_iteration(graph, start[0] * cols + start[1], battery.capacity,
+                               battery.charge, battery.reserve)
+    goals = [(r, c) for r in range(rows) for c in range(cols)
+             if np.isfinite(expected[r * cols + c]) and (r, c) != start]
+    plan = planner.plan(start, goals, battery=battery)
+    assert not any("was not driven in full" in n for n in plan.notes), plan.notes
+    nested = 0
+    for path in plan.paths:
+        use = path.battery
+        want = expected[path.goal[0] * cols + path.goal[1]]
+        assert use.charge_end == pytest.approx(want, rel=0, abs=1e-9 * capacity), path.goal
+        assert use.min_charge >= battery.reserve - 1e-9 * capacity
+        nested += any(loop.laps > 100 for loop in use.charging_loops)
+    assert nested
+
+
 # -- the samples -------------------------------------------------------------------------------
 
 

@@ -58,7 +58,6 @@ class _Drive:
         self.wasted = 0.0
         self.loops = []     # ChargingLoop, vertices counted from this drive's first arc
         self.feasible = True
-        self.pumped = False  # whether it drove a loop's laps
 
     def arc(self, cell, energy) -> None:
         left = self.charge - float(energy)
@@ -80,43 +79,12 @@ class _Drive:
         self.charge = other.charge
 
 
-class _Transfer:
-    """What driving a fixed sequence of arcs does to the charge: ``b ↦ min(b − cost, top)``
-    from any ``b ≥ least`` (a composition of arcs ``b ↦ min(b − c, B)`` keeps this form)."""
-
-    def __init__(self, battery):
-        self.battery, self.cost, self.top, self.least = battery, 0.0, battery.capacity, -np.inf
-
-    def arc(self, c) -> None:
-        reserve = self.battery.reserve
-        self.least = max(self.least, reserve + c + self.cost)
-        if self.top - c < reserve:
-            self.least = np.inf  # no charge drives it
-        self.cost += c
-        self.top = min(self.top - c, self.battery.capacity)
-
-    def then(self, other, times=1) -> None:
-        for _ in range(times):
-            self.least = max(self.least, other.least + self.cost)
-            if self.top < other.least:
-                self.least = np.inf
-            self.cost += other.cost
-            self.top = min(self.top - other.cost, other.top)
-
-    def __call__(self, b):
-        """The charge after the arcs from ``b`` (None where the reserve forbids them)."""
-        if not b >= self.least:
-            return None
-        return min(b - self.cost, self.top)
-
-
 class _Loops:
-    """The charging loops of a search, by anchor, and the transfer of each one's lap.
+    """The charging loops of a search, by anchor, each with its closed lap and its arcs'
+    energies.
 
     A loop's lap may pass anchors of loops found before it (the search's tree reached them
-    charged): its lap, driven from the charge it was found from, drives those loops at their
-    anchors as many laps as pay.  Its transfer (:class:`_Transfer`) is worked out once, in the
-    order found, and tells in constant time whether another lap pays.
+    charged): its lap, driven, drives those loops at their anchors as many laps as pay.
     """
 
     def __init__(self, planner, battery, found, tolerance):
@@ -128,7 +96,6 @@ class _Loops:
                 closed = np.concatenate([lap, lap[:1]])
                 self.by_anchor.setdefault(anchor, []).append(
                     (order, closed, top, entry, arc_energies(planner, closed)))
-        self.transfers = {}
         self.budget = DRIVE_BUDGET
 
     def at(self, cell, before, charge):
@@ -138,28 +105,6 @@ class _Loops:
         if not loops or charge >= self.charge[cell] - self.tolerance:
             return ()
         return [loop for loop in loops if loop[0] < before]
-
-    def transfer(self, loop) -> _Transfer:
-        order, closed, _, entry, energies = loop
-        if order not in self.transfers:
-            whole, b = _Transfer(self.battery), entry
-            for i in range(1, len(closed)):
-                whole.arc(energies[i - 1])
-                b = min(b - energies[i - 1], self.battery.capacity)
-                if i == len(closed) - 1:
-                    break
-                cell = tuple(int(v) for v in closed[i])
-                for inner in self.at(cell, order, b):
-                    step, laps = self.transfer(inner), 0
-                    target = min(inner[2], self.charge[cell]) - self.tolerance
-                    while laps < MAX_LAPS and b < target:
-                        after = step(b)
-                        if after is None or not after > b + self.tolerance:
-                            break
-                        b, laps = after, laps + 1
-                    whole.then(step, laps)
-            self.transfers[order] = whole
-        return self.transfers[order]
 
 
 def drive(planner, battery: Battery, cells, found) -> tuple[np.ndarray, BatteryUse]:
@@ -200,27 +145,24 @@ def _along(table, state, cells, energies, before, lap):
 
 def _laps(table, state, loop, top, record):
     """Drive ``loop`` from its anchor while a lap pays and the charge is below ``top``;
-    ``record``: say so in ``state.loops`` (the path's own loops, not those its laps drive)."""
+    ``record``: say so in ``state.loops`` (the path's own loops, not those its laps drive).
+
+    Each lap is driven in full (its own loops driven on the way) and kept only if it ends with
+    more charge: a lap's gain depends on the charge it starts from (the loops it passes are
+    driven only up to their tops), so no lap is predicted from another."""
     order, closed, _, _, energies = loop
-    step = table.transfer(loop)
     first = len(state.profile)  # the anchor's vertex, counting the drive's start as 0
     before = state.charge
     laps = 0
     tolerance = table.tolerance
     while laps < MAX_LAPS and state.charge < top - tolerance and table.budget > 0:
         table.budget -= len(closed)
-        after = step(state.charge)
-        if after is None or not after > state.charge + tolerance:
-            break
         lap = _Drive(state.battery, state.charge)
         _along(table, lap, closed, energies, order, lap=True)
         if not (lap.feasible and lap.charge > state.charge + tolerance):
             break
         state.extend(lap)
-        state.pumped = True
         laps += 1
-        if not record and lap.pumped:
-            break  # charged on the way to its loops' tops: another lap would end about the same
     if laps and record:
         state.loops.append(ChargingLoop(first_vertex=first, last_vertex=len(state.profile),
                                         cells=np.asarray(closed[:-1]), laps=laps,
