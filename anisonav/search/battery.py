@@ -112,13 +112,17 @@ class BatteryUse:
     energy_used : float
         ``charge_start − charge_end``: the path's cost plus ``wasted_gain``.
     min_charge : float
-        The least charge at a vertex, first reached at vertex ``min_vertex``.
+        The least charge at a vertex, first reached at vertex ``min_vertex``, in cell
+        ``min_cell`` (row, col).
     wasted_gain : float
         Regeneration lost because the battery was full (0: the battery was never too small to
         take a descent's gain).
     charge_profile : (N,) float64
         The charge at every vertex of the path.
     charging_loops : tuple of ChargingLoop
+    min_cell : (row, col)
+    capacity : float
+        The battery's (the overlay's colours of the charge run from 0 to it).
     """
 
     charge_start: float
@@ -129,3 +133,5 @@ class BatteryUse:
     wasted_gain: float
     charge_profile: np.ndarray
     charging_loops: tuple = ()
+    min_cell: tuple = ()
+    capacity: float = 0.0
