@@ -11,7 +11,7 @@ import numpy as np
 from . import libm
 
 __all__ = ["apply", "cell_centres", "metres_per_degree", "metres_per_unit", "row_jacobians",
-           "is_uniform", "check_latitudes"]
+           "is_uniform", "check_latitudes", "heights_at"]
 
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
@@ -143,3 +143,37 @@ def row_jacobians(transform, crs, height: int, width: int):
 def is_uniform(jacobians) -> bool:
     """True when every row shares one ground Jacobian (projected or ungeoreferenced rasters)."""
     return len(jacobians) == 1
+
+
+def heights_at(heights, known, transform, xy) -> np.ndarray:
+    """Heights at map points ``xy`` ((N, 2)), interpolated bilinearly between the four cell
+    centres around each (pixel coordinates when ``transform`` is None: centres at +0.5); a
+    centre without a value (not finite, or not ``known``) is left out and the others' weights
+    renormalised; NaN where none of the four has one."""
+    heights = np.asarray(heights, dtype=float)
+    rows, cols = heights.shape
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if transform is None:
+        col, row = xy[:, 0], xy[:, 1]
+    else:
+        inverse = ~transform
+        col = inverse.a * xy[:, 0] + inverse.b * xy[:, 1] + inverse.c
+        row = inverse.d * xy[:, 0] + inverse.e * xy[:, 1] + inverse.f
+    # centres are at +0.5: the four around a point
+    u, v = col - 0.5, row - 0.5
+    c0, r0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+    fu, fv = u - c0, v - r0
+    total = np.zeros(len(xy))
+    weight = np.zeros(len(xy))
+    for dr, dc, w in ((0, 0, (1 - fu) * (1 - fv)), (0, 1, fu * (1 - fv)),
+                      (1, 0, (1 - fu) * fv), (1, 1, fu * fv)):
+        r = np.clip(r0 + dr, 0, rows - 1)
+        c = np.clip(c0 + dc, 0, cols - 1)
+        ok = np.isfinite(heights[r, c])
+        if known is not None:
+            ok &= np.asarray(known)[r, c]
+        w = np.where(ok, w, 0.0)
+        total += w * np.where(ok, heights[r, c], 0.0)
+        weight += w
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(weight > 1e-12, total / np.maximum(weight, 1e-300), np.nan)

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..terrain.profile import heights_at
+from ..model.geometry import heights_at
 from .battery import Battery, BatteryUse
 from .battery_drive import RELATIVE_TOLERANCE
 from .choices import ORIGIN

@@ -31,9 +31,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.geometry import metres_per_degree, metres_per_unit
+from ..model.geometry import heights_at, metres_per_degree, metres_per_unit
 
-__all__ = ["heights_at", "sample_path", "elevation_stats", "ElevationStats"]
+__all__ = ["heights_at", "sample_path", "elevation_stats", "ElevationStats"]  # heights_at: model.geometry
 
 
 class ElevationStats(NamedTuple):
@@ -44,37 +44,6 @@ class ElevationStats(NamedTuple):
     height: np.ndarray      # (S,) interpolated heights
     points: np.ndarray      # (S, 2) map coordinates of the samples
     vertex_heights: np.ndarray | None = None  # (M,) heights at the path's own vertices
-
-
-def heights_at(heights, known, transform, xy) -> np.ndarray:
-    """Bilinear heights at map points ``xy`` ((N, 2); see the module docstring)."""
-    heights = np.asarray(heights, dtype=float)
-    rows, cols = heights.shape
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    if transform is None:
-        col, row = xy[:, 0], xy[:, 1]
-    else:
-        inverse = ~transform
-        col = inverse.a * xy[:, 0] + inverse.b * xy[:, 1] + inverse.c
-        row = inverse.d * xy[:, 0] + inverse.e * xy[:, 1] + inverse.f
-    # centres are at +0.5: the four around a point
-    u, v = col - 0.5, row - 0.5
-    c0, r0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
-    fu, fv = u - c0, v - r0
-    total = np.zeros(len(xy))
-    weight = np.zeros(len(xy))
-    for dr, dc, w in ((0, 0, (1 - fu) * (1 - fv)), (0, 1, fu * (1 - fv)),
-                      (1, 0, (1 - fu) * fv), (1, 1, fu * fv)):
-        r = np.clip(r0 + dr, 0, rows - 1)
-        c = np.clip(c0 + dc, 0, cols - 1)
-        ok = np.isfinite(heights[r, c])
-        if known is not None:
-            ok &= np.asarray(known)[r, c]
-        w = np.where(ok, w, 0.0)
-        total += w * np.where(ok, heights[r, c], 0.0)
-        weight += w
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(weight > 1e-12, total / np.maximum(weight, 1e-300), np.nan)
 
 
 def _ground_steps(transform, crs, xy) -> np.ndarray:
