@@ -33,7 +33,7 @@ import numpy as np
 
 from ..model.geometry import heights_at, metres_per_degree, metres_per_unit
 
-__all__ = ["heights_at", "sample_path", "elevation_stats", "ElevationStats"]  # heights_at: model.geometry
+__all__ = ["heights_at", "sample_path", "elevation_stats", "ElevationStats"]
 
 
 class ElevationStats(NamedTuple):
