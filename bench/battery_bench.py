@@ -1,8 +1,9 @@
 """A plan with a battery against the plain plan, side by side on the bench maps.
 
-Both are graph paths (no refinement) from one prepared planner, each timed as the best of a
-few runs; the battery is large and half full, so the two plans are the same search but for the
-charge's bookkeeping.  Prints one row per map with the ratio and the machine's load.
+Graph paths (no refinement) and refined paths (the battery's polyline driven segment by
+segment), each from one prepared planner and timed as the best of a few runs; the battery is
+large and half full, so the two plans are the same search but for the charge's bookkeeping.
+Prints one row per map and kind of path with the ratio and the machine's load.
 
     python bench/battery_bench.py [SIZE]
 """
@@ -31,17 +32,18 @@ def best_of(call) -> float:
 
 def main(size: int) -> None:
     print(f"load {os.getloadavg()[0]:.2f}; {size}² cells, best of {RUNS}")
-    print("| map | query | plain (s) | battery (s) | battery / plain |")
-    print("|---|---|---|---|---|")
+    print("| map | query | paths | plain (s) | battery (s) | battery / plain |")
+    print("|---|---|---|---|---|---|")
     battery = Battery(1e9, "50%")
     for kind, query in (("weak", corner_query), ("hill", descent_query)):
         field = compile_field(make_map(kind, size), parse_legend(LEGENDS[kind]))
-        planner = Planner(field, refine=False)
+        planner = Planner(field)
         start, goal = query(size)
-        plain = best_of(lambda: planner.plan(start, [goal]))
-        charged = best_of(lambda: planner.plan(start, [goal], battery=battery))
-        print(f"| {kind} | {query.__name__} | {plain:.3f} | {charged:.3f} | "
-              f"{charged / plain:.2f} |")
+        for paths, refine in (("graph", False), ("refined", True)):
+            plain = best_of(lambda: planner.plan(start, [goal], refine=refine))
+            charged = best_of(lambda: planner.plan(start, [goal], refine=refine, battery=battery))
+            print(f"| {kind} | {query.__name__} | {paths} | {plain:.3f} | {charged:.3f} | "
+                  f"{charged / plain:.2f} |")
 
 
 if __name__ == "__main__":
