@@ -160,8 +160,17 @@ def test_gaps_match_brute_force_over_random_units(along, share, near_zero):
         [np.cos(targets), np.sin(targets)], axis=-1), gaps)
     brute = brute_envelope(lambda t: strong_cost(c, r, t), targets)
     scale = max(1.0, np.abs(strong_cost(c, r, targets)).max())
-    assert np.all(ours <= brute + 1e-9 * scale)
-    assert np.all(brute - ours <= 5e-4 * scale)
-    for gap in gaps:  # the legs are F's own values at the contacts
+    assert np.all(ours <= brute + 1e-9 * scale)  # no zig-zag of the brute force is cheaper
+    # and ours is driven: F itself, or legs of non-negative lengths at F's own contact values
+    # (so never below the true envelope, which the brute force's grid cannot resolve at cusps)
+    realised = strong_cost(c, r, targets)
+    for gap in gaps:
         assert gap.costs == pytest.approx(tuple(strong_cost(c, r, np.array([gap.first, gap.second]))),
                                           rel=1e-12, abs=1e-14)
+        rel = (targets - gap.first) % (2 * np.pi)
+        inside = (rel > 0) & (rel < gap.second - gap.first)
+        a, b = leg_lengths(gap.first, gap.second, gap.first + rel)
+        assert np.all(a[inside] >= 0) and np.all(b[inside] >= 0)
+        realised = np.where(inside, np.minimum(realised, a * gap.costs[0] + b * gap.costs[1]),
+                            realised)
+    np.testing.assert_allclose(ours, realised, rtol=1e-12, atol=1e-14)
