@@ -69,5 +69,7 @@ def test_layer_imports_only_the_layers_below(layer):
 
 def test_the_rule_sees_imports():
     """The reader finds relative, absolute and function-level imports (a check that can fail)."""
-    found = {t for _, t in _imports(PACKAGE / "search" / "windowed.py")}
-    assert "anisonav.errors" in found and "anisonav.search.api" in found
+    found = {t for _, t in _imports(PACKAGE / "search" / "api.py")}
+    assert {"anisonav.errors", "anisonav.search.choices", "anisonav.search.results"} <= found
+    assert "anisonav.errors.InputError" not in found  # names of a module are not modules
+    assert len(found) > 10  # the imports inside functions too
