@@ -340,13 +340,13 @@ class SearchOptions(_Validated):
     def _make_battery(self):
         if self.battery is None:
             return None
-        from .search.battery import Battery
+        from .search.exact.battery import Battery
 
         return Battery(self.battery, self.charge, 0.0 if self.reserve is None else self.reserve)
 
     @property
     def battery_model(self):
-        """The :class:`~anisonav.search.battery.Battery` of ``--battery``, ``--charge`` and
+        """The :class:`~anisonav.search.exact.battery.Battery` of ``--battery``, ``--charge`` and
         ``--reserve`` (None without ``--battery``)."""
         return self._battery
 

@@ -204,7 +204,7 @@ def job_paired(p):
     from scipy.sparse import csgraph
 
     from anisonav.search.api import Planner
-    from anisonav.search.polyline import Refiner, refine_path
+    from anisonav.search.refine.polyline import Refiner, refine_path
 
     labels_a, legend_a, field_a = _field(p["a"]["map"], p["a"]["legend"])
     labels_b, legend_b, field_b = _field(p["b"]["map"], p["b"]["legend"])

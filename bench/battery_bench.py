@@ -16,7 +16,7 @@ import time
 from _cases import LEGENDS, corner_query, descent_query, make_map
 
 from anisonav import Planner, compile_field, parse_legend
-from anisonav.search.battery import Battery
+from anisonav.search.exact.battery import Battery
 
 RUNS = 3
 

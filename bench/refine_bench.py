@@ -41,7 +41,7 @@ def main(argv=None) -> None:
     from anisonav.field import compile_field
     from anisonav.model.legend import parse_legend
     from anisonav.search.api import Planner
-    from anisonav.search.polyline import Refiner, refine_path
+    from anisonav.search.refine.polyline import Refiner, refine_path
 
     queries = {"a": ("weak", corner_query(args.size)), "b": ("hill", descent_query(args.size))}
     setups = {}

@@ -80,11 +80,11 @@ def job_memory(params):
 
     n = params["size"]
     if params.get("large_blocks"):  # k = 32 on every map (the block size before 3,000 cells)
-        from anisonav.search import coarse
+        from anisonav.search.astar import coarse
 
         coarse.LONG_SIDE = 1 << 62
     if params.get("no_helper"):  # one core: the coarse bounds priced by the search itself
-        from anisonav.search import corridor
+        from anisonav.search.astar import corridor
 
         corridor.helper_cores = lambda: False
     legend = parse_legend(LEGEND)

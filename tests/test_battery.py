@@ -21,8 +21,8 @@ from test_engine_oracles import (
 )
 
 from anisonav import Planner
-from anisonav.search.battery import Battery
-from anisonav.search.battery_plan import charge_search, least_initial_charge
+from anisonav.search.exact.battery import Battery
+from anisonav.search.exact.battery_plan import charge_search, least_initial_charge
 
 # -- the oracle -------------------------------------------------------------------------------
 
@@ -205,7 +205,7 @@ def test_a_small_battery_changes_the_path_and_matches_the_oracle():
     assert path.battery.wasted_gain > 0
     assert not np.array_equal(path.cells, plain.cells)
     # The plain path driven with this battery arrives with no more charge.
-    from anisonav.search.battery_drive import drive
+    from anisonav.search.exact.battery_drive import drive
 
     _, use = drive(planner, battery, plain.cells, found)
     assert use.charge_end <= path.battery.charge_end + 1e-9
@@ -216,7 +216,7 @@ def test_a_battery_too_small_for_the_climb_detours_to_regenerate():
     driven from 900 it runs flat on the climb.  The battery's plan goes down the meadow first,
     regenerating, and round the spur by the road: dearer, but it arrives, with the oracle's
     charge (every cell's charge is the oracle's)."""
-    from anisonav.search.battery_drive import drive
+    from anisonav.search.exact.battery_drive import drive
 
     field = sample("battery-detour")
     planner = Planner(field, neighbourhood=16, **GRAPH)
@@ -399,7 +399,7 @@ def drive_polyline(planner, path, battery):
     """The oracle's drive of a refined polyline: each segment's cost priced alone by the segment
     rule (``segments.segment_cost``), then the battery's rules segment by segment, in order.
     ``(charges at the vertices, the first segment that would go below the reserve or None)``."""
-    from anisonav.search.segments import segment_cost
+    from anisonav.search.refine.segments import segment_cost
 
     refiner = planner.polyline_refiner()
     x, y = path.pixels[:, 0] - 0.5, path.pixels[:, 1] - 0.5
@@ -448,7 +448,7 @@ def test_a_refined_path_that_would_cross_the_reserve_falls_back_to_the_graph_pat
     shortcuts through a climb its polyline would drive from below the reserve (priced by the
     oracle, segment by segment), so the graph path is returned with a note; the same with a
     reserve the graph path just meets."""
-    from anisonav.search.polyline import refine_path
+    from anisonav.search.refine.polyline import refine_path
 
     planner, start, goal, result = refined_case(400.0)
     path = result.paths[0]
@@ -480,7 +480,7 @@ def test_a_refined_path_that_would_arrive_with_less_charge_falls_back():
     """From a full battery of 100, (col 45, row 42) to (col 34, row 62) arrives full along the
     graph path; the refined polyline gains more in total, but where the battery is full, and
     arrives with less (the oracle's drive): the graph path is kept with a note."""
-    from anisonav.search.polyline import refine_path
+    from anisonav.search.refine.polyline import refine_path
 
     planner = Planner(sample("hillside-gain"))
     start, goal = (42, 45), (62, 34)

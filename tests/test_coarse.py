@@ -16,9 +16,9 @@ from test_terrain import oracle_graph as terrain_graph
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.model.tensors import cost_per_length, tensor
-from anisonav.search.arcs import variant
-from anisonav.search.coarse import build_grid, coarse_bound
-from anisonav.search.corridor import bounded_search
+from anisonav.search.astar.coarse import build_grid, coarse_bound
+from anisonav.search.astar.corridor import bounded_search
+from anisonav.search.costs.arcs import variant
 from anisonav.terrain import compile_terrain_field
 
 
@@ -221,7 +221,7 @@ def test_auto_heuristic_keeps_the_margin_where_the_coarse_bound_gains_little(mon
     margin's (less than COARSE_GAIN times): 'auto' then runs the margin A* (no coarse
     statistics), with scipy's optimal cost; asked for explicitly, the coarse search still runs."""
     from anisonav.search import choices
-    from anisonav.search.coarse import build_grid, coarse_bound
+    from anisonav.search.astar.coarse import build_grid, coarse_bound
 
     labels = np.full((60, 70), 2, np.uint8)
     labels[20:40, 30:50] = 1  # a blob, not a corridor
@@ -258,7 +258,7 @@ def test_heuristic_must_be_known():
 def _boundary_samples(grid, bound, bi, bj, steps=6):
     """Points of block (bi, bj)'s boundary (ground metres) and ``φ`` there: the portals' ``Φ``
     interpolated linearly along each side, as the bound defines it."""
-    from anisonav.search.coarse import block_portals
+    from anisonav.search.astar.coarse import block_portals
 
     slots = grid.slots
     ids = np.empty(4 * (slots + 1), dtype=np.int64)
@@ -323,7 +323,7 @@ def test_coarse_bound_is_tight_along_block_lines():
 def test_uniform_cells_match_a_box_test_cell_by_cell(radius):
     """The fast path's cells: those whose (2r + 1)² box lies in the raster and holds only their
     own, passable unit — against a direct test of every box."""
-    from anisonav.search.bounded import uniform_cells
+    from anisonav.search.astar.bounded import uniform_cells
 
     rng = np.random.default_rng(40 + radius)
     labels = np.kron(rng.integers(0, 3, (9, 11)), np.ones((5, 4), int))[:41, :43]
@@ -347,7 +347,7 @@ def test_uniform_cells_match_a_box_test_cell_by_cell(radius):
 def test_fast_arcs_give_the_rules_own_bits(seed, size, rule, tname, gain):
     """Arcs out of uniform cells priced from the unit table: the same distances and parents,
     bit for bit, as pricing every arc by its rule (both queues, clamped gains too)."""
-    from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded
+    from anisonav.search.astar.bounded import bucket_queue, fast_arcs, run_bounded
 
     rng = np.random.default_rng(1800 + seed)
     labels = road_map(rng, (40, 47), spacing=int(rng.integers(9, 14)))
@@ -380,8 +380,8 @@ def test_coarse_stage_on_two_threads_gives_the_serial_bits(monkeypatch, seed, si
     """Large maps build the fast-path mask on a second thread while the coarse search runs
     (``SPLIT_CELLS``): forced on this small map, the search state is bit for bit the serial
     one's, and its parents scipy's optimum."""
-    from anisonav.search import corridor as corridor_module
-    from anisonav.search.accounting import path_of
+    from anisonav.search.astar import corridor as corridor_module
+    from anisonav.search.exact.accounting import path_of
 
     shape = (26, 31)
     field, start, goals, expected = road_case(2100 + seed, shape, size, rule, tname, gain)
@@ -408,7 +408,7 @@ def test_portal_entries_are_the_entries_a_scan_of_the_block_finds(rows, cols, k,
     """The coarse search finds a portal's entries on each of its blocks from the numbering
     (``portal_entries``): the very entries whose id is that portal, for every portal in use,
     on full and partial blocks, at corners and along the raster's edges."""
-    from anisonav.search.coarse import (
+    from anisonav.search.astar.coarse import (
         counts,
         portal_blocks,
         portal_entries,
@@ -438,7 +438,7 @@ def test_portal_graph_on_buckets_gives_the_heaps_distances(seed, size, rule, tna
     """Dinitz's buckets and the binary heap give the portal graph's Dijkstra the same ``Φ``, bit
     for bit, with several sources, partial blocks, skewed metrics and rates down to 0 (gains;
     the heap serves there), on block sizes and spacings that clip portals together."""
-    from anisonav.search.coarse import arc_length_tables, portal_distances, portal_ring
+    from anisonav.search.astar.coarse import arc_length_tables, portal_distances, portal_ring
 
     rng = np.random.default_rng(2500 + seed)
     shape = (int(rng.integers(30, 60)), int(rng.integers(30, 60)))
@@ -466,7 +466,7 @@ def test_a_corridor_keeps_the_search_out_of_its_blocks_even_inside_one_unit():
     """Arcs out of cells whose stencil box holds one unit skip the corridor test unless the
     corridor leaves out a passable block: where it does, no cell of a left-out block is
     reached, though every arc around it is priced from the unit table."""
-    from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded
+    from anisonav.search.astar.bounded import bucket_queue, fast_arcs, run_bounded
 
     legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
     field = compile_field(np.ones((64, 64), np.uint8), legend)

@@ -12,7 +12,7 @@ from scipy.optimize import minimize_scalar
 
 from anisonav import NegativeLoopError, Planner, compile_field, parse_legend
 from anisonav.model.tensors import displacement_cost
-from anisonav.search.eikonal_solver import EikonalSolver
+from anisonav.search.eikonal.solver import EikonalSolver
 
 ROOT = Path(__file__).resolve().parent.parent
 CLI = str(Path(sys.executable).with_name("anisonav"))

@@ -14,8 +14,8 @@ from scipy.optimize import minimize_scalar
 
 from anisonav import Planner, parse_legend
 from anisonav.model.stencils import segment_cells
-from anisonav.search.arcs import tensor_cost_per_length
-from anisonav.search.eikonal import (
+from anisonav.search.costs.arcs import tensor_cost_per_length
+from anisonav.search.eikonal.march import (
     FROM_START,
     HALF,
     HALF_RADIUS,
@@ -266,7 +266,7 @@ def test_the_per_cell_polygon_is_as_accurate_as_the_32_one_against_a_refined_map
     """The 16/32 choice per cell against the 32 polygon on a map split into 3 × 3 finer cells
     (a third of the scheme's error), beyond the exact source patch: the 16 polygon everywhere
     is twice as far off, the per-cell choice as close as the 32 one, and all below the graph."""
-    from anisonav.search.eikonal_solver import EikonalSolver
+    from anisonav.search.eikonal.solver import EikonalSolver
 
     field = terrain_field(60, seed=2, relief=1.5, smooth=6.0)
     start = (30, 20)
@@ -293,8 +293,8 @@ def test_cells_where_the_16_polygon_is_not_causal_take_the_32_one():
     polygon's causality, 17.9, for some orientations, within the 32 one's, 38) everywhere:
     every cell is inside one unit, and it keeps the 16 polygon exactly where that polygon is
     causal for its metric by the acute-triangle criterion (``aᵀMb ≥ 0`` for every edge)."""
-    from anisonav.search.eikonal import polygon_offsets
-    from anisonav.search.eikonal_solver import EikonalSolver
+    from anisonav.search.eikonal.march import polygon_offsets
+    from anisonav.search.eikonal.solver import EikonalSolver
     from anisonav.terrain import compile_terrain_field, slope_aspect
 
     rng = np.random.default_rng(4)

@@ -16,7 +16,7 @@ from test_eikonal import one_unit_field, refraction, relative_errors
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.cli.main import cli
-from anisonav.search.eikonal_solver import EikonalSolver
+from anisonav.search.eikonal.solver import EikonalSolver
 
 # -- the options that reach it --------------------------------------------------------------------
 

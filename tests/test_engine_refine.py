@@ -53,7 +53,7 @@ def test_segments_and_pieces(case):
 
 
 def test_refined_polylines_and_accounting(case):
-    from anisonav.search.refine import account_polyline, polyline_cost, refine_polyline
+    from anisonav.search.refine.any_angle import account_polyline, polyline_cost, refine_polyline
 
     _, field, model, scratch, want = case
     queries = sorted({k.split("_")[0] for k in want if k.startswith("q") and k.endswith("_in")})
@@ -81,7 +81,7 @@ RELAXED = [c for c in description["cases"] if f"{c['name']}__relaxed_ground" in 
 @pytest.mark.parametrize("spec", RELAXED, ids=lambda c: c["name"])
 def test_relaxed_unit_costs(spec):
     from anisonav.model.envelope import gap_table
-    from anisonav.search.segments import model_arrays, relaxed_unit_costs
+    from anisonav.search.refine.segments import model_arrays, relaxed_unit_costs
 
     field, _, _ = recorder.build(spec)
     want = entries(spec["name"])

@@ -18,7 +18,7 @@ from anisonav.model.envelope import (
 from anisonav.model.legend import parse_legend
 from anisonav.model.loops import STRONG_RATIO_LIMIT, unit_admits_negative_loop
 from anisonav.model.tensors import cost_per_length, tensor
-from anisonav.search.arcs import build_arc_tables
+from anisonav.search.costs.arcs import build_arc_tables
 
 FINE = 1440  # brute-force grid: 0.25°
 

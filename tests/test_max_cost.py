@@ -1,5 +1,5 @@
 """``max_cost`` in the searches that are not Dijkstra's: the label-correcting search stops at
-the cap plus the largest gain of a simple path (anisonav/search/bellman.py), the eikonal solver
+the cap plus the largest gain of a simple path (anisonav/search/exact/bellman.py), the eikonal solver
 and the coarse heuristic's A* mask their outputs.  Oracles: scipy's Bellman–Ford on the explicit
 stencil graph built in tests/test_engine_oracles.py, and the planners' own uncapped fields."""
 from __future__ import annotations
@@ -68,7 +68,7 @@ def test_label_correcting_cap_matches_scipy_and_stops_early(world, starts, cap):
     assert capped._slack < 0
     assert dist[np.isfinite(dist)].max() <= capped._label_bound(cells, shift)
     # the pass over the cells near gaining units gives the slack of the pass over every cell
-    from anisonav.search.bellman import simple_path_slack
+    from anisonav.search.exact.bellman import simple_path_slack
 
     everywhere = simple_path_slack(capped.arrays, capped.variant, capped.graph.reduction,
                                    np.ones(labels.shape, dtype=bool))

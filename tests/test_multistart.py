@@ -21,7 +21,7 @@ from test_engine_oracles import (
 )
 
 from anisonav import NegativeLoopError, Planner, compile_field, parse_legend
-from anisonav.search.allocation import allocate
+from anisonav.search.exact.allocation import allocate
 
 METHODS = []
 

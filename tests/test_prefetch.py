@@ -1,4 +1,4 @@
-"""Coarse bounds priced ahead of the fine search on a second thread (anisonav.search.prefetch).
+"""Coarse bounds priced ahead of the fine search on a second thread (anisonav.search.astar.prefetch).
 
 The helper may price any subset of the cells, in any order and at any time: the search must
 return the same bits whatever it priced, and what it prices must be the bound itself.
@@ -13,12 +13,12 @@ from test_coarse import free_cells, road_map, road_specs
 from test_engine_oracles import legend_yaml
 
 from anisonav import Planner, compile_field, parse_legend
-from anisonav.search import corridor as corridor_module
-from anisonav.search import prefetch
-from anisonav.search.arcs import variant
-from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded
-from anisonav.search.coarse import build_grid, coarse_bound
-from anisonav.search.corridor import bounded_search
+from anisonav.search.astar import corridor as corridor_module
+from anisonav.search.astar import prefetch
+from anisonav.search.astar.bounded import bucket_queue, fast_arcs, run_bounded
+from anisonav.search.astar.coarse import build_grid, coarse_bound
+from anisonav.search.astar.corridor import bounded_search
+from anisonav.search.costs.arcs import variant
 
 
 def road_setting(seed, shape=(48, 53), gain=False):

@@ -322,7 +322,7 @@ def test_segment_kernel_costs_as_the_rule_cell_by_cell():
     cell by cell gives the same costs, on random segments of a map with four units, an
     impassable wall and the raster's edge."""
     from anisonav.model.traversal import segment_pieces
-    from anisonav.search.segments import cell_cost, model_arrays, scratch_for, segment_cost
+    from anisonav.search.refine.segments import cell_cost, model_arrays, scratch_for, segment_cost
 
     legend = parse_legend("""\
 units:

@@ -36,7 +36,7 @@ from anisonav.model.legend import (
 )
 from anisonav.model.stencils import stencil
 from anisonav.model.tensors import cost_per_length, tensor
-from anisonav.search.arcs import cell_cost_per_length
+from anisonav.search.costs.arcs import cell_cost_per_length
 from anisonav.terrain import (
     NO_ELEVATION,
     TOO_STEEP,

@@ -16,7 +16,7 @@ from anisonav.app.windowed import plan_on_windows
 from anisonav.errors import MemoryLimitError
 from anisonav.io.raster import read_labels
 from anisonav.io.windows import WindowedRaster
-from anisonav.search.windowed import Window
+from anisonav.search.astar.windowed import Window
 
 LEGEND = """\
 units:
@@ -100,7 +100,7 @@ def test_no_path_within_its_bound_leaves_the_ellipse_window(transform):
     """The certificate itself: every cell on some path of reduced cost ≤ U (cost from the start
     plus cost to the goal ≤ U, whole-raster searches) lies in ``ellipse_window``'s box, for U
     the optimum and beyond; and without the wall the box is a true window."""
-    from anisonav.search.ellipse import ellipse_window, least_rate
+    from anisonav.search.astar.ellipse import ellipse_window, least_rate
 
     labels = road_map((160, 170), seed=3)
     labels[60:64, 20:150] = 9

@@ -49,7 +49,7 @@ class Outcome:
     loop : anisonav.search.results.NegativeLoop or None
     cost_to_go : anisonav.search.results.CostToGo or None
         When an output needs it.
-    charge : anisonav.search.battery_plan.ChargeSearch or None
+    charge : anisonav.search.exact.battery_plan.ChargeSearch or None
         With a battery: the search's most charge at every cell (``--charge-raster``).
     starts : tuple of anisonav.io.coords.Point
         Every start of a search from several (``start`` is the first); empty for one.

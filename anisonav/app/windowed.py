@@ -1,4 +1,4 @@
-"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.search.windowed`
+"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.search.astar.windowed`
 over a raster read by windows, :mod:`anisonav.io.windows`).
 
 :func:`too_large` decides from the raster's header alone: the whole-raster plan would hold
@@ -49,7 +49,7 @@ class RasterInfo:
 
 class RasterWindows:
     """A label raster read by windows and compiled with a legend: the
-    :class:`~anisonav.search.windowed.WindowSource` a windowed plan reads."""
+    :class:`~anisonav.search.astar.windowed.WindowSource` a windowed plan reads."""
 
     def __init__(self, raster, legend):
         self.raster, self.legend = raster, legend
@@ -78,10 +78,10 @@ class RasterWindows:
 
 
 def plan_on_windows(path, legend, start, goals, **options):
-    """:func:`~anisonav.search.windowed.plan_windowed` on the label raster at ``path`` read by
+    """:func:`~anisonav.search.astar.windowed.plan_windowed` on the label raster at ``path`` read by
     windows, compiled with ``legend`` (which takes no terrain inputs)."""
     from ..io.windows import WindowedRaster
-    from ..search.windowed import plan_windowed
+    from ..search.astar.windowed import plan_windowed
 
     if legend.needs_terrain:
         raise InputError("windowed reading supports legends without terrain inputs (DEM, "
@@ -91,7 +91,7 @@ def plan_on_windows(path, legend, start, goals, **options):
 
 
 def _limit(query) -> int:
-    from ..search.windowed import default_max_memory
+    from ..search.astar.windowed import default_max_memory
 
     return query.search.max_memory or default_max_memory()
 
@@ -114,7 +114,7 @@ def too_large(query) -> bool:
     need = cells * (WHOLE_BYTES_PER_CELL + itemsize)
     if query.terrain.cost_surface and need > _limit(query):
         from ..errors import MemoryLimitError
-        from ..search.windowed import size_text
+        from ..search.astar.windowed import size_text
 
         raise MemoryLimitError(f"{query.raster}: a cost surface of {cells:,} cells needs about "
                                f"{size_text(need)} as a whole, more than the {size_text(_limit(query))} "

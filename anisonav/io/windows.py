@@ -1,7 +1,7 @@
 """Label rasters read by windows: only the cells a windowed plan asks for are read.
 
 A tiled GeoTIFF, COG or VRT is opened with rasterio and windows of it are read (whole tiles at
-a time, by GDAL).  The plan that chooses the windows is :mod:`anisonav.search.windowed`.
+a time, by GDAL).  The plan that chooses the windows is :mod:`anisonav.search.astar.windowed`.
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ class WindowedRaster:
     >>> with rasterio.open(path, "w", driver="GTiff", width=40, height=30, count=1,
     ...                    dtype="uint8", transform=Affine(10, 0, 0, 0, -10, 300)) as dst:
     ...     dst.write(np.arange(1200, dtype=np.uint8).reshape(1, 30, 40) % 3)
-    >>> from anisonav.search.windowed import Window
+    >>> from anisonav.search.astar.windowed import Window
     >>> with WindowedRaster(path) as raster:
     ...     raster.shape, raster.read(Window(2, 4, 5, 8)).tolist()
     ((30, 40), [[1, 2, 0], [2, 0, 1]])

@@ -3,7 +3,7 @@
 Every use of the ``segment`` arc-cost rule walks segments through the engine's traversal
 (``engine/model/traversal.hpp``): the stencil's tabulated arcs
 (:func:`anisonav.model.stencils.segment_cells`) and the arbitrary segments of a refined path
-(:mod:`anisonav.search.segments`, :mod:`anisonav.search.refine`).  :func:`segment_pieces` is its
+(:mod:`anisonav.search.refine.segments`, :mod:`anisonav.search.refine.any_angle`).  :func:`segment_pieces` is its
 Python face.
 """
 from __future__ import annotations

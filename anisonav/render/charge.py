@@ -1,6 +1,6 @@
 """A battery path coloured by its charge: a fixed colour ramp from empty to full, along the path.
 
-A path planned with a battery (``path.battery``, :class:`~anisonav.search.battery.BatteryUse`)
+A path planned with a battery (``path.battery``, :class:`~anisonav.search.exact.battery.BatteryUse`)
 is drawn in the colour of its charge instead of one colour: :data:`CHARGE_RAMP` from an empty
 battery (0) to a full one (the capacity), the charge interpolated linearly along each segment
 between the charges at its vertices and quantised to :data:`LEVELS` colours, so that the picture

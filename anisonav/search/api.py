@@ -7,13 +7,13 @@ Method choice (docs/model.md §3–4):
 2. ``m ≥ 0``: every reduced arc cost ``w − ⟨ℓ, g⟩`` is ≥ 0, exactly, under both arc-cost rules,
    so Dijkstra on reduced costs is exact; ``⟨ℓ, X_goal − X_start⟩`` is added back.  Towards
    goals it runs as A* on a binary heap; for whole fields, when every reduced arc costs at least
-   some Δ > 0, on Dinitz's bucket queue (:mod:`~anisonav.search.buckets`), else on the heap.
+   some Δ > 0, on Dinitz's bucket queue (:mod:`~anisonav.search.exact.buckets`), else on the heap.
 3. ``m < 0``: no linear potential exists; a label-correcting search (Bellman–Ford with subtree
    disassembly) on the same reduced costs finds the optimum or a loop of negative cost, which
    is raised as :class:`~anisonav.errors.NegativeLoopError` carrying the
    :class:`~anisonav.search.results.NegativeLoop`.
 
-Paths and loops are accounted for, unit by unit, in :mod:`~anisonav.search.accounting`.
+Paths and loops are accounted for, unit by unit, in :mod:`~anisonav.search.exact.accounting`.
 """
 from __future__ import annotations
 
@@ -22,16 +22,22 @@ import time
 import numpy as np
 
 from ..errors import InputError, NegativeLoopError
-from .accounting import loop_of
-from .arcs import build_arc_tables, kernel_arrays, variant
 from .assembly import add_notes, capped_cost_to_go, check_max_cost, plan_result
-from .bellman import NO_LOOP, label_cap, label_correcting, least_simple_path_cost, negative_loop
-from .buckets import HEURISTIC_SHARE, bucket_search
 from .choices import EIKONAL_ORDERS, HEURISTICS, resolve_heuristic
-from .dijkstra import NO_FAST_ARCS, dijkstra
+from .costs.arcs import build_arc_tables, kernel_arrays, variant
+from .costs.reduced import key_limit, reduce_graph, start_seeds, unreduce
+from .exact.accounting import loop_of
+from .exact.bellman import (
+    NO_LOOP,
+    label_cap,
+    label_correcting,
+    least_simple_path_cost,
+    negative_loop,
+)
+from .exact.buckets import HEURISTIC_SHARE, bucket_search
+from .exact.dijkstra import NO_FAST_ARCS, dijkstra
 from .points import checked_points, checked_starts
-from .polyline import Refiner
-from .reduced import key_limit, reduce_graph, start_seeds, unreduce
+from .refine.polyline import Refiner
 from .results import CostToGo, NegativeLoop, PlanResult
 
 
@@ -54,7 +60,7 @@ class Planner:
         :meth:`plan`).
     solver : {'graph', 'eikonal'}
         ``'eikonal'``: cost-to-go fields and paths from the eikonal solver
-        (:mod:`~anisonav.search.eikonal_solver`), which converge to the continuum optimum as
+        (:mod:`~anisonav.search.eikonal.solver`), which converge to the continuum optimum as
         cells shrink; where it cannot serve the field (non-convex costs, gains without a
         linear potential, ``gains='clamp'`` with negative costs) the graph's search runs and
         results say so in their ``notes``.  Loop detection is always the graph's.  The
@@ -62,12 +68,12 @@ class Planner:
         up to 16 (or none given) the 16-neighbour one wherever it is causal, else the 32 one
         (chosen per cell on terrain fields); ``PlanResult.neighbourhood`` says which was used.
     eikonal_order : {1, 2}
-        The eikonal solver's scheme (:class:`~anisonav.search.eikonal_solver.EikonalSolver`):
+        The eikonal solver's scheme (:class:`~anisonav.search.eikonal.solver.EikonalSolver`):
         2 (default) second order, 1 the first-order one.
     heuristic : {'auto', 'coarse', 'margin'}
         A* heuristic of point-to-point plans on reduced costs: ``'margin'`` the least reduced
         cost per metre times the distance, ``'coarse'`` the coarse lower bounds of
-        :mod:`~anisonav.search.coarse` (far fewer cells closed on maps with cheap corridors,
+        :mod:`~anisonav.search.astar.coarse` (far fewer cells closed on maps with cheap corridors,
         and faster there from about 1,500² cells: see bench/RESULTS.md); ``'auto'`` (default)
         the coarse bounds on maps of at least
         :data:`~anisonav.search.choices.AUTO_COARSE_CELLS` cells, else the margin.  The
@@ -78,13 +84,13 @@ class Planner:
         cost they may return different ones.
     corridor : bool
         With the coarse heuristic, first find an upper bound and search only the blocks an
-        optimal path can use (:mod:`~anisonav.search.corridor`); reported in ``PlanResult.stats``.
+        optimal path can use (:mod:`~anisonav.search.astar.corridor`); reported in ``PlanResult.stats``.
     max_cost : float, optional
         Costs beyond it are not searched (as GRASS ``r.cost max_cost=``): cost-to-go fields are
         ``inf`` (no direction) where the cost exceeds it, and a goal beyond it is unreachable.
         Dijkstra and the bucket queue stop there, which saves the rest of the search; the
         label-correcting search stops at the cap plus the largest gain a simple path can make
-        (:mod:`~anisonav.search.bellman`).
+        (:mod:`~anisonav.search.exact.bellman`).
 
     Examples
     --------
@@ -191,7 +197,7 @@ class Planner:
         seeds, shift = self.start_seeds(starts)
         if (goals and self.exact_dijkstra and self.heuristic == "coarse" and len(starts) == 1
                 and self.slope is None):
-            from .corridor import bounded_search  # loaded only by the coarse heuristic
+            from .astar.corridor import bounded_search  # loaded only by the coarse heuristic
 
             found = bounded_search(
                 self.field, self.tables, self.arrays, self.potential, self.graph.reduction,
@@ -234,7 +240,7 @@ class Planner:
 
     def start_seeds(self, starts):
         """The starts' reduced costs, shifted by their least, and that shift
-        (:func:`~anisonav.search.reduced.start_seeds`)."""
+        (:func:`~anisonav.search.costs.reduced.start_seeds`)."""
         return start_seeds(self.graph, self.field, self.slope, starts)
 
     def arc_tolerance(self) -> float:
@@ -274,8 +280,8 @@ class Planner:
         ``starts``: several start cells instead of ``start``: each goal's path comes from its
         nearest start (``Path.start``), in one multi-source search.  ``refine`` (default: the
         planner's) turns each graph path into a polyline of the continuous domain
-        (:mod:`anisonav.search.polyline`); it needs the ``segment`` rule.  ``battery``: the
-        paths that arrive with the most charge (:mod:`~anisonav.search.battery_plan`).
+        (:mod:`anisonav.search.refine.polyline`); it needs the ``segment`` rule.  ``battery``: the
+        paths that arrive with the most charge (:mod:`~anisonav.search.exact.battery_plan`).
         """
         starts, goals = checked_points(self.field, start, goals, starts)
         if battery is not None:
@@ -293,7 +299,7 @@ class Planner:
                      refine=None):
         """``(PlanResult, ChargeSearch)`` of :meth:`plan` with a ``battery``; ``whole_field``:
         the search covers every cell (``ChargeSearch.charge_raster``)."""
-        from .battery_plan import plan_with_battery
+        from .exact.battery_plan import plan_with_battery
 
         starts, goals = checked_points(self.field, start, goals, starts)
         refine = self.refine if refine is None else bool(refine)
@@ -338,18 +344,18 @@ class Planner:
 
 def _eikonal_plan(planner, start, goals):
     """``(PlanResult, CostToGo)`` from the eikonal solver (its whole field)."""
-    from .eikonal_plan import eikonal_plan
+    from .eikonal.plan import eikonal_plan
 
     return eikonal_plan(planner, start, goals, True)
 
 
 def _fast_path(planner):
     """The cells whose arcs all lie in one unit, and those arcs' reduced costs
-    (:func:`~anisonav.search.bounded.fast_arcs`; none with per-cell coefficients or an
+    (:func:`~anisonav.search.astar.bounded.fast_arcs`; none with per-cell coefficients or an
     arc-slope model, whose arcs differ cell by cell)."""
     if planner.slope is not None:
         return NO_FAST_ARCS
-    from .bounded import fast_arcs
+    from .astar.bounded import fast_arcs
 
     return fast_arcs(planner.field, planner.tables, planner.arrays, planner.graph.reduction)
 
@@ -370,7 +376,7 @@ def _solvers(field, tables, slope_model, solver, gains, neighbourhood, order):
     model's arcs are the graph's, so it takes no eikonal solver (the choice checked all the same)."""
     if slope_model is None:
         return (None, *_eikonal_solver(field, solver, gains, neighbourhood, order))
-    from .slopes import prepare_slope_arcs
+    from .costs.slopes import prepare_slope_arcs
 
     _eikonal_solver(field, solver, gains, neighbourhood, order)
     note = ("eikonal solver not used: the arc-slope model is the graph's; the graph's search "
@@ -388,7 +394,7 @@ def _eikonal_solver(field, solver, gains, neighbourhood=None, order=2):
         raise InputError(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")
     if solver != "eikonal":
         return None, None
-    from .eikonal_solver import EikonalSolver
+    from .eikonal.solver import EikonalSolver
 
     wide = neighbourhood is not None and neighbourhood > 16
     eikonal = EikonalSolver(field, stencil_size=32 if wide else None, eikonal_order=order)

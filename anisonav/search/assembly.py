@@ -9,9 +9,9 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import UnreachableError
-from .accounting import path_of
 from .choices import ORIGIN
-from .polyline import graph_path, refine_path
+from .exact.accounting import path_of
+from .refine.polyline import graph_path, refine_path
 from .results import CostToGo, PlanResult
 
 

@@ -1,6 +1,6 @@
 """The names of the search's options and their choices, defined once (cheap to import).
 
-The command line, the job files, the query objects and :func:`~anisonav.search.arcs.build_arc_tables`
+The command line, the job files, the query objects and :func:`~anisonav.search.costs.arcs.build_arc_tables`
 all take their choices from here.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ EDGE_COST_RULES = {"segment": SEGMENT, "origin": ORIGIN}
 GAINS_POLICIES = ("exact", "clamp")
 
 #: How cost-to-go fields and paths are computed: the stencil graph's exact search (default), or
-#: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal`).
+#: the eikonal solver whose fields converge to the continuum (:mod:`anisonav.search.eikonal.march`).
 SOLVERS = ("graph", "eikonal")
 
 #: Orders of the eikonal solver's scheme: 2 (default) interpolates along the stencil polygon's

@@ -80,7 +80,7 @@ class Path:
     points : (N, 2) float64 or None
         ``(row, col)`` of every vertex in pixel units when the path does not run through cell
         centres (the eikonal solver's paths; ``cells`` then holds the cells they lie in).
-    battery : anisonav.search.battery.BatteryUse or None
+    battery : anisonav.search.exact.battery.BatteryUse or None
         How a finite battery's charge runs along the path (plans with a battery only).
     """
 
@@ -112,7 +112,7 @@ class PlanResult:
     ``potential`` is not None) or ``'label-correcting'``; ``heuristic`` says whether the search
     was aimed at the goals (A*): if not, its paths do not depend on which goals it was given.
     ``settled`` counts the cells the search closed; ``stats`` (a
-    :class:`~anisonav.search.corridor.SearchStats`, None for the other searches) says how much
+    :class:`~anisonav.search.astar.corridor.SearchStats`, None for the other searches) says how much
     of the map an A* with coarse bounds touched.
     """
 
@@ -159,11 +159,11 @@ class CostToGo:
     @cached_property
     def allocation(self) -> np.ndarray:
         """``(rows, cols)`` int32: the index in :attr:`starts` of each cell's nearest start
-        (its least-cost path's), -1 where unreached (:mod:`anisonav.search.allocation`)."""
+        (its least-cost path's), -1 where unreached (:mod:`anisonav.search.exact.allocation`)."""
         starts = self.starts or (self.start,)
         if len(starts) == 1:
             return np.where(np.isfinite(self.cost), 0, -1).astype(np.int32)
-        from .allocation import allocate
+        from .exact.allocation import allocate
 
         return allocate(self.direction, self.offsets, starts)
 

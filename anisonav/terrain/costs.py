@@ -11,7 +11,7 @@ ground.  As a cost per ground metre relative to flat ground, up a slope ``s`` it
 eigenvalues ``((v(0)/v(+tan s))², (v(0)/v(−tan s))²)`` (times ``flat_cost²``), so that its cost
 per metre is exactly Tobler's straight up and straight down the fall line.
 
-Per-cell coefficients ``[w11, w12, w22, c, b1, b2]`` (:func:`anisonav.search.arcs.cell_cost_per_length`):
+Per-cell coefficients ``[w11, w12, w22, c, b1, b2]`` (:func:`anisonav.search.costs.arcs.cell_cost_per_length`):
 the cost per metre along the unit ground vector ``u`` is ``sqrt(uᵀWu) + s(c + ⟨b, u⟩)``,
 ``s(x) = sign(x)·sqrt|x|``.  A weak (or isotropic) component with eigenvalues ``(λ1, λ2)`` along
 the paper angle ``φ`` contributes ``W = R(φ) diag(λ1, λ2) R(φ)ᵀ``; a strong one

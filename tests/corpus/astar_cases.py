@@ -16,7 +16,7 @@ from exact_cases import CASES as EXACT_CASES
 from exact_cases import build_planner, case_inputs, passable_cells
 
 from anisonav import Planner, compile_field, parse_legend
-from anisonav.search.arcs import variant
+from anisonav.search.costs.arcs import variant
 
 #: The exact corpus' cases that the coarse heuristic serves (a potential, no slope model).
 EXACT_NAMES = ["pos-seg8", "pos-org16", "pos-seg32-rot", "gain-seg32", "gain-org48",
@@ -78,10 +78,15 @@ def astar_planner(index, inputs):
 def run_astar_case(index, inputs):
     """Every kernel of the goal-directed A* on case ``index``, through the search modules'
     interface: ``{result name: array}``."""
-    from anisonav.search.bounded import bucket_queue, fast_arcs, run_bounded, uniform_cells
-    from anisonav.search.coarse import band_minimum, build_grid, coarse_bound, portal_distances
-    from anisonav.search.corridor import bounded_search
-    from anisonav.search.prefetch import block_order, fill_bounds
+    from anisonav.search.astar.bounded import bucket_queue, fast_arcs, run_bounded, uniform_cells
+    from anisonav.search.astar.coarse import (
+        band_minimum,
+        build_grid,
+        coarse_bound,
+        portal_distances,
+    )
+    from anisonav.search.astar.corridor import bounded_search
+    from anisonav.search.astar.prefetch import block_order, fill_bounds
 
     planner, k, p = astar_planner(index, inputs)
     field, tables, arrays = planner.field, planner.tables, planner.arrays

@@ -189,11 +189,11 @@ def passable_cells(planner, count, seed):
 def run_case(index, inputs):
     """Every exact search of case ``index`` through the search modules' interface:
     ``{result name: array}``."""
-    from anisonav.search.accounting import account, trace
-    from anisonav.search.allocation import allocate
-    from anisonav.search.bellman import NO_LOOP, label_correcting, simple_path_slack
-    from anisonav.search.buckets import bucket_search
-    from anisonav.search.dijkstra import dijkstra
+    from anisonav.search.exact.accounting import account, trace
+    from anisonav.search.exact.allocation import allocate
+    from anisonav.search.exact.bellman import NO_LOOP, label_correcting, simple_path_slack
+    from anisonav.search.exact.buckets import bucket_search
+    from anisonav.search.exact.dijkstra import dijkstra
 
     planner = build_planner(index, inputs)
     field, arrays, variant = planner.field, planner.arrays, planner.variant

@@ -4,7 +4,7 @@ Run from the repository root (``.venv/bin/python tests/corpus/record_eikonal.py`
 ``tests/corpus/eikonal.npz`` next to itself.  Every case is built from a description (a sample
 map's name, or a random map's seed and options) by :func:`cases`, which the test
 (``tests/test_engine_eikonal.py``) imports to rebuild the same inputs, then computes the same
-outputs through the public functions of ``anisonav.search.eikonal*`` with :func:`outputs`.
+outputs through the public functions of ``anisonav.search.eikonal.march*`` with :func:`outputs`.
 
 Each case exercises one of the kernels' variants: per-unit weak units (closed form), strong and
 mixed units (iterative solve, tabulated minimisers; mixed units on the terrain maps), relaxed strong units (``F**``), a
@@ -177,9 +177,9 @@ def cases():
 
 def outputs(field, options, start, goals):
     """Everything the group's public functions compute on one case, by name."""
-    from anisonav.search import eikonal as ek
-    from anisonav.search.eikonal_paths import segment_passable
-    from anisonav.search.eikonal_solver import EikonalSolver
+    from anisonav.search.eikonal import march as ek
+    from anisonav.search.eikonal.paths import segment_passable
+    from anisonav.search.eikonal.solver import EikonalSolver
 
     res = {}
     solver = EikonalSolver(field, **options)

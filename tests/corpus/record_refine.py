@@ -101,7 +101,7 @@ def build(case: dict):
 
 
 def model_of(field, planner):
-    from anisonav.search.segments import model_arrays, scratch_for
+    from anisonav.search.refine.segments import model_arrays, scratch_for
 
     tables = planner.tables
     return (model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps),
@@ -153,7 +153,7 @@ def model_entries(model, scratch, field, seed: int) -> dict:
 def segment_entries(model, scratch, ends, cells) -> dict:
     """The segment rule's cost and ground vector of each segment ``ends[i]``, and the piece and
     cell costs of cell ``cells[i]`` (row, col, edge) along its direction."""
-    from anisonav.search.segments import cell_cost, ground_vector, piece_cost, segment_cost
+    from anisonav.search.refine.segments import cell_cost, ground_vector, piece_cost, segment_cost
 
     cost, ground, piece, cell = [], [], [], []
     for (x0, y0, x1, y1), (r, c, e) in zip(ends, cells):
@@ -170,7 +170,7 @@ def segment_entries(model, scratch, ends, cells) -> dict:
 
 def refine_entries(model, scratch, paths, n_units: int) -> dict:
     """Refined polylines of the graph paths and the accounting of both."""
-    from anisonav.search.refine import account_polyline, polyline_cost, refine_polyline
+    from anisonav.search.refine.any_angle import account_polyline, polyline_cost, refine_polyline
 
     out = {}
     for q, cells in enumerate(paths):
@@ -192,7 +192,7 @@ def refine_entries(model, scratch, paths, n_units: int) -> dict:
 def relaxed_entries(field, planner, seed: int) -> dict:
     """``relaxed_unit_costs`` of random ground vectors under the field's envelopes."""
     from anisonav.model.envelope import gap_table
-    from anisonav.search.segments import model_arrays, relaxed_unit_costs
+    from anisonav.search.refine.segments import model_arrays, relaxed_unit_costs
 
     if field.coefficients is not None:
         return {}

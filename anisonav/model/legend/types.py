@@ -284,7 +284,7 @@ class ArcSlopeModel:
     """The ``slope_model:`` block: an arc's cost from the height difference of its ends.
 
     An arc of horizontal length ``L`` climbing ``Δh`` (``g = Δh/L``) over units costing ``w``
-    (their tensors, by the segment or origin rule) costs (:mod:`anisonav.search.slopes`):
+    (their tensors, by the segment or origin rule) costs (:mod:`anisonav.search.costs.slopes`):
 
     * ``'r.walk'``: ``a·L + b·Δh`` (``g ≥ 0``), ``+ c·Δh`` (``slope_factor ≤ g < 0``),
       ``+ d·Δh`` (``g < slope_factor``), ``+ λ·w`` — GRASS r.walk, seconds;

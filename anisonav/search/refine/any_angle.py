@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 # The kernels and their tuning (the line searches' brackets and steps, the sweeps' stopping
 # shares, the rounds of boundary crossings) are the engine's: engine/refine/refine.hpp.
@@ -41,8 +41,8 @@ def refine_polyline(model, scratch, px, py) -> tuple[np.ndarray, np.ndarray]:
     Parameters
     ----------
     model, scratch :
-        As :func:`anisonav.search.segments.model_arrays` and
-        :func:`anisonav.search.segments.scratch_for` return them.
+        As :func:`anisonav.search.refine.segments.model_arrays` and
+        :func:`anisonav.search.refine.segments.scratch_for` return them.
     px, py : (N,) float64
         The graph path's vertices.
 

@@ -5,11 +5,11 @@ The labels come from a :class:`WindowSource` (the application layer's: a raster 
 are asked for.  :func:`plan_windowed` plans in two steps:
 
 1. **An upper bound.**  A first window, the points' bounding box grown by a margin, is read and
-   a quick feasible path found in it by weighted A* (:mod:`anisonav.search.corridor`): its
+   a quick feasible path found in it by weighted A* (:mod:`anisonav.search.astar.corridor`): its
    reduced cost ``U_i`` to each goal bounds the optimum of the *whole raster* from above.
 2. **The ellipse window.**  No path of reduced cost ``≤ U_i`` leaves the ellipse
    ``|X − X_s| + |X − X_g| ≤ U_i / m`` (``m`` the least reduced cost per metre of the legend's
-   units; :mod:`anisonav.search.ellipse`).  The bounding box of the ellipses is read (or cut
+   units; :mod:`anisonav.search.astar.ellipse`).  The bounding box of the ellipses is read (or cut
    from the first window when it lies inside) and the exact coarse-bounded A* runs there,
    restricted to the corridor of blocks whose bound ``h_start + h_goal`` does not exceed
    ``U``.  Its optimum is the whole raster's: the ellipse *is* the certificate, known before
@@ -39,7 +39,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import InputError, MemoryLimitError, UnreachableError
+from ...errors import InputError, MemoryLimitError, UnreachableError
 
 #: Bytes per cell of a windowed search besides the labels: unit index 1 and the exact search's
 #: state 26 on the bucket queue (distance 8, parent 1, cached bound 8, links 8, state 1; 21 on
@@ -180,7 +180,7 @@ class _Session:
 
     def load(self, window, labels=None):
         """Read (or take) a window's labels; ``(field, source planner, start, goals)`` local."""
-        from .api import Planner
+        from ..api import Planner
 
         if not self.fits(window):
             self.refuse(window)
@@ -199,7 +199,7 @@ class _Session:
 
     def search(self, field, source, s_local, g_local, *, corridor, upper=None, weighted=False):
         """The exact search (or, ``weighted``, only the upper-bound pass) on a window."""
-        from .arcs import kernel_arrays, variant
+        from ..costs.arcs import kernel_arrays, variant
         from .bounded import run_bounded
         from .coarse import build_grid, coarse_bound
         from .corridor import UPPER_WEIGHT, bounded_search
@@ -257,7 +257,7 @@ def plan_windowed(raster, start, goals, *, neighbourhood=32, edge_cost="segment"
         a quarter of its larger side, at least 64).
     corridor : bool
         Restrict the exact search to the corridor of the upper bound
-        (:mod:`anisonav.search.corridor`).
+        (:mod:`anisonav.search.astar.corridor`).
     ellipse : bool
         Plan on the ellipse window of the first window's upper bound (module docstring);
         False: grow windows until the band certificate holds (slower; for comparison).
@@ -277,8 +277,8 @@ def plan_windowed(raster, start, goals, *, neighbourhood=32, edge_cost="segment"
     NegativeLoopError / InputError
         The legend admits no potential (windowed plans need one; plan the whole raster).
     """
-    from .api import Planner
-    from .assembly import plan_result
+    from ..api import Planner
+    from ..assembly import plan_result
     from .ellipse import ellipse_window, least_rate
 
     max_memory = int(default_max_memory() if max_memory is None else max_memory)

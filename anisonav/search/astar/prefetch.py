@@ -9,7 +9,7 @@ bound); the search reads that slot and prices a bound itself only where it is st
 
 Order.  A* with the consistent bound closes a cell ``x`` at key ``g(x) + h(x) ≥ h_s(x) + h(x)``,
 ``h_s`` the coarse bound from the start, so a block whose least ``h_s + h`` (:meth:`CoarseBound.through
-<anisonav.search.coarse.CoarseBound.through>`) is low is reached early and a block whose least sum
+<anisonav.search.astar.coarse.CoarseBound.through>`) is low is reached early and a block whose least sum
 exceeds the optimum is never closed: the thread prices blocks in increasing order of that sum, the
 blocks the search needs first and the blocks it never needs last.  It keeps within
 :data:`LOOKAHEAD` of the key the search closed last (which the search writes down for it), and
@@ -29,7 +29,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 #: Blocks priced per step of the thread: between steps it checks whether to stop and how far
 #: the search has got (a few milliseconds of work for blocks of 16² cells).
@@ -83,8 +83,8 @@ class BoundPrefetch:
     --------
     >>> from anisonav.model.legend import parse_legend
     >>> from anisonav.field import compile_field
-    >>> from anisonav.search.arcs import build_arc_tables
-    >>> from anisonav.search.coarse import build_grid, coarse_bound
+    >>> from anisonav.search.costs.arcs import build_arc_tables
+    >>> from anisonav.search.astar.coarse import build_grid, coarse_bound
     >>> legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
     >>> field = compile_field(np.ones((40, 40), int), legend)
     >>> grid = build_grid(field, build_arc_tables(field, 8), np.zeros(2), k=16)

@@ -1,6 +1,6 @@
 """Plans from the eikonal solver, checked against the field they come from.
 
-The solver (:mod:`~anisonav.search.eikonal_solver`) gives the cost-to-go field and back-tracked
+The solver (:mod:`~anisonav.search.eikonal.solver`) gives the cost-to-go field and back-tracked
 paths.  A back-tracked path dearer than the field beyond the solver's accuracy (thin features
 the bilinear interpolation of directions blurs: a road a few cells wide) is compared with the
 path along each cell's own upwind direction and with the graph's path, costed alike; the
@@ -12,9 +12,9 @@ import time
 
 import numpy as np
 
-from ..errors import UnreachableError
-from .accounting import trace
-from .results import CostToGo, PlanResult
+from ...errors import UnreachableError
+from ..exact.accounting import trace
+from ..results import CostToGo, PlanResult
 
 #: A path agrees with the field when within this share of the reduced (non-negative) cost.
 ACCURACY = 5e-3

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 from .dijkstra import NO_FAST_ARCS
 
 #: Largest ring of buckets worth using (max arc / Δ); beyond it the binary heap serves better.
@@ -28,7 +28,7 @@ def bucket_search(arrays, variant, potential, lower, width, ring, starts, seeds,
                   jac, dist, parent, limit=np.inf, fast=NO_FAST_ARCS) -> int:
     """Dijkstra / A* of a variant on Dinitz's bucket queue of ``ring`` buckets of ``width``:
     reduced distances into ``dist``, arriving offsets into ``parent``; the settled cells
-    (``fast``: as for :func:`anisonav.search.dijkstra.dijkstra`)."""
+    (``fast``: as for :func:`anisonav.search.exact.dijkstra.dijkstra`)."""
     return _engine.exact_buckets(arrays, variant, potential, lower, float(width), int(ring),
                                  starts, seeds, goals, float(hscale), jac, dist, parent,
                                  float(limit), *fast)

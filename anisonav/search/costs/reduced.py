@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.loops import max_margin_potential
+from ...model.loops import max_margin_potential
+from ..exact.buckets import HEURISTIC_SHARE, MAX_RING
 from .arcs import cell_coefficients, cell_cost_range
-from .buckets import HEURISTIC_SHARE, MAX_RING
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,7 +40,7 @@ class ReducedGraph:
         The A* heuristic's cost per metre (0: no heuristic).
     rings : dict
         ``{astar: (width, slots)}`` of the bucket queue for plain Dijkstra (False) and for A*
-        with :data:`~anisonav.search.buckets.HEURISTIC_SHARE` of the heuristic (True); ``(0, 0)``
+        with :data:`~anisonav.search.exact.buckets.HEURISTIC_SHARE` of the heuristic (True); ``(0, 0)``
         where buckets do not serve.
     """
 

@@ -5,7 +5,7 @@ variants) keeps one label per cell, its best charge.  Where the planner's potent
 reduced arc ≥ 0 it is label-setting (Dijkstra / A* on the binary heap, keyed by the deficit
 ``B − b`` less the potential); otherwise label-correcting, where a loop that gains is a place to
 charge: its anchor cell is charged to what driving it to exhaustion gives, and a path through
-the anchor drives it as many laps as pay (:func:`~anisonav.search.battery_drive.drive`).
+the anchor drives it as many laps as pay (:func:`~anisonav.search.exact.battery_drive.drive`).
 
 A goal no charge reaches raises :class:`~anisonav.errors.UnreachableError` with the least
 initial charge that would reach it, found by bisection over the initial charge with the same
@@ -19,14 +19,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import _engine
-from ..errors import InputError, UnreachableError
+from ... import _engine
+from ...errors import InputError, UnreachableError
+from ..refine.polyline import graph_path
+from ..results import PlanResult
 from .accounting import path_along, trace
 from .battery import Battery
 from .battery_drive import RELATIVE_TOLERANCE, drive, heights_of
 from .battery_refine import refine_battery_paths
-from .polyline import graph_path
-from .results import PlanResult
 
 __all__ = ["ChargeSearch", "charge_search", "battery_plan", "plan_with_battery",
            "least_initial_charge"]
@@ -155,7 +155,7 @@ def plan_with_battery(planner, battery, starts, goals, whole_field=False, refine
 
 def battery_plan(planner, battery: Battery, start, goals, whole_field=False, refine=False):
     """``(PlanResult, ChargeSearch)``: the paths from ``start`` to ``goals`` that arrive with
-    the most charge, with their :class:`~anisonav.search.battery.BatteryUse` (refined where
+    the most charge, with their :class:`~anisonav.search.exact.battery.BatteryUse` (refined where
     ``refine`` and the polyline keeps the battery's rules: :mod:`.battery_refine`);
     ``whole_field``: the search covers every cell (for the charge raster)."""
     if not isinstance(battery, Battery):

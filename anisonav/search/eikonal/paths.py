@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 #: Back-tracking step, in cells.
 STEP = 0.5

@@ -1,6 +1,6 @@
 """Driving a battery plan's path: its charge arc by arc, and the charging loops it drives.
 
-A search (:func:`~anisonav.search.battery_plan.charge_search`) gives each cell its best charge
+A search (:func:`~anisonav.search.exact.battery_plan.charge_search`) gives each cell its best charge
 and, where a loop gains, the loop and its anchor; :func:`drive` follows a traced graph path from
 the start and, at an anchor reached with less than the search's charge there, drives its loops
 as many laps as pay, which may drive other loops on the way (loops nest).
@@ -11,10 +11,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
+from ..costs.reduced import height_gain
 from .accounting import arc_indices
 from .battery import Battery, BatteryUse, ChargingLoop
-from .reduced import height_gain
 
 __all__ = ["drive", "arc_energies", "RELATIVE_TOLERANCE"]
 

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .results import Switchback
+from ..results import Switchback
 from .segments import cell_cost, ground_vector, segment_cost
 
 #: Switchbacks saving less than this per metre driven are not reported (as for relaxed ones).
@@ -80,7 +80,7 @@ def _stretch(g, first, last, saved) -> Switchback:
 def driven_switchbacks(model, x, y, segment) -> tuple:
     """The switchbacks a polyline drives with explicit vertices (see the module docstring).
 
-    ``model`` as :func:`anisonav.search.segments.model_arrays` returns it, ``x, y`` the vertices
+    ``model`` as :func:`anisonav.search.refine.segments.model_arrays` returns it, ``x, y`` the vertices
     (pixel coordinates), ``segment`` each segment's cost.
     """
     if len(x) < 3:

@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
-from .choices import ORIGIN
+from ... import _engine
+from ..choices import ORIGIN
 
 NO_LOOP = -1
 

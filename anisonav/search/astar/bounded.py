@@ -34,8 +34,8 @@ from contextlib import nullcontext
 
 import numpy as np
 
-from .. import _engine
-from .arcs import SEGMENT
+from ... import _engine
+from ..costs.arcs import SEGMENT
 
 #: ``state`` of a cell: not reached, queued, closed, or proven to reach no goal (+inf bound).
 _UNSEEN, _QUEUED, _CLOSED, _DEAD = 0, 1, 2, 3
@@ -145,7 +145,7 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     ``queue``: ``(width, ring, share)`` of :func:`bucket_queue` for the exact bucket-queue search
     (``weight`` must be 1), or None for the binary heap (any ``weight`` ≥ 1).  ``fast``: the
     ``(uniform, costs)`` of :func:`fast_arcs` (None: every arc costed by its rule).
-    ``ahead``: a :class:`~anisonav.search.prefetch.BoundPrefetch` of ``bound``, which prices
+    ``ahead``: a :class:`~anisonav.search.astar.prefetch.BoundPrefetch` of ``bound``, which prices
     cells' bounds on a second thread while the search runs (the result is the same without it).
 
     ``dist`` and ``parent`` hold the reduced distance and arriving offset of every cell the

@@ -21,12 +21,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import _engine
-from ..model.envelope import gap_table
-from ..model.stencils import segment_cells, stencil
-from ..model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
-from .choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
-from .segments import model_arrays, relaxed_unit_costs
+from ... import _engine
+from ...model.envelope import gap_table
+from ...model.stencils import segment_cells, stencil
+from ...model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
+from ..choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
+from ..refine.segments import model_arrays, relaxed_unit_costs
 from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}
@@ -120,7 +120,7 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     -------
     ArcTables
     """
-    from ..errors import InputError
+    from ...errors import InputError
 
     if edge_cost not in EDGE_COST_RULES:
         raise InputError(f"edge cost rule must be one of {sorted(EDGE_COST_RULES)}, not {edge_cost!r}")
@@ -198,7 +198,7 @@ def cell_cost_per_length(coefficients, row, col, ux, uy):
 
 def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     """Which specialised kernel serves a field and tables: ``(rule, per-cell coefficients,
-    arc-slope model code)`` (0: no model; :mod:`anisonav.search.slopes`)."""
+    arc-slope model code)`` (0: no model; :mod:`anisonav.search.costs.slopes`)."""
     return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
@@ -274,7 +274,7 @@ class KernelArrays(NamedTuple):
 
 def kernel_arrays(field, tables, slope=None) -> KernelArrays:
     """The arrays every arc-cost function and search kernel takes first (``slope``: the
-    prepared :class:`~anisonav.search.slopes.SlopeArcs`, if any)."""
+    prepared :class:`~anisonav.search.costs.slopes.SlopeArcs`, if any)."""
     coefficients = cell_coefficients(field) if field.coefficients is not None else NO_COEFFICIENTS
     heights, params, lengths = ((NO_HEIGHTS, NO_PARAMS, NO_LENGTHS) if slope is None
                                 else (slope.heights, slope.params, slope.lengths))

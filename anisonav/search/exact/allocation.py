@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 #: Allocation of unreached cells.
 UNREACHED = -1

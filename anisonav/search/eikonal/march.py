@@ -42,9 +42,9 @@ from math import atan2
 
 import numpy as np
 
-from .. import _engine
-from ..model.stencils import segment_cells, stencil
-from ..model.tensors import strong_coefficients
+from ... import _engine
+from ...model.stencils import segment_cells, stencil
+from ...model.tensors import strong_coefficients
 
 #: Stencils the solver accepts (primitive offsets of radius 2 and 3) and its default.
 EIKONAL_STENCILS = (16, 32)
@@ -95,7 +95,7 @@ class EikonalTables:
         for a move through the triangle (no corner cutting).
     unit_coefficients : (U, UNIT_WIDTH) float64
         ``[w11, w12, w22, c, b1, b2]`` of each unit (see
-        :func:`anisonav.search.arcs.cell_cost_per_length`) and its convex envelope's gaps
+        :func:`anisonav.search.costs.arcs.cell_cost_per_length`) and its convex envelope's gaps
         (:func:`unit_coefficients`); per-cell fields use their own six.
     """
 
@@ -145,7 +145,7 @@ def unit_coefficients(field) -> np.ndarray:
     cost of a switchback between the legs), so strong units with a negative eigenvalue become
     convex.  Units that admit gaining loops on their own keep ``F`` (and stay non-convex).
     """
-    from ..model.envelope import gap_table
+    from ...model.envelope import gap_table
 
     out = np.zeros((len(field.names), UNIT_WIDTH))
     for u, code in enumerate(field.anisotropy):

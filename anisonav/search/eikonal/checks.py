@@ -6,7 +6,7 @@
   ``s(c + ⟨b, u⟩)`` is convex iff ``c ≥ |b|`` (both eigenvalues ≥ 0); with a negative
   eigenvalue the skew-norm has a square-root kink where it changes sign and is not convex.
   Sums of convex parts (mixed units) are convex.  A per-unit strong unit with a negative
-  eigenvalue is replaced by its convex envelope ``F**`` (:func:`anisonav.search.eikonal.unit_coefficients`)
+  eigenvalue is replaced by its convex envelope ``F**`` (:func:`anisonav.search.eikonal.march.unit_coefficients`)
   unless it admits gaining loops on its own; per-cell (terrain) fields are not relaxed.
 * **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
   least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
@@ -18,15 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
-from .eikonal import polygon_offsets
+from ... import _engine
+from .march import polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
 CAUSALITY_SAMPLES = 5
 
 
 def half_causality_margin(field, interior, potential) -> float:
-    """Keep the 16-neighbour polygon (the :data:`~anisonav.search.eikonal.HALF` mark of
+    """Keep the 16-neighbour polygon (the :data:`~anisonav.search.eikonal.march.HALF` mark of
     ``interior``, in place) only on cells where it is causal; the least margin over those
     (inf if none).  Every update of such a cell interpolates values of its own polygon's
     offsets, so the margin of each cell's own polygon bounds its rise (Dijkstra order and
@@ -41,7 +41,7 @@ def causality_margin(field, tables, potential, skip=None) -> float:
     """The least rise of an update over the values it interpolates (< 0: not causal).
 
     Over every unit present (or cell, for per-cell fields, but those ``skip`` marks
-    :data:`~anisonav.search.eikonal.HALF`: they take the 16-neighbour polygon, checked by
+    :data:`~anisonav.search.eikonal.march.HALF`: they take the 16-neighbour polygon, checked by
     :func:`half_causality_margin`), edge and sample point.
     """
     ell = np.asarray(potential, dtype=float)

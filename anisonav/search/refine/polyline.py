@@ -14,8 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from .refine import account_polyline, refine_polyline
-from .results import Switchback, UnitShare
+from ..results import Switchback, UnitShare
+from .any_angle import account_polyline, refine_polyline
 from .segments import model_arrays, scratch_for
 from .zigzags import driven_switchbacks
 

@@ -5,7 +5,7 @@
 2. An upper bound ``U``: the cost of a quick feasible path, found by weighted A*
    (``g + 2·h``) on the fine grid.
 3. The corridor: every block whose best start → block → goal bound is at most ``U``
-   (:func:`~anisonav.search.coarse.block_through`); any optimal path lies inside it, since each
+   (:func:`~anisonav.search.astar.coarse.block_through`); any optimal path lies inside it, since each
    of its cells ``x`` has ``h_start(x) + h_goal(x) ≤ C* ≤ U``.
 4. Exact A* with the goal bound, restricted to the corridor.
 
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import COARSE_GAIN
 from .bounded import bucket_queue, fast_arcs, run_bounded
-from .choices import COARSE_GAIN
 from .coarse import build_grid, coarse_bound
 from .prefetch import BoundPrefetch, block_order, helper_cores
 
@@ -57,7 +57,7 @@ class SearchStats:
         ``'buckets'`` or ``'heap'``: the exact search's priority queue.
     priced_ahead : int
         Cells whose coarse bound a second thread priced ahead of the exact search
-        (:mod:`~anisonav.search.prefetch`; 0: no second thread).
+        (:mod:`~anisonav.search.astar.prefetch`; 0: no second thread).
     """
 
     cells: int
@@ -83,23 +83,23 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     Parameters
     ----------
     field, tables, arrays :
-        The field, its :class:`~anisonav.search.arcs.ArcTables` and kernel arrays.
+        The field, its :class:`~anisonav.search.costs.arcs.ArcTables` and kernel arrays.
     potential : (2,) float64
         The linear potential ``ℓ`` (reduced costs ``w − ⟨ℓ, g⟩`` must be ≥ 0).
     reduction, lower : (C, K) float64
         ``⟨ℓ, g_k⟩`` and the least reduced cost of each offset (as :class:`Planner` holds them).
     variant_key : tuple
-        :func:`~anisonav.search.arcs.variant` of the field and tables.
+        :func:`~anisonav.search.costs.arcs.variant` of the field and tables.
     start : (int, int)
     goals : list of (int, int)
     corridor : bool
         Restrict the exact search to the corridor of an upper bound (computed by weighted A*
         unless ``upper`` is given).
     k : int, optional
-        Block size (default: :func:`~anisonav.search.coarse.choose_block`).
+        Block size (default: :func:`~anisonav.search.astar.coarse.choose_block`).
     greatest : (C, K) float64, optional
         The greatest reduced cost of each offset's arcs: the exact search then runs on a bucket
-        queue (:func:`~anisonav.search.bounded.bucket_queue`) when it can, else on a binary heap.
+        queue (:func:`~anisonav.search.astar.bounded.bucket_queue`) when it can, else on a binary heap.
     upper : float, optional
         A known upper bound of the reduced cost to every goal (a corridor then needs no pass of
         its own).
@@ -117,7 +117,7 @@ def bounded_search(field, tables, arrays, potential, reduction, lower, variant_k
     dist, parent : (rows, cols) arrays
         Reduced distances and arriving offsets of the cells the search reached (-1: the
         start); +inf and -1 at goals it did not reach, 0 at other cells it did not reach (its
-        state is written only where it reaches: :func:`~anisonav.search.bounded.run_bounded`).
+        state is written only where it reaches: :func:`~anisonav.search.astar.bounded.run_bounded`).
     stats : SearchStats
     """
     rows, cols = field.shape
@@ -175,7 +175,7 @@ def _coarse_stage(field, tables, arrays, potential, reduction, start, goals, k, 
     ``forward`` asks for it.
 
     On large maps with a second core, that core builds the fast-path mask
-    (:func:`~anisonav.search.bounded.fast_arcs`) and then runs the coarse search from the
+    (:func:`~anisonav.search.astar.bounded.fast_arcs`) and then runs the coarse search from the
     start, while this thread builds the grid and runs it from the goals.  The tasks share no
     output and read only the field and grid, and their kernels release the GIL: the results are
     those of running them one after the other, on one core or two.

@@ -2,7 +2,7 @@
 
 The searches return parents (the arc reaching each cell); here they become cells, and every arc
 of a path is priced again by the very rule the search used (``segment_rule`` or ``origin_rule``
-of :mod:`anisonav.search.arcs`: one implementation of each rule), this time keeping the ground
+of :mod:`anisonav.search.costs.arcs`: one implementation of each rule), this time keeping the ground
 length and cost each piece of the arc spends in its unit.  Tracing a path back is a Python loop over the path's cells, never
 over the raster.
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
-from .results import NegativeLoop, Path, UnitShare
+from ... import _engine
+from ..results import NegativeLoop, Path, UnitShare
 
 __all__ = ["trace", "arc_indices", "account", "path_of", "path_along", "loop_of"]
 
@@ -43,7 +43,7 @@ def arc_indices(offsets, cells) -> np.ndarray:
 
 def account(variant, arrays, field, cells):
     """``(shares (U, 2), clamped_gain, clamped_arcs, total, slope_cost)`` of the arcs along
-    ``cells`` priced by the arc costs of ``variant`` (:func:`anisonav.search.arcs.variant`;
+    ``cells`` priced by the arc costs of ``variant`` (:func:`anisonav.search.costs.arcs.variant`;
     ``slope_cost``: the arc-slope model's own terms, 0 without one)."""
     cells = np.ascontiguousarray(cells, dtype=np.int64).reshape(-1, 2)
     ks = arc_indices(arrays.offsets, cells)

@@ -3,7 +3,7 @@
 One compiled traversal (the engine's ``engine/model/traversal.hpp``, which
 :func:`anisonav.model.traversal.segment_pieces` exposes) serves everything that costs a
 segment: the stencil's arc tables, the refinement of paths and the accounting of refined
-polylines (:mod:`anisonav.search.refine`).
+polylines (:mod:`anisonav.search.refine.any_angle`).
 
 Coordinates are pixel coordinates with cell ``(row, col)`` the unit square centred on
 ``(x, y) = (col, row)``.  A segment's cost is
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6) or a (1, 1, 6) stand-in, per_cell, gap_ptr, gaps, relax,
@@ -80,7 +80,7 @@ def scratch_for(shape) -> tuple:
 def unit_coefficients(field) -> np.ndarray:
     """Six coefficients ``[w11, w12, w22, c, b1, b2]`` per unit of a per-unit field (zeros if
     impassable): weak and isotropic ``W = A``; strong ``c = tr A/2``, ``b = ((a11 − a22)/2, a12)``."""
-    from ..model.tensors import ANISOTROPY_CODES
+    from ...model.tensors import ANISOTROPY_CODES
 
     out = np.zeros((len(field.names), 6))
     for u, a in enumerate(field.matrices):

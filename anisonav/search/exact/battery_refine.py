@@ -1,8 +1,8 @@
 """Refined paths under a battery: the polyline's charge, segment by segment, and when the graph
 path is kept instead.
 
-A battery plan's graph path (:mod:`~anisonav.search.battery_plan`) is refined as a plain plan's
-(:mod:`~anisonav.search.polyline`); each segment of the polyline is then driven as an arc is:
+A battery plan's graph path (:mod:`~anisonav.search.exact.battery_plan`) is refined as a plain plan's
+(:mod:`~anisonav.search.refine.polyline`); each segment of the polyline is then driven as an arc is:
 its energy ``c`` (its cost under the segment rule plus the descent gain ``k·Δh`` between its
 ends, heights interpolated bilinearly) may be driven from charge ``b`` only if
 ``b − c ≥ reserve``, and arrives with ``min(b − c, capacity)``.  The refined path is kept when it
@@ -16,11 +16,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..model.geometry import heights_at
+from ...model.geometry import heights_at
+from ..choices import ORIGIN
+from ..refine.polyline import refine_path_segments
 from .battery import Battery, BatteryUse
 from .battery_drive import RELATIVE_TOLERANCE
-from .choices import ORIGIN
-from .polyline import refine_path_segments
 
 __all__ = ["refine_battery_paths", "charge_along"]
 

@@ -19,14 +19,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import _engine
-from ..model.loops import max_margin_potential
-from ..model.stencils import stencil
-from ..model.tensors import six_coefficients
-from .arcs import cell_cost_range
-from .buckets import MAX_RING
-from .choices import EIKONAL_ORDERS
-from .eikonal import (
+from ... import _engine
+from ...model.loops import max_margin_potential
+from ...model.stencils import stencil
+from ...model.tensors import six_coefficients
+from ..choices import EIKONAL_ORDERS
+from ..costs.arcs import cell_cost_range
+from ..exact.buckets import MAX_RING
+from ..results import CostToGo, Path, UnitShare
+from .checks import causality_margin, half_causality_margin, nonconvex_units
+from .march import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
     HALF,
@@ -39,9 +41,7 @@ from .eikonal import (
     solve,
     weak_tables,
 )
-from .eikonal_checks import causality_margin, half_causality_margin, nonconvex_units
-from .eikonal_paths import STEP, polyline_cost, simplify, trace
-from .results import CostToGo, Path, UnitShare
+from .paths import STEP, polyline_cost, simplify, trace
 
 
 def arriving_directions(edge, tpar, offsets, start_r, start_c):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import libm
+from ...model import libm
 
 #: Model codes (``params[0]``, and the third item of a kernel variant; 0: no model).
 NONE, RWALK, TOBLER, VERTICAL_FACTOR = 0, 1, 2, 3
@@ -200,7 +200,7 @@ def prepare_slope_arcs(model, field, tables) -> SlopeArcs:
     model : anisonav.model.legend.ArcSlopeModel
     field : anisonav.field.Field
         With ``heights`` (the DEM).
-    tables : anisonav.search.arcs.ArcTables
+    tables : anisonav.search.costs.arcs.ArcTables
     """
     heights = np.ascontiguousarray(field.heights, dtype=np.float64)
     passable_cells = field.passable[field.unit_index]

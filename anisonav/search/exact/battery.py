@@ -3,7 +3,7 @@
 With a battery the arc costs are energies (per metre: e.g. Wh/m).  An arc of energy ``c`` may be
 driven from charge ``b`` only if ``b − c ≥ reserve``; the charge on arrival is
 ``min(b − c, capacity)``: regeneration beyond a full battery is lost.  The best path arrives with
-the most charge (docs/battery.md).  :mod:`~anisonav.search.battery_plan` searches under these
+the most charge (docs/battery.md).  :mod:`~anisonav.search.exact.battery_plan` searches under these
 rules.
 
 Examples
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = ["Battery", "BatteryUse", "ChargingLoop", "parse_charge"]
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _engine
+from ... import _engine
 
 #: No fast path: every arc is priced by its rule.
 NO_FAST_ARCS = (np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1)))
@@ -21,10 +21,10 @@ NO_FAST_ARCS = (np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1)))
 
 def dijkstra(arrays, variant, potential, lower, starts, seeds, goals, hscale, jac, dist, parent,
              limit=np.inf, fast=NO_FAST_ARCS) -> int:
-    """Dijkstra / A* of a variant (:func:`anisonav.search.arcs.variant`) on the heap: reduced
+    """Dijkstra / A* of a variant (:func:`anisonav.search.costs.arcs.variant`) on the heap: reduced
     distances into ``dist``, arriving offsets into ``parent``; the number of settled cells.
 
-    ``fast``: ``(uniform, costs)`` of :func:`anisonav.search.bounded.fast_arcs`, the cells
+    ``fast``: ``(uniform, costs)`` of :func:`anisonav.search.astar.bounded.fast_arcs`, the cells
     whose arcs all lie in one unit priced from a table (the same bits as the rule)."""
     return _engine.exact_dijkstra(arrays, variant, potential, lower, starts, seeds, goals,
                                   float(hscale), jac, dist, parent, float(limit), *fast)

@@ -65,8 +65,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _engine
-from .arcs import ORIGIN, cell_coefficients
+from ... import _engine
+from ..costs.arcs import ORIGIN, cell_coefficients
 
 #: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
 SAFETY = 1.0 - 1e-9
@@ -211,7 +211,7 @@ def build_grid(field, tables, potential, k: int | None = None, p: int | None = N
     --------
     >>> from anisonav.model.legend import parse_legend
     >>> from anisonav.field import compile_field
-    >>> from anisonav.search.arcs import build_arc_tables
+    >>> from anisonav.search.costs.arcs import build_arc_tables
     >>> legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
     >>> field = compile_field(np.ones((40, 40), int), legend)
     >>> grid = build_grid(field, build_arc_tables(field, 8), np.zeros(2), k=16)
@@ -416,7 +416,7 @@ class CoarseBound:
     --------
     >>> from anisonav.model.legend import parse_legend
     >>> from anisonav.field import compile_field
-    >>> from anisonav.search.arcs import build_arc_tables
+    >>> from anisonav.search.costs.arcs import build_arc_tables
     >>> legend = parse_legend("units: [{value: 1, name: g, anisotropy: isotropic, eigenvalue: 4}]")
     >>> field = compile_field(np.ones((40, 40), int), legend)
     >>> grid = build_grid(field, build_arc_tables(field, 8), np.zeros(2), k=16)

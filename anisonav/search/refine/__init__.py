@@ -1,0 +1,1 @@
+"""Refinement (engine/refine/): exact segment costs, shortcuts and relaxation, refined paths and their switchbacks."""
