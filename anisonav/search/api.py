@@ -302,7 +302,6 @@ class Planner:
         from .exact.battery_plan import plan_with_battery
 
         starts, goals = checked_points(self.field, start, goals, starts)
-        refine = self.refine if refine is None else bool(refine)
         return plan_with_battery(self, battery, starts, goals, whole_field, refine)
 
     def plan_and_cost_to_go(self, start=None, goals=(), refine=None, *,
@@ -326,7 +325,6 @@ class Planner:
     def check_max_cost(self, goals, paths) -> None:
         """Goals whose least cost (the graph path's) exceeds ``max_cost`` are unreachable."""
         check_max_cost(self.max_cost, goals, paths)
-
     def polyline_refiner(self) -> Refiner:
         """The refiner of this planner's field and tables, made on first use."""
         if self._refiner is None:

@@ -137,13 +137,15 @@ def _unreachable(planner, battery, start, goals):
     return UnreachableError("no path from the start reaches " + "; ".join(parts), goals)
 
 
-def plan_with_battery(planner, battery, starts, goals, whole_field=False, refine=False):
+def plan_with_battery(planner, battery, starts, goals, whole_field=False, refine=None):
     """:func:`battery_plan` for :meth:`~anisonav.search.api.Planner.plan`'s checked points:
-    one start, no ``max_cost`` (the battery bounds the energy)."""
+    one start, no ``max_cost`` (the battery bounds the energy); ``refine`` None: the
+    planner's."""
     if len(starts) > 1:
         raise InputError("--battery plans from one start, not several")
     if planner.max_cost is not None:
         raise InputError("--battery takes no --max-cost: the battery's charge bounds the energy")
+    refine = planner.refine if refine is None else bool(refine)
     result, found = battery_plan(planner, battery, starts[0], goals, whole_field, refine)
     result.notes.extend(planner.notes)
     if planner.eikonal is not None:
