@@ -485,3 +485,62 @@ def test_a_corridor_keeps_the_search_out_of_its_blocks_even_inside_one_unit():
         assert open_dist.reshape(64, 64)[16:48, 16:48].any()  # the open search goes through
         assert not dist[16:48, 16:48].any()  # the cut one never enters
         assert open_dist[goal[0] * 64 + goal[1]] < dist[goal] < np.inf
+
+
+def road_grid(shape, spacing, width, offset):
+    """Labels: 1 on roads ``width`` cells wide every ``spacing`` cells across and down (the
+    first at ``offset``), 2 between them."""
+    labels = np.full(shape, 2, np.uint8)
+    rows, cols = np.arange(shape[0]), np.arange(shape[1])
+    labels[(rows - offset) % spacing < width, :] = 1
+    labels[:, (cols - offset) % spacing < width] = 1
+    return labels
+
+
+ROAD_GRIDS = [  # spacing, width, offset, neighbourhood, the field between the roads
+    (9, 2, 4, 16, ("isotropic", [9.0], 0.0)),
+    (13, 3, 5, 32, ("weak", [16.0, 9.0], 120.0)),
+    (21, 4, 10, 32, ("isotropic", [9.0], 0.0)),
+    (30, 2, 3, 8, ("weak", [16.0, 9.0], 30.0)),
+    (17, 1, 8, 32, ("weak", [25.0, 4.0], 75.0)),
+]
+
+
+@pytest.mark.parametrize("spacing,width,offset,size,between", ROAD_GRIDS)
+def test_coarse_bound_on_road_grids_of_several_spacings(spacing, width, offset, size, between):
+    """Road grids whose spacing and width are not the blocks': cell by cell the bound is at most
+    scipy's cost-to-go on the explicit graph and consistent on its every arc, for blocks of
+    several sizes and portal spacings; the coarse-bounded plans (with and without corridor)
+    corner to corner and to an inner cell cost scipy's optimum."""
+    shape = (61, 74)
+    labels = road_grid(shape, spacing, width, offset)
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, between)]
+    transform = TRANSFORMS["square"]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, "segment")
+    start, goals = (1, 2), [(shape[0] - 2, shape[1] - 1), (33, 40)]
+    planner = Planner(field, neighbourhood=size, relax=False, refine=False, heuristic="coarse")
+    radius = int(np.abs(planner.tables.offsets).max())
+    back = graph.T.tocsr()
+    for goal in goals:
+        to_goal = dijkstra(back, indices=goal[0] * shape[1] + goal[1])
+        scale = float(to_goal.max())
+        for k, p in ((8, 1), (8, 2), (16, 2), (16, 4), (32, 2)):
+            if k <= radius:
+                continue
+            grid = build_grid(field, planner.tables, planner.potential, k=k, p=p)
+            h = coarse_bound(grid, [goal]).field().ravel()
+            assert np.all(h <= to_goal + 1e-9 * scale), (k, p)
+            assert h.mean() > 0.3 * to_goal.mean()  # a bound with some bite
+            coo = graph.tocoo()
+            assert np.all(h[coo.row] <= coo.data + h[coo.col] + 1e-9 * scale), (k, p)
+    expected = dijkstra(graph, indices=start[0] * shape[1] + start[1])
+    for corridor in (False, True):
+        planner = Planner(field, neighbourhood=size, relax=False, refine=False,
+                          heuristic="coarse", corridor=corridor)
+        result = planner.plan(start, goals)
+        assert result.stats is not None
+        for goal, path in zip(goals, result.paths):
+            assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]],
+                                              rel=1e-9)
