@@ -74,6 +74,7 @@ test-pythons:
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/scale_bench.py
+	$(BIN)/python bench/roads_bench.py
 	$(BIN)/python bench/batch_bench.py
 	$(BIN)/python bench/eikonal_bench.py
 	$(BIN)/python bench/eikonal2_bench.py

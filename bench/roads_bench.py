@@ -18,6 +18,10 @@ field from the same start (Dijkstra over every cell: what a plan without goal di
 plan closed, both times, their ratio, the coarse stage's share, the coarse bound at the start
 against the exact cost (its tightness), and the plan's graph cost against the field's cost at
 the goal (exactness).  Targets: ≤ 30 % of the cells closed and ≤ 0.35 × the field's time.
+
+A last row is the control: isotropic, roads 16 cells wide every 256 cells, on the lines of the
+blocks of 16 cells the coarse grid takes at this size, which block rates do not blur; the gap
+to the 4-cell roads of nearly the same spacing (250) is what the blur costs.
 """
 from __future__ import annotations
 
@@ -42,6 +46,9 @@ FIELDS = {
 }
 SPACINGS = (100, 250, 500, 1000)
 ROAD_WIDTH = 4
+#: The control: roads as wide as the blocks (16 cells on these maps) and on their lines, which
+#: block rates do not blur; the gap to the 4-cell roads of the same spacing is the blur's.
+CONTROL = {"spacing": 256, "field": "isotropic", "width": 16, "offset": 128}
 CLOSED_TARGET, TIME_TARGET = 0.30, 0.35
 
 
@@ -49,10 +56,12 @@ def legend_text(kind: str) -> str:
     return "units:\n" + ROAD + FIELDS[kind]
 
 
-def labels(n: int, spacing: int) -> np.ndarray:
-    """Roads (1) every ``spacing`` cells across and down, the field (2) between them."""
+def labels(n: int, spacing: int, width: int = ROAD_WIDTH, offset: int | None = None) -> np.ndarray:
+    """Roads (1) ``width`` cells wide every ``spacing`` cells across and down, the first at
+    ``offset`` (default ``spacing // 2``), the field (2) between them."""
     out = np.full((n, n), 2, dtype=np.uint8)
-    road = (np.arange(n) - spacing // 2) % spacing < ROAD_WIDTH
+    first = spacing // 2 if offset is None else offset
+    road = (np.arange(n) - first) % spacing < width
     out[road, :] = 1
     out[:, road] = 1
     return out
@@ -65,9 +74,10 @@ def job(params: dict) -> dict:
 
     n, spacing, kind = params["size"], params["spacing"], params["field"]
     legend = parse_legend(legend_text(kind))
-    warm = compile_field(labels(300, spacing), legend)
+    width, offset = params.get("width", ROAD_WIDTH), params.get("offset")
+    warm = compile_field(labels(300, spacing, width, offset), legend)
     Planner(warm, 32, heuristic="coarse", refine=False).plan((2, 2), [(297, 297)])
-    field = compile_field(labels(n, spacing), legend)
+    field = compile_field(labels(n, spacing, width, offset), legend)
     start, goal = (2, 2), (n - 3, n - 3)
     planner = Planner(field, 32, heuristic="coarse", refine=False)
     load = os.getloadavg()[0]
@@ -133,8 +143,10 @@ def report(n: int, rows: list, before: str, after: str, when: str) -> str:
              "field (s) | plan / field | bound / exact at the start | graph cost vs field |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p, rec in rows:
+        name = p["field"] if "width" not in p else (
+            f"{p['field']}, control: {p['width']}-cell roads on the block lines")
         if "error" in rec:
-            lines.append(f"| {p['spacing']} | {p['field']} | failed: {rec['error']} "
+            lines.append(f"| {p['spacing']} | {name} | failed: {rec['error']} "
                          "| | | | | | | | |")
             continue
         share = rec["settled"] / rec["cells"]
@@ -143,7 +155,7 @@ def report(n: int, rows: list, before: str, after: str, when: str) -> str:
         ok_ratio = "" if ratio <= TIME_TARGET else " ✗"
         diff = abs(rec["graph_cost"] - rec["exact"]) / max(abs(rec["exact"]), 1e-300)
         lines.append(
-            f"| {p['spacing']} | {p['field']} | {rec['block']} | {share:.1%}{ok_share} | "
+            f"| {p['spacing']} | {name} | {rec['block']} | {share:.1%}{ok_share} | "
             f"{rec['seconds']:.2f} | {rec['cpu']:.2f} | {rec['coarse']:.2f} | "
             f"{rec['field_seconds']:.2f} | {ratio:.2f}{ok_ratio} | "
             f"{rec['bound'] / rec['exact']:.4f} | {diff:.1e} |")
@@ -158,6 +170,8 @@ def main(argv=None) -> None:
     ap.add_argument("--size", type=int, default=4000)
     ap.add_argument("--spacings", default=",".join(map(str, SPACINGS)))
     ap.add_argument("--fields", default=",".join(FIELDS))
+    ap.add_argument("--no-control", dest="control", action="store_false",
+                    help="Skip the control row (roads as wide as the blocks, on their lines).")
     ap.add_argument("--out", default=OUT, help="Where to write the table ('': print only).")
     args = ap.parse_args(argv)
     if args.job:
@@ -169,6 +183,9 @@ def main(argv=None) -> None:
         for kind in args.fields.split(","):
             params = {"size": args.size, "spacing": spacing, "field": kind}
             rows.append((params, run(params)))
+    if args.control:
+        params = dict(CONTROL, size=args.size)
+        rows.append((params, run(params)))
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     text = report(args.size, rows, before, uptime(), when)
     print(text)
