@@ -14,7 +14,8 @@ unit pixels, a plan from the NW corner to the SE corner.
 Each row is one subprocess, run one after the other: the coarse-bounded A* plan
 (``heuristic='coarse'``, no refinement) and then, in the same process, the whole cost-to-go
 field from the same start (Dijkstra over every cell: what a plan without goal direction costs,
-"the field's time").  A warm-up plan on a small map first.  Reported: the share of cells the
+"the field's time"), twice in alternation, the best time of each.  A warm-up plan on a small
+map first.  Reported: the share of cells the
 plan closed, both times, their ratio, the coarse stage's share, the coarse bound at the start
 against the exact cost (its tightness), and the plan's graph cost against the field's cost at
 the goal (exactness).  Targets: ≤ 30 % of the cells closed and ≤ 0.35 × the field's time.
@@ -50,6 +51,7 @@ ROAD_WIDTH = 4
 #: block rates do not blur; the gap to the 4-cell roads of the same spacing is the blur's.
 CONTROL = {"spacing": 256, "field": "isotropic", "width": 16, "offset": 128}
 CLOSED_TARGET, TIME_TARGET = 0.30, 0.35
+RUNS = 2
 
 
 def legend_text(kind: str) -> str:
@@ -80,17 +82,19 @@ def job(params: dict) -> dict:
     field = compile_field(labels(n, spacing, width, offset), legend)
     start, goal = (2, 2), (n - 3, n - 3)
     planner = Planner(field, 32, heuristic="coarse", refine=False)
-    load = os.getloadavg()[0]
-    t0 = time.perf_counter()
-    cpu0 = time.process_time()
-    result = planner.plan(start, [goal])
-    seconds = time.perf_counter() - t0
-    cpu = time.process_time() - cpu0
-    stats = result.stats
     whole = Planner(field, 32, heuristic="margin", refine=False)
-    t0 = time.perf_counter()
-    ctg = whole.cost_to_go(start)
-    field_seconds = time.perf_counter() - t0
+    load = os.getloadavg()[0]
+    seconds = cpu = field_seconds = np.inf
+    for _ in range(RUNS):  # in alternation, so that a change of load hits both alike
+        t0 = time.perf_counter()
+        cpu0 = time.process_time()
+        result = planner.plan(start, [goal])
+        seconds = min(seconds, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - cpu0)
+        t0 = time.perf_counter()
+        ctg = whole.cost_to_go(start)
+        field_seconds = min(field_seconds, time.perf_counter() - t0)
+    stats = result.stats
     exact = float(ctg.cost[goal])
     grid = build_grid(field, planner.tables, planner.potential)
     bound = coarse_bound(grid, [goal]).at(*start)
@@ -135,9 +139,9 @@ def report(n: int, rows: list, before: str, after: str, when: str) -> str:
              "metre); 32 neighbours, `segment`, corner to corner.  Each row is one subprocess: "
              "the coarse-bounded A* plan (`heuristic='coarse'`, no refinement), then the whole "
              "cost-to-go field from the same start (Dijkstra over every cell: *the field's "
-             "time*).  One run each, after a warm-up; the machine has 2 cores shared with other "
-             "sessions, so the ratio (both measured in one process, one after the other) is "
-             "what counts.", "",
+             f"time*), {RUNS} times in alternation, the best time of each, after a warm-up; "
+             "the machine has 2 cores shared with other sessions, so the ratio (both measured "
+             "in one process) is what counts.", "",
              f"`uptime` at the start: `{before}`  ", f"`uptime` at the end: `{after}`", "",
              "| spacing | field | k | cells closed | plan (s) | CPU (s) | coarse stage (s) | "
              "field (s) | plan / field | bound / exact at the start | graph cost vs field |",

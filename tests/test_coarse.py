@@ -544,3 +544,47 @@ def test_coarse_bound_on_road_grids_of_several_spacings(spacing, width, offset, 
         for goal, path in zip(goals, result.paths):
             assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]],
                                               rel=1e-9)
+
+
+@pytest.mark.parametrize("rule,size,tname", [("segment", 32, "square"), ("origin", 16, "non-square"),
+                                             ("segment", 8, "rotated")])
+def test_blocks_of_one_weak_unit_measure_lengths_in_its_ellipse(rule, size, tname):
+    """A weak unit with rocks and one road: blocks of the unit alone get its plane (class > 0),
+    and the bound stays below scipy's cost-to-go and consistent on every arc, while on average
+    it rises above the bound measured in the ground's plane; plans cost scipy's optimum."""
+    from dataclasses import replace
+
+    from anisonav.search.coarse import block_rates
+
+    rng = np.random.default_rng(24)
+    shape = (52, 61)
+    labels = np.full(shape, 2, np.uint8)
+    labels[rng.random(shape) < 0.03] = 3
+    labels[30:32, :] = 1
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, ("weak", [25.0, 4.0], 60.0)), (3, None)]
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False,
+                      heuristic="coarse")
+    goal = (3, 4)
+    to_goal = dijkstra(graph.T.tocsr(), indices=goal[0] * shape[1] + goal[1])
+    finite = np.isfinite(to_goal)
+    scale = float(to_goal[finite].max())
+    coo = graph.tocoo()
+    for k, p in ((8, 1), (16, 2)):
+        grid = build_grid(field, planner.tables, planner.potential, k=k, p=p)
+        assert grid.block_class.size and (grid.block_class > 0).any()
+        ground = replace(grid, block_class=np.zeros((0, 0), np.int32), transforms=np.eye(2)[None],
+                         rho=block_rates(field, planner.tables, planner.potential, k))
+        h = coarse_bound(grid, [goal]).field().ravel()
+        h_ground = coarse_bound(ground, [goal]).field().ravel()
+        assert np.all(h[finite] <= to_goal[finite] + 1e-9 * scale), (k, p)
+        ok = np.isfinite(h[coo.row]) & np.isfinite(h[coo.col])
+        assert np.all(h[coo.row][ok] <= coo.data[ok] + h[coo.col][ok] + 1e-9 * scale), (k, p)
+        assert h[finite].mean() > 1.05 * h_ground[finite].mean()
+    start = (50, 58)
+    expected = dijkstra(graph, indices=start[0] * shape[1] + start[1])
+    result = planner.plan(start, [goal])
+    assert result.paths[0].cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9)

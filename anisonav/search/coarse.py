@@ -58,6 +58,18 @@ cells), second-order between opposite sides, and nothing along a block line.
 Geometry: distances are measured in ground metres through the raster's Jacobian (one for
 projected rasters); geographic rasters (one Jacobian per row) use pixel distances times the
 smallest singular value over all rows, which no ground length falls below.
+
+Block metrics
+-------------
+Nothing above needs the plane a block measures lengths in to be the ground's: map the ground
+by any invertible linear ``A_B`` in block ``B``, take ``ρ_B`` the least reduced cost per unit of
+*mapped* length of its arcs' directions (``(w − ⟨ℓ, g⟩) / |A_B g|``), and build the block's
+arcs, its sources' seeds and ``h`` inside it with lengths ``|A_B (y' − y)|``: every argument
+is made block by block (linear interpolation along a side does not depend on the plane), so
+``h`` stays consistent.  A block of cells of one weak unit (a field of projected pixels, no
+per-cell coefficients) is measured in that unit's ellipse, ``A = M^{1/2}`` scaled to a least
+stretch of 1, ``M`` its tensor: its rate then prices every direction at (nearly) what it costs,
+not at the unit's cheapest direction; other blocks keep the ground's plane (class 0).
 """
 from __future__ import annotations
 
@@ -94,6 +106,11 @@ class CoarseGrid:
         Ground position of every portal (see :func:`block_portals` for their numbering).
     delta : float
         Ground length of the portal spacing ``p``, metres (for reports).
+    block_class : (block rows, block cols) int32, or (0, 0)
+        The plane each block measures lengths in (module docstring, "Block metrics"): an
+        index into ``transforms``, 0 the ground's; empty when every block is of class 0.
+    transforms : (classes, 2, 2) float64
+        Ground → plane map of each class (the identity first).
     """
 
     k: int
@@ -104,6 +121,8 @@ class CoarseGrid:
     metric: np.ndarray
     points: np.ndarray
     delta: float
+    block_class: np.ndarray
+    transforms: np.ndarray
 
     @property
     def blocks(self) -> tuple[int, int]:
@@ -194,6 +213,59 @@ def block_rates(field, tables, potential, k: int) -> np.ndarray:
     return np.where(np.isfinite(rho), np.maximum(rho, 0.0) * SAFETY, np.inf)
 
 
+def unit_plane(matrix) -> np.ndarray:
+    """Ground → plane map of a weak unit's ellipse: ``M^{1/2}`` scaled to a least stretch of 1,
+    so that the plane's length of a displacement ``d`` is ``√(dᵀ M d) / √λ_min(M)``."""
+    values, vectors = np.linalg.eigh(np.asarray(matrix, dtype=float))
+    scale = np.sqrt(values / values.min())
+    return (vectors * scale) @ vectors.T
+
+
+def _plane_rate(tables, potential, unit, transform) -> float:
+    """Least reduced cost per unit of mapped length of a unit's arcs (whole arcs in the unit)."""
+    cost = tables.cost[:, unit, :]  # (C, K)
+    if tables.clamp:
+        cost = np.maximum(cost, 0.0)
+    reduced = cost - tables.ground @ potential
+    mapped = np.linalg.norm(tables.ground @ np.asarray(transform).T, axis=-1)
+    return float(max((reduced / mapped).min(), 0.0))
+
+
+def block_planes(field, tables, potential, k: int, rho: np.ndarray):
+    """``(block_class, transforms, rho)``: the blocks whose (grown) cells hold one weak unit,
+    measured in its ellipse (module docstring, "Block metrics"), with their rates in that
+    plane; the other blocks keep class 0 and ``rho``.  No classes (an empty ``block_class``)
+    for per-cell coefficient fields, geographic rasters and maps without such blocks."""
+    none = (np.zeros((0, 0), dtype=np.int32), np.eye(2)[None], rho)
+    weak = (field.anisotropy == 1) & field.passable & field.present
+    if field.coefficients is not None or not field.uniform or not weak.any():
+        return none
+    radius = int(np.abs(tables.offsets).max())
+    grow = radius + 1 if (tables.rule == ORIGIN or tables.clamp) else 0
+    ids = np.arange(len(field.passable), dtype=float)
+    low, high = np.empty(rho.shape), np.empty(rho.shape)
+    index = field.unit_index
+    _engine.astar_block_min_units(index, np.where(field.passable, ids, np.inf), int(k),
+                                  int(grow), low)
+    _engine.astar_block_min_units(index, np.where(field.passable, -ids, np.inf), int(k),
+                                  int(grow), high)
+    single = np.isfinite(low) & (low == -high)
+    unit = np.where(single, low, 0).astype(np.int64)
+    candidate = single & weak[unit]
+    if not candidate.any():
+        return none
+    transforms, klass, rates = [np.eye(2)], np.zeros(len(ids), dtype=np.int32), {}
+    for u in np.unique(unit[candidate]):
+        transform = unit_plane(field.matrices[u])
+        klass[u] = len(transforms)
+        transforms.append(transform)
+        rates[u] = _plane_rate(tables, potential, u, transform) * SAFETY
+    block_class = np.where(candidate, klass[unit], 0).astype(np.int32)
+    plane_rho = np.array([rates.get(int(u), np.inf) for u in range(len(ids))])
+    out = np.where(candidate, plane_rho[unit], rho)
+    return block_class, np.ascontiguousarray(transforms, dtype=float), out
+
+
 def distance_metric(field) -> np.ndarray:
     """Pixel (col, row) → ground matrix for lower-bound distances (see the module docstring)."""
     if field.uniform:
@@ -227,13 +299,15 @@ def build_grid(field, tables, potential, k: int | None = None, p: int | None = N
     if k <= radius:
         raise ValueError(f"block size {k} must exceed the stencil radius {radius}")
     metric = distance_metric(field)
-    rho = block_rates(field, tables, potential, k)
+    block_class, transforms, rho = block_planes(field, tables, potential, k,
+                                                block_rates(field, tables, potential, k))
     delta = float(np.linalg.svd(metric, compute_uv=False).max()) * p
     along = portal_positions(k, p)
     points = portal_points(field.shape[0], field.shape[1], k, along)
     _engine.astar_to_ground(points, np.ascontiguousarray(metric))
     return CoarseGrid(k=k, p=p, along=along, shape=tuple(field.shape), rho=rho, metric=metric,
-                      points=np.ascontiguousarray(points), delta=delta)
+                      points=np.ascontiguousarray(points), delta=delta,
+                      block_class=block_class, transforms=transforms)
 
 
 # -- the portal graph ---------------------------------------------------------------------------
@@ -336,25 +410,35 @@ def portal_ring(rho, lengths, k, metric):
     return _engine.astar_portal_ring(rho, lengths, int(k), np.ascontiguousarray(metric))
 
 
+def _planes(block_class, transforms):
+    """The engine's block classes and transforms (none given: every block in the ground's)."""
+    if block_class is None or np.size(block_class) == 0:
+        return np.zeros((0, 0), dtype=np.int32), np.eye(2)[None]
+    return (np.ascontiguousarray(block_class, dtype=np.int32),
+            np.ascontiguousarray(transforms, dtype=float))
+
+
 def portal_distances(rho, points, metric, delta, k, along, rows, cols, source_rows, source_cols,
-                     buckets=True):
+                     buckets=True, block_class=None, transforms=None):
     """``Φ``: distances in the portal graph from the source cells to every portal (+inf: none).
 
     Dijkstra on Dinitz's bucket queue (:func:`portal_ring`; ``buckets=False`` or rates of 0:
     on a binary heap): the same values, bit for bit (tested), the buckets costing no
     logarithm per queue operation over the millions of portals of a large map.  ``delta``
-    (the portal spacing's ground length) is not used.
+    (the portal spacing's ground length) is not used.  ``block_class``, ``transforms``: the
+    grid's block planes (none: every block in the ground's).
     """
     phi = np.full(points.shape[0], np.inf)
     _engine.astar_portal_distances(rho, points, np.ascontiguousarray(metric), int(k),
                                    _along(along), int(rows), int(cols),
                                    np.ascontiguousarray(source_rows, dtype=np.int64),
                                    np.ascontiguousarray(source_cols, dtype=np.int64),
-                                   bool(buckets), phi)
+                                   bool(buckets), phi, *_planes(block_class, transforms))
     return phi
 
 
-def side_tables(rho, points, k, along, rows, cols, phi):
+def side_tables(rho, points, k, along, rows, cols, phi, block_class=None, transforms=None,
+                metric=None):
     """What :func:`cell_bound` reads of each block side, gathered once per bound.
 
     Returns ``geom`` (block rows, block cols, 4, 6): the side's first portal (x, y), its unit
@@ -362,14 +446,19 @@ def side_tables(rho, points, k, along, rows, cols, phi):
     raster's edge); ``pos`` and ``val`` (block rows, block cols, 4, slots + 1): where each
     portal lies along its side and its ``Φ``.  Sides left, right, top, bottom.  A cell's
     bound then reads a few contiguous rows instead of portals scattered over the grid.
+    With block planes (``block_class``, ``transforms`` and the grid's pixel → ground
+    ``metric``), everything is in each block's plane and ``geom[..., 0, 6:10]`` holds the
+    block's pixel → plane map.
     """
     nbr, nbc = rho.shape
     slots = len(along) - 1
-    geom = np.zeros((nbr, nbc, 4, 6))
+    block_class, transforms = _planes(block_class, transforms)
+    geom = np.zeros((nbr, nbc, 4, 6 if block_class.size == 0 else 10))
     pos = np.zeros((nbr, nbc, 4, slots + 1))
     val = np.full((nbr, nbc, 4, slots + 1), np.inf)
+    metric = np.eye(2) if metric is None else np.ascontiguousarray(metric, dtype=float)
     _engine.astar_side_tables(points, int(k), _along(along), int(rows), int(cols), phi, geom,
-                              pos, val)
+                              pos, val, block_class, transforms, metric)
     return geom, pos, val
 
 
@@ -451,7 +540,9 @@ class CoarseBound:
 
     def field(self) -> np.ndarray:
         """``h`` of every cell of the grid (small maps: one bound per cell)."""
-        return field_bound(*self.args(), *self.grid.shape)
+        out = np.empty(self.grid.shape)
+        _engine.astar_field_bound(self.args(), out)
+        return out
 
     def through(self, other: "CoarseBound") -> np.ndarray:
         """Per block, a lower bound of ``h_self + h_other`` over its cells (see :func:`block_through`)."""
@@ -463,9 +554,11 @@ def coarse_bound(grid: CoarseGrid, sources) -> CoarseBound:
     """Run the coarse search from ``sources`` (grid-local (row, col) cells)."""
     src = np.asarray(sources, dtype=np.int64).reshape(-1, 2)
     phi = portal_distances(grid.rho, grid.points, grid.metric, grid.delta, grid.k, grid.along,
-                           grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy())
+                           grid.shape[0], grid.shape[1], src[:, 0].copy(), src[:, 1].copy(),
+                           block_class=grid.block_class, transforms=grid.transforms)
     geom, pos, val = side_tables(grid.rho, grid.points, grid.k, grid.along, grid.shape[0],
-                                 grid.shape[1], phi)
+                                 grid.shape[1], phi, grid.block_class, grid.transforms,
+                                 grid.metric)
     return CoarseBound(grid=grid, sources=src, phi=phi, geom=geom, pos=pos, val=val)
 
 

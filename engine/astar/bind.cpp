@@ -38,7 +38,30 @@ CoarseBoundTables bound_of(nb::handle args) {
     b.source_rows = view_of<const int64_t, 1>(t[6], "source_rows");
     b.source_cols = view_of<const int64_t, 1>(t[7], "source_cols");
     if (b.k < 1) throw nb::value_error("anisonav._engine: block size must be ≥ 1");
+    if (b.geom.shape[3] != 6 && b.geom.shape[3] != 10)
+        throw nb::value_error("anisonav._engine: geom must have 6 columns, 10 with block planes");
     return b;
+}
+
+// Block classes (nbr, nbc) int32, or an empty array (every block in the ground's plane), and
+// one ground → plane map per class (class 0 the identity).
+BlockMetrics block_metrics_of(nb::handle block_class, nb::handle transforms, int64_t nbr,
+                              int64_t nbc) {
+    BlockMetrics m;
+    m.block_class = view_of<const int32_t, 2>(block_class, "block_class");
+    m.transforms = view_of<const double, 3>(transforms, "transforms");
+    if (m.block_class.size() == 0) {
+        m.block_class = {};
+        return m;
+    }
+    if (m.block_class.shape[0] != nbr || m.block_class.shape[1] != nbc ||
+        m.transforms.shape[1] != 2 || m.transforms.shape[2] != 2)
+        throw nb::value_error("anisonav._engine: block_class or transforms do not fit the grid");
+    for (int64_t bi = 0; bi < nbr; ++bi)
+        for (int64_t bj = 0; bj < nbc; ++bj)
+            if (m.block_class(bi, bj) < 0 || m.block_class(bi, bj) >= m.transforms.shape[0])
+                throw nb::value_error("anisonav._engine: a block class has no transform");
+    return m;
 }
 
 PortalGrid grid_of(int64_t rows, int64_t cols, int64_t k, nb::handle along) {
@@ -163,7 +186,7 @@ void bind_grid(nb::module_& m) {
     m.def("astar_portal_distances",
           [](nb::handle rho, nb::handle points, nb::handle metric, int64_t k, nb::handle along,
              int64_t rows, int64_t cols, nb::handle source_rows, nb::handle source_cols,
-             bool buckets, nb::handle phi) {
+             bool buckets, nb::handle phi, nb::handle block_class, nb::handle transforms) {
               const PortalGrid g = grid_of(rows, cols, k, along);
               const auto r = view_of<const double, 2>(rho, "rho");
               const auto p = view_of<const double, 2>(points, "points");
@@ -173,8 +196,9 @@ void bind_grid(nb::module_& m) {
               const auto f = view_of<double, 1>(phi, "phi");
               if (f.shape[0] != p.shape[0] || r.shape[0] != g.nbr || r.shape[1] != g.nbc)
                   throw nb::value_error("anisonav._engine: phi, points and rho disagree");
+              const BlockMetrics blocks = block_metrics_of(block_class, transforms, g.nbr, g.nbc);
               nb::gil_scoped_release unlocked;
-              portal_distances(g, r, p, mt, src, buckets, f);
+              portal_distances(g, r, p, mt, src, buckets, f, blocks);
           },
           "Φ, the portal graph's distances from the sources, into phi (+inf on entry).");
 }
@@ -182,14 +206,20 @@ void bind_grid(nb::module_& m) {
 void bind_bounds(nb::module_& m) {
     m.def("astar_side_tables",
           [](nb::handle points, int64_t k, nb::handle along, int64_t rows, int64_t cols,
-             nb::handle phi, nb::handle geom, nb::handle pos, nb::handle val) {
+             nb::handle phi, nb::handle geom, nb::handle pos, nb::handle val,
+             nb::handle block_class, nb::handle transforms, nb::handle metric) {
               const PortalGrid g = grid_of(rows, cols, k, along);
               const auto p = view_of<const double, 2>(points, "points");
               const auto f = view_of<const double, 1>(phi, "phi");
+              const auto mt = view_of<const double, 2>(metric, "metric");
               const SideTables out{view_of<double, 4>(geom, "geom"), view_of<double, 4>(pos, "pos"),
                                    view_of<double, 4>(val, "val")};
+              const BlockMetrics blocks = block_metrics_of(block_class, transforms, g.nbr, g.nbc);
+              if (out.geom.shape[3] != (blocks.block_class.shape[0] == 0 ? 6 : 10))
+                  throw nb::value_error("anisonav._engine: geom must have 6 columns, 10 with "
+                                        "block planes");
               nb::gil_scoped_release unlocked;
-              side_tables(g, p, f, out);
+              side_tables(g, p, f, blocks, mt, out);
           },
           "What the bound reads of each block side, into geom, pos and val.");
     m.def("astar_cell_bound",

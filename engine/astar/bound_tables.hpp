@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "astar/block_metrics.hpp"
 #include "astar/cell_bound.hpp"
 #include "astar/portals.hpp"
 
@@ -17,31 +18,49 @@ struct SideTables {
     View<double, 4> geom, pos, val;  // zeros, zeros and +inf on entry (the caller's arrays)
 };
 
+// The side tables in each block's plane; with block planes (geom of 10 columns) side 0's
+// columns 6–9 get the block's pixel → plane map, metric composed with its class's.
 inline void side_tables(const PortalGrid& g, const View<const double, 2>& points,
-                        const View<const double, 1>& phi, const SideTables& out) {
+                        const View<const double, 1>& phi, const BlockMetrics& blocks,
+                        const View<const double, 2>& metric, const SideTables& out) {
     std::vector<int64_t> ids(static_cast<size_t>(g.entries()));
+    const bool planes = out.geom.shape[3] > 6;
     for (int64_t bi = 0; bi < g.nbr; ++bi) {
         for (int64_t bj = 0; bj < g.nbc; ++bj) {
             g.block_portals(bi, bj, ids.data());
+            const int64_t cls = blocks.of(bi, bj);
+            if (planes) {
+                double m[4];
+                blocks.compose(cls, metric, m);
+                for (int i = 0; i < 4; ++i) out.geom(bi, bj, 0, 6 + i) = m[i];
+            }
+            auto at = [&](int64_t q, double& x, double& y) {
+                x = points(q, 0);
+                y = points(q, 1);
+                blocks.apply(cls, x, y);
+            };
             for (int64_t side = 0; side < 4; ++side) {
                 out.geom(bi, bj, side, 5) = kInf;
                 const int64_t first = ids[side], last = ids[4 * g.slots + side];
                 if (first < 0) continue;
-                const double ex = points(last, 0) - points(first, 0);
-                const double ey = points(last, 1) - points(first, 1);
+                double fx, fy, lx, ly;
+                at(first, fx, fy);
+                at(last, lx, ly);
+                const double ex = lx - fx, ey = ly - fy;
                 const double span = std::sqrt(ex * ex + ey * ey);
                 if (span == 0.0) continue;
                 const double ux = ex / span, uy = ey / span;
                 double low = kInf;
                 for (int64_t t = 0; t <= g.slots; ++t) {
                     const int64_t q = ids[4 * t + side];
-                    out.pos(bi, bj, side, t) = (points(q, 0) - points(first, 0)) * ux +
-                                               (points(q, 1) - points(first, 1)) * uy;
+                    double qx, qy;
+                    at(q, qx, qy);
+                    out.pos(bi, bj, side, t) = (qx - fx) * ux + (qy - fy) * uy;
                     out.val(bi, bj, side, t) = phi[q];
                     low = std::min(low, phi[q]);
                 }
-                out.geom(bi, bj, side, 0) = points(first, 0);
-                out.geom(bi, bj, side, 1) = points(first, 1);
+                out.geom(bi, bj, side, 0) = fx;
+                out.geom(bi, bj, side, 1) = fy;
                 out.geom(bi, bj, side, 2) = ux;
                 out.geom(bi, bj, side, 3) = uy;
                 out.geom(bi, bj, side, 4) = span;

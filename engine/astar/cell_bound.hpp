@@ -1,6 +1,8 @@
 // The coarse bound h of a cell (anisonav.search.coarse, "The bound"), from the side tables of
 // a bound: per block side its first portal, unit direction, length and least Φ (geom), where
-// each portal lies along it (pos) and its Φ (val).
+// each portal lies along it (pos) and its Φ (val), all in the block's plane ("Block metrics":
+// geom(bi, bj, 0, 6:10) then holds the block's pixel → plane map, else the plane is the
+// ground's, metric).
 #pragma once
 
 #include <algorithm>
@@ -19,7 +21,7 @@ struct CoarseBoundTables {
     View<const double, 2> rho;      // (nbr, nbc) least reduced rate of each block
     View<const double, 2> metric;   // (2, 2) pixel (col, row) → ground
     int64_t k = 1;
-    View<const double, 4> geom;     // (nbr, nbc, 4, 6)
+    View<const double, 4> geom;     // (nbr, nbc, 4, 6), or (nbr, nbc, 4, 10) with block planes
     View<const double, 4> pos;      // (nbr, nbc, 4, slots + 1)
     View<const double, 4> val;      // (nbr, nbc, 4, slots + 1)
     View<const int64_t, 1> source_rows, source_cols;
@@ -68,6 +70,18 @@ inline double segment_bound(const CoarseBoundTables& b, int64_t bi, int64_t bj, 
     return std::min(best, segment_minimum(fa, fb, a1 - a0, along - a0, across, rate));
 }
 
+// Position of a cell centre in block (bi, bj)'s plane.
+inline void plane_point(const CoarseBoundTables& b, int64_t bi, int64_t bj, int64_t row,
+                        int64_t col, double& px, double& py) {
+    if (b.geom.shape[3] <= 6) {
+        cell_point(b.metric, row, col, px, py);
+        return;
+    }
+    const double x = static_cast<double>(col) + 0.5, y = static_cast<double>(row) + 0.5;
+    px = b.geom(bi, bj, 0, 6) * x + b.geom(bi, bj, 0, 7) * y;
+    py = b.geom(bi, bj, 0, 8) * x + b.geom(bi, bj, 0, 9) * y;
+}
+
 }  // namespace bound_detail
 
 // h of cell (row, col).  Sides in order of their least Φ, each skipped when it cannot beat the
@@ -79,12 +93,12 @@ inline double cell_bound(const CoarseBoundTables& b, int64_t row, int64_t col) {
     const double rate = b.rho(bi, bj);
     if (!(rate < kInf)) return kInf;
     double px, py;
-    cell_point(b.metric, row, col, px, py);
+    plane_point(b, bi, bj, row, col, px, py);
     double best = kInf;
     for (int64_t s = 0; s < b.source_rows.shape[0]; ++s) {
         if (b.source_rows[s] / b.k == bi && b.source_cols[s] / b.k == bj) {
             double sx, sy;
-            cell_point(b.metric, b.source_rows[s], b.source_cols[s], sx, sy);
+            plane_point(b, bi, bj, b.source_rows[s], b.source_cols[s], sx, sy);
             const double dx = sx - px, dy = sy - py;
             best = std::min(best, rate * std::sqrt(dx * dx + dy * dy));
         }

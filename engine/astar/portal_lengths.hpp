@@ -181,9 +181,11 @@ inline constexpr int64_t kMaxPortalRing = int64_t{1} << 22;
 
 // (width, ring) of a bucket queue for the portal graph, or (0, 0) for a heap: buckets
 // narrower than the least positive arc (rate × table entry) hold only final portals.
+// stretch: at least the largest factor by which a block plane's map lengthens the ground's
+// (block_metrics.hpp), for the farthest seed.
 inline void portal_ring(const View<const double, 2>& rho, const View<const double, 3>& lengths,
                         int64_t k, const View<const double, 2>& metric, double& width,
-                        int64_t& ring) {
+                        int64_t& ring, double stretch = 1.0) {
         using portal_detail::sq;
     double low = kInf, high = 0.0;
     for (int64_t i = 0; i < rho.size(); ++i) {
@@ -208,7 +210,7 @@ inline void portal_ring(const View<const double, 2>& rho, const View<const doubl
                                 sq(metric(1, 0) + metric(1, 1)));
     diagonal = std::max(diagonal, std::sqrt(sq(metric(0, 0) - metric(0, 1)) +
                                             sq(metric(1, 0) - metric(1, 1)))) *
-               static_cast<double>(k);
+               static_cast<double>(k) * stretch;
     const double w = low * shortest * (1.0 - 1e-9);
     const double slots = std::ceil(high * std::max(longest, diagonal) / w) + 3.0;
     if (slots > static_cast<double>(kMaxPortalRing)) return;
