@@ -242,26 +242,22 @@ def block_planes(field, tables, potential, k: int, rho: np.ndarray):
         return none
     radius = int(np.abs(tables.offsets).max())
     grow = radius + 1 if (tables.rule == ORIGIN or tables.clamp) else 0
-    ids = np.arange(len(field.passable), dtype=float)
-    low, high = np.empty(rho.shape), np.empty(rho.shape)
-    index = field.unit_index
-    _engine.astar_block_min_units(index, np.where(field.passable, ids, np.inf), int(k),
-                                  int(grow), low)
-    _engine.astar_block_min_units(index, np.where(field.passable, -ids, np.inf), int(k),
-                                  int(grow), high)
-    single = np.isfinite(low) & (low == -high)
-    unit = np.where(single, low, 0).astype(np.int64)
-    candidate = single & weak[unit]
+    single = np.empty(rho.shape, dtype=np.int32)
+    _engine.astar_block_single_units(field.unit_index,
+                                     np.ascontiguousarray(field.passable, dtype=bool), int(k),
+                                     int(grow), single)
+    unit = np.maximum(single, 0)
+    candidate = (single >= 0) & weak[unit]
     if not candidate.any():
         return none
-    transforms, klass, rates = [np.eye(2)], np.zeros(len(ids), dtype=np.int32), {}
+    units = len(field.passable)
+    transforms, klass, plane_rho = [np.eye(2)], np.zeros(units, dtype=np.int32), np.full(units, np.inf)
     for u in np.unique(unit[candidate]):
         transform = unit_plane(field.matrices[u])
         klass[u] = len(transforms)
         transforms.append(transform)
-        rates[u] = _plane_rate(tables, potential, u, transform) * SAFETY
+        plane_rho[u] = _plane_rate(tables, potential, u, transform) * SAFETY
     block_class = np.where(candidate, klass[unit], 0).astype(np.int32)
-    plane_rho = np.array([rates.get(int(u), np.inf) for u in range(len(ids))])
     out = np.where(candidate, plane_rho[unit], rho)
     return block_class, np.ascontiguousarray(transforms, dtype=float), out
 

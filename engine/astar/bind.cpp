@@ -94,6 +94,18 @@ void bind_grid(nb::module_& m) {
                            [&](int64_t row, int64_t col) { return r[index(row, col)]; }, o);
           },
           "Least unit rate over each block grown by grow cells, into out.");
+    m.def("astar_block_single_units",
+          [](nb::handle unit_index, nb::handle passable, int64_t k, int64_t grow,
+             nb::handle out) {
+              const auto index = unit_index_of(unit_index, "unit_index");
+              const auto p = view_of<const bool, 1>(passable, "passable");
+              const auto o = view_of<int32_t, 2>(out, "out");
+              if (o.shape[0] != (index.rows + k - 1) / k || o.shape[1] != (index.cols + k - 1) / k)
+                  throw nb::value_error("anisonav._engine: out must be one entry per block");
+              nb::gil_scoped_release unlocked;
+              block_single_units(index, p, k, grow, o);
+          },
+          "The one passable unit of each block grown by grow cells (-1: several, -2: none).");
     m.def("astar_block_min_cells",
           [](nb::handle values, int64_t k, int64_t grow, nb::handle out) {
               const auto v = view_of<const double, 2>(values, "values");

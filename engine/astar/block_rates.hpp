@@ -62,4 +62,32 @@ void block_minima(int64_t rows, int64_t cols, int64_t k, int64_t grow, Value&& v
     }
 }
 
+// The one passable unit of the cells of each block grown by grow cells, into out: -1 where
+// there are several, -2 where there is none (what decides a block's plane: block_metrics.hpp).
+inline void block_single_units(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                               int64_t k, int64_t grow, const View<int32_t, 2>& out) {
+    const int64_t rows = unit_index.rows, cols = unit_index.cols;
+    for (int64_t bi = 0; bi < out.shape[0]; ++bi) {
+        const int64_t r0 = std::max<int64_t>(bi * k - grow, 0);
+        const int64_t r1 = std::min((bi + 1) * k + grow, rows);
+        for (int64_t bj = 0; bj < out.shape[1]; ++bj) {
+            const int64_t c0 = std::max<int64_t>(bj * k - grow, 0);
+            const int64_t c1 = std::min((bj + 1) * k + grow, cols);
+            int64_t unit = -2;
+            for (int64_t r = r0; r < r1 && unit != -1; ++r) {
+                for (int64_t c = c0; c < c1; ++c) {
+                    const int64_t u = unit_index(r, c);
+                    if (!passable[u] || u == unit) continue;
+                    if (unit != -2) {
+                        unit = -1;  // a second unit: the block is mixed
+                        break;
+                    }
+                    unit = u;
+                }
+            }
+            out(bi, bj) = static_cast<int32_t>(unit);
+        }
+    }
+}
+
 }  // namespace anisonav
