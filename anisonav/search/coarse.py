@@ -213,10 +213,19 @@ def block_rates(field, tables, potential, k: int) -> np.ndarray:
     return np.where(np.isfinite(rho), np.maximum(rho, 0.0) * SAFETY, np.inf)
 
 
-def unit_plane(matrix) -> np.ndarray:
+def unit_plane(matrix) -> np.ndarray | None:
     """Ground → plane map of a weak unit's ellipse: ``M^{1/2}`` scaled to a least stretch of 1,
-    so that the plane's length of a displacement ``d`` is ``√(dᵀ M d) / √λ_min(M)``."""
+    so that the plane's length of a displacement ``d`` is ``√(dᵀ M d) / √λ_min(M)`` (None for
+    a tensor that is not positive definite).
+
+    Examples
+    --------
+    >>> unit_plane(np.diag([16.0, 9.0])).round(6).tolist()
+    [[1.333333, 0.0], [0.0, 1.0]]
+    """
     values, vectors = np.linalg.eigh(np.asarray(matrix, dtype=float))
+    if not values.min() > 0.0:
+        return None
     scale = np.sqrt(values / values.min())
     return (vectors * scale) @ vectors.T
 
@@ -254,11 +263,15 @@ def block_planes(field, tables, potential, k: int, rho: np.ndarray):
     transforms, klass, plane_rho = [np.eye(2)], np.zeros(units, dtype=np.int32), np.full(units, np.inf)
     for u in np.unique(unit[candidate]):
         transform = unit_plane(field.matrices[u])
+        if transform is None:
+            continue
         klass[u] = len(transforms)
         transforms.append(transform)
         plane_rho[u] = _plane_rate(tables, potential, u, transform) * SAFETY
     block_class = np.where(candidate, klass[unit], 0).astype(np.int32)
-    out = np.where(candidate, plane_rho[unit], rho)
+    if len(transforms) == 1:
+        return none
+    out = np.where(block_class > 0, plane_rho[unit], rho)
     return block_class, np.ascontiguousarray(transforms, dtype=float), out
 
 
