@@ -147,8 +147,10 @@ def report(n: int, rows: list, before: str, after: str, when: str) -> str:
              "field (s) | plan / field | bound / exact at the start | graph cost vs field |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for p, rec in rows:
-        name = p["field"] if "width" not in p else (
-            f"{p['field']}, control: {p['width']}-cell roads on the block lines")
+        name = p["field"]
+        if "width" in p:
+            lines_of = " on the block lines" if rec.get("block") == p["width"] else ""
+            name += f", control: {p['width']}-cell roads{lines_of}"
         if "error" in rec:
             lines.append(f"| {p['spacing']} | {name} | failed: {rec['error']} "
                          "| | | | | | | | |")
