@@ -517,3 +517,106 @@ def test_friction_rates_and_ranges_are_the_least_over_every_direction(clamp):
     for klass in (0, 1):
         values = friction[row_class == klass][unit_index[row_class == klass] == 0]
         assert (least[klass] == values.min()).all() and (greatest[klass] == values.max()).all()
+
+
+def road_grid(shape, spacing, width, offset):
+    """Labels: 1 on roads ``width`` cells wide every ``spacing`` cells across and down (the
+    first at ``offset``), 2 between them."""
+    labels = np.full(shape, 2, np.uint8)
+    rows, cols = np.arange(shape[0]), np.arange(shape[1])
+    labels[(rows - offset) % spacing < width, :] = 1
+    labels[:, (cols - offset) % spacing < width] = 1
+    return labels
+
+
+ROAD_GRIDS = [  # spacing, width, offset, neighbourhood, the field between the roads
+    (9, 2, 4, 16, ("isotropic", [9.0], 0.0)),
+    (13, 3, 5, 32, ("weak", [16.0, 9.0], 120.0)),
+    (21, 4, 10, 32, ("isotropic", [9.0], 0.0)),
+    (30, 2, 3, 8, ("weak", [16.0, 9.0], 30.0)),
+    (17, 1, 8, 32, ("weak", [25.0, 4.0], 75.0)),
+]
+
+
+@pytest.mark.parametrize("spacing,width,offset,size,between", ROAD_GRIDS)
+def test_coarse_bound_on_road_grids_of_several_spacings(spacing, width, offset, size, between):
+    """Road grids whose spacing and width are not the blocks': cell by cell the bound is at most
+    scipy's cost-to-go on the explicit graph and consistent on its every arc, for blocks of
+    several sizes and portal spacings; the coarse-bounded plans (with and without corridor)
+    corner to corner and to an inner cell cost scipy's optimum."""
+    shape = (61, 74)
+    labels = road_grid(shape, spacing, width, offset)
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, between)]
+    transform = TRANSFORMS["square"]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, "segment")
+    start, goals = (1, 2), [(shape[0] - 2, shape[1] - 1), (33, 40)]
+    planner = Planner(field, neighbourhood=size, relax=False, refine=False, heuristic="coarse")
+    radius = int(np.abs(planner.tables.offsets).max())
+    back = graph.T.tocsr()
+    for goal in goals:
+        to_goal = dijkstra(back, indices=goal[0] * shape[1] + goal[1])
+        scale = float(to_goal.max())
+        for k, p in ((8, 1), (8, 2), (16, 2), (16, 4), (32, 2)):
+            if k <= radius:
+                continue
+            grid = build_grid(field, planner.tables, planner.potential, k=k, p=p)
+            h = coarse_bound(grid, [goal]).field().ravel()
+            assert np.all(h <= to_goal + 1e-9 * scale), (k, p)
+            assert h.mean() > 0.3 * to_goal.mean()  # a bound with some bite
+            coo = graph.tocoo()
+            assert np.all(h[coo.row] <= coo.data + h[coo.col] + 1e-9 * scale), (k, p)
+    expected = dijkstra(graph, indices=start[0] * shape[1] + start[1])
+    for corridor in (False, True):
+        planner = Planner(field, neighbourhood=size, relax=False, refine=False,
+                          heuristic="coarse", corridor=corridor)
+        result = planner.plan(start, goals)
+        assert result.stats is not None
+        for goal, path in zip(goals, result.paths):
+            assert path.cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]],
+                                              rel=1e-9)
+
+
+@pytest.mark.parametrize("rule,size,tname", [("segment", 32, "square"), ("origin", 16, "non-square"),
+                                             ("segment", 8, "rotated")])
+def test_blocks_of_one_weak_unit_measure_lengths_in_its_ellipse(rule, size, tname):
+    """A weak unit with rocks and one road: blocks of the unit alone get its plane (class > 0),
+    and the bound stays below scipy's cost-to-go and consistent on every arc, while on average
+    it rises above the bound measured in the ground's plane; plans cost scipy's optimum."""
+    from dataclasses import replace
+
+    from anisonav.search.astar.coarse import block_rates
+
+    rng = np.random.default_rng(24)
+    shape = (52, 61)
+    labels = np.full(shape, 2, np.uint8)
+    labels[rng.random(shape) < 0.03] = 3
+    labels[30:32, :] = 1
+    specs = [(1, ("isotropic", [1.0], 0.0)), (2, ("weak", [25.0, 4.0], 60.0)), (3, None)]
+    transform = TRANSFORMS[tname]
+    field = compile_field(labels, parse_legend(legend_yaml(specs)), transform=transform)
+    jac = np.array([[transform.a, transform.b], [transform.d, transform.e]])
+    graph = oracle_graph(oracle_units(specs), labels, jac, size, rule)
+    planner = Planner(field, neighbourhood=size, edge_cost=rule, relax=False, refine=False,
+                      heuristic="coarse")
+    goal = (3, 4)
+    to_goal = dijkstra(graph.T.tocsr(), indices=goal[0] * shape[1] + goal[1])
+    finite = np.isfinite(to_goal)
+    scale = float(to_goal[finite].max())
+    coo = graph.tocoo()
+    for k, p in ((8, 1), (16, 2)):
+        grid = build_grid(field, planner.tables, planner.potential, k=k, p=p)
+        assert grid.block_class.size and (grid.block_class > 0).any()
+        ground = replace(grid, block_class=np.zeros((0, 0), np.int32), transforms=np.eye(2)[None],
+                         rho=block_rates(field, planner.tables, planner.potential, k))
+        h = coarse_bound(grid, [goal]).field().ravel()
+        h_ground = coarse_bound(ground, [goal]).field().ravel()
+        assert np.all(h[finite] <= to_goal[finite] + 1e-9 * scale), (k, p)
+        ok = np.isfinite(h[coo.row]) & np.isfinite(h[coo.col])
+        assert np.all(h[coo.row][ok] <= coo.data[ok] + h[coo.col][ok] + 1e-9 * scale), (k, p)
+        assert h[finite].mean() > 1.05 * h_ground[finite].mean()
+    start = (50, 58)
+    expected = dijkstra(graph, indices=start[0] * shape[1] + start[1])
+    result = planner.plan(start, [goal])
+    assert result.paths[0].cost == pytest.approx(expected[goal[0] * shape[1] + goal[1]], rel=1e-9)
