@@ -63,36 +63,46 @@ inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool
     }
 }
 
+// Calls visit(bi, bj, r0, r1, c0, c1) for each block (bi, bj) of a blocks_rows × blocks_cols
+// grid of k × k blocks, with the rows r0:r1 and columns c0:c1 of the block grown by grow cells
+// on every side (clipped to the raster).
+template <class Visit>
+void for_each_grown_block(int64_t rows, int64_t cols, int64_t k, int64_t grow,
+                          int64_t blocks_rows, int64_t blocks_cols, Visit&& visit) {
+    for (int64_t bi = 0; bi < blocks_rows; ++bi) {
+        const int64_t r0 = std::max<int64_t>(bi * k - grow, 0);
+        const int64_t r1 = std::min((bi + 1) * k + grow, rows);
+        for (int64_t bj = 0; bj < blocks_cols; ++bj) {
+            const int64_t c0 = std::max<int64_t>(bj * k - grow, 0);
+            const int64_t c1 = std::min((bj + 1) * k + grow, cols);
+            visit(bi, bj, r0, r1, c0, c1);
+        }
+    }
+}
+
 // Least of value(r, c) over each block grown by grow cells on every side, into out.
 template <class Value>
 void block_minima(int64_t rows, int64_t cols, int64_t k, int64_t grow, Value&& value,
                   const View<double, 2>& out) {
     const double inf = std::numeric_limits<double>::infinity();
-    for (int64_t bi = 0; bi < out.shape[0]; ++bi) {
-        const int64_t r0 = std::max<int64_t>(bi * k - grow, 0);
-        const int64_t r1 = std::min((bi + 1) * k + grow, rows);
-        for (int64_t bj = 0; bj < out.shape[1]; ++bj) {
-            const int64_t c0 = std::max<int64_t>(bj * k - grow, 0);
-            const int64_t c1 = std::min((bj + 1) * k + grow, cols);
-            double best = inf;
-            for (int64_t r = r0; r < r1; ++r)
-                for (int64_t c = c0; c < c1; ++c) best = std::min(best, value(r, c));
-            out(bi, bj) = best;
-        }
-    }
+    for_each_grown_block(rows, cols, k, grow, out.shape[0], out.shape[1],
+                         [&](int64_t bi, int64_t bj, int64_t r0, int64_t r1, int64_t c0,
+                             int64_t c1) {
+                             double best = inf;
+                             for (int64_t r = r0; r < r1; ++r)
+                                 for (int64_t c = c0; c < c1; ++c)
+                                     best = std::min(best, value(r, c));
+                             out(bi, bj) = best;
+                         });
 }
 
 // The one passable unit of the cells of each block grown by grow cells, into out: -1 where
 // there are several, -2 where there is none (what decides a block's plane: block_metrics.hpp).
 inline void block_single_units(const UnitIndex& unit_index, const View<const bool, 1>& passable,
                                int64_t k, int64_t grow, const View<int32_t, 2>& out) {
-    const int64_t rows = unit_index.rows, cols = unit_index.cols;
-    for (int64_t bi = 0; bi < out.shape[0]; ++bi) {
-        const int64_t r0 = std::max<int64_t>(bi * k - grow, 0);
-        const int64_t r1 = std::min((bi + 1) * k + grow, rows);
-        for (int64_t bj = 0; bj < out.shape[1]; ++bj) {
-            const int64_t c0 = std::max<int64_t>(bj * k - grow, 0);
-            const int64_t c1 = std::min((bj + 1) * k + grow, cols);
+    for_each_grown_block(
+        unit_index.rows, unit_index.cols, k, grow, out.shape[0], out.shape[1],
+        [&](int64_t bi, int64_t bj, int64_t r0, int64_t r1, int64_t c0, int64_t c1) {
             int64_t unit = -2;
             for (int64_t r = r0; r < r1 && unit != -1; ++r) {
                 for (int64_t c = c0; c < c1; ++c) {
@@ -106,8 +116,7 @@ inline void block_single_units(const UnitIndex& unit_index, const View<const boo
                 }
             }
             out(bi, bj) = static_cast<int32_t>(unit);
-        }
-    }
+        });
 }
 
 }  // namespace anisonav
