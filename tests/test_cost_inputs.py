@@ -2,6 +2,7 @@
 goals, against scipy.sparse.csgraph on graphs these tests build themselves."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -110,6 +111,38 @@ def test_cost_surface_matches_scipy(tmp_path, seed, size):
     assert np.array_equal(np.isfinite(got), np.isfinite(expected))
     finite = np.isfinite(expected)
     np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-12)
+
+
+@pytest.mark.parametrize("size", [8, 16])
+def test_cost_surface_of_uniform_patches_matches_scipy(size):
+    """Patches of one friction: cells whose stencil box holds one friction take the searches'
+    fast path (priced from their own friction, the box unread).  The field, from a start and as
+    A* to goals, equals the oracle's, and the same costs given as six coefficients (which take
+    no fast path) give the same field to rounding."""
+    from anisonav.search.astar.bounded import uniform_friction_cells
+
+    rng = np.random.default_rng(11)
+    costs = np.kron(rng.uniform(0.5, 4.0, (4, 5)), np.ones((8, 8)))  # 32 × 40, patches of 8
+    costs[rng.integers(0, 32, 8), rng.integers(0, 40, 8)] = np.nan
+    costs[2, 3] = costs[2, 2]
+    field = cost_surface_field(costs, nodata=np.nan)
+    planner = Planner(field, size, **GRAPH)
+    radius = {8: 1, 16: 2}[size]
+    bits = uniform_friction_cells(field.unit_index, field.passable, field.coefficients, radius)
+    assert np.unpackbits(bits, bitorder="little").sum() > 200  # the fast path is taken
+    got = planner.cost_to_go((2, 3)).cost
+    expected = oracle_field(oracle_graph(isotropic(costs), size), costs.shape, (2, 3)) / PIXEL
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(got), finite)
+    np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-12)
+    tensors = dataclasses.replace(field, coefficients=six_coefficients(field.coefficients))
+    tensors.coefficients[..., 1] = 1e-300  # not isotropic as given: no friction, no fast path
+    np.testing.assert_allclose(Planner(tensors, size, **GRAPH).cost_to_go((2, 3)).cost[finite],
+                               got[finite], rtol=1e-12)
+    goals = [(31, 39), (12, 17), (0, 39)]
+    plan = planner.plan((2, 3), [g for g in goals if finite[g]])
+    for path in plan.paths:
+        assert path.cost == pytest.approx(expected[path.goal], rel=1e-12)
 
 
 def test_cost_surface_field_is_a_legend_with_raster_costs():

@@ -332,6 +332,22 @@ void bind_search(nb::module_& m) {
               uniform_cells(index, p, radius, o);
           },
           "One bit per cell whose stencil box holds its own passable unit, into out (zeros).");
+    m.def("astar_uniform_friction_cells",
+          [](nb::handle unit_index, nb::handle passable, nb::handle friction, int64_t radius,
+             nb::handle out) {
+              const auto index = unit_index_of(unit_index, "unit_index");
+              const auto p = view_of<const bool, 1>(passable, "passable");
+              const auto f = view_of<const double, 3>(friction, "friction");
+              const auto o = view_of<uint8_t, 1>(out, "out");
+              if (o.shape[0] != (index.rows * index.cols + 7) / 8 || f.shape[0] != index.rows ||
+                  f.shape[1] != index.cols || f.shape[2] != 1)
+                  throw nb::value_error("anisonav._engine: friction must be (rows, cols, 1) and "
+                                        "out hold one bit per cell");
+              nb::gil_scoped_release unlocked;
+              uniform_friction_cells(index, p, f, radius, o);
+          },
+          "One bit per cell whose stencil box holds passable cells of one friction, into out "
+          "(zeros).");
     m.def("astar_uniform_costs",
           [](nb::handle cost, nb::handle seg_ptr, nb::handle seg_frac, nb::handle reduction,
              bool clamp, bool segment, nb::handle out) {

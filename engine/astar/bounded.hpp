@@ -174,7 +174,9 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
                 v = r2 * cols + c2;
                 seen = q.state[v];
                 if (seen >= kBoundedClosed) continue;
-                nd = du + q.ucost(klass, unit, k);
+                nd = du + (Cost::Pricing::per_cell
+                               ? Cost::uniform_reduced(in, q.potential, klass, row, col, k)
+                               : q.ucost(klass, unit, k));
                 if (seen == kBoundedQueued && !(nd < q.dh(v, 0))) continue;
                 if (cut && !q.allowed(block_row[r2], block_col[c2])) continue;
             } else {

@@ -1,5 +1,6 @@
-// The bounded search's fast path: cells whose every arc lies inside one unit and the raster,
-// priced from a per-unit table computed as the rule computes it (the same bits).
+// The searches' fast path: cells whose every arc lies inside one unit and the raster, priced
+// from a per-unit table computed as the rule computes it (the same bits) — or, for per-cell
+// frictions, cells whose box holds one friction, priced from their own (ArcCost::uniform_reduced).
 #pragma once
 
 #include <algorithm>
@@ -12,26 +13,26 @@ namespace anisonav {
 
 namespace uniform_detail {
 
-template <class Unit>
-void uniform_cells(const Unit* units, int64_t rows, int64_t cols,
-                   const View<const bool, 1>& passable, int64_t radius,
+// The bits of the cells whose (2·radius + 1)² box lies inside the raster and holds cells that are
+// all `same` as one another and passable: runs of same cells along each row, then runs of such
+// rows down each column.  same(r, c, r2, c2) compares two cells; passable(r, c) one.
+template <class Same, class Passable>
+void uniform_boxes(int64_t rows, int64_t cols, int64_t radius, Same&& same, Passable&& passable,
                    const View<uint8_t, 1>& out) {
     const int64_t span = 2 * radius + 1;
     std::vector<uint8_t> line(static_cast<size_t>(cols));
     std::vector<int64_t> run(static_cast<size_t>(cols), 0);
     for (int64_t r = 0; r < rows; ++r) {
-        const Unit* here = units + r * cols;
-        const Unit* above = r > 0 ? here - cols : here;  // read only when r > 0
         std::fill(line.begin(), line.end(), 0);
-        int64_t same = 0;
+        int64_t along = 0;
         for (int64_t c = 0; c < cols; ++c) {
-            same = c > 0 && here[c] == here[c - 1] ? same + 1 : 1;
-            if (same >= span && passable[here[c]]) line[c - radius] = 1;
+            along = c > 0 && same(r, c, r, c - 1) ? along + 1 : 1;
+            if (along >= span && passable(r, c)) line[c - radius] = 1;
         }
         for (int64_t c = 0; c < cols; ++c) {
             if (!line[c]) {
                 run[c] = 0;
-            } else if (run[c] > 0 && here[c] == above[c]) {
+            } else if (run[c] > 0 && same(r, c, r - 1, c)) {
                 run[c] += 1;
             } else {
                 run[c] = 1;
@@ -48,15 +49,29 @@ void uniform_cells(const Unit* units, int64_t rows, int64_t cols,
 
 // One bit per cell (flat, bit i & 7 of byte i >> 3) into out (zeroed by the caller): 1 where
 // every cell of the (2·radius + 1)² box around a cell holds its passable unit and lies inside
-// the raster.  Runs of equal units along each row, then runs of such rows down each column.
+// the raster.
 inline void uniform_cells(const UnitIndex& unit_index, const View<const bool, 1>& passable,
                           int64_t radius, const View<uint8_t, 1>& out) {
-    if (unit_index.narrow)
-        uniform_detail::uniform_cells(unit_index.narrow, unit_index.rows, unit_index.cols,
-                                      passable, radius, out);
-    else
-        uniform_detail::uniform_cells(unit_index.wide, unit_index.rows, unit_index.cols,
-                                      passable, radius, out);
+    uniform_detail::uniform_boxes(
+        unit_index.rows, unit_index.cols, radius,
+        [&](int64_t r, int64_t c, int64_t r2, int64_t c2) {
+            return unit_index(r, c) == unit_index(r2, c2);
+        },
+        [&](int64_t r, int64_t c) { return passable[unit_index(r, c)]; }, out);
+}
+
+// The same bits for a per-cell friction (rows, cols, 1): 1 where the box's cells are passable
+// and hold one friction, so that every arc out of the cell costs what its own friction gives.
+inline void uniform_friction_cells(const UnitIndex& unit_index,
+                                   const View<const bool, 1>& passable,
+                                   const View<const double, 3>& friction, int64_t radius,
+                                   const View<uint8_t, 1>& out) {
+    uniform_detail::uniform_boxes(
+        unit_index.rows, unit_index.cols, radius,
+        [&](int64_t r, int64_t c, int64_t r2, int64_t c2) {
+            return friction(r, c, 0) == friction(r2, c2, 0);
+        },
+        [&](int64_t r, int64_t c) { return passable[unit_index(r, c)]; }, out);
 }
 
 // Reduced cost of every offset's arc inside one unit into out (C, U, K): the segment rule's sum

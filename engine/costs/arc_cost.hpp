@@ -34,7 +34,20 @@ struct ArcCost {
     template <class Potential>
     static double reduced(const ArcInputs& in, const Potential& potential, int64_t klass,
                           int64_t row, int64_t col, int64_t k) {
-        double w = inside(in, row, col, k);
+        return reduce(inside(in, row, col, k), potential, klass, k);
+    }
+
+    // reduced() of an arc out of a cell whose stencil box holds one friction value (per-cell
+    // frictions' fast path, astar/uniform.hpp): the same bits, without reading the box.
+    template <class Potential>
+    static double uniform_reduced(const ArcInputs& in, const Potential& potential, int64_t klass,
+                                  int64_t row, int64_t col, int64_t k) {
+        const double w = Rule::template uniform_cost<Pricing>(in, row, col, k);
+        return reduce(Slope::finish(in, w, row, col, k), potential, klass, k);
+    }
+
+    template <class Potential>
+    static double reduce(double w, const Potential& potential, int64_t klass, int64_t k) {
         if (w == kInf) return w;
         w -= potential(klass, k);
         return w > 0.0 ? w : 0.0;

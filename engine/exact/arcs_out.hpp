@@ -2,8 +2,9 @@
 //
 // Arcs into settled cells, and arcs that could not improve their head even at the offset's least
 // reduced cost, are skipped before they are costed; a cell whose every arc lies in its unit
-// (the request's fast path) prices them from the per-unit table, with no test of the raster's
-// edges.  improve(v, k, nd) is called for each arc that lowers its head's distance to nd.
+// (the request's fast path) prices them from the per-unit table — or, for per-cell frictions,
+// a cell whose box holds one friction, from its own — with no test of the raster's edges.
+// improve(v, k, nd) is called for each arc that lowers its head's distance to nd.
 #pragma once
 
 #include <cstdint>
@@ -28,8 +29,10 @@ inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fas
         // the distance first: most arcs fail it, and its load is needed anyway, where the
         // cell's state is a second cache line
         if (v < 0 || !(du + q.lower(klass, k) < q.dist[v]) || settled(v)) continue;
-        const double w = inside ? q.uniform_cost(klass, unit, k)
-                                : Cost::reduced(in, q.potential, klass, row, col, k);
+        const double w = !inside ? Cost::reduced(in, q.potential, klass, row, col, k)
+                         : Cost::Pricing::per_cell
+                             ? Cost::uniform_reduced(in, q.potential, klass, row, col, k)
+                             : q.uniform_cost(klass, unit, k);
         if (w == kInf) continue;
         const double nd = du + w;
         if (nd < q.dist[v]) improve(v, k, nd);

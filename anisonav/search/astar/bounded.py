@@ -57,6 +57,19 @@ def uniform_cells(unit_index, passable, radius):
     return out
 
 
+def uniform_friction_cells(unit_index, passable, friction, radius):
+    """The bits of :func:`uniform_cells` for a per-cell friction ``(rows, cols, 1)``: 1 where
+    every cell of the box is passable and holds the cell's own friction (equal values), so that
+    every arc out of it costs its friction times the arc's length, computed as the rule computes
+    it (the same bits), with no look at the box."""
+    out = np.zeros((unit_index.size + 7) >> 3, dtype=np.uint8)
+    _engine.astar_uniform_friction_cells(np.ascontiguousarray(unit_index),
+                                         np.ascontiguousarray(passable, dtype=bool),
+                                         np.ascontiguousarray(friction, dtype=np.float64),
+                                         int(radius), out)
+    return out
+
+
 def uniform_costs(cost, seg_ptr, seg_frac, reduction, clamp, segment):
     """Reduced cost of every offset's arc inside one unit, (C, U, K).
 
@@ -73,11 +86,16 @@ def uniform_costs(cost, seg_ptr, seg_frac, reduction, clamp, segment):
 
 def fast_arcs(field, tables, arrays, reduction):
     """``(uniform, costs)`` for the kernels' fast path (:func:`uniform_cells`,
-    :func:`uniform_costs`), or empty stand-ins for fields with per-cell coefficients (whose
-    cells of one unit do not share costs)."""
-    if field.coefficients is not None:
-        return np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1))
+    :func:`uniform_costs`); for per-cell frictions (one cost per metre per cell) the cells whose
+    box holds one friction (:func:`uniform_friction_cells`), priced from their own; empty
+    stand-ins for other per-cell coefficients (whose cells of one unit do not share costs)."""
     radius = int(np.abs(tables.offsets).max())
+    if field.coefficients is not None:
+        if arrays.coefficients.shape[-1] != 1:
+            return np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1))
+        uniform = uniform_friction_cells(field.unit_index, field.passable, arrays.coefficients,
+                                         radius)
+        return uniform, np.zeros((1, 1, 1))
     uniform = uniform_cells(field.unit_index, field.passable, radius)
     costs = uniform_costs(tables.cost, tables.seg_ptr, tables.seg_frac,
                           np.ascontiguousarray(reduction, dtype=float), bool(tables.clamp),
