@@ -24,7 +24,7 @@ import math
 import os
 
 __all__ = ["assert_overlay_matches", "assert_geojson_matches", "geojson_differences",
-           "GEOJSON_REL", "GEOJSON_ABS"]
+           "side_by_side", "GEOJSON_REL", "GEOJSON_ABS"]
 
 #: Default relative tolerance of :func:`assert_geojson_matches` for floats.  The same query gives
 #: floats that differ by up to a few 1e-9 relative between CPUs (other SIMD code paths of numpy
@@ -218,3 +218,19 @@ def assert_geojson_matches(golden, new, rel: float = GEOJSON_REL, abs: float = G
     more = f"\n  … and {len(problems) - len(shown)} more" if len(problems) > len(shown) else ""
     raise AssertionError(f"GeoJSON differs from {name} ({len(problems)} difference(s), floats to "
                          f"{rel:g} relative):\n  " + "\n  ".join(shown) + more)
+
+
+def side_by_side(images, gap: int = 8):
+    """Images (arrays of RGB or RGBA pixels) in a row, top-aligned on white, ``gap`` white
+    pixels apart: one RGB array, for a gallery of goldens or pictures of the docs."""
+    import numpy as np
+
+    images = [np.asarray(im)[..., :3] for im in images]
+    height = max(im.shape[0] for im in images)
+    width = sum(im.shape[1] for im in images) + gap * (len(images) - 1)
+    out = np.full((height, width, 3), 255, dtype=np.uint8)
+    x = 0
+    for im in images:
+        out[:im.shape[0], x:x + im.shape[1]] = im
+        x += im.shape[1] + gap
+    return out

@@ -31,10 +31,10 @@ import datetime
 import json
 import os
 import subprocess
-import sys
 import time
 
 import numpy as np
+from _jobs import run_job
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -113,16 +113,7 @@ def _ground_shift(field, start, goal) -> np.ndarray:
 
 
 def run(params: dict) -> dict:
-    env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    print(f"  {params} ...", end="", file=sys.stderr, flush=True)
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, __file__, "--job", json.dumps(params)],
-                          capture_output=True, text=True, env=env)
-    if proc.returncode != 0:
-        sys.stderr.write(proc.stderr[-3000:])
-        return {"error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
-    print(f" {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return run_job(__file__, [json.dumps(params)], str(params))
 
 
 def uptime() -> str:

@@ -26,11 +26,10 @@ import argparse
 import json
 import os
 import resource
-import subprocess
-import sys
 import time
 
 import numpy as np
+from _jobs import run_job
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -185,16 +184,7 @@ JOBS = {"memory": job_memory, "windowed": job_windowed}
 
 
 def run(job, params):
-    env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    t0 = time.perf_counter()
-    print(f"  {job} {params} ...", end="", file=sys.stderr, flush=True)
-    proc = subprocess.run([sys.executable, __file__, "--job", job, json.dumps(params)],
-                          capture_output=True, text=True, env=env)
-    if proc.returncode != 0:
-        sys.stderr.write(proc.stderr[-3000:])
-        return {"error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
-    print(f" {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return run_job(__file__, [job, json.dumps(params)], f"{job} {params}")
 
 
 def rel(a, b):

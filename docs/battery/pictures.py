@@ -49,22 +49,12 @@ def overlay(folder: Path, name: str, start: str, goal: str, extra: list) -> np.n
     return np.asarray(iio.imread(png))[..., :3]
 
 
-def side_by_side(images) -> np.ndarray:
-    """Images in a row, top-aligned on white, ``GAP`` pixels apart."""
-    height = max(im.shape[0] for im in images)
-    width = sum(im.shape[1] for im in images) + GAP * (len(images) - 1)
-    out = np.full((height, width, 3), 255, dtype=np.uint8)
-    x = 0
-    for im in images:
-        out[:im.shape[0], x:x + im.shape[1]] = im
-        x += im.shape[1] + GAP
-    return out
-
-
 def pictures() -> dict:
     """``{file name: RGB array}`` of every picture."""
+    from anisonav.testing import side_by_side
+
     with tempfile.TemporaryDirectory() as tmp:
-        return {name: side_by_side([overlay(Path(tmp), *panel) for panel in panels])
+        return {name: side_by_side([overlay(Path(tmp), *panel) for panel in panels], GAP)
                 for name, panels in PICTURES.items()}
 
 

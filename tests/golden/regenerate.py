@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from anisonav.testing import GEOJSON_REL, geojson_differences
+from anisonav.testing import side_by_side as _side_by_side
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"
@@ -323,17 +324,9 @@ def diff_image(old: bytes, new: bytes) -> np.ndarray:
 
 # -- composites (the gallery) ------------------------------------------------------------------
 
-def side_by_side(images, gap: int = GAP) -> np.ndarray:
-    """RGB images in a row, top-aligned on white, ``gap`` white pixels apart."""
-    images = [np.asarray(im)[..., :3] for im in images]
-    height = max(im.shape[0] for im in images)
-    width = sum(im.shape[1] for im in images) + gap * (len(images) - 1)
-    out = np.full((height, width, 3), 255, dtype=np.uint8)
-    x = 0
-    for im in images:
-        out[:im.shape[0], x:x + im.shape[1]] = im
-        x += im.shape[1] + gap
-    return out
+def side_by_side(images) -> np.ndarray:
+    """The gallery's panels in a row, ``GAP`` pixels apart (:func:`anisonav.testing.side_by_side`)."""
+    return _side_by_side(images, GAP)
 
 
 def zoom(image: np.ndarray, box, factor: int) -> np.ndarray:
