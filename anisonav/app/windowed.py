@@ -1,5 +1,5 @@
-"""Queries on rasters too large for memory: planned on a window (:mod:`anisonav.search.astar.windowed`
-over a raster read by windows, :mod:`anisonav.io.windows`).
+"""Queries on rasters too large for memory: planned on a window
+(:mod:`anisonav.search.astar.windowed` over a raster read by windows, :mod:`anisonav.io.windows`).
 
 :func:`too_large` decides from the raster's header alone: the whole-raster plan would hold
 about :data:`WHOLE_BYTES_PER_CELL` bytes per cell plus the labels; above the query's

@@ -27,8 +27,9 @@ Facts the rest of anisonav relies on:
 Computation (in the engine): ``N = 2^18`` sampled directions; with a strictly positive
 ``G = F − ⟨ℓ0, u⟩`` (the unit's best linear potential ``ℓ0``, which lies on the unit's axis by
 symmetry: a golden-section search) the envelope's unit ball is the convex hull of the sampled
-points ``u/G(u)`` (a Graham scan in angular order); hull vertices are contact directions.  Contact angles are exact to one sample (2.4e-5 rad), so
-envelope values are exact to second order (about 1e-9 relative).
+points ``u/G(u)`` (a Graham scan in angular order); hull vertices are contact directions.
+Contact angles are exact to one sample (2.4e-5 rad), so envelope values are exact to second
+order (about 1e-9 relative).
 """
 from __future__ import annotations
 

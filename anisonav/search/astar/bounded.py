@@ -4,7 +4,7 @@ One search on two queues.  The exact search runs on Dinitz's bucket queue (keys
 ``dist + (1 − ε)·h``; see :func:`bucket_queue`), as the margin A* does; the binary heap
 serves weighted A* and maps whose arc costs spread too widely for a ring of buckets.
 
-On the heap it is the binary-heap search of :mod:`.dijkstra` with two changes: the heuristic is the
+On the heap it is the binary-heap search of :mod:`..exact.dijkstra` with two changes: the heuristic is the
 coarse bound ``h`` (computed once per cell, on first sight, and kept), and cells of blocks outside
 the corridor — or whose bound is +inf, which proves they reach no goal — are never queued.
 ``weight > 1`` turns it into weighted A* (``g + weight·h``): not exact, but a quick feasible path

@@ -1,6 +1,6 @@
 """A semi-Lagrangian eikonal solver: cost-to-go fields that converge to the continuum.
 
-The graph's cost-to-go (:mod:`.dijkstra`, :mod:`.buckets`) only moves along the stencil's
+The graph's cost-to-go (:mod:`..exact.dijkstra`, :mod:`..exact.buckets`) only moves along the stencil's
 offsets, so its error is the stencil's angular error and does not shrink with the cell size.
 This solver lets a path leave a cell towards *any* point of the stencil polygon (the polygon
 through the offsets sorted by angle): the value at a cell ``y`` is
@@ -82,7 +82,7 @@ class EikonalTables:
         ``offsets[(e + 1) % K]`` (t = 1).
     seg_ptr, seg_dcol, seg_drow, seg_frac :
         Cells crossed by each offset's segment and their length fractions (CSR, as in
-        :mod:`.arcs`).
+        :mod:`..costs.arcs`).
     seg_link : (4, S) int64
         For each entry ``s`` of offset ``j``'s segment, the position in the segment of offset
         ``j − 1`` (row 0), ``j + 1`` (row 1), ``j − 2`` (row 2) and ``j + 2`` (row 3) of the

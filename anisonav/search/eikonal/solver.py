@@ -2,7 +2,7 @@
 
 :class:`EikonalSolver` is what ``Planner(..., solver='eikonal')`` uses.  Preparing it
 
-1. checks that every unit present has a convex cost per metre (:mod:`.eikonal_checks`); a
+1. checks that every unit present has a convex cost per metre (:mod:`.checks`); a
    non-convex one (a strong unit with a negative eigenvalue, or a mixed unit with one) makes
    the solver unusable for the field (``reason``), and the planner falls back to the graph;
 2. finds a linear potential ``ℓ`` with ``F(u) ≥ ⟨ℓ, u⟩`` over 48 directions (the graph's LP;
