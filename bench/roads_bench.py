@@ -1,4 +1,4 @@
-"""The coarse bound on road grids of several spacings (issue 24): cells closed and time against
+"""The coarse bound on road grids of several spacings: cells closed and time against
 the whole field's.
 
 Usage::
