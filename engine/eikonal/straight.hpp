@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <utility>
@@ -25,24 +26,23 @@ double segment_cost(const Costs& costs, const View<const bool, 1>& passable, con
     const double pc = c1 - c0, pr = r1 - r0;
     const double dx = jac.j00 * pc + jac.j01 * pr;
     const double dy = jac.j10 * pc + jac.j11 * pr;
-    // the crossings of each family of lines, ascending, merged: the cuts sorted
-    cuts.clear();
-    cuts.push_back(0.0);
-    size_t runs[3] = {1, 1, 1};
-    int run = 0;
-    for (const auto& [from, delta] : {std::pair{c0, pc}, std::pair{r0, pr}}) {
-        ++run;
-        runs[run] = runs[run - 1];
-        if (delta == 0.0) continue;
+    // the crossings of each family of lines (columns, then rows), each ascending, merged
+    auto crossings = [&](double from, double delta) {
+        if (delta == 0.0) return;
+        const auto begin = static_cast<std::ptrdiff_t>(cuts.size());
         const double lo = std::min(from, from + delta), hi = std::max(from, from + delta);
         for (double m = std::floor(lo - 0.5); m <= hi; m += 1.0) {
             const double tc = (m + 0.5 - from) / delta;
             if (0.0 < tc && tc < 1.0) cuts.push_back(tc);
         }
-        runs[run] = cuts.size();
-        if (delta < 0.0) std::reverse(cuts.begin() + runs[run - 1], cuts.end());
-    }
-    std::inplace_merge(cuts.begin() + 1, cuts.begin() + runs[1], cuts.end());
+        if (delta < 0.0) std::reverse(cuts.begin() + begin, cuts.end());
+    };
+    cuts.clear();
+    cuts.push_back(0.0);
+    crossings(c0, pc);
+    const auto rows_begin = static_cast<std::ptrdiff_t>(cuts.size());
+    crossings(r0, pr);
+    std::inplace_merge(cuts.begin() + 1, cuts.begin() + rows_begin, cuts.end());
     cuts.push_back(1.0);
     double total = 0.0;
     // with per-unit costs a piece's cost depends only on its unit: runs of one unit reuse it

@@ -86,7 +86,10 @@ class ArcTables:
         return self.cost / np.linalg.norm(self.ground, axis=-1)[:, None, :]
 
 
-def _segment_table(offsets):
+def segment_table(offsets):
+    """The cells each offset's segment crosses, as CSR lists ``(ptr, dcol, drow, frac)``: the
+    cells of offset ``k`` are ``ptr[k]:ptr[k + 1]``, each its ``(dcol, drow)`` from the arc's
+    tail and the share ``frac`` of the segment inside it."""
     ptr, dcol, drow, frac = [0], [], [], []
     for dc, dr in offsets:
         for cell_dc, cell_dr, f in segment_cells(int(dc), int(dr)):
@@ -139,7 +142,7 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
         if field.passable[u]:
             kind = _KIND_NAMES[int(field.anisotropy[u])]
             cost[:, u, :] = length * cost_per_length(kind, field.matrices[u], directions)
-    seg_ptr, seg_dcol, seg_drow, seg_frac = _segment_table(offsets)
+    seg_ptr, seg_dcol, seg_drow, seg_frac = segment_table(offsets)
     gap_ptr = gaps = None
     unrelaxed = ()
     if relax and field.coefficients is None:

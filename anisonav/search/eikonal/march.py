@@ -43,8 +43,9 @@ from math import atan2
 import numpy as np
 
 from ... import _engine
-from ...model.stencils import segment_cells, stencil
+from ...model.stencils import stencil
 from ...model.tensors import strong_coefficients
+from ..costs.arcs import segment_table
 
 #: Stencils the solver accepts (primitive offsets of radius 2 and 3) and its default.
 EIKONAL_STENCILS = (16, 32)
@@ -172,13 +173,7 @@ def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
     if size not in EIKONAL_STENCILS:
         raise ValueError(f"the eikonal solver's stencil must be one of {EIKONAL_STENCILS}, not {size}")
     offsets = polygon_offsets(size)
-    ptr, dcol, drow, frac = [0], [], [], []
-    for dc, dr in offsets:
-        for cdc, cdr, f in segment_cells(int(dc), int(dr)):
-            dcol.append(cdc)
-            drow.append(cdr)
-            frac.append(f)
-        ptr.append(len(frac))
+    ptr, dcol, drow, frac = segment_table(offsets)
     tptr, tdcol, tdrow = [0], [], []
     for e in range(len(offsets)):
         for cdc, cdr in triangle_cells(offsets[e], offsets[(e + 1) % len(offsets)]):
@@ -187,8 +182,7 @@ def build_eikonal_tables(field, size: int = DEFAULT_STENCIL) -> EikonalTables:
         tptr.append(len(tdcol))
     i64 = np.int64
     return EikonalTables(
-        offsets=offsets, seg_ptr=np.array(ptr, i64), seg_dcol=np.array(dcol, i64),
-        seg_drow=np.array(drow, i64), seg_frac=np.array(frac, float),
+        offsets=offsets, seg_ptr=ptr, seg_dcol=dcol, seg_drow=drow, seg_frac=frac,
         seg_link=_segment_links(ptr, dcol, drow),
         tri_ptr=np.array(tptr, i64), tri_dcol=np.array(tdcol, i64), tri_drow=np.array(tdrow, i64),
         unit_coefficients=unit_coefficients(field),
