@@ -115,6 +115,31 @@ def test_charge_matches_value_iteration(seed, flavour, size, rule, tname):
 
 
 
+def test_a_cost_surface_battery_matches_value_iteration():
+    """Per-cell frictions (a cost surface): the battery's search on the same explicit graph
+    test_cost_inputs.py builds for frictions, a reserve and a battery that leaves cells
+    unreachable."""
+    from test_cost_inputs import PIXEL, frictions, isotropic
+    from test_cost_inputs import oracle_graph as friction_graph
+
+    from anisonav.terrain.surface import cost_surface_field
+
+    costs = frictions(4)
+    field = cost_surface_field(costs, nodata=np.nan)
+    planner = Planner(field, 16, **GRAPH)
+    battery = Battery(60.0, "50%", 2.0)
+    start = (2, 3)
+    graph = friction_graph(isotropic(costs), 16) / PIXEL  # the surface's cells are unit pixels
+    expected = value_iteration(graph, start[0] * costs.shape[1] + start[1], battery.capacity,
+                               battery.charge, battery.reserve)
+    found = charge_search(planner, battery, start).charge.reshape(-1)
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isfinite(found), finite)
+    assert 0 < finite.sum() < np.isfinite(costs).sum()  # the battery leaves cells out of reach
+    np.testing.assert_allclose(found[finite], expected[finite], rtol=0,
+                               atol=1e-9 * battery.capacity)
+
+
 def test_paths_through_nested_loops_arrive_with_the_oracles_charge():
     """A random map whose loops nest three deep (a lap of one passes the anchor of another,
     whose lap passes a third's): the path to every cell arrives with value iteration's charge.
