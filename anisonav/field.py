@@ -43,12 +43,19 @@ class Field:
     transform, crs :
         The raster's affine transform (None if ungeoreferenced) and CRS (None if absent).
     legend : anisonav.model.legend.Legend
-    coefficients : (rows, cols, 6) or (rows, cols, 1) float64, or None
+    coefficients : (rows, cols, 6) or (rows, cols, 1) float64, or (rows, cols, 1) float32, or None
         Per-cell cost coefficients ``[w11, w12, w22, c, b1, b2]`` (weak part and strong closed
         form) for terrain-derived fields whose orientation or eigenvalues vary from cell to cell
-        (see :mod:`anisonav.terrain`), or one value per cell, an isotropic cost per metre (cost
-        surfaces: ``W = f²·I``, :func:`anisonav.model.tensors.six_coefficients`); None: every
+        (see :mod:`anisonav.terrain`), or one value per cell, a friction: an isotropic cost per
+        metre (cost surfaces: ``W = f²·I``, :func:`anisonav.model.tensors.six_coefficients`),
+        float32 where the raster holds float32 (read as they are, widened exactly); None: every
         cell takes its unit's tensor.
+    coefficient_divisor : (rows,) float64 or None
+        Frictions given per cell crossed (GRASS ``r.cost``'s, ``--friction-per-cell``) and kept
+        as the raster holds them: a cell's cost per metre is its value ÷ its row's divisor (the
+        cells' east-west size in metres), divided where it is read, in float64, as a float64
+        map is divided once (the same bits); None: the coefficients are costs per metre
+        (:meth:`per_metre_coefficients`).
     heights : (rows, cols) float64 or None
         Elevations (metres) for a potential-based descent gain.
     descent_gain : float
@@ -73,6 +80,19 @@ class Field:
     heights: np.ndarray | None = None
     descent_gain: float = 0.0
     heights_known: np.ndarray | None = None
+    coefficient_divisor: np.ndarray | None = None
+
+    def per_metre_coefficients(self, rows=slice(None), cols=slice(None)) -> np.ndarray | None:
+        """The per-cell coefficients of ``[rows, cols]`` (slices, or index arrays of cells) as
+        costs per metre in float64 (a copy where they are stored otherwise): for what reads six
+        coefficients (:func:`anisonav.model.tensors.six_coefficients`), not the searches."""
+        if self.coefficients is None:
+            return None
+        values = np.asarray(self.coefficients[rows, cols], dtype=np.float64)
+        if self.coefficient_divisor is None:
+            return values
+        divisor = self.coefficient_divisor[rows]
+        return values / np.reshape(divisor, np.shape(divisor) + (1,) * (values.ndim - np.ndim(divisor)))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -103,7 +123,8 @@ class Field:
                       g[:, 1, 1][self.unit_index]]
             code = self.anisotropy[self.unit_index].astype(float)
             return ["g11", "g12", "g22", "anisotropy"], arrays + [code]
-        w11, w12, w22, c, b1, b2 = np.moveaxis(six_coefficients(self.coefficients), -1, 0)
+        w11, w12, w22, c, b1, b2 = np.moveaxis(six_coefficients(self.per_metre_coefficients()),
+                                               -1, 0)
         weak = passable & ((w11 != 0) | (w12 != 0) | (w22 != 0))
         strong = passable & ((c != 0) | (b1 != 0) | (b2 != 0))
         isotropic = weak & ~strong & (w12 == 0) & (w11 == w22)
@@ -124,6 +145,17 @@ class Field:
         if not self.passable[unit]:
             raise InputError(f"{what} (col {col}, row {row}) lies in impassable {self.names[unit]!r}")
         return row, col
+
+
+#: The kernels' stand-in for "no row divisors": the coefficients are costs per metre.
+NO_DIVISOR = np.zeros(0)
+
+
+def coefficient_divisor(field) -> np.ndarray:
+    """The row divisors of a field's frictions as the kernels read them (empty: none)."""
+    if field.coefficient_divisor is None:
+        return NO_DIVISOR
+    return np.ascontiguousarray(field.coefficient_divisor, dtype=np.float64)
 
 
 def _unit_tables(legend):

@@ -150,7 +150,7 @@ def cheapest_directions(field, rows, cols):
 
     rows, cols = np.asarray(rows), np.asarray(cols)
     if field.coefficients is not None:
-        coef = six_coefficients(np.asarray(field.coefficients)[rows, cols])
+        coef = six_coefficients(field.per_metre_coefficients(rows, cols))
     else:
         table = np.zeros((len(field.names), 6))
         for i, code in enumerate(np.asarray(field.anisotropy)):

@@ -8,8 +8,15 @@ compiled and searched along the same path as any unit with per-cell costs
 (:func:`anisonav.terrain.compile_terrain_field`).  Nodata cells are impassable; a data cell
 whose cost is negative or not finite is an error naming the file and the cell (0 is a free
 cell, as GRASS ``r.cost`` takes it).  With ``per_cell`` (``--friction-per-cell``) the values
-are r.cost's: the cost of crossing one cell, divided here by the cell's east-west size in
-metres, so that the costs of paths and cost rasters equal r.cost's.
+are r.cost's: the cost of crossing one cell, divided by the cell's east-west size in metres,
+so that the costs of paths and cost rasters equal r.cost's.
+
+Frictions are kept as the raster holds them, one value per cell: float32 rasters (GRASS's
+FCELL) and integers of up to 16 bits as float32, which widens them to float64 exactly, others
+as float64; costs per cell crossed keep their values too, and the kernels divide each by its
+row's cell size where they read it (:attr:`anisonav.field.Field.coefficient_divisor`), in
+float64, as a float64 map would be divided ahead of time: the same costs, to the last bit, in
+4 bytes per cell instead of 8.
 
 Examples
 --------
@@ -31,7 +38,7 @@ from ..model.geometry import metres_per_degree, metres_per_unit
 from ..model.legend import ISOTROPIC, Legend, RasterRef, RasterValues, Unit
 
 __all__ = ["COST_SURFACE", "CostSurface", "cost_surface_legend", "read_cost_surface",
-           "cost_surface_field"]
+           "cost_surface_field", "friction_dtype"]
 
 #: The name of the one unit of a cost surface, and of its raster.
 COST_SURFACE = "cost surface"
@@ -43,10 +50,13 @@ MAX_COST = 1e6
 @dataclass(frozen=True, eq=False)
 class CostSurface(LabelRaster):
     """A cost surface read as a label raster: ``labels`` 1 where the cell has a cost, 0 at
-    nodata (``nodata`` 0); ``costs`` the costs per metre (0 at nodata), the very array the
-    field prices cells with (:func:`surface_field`: not copied)."""
+    nodata (``nodata`` 0); ``costs`` the costs per metre (0 at nodata; float32 or float64,
+    :func:`friction_dtype`), the very array the field prices cells with (:func:`surface_field`:
+    not copied), or with ``divisor`` (one per row) the costs per cell crossed, which that divides
+    into costs per metre."""
 
     costs: np.ndarray | None = None
+    divisor: np.ndarray | None = None
 
 
 def cost_surface_legend(source: str = "<cost surface>") -> Legend:
@@ -86,9 +96,20 @@ def cell_width(transform, crs, rows: int) -> np.ndarray:
     return np.full(rows, step * metres_per_unit(crs))
 
 
+def friction_dtype(dtype) -> np.dtype:
+    """The dtype frictions of a raster's ``dtype`` are kept in: float32 for float32 and for
+    integers of up to 16 bits (exact in float32's 24-bit significand), else float64 (wider
+    integers, float64: their values kept exactly)."""
+    dtype = np.dtype(dtype)
+    exact = dtype == np.float32 or (dtype.kind in "iub" and dtype.itemsize <= 2)
+    return np.dtype(np.float32 if exact else np.float64)
+
+
 def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
     """Read band 1 of a raster as costs per metre (``per_cell``: as costs per cell crossed,
-    GRASS ``r.cost``'s friction, divided by the cell's east-west size: :func:`cell_width`).
+    GRASS ``r.cost``'s friction, divided by the cell's east-west size, :func:`cell_width`, where
+    the kernels read them).  Values are kept in :func:`friction_dtype` (float32 rasters as
+    read, no copy).
 
     Raises
     ------
@@ -100,8 +121,10 @@ def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
 
     band = read_band(path, "cost surface")
     data = ~np.ma.getmaskarray(band.values)
-    # One float64 copy of the band, made the field's costs in place (the band is let go).
-    values = np.ma.getdata(band.values).astype(np.float64)
+    # The band itself (float32) or one copy of it, made the field's costs in place (the band is
+    # let go).
+    values = np.ma.getdata(band.values)
+    values = values.astype(friction_dtype(values.dtype), copy=False)
     transform, crs, georeferenced, dtype = band.transform, band.crs, band.georeferenced, band.dtype
     if band.nodata is not None and np.isnan(band.nodata):
         data &= ~np.isnan(values)
@@ -113,19 +136,20 @@ def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
     _check_costs(values, data, path, transform,
                  "costs per cell crossed" if per_cell else "costs per metre")
     values[~data] = 0.0
-    if per_cell:
-        values /= cell_width(transform, crs, values.shape[0])[:, None]
+    divisor = cell_width(transform, crs, values.shape[0]) if per_cell else None
     return CostSurface(labels=data.view(np.uint8), transform=transform, crs=crs, nodata=0,
-                       path=str(path), georeferenced=georeferenced, dtype=dtype, costs=values)
+                       path=str(path), georeferenced=georeferenced, dtype=dtype, costs=values,
+                       divisor=divisor)
 
 
 def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="cost surface"):
-    """The field of an array of costs per metre (``nodata`` and NaN cells impassable).
+    """The field of an array of costs per metre (``nodata`` and NaN cells impassable), kept in
+    :func:`friction_dtype` (a float32 array as float32).
 
     The same field as a label raster with one isotropic unit ``cost: {raster: cost}``.
     """
-
-    costs = np.asarray(costs, dtype=np.float64)
+    costs = np.asarray(costs)
+    costs = costs.astype(friction_dtype(costs.dtype), copy=False)
     if nodata is None:
         data = np.ones(costs.shape, dtype=bool)  # without nodata, NaN is an error below
     else:
@@ -133,25 +157,28 @@ def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="
     if not data.any():
         raise InputError(f"{source}: every cell is nodata; nothing to plan on")
     _check_costs(costs, data, source, transform if transform is not None else _pixels(costs))
-    return _field(data.view(np.uint8), np.where(data, costs, 0.0), transform, crs, source)
+    return _field(data.view(np.uint8), np.where(data, costs, costs.dtype.type(0)), transform,
+                  crs, source)
 
 
 def surface_field(raster: CostSurface):
     """The field of a :class:`CostSurface` read by :func:`read_cost_surface`."""
-    return _field(raster.labels, raster.costs, raster.transform, raster.crs, raster.path)
+    return _field(raster.labels, raster.costs, raster.transform, raster.crs, raster.path,
+                  raster.divisor)
 
 
-def _field(labels, costs, transform, crs, source):
+def _field(labels, costs, transform, crs, source, divisor=None):
     """What :func:`~anisonav.terrain.compile_terrain_field` makes of the cost-surface legend
     (the same costs), in one value per cell: its isotropic cost per metre (``costs``, 0 on
-    nodata, viewed, not copied), 8 bytes a cell where six coefficients (``W = c²·I``) would
-    take 48; the kernels that read six (the eikonal solver, the overlays) expand them when
-    they run (:func:`anisonav.model.tensors.six_coefficients`)."""
+    nodata, viewed, not copied; with ``divisor``, per cell crossed), 4 or 8 bytes a cell where
+    six coefficients (``W = c²·I``) would take 48; the kernels that read six (the eikonal
+    solver, the overlays) expand them when they run
+    (:meth:`anisonav.field.Field.per_metre_coefficients`)."""
     from ..field import compile_unit_field
 
     field = compile_unit_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
                                nodata=0, source=source)
-    return dataclasses.replace(field, coefficients=costs[..., None])
+    return dataclasses.replace(field, coefficients=costs[..., None], coefficient_divisor=divisor)
 
 
 def _pixels(costs):

@@ -73,17 +73,29 @@ PortalGrid grid_of(int64_t rows, int64_t cols, int64_t k, nb::handle along) {
 void bind_grid(nb::module_& m) {
     m.def("astar_coefficient_rates",
           [](nb::handle unit_index, nb::handle passable, nb::handle coefficients,
-             nb::handle ground, nb::handle potential, bool clamp, nb::handle out) {
+             nb::handle ground, nb::handle potential, bool clamp, nb::handle out,
+             nb::handle divisor) {
               const auto index = unit_index_of(unit_index, "unit_index");
               const auto p = view_of<const bool, 1>(passable, "passable");
-              const auto w = view_of<const double, 3>(coefficients, "coefficients");
               const auto g = view_of<const double, 3>(ground, "ground");
               const auto l = view_of<const double, 1>(potential, "potential");
               const auto o = view_of<double, 2>(out, "out");
+              if (one_per_cell(coefficients)) {
+                  with_frictions<View>(coefficients, divisor, [&](const auto& friction) {
+                      nb::gil_scoped_release unlocked;
+                      friction_rates(index, p, friction, g, l, clamp, o);
+                  });
+                  return;
+              }
+              const auto w = view_of<const double, 3>(coefficients, "coefficients");
               nb::gil_scoped_release unlocked;
               coefficient_rates(index, p, w, g, l, clamp, o);
           },
-          "Per-cell least reduced rate of a per-cell coefficient field into out.");
+          nb::arg("unit_index"), nb::arg("passable"), nb::arg("coefficients"),
+          nb::arg("ground"), nb::arg("potential"), nb::arg("clamp"), nb::arg("out"),
+          nb::arg("divisor") = nb::none(),
+          "Per-cell least reduced rate of a per-cell coefficient field (a friction: float32 or "
+          "float64, and its rows' divisors) into out.");
     m.def("astar_block_min_units",
           [](nb::handle unit_index, nb::handle rates, int64_t k, int64_t grow, nb::handle out) {
               const auto index = unit_index_of(unit_index, "unit_index");
@@ -334,20 +346,26 @@ void bind_search(nb::module_& m) {
           "One bit per cell whose stencil box holds its own passable unit, into out (zeros).");
     m.def("astar_uniform_friction_cells",
           [](nb::handle unit_index, nb::handle passable, nb::handle friction, int64_t radius,
-             nb::handle out) {
+             nb::handle out, nb::handle divisor) {
               const auto index = unit_index_of(unit_index, "unit_index");
               const auto p = view_of<const bool, 1>(passable, "passable");
-              const auto f = view_of<const double, 3>(friction, "friction");
               const auto o = view_of<uint8_t, 1>(out, "out");
-              if (o.shape[0] != (index.rows * index.cols + 7) / 8 || f.shape[0] != index.rows ||
-                  f.shape[1] != index.cols || f.shape[2] != 1)
-                  throw nb::value_error("anisonav._engine: friction must be (rows, cols, 1) and "
-                                        "out hold one bit per cell");
-              nb::gil_scoped_release unlocked;
-              uniform_friction_cells(index, p, f, radius, o);
+              with_frictions<View>(friction, divisor, [&](const auto& f) {
+                  if (o.shape[0] != (index.rows * index.cols + 7) / 8 ||
+                      f.values.shape[0] != index.rows || f.values.shape[1] != index.cols ||
+                      f.values.shape[2] != 1 ||
+                      (f.divisor.shape[0] != 0 && f.divisor.shape[0] != index.rows))
+                      throw nb::value_error("anisonav._engine: friction must be (rows, cols, 1), "
+                                            "divisor empty or (rows,) and out hold one bit per "
+                                            "cell");
+                  nb::gil_scoped_release unlocked;
+                  uniform_friction_cells(index, p, f, radius, o);
+              });
           },
-          "One bit per cell whose stencil box holds passable cells of one friction, into out "
-          "(zeros).");
+          nb::arg("unit_index"), nb::arg("passable"), nb::arg("friction"), nb::arg("radius"),
+          nb::arg("out"), nb::arg("divisor") = nb::none(),
+          "One bit per cell whose stencil box holds passable cells of one cost per metre "
+          "(float32 or float64 frictions, and their rows' divisors), into out (zeros).");
     m.def("astar_uniform_costs",
           [](nb::handle cost, nb::handle seg_ptr, nb::handle seg_frac, nb::handle reduction,
              bool clamp, bool segment, nb::handle out) {

@@ -13,8 +13,33 @@
 
 namespace anisonav {
 
+// Per-cell least reduced rate of a friction (costs/frictions.hpp) into out (+inf: impassable).
+// A friction costs the same in every direction, and f − x falls as x grows (rounding too): the
+// least over the directions is f less the greatest ⟨ℓ, u_k⟩, found once.
+template <class Friction>
+void friction_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                    const Friction& friction, const View<const double, 3>& ground,
+                    const View<const double, 1>& potential, bool clamp, const View<double, 2>& out) {
+    const double inf = std::numeric_limits<double>::infinity();
+    double greatest = -inf;
+    for (int64_t c = 0; c < ground.shape[0]; ++c) {
+        for (int64_t k = 0; k < ground.shape[1]; ++k) {
+            const double gx = ground(c, k, 0), gy = ground(c, k, 1);
+            const double length = std::sqrt(gx * gx + gy * gy);
+            greatest = std::max(greatest, (potential[0] * gx + potential[1] * gy) / length);
+        }
+    }
+    for (int64_t row = 0; row < unit_index.rows; ++row) {
+        for (int64_t col = 0; col < unit_index.cols; ++col) {
+            double f = friction(row, col);
+            if (clamp && f < 0.0) f = 0.0;
+            out(row, col) = passable[unit_index(row, col)] ? f - greatest : inf;
+        }
+    }
+}
+
 // Per-cell least reduced rate F(u_k) − ⟨ℓ, u_k⟩ over the stencil directions and row classes of
-// a per-cell coefficient field into out (+inf: impassable).
+// six coefficients per cell (tensors) into out (+inf: impassable).
 inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
                               const View<const double, 3>& coefficients,
                               const View<const double, 3>& ground,
@@ -22,26 +47,6 @@ inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool
                               const View<double, 2>& out) {
     const double inf = std::numeric_limits<double>::infinity();
     const int64_t n_class = ground.shape[0], n_offsets = ground.shape[1];
-    if (coefficients.shape[2] == 1) {
-        // A friction costs the same in every direction, and f − x falls as x grows (rounding
-        // too): the least over the directions is f less the greatest ⟨ℓ, u_k⟩, found once.
-        double greatest = -inf;
-        for (int64_t c = 0; c < n_class; ++c) {
-            for (int64_t k = 0; k < n_offsets; ++k) {
-                const double gx = ground(c, k, 0), gy = ground(c, k, 1);
-                const double length = std::sqrt(gx * gx + gy * gy);
-                greatest = std::max(greatest, (potential[0] * gx + potential[1] * gy) / length);
-            }
-        }
-        for (int64_t row = 0; row < unit_index.rows; ++row) {
-            for (int64_t col = 0; col < unit_index.cols; ++col) {
-                double f = coefficients(row, col, 0);
-                if (clamp && f < 0.0) f = 0.0;
-                out(row, col) = passable[unit_index(row, col)] ? f - greatest : inf;
-            }
-        }
-        return;
-    }
     for (int64_t row = 0; row < unit_index.rows; ++row) {
         for (int64_t col = 0; col < unit_index.cols; ++col) {
             out(row, col) = inf;

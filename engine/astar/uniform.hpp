@@ -60,16 +60,16 @@ inline void uniform_cells(const UnitIndex& unit_index, const View<const bool, 1>
         [&](int64_t r, int64_t c) { return passable[unit_index(r, c)]; }, out);
 }
 
-// The same bits for a per-cell friction (rows, cols, 1): 1 where the box's cells are passable
-// and hold one friction, so that every arc out of the cell costs what its own friction gives.
-inline void uniform_friction_cells(const UnitIndex& unit_index,
-                                   const View<const bool, 1>& passable,
-                                   const View<const double, 3>& friction, int64_t radius,
-                                   const View<uint8_t, 1>& out) {
+// The same bits for a per-cell friction (costs/frictions.hpp): 1 where the box's cells are
+// passable and cost the same per metre, so that every arc out of the cell costs what its own
+// friction gives.
+template <class Friction>
+void uniform_friction_cells(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                            const Friction& friction, int64_t radius, const View<uint8_t, 1>& out) {
     uniform_detail::uniform_boxes(
         unit_index.rows, unit_index.cols, radius,
         [&](int64_t r, int64_t c, int64_t r2, int64_t c2) {
-            return friction(r, c, 0) == friction(r2, c2, 0);
+            return friction(r, c) == friction(r2, c2);
         },
         [&](int64_t r, int64_t c) { return passable[unit_index(r, c)]; }, out);
 }

@@ -77,6 +77,16 @@ View<T, N> view_of(nb::handle obj, const char* name) {
     return detail::viewed<View, T, N>(obj, name);
 }
 
+// Whether a numpy array holds 4-byte values (float32 frictions, read as they are stored).
+inline bool single_precision(nb::handle obj) {
+    return nb::cast<int>(obj.attr("dtype").attr("itemsize")) == 4;
+}
+
+// Whether per-cell coefficients (rows, cols, 1 or 6) hold one value per cell (a friction).
+inline bool one_per_cell(nb::handle obj) {
+    return nb::cast<int64_t>(obj.attr("shape")[2]) == 1;
+}
+
 // A C-contiguous array (a TypeError naming the argument otherwise).
 template <class T, int N>
 Dense<T, N> dense_of(nb::handle obj, const char* name) {

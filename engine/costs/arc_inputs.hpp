@@ -4,8 +4,10 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "core/views.hpp"
+#include "costs/frictions.hpp"
 
 namespace anisonav {
 
@@ -21,10 +23,19 @@ struct ArcInputs {
     Dense<const double, 1> seg_frac;       // the share of the arc inside each of its cells
     bool clamp = false;                   // gains clamped: no arc costs less than 0
     Dense<const double, 3> coefficients;   // (rows, cols, 6) tensors or (rows, cols, 1) costs
+    Dense<const float, 3> coefficients32;  // (rows, cols, 1) costs kept as float32, or empty
+    Dense<const double, 1> divisor;        // (rows,) costs per cell crossed ÷ this, or empty
     Dense<const double, 3> ground;         // (row classes, K, 2) each arc's ground vector
     Dense<const double, 2> heights;        // the arc-slope models' DEM
     Dense<const double, 1> params;         // their parameters (anisonav.search.slopes)
     Dense<const double, 3> lengths;        // (row classes, K, 2) each arc's L and 1 / L
+
+    // The frictions of one value per cell stored as T (float: coefficients32).
+    template <class T>
+    Frictions<T> frictions() const {
+        if constexpr (std::is_same_v<T, float>) return {coefficients32, divisor};
+        else return {coefficients, divisor};
+    }
 
     int64_t rows() const { return unit_index.rows; }
     int64_t cols() const { return unit_index.cols; }

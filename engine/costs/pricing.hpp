@@ -1,6 +1,6 @@
 // How a cell is priced: by its unit's whole-arc cost in the table, or by its own per-cell
-// coefficients, either a friction (one cost per metre, the same in every direction) or a
-// tensor [w11, w12, w22, c, b1, b2].
+// coefficients, either a friction (one cost per metre, the same in every direction; float32 or
+// float64) or a tensor [w11, w12, w22, c, b1, b2].
 //
 // Table pricing gives the cost of a whole arc inside the unit; per-cell pricing a cost per
 // metre along the arc's direction (ux, uy), which the rules scale by the arc's length.
@@ -33,11 +33,14 @@ struct TablePricing {
     }
 };
 
+// A friction per cell stored as T (costs/frictions.hpp): float32 frictions are read as they are,
+// half the memory traffic of float64 ones, with the same costs.
+template <class T>
 struct FrictionPricing {
     static constexpr bool per_cell = true;
     static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
                         double, double) {
-        return in.coefficients(r, c, 0);
+        return in.frictions<T>()(r, c);
     }
 };
 

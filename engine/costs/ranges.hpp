@@ -11,27 +11,34 @@
 
 namespace anisonav {
 
-// Least and greatest cost per metre over all passable cells, per (row class, offset), into
-// least / greatest (filled with +inf / −inf by the caller).
+// Least and greatest cost per metre of a friction (costs/frictions.hpp: float32 or float64) over
+// all passable cells, per (row class, offset): the same along every offset.
+template <class Friction>
+void friction_cost_range(const DenseUnitIndex& unit_index, const Dense<const bool, 1>& passable,
+                         const Dense<const int32_t, 1>& row_class, const Friction& friction,
+                         const Dense<double, 2>& least, const Dense<double, 2>& greatest) {
+    const int64_t n_offsets = least.shape[1];
+    for (int64_t row = 0; row < unit_index.rows; ++row) {
+        const int64_t klass = row_class[row];
+        double lo = least(klass, 0), hi = greatest(klass, 0);
+        for (int64_t col = 0; col < unit_index.cols; ++col) {
+            if (!passable[unit_index(row, col)]) continue;
+            const double f = friction(row, col);
+            lo = std::min(lo, f);
+            hi = std::max(hi, f);
+        }
+        for (int64_t k = 0; k < n_offsets; ++k) least(klass, k) = lo, greatest(klass, k) = hi;
+    }
+}
+
+// The same for six coefficients per cell (tensors), per (row class, offset), into least /
+// greatest (filled with +inf / −inf by the caller).
 inline void cell_cost_range(const DenseUnitIndex& unit_index, const Dense<const bool, 1>& passable,
                             const Dense<const int32_t, 1>& row_class,
                             const Dense<const double, 3>& coefficients,
                             const Dense<const double, 3>& ground, const Dense<double, 2>& least,
                             const Dense<double, 2>& greatest) {
     const int64_t n_offsets = ground.shape[1];
-    if (coefficients.shape[2] == 1) {  // a friction: the same cost per metre along every offset
-        for (int64_t row = 0; row < unit_index.rows; ++row) {
-            const int64_t klass = row_class[row];
-            double lo = least(klass, 0), hi = greatest(klass, 0);
-            for (int64_t col = 0; col < unit_index.cols; ++col) {
-                if (!passable[unit_index(row, col)]) continue;
-                lo = std::min(lo, coefficients(row, col, 0));
-                hi = std::max(hi, coefficients(row, col, 0));
-            }
-            for (int64_t k = 0; k < n_offsets; ++k) least(klass, k) = lo, greatest(klass, k) = hi;
-        }
-        return;
-    }
     for (int64_t row = 0; row < unit_index.rows; ++row) {
         const int64_t klass = row_class[row];
         for (int64_t k = 0; k < n_offsets; ++k) {

@@ -22,16 +22,22 @@ namespace {
 
 using Array1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
 
-// The model tuple: unit_index, passable, unit_coefficients, cell_coefficients, per_cell,
-// gap_ptr, gaps, relax, jacobians, row_class, clamp.
+// The model tuple: unit_index, passable, unit_coefficients, cell_coefficients (float32 ones:
+// frictions), per_cell, gap_ptr, gaps, relax, jacobians, row_class, clamp, divisor.
 SegmentModel model_of(nb::handle model) {
     nb::tuple t = nb::cast<nb::tuple>(model);
-    if (t.size() != 11) throw nb::type_error("anisonav._engine: model must be an 11-tuple");
+    if (t.size() != 12) throw nb::type_error("anisonav._engine: model must be a 12-tuple");
     SegmentModel m;
     m.unit_index = unit_index_of(t[0], "unit_index");
     m.passable = view_of<const bool, 1>(t[1], "passable");
     m.unit_coefficients = view_of<const double, 2>(t[2], "unit_coefficients");
-    m.cell_coefficients = view_of<const double, 3>(t[3], "cell_coefficients");
+    if (single_precision(t[3]))
+        m.cell_frictions32 = view_of<const float, 3>(t[3], "cell_coefficients");
+    else
+        m.cell_coefficients = view_of<const double, 3>(t[3], "cell_coefficients");
+    m.divisor = view_of<const double, 1>(t[11], "divisor");
+    if (m.divisor.shape[0] != 0 && m.divisor.shape[0] != m.unit_index.rows)
+        throw nb::value_error("anisonav._engine: divisor must be empty or one per row");
     m.per_cell = nb::cast<bool>(t[4]);
     m.gap_ptr = view_of<const int64_t, 1>(t[5], "gap_ptr");
     m.gaps = view_of<const double, 2>(t[6], "gaps");

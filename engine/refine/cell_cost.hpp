@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "core/views.hpp"
+#include "costs/frictions.hpp"
 
 namespace anisonav {
 
@@ -21,6 +22,8 @@ struct SegmentModel {
     View<const bool, 1> passable;
     View<const double, 2> unit_coefficients;  // (U, 6): [w11, w12, w22, c, b1, b2]
     View<const double, 3> cell_coefficients;  // (rows, cols, 6 or 1), or a (1, 1, 6) stand-in
+    View<const float, 3> cell_frictions32;    // (rows, cols, 1) float32 frictions, or empty
+    View<const double, 1> divisor;            // (rows,) frictions per cell crossed ÷ this, or empty
     bool per_cell = false;
     View<const int64_t, 1> gap_ptr;  // unit u's gaps are rows gap_ptr[u]:gap_ptr[u + 1]
     View<const double, 2> gaps;      // (G, 6): [u1x, u1y, u2x, u2y, F(u1), F(u2)]
@@ -28,6 +31,14 @@ struct SegmentModel {
     View<const double, 3> jacobians;  // (C, 2, 2)
     View<const int32_t, 1> row_class;
     bool clamp = false;
+
+    // Whether the per-cell coefficients are frictions, one per cell, and a cell's cost per metre.
+    bool frictions() const { return cell_frictions32.data != nullptr || cell_coefficients.shape[2] == 1; }
+    double friction(int64_t row, int64_t col) const {
+        if (cell_frictions32.data != nullptr)
+            return Frictions<float, View>{cell_frictions32, divisor}(row, col);
+        return Frictions<double, View>{cell_coefficients, divisor}(row, col);
+    }
 
     bool inside(int64_t row, int64_t col) const {
         return row >= 0 && row < unit_index.rows && col >= 0 && col < unit_index.cols;
@@ -91,14 +102,13 @@ struct Relaxed {
     }
 };
 
-// Six coefficients per cell, or one: an isotropic cost per metre (cost surfaces).
+// Six coefficients per cell, or one: a friction (cost surfaces, float32 or float64).
 struct PerCell {
     static constexpr bool per_cell = true;
     static CellCost of(const SegmentModel& m, int64_t, int64_t row, int64_t col, double ux,
                        double uy) {
-        const double f = m.cell_coefficients.shape[2] == 1
-                             ? m.cell_coefficients(row, col, 0)
-                             : coefficient_cost(&m.cell_coefficients(row, col, 0), ux, uy);
+        const double f = m.frictions() ? m.friction(row, col)
+                                       : coefficient_cost(&m.cell_coefficients(row, col, 0), ux, uy);
         return {f, f, -1, 0.0, 0.0};
     }
 };

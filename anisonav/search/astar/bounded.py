@@ -35,7 +35,7 @@ from contextlib import nullcontext
 import numpy as np
 
 from ... import _engine
-from ..costs.arcs import SEGMENT
+from ..costs.arcs import SEGMENT, kernel_coefficients
 
 #: ``state`` of a cell: not reached, queued, closed, or proven to reach no goal (+inf bound).
 _UNSEEN, _QUEUED, _CLOSED, _DEAD = 0, 1, 2, 3
@@ -57,16 +57,18 @@ def uniform_cells(unit_index, passable, radius):
     return out
 
 
-def uniform_friction_cells(unit_index, passable, friction, radius):
-    """The bits of :func:`uniform_cells` for a per-cell friction ``(rows, cols, 1)``: 1 where
-    every cell of the box is passable and holds the cell's own friction (equal values), so that
-    every arc out of it costs its friction times the arc's length, computed as the rule computes
-    it (the same bits), with no look at the box."""
+def uniform_friction_cells(unit_index, passable, friction, radius, divisor=None):
+    """The bits of :func:`uniform_cells` for a per-cell friction ``(rows, cols, 1)`` (float32 or
+    float64; ``divisor``: its rows' divisors, :attr:`anisonav.field.Field.coefficient_divisor`):
+    1 where every cell of the box is passable and costs what the cell costs per metre (equal
+    values), so that every arc out of it costs its friction times the arc's length, computed as
+    the rule computes it (the same bits), with no look at the box."""
     out = np.zeros((unit_index.size + 7) >> 3, dtype=np.uint8)
     _engine.astar_uniform_friction_cells(np.ascontiguousarray(unit_index),
                                          np.ascontiguousarray(passable, dtype=bool),
-                                         np.ascontiguousarray(friction, dtype=np.float64),
-                                         int(radius), out)
+                                         kernel_coefficients(friction), int(radius), out,
+                                         None if divisor is None
+                                         else np.ascontiguousarray(divisor, dtype=float))
     return out
 
 
@@ -94,7 +96,7 @@ def fast_arcs(field, tables, arrays, reduction):
         if arrays.coefficients.shape[-1] != 1:
             return np.zeros(0, dtype=np.uint8), np.zeros((1, 1, 1))
         uniform = uniform_friction_cells(field.unit_index, field.passable, arrays.coefficients,
-                                         radius)
+                                         radius, field.coefficient_divisor)
         return uniform, np.zeros((1, 1, 1))
     uniform = uniform_cells(field.unit_index, field.passable, radius)
     costs = uniform_costs(tables.cost, tables.seg_ptr, tables.seg_frac,

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ... import _engine
+from ...field import coefficient_divisor
 from ...model.envelope import gap_table
 from ...model.stencils import segment_cells, stencil
 from ...model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
@@ -205,16 +206,26 @@ def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
-def cell_cost_range(unit_index, passable, row_class, coefficients, ground):
-    """Least and greatest cost per metre over all passable cells, per (row class, offset)."""
+def cell_cost_range(unit_index, passable, row_class, coefficients, ground, divisor=None):
+    """Least and greatest cost per metre over all passable cells, per (row class, offset)
+    (``divisor``: frictions per cell crossed, :attr:`anisonav.field.Field.coefficient_divisor`)."""
     shape = ground.shape[:2]
     least, greatest = np.full(shape, np.inf), np.full(shape, -np.inf)
     _engine.costs_cell_cost_range(np.ascontiguousarray(unit_index),
                                   np.ascontiguousarray(passable, dtype=bool),
                                   np.ascontiguousarray(row_class, dtype=np.int32),
-                                  np.ascontiguousarray(coefficients, dtype=np.float64),
-                                  np.ascontiguousarray(ground, dtype=np.float64), least, greatest)
+                                  kernel_coefficients(coefficients),
+                                  np.ascontiguousarray(ground, dtype=np.float64), least, greatest,
+                                  None if divisor is None else np.ascontiguousarray(divisor,
+                                                                                    dtype=float))
     return least, greatest
+
+
+def kernel_coefficients(coefficients) -> np.ndarray:
+    """Per-cell coefficients as the kernels read them, C-contiguous: frictions (one value per
+    cell) float32 or float64 as they are stored, six coefficients float64."""
+    keep = coefficients.dtype == np.float32 and coefficients.shape[-1] == 1
+    return np.ascontiguousarray(coefficients, dtype=np.float32 if keep else np.float64)
 
 
 #: Stand-in for "no per-cell coefficients": the kernels then use the per-unit table.
@@ -234,7 +245,7 @@ def cell_coefficients(field):
         return None
     if field not in _CELL_COEFFICIENTS:
         costs = isotropic_costs(field)
-        _CELL_COEFFICIENTS[field] = (np.ascontiguousarray(field.coefficients) if costs is None
+        _CELL_COEFFICIENTS[field] = (kernel_coefficients(field.coefficients) if costs is None
                                      else costs)
     return _CELL_COEFFICIENTS[field]
 
@@ -243,11 +254,13 @@ def isotropic_costs(field):
     """The cost per metre of every cell, ``(rows, cols, 1)``, when every passable cell of a
     field with per-cell coefficients is isotropic (friction maps, ``cost: {raster: NAME}``);
     else None.  The search kernels then read one value per crossed cell instead of six, and
-    take no square roots: 8 bytes per cell beside the coefficients' 48."""
+    take no square roots: 8 bytes per cell beside the coefficients' 48.  A field's own
+    frictions are returned as they are stored (float32 ones, and frictions per cell crossed,
+    which the kernels divide by :attr:`~anisonav.field.Field.coefficient_divisor`)."""
     if field.coefficients is None:
         return None
     if field.coefficients.shape[-1] == 1:
-        return np.ascontiguousarray(field.coefficients, dtype=np.float64)
+        return kernel_coefficients(field.coefficients)
     out = np.empty(field.shape + (1,))
     ok = _engine.costs_isotropic_costs(np.ascontiguousarray(field.coefficients),
                                        field.passable[field.unit_index], out)
@@ -268,11 +281,12 @@ class KernelArrays(NamedTuple):
     seg_drow: np.ndarray
     seg_frac: np.ndarray  # the share of the arc inside each of its cells
     clamp: np.ndarray
-    coefficients: np.ndarray  # per-cell tensors or costs (terrain, friction maps)
+    coefficients: np.ndarray  # per-cell tensors or costs (terrain, friction maps; float32 kept)
     ground: np.ndarray  # (row classes, K, 2) each arc's ground vector
     heights: np.ndarray  # the slope rules' DEM, parameters and arc lengths
     params: np.ndarray
     lengths: np.ndarray
+    divisor: np.ndarray  # (rows,) frictions per cell crossed ÷ this, or empty
 
 
 def kernel_arrays(field, tables, slope=None) -> KernelArrays:
@@ -286,5 +300,5 @@ def kernel_arrays(field, tables, slope=None) -> KernelArrays:
         dense(field.unit_index), dense(field.passable), dense(tables.cost),
         dense(field.row_class), dense(tables.offsets), tables.seg_ptr, tables.seg_dcol,
         tables.seg_drow, tables.seg_frac, tables.clamp, dense(coefficients), dense(tables.ground),
-        dense(heights), dense(params), dense(lengths),
+        dense(heights), dense(params), dense(lengths), coefficient_divisor(field),
     )

@@ -65,7 +65,8 @@ def cost_range_per_length(field, tables):
     """Least and greatest cost per metre over the cells present, per (row class, offset)."""
     if field.coefficients is not None:
         least, greatest = cell_cost_range(field.unit_index, field.passable, field.row_class,
-                                          cell_coefficients(field), tables.ground)
+                                          cell_coefficients(field), tables.ground,
+                                          field.coefficient_divisor)
     else:
         usable = field.present & field.passable
         per_length = tables.unit_costs_per_length()[:, usable, :]

@@ -102,7 +102,8 @@ class EikonalSolver:
             raise ValueError(f"eikonal_order must be one of {EIKONAL_ORDERS}, not {eikonal_order!r}")
         self.order = int(eikonal_order)
         if field.coefficients is not None and field.coefficients.shape[-1] != 6:
-            field = replace(field, coefficients=six_coefficients(field.coefficients))  # kernels read six
+            field = replace(field, coefficients=six_coefficients(field.per_metre_coefficients()),
+                            coefficient_divisor=None)  # the kernels read six, per metre
         self.field = field
         self.source_radius = float(source_radius)
         self.reason = None

@@ -18,10 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from ... import _engine
+from ...field import coefficient_divisor
 
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
-# cell_coefficients (rows, cols, 6) or a (1, 1, 6) stand-in, per_cell, gap_ptr, gaps, relax,
-# jacobians, row_class, clamp.  The kernels are the engine's (engine/refine/): pieces shorter
+# cell_coefficients (rows, cols, 6 or 1; one: a friction, float32 or float64) or a (1, 1, 6)
+# stand-in, per_cell, gap_ptr, gaps, relax, jacobians, row_class, clamp, and the frictions' row
+# divisors (:func:`anisonav.field.coefficient_divisor`).  The kernels are the engine's (engine/refine/): pieces shorter
 # than 1e-9 pixels in impassable cells are corner touches there, they do not block.
 
 
@@ -112,5 +114,5 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None) -> tu
         c(field.unit_index), c(field.passable), unit_coefficients(field),
         c(field.coefficients) if per_cell else NO_CELL_COEFFICIENTS, per_cell,
         c(gap_ptr), c(gaps), bool(relax and not per_cell), c(field.jacobians),
-        c(field.row_class), bool(clamp),
+        c(field.row_class), bool(clamp), coefficient_divisor(field),
     )
