@@ -152,3 +152,50 @@ def test_float32_and_float64_fields_of_arrays_agree():
                                   Planner(b, **options).cost_to_go((2, 3)).cost)
     six = dataclasses.replace(a, coefficients=a.per_metre_coefficients())
     assert six.coefficients.dtype == np.float64
+
+
+@pytest.mark.parametrize("clamp", [False, True])
+def test_friction_kernels_divide_float32_values_as_float64_costs_per_metre(clamp):
+    """The per-cell rates, their block minima (made without the per-cell array), the cost ranges
+    and the uniform boxes of float32 frictions per cell crossed with row divisors: the bits of
+    float64 costs per metre divided ahead of time, and the block minima the brute force's."""
+    from anisonav import _engine
+    from anisonav.model.stencils import stencil
+    from anisonav.search.astar.bounded import uniform_friction_cells
+
+    rng = np.random.default_rng(8)
+    rows, cols = 37, 29
+    values = np.round(rng.uniform(-0.5, 9.0, (rows, cols, 1)), 1).astype(np.float32)
+    values[5:20, 4:25] = values[5, 4]  # a patch: uniform boxes
+    divisor = rng.uniform(7.0, 13.0, rows)
+    divisor[3:22] = 10.0  # rows of one cell size about the patch
+    ahead = values.astype(np.float64) / divisor[:, None, None]
+    unit_index = (rng.random((rows, cols)) < 0.1).astype(np.uint8)  # unit 1 impassable
+    unit_index[5:20, 4:25] = 0
+    passable = np.array([True, False])
+    offsets = np.asarray(stencil(16), dtype=float)
+    ground = np.stack([offsets * [10.0, -10.0], offsets * [7.5, -10.0]])
+    row_class = (np.arange(rows) % 2).astype(np.int32)
+    potential = np.array([0.031, -0.017])
+    rates = {}
+    for name, friction, div in (("ours", values, divisor), ("ahead", ahead, None)):
+        per_cell = np.empty((rows, cols))
+        _engine.astar_coefficient_rates(unit_index, passable, friction, ground, potential, clamp,
+                                        per_cell, div)
+        blocks = np.empty((5, 4))
+        _engine.astar_friction_block_rates(unit_index, passable, friction,
+                                           np.zeros(0) if div is None else div, ground,
+                                           potential, clamp, 8, 2, blocks)
+        least, greatest = np.full(ground.shape[:2], np.inf), np.full(ground.shape[:2], -np.inf)
+        _engine.costs_cell_cost_range(unit_index, passable, row_class, friction, ground, least,
+                                      greatest, div)
+        bits = uniform_friction_cells(unit_index, passable, friction, 2, div)
+        rates[name] = per_cell, blocks, least, greatest, bits
+    for ours, theirs in zip(rates["ours"], rates["ahead"]):
+        np.testing.assert_array_equal(ours, theirs)
+    per_cell, blocks = rates["ours"][:2]
+    for bi in range(5):
+        for bj in range(4):
+            box = per_cell[max(bi * 8 - 2, 0):bi * 8 + 10, max(bj * 8 - 2, 0):bj * 8 + 10]
+            assert blocks[bi, bj] == box.min()
+    assert np.unpackbits(rates["ours"][4], bitorder="little").sum() > 100

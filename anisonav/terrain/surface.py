@@ -175,10 +175,18 @@ def _field(labels, costs, transform, crs, source, divisor=None):
     solver, the overlays) expand them when they run
     (:meth:`anisonav.field.Field.per_metre_coefficients`)."""
     from ..field import compile_unit_field
+    from ..model.geometry import row_jacobians
 
-    field = compile_unit_field(labels, cost_surface_legend(source), transform=transform, crs=crs,
-                               nodata=0, source=source)
-    return dataclasses.replace(field, coefficients=costs[..., None], coefficient_divisor=divisor)
+    # The unit tables from one cell of each label (1: the surface's unit, 0: nodata); the unit
+    # of every cell is 1 − its label, one pass instead of a lookup through a full-size index.
+    field = compile_unit_field(np.array([[1, 0]], dtype=np.uint8), cost_surface_legend(source),
+                               transform=transform, crs=crs, nodata=0, source=source)
+    unit_index = np.subtract(1, labels, dtype=np.uint8)
+    jacobians, row_class = row_jacobians(transform, crs, *labels.shape)
+    present = np.bincount(unit_index.ravel(), minlength=len(field.names)) > 0
+    return dataclasses.replace(field, unit_index=unit_index, present=present,
+                               jacobians=jacobians, row_class=row_class,
+                               coefficients=costs[..., None], coefficient_divisor=divisor)
 
 
 def _pixels(costs):

@@ -96,6 +96,25 @@ void bind_grid(nb::module_& m) {
           nb::arg("divisor") = nb::none(),
           "Per-cell least reduced rate of a per-cell coefficient field (a friction: float32 or "
           "float64, and its rows' divisors) into out.");
+    m.def("astar_friction_block_rates",
+          [](nb::handle unit_index, nb::handle passable, nb::handle friction, nb::handle divisor,
+             nb::handle ground, nb::handle potential, bool clamp, int64_t k, int64_t grow,
+             nb::handle out) {
+              const auto index = unit_index_of(unit_index, "unit_index");
+              const auto p = view_of<const bool, 1>(passable, "passable");
+              const auto g = view_of<const double, 3>(ground, "ground");
+              const auto l = view_of<const double, 1>(potential, "potential");
+              const auto o = view_of<double, 2>(out, "out");
+              if (k < 1 || o.shape[0] != (index.rows + k - 1) / k ||
+                  o.shape[1] != (index.cols + k - 1) / k)
+                  throw nb::value_error("anisonav._engine: out must be one entry per block");
+              with_frictions<View>(friction, divisor, [&](const auto& f) {
+                  nb::gil_scoped_release unlocked;
+                  friction_block_rates(index, p, f, g, l, clamp, k, grow, o);
+              });
+          },
+          "Least reduced rate of a friction (float32 or float64, and its rows' divisors) over "
+          "each block grown by grow cells, into out.");
     m.def("astar_block_min_units",
           [](nb::handle unit_index, nb::handle rates, int64_t k, int64_t grow, nb::handle out) {
               const auto index = unit_index_of(unit_index, "unit_index");

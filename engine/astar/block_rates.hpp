@@ -13,15 +13,11 @@
 
 namespace anisonav {
 
-// Per-cell least reduced rate of a friction (costs/frictions.hpp) into out (+inf: impassable).
-// A friction costs the same in every direction, and f − x falls as x grows (rounding too): the
-// least over the directions is f less the greatest ⟨ℓ, u_k⟩, found once.
-template <class Friction>
-void friction_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
-                    const Friction& friction, const View<const double, 3>& ground,
-                    const View<const double, 1>& potential, bool clamp, const View<double, 2>& out) {
-    const double inf = std::numeric_limits<double>::infinity();
-    double greatest = -inf;
+// A friction costs the same in every direction, and f − x falls as x grows (rounding too): its
+// least reduced rate over the directions is f less the greatest ⟨ℓ, u_k⟩, found once.
+inline double greatest_potential_rate(const View<const double, 3>& ground,
+                                      const View<const double, 1>& potential) {
+    double greatest = -std::numeric_limits<double>::infinity();
     for (int64_t c = 0; c < ground.shape[0]; ++c) {
         for (int64_t k = 0; k < ground.shape[1]; ++k) {
             const double gx = ground(c, k, 0), gy = ground(c, k, 1);
@@ -29,13 +25,29 @@ void friction_rates(const UnitIndex& unit_index, const View<const bool, 1>& pass
             greatest = std::max(greatest, (potential[0] * gx + potential[1] * gy) / length);
         }
     }
-    for (int64_t row = 0; row < unit_index.rows; ++row) {
-        for (int64_t col = 0; col < unit_index.cols; ++col) {
-            double f = friction(row, col);
-            if (clamp && f < 0.0) f = 0.0;
-            out(row, col) = passable[unit_index(row, col)] ? f - greatest : inf;
-        }
-    }
+    return greatest;
+}
+
+// The least reduced rate of a cell of a friction (costs/frictions.hpp; +inf: impassable).
+template <class Friction>
+double friction_rate(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                     const Friction& friction, bool clamp, double greatest, int64_t row,
+                     int64_t col) {
+    if (!passable[unit_index(row, col)]) return std::numeric_limits<double>::infinity();
+    double f = friction(row, col);
+    if (clamp && f < 0.0) f = 0.0;
+    return f - greatest;
+}
+
+// Per-cell least reduced rate of a friction into out.
+template <class Friction>
+void friction_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                    const Friction& friction, const View<const double, 3>& ground,
+                    const View<const double, 1>& potential, bool clamp, const View<double, 2>& out) {
+    const double greatest = greatest_potential_rate(ground, potential);
+    for (int64_t row = 0; row < unit_index.rows; ++row)
+        for (int64_t col = 0; col < unit_index.cols; ++col)
+            out(row, col) = friction_rate(unit_index, passable, friction, clamp, greatest, row, col);
 }
 
 // Per-cell least reduced rate F(u_k) − ⟨ℓ, u_k⟩ over the stencil directions and row classes of
@@ -122,6 +134,21 @@ inline void block_single_units(const UnitIndex& unit_index, const View<const boo
             }
             out(bi, bj) = static_cast<int32_t>(unit);
         });
+}
+
+// The least of friction_rates over each block grown by grow cells, into out: the same minima,
+// with no per-cell array (8 bytes per cell).
+template <class Friction>
+void friction_block_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
+                          const Friction& friction, const View<const double, 3>& ground,
+                          const View<const double, 1>& potential, bool clamp, int64_t k,
+                          int64_t grow, const View<double, 2>& out) {
+    const double greatest = greatest_potential_rate(ground, potential);
+    block_minima(unit_index.rows, unit_index.cols, k, grow,
+                 [&](int64_t row, int64_t col) {
+                     return friction_rate(unit_index, passable, friction, clamp, greatest, row, col);
+                 },
+                 out);
 }
 
 }  // namespace anisonav

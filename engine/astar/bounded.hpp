@@ -57,6 +57,7 @@ public:
     void first(int64_t v, double h) { heap_.push(v, scale_ * h); }
     bool empty() const { return heap_.empty(); }
     int64_t pop() { return heap_.pop(); }
+    int64_t next() const { return heap_.empty() ? -1 : heap_.top(); }  // the cell popped next
     void insert(int64_t v, double d, double h) { heap_.push(v, d + scale_ * h); }
     void improve(int64_t v, double, double d, double h) { heap_.lower(v, d + scale_ * h); }
 
@@ -86,6 +87,7 @@ public:
         --queued_;
         return ring_.pop_front(slot);
     }
+    int64_t next() const { return ring_.front(current_ & mask_); }  // -1: another slot's
     void insert(int64_t v, double d, double h) {
         ++queued_;
         ring_.push(slot(d, h * share_), v);
@@ -153,6 +155,7 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
     const int64_t n_offsets = in.offset_count();
     while (!queue.empty()) {
         const int64_t u = queue.pop();
+        Cost::Pricing::prefetch(in, queue.next());
         q.state[u] = kBoundedClosed;
         ++settled;
         for (int64_t g = 0; g < q.goals.shape[0]; ++g)
@@ -165,6 +168,9 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
         const int64_t klass = in.row_class[row];
         const bool inside = fast && ((q.uniform[u >> 3] >> (u & 7)) & 1) == 1;
         const int64_t unit = in.unit_index(row, col);
+        double own = 0.0;  // per-cell frictions: the cell's own cost per metre, once for its arcs
+        if constexpr (Cost::Pricing::per_cell)
+            if (inside) own = Cost::uniform_friction(in, row, col);
         for (int64_t k = 0; k < n_offsets; ++k) {
             const int64_t r2 = row + in.offsets(k, 1), c2 = col + in.offsets(k, 0);
             int64_t v;
@@ -175,7 +181,7 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
                 seen = q.state[v];
                 if (seen >= kBoundedClosed) continue;
                 nd = du + (Cost::Pricing::per_cell
-                               ? Cost::uniform_reduced(in, q.potential, klass, row, col, k)
+                               ? Cost::uniform_reduced(in, q.potential, klass, row, col, k, own)
                                : q.ucost(klass, unit, k));
                 if (seen == kBoundedQueued && !(nd < q.dh(v, 0))) continue;
                 if (cut && !q.allowed(block_row[r2], block_col[c2])) continue;

@@ -69,7 +69,7 @@ void uniform_friction_cells(const UnitIndex& unit_index, const View<const bool, 
     uniform_detail::uniform_boxes(
         unit_index.rows, unit_index.cols, radius,
         [&](int64_t r, int64_t c, int64_t r2, int64_t c2) {
-            return friction(r, c) == friction(r2, c2);
+            return friction.same(r, c, r2, c2);
         },
         [&](int64_t r, int64_t c) { return passable[unit_index(r, c)]; }, out);
 }

@@ -37,12 +37,19 @@ struct ArcCost {
         return reduce(inside(in, row, col, k), potential, klass, k);
     }
 
-    // reduced() of an arc out of a cell whose stencil box holds one friction value (per-cell
-    // frictions' fast path, astar/uniform.hpp): the same bits, without reading the box.
+    // The cost per metre of a cell whose stencil box holds one friction (per-cell frictions'
+    // fast path, astar/uniform.hpp), read once for all its arcs: frictions cost the same in
+    // every direction (no tensor takes the fast path).
+    static double uniform_friction(const ArcInputs& in, int64_t row, int64_t col) {
+        return Pricing::value(in, row, col, 0, 0, 0, 0.0, 0.0);
+    }
+
+    // reduced() of an arc out of such a cell, f its uniform_friction: the same bits, without
+    // reading the box.
     template <class Potential>
     static double uniform_reduced(const ArcInputs& in, const Potential& potential, int64_t klass,
-                                  int64_t row, int64_t col, int64_t k) {
-        const double w = Rule::template uniform_cost<Pricing>(in, row, col, k);
+                                  int64_t row, int64_t col, int64_t k, double f) {
+        const double w = Rule::uniform_cost(in, klass, k, f);
         return reduce(Slope::finish(in, w, row, col, k), potential, klass, k);
     }
 

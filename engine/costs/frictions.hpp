@@ -20,6 +20,14 @@ struct Frictions {
         const double f = static_cast<double>(values(row, col, 0));
         return divisor.shape[0] != 0 ? f / divisor[row] : f;
     }
+
+    // Whether two cells cost the same per metre: equal values over equal divisors need no
+    // division (distinct values may still divide to the same cost).
+    bool same(int64_t row, int64_t col, int64_t row2, int64_t col2) const {
+        const bool one_divisor = divisor.shape[0] == 0 || divisor[row] == divisor[row2];
+        if (one_divisor && values(row, col, 0) == values(row2, col2, 0)) return true;
+        return divisor.shape[0] != 0 && (*this)(row, col) == (*this)(row2, col2);
+    }
 };
 
 }  // namespace anisonav

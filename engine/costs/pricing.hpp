@@ -25,8 +25,12 @@ inline double tensor_cost_per_length(double w11, double w12, double w22, double 
     return weak + strong;
 }
 
+// prefetch(in, v): warm the cache line that prices the arcs out of v, the cell a search settles
+// next (-1: none), while it settles this one.  The searches settle cells in an order the hardware
+// cannot foresee, and per-cell coefficients are the largest array they read per cell.
 struct TablePricing {
     static constexpr bool per_cell = false;
+    static void prefetch(const ArcInputs&, int64_t) {}
     static double value(const ArcInputs& in, int64_t, int64_t, int64_t klass, int64_t unit,
                         int64_t k, double, double) {
         return in.cost(klass, unit, k);
@@ -38,6 +42,9 @@ struct TablePricing {
 template <class T>
 struct FrictionPricing {
     static constexpr bool per_cell = true;
+    static void prefetch(const ArcInputs& in, int64_t v) {
+        if (v >= 0) __builtin_prefetch(in.frictions<T>().values.data + v);
+    }
     static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
                         double, double) {
         return in.frictions<T>()(r, c);
@@ -46,6 +53,9 @@ struct FrictionPricing {
 
 struct TensorPricing {
     static constexpr bool per_cell = true;
+    static void prefetch(const ArcInputs& in, int64_t v) {
+        if (v >= 0) __builtin_prefetch(in.coefficients.data + 6 * v);
+    }
     static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
                         double ux, double uy) {
         const auto& w = in.coefficients;

@@ -46,14 +46,11 @@ struct SegmentRule {
         return Pricing::per_cell ? w * length : w;
     }
 
-    // The cost of an arc whose every cell is passable and prices as (row, col) does (a box of
-    // one friction): the sum above, in its order, with no look at the cells — the same bits.
-    template <class Pricing>
-    static double uniform_cost(const ArcInputs& in, int64_t row, int64_t col, int64_t k) {
-        const int64_t klass = in.row_class[row];
+    // The cost of an arc whose every cell is passable and costs f per metre (a box of one
+    // friction): the sum above, in its order, with no look at the cells — the same bits.
+    static double uniform_cost(const ArcInputs& in, int64_t klass, int64_t k, double f) {
         const double gx = in.ground(klass, k, 0), gy = in.ground(klass, k, 1);
         const double length = std::sqrt(gx * gx + gy * gy);
-        const double f = Pricing::value(in, row, col, klass, 0, k, gx / length, gy / length);
         double w = 0.0;
         for (int64_t s = in.seg_ptr[k]; s < in.seg_ptr[k + 1]; ++s) w += in.seg_frac[s] * f;
         return w * length;
@@ -89,13 +86,11 @@ struct OriginRule {
         return in.passable[head_unit] ? w : kInf;
     }
 
-    // The cost of an arc whose every cell is passable and prices as (row, col) does.
-    template <class Pricing>
-    static double uniform_cost(const ArcInputs& in, int64_t row, int64_t col, int64_t k) {
-        const int64_t klass = in.row_class[row];
+    // The cost of an arc whose every cell is passable and costs f per metre.
+    static double uniform_cost(const ArcInputs& in, int64_t klass, int64_t k, double f) {
         const double gx = in.ground(klass, k, 0), gy = in.ground(klass, k, 1);
         const double length = std::sqrt(gx * gx + gy * gy);
-        return length * Pricing::value(in, row, col, klass, 0, k, gx / length, gy / length);
+        return length * f;
     }
 };
 

@@ -23,6 +23,9 @@ inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fas
     const int64_t klass = in.row_class[row];
     const bool inside = fast && q.inside_one_unit(u);
     const int64_t unit = inside ? in.unit_index(row, col) : 0;
+    double own = 0.0;  // per-cell frictions: the cell's own cost per metre, once for its arcs
+    if constexpr (Cost::Pricing::per_cell)
+        if (inside) own = Cost::uniform_friction(in, row, col);
     for (int64_t k = 0; k < in.offset_count(); ++k) {
         const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
                                  : in.head(row, col, k);
@@ -31,7 +34,7 @@ inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fas
         if (v < 0 || !(du + q.lower(klass, k) < q.dist[v]) || settled(v)) continue;
         const double w = !inside ? Cost::reduced(in, q.potential, klass, row, col, k)
                          : Cost::Pricing::per_cell
-                             ? Cost::uniform_reduced(in, q.potential, klass, row, col, k)
+                             ? Cost::uniform_reduced(in, q.potential, klass, row, col, k, own)
                              : q.uniform_cost(klass, unit, k);
         if (w == kInf) continue;
         const double nd = du + w;

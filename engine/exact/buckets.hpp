@@ -107,6 +107,7 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
         }
         if (static_cast<double>(current) * width > q.limit) break;
         const int64_t u = ring.pop_front(slot);
+        Cost::Pricing::prefetch(in, ring.front(slot));
         --queued;
         state[u] = kBucketSettled;
         ++settled;

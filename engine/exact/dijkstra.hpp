@@ -36,6 +36,7 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
     while (!heap.empty()) {
         if (heap.top_key() > q.limit) break;
         const int64_t u = heap.pop();
+        Cost::Pricing::prefetch(in, heap.empty() ? -1 : heap.top());
         ++settled;
         if (goals.all_settled_with(u)) break;
         relax_arcs_out<Cost>(

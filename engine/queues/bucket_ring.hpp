@@ -34,6 +34,8 @@ public:
     int64_t slot(double key) const { return slot_of_bucket(bucket(key)); }
 
     bool slot_empty(int64_t slot) const { return head_[slot] < 0; }
+    // The first cell of a slot (-1: empty).
+    int64_t front(int64_t slot) const { return head_[slot]; }
 
     // Append v to the tail of a slot.
     void push(int64_t slot, int64_t v) {

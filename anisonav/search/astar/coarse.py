@@ -78,6 +78,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import _engine
+from ...field import coefficient_divisor
 from ..costs.arcs import ORIGIN, cell_coefficients
 
 #: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
@@ -203,7 +204,14 @@ def block_rates(field, tables, potential, k: int) -> np.ndarray:
     grow = radius + 1 if whole_arc else 0
     rates = cell_rates(field, tables, potential)
     rho = np.empty(_block_count(field.shape, k))
-    if rates is None:
+    frictions = cell_coefficients(field) if rates is None else None
+    if frictions is not None and frictions.shape[-1] == 1:  # no per-cell array of rates
+        _engine.astar_friction_block_rates(
+            field.unit_index, field.passable, frictions,
+            coefficient_divisor(field), np.ascontiguousarray(tables.ground, dtype=float),
+            np.ascontiguousarray(potential, dtype=float), bool(tables.clamp), int(k), int(grow),
+            rho)
+    elif rates is None:
         per_cell = _coefficient_rates(field, tables, potential)
         _engine.astar_block_min_cells(per_cell, int(k), int(grow), rho)
     else:
