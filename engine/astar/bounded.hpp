@@ -16,6 +16,7 @@
 
 #include "astar/cell_bound.hpp"
 #include "costs/arc_cost.hpp"
+#include "costs/uniform_arcs.hpp"
 #include "queues/binary_heap.hpp"
 #include "queues/bucket_ring.hpp"
 
@@ -153,6 +154,7 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
     std::atomic_ref<double>(q.progress[0]).store(scale * h0, std::memory_order_relaxed);
     int64_t settled = 0;
     const int64_t n_offsets = in.offset_count();
+    UniformArcs<Cost> uniform;
     while (!queue.empty()) {
         const int64_t u = queue.pop();
         Cost::Pricing::prefetch(in, queue.next());
@@ -171,6 +173,8 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
         double own = 0.0;  // per-cell frictions: the cell's own cost per metre, once for its arcs
         if constexpr (Cost::Pricing::per_cell)
             if (inside) own = Cost::uniform_friction(in, row, col);
+        if constexpr (UniformArcs<Cost>::applies)
+            if (inside) uniform.cell(own, klass);
         for (int64_t k = 0; k < n_offsets; ++k) {
             const int64_t r2 = row + in.offsets(k, 1), c2 = col + in.offsets(k, 0);
             int64_t v;
@@ -180,9 +184,12 @@ int64_t bounded_search(const ArcInputs& inputs, const CoarseBoundTables& bound_t
                 v = r2 * cols + c2;
                 seen = q.state[v];
                 if (seen >= kBoundedClosed) continue;
-                nd = du + (Cost::Pricing::per_cell
-                               ? Cost::uniform_reduced(in, q.potential, klass, row, col, k, own)
-                               : q.ucost(klass, unit, k));
+                if constexpr (UniformArcs<Cost>::applies)
+                    nd = du + uniform.cost(in, q.potential, row, col, k);
+                else if constexpr (Cost::Pricing::per_cell)
+                    nd = du + Cost::uniform_reduced(in, q.potential, klass, row, col, k, own);
+                else
+                    nd = du + q.ucost(klass, unit, k);
                 if (seen == kBoundedQueued && !(nd < q.dh(v, 0))) continue;
                 if (cut && !q.allowed(block_row[r2], block_col[c2])) continue;
             } else {

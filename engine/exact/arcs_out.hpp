@@ -10,13 +10,14 @@
 #include <cstdint>
 
 #include "costs/arc_cost.hpp"
+#include "costs/uniform_arcs.hpp"
 #include "exact/request.hpp"
 
 namespace anisonav {
 
 template <class Cost, class Settled, class Improve>
 inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fast, int64_t u,
-                           Settled settled, Improve improve) {
+                           UniformArcs<Cost>& uniform, Settled settled, Improve improve) {
     const int64_t cols = in.cols();
     const int64_t row = u / cols, col = u % cols;
     const double du = q.dist[u];
@@ -26,16 +27,24 @@ inline void relax_arcs_out(const ArcInputs& in, const SearchRequest& q, bool fas
     double own = 0.0;  // per-cell frictions: the cell's own cost per metre, once for its arcs
     if constexpr (Cost::Pricing::per_cell)
         if (inside) own = Cost::uniform_friction(in, row, col);
+    if constexpr (UniformArcs<Cost>::applies)
+        if (inside) uniform.cell(own, klass);
     for (int64_t k = 0; k < in.offset_count(); ++k) {
         const int64_t v = inside ? u + in.offsets(k, 1) * cols + in.offsets(k, 0)
                                  : in.head(row, col, k);
         // the distance first: most arcs fail it, and its load is needed anyway, where the
         // cell's state is a second cache line
         if (v < 0 || !(du + q.lower(klass, k) < q.dist[v]) || settled(v)) continue;
-        const double w = !inside ? Cost::reduced(in, q.potential, klass, row, col, k)
-                         : Cost::Pricing::per_cell
-                             ? Cost::uniform_reduced(in, q.potential, klass, row, col, k, own)
-                             : q.uniform_cost(klass, unit, k);
+        double w;
+        if (!inside) {
+            w = Cost::reduced(in, q.potential, klass, row, col, k);
+        } else if constexpr (UniformArcs<Cost>::applies) {
+            w = uniform.cost(in, q.potential, row, col, k);
+        } else if constexpr (Cost::Pricing::per_cell) {
+            w = Cost::uniform_reduced(in, q.potential, klass, row, col, k, own);
+        } else {
+            w = q.uniform_cost(klass, unit, k);
+        }
         if (w == kInf) continue;
         const double nd = du + w;
         if (nd < q.dist[v]) improve(v, k, nd);

@@ -93,6 +93,7 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
     int64_t queued = starts.queue_up_to(current, ring, state);
     int64_t settled = 0;
     const bool fast = q.fast(n);
+    UniformArcs<Cost> uniform;
     while (queued > 0 || starts.left()) {
         if (queued == 0) {  // the next start lies beyond the ring: jump to it
             current = std::max(current, ring.bucket(starts.next_key()));
@@ -113,7 +114,7 @@ int64_t bucket_search(const ArcInputs& inputs, const SearchRequest& request, dou
         ++settled;
         if (goals.all_settled_with(u)) break;
         relax_arcs_out<Cost>(
-            in, q, fast, u, [&](int64_t v) { return state[v] == kBucketSettled; },
+            in, q, fast, u, uniform, [&](int64_t v) { return state[v] == kBucketSettled; },
             [&](int64_t v, int64_t k, double nd) {
                 const double hv = goals.heuristic(v);
                 if (state[v] == kBucketQueued) {

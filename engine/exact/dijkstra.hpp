@@ -33,6 +33,7 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
     }
     int64_t settled = 0;
     const bool fast = q.fast(rows * cols);
+    UniformArcs<Cost> uniform;
     while (!heap.empty()) {
         if (heap.top_key() > q.limit) break;
         const int64_t u = heap.pop();
@@ -40,7 +41,7 @@ int64_t heap_search(const ArcInputs& inputs, const SearchRequest& request) {
         ++settled;
         if (goals.all_settled_with(u)) break;
         relax_arcs_out<Cost>(
-            in, q, fast, u, [&](int64_t v) { return heap.closed(v); },
+            in, q, fast, u, uniform, [&](int64_t v) { return heap.closed(v); },
             [&](int64_t v, int64_t k, double nd) {
                 dist[v] = nd;
                 q.parent[v] = static_cast<int8_t>(k);
