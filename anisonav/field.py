@@ -147,17 +147,6 @@ class Field:
         return row, col
 
 
-#: The kernels' stand-in for "no row divisors": the coefficients are costs per metre.
-NO_DIVISOR = np.zeros(0)
-
-
-def coefficient_divisor(field) -> np.ndarray:
-    """The row divisors of a field's frictions as the kernels read them (empty: none)."""
-    if field.coefficient_divisor is None:
-        return NO_DIVISOR
-    return np.ascontiguousarray(field.coefficient_divisor, dtype=np.float64)
-
-
 def _unit_tables(legend):
     names, matrices, codes, passable = [], [], [], []
     for unit in legend.units:

@@ -78,8 +78,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import _engine
-from ...field import coefficient_divisor
 from ..costs.arcs import ORIGIN, cell_coefficients
+from ..refine.segments import coefficient_divisor
 
 #: Rates are shrunk by this factor so that rounding never makes a bound exceed a true cost.
 SAFETY = 1.0 - 1e-9

@@ -22,12 +22,11 @@ from typing import NamedTuple
 import numpy as np
 
 from ... import _engine
-from ...field import coefficient_divisor
 from ...model.envelope import gap_table
 from ...model.stencils import segment_cells, stencil
 from ...model.tensors import ISOTROPIC, STRONG, WEAK, cost_per_length
 from ..choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
-from ..refine.segments import model_arrays, relaxed_unit_costs
+from ..refine.segments import coefficient_divisor, model_arrays, relaxed_unit_costs
 from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
 
 _KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG}

@@ -18,12 +18,11 @@ from __future__ import annotations
 import numpy as np
 
 from ... import _engine
-from ...field import coefficient_divisor
 
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6 or 1; one: a friction, float32 or float64) or a (1, 1, 6)
 # stand-in, per_cell, gap_ptr, gaps, relax, jacobians, row_class, clamp, and the frictions' row
-# divisors (:func:`anisonav.field.coefficient_divisor`).  The kernels are the engine's (engine/refine/): pieces shorter
+# divisors (:func:`coefficient_divisor`).  The kernels are the engine's (engine/refine/): pieces shorter
 # than 1e-9 pixels in impassable cells are corner touches there, they do not block.
 
 
@@ -97,6 +96,16 @@ def unit_coefficients(field) -> np.ndarray:
 
 #: Stand-in for "no per-cell coefficients".
 NO_CELL_COEFFICIENTS = np.zeros((1, 1, 6))
+#: Stand-in for "no row divisors": the coefficients are costs per metre.
+NO_DIVISOR = np.zeros(0)
+
+
+def coefficient_divisor(field) -> np.ndarray:
+    """The row divisors of a field's frictions as the kernels read them
+    (:attr:`anisonav.field.Field.coefficient_divisor`; empty: none)."""
+    if field.coefficient_divisor is None:
+        return NO_DIVISOR
+    return np.ascontiguousarray(field.coefficient_divisor, dtype=np.float64)
 
 
 def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None) -> tuple:
