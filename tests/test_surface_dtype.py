@@ -199,3 +199,14 @@ def test_friction_kernels_divide_float32_values_as_float64_costs_per_metre(clamp
             box = per_cell[max(bi * 8 - 2, 0):bi * 8 + 10, max(bj * 8 - 2, 0):bj * 8 + 10]
             assert blocks[bi, bj] == box.min()
     assert np.unpackbits(rates["ours"][4], bitorder="little").sum() > 100
+
+
+def test_check_reports_costs_per_metre_of_frictions_per_cell(tmp_path):
+    """`check --friction-per-cell` reports costs per metre (each friction ÷ its cell's size),
+    the frictions being held undivided."""
+    costs = single(frictions(2))
+    path = write_pair(tmp_path, costs)[0]
+    done = run("check", path, "--cost-surface", "--friction-per-cell")
+    finite = costs[~np.isnan(costs)] / 10.0
+    assert f"{finite.size} cells with a cost per metre: min {finite.min():.6g}" in done.stdout
+    assert f"max {finite.max():.6g}" in done.stdout

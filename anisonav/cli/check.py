@@ -185,7 +185,10 @@ def _report_surface(report, raster, per_cell=False):
     except InputError as err:
         report.problem(f"cost surface: {err}", 2)
         report.finish()
-    costs = surface.costs[surface.labels == 1]
+    data = surface.labels == 1
+    costs = np.asarray(surface.costs[data], dtype=float)
+    if surface.divisor is not None:  # costs per cell crossed: each row's divided, as plan does
+        costs = costs / np.broadcast_to(surface.divisor[:, None], data.shape)[data]
     report.line(f"cost surface {surface.path}: {surface.describe()}")
     report.line(f"  {costs.size} cells with a cost per metre: min {_fmt(costs.min())}, median "
                 f"{_fmt(float(np.median(costs)))}, max {_fmt(costs.max())}")
