@@ -72,9 +72,12 @@ def cost_surface_legend(source: str = "<cost surface>") -> Legend:
 def _check_costs(costs, data, path, transform, what="costs per metre") -> None:
     """Every data cell must hold a finite cost ≥ 0 of at most :data:`MAX_COST` (0: a free
     cell, as GRASS ``r.cost`` takes it)."""
-    bad = data & ~((costs >= 0) & (costs <= MAX_COST))  # NaN fails both comparisons
-    if not bad.any():
+    ok = costs >= 0  # NaN fails both comparisons; one byte per cell at a time beside it
+    ok &= costs <= MAX_COST
+    ok |= ~data
+    if ok.all():
         return
+    bad = ~ok
     rows, cols = np.nonzero(bad)
     row, col = int(rows[0]), int(cols[0])
     x, y = transform * (col + 0.5, row + 0.5)
@@ -120,7 +123,8 @@ def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
     from ..io.raster import read_band, ungeoreferenced_transform
 
     band = read_band(path, "cost surface")
-    data = ~np.ma.getmaskarray(band.values)
+    data = np.ma.getmaskarray(band.values)  # the band's mask, inverted in place (it is let go)
+    data = np.logical_not(data, out=data if data.flags.writeable else None)
     # The band itself (float32) or one copy of it, made the field's costs in place (the band is
     # let go).
     values = np.ma.getdata(band.values)
