@@ -261,7 +261,8 @@ def test_cli_slope_model_needs_a_dem_and_plans_with_one(tmp_path):
                          cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     props = json.loads((tmp_path / "p.geojson").read_text())["features"][0]["properties"]
-    assert props["slope_cost"] > 0 and props["refine"] is False
+    assert props["slope_cost"] > 0 and props["refine"] is True
+    assert props["cost"] <= props["graph_cost"] * (1 + 1e-12)
     assert props["cost"] == pytest.approx(props["slope_cost"] + sum(
         u["cost"] for u in props["units"].values()), rel=1e-12)
 

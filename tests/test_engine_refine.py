@@ -65,7 +65,7 @@ def test_refined_polylines_and_accounting(case):
         close([polyline_cost(model, scratch, px, py), polyline_cost(model, scratch, rx, ry)],
               want[f"{q}_cost"], f"{q} cost")
         for which, (x, y) in (("graph", (px, py)), ("refined", want[f"{q}_refined"])):
-            lengths, costs, segment, saved, gap, leg1, leg2 = account_polyline(
+            lengths, costs, segment, saved, gap, leg1, leg2, _ = account_polyline(
                 model, scratch, np.ascontiguousarray(x), np.ascontiguousarray(y),
                 len(field.names))
             close(np.stack([lengths, costs]), want[f"{q}_account_{which}_units"], which)

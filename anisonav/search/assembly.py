@@ -27,9 +27,6 @@ def check_max_cost(max_cost, goals, paths) -> None:
 
 def _finished_paths(planner, paths, refine, notes):
     """The graph paths refined (or not) as the planner's options allow; the time refining took."""
-    if refine and planner.slope is not None:
-        notes.append("paths not refined: the arc-slope model costs arcs between cell centres")
-        return [graph_path(p) for p in paths], 0.0
     if refine and planner.tables.rule == ORIGIN:
         notes.append("paths not refined: refinement costs segments by the segment rule")
         return paths, 0.0

@@ -10,12 +10,11 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/infinity.hpp"
 #include "costs/arc_inputs.hpp"
 #include "costs/pricing.hpp"
 
 namespace anisonav {
-
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ``segment``: the line integral over the cells the segment crosses, each weighted by the
 // share of the segment inside it; +inf if it crosses an impassable cell.

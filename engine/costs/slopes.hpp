@@ -29,12 +29,12 @@ struct NoSlope {
     }
 };
 
-// The models' (m, t); each model's finish is the shared slope_finish below.
+// The models' (m, t) of an arc or segment of horizontal length L (and 1/L) rising by dh, from
+// the parameters p (the layout above); each model's finish in the graph is SlopeFinish below.
 struct RWalk {
     static constexpr int code = 1;
     // r.walk's t = a·L + rate·dh, the rate of the arc's gradient class.
-    static std::pair<double, double> terms(const ArcInputs& in, double dh, double length, double) {
-        const auto& p = in.params;
+    static std::pair<double, double> terms(const double* p, double dh, double length, double) {
         double rate = p[3];
         if (dh < p[5] * length) rate = p[4];
         if (dh >= 0.0) rate = p[2];
@@ -45,19 +45,18 @@ struct RWalk {
 struct Tobler {
     static constexpr int code = 2;
     // Tobler's t = L / v: seconds at v = 6·exp(−3.5·|dh/L + 0.05|) km/h.
-    static std::pair<double, double> terms(const ArcInputs& in, double dh, double length,
+    static std::pair<double, double> terms(const double* p, double dh, double length,
                                            double inverse) {
         const double t = length * kToblerSecondsPerMetre *
                          std::exp(kToblerDecay * std::fabs(dh * inverse + kToblerOffset));
-        return {in.params[6], t};
+        return {p[6], t};
     }
 };
 
 struct VerticalFactor {
     static constexpr int code = 3;
     // VF(angle): linear interpolation in the table; inf outside it or at negative factors.
-    static double table_factor(const ArcInputs& in, double angle) {
-        const auto& p = in.params;
+    static double table_factor(const double* p, double angle) {
         const int64_t n = static_cast<int64_t>(p[9]);
         if (!(angle >= p[kSlopeHead] && angle <= p[kSlopeHead + n - 1])) return kInf;
         int64_t i = 0;
@@ -65,11 +64,11 @@ struct VerticalFactor {
         const int64_t start = kSlopeHead + 2 * n + i;  // the segment's start factor
         return p[start] + (angle - p[kSlopeHead + i]) * p[start + n - 1];
     }
-    static std::pair<double, double> terms(const ArcInputs& in, double dh, double,
+    static std::pair<double, double> terms(const double* p, double dh, double,
                                            double inverse) {
         const double g = dh * inverse;
-        double factor = table_factor(in, std::atan(g) * kDegreesPerRadian);
-        if (in.params[8] != 0.0) factor *= std::sqrt(1.0 + g * g);
+        double factor = table_factor(p, std::atan(g) * kDegreesPerRadian);
+        if (p[8] != 0.0) factor *= std::sqrt(1.0 + g * g);
         return {factor, 0.0};
     }
 };
@@ -88,7 +87,7 @@ struct SlopeFinish {
     static double finish(const ArcInputs& in, double w, int64_t row, int64_t col, int64_t k) {
         const int64_t klass = in.row_class[row];
         const double dh = arc_rise(in, row, col, k);
-        const auto [m, t] = Model::terms(in, dh, in.lengths(klass, k, 0), in.lengths(klass, k, 1));
+        const auto [m, t] = Model::terms(in.params.data, dh, in.lengths(klass, k, 0), in.lengths(klass, k, 1));
         double total = m * w + t;
         if (in.clamp && total < 0.0) total = 0.0;
         total -= in.params[7] * dh;

@@ -7,13 +7,12 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/infinity.hpp"
 #include "core/views.hpp"
 #include "eikonal/cost.hpp"
 #include "eikonal/tables.hpp"
 
 namespace anisonav::eikonal {
-
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 struct EdgeMin {
     double value, t;

@@ -36,7 +36,7 @@ AccountTotals account(const ArcInputs& in, const Dense<const int64_t, 2>& cells,
             std::fill(arc.begin(), arc.end(), 0.0);
             w = Rule::template cost<Pricing, true>(in, row, col, k, arc.data());
             const int64_t klass = in.row_class[row];
-            const auto [m, t] = Slope::Terms::terms(in, arc_rise(in, row, col, k),
+            const auto [m, t] = Slope::Terms::terms(in.params.data, arc_rise(in, row, col, k),
                                                     in.lengths(klass, k, 0), in.lengths(klass, k, 1));
             for (int64_t j = 0; j < units; ++j) {
                 flat[2 * j] += arc[2 * j];

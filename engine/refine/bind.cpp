@@ -23,10 +23,10 @@ namespace {
 using Array1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
 
 // The model tuple: unit_index, passable, unit_coefficients, cell_coefficients, per_cell,
-// gap_ptr, gaps, relax, jacobians, row_class, clamp.
+// gap_ptr, gaps, relax, jacobians, row_class, clamp, heights, slope_params, part_length.
 SegmentModel model_of(nb::handle model) {
     nb::tuple t = nb::cast<nb::tuple>(model);
-    if (t.size() != 11) throw nb::type_error("anisonav._engine: model must be an 11-tuple");
+    if (t.size() != 14) throw nb::type_error("anisonav._engine: model must be a 14-tuple");
     SegmentModel m;
     m.unit_index = unit_index_of(t[0], "unit_index");
     m.passable = view_of<const bool, 1>(t[1], "passable");
@@ -39,6 +39,12 @@ SegmentModel model_of(nb::handle model) {
     m.jacobians = view_of<const double, 3>(t[8], "jacobians");
     m.row_class = view_of<const int32_t, 1>(t[9], "row_class");
     m.clamp = nb::cast<bool>(t[10]);
+    m.heights = view_of<const double, 2>(t[11], "heights");
+    m.slope_params = view_of<const double, 1>(t[12], "slope_params");
+    m.slope_code = m.slope_params.shape[0] > 0 ? static_cast<int64_t>(m.slope_params[0]) : 0;
+    m.part_length = nb::cast<double>(t[13]);
+    if (m.slope_code != 0 && !(m.part_length > 0.0))
+        throw nb::value_error("anisonav._engine: part_length must be > 0");
     return m;
 }
 
@@ -56,9 +62,9 @@ std::tuple<double, double, int64_t, double, double> as_tuple(const CellCost& c) 
 double py_segment_cost(nb::handle model, double x0, double y0, double x1, double y1) {
     const SegmentModel m = model_of(model);
     nb::gil_scoped_release release;
-    return with_cost_model(m, [&]<class Cost>() {
+    return with_segment_model(m, [&]<class Cost, class Slope>() {
         PieceBuffers pieces(pieces_needed(x0, y0, x1, y1));
-        return segment_cost<Cost>(m, pieces, x0, y0, x1, y1);
+        return segment_cost<Cost, Slope>(m, pieces, x0, y0, x1, y1);
     });
 }
 
@@ -75,6 +81,12 @@ std::tuple<double, double, int64_t, double, double, int64_t, int64_t> py_piece_c
     const PieceCost p = with_cost_model(
         m, [&]<class Cost>() { return piece_cost<Cost>(m, row, col, edge, ux, uy); });
     return {p.cost.f, p.cost.plain, p.cost.gap, p.cost.a, p.cost.b, p.row, p.col};
+}
+
+double py_local_cost(nb::handle model, double x, double y, double dx, double dy) {
+    const SegmentModel m = model_of(model);
+    return with_segment_model(
+        m, [&]<class Cost, class Slope>() { return local_cost<Cost, Slope>(m, x, y, dx, dy); });
 }
 
 std::tuple<double, double> py_ground_vector(nb::handle model, double x0, double y0, double x1,
@@ -127,8 +139,9 @@ double py_polyline_cost(nb::handle model, nb::handle px_obj, nb::handle py_obj) 
     const double* py = vy.data;
     const int64_t n = std::min(vx.shape[0], vy.shape[0]);
     nb::gil_scoped_release release;
-    return with_cost_model(
-        m, [&]<class Cost>() { return PolylineRefiner<Cost>(m).polyline_cost(px, py, n); });
+    return with_segment_model(m, [&]<class Cost, class Slope>() {
+        return PolylineRefiner<Cost, Slope>(m).polyline_cost(px, py, n);
+    });
 }
 
 std::tuple<Array1, Array1> py_refine_polyline(nb::handle model, nb::handle px_obj,
@@ -143,15 +156,17 @@ std::tuple<Array1, Array1> py_refine_polyline(nb::handle model, nb::handle px_ob
     Polyline refined;
     {
         nb::gil_scoped_release release;
-        refined = with_cost_model(
-            m, [&]<class Cost>() { return PolylineRefiner<Cost>(m).refine(px, py, vx.shape[0]); });
+        refined = with_segment_model(m, [&]<class Cost, class Slope>() {
+            return PolylineRefiner<Cost, Slope>(m).refine(px, py, vx.shape[0]);
+        });
     }
     return {to_numpy(std::move(refined.x)), to_numpy(std::move(refined.y))};
 }
 
 void py_account_polyline(nb::handle model, nb::handle px_obj, nb::handle py_obj,
                          nb::handle lengths, nb::handle costs, nb::handle segment,
-                         nb::handle saved, nb::handle gap, nb::handle leg1, nb::handle leg2) {
+                         nb::handle saved, nb::handle gap, nb::handle leg1, nb::handle leg2,
+                         nb::handle slope) {
     const SegmentModel m = model_of(model);
     const auto vx = view_of<const double, 1>(px_obj, "px");
     const auto vy = view_of<const double, 1>(py_obj, "py");
@@ -164,15 +179,19 @@ void py_account_polyline(nb::handle model, nb::handle px_obj, nb::handle py_obj,
                               view_of<double, 1>(saved, "saved"),
                               view_of<int64_t, 1>(gap, "gap"),
                               view_of<double, 1>(leg1, "leg1"),
-                              view_of<double, 1>(leg2, "leg2")};
+                              view_of<double, 1>(leg2, "leg2"),
+                              view_of<double, 1>(slope, "slope")};
     const int64_t segments = std::max<int64_t>(points - 1, 0);
     if (vy.shape[0] != points || out.costs.shape[0] != out.lengths.shape[0] ||
         out.lengths.shape[0] < m.passable.shape[0] || out.segment.shape[0] != segments ||
         out.saved.shape[0] != segments || out.gap.shape[0] != segments ||
-        out.leg1.shape[0] != segments || out.leg2.shape[0] != segments)
+        out.leg1.shape[0] != segments || out.leg2.shape[0] != segments ||
+        out.slope.shape[0] != segments)
         throw nb::value_error("anisonav._engine: account_polyline's outputs do not fit the polyline");
     nb::gil_scoped_release release;
-    with_cost_model(m, [&]<class Cost>() { account_polyline<Cost>(m, px, py, points, out); });
+    with_segment_model(m, [&]<class Cost, class Slope>() {
+        account_polyline<Cost, Slope>(m, px, py, points, out);
+    });
 }
 
 }  // namespace
@@ -185,6 +204,9 @@ void bind_refine(nb::module_& m) {
           "(F or F**, F, gap, a, b) of a cell along (ux, uy).");
     m.def("refine_piece_cost", &py_piece_cost, "model"_a, "row"_a, "col"_a, "edge"_a, "ux"_a,
           "uy"_a, "(F or F**, F, gap, a, b, row, col) of a piece and the cell that costs it.");
+    m.def("refine_local_cost", &py_local_cost, "model"_a, "x"_a, "y"_a, "dx"_a, "dy"_a,
+          "Cost of the vector (dx, dy) at (x, y) by the model alone (the cell's F, the DEM's "
+          "tangent plane).");
     m.def("refine_ground_vector", &py_ground_vector, "model"_a, "x0"_a, "y0"_a, "x1"_a, "y1"_a,
           "Ground vector (metres) of a segment.");
     m.def("refine_coefficient_cost", &py_coefficient_cost, "w"_a, "i"_a, "ux"_a, "uy"_a,
@@ -198,7 +220,7 @@ void bind_refine(nb::module_& m) {
     m.def("refine_polyline", &py_refine_polyline, "model"_a, "px"_a, "py"_a,
           "Shortcut and relax a polyline of 3 or more vertices: (x, y) of the refined one.");
     m.def("refine_account_polyline", &py_account_polyline, "model"_a, "px"_a, "py"_a,
-          "lengths"_a, "costs"_a, "segment"_a, "saved"_a, "gap"_a, "leg1"_a, "leg2"_a,
+          "lengths"_a, "costs"_a, "segment"_a, "saved"_a, "gap"_a, "leg1"_a, "leg2"_a, "slope"_a,
           "Exact accounting of a polyline into the preallocated outputs.");
 }
 

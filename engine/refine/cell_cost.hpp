@@ -9,11 +9,10 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/infinity.hpp"
 #include "core/views.hpp"
 
 namespace anisonav {
-
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The arrays of a field as the segment kernels see them (the Python side's model tuple).
 struct SegmentModel {
@@ -28,6 +27,12 @@ struct SegmentModel {
     View<const double, 3> jacobians;  // (C, 2, 2)
     View<const int32_t, 1> row_class;
     bool clamp = false;
+    // an arc-slope model (slope_code 0: none): the DEM, the model's parameters (the layout of
+    // costs/slopes.hpp) and the longest segment it costs in one part (pixels)
+    View<const double, 2> heights;
+    View<const double, 1> slope_params;
+    int64_t slope_code = 0;
+    double part_length = 1.0;
 
     bool inside(int64_t row, int64_t col) const {
         return row >= 0 && row < unit_index.rows && col >= 0 && col < unit_index.cols;

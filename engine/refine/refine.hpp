@@ -40,7 +40,8 @@ struct Polyline {
     int64_t size() const { return static_cast<int64_t>(x.size()); }
 };
 
-template <class Cost>
+// Cost: the cell cost policy (refine/cell_cost.hpp); Slope: the arc-slope model or NoSlope.
+template <class Cost, class Slope>
 class PolylineRefiner {
     using K = RefineConstants;
 
@@ -49,7 +50,7 @@ public:
         : m_(m), pieces_(m.unit_index.rows + m.unit_index.cols + 8) {}
 
     double segment(double x0, double y0, double x1, double y1) {
-        return segment_cost<Cost>(m_, pieces_, x0, y0, x1, y1);
+        return segment_cost<Cost, Slope>(m_, pieces_, x0, y0, x1, y1);
     }
 
     double polyline_cost(const double* px, const double* py, int64_t n) {

@@ -181,7 +181,7 @@ def refine_entries(model, scratch, paths, n_units: int) -> dict:
         out[f"q{q}_cost"] = np.array([polyline_cost(model, scratch, px, py),
                                       polyline_cost(model, scratch, rx, ry)])
         for which, (x, y) in (("graph", (px, py)), ("refined", (rx, ry))):
-            lengths, costs, segment, saved, gap, leg1, leg2 = account_polyline(
+            lengths, costs, segment, saved, gap, leg1, leg2, _ = account_polyline(
                 model, scratch, np.ascontiguousarray(x), np.ascontiguousarray(y), n_units)
             out[f"q{q}_account_{which}_units"] = np.stack([lengths, costs])
             out[f"q{q}_account_{which}_segments"] = np.stack([segment, saved, leg1, leg2])

@@ -63,7 +63,8 @@ def account_polyline(model, scratch, px, py, n_units):
     Returns
     -------
     lengths, costs : (U,) float64
-        Ground metres and cost (``F**`` when relaxed, unclamped) spent in each unit.
+        Ground metres and cost (``F**`` when relaxed, unclamped; times an arc-slope model's
+        factor ``m``) spent in each unit.
     segment : (M − 1,) float64
         Each segment's cost (unclamped).
     saved : (M − 1,) float64
@@ -71,6 +72,8 @@ def account_polyline(model, scratch, px, py, n_units):
     gap, leg1, leg2 : (M − 1,) int64, float64, float64
         The envelope gap saving most on each segment (−1: none) and the metres driven along its
         first and second leg there.
+    slope : (M − 1,) float64
+        What an arc-slope model adds of its own to each segment (its ``t``; 0 without one).
     """
     px = np.ascontiguousarray(px, dtype=np.float64)
     py = np.ascontiguousarray(py, dtype=np.float64)
@@ -78,7 +81,7 @@ def account_polyline(model, scratch, px, py, n_units):
     lengths, costs = np.zeros(n_units), np.zeros(n_units)
     segment, saved = np.zeros(m), np.zeros(m)
     gap = np.full(m, -1, dtype=np.int64)
-    leg1, leg2 = np.zeros(m), np.zeros(m)
+    leg1, leg2, slope = np.zeros(m), np.zeros(m), np.zeros(m)
     _engine.refine_account_polyline(model, px, py, lengths, costs, segment, saved, gap, leg1,
-                                    leg2)
-    return lengths, costs, segment, saved, gap, leg1, leg2
+                                    leg2, slope)
+    return lengths, costs, segment, saved, gap, leg1, leg2, slope

@@ -6,6 +6,8 @@ returns the refined one: ``xy`` and ``pixels`` hold only the polyline's vertices
 search's arcs), with ``F**`` when the tables are relaxed; ``graph_cost`` keeps the graph's cost;
 ``switchbacks`` lists the stretches driven as zig-zags.  A descent gain ``k·Δh`` telescopes, so
 ``elevation_cost`` is unchanged; with ``gains='clamp'`` each segment's negative cost is set to 0.
+Under an arc-slope model each segment costs ``m·w + t`` from the DEM interpolated at its ends
+(:mod:`.segments`): ``per_unit`` holds the ``m·w`` parts and ``slope_cost`` the ``t``.
 """
 from __future__ import annotations
 
@@ -26,12 +28,14 @@ NEGLIGIBLE = 1e-3
 
 
 class Refiner:
-    """The segment kernels' arrays for one field and arc tables, reused for every path."""
+    """The segment kernels' arrays for one field, arc tables and arc-slope model (a
+    :class:`~anisonav.search.costs.slopes.SlopeArcs` or None), reused for every path."""
 
-    def __init__(self, field, tables):
+    def __init__(self, field, tables, slope=None):
         self.field = field
         self.tables = tables
-        self.model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps)
+        self.model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps,
+                                  slope, tables.offsets)
         self.scratch = scratch_for(field.shape)
 
     def polyline(self, cells) -> tuple[np.ndarray, np.ndarray]:
@@ -40,13 +44,13 @@ class Refiner:
         return refine_polyline(self.model, self.scratch, cells[:, 1], cells[:, 0])
 
     def account(self, x, y):
-        """``(lengths, costs, segment costs, switchbacks)`` of a polyline."""
-        lengths, costs, segment, saved, gap, leg1, leg2 = account_polyline(
+        """``(lengths, costs, segment costs, slope terms, switchbacks)`` of a polyline."""
+        lengths, costs, segment, saved, gap, leg1, leg2, slope = account_polyline(
             self.model, self.scratch, np.ascontiguousarray(x), np.ascontiguousarray(y),
             len(self.field.names))
         if not self.tables.relax:
-            return lengths, costs, segment, driven_switchbacks(self.model, x, y, segment)
-        return lengths, costs, segment, self._switchbacks(saved, gap, leg1, leg2)
+            return lengths, costs, segment, slope, driven_switchbacks(self.model, x, y, segment)
+        return lengths, costs, segment, slope, self._switchbacks(saved, gap, leg1, leg2)
 
     def _switchbacks(self, saved, gap, leg1, leg2) -> tuple:
         stretches = []
@@ -94,9 +98,9 @@ def refine_path_segments(refiner: Refiner, path):
         return (replace(path, graph_cost=path.cost, refined=True, pixels=_pixels(path.cells)),
                 np.zeros(0))
     x, y = refiner.polyline(path.cells)
-    lengths, costs, segment, switchbacks = refiner.account(x, y)
+    lengths, costs, segment, slope, switchbacks = refiner.account(x, y)
     clamped = np.minimum(segment, 0.0) if refiner.tables.clamp else np.zeros_like(segment)
-    cost = float(costs.sum() - clamped.sum() + path.elevation_cost)
+    cost = float(costs.sum() + slope.sum() - clamped.sum() + path.elevation_cost)
     if not cost <= path.cost + ROUNDING * max(abs(path.cost), 1.0):
         return replace(path, graph_cost=path.cost, pixels=_pixels(path.cells)), np.zeros(0)
     per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
@@ -105,7 +109,7 @@ def refine_path_segments(refiner: Refiner, path):
         path, xy=field.cell_xy(y, x), pixels=np.stack([x + 0.5, y + 0.5], axis=-1), cost=cost,
         length=float(lengths.sum()), per_unit=per_unit, clamped_gain=float(-clamped.sum()),
         clamped_arcs=int((clamped < 0).sum()), graph_cost=path.cost, switchbacks=switchbacks,
-        refined=True,
+        slope_cost=float(slope.sum()), refined=True,
     ), segment - clamped
 
 

@@ -21,7 +21,8 @@ from ... import _engine
 
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6) or a (1, 1, 6) stand-in, per_cell, gap_ptr, gaps, relax,
-# jacobians, row_class, clamp.  The kernels are the engine's (engine/refine/): pieces shorter
+# jacobians, row_class, clamp, heights (NaN where unknown) or a (1, 1) stand-in, the arc-slope
+# model's params (empty: none), part_length.  The kernels are the engine's (engine/refine/): pieces shorter
 # than 1e-9 pixels in impassable cells are corner touches there, they do not block.
 
 
@@ -52,8 +53,15 @@ def piece_cost(model, row, col, edge, ux, uy) -> tuple:
     return _engine.refine_piece_cost(model, row, col, edge, ux, uy)
 
 
+def local_cost(model, x, y, dx, dy) -> float:
+    """Cost of the vector (dx, dy) (pixels) driven at (x, y) by the model alone: the cell's
+    ``F`` and, under an arc-slope model, the rise of the DEM's tangent plane there."""
+    return _engine.refine_local_cost(model, x, y, dx, dy)
+
+
 def segment_cost(model, scratch, x0, y0, x1, y1) -> float:
-    """Cost of the straight segment (x0, y0) → (x1, y1) under the segment rule (+inf: blocked).
+    """Cost of the straight segment (x0, y0) → (x1, y1) under the segment rule and the arc-slope
+    model if any (+inf: blocked).
 
     With ``gains='clamp'`` a negative segment costs 0.  ``scratch`` is kept for the callers
     (the engine walks the segment in buffers of its own).
@@ -93,15 +101,33 @@ def unit_coefficients(field) -> np.ndarray:
     return out
 
 
-#: Stand-in for "no per-cell coefficients".
+#: Stand-ins for "no per-cell coefficients", "no heights" and "no arc-slope model".
 NO_CELL_COEFFICIENTS = np.zeros((1, 1, 6))
+NO_HEIGHTS = np.zeros((1, 1))
+NO_SLOPE_MODEL = np.zeros(0)
 
 
-def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None) -> tuple:
+def slope_arrays(field, slope, offsets) -> tuple:
+    """``(heights, params, part_length)`` of an arc-slope model (``SlopeArcs`` or None) for the
+    segment kernels: the DEM with NaN where it has no value, the model's parameters and the
+    longest arc of the stencil ``offsets`` (pixels), the longest segment costed in one part."""
+    if slope is None:
+        return NO_HEIGHTS, NO_SLOPE_MODEL, 1.0
+    heights = slope.heights
+    if field.heights_known is not None and not field.heights_known.all():
+        heights = np.where(field.heights_known, heights, np.nan)
+    longest = float(np.sqrt((np.asarray(offsets, dtype=float) ** 2).sum(axis=1)).max())
+    return np.ascontiguousarray(heights, dtype=np.float64), slope.params, longest
+
+
+def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope=None,
+                 offsets=None) -> tuple:
     """The ``model`` tuple of the segment kernels for a field.
 
     Relaxation needs the envelope's ``gap_ptr`` and ``gaps``
-    (:func:`anisonav.model.envelope.gap_table`); per-cell fields are never relaxed.
+    (:func:`anisonav.model.envelope.gap_table`); per-cell fields are never relaxed.  An
+    arc-slope model (``slope``, :class:`~anisonav.search.costs.slopes.SlopeArcs`) needs the
+    stencil's ``offsets``.
     """
     per_cell = field.coefficients is not None
     if gap_ptr is None or per_cell:
@@ -112,5 +138,5 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None) -> tu
         c(field.unit_index), c(field.passable), unit_coefficients(field),
         c(field.coefficients) if per_cell else NO_CELL_COEFFICIENTS, per_cell,
         c(gap_ptr), c(gaps), bool(relax and not per_cell), c(field.jacobians),
-        c(field.row_class), bool(clamp),
+        c(field.row_class), bool(clamp), *slope_arrays(field, slope, offsets),
     )

@@ -7,8 +7,9 @@ explicit vertices.  Such a stretch is a run of vertices where the path turns lef
 turn and where driving the chord between its ends would cost more:
 
 * **by the model**: priced with the coefficients of one cell of the stretch (its middle vertex's
-  cell), the legs cost less than the chord: the cost per metre is not convex there.  Checking
-  it on one cell's ``F`` keeps out the detours that cheaper ground beside the chord pays for;
+  cell) and, under an arc-slope model, on the DEM's tangent plane there, the legs cost less than
+  the chord: the cost per metre is not convex there.  Checking it on one cell's ``F`` keeps out
+  the detours that cheaper ground beside the chord pays for;
 * **by the map**: the chord's exact segment-rule cost exceeds the stretch's (the ``saved`` that
   is reported), and the chord crosses no impassable cell.
 
@@ -22,7 +23,7 @@ import math
 import numpy as np
 
 from ..results import Switchback
-from .segments import cell_cost, ground_vector, segment_cost
+from .segments import ground_vector, local_cost, segment_cost
 
 #: Switchbacks saving less than this per metre driven are not reported (as for relaxed ones).
 NEGLIGIBLE = 1e-3
@@ -48,17 +49,14 @@ def _alternating_runs(g: np.ndarray):
         v = w + 1
 
 
-def _local_saving(model, x, y, g, first, last) -> float:
-    """Chord minus legs, all priced with ``F`` of the stretch's middle vertex's cell."""
+def _local_saving(model, x, y, first, last) -> float:
+    """Chord minus legs, all priced by the model at the stretch's middle vertex (its cell's
+    ``F``; under an arc-slope model, the DEM's tangent plane there)."""
     middle = (first + last) // 2
-    row, col = int(round(y[middle])), int(round(x[middle]))
-
-    def priced(vector) -> float:
-        length = math.hypot(vector[0], vector[1])
-        return length * cell_cost(model, row, col, vector[0] / length, vector[1] / length)[1]
-
-    legs = sum(priced(v) for v in g[first:last])
-    return priced(g[first:last].sum(axis=0)) - legs
+    xm, ym = float(x[middle]), float(y[middle])
+    legs = sum(local_cost(model, xm, ym, float(x[i + 1] - x[i]), float(y[i + 1] - y[i]))
+               for i in range(first, last))
+    return local_cost(model, xm, ym, float(x[last] - x[first]), float(y[last] - y[first])) - legs
 
 
 def _azimuth(vector) -> float:
@@ -93,6 +91,6 @@ def driven_switchbacks(model, x, y, segment) -> tuple:
         saved = segment_cost(model, None, x[first], y[first], x[last], y[last]) - float(
             np.sum(segment[first:last]))
         if math.isfinite(saved) and saved > floor and (
-                _local_saving(model, x, y, g, first, last) > floor):
+                _local_saving(model, x, y, first, last) > floor):
             stretches.append(_stretch(g, first, last, saved))
     return tuple(stretches)
