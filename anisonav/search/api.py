@@ -118,9 +118,9 @@ class Planner:
         self.refine = bool(refine)
         self.slope_model = _slope_model(field)
         self.notes = []  # said with every result
-        if self.slope_model is not None and self.relax:
-            self.notes.append("costs not relaxed: the arc-slope model costs whole arcs between "
-                              "cell centres")
+        if self.slope_model is not None and self.relax and not self.refine:
+            self.notes.append("costs not relaxed: an arc-slope model's switchbacks are driven "
+                              "by the refinement, which is off")
         self.tables = build_arc_tables(field, self.neighbourhood, edge_cost, gains,
                                        relax and self.slope_model is None)
         self._refiner = None

@@ -41,8 +41,6 @@ def charge_along(battery: Battery, energies) -> tuple[np.ndarray, np.ndarray, fl
 
 
 def _unrefinable(planner) -> str | None:
-    if planner.slope is not None:
-        return "the arc-slope model costs arcs between cell centres"
     if planner.tables.rule == ORIGIN:
         return "refinement costs segments by the segment rule"
     return None
