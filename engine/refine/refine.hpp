@@ -29,6 +29,14 @@ struct RefineConstants {
     static constexpr double golden = 0.6180339887498949;
     // rounds of adding unit-boundary crossings and relaxing again
     static constexpr int rounds = 3;
+    // where costs vary within units: segments longer than this (pixels) are halved and the
+    // polyline relaxed again, level after level, until a level gains less than split_gain of
+    // the cost (a polyline of such segments follows a curved optimum to O(min_split²))
+    static constexpr double min_split = 2.0, split_gain = 1e-9;
+    static constexpr int max_levels = 12;
+    // the relaxation of a halved polyline stops when a sweep gains less than this share: many
+    // short segments converge slowly, sweep by sweep
+    static constexpr double split_stop = 1e-10;
 };
 
 struct Point {
@@ -74,6 +82,7 @@ public:
             q = std::move(r), cost = updated;
             if (done) break;
         }
+        if constexpr (!per_unit<Cost>() || Slope::code != NoSlope::code) q = followed(q, cost);
         return q;
     }
 
@@ -223,7 +232,7 @@ private:
     // Relax the vertices in place; returns the indices of the vertices kept.  Each vertex
     // searches within its own step, which follows the size of its last moves; a vertex is
     // visited again only while it or a neighbour still gains.
-    std::vector<int64_t> relax(Polyline& poly) {
+    std::vector<int64_t> relax(Polyline& poly, double stop = K::relative_decrease) {
         double* px = poly.x.data();
         double* py = poly.y.data();
         const int64_t n = poly.size();
@@ -238,7 +247,7 @@ private:
             const Total before = after;
             const double scale = std::max(before.scale, 1e-300);
             // a vertex gaining less than this is settled
-            const double settled = K::relative_decrease * scale / static_cast<double>(n);
+            const double settled = stop * scale / static_cast<double>(n);
             std::fill(moved.begin(), moved.end(), 0);
             for (int64_t i = next[0]; i != n - 1; i = next[i]) {
                 const int64_t a = prev[i], b = next[i];
@@ -265,7 +274,7 @@ private:
                 continue;
             }
             const bool any = std::find(moved.begin(), moved.end(), 1) != moved.end();
-            if (!any || decrease <= K::relative_decrease * scale) break;
+            if (!any || decrease <= stop * scale) break;
         }
         std::vector<int64_t> kept{0};
         for (int64_t i = 0; i != n - 1;) {
@@ -273,6 +282,36 @@ private:
             kept.push_back(i);
         }
         return kept;
+    }
+
+    // The polyline halved and relaxed, level after level, while that still gains (the optimum
+    // curves where the cost varies along it); its cost is updated.
+    Polyline followed(Polyline q, double& cost) {
+        for (int level = 0; level < K::max_levels; ++level) {
+            Polyline r = halved(q);
+            if (r.size() == q.size()) break;
+            r = pick(r.x.data(), r.y.data(), relax(r, K::split_stop));
+            const double updated = polyline_cost(r);
+            if (!(updated < cost)) break;
+            const bool done = cost - updated <= K::split_gain * std::abs(cost);
+            q = std::move(r), cost = updated;
+            if (done) break;
+        }
+        return q;
+    }
+
+    // The polyline with the midpoint of every segment longer than min_split added.
+    static Polyline halved(const Polyline& poly) {
+        Polyline out;
+        out.x.push_back(poly.x[0]), out.y.push_back(poly.y[0]);
+        for (int64_t s = 0; s + 1 < poly.size(); ++s) {
+            const double x0 = poly.x[s], y0 = poly.y[s], x1 = poly.x[s + 1], y1 = poly.y[s + 1];
+            const double dx = x1 - x0, dy = y1 - y0;
+            if (dx * dx + dy * dy > K::min_split * K::min_split)
+                out.x.push_back(x0 + 0.5 * dx), out.y.push_back(y0 + 0.5 * dy);
+            out.x.push_back(x1), out.y.push_back(y1);
+        }
+        return out;
     }
 
     // The polyline with a vertex added wherever a segment passes from one unit to another,

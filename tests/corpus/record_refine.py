@@ -3,7 +3,9 @@ kernels give on small maps, recorded once with the kernels of the branch's start
 
 Run from the repository's root: ``python tests/corpus/record_refine.py`` writes
 ``tests/corpus/refine.npz``; ``tests/test_engine_refine.py`` recomputes every entry with the
-C++ engine.  The maps are rebuilt from their description (:func:`cases`), the inputs the kernels
+C++ engine.  ``--only PREFIX ...`` records again only the cases whose names start so, with the
+engine of today, keeping every other entry; the description lists such cases under
+``rerecorded`` (where a deliberate change of the kernels changed their results).  The maps are rebuilt from their description (:func:`cases`), the inputs the kernels
 were given (polylines, segments, points) are stored beside the outputs.
 """
 from __future__ import annotations
@@ -276,6 +278,29 @@ def record() -> dict:
     return entries
 
 
+def record_again(prefixes) -> dict:
+    """The stored corpus with the cases whose names start with one of ``prefixes`` recorded
+    again (their refinement entries: the other kernels' do not change)."""
+    with np.load(OUT) as stored:
+        entries = {key: stored[key] for key in stored.files}
+    description = json.loads(str(entries["description"]))
+    again = set(description.get("rerecorded", []))
+    for case in cases():
+        if not case["name"].startswith(tuple(prefixes)):
+            continue
+        field, planner, queries = build(case)
+        model, scratch = model_of(field, planner)
+        parts = refine_entries(model, scratch, graph_paths(planner, queries), len(field.names))
+        entries.update({f"{case['name']}__{key}": value for key, value in parts.items()})
+        again.add(case["name"])
+    description["rerecorded"] = sorted(again)
+    entries["description"] = np.array(json.dumps(description))
+    return entries
+
+
 if __name__ == "__main__":
-    np.savez_compressed(OUT, **record())
+    if sys.argv[1:2] == ["--only"]:
+        np.savez_compressed(OUT, **record_again(sys.argv[2:]))
+    else:
+        np.savez_compressed(OUT, **record())
     print(f"{OUT}: {OUT.stat().st_size} bytes")
