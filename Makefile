@@ -80,6 +80,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/eikonal2_bench.py
 	$(BIN)/python bench/legend_bench.py
 	$(BIN)/python bench/arcslope_bench.py
+	$(BIN)/python bench/continuum_bench.py
 	$(BIN)/python bench/startup.py
 	$(BIN)/python bench/max_cost_bench.py
 	$(BIN)/python bench/overlay_bench.py

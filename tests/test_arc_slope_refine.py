@@ -97,8 +97,10 @@ DOWN = ((N - 1, N // 2), (0, N // 2))
 UP = ((0, N // 2), (N - 1, N // 2))
 
 
-@pytest.mark.parametrize("neighbourhood", [16, 32])
+@pytest.mark.parametrize("neighbourhood", [8, 16, 32])
 def test_rwalk_descent_of_a_steep_plane_switchbacks_at_the_threshold_grade(neighbourhood):
+    """With 8 neighbours no arc descends at a moderate grade: the graph goes straight down the
+    fall line, and the refinement puts the zig-zag the local model calls for in its place."""
     field = plane_field("{model: r.walk}")
     path = Planner(field, neighbourhood=neighbourhood).plan(*DOWN[:1], [DOWN[1]]).paths[0]
     best, leg_grade = envelope(rwalk_per_metre, -1, thresholds=(SLOPE_FACTOR,))

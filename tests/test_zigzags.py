@@ -49,7 +49,7 @@ def mixed_cost(theta):
 
 def envelope_east():
     """``(F**, azimuth of each leg)`` of the mixed unit towards the east, by brute force."""
-    theta = np.radians(np.arange(0.0, 360.0, 0.02))
+    theta = np.radians(np.arange(0.0, 360.0, 0.04))
     up, down = theta[np.sin(theta) > 0], theta[np.sin(theta) < 0]
     t1, t2 = np.meshgrid(up, down, indexing="ij")
     det = np.cos(t1) * np.sin(t2) - np.sin(t1) * np.cos(t2)
@@ -139,3 +139,59 @@ def test_cli_reports_mixed_switchbacks(tmp_path):
     assert switchback["vertices"] == [0, len(feature["geometry"]["coordinates"]) - 1]
     assert math.isclose(switchback["saved"], 2.0 * 450 - feature["properties"]["cost"],
                         rel_tol=1e-9)
+
+
+# -- per-cell coefficients (terrain): the zig-zag the local model calls for ----------------------
+
+def envelope_along(cost, heading, step=0.05):
+    """``F**`` along the ground angle ``heading`` of ``cost(theta)`` (angles counter-clockwise
+    from east), by brute force over pairs of legs on either side of it."""
+    theta = np.radians(np.arange(0.0, 360.0, step))
+    side = (theta - heading) % (2 * np.pi)
+    t1, t2 = np.meshgrid(theta[(side > 0) & (side < np.pi)], theta[side > np.pi], indexing="ij")
+    det = np.cos(t1) * np.sin(t2) - np.sin(t1) * np.cos(t2)
+    with np.errstate(divide="ignore", invalid="ignore"):  # opposite legs: no combination
+        a = (math.cos(heading) * np.sin(t2) - math.sin(heading) * np.cos(t2)) / det
+        b = (np.cos(t1) * math.sin(heading) - np.sin(t1) * math.cos(heading)) / det
+    value = np.where((a >= 0) & (b >= 0), a * cost(t1) + b * cost(t2), np.inf)
+    return min(float(value.min()), float(cost(np.array(heading))))
+
+
+def strong_cost(theta, c=24.5, r=25.5):
+    """F of the strong unit (50, −1) oriented north: s(c + r·u_north)."""
+    f = c + r * np.sin(theta)
+    return np.sign(f) * np.sqrt(np.abs(f))
+
+
+SLOPE_TABLE_PLANE = """
+terrain: {dem: dem.tif}
+units:
+  - value: 1
+    name: meadow
+    anisotropy: strong
+    eigenvalues: {slope_table: [[0, [50, -1]], [60, [50, -1]]]}
+    azimuth: uphill
+"""
+
+
+def test_slope_table_with_gains_switchbacks_at_its_envelope():
+    """A per-cell strong unit (a slope table, oriented uphill on a plane rising northwards): the
+    graph keeps F, the refinement drives the zig-zag its envelope calls for, to F** of the same
+    unit with fixed coefficients."""
+    n = 41
+    dem = 0.3 * CELL * np.arange(n, dtype=float)[::-1, None] * np.ones((1, n))
+    field = compile_terrain_field(np.ones((n, n), int), legend_of(SLOPE_TABLE_PLANE), dem=dem,
+                                  transform=TRANSFORM)
+    start, goal = (0, 10), (n - 1, 21)
+    path = Planner(field, 32).plan(start, [goal]).paths[0]
+    ground = np.array([goal[1] - start[1], start[0] - goal[0]], float) * CELL  # east, north
+    best = envelope_along(strong_cost, math.atan2(ground[1], ground[0]))
+    straight = float(strong_cost(np.array(math.atan2(ground[1], ground[0]))))
+    distance = float(np.hypot(*ground))
+    assert best < straight - 0.05  # the zig-zag pays here
+    assert path.cost == pytest.approx(best * distance, rel=1e-4)
+    assert path.cost < path.graph_cost and len(path.switchbacks) == 1
+    fixed = plan(STRONG.replace("[5, -3]", "[50, -1]"), np.ones((n, n), int), start, goal)
+    assert path.cost == pytest.approx(fixed.cost, rel=1e-6)  # the per-unit relaxed plan
+    unrelaxed = Planner(field, 32, relax=False).plan(start, [goal]).paths[0]
+    assert unrelaxed.cost > path.cost + 0.05 * distance  # --no-relax: F, driven straight

@@ -328,7 +328,7 @@ class Planner:
     def polyline_refiner(self) -> Refiner:
         """The refiner of this planner's field and tables, made on first use."""
         if self._refiner is None:
-            self._refiner = Refiner(self.field, self.tables, self.slope)
+            self._refiner = Refiner(self.field, self.tables, self.slope, self.relax)
         return self._refiner
 
     def find_negative_loop(self, start=None, *, starts=None):

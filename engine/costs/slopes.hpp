@@ -87,7 +87,8 @@ struct SlopeFinish {
     static double finish(const ArcInputs& in, double w, int64_t row, int64_t col, int64_t k) {
         const int64_t klass = in.row_class[row];
         const double dh = arc_rise(in, row, col, k);
-        const auto [m, t] = Model::terms(in.params.data, dh, in.lengths(klass, k, 0), in.lengths(klass, k, 1));
+        const auto [m, t] =
+            Model::terms(in.params.data, dh, in.lengths(klass, k, 0), in.lengths(klass, k, 1));
         double total = m * w + t;
         if (in.clamp && total < 0.0) total = 0.0;
         total -= in.params[7] * dh;

@@ -33,6 +33,9 @@ struct SegmentModel {
     View<const double, 1> slope_params;
     int64_t slope_code = 0;
     double part_length = 1.0;
+    // whether the refinement puts zig-zags where the tables keep F but the model at a segment's
+    // midpoint drives cheaper as one (the relaxation asked for, but impossible in the tables)
+    bool zigzags = false;
 
     bool inside(int64_t row, int64_t col) const {
         return row >= 0 && row < unit_index.rows && col >= 0 && col < unit_index.cols;

@@ -37,6 +37,12 @@ struct RefineConstants {
     // the relaxation of a halved polyline stops when a sweep gains less than this share: many
     // short segments converge slowly, sweep by sweep
     static constexpr double split_stop = 1e-10;
+    // where the tables keep F though it may not be convex (per-cell coefficients, arc-slope
+    // models): the directions sampled round a segment's midpoint for its cheapest pair of legs,
+    // the progress (pixels) of each pair of legs of a zig-zag put in its place, and the least
+    // share of the segment's cost the local model must save for one to be tried
+    static constexpr int zigzag_directions = 256;
+    static constexpr double zigzag_period = 4.0, zigzag_gain = 1e-6;
 };
 
 struct Point {
@@ -82,7 +88,10 @@ public:
             q = std::move(r), cost = updated;
             if (done) break;
         }
-        if constexpr (!per_unit<Cost>() || Slope::code != NoSlope::code) q = followed(q, cost);
+        if constexpr (!per_unit<Cost>() || Slope::code != NoSlope::code) {
+            if (m_.zigzags) q = zigzagged(std::move(q), cost);
+            q = followed(q, cost);
+        }
         return q;
     }
 
@@ -282,6 +291,100 @@ private:
             kept.push_back(i);
         }
         return kept;
+    }
+
+    struct Legs {
+        Point first, second;  // unit pixel vectors
+        double a, b;          // a·first + b·second is the segment's unit vector
+    };
+
+    // The pair of legs whose zig-zag the model at (x, y) (its cell's F, the DEM's tangent plane)
+    // prices lowest along the unit vector (ux, uy), when it saves zigzag_gain of the straight
+    // line's cost at least; a = 0 if none does.
+    Legs cheapest_legs(double x, double y, double ux, double uy) {
+        constexpr int n = K::zigzag_directions;
+        const double straight = local_cost<Cost, Slope>(m_, x, y, ux, uy);
+        double cosines[n], sines[n], costs[n];
+        for (int k = 0; k < n; ++k) {
+            // angles from the segment's direction, counter-clockwise
+            const double angle = 2.0 * 3.141592653589793 * k / n;
+            cosines[k] = std::cos(angle), sines[k] = std::sin(angle);
+            const double dx = ux * cosines[k] - uy * sines[k], dy = uy * cosines[k] + ux * sines[k];
+            costs[k] = local_cost<Cost, Slope>(m_, x, y, dx, dy);
+        }
+        Legs best{{0, 0}, {0, 0}, 0.0, 0.0};
+        double least = straight - K::zigzag_gain * std::abs(straight);
+        for (int i = 1; i < n / 2; ++i) {
+            if (!(costs[i] < kInf)) continue;
+            for (int j = n / 2 + 1; j < n; ++j) {
+                // a·e_i + b·e_j = (1, 0) in the segment's frame
+                const double det = cosines[i] * sines[j] - sines[i] * cosines[j];
+                const double a = sines[j] / det, b = -sines[i] / det;
+                if (!(a > 0.0 && b > 0.0)) continue;
+                const double cost = a * costs[i] + b * costs[j];
+                if (cost < least) {
+                    least = cost;
+                    best = {{ux * cosines[i] - uy * sines[i], uy * cosines[i] + ux * sines[i]},
+                            {ux * cosines[j] - uy * sines[j], uy * cosines[j] + ux * sines[j]},
+                            a, b};
+                }
+            }
+        }
+        return best;
+    }
+
+    // The vertices after (x0, y0) of a zig-zag of the legs to (x1, y1), about zigzag_period
+    // of progress per pair of legs, appended to out; returns its cost on the map.
+    double append_zigzag(double x0, double y0, double x1, double y1, const Legs& legs,
+                         Polyline& out) {
+        const double length = std::hypot(x1 - x0, y1 - y0);
+        const int64_t periods = std::max<int64_t>(1, std::llround(length / K::zigzag_period));
+        const double step = length / static_cast<double>(periods);
+        double driven = 0.0, sx = x0, sy = y0;
+        for (int64_t p = 1; p <= periods; ++p) {
+            const double share = static_cast<double>(p) / static_cast<double>(periods);
+            const double tx = sx + legs.a * step * legs.first.x;
+            const double ty = sy + legs.a * step * legs.first.y;
+            const double ex = p == periods ? x1 : x0 + (x1 - x0) * share;
+            const double ey = p == periods ? y1 : y0 + (y1 - y0) * share;
+            driven += segment(sx, sy, tx, ty) + segment(tx, ty, ex, ey);
+            out.x.push_back(tx), out.y.push_back(ty);
+            out.x.push_back(ex), out.y.push_back(ey);
+            sx = ex, sy = ey;
+        }
+        return driven;
+    }
+
+    // The polyline with each segment that the local model drives cheaper as a zig-zag (and the
+    // map does too) replaced by one, relaxed; its cost is updated.  The graph's arcs keep F:
+    // where it is not convex, this is where the refinement finds the switchbacks.
+    Polyline zigzagged(Polyline q, double& cost) {
+        Polyline out;
+        out.x.push_back(q.x[0]), out.y.push_back(q.y[0]);
+        bool any = false;
+        for (int64_t s = 0; s + 1 < q.size(); ++s) {
+            const double x0 = q.x[s], y0 = q.y[s], x1 = q.x[s + 1], y1 = q.y[s + 1];
+            const double length = std::hypot(x1 - x0, y1 - y0);
+            const size_t mark = out.x.size();
+            if (length > K::zigzag_period) {
+                const Legs legs = cheapest_legs(0.5 * (x0 + x1), 0.5 * (y0 + y1),
+                                                (x1 - x0) / length, (y1 - y0) / length);
+                // the map must agree: cheaper ground, walls, the raster's edge
+                if (legs.a > 0.0 &&
+                    append_zigzag(x0, y0, x1, y1, legs, out) < segment(x0, y0, x1, y1)) {
+                    any = true;
+                    continue;
+                }
+                out.x.resize(mark), out.y.resize(mark);
+            }
+            out.x.push_back(x1), out.y.push_back(y1);
+        }
+        if (!any) return q;
+        Polyline r = pick(out.x.data(), out.y.data(), relax(out));
+        const double updated = polyline_cost(r);
+        if (!(updated < cost)) return q;
+        cost = updated;
+        return r;
     }
 
     // The polyline halved and relaxed, level after level, while that still gains (the optimum

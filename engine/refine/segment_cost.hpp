@@ -206,7 +206,8 @@ double local_cost(const SegmentModel& m, double x, double y, double dx, double d
         return w;
     } else {
         const auto [gx, gy] = BilinearHeights{m.heights}.gradient(x, y);
-        const auto [factor, own] = part_terms<Slope>(m, Part{x, y, x + dx, y + dy, gx * dx + gy * dy});
+        const Part tangent{x, y, x + dx, y + dy, gx * dx + gy * dy};
+        const auto [factor, own] = part_terms<Slope>(m, tangent);
         return (w == kInf || factor == kInf) ? kInf : factor * w + own;
     }
 }

@@ -29,13 +29,15 @@ NEGLIGIBLE = 1e-3
 
 class Refiner:
     """The segment kernels' arrays for one field, arc tables and arc-slope model (a
-    :class:`~anisonav.search.costs.slopes.SlopeArcs` or None), reused for every path."""
+    :class:`~anisonav.search.costs.slopes.SlopeArcs` or None), reused for every path;
+    ``relax``: the planner's option (where the tables keep ``F``, the refinement then drives the
+    zig-zags the local model calls for)."""
 
-    def __init__(self, field, tables, slope=None):
+    def __init__(self, field, tables, slope=None, relax=False):
         self.field = field
         self.tables = tables
         self.model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps,
-                                  slope, tables.offsets)
+                                  slope, tables.offsets, relax)
         self.scratch = scratch_for(field.shape)
 
     def polyline(self, cells) -> tuple[np.ndarray, np.ndarray]:

@@ -22,7 +22,7 @@ from ... import _engine
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6) or a (1, 1, 6) stand-in, per_cell, gap_ptr, gaps, relax,
 # jacobians, row_class, clamp, heights (NaN where unknown) or a (1, 1) stand-in, the arc-slope
-# model's params (empty: none), part_length.  The kernels are the engine's (engine/refine/): pieces shorter
+# model's params (empty: none), part_length, zigzags.  The kernels are the engine's (engine/refine/): pieces shorter
 # than 1e-9 pixels in impassable cells are corner touches there, they do not block.
 
 
@@ -121,13 +121,15 @@ def slope_arrays(field, slope, offsets) -> tuple:
 
 
 def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope=None,
-                 offsets=None) -> tuple:
+                 offsets=None, zigzags=False) -> tuple:
     """The ``model`` tuple of the segment kernels for a field.
 
     Relaxation needs the envelope's ``gap_ptr`` and ``gaps``
     (:func:`anisonav.model.envelope.gap_table`); per-cell fields are never relaxed.  An
     arc-slope model (``slope``, :class:`~anisonav.search.costs.slopes.SlopeArcs`) needs the
-    stencil's ``offsets``.
+    stencil's ``offsets``.  ``zigzags``: where the tables keep ``F`` (per-cell coefficients, an
+    arc-slope model), the refinement puts a zig-zag wherever the model at a segment's midpoint
+    drives cheaper as one (the relaxation that the tables cannot hold).
     """
     per_cell = field.coefficients is not None
     if gap_ptr is None or per_cell:
@@ -138,5 +140,5 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope
         c(field.unit_index), c(field.passable), unit_coefficients(field),
         c(field.coefficients) if per_cell else NO_CELL_COEFFICIENTS, per_cell,
         c(gap_ptr), c(gaps), bool(relax and not per_cell), c(field.jacobians),
-        c(field.row_class), bool(clamp), *slope_arrays(field, slope, offsets),
+        c(field.row_class), bool(clamp), *slope_arrays(field, slope, offsets), bool(zigzags),
     )
