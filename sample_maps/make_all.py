@@ -28,7 +28,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 #: Maps on a geographic grid (EPSG code); the others are EPSG:32632 with 10 m pixels.
-GEOGRAPHIC_MAPS = {"jacksboro": 4326}
+GEOGRAPHIC_MAPS = {"jacksboro": 4326, "jacksboro-walk": 4326}
 
 
 def maps() -> list[str]:

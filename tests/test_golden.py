@@ -144,12 +144,12 @@ def test_geojson(case, rendered):
     problems = golden.compare_json(old, new)
     assert not problems, (f"{case.id}: the GeoJSON changed ({len(problems)} difference(s)):\n  "
                           + "\n  ".join(problems[:12]) + f"\n  {HOW_TO_FIX}")
-    # The cost of a path is what its per-unit shares add up to, with the clamped gain and the
-    # elevation term of a terrain descent gain.
+    # The cost of a path is what its per-unit shares add up to, with the clamped gain, the
+    # elevation term of a terrain descent gain and an arc-slope model's own terms.
     for feature in new["features"]:
         props = feature["properties"]
         shares = (sum(u["cost"] for u in props["units"].values()) + props["clamped_gain"]
-                  + props["elevation_cost"])
+                  + props["elevation_cost"] + props.get("slope_cost", 0.0))
         assert props["cost"] == pytest.approx(shares, rel=1e-9, abs=1e-9)
         assert props["length"] == pytest.approx(sum(u["length"] for u in props["units"].values()),
                                                 rel=1e-9)

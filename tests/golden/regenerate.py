@@ -393,6 +393,16 @@ def gallery(golden=GOLDEN) -> dict:
                            [r for _, r in cells], margin=4)
         panels.append(zoom(image, box, 2))
     images["hillside-ef.png"] = side_by_side(panels)
+    # Real terrain under r.walk: down Pine Mountain's face (a switchback), and back up (none),
+    # a 2× zoom on the box around both.
+    walk = [geo("jacksboro-walk", "pine-mountain-descent")[k] for k in ("start_cell", "goal_cell")]
+    panels = []
+    for query in ("pine-mountain-descent", "pine-mountain-climb"):
+        image, _ = map_part(png("jacksboro-walk", query), _raster_shape("jacksboro-walk"))
+        box, _ = _cell_box(image, _raster_shape("jacksboro-walk"), [c for c, _ in walk],
+                           [r for _, r in walk], margin=6)
+        panels.append(zoom(image, box, 2))
+    images["jacksboro-walk.png"] = side_by_side(panels)
     # Fig. 5 as built: the loop overlay, and a zoom on the loop to the same height.
     full = png("zigzag", "a")
     loop = json.loads((golden / "zigzag" / "a.loop.json").read_text(encoding="utf-8"))["loop"]
