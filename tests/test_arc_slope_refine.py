@@ -222,3 +222,17 @@ def test_refined_paths_on_smooth_dems_are_cheaper_and_costed_by_the_definition(s
         for p in range(n):
             if labels[rows[p], cols[p]] == 2 and edges[p] == 0:
                 assert fracs[p] * length < 1e-9, (i, rows[p], cols[p])
+
+
+def test_battery_plans_are_refined_under_an_arc_slope_model():
+    """The refined path is driven as the battery sees it: what it arrives with is the charge
+    less the refined cost (no gain on this descent: r.walk's times are all positive)."""
+    from anisonav.search.exact.battery import Battery
+
+    planner = Planner(plane_field("{model: r.walk}"))
+    path = planner.plan(DOWN[0], [DOWN[1]],
+                        battery=Battery(capacity=2000.0, charge=1500.0, reserve=0.0)).paths[0]
+    plain = planner.plan(DOWN[0], [DOWN[1]]).paths[0]
+    assert path.refined and path.cost == pytest.approx(plain.cost, rel=1e-12)
+    assert path.battery.charge_end == pytest.approx(1500.0 - path.cost, rel=1e-12)
+    assert path.switchbacks
