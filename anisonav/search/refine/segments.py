@@ -22,8 +22,9 @@ from ... import _engine
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6) or a (1, 1, 6) stand-in, per_cell, gap_ptr, gaps, relax,
 # jacobians, row_class, clamp, heights (NaN where unknown) or a (1, 1) stand-in, the arc-slope
-# model's params (empty: none), part_length, zigzags.  The kernels are the engine's (engine/refine/): pieces shorter
-# than 1e-9 pixels in impassable cells are corner touches there, they do not block.
+# model's params (empty: none), part_length, zigzags.  The kernels are the engine's
+# (engine/refine/): pieces shorter than 1e-9 pixels in impassable cells are corner touches
+# there, they do not block.
 
 
 def coefficient_cost(w, i, ux, uy) -> float:
