@@ -33,6 +33,7 @@ struct NoSlope {
 // the parameters p (the layout above); each model's finish in the graph is SlopeFinish below.
 struct RWalk {
     static constexpr int code = 1;
+    static constexpr bool constant_factor = true;  // m = λ on every arc
     // r.walk's t = a·L + rate·dh, the rate of the arc's gradient class.
     static std::pair<double, double> terms(const double* p, double dh, double length, double) {
         double rate = p[3];
@@ -44,6 +45,7 @@ struct RWalk {
 
 struct Tobler {
     static constexpr int code = 2;
+    static constexpr bool constant_factor = true;
     // Tobler's t = L / v: seconds at v = 6·exp(−3.5·|dh/L + 0.05|) km/h.
     static std::pair<double, double> terms(const double* p, double dh, double length,
                                            double inverse) {
@@ -55,6 +57,7 @@ struct Tobler {
 
 struct VerticalFactor {
     static constexpr int code = 3;
+    static constexpr bool constant_factor = false;  // m from each arc's angle
     // VF(angle): linear interpolation in the table; inf outside it or at negative factors.
     static double table_factor(const double* p, double angle) {
         const int64_t n = static_cast<int64_t>(p[9]);

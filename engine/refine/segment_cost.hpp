@@ -163,17 +163,29 @@ std::pair<double, double> part_terms(const SegmentModel& m, const Part& part) {
     return Slope::terms(m.slope_params.data, part.rise, length, 1.0 / length);
 }
 
-// The cost Σ m·w + t of a segment's parts under an arc-slope model, unclamped (+inf: blocked).
+// The cost Σ m·w + t of a segment's parts under an arc-slope model, unclamped (+inf: blocked);
+// where the model's factor is the same on every part (r.walk's and Tobler's λ), Σ m·w is
+// λ times the rule cost of the whole segment, walked once.
 template <class Cost, class Slope>
 double sloped_cost(const SegmentModel& m, PieceBuffers& pieces, double x0, double y0,
                    double x1, double y1) {
     double total = 0.0;
-    for_each_part(m, x0, y0, x1, y1, [&](const Part& part) {
-        const double w = rule_cost<Cost>(m, pieces, part.x0, part.y0, part.x1, part.y1);
-        const auto [factor, own] = part_terms<Slope>(m, part);
-        total += (w == kInf || factor == kInf) ? kInf : factor * w + own;
-    });
-    return total;
+    if constexpr (Slope::constant_factor) {
+        const double w = rule_cost<Cost>(m, pieces, x0, y0, x1, y1);
+        if (w == kInf) return kInf;
+        for_each_part(m, x0, y0, x1, y1, [&](const Part& part) {
+            const auto [factor, own] = part_terms<Slope>(m, part);
+            total += factor == kInf ? kInf : own;
+        });
+        return m.slope_params[6] * w + total;
+    } else {
+        for_each_part(m, x0, y0, x1, y1, [&](const Part& part) {
+            const double w = rule_cost<Cost>(m, pieces, part.x0, part.y0, part.x1, part.y1);
+            const auto [factor, own] = part_terms<Slope>(m, part);
+            total += (w == kInf || factor == kInf) ? kInf : factor * w + own;
+        });
+        return total;
+    }
 }
 
 // Cost of the straight segment (x0, y0) → (x1, y1) (+inf: blocked) under the rule, or the
