@@ -31,13 +31,15 @@ SLOPE_FACTOR = -0.2125
 STEEP_TABLE = [[-90, 20], [-15, 1.2], [-10, 1], [0, 1], [10, 1.5], [90, 9]]
 
 
-def plane_field(model: str, labels=None):
-    """A plane rising 25° towards the south (growing rows), RES-metre cells."""
+def plane_field(model: str, labels=None, dem=None, ground=""):
+    """A plane rising 25° towards the south (growing rows), RES-metre cells (or ``dem``);
+    ``ground``: more keys of the passable unit."""
     labels = np.ones((N, N), int) if labels is None else labels
-    dem = TILT * RES * np.arange(N, dtype=float)[:, None] * np.ones((1, N))
+    if dem is None:
+        dem = TILT * RES * np.arange(N, dtype=float)[:, None] * np.ones((1, N))
     legend = parse_legend(
         f"terrain: {{dem: dem.tif}}\nslope_model: {model}\nunits:\n"
-        f" - {{value: 1, name: ground, anisotropy: isotropic, cost: {FRICTION}}}\n"
+        f" - {{value: 1, name: ground, anisotropy: isotropic, cost: {FRICTION}{ground}}}\n"
         " - {value: 2, name: rock, impassable: true}")
     return compile_terrain_field(labels, legend, dem=dem, transform=Affine(RES, 0, 0, 0, -RES, 0))
 
@@ -154,12 +156,8 @@ def test_graph_arcs_cost_what_the_graph_charges():
     """Between cell centres a segment is the stencil's arc: the unrefined polyline's cost is the
     graph path's, on a rough DEM where every arc's grade differs."""
     rng = np.random.default_rng(4)
-    labels = np.ones((N, N), int)
-    field = plane_field("{model: r.walk}", labels)
     dem = rng.normal(0.0, 6.0, size=(N, N)).cumsum(axis=0)
-    from dataclasses import replace
-
-    field = replace(field, heights=dem)
+    field = plane_field("{model: r.walk}", dem=dem)
     planner = Planner(field, neighbourhood=32, refine=False)
     path = planner.plan((3, 2), [(N - 4, N - 3)]).paths[0]
     refiner = planner.polyline_refiner()
@@ -196,23 +194,27 @@ def _segment_rwalk(dem, x0, y0, x1, y1, longest):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_refined_paths_on_smooth_dems_are_cheaper_and_costed_by_the_definition(seed):
+    """Random smooth relief, scattered rock, and cells steeper than 18° impassable (the
+    pseudo-unit "too steep"): never crossed, whatever the refinement does."""
     rng = np.random.default_rng(seed)
     labels = np.ones((N, N), int)
     labels[rng.random((N, N)) < 0.08] = 2  # scattered rock
     labels[0, 0] = labels[-1, -1] = 1
     ys, xs = np.mgrid[0:N, 0:N] / N
     dem = 40.0 * (np.sin(3 * xs + seed) * np.cos(2 * ys) + ys * 2)
-    from dataclasses import replace
-
-    field = replace(plane_field("{model: r.walk}", labels), heights=dem)
-    path = Planner(field).plan((0, 0), [(N - 1, N - 1)]).paths[0]
+    field = plane_field("{model: r.walk}", labels, dem, ground=", max_slope: 18")
+    blocked = ~field.passable[field.unit_index]
+    assert blocked.sum() > (labels == 2).sum() + 20  # some cells are too steep
+    open_cells = np.argwhere(~blocked)
+    start, goal = tuple(open_cells[0]), tuple(open_cells[-1])
+    path = Planner(field).plan(start, [goal]).paths[0]
     assert path.refined and path.cost <= path.graph_cost * (1 + 1e-12)
     x, y = path.pixels[:, 0] - 0.5, path.pixels[:, 1] - 0.5
     longest = math.sqrt(13.0)  # the 32-neighbour stencil's (3, 2)
     by_definition = sum(_segment_rwalk(dem, x[i], y[i], x[i + 1], y[i + 1], longest)
                         for i in range(len(x) - 1))
     assert path.cost == pytest.approx(by_definition, rel=1e-9)
-    # no piece of positive length in a rock cell
+    # no piece of positive length inside a blocked cell
     size = 2 * N + 8
     cols, rows = np.empty(size, np.int64), np.empty(size, np.int64)
     fracs, edges = np.empty(size), np.empty(size, np.int64)
@@ -220,7 +222,7 @@ def test_refined_paths_on_smooth_dems_are_cheaper_and_costed_by_the_definition(s
         n = segment_pieces(x[i], y[i], x[i + 1], y[i + 1], cols, rows, fracs, edges)
         length = math.hypot(x[i + 1] - x[i], y[i + 1] - y[i])
         for p in range(n):
-            if labels[rows[p], cols[p]] == 2 and edges[p] == 0:
+            if blocked[rows[p], cols[p]] and edges[p] == 0:
                 assert fracs[p] * length < 1e-9, (i, rows[p], cols[p])
 
 
