@@ -9,12 +9,11 @@
 #include <cstdint>
 #include <limits>
 
+#include "core/infinity.hpp"
 #include "core/views.hpp"
 #include "costs/frictions.hpp"
 
 namespace anisonav {
-
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The arrays of a field as the segment kernels see them (the Python side's model tuple).
 struct SegmentModel {
@@ -31,6 +30,15 @@ struct SegmentModel {
     View<const double, 3> jacobians;  // (C, 2, 2)
     View<const int32_t, 1> row_class;
     bool clamp = false;
+    // an arc-slope model (slope_code 0: none): the DEM, the model's parameters (the layout of
+    // costs/slopes.hpp) and the longest segment it costs in one part (pixels)
+    View<const double, 2> heights;
+    View<const double, 1> slope_params;
+    int64_t slope_code = 0;
+    double part_length = 1.0;
+    // whether the refinement puts zig-zags where the tables keep F but the model at a segment's
+    // midpoint drives cheaper as one (the relaxation asked for, but impossible in the tables)
+    bool zigzags = false;
 
     // Whether the per-cell coefficients are frictions, one per cell, and a cell's cost per metre.
     bool frictions() const { return cell_frictions32.data != nullptr || cell_coefficients.shape[2] == 1; }
