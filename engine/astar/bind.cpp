@@ -64,6 +64,22 @@ BlockMetrics block_metrics_of(nb::handle block_class, nb::handle transforms, int
     return m;
 }
 
+// The arrays every binding of per-cell rates reads, and the rates' output.
+struct RateInputs {
+    UnitIndex index;
+    View<const bool, 1> passable;
+    View<const double, 3> ground;
+    View<const double, 1> potential;
+    View<double, 2> out;
+};
+
+RateInputs rate_inputs(nb::handle unit_index, nb::handle passable, nb::handle ground,
+                       nb::handle potential, nb::handle out) {
+    return {unit_index_of(unit_index, "unit_index"), view_of<const bool, 1>(passable, "passable"),
+            view_of<const double, 3>(ground, "ground"),
+            view_of<const double, 1>(potential, "potential"), view_of<double, 2>(out, "out")};
+}
+
 PortalGrid grid_of(int64_t rows, int64_t cols, int64_t k, nb::handle along) {
     const auto a = view_of<const double, 1>(along, "along");
     if (k < 1 || a.shape[0] < 2) throw nb::value_error("anisonav._engine: no usable portal grid");
@@ -75,21 +91,18 @@ void bind_grid(nb::module_& m) {
           [](nb::handle unit_index, nb::handle passable, nb::handle coefficients,
              nb::handle ground, nb::handle potential, bool clamp, nb::handle out,
              nb::handle divisor) {
-              const auto index = unit_index_of(unit_index, "unit_index");
-              const auto p = view_of<const bool, 1>(passable, "passable");
-              const auto g = view_of<const double, 3>(ground, "ground");
-              const auto l = view_of<const double, 1>(potential, "potential");
-              const auto o = view_of<double, 2>(out, "out");
+              const RateInputs r = rate_inputs(unit_index, passable, ground, potential, out);
               if (one_per_cell(coefficients)) {
                   with_frictions<View>(coefficients, divisor, [&](const auto& friction) {
                       nb::gil_scoped_release unlocked;
-                      friction_rates(index, p, friction, g, l, clamp, o);
+                      friction_rates(r.index, r.passable, friction, r.ground, r.potential, clamp,
+                                     r.out);
                   });
                   return;
               }
               const auto w = view_of<const double, 3>(coefficients, "coefficients");
               nb::gil_scoped_release unlocked;
-              coefficient_rates(index, p, w, g, l, clamp, o);
+              coefficient_rates(r.index, r.passable, w, r.ground, r.potential, clamp, r.out);
           },
           nb::arg("unit_index"), nb::arg("passable"), nb::arg("coefficients"),
           nb::arg("ground"), nb::arg("potential"), nb::arg("clamp"), nb::arg("out"),
@@ -100,17 +113,14 @@ void bind_grid(nb::module_& m) {
           [](nb::handle unit_index, nb::handle passable, nb::handle friction, nb::handle divisor,
              nb::handle ground, nb::handle potential, bool clamp, int64_t k, int64_t grow,
              nb::handle out) {
-              const auto index = unit_index_of(unit_index, "unit_index");
-              const auto p = view_of<const bool, 1>(passable, "passable");
-              const auto g = view_of<const double, 3>(ground, "ground");
-              const auto l = view_of<const double, 1>(potential, "potential");
-              const auto o = view_of<double, 2>(out, "out");
-              if (k < 1 || o.shape[0] != (index.rows + k - 1) / k ||
-                  o.shape[1] != (index.cols + k - 1) / k)
+              const RateInputs r = rate_inputs(unit_index, passable, ground, potential, out);
+              if (k < 1 || r.out.shape[0] != (r.index.rows + k - 1) / k ||
+                  r.out.shape[1] != (r.index.cols + k - 1) / k)
                   throw nb::value_error("anisonav._engine: out must be one entry per block");
               with_frictions<View>(friction, divisor, [&](const auto& f) {
                   nb::gil_scoped_release unlocked;
-                  friction_block_rates(index, p, f, g, l, clamp, k, grow, o);
+                  friction_block_rates(r.index, r.passable, f, r.ground, r.potential, clamp, k,
+                                       grow, r.out);
               });
           },
           "Least reduced rate of a friction (float32 or float64, and its rows' divisors) over "
