@@ -1,6 +1,8 @@
 // Refinement of a graph path into a polyline of the continuous domain: shortcuts (string
 // pulling), then relaxation of the vertices (golden-section line searches along x, y and the
-// resulting move), with vertices added where a segment passes from one unit to another.
+// resulting move), with vertices added where a segment passes from one unit to another.  Where
+// costs vary within a unit (per-cell coefficients, arc-slope models) two more steps follow:
+// zig-zags where a cell's own cost calls for one, and halving while the optimum curves.
 #pragma once
 
 #include <algorithm>
