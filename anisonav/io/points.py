@@ -46,6 +46,7 @@ import struct
 from dataclasses import dataclass
 
 from ..errors import InputError
+from ..model.numbers import number_of
 
 __all__ = ["FilePoint", "read_points", "is_point_file", "POINT_FILE_SUFFIXES"]
 
@@ -140,10 +141,8 @@ def _text(name: str) -> str:
 
 def _number(value, where: str) -> float:
     try:
-        if isinstance(value, bool):
-            raise ValueError
-        number = float(value.strip() if isinstance(value, str) else value)
-    except (TypeError, ValueError):
+        number = number_of(value)
+    except ValueError:
         raise InputError(f"{where}: {value!r} is not a number") from None
     if not math.isfinite(number):
         raise InputError(f"{where}: coordinates must be finite numbers, got {value!r}")

@@ -173,11 +173,13 @@ double sloped_cost(const SegmentModel& m, PieceBuffers& pieces, double x0, doubl
     if constexpr (Slope::constant_factor) {
         const double w = rule_cost<Cost>(m, pieces, x0, y0, x1, y1);
         if (w == kInf) return kInf;
+        double factor = 1.0;  // every part's (1 only if the segment has no length)
         for_each_part(m, x0, y0, x1, y1, [&](const Part& part) {
-            const auto [factor, own] = part_terms<Slope>(m, part);
-            total += factor == kInf ? kInf : own;
+            const auto [f, own] = part_terms<Slope>(m, part);
+            factor = f;
+            total += f == kInf ? kInf : own;
         });
-        return m.slope_params[6] * w + total;
+        return factor * w + total;
     } else {
         for_each_part(m, x0, y0, x1, y1, [&](const Part& part) {
             const double w = rule_cost<Cost>(m, pieces, part.x0, part.y0, part.x1, part.y1);

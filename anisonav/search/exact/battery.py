@@ -25,16 +25,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
+from ...model.numbers import number_of
 
 __all__ = ["Battery", "BatteryUse", "ChargingLoop", "parse_charge"]
 
 
 def _number(flag, value) -> float:
     try:
-        if isinstance(value, bool):
-            raise ValueError
-        number = float(value.strip() if isinstance(value, str) else value)
-    except (TypeError, ValueError):
+        number = number_of(value)
+    except ValueError:
         raise InputError(f"{flag} {value}: expected a number") from None
     if not math.isfinite(number):
         raise InputError(f"{flag} {value}: expected a finite number")

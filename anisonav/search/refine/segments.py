@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import _engine
+from ..costs.slopes import NO_HEIGHTS
 
 # ``model`` tuple (see :func:`model_arrays`): unit_index, passable, unit_coefficients (U, 6),
 # cell_coefficients (rows, cols, 6 or 1; one: a friction, float32 or float64) or a (1, 1, 6)
@@ -103,9 +104,8 @@ def unit_coefficients(field) -> np.ndarray:
     return out
 
 
-#: Stand-ins for "no per-cell coefficients", "no heights" and "no arc-slope model".
+#: Stand-ins for "no per-cell coefficients" and "no arc-slope model".
 NO_CELL_COEFFICIENTS = np.zeros((1, 1, 6))
-NO_HEIGHTS = np.zeros((1, 1))
 NO_SLOPE_MODEL = np.zeros(0)
 #: Stand-in for "no row divisors": the coefficients are costs per metre.
 NO_DIVISOR = np.zeros(0)
