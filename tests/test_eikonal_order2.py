@@ -124,7 +124,7 @@ def test_uniform_strong_unit():
 
 @pytest.mark.parametrize("where", ["diagonal", "steep"])
 def test_refraction_beats_the_first_order(where):
-    """Cost 1 | 2 halves: the field at the goal within 0.015 % at N = 400 (the bench takes N = 800
+    """Cost 1 | 2 halves: the field at the goal within 0.01 % at N = 400 (the bench takes N = 800
     towards the 0.003 % target), at least twice closer than the first order; the back-tracked path
     agrees with the field and, a real path, never beats Snell's optimum."""
     errors = {}
@@ -141,7 +141,59 @@ def test_refraction_beats_the_first_order(where):
         assert path >= exact * (1 - 1e-12)
         first = EikonalSolver(field, eikonal_order=1).cost_to_go(start).cost[goal]
         assert errors[size] < abs(first - exact) / exact / 2
-    assert errors[400] <= 1.5e-4 and errors[400] < errors[100] / 2.5, errors
+    assert errors[400] <= 1e-4 and errors[400] < errors[100] / 2.5, errors
+
+
+def _ternary(f, lo, hi, steps=100):
+    """The minimiser of a convex f on [lo, hi] (arrays: one search per entry)."""
+    for _ in range(steps):
+        m1, m2 = lo + (hi - lo) / 3, hi - (hi - lo) / 3
+        left = f(m1) < f(m2)
+        hi, lo = np.where(left, m2, hi), np.where(left, lo, m1)
+    return 0.5 * (lo + hi)
+
+
+def head_wave_field(size, start):
+    """Cost 2 | 1 halves (the start's side the dearer): the least cost to every cell of the
+    start's half, by the straight segment or along the cheaper side (a head wave: down to the
+    interface, along it, back up), each a convex problem in its crossing points."""
+    x = size / 2 - 0.5
+    rs, cs = start
+    r, c = (a.astype(float) for a in np.mgrid[0:size, 0:size // 2])
+    direct = 2.0 * np.hypot(r - rs, c - cs)
+
+    def via(y1, y2):
+        return 2.0 * np.hypot(x - cs, y1 - rs) + np.abs(y2 - y1) + 2.0 * np.hypot(c - x, r - y2)
+
+    y1, y2 = np.full(r.shape, float(rs)), r.copy()
+    span = (np.full(r.shape, -2.0 * size), np.full(r.shape, 3.0 * size))
+    for _ in range(30):  # coordinate descent: the cost is convex in (y1, y2)
+        y1 = _ternary(lambda y: via(y, y2), *span)
+        y2 = _ternary(lambda y: via(y1, y), *span)
+    return np.minimum(direct, via(y1, y2)), via(y1, y2) < direct
+
+
+def test_head_waves_are_not_undercut():
+    """Cost 2 | 1 halves, start on the dear side: where the cheap side's head wave comes back
+    across the interface the field is never below the least cost (an interpolation across a
+    boundary into cheaper ground would undercut it) and within 0.4 % of it everywhere, the
+    largest error halving with the cells."""
+    worst = {}
+    for size in (100, 200):
+        start = (size // 10, size // 10)
+        labels = np.ones((size, size), np.uint8)
+        labels[:, size // 2:] = 2
+        legend = parse_legend("units: [{value: 1, name: dear, anisotropy: isotropic, cost: 2}, "
+                              "{value: 2, name: cheap, anisotropy: isotropic, cost: 1}]")
+        cost = Planner(compile_field(labels, legend), solver="eikonal").cost_to_go(start).cost
+        exact, head = head_wave_field(size, start)
+        r, c = np.mgrid[0:size, 0:size // 2]
+        far = np.hypot(r - start[0], c - start[1]) > 10
+        err = (cost[:, :size // 2] - exact)[far] / exact[far]
+        assert head[far].mean() > 0.05  # the head wave reaches a share of the half
+        assert err.min() >= -1e-6, err.min()
+        worst[size] = err.max()
+    assert worst[100] <= 4e-3 and worst[200] <= 0.6 * worst[100], worst
 
 
 # -- a smooth field: speed growing linearly with height -------------------------------------------

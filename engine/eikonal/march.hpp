@@ -338,7 +338,7 @@ private:
                 const Kink kink = kink_of(n);
                 // ends of two units of unlike costs and no model of the kink between: no
                 // interpolation across it (it undercuts a concave kink), the vertices alone
-                if (kink.straddles && !kink.across && unlike(kink, at.j, e)) continue;
+                if (kink.straddles && !kink.across && undercuts(kink, at.j, e, uy)) continue;
                 m = second_order_search(
                     cone_, n, P, static_cast<double>(ry), static_cast<double>(cy),
                     [&](double t) {
@@ -510,14 +510,19 @@ private:
         return k;
     }
 
-    // Whether the two units of a straddling edge differ in cost by more than kUnlike along
-    // its first offset (a kink of u across their boundary of that order).
-    bool unlike(const Kink& k, const Jacobian& j, int64_t e) const {
+    // Whether the chord of a straddling edge may undercut u: its two units differ in cost by
+    // more than kUnlike along its first offset and y's unit (uy) is not the dearer.  Where a
+    // move passes into dearer ground u's slope grows across the boundary (its kink is convex:
+    // the chord lies above it, as on the rest of the edge); into cheaper ground it falls, and
+    // the chord lies below.
+    bool undercuts(const Kink& k, const Jacobian& j, int64_t e, int64_t uy) const {
         const double dx = -(j.j00 * poly_.ox(e) + j.j01 * poly_.oy(e));
         const double dy = -(j.j10 * poly_.ox(e) + j.j11 * poly_.oy(e));
         const double fb = unit_row(costs_.unit_co, k.unit_b).cost_only(dx, dy);
         const double fa = unit_row(costs_.unit_co, k.unit_a).cost_only(dx, dy);
-        return std::fabs(fb - fa) > kUnlike * py_max(std::fabs(fb), std::fabs(fa));
+        if (!(std::fabs(fb - fa) > kUnlike * py_max(std::fabs(fb), std::fabs(fa)))) return false;
+        const int64_t dearer = fb > fa ? k.unit_b : k.unit_a;
+        return uy != dearer;
     }
 
     // Whether the cells a quarter, half and three quarters of the way between two cells are of
