@@ -101,9 +101,9 @@ std::pair<double, double> golden_min(G&& g, double lo, double hi, int steps) {
     return f1 < f2 ? std::pair{f1, x1} : std::pair{f2, x2};
 }
 
-// Steps of the search for a bent move's turning point, and how far along its cell boundary
-// it may move (cells).
-inline constexpr int kBendSteps = 8;
+// Steps of the search for a bent move's turning point (a final bracket of a sixth of a cell),
+// and how far along its cell boundary it may move (cells).
+inline constexpr int kBendSteps = 5;
 inline constexpr double kBendReach = 1.5;
 
 // The least cost of a move from (r0, c0) to the centre of (r1, c1) that may turn once, on the
