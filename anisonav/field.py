@@ -12,7 +12,7 @@ import numpy as np
 
 from .errors import InputError
 from .model.geometry import cell_centres, row_jacobians
-from .model.tensors import ANISOTROPY_CODES, six_coefficients
+from .model.tensors import ANISOTROPY_CODES, six_coefficients, unit_six_coefficients
 
 #: Anisotropy code of impassable cells in compiled fields.
 IMPASSABLE_CODE = 255
@@ -30,9 +30,9 @@ class Field:
     names : tuple of str
         Unit names, in legend order (plus ``'nodata'`` last when nodata is impassable).
     matrices : (U, 2, 2) float64
-        Tensor ``A`` of each unit (zeros for impassable ones).
+        Tensor ``A`` of each unit (zeros for impassable ones; a mixed unit's weak part).
     anisotropy : (U,) uint8
-        0 isotropic, 1 weak, 2 strong, 255 impassable.
+        0 isotropic, 1 weak, 2 strong, 3 mixed, 255 impassable.
     passable : (U,) bool
     present : (U,) bool
         Whether any cell of the raster belongs to the unit.
@@ -63,6 +63,10 @@ class Field:
     heights_known : (rows, cols) bool or None
         Where ``heights`` holds the DEM's value (elsewhere the DEM had none and ``heights`` 0):
         the elevation along paths (:mod:`anisonav.terrain.profile`) interpolates these only.
+    strong_matrices : (U, 2, 2) float64 or None
+        The strong part's tensor of each mixed unit (code 3; zeros for the others), whose weak
+        part is in ``matrices``; None when there is no mixed unit in the per-unit tables (mixed
+        units of a field with per-cell coefficients stand in there as their strong part).
     """
 
     unit_index: np.ndarray
@@ -81,6 +85,17 @@ class Field:
     descent_gain: float = 0.0
     heights_known: np.ndarray | None = None
     coefficient_divisor: np.ndarray | None = None
+    strong_matrices: np.ndarray | None = None
+
+    def unit_coefficients(self) -> np.ndarray:
+        """Six coefficients ``[w11, w12, w22, c, b1, b2]`` of each unit's tensor(s), ``(U, 6)``
+        (zeros if impassable; :func:`anisonav.model.tensors.unit_six_coefficients`)."""
+        out = np.zeros((len(self.names), 6))
+        for u, code in enumerate(self.anisotropy):
+            if self.passable[u]:
+                strong = None if self.strong_matrices is None else self.strong_matrices[u]
+                out[u] = unit_six_coefficients(int(code), self.matrices[u], strong)
+        return out
 
     def per_metre_coefficients(self, rows=slice(None), cols=slice(None)) -> np.ndarray | None:
         """The per-cell coefficients of ``[rows, cols]`` (slices, or index arrays of cells) as
@@ -117,14 +132,16 @@ class Field:
         code 3 for cells with both (mixed units).
         """
         passable = self.passable[self.unit_index]
-        if self.coefficients is None:
+        mixed = (self.anisotropy == ANISOTROPY_CODES["mixed"]) & self.present
+        if self.coefficients is None and not mixed.any():
             g = np.where(self.passable[:, None, None], self.matrices, np.nan)
             arrays = [g[:, 0, 0][self.unit_index], g[:, 0, 1][self.unit_index],
                       g[:, 1, 1][self.unit_index]]
             code = self.anisotropy[self.unit_index].astype(float)
             return ["g11", "g12", "g22", "anisotropy"], arrays + [code]
-        w11, w12, w22, c, b1, b2 = np.moveaxis(six_coefficients(self.per_metre_coefficients()),
-                                               -1, 0)
+        coefficients = (self.unit_coefficients()[self.unit_index] if self.coefficients is None
+                        else six_coefficients(self.per_metre_coefficients()))
+        w11, w12, w22, c, b1, b2 = np.moveaxis(coefficients, -1, 0)
         weak = passable & ((w11 != 0) | (w12 != 0) | (w22 != 0))
         strong = passable & ((c != 0) | (b1 != 0) | (b2 != 0))
         isotropic = weak & ~strong & (w12 == 0) & (w11 == w22)

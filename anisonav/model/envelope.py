@@ -15,19 +15,26 @@ their shares change.
 
 Facts the rest of anisonav relies on:
 
-* ``F**`` commutes with rotation: it is computed once per eigenvalue pair in the unit's own
-  frame (angle ``ψ`` from the ``along`` direction: ``F = s(c + r·cos ψ)``, ``r = |b|``) and
-  rotated by the unit's azimuth.
+* ``F**`` commutes with rotation: a strong unit's is computed once per eigenvalue pair in the
+  unit's own frame (angle ``ψ`` from the ``along`` direction: ``F = s(c + r·cos ψ)``,
+  ``r = |b|``) and rotated by the unit's azimuth.  A mixed unit (``F = sqrt(uᵀWu) +
+  s(c + ⟨b, u⟩)``, two parts of their own azimuths) has no such frame: its envelope is computed
+  in the ground frame from its six coefficients.
 * A linear function bounds ``F`` from below iff it bounds ``F**`` (``F**`` is the largest convex,
   positively homogeneous minorant of ``F``, and a linear function is one), so the potential LP
   and the negative-loop verdicts do not change.  A unit that admits gaining loops on its own has
   no finite envelope (``F** = −∞``); it keeps ``F``.
-* Weak and isotropic units (norms) are convex: ``F** = F``, no gap.
+* Weak and isotropic units (norms) are convex: ``F** = F``, no gap.  So is a mixed unit whose
+  strong part has no negative eigenvalue (a sum of convex parts); with one, the strong part's
+  square-root kink where ``c + ⟨b, u⟩`` changes sign makes the sum non-convex whatever the
+  weak part.
 
 Computation (in the engine): ``N = 2^18`` sampled directions; with a strictly positive
-``G = F − ⟨ℓ0, u⟩`` (the unit's best linear potential ``ℓ0``, which lies on the unit's axis by
-symmetry: a golden-section search) the envelope's unit ball is the convex hull of the sampled
-points ``u/G(u)`` (a Graham scan in angular order); hull vertices are contact directions.
+``G = F − ⟨ℓ0, u⟩`` (a linear potential ``ℓ0``: a strong unit's best one lies on its axis by
+symmetry, a golden-section search; a mixed unit's is the best over the plane, nested golden
+sections of the concave least margin) the envelope's unit ball is the convex hull of the
+sampled points ``u/G(u)`` (a Graham scan in angular order); hull vertices are contact
+directions.
 Contact angles are exact to one sample (2.4e-5 rad), so envelope values are exact to second
 order (about 1e-9 relative).
 """
@@ -40,6 +47,7 @@ import numpy as np
 
 from .. import _engine
 from . import libm
+from .tensors import MIXED, STRONG
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
@@ -124,6 +132,35 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
                  for first, second, f1, f2, saving in rows)
 
 
+@lru_cache(maxsize=256)
+def _coefficient_gaps(coefficients: tuple, samples: int) -> tuple | None:
+    rows = _engine.model_coefficient_gaps(list(coefficients), int(samples),
+                                          max(1, samples // POTENTIAL_RING), GAP_TOLERANCE)
+    if rows is None:
+        return None
+    rows = np.asarray(rows, dtype=np.float64).reshape(-1, 5)
+    return tuple(Gap(float(first), float(second), (float(f1), float(f2)), float(saving))
+                 for first, second, f1, f2, saving in rows)
+
+
+def coefficient_gaps(coefficients, samples: int = SAMPLES) -> tuple | None:
+    """The gaps of the envelope of any unit given by its six coefficients ``[w11, w12, w22, c,
+    b1, b2]`` (``F(u) = sqrt(uᵀWu) + s(c + ⟨b, u⟩)``), in the ground frame; None if it admits
+    gaining loops (no linear potential makes ``F − ⟨ℓ, u⟩ > 0``).
+
+    Examples
+    --------
+    A ploughed slope (weak part isotropic 1 per metre, strong part eigenvalues 5 north and −3
+    south) zig-zags across the slope and down it:
+
+    >>> gaps = coefficient_gaps([1, 0, 1, 1, 0, 4])
+    >>> [(round(float(np.degrees(g.first)), 1), round(float(np.degrees(g.second)), 1)) for g in gaps]
+    [(128.9, 200.1), (339.9, 411.1)]
+    """
+    key = tuple(float(x) for x in np.asarray(coefficients, dtype=float)[:6])
+    return _coefficient_gaps(key, int(samples))
+
+
 def leg_lengths(first: float, second: float, angle) -> tuple[np.ndarray, np.ndarray]:
     """Metres ``(a, b)`` along legs at ``first`` and ``second`` per metre of progress at ``angle``."""
     det = np.sin(second - first)
@@ -146,9 +183,13 @@ def strong_frame(matrix) -> tuple[float, float, float]:
 def unit_gaps(anisotropy: str, matrix) -> tuple | None:
     """Gaps of a unit's envelope in the ground frame (east = 0, counter-clockwise).
 
-    None: the unit admits gaining loops (no finite envelope; it keeps ``F``).  Empty: convex.
+    ``matrix``: the unit's tensor ``A``, or a mixed unit's six coefficients
+    (:func:`anisonav.model.tensors.unit_six_coefficients`).  None: the unit admits gaining loops
+    (no finite envelope; it keeps ``F``).  Empty: convex.
     """
-    if anisotropy != "strong":
+    if anisotropy == MIXED:
+        return coefficient_gaps(matrix)
+    if anisotropy != STRONG:
         return ()
     c, r, phi = strong_frame(np.asarray(matrix, dtype=float))
     gaps = strong_gaps(c, r)
@@ -158,7 +199,8 @@ def unit_gaps(anisotropy: str, matrix) -> tuple | None:
 def envelope_cost(anisotropy: str, matrix, directions, gaps=None) -> np.ndarray:
     """``F**`` of a unit along unit vectors ``directions`` (shape (..., 2)).
 
-    ``gaps`` defaults to :func:`unit_gaps`; a unit without a finite envelope returns ``F``.
+    ``matrix`` as for :func:`unit_gaps`; ``gaps`` defaults to :func:`unit_gaps`; a unit without
+    a finite envelope returns ``F``.
     """
     from .tensors import cost_per_length
 
@@ -190,10 +232,12 @@ def gap_table(field) -> tuple[np.ndarray, np.ndarray, list]:
 
     kinds = {code: name for name, code in ANISOTROPY_CODES.items()}
     ptr, rows, unrelaxed = [0], [], []
+    six = field.unit_coefficients()
     for u, name in enumerate(field.names):
         gaps = ()
         if field.passable[u]:
-            gaps = unit_gaps(kinds[int(field.anisotropy[u])], field.matrices[u])
+            kind = kinds[int(field.anisotropy[u])]
+            gaps = unit_gaps(kind, six[u] if kind == MIXED else field.matrices[u])
             if gaps is None:
                 if field.present[u]:
                     unrelaxed.append(name)

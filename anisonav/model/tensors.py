@@ -18,8 +18,10 @@ import numpy as np
 
 from . import libm
 
-ISOTROPIC, WEAK, STRONG = "isotropic", "weak", "strong"
-ANISOTROPY_CODES = {ISOTROPIC: 0, WEAK: 1, STRONG: 2}
+ISOTROPIC, WEAK, STRONG, MIXED = "isotropic", "weak", "strong", "mixed"
+#: Codes of compiled fields; a mixed unit (a weak and a strong part) is given by its six
+#: coefficients (:func:`unit_six_coefficients`).
+ANISOTROPY_CODES = {ISOTROPIC: 0, WEAK: 1, STRONG: 2, MIXED: 3}
 
 
 def azimuth_to_angle(azimuth_deg: float) -> float:
@@ -121,9 +123,12 @@ def strong_coefficients(a: np.ndarray) -> tuple[float, float, float]:
 def cost_per_length(anisotropy: str, a: np.ndarray, directions) -> np.ndarray:
     """Cost per unit of ground length along unit vectors ``directions`` (shape (..., 2)).
 
-    Uses the closed form for strong units (no angle cut, no division), the norm otherwise.
+    Uses the closed form for strong units (no angle cut, no division), the norm otherwise;
+    ``a`` of a mixed unit is its six coefficients (:func:`coefficient_cost_per_length`).
     """
     u = np.asarray(directions, dtype=float)
+    if anisotropy == MIXED:
+        return coefficient_cost_per_length(a, u)
     if anisotropy == STRONG:
         c, b1, b2 = strong_coefficients(a)
         return signed_sqrt(c + b1 * u[..., 0] + b2 * u[..., 1])
@@ -148,4 +153,32 @@ def six_coefficients(coefficients) -> np.ndarray:
     squared = coefficients[..., 0] * coefficients[..., 0]
     out[..., 0] = squared
     out[..., 2] = squared
+    return out
+
+
+def coefficient_cost_per_length(coefficients, directions) -> np.ndarray:
+    """``sqrt(uᵀWu) + s(c + ⟨b, u⟩)`` of six coefficients ``[w11, w12, w22, c, b1, b2]`` along
+    unit vectors ``directions`` (shape (..., 2)), in the arithmetic of the engine's
+    ``tensor_cost_per_length`` (engine/costs/pricing.hpp)."""
+    w11, w12, w22, c, b1, b2 = (float(x) for x in np.asarray(coefficients, dtype=float)[:6])
+    u = np.asarray(directions, dtype=float)
+    ux, uy = u[..., 0], u[..., 1]
+    q = w11 * ux * ux + 2.0 * w12 * ux * uy + w22 * uy * uy
+    f = c + b1 * ux + b2 * uy
+    weak = np.sqrt(np.maximum(q, 0.0))
+    return weak + np.sign(f) * np.sqrt(np.abs(f))
+
+
+def unit_six_coefficients(code: int, matrix, strong_matrix=None) -> np.ndarray:
+    """``[w11, w12, w22, c, b1, b2]`` of a compiled unit (:data:`ANISOTROPY_CODES`; zeros for
+    other codes): weak and isotropic ``W = A``; strong ``(c, b) = (tr A/2, ((a11 − a22)/2,
+    a12))``; mixed ``W`` the weak part ``matrix``, ``(c, b)`` of ``strong_matrix``."""
+    out = np.zeros(6)
+    a = np.asarray(matrix, dtype=float)
+    if code in (ANISOTROPY_CODES[ISOTROPIC], ANISOTROPY_CODES[WEAK], ANISOTROPY_CODES[MIXED]):
+        out[:3] = a[0, 0], a[0, 1], a[1, 1]
+    if code == ANISOTROPY_CODES[STRONG]:
+        out[3:] = strong_coefficients(a)
+    elif code == ANISOTROPY_CODES[MIXED]:
+        out[3:] = strong_coefficients(np.asarray(strong_matrix, dtype=float))
     return out

@@ -146,20 +146,13 @@ def cheapest_directions(field, rows, cols):
 
     Cells whose cost is the same in every direction (isotropic) get ``(0, 0)``.
     """
-    from ..model.tensors import six_coefficients, strong_coefficients
+    from ..model.tensors import six_coefficients
 
     rows, cols = np.asarray(rows), np.asarray(cols)
     if field.coefficients is not None:
         coef = six_coefficients(field.per_metre_coefficients(rows, cols))
     else:
-        table = np.zeros((len(field.names), 6))
-        for i, code in enumerate(np.asarray(field.anisotropy)):
-            m = np.asarray(field.matrices[i], dtype=float)
-            if code == 2:
-                table[i, 3:] = strong_coefficients(m)
-            elif code in (0, 1):
-                table[i, :3] = (m[0, 0], m[0, 1], m[1, 1])
-        coef = table[np.asarray(field.unit_index)[rows, cols]]
+        coef = field.unit_coefficients()[np.asarray(field.unit_index)[rows, cols]]
     u = _directions()
     e, n = u[:, 0][None, :], u[:, 1][None, :]
     w11, w12, w22, c, b1, b2 = (coef[:, k, None] for k in range(6))

@@ -4,8 +4,10 @@
 table) and adds what varies from cell to cell:
 
 * ``coefficients`` (rows, cols, 6) for every passable cell when a unit present varies per cell
-  or is mixed (fixed units too: weak/isotropic ``W = A``; strong ``(c, b) = (tr A/2,
-  ((a11 − a22)/2, a12))``; mixed both);
+  (fixed units too: weak/isotropic ``W = A``; strong ``(c, b) = (tr A/2, ((a11 − a22)/2,
+  a12))``; mixed both); where none varies, a mixed unit of fixed parts is a per-unit unit of
+  code 3 (its weak part in ``matrices``, its strong part in ``strong_matrices``), so that it
+  takes every per-unit path: its convex envelope ``F**`` included;
 * cells of a unit with ``max_slope`` that are steeper become the impassable pseudo-unit
   ``'too steep'``; cells without elevation where the DEM is needed become ``'no elevation'``;
 * ``heights`` and ``descent_gain`` for the potential-based gain ``k·Δh``.
@@ -22,6 +24,7 @@ from ..errors import InputError
 from ..field import IMPASSABLE_CODE, compile_field, compile_unit_field
 from ..model.legend import MIXED, STRONG, Legend
 from ..model.loops import unit_admits_negative_loop
+from ..model.tensors import ANISOTROPY_CODES
 from .costs import (
     component_coefficients,
     part_azimuths,
@@ -69,10 +72,11 @@ def compile_terrain_field(labels, legend, *, transform=None, crs=None, nodata=No
     rasters = _checked_rasters(legend, base, rasters or {}, source)
     slope, uphill, dem = _terrain(legend, base, dem, source)
     blocked = _blocked_cells(legend, base, slope, dem)
-    coefficients = None
-    if any(unit.per_cell and base.present[i] for i, unit in enumerate(legend.units)):
+    if any(unit.varies and base.present[i] for i, unit in enumerate(legend.units)):
         coefficients = _coefficients(legend, base, slope, uphill, rasters, blocked, source)
-    field = replace(base, legend=legend, coefficients=coefficients)
+        field = replace(base, legend=legend, coefficients=coefficients)
+    else:
+        field = _with_mixed_units(replace(base, legend=legend), legend)
     if dem is not None:
         heights = np.ascontiguousarray(np.where(np.isfinite(dem), dem, 0.0))  # row by row
         field = replace(field, heights=heights, heights_known=np.isfinite(dem),
@@ -97,6 +101,21 @@ def _table_legend(legend: Legend) -> Legend:
                            azimuth=strong.azimuth, components=())
         units.append(unit)
     return replace(legend, units=tuple(units))
+
+
+def _with_mixed_units(field, legend: Legend):
+    """The per-unit field with each mixed unit (fixed parts) as code 3: its weak tensor in
+    ``matrices``, its strong one in ``strong_matrices``."""
+    mixed = [i for i, unit in enumerate(legend.units) if unit.anisotropy == MIXED]
+    if not mixed:
+        return field
+    matrices, strong = field.matrices.copy(), np.zeros_like(field.matrices)
+    codes = field.anisotropy.copy()
+    for i in mixed:
+        weak_part, strong_part = legend.units[i].components
+        matrices[i], strong[i] = weak_part.matrix, strong_part.matrix
+        codes[i] = ANISOTROPY_CODES[MIXED]
+    return replace(field, matrices=matrices, strong_matrices=strong, anisotropy=codes)
 
 
 def _checked_rasters(legend, base, rasters: dict, source: str) -> dict:
@@ -262,6 +281,8 @@ def _with_impassable(field, mask, name: str):
         unit_index=unit_index,
         names=names,
         matrices=np.concatenate([field.matrices, np.zeros((1, 2, 2))]),
+        strong_matrices=(None if field.strong_matrices is None
+                         else np.concatenate([field.strong_matrices, np.zeros((1, 2, 2))])),
         anisotropy=np.append(field.anisotropy, np.uint8(IMPASSABLE_CODE)).astype(np.uint8),
         passable=np.append(field.passable, False),
         present=np.bincount(unit_index.ravel(), minlength=len(names)) > 0,

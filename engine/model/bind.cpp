@@ -44,6 +44,14 @@ int64_t py_hull_vertices(nb::handle px_obj, nb::handle py_obj, nb::handle stack_
 
 // The gaps as rows [first, second, F(first), F(second), saving], flattened; None where the unit
 // admits gaining loops.
+std::optional<std::vector<double>> gap_rows(const std::optional<std::vector<EnvelopeGap>>& gaps) {
+    if (!gaps) return std::nullopt;
+    std::vector<double> rows;
+    for (const EnvelopeGap& g : *gaps)
+        rows.insert(rows.end(), {g.first, g.second, g.cost_first, g.cost_second, g.saving});
+    return rows;
+}
+
 std::optional<std::vector<double>> py_strong_gaps(double c, double r, int64_t samples,
                                                   int64_t potential_stride, double tolerance) {
     if (samples < 8 || samples > (int64_t{1} << 30) || potential_stride < 1 ||
@@ -55,11 +63,23 @@ std::optional<std::vector<double>> py_strong_gaps(double c, double r, int64_t sa
         nb::gil_scoped_release release;
         gaps = strong_gaps(c, r, samples, potential_stride, tolerance);
     }
-    if (!gaps) return std::nullopt;
-    std::vector<double> rows;
-    for (const EnvelopeGap& g : *gaps)
-        rows.insert(rows.end(), {g.first, g.second, g.cost_first, g.cost_second, g.saving});
-    return rows;
+    return gap_rows(gaps);
+}
+
+// The same for a unit of six coefficients [w11, w12, w22, c, b1, b2], in the ground frame.
+std::optional<std::vector<double>> py_coefficient_gaps(std::vector<double> coefficients,
+                                                       int64_t samples, int64_t potential_stride,
+                                                       double tolerance) {
+    if (coefficients.size() != 6 || samples < 8 || samples > (int64_t{1} << 30) ||
+        potential_stride < 1 || potential_stride > samples)
+        throw nb::value_error("anisonav._engine: coefficient_gaps needs six coefficients, "
+                              "8 <= samples <= 2^30 and 1 <= potential_stride <= samples");
+    std::optional<std::vector<EnvelopeGap>> gaps;
+    {
+        nb::gil_scoped_release release;
+        gaps = coefficient_gaps(coefficients.data(), samples, potential_stride, tolerance);
+    }
+    return gap_rows(gaps);
 }
 
 void py_unary(int function, nb::handle x_obj, nb::handle out_obj) {
@@ -98,6 +118,12 @@ void bind_model(nb::module_& m) {
     m.def("model_strong_gaps", &py_strong_gaps, "c"_a, "r"_a, "samples"_a, "potential_stride"_a,
           "tolerance"_a,
           "The gaps of F(psi) = s(c + r cos psi)'s convex envelope over samples directions, as "
+          "flattened rows [first, second, F(first), F(second), saving]; None if the unit admits "
+          "gaining loops.");
+    m.def("model_coefficient_gaps", &py_coefficient_gaps, "coefficients"_a, "samples"_a,
+          "potential_stride"_a, "tolerance"_a,
+          "The gaps of the convex envelope of F(u) = sqrt(u'Wu) + s(c + <b, u>), six "
+          "coefficients [w11, w12, w22, c, b1, b2], over samples directions from east, as "
           "flattened rows [first, second, F(first), F(second), saving]; None if the unit admits "
           "gaining loops.");
     m.def("libm_unary", &py_unary, "function"_a, "x"_a, "out"_a,

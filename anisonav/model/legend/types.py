@@ -238,7 +238,12 @@ class Unit:
     @property
     def per_cell(self) -> bool:
         """Whether the unit's cells need per-cell cost coefficients (mixed, or varying tensor)."""
-        return bool(self.components) or any(part.varies for part in self.parts)
+        return bool(self.components) or self.varies
+
+    @property
+    def varies(self) -> bool:
+        """Whether the unit's tensor (either part's, if mixed) may differ from cell to cell."""
+        return any(part.varies for part in self.parts)
 
     @property
     def uses_dem(self) -> bool:

@@ -44,7 +44,7 @@ import numpy as np
 
 from ... import _engine
 from ...model.stencils import stencil
-from ...model.tensors import strong_coefficients
+from ...model.tensors import ANISOTROPY_CODES, MIXED, STRONG
 from ..costs.arcs import segment_table
 
 #: Stencils the solver accepts (primitive offsets of radius 2 and 3) and its default.
@@ -143,24 +143,19 @@ def unit_coefficients(field) -> np.ndarray:
     Columns 0–5 are ``[w11, w12, w22, c, b1, b2]``; then the gaps of the unit's convex envelope
     ``F**`` (:func:`anisonav.model.envelope.gap_table`): in a gap's cone between the leg
     directions ``u1`` and ``u2``, ``F** `` is the linear ``⟨g, d⟩`` with ``⟨g, u_i⟩ = F(u_i)`` (the
-    cost of a switchback between the legs), so strong units with a negative eigenvalue become
-    convex.  Units that admit gaining loops on their own keep ``F`` (and stay non-convex).
+    cost of a switchback between the legs), so strong units with a negative eigenvalue, and
+    mixed units whose strong part has one, become convex.  Units that admit gaining loops on their own keep ``F`` (and stay non-convex).
     """
     from ...model.envelope import gap_table
 
     out = np.zeros((len(field.names), UNIT_WIDTH))
-    for u, code in enumerate(field.anisotropy):
-        a = field.matrices[u]
-        if code == 2:
-            out[u, 3:6] = strong_coefficients(a)
-        elif code != 255:
-            out[u, :3] = a[0, 0], a[0, 1], a[1, 1]
-    if (field.anisotropy == 2).any():
+    out[:, :6] = field.unit_coefficients()
+    if np.isin(field.anisotropy, (ANISOTROPY_CODES[STRONG], ANISOTROPY_CODES[MIXED])).any():
         ptr, gaps, _ = gap_table(field)
         for u in range(len(field.names)):
             rows = gaps[ptr[u]:ptr[u + 1]]
             if len(rows) > MAX_GAPS:
-                continue  # not expected (a strong unit has at most 3); it keeps F
+                continue  # not expected (a strong unit has at most 3, a mixed one 2); it keeps F
             out[u, 6] = len(rows)
             for i, (u1x, u1y, u2x, u2y, f1, f2) in enumerate(rows):
                 g = np.linalg.solve(np.array([[u1x, u1y], [u2x, u2y]]), np.array([f1, f2]))

@@ -90,18 +90,8 @@ def scratch_for(shape) -> tuple:
 
 def unit_coefficients(field) -> np.ndarray:
     """Six coefficients ``[w11, w12, w22, c, b1, b2]`` per unit of a per-unit field (zeros if
-    impassable): weak and isotropic ``W = A``; strong ``c = tr A/2``, ``b = ((a11 − a22)/2, a12)``."""
-    from ...model.tensors import ANISOTROPY_CODES
-
-    out = np.zeros((len(field.names), 6))
-    for u, a in enumerate(field.matrices):
-        if not field.passable[u]:
-            continue
-        if int(field.anisotropy[u]) == ANISOTROPY_CODES["strong"]:
-            out[u, 3:] = 0.5 * (a[0, 0] + a[1, 1]), 0.5 * (a[0, 0] - a[1, 1]), a[0, 1]
-        else:
-            out[u, :3] = a[0, 0], a[0, 1], a[1, 1]
-    return out
+    impassable; :meth:`anisonav.field.Field.unit_coefficients`)."""
+    return field.unit_coefficients()
 
 
 #: Stand-ins for "no per-cell coefficients" and "no arc-slope model".
