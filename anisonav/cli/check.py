@@ -260,7 +260,8 @@ def _report_units(report, legend, neighbourhood, jacobian, alone):
 
 
 def _report_per_cell_unit(report, unit):
-    """A unit whose tensors vary per cell (docs/legend.md): its parts; loops are checked on the map."""
+    """A unit whose tensors vary per cell or that is mixed (docs/legend.md): its parts; loops of
+    varying ones are checked on the map."""
     for part in unit.parts:
         lam = ", ".join(_fmt(v) for v in part.eigenvalues)
         if part.slope_model is not None:
@@ -279,7 +280,10 @@ def _report_per_cell_unit(report, unit):
                     f"{lam}{az}")
     if unit.max_slope is not None:
         report.line(f"  impassable above {_fmt(unit.max_slope)}° of slope")
-    report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
+    if unit.varies:
+        report.line("  verdict: ok (tensors vary per cell: negative loops are checked on the map)")
+    else:  # a mixed unit of fixed parts, its strong part checked alone by the legend
+        report.line("  verdict: ok (a weak part and a strong part without gaining loops alone)")
 
 
 def _report_raster(report, labels, legend, terrain):

@@ -5,9 +5,11 @@
   part ``sqrt(uᵀWu)`` is convex iff ``W`` is positive semi-definite; a strong part
   ``s(c + ⟨b, u⟩)`` is convex iff ``c ≥ |b|`` (both eigenvalues ≥ 0); with a negative
   eigenvalue the skew-norm has a square-root kink where it changes sign and is not convex.
-  Sums of convex parts (mixed units) are convex.  A per-unit strong unit with a negative
-  eigenvalue is replaced by its convex envelope ``F**`` (:func:`anisonav.search.eikonal.march.unit_coefficients`)
-  unless it admits gaining loops on its own; per-cell (terrain) fields are not relaxed.
+  Sums of convex parts (mixed units) are convex; a strong part with a negative eigenvalue
+  makes the sum non-convex whatever the weak part (its root's kink of infinite slope).  A
+  per-unit strong or mixed unit with a negative eigenvalue is replaced by its convex envelope
+  ``F**`` (:func:`anisonav.search.eikonal.march.unit_coefficients`) unless it admits gaining
+  loops on its own; per-cell (terrain) fields are not relaxed.
 * **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
   least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
   each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``

@@ -2,9 +2,11 @@
 
 :class:`EikonalSolver` is what ``Planner(..., solver='eikonal')`` uses.  Preparing it
 
-1. checks that every unit present has a convex cost per metre (:mod:`.checks`); a
-   non-convex one (a strong unit with a negative eigenvalue, or a mixed unit with one) makes
-   the solver unusable for the field (``reason``), and the planner falls back to the graph;
+1. checks that every unit present has a convex cost per metre (:mod:`.checks`), per-unit
+   strong and mixed units with a negative eigenvalue through their convex envelope ``F**``; a
+   non-convex one (a per-cell cost with a negative eigenvalue, or a unit without a finite
+   envelope) makes the solver unusable for the field (``reason``), and the planner falls back
+   to the graph;
 2. finds a linear potential ``ℓ`` with ``F(u) ≥ ⟨ℓ, u⟩`` over 48 directions (the graph's LP;
    zero on geographic rasters, whose rows have different Jacobians): the solver runs on the
    reduced costs ``F − ⟨ℓ, ·⟩`` and adds ``⟨ℓ, X − X_start⟩`` back.  Without one (gains that

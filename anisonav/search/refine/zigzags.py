@@ -2,7 +2,7 @@
 
 With relaxed tables a switchback is one straight segment costed by ``F**`` and found from the
 envelope's gaps (:mod:`.polyline`).  Fields that keep ``F`` (per-cell coefficients: terrain
-legends, mixed units; or ``--no-relax``) get their zig-zags from the refinement instead, as
+legends, and the mixed units on them; or ``--no-relax``) get their zig-zags from the refinement instead, as
 explicit vertices.  Such a stretch is a run of vertices where the path turns left and right in
 turn and where driving the chord between its ends would cost more:
 
