@@ -128,9 +128,8 @@ class Field:
         Per-unit fields: ``g11, g12, g22`` (the unit's ``A`` in the east/north ground frame) and
         ``anisotropy`` (0 isotropic, 1 weak, 2 strong, 255 impassable or nodata).  Fields with
         per-cell coefficients (terrain legends) or a mixed unit present give the weak part
-        ``W`` as ``g11, g12, g22``
-        and the strong part as ``s11, s12, s22`` (NaN where a cell has none of that part), and
-        code 3 for cells with both (mixed units).
+        ``W`` as ``g11, g12, g22`` and the strong part as ``s11, s12, s22`` (NaN where a cell
+        has none of that part), and code 3 for cells with both (mixed units).
         """
         passable = self.passable[self.unit_index]
         mixed = (self.anisotropy == ANISOTROPY_CODES["mixed"]) & self.present

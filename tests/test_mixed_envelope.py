@@ -327,3 +327,21 @@ def test_a_plan_across_a_mixed_band_reports_its_legs(tmp_path):
     [feature] = json.loads(out.read_text())["features"]
     switchbacks = feature["properties"]["switchbacks"]
     assert switchbacks and all(_legs_match(s["azimuths"], unit) for s in switchbacks)
+
+
+def test_unrelaxed_mixed_unit_drives_the_same_switchback():
+    """``relax=False`` keeps F in the tables: the refinement drives the zig-zag with explicit
+    vertices, on the same legs, for the same saving, as the one relaxed segment."""
+    unit = UNITS[1]
+    field = mixed_field(unit, np.ones((40, 60), int))
+    first, second, _, _ = brute_gaps(unit)[0]
+    middle = 0.5 * (first + second)
+    start = (35, 25)
+    goal = (start[0] - round(30 * math.sin(middle)), start[1] + round(30 * math.cos(middle)))
+    driven = Planner(field, 32, relax=False).plan(start, [goal]).paths[0]
+    relaxed = Planner(field, 32).plan(start, [goal]).paths[0]
+    [explicit], [envelope] = driven.switchbacks, relaxed.switchbacks
+    assert len(driven.xy) >= 3 and len(relaxed.xy) == 2
+    assert _legs_match(explicit.azimuths, unit) and _legs_match(envelope.azimuths, unit)
+    assert explicit.saved == pytest.approx(envelope.saved, rel=1e-6)
+    assert driven.cost == pytest.approx(relaxed.cost, rel=1e-7)

@@ -47,7 +47,7 @@ import numpy as np
 
 from .. import _engine
 from . import libm
-from .tensors import MIXED, STRONG
+from .tensors import ANISOTROPY_CODES, MIXED, STRONG, cost_per_length
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
@@ -202,8 +202,6 @@ def envelope_cost(anisotropy: str, matrix, directions, gaps=None) -> np.ndarray:
     ``matrix`` as for :func:`unit_gaps`; ``gaps`` defaults to :func:`unit_gaps`; a unit without
     a finite envelope returns ``F``.
     """
-    from .tensors import cost_per_length
-
     u = np.asarray(directions, dtype=float)
     cost = np.array(cost_per_length(anisotropy, matrix, u), dtype=float)
     gaps = unit_gaps(anisotropy, matrix) if gaps is None else gaps
@@ -228,8 +226,6 @@ def gap_table(field) -> tuple[np.ndarray, np.ndarray, list]:
     unrelaxed : list of str
         Units present that admit gaining loops on their own and so keep ``F``.
     """
-    from .tensors import ANISOTROPY_CODES
-
     kinds = {code: name for name, code in ANISOTROPY_CODES.items()}
     ptr, rows, unrelaxed = [0], [], []
     six = field.unit_coefficients()
