@@ -103,11 +103,15 @@ def brute_envelope(co, theta):
     return best, theta - alpha, theta + beta
 
 
-@lru_cache(maxsize=None)
 def brute_gaps(unit) -> tuple:
-    """The envelope's gaps ``(first, second, F(first), F(second))``, their legs by brute force
-    at targets every 4°, pairs of legs found more than once kept once."""
-    co = six(unit)
+    """The envelope's gaps ``(first, second, F(first), F(second))`` of a unit (or of six
+    coefficients), their legs by brute force at targets every 4°, pairs of legs found more than
+    once kept once."""
+    return _brute_gaps(tuple(float(x) for x in (six(unit) if len(unit) == 4 else unit)))
+
+
+@lru_cache(maxsize=None)
+def _brute_gaps(co) -> tuple:
     scale = float(np.abs(cost(co, np.linspace(0, 2 * np.pi, 3600))).max())
     gaps = []
     for theta in np.radians(np.arange(0.0, 360.0, 4.0) + 0.37):
@@ -124,7 +128,7 @@ def brute_gaps(unit) -> tuple:
 def oracle_envelope(unit, theta):
     """F** at angles ``theta`` from the brute-force gaps: the chord between a gap's legs inside
     it, F elsewhere."""
-    co = six(unit)
+    co = six(unit) if len(unit) == 4 else unit
     theta = np.asarray(theta, dtype=float)
     out = cost(co, theta)
     for first, second, f1, f2 in brute_gaps(unit):
