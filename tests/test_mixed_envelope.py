@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import shortest_path
 from anisonav import Planner, parse_legend
 from anisonav.cli.main import cli
 from anisonav.model.envelope import coefficient_gaps, envelope_cost, unit_gaps
+from anisonav.search.eikonal.march import MAX_GAPS
 from anisonav.terrain import compile_terrain_field
 
 CELL = 10.0
@@ -175,6 +176,7 @@ def test_mixed_envelope_matches_brute_force(unit):
     assert np.all(ours <= plain + 1e-12 * scale)
     np.testing.assert_allclose(ours, brute, rtol=0, atol=1e-7 * scale)
     assert np.any(brute < plain - 1e-3 * scale)  # the unit is not convex: some direction zig-zags
+    assert 1 <= len(unit_gaps("mixed", co)) <= MAX_GAPS  # the eikonal unit rows hold them all
 
 
 @pytest.mark.parametrize("unit", UNITS[:3])
