@@ -1,4 +1,5 @@
-"""Switchbacks driven vertex by vertex where the tables keep F (mixed units, --no-relax).
+"""Switchbacks of a mixed unit (one segment of its F**) and driven vertex by vertex where the
+tables keep F (--no-relax, per-cell coefficients).
 
 The oracle for a uniform mixed unit is its lower convex envelope F** computed here by brute
 force over pairs of directions (a·F(u1) + b·F(u2) with a·u1 + b·u2 the net direction), from the
