@@ -13,6 +13,7 @@ from affine import Affine
 from click.testing import CliRunner
 from conftest import write_raster
 from test_eikonal import one_unit_field, refraction, relative_errors
+from test_mixed_envelope import oracle_envelope
 
 from anisonav import Planner, compile_field, parse_legend
 from anisonav.cli.main import cli
@@ -118,6 +119,30 @@ def test_uniform_strong_unit():
     rms, peak = far_errors(field, start, Planner(field, solver="eikonal").cost_to_go(start).cost,
                            "strong")
     assert rms <= 2e-5 and peak <= 5e-5, (rms, peak)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+@pytest.mark.parametrize("eigenvalues, azimuth", [((50, -1), 200), ((9, -4), 120)])
+def test_relaxed_strong_units_never_undercut_their_envelope(eigenvalues, azimuth, order):
+    """A strong unit with a negative eigenvalue costs its convex envelope F** (the oracle: brute
+    force over pairs of legs): the field is never below F**·|d| by more than the oracle's own
+    precision (order 1, monotone) or a ten-thousandth of the second order's error elsewhere,
+    and it is close to it (errors in shares of the dearest cost per metre)."""
+    first, second = eigenvalues
+    field = one_unit_field(f"anisotropy: strong, eigenvalues: [{first}, {second}], "
+                           f"azimuth: {azimuth}", 121)
+    start = (60, 60)
+    cost = Planner(field, solver="eikonal", eikonal_order=order).cost_to_go(start).cost
+    r, c = np.mgrid[0:121, 0:121]
+    east, north = (c - start[1]).astype(float), -(r - start[0]).astype(float)
+    distance = np.hypot(east, north)
+    far = distance > 10
+    unit = ((0.0, 0.0), 0.0, eigenvalues, azimuth)
+    per_metre = oracle_envelope(unit, np.arctan2(north[far], east[far]))
+    scale = distance[far] * np.abs(per_metre).max()
+    err = (cost[far] - distance[far] * per_metre) / scale
+    assert err.min() >= (-1e-8 if order == 1 else -2e-6), err.min()
+    assert np.sqrt(np.mean(err ** 2)) <= (1e-2 if order == 1 else 2e-5), np.sqrt(np.mean(err ** 2))
 
 
 # -- refraction: Snell's law ----------------------------------------------------------------------

@@ -277,7 +277,7 @@ def test_eikonal_solver_runs_on_a_mixed_unit_and_meets_its_envelope(unit):
     scale = np.abs(exact).max()
     err = (ctg.cost[far] - exact) / np.maximum(np.abs(exact), 1e-3 * scale)
     assert np.abs(err).max() <= 1e-3
-    assert np.all(ctg.cost[far] >= exact - 1e-3 * np.abs(exact))
+    assert np.all(ctg.cost[far] >= exact - 1e-5 * scale)
 
 
 # -- switchbacks -----------------------------------------------------------------------------------

@@ -122,13 +122,16 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
     double t_prev = -1.0, fp_prev = -1.0;
     double f = 0.0, fp = 0.0;
     const double scale = rtol * (std::fabs(flo) + std::fabs(fhi));
-    for (int i = 0; i < 40; ++i) {
+    auto evaluate = [&] {
         const double px = bx + t * ex, py = by + t * ey;
-        const double dx = -(j.j00 * px + j.j01 * py);
-        const double dy = -(j.j10 * px + j.j11 * py);
-        const CostGrad cg = unit.cost(dx, dy);
+        const CostGrad cg = unit.cost(-(j.j00 * px + j.j01 * py), -(j.j10 * px + j.j11 * py));
         f = cg.f;
         fp = du + cg.gx * gx + cg.gy * gy - lin;
+    };
+    bool stale = true;  // whether f and fp are not yet t's
+    for (int i = 0; i < 40; ++i) {
+        evaluate();
+        stale = false;
         if (fp < 0.0)
             lo = t;
         else
@@ -138,7 +141,11 @@ EdgeMin uniform_solve(const UnitRow& unit, const Jacobian& j, double lx, double 
         t_prev = t;
         fp_prev = fp;
         t = nt;
+        stale = true;
     }
+    // the value is t's own, also where the iterations ran out (where F** is linear along the
+    // edge, f' is constant and only bisection closes in on the minimiser)
+    if (stale) evaluate();
     const double px = bx + t * ex, py = by + t * ey;
     const double dx = -(j.j00 * px + j.j01 * py);
     const double dy = -(j.j10 * px + j.j11 * py);

@@ -5,6 +5,8 @@ Run from the repository root (``.venv/bin/python tests/corpus/record_eikonal.py`
 map's name, or a random map's seed and options) by :func:`cases`, which the test
 (``tests/test_engine_eikonal.py``) imports to rebuild the same inputs, then computes the same
 outputs through the public functions of ``anisonav.search.eikonal.march*`` with :func:`outputs`.
+``--only NAME ...`` records again only the cases named, with the engine of today, keeping every
+other entry; ``rerecorded`` lists such cases (where fixing the kernels changed their results).
 
 Each case exercises one of the kernels' variants: per-unit weak units (closed form), strong and
 mixed units (iterative solve, tabulated minimisers; mixed units on the terrain maps), relaxed strong units (``F**``), a
@@ -253,5 +255,26 @@ def record():
     print(f"{CORPUS}: {CORPUS.stat().st_size / 1e6:.2f} MB, {len(arrays)} arrays", file=sys.stderr)
 
 
+def record_again(names):
+    """The stored corpus with the cases ``names`` recorded again, listed under ``rerecorded``."""
+    with np.load(CORPUS) as stored:
+        arrays = {key: stored[key] for key in stored.files}
+    again = set(arrays.pop("rerecorded", np.array([], dtype=str)).tolist())
+    for name, field, options, start, goals in cases():
+        if name not in names:
+            continue
+        for key in [key for key in arrays if key.startswith(f"{name}/")]:
+            del arrays[key]
+        for key, value in outputs(field, options, start, goals).items():
+            arrays[f"{name}/{key}"] = np.asarray(value)
+        again.add(name)
+        print(name, "recorded again", file=sys.stderr)
+    arrays["rerecorded"] = np.array(sorted(again))
+    np.savez_compressed(CORPUS, **arrays)
+
+
 if __name__ == "__main__":
-    record()
+    if sys.argv[1:2] == ["--only"]:
+        record_again(set(sys.argv[2:]))
+    else:
+        record()
