@@ -213,10 +213,15 @@ public:
         double t_prev = -1.0, fp_prev = -1.0;
         double c = c0, fp = 0.0;
         const double scale = kMixedRtol * (std::fabs(s0) + std::fabs(s1) + std::fabs(du));
-        for (int i = 0; i < 60; ++i) {
+        auto evaluate = [&] {
             const Slope m = move_cost(at, e, ea, unit, t, lk);
             c = m.value;
             fp = du + m.slope;
+        };
+        bool stale = true;  // whether c and fp are not yet t's
+        for (int i = 0; i < 60; ++i) {
+            evaluate();
+            stale = false;
             if (fp < 0.0)
                 lo = t;
             else
@@ -226,7 +231,9 @@ public:
             t_prev = t;
             fp_prev = fp;
             t = nt;
+            stale = true;
         }
+        if (stale) evaluate();  // the value is t's own, also where the iterations ran out
         return {ub + t * du + c, t, secant_curvature(t, fp, t_prev, fp_prev, g.curvature), -1,
                 false, fp};
     }
