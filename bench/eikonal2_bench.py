@@ -233,8 +233,10 @@ def report(quick):
     for name, tg, times in time_rows(size):
         lines.append(f"| {name} | {tg:.3f} | "
                      + " | ".join(f"{t:.3f} ({t / tg:.1f}×)" for t in times) + " |")
-    lines += ["", f"`uptime` at the end: `{uptime()}` (2 cores, shared by 3 sessions: ratios "
-                  "vary by ±20 % from run to run).", ""]
+    lines += ["", f"`uptime` at the end: `{uptime()}`, {os.cpu_count()} cores.  The ratios depend "
+                  "on the load: the graph's search, bound by memory, slows more than the eikonal "
+                  "updates, bound by arithmetic, when other processes share the machine (at a "
+                  "load of 2 the ratios were 0.6–0.9 of these); single runs vary by ±20 %.", ""]
     return "\n".join(lines)
 
 

@@ -336,8 +336,9 @@ private:
                 const double du = ua - ub;
                 const EdgeNodes n = nodes(e, ea, ry, cy, uy, ub, ua);
                 const Kink kink = kink_of(n);
-                // ends of two units of unlike costs and no model of the kink between: no
-                // interpolation across it (it undercuts a concave kink), the vertices alone
+                // ends of two units of unlike costs, no model of the kink between and y in the
+                // cheaper: no interpolation across it (it undercuts that concave kink), the
+                // vertices alone
                 if (kink.straddles && !kink.across && undercuts(kink, at.j, e, uy)) continue;
                 m = second_order_search(
                     cone_, n, P, static_cast<double>(ry), static_cast<double>(cy),
