@@ -123,8 +123,13 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
     >>> [(round(float(np.degrees(g.first)), 1), round(float(np.degrees(g.second)), 1)) for g in gaps]
     [(104.9, 166.8), (193.2, 255.1)]
     """
-    rows = _engine.model_strong_gaps(float(c), float(r), int(samples),
-                                     max(1, samples // POTENTIAL_RING), GAP_TOLERANCE)
+    return _gaps_of(_engine.model_strong_gaps(float(c), float(r), int(samples),
+                                              max(1, samples // POTENTIAL_RING), GAP_TOLERANCE))
+
+
+def _gaps_of(rows) -> tuple | None:
+    """The engine's gap rows ``[first, second, F(first), F(second), saving]`` as :class:`Gap`
+    (None: the unit admits gaining loops)."""
     if rows is None:
         return None
     rows = np.asarray(rows, dtype=np.float64).reshape(-1, 5)
@@ -134,13 +139,9 @@ def strong_gaps(c: float, r: float, samples: int = SAMPLES) -> tuple | None:
 
 @lru_cache(maxsize=256)
 def _coefficient_gaps(coefficients: tuple, samples: int) -> tuple | None:
-    rows = _engine.model_coefficient_gaps(list(coefficients), int(samples),
-                                          max(1, samples // POTENTIAL_RING), GAP_TOLERANCE)
-    if rows is None:
-        return None
-    rows = np.asarray(rows, dtype=np.float64).reshape(-1, 5)
-    return tuple(Gap(float(first), float(second), (float(f1), float(f2)), float(saving))
-                 for first, second, f1, f2, saving in rows)
+    return _gaps_of(_engine.model_coefficient_gaps(list(coefficients), int(samples),
+                                                   max(1, samples // POTENTIAL_RING),
+                                                   GAP_TOLERANCE))
 
 
 def coefficient_gaps(coefficients, samples: int = SAMPLES) -> tuple | None:
