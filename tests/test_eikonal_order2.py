@@ -178,24 +178,46 @@ def _ternary(f, lo, hi, steps=100):
     return 0.5 * (lo + hi)
 
 
-def head_wave_field(size, start):
-    """Cost 2 | 1 halves (the start's side the dearer): the least cost to every cell of the
-    start's half, by the straight segment or along the cheaper side (a head wave: down to the
-    interface, along it, back up), each a convex problem in its crossing points."""
+def weak_pair_field(first, second, size):
+    """Two weak units (eigenvalues and azimuth each) side by side, the interface on the cell
+    boundary at column size/2."""
+    (a1, b1, z1), (a2, b2, z2) = first, second
+    legend = parse_legend(
+        f"units: [{{value: 1, name: a, anisotropy: weak, eigenvalues: [{a1}, {b1}], azimuth: {z1}}},"
+        f" {{value: 2, name: b, anisotropy: weak, eigenvalues: [{a2}, {b2}], azimuth: {z2}}}]")
+    labels = np.ones((size, size), np.uint8)
+    labels[:, size // 2:] = 2
+    return compile_field(labels, legend)
+
+
+def interface_field(field, start):
+    """The least cost from ``start`` to every cell of a two-unit field split at column size/2:
+    straight to the interface at ``y1`` in the start's unit, along it (in the unit cheaper
+    along it) to ``y2``, straight on in the cell's own unit; or, on the start's side, the
+    straight segment.  Convex in (y1, y2): the least over y2 is convex in y1, so nested ternary
+    searches over the raster's side find it (a head wave is the path along the interface)."""
+    size = field.shape[0]
+    norms = [(lambda a: (lambda dx, dy: np.sqrt(a[0, 0] * dx * dx + 2 * a[0, 1] * dx * dy
+                                                 + a[1, 1] * dy * dy)))(field.matrices[u])
+             for u in (0, 1)]
     x = size / 2 - 0.5
     rs, cs = start
-    r, c = (a.astype(float) for a in np.mgrid[0:size, 0:size // 2])
-    direct = 2.0 * np.hypot(r - rs, c - cs)
+    r, c = (a.astype(float).ravel() for a in np.mgrid[0:size, 0:size])
+    far_side = c > x
+    along = min(norms[0](0.0, 1.0), norms[1](0.0, 1.0))
 
-    def via(y1, y2):
-        return 2.0 * np.hypot(x - cs, y1 - rs) + np.abs(y2 - y1) + 2.0 * np.hypot(c - x, r - y2)
+    def via(y1, y2):  # ground: east = columns, north = −rows (1 m cells)
+        last = np.where(far_side, norms[1](c - x, y2 - r), norms[0](c - x, y2 - r))
+        return norms[0](x - cs, rs - y1) + along * np.abs(y2 - y1) + last
 
-    y1, y2 = np.full(r.shape, float(rs)), r.copy()
-    span = (np.full(r.shape, -2.0 * size), np.full(r.shape, 3.0 * size))
-    for _ in range(30):  # coordinate descent: the cost is convex in (y1, y2)
-        y1 = _ternary(lambda y: via(y, y2), *span)
-        y2 = _ternary(lambda y: via(y1, y), *span)
-    return np.minimum(direct, via(y1, y2)), via(y1, y2) < direct
+    lo, hi = np.full(r.shape, -0.5), np.full(r.shape, size - 0.5)
+
+    def least_over_y2(y1):
+        return via(y1, _ternary(lambda y: via(y1, y), lo, hi, 45))
+
+    best = least_over_y2(_ternary(least_over_y2, lo, hi, 45))
+    direct = norms[0](c - cs, rs - r)
+    return np.where(far_side, best, np.minimum(best, direct)).reshape(size, size)
 
 
 def test_head_waves_are_not_undercut():
@@ -206,19 +228,41 @@ def test_head_waves_are_not_undercut():
     worst = {}
     for size in (100, 200):
         start = (size // 10, size // 10)
-        labels = np.ones((size, size), np.uint8)
-        labels[:, size // 2:] = 2
-        legend = parse_legend("units: [{value: 1, name: dear, anisotropy: isotropic, cost: 2}, "
-                              "{value: 2, name: cheap, anisotropy: isotropic, cost: 1}]")
-        cost = Planner(compile_field(labels, legend), solver="eikonal").cost_to_go(start).cost
-        exact, head = head_wave_field(size, start)
+        field = weak_pair_field((4, 4, 0), (1, 1, 0), size)  # isotropic costs 2 and 1
+        cost = Planner(field, solver="eikonal").cost_to_go(start).cost[:, :size // 2]
+        exact = interface_field(field, start)[:, :size // 2]
         r, c = np.mgrid[0:size, 0:size // 2]
         far = np.hypot(r - start[0], c - start[1]) > 10
-        err = (cost[:, :size // 2] - exact)[far] / exact[far]
-        assert head[far].mean() > 0.05  # the head wave reaches a share of the half
+        direct = 2.0 * np.hypot(r - start[0], c - start[1])
+        assert (exact < direct - 1e-9)[far].mean() > 0.05  # the head wave reaches a share
+        err = (cost - exact)[far] / exact[far]
         assert err.min() >= -1e-6, err.min()
         worst[size] = err.max()
     assert worst[100] <= 4e-3 and worst[200] <= 0.6 * worst[100], worst
+
+
+@pytest.mark.parametrize("first, second", [((1, 9, 0), (4, 4, 0)), ((4, 4, 0), (1, 9, 0)),
+                                           ((2, 8, 60), (1, 1, 0)), ((1, 1, 0), (2, 8, 60))])
+def test_anisotropic_interfaces_converge(first, second):
+    """Two weak units (or one isotropic) meeting along a line, the start on either's side: the
+    field against the least cost over paths crossing the interface (:func:`interface_field`)
+    is never below it by more than 10⁻³ of it, within 0.3 % RMS at 80² and twice as close at
+    160²; and two separately compiled maps give the same bytes (moves that turn near the
+    raster's edge read no cell beyond it)."""
+    rms = {}
+    for size in (80, 160):
+        start = (size // 3, size // 5)
+        field = weak_pair_field(first, second, size)
+        cost = Planner(field, solver="eikonal").cost_to_go(start).cost
+        exact = interface_field(field, start)
+        r, c = np.mgrid[0:size, 0:size]
+        far = np.hypot(r - start[0], c - start[1]) > 10
+        err = (cost - exact)[far] / exact[far]
+        assert err.min() >= -1e-3, err.min()
+        rms[size] = np.sqrt(np.mean(err ** 2))
+    assert rms[80] <= 3e-3 and rms[160] <= 0.6 * rms[80], rms
+    again = Planner(weak_pair_field(first, second, 160), solver="eikonal").cost_to_go(start).cost
+    np.testing.assert_array_equal(again, cost)
 
 
 # -- a smooth field: speed growing linearly with height -------------------------------------------

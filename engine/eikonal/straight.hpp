@@ -139,8 +139,12 @@ Bent bent_cost(const Costs& costs, const View<const bool, 1>& passable, const Ja
     // on a column boundary (col = m + 1/2) the turning point moves along the column
     const double frac = qc - std::floor(qc);
     const bool vertical = std::fabs(frac - 0.5) < 1e-9;
+    // a turning point beyond the raster's edge (cells span ±1/2 round their centres) is no move
+    const double rows = static_cast<double>(costs.units.rows);
+    const double cols = static_cast<double>(costs.units.cols);
     auto through = [&](double lambda) {
         const double tr = vertical ? qr + lambda : qr, tc = vertical ? qc : qc + lambda;
+        if (!(-0.5 < tr && tr < rows - 0.5 && -0.5 < tc && tc < cols - 0.5)) return kInf;
         return segment_cost(costs, passable, jac, lx, ly, r0, c0, tr, tc, cuts) +
                segment_cost(costs, passable, jac, lx, ly, tr, tc, er, ec, cuts);
     };
