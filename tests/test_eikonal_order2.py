@@ -125,9 +125,9 @@ def test_uniform_strong_unit():
 @pytest.mark.parametrize("eigenvalues, azimuth", [((50, -1), 200), ((9, -4), 120)])
 def test_relaxed_strong_units_never_undercut_their_envelope(eigenvalues, azimuth, order):
     """A strong unit with a negative eigenvalue costs its convex envelope F** (the oracle: brute
-    force over pairs of legs): the field is never below F**·|d| by more than the oracle's own
-    precision (order 1, monotone) or a ten-thousandth of the second order's error elsewhere,
-    and it is close to it (errors in shares of the dearest cost per metre)."""
+    force over pairs of legs): the field is never below F**·|d| by more than 1e-8 (order 1,
+    monotone: the oracle's own precision) or 2e-6 (order 2), and within 1 % (order 1) or 2e-5
+    (order 2) RMS, all in shares of the dearest cost at that distance."""
     first, second = eigenvalues
     field = one_unit_field(f"anisotropy: strong, eigenvalues: [{first}, {second}], "
                            f"azimuth: {azimuth}", 121)
