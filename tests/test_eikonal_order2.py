@@ -241,8 +241,14 @@ def test_head_waves_are_not_undercut():
     assert worst[100] <= 4e-3 and worst[200] <= 0.6 * worst[100], worst
 
 
-@pytest.mark.parametrize("first, second", [((1, 9, 0), (4, 4, 0)), ((4, 4, 0), (1, 9, 0)),
-                                           ((2, 8, 60), (1, 1, 0)), ((1, 1, 0), (2, 8, 60))])
+UNDERCUT_HEAD_WAVE = pytest.mark.xfail(
+    strict=True, reason="known shortfall (docs/eikonal.md): the head wave of (1, 9) at 30° coming "
+                        "back into (1, 16) at 120° is undercut by up to 0.8 %")
+
+
+@pytest.mark.parametrize("first, second", [
+    ((1, 9, 0), (4, 4, 0)), ((4, 4, 0), (1, 9, 0)), ((2, 8, 60), (1, 1, 0)),
+    ((1, 1, 0), (2, 8, 60)), pytest.param((1, 16, 120), (1, 9, 30), marks=UNDERCUT_HEAD_WAVE)])
 def test_anisotropic_interfaces_converge(first, second):
     """Two weak units (or one isotropic) meeting along a line, the start on either's side: the
     field against the least cost over paths crossing the interface (:func:`interface_field`)
