@@ -12,8 +12,10 @@ import numpy as np
 
 from .errors import InputError
 from .model.geometry import cell_centres, row_jacobians
-from .model.tensors import ANISOTROPY_CODES, six_coefficients, unit_six_coefficients
+from .model.tensors import ANISOTROPY_CODES, MIXED, six_coefficients, unit_six_coefficients
 
+#: Anisotropy names by code.
+ANISOTROPY_NAMES = {code: name for name, code in ANISOTROPY_CODES.items()}
 #: Anisotropy code of impassable cells in compiled fields.
 IMPASSABLE_CODE = 255
 NODATA_NAME = "nodata"
@@ -96,6 +98,17 @@ class Field:
                 strong = None if self.strong_matrices is None else self.strong_matrices[u]
                 out[u] = unit_six_coefficients(int(code), self.matrices[u], strong)
         return out
+
+    def unit_tensor(self, u: int) -> tuple[str, np.ndarray]:
+        """``(anisotropy, tensor)`` of passable unit ``u`` as
+        :func:`~anisonav.model.tensors.cost_per_length` and
+        :func:`~anisonav.model.envelope.unit_gaps` take them: its ``A``, or a mixed unit's six
+        coefficients."""
+        kind = ANISOTROPY_NAMES[int(self.anisotropy[u])]
+        if kind != MIXED:
+            return kind, self.matrices[u]
+        return kind, unit_six_coefficients(int(self.anisotropy[u]), self.matrices[u],
+                                           self.strong_matrices[u])
 
     def per_metre_coefficients(self, rows=slice(None), cols=slice(None)) -> np.ndarray | None:
         """The per-cell coefficients of ``[rows, cols]`` (slices, or index arrays of cells) as

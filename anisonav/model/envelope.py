@@ -47,7 +47,7 @@ import numpy as np
 
 from .. import _engine
 from . import libm
-from .tensors import ANISOTROPY_CODES, MIXED, STRONG, cost_per_length
+from .tensors import MIXED, STRONG, cost_per_length
 
 #: Directions sampled on the circle for the envelope.
 SAMPLES = 1 << 18
@@ -227,14 +227,11 @@ def gap_table(field) -> tuple[np.ndarray, np.ndarray, list]:
     unrelaxed : list of str
         Units present that admit gaining loops on their own and so keep ``F``.
     """
-    kinds = {code: name for name, code in ANISOTROPY_CODES.items()}
     ptr, rows, unrelaxed = [0], [], []
-    six = field.unit_coefficients()
     for u, name in enumerate(field.names):
         gaps = ()
         if field.passable[u]:
-            kind = kinds[int(field.anisotropy[u])]
-            gaps = unit_gaps(kind, six[u] if kind == MIXED else field.matrices[u])
+            gaps = unit_gaps(*field.unit_tensor(u))
             if gaps is None:
                 if field.present[u]:
                     unrelaxed.append(name)

@@ -24,12 +24,10 @@ import numpy as np
 from ... import _engine
 from ...model.envelope import gap_table
 from ...model.stencils import segment_cells, stencil
-from ...model.tensors import ISOTROPIC, MIXED, STRONG, WEAK, cost_per_length
+from ...model.tensors import cost_per_length
 from ..choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from ..refine.segments import coefficient_divisor, model_arrays, relaxed_unit_costs
 from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
-
-_KIND_NAMES = {0: ISOTROPIC, 1: WEAK, 2: STRONG, 3: MIXED}
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,12 +136,9 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     directions = ground / length[..., None]
     n_units = len(field.names)
     cost = np.zeros((len(ground), n_units, len(offsets)))
-    six = field.unit_coefficients()
     for u in range(n_units):
         if field.passable[u]:
-            kind = _KIND_NAMES[int(field.anisotropy[u])]
-            tensor = six[u] if kind == MIXED else field.matrices[u]  # a mixed unit: its six
-            cost[:, u, :] = length * cost_per_length(kind, tensor, directions)
+            cost[:, u, :] = length * cost_per_length(*field.unit_tensor(u), directions)
     seg_ptr, seg_dcol, seg_drow, seg_frac = segment_table(offsets)
     gap_ptr = gaps = None
     unrelaxed = ()

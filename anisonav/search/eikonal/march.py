@@ -144,7 +144,8 @@ def unit_coefficients(field) -> np.ndarray:
     ``F**`` (:func:`anisonav.model.envelope.gap_table`): in a gap's cone between the leg
     directions ``u1`` and ``u2``, ``F** `` is the linear ``⟨g, d⟩`` with ``⟨g, u_i⟩ = F(u_i)`` (the
     cost of a switchback between the legs), so strong units with a negative eigenvalue, and
-    mixed units whose strong part has one, become convex.  Units that admit gaining loops on their own keep ``F`` (and stay non-convex).
+    mixed units whose strong part has one, become convex.  Units that admit gaining loops on
+    their own keep ``F`` (and stay non-convex).
     """
     from ...model.envelope import gap_table
 
