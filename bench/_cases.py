@@ -112,6 +112,17 @@ SLOPE_MODELS = {
     "vertical_factor": "{model: vertical_factor, table: [[-45, 2.5], [-10, 0.8], [0, 1], "
                        "[20, 2], [45, 4]]}",
 }
+#: A strong slope-table unit with gains, oriented uphill: on the bench DEM about nine cells in
+#: ten have a negative eigenvalue (costs relaxed cell by cell).
+STRONG_GAINS_LEGEND = """
+terrain: {dem: dem.tif}
+units:
+  - value: 1
+    name: meadow
+    anisotropy: strong
+    eigenvalues: {slope_table: [[0, [9, 4]], [10, [9, -1]], [30, [16, -4]]]}
+    azimuth: uphill
+"""
 CELL_METRES = 10.0       # the arc-slope rows' pixel size
 RELIEF_METRES = 150.0    # standard deviation of the smooth DEM
 

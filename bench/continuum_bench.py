@@ -10,7 +10,9 @@ Time (one process, ``ROUNDS`` rounds in turn, medians; the ratios pair each plan
 plan run just before it): corner-to-corner plans on the 1000² map (a)'s labels given two ways
 where the tables keep ``F`` — (c) the weak legend with per-cell coefficients (its eigenvalues
 from rasters of the same values) and (d) isotropic frictions under ``slope_model: r.walk`` on
-the bench DEM — each as the graph plan (``refine=False``), the refined plan without relaxation
+the bench DEM — and (e) a strong slope-table unit with gains on that DEM (its strong cells
+relaxed to their own ``F**`` in the graph: the row where relaxation costs search time), each
+as the graph plan (``refine=False``), the refined plan without relaxation
 (``relax=False``: no zig-zags put in by the local model) and the default refined plan.  Targets:
 the relaxed refined plan ≤ 1.5 × the unrelaxed one; refinement ≤ 1.15 × the graph plan.
 
@@ -40,9 +42,16 @@ RELAXED_TARGET, REFINE_TARGET = 1.5, 1.15
 
 
 def _fields(size):
-    """``{name: field}`` of rows (c) and (d)."""
+    """``{name: field}`` of rows (c), (d) and (e)."""
     sys.path.insert(0, HERE)
-    from _cases import CELL_METRES, FRICTION_LEGEND, SLOPE_MODELS, dem_map, make_map
+    from _cases import (
+        CELL_METRES,
+        FRICTION_LEGEND,
+        SLOPE_MODELS,
+        STRONG_GAINS_LEGEND,
+        dem_map,
+        make_map,
+    )
     from _worker import _per_cell_weak
     from affine import Affine
 
@@ -52,9 +61,12 @@ def _fields(size):
     labels = make_map("weak", size)
     transform = Affine(CELL_METRES, 0, 0, 0, -CELL_METRES, 0)
     walk = parse_legend(f"slope_model: {SLOPE_MODELS['r.walk']}\n" + FRICTION_LEGEND)
+    gains = parse_legend(STRONG_GAINS_LEGEND)
     return {"(c) per-cell weak": _per_cell_weak(labels)[1],
             "(d) r.walk": compile_terrain_field(labels, walk, dem=dem_map(size),
-                                                transform=transform)}
+                                                transform=transform),
+            "(e) per-cell strong with gains": compile_terrain_field(
+                np.ones_like(labels), gains, dem=dem_map(size), transform=transform)}
 
 
 def timings(size):

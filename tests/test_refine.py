@@ -303,7 +303,7 @@ def test_terrain_field_with_descent_gain(gains):
     field = compile_terrain_field(labels, legend_of(GAIN), dem=dem,
                                   transform=affine.Affine(10, 0, 0, 0, -7, 0))
     planner = Planner(field, 32, gains=gains)
-    assert planner.tables.unrelaxed  # terrain fields keep F (docs/continuum.md)
+    assert planner.tables.unrelaxed == ("ploughed hillside",)  # mixed per-cell units keep F
     start, goal = (0, 0), (29, 33)
     assert labels[start] != 4 and labels[goal] != 4
     graph, path = refined(planner, start, goal)

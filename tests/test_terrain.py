@@ -607,7 +607,7 @@ def test_per_cell_gains_against_scipy_loops_included():
             return float(cost_per_length(kind, tensor(kind, lam, az[r, c]), u))
 
         graph = oracle_graph(cost, labels != 4, np.array([[1.0, 0], [0, -1.0]]), 16, "segment")
-        planner = Planner(field, neighbourhood=16)
+        planner = Planner(field, neighbourhood=16, relax=False)  # F (F**: test_cell_envelope)
         try:
             expected = oracle_distances(graph, (0, 0), shape)
         except NegativeCycleError:

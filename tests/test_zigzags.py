@@ -1,5 +1,5 @@
-"""Switchbacks of a mixed unit (one segment of its F**) and driven vertex by vertex where the
-tables keep F (--no-relax, per-cell coefficients).
+"""Switchbacks of a mixed unit (one segment of its F**), of per-cell strong cells (each cell's
+own F**) and driven vertex by vertex where the tables keep F (--no-relax, mixed per-cell units).
 
 The oracle for a uniform mixed unit is its lower convex envelope F** computed here by brute
 force over pairs of directions (a·F(u1) + b·F(u2) with a·u1 + b·u2 the net direction), from the
@@ -176,9 +176,9 @@ units:
 
 
 def test_slope_table_with_gains_switchbacks_at_its_envelope():
-    """A per-cell strong unit (a slope table, oriented uphill on a plane rising northwards): the
-    graph keeps F, the refinement drives the zig-zag its envelope calls for, to F** of the same
-    unit with fixed coefficients."""
+    """A per-cell strong unit (a slope table, oriented uphill on a plane rising northwards): each
+    cell costs its own F**, so the plan is that of the same unit with fixed coefficients, one
+    switchback reported."""
     n = 41
     dem = 0.3 * CELL * np.arange(n, dtype=float)[::-1, None] * np.ones((1, n))
     field = compile_terrain_field(np.ones((n, n), int), legend_of(SLOPE_TABLE_PLANE), dem=dem,
@@ -194,5 +194,9 @@ def test_slope_table_with_gains_switchbacks_at_its_envelope():
     assert path.cost < path.graph_cost and len(path.switchbacks) == 1
     fixed = plan(STRONG.replace("[5, -3]", "[50, -1]"), np.ones((n, n), int), start, goal)
     assert path.cost == pytest.approx(fixed.cost, rel=1e-6)  # the per-unit relaxed plan
+    assert path.graph_cost == pytest.approx(fixed.graph_cost, rel=1e-9)
+    (ours,), (theirs,) = path.switchbacks, fixed.switchbacks
+    assert ours.azimuths == pytest.approx(theirs.azimuths, abs=1e-3)
+    assert ours.shares == pytest.approx(theirs.shares, abs=1e-6)
     unrelaxed = Planner(field, 32, relax=False).plan(start, [goal]).paths[0]
     assert unrelaxed.cost > path.cost + 0.05 * distance  # --no-relax: F, driven straight

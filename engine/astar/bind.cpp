@@ -90,7 +90,7 @@ void bind_grid(nb::module_& m) {
     m.def("astar_coefficient_rates",
           [](nb::handle unit_index, nb::handle passable, nb::handle coefficients,
              nb::handle ground, nb::handle potential, bool clamp, nb::handle out,
-             nb::handle divisor) {
+             nb::handle divisor, bool relax) {
               const RateInputs r = rate_inputs(unit_index, passable, ground, potential, out);
               if (one_per_cell(coefficients)) {
                   with_frictions<View>(coefficients, divisor, [&](const auto& friction) {
@@ -102,13 +102,14 @@ void bind_grid(nb::module_& m) {
               }
               const auto w = view_of<const double, 3>(coefficients, "coefficients");
               nb::gil_scoped_release unlocked;
-              coefficient_rates(r.index, r.passable, w, r.ground, r.potential, clamp, r.out);
+              coefficient_rates(r.index, r.passable, w, r.ground, r.potential, clamp, relax,
+                                r.out);
           },
           nb::arg("unit_index"), nb::arg("passable"), nb::arg("coefficients"),
           nb::arg("ground"), nb::arg("potential"), nb::arg("clamp"), nb::arg("out"),
-          nb::arg("divisor") = nb::none(),
+          nb::arg("divisor") = nb::none(), nb::arg("relax") = false,
           "Per-cell least reduced rate of a per-cell coefficient field (a friction: float32 or "
-          "float64, and its rows' divisors) into out.");
+          "float64, and its rows' divisors; relax: tensors by F**) into out.");
     m.def("astar_friction_block_rates",
           [](nb::handle unit_index, nb::handle passable, nb::handle friction, nb::handle divisor,
              nb::handle ground, nb::handle potential, bool clamp, int64_t k, int64_t grow,

@@ -51,11 +51,11 @@ void friction_rates(const UnitIndex& unit_index, const View<const bool, 1>& pass
 }
 
 // Per-cell least reduced rate F(u_k) − ⟨ℓ, u_k⟩ over the stencil directions and row classes of
-// six coefficients per cell (tensors) into out (+inf: impassable).
+// six coefficients per cell (tensors; relax: F**) into out (+inf: impassable).
 inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool, 1>& passable,
                               const View<const double, 3>& coefficients,
                               const View<const double, 3>& ground,
-                              const View<const double, 1>& potential, bool clamp,
+                              const View<const double, 1>& potential, bool clamp, bool relax,
                               const View<double, 2>& out) {
     const double inf = std::numeric_limits<double>::infinity();
     const int64_t n_class = ground.shape[0], n_offsets = ground.shape[1];
@@ -69,7 +69,7 @@ inline void coefficient_rates(const UnitIndex& unit_index, const View<const bool
                     const double gx = ground(c, k, 0), gy = ground(c, k, 1);
                     const double length = std::sqrt(gx * gx + gy * gy);
                     double f = cell_cost_per_length(coefficients, row, col, gx / length,
-                                                    gy / length);
+                                                    gy / length, relax);
                     if (clamp && f < 0.0) f = 0.0;
                     f -= (potential[0] * gx + potential[1] * gy) / length;
                     if (f < best) best = f;

@@ -79,14 +79,17 @@ decltype(auto) with_pricing(const ArcInputs& in, bool per_cell, int slope, F&& f
     if (!per_cell) return with_slope<Rule, TablePricing>(slope, f);
     if (in.coefficients32.data != nullptr) return with_slope<Rule, FrictionPricing<float>>(slope, f);
     if (in.coefficients.shape[2] == 1) return with_slope<Rule, FrictionPricing<double>>(slope, f);
-    return with_slope<Rule, TensorPricing>(slope, f);
+    if (!in.relax_cells) return with_slope<Rule, TensorPricing>(slope, f);
+    // relaxed cells take no arc-slope model: its switchbacks are the refinement's
+    if (slope != 0) throw std::invalid_argument("relaxed per-cell tensors take no arc-slope model");
+    return f(ArcCost<Rule, RelaxedTensorPricing, NoSlope>{});
 }
 
 }  // namespace detail
 
 // Call f with the ArcCost of a variant (rule, per-cell coefficients, slope model code): the
 // one place the variants are listed.  Per-cell coefficients of one value per cell are
-// frictions (float32 ones read as they are stored), of six tensors.
+// frictions (float32 ones read as they are stored), of six tensors (by F** where relaxed).
 template <class F>
 decltype(auto) with_arc_cost(const ArcInputs& in, int rule, bool per_cell, int slope, F&& f) {
     if (rule == kSegment) return detail::with_pricing<SegmentRule>(in, per_cell, slope, f);

@@ -25,6 +25,7 @@ struct ArcInputs {
     Dense<const double, 3> coefficients;   // (rows, cols, 6) tensors or (rows, cols, 1) costs
     Dense<const float, 3> coefficients32;  // (rows, cols, 1) costs kept as float32, or empty
     Dense<const double, 1> divisor;        // (rows,) costs per cell crossed ÷ this, or empty
+    bool relax_cells = false;              // tensors priced by F** (strong cells' envelope)
     Dense<const double, 3> ground;         // (row classes, K, 2) each arc's ground vector
     Dense<const double, 2> heights;        // the arc-slope models' DEM
     Dense<const double, 1> params;         // their parameters (anisonav.search.slopes)

@@ -27,6 +27,7 @@ inline ArcInputs arc_inputs_of(nanobind::handle arrays) {
     else
         in.coefficients = dense_of<const double, 3>(coefficients, "coefficients");
     in.divisor = attr_dense<const double, 1>(arrays, "divisor");
+    in.relax_cells = PyObject_IsTrue(arrays.attr("relax_cells").ptr()) == 1;
     if ((in.divisor.shape[0] != 0 && in.divisor.shape[0] != in.rows()) ||
         (in.coefficients32.data != nullptr &&
          (in.coefficients32.shape[0] != in.rows() || in.coefficients32.shape[1] != in.cols() ||

@@ -10,20 +10,10 @@
 #include <cstdint>
 
 #include "costs/arc_inputs.hpp"
+#include "costs/tensor_cost.hpp"
+#include "model/cell_envelope.hpp"
 
 namespace anisonav {
-
-// The weak norm sqrt(uᵀWu) plus the strong closed form s(c + ⟨b, u⟩); a pure unit has the other
-// part zero, a mixed unit both.
-inline double tensor_cost_per_length(double w11, double w12, double w22, double c, double b1,
-                                     double b2, double ux, double uy) {
-    const double q = w11 * ux * ux + 2.0 * w12 * ux * uy + w22 * uy * uy;
-    const double f = c + b1 * ux + b2 * uy;
-    const double weak = q > 0.0 ? std::sqrt(q) : 0.0;
-    if (f == 0.0) return weak;  // no strong part (friction maps, weak units): spare a root
-    const double strong = f > 0.0 ? std::sqrt(f) : -std::sqrt(-f);
-    return weak + strong;
-}
 
 // prefetch(in, v): warm the cache line that prices the arcs out of v, the cell a search settles
 // next (-1: none), while it settles this one.  The searches settle cells in an order the hardware
@@ -64,12 +54,25 @@ struct TensorPricing {
     }
 };
 
-// Cost per metre along (ux, uy) in a cell with per-cell coefficients, whichever kind they are.
+// The same with the convex envelope F** of strong cells (model/cell_envelope.hpp): relaxed
+// per-cell tensors.
+struct RelaxedTensorPricing {
+    static constexpr bool per_cell = true;
+    static void prefetch(const ArcInputs& in, int64_t v) { TensorPricing::prefetch(in, v); }
+    static double value(const ArcInputs& in, int64_t r, int64_t c, int64_t, int64_t, int64_t,
+                        double ux, double uy) {
+        return relaxed_tensor_cost_per_length(&in.coefficients(r, c, 0), ux, uy);
+    }
+};
+
+// Cost per metre along (ux, uy) in a cell with per-cell coefficients, whichever kind they are
+// (relax: F** of strong tensors).
 template <class Coefficients>  // a View or a Dense of (rows, cols, 1 or 6) float64
 double cell_cost_per_length(const Coefficients& coefficients, int64_t row, int64_t col, double ux,
-                            double uy) {
+                            double uy, bool relax = false) {
     if (coefficients.shape[2] == 1) return coefficients(row, col, 0);
     const auto& w = coefficients;
+    if (relax) return relaxed_tensor_cost_per_length(&w(row, col, 0), ux, uy);
     return tensor_cost_per_length(w(row, col, 0), w(row, col, 1), w(row, col, 2), w(row, col, 3),
                                   w(row, col, 4), w(row, col, 5), ux, uy);
 }

@@ -31,13 +31,13 @@ void friction_cost_range(const DenseUnitIndex& unit_index, const Dense<const boo
     }
 }
 
-// The same for six coefficients per cell (tensors), per (row class, offset), into least /
-// greatest (filled with +inf / −inf by the caller).
+// The same for six coefficients per cell (tensors; relax: by F**), per (row class, offset), into
+// least / greatest (filled with +inf / −inf by the caller).
 inline void cell_cost_range(const DenseUnitIndex& unit_index, const Dense<const bool, 1>& passable,
                             const Dense<const int32_t, 1>& row_class,
                             const Dense<const double, 3>& coefficients,
                             const Dense<const double, 3>& ground, const Dense<double, 2>& least,
-                            const Dense<double, 2>& greatest) {
+                            const Dense<double, 2>& greatest, bool relax) {
     const int64_t n_offsets = ground.shape[1];
     for (int64_t row = 0; row < unit_index.rows; ++row) {
         const int64_t klass = row_class[row];
@@ -47,7 +47,8 @@ inline void cell_cost_range(const DenseUnitIndex& unit_index, const Dense<const 
             double lo = least(klass, k), hi = greatest(klass, k);
             for (int64_t col = 0; col < unit_index.cols; ++col) {
                 if (!passable[unit_index(row, col)]) continue;
-                const double f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length);
+                const double f = cell_cost_per_length(coefficients, row, col, gx / length, gy / length,
+                                                      relax);
                 lo = std::min(lo, f);
                 hi = std::max(hi, f);
             }

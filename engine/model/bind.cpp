@@ -1,11 +1,13 @@
 // The bindings of model/: the segment traversal, the envelope's convex hull and gaps, and the C
 // library's elementary functions over arrays.
 #include <nanobind/nanobind.h>
+#include <nanobind/stl/array.h>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/vector.h>
 
 #include "bindings.hpp"
 #include "core/convert.hpp"
+#include "model/cell_envelope.hpp"
 #include "model/envelope.hpp"
 #include "model/hull.hpp"
 #include "model/libm.hpp"
@@ -104,6 +106,28 @@ void py_binary(int function, nb::handle a_obj, nb::handle b_obj, nb::handle out_
     binary_loop(static_cast<Binary>(function), a, b, out);
 }
 
+// The per-cell envelope along unit vectors (ux[i], uy[i]) of six coefficients: rows [F**, kind,
+// a, b, u1x, u1y, u2x, u2y] (kind −1: F itself, the rest zero).
+void py_cell_envelope(std::vector<double> coefficients, nb::handle ux_obj, nb::handle uy_obj,
+                      nb::handle out_obj) {
+    const auto ux = dense_of<const double, 1>(ux_obj, "ux");
+    const auto uy = dense_of<const double, 1>(uy_obj, "uy");
+    const auto out = dense_of<double, 2>(out_obj, "out");
+    if (coefficients.size() != 6 || uy.shape[0] != ux.shape[0] || out.shape[0] != ux.shape[0] ||
+        out.shape[1] != 8)
+        throw nb::value_error("anisonav._engine: cell_envelope needs six coefficients, ux, uy "
+                              "of one length n and out of (n, 8)");
+    nb::gil_scoped_release release;
+    const double* w = coefficients.data();
+    for (int64_t i = 0; i < ux.shape[0]; ++i) {
+        const double f = tensor_cost_per_length(w[0], w[1], w[2], w[3], w[4], w[5], ux[i], uy[i]);
+        const CellGap g = strong_cell_gap(w, ux[i], uy[i], f);
+        const double row[8] = {g.kind < 0 ? f : g.f, static_cast<double>(g.kind), g.a, g.b,
+                               g.u1x, g.u1y, g.u2x, g.u2y};
+        for (int j = 0; j < 8; ++j) out(i, j) = row[j];
+    }
+}
+
 }  // namespace
 
 void bind_model(nb::module_& m) {
@@ -126,6 +150,13 @@ void bind_model(nb::module_& m) {
           "coefficients [w11, w12, w22, c, b1, b2], over samples directions from east, as "
           "flattened rows [first, second, F(first), F(second), saving]; None if the unit admits "
           "gaining loops.");
+    m.def("model_cell_envelope", &py_cell_envelope, "coefficients"_a, "ux"_a, "uy"_a, "out"_a,
+          "F** of a cell's six coefficients along unit vectors (the table of strong cells): "
+          "rows [F**, gap kind (-1: none; 0, 1, 2: side above b, middle, side below), a, b, "
+          "u1x, u1y, u2x, u2y].");
+    m.def("model_strong_contacts", &StrongEnvelopeTable::contacts, "t"_a,
+          "The exact contacts (alpha1, alpha2, pi - beta) of s(t + cos psi)'s envelope, by "
+          "Newton's method from the sampled hull (NaN: no such gap).");
     m.def("libm_unary", &py_unary, "function"_a, "x"_a, "out"_a,
           "out[i] = f(x[i]) with the C library's f (0 exp, 1 tan, 2 atan, 3 acos).");
     m.def("libm_binary", &py_binary, "function"_a, "a"_a, "b"_a, "out"_a,

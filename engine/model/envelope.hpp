@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-#include "costs/pricing.hpp"
+#include "costs/tensor_cost.hpp"
 #include "model/hull.hpp"
 
 namespace anisonav {

@@ -67,7 +67,7 @@ template <class Cost, class Slope>
 void account_polyline(const SegmentModel& m, const double* px, const double* py, int64_t points,
                       const PolylineAccount& out) {
     const int64_t segments = points - 1;
-    const int64_t n_gaps = m.gaps.shape[0];
+    const int64_t n_gaps = m.relax_cells ? kCellGapKinds : m.gaps.shape[0];
     for (int64_t u = 0; u < out.lengths.shape[0]; ++u) out.lengths[u] = 0.0, out.costs[u] = 0.0;
     for (int64_t s = 0; s < segments; ++s) {
         out.segment[s] = 0.0, out.saved[s] = 0.0, out.gap[s] = -1;

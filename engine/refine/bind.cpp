@@ -24,10 +24,10 @@ using Array1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
 
 // The model tuple: unit_index, passable, unit_coefficients, cell_coefficients (float32 ones:
 // frictions), per_cell, gap_ptr, gaps, relax, jacobians, row_class, clamp, heights,
-// slope_params, part_length, zigzags, divisor.
+// slope_params, part_length, zigzags, divisor, relax_cells.
 SegmentModel model_of(nb::handle model) {
     nb::tuple t = nb::cast<nb::tuple>(model);
-    if (t.size() != 16) throw nb::type_error("anisonav._engine: model must be a 16-tuple");
+    if (t.size() != 17) throw nb::type_error("anisonav._engine: model must be a 17-tuple");
     SegmentModel m;
     m.unit_index = unit_index_of(t[0], "unit_index");
     m.passable = view_of<const bool, 1>(t[1], "passable");
@@ -51,6 +51,7 @@ SegmentModel model_of(nb::handle model) {
     m.slope_code = m.slope_params.shape[0] > 0 ? static_cast<int64_t>(m.slope_params[0]) : 0;
     m.part_length = nb::cast<double>(t[13]);
     m.zigzags = nb::cast<bool>(t[14]);
+    m.relax_cells = nb::cast<bool>(t[16]) && m.per_cell && !m.frictions();
     if (m.slope_code != 0 && !(m.part_length > 0.0))
         throw nb::value_error("anisonav._engine: part_length must be > 0");
     return m;

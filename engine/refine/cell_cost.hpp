@@ -1,7 +1,8 @@
 // The cost per metre of a cell along a direction, for the segment rule of any straight segment.
 //
-// Three variants, one policy type each: per-unit coefficients (Fixed), the same with the
-// convex envelope F** where a unit has gaps (Relaxed), and per-cell coefficients (PerCell).
+// Four variants, one policy type each: per-unit coefficients (Fixed), the same with the
+// convex envelope F** where a unit has gaps (Relaxed), per-cell coefficients (PerCell) and the
+// same with the envelope of strong cells (PerCellRelaxed, model/cell_envelope.hpp).
 // Kernels are templates over the policy, chosen once per call (with_cost_model).
 #pragma once
 
@@ -12,6 +13,7 @@
 #include "core/infinity.hpp"
 #include "core/views.hpp"
 #include "costs/frictions.hpp"
+#include "model/cell_envelope.hpp"
 
 namespace anisonav {
 
@@ -27,6 +29,7 @@ struct SegmentModel {
     View<const int64_t, 1> gap_ptr;  // unit u's gaps are rows gap_ptr[u]:gap_ptr[u + 1]
     View<const double, 2> gaps;      // (G, 6): [u1x, u1y, u2x, u2y, F(u1), F(u2)]
     bool relax = false;
+    bool relax_cells = false;  // per-cell tensors by F**: gaps are the kinds of CellGap
     View<const double, 3> jacobians;  // (C, 2, 2)
     View<const int32_t, 1> row_class;
     bool clamp = false;
@@ -121,6 +124,22 @@ struct PerCell {
     }
 };
 
+// The same, strong cells by their envelope: the gap is its kind (CellGap), one of three.
+struct PerCellRelaxed {
+    static constexpr bool per_cell = true;
+    static CellCost of(const SegmentModel& m, int64_t unit, int64_t row, int64_t col, double ux,
+                       double uy) {
+        const CellCost plain = PerCell::of(m, unit, row, col, ux, uy);
+        if (m.frictions()) return plain;
+        const CellGap g = strong_cell_gap(&m.cell_coefficients(row, col, 0), ux, uy, plain.f);
+        if (g.kind < 0) return plain;
+        return {g.f, plain.f, g.kind, g.a, g.b};
+    }
+};
+
+// Gaps a per-cell envelope tells apart (CellGap's kinds).
+inline constexpr int64_t kCellGapKinds = 3;
+
 // Whether a cost model's cost depends on the cell only through its unit.
 template <class Cost>
 constexpr bool per_unit() {
@@ -139,6 +158,7 @@ CellCost cell_cost(const SegmentModel& m, int64_t row, int64_t col, double ux, d
 // Calls f.template operator()<Cost>() with the model's cost policy.
 template <class F>
 decltype(auto) with_cost_model(const SegmentModel& m, F&& f) {
+    if (m.per_cell && m.relax_cells) return f.template operator()<PerCellRelaxed>();
     if (m.per_cell) return f.template operator()<PerCell>();
     if (m.relax) return f.template operator()<Relaxed>();
     return f.template operator()<Fixed>();

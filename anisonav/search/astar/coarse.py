@@ -189,7 +189,8 @@ def _coefficient_rates(field, tables, potential) -> np.ndarray:
     _engine.astar_coefficient_rates(field.unit_index, field.passable, cell_coefficients(field),
                                     np.ascontiguousarray(tables.ground, dtype=float),
                                     np.ascontiguousarray(potential, dtype=float),
-                                    bool(tables.clamp), out, field.coefficient_divisor)
+                                    bool(tables.clamp), out, field.coefficient_divisor,
+                                    bool(tables.relax_cells))
     return out
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from ... import _engine
 from ...model.envelope import gap_table
 from ...model.stencils import segment_cells, stencil
-from ...model.tensors import cost_per_length
+from ...model.tensors import MIXED, cost_per_length
 from ..choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
 from ..refine.segments import coefficient_divisor, model_arrays, relaxed_unit_costs
 from .slopes import NO_HEIGHTS, NO_LENGTHS, NO_PARAMS
@@ -51,13 +51,16 @@ class ArcTables:
         Negative arc costs are set to zero (``gains='clamp'``).
     relax : bool
         Costs are those of each unit's convex envelope ``F**`` (:mod:`anisonav.model.envelope`);
-        fields with per-cell coefficients keep ``F``.
+        fields with per-cell coefficients keep ``F`` in these tables (see ``relax_cells``).
     gap_ptr, gaps :
         The envelope's gaps per unit (:func:`anisonav.model.envelope.gap_table`); empty unless
         relaxed.
     unrelaxed : tuple of str
         Units present that keep ``F`` although relaxation was asked for (gaining loops on their
-        own, or per-cell coefficients).
+        own, or mixed units with per-cell coefficients).
+    relax_cells : bool
+        Per-cell tensors are costed by the envelope ``F**`` of every strong cell, computed where
+        it is needed from the cell's own coefficients (``engine/model/cell_envelope.hpp``).
     """
 
     offsets: np.ndarray
@@ -73,6 +76,7 @@ class ArcTables:
     gap_ptr: np.ndarray | None = None
     gaps: np.ndarray | None = None
     unrelaxed: tuple = ()
+    relax_cells: bool = False
 
     @property
     def directions(self) -> np.ndarray:
@@ -115,7 +119,8 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     gains : {'exact', 'clamp'}
     relax : bool
         Cost arcs by each unit's convex envelope ``F**`` (switchbacks) instead of ``F``.  Fields
-        with per-cell coefficients (terrain legends) keep ``F``.
+        with per-cell tensors (terrain legends) get the envelope of each strong cell; their mixed
+        units keep ``F``.
 
     Returns
     -------
@@ -145,8 +150,11 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     if relax and field.coefficients is None:
         gap_ptr, gaps, unrelaxed = gap_table(field)
         cost = relaxed_unit_costs(model_arrays(field, True, False, gap_ptr, gaps), ground)
-    elif relax:
-        unrelaxed = tuple(n for n, p, q in zip(field.names, field.passable, field.present) if p and q)
+    relax_cells = bool(relax) and per_cell_tensors(field)
+    if relax and field.coefficients is not None:
+        mixed = {unit.name for unit in field.legend.units if unit.anisotropy == MIXED}
+        unrelaxed = tuple(n for n, p, q in zip(field.names, field.passable, field.present)
+                          if p and q and n in mixed)
     return ArcTables(
         offsets=offsets,
         ground=ground,
@@ -161,7 +169,13 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
         gap_ptr=gap_ptr,
         gaps=gaps,
         unrelaxed=tuple(unrelaxed),
+        relax_cells=relax_cells,
     )
+
+
+def per_cell_tensors(field) -> bool:
+    """Whether a field's per-cell coefficients are tensors (six per cell) rather than frictions."""
+    return field.coefficients is not None and field.coefficients.shape[-1] == 6
 
 
 def tensor_cost_per_length(w11, w12, w22, c, b1, b2, ux, uy):
@@ -202,9 +216,11 @@ def variant(field, tables, slope=None) -> tuple[int, bool, int]:
     return tables.rule, field.coefficients is not None, 0 if slope is None else slope.code
 
 
-def cell_cost_range(unit_index, passable, row_class, coefficients, ground, divisor=None):
+def cell_cost_range(unit_index, passable, row_class, coefficients, ground, divisor=None,
+                    relax=False):
     """Least and greatest cost per metre over all passable cells, per (row class, offset)
-    (``divisor``: frictions per cell crossed, :attr:`anisonav.field.Field.coefficient_divisor`)."""
+    (``divisor``: frictions per cell crossed, :attr:`anisonav.field.Field.coefficient_divisor`;
+    ``relax``: tensors by their envelope ``F**``)."""
     shape = ground.shape[:2]
     least, greatest = np.full(shape, np.inf), np.full(shape, -np.inf)
     _engine.costs_cell_cost_range(np.ascontiguousarray(unit_index),
@@ -213,7 +229,8 @@ def cell_cost_range(unit_index, passable, row_class, coefficients, ground, divis
                                   kernel_coefficients(coefficients),
                                   np.ascontiguousarray(ground, dtype=np.float64), least, greatest,
                                   None if divisor is None else np.ascontiguousarray(divisor,
-                                                                                    dtype=float))
+                                                                                    dtype=float),
+                                  bool(relax))
     return least, greatest
 
 
@@ -283,6 +300,7 @@ class KernelArrays(NamedTuple):
     params: np.ndarray
     lengths: np.ndarray
     divisor: np.ndarray  # (rows,) frictions per cell crossed ÷ this, or empty
+    relax_cells: bool  # per-cell tensors by their strong cells' envelope F**
 
 
 def kernel_arrays(field, tables, slope=None) -> KernelArrays:
@@ -297,4 +315,5 @@ def kernel_arrays(field, tables, slope=None) -> KernelArrays:
         dense(field.row_class), dense(tables.offsets), tables.seg_ptr, tables.seg_dcol,
         tables.seg_drow, tables.seg_frac, tables.clamp, dense(coefficients), dense(tables.ground),
         dense(heights), dense(params), dense(lengths), coefficient_divisor(field),
+        bool(tables.relax_cells),
     )

@@ -66,7 +66,7 @@ def cost_range_per_length(field, tables):
     if field.coefficients is not None:
         least, greatest = cell_cost_range(field.unit_index, field.passable, field.row_class,
                                           cell_coefficients(field), tables.ground,
-                                          field.coefficient_divisor)
+                                          field.coefficient_divisor, tables.relax_cells)
     else:
         usable = field.present & field.passable
         per_length = tables.unit_costs_per_length()[:, usable, :]

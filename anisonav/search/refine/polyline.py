@@ -11,14 +11,16 @@ Under an arc-slope model each segment costs ``m·w + t`` from the DEM interpolat
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import replace
 
 import numpy as np
 
+from ... import _engine
 from ..results import Switchback, UnitShare
 from .any_angle import account_polyline, refine_polyline
-from .segments import model_arrays, scratch_for
+from .segments import ground_vector, model_arrays, scratch_for
 from .zigzags import driven_switchbacks
 
 #: A refined path may cost more than the graph path by rounding only (relative).
@@ -37,7 +39,7 @@ class Refiner:
         self.field = field
         self.tables = tables
         self.model = model_arrays(field, tables.relax, tables.clamp, tables.gap_ptr, tables.gaps,
-                                  slope, tables.offsets, relax)
+                                  slope, tables.offsets, relax, tables.relax_cells)
         self.scratch = scratch_for(field.shape)
 
     def polyline(self, cells) -> tuple[np.ndarray, np.ndarray]:
@@ -50,11 +52,38 @@ class Refiner:
         lengths, costs, segment, saved, gap, leg1, leg2, slope = account_polyline(
             self.model, self.scratch, np.ascontiguousarray(x), np.ascontiguousarray(y),
             len(self.field.names))
+        if self.tables.relax_cells:
+            legs = functools.partial(self._cell_legs, x, y)
+            both = (self._switchbacks(saved, gap, leg1, leg2, legs)
+                    + driven_switchbacks(self.model, x, y, segment))  # mixed units drive theirs
+            return lengths, costs, segment, slope, tuple(sorted(both, key=lambda s: s.first_vertex))
         if not self.tables.relax:
             return lengths, costs, segment, slope, driven_switchbacks(self.model, x, y, segment)
-        return lengths, costs, segment, slope, self._switchbacks(saved, gap, leg1, leg2)
+        return lengths, costs, segment, slope, self._switchbacks(saved, gap, leg1, leg2,
+                                                                 self._unit_legs)
 
-    def _switchbacks(self, saved, gap, leg1, leg2) -> tuple:
+    def _unit_legs(self, gap, first, last) -> tuple:
+        """The ground directions of a unit's gap's legs (the stretch does not matter)."""
+        g = self.tables.gaps[gap]
+        return (g[0], g[1]), (g[2], g[3])
+
+    def _cell_legs(self, x, y, gap, first, last) -> tuple:
+        """The legs of a per-cell gap where the stretch's middle segment's midpoint lies, along
+        that segment (the cell's own envelope)."""
+        s = (first + last) // 2
+        xm, ym = 0.5 * (x[s] + x[s + 1]), 0.5 * (y[s] + y[s + 1])
+        gx, gy = ground_vector(self.model, x[s], y[s], x[s + 1], y[s + 1])
+        row = min(max(int(math.floor(ym + 0.5)), 0), self.field.shape[0] - 1)
+        col = min(max(int(math.floor(xm + 0.5)), 0), self.field.shape[1] - 1)
+        norm = math.hypot(gx, gy)
+        out = np.zeros((1, 8))
+        _engine.model_cell_envelope(np.asarray(self.field.coefficients[row, col], float),
+                                    np.array([gx / norm]), np.array([gy / norm]), out)
+        if out[0, 1] < 0:  # that cell is convex there: the segment's own direction
+            return (gx / norm, gy / norm), (gx / norm, gy / norm)
+        return (out[0, 4], out[0, 5]), (out[0, 6], out[0, 7])
+
+    def _switchbacks(self, saved, gap, leg1, leg2, legs) -> tuple:
         stretches = []
         s = 0
         while s < len(gap):
@@ -65,14 +94,14 @@ class Refiner:
             while e + 1 < len(gap) and gap[e + 1] == gap[s]:
                 e += 1
             a, b = float(leg1[s:e + 1].sum()), float(leg2[s:e + 1].sum())
-            g = self.tables.gaps[gap[s]]
+            first_leg, second_leg = legs(gap[s], s, e)
             saving = float(saved[s:e + 1].sum())
             if saving <= NEGLIGIBLE * (a + b):  # a zig-zag that saves nothing worth driving
                 s = e + 1
                 continue
             stretches.append(Switchback(
                 first_vertex=s, last_vertex=e + 1,
-                azimuths=(_azimuth(g[0], g[1]), _azimuth(g[2], g[3])),
+                azimuths=(_azimuth(*first_leg), _azimuth(*second_leg)),
                 shares=(a / (a + b), b / (a + b)), saved=saving))
             s = e + 1
         return tuple(stretches)

@@ -123,7 +123,7 @@ def slope_arrays(field, slope, offsets) -> tuple:
 
 
 def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope=None,
-                 offsets=None, zigzags=False) -> tuple:
+                 offsets=None, zigzags=False, relax_cells=False) -> tuple:
     """The ``model`` tuple of the segment kernels for a field.
 
     Relaxation needs the envelope's ``gap_ptr`` and ``gaps``
@@ -131,7 +131,8 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope
     arc-slope model (``slope``, :class:`~anisonav.search.costs.slopes.SlopeArcs`) needs the
     stencil's ``offsets``.  ``zigzags``: where the tables keep ``F`` (per-cell coefficients, an
     arc-slope model), the refinement puts a zig-zag wherever the model at a segment's midpoint
-    drives cheaper as one (the relaxation that the tables cannot hold).
+    drives cheaper as one (the relaxation that the tables cannot hold).  ``relax_cells``:
+    per-cell tensors cost their strong cells' envelope ``F**`` (``ArcTables.relax_cells``).
     """
     per_cell = field.coefficients is not None
     if gap_ptr is None or per_cell:
@@ -143,5 +144,5 @@ def model_arrays(field, relax: bool, clamp: bool, gap_ptr=None, gaps=None, slope
         c(field.coefficients) if per_cell else NO_CELL_COEFFICIENTS, per_cell,
         c(gap_ptr), c(gaps), bool(relax and not per_cell), c(field.jacobians),
         c(field.row_class), bool(clamp), *slope_arrays(field, slope, offsets), bool(zigzags),
-        coefficient_divisor(field),
+        coefficient_divisor(field), bool(relax_cells and per_cell),
     )
