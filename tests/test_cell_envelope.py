@@ -65,12 +65,12 @@ def test_contacts_solve_the_hull_s(t):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_cell_envelope_equals_the_fixed_unit_s(seed):
-    """Random strong cells (every t with a negative eigenvalue, any azimuth and scale): the
-    table's F** equals the fixed unit's envelope to 1e-9 of the cost's scale and is never above
-    a brute force over pairs of legs; gap kinds and legs match the unit's gaps."""
+    """Random strong cells (every t with a negative eigenvalue, one just off the loop limit, any
+    azimuth and scale): the table's F** equals the fixed unit's envelope to 1e-9 of the cost's
+    scale, never above it, and never above a brute force over pairs of legs; each leg pair is a
+    zig-zag of the net direction at its cost."""
     rng = np.random.default_rng(seed)
-    for _ in range(6):
-        t = rng.uniform(LOOP_T + 1e-3, 0.999)
+    for t in [LOOP_T + 1e-6 * (seed + 1), *rng.uniform(LOOP_T, 0.999, 5)]:
         big = rng.uniform(0.5, 60.0)
         lam = (big, big * (t - 1) / (t + 1))  # c/r = t
         azimuth = rng.uniform(0, 360)
@@ -81,6 +81,7 @@ def test_cell_envelope_equals_the_fixed_unit_s(seed):
         hull = envelope_cost("strong", tensor("strong", lam, azimuth), u)
         scale = math.sqrt(big)
         np.testing.assert_allclose(ours[:, 0], hull, atol=1e-9 * scale, rtol=0)
+        assert np.all(ours[:, 0] <= hull + 1e-12 * scale)  # the hull's legs are one sample off
         plain = cost_per_length("strong", tensor("strong", lam, azimuth), u)
         brute = brute_envelope(lambda th: cost_per_length(
             "strong", tensor("strong", lam, azimuth), np.stack([np.cos(th), np.sin(th)], -1)),

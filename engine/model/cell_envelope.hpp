@@ -11,10 +11,11 @@
 // cross itself, p(α1) = p(α2): solved by Newton's method node by node, each node seeded by its
 // neighbour's solution (the first by the sampled hull of envelope.hpp). Near t = 1 the contacts
 // run into π as (1 − t)^(1/6) and (1 − t)^(1/2), near t = 1/2 the middle gap opens as
-// (1/2 − t)^(1/2): the side table's nodes are spaced evenly in each binade of x = 1 − t, the
-// middle one's in each binade of x = 1/2 − t, and read by the bits of x (no root on the way:
-// root latencies are what a search would wait on), so that a node's spacing is a fixed share of
-// its x and the powers are as smooth as anywhere.
+// (1/2 − t)^(1/2): the side table's nodes are spaced evenly in each binade of x = 1 − t², the
+// middle one's in each binade of x = 1/4 − t², and read by the bits of x, so that a node's
+// spacing is a fixed share of its x and the powers are as smooth as anywhere. A cell is looked
+// up by t² = c²/|b|² and its cone tested on ⟨u, b⟩ and u × b, which need no root: most
+// directions lie outside every gap, and roots and divisions are what a search waits on.
 //
 // A leg pair read from the table, once its interpolated directions are normalised, is a real
 // zig-zag: its chord is never below F**, and since F** is stationary in the contacts the chord
@@ -44,51 +45,72 @@ struct CellGap {
     double u1x = 0.0, u1y = 0.0, u2x = 0.0, u2y = 0.0;
 };
 
-class StrongEnvelopeTable {
-  public:
-    // Binades 2^e ≤ x < 2^(e + 1) for e = kLowest … −1, kSteps nodes in each. Below x = 2^kLowest
-    // (1 − t < 9e-13; 1/2 − t likewise) a cell keeps F: its saving is below 3e-6·F there.
-    static constexpr int kLowest = -40, kStepBits = 6, kSteps = 1 << kStepBits;
+// Nodes over x ∈ [2^kLowest, 1), kSteps of them evenly spaced in each binade, read by the bits of
+// x: a node's spacing is a fixed share of its x, so powers of x are as smooth as anywhere.
+template <int Width>
+struct BinadeTable {
+    static constexpr int kLowest = -40, kStepBits = 7, kSteps = 1 << kStepBits;
     static constexpr int kNodes = -kLowest * kSteps + 1;
 
-    static const StrongEnvelopeTable& get() {
-        static const StrongEnvelopeTable table;  // built once, thread-safe
-        return table;
-    }
-
-    // (cos, sin) of α1 and α2 at t, interpolated (not normalised); false below the table.
-    bool side(double t, double out[4]) const { return read(side_.data(), 4, 1.0 - t, out); }
-    // (cos, sin) of π − β at t < 1/2, interpolated; false below the table.
-    bool middle(double t, double out[2]) const { return read(middle_.data(), 2, 0.5 - t, out); }
-
-    // The exact contacts at t, for tests: α1, α2 and π − β (NaN where t ≥ 1/2).
-    static std::array<double, 3> contacts(double t);
-
-    // x at node i: 2^e·(1 + m/kSteps).
     static double node_x(int i) {
         return std::ldexp(1.0 + static_cast<double>(i % kSteps) / kSteps, kLowest + i / kSteps);
     }
 
-  private:
-    StrongEnvelopeTable();
-
-    // Linear interpolation between the nodes about x (0 < x < 1), found from x's exponent and
-    // leading mantissa bits.
-    static bool read(const double* nodes, int width, double x, double* out) {
-        if (!(x >= std::ldexp(1.0, kLowest))) return false;
+    // Linear interpolation at x (< 1); below the first node false, or its values if clamp.
+    bool read(double x, double* out, bool clamp) const {
+        if (!(x >= 0x1p-40)) {
+            if (!clamp) return false;
+            for (int j = 0; j < Width; ++j) out[j] = nodes[j];
+            return true;
+        }
         const uint64_t bits = std::bit_cast<uint64_t>(std::min(x, 0.9999999999999999));
         const int exponent = static_cast<int>(bits >> 52) - 1023;
         constexpr int shift = 52 - kStepBits;
         const int i = (exponent - kLowest) * kSteps + static_cast<int>((bits >> shift) & (kSteps - 1));
         const double w = static_cast<double>(bits & ((uint64_t{1} << shift) - 1)) *
                          (1.0 / static_cast<double>(uint64_t{1} << shift));
-        for (int j = 0; j < width; ++j)
-            out[j] = nodes[width * i + j] + w * (nodes[width * (i + 1) + j] - nodes[width * i + j]);
+        for (int j = 0; j < Width; ++j)
+            out[j] = nodes[Width * i + j] + w * (nodes[Width * (i + 1) + j] - nodes[Width * i + j]);
         return true;
     }
 
-    std::array<double, 4 * kNodes> side_;
-    std::array<double, 2 * kNodes> middle_;
+    std::array<double, Width * kNodes> nodes;
+};
+
+class StrongEnvelopeTable {
+  public:
+    // Where each gap's table hands over from the end at t_L to the other end (t²).
+    static constexpr double kSideSplit = 0.5, kMiddleSplit = 0.125;
+
+    static const StrongEnvelopeTable& get() {
+        static const StrongEnvelopeTable table;  // built once, thread-safe
+        return table;
+    }
+
+    // (cos, sin) of α1 and α2 at t² (one_minus = 1 − t², given to full precision), interpolated
+    // (not normalised); false where 1 − t² < 2^-40: the cell keeps F (its saving is below
+    // 3e-6·F there).
+    bool side(double t2, double one_minus, double out[4]) const {
+        if (t2 >= kSideSplit) return side_high_.read(one_minus, out, false);
+        return side_low_.read(t2 - kLoopT * kLoopT, out, true);
+    }
+    // (cos, sin) of π − β at t² < 1/4, interpolated; false as for side.
+    bool middle(double t2, double out[2]) const {
+        if (t2 >= kMiddleSplit) return middle_high_.read(0.25 - t2, out, false);
+        return middle_low_.read(t2 - kLoopT * kLoopT, out, true);
+    }
+
+    // The exact contacts at t, for tests: α1, α2 and π − β (NaN where t ≥ 1/2).
+    static std::array<double, 3> contacts(double t);
+
+  private:
+    StrongEnvelopeTable();
+
+    // Near t = 1 and t = 1/2 the contacts run into π as (1 − t)^(1/6), (1 − t)^(1/2) and
+    // (1/2 − t)^(1/2); near t_L, where the gaps meet, as roots of t − t_L: each gap has a table
+    // from either end, over x = 1 − t² (1/4 − t²) and over t² − t_L².
+    BinadeTable<4> side_high_, side_low_;
+    BinadeTable<2> middle_high_, middle_low_;
 };
 
 namespace envelope_detail {
@@ -156,13 +178,9 @@ inline bool solve_middle(double t, double& psi) {
     return false;
 }
 
-// The nodes' t (beyond t_L, solved just above it, where the gaps still part).
-inline double side_t(int i) {
-    return std::max(1.0 - StrongEnvelopeTable::node_x(i), kLoopT + 1e-9);
-}
-
-inline double middle_t(int i) {
-    return std::max(0.5 - StrongEnvelopeTable::node_x(i), kLoopT + 1e-9);
+// t of each end's nodes (t² = 1 − x or 1/4 − x; t² = t_L² + x), kept inside (t_L, 1).
+inline double clamped_t(double t2) {
+    return std::min(std::max(std::sqrt(std::max(t2, 0.0)), kLoopT + 1e-9), 1.0 - 1e-15);
 }
 
 // The sampled hull's gaps at t (r = 1), as seeds.
@@ -174,36 +192,42 @@ inline std::vector<EnvelopeGap> hull_seeds(double t) {
 
 inline StrongEnvelopeTable::StrongEnvelopeTable() {
     using namespace envelope_detail;
-    constexpr double pi = std::numbers::pi;
-    // side gaps: from the node nearest t = 3/4 (x = 1/4) both ways, each seeded by the last
-    int start = 0;
-    while (side_t(start) > 0.75) ++start;
-    const std::vector<EnvelopeGap> seed = hull_seeds(side_t(start));
-    const double s1 = seed.empty() ? 1.5 : seed.front().first;
-    const double s2 = seed.empty() ? 2.6 : seed.front().second;
-    for (int direction : {-1, 1}) {
-        double a1 = s1, a2 = s2;
-        for (int i = start; i >= 0 && i < kNodes; i += direction) {
-            const double t = side_t(i);
-            double x1 = a1, x2 = a2;
-            if (solve_side(t, x1, x2)) a1 = x1, a2 = x2;  // else the neighbour's contacts
-            side_[4 * i] = std::cos(a1), side_[4 * i + 1] = std::sin(a1);
-            side_[4 * i + 2] = std::cos(a2), side_[4 * i + 3] = std::sin(a2);
+    constexpr double low = kLoopT * kLoopT;
+    // Each table from the node nearest its split both ways, every node seeded by the last.
+    const auto side = [](BinadeTable<4>& table, double split_x, auto t_of) {
+        int start = 0;
+        while (BinadeTable<4>::node_x(start + 1) <= split_x) ++start;
+        const std::vector<EnvelopeGap> seed = hull_seeds(t_of(BinadeTable<4>::node_x(start)));
+        for (int direction : {-1, 1}) {
+            double a1 = seed.empty() ? 1.5 : seed.front().first;
+            double a2 = seed.empty() ? 2.6 : seed.front().second;
+            for (int i = start; i >= 0 && i < BinadeTable<4>::kNodes; i += direction) {
+                double x1 = a1, x2 = a2;
+                if (solve_side(t_of(BinadeTable<4>::node_x(i)), x1, x2))
+                    a1 = x1, a2 = x2;  // else the neighbour's contacts
+                double* node = &table.nodes[4 * i];
+                node[0] = std::cos(a1), node[1] = std::sin(a1);
+                node[2] = std::cos(a2), node[3] = std::sin(a2);
+            }
         }
-    }
-    // the middle gap: from the node nearest t = 0.35 both ways
-    int mid = 0;
-    while (middle_t(mid) > 0.35) ++mid;
-    const std::vector<EnvelopeGap> mseed = hull_seeds(middle_t(mid));
-    const double m0 = mseed.size() == 3 ? mseed[1].first : 2.2;
-    for (int direction : {-1, 1}) {
-        double psi = m0;
-        for (int i = mid; i >= 0 && i < kNodes; i += direction) {
-            double x = psi;
-            if (solve_middle(middle_t(i), x)) psi = x;
-            middle_[2 * i] = std::cos(psi), middle_[2 * i + 1] = std::sin(psi);
+    };
+    side(side_high_, 1.0 - kSideSplit, [](double x) { return clamped_t(1.0 - x); });
+    side(side_low_, kSideSplit - low, [](double x) { return clamped_t(low + x); });
+    const auto middle = [](BinadeTable<2>& table, double split_x, auto t_of) {
+        int start = 0;
+        while (BinadeTable<2>::node_x(start + 1) <= split_x) ++start;
+        const std::vector<EnvelopeGap> seed = hull_seeds(t_of(BinadeTable<2>::node_x(start)));
+        for (int direction : {-1, 1}) {
+            double psi = seed.size() == 3 ? seed[1].first : 2.2;
+            for (int i = start; i >= 0 && i < BinadeTable<2>::kNodes; i += direction) {
+                double x = psi;
+                if (solve_middle(t_of(BinadeTable<2>::node_x(i)), x)) psi = x;
+                table.nodes[2 * i] = std::cos(psi), table.nodes[2 * i + 1] = std::sin(psi);
+            }
         }
-    }
+    };
+    middle(middle_high_, 0.25 - kMiddleSplit, [](double x) { return clamped_t(0.25 - x); });
+    middle(middle_low_, kMiddleSplit - low, [](double x) { return clamped_t(low + x); });
 }
 
 inline std::array<double, 3> StrongEnvelopeTable::contacts(double t) {
@@ -222,9 +246,6 @@ inline std::array<double, 3> StrongEnvelopeTable::contacts(double t) {
     return out;
 }
 
-// The envelope of a strong cell of coefficients w (six; the weak part zero) along the unit
-// vector (ux, uy) where it lies below f = F(u); kind −1 where it does not (convex cells, a
-// direction outside every gap, mixed cells, whose envelope the table does not hold).
 namespace envelope_detail {
 
 // The chord of legs e1, e2 (interpolated between unit vectors, so short of unit length by
@@ -234,8 +255,8 @@ struct Chord {
     double f, a, b, e1x, e1y, e2x, e2y;
 };
 
-inline Chord chord_of(double e1x, double e1y, double e2x, double e2y, double cp, double sp,
-                      double c, double r) {
+[[gnu::always_inline]] inline Chord chord_of(double e1x, double e1y, double e2x, double e2y,
+                                             double cp, double sp, double c, double r) {
     const auto normalise = [](double& x, double& y) {
         const double d = 1.0 - (x * x + y * y);
         const double scale = 1.0 + d * (0.5 + d * (0.375 + d * 0.3125));
@@ -253,31 +274,43 @@ inline Chord chord_of(double e1x, double e1y, double e2x, double e2y, double cp,
 
 }  // namespace envelope_detail
 
-inline CellGap strong_cell_gap(const double* w, double ux, double uy, double f) {
+// The envelope of a strong cell of coefficients w (six; the weak part zero) along the unit
+// vector (ux, uy) where it lies below f = F(u); kind −1 where it does not (convex cells, a
+// direction outside every gap, mixed cells, whose envelope the table does not hold).
+[[gnu::always_inline]] inline CellGap strong_cell_gap(const double* w, double ux, double uy,
+                                                    double f) {
     using envelope_detail::Chord;
     using envelope_detail::chord_of;
     CellGap out;
     if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) return out;
     const double c = w[3], r2 = w[4] * w[4] + w[5] * w[5];
     if (!(c * c < r2) || !(c > 0.0)) return out;  // both eigenvalues ≥ 0, or gaining loops
-    const double inverse = 1.0 / std::sqrt(r2), r = r2 * inverse;
-    const double t = c * inverse, bx = w[4] * inverse, by = w[5] * inverse;
-    if (!(t > kLoopT)) return out;
-    const double cp = ux * bx + uy * by;  // cos ψ, sin ψ of u in the cell's frame
-    const double sp = uy * bx - ux * by;
+    const double inverse_r2 = 1.0 / r2;
+    const double t2 = c * c * inverse_r2;
+    if (!(t2 > kLoopT * kLoopT)) return out;
+    // u in the cell's frame times r: (⟨u, b⟩, b × u)
+    const double dot = ux * w[4] + uy * w[5], cross = uy * w[4] - ux * w[5];
     const StrongEnvelopeTable& table = StrongEnvelopeTable::get();
-    double e[4];
-    if (!table.side(t, e)) return out;
-    // the gap above b, or its mirror image below (its legs in counter-clockwise order)
-    const bool below = sp < 0.0;
-    Chord best = chord_of(below ? e[2] : e[0], below ? -e[3] : e[1], below ? e[0] : e[2],
-                          below ? -e[1] : e[3], cp, sp, c, r);
-    int64_t kind = below ? 2 : 0;
-    double m[2];
-    if (t < 0.5 && table.middle(t, m)) {  // π − β, π + β
-        const Chord middle = chord_of(m[0], m[1], m[0], -m[1], cp, sp, c, r);
-        if (middle.f < best.f) best = middle, kind = 1;
+    const auto inside = [&](double e1x, double e1y, double e2x, double e2y) {
+        return dot * e2y - cross * e2x > 0.0 && e1x * cross - e1y * dot > 0.0;
+    };
+    double e[4], legs[4];
+    int64_t kind = -1;
+    if (!table.side(t2, (r2 - c * c) * inverse_r2, e)) return out;
+    if (cross >= 0.0) {
+        if (inside(e[0], e[1], e[2], e[3])) kind = 0, legs[0] = e[0], legs[1] = e[1],
+                                                      legs[2] = e[2], legs[3] = e[3];
+    } else if (inside(e[2], -e[3], e[0], -e[1])) {  // the mirror gap, counter-clockwise
+        kind = 2, legs[0] = e[2], legs[1] = -e[3], legs[2] = e[0], legs[3] = -e[1];
     }
+    double m[2];
+    if (kind < 0 && t2 < 0.25 && table.middle(t2, m) && inside(m[0], m[1], m[0], -m[1]))
+        kind = 1, legs[0] = m[0], legs[1] = m[1], legs[2] = m[0], legs[3] = -m[1];  // π ∓ β
+    if (kind < 0) return out;
+    const double inverse_r = std::sqrt(inverse_r2), r = r2 * inverse_r;
+    const double bx = w[4] * inverse_r, by = w[5] * inverse_r;
+    const Chord best = chord_of(legs[0], legs[1], legs[2], legs[3], dot * inverse_r,
+                                cross * inverse_r, c, r);
     if (!(best.f < f)) return out;
     out.kind = kind, out.f = best.f, out.a = best.a, out.b = best.b;
     out.u1x = bx * best.e1x - by * best.e1y, out.u1y = by * best.e1x + bx * best.e1y;
@@ -286,7 +319,8 @@ inline CellGap strong_cell_gap(const double* w, double ux, double uy, double f) 
 }
 
 // F** of a cell's six coefficients along (ux, uy): F itself unless a gap of a strong cell holds
-// the direction.
+// the direction. (Inlined, strong_cell_gap's legs are never computed here: the searches call
+// this for every piece of every arc.)
 inline double relaxed_tensor_cost_per_length(const double* w, double ux, double uy) {
     const double f = tensor_cost_per_length(w[0], w[1], w[2], w[3], w[4], w[5], ux, uy);
     const CellGap g = strong_cell_gap(w, ux, uy, f);
