@@ -9,18 +9,10 @@ import math
 import numpy as np
 import pytest
 from affine import Affine
-from scipy.sparse.csgraph import NegativeCycleError
 from test_envelope import brute_envelope
-from test_terrain import (
-    PER_CELL,
-    assert_costs_match,
-    blocky_labels,
-    legend_of,
-    oracle_distances,
-    oracle_graph,
-)
+from test_terrain import PER_CELL, blocky_labels, legend_of, match_or_loop, oracle_graph
 
-from anisonav import NegativeLoopError, Planner, _engine
+from anisonav import Planner, _engine
 from anisonav.field import compile_field
 from anisonav.model.envelope import envelope_cost, strong_cost, strong_gaps
 from anisonav.model.legend import parse_legend
@@ -187,16 +179,8 @@ def test_relaxed_per_cell_graph_against_scipy():
             return float(envelope_cost(kind, tensor(kind, pair, az[r, c]), u))
 
         graph = oracle_graph(cost, labels != 4, np.array([[1.0, 0], [0, -1.0]]), 16, "segment")
-        planner = Planner(field, neighbourhood=16, refine=False)
-        try:
-            expected = oracle_distances(graph, (0, 0), shape)
-        except NegativeCycleError:
-            with pytest.raises(NegativeLoopError):
-                planner.cost_to_go((0, 0))
-            found.add("loop")
-        else:
-            assert_costs_match(planner.cost_to_go((0, 0)).cost, expected, rtol=1e-8)
-            found.add("optimum")
+        found.add(match_or_loop(Planner(field, neighbourhood=16, refine=False), graph, shape,
+                                rtol=1e-8))
     assert found == {"loop", "optimum"}  # both cases were exercised
 
 

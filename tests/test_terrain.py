@@ -608,16 +608,21 @@ def test_per_cell_gains_against_scipy_loops_included():
 
         graph = oracle_graph(cost, labels != 4, np.array([[1.0, 0], [0, -1.0]]), 16, "segment")
         planner = Planner(field, neighbourhood=16, relax=False)  # F (F**: test_cell_envelope)
-        try:
-            expected = oracle_distances(graph, (0, 0), shape)
-        except NegativeCycleError:
-            with pytest.raises(NegativeLoopError):
-                planner.cost_to_go((0, 0))
-            outcomes.add("loop")
-        else:
-            assert_costs_match(planner.cost_to_go((0, 0)).cost, expected)
-            outcomes.add("optimum")
+        outcomes.add(match_or_loop(planner, graph, shape))
     assert outcomes == {"loop", "optimum"}  # both cases were exercised
+
+
+def match_or_loop(planner, graph, shape, rtol=1e-9) -> str:
+    """The planner's costs from (0, 0) equal the oracle graph's (``"optimum"``), or both find a
+    negative loop (``"loop"``)."""
+    try:
+        expected = oracle_distances(graph, (0, 0), shape)
+    except NegativeCycleError:
+        with pytest.raises(NegativeLoopError):
+            planner.cost_to_go((0, 0))
+        return "loop"
+    assert_costs_match(planner.cost_to_go((0, 0)).cost, expected, rtol=rtol)
+    return "optimum"
 
 
 # -- mixed units -----------------------------------------------------------------------------------
