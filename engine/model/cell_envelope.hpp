@@ -17,6 +17,11 @@
 // up by t² = c²/|b|² and its cone tested on ⟨u, b⟩ and u × b, which need no root: most
 // directions lie outside every gap, and roots and divisions are what a search waits on.
 //
+// A cell's lookup (its frame, legs, their determinant and costs) is kept by the thread that made
+// it, in a few thousand slots keyed by the coefficients (PreparedCells): a search prices a cell
+// for dozens of arcs within a few expansions, so most pricings only turn the direction into the
+// cell's frame and test two cones.
+//
 // A leg pair read from the table, once its interpolated directions are normalised, is a real
 // zig-zag: its chord is never below F**, and since F** is stationary in the contacts the chord
 // exceeds it only to second order in the interpolation's error.
@@ -26,6 +31,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numbers>
 
 #include "core/infinity.hpp"
@@ -246,30 +252,73 @@ inline std::array<double, 3> StrongEnvelopeTable::contacts(double t) {
     return out;
 }
 
-namespace envelope_detail {
-
-// The chord of legs e1, e2 (interpolated between unit vectors, so short of unit length by
-// δ < 1e-6: scaled by 1/√(1 − δ) to third order, no root) along (cp, sp), both in the cell's
-// frame; +inf outside the legs' cone.
-struct Chord {
-    double f, a, b, e1x, e1y, e2x, e2y;
+// What a cell's envelope needs whatever the direction, from its coefficients (c, b1, b2): its
+// frame, its legs normalised (the side gap above b; the one below is its mirror image, of the
+// same determinant and leg costs) with the inverse of their determinant and F along each, and
+// the middle gap's. gaps: 0 (the cell keeps F), 1 (side gaps) or 2 (and the middle one).
+struct PreparedCell {
+    double c = NAN, b1 = NAN, b2 = NAN;  // the key: NaN matches nothing
+    int gaps = 0;
+    double bx = 0.0, by = 0.0;
+    double side[4] = {}, side_inverse_det = 0.0, side_f1 = 0.0, side_f2 = 0.0;
+    double middle[2] = {}, middle_inverse_det = 0.0, middle_f = 0.0;
 };
 
-[[gnu::always_inline]] inline Chord chord_of(double e1x, double e1y, double e2x, double e2y,
-                                             double cp, double sp, double c, double r) {
-    const auto normalise = [](double& x, double& y) {
-        const double d = 1.0 - (x * x + y * y);
-        const double scale = 1.0 + d * (0.5 + d * (0.375 + d * 0.3125));
-        x *= scale, y *= scale;
-    };
-    normalise(e1x, e1y);
-    normalise(e2x, e2y);
-    const double inverse_det = 1.0 / (e1x * e2y - e1y * e2x);
-    const double a = (cp * e2y - sp * e2x) * inverse_det, b = (e1x * sp - e1y * cp) * inverse_det;
-    const double x1 = c + r * e1x, x2 = c + r * e2x;
-    const double f = a * std::copysign(std::sqrt(std::fabs(x1)), x1) +
-                     b * std::copysign(std::sqrt(std::fabs(x2)), x2);
-    return {a > 0.0 && b > 0.0 ? f : kInf, a, b, e1x, e1y, e2x, e2y};
+namespace envelope_detail {
+
+// Interpolated between unit vectors, a leg is short of unit length by δ < 1e-6: scaled by
+// 1/√(1 − δ) to third order, no root.
+inline void normalise(double& x, double& y) {
+    const double d = 1.0 - (x * x + y * y);
+    const double scale = 1.0 + d * (0.5 + d * (0.375 + d * 0.3125));
+    x *= scale, y *= scale;
+}
+
+inline double signed_root(double x) { return std::copysign(std::sqrt(std::fabs(x)), x); }
+
+inline void prepare(PreparedCell& p, const double* w) {
+    p.c = w[3], p.b1 = w[4], p.b2 = w[5], p.gaps = 0;
+    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) return;
+    const double c = w[3], r2 = w[4] * w[4] + w[5] * w[5];
+    if (!(c * c < r2) || !(c > 0.0)) return;  // both eigenvalues ≥ 0, or gaining loops
+    const double inverse_r2 = 1.0 / r2;
+    const double t2 = c * c * inverse_r2;
+    if (!(t2 > kLoopT * kLoopT)) return;
+    const StrongEnvelopeTable& table = StrongEnvelopeTable::get();
+    double* e = p.side;
+    if (!table.side(t2, (r2 - c * c) * inverse_r2, e)) return;
+    const double inverse_r = std::sqrt(inverse_r2), r = r2 * inverse_r;
+    p.bx = w[4] * inverse_r, p.by = w[5] * inverse_r;
+    normalise(e[0], e[1]);
+    normalise(e[2], e[3]);
+    p.side_inverse_det = 1.0 / (e[0] * e[3] - e[1] * e[2]);
+    p.side_f1 = signed_root(c + r * e[0]), p.side_f2 = signed_root(c + r * e[2]);
+    p.gaps = 1;
+    double* m = p.middle;
+    if (!(t2 < 0.25) || !table.middle(t2, m)) return;
+    normalise(m[0], m[1]);
+    p.middle_inverse_det = 1.0 / (-2.0 * m[0] * m[1]);  // legs (m0, m1) and (m0, −m1)
+    p.middle_f = signed_root(c + r * m[0]);
+    p.gaps = 2;
+}
+
+// Cells prepared lately, by the thread that asks, in slots chosen by the cell's address and
+// keyed by its coefficients: a search prices each cell for many arcs, a few at a time, and the
+// refinement each cell for many segments. A slot holds what its key alone determines, so which
+// cells are held changes no result.
+struct PreparedCells {
+    static constexpr int kSlots = 2048;
+    std::array<PreparedCell, kSlots> slots;
+};
+
+inline const PreparedCell& prepared(const double* w) {
+    thread_local std::unique_ptr<PreparedCells> cells;
+    if (!cells) cells = std::make_unique<PreparedCells>();
+    const auto slot = (reinterpret_cast<uintptr_t>(w) / (6 * sizeof(double))) %
+                      PreparedCells::kSlots;
+    PreparedCell& p = cells->slots[slot];
+    if (!(p.c == w[3] && p.b1 == w[4] && p.b2 == w[5])) prepare(p, w);
+    return p;
 }
 
 }  // namespace envelope_detail
@@ -279,42 +328,32 @@ struct Chord {
 // direction outside every gap, mixed cells, whose envelope the table does not hold).
 [[gnu::always_inline]] inline CellGap strong_cell_gap(const double* w, double ux, double uy,
                                                     double f) {
-    using envelope_detail::Chord;
-    using envelope_detail::chord_of;
     CellGap out;
-    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) return out;
-    const double c = w[3], r2 = w[4] * w[4] + w[5] * w[5];
-    if (!(c * c < r2) || !(c > 0.0)) return out;  // both eigenvalues ≥ 0, or gaining loops
-    const double inverse_r2 = 1.0 / r2;
-    const double t2 = c * c * inverse_r2;
-    if (!(t2 > kLoopT * kLoopT)) return out;
-    // u in the cell's frame times r: (⟨u, b⟩, b × u)
-    const double dot = ux * w[4] + uy * w[5], cross = uy * w[4] - ux * w[5];
-    const StrongEnvelopeTable& table = StrongEnvelopeTable::get();
-    const auto inside = [&](double e1x, double e1y, double e2x, double e2y) {
-        return dot * e2y - cross * e2x > 0.0 && e1x * cross - e1y * dot > 0.0;
-    };
-    double e[4], legs[4];
-    int64_t kind = -1;
-    if (!table.side(t2, (r2 - c * c) * inverse_r2, e)) return out;
-    if (cross >= 0.0) {
-        if (inside(e[0], e[1], e[2], e[3])) kind = 0, legs[0] = e[0], legs[1] = e[1],
-                                                      legs[2] = e[2], legs[3] = e[3];
-    } else if (inside(e[2], -e[3], e[0], -e[1])) {  // the mirror gap, counter-clockwise
-        kind = 2, legs[0] = e[2], legs[1] = -e[3], legs[2] = e[0], legs[3] = -e[1];
+    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0 || !(w[3] > 0.0)) return out;  // no table
+    const PreparedCell& p = envelope_detail::prepared(w);
+    if (p.gaps == 0) return out;
+    const double cp = ux * p.bx + uy * p.by, sp = uy * p.bx - ux * p.by;  // u in the frame
+    const double* s = p.side;
+    const bool below = sp < 0.0;  // the mirror gap, its legs counter-clockwise
+    double e1x = below ? s[2] : s[0], e1y = below ? -s[3] : s[1];
+    double e2x = below ? s[0] : s[2], e2y = below ? -s[1] : s[3];
+    double a = (cp * e2y - sp * e2x) * p.side_inverse_det;
+    double b = (e1x * sp - e1y * cp) * p.side_inverse_det;
+    double chord = a * (below ? p.side_f2 : p.side_f1) + b * (below ? p.side_f1 : p.side_f2);
+    int64_t kind = below ? 2 : 0;
+    if (!(a > 0.0 && b > 0.0)) {
+        if (p.gaps < 2) return out;
+        const double* m = p.middle;  // π − β, π + β
+        e1x = m[0], e1y = m[1], e2x = m[0], e2y = -m[1];
+        a = (cp * e2y - sp * e2x) * p.middle_inverse_det;
+        b = (e1x * sp - e1y * cp) * p.middle_inverse_det;
+        if (!(a > 0.0 && b > 0.0)) return out;
+        chord = (a + b) * p.middle_f, kind = 1;
     }
-    double m[2];
-    if (kind < 0 && t2 < 0.25 && table.middle(t2, m) && inside(m[0], m[1], m[0], -m[1]))
-        kind = 1, legs[0] = m[0], legs[1] = m[1], legs[2] = m[0], legs[3] = -m[1];  // π ∓ β
-    if (kind < 0) return out;
-    const double inverse_r = std::sqrt(inverse_r2), r = r2 * inverse_r;
-    const double bx = w[4] * inverse_r, by = w[5] * inverse_r;
-    const Chord best = chord_of(legs[0], legs[1], legs[2], legs[3], dot * inverse_r,
-                                cross * inverse_r, c, r);
-    if (!(best.f < f)) return out;
-    out.kind = kind, out.f = best.f, out.a = best.a, out.b = best.b;
-    out.u1x = bx * best.e1x - by * best.e1y, out.u1y = by * best.e1x + bx * best.e1y;
-    out.u2x = bx * best.e2x - by * best.e2y, out.u2y = by * best.e2x + bx * best.e2y;
+    if (!(chord < f)) return out;
+    out.kind = kind, out.f = chord, out.a = a, out.b = b;
+    out.u1x = p.bx * e1x - p.by * e1y, out.u1y = p.by * e1x + p.bx * e1y;
+    out.u2x = p.bx * e2x - p.by * e2y, out.u2y = p.by * e2x + p.bx * e2y;
     return out;
 }
 
