@@ -206,3 +206,27 @@ def test_mixed_per_cell_units_are_named_as_keeping_f():
     assert planner.tables.relax_cells
     assert planner.tables.unrelaxed == ("ploughed slope",)
     assert Planner(field, neighbourhood=16, relax=False).tables.relax_cells is False
+
+
+def test_what_a_thread_keeps_changes_no_result():
+    """Each thread keeps the cells it prepared lately: the same field's costs, computed again
+    after another field filled those slots and on a thread of its own, are the same bytes."""
+    import threading
+
+    rng = np.random.default_rng(41)
+    shape = (40, 44)
+    az = rng.uniform(0, 360, shape)
+    legend = legend_of(GAINS.replace("azimuth: 200", "azimuth: {raster: az}")
+                       .replace("units:", "rasters: {az: az.tif}\nunits:"))
+    field = compile_terrain_field(np.ones(shape, int), legend, rasters={"az": az})
+    other = compile_terrain_field(np.ones(shape, int), legend, rasters={"az": az[::-1]})
+    first = Planner(field, neighbourhood=16, refine=False).cost_to_go((3, 5)).cost
+    Planner(other, neighbourhood=16, refine=False).cost_to_go((3, 5))
+    again = Planner(field, neighbourhood=16, refine=False).cost_to_go((3, 5)).cost
+    threaded = {}
+    worker = threading.Thread(target=lambda: threaded.setdefault(
+        "cost", Planner(field, neighbourhood=16, refine=False).cost_to_go((3, 5)).cost))
+    worker.start()
+    worker.join()
+    assert first.tobytes() == again.tobytes() == threaded["cost"].tobytes()
+    assert np.isfinite(first).all()
