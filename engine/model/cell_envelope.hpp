@@ -9,13 +9,10 @@
 // * for t < 1/2, a middle gap (π − β, π + β) about the direction opposite to b.
 // Its contacts make the curve p(ψ) = F·e(ψ) + F'·e⊥(ψ) (the gradients of the homogeneous cost)
 // cross itself, p(α1) = p(α2): solved by Newton's method node by node, each node seeded by its
-// neighbour's solution (the first by the sampled hull of envelope.hpp). Near t = 1 the contacts
-// run into π as (1 − t)^(1/6) and (1 − t)^(1/2), near t = 1/2 the middle gap opens as
-// (1/2 − t)^(1/2): the side table's nodes are spaced evenly in each binade of x = 1 − t², the
-// middle one's in each binade of x = 1/4 − t², and read by the bits of x, so that a node's
-// spacing is a fixed share of its x and the powers are as smooth as anywhere. A cell is looked
-// up by t² = c²/|b|² and its cone tested on ⟨u, b⟩ and u × b, which need no root: most
-// directions lie outside every gap, and roots and divisions are what a search waits on.
+// neighbour's solution (the first by the sampled hull of envelope.hpp). The contacts are powers
+// of the distance to either end of their range of t (StrongEnvelopeTable): each gap has a table
+// from either end, its nodes spaced evenly in each binade of that distance (in t², so that a
+// cell is looked up with no root).
 //
 // A cell's lookup (its frame, legs, their determinant and costs) is kept by the thread that made
 // it, in a few thousand slots keyed by the coefficients (PreparedCells): a search prices a cell
