@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from affine import Affine
 from test_envelope import brute_envelope
-from test_terrain import PER_CELL, blocky_labels, legend_of, match_or_loop, oracle_graph
+from test_terrain import gains_maps, legend_of, match_or_loop, oracle_graph
 
 from anisonav import Planner, _engine
 from anisonav.field import compile_field
@@ -164,15 +164,10 @@ def test_relaxed_per_cell_graph_against_scipy():
     equal scipy's on the graph built here, each arc costed by the fixed units' envelopes (the
     sampled hull) cell by cell."""
     found = set()
-    for seed in range(6):
-        rng = np.random.default_rng(300 + seed)
-        shape = (9, 10)
-        labels = blocky_labels(rng, shape, block=2, values=(1, 2))
-        az = rng.uniform(0, 360, shape)
-        lam = (5.0, -0.8)
-        field = compile_terrain_field(labels, legend_of(PER_CELL.replace("[5, -0.5]", "[5, -0.8]")),
-                                      rasters={"az": az})
+    lam = (5.0, -0.8)
+    for labels, az, field in gains_maps(300, lam):
         kinds = {1: ("strong", lam), 2: ("weak", (4, 9.5))}
+        shape = labels.shape
 
         def cost(r, c, u):
             kind, pair = kinds[labels[r, c]]

@@ -593,14 +593,9 @@ def test_per_cell_azimuth_raster_against_scipy():
 def test_per_cell_gains_against_scipy_loops_included():
     """Strong units with gains on random orientations: the same optimum, or both find a loop."""
     outcomes = set()
-    for seed in range(6):
-        rng = np.random.default_rng(100 + seed)
-        shape = (9, 10)
-        labels = blocky_labels(rng, shape, block=2, values=(1, 2))
-        az = rng.uniform(0, 360, shape)
-        field = compile_terrain_field(labels, legend_of(PER_CELL.replace("[5, -0.5]", "[5, -1.6]")),
-                                      rasters={"az": az})
+    for labels, az, field in gains_maps(100, (5, -1.6)):
         kinds = {1: ("strong", (5, -1.6)), 2: ("weak", (4, 9.5))}
+        shape = labels.shape
 
         def cost(r, c, u):
             kind, lam = kinds[labels[r, c]]
@@ -610,6 +605,17 @@ def test_per_cell_gains_against_scipy_loops_included():
         planner = Planner(field, neighbourhood=16, relax=False)  # F (F**: test_cell_envelope)
         outcomes.add(match_or_loop(planner, graph, shape))
     assert outcomes == {"loop", "optimum"}  # both cases were exercised
+
+
+def gains_maps(seed, lam, count=6, shape=(9, 10)):
+    """``(labels, azimuths, field)`` of ``count`` maps of 2 × 2 blocks of PER_CELL's strong unit
+    (eigenvalues ``lam``, gains) and its weak one, on random azimuths per cell."""
+    for i in range(count):
+        rng = np.random.default_rng(seed + i)
+        labels = blocky_labels(rng, shape, block=2, values=(1, 2))
+        az = rng.uniform(0, 360, shape)
+        legend = legend_of(PER_CELL.replace("[5, -0.5]", f"[{lam[0]!r}, {lam[1]!r}]"))
+        yield labels, az, compile_terrain_field(labels, legend, rasters={"az": az})
 
 
 def match_or_loop(planner, graph, shape, rtol=1e-9) -> str:
