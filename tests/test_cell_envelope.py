@@ -109,7 +109,7 @@ def test_near_t_one_the_envelope_closes_with_the_gap():
     """A barely negative eigenvalue (t → 1): the gaps close into the direction opposite b, the
     saving with them; the table is never above the hull's envelope by more than 3e-7 of the
     cost's scale (both are leg pairs, neither below F**; as the gap shrinks towards the hull's
-    sample spacing, the table is the closer).  Below the table (1 − t < 2^-40) a cell keeps F,
+    sample spacing, the table is the closer).  Below the table (1 − t² < 2^-40) a cell keeps F,
     whose saving is then below 3e-6 of the cost's scale."""
     for q in [-1e-3, -1e-6, -1e-8, -1e-10, -1e-13]:
         lam = (4.0, 4.0 * q)
@@ -120,7 +120,7 @@ def test_near_t_one_the_envelope_closes_with_the_gap():
                              np.stack([np.cos(angles), np.sin(angles)], -1))
         plain = strong_cost(c, r, angles)
         scale = math.sqrt(c + r)
-        if 1 - c / r < 2.0 ** -40:
+        if 1 - (c / r) ** 2 < 2.0 ** -40:
             np.testing.assert_array_equal(ours, plain)
             assert (plain - hull).max() <= 3e-6 * scale
             continue
