@@ -5,6 +5,7 @@ this directory on ``sys.path``, as for ``legends.py``).
 """
 from __future__ import annotations
 
+import functools
 import os
 import warnings
 from fractions import Fraction
@@ -118,6 +119,20 @@ def as_nobody(func, *args, warmup=()):
     if done.returncode != 0 or not done.stdout:
         return f"child exited {done.returncode}: {done.stderr.strip()[-2000:]}"
     return done.stdout
+
+
+@functools.lru_cache(maxsize=None)
+def offset_cells(dcol, drow) -> tuple:
+    """``(drow, dcol, fraction)`` of every cell an arc of offset ``(dcol, drow)`` crosses, from
+    its tail, row by row as the oracles walk its box: :func:`clip_fraction` is exact, so the
+    fractions do not depend on where the arc starts and are computed once per offset."""
+    cells = []
+    for rr in range(min(0, drow), max(0, drow) + 1):
+        for cc in range(min(0, dcol), max(0, dcol) + 1):
+            frac = clip_fraction((0, 0), (dcol, drow), (cc, rr))
+            if frac != 0:
+                cells.append((rr, cc, float(frac)))
+    return tuple(cells)
 
 
 def clip_fraction(p0, p1, cell):

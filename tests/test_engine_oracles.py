@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 from affine import Affine
-from conftest import clip_fraction
+from conftest import offset_cells
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
 
@@ -58,6 +58,14 @@ def oracle_graph(units, labels, jac, size, rule):
     rows, cols = labels.shape
     n = rows * cols
     src, dst, wts = [], [], []
+    costs = {}
+
+    def unit_cost(label, dc, dr, g):  # a unit's cost of an offset, computed once
+        if (label, dc, dr) not in costs:
+            kind, a = units[label]
+            costs[label, dc, dr] = oracle_cost(kind, a, g)
+        return costs[label, dc, dr]
+
     for r in range(rows):
         for c in range(cols):
             if units[labels[r, c]] is None:
@@ -72,16 +80,12 @@ def oracle_graph(units, labels, jac, size, rule):
                     w = oracle_cost(kind, a, g)
                 else:
                     w, blocked = 0.0, False
-                    for rr in range(min(r, r2), max(r, r2) + 1):
-                        for cc in range(min(c, c2), max(c, c2) + 1):
-                            frac = clip_fraction((c, r), (c2, r2), (cc, rr))
-                            if frac == 0:
-                                continue
-                            if units[labels[rr, cc]] is None:
-                                blocked = True
-                            else:
-                                kind, a = units[labels[rr, cc]]
-                                w += float(frac) * oracle_cost(kind, a, g)
+                    for drr, dcc, frac in offset_cells(dc, dr):
+                        label = labels[r + drr, c + dcc]
+                        if units[label] is None:
+                            blocked = True
+                        else:
+                            w += frac * unit_cost(label, dc, dr, g)
                     if blocked:
                         continue
                 src.append(r * cols + c)

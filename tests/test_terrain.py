@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 from affine import Affine
-from conftest import write_raster
+from conftest import offset_cells, write_raster
 from rasterio.crs import CRS
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import NegativeCycleError, bellman_ford
@@ -414,21 +414,6 @@ def test_tobler_strong_unit_costs_tobler_along_the_fall_line():
 
 # -- oracles ---------------------------------------------------------------------------------------
 
-def clip_fraction(p0, p1, cell) -> float:
-    """Fraction of the segment p0→p1 (pixel coordinates, centres at integers) inside a cell."""
-    t0, t1 = 0.0, 1.0
-    for axis in range(2):
-        lo, hi = cell[axis] - 0.5, cell[axis] + 0.5
-        d = p1[axis] - p0[axis]
-        if d == 0:
-            if not lo <= p0[axis] <= hi:
-                return 0.0
-            continue
-        a, b = (lo - p0[axis]) / d, (hi - p0[axis]) / d
-        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
-    return max(0.0, t1 - t0)
-
-
 def oracle_graph(cost_per_metre, passable, jac, size, rule, heights=None, k=0.0):
     """Explicit CSR graph; ``cost_per_metre(row, col, u)`` from the definitions; + k·Δh."""
     rows, cols = passable.shape
@@ -448,15 +433,14 @@ def oracle_graph(cost_per_metre, passable, jac, size, rule, heights=None, k=0.0)
                     w = length * cost_per_metre(r, c, u)
                 else:
                     w, blocked = 0.0, False
-                    for rr in range(min(r, r2), max(r, r2) + 1):
-                        for cc in range(min(c, c2), max(c, c2) + 1):
-                            frac = clip_fraction((c, r), (c2, r2), (cc, rr))
-                            if frac <= 1e-12:
-                                continue
-                            if not passable[rr, cc]:
-                                blocked = True
-                            else:
-                                w += frac * length * cost_per_metre(rr, cc, u)
+                    for drr, dcc, frac in offset_cells(dc, dr):
+                        rr, cc = r + drr, c + dcc
+                        if frac <= 1e-12:
+                            continue
+                        if not passable[rr, cc]:
+                            blocked = True
+                        else:
+                            w += frac * length * cost_per_metre(rr, cc, u)
                     if blocked:
                         continue
                 if heights is not None:
