@@ -31,7 +31,6 @@
 #include <memory>
 #include <numbers>
 
-#include "core/infinity.hpp"
 #include "model/envelope.hpp"
 
 namespace anisonav {
@@ -54,6 +53,7 @@ template <int Width>
 struct BinadeTable {
     static constexpr int kLowest = -40, kStepBits = 7, kSteps = 1 << kStepBits;
     static constexpr int kNodes = -kLowest * kSteps + 1;
+    static constexpr double kFirst = 1.0 / static_cast<double>(uint64_t{1} << -kLowest);
 
     static double node_x(int i) {
         return std::ldexp(1.0 + static_cast<double>(i % kSteps) / kSteps, kLowest + i / kSteps);
@@ -61,7 +61,7 @@ struct BinadeTable {
 
     // Linear interpolation at x (< 1); below the first node false, or its values if clamp.
     bool read(double x, double* out, bool clamp) const {
-        if (!(x >= 0x1p-40)) {
+        if (!(x >= kFirst)) {
             if (!clamp) return false;
             for (int j = 0; j < Width; ++j) out[j] = nodes[j];
             return true;
@@ -193,44 +193,51 @@ inline std::vector<EnvelopeGap> hull_seeds(double t) {
 
 }  // namespace envelope_detail
 
+namespace envelope_detail {
+
+// A table's contacts (Width / 2 angles a node) from the node nearest split_x both ways, each node
+// seeded by the last (where solve does not settle, the neighbour's contacts); the first seeded
+// by seed_of, at that node's t.
+template <int Width, class TOf, class SeedOf, class Solve>
+void fill(BinadeTable<Width>& table, double split_x, TOf t_of, SeedOf seed_of, Solve solve) {
+    using Table = BinadeTable<Width>;
+    int start = 0;
+    while (Table::node_x(start + 1) <= split_x) ++start;
+    const std::array<double, Width / 2> seed = seed_of(t_of(Table::node_x(start)));
+    for (int direction : {-1, 1}) {
+        std::array<double, Width / 2> angles = seed;
+        for (int i = start; i >= 0 && i < Table::kNodes; i += direction) {
+            std::array<double, Width / 2> trial = angles;
+            if (solve(t_of(Table::node_x(i)), trial)) angles = trial;
+            for (int j = 0; j < Width / 2; ++j)
+                table.nodes[Width * i + 2 * j] = std::cos(angles[j]),
+                table.nodes[Width * i + 2 * j + 1] = std::sin(angles[j]);
+        }
+    }
+}
+
+}  // namespace envelope_detail
+
 inline StrongEnvelopeTable::StrongEnvelopeTable() {
     using namespace envelope_detail;
     constexpr double low = kLoopT * kLoopT;
-    // Each table from the node nearest its split both ways, every node seeded by the last.
-    const auto side = [](BinadeTable<4>& table, double split_x, auto t_of) {
-        int start = 0;
-        while (BinadeTable<4>::node_x(start + 1) <= split_x) ++start;
-        const std::vector<EnvelopeGap> seed = hull_seeds(t_of(BinadeTable<4>::node_x(start)));
-        for (int direction : {-1, 1}) {
-            double a1 = seed.empty() ? 1.5 : seed.front().first;
-            double a2 = seed.empty() ? 2.6 : seed.front().second;
-            for (int i = start; i >= 0 && i < BinadeTable<4>::kNodes; i += direction) {
-                double x1 = a1, x2 = a2;
-                if (solve_side(t_of(BinadeTable<4>::node_x(i)), x1, x2))
-                    a1 = x1, a2 = x2;  // else the neighbour's contacts
-                double* node = &table.nodes[4 * i];
-                node[0] = std::cos(a1), node[1] = std::sin(a1);
-                node[2] = std::cos(a2), node[3] = std::sin(a2);
-            }
-        }
+    const auto side_seed = [](double t) {
+        const std::vector<EnvelopeGap> g = hull_seeds(t);
+        return g.empty() ? std::array<double, 2>{1.5, 2.6}
+                         : std::array<double, 2>{g.front().first, g.front().second};
     };
-    side(side_high_, 1.0 - kSideSplit, [](double x) { return clamped_t(1.0 - x); });
-    side(side_low_, kSideSplit - low, [](double x) { return clamped_t(low + x); });
-    const auto middle = [](BinadeTable<2>& table, double split_x, auto t_of) {
-        int start = 0;
-        while (BinadeTable<2>::node_x(start + 1) <= split_x) ++start;
-        const std::vector<EnvelopeGap> seed = hull_seeds(t_of(BinadeTable<2>::node_x(start)));
-        for (int direction : {-1, 1}) {
-            double psi = seed.size() == 3 ? seed[1].first : 2.2;
-            for (int i = start; i >= 0 && i < BinadeTable<2>::kNodes; i += direction) {
-                double x = psi;
-                if (solve_middle(t_of(BinadeTable<2>::node_x(i)), x)) psi = x;
-                table.nodes[2 * i] = std::cos(psi), table.nodes[2 * i + 1] = std::sin(psi);
-            }
-        }
+    const auto side = [](double t, std::array<double, 2>& a) { return solve_side(t, a[0], a[1]); };
+    fill(side_high_, 1.0 - kSideSplit, [](double x) { return clamped_t(1.0 - x); }, side_seed, side);
+    fill(side_low_, kSideSplit - low, [](double x) { return clamped_t(low + x); }, side_seed, side);
+    const auto middle_seed = [](double t) {
+        const std::vector<EnvelopeGap> g = hull_seeds(t);
+        return std::array<double, 1>{g.size() == 3 ? g[1].first : 2.2};
     };
-    middle(middle_high_, 0.25 - kMiddleSplit, [](double x) { return clamped_t(0.25 - x); });
-    middle(middle_low_, kMiddleSplit - low, [](double x) { return clamped_t(low + x); });
+    const auto middle = [](double t, std::array<double, 1>& a) { return solve_middle(t, a[0]); };
+    fill(middle_high_, 0.25 - kMiddleSplit, [](double x) { return clamped_t(0.25 - x); },
+         middle_seed, middle);
+    fill(middle_low_, kMiddleSplit - low, [](double x) { return clamped_t(low + x); }, middle_seed,
+         middle);
 }
 
 inline std::array<double, 3> StrongEnvelopeTable::contacts(double t) {
