@@ -226,9 +226,11 @@ def test_descent_gain_on_a_hill_side_against_the_graph():
     assert np.median(rel[mask]) < 0
 
 
-def test_non_convex_per_cell_fields_fall_back_to_the_graph_with_a_note():
-    """Per-cell (terrain) fields are not relaxed: a strong unit with a negative eigenvalue there
-    keeps its non-convex cost, and the graph decides."""
+def test_per_cell_gains_without_a_potential_fall_back_to_the_graph_with_a_note():
+    """Per-cell (terrain) fields' strong cells cost their convex envelope (test_eikonal_cells_
+    relaxed.py), but a strong road with a negative eigenvalue beside Tobler's hill leaves no
+    linear potential that makes every reduced cost non-negative: the graph decides, and the
+    note says why."""
     from anisonav.terrain import compile_terrain_field
 
     legend = parse_legend(
@@ -244,7 +246,8 @@ def test_non_convex_per_cell_fields_fall_back_to_the_graph_with_a_note():
     assert field.coefficients is not None
     planner = Planner(field, solver="eikonal")
     assert planner.eikonal is None and planner.method in ("dijkstra", "label-correcting")
-    assert "eikonal solver not used" in planner.solver_note and "road" in planner.solver_note
+    assert "eikonal solver not used" in planner.solver_note
+    assert "no linear potential" in planner.solver_note
     assert planner.method == Planner(field).method
 
 

@@ -49,9 +49,18 @@ View<const double, 1> vector2(nb::handle obj, const char* name) {
     return v;
 }
 
-// Run `body(costs)` with the cost policy of the field: per-cell coefficients, or per unit.
+// Calls f.template operator()<Relax>() with relax_cells as a constant.
+template <class F>
+decltype(auto) with_relax(bool relax_cells, F&& f) {
+    if (relax_cells) return f.template operator()<true>();
+    return f.template operator()<false>();
+}
+
+// Run `body(costs)` with the cost policy of the field: per-cell coefficients (relax_cells:
+// strong cells by their envelope), or per unit.
 template <class Body>
-auto with_costs(nb::handle unit_index, nb::handle unit_co, nb::handle cell_co, Body&& body) {
+auto with_costs(nb::handle unit_index, nb::handle unit_co, nb::handle cell_co, bool relax_cells,
+                Body&& body) {
     const UnitIndex index = unit_index_of(unit_index, "unit_index");
     const auto unit_rows = view_of<const double, 2>(unit_co, "unit_co");
     if (!cell_co.is_none()) {
@@ -60,8 +69,11 @@ auto with_costs(nb::handle unit_index, nb::handle unit_co, nb::handle cell_co, B
             throw nb::value_error("anisonav._engine: the eikonal solver reads six coefficients "
                                   "per cell");
         return with_unit_grid(index, [&](const auto& units) {
-            const CellCosts<std::decay_t<decltype(units)>> costs{units, unit_rows, cells};
-            return body(costs);
+            return with_relax(relax_cells, [&]<bool Relax>() {
+                const CellCosts<std::decay_t<decltype(units)>, Relax> costs{units, unit_rows,
+                                                                            cells};
+                return body(costs);
+            });
         });
     }
     return with_unit_grid(index, [&](const auto& units) {
@@ -110,8 +122,9 @@ std::pair<int64_t, int64_t> march(nb::handle field, nb::handle tables, nb::handl
     if (width > 0.0 && ring <= 0)
         throw nb::value_error("anisonav._engine: a bucket width needs a ring of buckets");
     nb::handle cell_co = field.attr("coefficients");
+    const bool relax_cells = nb::cast<bool>(tables.attr("relax_cells"));
     return with_costs(field.attr("unit_index"), tables.attr("unit_coefficients"), cell_co,
-                      [&](const auto& costs) {
+                      relax_cells, [&](const auto& costs) {
                           nb::gil_scoped_release release;
                           const MarchCounts n = run_march(costs, in, out);
                           return std::make_pair(n.popped, n.reopened);
@@ -125,12 +138,13 @@ std::tuple<double, double, double> unit_cost(nb::handle unit_co, int64_t u, doub
 }
 
 double straight(nb::handle unit_index, nb::handle passable, nb::handle unit_co, nb::handle cell_co,
-                nb::handle jac, nb::handle ell, int64_t r0, int64_t c0, int64_t r1, int64_t c1) {
+                nb::handle jac, nb::handle ell, int64_t r0, int64_t c0, int64_t r1, int64_t c1,
+                bool relax_cells) {
     const auto p = view_of<const bool, 1>(passable, "passable");
     const auto j = view_of<const double, 2>(jac, "jac");
     const auto l = vector2(ell, "ell");
     const Jacobian jacobian{j(0, 0), j(0, 1), j(1, 0), j(1, 1)};
-    return with_costs(unit_index, unit_co, cell_co, [&](const auto& costs) {
+    return with_costs(unit_index, unit_co, cell_co, relax_cells, [&](const auto& costs) {
         return straight_cost(costs, p, jacobian, l[0], l[1], r0, c0, r1, c1);
     });
 }
@@ -186,13 +200,13 @@ double causal(nb::handle co, nb::handle jac, nb::handle ell, nb::handle offsets,
                              l[0], l[1], o, samples);
     }
     if (row.shape[0] < 6) throw nb::value_error("anisonav._engine: co must hold six coefficients");
-    const CellCoefficients cell{row.data, row.stride[0]};
+    const CellCoefficients<false> cell{row.data, row.stride[0]};
     return causal_margin(cell, jacobian, l[0], l[1], o, samples);
 }
 
 double cells_causal_margin(nb::handle unit_index, nb::handle passable, nb::handle cell_co,
                            nb::handle row_class, nb::handle jacs, nb::handle ell, nb::handle offsets,
-                           int64_t samples, nb::handle skip) {
+                           int64_t samples, nb::handle skip, bool relax_cells) {
     const UnitIndex units = unit_index_of(unit_index, "unit_index");
     const auto p = view_of<const bool, 1>(passable, "passable");
     const auto cc = view_of<const double, 3>(cell_co, "cell_co");
@@ -202,11 +216,14 @@ double cells_causal_margin(nb::handle unit_index, nb::handle passable, nb::handl
     const auto o = view_of<const int64_t, 2>(offsets, "offsets");
     const auto s = view_of<const uint8_t, 2>(skip, "skip");
     nb::gil_scoped_release release;
-    return cells_causal(units, p, cc, rc, j, l[0], l[1], o, samples, s);
+    return with_relax(relax_cells, [&]<bool Relax>() {
+        return cells_causal<Relax>(units, p, cc, rc, j, l[0], l[1], o, samples, s);
+    });
 }
 
 double half_causal_margin(nb::handle interior, nb::handle cell_co, nb::handle row_class,
-                          nb::handle jacs, nb::handle ell, nb::handle offsets, int64_t samples) {
+                          nb::handle jacs, nb::handle ell, nb::handle offsets, int64_t samples,
+                          bool relax_cells) {
     const auto i = view_of<uint8_t, 2>(interior, "interior");
     const auto cc = view_of<const double, 3>(cell_co, "cell_co");
     const auto rc = view_of<const int32_t, 1>(row_class, "row_class");
@@ -214,7 +231,9 @@ double half_causal_margin(nb::handle interior, nb::handle cell_co, nb::handle ro
     const auto l = vector2(ell, "ell");
     const auto o = view_of<const int64_t, 2>(offsets, "offsets");
     nb::gil_scoped_release release;
-    return half_causal(i, cc, rc, j, l[0], l[1], o, samples);
+    return with_relax(relax_cells, [&]<bool Relax>() {
+        return half_causal<Relax>(i, cc, rc, j, l[0], l[1], o, samples);
+    });
 }
 
 bool passable_segment(nb::handle unit_index, nb::handle passable, double r0, double c0, double r1,
@@ -247,13 +266,14 @@ std::pair<int64_t, bool> back_track(nb::handle dist, nb::handle edge, nb::handle
 }
 
 void line_integral(nb::handle points, nb::handle unit_index, nb::handle unit_co, nb::handle cell_co,
-                   nb::handle row_class, nb::handle jacs, nb::handle lengths, nb::handle costs) {
+                   nb::handle row_class, nb::handle jacs, nb::handle lengths, nb::handle costs,
+                   bool relax_cells) {
     const auto pts = view_of<const double, 2>(points, "points");
     const auto rc = view_of<const int32_t, 1>(row_class, "row_class");
     const auto j = view_of<const double, 3>(jacs, "jacs");
     const auto len = view_of<double, 1>(lengths, "lengths");
     const auto out = view_of<double, 1>(costs, "costs");
-    with_costs(unit_index, unit_co, cell_co, [&](const auto& policy) {
+    with_costs(unit_index, unit_co, cell_co, relax_cells, [&](const auto& policy) {
         nb::gil_scoped_release release;
         polyline_cost(policy, pts, rc, j, len, out);
         return 0;
@@ -280,7 +300,9 @@ void bind_eikonal(nb::module_& m) {
     m.def("eikonal_straight_cost", &straight, nb::arg("unit_index"), nb::arg("passable"),
           nb::arg("unit_co"), nb::arg("cell_co").none(), nb::arg("jac"), nb::arg("ell"),
           nb::arg("r0"), nb::arg("c0"), nb::arg("r1"), nb::arg("c1"),
-          "Reduced cost of the straight segment between two cell centres (cell_co None: per unit).");
+          nb::arg("relax_cells") = false,
+          "Reduced cost of the straight segment between two cell centres (cell_co None: per "
+          "unit; relax_cells: strong cells by their convex envelope).");
     m.def("eikonal_edge_minimisers", &minimisers, "Fill the table of edge minimisers `out`.");
     m.def("eikonal_interior_cells", &interior, "Mark one-unit neighbourhoods in `out` (zeros).");
     m.def("eikonal_clear_cells", &clear, "Clear the cells near impassable ones in `out` (ones).");
@@ -297,8 +319,9 @@ void bind_eikonal(nb::module_& m) {
           "Back-track from the goal into `points`: (number of points, ok).");
     m.def("eikonal_polyline_cost", &line_integral, nb::arg("points"), nb::arg("unit_index"),
           nb::arg("unit_co"), nb::arg("cell_co").none(), nb::arg("row_class"), nb::arg("jacs"),
-          nb::arg("lengths"), nb::arg("costs"),
-          "Per-unit lengths and costs of a polyline, added into `lengths` and `costs`.");
+          nb::arg("lengths"), nb::arg("costs"), nb::arg("relax_cells") = false,
+          "Per-unit lengths and costs of a polyline, added into `lengths` and `costs` "
+          "(relax_cells: strong cells by their convex envelope).");
     m.def("eikonal_arriving_directions", &directions,
           "Each cell's polygon vertex nearest to its arriving move, into `out`.");
 }

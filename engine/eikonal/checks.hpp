@@ -42,21 +42,28 @@ inline Jacobian jacobian_of(const View<const double, 3>& jacs, int64_t klass) {
     return {jacs(klass, 0, 0), jacs(klass, 0, 1), jacs(klass, 1, 0), jacs(klass, 1, 1)};
 }
 
-// A cell's own six coefficients as a cost.
+// A cell's own six coefficients as a cost (with Relax, a strong cell's convex envelope, as the
+// march prices it then).
+template <bool Relax>
 struct CellCoefficients {
     const double* k;
     int64_t s;
     CostGrad operator()(double dx, double dy) const {
-        return cost_and_gradient(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy);
+        const CostGrad plain =
+            cost_and_gradient(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy);
+        return cell_cost<Relax>(k, s, dx, dy, -1.0, plain);
     }
 };
 
-inline CellCoefficients cell_coefficients(const View<const double, 3>& cell_co, int64_t r, int64_t c) {
+template <bool Relax>
+CellCoefficients<Relax> cell_coefficients(const View<const double, 3>& cell_co, int64_t r,
+                                          int64_t c) {
     return {&cell_co(r, c, 0), cell_co.stride[2]};
 }
 
 // The least margin over passable cells not marked kHalf in `skip` (1×1: no marks).
-inline double cells_causal(const UnitIndex& units, const View<const bool, 1>& passable,
+template <bool Relax>
+double cells_causal(const UnitIndex& units, const View<const bool, 1>& passable,
                            const View<const double, 3>& cell_co, const View<const int32_t, 1>& row_class,
                            const View<const double, 3>& jacs, double lx, double ly,
                            const View<const int64_t, 2>& offsets, int64_t samples,
@@ -68,7 +75,7 @@ inline double cells_causal(const UnitIndex& units, const View<const bool, 1>& pa
         const Jacobian j = jacobian_of(jacs, row_class[r]);
         for (int64_t c = 0; c < cols; ++c)
             if (passable[units(r, c)] && !(mapped && (skip(r, c) & kHalf)))
-                least = py_min(least, causal_margin(cell_coefficients(cell_co, r, c), j, lx, ly,
+                least = py_min(least, causal_margin(cell_coefficients<Relax>(cell_co, r, c), j, lx, ly,
                                                     offsets, samples));
     }
     return least;
@@ -76,7 +83,8 @@ inline double cells_causal(const UnitIndex& units, const View<const bool, 1>& pa
 
 // The least margin of the 16-neighbour polygon over the cells marked kHalf; cells where it is
 // negative lose the mark.
-inline double half_causal(const View<uint8_t, 2>& interior, const View<const double, 3>& cell_co,
+template <bool Relax>
+double half_causal(const View<uint8_t, 2>& interior, const View<const double, 3>& cell_co,
                           const View<const int32_t, 1>& row_class, const View<const double, 3>& jacs,
                           double lx, double ly, const View<const int64_t, 2>& offsets,
                           int64_t samples) {
@@ -85,7 +93,7 @@ inline double half_causal(const View<uint8_t, 2>& interior, const View<const dou
         const Jacobian j = jacobian_of(jacs, row_class[r]);
         for (int64_t c = 0; c < interior.shape[1]; ++c) {
             if (!(interior(r, c) & kHalf)) continue;
-            const double m = causal_margin(cell_coefficients(cell_co, r, c), j, lx, ly, offsets,
+            const double m = causal_margin(cell_coefficients<Relax>(cell_co, r, c), j, lx, ly, offsets,
                                            samples);
             if (m < 0.0)
                 interior(r, c) = static_cast<uint8_t>(interior(r, c) & (255 - kHalf));

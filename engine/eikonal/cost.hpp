@@ -1,9 +1,9 @@
 // The cost per metre of the eikonal solver: F(d) of a ground displacement and its gradient.
 //
 // F(d) = sqrt(dᵀWd) + s(c|d|² + |d|⟨b, d⟩), coefficients [w11, w12, w22, c, b1, b2]; per-unit
-// rows also carry the gaps of the unit's convex envelope F** (linear in each gap).  The
-// arithmetic follows the Python reference operation by operation, so that values agree to
-// the last bit.
+// rows also carry the gaps of the unit's convex envelope F** (linear in each gap), and strong
+// cells of per-cell fields cost theirs (model/cell_envelope.hpp).  The arithmetic follows the
+// Python reference operation by operation, so that values agree to the last bit.
 #pragma once
 
 #include <cmath>
@@ -12,6 +12,7 @@
 
 #include "core/views.hpp"
 #include "eikonal/root.hpp"
+#include "model/cell_envelope.hpp"
 #include "eikonal/unit_grid.hpp"
 
 namespace anisonav::eikonal {
@@ -179,8 +180,49 @@ struct UnitCosts {
     }
 };
 
-// The cost policy of per-cell (terrain) fields: every cell has its own six coefficients.
-template <class Units>
+// F** of a strong cell of six coefficients (k, stride s) with a negative eigenvalue along d
+// (|d| = n, or n < 0: not known yet), given F there: F itself unless d lies in a gap of its envelope, where F** is
+// linear, its gradient the p with ⟨p, u1⟩ = F(u1) and ⟨p, u2⟩ = F(u2) at the gap's legs.
+[[gnu::noinline]] inline CostGrad strong_cell_cost(const double* k, int64_t s, double dx,
+                                                   double dy, double n, const CostGrad& plain) {
+    if (n < 0.0) n = root(dx * dx + dy * dy);
+    if (!(n > 0.0)) return plain;
+    const double w[6] = {0.0, 0.0, 0.0, k[3 * s], k[4 * s], k[5 * s]};
+    const double inv_n = 1.0 / n;
+    const CellGap g = strong_cell_gap(w, dx * inv_n, dy * inv_n, plain.f * inv_n);
+    if (g.kind < 0) return plain;
+    const double f1 = envelope_detail::signed_root(w[3] + w[4] * g.u1x + w[5] * g.u1y);
+    const double f2 = envelope_detail::signed_root(w[3] + w[4] * g.u2x + w[5] * g.u2y);
+    const double det = g.u1x * g.u2y - g.u1y * g.u2x;
+    return {n * g.f, (f1 * g.u2y - f2 * g.u1y) / det, (g.u1x * f2 - g.u2x * f1) / det};
+}
+
+// The same, told apart inline from the cells it cannot change (weak, mixed and convex strong
+// cells, frictions), which keep F at the price of a few comparisons.
+inline CostGrad relaxed_cell_cost(const double* k, int64_t s, double dx, double dy, double n,
+                                  const CostGrad& plain) {
+    const double c = k[3 * s], b1 = k[4 * s], b2 = k[5 * s];
+    if (k[0] != 0.0 || k[s] != 0.0 || k[2 * s] != 0.0 || !(c > 0.0) ||
+        !(c * c < b1 * b1 + b2 * b2))
+        return plain;
+    return strong_cell_cost(k, s, dx, dy, n, plain);
+}
+
+// A per-cell cost: F of the cell's six coefficients, or with Relax a strong cell's F** (the
+// march is compiled both ways, so that fields with no such cell pay nothing for the test).
+template <bool Relax>
+inline CostGrad cell_cost(const double* k, int64_t s, double dx, double dy, double n,
+                          const CostGrad& plain) {
+    if constexpr (Relax) {
+        return relaxed_cell_cost(k, s, dx, dy, n, plain);
+    } else {
+        return plain;
+    }
+}
+
+// The cost policy of per-cell (terrain) fields: every cell has its own six coefficients (with
+// Relax, a strong cell with a negative eigenvalue its convex envelope).
+template <class Units, bool Relax>
 struct CellCosts {
     static constexpr bool per_cell = true;
     Units units;
@@ -192,18 +234,22 @@ struct CellCosts {
     CostGrad cost(int64_t r, int64_t c, double dx, double dy) const {
         const double* k = row(r, c);
         const int64_t s = cell_co.stride[2];
-        return cost_and_gradient(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy);
+        const CostGrad plain =
+            cost_and_gradient(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy);
+        return cell_cost<Relax>(k, s, dx, dy, -1.0, plain);
     }
     CostGrad cost_at(double n, double inv_n, int64_t r, int64_t c, double dx, double dy) const {
         const double* k = row(r, c);
         const int64_t s = cell_co.stride[2];
-        return cost_and_gradient_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy, n,
-                                   inv_n);
+        const CostGrad plain = cost_and_gradient_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s],
+                                                   k[5 * s], dx, dy, n, inv_n);
+        return cell_cost<Relax>(k, s, dx, dy, n, plain);
     }
     double cost_only_at(double n, int64_t r, int64_t c, double dx, double dy) const {
         const double* k = row(r, c);
         const int64_t s = cell_co.stride[2];
-        return cost_only_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy, n);
+        const double f = cost_only_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy, n);
+        return cell_cost<Relax>(k, s, dx, dy, n, {f, 0.0, 0.0}).f;
     }
     std::pair<const void*, const void*> row_span(int64_t r, int64_t c0, int64_t c1) const {
         return {row(r, c0), row(r, c1) + 5 * cell_co.stride[2] + 1};

@@ -128,6 +128,18 @@ void py_cell_envelope(std::vector<double> coefficients, nb::handle ux_obj, nb::h
     }
 }
 
+// Per cell of (rows, cols, 6) coefficients: whether its envelope comes from the table.
+void py_cell_envelopes(nb::handle coefficients_obj, nb::handle out_obj) {
+    const auto w = dense_of<const double, 3>(coefficients_obj, "coefficients");
+    const auto out = dense_of<bool, 2>(out_obj, "out");
+    if (w.shape[2] != 6 || out.shape[0] != w.shape[0] || out.shape[1] != w.shape[1])
+        throw nb::value_error("anisonav._engine: cell_envelopes needs (rows, cols, 6) "
+                              "coefficients and out of (rows, cols)");
+    nb::gil_scoped_release release;
+    for (int64_t r = 0; r < w.shape[0]; ++r)
+        for (int64_t c = 0; c < w.shape[1]; ++c) out(r, c) = has_cell_envelope(&w(r, c, 0));
+}
+
 }  // namespace
 
 void bind_model(nb::module_& m) {
@@ -154,6 +166,9 @@ void bind_model(nb::module_& m) {
           "F** of a cell's six coefficients along unit vectors (the table of strong cells): "
           "rows [F**, gap kind (-1: none; 0, 1, 2: side above b, middle, side below), a, b, "
           "u1x, u1y, u2x, u2y].");
+    m.def("model_cell_envelopes", &py_cell_envelopes, "coefficients"_a, "out"_a,
+          "Per cell of (rows, cols, 6) C-contiguous coefficients, whether it costs its convex "
+          "envelope F** (a strong cell with a negative eigenvalue and no gaining loop).");
     m.def("model_strong_contacts", &StrongEnvelopeTable::contacts, "t"_a,
           "The exact contacts (alpha1, alpha2, pi - beta) of s(t + cos psi)'s envelope, by "
           "Newton's method from the sampled hull (NaN: no such gap).");

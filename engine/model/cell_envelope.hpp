@@ -327,6 +327,14 @@ inline const PreparedCell& prepared(const double* w) {
 
 }  // namespace envelope_detail
 
+// Whether a cell of coefficients w (six) costs an envelope from the table (a strong cell with a
+// negative eigenvalue that admits no gaining loop on its own).
+inline bool has_cell_envelope(const double* w) {
+    PreparedCell p;
+    envelope_detail::prepare(p, w);
+    return p.gaps > 0;
+}
+
 // The envelope of a strong cell of coefficients w (six; the weak part zero) along the unit
 // vector (ux, uy) where it lies below f = F(u); kind −1 where it does not (convex cells, a
 // direction outside every gap, mixed cells, whose envelope the table does not hold).
@@ -334,6 +342,7 @@ inline const PreparedCell& prepared(const double* w) {
                                                     double f) {
     CellGap out;
     if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0 || !(w[3] > 0.0)) return out;  // no table
+    if (!(w[3] * w[3] < w[4] * w[4] + w[5] * w[5])) return out;  // convex: prepare's own test
     const PreparedCell& p = envelope_detail::prepared(w);
     if (p.gaps == 0) return out;
     const double cp = ux * p.bx + uy * p.by, sp = uy * p.bx - ux * p.by;  // u in the frame

@@ -9,7 +9,9 @@
   makes the sum non-convex whatever the weak part (its root's kink of infinite slope).  A
   per-unit strong or mixed unit with a negative eigenvalue is replaced by its convex envelope
   ``F**`` (:func:`anisonav.search.eikonal.march.unit_coefficients`) unless it admits gaining
-  loops on its own; per-cell (terrain) fields are not relaxed.
+  loops on its own; so is every strong cell of a per-cell (terrain) field, from the engine's
+  table of strong envelopes (:func:`relaxed_cells`).  Mixed cells of per-cell fields keep
+  ``F``.
 * **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
   least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
   each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``
@@ -27,7 +29,7 @@ from .march import polygon_offsets
 CAUSALITY_SAMPLES = 5
 
 
-def half_causality_margin(field, interior, potential) -> float:
+def half_causality_margin(field, interior, potential, relax_cells=False) -> float:
     """Keep the 16-neighbour polygon (the :data:`~anisonav.search.eikonal.march.HALF` mark of
     ``interior``, in place) only on cells where it is causal; the least margin over those
     (inf if none).  Every update of such a cell interpolates values of its own polygon's
@@ -36,7 +38,7 @@ def half_causality_margin(field, interior, potential) -> float:
     offsets = polygon_offsets(16)
     return float(_engine.eikonal_half_causal(interior, field.coefficients, field.row_class,
                                              field.jacobians, np.asarray(potential, dtype=float),
-                                             offsets, CAUSALITY_SAMPLES))
+                                             offsets, CAUSALITY_SAMPLES, bool(relax_cells)))
 
 
 def causality_margin(field, tables, potential, skip=None) -> float:
@@ -52,7 +54,8 @@ def causality_margin(field, tables, potential, skip=None) -> float:
         return float(_engine.eikonal_cells_causal(field.unit_index, field.passable,
                                                   field.coefficients, field.row_class,
                                                   field.jacobians, ell, tables.offsets,
-                                                  CAUSALITY_SAMPLES, skip))
+                                                  CAUSALITY_SAMPLES, skip,
+                                                  bool(tables.relax_cells)))
     usable = np.nonzero(field.present & field.passable)[0]
     least = np.inf
     for jac in np.unique(field.jacobians, axis=0):
@@ -62,9 +65,20 @@ def causality_margin(field, tables, potential, skip=None) -> float:
     return float(least)
 
 
+def relaxed_cells(coefficients) -> np.ndarray:
+    """Per cell of ``(rows, cols, 6)`` coefficients, whether the engine prices it by its convex
+    envelope ``F**`` (a strong cell with a negative eigenvalue and no gaining loop of its
+    own), which is convex."""
+    coefficients = np.ascontiguousarray(coefficients, dtype=np.float64)
+    out = np.zeros(coefficients.shape[:2], dtype=bool)
+    _engine.model_cell_envelopes(coefficients, out)
+    return out
+
+
 def _nonconvex(co) -> np.ndarray:
     """Rows of coefficients ``(..., 6)`` (or unit rows with envelope gaps, which are convex)
-    whose cost per metre is not convex."""
+    whose cost per metre is not convex (as priced: per-cell strong cells by their envelope are
+    excluded by the caller)."""
     co = np.asarray(co, dtype=float)
     w11, w12, w22, c, b1, b2 = np.moveaxis(co[..., :6], -1, 0)
     weak_bad = (w11 < 0) | (w22 < 0) | (w11 * w22 - w12 * w12 < -1e-12 * (w11 * w11 + w22 * w22))
@@ -83,6 +97,17 @@ def nonconvex_units(field, tables) -> list[str]:
     found = set()
     for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
         index = field.unit_index[r:r + 256]
-        bad = _nonconvex(field.coefficients[r:r + 256]) & field.passable[index]
+        block = field.coefficients[r:r + 256]
+        bad = _nonconvex(block) & ~relaxed_cells(block) & field.passable[index]
         found.update(np.unique(index[bad]).tolist())
+    return [field.names[u] for u in sorted(found)]
+
+
+def relaxed_cell_units(field) -> list[str]:
+    """Names of the passable units of a per-cell field with cells priced by their envelope."""
+    found = set()
+    for r in range(0, field.shape[0], 256):
+        index = field.unit_index[r:r + 256]
+        relaxed = relaxed_cells(field.coefficients[r:r + 256]) & field.passable[index]
+        found.update(np.unique(index[relaxed]).tolist())
     return [field.names[u] for u in sorted(found)]

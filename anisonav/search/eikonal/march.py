@@ -98,6 +98,10 @@ class EikonalTables:
         ``[w11, w12, w22, c, b1, b2]`` of each unit (see
         :func:`anisonav.search.costs.arcs.cell_cost_per_length`) and its convex envelope's gaps
         (:func:`unit_coefficients`); per-cell fields use their own six.
+    relax_cells : bool
+        Per-cell fields: whether some passable cell costs its convex envelope ``F**`` (a strong
+        cell with a negative eigenvalue, :func:`~anisonav.search.eikonal.checks.relaxed_cells`);
+        the kernels then test every cell for one, else they price ``F`` alone.
     """
 
     offsets: np.ndarray
@@ -110,6 +114,7 @@ class EikonalTables:
     tri_dcol: np.ndarray
     tri_drow: np.ndarray
     unit_coefficients: np.ndarray
+    relax_cells: bool = False
 
 
 def polygon_offsets(size: int) -> np.ndarray:
@@ -239,16 +244,18 @@ def edge_minimisers(unit_co, jacs, ell, offsets, vertex, weak, units, samples):
     return out
 
 
-def straight_cost(unit_index, passable, unit_co, cell_co, per_cell, jac, ell, r0, c0, r1, c1):
+def straight_cost(unit_index, passable, unit_co, cell_co, per_cell, jac, ell, r0, c0, r1, c1,
+                  relax_cells=False):
     """Reduced cost of the straight segment between two cell centres (+inf through impassable).
 
     The exact line integral of the per-cell cost: the segment is cut where it crosses cell
-    boundaries and each piece costs its cell's ``F`` of the whole displacement times its share.
+    boundaries and each piece costs its cell's ``F`` (``relax_cells``: a strong cell's ``F**``)
+    of the whole displacement times its share.
     """
     return _engine.eikonal_straight_cost(unit_index, passable, unit_co,
                                          cell_co if per_cell else None, jac,
                                          np.asarray(ell, dtype=float), int(r0), int(c0), int(r1),
-                                         int(c1))
+                                         int(c1), bool(relax_cells))
 
 
 def interior_cells(unit_index, passable, radius):

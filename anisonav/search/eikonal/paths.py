@@ -43,15 +43,18 @@ def trace(dist, edge, tpar, offsets, unit_index, passable, start_r, start_c, goa
     return points[:n], ok
 
 
-def polyline_cost(points, unit_index, unit_co, cell_co, per_cell, row_class, jacs, n_units):
-    """Exact line integral of the per-cell cost along a polyline of (row, col) points.
+def polyline_cost(points, unit_index, unit_co, cell_co, per_cell, row_class, jacs, n_units,
+                  relax_cells=False):
+    """Exact line integral of the per-cell cost (``relax_cells``: strong cells by their convex
+    envelope, as the march prices them) along a polyline of (row, col) points.
 
     Returns per-unit ground lengths and costs, ``(lengths (U,), costs (U,))``.
     """
     lengths = np.zeros(n_units)
     costs = np.zeros(n_units)
     _engine.eikonal_polyline_cost(np.asarray(points, dtype=float), unit_index, unit_co,
-                                  cell_co if per_cell else None, row_class, jacs, lengths, costs)
+                                  cell_co if per_cell else None, row_class, jacs, lengths, costs,
+                                  bool(relax_cells))
     return lengths, costs
 
 

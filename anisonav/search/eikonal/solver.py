@@ -3,10 +3,10 @@
 :class:`EikonalSolver` is what ``Planner(..., solver='eikonal')`` uses.  Preparing it
 
 1. checks that every unit present has a convex cost per metre (:mod:`.checks`), per-unit
-   strong and mixed units with a negative eigenvalue through their convex envelope ``F**``; a
-   non-convex one (a per-cell cost with a negative eigenvalue, or a unit without a finite
-   envelope) makes the solver unusable for the field (``reason``), and the planner falls back
-   to the graph;
+   strong and mixed units with a negative eigenvalue through their convex envelope ``F**``,
+   and so strong cells of per-cell fields; a non-convex one (a mixed per-cell cost with a
+   negative eigenvalue, or a unit or cell without a finite envelope) makes the solver unusable
+   for the field (``reason``), and the planner falls back to the graph;
 2. finds a linear potential ``ℓ`` with ``F(u) ≥ ⟨ℓ, u⟩`` over 48 directions (the graph's LP;
    zero on geographic rasters, whose rows have different Jacobians): the solver runs on the
    reduced costs ``F − ⟨ℓ, ·⟩`` and adds ``⟨ℓ, X − X_start⟩`` back.  Without one (gains that
@@ -29,7 +29,12 @@ from ..choices import EIKONAL_ORDERS
 from ..costs.arcs import cell_cost_range
 from ..exact.buckets import MAX_RING
 from ..results import CostToGo, Path, UnitShare
-from .checks import causality_margin, half_causality_margin, nonconvex_units
+from .checks import (
+    causality_margin,
+    half_causality_margin,
+    nonconvex_units,
+    relaxed_cell_units,
+)
 from .march import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
@@ -94,8 +99,8 @@ class EikonalSolver:
         Whether some cost per metre is negative (gains).
     relaxed : list of str
         Units present whose cost is replaced by its convex envelope ``F**`` (strong units with
-        a negative eigenvalue): their optimum zig-zags finer than any cell, and the solver's
-        costs are those of the limit.
+        a negative eigenvalue; of per-cell fields, the units with such cells): their optimum
+        zig-zags finer than any cell, and the solver's costs are those of the limit.
     """
 
     def __init__(self, field, stencil_size=None, source_radius=DEFAULT_SOURCE_RADIUS,
@@ -156,7 +161,8 @@ class EikonalSolver:
                                      int(np.abs(self.tables.offsets).max()))
         half = np.inf
         if half_polygon_cells(field.unit_index, field.passable, self._interior, HALF_RADIUS):
-            half = half_causality_margin(field, self._interior, self.potential)  # drops marks
+            half = half_causality_margin(field, self._interior, self.potential,  # drops marks
+                                         self.tables.relax_cells)
             self.half_cells = int(np.count_nonzero(self._interior & HALF))
         return min(half, causality_margin(field, self.tables, self.potential,
                                           skip=self._interior))
@@ -164,8 +170,12 @@ class EikonalSolver:
     def _prepare(self, size):
         self.stencil_size = size
         self.tables = build_eikonal_tables(self.field, size)
-        relaxed = (self.tables.unit_coefficients[:, 6] > 0) & self.field.present
-        self.relaxed = [self.field.names[u] for u in np.nonzero(relaxed)[0]]
+        if self.field.coefficients is None:
+            relaxed = (self.tables.unit_coefficients[:, 6] > 0) & self.field.present
+            self.relaxed = [self.field.names[u] for u in np.nonzero(relaxed)[0]]
+        else:
+            self.relaxed = relaxed_cell_units(self.field)
+            self.tables = replace(self.tables, relax_cells=bool(self.relaxed))
         bad = nonconvex_units(self.field, self.tables)
         if bad:
             self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a "
@@ -208,7 +218,7 @@ class EikonalSolver:
         ground = np.einsum("cij,kj->cki", field.jacobians, offsets)
         if field.coefficients is not None:
             least, _ = cell_cost_range(field.unit_index, field.passable, field.row_class,
-                                       field.coefficients, ground)
+                                       field.coefficients, ground, relax=True)
         else:
             usable = np.nonzero(field.present & field.passable)[0]
             unit_cells = np.ascontiguousarray(  # (u, 1, 1, 6)
@@ -277,7 +287,7 @@ class EikonalSolver:
         cell_co = field.coefficients if per_cell else np.zeros((1, 1, 6))
         lengths, costs = polyline_cost(points, field.unit_index, self.tables.unit_coefficients,
                                        cell_co, per_cell, field.row_class, field.jacobians,
-                                       len(field.names))
+                                       len(field.names), self.tables.relax_cells)
         per_unit = {field.names[u]: UnitShare(float(lengths[u]), float(costs[u]))
                     for u in np.nonzero(lengths > 0)[0]}
         elevation = 0.0
