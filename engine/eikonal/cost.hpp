@@ -173,6 +173,10 @@ struct UnitCosts {
     double cost_only_at(double, int64_t r, int64_t c, double dx, double dy) const {
         return unit_row(unit_co, units(r, c)).cost_only(dx, dy);
     }
+    // cost(r, c, dx, dy).f to the last bit, without the gradient's divisions.
+    double value(int64_t r, int64_t c, double dx, double dy) const {
+        return unit_row(unit_co, units(r, c)).cost_only(dx, dy);
+    }
     // The cells (r, c0..c1) of a row, as an address range.
     std::pair<const void*, const void*> row_span(int64_t r, int64_t c0, int64_t c1) const {
         return {&units.data[r * units.row_stride + c0 * units.col_stride],
@@ -251,6 +255,7 @@ struct CellCosts {
         const double f = cost_only_n(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s], dx, dy, n);
         return cell_cost<Relax>(k, s, dx, dy, n, {f, 0.0, 0.0}).f;
     }
+    double value(int64_t r, int64_t c, double dx, double dy) const { return cost(r, c, dx, dy).f; }
     std::pair<const void*, const void*> row_span(int64_t r, int64_t c0, int64_t c1) const {
         return {row(r, c0), row(r, c1) + 5 * cell_co.stride[2] + 1};
     }

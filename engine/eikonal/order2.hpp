@@ -40,7 +40,7 @@ struct Cone {
 
     double value(double row, double col) const {
         const double pc = col - static_cast<double>(c0), pr = row - static_cast<double>(r0);
-        return costs.cost(r0, c0, j.j00 * pc + j.j01 * pr, j.j10 * pc + j.j11 * pr).f;
+        return costs.value(r0, c0, j.j00 * pc + j.j01 * pr, j.j10 * pc + j.j11 * pr);
     }
 
     CostGrad gradient(double row, double col) const {
