@@ -84,7 +84,7 @@ class _Synchronous(prefetch.BoundPrefetch):
         self.value = value
 
     @contextmanager
-    def running(self, dh, progress, scale=1.0):
+    def running(self, dh, progress, scale=1.0, state=None, parent=None):
         rows, cols = self._args[-2:]
         if self.value is None:
             self.priced = int(prefetch.fill_bounds(*self._args, self._blocks, 0,
@@ -138,13 +138,15 @@ def test_the_search_trusts_what_the_helper_wrote():
     assert dist[goal[0] * cols + goal[1]] == np.inf
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_a_real_helper_thread_leaves_the_serial_bits(monkeypatch, seed):
+@pytest.mark.parametrize("seed, shape", [(0, (150, 161)), (1, (150, 161)), (2, (150, 161)),
+                                         (3, (640, 650))])
+def test_a_real_helper_thread_leaves_the_serial_bits(monkeypatch, seed, shape):
     """With the thread forced on (small maps and one core do without it), the planner's bounded
     search returns the serial search's distances and parents bit for bit, and says how many
-    cells the thread priced."""
+    cells the thread priced; on the larger map the search state is the lazily zeroed memory
+    whose pages the thread makes resident ahead of the search (engine/astar/prefetch.hpp)."""
     rng = np.random.default_rng(2300 + seed)
-    labels = road_map(rng, (150, 161), spacing=int(rng.integers(9, 14)))
+    labels = road_map(rng, shape, spacing=int(rng.integers(9, 14)))
     field = compile_field(labels, parse_legend(legend_yaml(road_specs(rng, seed == 2))))
     planner = Planner(field, neighbourhood=32, relax=False, refine=False)
     start, goal = free_cells(labels, rng, 2)

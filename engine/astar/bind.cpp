@@ -439,13 +439,27 @@ void bind_prefetch(nb::module_& m) {
                                           PrefetchPace{chunk, lookahead, pause});
              })
         .def("start",
-             [](BoundPrefetch& self, nb::handle dh, nb::handle progress, double scale) {
+             [](BoundPrefetch& self, nb::handle dh, nb::handle progress, double scale,
+                nb::handle state, nb::handle parent) {
                  const auto d = view_of<double, 2>(dh, "dh");
                  const auto p = view_of<double, 1>(progress, "progress");
                  if (!(scale > 0.0)) throw nb::value_error("anisonav._engine: scale must be > 0");
-                 self.start(d, p, scale);
+                 std::vector<PagePopulator::Array> arrays{
+                     {reinterpret_cast<const char*>(d.data), 2 * int64_t{sizeof(double)}}};
+                 auto add = [&](const auto& a) {
+                     if (a.shape[0] != d.shape[0])
+                         throw nb::value_error("anisonav._engine: one state byte per cell");
+                     arrays.push_back({reinterpret_cast<const char*>(a.data), 1});
+                 };
+                 if (!state.is_none()) add(view_of<const uint8_t, 1>(state, "state"));
+                 if (!parent.is_none()) add(view_of<const int8_t, 1>(parent, "parent"));
+                 self.start(d, p, scale, PagePopulator(std::move(arrays), d.shape[0]));
              },
-             "Start the thread on the search state dh, paced by progress[0].")
+             nb::arg("dh"), nb::arg("progress"), nb::arg("scale"),
+             nb::arg("state").none() = nb::none(), nb::arg("parent").none() = nb::none(),
+             "Start the thread on the search state dh, paced by progress[0]; the pages of dh "
+             "and of the byte arrays state and parent (one per cell) are made resident block "
+             "by block ahead of the search.")
         .def("join",
              [](BoundPrefetch& self) {
                  nb::gil_scoped_release unlocked;

@@ -17,13 +17,86 @@
 
 #include "astar/cell_bound.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 namespace anisonav {
+
+// The search's state arrays made resident (as if written, contents unchanged) a block ahead of
+// the search, by the helper that prices the block's bounds.  The arrays are lazily zeroed
+// anonymous memory: a page the search first reads maps the kernel's zero page, and its first
+// write then replaces that mapping, which, with a second thread running, costs every CPU of the
+// process a TLB flush (an interrupt each).  A page made resident first is written in place.
+// Each page is asked for once (madvise MADV_POPULATE_WRITE, Linux 5.14); elsewhere, or where
+// the kernel refuses, nothing is done and the search pays the faults as before.
+class PagePopulator {
+  public:
+    struct Array {
+        const char* data = nullptr;
+        int64_t element = 0;  // bytes per cell
+    };
+
+    PagePopulator() = default;
+    explicit PagePopulator(std::vector<Array> arrays, int64_t cells) : arrays_(std::move(arrays)) {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+        page_ = static_cast<int64_t>(sysconf(_SC_PAGESIZE));
+        if (page_ <= 0) return;
+        for (const Array& a : arrays_) {
+            const auto first = reinterpret_cast<uintptr_t>(a.data) / page_;
+            const auto last = (reinterpret_cast<uintptr_t>(a.data) + cells * a.element + page_ - 1) / page_;
+            done_.emplace_back(last - first, false);
+            first_page_.push_back(first);
+        }
+        enabled_ = true;
+#else
+        (void)cells;
+#endif
+    }
+
+    // Make the pages of cells [begin, end) of every array resident.
+    void touch(int64_t begin, int64_t end) {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+        if (!enabled_) return;
+        for (size_t i = 0; i < arrays_.size(); ++i) {
+            const uintptr_t base = reinterpret_cast<uintptr_t>(arrays_[i].data);
+            const uintptr_t lo = (base + begin * arrays_[i].element) / page_ - first_page_[i];
+            const uintptr_t hi = (base + end * arrays_[i].element - 1) / page_ - first_page_[i];
+            std::vector<bool>& done = done_[i];
+            for (uintptr_t q = lo; q <= hi;) {  // runs of pages not asked for yet, one call each
+                if (done[q]) {
+                    ++q;
+                    continue;
+                }
+                uintptr_t r = q;
+                while (r <= hi && !done[r]) done[r++] = true;
+                void* at = reinterpret_cast<void*>((first_page_[i] + q) * page_);
+                if (madvise(at, (r - q) * page_, MADV_POPULATE_WRITE) != 0) {
+                    enabled_ = false;  // an older kernel, or memory it will not populate
+                    return;
+                }
+                q = r;
+            }
+        }
+#else
+        (void)begin, (void)end;
+#endif
+    }
+
+  private:
+    std::vector<Array> arrays_;
+    std::vector<std::vector<bool>> done_;
+    std::vector<uintptr_t> first_page_;
+    int64_t page_ = 0;
+    bool enabled_ = false;
+};
 
 // Price the bound of every cell of blocks[first:last] (flat block indices of a rows × cols
 // grid) into dh[:, 1] where it is still 0; returns the cells priced.
 inline int64_t fill_bounds(const CoarseBoundTables& b, int64_t rows, int64_t cols,
                            const View<const int64_t, 1>& blocks, int64_t first, int64_t last,
-                           const View<double, 2>& dh) {
+                           const View<double, 2>& dh, PagePopulator* pages = nullptr) {
     const int64_t nbc = b.rho.shape[1];
     const int64_t n_blocks = b.rho.size();
     int64_t priced = 0;
@@ -32,6 +105,7 @@ inline int64_t fill_bounds(const CoarseBoundTables& b, int64_t rows, int64_t col
             throw std::out_of_range("anisonav._engine: a prefetch block lies outside the grid");
         const int64_t bi = blocks[i] / nbc, bj = blocks[i] % nbc;
         for (int64_t r = bi * b.k; r < std::min((bi + 1) * b.k, rows); ++r) {
+            if (pages != nullptr) pages->touch(r * cols + bj * b.k, r * cols + std::min((bj + 1) * b.k, cols));
             for (int64_t c = bj * b.k; c < std::min((bj + 1) * b.k, cols); ++c) {
                 std::atomic_ref<double> slot(dh(r * cols + c, 1));
                 if (slot.load(std::memory_order_relaxed) == 0.0) {  // the search may have priced it
@@ -64,9 +138,11 @@ public:
     ~BoundPrefetch() { stop_and_join(); }
 
     // Start pricing into dh, paced by progress[0]; the search's keys are at least
-    // scale·(h_s + h).
-    void start(View<double, 2> dh, View<double, 1> progress, double scale) {
+    // scale·(h_s + h). `pages`: the search's state arrays, made resident block by block.
+    void start(View<double, 2> dh, View<double, 1> progress, double scale,
+               PagePopulator pages = PagePopulator()) {
         if (worker_.joinable()) throw std::logic_error("anisonav._engine: the prefetch is running");
+        pages_ = std::move(pages);
         stop_.store(false);
         error_ = nullptr;
         worker_ = std::thread([this, dh, progress, scale] {
@@ -111,7 +187,7 @@ private:
             const int64_t last = std::min(done + pace_.chunk, within);
             const bool idle = last <= done;  // far enough ahead, or the search has not started
             if (!idle) {
-                priced_ += fill_bounds(b_, rows_, cols_, blocks_, done, last, dh);
+                priced_ += fill_bounds(b_, rows_, cols_, blocks_, done, last, dh, &pages_);
                 done = last;
             }
             if (stop_.load()) break;
@@ -124,6 +200,7 @@ private:
     View<const int64_t, 1> blocks_;
     View<const double, 1> keys_;
     PrefetchPace pace_;
+    PagePopulator pages_;
     std::thread worker_;
     std::atomic<bool> stop_{false};
     std::exception_ptr error_;

@@ -184,7 +184,7 @@ def run_bounded(variant_key, arrays, reduction, lower, start_node, goal_nodes, b
     exact_buckets = queue is not None and weight == 1.0
     width, ring, share = queue if exact_buckets else (0.0, 0, 1.0)
     scale = float(share) if exact_buckets else 1.0  # keys ≥ scale·(h_s + h)
-    with ahead.running(dh, progress, scale) if ahead is not None else nullcontext():
+    with ahead.running(dh, progress, scale, state, parent) if ahead is not None else nullcontext():
         settled = _engine.astar_bounded(
             arrays, variant_key, np.ascontiguousarray(reduction, dtype=float),
             np.ascontiguousarray(lower, dtype=float), int(start_node),

@@ -106,18 +106,21 @@ class BoundPrefetch:
         self.priced = 0
 
     @contextmanager
-    def running(self, dh, progress, scale=1.0):
+    def running(self, dh, progress, scale=1.0, state=None, parent=None):
         """Price into ``dh`` on a C++ thread, paced by ``progress`` (the key of the cell the
         search closed last, written by the search), until the ``with`` block ends, then wait
         for the thread (an error on it is raised here); ``scale``: the search's keys are at
         least ``scale·(h_s + h)``.  The thread prices blocks in order while their
-        ``scale·(h_s + h)`` is within :data:`LOOKAHEAD` of the search's key."""
+        ``scale·(h_s + h)`` is within :data:`LOOKAHEAD` of the search's key, and makes the
+        pages of ``dh`` and of the search's byte arrays ``state`` and ``parent`` that hold a
+        block's cells resident as it prices the block, so that the search, which reads a cell
+        before it writes it, does not first map them read-only (engine/astar/prefetch.hpp)."""
         *bound, rows, cols = self._args
         # The engine object holds views of these arrays: they live as long as self does.
         self._helper = _engine.astar_BoundPrefetch(tuple(bound), int(rows), int(cols),
                                                    self._blocks, self._keys, self._chunk,
                                                    LOOKAHEAD, PAUSE)
-        self._helper.start(dh, progress, float(scale))
+        self._helper.start(dh, progress, float(scale), state, parent)
         try:
             yield self
         finally:
