@@ -45,7 +45,8 @@ class PagePopulator {
         if (page_ <= 0) return;
         for (const Array& a : arrays_) {
             const auto first = reinterpret_cast<uintptr_t>(a.data) / page_;
-            const auto last = (reinterpret_cast<uintptr_t>(a.data) + cells * a.element + page_ - 1) / page_;
+            const auto end = reinterpret_cast<uintptr_t>(a.data) + cells * a.element;
+            const auto last = (end + page_ - 1) / page_;
             done_.emplace_back(last - first, false);
             first_page_.push_back(first);
         }
@@ -105,7 +106,8 @@ inline int64_t fill_bounds(const CoarseBoundTables& b, int64_t rows, int64_t col
             throw std::out_of_range("anisonav._engine: a prefetch block lies outside the grid");
         const int64_t bi = blocks[i] / nbc, bj = blocks[i] % nbc;
         for (int64_t r = bi * b.k; r < std::min((bi + 1) * b.k, rows); ++r) {
-            if (pages != nullptr) pages->touch(r * cols + bj * b.k, r * cols + std::min((bj + 1) * b.k, cols));
+            if (pages != nullptr)
+                pages->touch(r * cols + bj * b.k, r * cols + std::min((bj + 1) * b.k, cols));
             for (int64_t c = bj * b.k; c < std::min((bj + 1) * b.k, cols); ++c) {
                 std::atomic_ref<double> slot(dh(r * cols + c, 1));
                 if (slot.load(std::memory_order_relaxed) == 0.0) {  // the search may have priced it

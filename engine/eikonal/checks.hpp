@@ -64,10 +64,10 @@ CellCoefficients<Relax> cell_coefficients(const View<const double, 3>& cell_co, 
 // The least margin over passable cells not marked kHalf in `skip` (1×1: no marks).
 template <bool Relax>
 double cells_causal(const UnitIndex& units, const View<const bool, 1>& passable,
-                           const View<const double, 3>& cell_co, const View<const int32_t, 1>& row_class,
-                           const View<const double, 3>& jacs, double lx, double ly,
-                           const View<const int64_t, 2>& offsets, int64_t samples,
-                           const View<const uint8_t, 2>& skip) {
+                    const View<const double, 3>& cell_co, const View<const int32_t, 1>& row_class,
+                    const View<const double, 3>& jacs, double lx, double ly,
+                    const View<const int64_t, 2>& offsets, int64_t samples,
+                    const View<const uint8_t, 2>& skip) {
     const int64_t rows = units.rows, cols = units.cols;
     const bool mapped = skip.shape[0] == rows && skip.shape[1] == cols;
     double least = kInf;
@@ -75,8 +75,8 @@ double cells_causal(const UnitIndex& units, const View<const bool, 1>& passable,
         const Jacobian j = jacobian_of(jacs, row_class[r]);
         for (int64_t c = 0; c < cols; ++c)
             if (passable[units(r, c)] && !(mapped && (skip(r, c) & kHalf)))
-                least = py_min(least, causal_margin(cell_coefficients<Relax>(cell_co, r, c), j, lx, ly,
-                                                    offsets, samples));
+                least = py_min(least, causal_margin(cell_coefficients<Relax>(cell_co, r, c), j,
+                                                    lx, ly, offsets, samples));
     }
     return least;
 }
@@ -85,16 +85,15 @@ double cells_causal(const UnitIndex& units, const View<const bool, 1>& passable,
 // negative lose the mark.
 template <bool Relax>
 double half_causal(const View<uint8_t, 2>& interior, const View<const double, 3>& cell_co,
-                          const View<const int32_t, 1>& row_class, const View<const double, 3>& jacs,
-                          double lx, double ly, const View<const int64_t, 2>& offsets,
-                          int64_t samples) {
+                   const View<const int32_t, 1>& row_class, const View<const double, 3>& jacs,
+                   double lx, double ly, const View<const int64_t, 2>& offsets, int64_t samples) {
     double least = kInf;
     for (int64_t r = 0; r < interior.shape[0]; ++r) {
         const Jacobian j = jacobian_of(jacs, row_class[r]);
         for (int64_t c = 0; c < interior.shape[1]; ++c) {
             if (!(interior(r, c) & kHalf)) continue;
-            const double m = causal_margin(cell_coefficients<Relax>(cell_co, r, c), j, lx, ly, offsets,
-                                           samples);
+            const double m = causal_margin(cell_coefficients<Relax>(cell_co, r, c), j, lx, ly,
+                                           offsets, samples);
             if (m < 0.0)
                 interior(r, c) = static_cast<uint8_t>(interior(r, c) & (255 - kHalf));
             else

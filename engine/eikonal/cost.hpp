@@ -185,8 +185,9 @@ struct UnitCosts {
 };
 
 // F** of a strong cell of six coefficients (k, stride s) with a negative eigenvalue along d
-// (|d| = n, or n < 0: not known yet), given F there: F itself unless d lies in a gap of its envelope, where F** is
-// linear, its gradient the p with ⟨p, u1⟩ = F(u1) and ⟨p, u2⟩ = F(u2) at the gap's legs.
+// (|d| = n, or n < 0: not known yet), given F there: F itself unless d lies in a gap of its
+// envelope, where F** is linear, its gradient the p with ⟨p, u1⟩ = F(u1) and ⟨p, u2⟩ = F(u2) at
+// the gap's legs.
 [[gnu::noinline]] inline CostGrad strong_cell_cost(const double* k, int64_t s, double dx,
                                                    double dy, double n, const CostGrad& plain) {
     if (n < 0.0) n = root(dx * dx + dy * dy);
