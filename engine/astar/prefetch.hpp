@@ -20,6 +20,9 @@
 #if defined(__linux__)
 #include <sys/mman.h>
 #include <unistd.h>
+#if !defined(MADV_POPULATE_WRITE)  // C library headers older than the kernel (manylinux wheels)
+#define MADV_POPULATE_WRITE 23     // the kernel's value; an older kernel refuses it (EINVAL)
+#endif
 #endif
 
 namespace anisonav {
