@@ -53,7 +53,7 @@ def per_metre_field(raster):
     costs = np.asarray(raster.costs, dtype=np.float64)
     if raster.divisor is not None:
         costs = costs / raster.divisor[:, None]
-    costs = np.where(raster.labels == 1, costs, np.nan)
+    costs = np.where(raster.nodata_mask, np.nan, costs)
     return cost_surface_field(costs, transform=raster.transform, crs=raster.crs, nodata=np.nan)
 
 
@@ -69,6 +69,11 @@ def test_dtype_is_kept_and_float64_values_exactly(tmp_path, per_cell):
         field = surface_field(raster)
         assert field.coefficients.dtype == raster.costs.dtype
         assert np.shares_memory(field.coefficients, raster.costs)  # viewed, not copied
+        # the labels are the unit index: the surface's unit at data cells, nodata's elsewhere
+        assert np.shares_memory(field.unit_index, raster.labels)
+        assert field.names[0] == "cost surface" and not field.passable[1]
+        np.testing.assert_array_equal(field.unit_index, np.where(data, 0, 1))
+        assert field.present.tolist() == [True, bool((~data).any())]
         if per_cell:
             np.testing.assert_array_equal(field.coefficient_divisor,
                                           cell_width(raster.transform, raster.crs, 14))

@@ -185,7 +185,7 @@ def _report_surface(report, raster, per_cell=False):
     except InputError as err:
         report.problem(f"cost surface: {err}", 2)
         report.finish()
-    data = surface.labels == 1
+    data = ~surface.nodata_mask
     costs = np.asarray(surface.costs[data], dtype=float)
     if surface.divisor is not None:  # costs per cell crossed: each row's divided, as plan does
         costs = costs / np.broadcast_to(surface.divisor[:, None], data.shape)[data]

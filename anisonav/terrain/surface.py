@@ -45,12 +45,17 @@ COST_SURFACE = "cost surface"
 _RASTER = "cost"
 #: The largest cost per metre (as the legends' ``cost:``).
 MAX_COST = 1e6
+#: The label of a cost surface's cells with a cost, and of its nodata cells: the field's unit
+#: indices (the surface's unit first, then nodata), so that one byte per cell serves as both.
+SURFACE_LABEL, NODATA_LABEL = 0, 1
 
 
 @dataclass(frozen=True, eq=False)
 class CostSurface(LabelRaster):
-    """A cost surface read as a label raster: ``labels`` 1 where the cell has a cost, 0 at
-    nodata (``nodata`` 0); ``costs`` the costs per metre (0 at nodata; float32 or float64,
+    """A cost surface read as a label raster: ``labels`` 0 where the cell has a cost, 1 at
+    nodata (``nodata`` 1), which is also the field's unit index (the surface's unit, then the
+    nodata unit: :func:`surface_field` shares the array); ``costs`` the costs per metre (0 at
+    nodata; float32 or float64,
     :func:`friction_dtype`), the very array the field prices cells with (:func:`surface_field`:
     not copied), or with ``divisor`` (one per row) the costs per cell crossed, which that divides
     into costs per metre."""
@@ -61,7 +66,7 @@ class CostSurface(LabelRaster):
 
 def cost_surface_legend(source: str = "<cost surface>") -> Legend:
     """The legend of a cost surface: one isotropic unit whose cost per metre is the raster's."""
-    unit = Unit(1, COST_SURFACE, ISOTROPIC, (1.0, 1.0), 0.0, False, "#c8c8c8", 0,
+    unit = Unit(SURFACE_LABEL, COST_SURFACE, ISOTROPIC, (1.0, 1.0), 0.0, False, "#c8c8c8", 0,
                 values=RasterValues((_RASTER,), of_costs=True))
     import os
 
@@ -69,12 +74,12 @@ def cost_surface_legend(source: str = "<cost surface>") -> Legend:
     return Legend((unit,), source=source, rasters=(RasterRef(_RASTER, path, 0),))
 
 
-def _check_costs(costs, data, path, transform, what="costs per metre") -> None:
-    """Every data cell must hold a finite cost ≥ 0 of at most :data:`MAX_COST` (0: a free
-    cell, as GRASS ``r.cost`` takes it)."""
+def _check_costs(costs, nodata, path, transform, what="costs per metre") -> None:
+    """Every cell not marked ``nodata`` must hold a finite cost ≥ 0 of at most
+    :data:`MAX_COST` (0: a free cell, as GRASS ``r.cost`` takes it)."""
     ok = costs >= 0  # NaN fails both comparisons; one byte per cell at a time beside it
     ok &= costs <= MAX_COST
-    ok |= ~data
+    ok |= nodata
     if ok.all():
         return
     bad = ~ok
@@ -123,25 +128,28 @@ def read_cost_surface(path, per_cell: bool = False) -> CostSurface:
     from ..io.raster import read_band, ungeoreferenced_transform
 
     band = read_band(path, "cost surface")
-    data = np.ma.getmaskarray(band.values)  # the band's mask, inverted in place (it is let go)
-    data = np.logical_not(data, out=data if data.flags.writeable else None)
+    # The band's mask (True at nodata) is the labels and the field's unit index (it is let go).
+    nodata = np.ma.getmaskarray(band.values)
+    if not nodata.flags.writeable:
+        nodata = nodata.copy()
     # The band itself (float32) or one copy of it, made the field's costs in place (the band is
     # let go).
     values = np.ma.getdata(band.values)
     values = values.astype(friction_dtype(values.dtype), copy=False)
     transform, crs, georeferenced, dtype = band.transform, band.crs, band.georeferenced, band.dtype
     if band.nodata is not None and np.isnan(band.nodata):
-        data &= ~np.isnan(values)
+        nodata |= np.isnan(values)
     del band
     if not georeferenced:
         transform, crs = ungeoreferenced_transform(values.shape[0]), None
-    if values.size == 0 or not data.any():
+    if values.size == 0 or nodata.all():
         raise InputError(f"{path}: every cell is nodata; nothing to plan on")
-    _check_costs(values, data, path, transform,
+    _check_costs(values, nodata, path, transform,
                  "costs per cell crossed" if per_cell else "costs per metre")
-    values[~data] = 0.0
+    values[nodata] = 0.0
     divisor = cell_width(transform, crs, values.shape[0]) if per_cell else None
-    return CostSurface(labels=data.view(np.uint8), transform=transform, crs=crs, nodata=0,
+    return CostSurface(labels=nodata.view(np.uint8), transform=transform, crs=crs,
+                       nodata=NODATA_LABEL,
                        path=str(path), georeferenced=georeferenced, dtype=dtype, costs=values,
                        divisor=divisor)
 
@@ -155,13 +163,13 @@ def cost_surface_field(costs, *, transform=None, crs=None, nodata=None, source="
     costs = np.asarray(costs)
     costs = costs.astype(friction_dtype(costs.dtype), copy=False)
     if nodata is None:
-        data = np.ones(costs.shape, dtype=bool)  # without nodata, NaN is an error below
+        cells = np.zeros(costs.shape, dtype=bool)  # without nodata, NaN is an error below
     else:
-        data = ~np.isnan(costs) if np.isnan(nodata) else costs != nodata
-    if not data.any():
+        cells = np.isnan(costs) if np.isnan(nodata) else costs == nodata
+    if cells.all():
         raise InputError(f"{source}: every cell is nodata; nothing to plan on")
-    _check_costs(costs, data, source, transform if transform is not None else _pixels(costs))
-    return _field(data.view(np.uint8), np.where(data, costs, costs.dtype.type(0)), transform,
+    _check_costs(costs, cells, source, transform if transform is not None else _pixels(costs))
+    return _field(cells.view(np.uint8), np.where(cells, costs.dtype.type(0), costs), transform,
                   crs, source)
 
 
@@ -181,14 +189,15 @@ def _field(labels, costs, transform, crs, source, divisor=None):
     from ..field import compile_unit_field
     from ..model.geometry import row_jacobians
 
-    # The unit tables from one cell of each label (1: the surface's unit, 0: nodata); the unit
-    # of every cell is 1 − its label, one pass instead of a lookup through a full-size index.
-    field = compile_unit_field(np.array([[1, 0]], dtype=np.uint8), cost_surface_legend(source),
-                               transform=transform, crs=crs, nodata=0, source=source)
-    unit_index = np.subtract(1, labels, dtype=np.uint8)
+    # The unit tables from one cell of each label: the surface's unit (label 0) is unit 0, nodata
+    # (label 1) unit 1, so the labels are the unit index itself, not a copy of it.
+    field = compile_unit_field(np.array([[SURFACE_LABEL, NODATA_LABEL]], dtype=np.uint8),
+                               cost_surface_legend(source), transform=transform, crs=crs,
+                               nodata=NODATA_LABEL, source=source)
+    assert field.names[SURFACE_LABEL] == COST_SURFACE and len(field.names) == 2
     jacobians, row_class = row_jacobians(transform, crs, *labels.shape)
-    present = np.bincount(unit_index.ravel(), minlength=len(field.names)) > 0
-    return dataclasses.replace(field, unit_index=unit_index, present=present,
+    present = np.array([not labels.all(), bool(labels.any())])
+    return dataclasses.replace(field, unit_index=labels, present=present,
                                jacobians=jacobians, row_class=row_class,
                                coefficients=costs[..., None], coefficient_divisor=divisor)
 
