@@ -206,10 +206,7 @@ struct UnitCosts {
 // cells, frictions), which keep F at the price of a few comparisons.
 inline CostGrad relaxed_cell_cost(const double* k, int64_t s, double dx, double dy, double n,
                                   const CostGrad& plain) {
-    const double c = k[3 * s], b1 = k[4 * s], b2 = k[5 * s];
-    if (k[0] != 0.0 || k[s] != 0.0 || k[2 * s] != 0.0 || !(c > 0.0) ||
-        !(c * c < b1 * b1 + b2 * b2))
-        return plain;
+    if (!strong_nonconvex(k[0], k[s], k[2 * s], k[3 * s], k[4 * s], k[5 * s])) return plain;
     return strong_cell_cost(k, s, dx, dy, n, plain);
 }
 

@@ -191,10 +191,6 @@ inline std::vector<EnvelopeGap> hull_seeds(double t) {
     return strong_gaps(t, 1.0, int64_t{1} << 16, 16, 1e-12).value_or(std::vector<EnvelopeGap>{});
 }
 
-}  // namespace envelope_detail
-
-namespace envelope_detail {
-
 // A table's contacts (Width / 2 angles a node) from the node nearest split_x both ways, each node
 // seeded by the last (where solve does not settle, the neighbour's contacts); the first seeded
 // by seed_of, at that node's t.
@@ -256,6 +252,13 @@ inline std::array<double, 3> StrongEnvelopeTable::contacts(double t) {
     return out;
 }
 
+// Whether six coefficients are a strong cell (no weak part) with a negative eigenvalue,
+// 0 < c < |b|: the cells the table may relax (prepare tells the rest), tested before anything
+// is looked up.
+inline bool strong_nonconvex(double w11, double w12, double w22, double c, double b1, double b2) {
+    return w11 == 0.0 && w12 == 0.0 && w22 == 0.0 && c > 0.0 && c * c < b1 * b1 + b2 * b2;
+}
+
 // What a cell's envelope needs whatever the direction, from its coefficients (c, b1, b2): its
 // frame, its legs normalised (the side gap above b; the one below is its mirror image, of the
 // same determinant and leg costs) with the inverse of their determinant and F along each, and
@@ -282,9 +285,8 @@ inline double signed_root(double x) { return std::copysign(std::sqrt(std::fabs(x
 
 inline void prepare(PreparedCell& p, const double* w) {
     p.c = w[3], p.b1 = w[4], p.b2 = w[5], p.gaps = 0;
-    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0) return;
+    if (!strong_nonconvex(w[0], w[1], w[2], w[3], w[4], w[5])) return;
     const double c = w[3], r2 = w[4] * w[4] + w[5] * w[5];
-    if (!(c * c < r2) || !(c > 0.0)) return;  // both eigenvalues ≥ 0, or gaining loops
     const double inverse_r2 = 1.0 / r2;
     const double t2 = c * c * inverse_r2;
     if (!(t2 > kLoopT * kLoopT)) return;
@@ -341,8 +343,7 @@ inline bool has_cell_envelope(const double* w) {
 [[gnu::always_inline]] inline CellGap strong_cell_gap(const double* w, double ux, double uy,
                                                     double f) {
     CellGap out;
-    if (w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0 || !(w[3] > 0.0)) return out;  // no table
-    if (!(w[3] * w[3] < w[4] * w[4] + w[5] * w[5])) return out;  // convex: prepare's own test
+    if (!strong_nonconvex(w[0], w[1], w[2], w[3], w[4], w[5])) return out;  // F is its envelope
     const PreparedCell& p = envelope_detail::prepared(w);
     if (p.gaps == 0) return out;
     const double cp = ux * p.bx + uy * p.by, sp = uy * p.bx - ux * p.by;  // u in the frame

@@ -88,26 +88,22 @@ def _nonconvex(co) -> np.ndarray:
     return weak_bad | strong_bad
 
 
-def nonconvex_units(field, tables) -> list[str]:
-    """Names of the units present whose cost per metre is not convex somewhere."""
-    usable = field.present & field.passable
+def unit_convexity(field, tables) -> tuple[list[str], list[str]]:
+    """Names of the units present whose cost per metre is not convex somewhere, and of those
+    priced by their convex envelope ``F**`` somewhere (per-unit rows with gaps, or a per-cell
+    field's strong cells with a negative eigenvalue), in one pass over a per-cell field."""
     if field.coefficients is None:
+        usable = field.present & field.passable
         bad = _nonconvex(tables.unit_coefficients) & usable
-        return [field.names[u] for u in np.nonzero(bad)[0]]
-    found = set()
+        relaxed = (tables.unit_coefficients[:, 6] > 0) & field.present
+        return ([field.names[u] for u in np.nonzero(bad)[0]],
+                [field.names[u] for u in np.nonzero(relaxed)[0]])
+    bad, relaxed = set(), set()
     for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
         index = field.unit_index[r:r + 256]
         block = field.coefficients[r:r + 256]
-        bad = _nonconvex(block) & ~relaxed_cells(block) & field.passable[index]
-        found.update(np.unique(index[bad]).tolist())
-    return [field.names[u] for u in sorted(found)]
-
-
-def relaxed_cell_units(field) -> list[str]:
-    """Names of the passable units of a per-cell field with cells priced by their envelope."""
-    found = set()
-    for r in range(0, field.shape[0], 256):
-        index = field.unit_index[r:r + 256]
-        relaxed = relaxed_cells(field.coefficients[r:r + 256]) & field.passable[index]
-        found.update(np.unique(index[relaxed]).tolist())
-    return [field.names[u] for u in sorted(found)]
+        enveloped = relaxed_cells(block)
+        passable = field.passable[index]
+        bad.update(np.unique(index[_nonconvex(block) & ~enveloped & passable]).tolist())
+        relaxed.update(np.unique(index[enveloped & passable]).tolist())
+    return [field.names[u] for u in sorted(bad)], [field.names[u] for u in sorted(relaxed)]

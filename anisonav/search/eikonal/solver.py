@@ -29,12 +29,7 @@ from ..choices import EIKONAL_ORDERS
 from ..costs.arcs import cell_cost_range
 from ..exact.buckets import MAX_RING
 from ..results import CostToGo, Path, UnitShare
-from .checks import (
-    causality_margin,
-    half_causality_margin,
-    nonconvex_units,
-    relaxed_cell_units,
-)
+from .checks import causality_margin, half_causality_margin, unit_convexity
 from .march import (
     DEFAULT_SOURCE_RADIUS,
     EIKONAL_STENCILS,
@@ -170,13 +165,9 @@ class EikonalSolver:
     def _prepare(self, size):
         self.stencil_size = size
         self.tables = build_eikonal_tables(self.field, size)
-        if self.field.coefficients is None:
-            relaxed = (self.tables.unit_coefficients[:, 6] > 0) & self.field.present
-            self.relaxed = [self.field.names[u] for u in np.nonzero(relaxed)[0]]
-        else:
-            self.relaxed = relaxed_cell_units(self.field)
+        bad, self.relaxed = unit_convexity(self.field, self.tables)
+        if self.field.coefficients is not None:
             self.tables = replace(self.tables, relax_cells=bool(self.relaxed))
-        bad = nonconvex_units(self.field, self.tables)
         if bad:
             self.reason = (f"unit(s) {', '.join(bad)} have a non-convex cost per metre (a "
                            "negative eigenvalue); the eikonal solver needs convex costs")
