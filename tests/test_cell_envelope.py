@@ -203,6 +203,33 @@ def test_mixed_per_cell_units_are_named_as_keeping_f():
     assert Planner(field, neighbourhood=16, relax=False).tables.relax_cells is False
 
 
+WEAK_PER_CELL = """
+rasters: {az: az.tif}
+units:
+  - {value: 1, name: ploughed, anisotropy: weak, eigenvalues: [1, 9], azimuth: {raster: az}}
+  - {value: 2, name: meadow, anisotropy: strong, eigenvalues: [50, -1], azimuth: {raster: az}}
+"""
+
+
+def test_the_relaxed_policy_only_where_a_passable_cell_has_an_envelope():
+    """Per-cell fields whose passable cells are all convex price ``F`` alone (no test of every
+    cell for an envelope); one strong cell with a negative eigenvalue turns the policy on."""
+    shape = (12, 14)
+    rasters = {"az": np.random.default_rng(5).uniform(0, 360, shape)}
+    labels = np.ones(shape, int)
+    weak = compile_terrain_field(labels, legend_of(WEAK_PER_CELL), rasters=rasters)
+    assert weak.coefficients is not None
+    assert Planner(weak, neighbourhood=16).tables.relax_cells is False
+    labels[7, 9] = 2
+    one = compile_terrain_field(labels, legend_of(WEAK_PER_CELL), rasters=rasters)
+    assert Planner(one, neighbourhood=16).tables.relax_cells
+    walled = compile_terrain_field(
+        labels, legend_of(WEAK_PER_CELL.replace("anisotropy: strong, eigenvalues: [50, -1], "
+                                                "azimuth: {raster: az}", "impassable: true")),
+        rasters=rasters)
+    assert Planner(walled, neighbourhood=16).tables.relax_cells is False
+
+
 def test_what_a_thread_keeps_changes_no_result():
     """Each thread keeps the cells it prepared lately: the same field's costs, computed again
     after another field filled those slots and on a thread of its own, are the same bytes."""

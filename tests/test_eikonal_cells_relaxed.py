@@ -14,7 +14,7 @@ from test_mixed_envelope import oracle_envelope
 from test_terrain import legend_of
 
 from anisonav import Planner, compile_field, parse_legend
-from anisonav.search.eikonal.checks import relaxed_cells
+from anisonav.model.envelope import relaxed_cells
 from anisonav.search.eikonal.solver import EikonalSolver
 from anisonav.terrain import compile_terrain_field
 

@@ -242,3 +242,27 @@ def gap_table(field) -> tuple[np.ndarray, np.ndarray, list]:
         ptr.append(len(rows))
     return (np.array(ptr, dtype=np.int64), np.array(rows, dtype=np.float64).reshape(-1, 6),
             unrelaxed)
+
+
+def relaxed_cells(coefficients) -> np.ndarray:
+    """Per cell of ``(rows, cols, 6)`` coefficients, whether the engine prices it by its convex
+    envelope ``F**`` (a strong cell with a negative eigenvalue and no gaining loop of its
+    own), which is convex."""
+    coefficients = np.ascontiguousarray(coefficients, dtype=np.float64)
+    out = np.zeros(coefficients.shape[:2], dtype=bool)
+    _engine.model_cell_envelopes(coefficients, out)
+    return out
+
+
+#: Rows of a per-cell field looked at in one go: no full-size temporaries.
+ROW_BLOCK = 256
+
+
+def any_relaxed_cell(field) -> bool:
+    """Whether some passable cell of a per-cell tensor field is priced by its envelope: only
+    then do the kernels need the relaxed cost policy (it costs every other cell a test)."""
+    for r in range(0, field.shape[0], ROW_BLOCK):
+        enveloped = relaxed_cells(field.coefficients[r:r + ROW_BLOCK])
+        if (enveloped & field.passable[field.unit_index[r:r + ROW_BLOCK]]).any():
+            return True
+    return False

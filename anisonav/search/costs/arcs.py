@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ... import _engine
-from ...model.envelope import gap_table
+from ...model.envelope import any_relaxed_cell, gap_table
 from ...model.stencils import segment_cells, stencil
 from ...model.tensors import MIXED, cost_per_length
 from ..choices import EDGE_COST_RULES, GAINS_POLICIES, ORIGIN, SEGMENT  # noqa: F401 - re-exported
@@ -60,7 +60,8 @@ class ArcTables:
         own, or mixed units with per-cell coefficients).
     relax_cells : bool
         Per-cell tensors are costed by the envelope ``F**`` of every strong cell, computed where
-        it is needed from the cell's own coefficients (``engine/model/cell_envelope.hpp``).
+        it is needed from the cell's own coefficients (``engine/model/cell_envelope.hpp``); set
+        only where some passable cell has one, so that other per-cell fields price ``F`` alone.
     """
 
     offsets: np.ndarray
@@ -150,7 +151,7 @@ def build_arc_tables(field, neighbourhood: int = 32, edge_cost: str = "segment",
     if relax and field.coefficients is None:
         gap_ptr, gaps, unrelaxed = gap_table(field)
         cost = relaxed_unit_costs(model_arrays(field, True, False, gap_ptr, gaps), ground)
-    relax_cells = bool(relax) and per_cell_tensors(field)
+    relax_cells = bool(relax) and per_cell_tensors(field) and any_relaxed_cell(field)
     if relax and field.coefficients is not None:
         mixed = {unit.name for unit in field.legend.units if unit.anisotropy == MIXED}
         unrelaxed = tuple(n for n, p, q in zip(field.names, field.passable, field.present)

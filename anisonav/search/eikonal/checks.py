@@ -10,8 +10,8 @@
   per-unit strong or mixed unit with a negative eigenvalue is replaced by its convex envelope
   ``F**`` (:func:`anisonav.search.eikonal.march.unit_coefficients`) unless it admits gaining
   loops on its own; so is every strong cell of a per-cell (terrain) field, from the engine's
-  table of strong envelopes (:func:`relaxed_cells`).  Mixed cells of per-cell fields keep
-  ``F``.
+  table of strong envelopes (:func:`~anisonav.model.envelope.relaxed_cells`).  Mixed cells
+  of per-cell fields keep ``F``.
 * **Causality.** Dijkstra order is exact for a cell when every update it can receive is at
   least the values it interpolates: ``⟨∇G(p), a⟩ ≥ 0`` and ``⟨∇G(p), b⟩ ≥ 0`` for all ``p`` in
   each edge's cone, ``G(p) = F(−Jp) + ⟨ℓ, Jp⟩`` the reduced cost of the move from ``y + p``
@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import _engine
+from ...model.envelope import ROW_BLOCK, relaxed_cells
 from .march import polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
@@ -65,16 +66,6 @@ def causality_margin(field, tables, potential, skip=None) -> float:
     return float(least)
 
 
-def relaxed_cells(coefficients) -> np.ndarray:
-    """Per cell of ``(rows, cols, 6)`` coefficients, whether the engine prices it by its convex
-    envelope ``F**`` (a strong cell with a negative eigenvalue and no gaining loop of its
-    own), which is convex."""
-    coefficients = np.ascontiguousarray(coefficients, dtype=np.float64)
-    out = np.zeros(coefficients.shape[:2], dtype=bool)
-    _engine.model_cell_envelopes(coefficients, out)
-    return out
-
-
 def _nonconvex(co) -> np.ndarray:
     """Rows of coefficients ``(..., 6)`` (or unit rows with envelope gaps, which are convex)
     whose cost per metre is not convex (as priced: per-cell strong cells by their envelope are
@@ -99,9 +90,9 @@ def unit_convexity(field, tables) -> tuple[list[str], list[str]]:
         return ([field.names[u] for u in np.nonzero(bad)[0]],
                 [field.names[u] for u in np.nonzero(relaxed)[0]])
     bad, relaxed = set(), set()
-    for r in range(0, field.shape[0], 256):  # row blocks: no full-size temporaries
-        index = field.unit_index[r:r + 256]
-        block = field.coefficients[r:r + 256]
+    for r in range(0, field.shape[0], ROW_BLOCK):
+        index = field.unit_index[r:r + ROW_BLOCK]
+        block = field.coefficients[r:r + ROW_BLOCK]
         enveloped = relaxed_cells(block)
         passable = field.passable[index]
         bad.update(np.unique(index[_nonconvex(block) & ~enveloped & passable]).tolist())

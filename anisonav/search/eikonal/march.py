@@ -100,7 +100,7 @@ class EikonalTables:
         (:func:`unit_coefficients`); per-cell fields use their own six.
     relax_cells : bool
         Per-cell fields: whether some passable cell costs its convex envelope ``F**`` (a strong
-        cell with a negative eigenvalue, :func:`~anisonav.search.eikonal.checks.relaxed_cells`);
+        cell with a negative eigenvalue, :func:`~anisonav.model.envelope.relaxed_cells`);
         the kernels then test every cell for one, else they price ``F`` alone.
     """
 
