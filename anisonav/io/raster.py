@@ -317,18 +317,18 @@ def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", 
         (for a caller that manages its own temporary file).
     """
 
-    stack = np.asarray(arrays)
-    if stack.ndim == 2:
-        stack = stack[None]
-    if len(band_names) != stack.shape[0]:
+    # band by band, as given: no stacked copy of the whole raster (a large one's memory)
+    bands = [arrays] if isinstance(arrays, np.ndarray) and arrays.ndim == 2 else list(arrays)
+    if len(band_names) != len(bands):
         raise ValueError("one band name per array")
-    if stack.shape[1:] != like.shape:
-        raise ValueError(f"arrays of shape {stack.shape[1:]} on a grid of {like.shape}")
+    for band in bands:
+        if np.shape(band) != like.shape:
+            raise ValueError(f"arrays of shape {np.shape(band)} on a grid of {like.shape}")
     profile = dict(
         driver="GTiff",
         height=like.height,
         width=like.width,
-        count=stack.shape[0],
+        count=len(bands),
         dtype=dtype,
         crs=like.crs,
         transform=like.transform,
@@ -339,17 +339,17 @@ def write_geotiff(path, arrays, band_names, like: LabelRaster, dtype="float64", 
     if like.height >= 256 and like.width >= 256:
         profile.update(tiled=True, blockxsize=256, blockysize=256)
     if not atomic:
-        _write(path, stack, band_names, profile, dtype)
+        _write(path, bands, band_names, profile, dtype)
         return
     with atomic_output(path, suffix=".tif") as tmp:
-        _write(tmp, stack, band_names, profile, dtype)
+        _write(tmp, bands, band_names, profile, dtype)
 
 
-def _write(path, stack, band_names, profile, dtype):
+def _write(path, bands, band_names, profile, dtype):
     import rasterio
 
     with rasterio.Env(GDAL_PAM_ENABLED="NO"):
         with rasterio.open(path, "w", **profile) as dst:
-            dst.write(stack.astype(dtype, copy=False))
-            for i, name in enumerate(band_names, start=1):
+            for i, (band, name) in enumerate(zip(bands, band_names), start=1):
+                dst.write(np.asarray(band).astype(dtype, copy=False), i)
                 dst.set_band_description(i, name)
