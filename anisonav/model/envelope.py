@@ -258,11 +258,16 @@ def relaxed_cells(coefficients) -> np.ndarray:
 ROW_BLOCK = 256
 
 
+def cell_blocks(field):
+    """``(unit index, coefficients, passable, relaxed)`` of a per-cell tensor field, block of
+    :data:`ROW_BLOCK` rows after block (``relaxed``: :func:`relaxed_cells`)."""
+    for r in range(0, field.shape[0], ROW_BLOCK):
+        index = field.unit_index[r:r + ROW_BLOCK]
+        block = field.coefficients[r:r + ROW_BLOCK]
+        yield index, block, field.passable[index], relaxed_cells(block)
+
+
 def any_relaxed_cell(field) -> bool:
     """Whether some passable cell of a per-cell tensor field is priced by its envelope: only
     then do the kernels need the relaxed cost policy (it costs every other cell a test)."""
-    for r in range(0, field.shape[0], ROW_BLOCK):
-        enveloped = relaxed_cells(field.coefficients[r:r + ROW_BLOCK])
-        if (enveloped & field.passable[field.unit_index[r:r + ROW_BLOCK]]).any():
-            return True
-    return False
+    return any((relaxed & passable).any() for _, _, passable, relaxed in cell_blocks(field))

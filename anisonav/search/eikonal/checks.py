@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import _engine
-from ...model.envelope import ROW_BLOCK, relaxed_cells
+from ...model.envelope import cell_blocks
 from .march import polygon_offsets
 
 #: Points per edge at which causality is checked (ends included).
@@ -90,11 +90,7 @@ def unit_convexity(field, tables) -> tuple[list[str], list[str]]:
         return ([field.names[u] for u in np.nonzero(bad)[0]],
                 [field.names[u] for u in np.nonzero(relaxed)[0]])
     bad, relaxed = set(), set()
-    for r in range(0, field.shape[0], ROW_BLOCK):
-        index = field.unit_index[r:r + ROW_BLOCK]
-        block = field.coefficients[r:r + ROW_BLOCK]
-        enveloped = relaxed_cells(block)
-        passable = field.passable[index]
+    for index, block, passable, enveloped in cell_blocks(field):
         bad.update(np.unique(index[_nonconvex(block) & ~enveloped & passable]).tolist())
         relaxed.update(np.unique(index[enveloped & passable]).tolist())
     return [field.names[u] for u in sorted(bad)], [field.names[u] for u in sorted(relaxed)]
